@@ -1,0 +1,136 @@
+"""The ``cdem`` command: validate, run, report, rate-study, doctor.
+
+Library code raises ``cdem.errors`` exceptions; only ``main`` turns them into messages and exit codes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from cdem import __version__
+from cdem.errors import CaseError, CdemError
+
+
+def _validate(args) -> int:
+    from generator.case import case_hash, load_case, specimen_volume  # noqa: PLC0415
+    from generator.grading import particle_counts, size_bins  # noqa: PLC0415
+
+    case = load_case(args.case)
+    g = case.grading
+    bins = size_bins(g.sieve_sizes, g.passing, g.d_min)
+    counts = particle_counts(bins, specimen_volume(case) * (1.0 - g.porosity))
+    print(f"{args.case}: valid (case hash {case_hash(case)})")
+    s = case.specimen
+    print(f"  specimen   : {s.shape} {s.diameter * 1e3:.1f} x {s.height * 1e3:.1f} mm, porosity target {g.porosity}")
+    print(f"  grading    : {len(bins)} bins, about {sum(counts)} particles")
+    for b, n in zip(bins, counts):
+        print(f"               d {b.d_lo * 1e3:6.2f}-{b.d_hi * 1e3:6.2f} mm  volume fraction {b.fraction:.3f}  ~{n} particles")
+    print(f"  contacts   : E* {case.contact_modulus:.3g} Pa, kn/ks {case.contact_ratio:.3g}, friction {case.contacts.friction}")
+    print(f"  bonds      : bpm/rotational, gap {case.bonds.gap} m, lambda {case.bonds.radius_multiplier}, "
+          f"E_b {case.bond_modulus:.3g} Pa, kn/ks {case.bond_ratio:.3g}, sigma_t {case.bonds.tensile_strength:.3g} Pa, c {case.bonds.cohesion:.3g} Pa")
+    if case.bonds.friction_angle:
+        print(f"               note: bonds.friction_angle = {case.bonds.friction_angle} deg is recorded but bpm/rotational "
+              "has no friction term in its breakage criterion")
+    L = case.loading
+    print(f"  loading    : {L.test}, platens at {L.platen_velocity} m/s each, stop below {L.stop_fraction:.0%} of peak "
+          f"or at platen strain {L.max_strain}")
+    return 0
+
+
+def _run(args) -> int:
+    from cdem.runner import Runner  # noqa: PLC0415
+
+    out = args.out or str(Path("runs") / Path(args.case).stem)
+    runner = Runner(args.case, out, progress=not args.no_progress)
+    result = runner.run(resume=args.resume, force=args.force)
+    if runner.rank == 0:
+        s = result.summary
+        print(f"{result.out}: peak {s['peak_stress_Pa'] / 1e6:.3f} MPa at strain {s['strain_at_peak']:.5f}, "
+              f"{s['n_broken_end']} broken bonds, {s['steps']} steps, {s['wall_time_s']:.1f} s on {s['ranks']} rank(s)")
+    return 0
+
+
+def _report(args) -> int:
+    from postproc.report import make_report  # noqa: PLC0415
+
+    s = make_report(args.folder)
+    print(f"{args.folder}: summary.json, stress_strain.png, report.md written")
+    print(f"  peak {s['peak_stress_Pa'] / 1e6:.3f} MPa at strain {s['strain_at_peak']:.5f}; "
+          f"secant E {s['secant_modulus_Pa'] / 1e9:.2f} GPa; nu {s['poisson_ratio']:.3f}; quasi-static {s['quasi_static_ok']}")
+    ref = s.get("reference")
+    if ref:
+        print(f"  dissertation: {ref['peak_stress_Pa'] / 1e6:.1f} MPa at {ref['strain_at_peak']}; "
+              f"this run reaches {ref['peak_stress_ratio'] * 100:.1f} % of that peak")
+    return 0
+
+
+def _rate_study(args) -> int:
+    from cdem.rate_study import rate_study  # noqa: PLC0415
+
+    factors = [float(f) for f in args.factors.split(",")]
+    table = rate_study(args.case, args.out or str(Path("runs") / (Path(args.case).stem + "_rates")), factors)
+    print(json.dumps(table, indent=2))
+    return 0
+
+
+def _doctor(args) -> int:
+    from cdem.engine import Lammps  # noqa: PLC0415
+
+    with Lammps() as lmp:
+        need = {"bond": ["bpm/rotational"], "pair": ["granular"], "fix": ["nve/bpm/sphere", "wall/gran/region", "damping/cundall"]}
+        missing = [f"{k} {s}" for k, styles in need.items() for s in styles if s not in lmp._lmp.available_styles(k)]
+        print(f"LAMMPS {lmp._lmp.version()} loaded, {lmp.nprocs} rank(s)")
+    if missing:
+        print("missing styles: " + ", ".join(missing))
+        return 1
+    print("all styles the toolkit needs are present")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="cdem", description="Concrete discrete-element laboratory")
+    p.add_argument("--version", action="version", version=f"concrete-dem {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+    v = sub.add_parser("validate", help="check a case file and print what it will build")
+    v.add_argument("case")
+    v.set_defaults(func=_validate)
+    r = sub.add_parser("run", help="generate the specimen and run the test")
+    r.add_argument("case")
+    r.add_argument("--out", help="run folder (default runs/<case name>)")
+    r.add_argument("--resume", action="store_true", help="continue from the folder's last checkpoint")
+    r.add_argument("--force", action="store_true", help="discard what the folder holds and rerun")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.set_defaults(func=_run)
+    rp = sub.add_parser("report", help="summary.json, stress_strain.png and report.md of a run folder")
+    rp.add_argument("folder")
+    rp.set_defaults(func=_report)
+    rs = sub.add_parser("rate-study", help="run a case at several loading rates and compare the peaks")
+    rs.add_argument("case")
+    rs.add_argument("--factors", default="0.5,1,2", help="velocity multipliers (default 0.5,1,2)")
+    rs.add_argument("--out", help="parent folder of the runs")
+    rs.set_defaults(func=_rate_study)
+    d = sub.add_parser("doctor", help="check that the engines load")
+    d.set_defaults(func=_doctor)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except CaseError as exc:
+        print(f"error: invalid case file\n{exc}", file=sys.stderr)
+        return 2
+    except CdemError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,141 @@
+"""Thin adapter around the LAMMPS library interface.
+
+The PyPI ``lammps`` wheel links ``libmpi.so.12`` from the ``mpich`` wheel, which sits in the
+virtual environment's ``lib/``; it is preloaded here so that no user ever sets a library path.
+The engine is imported only when a run starts, so everything else works without it.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import sys
+from pathlib import Path
+from typing import Iterable
+
+from .errors import EngineError, EngineMissing
+
+_MPI_PRELOADED = False
+
+
+def preload_mpi() -> None:
+    """Load the mpich wheel's ``libmpi.so.12`` with RTLD_GLOBAL (idempotent)."""
+    global _MPI_PRELOADED
+    if _MPI_PRELOADED:
+        return
+    candidates = [Path(sys.prefix) / "lib" / "libmpi.so.12", Path(sys.base_prefix) / "lib" / "libmpi.so.12"]
+    for lib in candidates:
+        if lib.exists():
+            ctypes.CDLL(str(lib), mode=ctypes.RTLD_GLOBAL)
+            _MPI_PRELOADED = True
+            return
+    # fall back to the dynamic loader's search path (a system MPI, a user's module system)
+    try:
+        ctypes.CDLL("libmpi.so.12", mode=ctypes.RTLD_GLOBAL)
+        _MPI_PRELOADED = True
+    except OSError as exc:
+        raise EngineMissing(
+            "libmpi.so.12 not found in the environment's lib/ folder; install the engine with "
+            "`pip install 'lammps[mpi]'` (the mpich wheel provides it) or run `make install`"
+        ) from exc
+
+
+def lmp_binary() -> Path:
+    """Path of the wheel's bare ``lmp`` executable."""
+    preload_mpi()
+    import lammps  # noqa: PLC0415
+
+    return Path(lammps.__file__).parent / "lmp"
+
+
+class Lammps:
+    """One LAMMPS instance: ``command`` raises ``EngineError`` naming the deck line; context manager."""
+
+    name = "LAMMPS"
+
+    def __init__(self, log_file: str | os.PathLike | None = None, screen: bool = False):
+        preload_mpi()
+        try:
+            import lammps  # noqa: PLC0415
+        except ImportError as exc:
+            raise EngineMissing("the lammps Python module is missing: run `make install`") from exc
+        args = ["-log", str(log_file) if log_file else "none"]
+        if not screen:
+            args += ["-screen", "none"]
+        args += ["-nocite"]
+        self._lmp = lammps.lammps(cmdargs=args)
+        self.rank = int(self._lmp.extract_setting("world_rank"))
+        self.nprocs = int(self._lmp.extract_setting("world_size"))
+        self.executed: list[str] = []
+
+    # -- lifecycle -------------------------------------------------------------------------
+    def __enter__(self) -> "Lammps":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        if self._lmp is not None:
+            self._lmp.close()
+            self._lmp = None
+
+    # -- commands ---------------------------------------------------------------------------
+    def command(self, line: str, where: str = "") -> None:
+        """Send one command; an engine error is re-raised with the offending line."""
+        text = line.strip()
+        if not text or text.startswith("#"):
+            return
+        self.executed.append(text)
+        try:
+            self._lmp.command(text)
+        except Exception as exc:  # the wheel raises bare Exception
+            raise EngineError(self.name, str(exc).splitlines()[0], deck_line=text, where=where) from None
+
+    def run_deck(self, text: str, name: str) -> None:
+        """Execute a rendered deck line by line (continuation lines with '&' joined)."""
+        pending = ""
+        start = 0
+        for number, raw in enumerate(text.splitlines(), start=1):
+            line = raw.split("#", 1)[0].rstrip() if not raw.lstrip().startswith("print") else raw.rstrip()
+            if not pending:
+                start = number
+            if line.endswith("&"):
+                pending += line[:-1] + " "
+                continue
+            full = pending + line
+            pending = ""
+            self.command(full, where=f"{name}:{start}")
+
+    def commands(self, lines: Iterable[str], where: str = "") -> None:
+        for line in lines:
+            self.command(line, where)
+
+    # -- data access -------------------------------------------------------------------------
+    def scalar(self, variable: str) -> float:
+        """Value of an equal-style variable."""
+        return float(self._lmp.extract_variable(variable))
+
+    def natoms(self) -> int:
+        return int(self._lmp.get_natoms())
+
+    def step(self) -> int:
+        return int(self._lmp.get_thermo("step"))
+
+    def gather(self, name: str, count: int, integer: bool = False):
+        """Per-atom property ordered by atom ID (collective over ranks), as a numpy array."""
+        import numpy as np  # noqa: PLC0415
+
+        kind = 0 if integer else 1
+        data = self._lmp.gather_atoms(name, kind, count)
+        arr = np.ctypeslib.as_array(data).copy()
+        return arr.reshape(-1, count) if count > 1 else arr
+
+    def scatter(self, name: str, values, integer: bool = False) -> None:
+        """Set a per-atom property for all atoms, ordered by atom ID (collective)."""
+        import numpy as np  # noqa: PLC0415
+
+        arr = np.ascontiguousarray(values, dtype=np.int32 if integer else np.float64).ravel()
+        count = 1 if np.ndim(values) == 1 else np.shape(values)[1]
+        ctype = ctypes.c_int if integer else ctypes.c_double
+        self._lmp.scatter_atoms(name, 0 if integer else 1, count, arr.ctypes.data_as(ctypes.POINTER(ctype)))

@@ -1,0 +1,42 @@
+"""Every exception the toolkit raises; only the CLI turns them into exit codes."""
+
+from __future__ import annotations
+
+
+class CdemError(Exception):
+    """Base class: always carries a message meant for the user."""
+
+
+class CaseError(CdemError):
+    """A case file is invalid. ``problems`` holds (dotted_key, message) pairs."""
+
+    def __init__(self, path: str, problems: list[tuple[str, str]]):
+        self.path = str(path)
+        self.problems = problems
+        lines = [f"{self.path}: {key}: {msg}" if key else f"{self.path}: {msg}" for key, msg in problems]
+        super().__init__("\n".join(lines))
+
+
+class EngineError(CdemError):
+    """The engine rejected a command. ``deck_line`` is the command as sent, with its file and line."""
+
+    def __init__(self, engine: str, message: str, deck_line: str = "", where: str = ""):
+        self.engine = engine
+        self.deck_line = deck_line
+        self.where = where
+        text = f"{engine} error: {message.strip()}"
+        if deck_line:
+            text += f"\n  at {where or 'command'}: {deck_line}"
+        super().__init__(text)
+
+
+class EngineMissing(CdemError):
+    """An engine is not installed; the message says how to install it."""
+
+
+class SpecimenError(CdemError):
+    """The specimen could not be generated to the case's rules."""
+
+
+class RunFolderError(CdemError):
+    """A run folder is missing files or belongs to another case."""

@@ -1,0 +1,1 @@
+"""Case model, specimen generation and deck rendering (engine-independent, no engine import)."""

@@ -1,0 +1,152 @@
+"""Micro parameters of contacts and bonds per radius class, and the stable time step.
+
+Radius classes ("types") are log-spaced between the smallest and largest radius; each class is
+represented by the mean radius of its members. Stiffness follows PFC's deformability form
+(kn = E* A / L with A = pi rmin^2, L = Ra + Rb) and the parallel-bond geometry
+(R_b = lambda min(Ra, Rb), A = pi R_b^2, I = pi R_b^4 / 4, J = pi R_b^4 / 2). SI units.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class RadiusClasses:
+    edges: np.ndarray  # m, n+1 edges
+    representative: np.ndarray  # m, mean radius per class
+
+    @property
+    def n(self) -> int:
+        return len(self.representative)
+
+    def classify(self, radii: np.ndarray) -> np.ndarray:
+        """1-based type of each radius."""
+        t = np.searchsorted(self.edges[1:-1], radii, side="right") + 1
+        return t.astype(int)
+
+
+def radius_classes(radii: np.ndarray, n_types: int) -> RadiusClasses:
+    lo, hi = float(radii.min()), float(radii.max())
+    if hi / lo < 1.0 + 1e-9 or n_types == 1:
+        return RadiusClasses(np.array([lo, hi]), np.array([radii.mean()]))
+    edges = np.geomspace(lo, hi * (1 + 1e-12), n_types + 1)
+    t = np.searchsorted(edges[1:-1], radii, side="right")
+    rep = np.array([radii[t == k].mean() if np.any(t == k) else math.sqrt(edges[k] * edges[k + 1]) for k in range(n_types)])
+    return RadiusClasses(edges, rep)
+
+
+def type_pairs(n: int) -> list[tuple[int, int]]:
+    """Unordered 1-based type pairs (i <= j), in bond-type order."""
+    return [(i, j) for i in range(1, n + 1) for j in range(i, n + 1)]
+
+
+def bond_type_of(ti: np.ndarray, tj: np.ndarray, n: int) -> np.ndarray:
+    """1-based bond type for each pair of 1-based atom types (order-independent)."""
+    a = np.minimum(ti, tj)
+    b = np.maximum(ti, tj)
+    # index of (a, b) in type_pairs order
+    return ((a - 1) * n - (a - 1) * (a - 2) // 2 + (b - a) + 1).astype(int)
+
+
+def sphere_mass(r: float, density: float) -> float:
+    return 4.0 / 3.0 * math.pi * r**3 * density
+
+
+@dataclass(frozen=True)
+class ContactCoeffs:
+    """pair granular hooke: kn (N/m), eta (1/s, mass_velocity damping), kt (N/m), friction."""
+
+    kn: float
+    eta: float
+    kt: float
+    friction: float
+
+
+def contact_coeffs(ra: float, rb: float, modulus: float, ratio: float, friction: float,
+                   damping_ratio: float, density: float) -> ContactCoeffs:
+    kn = modulus * math.pi * min(ra, rb) ** 2 / (ra + rb)
+    ma, mb = sphere_mass(ra, density), sphere_mass(rb, density)
+    m_eff = ma * mb / (ma + mb)
+    eta = 2.0 * damping_ratio * math.sqrt(kn / m_eff)  # F = eta m_eff v  ->  2 beta sqrt(m k)
+    return ContactCoeffs(kn, eta, kn / ratio, friction)
+
+
+def wall_coeffs(r: float, modulus: float, ratio: float, friction: float, damping_ratio: float,
+                density: float) -> ContactCoeffs:
+    """Ball-wall contact: kn = E* pi r^2 / r (the wall counts as an infinitely large ball, L = r)."""
+    kn = modulus * math.pi * r
+    m = sphere_mass(r, density)
+    eta = 2.0 * damping_ratio * math.sqrt(kn / m)
+    return ContactCoeffs(kn, eta, kn / ratio, friction)
+
+
+@dataclass(frozen=True)
+class BondCoeffs:
+    """bpm/rotational with normalize yes: kr, ks in N (divided by r0 by the engine)."""
+
+    radius: float  # m, bond radius
+    kr: float  # N (x strain)
+    ks: float  # N (x shear strain)
+    kt: float  # N m / rad, twisting
+    kb: float  # N m / rad, bending
+    fcr: float  # N, tensile force limit
+    fcs: float  # N, shear force limit
+    tct: float  # N m, twisting torque limit
+    tcb: float  # N m, bending torque limit
+    gn: float  # N s/m
+    gs: float  # N s/m
+
+    def args(self) -> list[float]:
+        """bond_coeff arguments in the engine's actual order (kr ks kt kb fcr fcs tct tcb gn gs gr gt)."""
+        return [self.kr, self.ks, self.kt, self.kb, self.fcr, self.fcs, self.tct, self.tcb, self.gn, self.gs, 0.0, 0.0]
+
+
+def bond_coeffs(ra: float, rb: float, modulus: float, ratio: float, multiplier: float,
+                tensile: float, cohesion: float, damping_ratio: float, density: float) -> BondCoeffs:
+    rbond = multiplier * min(ra, rb)
+    area = math.pi * rbond**2
+    inertia = math.pi * rbond**4 / 4.0
+    polar = math.pi * rbond**4 / 2.0
+    length = ra + rb
+    kn_force = modulus * area / length  # N/m
+    ks_force = kn_force / ratio
+    ma, mb = sphere_mass(ra, density), sphere_mass(rb, density)
+    m_eff = ma * mb / (ma + mb)
+    return BondCoeffs(
+        radius=rbond,
+        kr=modulus * area,
+        ks=modulus * area / ratio,
+        kt=modulus / ratio * polar / length,
+        kb=modulus * inertia / length,
+        fcr=tensile * area,
+        fcs=cohesion * area,
+        tct=cohesion * polar / rbond,
+        tcb=tensile * inertia / rbond,
+        gn=2.0 * damping_ratio * math.sqrt(m_eff * kn_force),
+        gs=2.0 * damping_ratio * math.sqrt(m_eff * ks_force),
+    )
+
+
+def critical_timestep(radii: np.ndarray, density: float, pairs: np.ndarray, kn: np.ndarray,
+                      ks: np.ndarray, kb: np.ndarray, lengths: np.ndarray) -> float:
+    """min over particles of sqrt(m / sum k) (translation) and sqrt(I / sum(kb + ks (L/2)^2)) (rotation), s.
+
+    ``pairs`` (m, 2) index interactions; kn, ks (N/m), kb (N m/rad) and lengths (m) per interaction.
+    """
+    n = len(radii)
+    mass = 4.0 / 3.0 * np.pi * radii**3 * density
+    inertia = 0.4 * mass * radii**2
+    k_tr = np.zeros(n)
+    k_rot = np.zeros(n)
+    krot_each = kb + ks * (lengths / 2.0) ** 2
+    for col in (0, 1):
+        np.add.at(k_tr, pairs[:, col], kn + ks)
+        np.add.at(k_rot, pairs[:, col], krot_each)
+    with np.errstate(divide="ignore"):
+        t_tr = np.sqrt(mass / np.where(k_tr > 0, k_tr, np.inf))
+        t_rot = np.sqrt(inertia / np.where(k_rot > 0, k_rot, np.inf))
+    return float(min(t_tr.min(), t_rot.min()))

@@ -1,0 +1,229 @@
+"""Densify a placed assembly in the engine and enforce the preparation rules (thesis 3.1.3).
+
+1. grow all radii from the placement size to full size in increments, with damped motion inside the
+   closed mould (frictionless, density scaled: packing only);
+2. relax to the mean force ratio (unbalanced / contact force);
+3. while the locked-in isotropic stress exceeds the case's fraction of the target strength, shrink
+   all radii slightly and relax again;
+4. grow particles with fewer than ``min_contacts`` partners by < ``max_coordination_growth`` in small
+   steps; partners are neighbours within the bonding gap (the bond network is what the rule is for);
+5. drop floaters (no partner at all: they could not be bonded and carry no load) and report how many
+   particles still have fewer than ``min_contacts`` partners. They are kept: deleting them (the
+   ``min_contacts``-core of the partner graph) removed 42 % of a 4,400-particle assembly of the
+   thesis grading and spoilt its sieve curve; a bpm/rotational bond carries moments, so one bond
+   already fixes a particle, unlike PFC's contact bonds for which the rule was written.
+6. scale all radii down by the largest relative overlap so that bonds start from a force-free state.
+
+The engine is driven through the object passed in (``cdem.engine.Lammps``); nothing is imported here.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .assembly import coordination, cylinder_wall_overlaps, isotropic_stress, k_core, neighbour_pairs, solid_fraction
+from .case import Case, specimen_volume
+from .grading import grading_error
+from .micro import bond_type_of, contact_coeffs, type_pairs, wall_coeffs
+from .render import header_context, num, render
+from .specimen import Specimen, initial_assembly
+
+
+@dataclass
+class PackingPlan:
+    """Everything the packing deck and loop need, decided before the engine starts."""
+
+    specimen: Specimen  # at placement size, scaled density
+    radii: np.ndarray  # full-size radii (m)
+    scale: float
+    density: float  # packing density (scaled), kg/m^3
+    kn_table: np.ndarray  # (ntypes, ntypes) N/m
+    kn_wall: float
+    timestep: float
+    deck: str
+
+
+def plan_packing(case: Case, case_file: str, case_hash: str, data_file: str) -> PackingPlan:
+    spec, radii, scale = initial_assembly(case)
+    p = case.packing
+    rho = case.material.density * p.density_scale
+    reps = spec.classes.representative
+    n = spec.classes.n
+    kn = np.zeros((n, n))
+    rows = []
+    for i, j in type_pairs(n):
+        c = contact_coeffs(reps[i - 1], reps[j - 1], p.young_modulus, 1.0, 0.0, 0.3, rho)
+        kn[i - 1, j - 1] = kn[j - 1, i - 1] = c.kn
+        rows.append({"i": i, "j": j, "kn": num(c.kn), "eta": num(c.eta)})
+    r_wall = float(np.average(radii, weights=radii**3))
+    w = wall_coeffs(r_wall, p.young_modulus, 1.0, 0.0, 0.3, rho)
+    # stable step: the lightest particle of each class against ~12 of its stiffest contacts
+    small = reps * scale
+    mass = 4.0 / 3.0 * math.pi * small**3 * rho
+    k_each = np.array([max(kn[i].max() * scale, w.kn * scale) for i in range(n)])
+    dt = p.timestep_safety * float(np.min(np.sqrt(mass / (12.0 * k_each))))
+    s = case.specimen
+    ctx = header_context("packing", case_file, case.meta.name, case_hash, case.meta.seed)
+    ctx.update(
+        data_file=data_file,
+        skin=num(0.3 * float(radii.min())),
+        modulus=num(p.young_modulus),
+        contacts=rows,
+        radius=num(s.diameter / 2.0),
+        zlo=num(-s.height / 2.0),
+        zhi=num(s.height / 2.0),
+        wall={"kn": num(w.kn), "eta": num(w.eta)},
+        local_damping=num(p.local_damping),
+        timestep=num(dt),
+        thermo_every=p.steps_per_increment,
+    )
+    spec.density = rho
+    return PackingPlan(spec, radii, scale, rho, kn, w.kn, dt, render("lammps", "pack.lmp.j2", ctx))
+
+
+def _set_radii(engine, r: np.ndarray, density: float) -> None:
+    engine.scatter("radius", r)
+    engine.scatter("rmass", 4.0 / 3.0 * np.pi * r**3 * density)
+
+
+def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lambda s: None) -> tuple[Specimen, dict]:
+    """Run the packing procedure; return the final specimen (true density, bonded) and its report."""
+    p = case.packing
+    s = case.specimen
+    volume = specimen_volume(case)
+    zlo, zhi, radius = -s.height / 2.0, s.height / 2.0, s.diameter / 2.0
+    types = plan.specimen.types
+    tpi = types - 1
+    engine.run_deck(plan.deck, "pack.lmp")
+    steps = 0
+
+    # 1. growth
+    r = plan.radii * plan.scale
+    for k in range(1, p.growth_increments + 1):
+        r = plan.radii * (plan.scale + (1.0 - plan.scale) * k / p.growth_increments)
+        _set_radii(engine, r, plan.density)
+        engine.command(f"run {p.steps_per_increment}")
+        steps += p.steps_per_increment
+    log(f"grown to full size in {steps} steps")
+
+    def relax(max_steps: int) -> float:
+        nonlocal steps
+        block = p.steps_per_increment
+        done = 0
+        ratio = engine.scalar("force_ratio")
+        while done < max_steps and not ratio < p.force_ratio:
+            engine.command(f"run {block}")
+            done += block
+            ratio = engine.scalar("force_ratio")
+        steps += done
+        return ratio
+
+    def state():
+        x = engine.gather("x", 3)
+        rr = engine.gather("radius", 1)
+        pairs, gaps = neighbour_pairs(x, rr, case.bonds.gap)
+        touching = gaps <= 0.0
+        kn = plan.kn_table[tpi[pairs[touching, 0]], tpi[pairs[touching, 1]]]
+        walls = cylinder_wall_overlaps(x, rr, radius, zlo, zhi)
+        stress = isotropic_stress(x, rr, pairs[touching], gaps[touching], kn, walls, plan.kn_wall, volume)
+        return x, rr, pairs, gaps, stress
+
+    ratio = relax(p.max_relax_steps)
+
+    # 2. locked-in stress
+    limit = p.locked_in_stress_fraction * case.material.compressive_strength
+    shrink_total = 1.0
+    x, r, pairs, gaps, stress = state()
+    log(f"relaxed: stress {stress:.3g} Pa, force ratio {ratio:.2g}, solid fraction {solid_fraction(r, volume):.3f}")
+
+    def reduce_stress():
+        nonlocal shrink_total, x, r, pairs, gaps, stress, ratio
+        for _ in range(40):
+            if stress <= limit:
+                return
+            touching = gaps < 0.0
+            mean_over = float(np.mean(-gaps[touching] / (r[pairs[touching, 0]] + r[pairs[touching, 1]]))) if touching.any() else 0.0
+            # approach the jamming point from above in halving steps so that the assembly stays jammed
+            eps = max(0.5 * mean_over * (1.0 - limit / stress), 1e-6)
+            shrink_total *= 1.0 - eps
+            r = r * (1.0 - eps)
+            _set_radii(engine, r, plan.density)
+            ratio = relax(p.max_relax_steps)
+            x, r, pairs, gaps, stress = state()
+
+    reduce_stress()
+    log(f"locked-in stress {stress:.3g} Pa (limit {limit:.3g} Pa), radii x{shrink_total:.5f}, force ratio {ratio:.2g}")
+
+    # 3. coordination: grow under-coordinated particles in steps, never by more than the allowance
+    grown = np.ones(len(r))
+    step = 1.0 + p.max_coordination_growth / 4.0
+    for _ in range(4):
+        z = coordination(pairs, len(r))
+        under = (z < p.min_contacts) & (grown * step < 1.0 + p.max_coordination_growth + 1e-12)
+        if not under.any() or p.max_coordination_growth == 0.0:
+            break
+        grown[under] *= step
+        r = r.copy()
+        r[under] *= step
+        _set_radii(engine, r, plan.density)
+        ratio = relax(max(p.steps_per_increment * 5, p.max_relax_steps // 10))
+        x, r, pairs, gaps, stress = state()
+    n_grown = int(np.sum(grown > 1.0))
+    reduce_stress()  # growth adds overlap: bring the stress back under the limit
+    log(f"coordination: {n_grown} particles grown; locked-in stress {stress:.3g} Pa, force ratio {ratio:.2g}")
+
+    # 4. bonds carry the load from here on: remove the packing overlaps (scale all radii so that no pair
+    #    overlaps) so that a broken bond's contact starts force-free, as PFC's reset of the linear
+    #    contact force at bonding does; the engine's contact law is absolute in the overlap.
+    rel = -gaps / (r[pairs[:, 0]] + r[pairs[:, 1]])
+    overlap_scale = 1.0 - max(float(rel.max()), 0.0) * (1.0 + 1e-6) if len(rel) else 1.0
+    r = r * overlap_scale
+    gaps = np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1) - r[pairs[:, 0]] - r[pairs[:, 1]]
+
+    # 5. floaters: particles without any partner
+    keep = k_core(pairs, len(r), 1)
+    index = -np.ones(len(r), dtype=int)
+    index[keep] = np.arange(int(keep.sum()))
+    live = keep[pairs[:, 0]] & keep[pairs[:, 1]]
+    bonds = index[pairs[live]]
+    x_k, r_k, t_k = x[keep], r[keep], types[keep]
+    z_k = coordination(bonds, len(r_k))
+    n_cls = plan.specimen.classes.n
+    spec = Specimen(x=x_k, r=r_k, types=t_k, classes=plan.specimen.classes, density=case.material.density,
+                    bonds=bonds, bond_types=bond_type_of(t_k[bonds[:, 0]], t_k[bonds[:, 1]], n_cls),
+                    n_bond_types=len(type_pairs(n_cls)))
+    touching = (gaps <= 1e-9 * r.mean())[live]
+    z_touch = coordination(bonds[touching], len(r_k))
+    g = case.grading
+    report = {
+        "n_placed": int(len(r)),
+        "n_particles": int(len(r_k)),
+        "n_removed_floaters": int(len(r) - len(r_k)),
+        "n_grown_for_contacts": n_grown,
+        "n_bonds": int(len(bonds)),
+        "bonds_per_particle": float(2 * len(bonds) / max(len(r_k), 1)),
+        "min_partners": int(z_k.min()) if len(z_k) else 0,
+        "min_partners_rule": p.min_contacts,
+        "n_under_coordinated": int(np.sum(z_k < p.min_contacts)),
+        "fraction_under_coordinated": float(np.mean(z_k < p.min_contacts)) if len(z_k) else 0.0,
+        "max_growth_applied": float(grown.max() - 1.0),
+        "contact_coordination_Z": float(z_touch.mean()) if len(z_touch) else 0.0,
+        "porosity_target": g.porosity,
+        "porosity": 1.0 - solid_fraction(r_k, volume),
+        "grading_max_error": grading_error(r_k, g.sieve_sizes, g.passing),
+        "grading_max_error_sampled": grading_error(plan.radii, g.sieve_sizes, g.passing),
+        "locked_in_stress_Pa": float(stress),
+        "locked_in_stress_limit_Pa": float(limit),
+        "locked_in_stress_ok": bool(stress <= limit),
+        "radius_shrink_factor": float(shrink_total),
+        "overlap_removal_factor": float(overlap_scale),
+        "force_ratio": float(ratio),
+        "force_ratio_target": p.force_ratio,
+        "packing_steps": int(steps),
+        "packing_timestep_s": plan.timestep,
+    }
+    return spec, report

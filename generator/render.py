@@ -1,0 +1,53 @@
+"""Pure deck rendering: ``render_*(...) -> {filename: text}``. Templates hold syntax, Python decisions.
+
+Numbers are formatted here (``num``) so that a rendered deck is byte-stable for golden tests.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import jinja2
+
+from cdem import __version__
+
+TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "templates"
+ENGINES = {"lammps": TEMPLATE_DIR / "lammps"}
+
+
+def num(value: float) -> str:
+    """Compact, round-trip-safe number text for decks."""
+    if isinstance(value, (int,)) and not isinstance(value, bool):
+        return str(value)
+    text = f"{float(value):.10g}"
+    return text
+
+
+def environment(engine: str) -> jinja2.Environment:
+    if engine not in ENGINES:
+        known = ", ".join(sorted(ENGINES))
+        raise KeyError(f"unknown engine {engine!r}; known engines: {known}")
+    return jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(ENGINES[engine])),
+        undefined=jinja2.StrictUndefined,
+        keep_trailing_newline=True,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        autoescape=False,
+    )
+
+
+def header_context(stage: str, case_file: str, case_name: str, case_hash: str, seed: int) -> dict[str, Any]:
+    return {
+        "version": __version__,
+        "stage": stage,
+        "case_file": Path(case_file).name,
+        "case_name": case_name,
+        "case_hash": case_hash,
+        "seed": seed,
+    }
+
+
+def render(engine: str, template: str, context: dict[str, Any]) -> str:
+    return environment(engine).get_template(template).render(**context)

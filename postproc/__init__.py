@@ -1,0 +1,1 @@
+"""Readers, analyses and reports of run folders (no engine import)."""

@@ -1,0 +1,130 @@
+"""Report of a uniaxial run folder: summary.json, stress_strain.png and report.md (written atomically)."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+from cdem.io import write_json, write_text
+from generator.case import load_case
+
+from .history import read_history, read_json
+from .summary import summarize
+
+
+def _save_figure(fig, path: Path) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
+    os.close(fd)
+    fig.savefig(tmp, dpi=130)
+    os.replace(tmp, path)
+
+
+def plot_stress_strain(df, summary: dict, path: Path) -> None:
+    import matplotlib  # noqa: PLC0415
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    fig, ax = plt.subplots(figsize=(7.0, 4.6))
+    ax.plot(df["platen_strain"], df["stress_Pa"] / 1e6, label="stress vs platen strain", color="C0")
+    ax.plot(df["gauge_strain"], df["stress_Pa"] / 1e6, label="stress vs gauge strain", color="C0", ls="--", alpha=0.7)
+    ref = summary.get("reference")
+    if ref and ref.get("strain_at_peak"):
+        ax.plot([ref["strain_at_peak"]], [ref["peak_stress_Pa"] / 1e6], "k*", ms=11, label="dissertation peak")
+    ax.axhline(summary["peak_stress_Pa"] / 1e6 * 0.0, color="0.8", lw=0.5)
+    ax.set_xlabel("axial strain (compression positive)")
+    ax.set_ylabel("axial stress (MPa)")
+    ax2 = ax.twinx()
+    ax2.plot(df["platen_strain"], df["broken_bonds"], color="C3", lw=1.0, label="broken bonds")
+    ax2.set_ylabel("broken bonds (cumulative)", color="C3")
+    lines = ax.get_legend_handles_labels()
+    lines2 = ax2.get_legend_handles_labels()
+    ax.legend(lines[0] + lines2[0], lines[1] + lines2[1], loc="upper left", fontsize=8)
+    ax.set_title(f"{summary['case']}: uniaxial compression")
+    fig.tight_layout()
+    _save_figure(fig, path)
+    plt.close(fig)
+
+
+def _fmt(v, unit="", scale=1.0, digits=4):
+    if v is None:
+        return "n/a"
+    return f"{v / scale:.{digits}g}{unit}"
+
+
+def report_markdown(summary: dict, specimen: dict) -> str:
+    s = summary
+    lines = [
+        f"# {s['case']}: uniaxial compression", "",
+        "![stress-strain](stress_strain.png)", "",
+        "## Result", "",
+        "| quantity | value |", "|---|---|",
+        f"| peak stress | {_fmt(s['peak_stress_Pa'], ' MPa', 1e6)} |",
+        f"| strain at peak (platens) | {_fmt(s['strain_at_peak'])} |",
+        f"| strain at peak (gauge) | {_fmt(s['gauge_strain_at_peak'])} |",
+        f"| secant modulus 0-40 % of peak (gauge) | {_fmt(s['secant_modulus_Pa'], ' GPa', 1e9)} |",
+        f"| secant modulus 0-40 % of peak (platens) | {_fmt(s['secant_modulus_platen_Pa'], ' GPa', 1e9)} |",
+        f"| Poisson's ratio (gauge) | {_fmt(s['poisson_ratio'])} |",
+        f"| first broken bond at strain | {_fmt(s['strain_at_first_break'])} |",
+        f"| broken bonds at peak / end | {s['n_broken_at_peak']} / {s['n_broken_end']} of {s['n_bonds']} |",
+        f"| stop | {s['stop_reason']} (final stress {_fmt(s['final_stress_fraction_of_peak'] * 100, ' %')} of peak) |",
+        "",
+    ]
+    ref = s.get("reference")
+    if ref:
+        lines += ["## Against the dissertation", "",
+                  "| | this run | dissertation | ratio |", "|---|---|---|---|",
+                  f"| peak stress | {_fmt(s['peak_stress_Pa'], ' MPa', 1e6)} | {_fmt(ref['peak_stress_Pa'], ' MPa', 1e6)} | {_fmt(ref['peak_stress_ratio'])} |"]
+        if ref.get("strain_at_peak"):
+            lines.append(f"| strain at peak | {_fmt(s['strain_at_peak'])} | {_fmt(ref['strain_at_peak'])} | {_fmt(ref['strain_at_peak_ratio'])} |")
+        gap = (1.0 - ref["peak_stress_ratio"]) * 100.0
+        lines += ["", f"Gap in peak stress: {gap:.1f} % {'below' if gap > 0 else 'above'} the dissertation ({ref['source']}). "
+                  "Micro parameters are not calibrated yet; see the README on what bpm/rotational can reach.", ""]
+    lines += [
+        "## Specimen", "",
+        "| quantity | value |", "|---|---|",
+        f"| particles | {s['n_particles']} (removed floaters {specimen.get('n_removed_floaters', 'n/a')}) |",
+        f"| bonds | {s['n_bonds']} ({_fmt(specimen.get('bonds_per_particle'))} per particle) |",
+        f"| porosity | {_fmt(s['porosity'])} (target {s['porosity_target']}) |",
+        f"| grading: max deviation in passing fraction | {_fmt(s['grading_max_error'])} |",
+        f"| locked-in isotropic stress | {_fmt(s['locked_in_stress_Pa'], ' MPa', 1e6)} (limit {_fmt(specimen.get('locked_in_stress_limit_Pa'), ' MPa', 1e6)}) |",
+        f"| particles with fewer than {specimen.get('min_partners_rule')} bond partners | {specimen.get('n_under_coordinated')} ({_fmt(100 * specimen.get('fraction_under_coordinated', 0), ' %', 1, 3)}) after growing them by at most {_fmt(100 * specimen.get('max_growth_applied', 0), ' %', 1, 2)} |",
+        f"| contact coordination Z | {_fmt(specimen.get('contact_coordination_Z'))} |",
+        "",
+        "## Quasi-static check", "",
+        "| quantity | value |", "|---|---|",
+        f"| max kinetic energy / boundary work before peak | {_fmt(s['kinetic_to_work_max_prepeak'])} (limit {s['kinetic_to_work_limit']}) |",
+        f"| max platen force imbalance before peak | {_fmt(s['platen_force_imbalance_max_prepeak'])} |",
+        f"| max gap platen stress vs Love-Weber stress before peak | {_fmt(s['love_vs_platen_stress_error_max_prepeak'])} |",
+        f"| quasi-static | {'yes' if s['quasi_static_ok'] else 'NO: lower loading.platen_velocity'} |",
+        "",
+        "## Run", "",
+        f"{s['steps']} steps of {_fmt(s['timestep_s'], ' s')} at {s['platen_velocity_m_per_s']} m/s per platen, "
+        f"{s['ranks']} rank(s), {_fmt(s['wall_time_s'], ' s', 1, 3)} wall time.", "",
+    ]
+    return "\n".join(lines)
+
+
+def make_report(folder: str | Path) -> dict:
+    folder = Path(folder)
+    case = load_case(folder / "case.toml")
+    df = read_history(folder)
+    specimen = read_json(folder, "specimen/specimen.json")
+    old = read_json(folder, "summary.json") if (folder / "summary.json").exists() else {}
+    run = read_json(folder, "run.json")
+    history = {
+        "rows": df.to_dict("records"),
+        "stop_reason": old.get("stop_reason", "unknown"),
+        "timestep_s": old.get("timestep_s"),
+        "steps": int(df["step"].iloc[-1] - df["step"].iloc[0]),
+    }
+    summary = summarize(case, history, specimen, ranks=run.get("ranks", 1),
+                        wall_time_s=old.get("wall_time_s", run.get("wall_time_s", 0.0)), n_bonds=specimen["n_bonds"])
+    for key in ("packing_wall_time_s", "loading_wall_time_s"):
+        if key in old:
+            summary[key] = old[key]
+    write_json(folder / "summary.json", summary)
+    plot_stress_strain(df, summary, folder / "stress_strain.png")
+    write_text(folder / "report.md", report_markdown(summary, specimen))
+    return summary

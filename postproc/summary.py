@@ -1,0 +1,120 @@
+"""Curve analysis of a uniaxial history: peak, strain at peak, secant modulus, Poisson's ratio, checks.
+
+Stress is positive in compression (mean platen force / platen area, Pa). ``platen_strain`` is
+2 x platen displacement / height (the thesis' definition); ``gauge_strain`` is the change of distance
+between two particle slabs at +-gauge_fraction x height (what an extensometer reads).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from generator.case import Case
+
+
+def _interp_rising(stress: np.ndarray, strain: np.ndarray, level: float) -> float:
+    """Strain where the rising branch first reaches ``level`` (linear interpolation)."""
+    idx = int(np.argmax(stress >= level))
+    if idx == 0:
+        return float(strain[0])
+    s0, s1 = stress[idx - 1], stress[idx]
+    f = (level - s0) / (s1 - s0) if s1 != s0 else 0.0
+    return float(strain[idx - 1] + f * (strain[idx] - strain[idx - 1]))
+
+
+def curve_metrics(rows: list[dict], secant_fraction: float = 0.4) -> dict[str, Any]:
+    stress = np.array([r["stress_Pa"] for r in rows])
+    eps_p = np.array([r["platen_strain"] for r in rows])
+    eps_g = np.array([r["gauge_strain"] for r in rows])
+    eps_l = np.array([r["lateral_strain"] for r in rows])
+    broken = np.array([r["broken_bonds"] for r in rows])
+    ip = int(np.argmax(stress))
+    peak = float(stress[ip])
+    level = secant_fraction * peak
+    pre = slice(0, ip + 1)
+    e_g = _interp_rising(stress[pre], eps_g[pre], level)
+    e_p = _interp_rising(stress[pre], eps_p[pre], level)
+    sel = (stress[pre] <= level) & (stress[pre] > 0.05 * peak)
+    if sel.sum() >= 2:
+        slope = np.polyfit(eps_g[pre][sel], eps_l[pre][sel], 1)[0]
+        nu = float(slope)
+    else:
+        nu = float("nan")
+    first_break = int(np.argmax(broken > 0)) if np.any(broken > 0) else None
+    after = stress[ip:]
+    return {
+        "peak_stress_Pa": peak,
+        "strain_at_peak": float(eps_p[ip]),
+        "gauge_strain_at_peak": float(eps_g[ip]),
+        "secant_modulus_Pa": float(level / e_g) if e_g > 0 else float("nan"),
+        "secant_modulus_platen_Pa": float(level / e_p) if e_p > 0 else float("nan"),
+        "poisson_ratio": nu,
+        "n_broken_at_peak": int(broken[ip]),
+        "n_broken_end": int(broken[-1]),
+        "strain_at_first_break": float(eps_p[first_break]) if first_break is not None else None,
+        "final_stress_fraction_of_peak": float(after[-1] / peak) if peak > 0 else float("nan"),
+        "softened": bool(peak > 0 and after.min() < 0.95 * peak and ip < len(stress) - 1),
+        "peak_index": ip,
+    }
+
+
+def quasi_static_checks(rows: list[dict], ke_limit: float) -> dict[str, Any]:
+    """Kinetic / boundary work before the peak, platen force imbalance and stress agreement at 40 % of peak."""
+    stress = np.array([r["stress_Pa"] for r in rows])
+    ip = int(np.argmax(stress))
+    peak = stress[ip]
+    ke = np.array([r["kinetic_J"] for r in rows])
+    work = np.array([r["boundary_work_J"] for r in rows])
+    top = np.array([r["top_force_N"] for r in rows])
+    bot = np.array([r["bottom_force_N"] for r in rows])
+    love = np.array([r["love_stress_Pa"] for r in rows])
+    sel = np.arange(len(rows)) <= ip
+    sel &= stress > 0.2 * peak
+    ratio = ke[sel] / np.maximum(work[sel], 1e-30) if sel.any() else np.array([np.nan])
+    imbalance = np.abs(top[sel] - bot[sel]) / np.maximum(0.5 * (top[sel] + bot[sel]), 1e-30) if sel.any() else np.array([np.nan])
+    love_err = np.abs(love[sel] - stress[sel]) / np.maximum(stress[sel], 1e-30) if sel.any() else np.array([np.nan])
+    max_ratio = float(np.nanmax(ratio))
+    return {
+        "kinetic_to_work_max_prepeak": max_ratio,
+        "kinetic_to_work_limit": ke_limit,
+        "platen_force_imbalance_max_prepeak": float(np.nanmax(imbalance)),
+        "love_vs_platen_stress_error_max_prepeak": float(np.nanmax(love_err)),
+        "quasi_static_ok": bool(max_ratio < ke_limit),
+    }
+
+
+def summarize(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int) -> dict[str, Any]:
+    rows = history["rows"]
+    m = curve_metrics(rows)
+    q = quasi_static_checks(rows, case.loading.quasi_static_ke_ratio)
+    out: dict[str, Any] = {
+        "case": case.meta.name,
+        "test": case.loading.test,
+        **{k: v for k, v in m.items() if k != "peak_index"},
+        "n_particles": specimen["n_particles"],
+        "n_bonds": n_bonds,
+        "porosity": specimen["porosity"],
+        "porosity_target": specimen["porosity_target"],
+        "grading_max_error": specimen["grading_max_error"],
+        "locked_in_stress_Pa": specimen["locked_in_stress_Pa"],
+        "min_partners": specimen["min_partners"],
+        "steps": history["steps"],
+        "timestep_s": history["timestep_s"],
+        "platen_velocity_m_per_s": case.loading.platen_velocity,
+        "stop_reason": history["stop_reason"],
+        "wall_time_s": wall_time_s,
+        "ranks": ranks,
+        **q,
+    }
+    ref = case.reference
+    if ref.peak_stress:
+        out["reference"] = {
+            "source": ref.source,
+            "peak_stress_Pa": ref.peak_stress,
+            "strain_at_peak": ref.strain_at_peak,
+            "peak_stress_ratio": m["peak_stress_Pa"] / ref.peak_stress,
+            "strain_at_peak_ratio": (m["strain_at_peak"] / ref.strain_at_peak) if ref.strain_at_peak else None,
+        }
+    return out
