@@ -4,6 +4,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+NP     ?= 2
 
 .PHONY: demo test test-long install bench clean-runs
 
@@ -17,7 +18,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/cdem run cases/ucs_small.toml --out runs/ucs_small
+	$(BIN)/mpiexec -n $(NP) $(BIN)/cdem run cases/ucs_small.toml --out runs/ucs_small
 	$(BIN)/cdem report runs/ucs_small
 
 test: $(STAMP)

@@ -1,39 +1,48 @@
-"""Run one case at several platen velocities and report the sensitivity of the peak."""
+"""Run one specimen at several platen velocities and report the sensitivity of the peak.
+
+The first run packs the specimen; the others reuse it (same seed, grading and packing), so that the
+rate is the only difference between the runs.
+"""
 
 from __future__ import annotations
 
+import shutil
+import tomllib
 from pathlib import Path
 
-from cdem.io import write_json
-from generator.case import load_case, with_changes
+import tomli_w
+
+from cdem.io import write_json, write_text
+from generator.case import load_case
 
 
-def rate_study(case_file: str, out: str, factors: list[float]) -> dict:
-    import tomllib  # noqa: PLC0415
-
+def rate_study(case_file: str, out: str, factors: list[float], progress: bool = True) -> dict:
     from cdem.runner import Runner  # noqa: PLC0415
 
-    base = load_case(case_file)
+    base = load_case(case_file)  # validates before anything runs
     v0 = base.loading.platen_velocity
-    rows = []
+    data = tomllib.loads(Path(case_file).read_text())
     out_dir = Path(out)
-    for f in factors:
-        case = with_changes(base, {"loading.platen_velocity": v0 * f}, case_file)
-        sub = out_dir / f"v{v0 * f:.4g}"
-        sub.mkdir(parents=True, exist_ok=True)
-        # the varied case is written next to its run so that the run folder is self-describing
-        data = tomllib.loads(Path(case_file).read_text())
-        data["loading"]["platen_velocity"] = v0 * f
-        import tomli_w  # noqa: PLC0415
-
-        case_path = sub / "case_input.toml"
-        case_path.write_text(tomli_w.dumps(data))
-        result = Runner(case_path, sub / "run").run()
+    rows = []
+    first_specimen: Path | None = None
+    for f in sorted(factors):
+        v = v0 * f
+        sub = out_dir / f"v{v:.4g}"
+        data["loading"]["platen_velocity"] = v
+        data["meta"]["name"] = f"{base.meta.name}_v{v:.4g}"
+        case_path = out_dir / f"{base.meta.name}_v{v:.4g}.toml"
+        write_text(case_path, tomli_w.dumps(data))
+        if first_specimen is not None and not (sub / "specimen").exists():
+            sub.mkdir(parents=True, exist_ok=True)
+            shutil.copytree(first_specimen, sub / "specimen")
+        result = Runner(case_path, sub, progress=progress).run()
+        first_specimen = first_specimen or sub / "specimen"
         s = result.summary
-        rows.append({"velocity_m_per_s": case.loading.platen_velocity, "peak_stress_Pa": s["peak_stress_Pa"],
+        rows.append({"velocity_m_per_s": v, "factor": f, "peak_stress_Pa": s["peak_stress_Pa"],
                      "strain_at_peak": s["strain_at_peak"], "quasi_static_ok": s["quasi_static_ok"],
-                     "kinetic_to_work_max_prepeak": s["kinetic_to_work_max_prepeak"], "wall_time_s": s["wall_time_s"]})
-    ref = next((r for r in rows if abs(r["velocity_m_per_s"] - v0) < 1e-12), rows[0])
+                     "kinetic_to_work_max_prepeak": s["kinetic_to_work_max_prepeak"], "steps": s["steps"],
+                     "wall_time_s": s["wall_time_s"], "folder": str(sub)})
+    ref = min(rows, key=lambda r: abs(r["factor"] - 1.0))
     for r in rows:
         r["peak_relative_to_base"] = r["peak_stress_Pa"] / ref["peak_stress_Pa"]
     peaks = [r["peak_stress_Pa"] for r in rows]

@@ -111,9 +111,14 @@ class Runner:
         if force and self.rank == 0 and self.out.exists():
             shutil.rmtree(self.out)
         info = None if force else self._check_folder()
-        if info and info.get("status") == "complete" and not resume:
+        if info and info.get("status") == "complete":
             self._say(f"{self.out}: already complete for this case (hash {self.hash}); use --force to rerun")
             return RunResult(self.out, json.loads((self.out / "summary.json").read_text()))
+        if info and not resume and (self.out / "checkpoint" / "state.json").exists():
+            raise RunFolderError(
+                f"{self.out} holds an interrupted run of this case with a checkpoint; "
+                "pass --resume to continue it or --force to discard it"
+            )
         if self.rank == 0:
             for sub in ("decks", "specimen", "dumps", "checkpoint"):
                 (self.out / sub).mkdir(parents=True, exist_ok=True)
@@ -125,8 +130,13 @@ class Runner:
         }
         self._json("run.json", meta)
 
-        spec, spec_report, t_pack = self._specimen()
-        history, t_load = self._load(spec, resume)
+        try:
+            spec, spec_report, t_pack = self._specimen()
+            history, t_load = self._load(spec, resume)
+        except BaseException as exc:
+            meta.update(status="failed", error=str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
+            self._json("run.json", meta)
+            raise
 
         from postproc.summary import summarize  # noqa: PLC0415
 
@@ -221,6 +231,7 @@ class Runner:
                 bar.update(steps_done)
             reason = "max_strain"
             min_peak = 0.02 * case.material.compressive_strength
+            warned = False
             while steps_done < max_steps:
                 lmp.command(f"run {chunk} pre no post no")
                 steps_done += chunk
@@ -228,6 +239,17 @@ class Runner:
                 rows.append(row)
                 if row["stress_Pa"] > peak:
                     peak, peak_idx = row["stress_Pa"], len(rows) - 1
+                if (not warned and peak_idx == len(rows) - 1 and row["stress_Pa"] > 0.2 * peak and len(rows) > 20
+                        and np.median([r["kinetic_J"] / max(r["boundary_work_J"], 1e-30) for r in rows[-20:]])
+                        > L.quasi_static_ke_ratio):
+                    warned = True
+                    msg = (f"warning: over the last 20 rows kinetic energy is typically more than "
+                           f"{L.quasi_static_ke_ratio:.1%} of the platen work (step {row['step']}): loading is not "
+                           "quasi-static, lower loading.platen_velocity")
+                    if bar is not None:
+                        bar.write(msg)
+                    else:
+                        self._say(msg)
                 if bar is not None:
                     bar.update(chunk)
                     bar.set_postfix_str(f"stress {row['stress_Pa'] / 1e6:.2f} MPa, peak {peak / 1e6:.2f}, broken {row['broken_bonds']}")

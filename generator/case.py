@@ -64,17 +64,17 @@ class Grading(Section):
     def _curve(self) -> "Grading":
         s, p = self.sieve_sizes, self.passing
         if len(s) != len(p):
-            raise ValueError(f"sieve_sizes has {len(s)} entries but passing has {len(p)}")
+            raise ValueError(f"passing: has {len(p)} entries but sieve_sizes has {len(s)}")
         if any(b <= a for a, b in zip(s, s[1:])):
-            raise ValueError("sieve_sizes must be strictly increasing")
+            raise ValueError("sieve_sizes: must be strictly increasing")
         if any(b < a for a, b in zip(p, p[1:])):
-            raise ValueError("passing must be non-decreasing (a sieve curve is monotone)")
+            raise ValueError("passing: must be non-decreasing (a sieve curve is monotone)")
         if any(x < 0.0 or x > 1.0 for x in p):
-            raise ValueError("passing fractions must lie in [0, 1]")
+            raise ValueError("passing: fractions must lie in [0, 1]")
         if abs(p[-1] - 1.0) > 1e-9:
-            raise ValueError(f"passing must reach 1.0 at the largest sieve, got {p[-1]}")
+            raise ValueError(f"passing: must reach 1.0 at the largest sieve, got {p[-1]}")
         if self.d_min > s[0]:
-            raise ValueError(f"d_min ({self.d_min}) must not exceed the first sieve size ({s[0]})")
+            raise ValueError(f"d_min: must not exceed the first sieve size ({s[0]}), got {self.d_min}")
         return self
 
 
@@ -271,12 +271,22 @@ def _wants_float_list(ann) -> bool:
     return ann == list[float]
 
 
+_FIELD_PREFIX = re.compile(r"^([a-z_][a-z0-9_.]*): ")
+
+
 def parse_case(data: dict[str, Any], path: str = "<case>") -> Case:
     """Validate a parsed TOML mapping; raise CaseError naming every bad key."""
     try:
         return Case.model_validate(_coerce_ints(Case, data))
     except ValidationError as exc:
-        problems = [(_dotted(e["loc"]), _message(e)) for e in exc.errors()]
+        problems = []
+        for e in exc.errors():
+            key, msg = _dotted(e["loc"]), _message(e)
+            m = _FIELD_PREFIX.match(msg)
+            if m:  # a model-level check that names its field: "passing: ..."
+                key = f"{key}.{m.group(1)}" if key else m.group(1)
+                msg = msg[m.end():]
+            problems.append((key, msg))
         raise CaseError(path, problems) from None
 
 

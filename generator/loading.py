@@ -56,9 +56,8 @@ def plan_loading(case: Case, spec: Specimen, case_file: str, case_hash: str, dat
     kr = np.array([t["kr"] for t in table])[bt] / lengths
     ks = np.array([t["ks"] for t in table])[bt] / lengths
     kb = np.array([t["kb"] for t in table])[bt]
-    dt_crit = critical_timestep(spec.r, rho, spec.bonds, kr, ks, kb, lengths)
-    dt_contact = math.sqrt(4.0 / 3.0 * math.pi * spec.r.min() ** 3 * rho / (12.0 * w.kn))
-    dt = L.timestep_safety * min(dt_crit, dt_contact)
+    # each particle: its bonds plus at most one platen contact
+    dt = L.timestep_safety * critical_timestep(spec.r, rho, spec.bonds, kr, ks, kb, lengths, extra_k=w.kn)
 
     ztop = float((spec.x[:, 2] + spec.r).max())
     zbottom = float((spec.x[:, 2] - spec.r).min())

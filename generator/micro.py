@@ -132,20 +132,21 @@ def bond_coeffs(ra: float, rb: float, modulus: float, ratio: float, multiplier: 
 
 
 def critical_timestep(radii: np.ndarray, density: float, pairs: np.ndarray, kn: np.ndarray,
-                      ks: np.ndarray, kb: np.ndarray, lengths: np.ndarray) -> float:
-    """min over particles of sqrt(m / sum k) (translation) and sqrt(I / sum(kb + ks (L/2)^2)) (rotation), s.
+                      ks: np.ndarray, kb: np.ndarray, lengths: np.ndarray, extra_k: float = 0.0) -> float:
+    """min over particles of sqrt(m / sum k) (translation) and sqrt(I / sum(kb + ks r^2)) (rotation), s.
 
-    ``pairs`` (m, 2) index interactions; kn, ks (N/m), kb (N m/rad) and lengths (m) per interaction.
+    The shear force of a bond acts at the contact point, a lever arm of the particle's own radius r.
+    ``pairs`` (m, 2) index interactions; kn, ks (N/m), kb (N m/rad) per interaction; ``lengths`` (m)
+    is kept for callers and unused. ``extra_k`` (N/m) is added to every particle (one wall contact).
     """
     n = len(radii)
     mass = 4.0 / 3.0 * np.pi * radii**3 * density
     inertia = 0.4 * mass * radii**2
-    k_tr = np.zeros(n)
+    k_tr = np.full(n, float(extra_k))
     k_rot = np.zeros(n)
-    krot_each = kb + ks * (lengths / 2.0) ** 2
     for col in (0, 1):
         np.add.at(k_tr, pairs[:, col], kn + ks)
-        np.add.at(k_rot, pairs[:, col], krot_each)
+        np.add.at(k_rot, pairs[:, col], kb + ks * radii[pairs[:, col]] ** 2)
     with np.errstate(divide="ignore"):
         t_tr = np.sqrt(mass / np.where(k_tr > 0, k_tr, np.inf))
         t_rot = np.sqrt(inertia / np.where(k_rot > 0, k_rot, np.inf))

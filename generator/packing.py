@@ -12,7 +12,7 @@
    ``min_contacts``-core of the partner graph) removed 42 % of a 4,400-particle assembly of the
    thesis grading and spoilt its sieve curve; a bpm/rotational bond carries moments, so one bond
    already fixes a particle, unlike PFC's contact bonds for which the rule was written.
-6. scale all radii down by the largest relative overlap so that bonds start from a force-free state.
+6. shrink each particle by half its largest overlap so that bonds start from a force-free state.
 
 The engine is driven through the object passed in (``cdem.engine.Lammps``); nothing is imported here.
 """
@@ -45,6 +45,7 @@ class PackingPlan:
     kn_wall: float
     timestep: float
     deck: str
+    r_ref: float  # m, radius whose true-size mass the scaled masses are built on
 
 
 def plan_packing(case: Case, case_file: str, case_hash: str, data_file: str) -> PackingPlan:
@@ -61,9 +62,10 @@ def plan_packing(case: Case, case_file: str, case_hash: str, data_file: str) -> 
         rows.append({"i": i, "j": j, "kn": num(c.kn), "eta": num(c.eta)})
     r_wall = float(np.average(radii, weights=radii**3))
     w = wall_coeffs(r_wall, p.young_modulus, 1.0, 0.0, 0.3, rho)
-    # stable step: the lightest particle of each class against ~12 of its stiffest contacts
+    # stable step: each class (scaled mass, placement size) against ~12 of its stiffest contacts
+    r_ref = float(radii.min())
     small = reps * scale
-    mass = 4.0 / 3.0 * math.pi * small**3 * rho
+    mass = packing_masses(small, rho, r_ref)
     k_each = np.array([max(kn[i].max() * scale, w.kn * scale) for i in range(n)])
     dt = p.timestep_safety * float(np.min(np.sqrt(mass / (12.0 * k_each))))
     s = case.specimen
@@ -82,12 +84,22 @@ def plan_packing(case: Case, case_file: str, case_hash: str, data_file: str) -> 
         thermo_every=p.steps_per_increment,
     )
     spec.density = rho
-    return PackingPlan(spec, radii, scale, rho, kn, w.kn, dt, render("lammps", "pack.lmp.j2", ctx))
+    return PackingPlan(spec, radii, scale, rho, kn, w.kn, dt, render("lammps", "pack.lmp.j2", ctx), r_ref)
 
 
-def _set_radii(engine, r: np.ndarray, density: float) -> None:
+def packing_masses(r: np.ndarray, density: float, r_ref: float) -> np.ndarray:
+    """Scaled masses for packing only (kg): m = density (4/3) pi r_ref^2 r, proportional to the radius.
+
+    A contact's stiffness grows with the radius, so masses proportional to r give every particle the same
+    critical time step (PFC's density scaling); large particles then settle as fast as small ones.
+    Static equilibrium does not depend on the masses.
+    """
+    return density * 4.0 / 3.0 * np.pi * r_ref**2 * r
+
+
+def _set_radii(engine, r: np.ndarray, density: float, r_ref: float) -> None:
     engine.scatter("radius", r)
-    engine.scatter("rmass", 4.0 / 3.0 * np.pi * r**3 * density)
+    engine.scatter("rmass", packing_masses(r, density, r_ref))
 
 
 def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lambda s: None) -> tuple[Specimen, dict]:
@@ -100,15 +112,7 @@ def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lam
     tpi = types - 1
     engine.run_deck(plan.deck, "pack.lmp")
     steps = 0
-
-    # 1. growth
-    r = plan.radii * plan.scale
-    for k in range(1, p.growth_increments + 1):
-        r = plan.radii * (plan.scale + (1.0 - plan.scale) * k / p.growth_increments)
-        _set_radii(engine, r, plan.density)
-        engine.command(f"run {p.steps_per_increment}")
-        steps += p.steps_per_increment
-    log(f"grown to full size in {steps} steps")
+    _set_radii(engine, plan.radii * plan.scale, plan.density, plan.r_ref)
 
     def relax(max_steps: int) -> float:
         nonlocal steps
@@ -132,26 +136,33 @@ def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lam
         stress = isotropic_stress(x, rr, pairs[touching], gaps[touching], kn, walls, plan.kn_wall, volume)
         return x, rr, pairs, gaps, stress
 
-    ratio = relax(p.max_relax_steps)
+    def mean_overlap(r, pairs, gaps) -> float:
+        touching = gaps < 0.0
+        return float(np.mean(-gaps[touching] / (r[pairs[touching, 0]] + r[pairs[touching, 1]]))) if touching.any() else 0.0
 
-    # 2. locked-in stress
+    # 1. grow to full size (the target porosity) in increments; stress is judged on relaxed states only
     limit = p.locked_in_stress_fraction * case.material.compressive_strength
-    shrink_total = 1.0
+    for k in range(1, p.growth_increments + 1):
+        size = plan.scale + (1.0 - plan.scale) * k / p.growth_increments
+        _set_radii(engine, plan.radii * size, plan.density, plan.r_ref)
+        engine.command(f"run {p.steps_per_increment}")
+        steps += p.steps_per_increment
+    ratio = relax(p.max_relax_steps)
     x, r, pairs, gaps, stress = state()
-    log(f"relaxed: stress {stress:.3g} Pa, force ratio {ratio:.2g}, solid fraction {solid_fraction(r, volume):.3f}")
+    shrink_total = 1.0
+    log(f"grown to full size in {steps} steps: stress {stress:.3g} Pa, force ratio {ratio:.2g}, "
+        f"solid fraction {solid_fraction(r, volume):.3f}")
 
+    # 2. locked-in stress above the limit: shrink all radii in halving steps (the assembly stays jammed)
     def reduce_stress():
         nonlocal shrink_total, x, r, pairs, gaps, stress, ratio
         for _ in range(40):
             if stress <= limit:
                 return
-            touching = gaps < 0.0
-            mean_over = float(np.mean(-gaps[touching] / (r[pairs[touching, 0]] + r[pairs[touching, 1]]))) if touching.any() else 0.0
-            # approach the jamming point from above in halving steps so that the assembly stays jammed
-            eps = max(0.5 * mean_over * (1.0 - limit / stress), 1e-6)
+            eps = max(0.5 * mean_overlap(r, pairs, gaps) * (1.0 - limit / stress), 1e-6)
             shrink_total *= 1.0 - eps
             r = r * (1.0 - eps)
-            _set_radii(engine, r, plan.density)
+            _set_radii(engine, r, plan.density, plan.r_ref)
             ratio = relax(p.max_relax_steps)
             x, r, pairs, gaps, stress = state()
 
@@ -160,29 +171,38 @@ def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lam
 
     # 3. coordination: grow under-coordinated particles in steps, never by more than the allowance
     grown = np.ones(len(r))
-    step = 1.0 + p.max_coordination_growth / 4.0
+    step = (1.0 + 0.99 * p.max_coordination_growth) ** 0.25  # four steps stay just under the allowance
+    n_under_before = int(np.sum(coordination(pairs, len(r)) < p.min_contacts))
     for _ in range(4):
         z = coordination(pairs, len(r))
-        under = (z < p.min_contacts) & (grown * step < 1.0 + p.max_coordination_growth + 1e-12)
+        under = (z < p.min_contacts) & (grown * step < 1.0 + p.max_coordination_growth)
         if not under.any() or p.max_coordination_growth == 0.0:
             break
         grown[under] *= step
         r = r.copy()
         r[under] *= step
-        _set_radii(engine, r, plan.density)
+        _set_radii(engine, r, plan.density, plan.r_ref)
         ratio = relax(max(p.steps_per_increment * 5, p.max_relax_steps // 10))
         x, r, pairs, gaps, stress = state()
     n_grown = int(np.sum(grown > 1.0))
     reduce_stress()  # growth adds overlap: bring the stress back under the limit
     log(f"coordination: {n_grown} particles grown; locked-in stress {stress:.3g} Pa, force ratio {ratio:.2g}")
 
-    # 4. bonds carry the load from here on: remove the packing overlaps (scale all radii so that no pair
-    #    overlaps) so that a broken bond's contact starts force-free, as PFC's reset of the linear
-    #    contact force at bonding does; the engine's contact law is absolute in the overlap.
-    rel = -gaps / (r[pairs[:, 0]] + r[pairs[:, 1]])
-    overlap_scale = 1.0 - max(float(rel.max()), 0.0) * (1.0 + 1e-6) if len(rel) else 1.0
-    r = r * overlap_scale
-    gaps = np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1) - r[pairs[:, 0]] - r[pairs[:, 1]]
+    # 4. bonds carry the load from here on: remove the packing overlaps so that a broken bond's contact
+    #    starts force-free, as PFC's reset of the linear contact force at bonding does (the engine's
+    #    contact law is absolute in the overlap). Each particle shrinks by half its largest overlap,
+    #    which leaves every pair at least touching-free; the mean change is tiny, so grading and the
+    #    coordination growth survive.
+    touching_before = gaps <= 0.0
+    z_packed = coordination(pairs[touching_before], len(r))  # contacts of the packed state
+    half = np.zeros(len(r))
+    if touching_before.any():
+        over = -gaps[touching_before] / 2.0 * (1.0 + 1e-9)
+        np.maximum.at(half, pairs[touching_before, 0], over)
+        np.maximum.at(half, pairs[touching_before, 1], over)
+    overlap_shrink = half / r
+    r = r - half
+    pairs, gaps = neighbour_pairs(x, r, case.bonds.gap)  # bonds: partners within the gap, final sizes
 
     # 5. floaters: particles without any partner
     keep = k_core(pairs, len(r), 1)
@@ -196,8 +216,7 @@ def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lam
     spec = Specimen(x=x_k, r=r_k, types=t_k, classes=plan.specimen.classes, density=case.material.density,
                     bonds=bonds, bond_types=bond_type_of(t_k[bonds[:, 0]], t_k[bonds[:, 1]], n_cls),
                     n_bond_types=len(type_pairs(n_cls)))
-    touching = (gaps <= 1e-9 * r.mean())[live]
-    z_touch = coordination(bonds[touching], len(r_k))
+    z_touch = z_packed[keep]
     g = case.grading
     report = {
         "n_placed": int(len(r)),
@@ -208,6 +227,7 @@ def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lam
         "bonds_per_particle": float(2 * len(bonds) / max(len(r_k), 1)),
         "min_partners": int(z_k.min()) if len(z_k) else 0,
         "min_partners_rule": p.min_contacts,
+        "n_under_coordinated_before_growth": n_under_before,
         "n_under_coordinated": int(np.sum(z_k < p.min_contacts)),
         "fraction_under_coordinated": float(np.mean(z_k < p.min_contacts)) if len(z_k) else 0.0,
         "max_growth_applied": float(grown.max() - 1.0),
@@ -220,7 +240,8 @@ def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lam
         "locked_in_stress_limit_Pa": float(limit),
         "locked_in_stress_ok": bool(stress <= limit),
         "radius_shrink_factor": float(shrink_total),
-        "overlap_removal_factor": float(overlap_scale),
+        "overlap_removal_max": float(overlap_shrink.max()),
+        "overlap_removal_mean": float(overlap_shrink.mean()),
         "force_ratio": float(ratio),
         "force_ratio_target": p.force_ratio,
         "packing_steps": int(steps),

@@ -21,27 +21,37 @@ def _save_figure(fig, path: Path) -> None:
 
 
 def plot_stress_strain(df, summary: dict, path: Path) -> None:
+    """Left: the run at its own scale with the broken-bond count; right: the run against the dissertation."""
     import matplotlib  # noqa: PLC0415
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
-    fig, ax = plt.subplots(figsize=(7.0, 4.6))
-    ax.plot(df["platen_strain"], df["stress_Pa"] / 1e6, label="stress vs platen strain", color="C0")
-    ax.plot(df["gauge_strain"], df["stress_Pa"] / 1e6, label="stress vs gauge strain", color="C0", ls="--", alpha=0.7)
     ref = summary.get("reference")
-    if ref and ref.get("strain_at_peak"):
-        ax.plot([ref["strain_at_peak"]], [ref["peak_stress_Pa"] / 1e6], "k*", ms=11, label="dissertation peak")
-    ax.axhline(summary["peak_stress_Pa"] / 1e6 * 0.0, color="0.8", lw=0.5)
+    ncols = 2 if ref and ref.get("strain_at_peak") else 1
+    fig, axes = plt.subplots(1, ncols, figsize=(6.2 * ncols, 4.4), squeeze=False)
+    ax = axes[0, 0]
+    ax.plot(df["platen_strain"], df["stress_Pa"] / 1e6, color="C0", label="vs platen strain")
+    ax.plot(df["gauge_strain"], df["stress_Pa"] / 1e6, color="C0", ls="--", alpha=0.7, label="vs gauge strain")
     ax.set_xlabel("axial strain (compression positive)")
     ax.set_ylabel("axial stress (MPa)")
-    ax2 = ax.twinx()
-    ax2.plot(df["platen_strain"], df["broken_bonds"], color="C3", lw=1.0, label="broken bonds")
-    ax2.set_ylabel("broken bonds (cumulative)", color="C3")
-    lines = ax.get_legend_handles_labels()
-    lines2 = ax2.get_legend_handles_labels()
-    ax.legend(lines[0] + lines2[0], lines[1] + lines2[1], loc="upper left", fontsize=8)
     ax.set_title(f"{summary['case']}: uniaxial compression")
+    ax2 = ax.twinx()
+    ax2.plot(df["platen_strain"], df["broken_bonds"], color="C3", lw=1.0, label="broken bonds (platen strain)")
+    ax2.set_ylabel("broken bonds (cumulative)", color="C3")
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, loc="upper left", fontsize=8)
+    if ncols == 2:
+        bx = axes[0, 1]
+        bx.plot(df["platen_strain"], df["stress_Pa"] / 1e6, color="C0", label="this run (platen strain)")
+        bx.plot([ref["strain_at_peak"]], [ref["peak_stress_Pa"] / 1e6], "k*", ms=12, label="dissertation peak")
+        bx.set_xlim(0.0, 1.3 * max(ref["strain_at_peak"], float(df["platen_strain"].max())))
+        bx.set_ylim(0.0, 1.2 * max(ref["peak_stress_Pa"], summary["peak_stress_Pa"]) / 1e6)
+        bx.set_xlabel("axial strain (platens)")
+        bx.set_ylabel("axial stress (MPa)")
+        bx.set_title("against the dissertation")
+        bx.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
     _save_figure(fig, path)
     plt.close(fig)
@@ -93,11 +103,13 @@ def report_markdown(summary: dict, specimen: dict) -> str:
         f"| contact coordination Z | {_fmt(specimen.get('contact_coordination_Z'))} |",
         "",
         "## Quasi-static check", "",
-        "| quantity | value |", "|---|---|",
-        f"| max kinetic energy / boundary work before peak | {_fmt(s['kinetic_to_work_max_prepeak'])} (limit {s['kinetic_to_work_limit']}) |",
-        f"| max platen force imbalance before peak | {_fmt(s['platen_force_imbalance_max_prepeak'])} |",
-        f"| max gap platen stress vs Love-Weber stress before peak | {_fmt(s['love_vs_platen_stress_error_max_prepeak'])} |",
-        f"| quasi-static | {'yes' if s['quasi_static_ok'] else 'NO: lower loading.platen_velocity'} |",
+        "| rising branch above 20 % of peak | median | worst row |", "|---|---|---|",
+        f"| kinetic energy / platen work (limit {s['kinetic_to_work_limit']} on the median) | {_fmt(s['kinetic_to_work_median_prepeak'])} | {_fmt(s['kinetic_to_work_max_prepeak'])} |",
+        f"| platen force imbalance abs(top - bottom) / mean | {_fmt(s['platen_force_imbalance_median_prepeak'])} | {_fmt(s['platen_force_imbalance_max_prepeak'])} |",
+        f"| platen stress vs Love-Weber stress, relative gap | {_fmt(s['love_vs_platen_stress_error_median_prepeak'])} | {_fmt(s['love_vs_platen_stress_error_max_prepeak'])} |",
+        "",
+        f"Quasi-static: **{'yes' if s['quasi_static_ok'] else 'no, lower loading.platen_velocity'}** (decided on the "
+        "median: bursts of kinetic energy when bonds break are the material's, not the loading rate's).",
         "",
         "## Run", "",
         f"{s['steps']} steps of {_fmt(s['timestep_s'], ' s')} at {s['platen_velocity_m_per_s']} m/s per platen, "

@@ -1,0 +1,251 @@
+"""The tiny cylinder run on the real LAMMPS engine: physics, preparation rules, outputs, MPI, determinism."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from generator.assembly import coordination, neighbour_pairs, solid_fraction
+from generator.case import load_case, specimen_volume
+from generator.grading import grading_error
+from generator.micro import RadiusClasses
+from generator.specimen import read_specimen
+
+pytestmark = pytest.mark.engine
+
+
+def _history(run) -> pd.DataFrame:
+    return pd.read_csv(run.out / "history.csv")
+
+
+def _specimen(run):
+    rep = json.loads((run.out / "specimen" / "specimen.json").read_text())
+    rc = rep["radius_classes"]
+    classes = RadiusClasses(np.array(rc["edges"]), np.array(rc["representative"]))
+    return read_specimen(run.out / "specimen" / "specimen.data", classes, 2500.0, rep["n_bond_types"]), rep
+
+
+def test_curve_rises_peaks_and_softens(tiny_run):
+    df = _history(tiny_run)
+    s = df["stress_Pa"].to_numpy()
+    ip = int(np.argmax(s))
+    assert 5 < ip < len(s) - 2, "the peak must be an interior point of the curve"
+    assert s[ip] > 0.2e6  # a bonded cylinder, not a loose heap
+    assert s[-1] < 0.7 * s[ip], "run stops only once stress fell below 70 % of peak"
+    assert tiny_run.summary["stop_reason"] == "stop_fraction"
+    # rising branch: stress at 10 %, 50 % and 100 % of the peak strain increases
+    e = df["platen_strain"].to_numpy()
+    probe = [np.interp(f * e[ip], e[: ip + 1], s[: ip + 1]) for f in (0.1, 0.5, 1.0)]
+    assert probe[0] < probe[1] < probe[2]
+
+
+def test_broken_bonds_never_decrease_and_grow_after_peak(tiny_run):
+    b = _history(tiny_run)["broken_bonds"].to_numpy()
+    assert np.all(np.diff(b) >= 0)
+    summ = tiny_run.summary
+    assert summ["n_broken_end"] > summ["n_broken_at_peak"] >= 0
+    assert summ["n_broken_end"] == b[-1]
+
+
+def test_platen_stress_equals_love_weber_stress(tiny_run):
+    """Before the peak, mean platen force / area equals the volume-averaged stress from all contact and
+    bond forces (virial plus platen contacts): a check of the force bookkeeping and of equilibrium."""
+    df = _history(tiny_run)
+    s = df["stress_Pa"].to_numpy()
+    ip = int(np.argmax(s))
+    sel = (np.arange(len(s)) < ip) & (s > 0.3 * s[ip]) & (s < 0.9 * s[ip])
+    err = np.abs(df["love_stress_Pa"].to_numpy() - s) / np.maximum(s, 1e-30)
+    assert sel.sum() >= 5
+    assert np.median(err[sel]) < 0.01
+    # at equilibrium (kinetic energy below 0.1 % of the platen work) every row agrees within 3 %;
+    # rows caught during a burst of bond breaks carry inertia and may not
+    calm = sel & (df["kinetic_J"].to_numpy() < 1e-3 * df["boundary_work_J"].to_numpy())
+    assert calm.sum() >= 5
+    assert err[calm].max() < 0.03
+
+
+def test_loading_was_quasi_static(tiny_run):
+    summ = tiny_run.summary
+    assert summ["quasi_static_ok"]
+    assert summ["kinetic_to_work_median_prepeak"] < 0.01
+    assert summ["platen_force_imbalance_median_prepeak"] < 0.05
+
+
+def test_specimen_follows_the_preparation_rules(tiny_run, tiny_case):
+    """Recompute from specimen.data what the preparation report claims."""
+    case = load_case(tiny_case)
+    spec, rep = _specimen(tiny_run)
+    volume = specimen_volume(case)
+    # porosity as reported, and a packed (jammed) assembly: solid fraction above random loose packing
+    assert 1.0 - solid_fraction(spec.r, volume) == pytest.approx(rep["porosity"], abs=1e-9)
+    assert 0.55 <= solid_fraction(spec.r, volume) <= 1.0 - case.grading.porosity + 1e-9
+    # bonds: exactly the neighbour pairs within the bonding gap
+    pairs, _ = neighbour_pairs(spec.x, spec.r, case.bonds.gap)
+    as_set = {tuple(p) for p in np.sort(pairs, axis=1)}
+    assert as_set == {tuple(p) for p in np.sort(spec.bonds, axis=1)}
+    # no floaters; under-coordinated particles counted right, grown by < 1 %, never more of them after
+    # the growth than before. The rule does not hold for every particle: particles caged in the voids
+    # of larger ones are farther from a fourth neighbour than a 1 % growth reaches; the report says how many.
+    z = coordination(spec.bonds, spec.n)
+    assert z.min() >= 1
+    assert int(np.sum(z < case.packing.min_contacts)) == rep["n_under_coordinated"]
+    assert 0.0 < rep["max_growth_applied"] < case.packing.max_coordination_growth
+    assert rep["n_under_coordinated"] <= rep["n_under_coordinated_before_growth"]
+    # locked-in isotropic stress below 1 % of the target strength before bonding
+    assert rep["locked_in_stress_Pa"] <= 0.01 * case.material.compressive_strength
+    # no overlap left when the bonds take their reference state
+    _, gaps = neighbour_pairs(spec.x, spec.r, 0.0)
+    assert len(gaps) == 0 or gaps.min() >= -1e-12
+    assert grading_error(spec.r, case.grading.sieve_sizes, case.grading.passing) == pytest.approx(rep["grading_max_error"])
+
+
+def test_run_folder_holds_every_output(tiny_run):
+    out = tiny_run.out
+    for rel in ("case.toml", "run.json", "decks/pack.lmp", "decks/load_ucs.lmp", "decks/load_ucs_standalone.lmp",
+                "specimen/specimen.data", "specimen/specimen.json", "log.pack.lammps", "log.load.lammps",
+                "history.csv", "broken_bonds.dump", "dumps/atoms.initial.dump", "dumps/atoms.final.dump", "summary.json"):
+        assert (out / rel).exists(), rel
+    summ = json.loads((out / "summary.json").read_text())
+    for key in ("peak_stress_Pa", "strain_at_peak", "secant_modulus_Pa", "poisson_ratio", "n_particles", "n_bonds",
+                "n_broken_at_peak", "n_broken_end", "porosity", "grading_max_error", "steps", "wall_time_s", "ranks",
+                "quasi_static_ok"):
+        assert key in summ, key
+    assert json.loads((out / "run.json").read_text())["status"] == "complete"
+    deck = (out / "decks" / "load_ucs.lmp").read_text()
+    assert "case hash" in deck and "units           si" in deck
+    # broken-bond dump: one row per broken bond
+    rows = [ln for ln in (out / "broken_bonds.dump").read_text().splitlines() if ln and not ln.startswith("ITEM") ]
+    n_items = sum(int(n) for n in _counts(out / "broken_bonds.dump"))
+    assert n_items == summ["n_broken_end"]
+    assert len(rows) >= n_items
+
+
+def _counts(path: Path):
+    lines = path.read_text().splitlines()
+    for i, ln in enumerate(lines):
+        if ln.startswith("ITEM: NUMBER OF ENTRIES"):
+            yield lines[i + 1]
+
+
+def test_report_writes_plot_and_markdown(tiny_run):
+    from postproc.report import make_report
+
+    summ = make_report(tiny_run.out)
+    assert (tiny_run.out / "stress_strain.png").stat().st_size > 10_000
+    md = (tiny_run.out / "report.md").read_text()
+    assert "Against the dissertation" not in md or "Gap in peak stress" in md
+    assert f"{summ['peak_stress_Pa'] / 1e6:.4g} MPa" in md
+
+
+def test_completed_folder_is_not_rerun(tiny_run, tiny_case):
+    from cdem.runner import Runner
+
+    before = (tiny_run.out / "history.csv").stat().st_mtime_ns
+    again = Runner(tiny_case, tiny_run.out, progress=False, echo=None).run()
+    assert again.summary["peak_stress_Pa"] == pytest.approx(tiny_run.summary["peak_stress_Pa"], rel=1e-8)
+    assert (tiny_run.out / "history.csv").stat().st_mtime_ns == before
+
+
+def _short_case(copy_case, tmp: Path, tiny_case: Path) -> Path:
+    return copy_case(tiny_case, tmp, {"max_strain = 0.02": "max_strain = 0.00012"})
+
+
+def _with_specimen(tiny_run, folder: Path) -> None:
+    folder.mkdir(parents=True)
+    shutil.copytree(tiny_run.out / "specimen", folder / "specimen")
+
+
+def test_one_rank_curve_is_deterministic(tiny_run, tiny_case, tmp_path, copy_case):
+    from cdem.runner import Runner
+
+    case = _short_case(copy_case, tmp_path, tiny_case)
+    curves = []
+    for name in ("a", "b"):
+        _with_specimen(tiny_run, tmp_path / name)
+        Runner(case, tmp_path / name, progress=False, echo=None).run()
+        curves.append((tmp_path / name / "history.csv").read_text())
+    assert curves[0] == curves[1]
+
+
+def test_packing_is_deterministic(tiny_case, tmp_path, copy_case):
+    """Same seed, same specimen: two packings of a smaller cylinder give identical data files."""
+    from cdem.runner import Runner
+
+    case = copy_case(tiny_case, tmp_path, {"diameter = 0.04": "diameter = 0.03", "height = 0.08": "height = 0.05",
+                                           "max_strain = 0.02": "max_strain = 0.00002"})
+    texts = []
+    for name in ("a", "b"):
+        Runner(case, tmp_path / name, progress=False, echo=None).run()
+        texts.append((tmp_path / name / "specimen" / "specimen.data").read_text())
+    assert texts[0] == texts[1]
+
+
+def test_two_ranks_give_the_same_peak(tiny_run, tiny_case, tmp_path):
+    """The same case under mpiexec -n 2 peaks within 3 % of the one-rank run."""
+    out = tmp_path / "mpi"
+    _with_specimen(tiny_run, out)
+    mpiexec = Path(sys.executable).parent / "mpiexec"
+    res = subprocess.run([str(mpiexec), "-n", "2", sys.executable, "-m", "cdem.cli", "run", str(tiny_case), "--out",
+                          str(out), "--no-progress"], capture_output=True, text=True, timeout=900)
+    assert res.returncode == 0, res.stdout + res.stderr
+    summ = json.loads((out / "summary.json").read_text())
+    assert summ["ranks"] == 2
+    assert summ["peak_stress_Pa"] == pytest.approx(tiny_run.summary["peak_stress_Pa"], rel=0.03)
+
+
+def test_engine_error_names_the_deck_line():
+    from cdem.engine import Lammps
+    from cdem.errors import EngineError
+
+    with Lammps() as lmp:
+        with pytest.raises(EngineError) as info:
+            lmp.run_deck("units si\natom_style bpm/sphere\nfix 1 all nosuchfix\n", "broken.lmp")
+    assert "broken.lmp:3" in str(info.value)
+    assert "fix 1 all nosuchfix" in str(info.value)
+
+
+def test_interrupted_run_resumes_from_its_checkpoint(tiny_run, tiny_case, tmp_path, copy_case):
+    """Kill a run after its first checkpoint, resume it, and get the uninterrupted run's curve."""
+    import signal
+    import time
+
+    case = copy_case(tiny_case, tmp_path, {"checkpoint_every = 0": "checkpoint_every = 4000"})
+    out = tmp_path / "resumed"
+    _with_specimen(tiny_run, out)
+    cmd = [sys.executable, "-m", "cdem.cli", "run", str(case), "--out", str(out), "--no-progress"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    state = out / "checkpoint" / "state.json"
+    t0 = time.time()
+    while not state.exists() and proc.poll() is None and time.time() - t0 < 300:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert state.exists(), "no checkpoint was written"
+    ckpt = json.loads(state.read_text())["history"][-1]["step"]
+    assert json.loads((out / "run.json").read_text())["status"] == "running"
+    # without --resume the folder is protected
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    assert res.returncode == 1 and "--resume" in res.stderr
+    res = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=900)
+    assert res.returncode == 0, res.stdout + res.stderr
+    full = _history(tiny_run)
+    part = pd.read_csv(out / "history.csv")
+    assert np.all(np.diff(part["step"]) > 0)
+    assert part["step"].iloc[0] == full["step"].iloc[0]
+    a = full.set_index("step")["stress_Pa"]
+    b = part.set_index("step")["stress_Pa"]
+    # up to the checkpoint the rows are the interrupted run's own; just after it the resumed engine
+    # continues the same state (measured: 0.02 % apart, restart files do not keep every contact history
+    # bit for bit); a brittle peak then amplifies round-off, so the peak is held to 5 %
+    assert np.array_equal(a.loc[:ckpt].to_numpy(), b.loc[:ckpt].to_numpy())
+    nxt = [st for st in b.index if ckpt < st <= ckpt + 5 * (b.index[1] - b.index[0])]
+    assert np.allclose(b.loc[nxt].to_numpy(), a.loc[nxt].to_numpy(), rtol=5e-3)
+    summ = json.loads((out / "summary.json").read_text())
+    assert summ["peak_stress_Pa"] == pytest.approx(tiny_run.summary["peak_stress_Pa"], rel=0.05)
