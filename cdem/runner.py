@@ -217,7 +217,8 @@ class Runner:
         if self.progress and self.rank == 0:
             from tqdm import tqdm  # noqa: PLC0415
 
-            bar = tqdm(total=max_steps, unit="step", desc=f"{case.meta.name} loading", dynamic_ncols=True)
+            # the bar runs to loading.max_strain; the stop criterion usually ends the run earlier
+            bar = tqdm(total=max_steps, unit="step", desc=f"{case.meta.name} loading (to max_strain)", dynamic_ncols=True)
         with working_dir(self.out), Lammps(log_file="log.load.lammps" if restart is None else "log.load.resumed.lammps") as lmp:
             lmp.run_deck(plan.deck, "decks/load_ucs.lmp")
             lmp.command("run 0")
@@ -231,7 +232,7 @@ class Runner:
                 bar.update(steps_done)
             reason = "max_strain"
             min_peak = 0.02 * case.material.compressive_strength
-            warned = False
+            monitor = QuasiStaticMonitor(L.quasi_static_ke_ratio, min_peak)
             while steps_done < max_steps:
                 lmp.command(f"run {chunk} pre no post no")
                 steps_done += chunk
@@ -239,22 +240,13 @@ class Runner:
                 rows.append(row)
                 if row["stress_Pa"] > peak:
                     peak, peak_idx = row["stress_Pa"], len(rows) - 1
-                if (not warned and peak_idx == len(rows) - 1 and row["stress_Pa"] > 0.2 * peak and len(rows) > 20
-                        and np.median([r["kinetic_J"] / max(r["boundary_work_J"], 1e-30) for r in rows[-20:]])
-                        > L.quasi_static_ke_ratio):
-                    warned = True
-                    msg = (f"warning: over the last 20 rows kinetic energy is typically more than "
-                           f"{L.quasi_static_ke_ratio:.1%} of the platen work (step {row['step']}): loading is not "
-                           "quasi-static, lower loading.platen_velocity")
-                    if bar is not None:
-                        bar.write(msg)
-                    else:
-                        self._say(msg)
+                warning = monitor.check(rows, peak_idx)
+                if warning and self.rank == 0:
+                    (bar.write if bar is not None else self._say)(warning)
                 if bar is not None:
                     bar.update(chunk)
                     bar.set_postfix_str(f"stress {row['stress_Pa'] / 1e6:.2f} MPa, peak {peak / 1e6:.2f}, broken {row['broken_bonds']}")
-                falling = len(rows) - 1 > peak_idx + 1
-                if peak > min_peak and falling and row["stress_Pa"] < L.stop_fraction * peak and rows[-2]["stress_Pa"] < L.stop_fraction * peak:
+                if past_stop_fraction(rows, peak_idx, L.stop_fraction, min_peak):
                     reason = "stop_fraction"
                     break
                 if case.output.checkpoint_every and row["step"] % case.output.checkpoint_every < chunk:
@@ -304,6 +296,43 @@ class Runner:
             os.replace(self.out / "checkpoint" / "load.restart.tmp", self.out / "checkpoint" / "load.restart")
             write_json(self.out / "checkpoint" / "state.json", {"history": rows})
         self._write_history(rows)
+
+
+def past_stop_fraction(rows: list[dict], peak_idx: int, fraction: float, min_peak: float) -> bool:
+    """True once the stress has fallen below ``fraction`` x peak on the last two rows after the peak.
+
+    ``min_peak`` (Pa) keeps the seating noise at the very start of loading from counting as a peak.
+    """
+    peak = rows[peak_idx]["stress_Pa"]
+    if peak <= min_peak or len(rows) - 1 <= peak_idx + 1:
+        return False
+    return rows[-1]["stress_Pa"] < fraction * peak and rows[-2]["stress_Pa"] < fraction * peak
+
+
+class QuasiStaticMonitor:
+    """Warns once if, on the rising branch, the kinetic energy stays above ``limit`` x the platen work.
+
+    Rows below ``min_stress`` (Pa) are the start-up of loading, when the platen work is still tiny.
+    """
+
+    window = 20
+
+    def __init__(self, limit: float, min_stress: float):
+        self.limit = limit
+        self.min_stress = min_stress
+        self.warned = False
+
+    def check(self, rows: list[dict], peak_idx: int) -> str | None:
+        if self.warned or peak_idx != len(rows) - 1 or len(rows) <= self.window:
+            return None
+        if min(r["stress_Pa"] for r in rows[-self.window:]) <= self.min_stress:
+            return None
+        recent = [r["kinetic_J"] / max(r["boundary_work_J"], 1e-30) for r in rows[-self.window:]]
+        if float(np.median(recent)) <= self.limit:
+            return None
+        self.warned = True
+        return (f"warning: kinetic energy stays above {self.limit:.1%} of the platen work (step {rows[-1]['step']}): "
+                "loading is not quasi-static, lower loading.platen_velocity")
 
 
 def standalone_tail(case: Case, plan) -> str:

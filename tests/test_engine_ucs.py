@@ -249,3 +249,23 @@ def test_interrupted_run_resumes_from_its_checkpoint(tiny_run, tiny_case, tmp_pa
     assert np.allclose(b.loc[nxt].to_numpy(), a.loc[nxt].to_numpy(), rtol=5e-3)
     summ = json.loads((out / "summary.json").read_text())
     assert summ["peak_stress_Pa"] == pytest.approx(tiny_run.summary["peak_stress_Pa"], rel=0.05)
+
+
+def test_rate_study_reuses_the_specimen_and_tabulates_peaks(tiny_run, tiny_case, tmp_path):
+    """Two rates on one specimen: both peaks reported, relative to the base rate."""
+    from cdem.rate_study import rate_study
+
+    out = tmp_path / "rates"
+    # seed the first folder with the session's specimen, as a second study of the same case would find it
+    (out / "v0.01").mkdir(parents=True)
+    shutil.copytree(tiny_run.out / "specimen", out / "v0.01" / "specimen")
+    table = rate_study(str(tiny_case), str(out), [1.0, 2.0], progress=False)
+    runs = table["runs"]
+    assert [r["velocity_m_per_s"] for r in runs] == pytest.approx([0.01, 0.02])
+    assert runs[0]["peak_relative_to_base"] == pytest.approx(1.0)
+    assert runs[0]["peak_stress_Pa"] == pytest.approx(tiny_run.summary["peak_stress_Pa"], rel=1e-9)
+    a = (out / "v0.01" / "specimen" / "specimen.data").read_text()
+    b = (out / "v0.02" / "specimen" / "specimen.data").read_text()
+    assert a == b
+    assert (out / "rate_study.json").exists()
+    assert table["peak_spread_relative"] == pytest.approx(abs(runs[1]["peak_stress_Pa"] - runs[0]["peak_stress_Pa"]) / runs[0]["peak_stress_Pa"])
