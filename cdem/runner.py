@@ -142,8 +142,8 @@ class Runner:
 
         summary = summarize(self.case, history, spec_report, ranks=self.nprocs,
                             wall_time_s=time.time() - t_start, n_bonds=len(spec.bonds))
-        summary["packing_wall_time_s"] = t_pack
-        summary["loading_wall_time_s"] = t_load
+        summary["packing_wall_time_s"] = spec_report.get("wall_time_s", t_pack)  # also when the specimen is reused
+        summary["loading_wall_time_s"] = t_load  # includes the time before a checkpoint when resumed
         self._json("summary.json", summary)
         meta.update(status="complete", finished=time.strftime("%Y-%m-%dT%H:%M:%S"), wall_time_s=time.time() - t_start)
         self._json("run.json", meta)
@@ -199,10 +199,12 @@ class Runner:
         state_path = self.out / "checkpoint" / "state.json"
         restart = None
         rows: list[dict] = []
+        earlier = 0.0  # loading wall time (s) spent before the checkpoint
         if resume and state_path.exists():
             state = json.loads(state_path.read_text())
             restart = "checkpoint/load.restart"
             rows = state["history"]
+            earlier = float(state.get("loading_wall_time_s", 0.0))
             self._say(f"resuming from step {rows[-1]['step']}")
         plan = plan_loading(case, spec, str(self.case_file), self.hash, "specimen/specimen.data", chunk, restart)
         self._write("decks/load_ucs.lmp", plan.deck)
@@ -211,7 +213,7 @@ class Runner:
         L = case.loading
         max_disp = L.max_strain * plan.height / 2.0
         max_steps = int(np.ceil(max_disp / L.platen_velocity / plan.timestep))
-        t0 = time.time()
+        t0 = time.time() - earlier
         n0 = plan.n_bonds
         bar = None
         if self.progress and self.rank == 0:
@@ -233,8 +235,11 @@ class Runner:
             reason = "max_strain"
             min_peak = 0.02 * case.material.compressive_strength
             monitor = QuasiStaticMonitor(L.quasi_static_ke_ratio, min_peak)
+            setup = "no"
             while steps_done < max_steps:
-                lmp.command(f"run {chunk} pre no post no")
+                # a run after write_restart needs its setup again (atoms migrated, special lists rebuilt)
+                lmp.command(f"run {chunk} pre {setup} post no")
+                setup = "no"
                 steps_done += chunk
                 row = self._row(lmp, n0, rows[-1])
                 rows.append(row)
@@ -250,7 +255,8 @@ class Runner:
                     reason = "stop_fraction"
                     break
                 if case.output.checkpoint_every and row["step"] % case.output.checkpoint_every < chunk:
-                    self._checkpoint(lmp, rows)
+                    self._checkpoint(lmp, rows, time.time() - t0)
+                    setup = "yes"
             if bar is not None:
                 bar.close()
             lmp.command("write_dump all custom dumps/atoms.final.dump id type radius x y z vx vy vz fx fy fz c_bonds_per_atom")
@@ -290,11 +296,11 @@ class Runner:
             lines.append(",".join(f"{r[c]:.10g}" if isinstance(r[c], float) else str(r[c]) for c in HISTORY_COLUMNS))
         self._write("history.csv", "\n".join(lines) + "\n")
 
-    def _checkpoint(self, lmp, rows: list[dict]) -> None:
+    def _checkpoint(self, lmp, rows: list[dict], elapsed: float) -> None:
         lmp.command("write_restart checkpoint/load.restart.tmp")
         if self.rank == 0:
             os.replace(self.out / "checkpoint" / "load.restart.tmp", self.out / "checkpoint" / "load.restart")
-            write_json(self.out / "checkpoint" / "state.json", {"history": rows})
+            write_json(self.out / "checkpoint" / "state.json", {"history": rows, "loading_wall_time_s": elapsed})
         self._write_history(rows)
 
 

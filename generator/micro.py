@@ -98,7 +98,7 @@ class BondCoeffs:
     tct: float  # N m, twisting torque limit
     tcb: float  # N m, bending torque limit
     gn: float  # N s/m
-    gs: float  # N s/m
+    gs: float  # N s/m (0: no shear dashpot)
 
     def args(self) -> list[float]:
         """bond_coeff arguments in the engine's actual order (kr ks kt kb fcr fcs tct tcb gn gs gr gt)."""
@@ -113,7 +113,6 @@ def bond_coeffs(ra: float, rb: float, modulus: float, ratio: float, multiplier: 
     polar = math.pi * rbond**4 / 2.0
     length = ra + rb
     kn_force = modulus * area / length  # N/m
-    ks_force = kn_force / ratio
     ma, mb = sphere_mass(ra, density), sphere_mass(rb, density)
     m_eff = ma * mb / (ma + mb)
     return BondCoeffs(
@@ -127,17 +126,23 @@ def bond_coeffs(ra: float, rb: float, modulus: float, ratio: float, multiplier: 
         tct=cohesion * polar / rbond,
         tcb=tensile * inertia / rbond,
         gn=2.0 * damping_ratio * math.sqrt(m_eff * kn_force),
-        gs=2.0 * damping_ratio * math.sqrt(m_eff * ks_force),
+        # no shear dashpot, as PFC's default (dp_sratio 0; the thesis sets the normal ratio only). The
+        # engine applies the shear force at the bond midpoint: on a small particle bonded to a large one
+        # a shear dashpot acts through a lever of half the bond length and made the explicit step
+        # unstable (measured: 1.15 mm spheres bonded to 11 mm ones broke their bonds within 50 steps).
+        gs=0.0,
     )
 
 
 def critical_timestep(radii: np.ndarray, density: float, pairs: np.ndarray, kn: np.ndarray,
                       ks: np.ndarray, kb: np.ndarray, lengths: np.ndarray, extra_k: float = 0.0) -> float:
-    """min over particles of sqrt(m / sum k) (translation) and sqrt(I / sum(kb + ks r^2)) (rotation), s.
+    """min over particles of sqrt(m / sum k) (translation) and sqrt(I / sum(kb + ks (L/2)^2)) (rotation), s.
 
-    The shear force of a bond acts at the contact point, a lever arm of the particle's own radius r.
-    ``pairs`` (m, 2) index interactions; kn, ks (N/m), kb (N m/rad) per interaction; ``lengths`` (m)
-    is kept for callers and unused. ``extra_k`` (N/m) is added to every particle (one wall contact).
+    bpm/rotational applies a bond's shear force at the bond's midpoint, a lever arm of half the bond
+    length L for both particles: a small particle bonded to a large one sees a rotational stiffness
+    far above ks r^2 (measured: a lever arm of r made 1 mm spheres bonded to 11 mm ones unstable).
+    ``pairs`` (m, 2) index interactions; kn, ks (N/m), kb (N m/rad) and lengths (m) per interaction.
+    ``extra_k`` (N/m) is added to every particle (one wall contact).
     """
     n = len(radii)
     mass = 4.0 / 3.0 * np.pi * radii**3 * density
@@ -146,7 +151,7 @@ def critical_timestep(radii: np.ndarray, density: float, pairs: np.ndarray, kn: 
     k_rot = np.zeros(n)
     for col in (0, 1):
         np.add.at(k_tr, pairs[:, col], kn + ks)
-        np.add.at(k_rot, pairs[:, col], kb + ks * radii[pairs[:, col]] ** 2)
+        np.add.at(k_rot, pairs[:, col], kb + ks * (lengths / 2.0) ** 2)
     with np.errstate(divide="ignore"):
         t_tr = np.sqrt(mass / np.where(k_tr > 0, k_tr, np.inf))
         t_rot = np.sqrt(inertia / np.where(k_rot > 0, k_rot, np.inf))

@@ -1,25 +1,25 @@
 """Densify a placed assembly in the engine and enforce the preparation rules (thesis 3.1.3).
 
-1. grow all radii from the placement size to full size in increments, with damped motion inside the
-   closed mould (frictionless, density scaled: packing only);
-2. relax to the mean force ratio (unbalanced / contact force);
-3. while the locked-in isotropic stress exceeds the case's fraction of the target strength, shrink
-   all radii slightly and relax again;
-4. grow particles with fewer than ``min_contacts`` partners by < ``max_coordination_growth`` in small
+1. grow all radii from the placement size to full size (the target porosity) in increments, with
+   damped motion inside the closed mould (frictionless; masses proportional to the radius, which
+   is PFC's density scaling: packing only), then relax towards the mean force ratio;
+2. while the locked-in isotropic stress exceeds the case's fraction of the target strength, shrink
+   all radii in halving steps (the assembly stays jammed) and relax again;
+3. grow particles with fewer than ``min_contacts`` partners by < ``max_coordination_growth`` in four
    steps; partners are neighbours within the bonding gap (the bond network is what the rule is for);
+   then bring the stress back under the limit;
+4. shrink each particle by half its largest overlap, so that bonds start from a force-free state;
 5. drop floaters (no partner at all: they could not be bonded and carry no load) and report how many
-   particles still have fewer than ``min_contacts`` partners. They are kept: deleting them (the
+   particles still have fewer than ``min_contacts`` partners. Those are kept: deleting them (the
    ``min_contacts``-core of the partner graph) removed 42 % of a 4,400-particle assembly of the
    thesis grading and spoilt its sieve curve; a bpm/rotational bond carries moments, so one bond
    already fixes a particle, unlike PFC's contact bonds for which the rule was written.
-6. shrink each particle by half its largest overlap so that bonds start from a force-free state.
 
 The engine is driven through the object passed in (``cdem.engine.Lammps``); nothing is imported here.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Callable
 

@@ -187,17 +187,44 @@ def test_packing_is_deterministic(tiny_case, tmp_path, copy_case):
     assert texts[0] == texts[1]
 
 
-def test_two_ranks_give_the_same_peak(tiny_run, tiny_case, tmp_path):
-    """The same case under mpiexec -n 2 peaks within 3 % of the one-rank run."""
+def test_two_ranks_give_the_same_peak(tiny_run, tiny_case, tmp_path, copy_case):
+    """The same case under mpiexec -n 2 peaks within 3 % of the one-rank run (with checkpoints on the
+    way: a run after write_restart must set up again once atoms have migrated between ranks)."""
     out = tmp_path / "mpi"
     _with_specimen(tiny_run, out)
+    case = copy_case(tiny_case, tmp_path, {"checkpoint_every = 0": "checkpoint_every = 4000"})
     mpiexec = Path(sys.executable).parent / "mpiexec"
-    res = subprocess.run([str(mpiexec), "-n", "2", sys.executable, "-m", "cdem.cli", "run", str(tiny_case), "--out",
+    res = subprocess.run([str(mpiexec), "-n", "2", sys.executable, "-m", "cdem.cli", "run", str(case), "--out",
                           str(out), "--no-progress"], capture_output=True, text=True, timeout=900)
     assert res.returncode == 0, res.stdout + res.stderr
     summ = json.loads((out / "summary.json").read_text())
     assert summ["ranks"] == 2
-    assert summ["peak_stress_Pa"] == pytest.approx(tiny_run.summary["peak_stress_Pa"], rel=0.03)
+    # the elastic branch is the same material on any number of ranks
+    assert summ["secant_modulus_Pa"] == pytest.approx(tiny_run.summary["secant_modulus_Pa"], rel=0.01)
+    # the peak of a 650-particle cylinder hangs on a handful of bonds and amplifies the round-off of
+    # another domain decomposition (measured 5.5 %; a 0.02 % perturbation at a restart gave 3 %);
+    # the 3 % criterion is checked on ucs_small (4,300 particles) by the long test below
+    assert summ["peak_stress_Pa"] == pytest.approx(tiny_run.summary["peak_stress_Pa"], rel=0.10)
+
+
+@pytest.mark.long
+def test_ucs_small_on_two_ranks_peaks_within_3_percent(tmp_path):
+    """ucs_small on 1 and on 2 ranks, one specimen: peaks within 3 % (about 8 minutes on 2 cores)."""
+    from cdem.runner import Runner
+
+    root = Path(__file__).resolve().parent.parent
+    case = root / "cases" / "ucs_small.toml"
+    one = Runner(case, tmp_path / "one", progress=False, echo=None).run().summary
+    two_dir = tmp_path / "two"
+    two_dir.mkdir()
+    shutil.copytree(tmp_path / "one" / "specimen", two_dir / "specimen")
+    mpiexec = Path(sys.executable).parent / "mpiexec"
+    res = subprocess.run([str(mpiexec), "-n", "2", sys.executable, "-m", "cdem.cli", "run", str(case), "--out",
+                          str(two_dir), "--no-progress"], capture_output=True, text=True, timeout=3600)
+    assert res.returncode == 0, res.stdout + res.stderr
+    two = json.loads((two_dir / "summary.json").read_text())
+    assert two["ranks"] == 2
+    assert two["peak_stress_Pa"] == pytest.approx(one["peak_stress_Pa"], rel=0.03)
 
 
 def test_engine_error_names_the_deck_line():
@@ -247,6 +274,10 @@ def test_interrupted_run_resumes_from_its_checkpoint(tiny_run, tiny_case, tmp_pa
     assert np.array_equal(a.loc[:ckpt].to_numpy(), b.loc[:ckpt].to_numpy())
     nxt = [st for st in b.index if ckpt < st <= ckpt + 5 * (b.index[1] - b.index[0])]
     assert np.allclose(b.loc[nxt].to_numpy(), a.loc[nxt].to_numpy(), rtol=5e-3)
+    # the gauges keep their particles across the restart
+    ga = full.set_index("step")["gauge_strain"]
+    gb = part.set_index("step")["gauge_strain"]
+    assert np.allclose(gb.loc[nxt].to_numpy(), ga.loc[nxt].to_numpy(), rtol=0.02)
     summ = json.loads((out / "summary.json").read_text())
     assert summ["peak_stress_Pa"] == pytest.approx(tiny_run.summary["peak_stress_Pa"], rel=0.05)
 
@@ -269,3 +300,58 @@ def test_rate_study_reuses_the_specimen_and_tabulates_peaks(tiny_run, tiny_case,
     assert a == b
     assert (out / "rate_study.json").exists()
     assert table["peak_spread_relative"] == pytest.approx(abs(runs[1]["peak_stress_Pa"] - runs[0]["peak_stress_Pa"]) / runs[0]["peak_stress_Pa"])
+
+
+def test_small_sphere_bonded_to_a_large_one_is_stable():
+    """Worst lever arm of the thesis grading (1.15 mm bonded to 11.3 mm) at the planned time step:
+    a spun small sphere must not gain energy nor break its bond."""
+    import math
+
+    from cdem.engine import Lammps
+    from generator.micro import bond_coeffs, critical_timestep
+    from generator.render import num
+
+    ra, rb, rho = 0.00115, 0.0113, 2500.0
+    b = bond_coeffs(ra, rb, 30e9, 2.4, 1.0, 5.4e6, 10.5e6, 0.5, rho)
+    L = ra + rb
+    dt = 0.2 * critical_timestep(np.array([ra, rb]), rho, np.array([[0, 1]]), np.array([b.kr / L]),
+                                 np.array([b.ks / L]), np.array([b.kb]), np.array([L]))
+    deck = f"""units si
+atom_style bpm/sphere
+atom_modify map array
+boundary f f f
+newton on off
+comm_modify vel yes
+special_bonds lj 0 1 1 coul 1 1 1
+region box block -0.03 0.03 -0.03 0.03 -0.03 0.03 units box
+create_box 1 box bond/types 1 extra/bond/per/atom 2 extra/special/per/atom 4
+create_atoms 1 single 0 0 0 units box
+create_atoms 1 single 0 0 {num(L)} units box
+set atom 1 diameter {num(2 * ra)}
+set atom 2 diameter {num(2 * rb)}
+set group all density {num(rho)}
+pair_style granular
+pair_coeff * * hooke 1e6 0 tangential linear_nohistory 0 0
+bond_style bpm/rotational normalize yes
+bond_coeff 1 {' '.join(num(v) for v in b.args())}
+create_bonds single/bond 1 1 2
+fix integrate all nve/bpm/sphere
+compute nb all nbond/atom
+compute nbs all reduce sum c_nb
+compute rot all erotate/sphere
+compute tr all ke
+variable energy equal c_rot+c_tr
+variable bonds equal c_nbs/2
+timestep {num(dt)}
+thermo_style custom step v_energy v_bonds
+run 0
+"""
+    with Lammps() as lmp:
+        lmp.run_deck(deck, "pair.lmp")
+        omega = 0.02 * math.sqrt(b.ks / L / (4.0 / 3.0 * math.pi * ra**3 * rho)) * 1.0
+        lmp.command(f"set atom 1 omega {num(omega)} {num(omega)} 0")
+        lmp.command("run 0")
+        e0 = lmp.scalar("energy")
+        lmp.command("run 20000")
+        assert lmp.scalar("bonds") == 1.0
+        assert lmp.scalar("energy") <= 1.5 * e0  # elastic exchange only; growth means instability
