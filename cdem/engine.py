@@ -93,19 +93,18 @@ class Lammps:
             raise EngineError(self.name, str(exc).splitlines()[0], deck_line=text, where=where) from None
 
     def run_deck(self, text: str, name: str) -> None:
-        """Execute a rendered deck line by line (continuation lines with '&' joined)."""
+        """Execute a rendered deck line by line (the engine strips comments; '&' continues a line)."""
         pending = ""
         start = 0
         for number, raw in enumerate(text.splitlines(), start=1):
-            line = raw.split("#", 1)[0].rstrip() if not raw.lstrip().startswith("print") else raw.rstrip()
+            line = raw.rstrip()
             if not pending:
                 start = number
             if line.endswith("&"):
                 pending += line[:-1] + " "
                 continue
-            full = pending + line
+            self.command(pending + line, where=f"{name}:{start}")
             pending = ""
-            self.command(full, where=f"{name}:{start}")
 
     def commands(self, lines: Iterable[str], where: str = "") -> None:
         for line in lines:
