@@ -27,11 +27,6 @@ class Section(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
 
 
-# floats in TOML may be written as integers (``height = 1``); accept int for float fields only
-def _num(**kw):
-    return Field(**kw)
-
-
 class Meta(Section):
     name: str = Field(description="run name; letters, digits, '_', '-', '.' (reaches decks and paths)")
     description: str = ""

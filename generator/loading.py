@@ -24,10 +24,11 @@ class LoadingPlan:
     bond_table: list[dict]  # per bond type, for the report
 
 
-def _gauge_slab(spec: Specimen, centre: float, half: float) -> tuple[np.ndarray, float]:
+def _slab_mass_centre(spec: Specimen, centre: float, half: float) -> float:
+    """z (m) of the mass centre of the particles whose centre lies within +-half of ``centre``."""
     sel = np.abs(spec.x[:, 2] - centre) <= half
     m = spec.r[sel] ** 3
-    return sel, float(np.sum(spec.x[sel, 2] * m) / np.sum(m))
+    return float(np.sum(spec.x[sel, 2] * m) / np.sum(m))
 
 
 def plan_loading(case: Case, spec: Specimen, case_file: str, case_hash: str, data_file: str,
@@ -67,8 +68,8 @@ def plan_loading(case: Case, spec: Specimen, case_file: str, case_hash: str, dat
     zc = 0.5 * (ztop + zbottom)
     z_lo = zc - L.gauge_fraction * height
     z_hi = zc + L.gauge_fraction * height
-    _, zl = _gauge_slab(spec, z_lo, half)
-    _, zh = _gauge_slab(spec, z_hi, half)
+    zl = _slab_mass_centre(spec, z_lo, half)
+    zh = _slab_mass_centre(spec, z_hi, half)
     mid = np.abs(spec.x[:, 2] - zc) <= half
     rho_mid0 = float(np.mean(np.hypot(spec.x[mid, 0], spec.x[mid, 1])))
     ctx = header_context("uniaxial loading", case_file, case.meta.name, case_hash, case.meta.seed)

@@ -14,7 +14,7 @@ import numpy as np
 from cdem.io import write_text
 
 from .case import Case, specimen_volume
-from .grading import grading_error, sample_radii, size_bins
+from .grading import sample_radii, size_bins
 from .micro import RadiusClasses, radius_classes
 from .placement import place_in_cylinder
 
@@ -80,9 +80,6 @@ def initial_assembly(case: Case) -> tuple[Specimen, np.ndarray, float]:
     spec = Specimen(x=x, r=radii * scale, types=classes.classify(radii), classes=classes, density=case.material.density)
     return spec, radii, scale
 
-
-def sampled_grading_error(case: Case, radii: np.ndarray) -> float:
-    return grading_error(radii, case.grading.sieve_sizes, case.grading.passing)
 
 
 def read_specimen(path: str | Path, classes: RadiusClasses, density: float, n_bond_types: int) -> Specimen:
