@@ -71,10 +71,10 @@ def _rate_study(args) -> int:
 
     factors = [float(f) for f in args.factors.split(",")]
     table = rate_study(args.case, args.out or str(Path("runs") / (Path(args.case).stem + "_rates")), factors)
-    print(f"{'velocity m/s':>13} {'peak MPa':>9} {'vs base':>8} {'strain at peak':>15} {'KE/work':>8} quasi-static")
+    print(f"{'velocity m/s':>13} {'peak MPa':>9} {'vs base':>8} {'strain at peak':>15} {'KE/work (median)':>17} quasi-static")
     for r in table["runs"]:
         print(f"{r['velocity_m_per_s']:13.4g} {r['peak_stress_Pa'] / 1e6:9.3f} {r['peak_relative_to_base']:8.3f} "
-              f"{r['strain_at_peak']:15.5f} {r['kinetic_to_work_max_prepeak']:8.3g} {r['quasi_static_ok']}")
+              f"{r['strain_at_peak']:15.5f} {r['kinetic_to_work_median_prepeak']:17.3g} {r['quasi_static_ok']}")
     print(f"peak spread over the rates: {table['peak_spread_relative']:.1%} of the base peak")
     return 0
 

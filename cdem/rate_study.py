@@ -40,6 +40,7 @@ def rate_study(case_file: str, out: str, factors: list[float], progress: bool = 
         s = result.summary
         rows.append({"velocity_m_per_s": v, "factor": f, "peak_stress_Pa": s["peak_stress_Pa"],
                      "strain_at_peak": s["strain_at_peak"], "quasi_static_ok": s["quasi_static_ok"],
+                     "kinetic_to_work_median_prepeak": s["kinetic_to_work_median_prepeak"],
                      "kinetic_to_work_max_prepeak": s["kinetic_to_work_max_prepeak"], "steps": s["steps"],
                      "wall_time_s": s["wall_time_s"], "folder": str(sub)})
     ref = min(rows, key=lambda r: abs(r["factor"] - 1.0))
