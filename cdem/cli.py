@@ -18,51 +18,69 @@ def _validate(args) -> int:
     from generator.grading import particle_counts, size_bins  # noqa: PLC0415
 
     case = load_case(args.case)
-    g = case.grading
-    bins = size_bins(g.sieve_sizes, g.passing, g.d_min)
-    counts = particle_counts(bins, specimen_volume(case) * (1.0 - g.porosity))
     print(f"{args.case}: valid (case hash {case_hash(case)})")
     s = case.specimen
-    print(f"  specimen   : {s.shape} {s.diameter * 1e3:.1f} x {s.height * 1e3:.1f} mm, porosity target {g.porosity}")
-    print(f"  grading    : {len(bins)} bins, about {sum(counts)} particles")
-    for b, n in zip(bins, counts):
-        print(f"               d {b.d_lo * 1e3:6.2f}-{b.d_hi * 1e3:6.2f} mm  volume fraction {b.fraction:.3f}  ~{n} particles")
-    print(f"  contacts   : E* {case.contact_modulus:.3g} Pa, kn/ks {case.contact_ratio:.3g}, friction {case.contacts.friction}")
-    print(f"  bonds      : bpm/rotational, gap {case.bonds.gap} m, lambda {case.bonds.radius_multiplier}, "
-          f"E_b {case.bond_modulus:.3g} Pa, kn/ks {case.bond_ratio:.3g}, sigma_t {case.bonds.tensile_strength:.3g} Pa, c {case.bonds.cohesion:.3g} Pa")
-    if case.bonds.friction_angle:
-        print(f"               note: bonds.friction_angle = {case.bonds.friction_angle} deg is recorded but bpm/rotational "
-              "has no friction term in its breakage criterion")
+    if s.shape == "cylinder":
+        dims = f"diameter {s.diameter * 1e3:.1f} x height {s.height * 1e3:.1f} mm"
+    elif s.shape == "prism":
+        dims = f"{s.length * 1e3:.1f} x {s.width * 1e3:.1f} x {s.height * 1e3:.1f} mm (x, y, z)"
+    else:
+        dims = f"length {s.length * 1e3:.1f} mm"
+    print(f"  specimen   : {s.shape} {dims}")
+    if case.has_concrete:
+        g = case.grading
+        bins = size_bins(g.sieve_sizes, g.passing, g.d_min)
+        counts = particle_counts(bins, specimen_volume(case) * (1.0 - g.porosity))
+        print(f"  grading    : {len(bins)} bins, about {sum(counts)} particles, porosity target {g.porosity}")
+        for b, n in zip(bins, counts):
+            print(f"               d {b.d_lo * 1e3:6.2f}-{b.d_hi * 1e3:6.2f} mm  volume fraction {b.fraction:.3f}  ~{n} particles")
+        print(f"  contacts   : E* {case.contact_modulus:.3g} Pa, kn/ks {case.contact_ratio:.3g}, friction {case.contacts.friction}")
+        print(f"  bonds      : bpm/rotational, gap {case.bonds.gap} m, lambda {case.bonds.radius_multiplier}, "
+              f"E_b {case.bond_modulus:.3g} Pa, kn/ks {case.bond_ratio:.3g}, sigma_t {case.bonds.tensile_strength:.3g} Pa, c {case.bonds.cohesion:.3g} Pa")
+        if case.bonds.friction_angle:
+            print(f"               note: bonds.friction_angle = {case.bonds.friction_angle} deg is recorded but bpm/rotational "
+                  "has no friction term in its breakage criterion")
+    if case.has_steel:
+        from generator.reinforcement import steel_layout  # noqa: PLC0415
+
+        lay = steel_layout(case)
+        st = case.steel
+        print(f"  steel      : bpm/spring/plastic, E {st.young_modulus:.3g} Pa, yield {st.yield_strength:.3g} Pa, "
+              f"{lay.n} spheres ({int(lay.is_bar.sum())} in {len(case.reinforcement.bars)} bars, "
+              f"{int((~lay.is_bar).sum())} in stirrups)")
     L = case.loading
-    print(f"  loading    : {L.test}, platens at {L.platen_velocity} m/s each, stop below {L.stop_fraction:.0%} of peak "
-          f"or at platen strain {L.max_strain}")
+    print(f"  loading    : {L.test}, {L.velocity} m/s, stop below {L.stop_fraction:.0%} of peak, gravity {'on' if L.gravity else 'off'}")
+    for r in case.rollers:
+        print(f"               {r.role:7s} roller at x {r.x:+.4f} m, z {r.z:+.4f} m, radius {r.radius} m")
     return 0
 
 
 def _run(args) -> int:
     from cdem.runner import Runner  # noqa: PLC0415
+    from postproc.report import headline  # noqa: PLC0415
 
     out = args.out or str(Path("runs") / Path(args.case).stem)
     runner = Runner(args.case, out, progress=not args.no_progress)
     result = runner.run(resume=args.resume, force=args.force)
     if runner.rank == 0:
         s = result.summary
-        print(f"{result.out}: peak {s['peak_stress_Pa'] / 1e6:.3f} MPa at strain {s['strain_at_peak']:.5f}, "
-              f"{s['n_broken_end']} broken bonds, {s['steps']} steps, {s['wall_time_s']:.1f} s on {s['ranks']} rank(s)")
+        print(f"{result.out}: {headline(s)}; {s['steps']} steps, {s['wall_time_s']:.1f} s on {s['ranks']} rank(s)")
     return 0
 
 
 def _report(args) -> int:
-    from postproc.report import make_report  # noqa: PLC0415
+    from postproc.report import headline, make_report  # noqa: PLC0415
 
     s = make_report(args.folder)
-    print(f"{args.folder}: summary.json, stress_strain.png, report.md written")
-    print(f"  peak {s['peak_stress_Pa'] / 1e6:.3f} MPa at strain {s['strain_at_peak']:.5f}; "
-          f"secant E {s['secant_modulus_Pa'] / 1e9:.2f} GPa; nu {s['poisson_ratio']:.3f}; quasi-static {s['quasi_static_ok']}")
+    print(f"{args.folder}: summary.json, report.md and plots written")
+    print(f"  {headline(s)}")
     ref = s.get("reference")
-    if ref:
+    if ref and "peak_stress_ratio" in ref:
         print(f"  dissertation: {ref['peak_stress_Pa'] / 1e6:.1f} MPa at {ref['strain_at_peak']}; "
               f"this run reaches {ref['peak_stress_ratio'] * 100:.1f} % of that peak")
+    if ref and "peak_force_ratio" in ref:
+        print(f"  dissertation: {ref['peak_force_N'] / 1e3:.1f} kN at {ref['displacement_at_peak_m'] * 1e3:.2f} mm; "
+              f"this run reaches {ref['peak_force_ratio'] * 100:.1f} % of that peak")
     return 0
 
 

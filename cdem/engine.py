@@ -121,6 +121,10 @@ class Lammps:
     def step(self) -> int:
         return int(self._lmp.get_thermo("step"))
 
+    def step_time(self) -> float:
+        """Simulated time (s) since the start of loading."""
+        return float(self._lmp.get_thermo("time"))
+
     def gather(self, name: str, count: int, integer: bool = False):
         """Per-atom property ordered by atom ID (collective over ranks), as a numpy array."""
         import numpy as np  # noqa: PLC0415

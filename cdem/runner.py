@@ -8,13 +8,14 @@ Run folder layout::
     case.toml                 copy of the case file
     run.json                  status, case hash, versions, ranks, timings
     decks/pack.lmp            rendered packing deck
-    decks/load_ucs.lmp        rendered loading deck (the runner adds the run commands)
+    decks/load_<test>.lmp     rendered loading deck (the runner adds the run commands)
     specimen/initial.data     placement before densification
     specimen/specimen.data    the bonded specimen handed to the loading stage
     specimen/specimen.json    preparation report (grading, porosity, contacts, locked-in stress)
     log.pack.lammps, log.load.lammps
     history.csv               one row per chunk
-    broken_bonds.dump         every broken bond (dump local)
+    broken_bonds.dump         every broken concrete or steel-concrete bond (dump local)
+    broken_steel_bonds.dump   every broken steel bond (reinforced and bar cases)
     dumps/atoms.*.dump        particle states
     checkpoint/               restart file + runner state for --resume
     summary.json
@@ -36,13 +37,11 @@ import numpy as np
 from cdem import __version__
 from cdem.errors import RunFolderError
 from cdem.io import write_json, write_text
-from generator.case import Case, case_hash, load_case, specimen_hash
+from generator.case import BENDING, Case, case_hash, load_case, specimen_hash
 
-HISTORY_COLUMNS = [
-    "step", "time_s", "platen_disp_m", "platen_strain", "gauge_strain", "lateral_strain", "stress_Pa",
-    "love_stress_Pa", "top_force_N", "bottom_force_N", "intact_bonds", "broken_bonds", "kinetic_J",
-    "boundary_work_J",
-]
+DECK_NAMES = {"uniaxial_compression": "load_ucs", "three_point_bending": "load_bending",
+              "four_point_bending": "load_bending", "bar_tension": "load_bar"}
+DUMP_COLUMNS = "id type radius x y z vx vy vz fx fy fz c_bonds_per_atom"
 
 
 @contextlib.contextmanager
@@ -160,13 +159,18 @@ class Runner:
             report = json.loads(report_path.read_text())
             if report.get("specimen_hash") == specimen_hash(self.case):
                 self._say("specimen: reusing specimen/specimen.data")
-                from generator.micro import RadiusClasses  # noqa: PLC0415
+                from generator.micro import RadiusClasses, TypeMap  # noqa: PLC0415
 
-                rc = report["radius_classes"]
-                classes = RadiusClasses(np.array(rc["edges"]), np.array(rc["representative"]))
-                spec = read_specimen(self.out / "specimen" / "specimen.data", classes, self.case.material.density,
-                                     report["n_bond_types"])
+                rc = report.get("radius_classes")
+                classes = RadiusClasses(np.array(rc["edges"]), np.array(rc["representative"])) if rc else None
+                tm = report.get("type_map")
+                tmap = TypeMap(tm["n_concrete"], tuple(tm["steel_radii"])) if tm else None
+                density = self.case.material.density if self.case.has_concrete else self.case.steel.density
+                spec = read_specimen(self.out / "specimen" / "specimen.data", classes, density,
+                                     report["n_bond_types"], tmap)
                 return spec, report, 0.0
+        if not self.case.has_concrete:
+            return self._bar_specimen()
         t0 = time.time()
         plan = plan_packing(self.case, str(self.case_file), self.hash, "specimen/initial.data")
         if self.rank == 0:
@@ -179,6 +183,7 @@ class Runner:
         report["specimen_hash"] = specimen_hash(self.case)
         report["wall_time_s"] = time.time() - t0
         report["radius_classes"] = {"edges": spec.classes.edges.tolist(), "representative": spec.classes.representative.tolist()}
+        report["type_map"] = {"n_concrete": spec.type_map.n_concrete, "steel_radii": list(spec.type_map.steel_radii)}
         report["n_bond_types"] = spec.n_bond_types
         if self.rank == 0:
             spec.write_data(self.out / "specimen" / "specimen.data", f"{self.case.meta.name} bonded specimen", 0.02)
@@ -190,8 +195,24 @@ class Runner:
         )
         return spec, report, time.time() - t0
 
+    def _bar_specimen(self):
+        """A steel bar needs no packing: its spheres and bonds come from the layout."""
+        from generator.specimen import bar_specimen  # noqa: PLC0415
+
+        spec = bar_specimen(self.case)
+        report = {"n_particles": 0, "n_steel": spec.n_steel, "n_bonds": int(len(spec.bonds)),
+                  "case_hash": self.hash, "specimen_hash": specimen_hash(self.case), "wall_time_s": 0.0,
+                  "radius_classes": None, "n_bond_types": spec.n_bond_types,
+                  "type_map": {"n_concrete": 0, "steel_radii": list(spec.type_map.steel_radii)}}
+        if self.rank == 0:
+            spec.write_data(self.out / "specimen" / "specimen.data", f"{self.case.meta.name} steel bar", 0.02)
+        self._json("specimen/specimen.json", report)
+        self._say(f"specimen: steel bar of {spec.n_steel} spheres and {len(spec.bonds)} bonds")
+        return spec, report, 0.0
+
     def _load(self, spec, resume: bool):
         from cdem.engine import Lammps  # noqa: PLC0415
+        from cdem.measure import measure_for  # noqa: PLC0415
         from generator.loading import plan_loading  # noqa: PLC0415
 
         case = self.case
@@ -207,51 +228,53 @@ class Runner:
             earlier = float(state.get("loading_wall_time_s", 0.0))
             self._say(f"resuming from step {rows[-1]['step']}")
         plan = plan_loading(case, spec, str(self.case_file), self.hash, "specimen/specimen.data", chunk, restart)
-        self._write("decks/load_ucs.lmp", plan.deck)
+        deck_name = DECK_NAMES[case.loading.test]
+        self._write(f"decks/{deck_name}.lmp", plan.deck)
+        measure = measure_for(case, plan, spec)
+        self.columns = measure.columns
         if restart is None:
-            self._write("decks/load_ucs_standalone.lmp", plan.deck + standalone_tail(case, plan))
+            self._write(f"decks/{deck_name}_standalone.lmp", plan.deck + standalone_tail(measure.max_steps()))
         L = case.loading
-        max_disp = L.max_strain * plan.height / 2.0
-        max_steps = int(np.ceil(max_disp / L.platen_velocity / plan.timestep))
+        key = measure.load_key
+        max_steps = measure.max_steps()
         t0 = time.time() - earlier
-        n0 = plan.n_bonds
         bar = None
         if self.progress and self.rank == 0:
             from tqdm import tqdm  # noqa: PLC0415
 
-            # the bar runs to loading.max_strain; the stop criterion usually ends the run earlier
-            bar = tqdm(total=max_steps, unit="step", desc=f"{case.meta.name} loading (to max_strain)", dynamic_ncols=True)
+            # the bar runs to the case's maximum strain or displacement; the stop criterion usually ends the run earlier
+            bar = tqdm(total=max_steps, unit="step", desc=f"{case.meta.name} loading", dynamic_ncols=True)
         with working_dir(self.out), Lammps(log_file="log.load.lammps" if restart is None else "log.load.resumed.lammps") as lmp:
-            lmp.run_deck(plan.deck, "decks/load_ucs.lmp")
+            lmp.run_deck(plan.deck, f"decks/{deck_name}.lmp")
             lmp.command("run 0")
             if restart is None:
-                rows.append(self._row(lmp, n0, None))
-                lmp.command("write_dump all custom dumps/atoms.initial.dump id type radius x y z vx vy vz fx fy fz c_bonds_per_atom")
-            peak = max((r["stress_Pa"] for r in rows), default=0.0)
-            peak_idx = int(np.argmax([r["stress_Pa"] for r in rows])) if rows else 0
+                rows.append(measure.row(lmp, None))
+                lmp.command(f"write_dump all custom dumps/atoms.initial.dump {DUMP_COLUMNS}")
+            peak = max((r[key] for r in rows), default=0.0)
+            peak_idx = int(np.argmax([r[key] for r in rows])) if rows else 0
             steps_done = rows[-1]["step"] - rows[0]["step"] if rows else 0
             if bar is not None:
                 bar.update(steps_done)
-            reason = "max_strain"
-            min_peak = 0.02 * case.material.compressive_strength
-            monitor = QuasiStaticMonitor(L.quasi_static_ke_ratio, min_peak)
+            reason = "max_displacement" if L.test in BENDING else "max_strain"
+            min_peak = measure.min_peak()
+            monitor = QuasiStaticMonitor(L.quasi_static_ke_ratio, measure.monitor_floor(), key)
             setup = "no"
             while steps_done < max_steps:
                 # a run after write_restart needs its setup again (atoms migrated, special lists rebuilt)
                 lmp.command(f"run {chunk} pre {setup} post no")
                 setup = "no"
                 steps_done += chunk
-                row = self._row(lmp, n0, rows[-1])
+                row = measure.row(lmp, rows[-1])
                 rows.append(row)
-                if row["stress_Pa"] > peak:
-                    peak, peak_idx = row["stress_Pa"], len(rows) - 1
+                if row[key] > peak:
+                    peak, peak_idx = row[key], len(rows) - 1
                 warning = monitor.check(rows, peak_idx)
                 if warning and self.rank == 0:
                     (bar.write if bar is not None else self._say)(warning)
                 if bar is not None:
                     bar.update(chunk)
-                    bar.set_postfix_str(f"stress {row['stress_Pa'] / 1e6:.2f} MPa, peak {peak / 1e6:.2f}, broken {row['broken_bonds']}")
-                if past_stop_fraction(rows, peak_idx, L.stop_fraction, min_peak):
+                    bar.set_postfix_str(measure.postfix(row, peak))
+                if past_stop_fraction(rows, peak_idx, L.stop_fraction, min_peak, key):
                     reason = "stop_fraction"
                     break
                 if case.output.checkpoint_every and row["step"] % case.output.checkpoint_every < chunk:
@@ -259,41 +282,16 @@ class Runner:
                     setup = "yes"
             if bar is not None:
                 bar.close()
-            lmp.command("write_dump all custom dumps/atoms.final.dump id type radius x y z vx vy vz fx fy fz c_bonds_per_atom")
+            self._write_history(rows)  # before the engine closes: nothing measured is lost if it fails then
+            lmp.command(f"write_dump all custom dumps/atoms.final.dump {DUMP_COLUMNS}")
         self._write_history(rows)
-        self._say(f"loading stopped ({reason}) after {steps_done} steps; peak {peak / 1e6:.3f} MPa")
-        return {"rows": rows, "stop_reason": reason, "timestep_s": plan.timestep, "height_m": plan.height,
-                "area_m2": plan.area, "steps": steps_done}, time.time() - t0
-
-    def _row(self, lmp, n0: int, prev: dict | None) -> dict:
-        v = self.case.loading.platen_velocity
-        t = lmp.scalar("platen_disp") / v
-        row = {
-            "step": lmp.step(),
-            "time_s": t,
-            "platen_disp_m": lmp.scalar("platen_disp"),
-            "platen_strain": lmp.scalar("platen_strain"),
-            "gauge_strain": lmp.scalar("gauge_strain"),
-            "lateral_strain": lmp.scalar("lateral_strain"),
-            "stress_Pa": lmp.scalar("stress"),
-            "love_stress_Pa": lmp.scalar("love_stress"),
-            "top_force_N": lmp.scalar("top_force"),
-            "bottom_force_N": lmp.scalar("bottom_force"),
-            "intact_bonds": int(round(lmp.scalar("intact_bonds"))),
-            "kinetic_J": lmp.scalar("kinetic"),
-        }
-        row["broken_bonds"] = n0 - row["intact_bonds"]
-        work = 0.0
-        if prev is not None:
-            dd = row["platen_disp_m"] - prev["platen_disp_m"]
-            work = prev["boundary_work_J"] + 0.5 * dd * (row["top_force_N"] + row["bottom_force_N"] + prev["top_force_N"] + prev["bottom_force_N"])
-        row["boundary_work_J"] = work
-        return row
+        self._say(f"loading stopped ({reason}) after {steps_done} steps; peak {peak / measure.scale:.4g} {measure.unit}")
+        return {"rows": rows, "stop_reason": reason, "timestep_s": plan.timestep, "steps": steps_done}, time.time() - t0
 
     def _write_history(self, rows: list[dict]) -> None:
-        lines = [",".join(HISTORY_COLUMNS)]
+        lines = [",".join(self.columns)]
         for r in rows:
-            lines.append(",".join(f"{r[c]:.10g}" if isinstance(r[c], float) else str(r[c]) for c in HISTORY_COLUMNS))
+            lines.append(",".join(f"{r[c]:.10g}" if isinstance(r[c], float) else str(r[c]) for c in self.columns))
         self._write("history.csv", "\n".join(lines) + "\n")
 
     def _checkpoint(self, lmp, rows: list[dict], elapsed: float) -> None:
@@ -304,46 +302,47 @@ class Runner:
         self._write_history(rows)
 
 
-def past_stop_fraction(rows: list[dict], peak_idx: int, fraction: float, min_peak: float) -> bool:
-    """True once the stress has fallen below ``fraction`` x peak on the last two rows after the peak.
+def past_stop_fraction(rows: list[dict], peak_idx: int, fraction: float, min_peak: float, key: str = "stress_Pa") -> bool:
+    """True once ``key`` (stress or force) has fallen below ``fraction`` x peak on the last two rows after the peak.
 
-    ``min_peak`` (Pa) keeps the seating noise at the very start of loading from counting as a peak.
+    ``min_peak`` (same unit) keeps the seating noise at the very start of loading from counting as a peak.
     """
-    peak = rows[peak_idx]["stress_Pa"]
+    peak = rows[peak_idx][key]
     if peak <= min_peak or len(rows) - 1 <= peak_idx + 1:
         return False
-    return rows[-1]["stress_Pa"] < fraction * peak and rows[-2]["stress_Pa"] < fraction * peak
+    return rows[-1][key] < fraction * peak and rows[-2][key] < fraction * peak
 
 
 class QuasiStaticMonitor:
-    """Warns once if, on the rising branch, the kinetic energy stays above ``limit`` x the platen work.
+    """Warns once if, on the rising branch, the kinetic energy stays above ``limit`` x the boundary work.
 
-    Rows below ``min_stress`` (Pa) are the start-up of loading, when the platen work is still tiny.
+    Rows whose ``key`` (stress or force) is below ``min_stress`` are the start-up of loading, when the
+    boundary work is still tiny.
     """
 
     window = 20
 
-    def __init__(self, limit: float, min_stress: float):
+    def __init__(self, limit: float, min_stress: float, key: str = "stress_Pa"):
         self.limit = limit
         self.min_stress = min_stress
+        self.key = key
         self.warned = False
 
     def check(self, rows: list[dict], peak_idx: int) -> str | None:
         if self.warned or peak_idx != len(rows) - 1 or len(rows) <= self.window:
             return None
-        if min(r["stress_Pa"] for r in rows[-self.window:]) <= self.min_stress:
+        if min(r[self.key] for r in rows[-self.window:]) <= self.min_stress:
             return None
         recent = [r["kinetic_J"] / max(r["boundary_work_J"], 1e-30) for r in rows[-self.window:]]
         if float(np.median(recent)) <= self.limit:
             return None
         self.warned = True
-        return (f"warning: kinetic energy stays above {self.limit:.1%} of the platen work (step {rows[-1]['step']}): "
-                "loading is not quasi-static, lower loading.platen_velocity")
+        return (f"warning: kinetic energy stays above {self.limit:.1%} of the boundary work (step {rows[-1]['step']}): "
+                "loading is not quasi-static, lower the loading velocity")
 
 
-def standalone_tail(case: Case, plan) -> str:
+def standalone_tail(steps: int) -> str:
     """Run commands that make the loading deck runnable by the bare ``lmp`` binary (fixed length)."""
-    steps = int(np.ceil(case.loading.max_strain * plan.height / 2.0 / case.loading.platen_velocity / plan.timestep))
     return (
         "\n# standalone: a fixed number of steps (the runner instead stops at the case's fraction of peak)\n"
         "variable        nsteps index {steps}\n"

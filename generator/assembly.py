@@ -47,6 +47,22 @@ def cylinder_wall_overlaps(x: np.ndarray, r: np.ndarray, radius: float, zlo: flo
     return side, bottom, top
 
 
+def box_wall_overlaps(x: np.ndarray, r: np.ndarray, half: tuple[float, float, float]):
+    """Overlaps (m) of each particle with the six faces of a box centred at the origin."""
+    out = []
+    for axis in range(3):
+        out.append(np.clip(x[:, axis] + r - half[axis], 0.0, None))
+        out.append(np.clip(-half[axis] - (x[:, axis] - r), 0.0, None))
+    return tuple(out)
+
+
+def mould_overlaps(x: np.ndarray, r: np.ndarray, shape: str, half: tuple[float, float, float]):
+    """Overlaps with the mould of a cylinder (axis z, radius half[0]) or a box."""
+    if shape == "cylinder":
+        return cylinder_wall_overlaps(x, r, half[0], -half[2], half[2])
+    return box_wall_overlaps(x, r, half)
+
+
 def isotropic_stress(x: np.ndarray, r: np.ndarray, pairs: np.ndarray, gaps: np.ndarray, kn_pair: np.ndarray,
                      wall_overlaps: tuple[np.ndarray, ...], kn_wall: float, volume: float) -> float:
     """Mean compressive stress p = sum_c |f_c| |l_c| / (3 V) over particle and wall contacts (Pa, > 0 compressive).

@@ -11,6 +11,7 @@ import json
 import math
 import re
 import tomllib
+import typing
 from pathlib import Path
 from typing import Any, Literal, Optional
 
@@ -40,10 +41,37 @@ class Meta(Section):
         return v
 
 
+SHAPE_KEYS = {"cylinder": ("diameter", "height"), "prism": ("length", "width", "height"), "bar": ("length",)}
+
+
 class Specimen(Section):
-    shape: Literal["cylinder"] = "cylinder"
-    diameter: float = Field(gt=0.0, le=5.0, description="m")
-    height: float = Field(gt=0.0, le=10.0, description="m")
+    """Geometry, centred at the origin. cylinder: axis z; prism: length along x, width y, height z;
+    bar: a single steel bar along x (its radius is the bar's, under [reinforcement])."""
+
+    shape: Literal["cylinder", "prism", "bar"] = "cylinder"
+    diameter: Optional[float] = Field(default=None, gt=0.0, le=5.0, description="m (cylinder)")
+    length: Optional[float] = Field(default=None, gt=0.0, le=20.0, description="m, along x (prism, bar)")
+    width: Optional[float] = Field(default=None, gt=0.0, le=5.0, description="m, along y (prism)")
+    height: Optional[float] = Field(default=None, gt=0.0, le=10.0, description="m, along z (cylinder, prism)")
+
+    @model_validator(mode="after")
+    def _keys_for_shape(self) -> "Specimen":
+        need = SHAPE_KEYS[self.shape]
+        for key in ("diameter", "length", "width", "height"):
+            value = getattr(self, key)
+            if key in need and value is None:
+                raise ValueError(f"{key}: required for shape {self.shape!r} (it needs {', '.join(need)})")
+            if key not in need and value is not None:
+                raise ValueError(f"{key}: not used by shape {self.shape!r} (it needs {', '.join(need)})")
+        return self
+
+    def half_extents(self) -> tuple[float, float, float]:
+        """Half sizes (m) of the bounding box along x, y, z (bar: its length only, y = z = 0)."""
+        if self.shape == "cylinder":
+            return self.diameter / 2.0, self.diameter / 2.0, self.height / 2.0
+        if self.shape == "prism":
+            return self.length / 2.0, self.width / 2.0, self.height / 2.0
+        return self.length / 2.0, 0.0, 0.0
 
 
 class Grading(Section):
@@ -125,15 +153,133 @@ class Packing(Section):
     timestep_safety: float = Field(default=0.2, gt=0.0, le=0.5)
 
 
+TESTS = ("uniaxial_compression", "three_point_bending", "four_point_bending", "bar_tension")
+BENDING = ("three_point_bending", "four_point_bending")
+VELOCITY_KEY = {"uniaxial_compression": "platen_velocity", "three_point_bending": "roller_velocity",
+                "four_point_bending": "roller_velocity", "bar_tension": "grip_velocity"}
+SHAPE_OF_TEST = {"uniaxial_compression": "cylinder", "three_point_bending": "prism", "four_point_bending": "prism",
+                 "bar_tension": "bar"}
+
+
 class Loading(Section):
-    test: Literal["uniaxial_compression"] = "uniaxial_compression"
-    platen_velocity: float = Field(gt=0.0, le=10.0, description="m/s, each platen")
-    stop_fraction: float = Field(default=0.7, gt=0.0, lt=1.0, description="stop when stress < fraction x peak")
+    test: Literal["uniaxial_compression", "three_point_bending", "four_point_bending", "bar_tension"] = "uniaxial_compression"
+    platen_velocity: Optional[float] = Field(default=None, gt=0.0, le=10.0, description="m/s, each platen (uniaxial)")
+    roller_velocity: Optional[float] = Field(default=None, gt=0.0, le=10.0, description="m/s, loading roller(s) down (bending)")
+    grip_velocity: Optional[float] = Field(default=None, gt=0.0, le=10.0, description="m/s, each grip outwards (bar tension)")
+    stop_fraction: float = Field(default=0.7, gt=0.0, lt=1.0, description="stop when stress or force < fraction x peak")
     local_damping: float = Field(default=0.1, ge=0.0, lt=1.0)
-    max_strain: float = Field(default=0.05, gt=0.0, le=0.5, description="platen strain at which to stop anyway")
+    max_strain: float = Field(default=0.05, gt=0.0, le=0.5, description="platen or bar strain at which to stop anyway")
+    max_displacement: float = Field(default=0.01, gt=0.0, le=1.0, description="m, jack travel at which a bending test stops anyway")
+    gravity: bool = Field(default=False, description="gravity (9.81 m/s^2, -z) during loading")
+    hold_steps: int = Field(default=0, ge=0, le=10_000_000, description="steps with stationary rollers/platens before loading (settle under gravity)")
     timestep_safety: float = Field(default=0.2, gt=0.0, le=0.5)
     gauge_fraction: float = Field(default=0.25, gt=0.0, lt=0.5, description="gauge slabs at z = +-fraction x height")
     quasi_static_ke_ratio: float = Field(default=0.01, gt=0.0, lt=1.0, description="max kinetic / boundary work before peak")
+
+    @model_validator(mode="after")
+    def _velocity_for_test(self) -> "Loading":
+        want = VELOCITY_KEY[self.test]
+        if getattr(self, want) is None:
+            raise ValueError(f"{want}: required for test {self.test!r}")
+        for key in ("platen_velocity", "roller_velocity", "grip_velocity"):
+            if key != want and getattr(self, key) is not None:
+                raise ValueError(f"{key}: not used by test {self.test!r} (it uses {want})")
+        return self
+
+    @property
+    def velocity(self) -> float:
+        """m/s of the moving boundary (each platen, the loading roller(s), or each grip)."""
+        return getattr(self, VELOCITY_KEY[self.test])
+
+
+class Roller(Section):
+    """A cylinder along y at (x, z): a fixed support or a loading roller moving down."""
+
+    role: Literal["support", "load"]
+    x: float = Field(ge=-10.0, le=10.0, description="m")
+    z: float = Field(ge=-10.0, le=10.0, description="m, axis height")
+    radius: float = Field(gt=0.0, le=1.0, description="m")
+
+
+class Steel(Section):
+    """Steel of bars and stirrups: elastic-perfectly plastic in tension and compression (bpm/spring/plastic)."""
+
+    young_modulus: float = Field(default=210e9, gt=1e9, le=1e13, description="Pa")
+    poisson_ratio: float = Field(default=0.25, ge=0.0, lt=0.5, description="recorded; a central spring has no lateral effect")
+    yield_strength: float = Field(gt=1e6, le=1e10, description="Pa")
+    fracture_strain: float = Field(default=0.1, gt=0.0, le=1.0, description="bond strain at which steel breaks")
+    density: float = Field(default=8050.0, gt=100.0, le=30000.0, description="kg/m^3 of the bar (mass per length preserved)")
+    damping_ratio: float = Field(default=0.5, ge=0.0, lt=1.0, description="fraction of critical damping of the axial spring")
+
+    @model_validator(mode="after")
+    def _plastic_before_fracture(self) -> "Steel":
+        if self.yield_strength / self.young_modulus >= self.fracture_strain:
+            raise ValueError(f"fracture_strain: must exceed the yield strain yield_strength / young_modulus "
+                             f"({self.yield_strength / self.young_modulus:.3g}), got {self.fracture_strain}")
+        return self
+
+
+class Interface(Section):
+    """Steel-concrete bonds (bpm/rotational, parallel-bond quantities as in [bonds])."""
+
+    gap: float = Field(ge=0.0, le=0.05, description="m, surface gap within which steel and concrete are bonded")
+    young_modulus: float = Field(gt=1e6, le=1e13, description="Pa")
+    stiffness_ratio: float = Field(ge=1.0, le=100.0, description="kn/ks")
+    tensile_strength: float = Field(gt=0.0, le=1e10, description="Pa")
+    cohesion: float = Field(gt=0.0, le=1e13, description="Pa")
+    friction_angle: float = Field(default=0.0, ge=0.0, lt=90.0, description="degrees (recorded; no friction term in bpm/rotational)")
+    friction: float = Field(default=0.364, ge=0.0, le=10.0, description="contact friction steel-concrete after breakage")
+    damping_ratio: float = Field(default=0.5, ge=0.0, lt=1.0)
+
+
+class Bar(Section):
+    """A straight bar along x: a line of overlapping spheres of the bar's radius at the given pitch."""
+
+    radius: float = Field(gt=0.0, le=0.1, description="m")
+    pitch: float = Field(gt=0.0, le=0.2, description="m, centre spacing (<= 2 radius: spheres overlap)")
+    y: float = Field(default=0.0, ge=-5.0, le=5.0, description="m, axis")
+    z: float = Field(default=0.0, ge=-5.0, le=5.0, description="m, axis")
+    x_start: Optional[float] = Field(default=None, description="m, first centre (default: the specimen's end + radius)")
+    x_end: Optional[float] = Field(default=None, description="m, last centre at most (default: the other end - radius)")
+
+    @model_validator(mode="after")
+    def _continuous(self) -> "Bar":
+        if self.pitch > 2.0 * self.radius:
+            raise ValueError(f"pitch: must be <= 2 x radius ({2 * self.radius:g} m) for a continuous bar, got {self.pitch}")
+        if self.x_start is not None and self.x_end is not None and self.x_end <= self.x_start:
+            raise ValueError(f"x_end: must exceed x_start ({self.x_start}), got {self.x_end}")
+        return self
+
+
+class Stirrups(Section):
+    """Rectangular hoops in y-z planes at x = x_first + k pitch: spheres on a grid along the hoop's edges."""
+
+    count: int = Field(ge=1, le=10_000)
+    x_first: float = Field(ge=-10.0, le=10.0, description="m")
+    pitch: float = Field(gt=0.0, le=10.0, description="m, along x")
+    y_min: float
+    y_max: float
+    z_min: float
+    z_max: float
+    sphere_radius: float = Field(gt=0.0, le=0.1, description="m")
+    spacing: float = Field(gt=0.0, le=0.2, description="m, grid spacing along the hoop (<= 2 sphere_radius)")
+
+    @model_validator(mode="after")
+    def _hoop(self) -> "Stirrups":
+        if self.y_max <= self.y_min:
+            raise ValueError(f"y_max: must exceed y_min ({self.y_min}), got {self.y_max}")
+        if self.z_max <= self.z_min:
+            raise ValueError(f"z_max: must exceed z_min ({self.z_min}), got {self.z_max}")
+        if self.spacing > 2.0 * self.sphere_radius:
+            raise ValueError(f"spacing: must be <= 2 x sphere_radius ({2 * self.sphere_radius:g} m) for a continuous hoop, got {self.spacing}")
+        if self.count > 1 and self.pitch < 2.0 * self.sphere_radius:
+            raise ValueError(f"pitch: hoops overlap (pitch {self.pitch} m < 2 x sphere_radius = {2 * self.sphere_radius:g} m)")
+        return self
+
+
+class Reinforcement(Section):
+    bars: list[Bar] = Field(default_factory=list)
+    stirrups: Optional[Stirrups] = None
 
 
 class Output(Section):
@@ -146,30 +292,41 @@ class Reference(Section):
     """Published figures to compare with (never used by the simulation)."""
 
     source: str = ""
-    peak_stress: Optional[float] = Field(default=None, gt=0.0)
+    peak_stress: Optional[float] = Field(default=None, gt=0.0, description="Pa")
     strain_at_peak: Optional[float] = Field(default=None, gt=0.0)
+    peak_force: Optional[float] = Field(default=None, gt=0.0, description="N")
+    displacement_at_peak: Optional[float] = Field(default=None, gt=0.0, description="m, jack travel")
 
 
 class Case(Section):
     meta: Meta
     specimen: Specimen
-    grading: Grading
-    material: Material
-    contacts: Contacts
-    bonds: Bonds
+    grading: Optional[Grading] = None
+    material: Optional[Material] = None
+    contacts: Optional[Contacts] = None
+    bonds: Optional[Bonds] = None
     packing: Packing = Packing()
     loading: Loading
+    rollers: list[Roller] = Field(default_factory=list)
+    steel: Optional[Steel] = None
+    interface: Optional[Interface] = None
+    reinforcement: Reinforcement = Reinforcement()
     output: Output = Output()
     reference: Reference = Reference()
 
     @model_validator(mode="after")
     def _cross(self) -> "Case":
-        largest = self.grading.sieve_sizes[-1]
-        if largest >= self.specimen.diameter:
-            raise ValueError(
-                f"grading.sieve_sizes: largest particle ({largest} m) must be smaller than specimen.diameter ({self.specimen.diameter} m)"
-            )
+        check_case(self)
         return self
+
+    @property
+    def has_concrete(self) -> bool:
+        return self.specimen.shape != "bar"
+
+    @property
+    def has_steel(self) -> bool:
+        r = self.reinforcement
+        return bool(r.bars) or r.stirrups is not None
 
     # ---- derived, documented choices ---------------------------------------------------
     @property
@@ -191,6 +348,106 @@ class Case(Section):
     @property
     def bond_damping(self) -> float:
         return self.contacts.damping_ratio if self.bonds.damping_ratio is None else self.bonds.damping_ratio
+
+
+def check_case(case: "Case") -> None:
+    """Cross-section rules; each failure names its dotted key."""
+    s, L = case.specimen, case.loading
+    want = SHAPE_OF_TEST[L.test]
+    if s.shape != want:
+        raise ValueError(f"specimen.shape: test {L.test!r} needs shape {want!r}, got {s.shape!r}")
+    if case.has_concrete:
+        for key in ("grading", "material", "contacts", "bonds"):
+            if getattr(case, key) is None:
+                raise ValueError(f"{key}: section required for a concrete specimen")
+        largest = case.grading.sieve_sizes[-1]
+        smallest_side = min(v for v in (s.diameter, s.width, s.height) if v is not None)
+        side = "diameter" if s.shape == "cylinder" else ("width" if s.width == smallest_side else "height")
+        if largest >= smallest_side:
+            raise ValueError(f"grading.sieve_sizes: largest particle ({largest} m) must be smaller than specimen.{side} ({smallest_side} m)")
+    if case.has_steel and case.steel is None:
+        raise ValueError("steel: section required when [reinforcement] has bars or stirrups")
+    if case.has_steel and case.has_concrete and case.interface is None:
+        raise ValueError("interface: section required (steel-concrete bonds) when a concrete specimen has reinforcement")
+    if L.test == "bar_tension" and len(case.reinforcement.bars) != 1:
+        raise ValueError(f"reinforcement.bars: bar_tension needs exactly one bar, got {len(case.reinforcement.bars)}")
+    if L.test == "bar_tension" and case.reinforcement.stirrups is not None:
+        raise ValueError("reinforcement.stirrups: not used by bar_tension")
+    if s.shape == "cylinder" and case.has_steel:
+        raise ValueError("reinforcement: only prisms and bars take reinforcement")
+    _check_rollers(case)
+    _check_reinforcement(case)
+
+
+def _check_rollers(case: "Case") -> None:
+    L, s = case.loading, case.specimen
+    rollers = case.rollers
+    if L.test not in BENDING:
+        if rollers:
+            raise ValueError(f"rollers: not used by test {L.test!r}")
+        return
+    n_load = 1 if L.test == "three_point_bending" else 2
+    supports = [r for r in rollers if r.role == "support"]
+    loads = [r for r in rollers if r.role == "load"]
+    if len(supports) != 2 or len(loads) != n_load:
+        raise ValueError(f"rollers: {L.test} needs 2 support rollers and {n_load} loading roller(s), "
+                         f"got {len(supports)} and {len(loads)}")
+    hx, _, hz = s.half_extents()
+    tol = 1e-6
+    for i, r in enumerate(rollers):
+        if abs(r.x) >= hx:
+            raise ValueError(f"rollers[{i}].x: roller outside the specimen (|x| must be < length/2 = {hx:g} m), got {r.x}")
+        if r.role == "support":
+            top = r.z + r.radius
+            if top > -hz + tol:
+                raise ValueError(f"rollers[{i}].z: support roller cuts into the specimen (its top z + radius = {top:g} m "
+                                 f"must be <= the bottom face {-hz:g} m)")
+            if top < -hz - 0.1 * 2 * hz:
+                raise ValueError(f"rollers[{i}].z: support roller too far below the specimen (top {top:g} m, bottom face {-hz:g} m; "
+                                 "allowed gap 0.1 x height)")
+        else:
+            bottom = r.z - r.radius
+            if bottom < hz - tol:
+                raise ValueError(f"rollers[{i}].z: loading roller cuts into the specimen (its bottom z - radius = {bottom:g} m "
+                                 f"must be >= the top face {hz:g} m)")
+            if bottom > hz + 0.1 * 2 * hz:
+                raise ValueError(f"rollers[{i}].z: loading roller too far above the specimen (bottom {bottom:g} m, top face {hz:g} m; "
+                                 "allowed gap 0.1 x height)")
+    xs = sorted(r.x for r in supports)
+    span = xs[1] - xs[0]
+    if span <= 0.0:
+        raise ValueError(f"rollers: span (distance between the two supports) must be > 0, got {span:g} m")
+    for i, r in enumerate(rollers):
+        if r.role == "load" and not xs[0] < r.x < xs[1]:
+            raise ValueError(f"rollers[{i}].x: loading roller must lie between the supports ({xs[0]:g}, {xs[1]:g}) m, got {r.x}")
+
+
+def _check_reinforcement(case: "Case") -> None:
+    s = case.specimen
+    hx, hy, hz = s.half_extents()
+    tol = 1e-9
+    for i, b in enumerate(case.reinforcement.bars):
+        key = f"reinforcement.bars[{i}]"
+        if s.shape == "prism":
+            if abs(b.y) + b.radius > hy + tol:
+                raise ValueError(f"{key}.y: bar outside the section (|y| + radius must be <= width/2 = {hy:g} m), got y = {b.y}")
+            if abs(b.z) + b.radius > hz + tol:
+                raise ValueError(f"{key}.z: bar outside the section (|z| + radius must be <= height/2 = {hz:g} m), got z = {b.z}")
+        for end in ("x_start", "x_end"):
+            v = getattr(b, end)
+            if v is not None and abs(v) + b.radius > hx + tol:
+                raise ValueError(f"{key}.{end}: bar end outside the specimen (|x| + radius must be <= length/2 = {hx:g} m), got {v}")
+    st = case.reinforcement.stirrups
+    if st is not None:
+        key = "reinforcement.stirrups"
+        r = st.sphere_radius
+        if min(st.y_min, -st.y_max) - r < -hy - tol or max(st.y_max, -st.y_min) + r > hy + tol:
+            raise ValueError(f"{key}.y_min: hoop outside the section (y_min - r >= {-hy:g} and y_max + r <= {hy:g} m needed)")
+        if st.z_min - r < -hz - tol or st.z_max + r > hz + tol:
+            raise ValueError(f"{key}.z_min: hoop outside the section (z_min - r >= {-hz:g} and z_max + r <= {hz:g} m needed)")
+        x_last = st.x_first + (st.count - 1) * st.pitch
+        if st.x_first - r < -hx - tol or x_last + r > hx + tol:
+            raise ValueError(f"{key}.x_first: hoops from x = {st.x_first:g} to {x_last:g} m leave the specimen (length/2 = {hx:g} m)")
 
 
 # micro-macro constants (thesis 2.5.2 after Liao 1997 / Rousseau 2009), a first guess only
@@ -245,7 +502,9 @@ def _coerce_ints(model: type[BaseModel], data: Any) -> Any:
         ann = field.annotation
         value = out[name]
         sub = _section_type(ann)
-        if sub is not None:
+        if sub is not None and isinstance(value, list):
+            out[name] = [_coerce_ints(sub, v) for v in value]
+        elif sub is not None:
             out[name] = _coerce_ints(sub, value)
         elif _wants_float(ann) and isinstance(value, int) and not isinstance(value, bool):
             out[name] = float(value)
@@ -255,7 +514,11 @@ def _coerce_ints(model: type[BaseModel], data: Any) -> Any:
 
 
 def _section_type(ann):
-    return ann if isinstance(ann, type) and issubclass(ann, BaseModel) else None
+    """The section model behind ``Model``, ``Optional[Model]`` or ``list[Model]``, else None."""
+    for cand in (ann, *typing.get_args(ann)):
+        if isinstance(cand, type) and issubclass(cand, BaseModel):
+            return cand
+    return None
 
 
 def _wants_float(ann) -> bool:
@@ -266,7 +529,7 @@ def _wants_float_list(ann) -> bool:
     return ann == list[float]
 
 
-_FIELD_PREFIX = re.compile(r"^([a-z_][a-z0-9_.]*): ")
+_FIELD_PREFIX = re.compile(r"^([a-z_][a-z0-9_.\[\]]*): ")
 
 
 def parse_case(data: dict[str, Any], path: str = "<case>") -> Case:
@@ -306,11 +569,13 @@ def case_hash(case: Case) -> str:
 
 
 def specimen_hash(case: Case) -> str:
-    """Hash of what decides the specimen (seed, geometry, grading, packing, bonding gap, density)."""
+    """Hash of what decides the specimen (seed, geometry, grading, packing, bonding gaps, density, steel layout)."""
     d = case.model_dump(mode="json")
     keep = {"seed": d["meta"]["seed"], "specimen": d["specimen"], "grading": d["grading"], "packing": d["packing"],
-            "gap": d["bonds"]["gap"], "density": d["material"]["density"],
-            "strength": d["material"]["compressive_strength"]}
+            "gap": (d["bonds"] or {}).get("gap"), "density": (d["material"] or {}).get("density"),
+            "strength": (d["material"] or {}).get("compressive_strength"),
+            "reinforcement": d["reinforcement"], "interface_gap": (d["interface"] or {}).get("gap"),
+            "steel_density": (d["steel"] or {}).get("density")}
     return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -327,6 +592,11 @@ def with_changes(case: Case, changes: dict[str, Any], path: str = "<case>") -> C
 
 
 def specimen_volume(case: Case) -> float:
-    """m^3"""
+    """m^3 of the specimen's envelope (a bar: its cylinder)."""
     s = case.specimen
-    return math.pi * (s.diameter / 2.0) ** 2 * s.height
+    if s.shape == "cylinder":
+        return math.pi * (s.diameter / 2.0) ** 2 * s.height
+    if s.shape == "prism":
+        return s.length * s.width * s.height
+    r = case.reinforcement.bars[0].radius
+    return math.pi * r**2 * s.length

@@ -1,27 +1,167 @@
-"""Plan of the bonded uniaxial test: coefficient tables, time step, gauges, and the rendered deck."""
+"""Plans of the loading stage: coefficient tables, time step, measurement groups, and the rendered deck.
+
+``plan_loading`` picks the test from ``case.loading.test``:
+
+- uniaxial compression: planar platens at both ends, gauge slabs at +-gauge_fraction x height;
+- three- and four-point bending: rollers (cylinders along y) as granular walls, supports fixed and
+  loading roller(s) moving down; an LVDT-like mid-span deflection relative to the supports;
+- bar tension: the spheres at both ends of a steel bar are grips moving apart; a gauge in the middle.
+
+Every number in a deck is decided here; the templates hold syntax only. SI units.
+"""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from .case import Case
-from .micro import bond_coeffs, contact_coeffs, critical_timestep, type_pairs, wall_coeffs
+from .case import BENDING, Case
+from .micro import bond_coeffs, contact_coeffs, critical_timestep, steel_bond_coeffs, type_pairs, wall_coeffs
 from .render import header_context, num, render
 from .specimen import Specimen
+
+GRAVITY = 9.81  # m/s^2, along -z
 
 
 @dataclass
 class LoadingPlan:
     deck: str
     timestep: float  # s
-    area: float  # m^2, platen contact area used for stress
-    height: float  # m, initial specimen height between platens
-    gauge_length: float  # m
     n_bonds: int
     bond_table: list[dict]  # per bond type, for the report
+    test: str
+    # uniaxial
+    area: float = 0.0  # m^2, platen contact area used for stress
+    height: float = 0.0  # m, initial specimen height between platens
+    gauge_length: float = 0.0  # m
+    # bending
+    rollers: list[dict] = field(default_factory=list)  # name, role, x, z, radius
+    span: float = 0.0  # m, between the supports
+    shear_span: float = 0.0  # m, support to the nearest loading roller
+    width: float = 0.0  # m (b)
+    depth: float = 0.0  # m (d)
+    weight: float = 0.0  # N, specimen weight (0 without gravity)
+    hold_time: float = 0.0  # s before the loading roller moves
+    # bar tension
+    bar_area: float = 0.0  # m^2
+    bar_gauge_length: float = 0.0  # m
+    steel_types: list[dict] = field(default_factory=list)  # atom type, radius, area
+
+
+def _type_radius_density(spec: Specimen) -> tuple[np.ndarray, np.ndarray]:
+    """Representative radius (m) and density (kg/m^3) of every atom type (1-based index - 1)."""
+    tm = spec.type_map
+    reps = list(spec.classes.representative) if spec.classes is not None else []
+    rho = [spec.density] * tm.n_concrete
+    dens = spec.densities()
+    for k, r in enumerate(tm.steel_radii):
+        t = tm.n_concrete + 1 + k
+        reps.append(r)
+        sel = spec.types == t
+        rho.append(float(dens[sel].mean()) if sel.any() else spec.density)
+    return np.array(reps), np.array(rho)
+
+
+def model_context(case: Case, spec: Specimen, chunk: int) -> tuple[dict, list[dict], np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Pair and bond coefficients for every type pair (shared by all loading decks).
+
+    Returns (template context, bond table, and per bond: kn N/m, ks N/m, kb N m/rad, length m).
+    """
+    tm = spec.type_map
+    reps, rho = _type_radius_density(spec)
+    steel_t = set(range(tm.n_concrete + 1, tm.n_types + 1))
+    contacts = []
+    for i, j in type_pairs(tm.n_types):
+        ra, rb = reps[i - 1], reps[j - 1]
+        si, sj = i in steel_t, j in steel_t
+        if not si and not sj:
+            c = contact_coeffs(ra, rb, case.contact_modulus, case.contact_ratio, case.contacts.friction,
+                               case.contacts.damping_ratio, rho[i - 1], rho[j - 1])
+        elif si and sj:
+            st = case.steel
+            c = contact_coeffs(ra, rb, st.young_modulus, 2.0 * (1.0 + st.poisson_ratio), 0.0, st.damping_ratio,
+                               rho[i - 1], rho[j - 1])
+        else:
+            f = case.interface
+            c = contact_coeffs(ra, rb, f.young_modulus, f.stiffness_ratio, f.friction, f.damping_ratio,
+                               rho[i - 1], rho[j - 1])
+        contacts.append({"i": i, "j": j, "kn": num(c.kn), "eta": num(c.eta), "kt": num(c.kt), "friction": num(c.friction)})
+
+    lengths = np.linalg.norm(spec.x[spec.bonds[:, 0]] - spec.x[spec.bonds[:, 1]], axis=1) if len(spec.bonds) else np.empty(0)
+    bonds, table = [], []
+    kinds = tm.bond_kinds()
+    for k, (kind, i, j) in enumerate(kinds, start=1):
+        ra, rb = reps[i - 1], reps[j - 1]
+        if kind == "concrete":
+            b = bond_coeffs(ra, rb, case.bond_modulus, case.bond_ratio, case.bonds.radius_multiplier,
+                            case.bonds.tensile_strength, case.bonds.cohesion, case.bond_damping, rho[i - 1], rho[j - 1])
+            style = "bpm/rotational"
+        elif kind == "interface":
+            f = case.interface
+            b = bond_coeffs(ra, rb, f.young_modulus, f.stiffness_ratio, 1.0, f.tensile_strength, f.cohesion,
+                            f.damping_ratio, rho[i - 1], rho[j - 1])
+            style = "bpm/rotational"
+        else:
+            st = case.steel
+            sel = spec.bond_types == k
+            pitch = float(np.median(lengths[sel])) if sel.any() else ra + rb
+            ma = 4.0 / 3.0 * math.pi * ra**3 * rho[i - 1]
+            mb = 4.0 / 3.0 * math.pi * rb**3 * rho[j - 1]
+            b = steel_bond_coeffs(ra, rb, pitch, st.young_modulus, st.yield_strength, st.fracture_strain,
+                                  st.damping_ratio, ma, mb)
+            style = "bpm/spring/plastic"
+        bonds.append({"type": k, "style": style, "args": " ".join(num(v) for v in b.args())})
+        table.append({"bond_type": k, "kind": kind, "types": [i, j], "radius_a_m": float(ra), "radius_b_m": float(rb),
+                      "style": style, **b.__dict__})
+    styles = sorted({b["style"] for b in bonds}) or ["bpm/rotational"]
+    hybrid = len(styles) > 1
+    if not hybrid:
+        for b in bonds:
+            b["style"] = ""
+
+    # per-bond stiffness for the time step
+    bt = spec.bond_types - 1
+    kn = np.zeros(len(bt))
+    ks = np.zeros(len(bt))
+    kb = np.zeros(len(bt))
+    for k, t in enumerate(table):
+        sel = bt == k
+        if t["style"] == "bpm/rotational":
+            kn[sel] = t["kr"] / lengths[sel]
+            ks[sel] = t["ks"] / lengths[sel]
+            kb[sel] = t["kb"]
+        else:
+            kn[sel] = t["k"] / lengths[sel]
+    ctx = {
+        "hybrid": hybrid,
+        "has_rotational": "bpm/rotational" in styles,
+        "has_steel_bonds": "bpm/spring/plastic" in styles,
+        "contacts": contacts,
+        "bonds": bonds,
+        "friction": num(case.contacts.friction if case.contacts is not None else 0.0),
+        "broken_every": chunk,
+        "skin": num(max(0.2 * float(spec.r.min()), 1.5 * (case.bonds.gap if case.bonds is not None else 0.0))),
+    }
+    return ctx, table, kn, ks, kb, lengths
+
+
+def _timestep(case: Case, spec: Specimen, kn, ks, kb, lengths, extra_k: float) -> float:
+    return case.loading.timestep_safety * critical_timestep(spec.r, spec.densities(), spec.bonds, kn, ks, kb, lengths,
+                                                            extra_k=extra_k)
+
+
+def _concrete_wall(case: Case, spec: Specimen):
+    conc = ~spec.is_steel
+    r = spec.r[conc]
+    r_wall = float(np.average(r, weights=r**3))
+    return wall_coeffs(r_wall, case.contact_modulus, case.contact_ratio, case.contacts.friction,
+                       case.contacts.damping_ratio, case.material.density)
+
+
+def _wall_ctx(w) -> dict:
+    return {"kn": num(w.kn), "eta": num(w.eta), "kt": num(w.kt), "friction": num(w.friction)}
 
 
 def _slab_mass_centre(spec: Specimen, centre: float, half: float) -> float:
@@ -33,33 +173,29 @@ def _slab_mass_centre(spec: Specimen, centre: float, half: float) -> float:
 
 def plan_loading(case: Case, spec: Specimen, case_file: str, case_hash: str, data_file: str,
                  chunk: int, restart_file: str | None = None) -> LoadingPlan:
+    test = case.loading.test
+    if test == "uniaxial_compression":
+        return _plan_uniaxial(case, spec, case_file, case_hash, data_file, chunk, restart_file)
+    if test in BENDING:
+        return _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_file)
+    return _plan_bar_tension(case, spec, case_file, case_hash, data_file, chunk, restart_file)
+
+
+def _base_ctx(case: Case, stage: str, case_file: str, case_hash: str, data_file: str, restart_file: str | None,
+              chunk: int, model: dict, dt: float) -> dict:
+    ctx = header_context(stage, case_file, case.meta.name, case_hash, case.meta.seed)
+    ctx.update(model)
+    ctx.update(data_file=data_file, restart_file=restart_file, dump_every=case.output.dump_every,
+               local_damping=num(case.loading.local_damping), timestep=num(dt), thermo_every=chunk)
+    return ctx
+
+
+def _plan_uniaxial(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
     L = case.loading
-    reps = spec.classes.representative
-    n = spec.classes.n
-    rho = case.material.density
-    contacts, bonds, table = [], [], []
-    for k, (i, j) in enumerate(type_pairs(n), start=1):
-        ra, rb = reps[i - 1], reps[j - 1]
-        c = contact_coeffs(ra, rb, case.contact_modulus, case.contact_ratio, case.contacts.friction,
-                           case.contacts.damping_ratio, rho)
-        contacts.append({"i": i, "j": j, "kn": num(c.kn), "eta": num(c.eta), "kt": num(c.kt), "friction": num(c.friction)})
-        b = bond_coeffs(ra, rb, case.bond_modulus, case.bond_ratio, case.bonds.radius_multiplier,
-                        case.bonds.tensile_strength, case.bonds.cohesion, case.bond_damping, rho)
-        bonds.append({"type": k, "args": " ".join(num(v) for v in b.args())})
-        table.append({"bond_type": k, "classes": [i, j], "radius_a_m": ra, "radius_b_m": rb, **b.__dict__})
-    r_wall = float(np.average(spec.r, weights=spec.r**3))
-    w = wall_coeffs(r_wall, case.contact_modulus, case.contact_ratio, case.contacts.friction,
-                    case.contacts.damping_ratio, rho)
-
-    # time step from the actual bond network (bond stiffness per bond from its class pair)
-    bt = spec.bond_types - 1
-    lengths = np.linalg.norm(spec.x[spec.bonds[:, 0]] - spec.x[spec.bonds[:, 1]], axis=1)
-    kr = np.array([t["kr"] for t in table])[bt] / lengths
-    ks = np.array([t["ks"] for t in table])[bt] / lengths
-    kb = np.array([t["kb"] for t in table])[bt]
+    model, table, kn, ks, kb, lengths = model_context(case, spec, chunk)
+    w = _concrete_wall(case, spec)
     # each particle: its bonds plus at most one platen contact
-    dt = L.timestep_safety * critical_timestep(spec.r, rho, spec.bonds, kr, ks, kb, lengths, extra_k=w.kn)
-
+    dt = _timestep(case, spec, kn, ks, kb, lengths, w.kn)
     ztop = float((spec.x[:, 2] + spec.r).max())
     zbottom = float((spec.x[:, 2] - spec.r).min())
     height = ztop - zbottom
@@ -72,22 +208,13 @@ def plan_loading(case: Case, spec: Specimen, case_file: str, case_hash: str, dat
     zh = _slab_mass_centre(spec, z_hi, half)
     mid = np.abs(spec.x[:, 2] - zc) <= half
     rho_mid0 = float(np.mean(np.hypot(spec.x[mid, 0], spec.x[mid, 1])))
-    ctx = header_context("uniaxial loading", case_file, case.meta.name, case_hash, case.meta.seed)
+    ctx = _base_ctx(case, "uniaxial loading", case_file, case_hash, data_file, restart_file, chunk, model, dt)
     ctx.update(
-        data_file=data_file,
-        restart_file=restart_file,
-        skin=num(max(0.2 * float(spec.r.min()), 1.5 * case.bonds.gap)),
-        friction=num(case.contacts.friction),
-        contacts=contacts,
-        bonds=bonds,
-        broken_every=chunk,
-        dump_every=case.output.dump_every,
         velocity=num(L.platen_velocity),
         time0="0",
         ztop=num(ztop),
         zbottom=num(zbottom),
-        wall={"kn": num(w.kn), "eta": num(w.eta), "kt": num(w.kt), "friction": num(w.friction)},
-        local_damping=num(L.local_damping),
+        wall=_wall_ctx(w),
         area=num(area),
         height=num(height),
         gauge_low=[num(z_lo - half), num(z_lo + half)],
@@ -95,8 +222,125 @@ def plan_loading(case: Case, spec: Specimen, case_file: str, case_hash: str, dat
         gauge_mid=[num(zc - half), num(zc + half)],
         gauge_length=num(zh - zl),
         rho_mid0=num(rho_mid0),
-        timestep=num(dt),
-        thermo_every=chunk,
     )
     deck = render("lammps", "load_ucs.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, area, height, zh - zl, len(spec.bonds), table)
+    return LoadingPlan(deck, dt, len(spec.bonds), table, L.test, area=area, height=height, gauge_length=zh - zl)
+
+
+def _lvdt_slab(spec: Specimen, x0: float, half_x: float, z_bottom: float, thickness: float) -> tuple[np.ndarray, float]:
+    """Concrete particles near the bottom face around x0: (mask, mass-weighted mean z in m)."""
+    sel = (~spec.is_steel) & (np.abs(spec.x[:, 0] - x0) <= half_x) & (spec.x[:, 2] <= z_bottom + thickness)
+    m = spec.r[sel] ** 3
+    return sel, float(np.sum(spec.x[sel, 2] * m) / np.sum(m))
+
+
+def roller_gap(spec: Specimen, x: float, z: float, radius: float) -> float:
+    """Smallest surface gap (m) between a roller (axis along y at x, z) and the particles (negative: overlap)."""
+    d = np.hypot(spec.x[:, 0] - x, spec.x[:, 2] - z) - radius - spec.r
+    return float(d.min())
+
+
+def seated_z(spec: Specimen, x: float, z: float, radius: float, up: bool) -> float:
+    """z (m) of a roller moved vertically until it just touches the specimen (iterated: the nearest
+    particle need not lie straight above or below the axis)."""
+    for _ in range(100):
+        gap = roller_gap(spec, x, z, radius)
+        if abs(gap) < 1e-12:
+            break
+        z = z + gap if up else z - gap
+    return z
+
+
+def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
+    L = case.loading
+    s = case.specimen
+    model, table, kn, ks, kb, lengths = model_context(case, spec, chunk)
+    w = _concrete_wall(case, spec)
+    dt = _timestep(case, spec, kn, ks, kb, lengths, w.kn)
+    hy = s.width / 2.0
+    rollers = []
+    n_sup = n_load = 0
+    for r in case.rollers:
+        if r.role == "support":
+            n_sup += 1
+            name = f"support{n_sup}"
+        else:
+            n_load += 1
+            name = f"load{n_load}"
+        # seating: the roller is moved along z until it touches the nearest particle (a lab seats the
+        # beam on its supports and brings the loading roller into contact before the test starts)
+        z = seated_z(spec, r.x, r.z, r.radius, up=r.role == "support")
+        rollers.append({"name": name, "role": r.role, "x": r.x, "z": z, "radius": r.radius, "seating_shift": z - r.z,
+                        "c1": num(r.x), "c2": num(z), "R": num(r.radius),
+                        "ylo": num(-hy - 2.0 * r.radius), "yhi": num(hy + 2.0 * r.radius)})
+    sup_x = sorted(r["x"] for r in rollers if r["role"] == "support")
+    load_x = [r["x"] for r in rollers if r["role"] == "load"]
+    span = sup_x[1] - sup_x[0]
+    shear_span = min(min(abs(x - sup_x[0]), abs(sup_x[1] - x)) for x in load_x)
+    x_mid = load_x[0] if len(load_x) == 1 else 0.5 * (sup_x[0] + sup_x[1])
+    zbottom = float((spec.x[:, 2] - spec.r).min())
+    r_mean = float(np.mean(spec.r[~spec.is_steel]))
+    thickness = 2.5 * r_mean
+    half_x = max(2.0 * r_mean, 0.03 * span)
+    lvdt = {}
+    for key, x0 in (("mid", x_mid), ("left", sup_x[0]), ("right", sup_x[1])):
+        sel, z0 = _lvdt_slab(spec, x0, half_x, zbottom, thickness)
+        lvdt[key] = {"x": [num(x0 - half_x), num(x0 + half_x)], "z": [num(zbottom - 1.0), num(zbottom + thickness)], "z0": z0}
+    deflection0 = 0.5 * (lvdt["left"]["z0"] + lvdt["right"]["z0"]) - lvdt["mid"]["z0"]
+    weight = float(np.sum(spec.masses())) * GRAVITY if L.gravity else 0.0
+    hold_time = L.hold_steps * dt
+    ctx = _base_ctx(case, f"{L.test.replace('_', ' ')} loading", case_file, case_hash, data_file, restart_file,
+                    chunk, model, dt)
+    ctx.update(
+        velocity=num(L.roller_velocity),
+        hold_time=num(hold_time),
+        rollers=rollers,
+        wall=_wall_ctx(w),
+        gravity=L.gravity,
+        g=num(GRAVITY),
+        lvdt=lvdt,
+        deflection0=num(deflection0),
+        n_steel=spec.n_steel,
+        steel_types=f"{spec.type_map.n_concrete + 1}:{spec.type_map.n_types}" if spec.n_steel else "",
+        steel_groups=_steel_groups(spec),
+    )
+    deck = render("lammps", "load_bending.lmp.j2", ctx)
+    return LoadingPlan(deck, dt, len(spec.bonds), table, L.test, rollers=[{k: r[k] for k in ("name", "role", "x", "z", "radius", "seating_shift")} for r in rollers],
+                       span=span, shear_span=shear_span, width=s.width, depth=s.height, weight=weight,
+                       hold_time=hold_time, steel_types=_steel_groups(spec))
+
+
+def _steel_groups(spec: Specimen) -> list[dict]:
+    """One entry per steel atom type: its radius and the cross-section area of its members."""
+    tm = spec.type_map
+    out = []
+    for k, r in enumerate(tm.steel_radii):
+        t = tm.n_concrete + 1 + k
+        out.append({"type": t, "name": f"steel_t{t}", "radius": float(r), "area": math.pi * r**2, "area_text": num(math.pi * r**2)})
+    return out
+
+
+def _plan_bar_tension(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
+    L = case.loading
+    model, table, kn, ks, kb, lengths = model_context(case, spec, chunk)
+    dt = _timestep(case, spec, kn, ks, kb, lengths, 0.0)
+    bar = case.reinforcement.bars[0]
+    order = np.argsort(spec.x[:, 0])
+    n = len(order)
+    n_grip = max(2, n // 20)
+    left_ids = order[:n_grip] + 1
+    right_ids = order[-n_grip:] + 1
+    i_lo, i_hi = order[n // 4], order[(3 * n) // 4]
+    gauge_length = float(spec.x[i_hi, 0] - spec.x[i_lo, 0])
+    ctx = _base_ctx(case, "bar tension", case_file, case_hash, data_file, restart_file, chunk, model, dt)
+    ctx.update(
+        velocity=num(L.grip_velocity),
+        left_ids=" ".join(str(i) for i in left_ids),
+        right_ids=" ".join(str(i) for i in right_ids),
+        gauge_ids=[int(i_lo + 1), int(i_hi + 1)],
+        gauge_length=num(gauge_length),
+        area=num(math.pi * bar.radius**2),
+    )
+    deck = render("lammps", "load_bar.lmp.j2", ctx)
+    return LoadingPlan(deck, dt, len(spec.bonds), table, L.test, bar_area=math.pi * bar.radius**2,
+                       bar_gauge_length=gauge_length, steel_types=_steel_groups(spec))

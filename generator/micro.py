@@ -52,6 +52,42 @@ def bond_type_of(ti: np.ndarray, tj: np.ndarray, n: int) -> np.ndarray:
     return ((a - 1) * n - (a - 1) * (a - 2) // 2 + (b - a) + 1).astype(int)
 
 
+@dataclass(frozen=True)
+class TypeMap:
+    """Atom types: concrete radius classes 1..n_concrete, then one steel type per steel radius.
+
+    Bond types, in this order: concrete pairs (``type_pairs``), steel-concrete (each concrete class with
+    each steel type), steel-steel (steel type pairs). A case without steel keeps the concrete numbering.
+    """
+
+    n_concrete: int
+    steel_radii: tuple[float, ...] = ()
+
+    @property
+    def n_types(self) -> int:
+        return self.n_concrete + len(self.steel_radii)
+
+    def steel_types(self, radii: np.ndarray) -> np.ndarray:
+        """1-based atom type of each steel sphere radius."""
+        ref = np.array(self.steel_radii)
+        return (self.n_concrete + 1 + np.argmin(np.abs(radii[:, None] - ref[None, :]), axis=1)).astype(int)
+
+    def bond_kinds(self) -> list[tuple[str, int, int]]:
+        """(kind, type a, type b) of each bond type; kind is 'concrete', 'interface' or 'steel'."""
+        nc, ns = self.n_concrete, len(self.steel_radii)
+        out = [("concrete", i, j) for i, j in type_pairs(nc)]
+        out += [("interface", c, nc + s) for c in range(1, nc + 1) for s in range(1, ns + 1)]
+        out += [("steel", nc + i, nc + j) for i, j in type_pairs(ns)]
+        return out
+
+    def bond_type_of(self, ti: np.ndarray, tj: np.ndarray) -> np.ndarray:
+        """1-based bond type of each pair of 1-based atom types (order-independent)."""
+        table = np.zeros((self.n_types + 1, self.n_types + 1), dtype=int)
+        for k, (_, a, b) in enumerate(self.bond_kinds(), start=1):
+            table[a, b] = table[b, a] = k
+        return table[ti, tj]
+
+
 def sphere_mass(r: float, density: float) -> float:
     return 4.0 / 3.0 * math.pi * r**3 * density
 
@@ -67,9 +103,9 @@ class ContactCoeffs:
 
 
 def contact_coeffs(ra: float, rb: float, modulus: float, ratio: float, friction: float,
-                   damping_ratio: float, density: float) -> ContactCoeffs:
+                   damping_ratio: float, density: float, density_b: float | None = None) -> ContactCoeffs:
     kn = modulus * math.pi * min(ra, rb) ** 2 / (ra + rb)
-    ma, mb = sphere_mass(ra, density), sphere_mass(rb, density)
+    ma, mb = sphere_mass(ra, density), sphere_mass(rb, density if density_b is None else density_b)
     m_eff = ma * mb / (ma + mb)
     eta = 2.0 * damping_ratio * math.sqrt(kn / m_eff)  # F = eta m_eff v  ->  2 beta sqrt(m k)
     return ContactCoeffs(kn, eta, kn / ratio, friction)
@@ -106,14 +142,15 @@ class BondCoeffs:
 
 
 def bond_coeffs(ra: float, rb: float, modulus: float, ratio: float, multiplier: float,
-                tensile: float, cohesion: float, damping_ratio: float, density: float) -> BondCoeffs:
+                tensile: float, cohesion: float, damping_ratio: float, density: float,
+                density_b: float | None = None) -> BondCoeffs:
     rbond = multiplier * min(ra, rb)
     area = math.pi * rbond**2
     inertia = math.pi * rbond**4 / 4.0
     polar = math.pi * rbond**4 / 2.0
     length = ra + rb
     kn_force = modulus * area / length  # N/m
-    ma, mb = sphere_mass(ra, density), sphere_mass(rb, density)
+    ma, mb = sphere_mass(ra, density), sphere_mass(rb, density if density_b is None else density_b)
     m_eff = ma * mb / (ma + mb)
     return BondCoeffs(
         radius=rbond,
@@ -134,6 +171,32 @@ def bond_coeffs(ra: float, rb: float, modulus: float, ratio: float, multiplier: 
     )
 
 
+@dataclass(frozen=True)
+class SteelBondCoeffs:
+    """bpm/spring/plastic with normalize yes: F = k (r - r_eq) / r0; plastic beyond strain eps_p, breaks at eps_c."""
+
+    radius: float  # m, cross-section radius of the member (the smaller sphere)
+    k: float  # N (x strain): E A
+    eps_c: float  # fracture strain
+    gamma: float  # N s/m, axial dashpot
+    eps_p: float  # yield strain
+
+    def args(self) -> list[float]:
+        """bond_coeff arguments: k ecrit gamma eplastic."""
+        return [self.k, self.eps_c, self.gamma, self.eps_p]
+
+
+def steel_bond_coeffs(ra: float, rb: float, pitch: float, modulus: float, yield_strength: float,
+                      fracture_strain: float, damping_ratio: float, mass_a: float, mass_b: float) -> SteelBondCoeffs:
+    """A member of radius min(ra, rb) between centres ``pitch`` apart: E A per unit strain, yield at fy / E."""
+    r = min(ra, rb)
+    k = modulus * math.pi * r**2
+    m_eff = mass_a * mass_b / (mass_a + mass_b)
+    return SteelBondCoeffs(radius=r, k=k, eps_c=fracture_strain,
+                           gamma=2.0 * damping_ratio * math.sqrt(m_eff * k / pitch),
+                           eps_p=yield_strength / modulus)
+
+
 def critical_timestep(radii: np.ndarray, density: float, pairs: np.ndarray, kn: np.ndarray,
                       ks: np.ndarray, kb: np.ndarray, lengths: np.ndarray, extra_k: float = 0.0) -> float:
     """min over particles of sqrt(m / sum k) (translation) and sqrt(I / sum(kb + ks (L/2)^2)) (rotation), s.
@@ -152,7 +215,8 @@ def critical_timestep(radii: np.ndarray, density: float, pairs: np.ndarray, kn: 
     for col in (0, 1):
         np.add.at(k_tr, pairs[:, col], kn + ks)
         np.add.at(k_rot, pairs[:, col], kb + ks * (lengths / 2.0) ** 2)
+    # a particle without stiffness of one kind (e.g. a steel sphere with axial springs only) sets no limit
     with np.errstate(divide="ignore"):
-        t_tr = np.sqrt(mass / np.where(k_tr > 0, k_tr, np.inf))
-        t_rot = np.sqrt(inertia / np.where(k_rot > 0, k_rot, np.inf))
+        t_tr = np.where(k_tr > 0, np.sqrt(mass / np.where(k_tr > 0, k_tr, 1.0)), np.inf)
+        t_rot = np.where(k_rot > 0, np.sqrt(inertia / np.where(k_rot > 0, k_rot, 1.0)), np.inf)
     return float(min(t_tr.min(), t_rot.min()))

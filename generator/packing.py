@@ -25,20 +25,21 @@ from typing import Callable
 
 import numpy as np
 
-from .assembly import coordination, cylinder_wall_overlaps, isotropic_stress, k_core, neighbour_pairs, solid_fraction
+from .assembly import coordination, isotropic_stress, k_core, mould_overlaps, neighbour_pairs, solid_fraction
 from .case import Case, specimen_volume
 from .grading import grading_error
-from .micro import bond_type_of, contact_coeffs, type_pairs, wall_coeffs
+from .micro import contact_coeffs, type_pairs, wall_coeffs
+from .reinforcement import steel_layout, steel_pairs
 from .render import header_context, num, render
-from .specimen import Specimen, initial_assembly
+from .specimen import Specimen, initial_assembly, steel_volume
 
 
 @dataclass
 class PackingPlan:
     """Everything the packing deck and loop need, decided before the engine starts."""
 
-    specimen: Specimen  # at placement size, scaled density
-    radii: np.ndarray  # full-size radii (m)
+    specimen: Specimen  # at placement size, scaled density (steel last, at full size)
+    radii: np.ndarray  # full-size radii (m) of the concrete particles
     scale: float
     density: float  # packing density (scaled), kg/m^3
     kn_table: np.ndarray  # (ntypes, ntypes) N/m
@@ -52,11 +53,11 @@ def plan_packing(case: Case, case_file: str, case_hash: str, data_file: str) -> 
     spec, radii, scale = initial_assembly(case)
     p = case.packing
     rho = case.material.density * p.density_scale
-    reps = spec.classes.representative
-    n = spec.classes.n
+    reps = np.concatenate([spec.classes.representative, np.array(spec.type_map.steel_radii)])
+    n = spec.type_map.n_types
     kn = np.zeros((n, n))
     rows = []
-    for i, j in type_pairs(n):
+    for i, j in type_pairs(n):  # steel types included: the concrete packs against the cage
         c = contact_coeffs(reps[i - 1], reps[j - 1], p.young_modulus, 1.0, 0.0, 0.3, rho)
         kn[i - 1, j - 1] = kn[j - 1, i - 1] = c.kn
         rows.append({"i": i, "j": j, "kn": num(c.kn), "eta": num(c.eta)})
@@ -64,20 +65,29 @@ def plan_packing(case: Case, case_file: str, case_hash: str, data_file: str) -> 
     w = wall_coeffs(r_wall, p.young_modulus, 1.0, 0.0, 0.3, rho)
     # stable step: each class (scaled mass, placement size) against ~12 of its stiffest contacts
     r_ref = float(radii.min())
-    small = reps * scale
+    nc = spec.type_map.n_concrete  # only the concrete moves while packing
+    small = reps[:nc] * scale
     mass = packing_masses(small, rho, r_ref)
-    k_each = np.array([max(kn[i].max() * scale, w.kn * scale) for i in range(n)])
+    k_each = np.array([max(kn[i].max() * scale, w.kn * scale) for i in range(nc)])
     dt = p.timestep_safety * float(np.min(np.sqrt(mass / (12.0 * k_each))))
     s = case.specimen
+    hx, hy, hz = s.half_extents()
+    if s.shape == "cylinder":
+        mould_region = f"cylinder z 0.0 0.0 {num(hx)} {num(-hz)} {num(hz)}"
+        mould_text = f"closed cylinder of radius {num(hx)} m from z = {num(-hz)} to {num(hz)} m"
+    else:
+        mould_region = f"block {num(-hx)} {num(hx)} {num(-hy)} {num(hy)} {num(-hz)} {num(hz)}"
+        mould_text = f"closed box {num(2 * hx)} x {num(2 * hy)} x {num(2 * hz)} m centred at the origin"
     ctx = header_context("packing", case_file, case.meta.name, case_hash, case.meta.seed)
     ctx.update(
         data_file=data_file,
         skin=num(0.3 * float(radii.min())),
         modulus=num(p.young_modulus),
         contacts=rows,
-        radius=num(s.diameter / 2.0),
-        zlo=num(-s.height / 2.0),
-        zhi=num(s.height / 2.0),
+        mould_region=mould_region,
+        mould_text=mould_text,
+        n_steel=spec.n_steel,
+        steel_types=f"{nc + 1}:{n}" if spec.n_steel else "",
         wall={"kn": num(w.kn), "eta": num(w.eta)},
         local_damping=num(p.local_damping),
         timestep=num(dt),
@@ -98,6 +108,7 @@ def packing_masses(r: np.ndarray, density: float, r_ref: float) -> np.ndarray:
 
 
 def _set_radii(engine, r: np.ndarray, density: float, r_ref: float) -> None:
+    """Radii and packing masses of all atoms (the steel is never integrated while packing)."""
     engine.scatter("radius", r)
     engine.scatter("rmass", packing_masses(r, density, r_ref))
 
@@ -106,13 +117,23 @@ def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lam
     """Run the packing procedure; return the final specimen (true density, bonded) and its report."""
     p = case.packing
     s = case.specimen
+    half = s.half_extents()
+    layout = steel_layout(case) if case.has_steel else None
+    v_steel = steel_volume(layout, case.steel.density) if layout is not None else 0.0
     volume = specimen_volume(case)
-    zlo, zhi, radius = -s.height / 2.0, s.height / 2.0, s.diameter / 2.0
     types = plan.specimen.types
     tpi = types - 1
+    tmap = plan.specimen.type_map
+    conc = ~plan.specimen.is_steel  # concrete first, steel last
+    nconc = int(conc.sum())
+    steel_r = plan.specimen.r[~conc]
     engine.run_deck(plan.deck, "pack.lmp")
     steps = 0
-    _set_radii(engine, plan.radii * plan.scale, plan.density, plan.r_ref)
+
+    def full(rc: np.ndarray) -> np.ndarray:
+        return np.concatenate([rc, steel_r])
+
+    _set_radii(engine, full(plan.radii * plan.scale), plan.density, plan.r_ref)
 
     def relax(max_steps: int) -> float:
         nonlocal steps
@@ -131,8 +152,10 @@ def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lam
         rr = engine.gather("radius", 1)
         pairs, gaps = neighbour_pairs(x, rr, case.bonds.gap)
         touching = gaps <= 0.0
+        if layout is not None:  # the cage's own overlaps are steel bonds, not contacts
+            touching &= conc[pairs[:, 0]] | conc[pairs[:, 1]]
         kn = plan.kn_table[tpi[pairs[touching, 0]], tpi[pairs[touching, 1]]]
-        walls = cylinder_wall_overlaps(x, rr, radius, zlo, zhi)
+        walls = mould_overlaps(x, rr, s.shape, half)
         stress = isotropic_stress(x, rr, pairs[touching], gaps[touching], kn, walls, plan.kn_wall, volume)
         return x, rr, pairs, gaps, stress
 
@@ -140,20 +163,23 @@ def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lam
         touching = gaps < 0.0
         return float(np.mean(-gaps[touching] / (r[pairs[touching, 0]] + r[pairs[touching, 1]]))) if touching.any() else 0.0
 
+    def concrete_pairs(pairs):
+        return pairs[conc[pairs[:, 0]] & conc[pairs[:, 1]]]
+
     # 1. grow to full size (the target porosity) in increments; stress is judged on relaxed states only
     limit = p.locked_in_stress_fraction * case.material.compressive_strength
     for k in range(1, p.growth_increments + 1):
         size = plan.scale + (1.0 - plan.scale) * k / p.growth_increments
-        _set_radii(engine, plan.radii * size, plan.density, plan.r_ref)
+        _set_radii(engine, full(plan.radii * size), plan.density, plan.r_ref)
         engine.command(f"run {p.steps_per_increment}")
         steps += p.steps_per_increment
     ratio = relax(p.max_relax_steps)
     x, r, pairs, gaps, stress = state()
     shrink_total = 1.0
     log(f"grown to full size in {steps} steps: stress {stress:.3g} Pa, force ratio {ratio:.2g}, "
-        f"solid fraction {solid_fraction(r, volume):.3f}")
+        f"solid fraction {solid_fraction(r[conc], volume - v_steel):.3f}")
 
-    # 2. locked-in stress above the limit: shrink all radii in halving steps (the assembly stays jammed)
+    # 2. locked-in stress above the limit: shrink the concrete radii in halving steps (the assembly stays jammed)
     def reduce_stress():
         nonlocal shrink_total, x, r, pairs, gaps, stress, ratio
         for _ in range(40):
@@ -161,7 +187,7 @@ def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lam
                 return
             eps = max(0.5 * mean_overlap(r, pairs, gaps) * (1.0 - limit / stress), 1e-6)
             shrink_total *= 1.0 - eps
-            r = r * (1.0 - eps)
+            r = np.where(conc, r * (1.0 - eps), r)
             _set_radii(engine, r, plan.density, plan.r_ref)
             ratio = relax(p.max_relax_steps)
             x, r, pairs, gaps, stress = state()
@@ -169,13 +195,13 @@ def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lam
     reduce_stress()
     log(f"locked-in stress {stress:.3g} Pa (limit {limit:.3g} Pa), radii x{shrink_total:.5f}, force ratio {ratio:.2g}")
 
-    # 3. coordination: grow under-coordinated particles in steps, never by more than the allowance
+    # 3. coordination: grow under-coordinated concrete particles in steps, never by more than the allowance
     grown = np.ones(len(r))
     step = (1.0 + 0.99 * p.max_coordination_growth) ** 0.25  # four steps stay just under the allowance
-    n_under_before = int(np.sum(coordination(pairs, len(r)) < p.min_contacts))
+    n_under_before = int(np.sum(coordination(pairs, len(r))[conc] < p.min_contacts))
     for _ in range(4):
         z = coordination(pairs, len(r))
-        under = (z < p.min_contacts) & (grown * step < 1.0 + p.max_coordination_growth)
+        under = conc & (z < p.min_contacts) & (grown * step < 1.0 + p.max_coordination_growth)
         if not under.any() or p.max_coordination_growth == 0.0:
             break
         grown[under] *= step
@@ -190,41 +216,63 @@ def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lam
 
     # 4. bonds carry the load from here on: remove the packing overlaps so that a broken bond's contact
     #    starts force-free, as PFC's reset of the linear contact force at bonding does (the engine's
-    #    contact law is absolute in the overlap). Each particle shrinks by half its largest overlap,
-    #    which leaves every pair at least touching-free; the mean change is tiny, so grading and the
-    #    coordination growth survive.
+    #    contact law is absolute in the overlap). Each concrete particle shrinks by half its largest
+    #    overlap with concrete and by all of its largest overlap with steel (the steel keeps its size),
+    #    which leaves every such pair at least touching-free; the mean change is tiny, so grading and
+    #    the coordination growth survive.
     touching_before = gaps <= 0.0
-    z_packed = coordination(pairs[touching_before], len(r))  # contacts of the packed state
-    half = np.zeros(len(r))
+    touching_before &= conc[pairs[:, 0]] | conc[pairs[:, 1]]
+    z_packed = coordination(concrete_pairs(pairs[touching_before]), len(r))  # concrete contacts of the packed state
+    shrink = np.zeros(len(r))
     if touching_before.any():
-        over = -gaps[touching_before] / 2.0 * (1.0 + 1e-9)
-        np.maximum.at(half, pairs[touching_before, 0], over)
-        np.maximum.at(half, pairs[touching_before, 1], over)
-    overlap_shrink = half / r
-    r = r - half
-    pairs, gaps = neighbour_pairs(x, r, case.bonds.gap)  # bonds: partners within the gap, final sizes
+        tp, tg = pairs[touching_before], -gaps[touching_before] * (1.0 + 1e-9)
+        both = conc[tp[:, 0]] & conc[tp[:, 1]]
+        np.maximum.at(shrink, tp[both, 0], tg[both] / 2.0)
+        np.maximum.at(shrink, tp[both, 1], tg[both] / 2.0)
+        mixed = ~both
+        owner = np.where(conc[tp[mixed, 0]], tp[mixed, 0], tp[mixed, 1])
+        np.maximum.at(shrink, owner, tg[mixed])
+    shrink[~conc] = 0.0
+    overlap_shrink = shrink[conc] / r[conc]
+    r = r - shrink
+    # bonds: concrete partners within bonds.gap, steel-concrete within interface.gap, the cage's own bonds
+    gap_all = max(case.bonds.gap, case.interface.gap if case.interface is not None else 0.0)
+    pairs, gaps = neighbour_pairs(x, r, gap_all)
+    cc = conc[pairs[:, 0]] & conc[pairs[:, 1]]
+    sc = conc[pairs[:, 0]] != conc[pairs[:, 1]]
+    keep_pair = (cc & (gaps <= case.bonds.gap))
+    if layout is not None:
+        keep_pair |= sc & (gaps <= case.interface.gap)
+    pairs = pairs[keep_pair]
+    if layout is not None:
+        pairs = np.vstack([pairs, steel_pairs(layout) + nconc])
 
-    # 5. floaters: particles without any partner
-    keep = k_core(pairs, len(r), 1)
+    # 5. floaters: concrete particles without any partner (the steel is always kept)
+    keep = k_core(pairs, len(r), 1) | ~conc
     index = -np.ones(len(r), dtype=int)
     index[keep] = np.arange(int(keep.sum()))
     live = keep[pairs[:, 0]] & keep[pairs[:, 1]]
     bonds = index[pairs[live]]
     x_k, r_k, t_k = x[keep], r[keep], types[keep]
-    z_k = coordination(bonds, len(r_k))
-    n_cls = plan.specimen.classes.n
+    conc_k = conc[keep]
+    z_k = coordination(bonds, len(r_k))[conc_k]
     spec = Specimen(x=x_k, r=r_k, types=t_k, classes=plan.specimen.classes, density=case.material.density,
-                    bonds=bonds, bond_types=bond_type_of(t_k[bonds[:, 0]], t_k[bonds[:, 1]], n_cls),
-                    n_bond_types=len(type_pairs(n_cls)))
-    z_touch = z_packed[keep]
+                    bonds=bonds, bond_types=tmap.bond_type_of(t_k[bonds[:, 0]], t_k[bonds[:, 1]]),
+                    n_bond_types=len(tmap.bond_kinds()), type_map=tmap,
+                    steel_density=layout.density if layout is not None else np.empty(0))
+    z_touch = z_packed[keep & conc]
     g = case.grading
+    rc_k = r_k[conc_k]
+    kinds = np.array([k for k, _, _ in tmap.bond_kinds()])[spec.bond_types - 1] if len(bonds) else np.array([])
     report = {
-        "n_placed": int(len(r)),
-        "n_particles": int(len(r_k)),
-        "n_removed_floaters": int(len(r) - len(r_k)),
+        "n_placed": int(nconc),
+        "n_particles": int(len(rc_k)),
+        "n_steel": int(spec.n_steel),
+        "n_removed_floaters": int(nconc - len(rc_k)),
         "n_grown_for_contacts": n_grown,
         "n_bonds": int(len(bonds)),
-        "bonds_per_particle": float(2 * len(bonds) / max(len(r_k), 1)),
+        "n_bonds_by_kind": {k: int(np.sum(kinds == k)) for k in ("concrete", "interface", "steel")},
+        "bonds_per_particle": float(2 * np.sum(kinds == "concrete") / max(len(rc_k), 1)),
         "min_partners": int(z_k.min()) if len(z_k) else 0,
         "min_partners_rule": p.min_contacts,
         "n_under_coordinated_before_growth": n_under_before,
@@ -233,15 +281,16 @@ def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lam
         "max_growth_applied": float(grown.max() - 1.0),
         "contact_coordination_Z": float(z_touch.mean()) if len(z_touch) else 0.0,
         "porosity_target": g.porosity,
-        "porosity": 1.0 - solid_fraction(r_k, volume),
-        "grading_max_error": grading_error(r_k, g.sieve_sizes, g.passing),
+        "porosity": 1.0 - solid_fraction(rc_k, volume - v_steel),
+        "steel_volume_m3": v_steel,
+        "grading_max_error": grading_error(rc_k, g.sieve_sizes, g.passing),
         "grading_max_error_sampled": grading_error(plan.radii, g.sieve_sizes, g.passing),
         "locked_in_stress_Pa": float(stress),
         "locked_in_stress_limit_Pa": float(limit),
         "locked_in_stress_ok": bool(stress <= limit),
         "radius_shrink_factor": float(shrink_total),
-        "overlap_removal_max": float(overlap_shrink.max()),
-        "overlap_removal_mean": float(overlap_shrink.mean()),
+        "overlap_removal_max": float(overlap_shrink.max()) if len(overlap_shrink) else 0.0,
+        "overlap_removal_mean": float(overlap_shrink.mean()) if len(overlap_shrink) else 0.0,
         "force_ratio": float(ratio),
         "force_ratio_target": p.force_ratio,
         "packing_steps": int(steps),

@@ -15,24 +15,49 @@ from cdem.io import write_text
 
 from .case import Case, specimen_volume
 from .grading import sample_radii, size_bins
-from .micro import RadiusClasses, radius_classes
-from .placement import place_in_cylinder
+from .micro import RadiusClasses, TypeMap, radius_classes
+from .placement import box_sampler, cylinder_sampler, place_spheres
+from .reinforcement import SteelLayout, steel_layout
 
 
 @dataclass
 class Specimen:
+    """Concrete particles first, steel spheres (if any) last."""
+
     x: np.ndarray  # (n, 3) m
     r: np.ndarray  # (n,) m
-    types: np.ndarray  # (n,) 1-based radius class
-    classes: RadiusClasses
-    density: float  # kg/m^3
+    types: np.ndarray  # (n,) 1-based: radius class, or steel type (see TypeMap)
+    classes: RadiusClasses | None  # concrete radius classes (None: no concrete)
+    density: float  # kg/m^3 of the concrete
     bonds: np.ndarray = field(default_factory=lambda: np.empty((0, 2), dtype=int))  # 0-based pairs
     bond_types: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=int))
     n_bond_types: int = 1
+    type_map: TypeMap | None = None  # None: concrete classes only
+    steel_density: np.ndarray = field(default_factory=lambda: np.empty(0))  # kg/m^3 of each steel sphere
+
+    def __post_init__(self) -> None:
+        if self.type_map is None:
+            self.type_map = TypeMap(self.classes.n if self.classes is not None else 0)
 
     @property
     def n(self) -> int:
         return len(self.r)
+
+    @property
+    def n_steel(self) -> int:
+        return len(self.steel_density)
+
+    @property
+    def is_steel(self) -> np.ndarray:
+        return self.types > self.type_map.n_concrete
+
+    def densities(self) -> np.ndarray:
+        """kg/m^3 of every atom (concrete, then steel)."""
+        return np.concatenate([np.full(self.n - self.n_steel, self.density), self.steel_density])
+
+    def masses(self) -> np.ndarray:
+        """kg"""
+        return 4.0 / 3.0 * np.pi * self.r**3 * self.densities()
 
     def bounds(self, margin: float) -> tuple[np.ndarray, np.ndarray]:
         lo = (self.x - self.r[:, None]).min(axis=0) - margin
@@ -42,13 +67,14 @@ class Specimen:
     def data_text(self, title: str, margin: float) -> str:
         """LAMMPS data file (atom_style bpm/sphere: id mol type diameter density x y z)."""
         lo, hi = self.bounds(margin)
-        out = [f"{title}", "", f"{self.n} atoms", f"{self.classes.n} atom types"]
+        out = [f"{title}", "", f"{self.n} atoms", f"{self.type_map.n_types} atom types"]
         if len(self.bonds):
             out += [f"{len(self.bonds)} bonds", f"{self.n_bond_types} bond types"]
         out += ["", f"{lo[0]:.10g} {hi[0]:.10g} xlo xhi", f"{lo[1]:.10g} {hi[1]:.10g} ylo yhi",
                 f"{lo[2]:.10g} {hi[2]:.10g} zlo zhi", "", "Atoms # bpm/sphere", ""]
         d = 2.0 * self.r
-        out += [f"{i + 1} 0 {self.types[i]} {d[i]:.12g} {self.density:.10g} {self.x[i, 0]:.12g} {self.x[i, 1]:.12g} {self.x[i, 2]:.12g}"
+        rho = self.densities()
+        out += [f"{i + 1} 0 {self.types[i]} {d[i]:.12g} {rho[i]:.10g} {self.x[i, 0]:.12g} {self.x[i, 1]:.12g} {self.x[i, 2]:.12g}"
                 for i in range(self.n)]
         if len(self.bonds):
             out += ["", "Bonds", ""]
@@ -59,14 +85,29 @@ class Specimen:
         write_text(path, self.data_text(title, margin))
 
 
-def initial_assembly(case: Case) -> tuple[Specimen, np.ndarray, float]:
-    """Sampled full-size radii and a non-overlapping placement at reduced size.
+def steel_volume(layout: SteelLayout, density: float) -> float:
+    """m^3 of steel (the members' true volume: sphere densities keep the mass per length)."""
+    if layout.n == 0:
+        return 0.0
+    return float(np.sum(4.0 / 3.0 * np.pi * layout.r**3 * layout.density) / density)
 
-    Returns (specimen at reduced size, full-size radii, size scale of the placement).
+
+def type_map_for(case: Case, classes: RadiusClasses | None, layout: SteelLayout) -> TypeMap:
+    return TypeMap(classes.n if classes is not None else 0, tuple(sorted(set(layout.r.round(12).tolist()))))
+
+
+def initial_assembly(case: Case) -> tuple[Specimen, np.ndarray, float]:
+    """Sampled full-size radii and a non-overlapping placement at reduced size, around the steel.
+
+    The steel (if any) sits at its place and full size from the start, as a cage that the concrete is
+    cast around; concrete spheres are never placed overlapping it. Returns (specimen at reduced size,
+    full-size concrete radii, size scale of the placement).
     """
     rng = np.random.default_rng(case.meta.seed)
     g = case.grading
-    volume = specimen_volume(case)
+    layout = steel_layout(case) if case.has_steel else None
+    v_steel = steel_volume(layout, case.steel.density) if layout is not None else 0.0
+    volume = specimen_volume(case) - v_steel
     bins = size_bins(g.sieve_sizes, g.passing, g.d_min)
     radii = sample_radii(bins, volume * (1.0 - g.porosity), rng)
     if len(radii) > g.max_particles:
@@ -75,14 +116,39 @@ def initial_assembly(case: Case) -> tuple[Specimen, np.ndarray, float]:
         raise SpecimenError(f"the case needs {len(radii)} particles, more than grading.max_particles = {g.max_particles}")
     scale = (case.packing.initial_fraction / (1.0 - g.porosity)) ** (1.0 / 3.0)
     s = case.specimen
-    x = place_in_cylinder(radii * scale, s.diameter / 2.0, s.height, rng)
+    half = s.half_extents()
+    sampler = cylinder_sampler(s.diameter / 2.0, s.height) if s.shape == "cylinder" else box_sampler(half)
+    fx = layout.x if layout is not None else None
+    fr = layout.r if layout is not None else None
+    x = place_spheres(radii * scale, half, sampler, rng, fixed_x=fx, fixed_r=fr)
     classes = radius_classes(radii, case.packing.n_types)
-    spec = Specimen(x=x, r=radii * scale, types=classes.classify(radii), classes=classes, density=case.material.density)
+    types = classes.classify(radii)
+    if layout is None:
+        spec = Specimen(x=x, r=radii * scale, types=types, classes=classes, density=case.material.density)
+        return spec, radii, scale
+    tmap = type_map_for(case, classes, layout)
+    spec = Specimen(x=np.vstack([x, layout.x]), r=np.concatenate([radii * scale, layout.r]),
+                    types=np.concatenate([types, tmap.steel_types(layout.r)]), classes=classes,
+                    density=case.material.density, type_map=tmap, steel_density=layout.density)
     return spec, radii, scale
 
 
+def bar_specimen(case: Case) -> Specimen:
+    """A steel-only specimen (bar tension): the bar's spheres and their steel bonds."""
+    from .reinforcement import steel_pairs  # noqa: PLC0415
 
-def read_specimen(path: str | Path, classes: RadiusClasses, density: float, n_bond_types: int) -> Specimen:
+    layout = steel_layout(case)
+    tmap = type_map_for(case, None, layout)
+    types = tmap.steel_types(layout.r)
+    pairs = steel_pairs(layout)
+    return Specimen(x=layout.x, r=layout.r, types=types, classes=None, density=case.steel.density,
+                    bonds=pairs, bond_types=tmap.bond_type_of(types[pairs[:, 0]], types[pairs[:, 1]]),
+                    n_bond_types=len(tmap.bond_kinds()), type_map=tmap, steel_density=layout.density)
+
+
+
+def read_specimen(path: str | Path, classes: RadiusClasses | None, density: float, n_bond_types: int,
+                  type_map: TypeMap | None = None) -> Specimen:
     """Read back a specimen data file written by ``Specimen.write_data``."""
     lines = Path(path).read_text().splitlines()
     atoms, bonds = [], []
@@ -104,8 +170,11 @@ def read_specimen(path: str | Path, classes: RadiusClasses, density: float, n_bo
     a = np.array(atoms, dtype=float)
     order = np.argsort(a[:, 0])
     a = a[order]
-    spec = Specimen(x=a[:, 5:8].copy(), r=a[:, 3] / 2.0, types=a[:, 2].astype(int), classes=classes, density=density,
-                    n_bond_types=n_bond_types)
+    types = a[:, 2].astype(int)
+    tmap = type_map or TypeMap(classes.n if classes is not None else 0)
+    steel = types > tmap.n_concrete
+    spec = Specimen(x=a[:, 5:8].copy(), r=a[:, 3] / 2.0, types=types, classes=classes, density=density,
+                    n_bond_types=n_bond_types, type_map=tmap, steel_density=a[steel, 4].copy())
     if bonds:
         b = np.array(bonds, dtype=int)
         spec.bonds = b[:, 2:4] - 1

@@ -1,4 +1,7 @@
-"""Report of a uniaxial run folder: summary.json, stress_strain.png and report.md (written atomically)."""
+"""Report of a run folder: summary.json, the test's curve plot and report.md (all written atomically).
+
+uniaxial compression: stress_strain.png; bending: force_displacement.png; bar tension: stress_strain.png.
+"""
 
 from __future__ import annotations
 
@@ -118,6 +121,155 @@ def report_markdown(summary: dict, specimen: dict) -> str:
     return "\n".join(lines)
 
 
+def headline(s: dict) -> str:
+    """One line with the test's main result."""
+    if s["test"] == "uniaxial_compression":
+        return (f"peak {s['peak_stress_Pa'] / 1e6:.3f} MPa at strain {s['strain_at_peak']:.5f}, "
+                f"secant E {s['secant_modulus_Pa'] / 1e9:.2f} GPa, nu {s['poisson_ratio']:.3f}, {s['n_broken_end']} broken bonds")
+    if s["test"] == "bar_tension":
+        ys = s["yield_stress_Pa"]
+        return (f"E {s['young_modulus_Pa'] / 1e9:.1f} GPa, yield {ys / 1e6:.1f} MPa" if ys else
+                f"E {s['young_modulus_Pa'] / 1e9:.1f} GPa, no yield reached") + f", peak {s['peak_stress_Pa'] / 1e6:.1f} MPa"
+    text = (f"peak {s['peak_force_N'] / 1e3:.3f} kN at jack displacement {s['displacement_at_peak_m'] * 1e3:.3f} mm "
+            f"(deflection {s['deflection_at_peak_m'] * 1e3:.3f} mm), modulus of rupture {s['modulus_of_rupture_Pa'] / 1e6:.2f} MPa, "
+            f"{s['n_broken_end']} broken bonds")
+    if "steel_yielded" in s:
+        text += f", steel peak {s['steel_peak_stress_Pa'] / 1e6:.0f} MPa ({'yielded' if s['steel_yielded'] else 'elastic'})"
+    return text
+
+
+def plot_force_displacement(df, summary: dict, path: Path) -> None:
+    """Left: force vs jack displacement and vs mid-span deflection, with broken bonds; right: against the dissertation."""
+    import matplotlib  # noqa: PLC0415
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    ref = summary.get("reference")
+    ncols = 2 if ref and ref.get("displacement_at_peak_m") else 1
+    fig, axes = plt.subplots(1, ncols, figsize=(6.2 * ncols, 4.4), squeeze=False)
+    ax = axes[0, 0]
+    ax.plot(df["jack_disp_m"] * 1e3, df["load_force_N"] / 1e3, color="C0", label="vs jack displacement")
+    ax.plot(df["deflection_m"] * 1e3, df["load_force_N"] / 1e3, color="C2", ls="--", label="vs mid-span deflection")
+    ax.set_xlabel("displacement (mm)")
+    ax.set_ylabel("load (kN)")
+    ax.set_title(f"{summary['case']}: {summary['test'].replace('_', ' ')}")
+    ax2 = ax.twinx()
+    ax2.plot(df["jack_disp_m"] * 1e3, df["broken_bonds"], color="C3", lw=1.0, label="broken bonds (jack)")
+    ax2.set_ylabel("broken bonds (cumulative)", color="C3")
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, loc="upper left", fontsize=8)
+    if ncols == 2:
+        bx = axes[0, 1]
+        bx.plot(df["jack_disp_m"] * 1e3, df["load_force_N"] / 1e3, color="C0", label="this run (jack)")
+        bx.plot([ref["displacement_at_peak_m"] * 1e3], [ref["peak_force_N"] / 1e3], "k*", ms=12, label="dissertation peak")
+        bx.set_xlim(0.0, 1.3e3 * max(ref["displacement_at_peak_m"], float(df["jack_disp_m"].max())))
+        bx.set_ylim(0.0, 1.2 * max(ref["peak_force_N"], summary["peak_force_N"]) / 1e3)
+        bx.set_xlabel("jack displacement (mm)")
+        bx.set_ylabel("load (kN)")
+        bx.set_title("against the dissertation")
+        bx.legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    _save_figure(fig, path)
+    plt.close(fig)
+
+
+def plot_bar_tension(df, summary: dict, path: Path) -> None:
+    import matplotlib  # noqa: PLC0415
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    fig, ax = plt.subplots(figsize=(6.2, 4.4))
+    ax.plot(df["bar_strain"] * 100, df["bar_stress_Pa"] / 1e6, color="C0", label="this run (gauge)")
+    ax.axhline(summary["yield_strength_input_Pa"] / 1e6, color="k", ls=":", lw=1, label="input yield strength")
+    eps = df["bar_strain"].to_numpy()
+    ax.plot(eps * 100, summary["young_modulus_input_Pa"] * eps / 1e6, color="k", ls="--", lw=0.8, label="input E")
+    ax.set_ylim(0, 1.3 * max(summary["peak_stress_Pa"], summary["yield_strength_input_Pa"]) / 1e6)
+    ax.set_xlabel("bar strain (%)")
+    ax.set_ylabel("bar stress (MPa)")
+    ax.set_title(f"{summary['case']}: bar tension")
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    _save_figure(fig, path)
+    plt.close(fig)
+
+
+def report_markdown_bending(s: dict, specimen: dict) -> str:
+    lines = [
+        f"# {s['case']}: {s['test'].replace('_', ' ')}", "",
+        "![force-displacement](force_displacement.png)", "",
+        "## Result", "",
+        "| quantity | value |", "|---|---|",
+        f"| peak force | {_fmt(s['peak_force_N'], ' kN', 1e3)} |",
+        f"| jack displacement at peak | {_fmt(s['displacement_at_peak_m'], ' mm', 1e-3)} |",
+        f"| mid-span deflection at peak (relative to the supports) | {_fmt(s['deflection_at_peak_m'], ' mm', 1e-3)} |",
+        f"| modulus of rupture | {_fmt(s['modulus_of_rupture_Pa'], ' MPa', 1e6)} (span {_fmt(s['span_m'], ' m')}, b {_fmt(s['width_m'], ' m')}, d {_fmt(s['depth_m'], ' m')}) |",
+        f"| initial stiffness 10-40 % of peak (deflection / jack) | {_fmt(s['initial_stiffness_N_per_m'], ' kN/mm', 1e6)} / {_fmt(s['initial_stiffness_jack_N_per_m'], ' kN/mm', 1e6)} |",
+        f"| first broken bond at jack displacement | {_fmt(s['displacement_at_first_break_m'], ' mm', 1e-3) if s['displacement_at_first_break_m'] is not None else 'none'} |",
+        f"| broken bonds at peak / end | {s['n_broken_at_peak']} / {s['n_broken_end']} of {s['n_bonds']} |",
+        f"| stop | {s['stop_reason']} (final force {_fmt(s['final_force_fraction_of_peak'] * 100, ' %')} of peak) |",
+        "",
+    ]
+    if "steel_yielded" in s:
+        when = (f"at jack displacement {_fmt(s['steel_yield_displacement_m'], ' mm', 1e-3)}, x = {_fmt(s['steel_yield_x_m'], ' m')}"
+                if s["steel_yielded"] else "no")
+        lines += ["## Steel", "", "| quantity | value |", "|---|---|",
+                  f"| largest axial tensile stress (engine bond forces) | {_fmt(s['steel_peak_stress_Pa'], ' MPa', 1e6)} (yield strength {_fmt(s['steel_yield_strength_Pa'], ' MPa', 1e6)}) |",
+                  f"| axial stress at peak force | {_fmt(s['steel_stress_at_peak_force_Pa'], ' MPa', 1e6)} |",
+                  f"| bars yielded | {when} |",
+                  f"| bar bonds past the yield strain at the end | {s['steel_bonds_yielded_end']} |", ""]
+    ref = s.get("reference")
+    if ref:
+        lines += ["## Against the dissertation", "",
+                  "| | this run | dissertation | ratio |", "|---|---|---|---|",
+                  f"| peak force | {_fmt(s['peak_force_N'], ' kN', 1e3)} | {_fmt(ref['peak_force_N'], ' kN', 1e3)} | {_fmt(ref['peak_force_ratio'])} |"]
+        if ref.get("displacement_at_peak_m"):
+            lines.append(f"| jack displacement at peak | {_fmt(s['displacement_at_peak_m'], ' mm', 1e-3)} | "
+                         f"{_fmt(ref['displacement_at_peak_m'], ' mm', 1e-3)} | {_fmt(ref['displacement_at_peak_ratio'])} |")
+        lines += ["", f"Source: {ref['source']}. Micro parameters are not calibrated yet.", ""]
+    wb = s.get("weight_balance_error_at_hold_end")
+    lines += [
+        "## Specimen", "",
+        "| quantity | value |", "|---|---|",
+        f"| particles | {s['n_particles']} concrete, {s['n_steel']} steel |",
+        f"| bonds | {s['n_bonds']} ({', '.join(f'{v} {k}' for k, v in specimen.get('n_bonds_by_kind', {}).items() if v)}) |",
+        f"| porosity | {_fmt(s['porosity'])} (target {s['porosity_target']}) |",
+        f"| grading: max deviation in passing fraction | {_fmt(s['grading_max_error'])} |",
+        f"| locked-in isotropic stress | {_fmt(s['locked_in_stress_Pa'], ' MPa', 1e6)} |",
+        "",
+        "## Checks", "",
+        "| check | median | worst row |", "|---|---|---|",
+        f"| force balance abs(supports - load - weight) / (load + weight), above 20 % of peak | {_fmt(s['force_balance_error'])} | {_fmt(s['force_balance_error_max'])} |",
+        f"| kinetic energy / boundary work (limit {s['kinetic_to_work_limit']} on the median) | {_fmt(s['kinetic_to_work_median_prepeak'])} | {_fmt(s['kinetic_to_work_max_prepeak'])} |",
+        "",
+        f"Weight {_fmt(s['weight_N'], ' N')} (gravity {'on' if s['gravity'] else 'off'})"
+        + (f"; at the end of the hold the supports carry it to within {_fmt(100 * wb, ' %', 1, 3)}." if wb is not None else "."),
+        f"Quasi-static: **{'yes' if s['quasi_static_ok'] else 'no, lower loading.roller_velocity'}**.", "",
+        "## Run", "",
+        f"{s['steps']} steps of {_fmt(s['timestep_s'], ' s')} at {s['roller_velocity_m_per_s']} m/s, "
+        f"{s['ranks']} rank(s), {_fmt(s['wall_time_s'], ' s', 1, 3)} wall time.", "",
+    ]
+    return "\n".join(lines)
+
+
+def report_markdown_bar(s: dict) -> str:
+    lines = [
+        f"# {s['case']}: bar tension", "", "![stress-strain](stress_strain.png)", "",
+        "| quantity | this run | input | error |", "|---|---|---|---|",
+        f"| Young's modulus (10-50 % of peak) | {_fmt(s['young_modulus_Pa'], ' GPa', 1e9)} | {_fmt(s['young_modulus_input_Pa'], ' GPa', 1e9)} | {_fmt(100 * s['young_modulus_error'], ' %', 1, 3)} |",
+        f"| yield stress (0.2 % offset) | {_fmt(s['yield_stress_Pa'], ' MPa', 1e6)} | {_fmt(s['yield_strength_input_Pa'], ' MPa', 1e6)} | "
+        f"{_fmt(100 * s['yield_stress_error'], ' %', 1, 3) if s['yield_stress_error'] is not None else 'n/a'} |",
+        "",
+        f"Plateau: mean {_fmt(s['plateau_stress_mean_Pa'], ' MPa', 1e6)}, spread {_fmt(s['plateau_stress_spread'])} of the mean "
+        f"over strains {s['plateau_strain_range']}. {s['n_broken_end']} bonds broken.", "",
+        f"{s['steps']} steps of {_fmt(s['timestep_s'], ' s')}, grips at {s['grip_velocity_m_per_s']} m/s each, "
+        f"{_fmt(s['wall_time_s'], ' s', 1, 3)} wall time.", "",
+    ]
+    return "\n".join(lines)
+
+
 def make_report(folder: str | Path) -> dict:
     folder = Path(folder)
     case = load_case(folder / "case.toml")
@@ -137,6 +289,14 @@ def make_report(folder: str | Path) -> dict:
         if key in old:
             summary[key] = old[key]
     write_json(folder / "summary.json", summary)
-    plot_stress_strain(df, summary, folder / "stress_strain.png")
-    write_text(folder / "report.md", report_markdown(summary, specimen))
+    test = case.loading.test
+    if test == "uniaxial_compression":
+        plot_stress_strain(df, summary, folder / "stress_strain.png")
+        write_text(folder / "report.md", report_markdown(summary, specimen))
+    elif test == "bar_tension":
+        plot_bar_tension(df, summary, folder / "stress_strain.png")
+        write_text(folder / "report.md", report_markdown_bar(summary))
+    else:
+        plot_force_displacement(df, summary, folder / "force_displacement.png")
+        write_text(folder / "report.md", report_markdown_bending(summary, specimen))
     return summary

@@ -92,6 +92,20 @@ def quasi_static_checks(rows: list[dict], ke_limit: float) -> dict[str, Any]:
 
 
 def summarize(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int) -> dict[str, Any]:
+    """summary.json of a run, for the case's test."""
+    test = case.loading.test
+    if test == "uniaxial_compression":
+        return summarize_uniaxial(case, history, specimen, ranks, wall_time_s, n_bonds)
+    if test == "bar_tension":
+        from .tension import summarize_bar_tension  # noqa: PLC0415
+
+        return summarize_bar_tension(case, history, specimen, ranks, wall_time_s, n_bonds)
+    from .flexural import summarize_bending  # noqa: PLC0415
+
+    return summarize_bending(case, history, specimen, ranks, wall_time_s, n_bonds)
+
+
+def summarize_uniaxial(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int) -> dict[str, Any]:
     rows = history["rows"]
     m = curve_metrics(rows)
     q = quasi_static_checks(rows, case.loading.quasi_static_ke_ratio)

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -39,3 +42,14 @@ def _copy_case(src: Path, dst_dir: Path, replace: dict[str, str] | None = None) 
 @pytest.fixture(scope="session")
 def copy_case():
     return _copy_case
+
+
+def run_on_two_ranks(case: Path, out: Path, timeout: int) -> dict:
+    """`cdem run` under the wheel's mpiexec on 2 ranks (the CI machine has 2 cores); returns the summary."""
+    mpiexec = Path(sys.executable).parent / "mpiexec"
+    res = subprocess.run([str(mpiexec), "-n", "2", sys.executable, "-m", "cdem.cli", "run", str(case), "--out",
+                          str(out), "--no-progress"], capture_output=True, text=True, timeout=timeout)
+    assert res.returncode == 0, res.stdout + res.stderr
+    summ = json.loads((out / "summary.json").read_text())
+    assert summ["ranks"] == 2
+    return summ

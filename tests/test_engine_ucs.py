@@ -18,6 +18,8 @@ from generator.grading import grading_error
 from generator.micro import RadiusClasses
 from generator.specimen import read_specimen
 
+from conftest import run_on_two_ranks
+
 pytestmark = pytest.mark.engine
 
 
@@ -187,24 +189,13 @@ def test_packing_is_deterministic(tiny_case, tmp_path, copy_case):
     assert texts[0] == texts[1]
 
 
-def _run_on_two_ranks(case: Path, out: Path, timeout: int) -> dict:
-    """`cdem run` under the wheel's mpiexec on 2 ranks; returns the summary."""
-    mpiexec = Path(sys.executable).parent / "mpiexec"
-    res = subprocess.run([str(mpiexec), "-n", "2", sys.executable, "-m", "cdem.cli", "run", str(case), "--out",
-                          str(out), "--no-progress"], capture_output=True, text=True, timeout=timeout)
-    assert res.returncode == 0, res.stdout + res.stderr
-    summ = json.loads((out / "summary.json").read_text())
-    assert summ["ranks"] == 2
-    return summ
-
-
 def test_two_ranks_give_the_same_material(tiny_run, tiny_case, tmp_path, copy_case):
     """The same case under mpiexec -n 2 (with checkpoints on the way: a run after write_restart must
     set up again once atoms have migrated between ranks): same elastic branch, a close peak."""
     out = tmp_path / "mpi"
     _with_specimen(tiny_run, out)
     case = copy_case(tiny_case, tmp_path, {"checkpoint_every = 0": "checkpoint_every = 4000"})
-    summ = _run_on_two_ranks(case, out, timeout=900)
+    summ = run_on_two_ranks(case, out, timeout=900)
     # the elastic branch is the same material on any number of ranks
     assert summ["secant_modulus_Pa"] == pytest.approx(tiny_run.summary["secant_modulus_Pa"], rel=0.01)
     # the peak of a 650-particle cylinder hangs on a handful of bonds and amplifies the round-off of
@@ -224,7 +215,7 @@ def test_ucs_small_on_two_ranks_peaks_within_3_percent(tmp_path):
     two_dir = tmp_path / "two"
     two_dir.mkdir()
     shutil.copytree(tmp_path / "one" / "specimen", two_dir / "specimen")
-    two = _run_on_two_ranks(case, two_dir, timeout=3600)
+    two = run_on_two_ranks(case, two_dir, timeout=3600)
     assert two["peak_stress_Pa"] == pytest.approx(one["peak_stress_Pa"], rel=0.03)
 
 

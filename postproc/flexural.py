@@ -1,0 +1,141 @@
+"""Curve analysis of a bending history (three- and four-point): peak force, jack displacement and
+mid-span deflection at peak, modulus of rupture, initial stiffness, force balance, steel yield. SI units.
+
+Force is the sum over the loading roller(s) (N, positive pushing down on the beam); ``jack_disp_m`` is
+the loading roller's travel (what the dissertation plots); ``deflection_m`` is the mid-span bottom face
+relative to the bottom face above the supports (what a lab LVDT on a yoke reads).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from generator.case import Case
+
+
+def geometry(case: Case) -> dict[str, float]:
+    """span L, shear span a (support to nearest loading roller), width b, depth d, all in m."""
+    sup = sorted(r.x for r in case.rollers if r.role == "support")
+    loads = [r.x for r in case.rollers if r.role == "load"]
+    a = min(min(x - sup[0], sup[1] - x) for x in loads)
+    return {"span_m": sup[1] - sup[0], "shear_span_m": a, "width_m": case.specimen.width, "depth_m": case.specimen.height}
+
+
+def modulus_of_rupture(case: Case, force: float) -> float:
+    """Pa: three-point 3FL/(2bd^2); four-point with the loads a from the supports 3Fa/(bd^2) (= FL/(bd^2) for a = L/3)."""
+    g = geometry(case)
+    b, d = g["width_m"], g["depth_m"]
+    if case.loading.test == "three_point_bending":
+        return 3.0 * force * g["span_m"] / (2.0 * b * d**2)
+    return 3.0 * force * g["shear_span_m"] / (b * d**2)
+
+
+def _fit_slope(x: np.ndarray, y: np.ndarray) -> float:
+    return float(np.polyfit(x, y, 1)[0]) if len(x) >= 2 and np.ptp(x) > 0 else float("nan")
+
+
+def bending_metrics(case: Case, rows: list[dict]) -> dict[str, Any]:
+    force = np.array([r["load_force_N"] for r in rows])
+    jack = np.array([r["jack_disp_m"] for r in rows])
+    defl = np.array([r["deflection_m"] for r in rows])
+    broken = np.array([r["broken_bonds"] for r in rows])
+    support = np.array([r["support_force_N"] for r in rows])
+    weight = np.array([r["weight_N"] for r in rows])
+    ke = np.array([r["kinetic_J"] for r in rows])
+    work = np.array([r["boundary_work_J"] for r in rows])
+    ip = int(np.argmax(force))
+    peak = float(force[ip])
+    rising = np.arange(len(rows)) <= ip
+    lin = rising & (force >= 0.1 * peak) & (force <= 0.4 * peak)
+    k_defl = _fit_slope(defl[lin], force[lin])
+    k_jack = _fit_slope(jack[lin], force[lin])
+    first = int(np.argmax(broken > 0)) if np.any(broken > 0) else None
+    loaded = rising & (force > 0.2 * peak)
+    denom = np.maximum(force + weight, 1e-30)
+    balance = np.abs(support - force - weight) / denom
+    ratio = ke / np.maximum(work, 1e-30)
+    # the hold before loading: the supports carry the weight alone
+    held = (jack <= 0.0) & (np.arange(len(rows)) > 0)
+    out: dict[str, Any] = {
+        "peak_force_N": peak,
+        "displacement_at_peak_m": float(jack[ip]),
+        "deflection_at_peak_m": float(defl[ip]),
+        "modulus_of_rupture_Pa": modulus_of_rupture(case, peak),
+        "initial_stiffness_N_per_m": k_defl,
+        "initial_stiffness_jack_N_per_m": k_jack,
+        "n_broken_at_peak": int(broken[ip]),
+        "n_broken_end": int(broken[-1]),
+        "displacement_at_first_break_m": float(jack[first]) if first is not None else None,
+        "final_force_fraction_of_peak": float(force[-1] / peak) if peak > 0 else float("nan"),
+        "softened": bool(peak > 0 and force[ip:].min() < 0.95 * peak and ip < len(force) - 1),
+        "force_balance_error": float(np.median(balance[loaded])) if loaded.any() else float("nan"),
+        "force_balance_error_max": float(np.max(balance[loaded])) if loaded.any() else float("nan"),
+        "weight_N": float(weight[0]),
+        "weight_balance_error_at_hold_end": (float(abs(support[held][-1] - weight[held][-1]) / weight[held][-1])
+                                             if held.any() and weight[0] > 0 else None),
+        "kinetic_to_work_median_prepeak": float(np.median(ratio[loaded])) if loaded.any() else float("nan"),
+        "kinetic_to_work_max_prepeak": float(np.max(ratio[loaded])) if loaded.any() else float("nan"),
+        "peak_index": ip,
+        **geometry(case),
+    }
+    if "steel_strain_max" in rows[0]:
+        out.update(steel_metrics(case, rows, ip))
+    return out
+
+
+def steel_metrics(case: Case, rows: list[dict], ip: int) -> dict[str, Any]:
+    """Steel: largest axial tensile stress (engine bond forces) and whether, where and when the bars yielded."""
+    stress_cols = [c for c in rows[0] if c.startswith("steel_t") and c.endswith("_stress_max_Pa")]
+    smax = np.array([max(r[c] for c in stress_cols) if stress_cols else 0.0 for r in rows])  # tension
+    n_yield = np.array([r["steel_bonds_yielded"] for r in rows])
+    jack = np.array([r["jack_disp_m"] for r in rows])
+    first = int(np.argmax(n_yield > 0)) if np.any(n_yield > 0) else None
+    fy = case.steel.yield_strength
+    return {
+        "steel_peak_stress_Pa": float(smax.max()),
+        "steel_stress_at_peak_force_Pa": float(smax[ip]),
+        "steel_yield_strength_Pa": fy,
+        "steel_yielded": first is not None,
+        "steel_yield_displacement_m": float(jack[first]) if first is not None else None,
+        "steel_yield_x_m": float(rows[first]["steel_strain_max_x_m"]) if first is not None else None,
+        "steel_bonds_yielded_end": int(n_yield[-1]),
+        "steel_strain_max_end": float(rows[-1]["steel_strain_max"]),
+    }
+
+
+def summarize_bending(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int) -> dict[str, Any]:
+    rows = history["rows"]
+    m = bending_metrics(case, rows)
+    out: dict[str, Any] = {
+        "case": case.meta.name,
+        "test": case.loading.test,
+        **{k: v for k, v in m.items() if k != "peak_index"},
+        "n_particles": specimen["n_particles"],
+        "n_steel": specimen.get("n_steel", 0),
+        "n_bonds": n_bonds,
+        "porosity": specimen["porosity"],
+        "porosity_target": specimen["porosity_target"],
+        "grading_max_error": specimen["grading_max_error"],
+        "locked_in_stress_Pa": specimen["locked_in_stress_Pa"],
+        "steps": history["steps"],
+        "timestep_s": history["timestep_s"],
+        "roller_velocity_m_per_s": case.loading.roller_velocity,
+        "gravity": case.loading.gravity,
+        "stop_reason": history["stop_reason"],
+        "wall_time_s": wall_time_s,
+        "ranks": ranks,
+        "kinetic_to_work_limit": case.loading.quasi_static_ke_ratio,
+        "quasi_static_ok": bool(m["kinetic_to_work_median_prepeak"] < case.loading.quasi_static_ke_ratio),
+    }
+    ref = case.reference
+    if ref.peak_force:
+        out["reference"] = {
+            "source": ref.source,
+            "peak_force_N": ref.peak_force,
+            "displacement_at_peak_m": ref.displacement_at_peak,
+            "peak_force_ratio": m["peak_force_N"] / ref.peak_force,
+            "displacement_at_peak_ratio": (m["displacement_at_peak_m"] / ref.displacement_at_peak) if ref.displacement_at_peak else None,
+        }
+    return out

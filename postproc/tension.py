@@ -1,0 +1,59 @@
+"""Curve analysis of a bar tension history: Young's modulus, 0.2 % offset yield stress, plateau. SI units."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from generator.case import Case
+
+
+def tension_metrics(rows: list[dict], offset: float = 0.002) -> dict[str, Any]:
+    stress = np.array([r["bar_stress_Pa"] for r in rows])
+    strain = np.array([r["bar_strain"] for r in rows])
+    broken = np.array([r["broken_bonds"] for r in rows])
+    ip = int(np.argmax(stress))
+    peak = float(stress[ip])
+    rising = np.arange(len(rows)) <= ip
+    lin = rising & (stress >= 0.1 * peak) & (stress <= 0.5 * peak)
+    E = float(np.polyfit(strain[lin], stress[lin], 1)[0]) if lin.sum() >= 2 else float("nan")
+    # 0.2 % offset: first row where the curve falls below the line E (strain - offset)
+    below = stress < E * (strain - offset)
+    iy = int(np.argmax(below)) if below.any() else None
+    yield_stress = float(stress[iy]) if iy is not None else None
+    plateau = strain >= (strain[iy] if iy is not None else np.inf)
+    flat = stress[plateau]
+    return {
+        "young_modulus_Pa": E,
+        "yield_stress_Pa": yield_stress,
+        "yield_strain": float(strain[iy]) if iy is not None else None,
+        "peak_stress_Pa": peak,
+        "plateau_stress_mean_Pa": float(flat.mean()) if len(flat) else None,
+        "plateau_stress_spread": float(np.ptp(flat) / flat.mean()) if len(flat) > 1 and flat.mean() > 0 else None,
+        "plateau_strain_range": [float(strain[plateau].min()), float(strain[plateau].max())] if len(flat) else None,
+        "max_strain": float(strain.max()),
+        "n_broken_end": int(broken[-1]),
+    }
+
+
+def summarize_bar_tension(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int) -> dict[str, Any]:
+    m = tension_metrics(history["rows"])
+    st = case.steel
+    return {
+        "case": case.meta.name,
+        "test": case.loading.test,
+        **m,
+        "young_modulus_input_Pa": st.young_modulus,
+        "yield_strength_input_Pa": st.yield_strength,
+        "young_modulus_error": m["young_modulus_Pa"] / st.young_modulus - 1.0,
+        "yield_stress_error": (m["yield_stress_Pa"] / st.yield_strength - 1.0) if m["yield_stress_Pa"] else None,
+        "n_steel": specimen.get("n_steel", 0),
+        "n_bonds": n_bonds,
+        "steps": history["steps"],
+        "timestep_s": history["timestep_s"],
+        "grip_velocity_m_per_s": case.loading.grip_velocity,
+        "stop_reason": history["stop_reason"],
+        "wall_time_s": wall_time_s,
+        "ranks": ranks,
+    }

@@ -1,0 +1,202 @@
+"""Bending and steel on the real LAMMPS engine: the tiny three-point beam (gravity, cracks, force balance),
+an elastic beam against Timoshenko beam theory, the tiny reinforced four-point beam, the bar tension test.
+
+The beams run under ``mpiexec -n 2`` (CI has two cores); the bar runs in-process.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from conftest import ROOT, run_on_two_ranks
+from generator.case import load_case
+from generator.micro import RadiusClasses, TypeMap
+from generator.specimen import read_specimen
+
+pytestmark = pytest.mark.engine
+DATA = Path(__file__).parent / "data"
+
+
+def _specimen(out: Path):
+    rep = json.loads((out / "specimen" / "specimen.json").read_text())
+    rc, tm = rep["radius_classes"], rep["type_map"]
+    spec = read_specimen(out / "specimen" / "specimen.data", RadiusClasses(np.array(rc["edges"]), np.array(rc["representative"])),
+                         2500.0, rep["n_bond_types"], TypeMap(tm["n_concrete"], tuple(tm["steel_radii"])))
+    return spec, rep
+
+
+def _first_breaks(out: Path, n: int) -> np.ndarray:
+    """(n, 3) positions of the first n broken bonds (dump local columns: id1 id2 step x y z ...)."""
+    rows = []
+    lines = (out / "broken_bonds.dump").read_text().splitlines()
+    i = 0
+    while i < len(lines):
+        if lines[i].startswith("ITEM: ENTRIES"):
+            i += 1
+            while i < len(lines) and not lines[i].startswith("ITEM:"):
+                rows.append(list(map(float, lines[i].split()[:6])))
+                i += 1
+            continue
+        i += 1
+    a = np.array(rows)
+    assert len(a) >= n, f"only {len(a)} broken bonds"
+    order = np.argsort(a[:, 2], kind="stable")
+    return a[order[:n], 3:6]
+
+
+@pytest.fixture(scope="module")
+def beam(tmp_path_factory):
+    """The tiny three-point beam to its stop criterion on 2 ranks (gravity on, a long hold on the supports)."""
+    out = tmp_path_factory.mktemp("beams") / "beam_tiny"
+    summ = run_on_two_ranks(DATA / "beam_tiny.toml", out, timeout=1200)
+    return out, summ
+
+
+@pytest.fixture(scope="module")
+def rc_beam(tmp_path_factory):
+    out = tmp_path_factory.mktemp("beams") / "beam_tiny_rc"
+    summ = run_on_two_ranks(DATA / "beam_tiny_rc.toml", out, timeout=1200)
+    return out, summ
+
+
+def test_beam_on_its_supports_carries_its_weight(beam):
+    """Gravity on, loading roller not yet moving: at the end of the hold the support reactions sum to the weight."""
+    out, summ = beam
+    df = pd.read_csv(out / "history.csv")
+    held = df[(df["jack_disp_m"] <= 0.0) & (df["step"] > 0)]
+    last = held.iloc[-1]
+    assert last["weight_N"] > 0
+    assert abs(last["support_force_N"] - last["weight_N"]) / last["weight_N"] < 0.01
+    assert last["load_force_N"] == pytest.approx(0.0, abs=1e-3 * last["weight_N"])
+    # symmetric beam, symmetric supports: each carries about half
+    assert abs(last["support1_force_N"] - last["support2_force_N"]) < 0.2 * last["weight_N"]
+    assert summ["weight_balance_error_at_hold_end"] < 0.01
+
+
+def test_beam_peaks_softens_and_balances_forces(beam):
+    out, summ = beam
+    df = pd.read_csv(out / "history.csv")
+    f = df["load_force_N"].to_numpy()
+    ip = int(np.argmax(f))
+    assert 5 < ip < len(f) - 2
+    assert summ["stop_reason"] == "stop_fraction" and f[-1] < 0.3 * f[ip]
+    assert summ["n_broken_end"] > summ["n_broken_at_peak"]
+    b = df["broken_bonds"].to_numpy()
+    assert np.all(np.diff(b) >= 0)
+    # supports = load + weight on the loaded rising branch (quasi-static equilibrium)
+    assert summ["force_balance_error"] < 0.03
+    assert summ["quasi_static_ok"]
+    # the deflection relative to the supports is smaller than the jack travel (roller indentation, seating)
+    assert 0 < summ["deflection_at_peak_m"] < summ["displacement_at_peak_m"]
+    # modulus of rupture by 3FL/(2bd^2)
+    assert summ["modulus_of_rupture_Pa"] == pytest.approx(3 * summ["peak_force_N"] * 0.12 / (2 * 0.04 * 0.04**2))
+    for key in ("peak_force_N", "displacement_at_peak_m", "deflection_at_peak_m", "modulus_of_rupture_Pa",
+                "initial_stiffness_N_per_m", "n_broken_at_peak", "n_broken_end", "force_balance_error", "steps", "wall_time_s"):
+        assert key in summ
+
+
+def test_three_point_beam_cracks_first_at_midspan_bottom(beam):
+    out, _ = beam
+    first = _first_breaks(out, 10)
+    # span 0.12 m, height 0.04 m: the first cracks lie in the middle third of the span, in the tension half
+    assert np.median(np.abs(first[:, 0])) < 0.02
+    assert np.median(first[:, 2]) < 0.0
+
+
+def test_beam_report_writes_plot_and_tables(beam):
+    from postproc.report import make_report
+
+    out, summ = beam
+    s = make_report(out)
+    assert (out / "force_displacement.png").stat().st_size > 10_000
+    text = (out / "report.md").read_text()
+    assert "modulus of rupture" in text and "force balance" in text
+    assert s["peak_force_N"] == pytest.approx(summ["peak_force_N"])
+
+
+def _timoshenko_stiffness(E: float, nu: float, span: float, b: float, d: float) -> float:
+    """N/m at mid-span of a simply supported beam under a central load: bending plus shear (kappa 5/6)."""
+    I, A = b * d**3 / 12.0, b * d
+    G = E / (2.0 * (1.0 + nu))
+    return 1.0 / (span**3 / (48.0 * E * I) + span / (4.0 * (5.0 / 6.0) * G * A))
+
+
+def test_elastic_beam_stiffness_matches_timoshenko(beam, tmp_path, copy_case):
+    """Bonds unbreakable: the mid-span stiffness (load vs LVDT deflection) is within 25 % of Timoshenko beam
+    theory with the E and nu measured on a cylinder of the same material (same grading and micro parameters)."""
+    out, _ = beam
+    elastic = {"tensile_strength = 5e6": "tensile_strength = 1e10", "gravity = true": "gravity = false",
+               "hold_steps = 15000": "hold_steps = 0", "max_displacement = 0.0003": "max_displacement = 0.00003",
+               "roller_velocity = 0.01": "roller_velocity = 0.02"}
+    case = copy_case(DATA / "beam_tiny.toml", tmp_path, elastic)
+    folder = tmp_path / "elastic_beam"
+    folder.mkdir()
+    shutil.copytree(out / "specimen", folder / "specimen")  # the same beam specimen
+    summ = run_on_two_ranks(case, folder, timeout=900)
+    assert summ["n_broken_end"] == 0
+    k_beam = summ["initial_stiffness_N_per_m"]
+
+    cyl = copy_case(DATA / "ucs_tiny.toml", tmp_path, {
+        "sieve_sizes = [0.005, 0.0065, 0.008]": "sieve_sizes = [0.005, 0.006]", "passing = [0.2, 0.6, 1.0]": "passing = [0.5, 1.0]",
+        "stiffness_ratio = 2.4\nfriction = 0.3\ndamping_ratio = 0.5": "stiffness_ratio = 5.0\nfriction = 0.753\ndamping_ratio = 0.1",
+        "stiffness_ratio = 2.4\ntensile_strength = 5.4e6\ncohesion = 10.5e6": "stiffness_ratio = 5.0\ntensile_strength = 1e10\ncohesion = 1.5e12",
+        "n_types = 3": "n_types = 2", "max_strain = 0.02": "max_strain = 0.0006"})
+    csumm = run_on_two_ranks(cyl, tmp_path / "elastic_cylinder", timeout=900)
+    E, nu = csumm["secant_modulus_Pa"], csumm["poisson_ratio"]
+    assert 5e9 < E < 60e9 and 0.0 < nu < 0.45
+    k_theory = _timoshenko_stiffness(E, nu, 0.12, 0.04, 0.04)
+    assert k_beam == pytest.approx(k_theory, rel=0.25), (k_beam, k_theory, E, nu)
+
+
+def test_reinforced_beam_layout_bonds_and_cracks(rc_beam):
+    out, summ = rc_beam
+    spec, rep = _specimen(out)
+    steel = spec.is_steel
+    case = load_case(DATA / "beam_tiny_rc.toml")
+    from generator.reinforcement import steel_layout
+
+    lay = steel_layout(case)
+    assert steel.sum() == lay.n == rep["n_steel"]
+    assert np.allclose(spec.x[steel], lay.x) and np.allclose(spec.r[steel], lay.r)
+    # no concrete sphere overlaps the steel
+    from scipy.spatial import cKDTree
+
+    xc, rc = spec.x[~steel], spec.r[~steel]
+    tree = cKDTree(xc)
+    for p, r in zip(spec.x[steel], spec.r[steel]):
+        near = tree.query_ball_point(p, r + rc.max())
+        if near:
+            assert np.all(np.linalg.norm(xc[near] - p, axis=1) >= r + rc[near] - 1e-9)
+    kinds = rep["n_bonds_by_kind"]
+    assert kinds["steel"] > 0 and kinds["interface"] > 0 and kinds["concrete"] > 0
+    # four-point: the first cracks open between the loading rollers (x = +-0.02 m), in the tension half
+    first = _first_breaks(out, 10)
+    assert np.median(np.abs(first[:, 0])) < 0.03
+    assert np.median(first[:, 2]) < 0.0
+    # the bars carry tension once the concrete has cracked
+    assert summ["steel_peak_stress_Pa"] > 0.0
+    assert summ["modulus_of_rupture_Pa"] == pytest.approx(3 * summ["peak_force_N"] * 0.04 / (0.04 * 0.04**2))
+
+
+def test_bar_tension_is_elastic_perfectly_plastic(tmp_path):
+    """cases/bar_tension.toml: E within 10 % of 210 GPa, yield within 10 % of 500 MPa, and a plateau (no snap)."""
+    from cdem.runner import Runner
+
+    res = Runner(ROOT / "cases" / "bar_tension.toml", tmp_path / "bar", progress=False, echo=None).run()
+    s = res.summary
+    assert s["young_modulus_Pa"] == pytest.approx(210e9, rel=0.10)
+    assert s["yield_stress_Pa"] == pytest.approx(500e6, rel=0.10)
+    assert s["n_broken_end"] == 0
+    assert s["plateau_strain_range"][1] > 3 * 500e6 / 210e9  # the plateau reaches well past the yield strain
+    assert s["plateau_stress_spread"] < 0.02  # flat: elastic-perfectly plastic, not hardening or snapping
+    df = pd.read_csv(tmp_path / "bar" / "history.csv")
+    late = df[df["bar_strain"] > 2 * 500e6 / 210e9]
+    assert len(late) > 5 and late["bar_stress_Pa"].min() > 0.95 * 500e6
+    assert math.isfinite(s["young_modulus_error"])

@@ -1,0 +1,140 @@
+"""Flexural and steel pieces without an engine: reinforcement layout, modulus of rupture, rendering."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from generator.case import case_hash, load_case
+from generator.loading import plan_loading, roller_gap
+from generator.micro import TypeMap, steel_bond_coeffs, type_pairs
+from generator.reinforcement import hoop_points, steel_layout, steel_pairs
+from generator.specimen import bar_specimen, initial_assembly
+from postproc.flexural import modulus_of_rupture
+
+ROOT = Path(__file__).resolve().parent.parent
+CASES = ROOT / "cases"
+DATA = Path(__file__).parent / "data"
+
+
+def test_thesis_cage_counts_and_positions():
+    """Appendix A.3: 2 x 266 bottom-bar spheres (x step 6 mm), 2 x 399 top-bar spheres (4 mm), 21 hoops of a
+    9 x 21 grid perimeter (56 points) less the 4 corners where the bars run through."""
+    case = load_case(CASES / "4pb_rc_thesis.toml")
+    lay = steel_layout(case)
+    n_bars = [lay.count(k) for k in range(4)]
+    assert n_bars == [266, 266, 399, 399]
+    st = case.reinforcement.stirrups
+    assert len(hoop_points(st)) == 56
+    for h in range(21):
+        assert lay.count(4 + h) == 52
+    for k, bar in enumerate(case.reinforcement.bars):
+        sel = lay.member == k
+        assert np.allclose(lay.x[sel, 1], bar.y) and np.allclose(lay.x[sel, 2], bar.z)
+        assert np.allclose(np.diff(np.sort(lay.x[sel, 0])), bar.pitch)
+        assert np.allclose(lay.r[sel], bar.radius)
+    hoop_x = np.unique(lay.x[~lay.is_bar, 0].round(9))
+    assert np.allclose(hoop_x, st.x_first + st.pitch * np.arange(21))
+    # everything inside the beam
+    hx, hy, hz = case.specimen.half_extents()
+    assert np.all(np.abs(lay.x[:, 0]) + lay.r <= hx + 1e-9)
+    assert np.all(np.abs(lay.x[:, 1]) + lay.r <= hy + 1e-9)
+    assert np.all(np.abs(lay.x[:, 2]) + lay.r <= hz + 1e-9)
+    # the member density keeps the bar's mass per length: rho pi r^2 per pitch
+    sel = lay.member == 0
+    mass_per_length = np.sum(4 / 3 * np.pi * lay.r[sel] ** 3 * lay.density[sel]) / (lay.count(0) * 0.006)
+    assert mass_per_length == pytest.approx(8050 * np.pi * 0.004**2, rel=1e-9)
+
+
+def test_cage_bonds_chain_each_member_once_and_tie_the_cage_together():
+    case = load_case(CASES / "4pb_rc_thesis.toml")
+    lay = steel_layout(case)
+    pairs = steel_pairs(lay)
+    same = lay.member[pairs[:, 0]] == lay.member[pairs[:, 1]]
+    for k in range(4):  # a bar: a chain of n - 1 bonds, one pitch long
+        sel = same & (lay.member[pairs[:, 0]] == k)
+        assert sel.sum() == lay.count(k) - 1
+        d = np.linalg.norm(lay.x[pairs[sel, 0]] - lay.x[pairs[sel, 1]], axis=1)
+        assert np.allclose(d, case.reinforcement.bars[k].pitch)
+    # ties between hoops and bars make the cage one connected piece
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(lay.n, lay.n))
+    n_parts, _ = connected_components(graph, directed=False)
+    assert n_parts == 1
+
+
+def test_concrete_is_never_placed_on_the_steel():
+    case = load_case(CASES / "4pb_rc_small.toml")
+    spec, _, _ = initial_assembly(case)
+    steel = spec.is_steel
+    assert steel.sum() == steel_layout(case).n
+    xc, rc = spec.x[~steel], spec.r[~steel]
+    xs, rs = spec.x[steel], spec.r[steel]
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(xs)
+    for i in range(len(rc)):
+        near = tree.query_ball_point(xc[i], rc[i] + rs.max())
+        if near:
+            d = np.linalg.norm(xs[near] - xc[i], axis=1)
+            assert np.all(d >= rc[i] + rs[near] - 1e-12)
+
+
+def test_type_map_numbers_concrete_then_interface_then_steel():
+    tm = TypeMap(3, (0.003, 0.004))
+    kinds = tm.bond_kinds()
+    assert [k for k, _, _ in kinds] == ["concrete"] * 6 + ["interface"] * 6 + ["steel"] * 3
+    assert tm.bond_type_of(np.array([1, 4, 5, 2]), np.array([2, 5, 4, 5])).tolist() == [2, 14, 14, 10]
+    assert tm.steel_types(np.array([0.004, 0.003])).tolist() == [5, 4]
+    assert len(type_pairs(3)) == 6
+
+
+def test_steel_spring_gives_e_a_and_the_yield_strain():
+    b = steel_bond_coeffs(0.004, 0.004, 0.006, 210e9, 500e6, 0.1, 0.5, 1e-3, 1e-3)
+    assert b.k == pytest.approx(210e9 * math.pi * 0.004**2)
+    assert b.eps_p == pytest.approx(500e6 / 210e9)
+    assert b.args() == [b.k, 0.1, b.gamma, b.eps_p]  # bond_coeff: k ecrit gamma eplastic
+
+
+def test_modulus_of_rupture_formulas():
+    c3 = load_case(CASES / "3pb_thesis.toml")
+    assert modulus_of_rupture(c3, 22e3) == pytest.approx(3 * 22e3 * 0.4 / (2 * 0.15 * 0.15**2))
+    c4 = load_case(CASES / "4pb_rc_thesis.toml")
+    a = 0.725 - 0.3
+    assert modulus_of_rupture(c4, 10e3) == pytest.approx(3 * 10e3 * a / (0.06 * 0.12**2))
+    # loads at the thirds: 3Fa/(bd^2) = FL/(bd^2)
+    small = load_case(CASES / "4pb_rc_small.toml")
+    assert modulus_of_rupture(small, 10e3) == pytest.approx(10e3 * 0.36 / (0.06 * 0.12**2))
+
+
+def test_bar_specimen_and_deck():
+    case = load_case(CASES / "bar_tension.toml")
+    spec = bar_specimen(case)
+    assert spec.n == 49 and len(spec.bonds) == 48 and spec.type_map.n_concrete == 0
+    plan = plan_loading(case, spec, "bar_tension.toml", case_hash(case), "specimen.data", 500)
+    assert "bond_style      bpm/spring/plastic normalize yes store/local broken_steel" in plan.deck
+    assert "fix             move_right grip_right move linear 0.1 0.0 0.0 units box" in plan.deck
+    assert plan.timestep > 0
+
+
+def test_bending_deck_seats_rollers_and_measures_each(tmp_path):
+    """Rendered from a placed (not yet packed) beam: one wall per roller, the loading roller moving, gravity."""
+    case = load_case(DATA / "beam_tiny.toml")
+    spec, _, _ = initial_assembly(case)
+    spec.bonds = np.array([[0, 1]])
+    spec.bond_types = np.array([1])
+    spec.n_bond_types = 3
+    plan = plan_loading(case, spec, "beam_tiny.toml", case_hash(case), "specimen.data", 100)
+    deck = plan.deck
+    assert deck.count("wall/gran/region") == 3
+    assert "region          load1 cylinder y 0 " in deck and "move NULL NULL v_jack_dz" in deck
+    assert "fix             gravity all gravity 9.81 vector 0.0 0.0 -1.0" in deck
+    assert "variable        load_force equal v_load1_force" in deck
+    assert "variable        support_force equal v_support1_force+v_support2_force" in deck
+    for r in plan.rollers:  # every roller touches the specimen after seating
+        assert roller_gap(spec, r["x"], r["z"], r["radius"]) == pytest.approx(0.0, abs=1e-12)
+    assert plan.span == pytest.approx(0.12) and plan.weight > 0
