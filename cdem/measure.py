@@ -106,7 +106,8 @@ class BendingMeasure(Measure):
         self.roller_names = [r["name"] for r in plan.rollers]
         self.steel_names = [s["name"] for s in plan.steel_types]
         self.steel = SteelStrain(case, spec) if spec.n_steel else None
-        self.columns = (["step", "time_s", "jack_disp_m", "deflection_m", "load_force_N", "support_force_N", "weight_N"]
+        self.columns = (["step", "time_s", "jack_disp_m", "deflection_m", "load_force_N", "support_force_N", "weight_N",
+                         "net_force_N", "damping_force_N"]
                         + [f"{n}_force_N" for n in self.roller_names]
                         + [c for n in self.steel_names for c in (f"{n}_stress_max_Pa", f"{n}_stress_min_Pa")]
                         + (SteelStrain.columns if self.steel else [])
@@ -134,7 +135,10 @@ class BendingMeasure(Measure):
             "load_force_N": lmp.scalar(f"load_force{avg}"),
             "support_force_N": lmp.scalar(f"support_force{avg}"),
             "weight_N": self.plan.weight,
+            "net_force_N": lmp.scalar(f"net_force{avg}"),
         }
+        # what local damping adds to the particles' vertical forces (not a reaction: no roller feels it)
+        row["damping_force_N"] = row["net_force_N"] - (row["support_force_N"] - row["load_force_N"] - row["weight_N"])
         for n in self.roller_names:
             row[f"{n}_force_N"] = lmp.scalar(f"{n}_force{avg}")
         for n in self.steel_names:

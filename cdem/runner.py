@@ -137,7 +137,10 @@ class Runner:
             self._json("run.json", meta)
             raise
 
+        from postproc.broken import read_broken_bonds  # noqa: PLC0415
         from postproc.summary import summarize  # noqa: PLC0415
+
+        history["broken"] = read_broken_bonds(self.out / "broken_bonds.dump")
 
         summary = summarize(self.case, history, spec_report, ranks=self.nprocs,
                             wall_time_s=time.time() - t_start, n_bonds=len(spec.bonds))
@@ -264,6 +267,10 @@ class Runner:
                 lmp.command(f"run {chunk} pre {setup} post no")
                 setup = "no"
                 steps_done += chunk
+                if plan.after_hold and steps_done == plan.hold_steps:
+                    for line in plan.after_hold:  # the hold is over: the loading's damping from here on
+                        lmp.command(line)
+                    setup = "yes"
                 row = measure.row(lmp, rows[-1])
                 rows.append(row)
                 if row[key] > peak:

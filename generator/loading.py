@@ -44,6 +44,8 @@ class LoadingPlan:
     depth: float = 0.0  # m (d)
     weight: float = 0.0  # N, specimen weight (0 without gravity)
     hold_time: float = 0.0  # s before the loading roller moves
+    hold_steps: int = 0  # steps of the hold (a multiple of the chunk)
+    after_hold: list[str] = field(default_factory=list)  # commands the runner sends when the hold ends
     # bar tension
     bar_area: float = 0.0  # m^2
     bar_gauge_length: float = 0.0  # m
@@ -288,12 +290,23 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
         lvdt[key] = {"x": [num(x0 - half_x), num(x0 + half_x)], "z": [num(zbottom - 1.0), num(zbottom + thickness)], "z0": z0}
     deflection0 = 0.5 * (lvdt["left"]["z0"] + lvdt["right"]["z0"]) - lvdt["mid"]["z0"]
     weight = float(np.sum(spec.masses())) * GRAVITY if L.gravity else 0.0
-    hold_time = L.hold_steps * dt
+    hold_steps = int(math.ceil(L.hold_steps / chunk)) * chunk  # the runner swaps damping at a chunk's end
+    hold_time = hold_steps * dt
+    settle = None
+    after_hold: list[str] = []
+    if hold_steps and restart_file is None:
+        tau = hold_time / 20.0  # the hold lasts twenty relaxation times of the drag
+        masses = spec.masses()
+        scale = [{"type": int(t), "factor": num(float(masses[spec.types == t].mean()) / tau)}
+                 for t in np.unique(spec.types)]
+        settle = {"tau": num(tau), "scale": scale}
+        after_hold = ["unfix settle", f"fix damping all damping/cundall {num(L.local_damping)} {num(L.local_damping)}"]
     ctx = _base_ctx(case, f"{L.test.replace('_', ' ')} loading", case_file, case_hash, data_file, restart_file,
                     chunk, model, dt)
     ctx.update(
         velocity=num(L.roller_velocity),
         hold_time=num(hold_time),
+        settle=settle,
         rollers=rollers,
         wall=_wall_ctx(w),
         gravity=L.gravity,
@@ -307,7 +320,8 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
     deck = render("lammps", "load_bending.lmp.j2", ctx)
     return LoadingPlan(deck, dt, len(spec.bonds), table, L.test, rollers=[{k: r[k] for k in ("name", "role", "x", "z", "radius", "seating_shift")} for r in rollers],
                        span=span, shear_span=shear_span, width=s.width, depth=s.height, weight=weight,
-                       hold_time=hold_time, steel_types=_steel_groups(spec))
+                       hold_time=hold_time, hold_steps=hold_steps, after_hold=after_hold,
+                       steel_types=_steel_groups(spec))
 
 
 def _steel_groups(spec: Specimen) -> list[dict]:

@@ -55,6 +55,9 @@ def bending_metrics(case: Case, rows: list[dict]) -> dict[str, Any]:
     loaded = rising & (force > 0.2 * peak)
     denom = np.maximum(force + weight, 1e-30)
     balance = np.abs(support - force - weight) / denom
+    # the imbalance is the specimen's inertia (net force) minus the net force of local damping
+    damping = np.abs(np.array([r.get("damping_force_N", np.nan) for r in rows])) / denom
+    inertia = np.abs(np.array([r.get("net_force_N", np.nan) for r in rows])) / denom
     ratio = ke / np.maximum(work, 1e-30)
     # the hold before loading: the supports carry the weight alone
     held = (jack <= 0.0) & (np.arange(len(rows)) > 0)
@@ -72,6 +75,8 @@ def bending_metrics(case: Case, rows: list[dict]) -> dict[str, Any]:
         "softened": bool(peak > 0 and force[ip:].min() < 0.95 * peak and ip < len(force) - 1),
         "force_balance_error": float(np.median(balance[loaded])) if loaded.any() else float("nan"),
         "force_balance_error_max": float(np.max(balance[loaded])) if loaded.any() else float("nan"),
+        "force_balance_damping_share": float(np.median(damping[loaded])) if loaded.any() else float("nan"),
+        "force_balance_inertia_share": float(np.median(inertia[loaded])) if loaded.any() else float("nan"),
         "weight_N": float(weight[0]),
         "weight_balance_error_at_hold_end": (float(abs(support[held][-1] - weight[held][-1]) / weight[held][-1])
                                              if held.any() and weight[0] > 0 else None),
@@ -105,9 +110,39 @@ def steel_metrics(case: Case, rows: list[dict], ip: int) -> dict[str, Any]:
     }
 
 
+def bearing_zone(case: Case, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """True where a point (m) lies within a roller's contact zone: closer to its axis than the roller
+    radius plus two of the largest particle diameters. Bonds break there by local crushing under the
+    point loads of a rigid roller on a few spheres, not by bending."""
+    reach = 2.0 * case.grading.sieve_sizes[-1]
+    inside = np.zeros(len(x), dtype=bool)
+    for r in case.rollers:
+        inside |= np.hypot(x - r.x, z - r.z) < r.radius + reach
+    return inside
+
+
+def crack_metrics(case: Case, rows: list[dict], broken, ip: int, n_first: int = 10) -> dict[str, Any]:
+    """Where the cracks start: the first ``n_first`` broken bonds outside the rollers' contact zones."""
+    if broken is None or len(broken) == 0:
+        return {"n_broken_bearing_at_peak": 0, "n_broken_bearing_end": 0, "first_cracks_x_m": None,
+                "first_cracks_z_m": None, "first_cracks_step": None}
+    bearing = bearing_zone(case, broken["x"].to_numpy(), broken["z"].to_numpy())
+    at_peak = broken["step"].to_numpy() <= rows[ip]["step"]
+    away = broken[~bearing].head(n_first)
+    return {
+        "n_broken_bearing_at_peak": int(np.sum(bearing & at_peak)),
+        "n_broken_bearing_end": int(np.sum(bearing)),
+        "first_cracks_x_m": float(np.median(away["x"])) if len(away) else None,
+        "first_cracks_abs_x_m": float(np.median(np.abs(away["x"]))) if len(away) else None,
+        "first_cracks_z_m": float(np.median(away["z"])) if len(away) else None,
+        "first_cracks_step": int(away["step"].iloc[0]) if len(away) else None,
+    }
+
+
 def summarize_bending(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int) -> dict[str, Any]:
     rows = history["rows"]
     m = bending_metrics(case, rows)
+    m.update(crack_metrics(case, rows, history.get("broken"), m["peak_index"]))
     out: dict[str, Any] = {
         "case": case.meta.name,
         "test": case.loading.test,

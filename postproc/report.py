@@ -12,6 +12,7 @@ from pathlib import Path
 from cdem.io import write_json, write_text
 from generator.case import load_case
 
+from .broken import read_broken_bonds
 from .history import read_history, read_json
 from .summary import summarize
 
@@ -23,16 +24,27 @@ def _save_figure(fig, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def plot_stress_strain(df, summary: dict, path: Path) -> None:
-    """Left: the run at its own scale with the broken-bond count; right: the run against the dissertation."""
+def _pyplot():
+    """matplotlib's pyplot on the file-only Agg backend (no display needed)."""
     import matplotlib  # noqa: PLC0415
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
-    ref = summary.get("reference")
-    ncols = 2 if ref and ref.get("strain_at_peak") else 1
+    return plt
+
+
+def _panels(ncols: int):
+    plt = _pyplot()
     fig, axes = plt.subplots(1, ncols, figsize=(6.2 * ncols, 4.4), squeeze=False)
+    return plt, fig, axes
+
+
+def plot_stress_strain(df, summary: dict, path: Path) -> None:
+    """Left: the run at its own scale with the broken-bond count; right: the run against the dissertation."""
+    ref = summary.get("reference")
+    plt, fig, axes = _panels(2 if ref and ref.get("strain_at_peak") else 1)
+    ncols = axes.shape[1]
     ax = axes[0, 0]
     ax.plot(df["platen_strain"], df["stress_Pa"] / 1e6, color="C0", label="vs platen strain")
     ax.plot(df["gauge_strain"], df["stress_Pa"] / 1e6, color="C0", ls="--", alpha=0.7, label="vs gauge strain")
@@ -140,14 +152,9 @@ def headline(s: dict) -> str:
 
 def plot_force_displacement(df, summary: dict, path: Path) -> None:
     """Left: force vs jack displacement and vs mid-span deflection, with broken bonds; right: against the dissertation."""
-    import matplotlib  # noqa: PLC0415
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
-
     ref = summary.get("reference")
-    ncols = 2 if ref and ref.get("displacement_at_peak_m") else 1
-    fig, axes = plt.subplots(1, ncols, figsize=(6.2 * ncols, 4.4), squeeze=False)
+    plt, fig, axes = _panels(2 if ref and ref.get("displacement_at_peak_m") else 1)
+    ncols = axes.shape[1]
     ax = axes[0, 0]
     ax.plot(df["jack_disp_m"] * 1e3, df["load_force_N"] / 1e3, color="C0", label="vs jack displacement")
     ax.plot(df["deflection_m"] * 1e3, df["load_force_N"] / 1e3, color="C2", ls="--", label="vs mid-span deflection")
@@ -176,11 +183,7 @@ def plot_force_displacement(df, summary: dict, path: Path) -> None:
 
 
 def plot_bar_tension(df, summary: dict, path: Path) -> None:
-    import matplotlib  # noqa: PLC0415
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
-
+    plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.2, 4.4))
     ax.plot(df["bar_strain"] * 100, df["bar_stress_Pa"] / 1e6, color="C0", label="this run (gauge)")
     ax.axhline(summary["yield_strength_input_Pa"] / 1e6, color="k", ls=":", lw=1, label="input yield strength")
@@ -209,6 +212,8 @@ def report_markdown_bending(s: dict, specimen: dict) -> str:
         f"| initial stiffness 10-40 % of peak (deflection / jack) | {_fmt(s['initial_stiffness_N_per_m'], ' kN/mm', 1e6)} / {_fmt(s['initial_stiffness_jack_N_per_m'], ' kN/mm', 1e6)} |",
         f"| first broken bond at jack displacement | {_fmt(s['displacement_at_first_break_m'], ' mm', 1e-3) if s['displacement_at_first_break_m'] is not None else 'none'} |",
         f"| broken bonds at peak / end | {s['n_broken_at_peak']} / {s['n_broken_end']} of {s['n_bonds']} |",
+        f"| of which in the rollers' contact zones (local crushing) | {s.get('n_broken_bearing_at_peak')} / {s.get('n_broken_bearing_end')} |",
+        f"| first cracks away from the rollers (median of the first 10) | x {_fmt(s.get('first_cracks_x_m'), ' m')}, z {_fmt(s.get('first_cracks_z_m'), ' m')} |",
         f"| stop | {s['stop_reason']} (final force {_fmt(s['final_force_fraction_of_peak'] * 100, ' %')} of peak) |",
         "",
     ]
@@ -242,6 +247,8 @@ def report_markdown_bending(s: dict, specimen: dict) -> str:
         "## Checks", "",
         "| check | median | worst row |", "|---|---|---|",
         f"| force balance abs(supports - load - weight) / (load + weight), above 20 % of peak | {_fmt(s['force_balance_error'])} | {_fmt(s['force_balance_error_max'])} |",
+        f"| of which: net force of local damping / (load + weight) | {_fmt(s.get('force_balance_damping_share'))} | |",
+        f"| of which: specimen inertia (sum of all particle forces) / (load + weight) | {_fmt(s.get('force_balance_inertia_share'))} | |",
         f"| kinetic energy / boundary work (limit {s['kinetic_to_work_limit']} on the median) | {_fmt(s['kinetic_to_work_median_prepeak'])} | {_fmt(s['kinetic_to_work_max_prepeak'])} |",
         "",
         f"Weight {_fmt(s['weight_N'], ' N')} (gravity {'on' if s['gravity'] else 'off'})"
@@ -282,6 +289,7 @@ def make_report(folder: str | Path) -> dict:
         "stop_reason": old.get("stop_reason", "unknown"),
         "timestep_s": old.get("timestep_s"),
         "steps": int(df["step"].iloc[-1] - df["step"].iloc[0]),
+        "broken": read_broken_bonds(folder / "broken_bonds.dump"),
     }
     summary = summarize(case, history, specimen, ranks=run.get("ranks", 1),
                         wall_time_s=old.get("wall_time_s", run.get("wall_time_s", 0.0)), n_bonds=specimen["n_bonds"])

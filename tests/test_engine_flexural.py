@@ -19,6 +19,7 @@ from conftest import ROOT, run_on_two_ranks
 from generator.case import load_case
 from generator.micro import RadiusClasses, TypeMap
 from generator.specimen import read_specimen
+from postproc.broken import read_broken_bonds
 
 pytestmark = pytest.mark.engine
 DATA = Path(__file__).parent / "data"
@@ -30,25 +31,6 @@ def _specimen(out: Path):
     spec = read_specimen(out / "specimen" / "specimen.data", RadiusClasses(np.array(rc["edges"]), np.array(rc["representative"])),
                          2500.0, rep["n_bond_types"], TypeMap(tm["n_concrete"], tuple(tm["steel_radii"])))
     return spec, rep
-
-
-def _first_breaks(out: Path, n: int) -> np.ndarray:
-    """(n, 3) positions of the first n broken bonds (dump local columns: id1 id2 step x y z ...)."""
-    rows = []
-    lines = (out / "broken_bonds.dump").read_text().splitlines()
-    i = 0
-    while i < len(lines):
-        if lines[i].startswith("ITEM: ENTRIES"):
-            i += 1
-            while i < len(lines) and not lines[i].startswith("ITEM:"):
-                rows.append(list(map(float, lines[i].split()[:6])))
-                i += 1
-            continue
-        i += 1
-    a = np.array(rows)
-    assert len(a) >= n, f"only {len(a)} broken bonds"
-    order = np.argsort(a[:, 2], kind="stable")
-    return a[order[:n], 3:6]
 
 
 @pytest.fixture(scope="module")
@@ -66,18 +48,51 @@ def rc_beam(tmp_path_factory):
     return out, summ
 
 
-def test_beam_on_its_supports_carries_its_weight(beam):
-    """Gravity on, loading roller not yet moving: at the end of the hold the support reactions sum to the weight."""
-    out, summ = beam
-    df = pd.read_csv(out / "history.csv")
-    held = df[(df["jack_disp_m"] <= 0.0) & (df["step"] > 0)]
-    last = held.iloc[-1]
-    assert last["weight_N"] > 0
-    assert abs(last["support_force_N"] - last["weight_N"]) / last["weight_N"] < 0.01
-    assert last["load_force_N"] == pytest.approx(0.0, abs=1e-3 * last["weight_N"])
-    # symmetric beam, symmetric supports: each carries about half
-    assert abs(last["support1_force_N"] - last["support2_force_N"]) < 0.2 * last["weight_N"]
-    assert summ["weight_balance_error_at_hold_end"] < 0.01
+def _lattice_beam(case):
+    """A 20 x 5 x 5 simple-cubic beam of bonded 4 mm spheres (160 x 40 x 40 mm): a flat bottom face, so
+    each roller bears on a whole row of spheres across the width."""
+    from generator.micro import radius_classes
+    from generator.specimen import Specimen
+
+    r = 0.004
+    idx = np.array([(i, j, k) for i in range(20) for j in range(5) for k in range(5)])
+    x = (idx - np.array([9.5, 2.0, 2.0])) * 2 * r
+    radii = np.full(len(x), r)
+    classes = radius_classes(radii, 1)
+    lookup = {tuple(t): n for n, t in enumerate(idx)}
+    bonds = [(lookup[tuple(t)], lookup[(t[0] + dx, t[1] + dy, t[2] + dz)]) for t in idx
+             for dx, dy, dz in ((1, 0, 0), (0, 1, 0), (0, 0, 1)) if (t[0] + dx, t[1] + dy, t[2] + dz) in lookup]
+    bonds = np.array(bonds)
+    return Specimen(x=x, r=radii, types=classes.classify(radii), classes=classes, density=2500.0,
+                    bonds=bonds, bond_types=np.ones(len(bonds), dtype=int), n_bond_types=1)
+
+
+def test_beam_on_its_supports_carries_its_weight(tmp_path):
+    """Rollers and their force measurement: a flat-bottomed bonded beam resting on its two supports under
+    gravity (loading roller not yet moving) settles, and the support reactions sum to its weight within 1 %,
+    half on each support."""
+    from cdem.engine import Lammps
+    from cdem.runner import working_dir
+    from generator.case import case_hash
+    from generator.loading import plan_loading
+
+    case = load_case(DATA / "beam_tiny.toml")
+    spec = _lattice_beam(case)
+    (tmp_path / "specimen").mkdir()
+    spec.write_data(tmp_path / "specimen" / "lattice.data", "lattice beam", 0.02)
+    plan = plan_loading(case, spec, "beam_tiny.toml", case_hash(case), "specimen/lattice.data", 100)
+    assert plan.hold_steps >= 10_000 and plan.weight == pytest.approx(float(spec.masses().sum()) * 9.81)
+    with working_dir(tmp_path), Lammps(log_file="log.lammps") as lmp:
+        lmp.run_deck(plan.deck, "load_bending.lmp")
+        lmp.command("run 0")
+        for _ in range(100):  # 10,000 of the hold's steps
+            lmp.command("run 100 pre no post no")
+        support = lmp.scalar("support_force_avg")
+        s1, s2 = lmp.scalar("support1_force_avg"), lmp.scalar("support2_force_avg")
+        load = lmp.scalar("load_force_avg")
+    assert abs(support - plan.weight) / plan.weight < 0.01
+    assert abs(s1 - s2) < 0.01 * plan.weight
+    assert abs(load) < 1e-6 * plan.weight
 
 
 def test_beam_peaks_softens_and_balances_forces(beam):
@@ -103,11 +118,15 @@ def test_beam_peaks_softens_and_balances_forces(beam):
 
 
 def test_three_point_beam_cracks_first_at_midspan_bottom(beam):
-    out, _ = beam
-    first = _first_breaks(out, 10)
-    # span 0.12 m, height 0.04 m: the first cracks lie in the middle third of the span, in the tension half
-    assert np.median(np.abs(first[:, 0])) < 0.02
-    assert np.median(first[:, 2]) < 0.0
+    """Away from the rollers' contact zones (local crushing under a rigid roller on a few spheres), the
+    first ten broken bonds lie at mid-span (middle sixth of the 0.12 m span) in the tension half."""
+    out, summ = beam
+    assert summ["first_cracks_abs_x_m"] < 0.02
+    assert summ["first_cracks_z_m"] < 0.0
+    # contact crushing stays a minority of the damage up to the peak
+    assert summ["n_broken_bearing_at_peak"] < 0.5 * summ["n_broken_at_peak"]
+    broken = read_broken_bonds(out / "broken_bonds.dump")
+    assert len(broken) == summ["n_broken_end"]
 
 
 def test_beam_report_writes_plot_and_tables(beam):
@@ -133,7 +152,7 @@ def test_elastic_beam_stiffness_matches_timoshenko(beam, tmp_path, copy_case):
     theory with the E and nu measured on a cylinder of the same material (same grading and micro parameters)."""
     out, _ = beam
     elastic = {"tensile_strength = 5e6": "tensile_strength = 1e10", "gravity = true": "gravity = false",
-               "hold_steps = 15000": "hold_steps = 0", "max_displacement = 0.0003": "max_displacement = 0.00003",
+               "hold_steps = 10000": "hold_steps = 0", "max_displacement = 0.0003": "max_displacement = 0.00003",
                "roller_velocity = 0.01": "roller_velocity = 0.02"}
     case = copy_case(DATA / "beam_tiny.toml", tmp_path, elastic)
     folder = tmp_path / "elastic_beam"
@@ -176,10 +195,10 @@ def test_reinforced_beam_layout_bonds_and_cracks(rc_beam):
             assert np.all(np.linalg.norm(xc[near] - p, axis=1) >= r + rc[near] - 1e-9)
     kinds = rep["n_bonds_by_kind"]
     assert kinds["steel"] > 0 and kinds["interface"] > 0 and kinds["concrete"] > 0
-    # four-point: the first cracks open between the loading rollers (x = +-0.02 m), in the tension half
-    first = _first_breaks(out, 10)
-    assert np.median(np.abs(first[:, 0])) < 0.03
-    assert np.median(first[:, 2]) < 0.0
+    # four-point: the first cracks (away from the rollers) open between the loading rollers at x = +-0.02 m
+    # (half a particle of tolerance), in the tension half
+    assert summ["first_cracks_abs_x_m"] < 0.02 + 0.0025
+    assert summ["first_cracks_z_m"] < 0.0
     # the bars carry tension once the concrete has cracked
     assert summ["steel_peak_stress_Pa"] > 0.0
     assert summ["modulus_of_rupture_Pa"] == pytest.approx(3 * summ["peak_force_N"] * 0.04 / (0.04 * 0.04**2))
