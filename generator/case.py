@@ -181,6 +181,11 @@ class Loading(Section):
         want = VELOCITY_KEY[self.test]
         if getattr(self, want) is None:
             raise ValueError(f"{want}: required for test {self.test!r}")
+        if self.test not in BENDING:
+            if self.gravity:
+                raise ValueError(f"gravity: only the bending tests apply gravity, not {self.test!r}")
+            if self.hold_steps:
+                raise ValueError(f"hold_steps: only the bending tests hold before loading, not {self.test!r}")
         for key in ("platen_velocity", "roller_velocity", "grip_velocity"):
             if key != want and getattr(self, key) is not None:
                 raise ValueError(f"{key}: not used by test {self.test!r} (it uses {want})")
