@@ -13,6 +13,7 @@ from pathlib import Path
 import tomli_w
 
 from cdem.io import write_json, write_text
+from cdem.errors import CdemError
 from generator.case import load_case
 
 
@@ -20,6 +21,8 @@ def rate_study(case_file: str, out: str, factors: list[float], progress: bool = 
     from cdem.runner import Runner  # noqa: PLC0415
 
     base = load_case(case_file)  # validates before anything runs
+    if base.loading.test != "uniaxial_compression":
+        raise CdemError(f"{case_file}: rate-study runs uniaxial_compression cases; loading.test is {base.loading.test!r}")
     v0 = base.loading.platen_velocity
     data = tomllib.loads(Path(case_file).read_text())
     out_dir = Path(out)
