@@ -6,10 +6,9 @@ steps the test may take at most, and the row it reads from the deck's variables.
 
 from __future__ import annotations
 
-
 import numpy as np
 
-from generator.case import Case
+from generator.case import Case, bending_geometry
 from generator.loading import LoadingPlan
 from generator.specimen import Specimen
 
@@ -43,6 +42,14 @@ class Measure:
         row["intact_bonds"] = int(round(lmp.scalar("intact_bonds")))
         row["broken_bonds"] = self.n0 - row["intact_bonds"]
         row["kinetic_J"] = lmp.scalar("kinetic")
+
+    @staticmethod
+    def _work(row: dict, prev: dict | None, disp_key: str, force) -> float:
+        """J: boundary work so far, trapezoid rule over the chunk; ``force(row)`` is the force doing work
+        along ``disp_key``."""
+        if prev is None:
+            return 0.0
+        return prev["boundary_work_J"] + 0.5 * (row[disp_key] - prev[disp_key]) * (force(row) + force(prev))
 
     def postfix(self, row: dict, peak: float) -> str:
         return (f"{self.load_key.split('_')[0]} {row[self.load_key] / self.scale:.3g} {self.unit}, "
@@ -79,21 +86,18 @@ class UniaxialMeasure(Measure):
             "bottom_force_N": lmp.scalar("bottom_force"),
         }
         self._bonds(lmp, row)
-        work = 0.0
-        if prev is not None:
-            dd = row["platen_disp_m"] - prev["platen_disp_m"]
-            work = prev["boundary_work_J"] + 0.5 * dd * (row["top_force_N"] + row["bottom_force_N"] + prev["top_force_N"] + prev["bottom_force_N"])
-        row["boundary_work_J"] = work
+        row["boundary_work_J"] = self._work(row, prev, "platen_disp_m", lambda r: r["top_force_N"] + r["bottom_force_N"])
         return row
 
 
-def estimated_bending_peak(case: Case, plan: LoadingPlan) -> float:
+def estimated_bending_peak(case: Case) -> float:
     """N: the force at which the elastic bottom fibre reaches the bond tensile strength (order of the peak)."""
-    b, d = plan.width, plan.depth
+    g = bending_geometry(case)
+    b, d = g["width_m"], g["depth_m"]
     ft = case.bonds.tensile_strength
     if case.loading.test == "three_point_bending":
-        return 2.0 * b * d**2 * ft / (3.0 * plan.span)
-    return b * d**2 * ft / (3.0 * plan.shear_span)
+        return 2.0 * b * d**2 * ft / (3.0 * g["span_m"])
+    return b * d**2 * ft / (3.0 * g["shear_span_m"])
 
 
 class BendingMeasure(Measure):
@@ -118,11 +122,11 @@ class BendingMeasure(Measure):
         return int(np.ceil((self.plan.hold_time + L.max_displacement / L.roller_velocity) / self.plan.timestep))
 
     def min_peak(self) -> float:
-        return 0.02 * estimated_bending_peak(self.case, self.plan)
+        return 0.02 * estimated_bending_peak(self.case)
 
     def monitor_floor(self) -> float:
         # settling under gravity leaves some kinetic energy while the boundary work is still small
-        return 0.2 * estimated_bending_peak(self.case, self.plan)
+        return 0.2 * estimated_bending_peak(self.case)
 
     def row(self, lmp, prev):
         # forces: the load cell's mean over the chunk (the very first row has no chunk behind it)
@@ -147,11 +151,7 @@ class BendingMeasure(Measure):
         if self.steel is not None:
             row.update(self.steel.read(lmp))
         self._bonds(lmp, row)
-        work = 0.0
-        if prev is not None:
-            dd = row["jack_disp_m"] - prev["jack_disp_m"]
-            work = prev["boundary_work_J"] + 0.5 * dd * (row["load_force_N"] + prev["load_force_N"])
-        row["boundary_work_J"] = work
+        row["boundary_work_J"] = self._work(row, prev, "jack_disp_m", lambda r: r["load_force_N"])
         return row
 
 
@@ -179,11 +179,8 @@ class BarTensionMeasure(Measure):
             "grip_force_N": lmp.scalar("grip_force"),
         }
         self._bonds(lmp, row)
-        work = 0.0
-        if prev is not None:  # both grips move: work = 2 x force x displacement of one grip
-            dd = row["grip_disp_m"] - prev["grip_disp_m"]
-            work = prev["boundary_work_J"] + dd * (row["grip_force_N"] + prev["grip_force_N"])
-        row["boundary_work_J"] = work
+        # both grips move: the work is twice the force times one grip's displacement
+        row["boundary_work_J"] = self._work(row, prev, "grip_disp_m", lambda r: 2.0 * r["grip_force_N"])
         return row
 
 

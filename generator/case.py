@@ -596,6 +596,15 @@ def with_changes(case: Case, changes: dict[str, Any], path: str = "<case>") -> C
     return parse_case(data, path)
 
 
+def bending_geometry(case: Case) -> dict[str, float]:
+    """Span L (between the supports), shear span a (support to the nearest loading roller), width b and
+    depth d of a bending case, all in m."""
+    sup = sorted(r.x for r in case.rollers if r.role == "support")
+    loads = [r.x for r in case.rollers if r.role == "load"]
+    a = min(min(x - sup[0], sup[1] - x) for x in loads)
+    return {"span_m": sup[1] - sup[0], "shear_span_m": a, "width_m": case.specimen.width, "depth_m": case.specimen.height}
+
+
 def specimen_volume(case: Case) -> float:
     """m^3 of the specimen's envelope (a bar: its cylinder)."""
     s = case.specimen

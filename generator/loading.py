@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .case import BENDING, Case
+from .case import BENDING, Case, bending_geometry
 from .micro import bond_coeffs, contact_coeffs, critical_timestep, steel_bond_coeffs, type_pairs, wall_coeffs
 from .render import header_context, num, render
 from .specimen import Specimen
@@ -33,22 +33,13 @@ class LoadingPlan:
     bond_table: list[dict]  # per bond type, for the report
     test: str
     # uniaxial
-    area: float = 0.0  # m^2, platen contact area used for stress
     height: float = 0.0  # m, initial specimen height between platens
-    gauge_length: float = 0.0  # m
     # bending
-    rollers: list[dict] = field(default_factory=list)  # name, role, x, z, radius
-    span: float = 0.0  # m, between the supports
-    shear_span: float = 0.0  # m, support to the nearest loading roller
-    width: float = 0.0  # m (b)
-    depth: float = 0.0  # m (d)
+    rollers: list[dict] = field(default_factory=list)  # name, role, x, z, radius, seating_shift (m)
     weight: float = 0.0  # N, specimen weight (0 without gravity)
     hold_time: float = 0.0  # s before the loading roller moves
     hold_steps: int = 0  # steps of the hold (a multiple of the chunk)
     after_hold: list[str] = field(default_factory=list)  # commands the runner sends when the hold ends
-    # bar tension
-    bar_area: float = 0.0  # m^2
-    bar_gauge_length: float = 0.0  # m
     steel_types: list[dict] = field(default_factory=list)  # atom type, radius, area
 
 
@@ -166,11 +157,15 @@ def _wall_ctx(w) -> dict:
     return {"kn": num(w.kn), "eta": num(w.eta), "kt": num(w.kt), "friction": num(w.friction)}
 
 
-def _slab_mass_centre(spec: Specimen, centre: float, half: float) -> float:
-    """z (m) of the mass centre of the particles whose centre lies within +-half of ``centre``."""
-    sel = np.abs(spec.x[:, 2] - centre) <= half
+def _mass_centre_z(spec: Specimen, sel: np.ndarray) -> float:
+    """z (m) of the mass centre of the selected particles (equal density: weights r^3, as the engine's xcm)."""
     m = spec.r[sel] ** 3
     return float(np.sum(spec.x[sel, 2] * m) / np.sum(m))
+
+
+def _slab_mass_centre(spec: Specimen, centre: float, half: float) -> float:
+    """z (m) of the mass centre of the particles whose centre lies within +-half of ``centre``."""
+    return _mass_centre_z(spec, np.abs(spec.x[:, 2] - centre) <= half)
 
 
 def plan_loading(case: Case, spec: Specimen, case_file: str, case_hash: str, data_file: str,
@@ -226,14 +221,13 @@ def _plan_uniaxial(case, spec, case_file, case_hash, data_file, chunk, restart_f
         rho_mid0=num(rho_mid0),
     )
     deck = render("lammps", "load_ucs.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, len(spec.bonds), table, L.test, area=area, height=height, gauge_length=zh - zl)
+    return LoadingPlan(deck, dt, len(spec.bonds), table, L.test, height=height)
 
 
-def _lvdt_slab(spec: Specimen, x0: float, half_x: float, z_bottom: float, thickness: float) -> tuple[np.ndarray, float]:
-    """Concrete particles near the bottom face around x0: (mask, mass-weighted mean z in m)."""
-    sel = (~spec.is_steel) & (np.abs(spec.x[:, 0] - x0) <= half_x) & (spec.x[:, 2] <= z_bottom + thickness)
-    m = spec.r[sel] ** 3
-    return sel, float(np.sum(spec.x[sel, 2] * m) / np.sum(m))
+def _lvdt_slab(spec: Specimen, x0: float, half_x: float, z_bottom: float, thickness: float) -> float:
+    """z (m) of the mass centre of the concrete particles near the bottom face around x0."""
+    return _mass_centre_z(spec, (~spec.is_steel) & (np.abs(spec.x[:, 0] - x0) <= half_x)
+                          & (spec.x[:, 2] <= z_bottom + thickness))
 
 
 def roller_gap(spec: Specimen, x: float, z: float, radius: float) -> float:
@@ -277,8 +271,7 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
                         "ylo": num(-hy - 2.0 * r.radius), "yhi": num(hy + 2.0 * r.radius)})
     sup_x = sorted(r["x"] for r in rollers if r["role"] == "support")
     load_x = [r["x"] for r in rollers if r["role"] == "load"]
-    span = sup_x[1] - sup_x[0]
-    shear_span = min(min(abs(x - sup_x[0]), abs(sup_x[1] - x)) for x in load_x)
+    span = bending_geometry(case)["span_m"]
     x_mid = load_x[0] if len(load_x) == 1 else 0.5 * (sup_x[0] + sup_x[1])
     zbottom = float((spec.x[:, 2] - spec.r).min())
     r_mean = float(np.mean(spec.r[~spec.is_steel]))
@@ -286,7 +279,7 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
     half_x = max(2.0 * r_mean, 0.03 * span)
     lvdt = {}
     for key, x0 in (("mid", x_mid), ("left", sup_x[0]), ("right", sup_x[1])):
-        sel, z0 = _lvdt_slab(spec, x0, half_x, zbottom, thickness)
+        z0 = _lvdt_slab(spec, x0, half_x, zbottom, thickness)
         lvdt[key] = {"x": [num(x0 - half_x), num(x0 + half_x)], "z": [num(zbottom - 1.0), num(zbottom + thickness)], "z0": z0}
     deflection0 = 0.5 * (lvdt["left"]["z0"] + lvdt["right"]["z0"]) - lvdt["mid"]["z0"]
     weight = float(np.sum(spec.masses())) * GRAVITY if L.gravity else 0.0
@@ -301,6 +294,7 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
                  for t in np.unique(spec.types)]
         settle = {"tau": num(tau), "scale": scale}
         after_hold = ["unfix settle", f"fix damping all damping/cundall {num(L.local_damping)} {num(L.local_damping)}"]
+    steel_groups = _steel_groups(spec)
     ctx = _base_ctx(case, f"{L.test.replace('_', ' ')} loading", case_file, case_hash, data_file, restart_file,
                     chunk, model, dt)
     ctx.update(
@@ -315,13 +309,13 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
         deflection0=num(deflection0),
         n_steel=spec.n_steel,
         steel_types=f"{spec.type_map.n_concrete + 1}:{spec.type_map.n_types}" if spec.n_steel else "",
-        steel_groups=_steel_groups(spec),
+        steel_groups=steel_groups,
     )
     deck = render("lammps", "load_bending.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, len(spec.bonds), table, L.test, rollers=[{k: r[k] for k in ("name", "role", "x", "z", "radius", "seating_shift")} for r in rollers],
-                       span=span, shear_span=shear_span, width=s.width, depth=s.height, weight=weight,
-                       hold_time=hold_time, hold_steps=hold_steps, after_hold=after_hold,
-                       steel_types=_steel_groups(spec))
+    return LoadingPlan(deck, dt, len(spec.bonds), table, L.test,
+                       rollers=[{k: r[k] for k in ("name", "role", "x", "z", "radius", "seating_shift")} for r in rollers],
+                       weight=weight, hold_time=hold_time, hold_steps=hold_steps, after_hold=after_hold,
+                       steel_types=steel_groups)
 
 
 def _steel_groups(spec: Specimen) -> list[dict]:
@@ -356,5 +350,4 @@ def _plan_bar_tension(case, spec, case_file, case_hash, data_file, chunk, restar
         area=num(math.pi * bar.radius**2),
     )
     deck = render("lammps", "load_bar.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, len(spec.bonds), table, L.test, bar_area=math.pi * bar.radius**2,
-                       bar_gauge_length=gauge_length, steel_types=_steel_groups(spec))
+    return LoadingPlan(deck, dt, len(spec.bonds), table, L.test, steel_types=_steel_groups(spec))

@@ -12,20 +12,12 @@ from typing import Any
 
 import numpy as np
 
-from generator.case import Case
-
-
-def geometry(case: Case) -> dict[str, float]:
-    """span L, shear span a (support to nearest loading roller), width b, depth d, all in m."""
-    sup = sorted(r.x for r in case.rollers if r.role == "support")
-    loads = [r.x for r in case.rollers if r.role == "load"]
-    a = min(min(x - sup[0], sup[1] - x) for x in loads)
-    return {"span_m": sup[1] - sup[0], "shear_span_m": a, "width_m": case.specimen.width, "depth_m": case.specimen.height}
+from generator.case import Case, bending_geometry
 
 
 def modulus_of_rupture(case: Case, force: float) -> float:
     """Pa: three-point 3FL/(2bd^2); four-point with the loads a from the supports 3Fa/(bd^2) (= FL/(bd^2) for a = L/3)."""
-    g = geometry(case)
+    g = bending_geometry(case)
     b, d = g["width_m"], g["depth_m"]
     if case.loading.test == "three_point_bending":
         return 3.0 * force * g["span_m"] / (2.0 * b * d**2)
@@ -83,7 +75,7 @@ def bending_metrics(case: Case, rows: list[dict]) -> dict[str, Any]:
         "kinetic_to_work_median_prepeak": float(np.median(ratio[loaded])) if loaded.any() else float("nan"),
         "kinetic_to_work_max_prepeak": float(np.max(ratio[loaded])) if loaded.any() else float("nan"),
         "peak_index": ip,
-        **geometry(case),
+        **bending_geometry(case),
     }
     if "steel_strain_max" in rows[0]:
         out.update(steel_metrics(case, rows, ip))
@@ -125,7 +117,7 @@ def crack_metrics(case: Case, rows: list[dict], broken, ip: int, n_first: int = 
     """Where the cracks start: the first ``n_first`` broken bonds outside the rollers' contact zones."""
     if broken is None or len(broken) == 0:
         return {"n_broken_bearing_at_peak": 0, "n_broken_bearing_end": 0, "first_cracks_x_m": None,
-                "first_cracks_z_m": None, "first_cracks_step": None}
+                "first_cracks_abs_x_m": None, "first_cracks_z_m": None, "first_cracks_step": None}
     bearing = bearing_zone(case, broken["x"].to_numpy(), broken["z"].to_numpy())
     at_peak = broken["step"].to_numpy() <= rows[ip]["step"]
     away = broken[~bearing].head(n_first)

@@ -40,6 +40,34 @@ def _panels(ncols: int):
     return plt, fig, axes
 
 
+def _broken_bonds_axis(ax, x, broken, label: str) -> None:
+    """The cumulative broken-bond count on a second y axis of ``ax``, one legend for both."""
+    ax2 = ax.twinx()
+    ax2.plot(x, broken, color="C3", lw=1.0, label=label)
+    ax2.set_ylabel("broken bonds (cumulative)", color="C3")
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, loc="upper left", fontsize=8)
+
+
+def _against_reference(bx, x, y, label: str, ref_x: float, ref_y: float, peak_y: float, xlabel: str, ylabel: str) -> None:
+    """The run's curve with the dissertation's peak as a star, axes spanning both."""
+    bx.plot(x, y, color="C0", label=label)
+    bx.plot([ref_x], [ref_y], "k*", ms=12, label="dissertation peak")
+    bx.set_xlim(0.0, 1.3 * max(ref_x, float(x.max())))
+    bx.set_ylim(0.0, 1.2 * max(ref_y, peak_y))
+    bx.set_xlabel(xlabel)
+    bx.set_ylabel(ylabel)
+    bx.set_title("against the dissertation")
+    bx.legend(loc="upper left", fontsize=8)
+
+
+def _finish(plt, fig, path: Path) -> None:
+    fig.tight_layout()
+    _save_figure(fig, path)
+    plt.close(fig)
+
+
 def plot_stress_strain(df, summary: dict, path: Path) -> None:
     """Left: the run at its own scale with the broken-bond count; right: the run against the dissertation."""
     ref = summary.get("reference")
@@ -51,25 +79,12 @@ def plot_stress_strain(df, summary: dict, path: Path) -> None:
     ax.set_xlabel("axial strain (compression positive)")
     ax.set_ylabel("axial stress (MPa)")
     ax.set_title(f"{summary['case']}: uniaxial compression")
-    ax2 = ax.twinx()
-    ax2.plot(df["platen_strain"], df["broken_bonds"], color="C3", lw=1.0, label="broken bonds (platen strain)")
-    ax2.set_ylabel("broken bonds (cumulative)", color="C3")
-    h1, l1 = ax.get_legend_handles_labels()
-    h2, l2 = ax2.get_legend_handles_labels()
-    ax.legend(h1 + h2, l1 + l2, loc="upper left", fontsize=8)
+    _broken_bonds_axis(ax, df["platen_strain"], df["broken_bonds"], "broken bonds (platen strain)")
     if ncols == 2:
-        bx = axes[0, 1]
-        bx.plot(df["platen_strain"], df["stress_Pa"] / 1e6, color="C0", label="this run (platen strain)")
-        bx.plot([ref["strain_at_peak"]], [ref["peak_stress_Pa"] / 1e6], "k*", ms=12, label="dissertation peak")
-        bx.set_xlim(0.0, 1.3 * max(ref["strain_at_peak"], float(df["platen_strain"].max())))
-        bx.set_ylim(0.0, 1.2 * max(ref["peak_stress_Pa"], summary["peak_stress_Pa"]) / 1e6)
-        bx.set_xlabel("axial strain (platens)")
-        bx.set_ylabel("axial stress (MPa)")
-        bx.set_title("against the dissertation")
-        bx.legend(loc="upper left", fontsize=8)
-    fig.tight_layout()
-    _save_figure(fig, path)
-    plt.close(fig)
+        _against_reference(axes[0, 1], df["platen_strain"], df["stress_Pa"] / 1e6, "this run (platen strain)",
+                           ref["strain_at_peak"], ref["peak_stress_Pa"] / 1e6, summary["peak_stress_Pa"] / 1e6,
+                           "axial strain (platens)", "axial stress (MPa)")
+    _finish(plt, fig, path)
 
 
 def _fmt(v, unit="", scale=1.0, digits=4):
@@ -161,25 +176,12 @@ def plot_force_displacement(df, summary: dict, path: Path) -> None:
     ax.set_xlabel("displacement (mm)")
     ax.set_ylabel("load (kN)")
     ax.set_title(f"{summary['case']}: {summary['test'].replace('_', ' ')}")
-    ax2 = ax.twinx()
-    ax2.plot(df["jack_disp_m"] * 1e3, df["broken_bonds"], color="C3", lw=1.0, label="broken bonds (jack)")
-    ax2.set_ylabel("broken bonds (cumulative)", color="C3")
-    h1, l1 = ax.get_legend_handles_labels()
-    h2, l2 = ax2.get_legend_handles_labels()
-    ax.legend(h1 + h2, l1 + l2, loc="upper left", fontsize=8)
+    _broken_bonds_axis(ax, df["jack_disp_m"] * 1e3, df["broken_bonds"], "broken bonds (jack)")
     if ncols == 2:
-        bx = axes[0, 1]
-        bx.plot(df["jack_disp_m"] * 1e3, df["load_force_N"] / 1e3, color="C0", label="this run (jack)")
-        bx.plot([ref["displacement_at_peak_m"] * 1e3], [ref["peak_force_N"] / 1e3], "k*", ms=12, label="dissertation peak")
-        bx.set_xlim(0.0, 1.3e3 * max(ref["displacement_at_peak_m"], float(df["jack_disp_m"].max())))
-        bx.set_ylim(0.0, 1.2 * max(ref["peak_force_N"], summary["peak_force_N"]) / 1e3)
-        bx.set_xlabel("jack displacement (mm)")
-        bx.set_ylabel("load (kN)")
-        bx.set_title("against the dissertation")
-        bx.legend(loc="upper left", fontsize=8)
-    fig.tight_layout()
-    _save_figure(fig, path)
-    plt.close(fig)
+        _against_reference(axes[0, 1], df["jack_disp_m"] * 1e3, df["load_force_N"] / 1e3, "this run (jack)",
+                           ref["displacement_at_peak_m"] * 1e3, ref["peak_force_N"] / 1e3, summary["peak_force_N"] / 1e3,
+                           "jack displacement (mm)", "load (kN)")
+    _finish(plt, fig, path)
 
 
 def plot_bar_tension(df, summary: dict, path: Path) -> None:
@@ -194,9 +196,7 @@ def plot_bar_tension(df, summary: dict, path: Path) -> None:
     ax.set_ylabel("bar stress (MPa)")
     ax.set_title(f"{summary['case']}: bar tension")
     ax.legend(loc="lower right", fontsize=8)
-    fig.tight_layout()
-    _save_figure(fig, path)
-    plt.close(fig)
+    _finish(plt, fig, path)
 
 
 def report_markdown_bending(s: dict, specimen: dict) -> str:

@@ -10,7 +10,7 @@ import pytest
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from generator.case import case_hash, load_case
+from generator.case import bending_geometry, case_hash, load_case
 from generator.loading import plan_loading, roller_gap
 from generator.micro import TypeMap, steel_bond_coeffs, type_pairs
 from generator.reinforcement import hoop_points, steel_layout, steel_pairs
@@ -137,4 +137,4 @@ def test_bending_deck_seats_rollers_and_measures_each(tmp_path):
     assert "variable        support_force equal v_support1_force+v_support2_force" in deck
     for r in plan.rollers:  # every roller touches the specimen after seating
         assert roller_gap(spec, r["x"], r["z"], r["radius"]) == pytest.approx(0.0, abs=1e-12)
-    assert plan.span == pytest.approx(0.12) and plan.weight > 0
+    assert bending_geometry(case)["span_m"] == pytest.approx(0.12) and plan.weight > 0
