@@ -231,6 +231,8 @@ class Runner:
             earlier = float(state.get("loading_wall_time_s", 0.0))
             self._say(f"resuming from step {rows[-1]['step']}")
         plan = plan_loading(case, spec, str(self.case_file), self.hash, "specimen/specimen.data", chunk, restart)
+        if plan.data_specimen is not None and self.rank == 0:
+            plan.data_specimen.write_data(self.out / plan.data_file, f"{case.meta.name} loading stage", 0.02)
         deck_name = DECK_NAMES[case.loading.test]
         self._write(f"decks/{deck_name}.lmp", plan.deck)
         measure = measure_for(case, plan, spec)
@@ -293,7 +295,8 @@ class Runner:
             lmp.command(f"write_dump all custom dumps/atoms.final.dump {DUMP_COLUMNS}")
         self._write_history(rows)
         self._say(f"loading stopped ({reason}) after {steps_done} steps; peak {peak / measure.scale:.4g} {measure.unit}")
-        return {"rows": rows, "stop_reason": reason, "timestep_s": plan.timestep, "steps": steps_done}, time.time() - t0
+        return {"rows": rows, "stop_reason": reason, "timestep_s": plan.timestep, "steps": steps_done,
+                "n_bearing_bonds": plan.n_bearing_bonds}, time.time() - t0
 
     def _write_history(self, rows: list[dict]) -> None:
         lines = [",".join(self.columns)]

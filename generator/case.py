@@ -172,6 +172,9 @@ class Loading(Section):
     max_displacement: float = Field(default=0.01, gt=0.0, le=1.0, description="m, jack travel at which a bending test stops anyway")
     gravity: bool = Field(default=False, description="gravity (9.81 m/s^2, -z) during loading")
     hold_steps: int = Field(default=0, ge=0, le=10_000_000, description="steps with stationary rollers/platens before loading (settle under gravity)")
+    bearing_zone: float = Field(default=0.0, ge=0.0, le=0.5,
+                                description="m (bending): concrete bonds whose two particles lie within this distance of a "
+                                            "roller's contact line do not break, as under a bearing plate; 0: off")
     timestep_safety: float = Field(default=0.2, gt=0.0, le=0.5)
     gauge_fraction: float = Field(default=0.25, gt=0.0, lt=0.5, description="gauge slabs at z = +-fraction x height")
     quasi_static_ke_ratio: float = Field(default=0.01, gt=0.0, lt=1.0, description="max kinetic / boundary work before peak")
@@ -186,6 +189,8 @@ class Loading(Section):
                 raise ValueError(f"gravity: only the bending tests apply gravity, not {self.test!r}")
             if self.hold_steps:
                 raise ValueError(f"hold_steps: only the bending tests hold before loading, not {self.test!r}")
+            if self.bearing_zone:
+                raise ValueError(f"bearing_zone: only the bending tests have rollers, not {self.test!r}")
         for key in ("platen_velocity", "roller_velocity", "grip_velocity"):
             if key != want and getattr(self, key) is not None:
                 raise ValueError(f"{key}: not used by test {self.test!r} (it uses {want})")
@@ -425,6 +430,17 @@ def _check_rollers(case: "Case") -> None:
     for i, r in enumerate(rollers):
         if r.role == "load" and not xs[0] < r.x < xs[1]:
             raise ValueError(f"rollers[{i}].x: loading roller must lie between the supports ({xs[0]:g}, {xs[1]:g}) m, got {r.x}")
+    zone = L.bearing_zone
+    if zone:
+        if zone >= hz:
+            raise ValueError(f"loading.bearing_zone: must be < height/2 = {hz:g} m, got {zone:g}")
+        faces = [(r.x, -hz if r.role == "support" else hz) for r in rollers]
+        for i in range(len(faces)):
+            for j in range(i + 1, len(faces)):
+                d = math.dist(faces[i], faces[j])
+                if d <= 2.0 * zone:
+                    raise ValueError(f"loading.bearing_zone: the zones of rollers[{i}] and rollers[{j}] overlap (their contact "
+                                     f"lines are {d:g} m apart; bearing_zone must be < {d / 2:g} m), got {zone:g}")
 
 
 def _check_reinforcement(case: "Case") -> None:

@@ -13,7 +13,7 @@ Every number in a deck is decided here; the templates hold syntax only. SI units
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -41,6 +41,11 @@ class LoadingPlan:
     hold_steps: int = 0  # steps of the hold (a multiple of the chunk)
     after_hold: list[str] = field(default_factory=list)  # commands the runner sends when the hold ends
     steel_types: list[dict] = field(default_factory=list)  # atom type, radius, area
+    # a loading-stage copy of the specimen the runner writes to ``data_file`` before the deck runs
+    # (bending with bearing zones: their bonds get the unbreakable bearing types); None: the specimen's own file
+    data_specimen: Specimen | None = None
+    data_file: str = ""
+    n_bearing_bonds: int = 0
 
 
 def _type_radius_density(spec: Specimen) -> tuple[np.ndarray, np.ndarray]:
@@ -57,9 +62,15 @@ def _type_radius_density(spec: Specimen) -> tuple[np.ndarray, np.ndarray]:
     return np.array(reps), np.array(rho)
 
 
-def model_context(case: Case, spec: Specimen, chunk: int) -> tuple[dict, list[dict], np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+# strength factor of the unbreakable bearing bonds (their stiffness is that of the concrete bonds)
+BEARING_STRENGTH_FACTOR = 1e6
+
+
+def model_context(case: Case, spec: Specimen, chunk: int,
+                  bearing: bool = False) -> tuple[dict, list[dict], np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Pair and bond coefficients for every type pair (shared by all loading decks).
 
+    ``bearing``: the specimen carries the bearing bond types of ``bearing_specimen``.
     Returns (template context, bond table, and per bond: kn N/m, ks N/m, kb N m/rad, length m).
     """
     tm = spec.type_map
@@ -84,12 +95,14 @@ def model_context(case: Case, spec: Specimen, chunk: int) -> tuple[dict, list[di
 
     lengths = np.linalg.norm(spec.x[spec.bonds[:, 0]] - spec.x[spec.bonds[:, 1]], axis=1) if len(spec.bonds) else np.empty(0)
     bonds, table = [], []
-    kinds = tm.bond_kinds()
+    kinds = tm.bond_kinds(bearing)
     for k, (kind, i, j) in enumerate(kinds, start=1):
         ra, rb = reps[i - 1], reps[j - 1]
-        if kind == "concrete":
+        if kind in ("concrete", "bearing"):
+            f = BEARING_STRENGTH_FACTOR if kind == "bearing" else 1.0
             b = bond_coeffs(ra, rb, case.bond_modulus, case.bond_ratio, case.bonds.radius_multiplier,
-                            case.bonds.tensile_strength, case.bonds.cohesion, case.bond_damping, rho[i - 1], rho[j - 1])
+                            f * case.bonds.tensile_strength, f * case.bonds.cohesion, case.bond_damping,
+                            rho[i - 1], rho[j - 1])
             style = "bpm/rotational"
         elif kind == "interface":
             f = case.interface
@@ -247,13 +260,44 @@ def seated_z(spec: Specimen, x: float, z: float, radius: float, up: bool) -> flo
     return z
 
 
+def contact_line(x: float, z: float, radius: float, role: str) -> tuple[float, float]:
+    """(x, z) m of the line where a roller meets the specimen: the top of a support, the bottom of a load."""
+    return x, z + radius if role == "support" else z - radius
+
+
+def bearing_bonds(spec: Specimen, lines: list[tuple[float, float]], zone: float) -> np.ndarray:
+    """Mask of the concrete bonds whose two particles both lie within ``zone`` (m, in the x-z plane) of
+    one contact line: the bonds a bearing plate keeps from breaking."""
+    n_concrete_kinds = sum(1 for k, _, _ in spec.type_map.bond_kinds() if k == "concrete")
+    near = np.zeros(spec.n, dtype=bool)
+    for x, z in lines:
+        near |= np.hypot(spec.x[:, 0] - x, spec.x[:, 2] - z) <= zone
+    near &= ~spec.is_steel
+    if not len(spec.bonds):
+        return np.zeros(0, dtype=bool)
+    return near[spec.bonds[:, 0]] & near[spec.bonds[:, 1]] & (spec.bond_types <= n_concrete_kinds)
+
+
 def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
     L = case.loading
     s = case.specimen
-    model, table, kn, ks, kb, lengths = model_context(case, spec, chunk)
+    hy = s.width / 2.0
+    # seating: each roller is moved along z until it touches the nearest particle (a lab seats the
+    # beam on its supports and brings the loading roller into contact before the test starts)
+    seated = [seated_z(spec, r.x, r.z, r.radius, up=r.role == "support") for r in case.rollers]
+    data_specimen = None
+    n_bearing = 0
+    if L.bearing_zone:
+        lines = [contact_line(r.x, z, r.radius, r.role) for r, z in zip(case.rollers, seated)]
+        mask = bearing_bonds(spec, lines, L.bearing_zone)
+        n_bearing = int(mask.sum())
+        types = spec.bond_types.copy()
+        types[mask] = spec.type_map.bearing_type(types[mask])
+        spec = replace(spec, bond_types=types, n_bond_types=len(spec.type_map.bond_kinds(bearing=True)))
+        data_specimen, data_file = spec, "specimen/loading.data"
+    model, table, kn, ks, kb, lengths = model_context(case, spec, chunk, bearing=bool(L.bearing_zone))
     w = _concrete_wall(case, spec)
     dt = _timestep(case, spec, kn, ks, kb, lengths, w.kn)
-    hy = s.width / 2.0
     rollers = []
     n_sup = n_load = 0
     for r in case.rollers:
@@ -263,9 +307,7 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
         else:
             n_load += 1
             name = f"load{n_load}"
-        # seating: the roller is moved along z until it touches the nearest particle (a lab seats the
-        # beam on its supports and brings the loading roller into contact before the test starts)
-        z = seated_z(spec, r.x, r.z, r.radius, up=r.role == "support")
+        z = seated[len(rollers)]
         rollers.append({"name": name, "role": r.role, "x": r.x, "z": z, "radius": r.radius, "seating_shift": z - r.z,
                         "c1": num(r.x), "c2": num(z), "R": num(r.radius),
                         "ylo": num(-hy - 2.0 * r.radius), "yhi": num(hy + 2.0 * r.radius)})
@@ -310,12 +352,14 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
         n_steel=spec.n_steel,
         steel_types=f"{spec.type_map.n_concrete + 1}:{spec.type_map.n_types}" if spec.n_steel else "",
         steel_groups=steel_groups,
+        bearing={"zone": num(L.bearing_zone), "n_bonds": n_bearing} if L.bearing_zone else None,
     )
     deck = render("lammps", "load_bending.lmp.j2", ctx)
     return LoadingPlan(deck, dt, len(spec.bonds), table, L.test,
                        rollers=[{k: r[k] for k in ("name", "role", "x", "z", "radius", "seating_shift")} for r in rollers],
                        weight=weight, hold_time=hold_time, hold_steps=hold_steps, after_hold=after_hold,
-                       steel_types=steel_groups)
+                       steel_types=steel_groups, data_specimen=data_specimen, data_file=data_file,
+                       n_bearing_bonds=n_bearing)
 
 
 def _steel_groups(spec: Specimen) -> list[dict]:

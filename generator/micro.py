@@ -72,13 +72,23 @@ class TypeMap:
         ref = np.array(self.steel_radii)
         return (self.n_concrete + 1 + np.argmin(np.abs(radii[:, None] - ref[None, :]), axis=1)).astype(int)
 
-    def bond_kinds(self) -> list[tuple[str, int, int]]:
-        """(kind, type a, type b) of each bond type; kind is 'concrete', 'interface' or 'steel'."""
+    def bond_kinds(self, bearing: bool = False) -> list[tuple[str, int, int]]:
+        """(kind, type a, type b) of each bond type; kind is 'concrete', 'interface' or 'steel'.
+
+        With ``bearing`` the loading stage appends one 'bearing' type per concrete pair (unbreakable
+        concrete bonds under the rollers): concrete bond type k becomes ``bearing_type(k)`` there.
+        """
         nc, ns = self.n_concrete, len(self.steel_radii)
         out = [("concrete", i, j) for i, j in type_pairs(nc)]
         out += [("interface", c, nc + s) for c in range(1, nc + 1) for s in range(1, ns + 1)]
         out += [("steel", nc + i, nc + j) for i, j in type_pairs(ns)]
+        if bearing:
+            out += [("bearing", i, j) for i, j in type_pairs(nc)]
         return out
+
+    def bearing_type(self, bond_type: np.ndarray) -> np.ndarray:
+        """Bearing bond type (1-based) of concrete bond types (1-based)."""
+        return np.asarray(bond_type) + len(self.bond_kinds())
 
     def bond_type_of(self, ti: np.ndarray, tj: np.ndarray) -> np.ndarray:
         """1-based bond type of each pair of 1-based atom types (order-independent)."""

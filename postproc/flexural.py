@@ -102,7 +102,7 @@ def steel_metrics(case: Case, rows: list[dict], ip: int) -> dict[str, Any]:
     }
 
 
-def bearing_zone(case: Case, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+def roller_contact_zone(case: Case, x: np.ndarray, z: np.ndarray) -> np.ndarray:
     """True where a point (m) lies within a roller's contact zone: closer to its axis than the roller
     radius plus two of the largest particle diameters. Bonds break there by local crushing under the
     point loads of a rigid roller on a few spheres, not by bending."""
@@ -118,7 +118,7 @@ def crack_metrics(case: Case, rows: list[dict], broken, ip: int, n_first: int = 
     if broken is None or len(broken) == 0:
         return {"n_broken_bearing_at_peak": 0, "n_broken_bearing_end": 0, "first_cracks_x_m": None,
                 "first_cracks_abs_x_m": None, "first_cracks_z_m": None, "first_cracks_step": None}
-    bearing = bearing_zone(case, broken["x"].to_numpy(), broken["z"].to_numpy())
+    bearing = roller_contact_zone(case, broken["x"].to_numpy(), broken["z"].to_numpy())
     at_peak = broken["step"].to_numpy() <= rows[ip]["step"]
     away = broken[~bearing].head(n_first)
     return {
@@ -150,6 +150,8 @@ def summarize_bending(case: Case, history: dict, specimen: dict, ranks: int, wal
         "timestep_s": history["timestep_s"],
         "roller_velocity_m_per_s": case.loading.roller_velocity,
         "gravity": case.loading.gravity,
+        "bearing_zone_m": case.loading.bearing_zone,
+        "n_bearing_bonds": history.get("n_bearing_bonds", 0),
         "stop_reason": history["stop_reason"],
         "wall_time_s": wall_time_s,
         "ranks": ranks,

@@ -138,3 +138,40 @@ def test_bending_deck_seats_rollers_and_measures_each(tmp_path):
     for r in plan.rollers:  # every roller touches the specimen after seating
         assert roller_gap(spec, r["x"], r["z"], r["radius"]) == pytest.approx(0.0, abs=1e-12)
     assert bending_geometry(case)["span_m"] == pytest.approx(0.12) and plan.weight > 0
+
+
+def test_bearing_zones_retype_the_concrete_bonds_under_the_rollers(tmp_path):
+    """Bonds with both particles within bearing_zone of a contact line get the unbreakable bearing types."""
+    from scipy.spatial import cKDTree
+
+    from generator.loading import bearing_bonds, contact_line
+
+    text = (DATA / "beam_tiny.toml").read_text().replace("hold_steps = ", "bearing_zone = 0.008\nhold_steps = ", 1)
+    (tmp_path / "beam.toml").write_text(text)
+    case = load_case(tmp_path / "beam.toml")
+    spec, _, _ = initial_assembly(case)
+    spec.bonds = np.array(sorted(cKDTree(spec.x).query_pairs(3.0 * float(spec.r.max()))))
+    tm = spec.type_map
+    spec.bond_types = tm.bond_type_of(spec.types[spec.bonds[:, 0]], spec.types[spec.bonds[:, 1]])
+    spec.n_bond_types = len(tm.bond_kinds())
+    plan = plan_loading(case, spec, "beam.toml", case_hash(case), "specimen/specimen.data", 100)
+    loaded = plan.data_specimen
+    assert plan.data_file == "specimen/loading.data" and "read_data       specimen/loading.data" in plan.deck
+    retyped = loaded.bond_types != spec.bond_types
+    assert plan.n_bearing_bonds == int(retyped.sum()) > 0
+    assert np.array_equal(loaded.bond_types[retyped], spec.bond_types[retyped] + len(tm.bond_kinds()))
+    assert loaded.n_bond_types == 2 * len(tm.bond_kinds())
+    # every retyped bond lies under a roller, every bond left alone has a particle outside the zones
+    lines = [contact_line(r["x"], r["z"], r["radius"], r["role"]) for r in plan.rollers]
+    near = np.zeros(spec.n, dtype=bool)
+    for x, z in lines:
+        near |= np.hypot(spec.x[:, 0] - x, spec.x[:, 2] - z) <= 0.008
+    both = near[spec.bonds[:, 0]] & near[spec.bonds[:, 1]]
+    assert np.array_equal(retyped, both)
+    assert np.array_equal(bearing_bonds(spec, lines, 0.008), both)
+    # the bearing types keep the stiffness and get strengths a million times the concrete's
+    rows = {t["bond_type"]: t for t in plan.bond_table}
+    for k in range(1, len(tm.bond_kinds()) + 1):
+        b, c = rows[k + len(tm.bond_kinds())], rows[k]
+        assert b["kind"] == "bearing" and c["kind"] == "concrete"
+        assert b["kr"] == c["kr"] and b["fcr"] == pytest.approx(1e6 * c["fcr"])
