@@ -1,4 +1,4 @@
-"""The ``cdem`` command: validate, run, report, rate-study, doctor.
+"""The ``cdem`` command: validate, run, report, cracks, sphere, vtk, rate-study, doctor.
 
 Library code raises ``cdem.errors`` exceptions; only ``main`` turns them into messages and exit codes.
 """
@@ -84,6 +84,56 @@ def _report(args) -> int:
     return 0
 
 
+def _cracks(args) -> int:
+    from postproc.analysis import crack_analysis  # noqa: PLC0415
+    from postproc.run_folder import RunFolder  # noqa: PLC0415
+
+    run = RunFolder(args.folder)
+    states = [t.strip() for t in args.at.split(",") if t.strip()]
+    res = crack_analysis(run, states, args.plane, args.bin, args.weighted)
+    print(f"{args.folder}: cracks.csv, cracks.parquet, rosette_{args.plane}{'_area' if args.weighted else ''}.png, stereonet.png")
+    for st in states:
+        print(f"  {st:>8}: {res['n_cracks'][st]} cracks; largest rosette bins ({args.plane}, {args.bin:g} deg): "
+              + ", ".join(f"{a:g}" for a in res["rosette_peaks_deg"][st]) + " deg")
+    return 0
+
+
+def _floats(text: str, n: int, name: str) -> list[float]:
+    try:
+        vals = [float(v) for v in text.split(",")]
+    except ValueError:
+        vals = []
+    if len(vals) != n:
+        raise CdemError(f"--{name}: expected {n} comma-separated numbers, got {text!r}")
+    return vals
+
+
+def _sphere(args) -> int:
+    from postproc.analysis import sphere_analysis  # noqa: PLC0415
+    from postproc.run_folder import RunFolder  # noqa: PLC0415
+    from postproc.spheres import Sphere  # noqa: PLC0415
+
+    centre = _floats(args.center, 3, "center")
+    if not args.radius > 0:
+        raise CdemError(f"--radius: must be > 0 m, got {args.radius}")
+    run = RunFolder(args.folder)
+    name = args.name or "cli"
+    res = sphere_analysis(run, [Sphere(tuple(centre), args.radius, name)])[name]
+    print(f"{args.folder}: sphere_{name}.csv and sphere_{name}.png")
+    print(f"  at the peak (step {res['step']}): stress xx {res['stress_xx_Pa'] / 1e6:.3g}, yy {res['stress_yy_Pa'] / 1e6:.3g}, "
+          f"zz {res['stress_zz_Pa'] / 1e6:.3g} MPa (compression negative); porosity {res['porosity']:.3f}")
+    return 0
+
+
+def _vtk(args) -> int:
+    from postproc.vtk_export import export_vtk, render_picture  # noqa: PLC0415
+
+    files = export_vtk(args.folder)
+    pic = render_picture(args.folder, None, Path(args.folder) / "particles_end.png")
+    print(f"{args.folder}: " + ", ".join(str(f.relative_to(args.folder)) for f in files) + f"; picture {pic.name}")
+    return 0
+
+
 def _rate_study(args) -> int:
     from cdem.rate_study import rate_study  # noqa: PLC0415
 
@@ -128,6 +178,22 @@ def build_parser() -> argparse.ArgumentParser:
     rp = sub.add_parser("report", help="summary.json, stress_strain.png and report.md of a run folder")
     rp.add_argument("folder")
     rp.set_defaults(func=_report)
+    c = sub.add_parser("cracks", help="crack catalogue, rosettes and stereonet of a run folder at chosen load states")
+    c.add_argument("folder")
+    c.add_argument("--plane", default="xz", choices=["xz", "xy", "yz"], help="rosette plane (default xz)")
+    c.add_argument("--at", default="peak,end", help="states: initial, peak, end or step numbers (default peak,end)")
+    c.add_argument("--bin", type=float, default=10.0, help="rosette bin width in degrees (default 10)")
+    c.add_argument("--weighted", action="store_true", help="weight the rosette by crack area")
+    c.set_defaults(func=_cracks)
+    sp = sub.add_parser("sphere", help="stress/strain history of a measurement sphere")
+    sp.add_argument("folder")
+    sp.add_argument("--center", required=True, help="x,y,z in m")
+    sp.add_argument("--radius", type=float, required=True, help="m")
+    sp.add_argument("--name", default="", help="name in the output files (default 'cli')")
+    sp.set_defaults(func=_sphere)
+    vt = sub.add_parser("vtk", help="VTK series (.vtp + .pvd) of a run folder for ParaView, and a picture")
+    vt.add_argument("folder")
+    vt.set_defaults(func=_vtk)
     rs = sub.add_parser("rate-study", help="run a case at several loading rates and compare the peaks")
     rs.add_argument("case")
     rs.add_argument("--factors", default="0.5,1,2", help="velocity multipliers (default 0.5,1,2)")

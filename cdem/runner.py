@@ -38,10 +38,10 @@ from cdem import __version__
 from cdem.errors import RunFolderError
 from cdem.io import write_json, write_text
 from generator.case import BENDING, Case, case_hash, load_case, specimen_hash
+from generator.loading import FRAME_COLUMNS
 
 DECK_NAMES = {"uniaxial_compression": "load_ucs", "three_point_bending": "load_bending",
               "four_point_bending": "load_bending", "bar_tension": "load_bar"}
-DUMP_COLUMNS = "id type radius x y z vx vy vz fx fy fz c_bonds_per_atom"
 
 
 @contextlib.contextmanager
@@ -254,7 +254,7 @@ class Runner:
             lmp.command("run 0")
             if restart is None:
                 rows.append(measure.row(lmp, None))
-                lmp.command(f"write_dump all custom dumps/atoms.initial.dump {DUMP_COLUMNS}")
+                lmp.command(f"write_dump all custom dumps/atoms.initial.dump {FRAME_COLUMNS}")
             peak = max((r[key] for r in rows), default=0.0)
             peak_idx = int(np.argmax([r[key] for r in rows])) if rows else 0
             steps_done = rows[-1]["step"] - rows[0]["step"] if rows else 0
@@ -277,6 +277,10 @@ class Runner:
                 rows.append(row)
                 if row[key] > peak:
                     peak, peak_idx = row[key], len(rows) - 1
+                    # the frame at the highest load so far (overwritten until the peak is passed)
+                    lmp.command(f"write_dump all custom dumps/atoms.peak.dump.tmp {FRAME_COLUMNS}")
+                    if self.rank == 0:  # written by rank 0, complete when the command returns
+                        os.replace("dumps/atoms.peak.dump.tmp", "dumps/atoms.peak.dump")
                 warning = monitor.check(rows, peak_idx)
                 if warning and self.rank == 0:
                     (bar.write if bar is not None else self._say)(warning)
@@ -292,7 +296,7 @@ class Runner:
             if bar is not None:
                 bar.close()
             self._write_history(rows)  # before the engine closes: nothing measured is lost if it fails then
-            lmp.command(f"write_dump all custom dumps/atoms.final.dump {DUMP_COLUMNS}")
+            lmp.command(f"write_dump all custom dumps/atoms.final.dump {FRAME_COLUMNS}")
         self._write_history(rows)
         self._say(f"loading stopped ({reason}) after {steps_done} steps; peak {peak / measure.scale:.4g} {measure.unit}")
         return {"rows": rows, "stop_reason": reason, "timestep_s": plan.timestep, "steps": steps_done,

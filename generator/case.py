@@ -298,6 +298,14 @@ class Output(Section):
     checkpoint_every: int = Field(default=20_000, ge=0, le=100_000_000, description="steps; 0 = none")
 
 
+class MeasurementSphere(Section):
+    """A measurement sphere of the post-processing: stress, strain, porosity and coordination inside."""
+
+    name: str = Field(default="", pattern=r"^[A-Za-z0-9_.-]{0,32}$")
+    centre: list[float] = Field(min_length=3, max_length=3, description="m, (x, y, z)")
+    radius: float = Field(gt=0.0, le=1.0, description="m")
+
+
 class Reference(Section):
     """Published figures to compare with (never used by the simulation)."""
 
@@ -322,6 +330,7 @@ class Case(Section):
     interface: Optional[Interface] = None
     reinforcement: Reinforcement = Reinforcement()
     output: Output = Output()
+    spheres: list[MeasurementSphere] = Field(default_factory=list)
     reference: Reference = Reference()
 
     @model_validator(mode="after")
@@ -387,6 +396,12 @@ def check_case(case: "Case") -> None:
         raise ValueError("reinforcement: only prisms and bars take reinforcement")
     _check_rollers(case)
     _check_reinforcement(case)
+    half = s.half_extents()
+    for i, sp in enumerate(case.spheres):
+        for k, axis in enumerate("xyz"):
+            if abs(sp.centre[k]) >= half[k] and half[k] > 0:
+                raise ValueError(f"spheres[{i}].centre: {axis} = {sp.centre[k]:g} m lies outside the specimen "
+                                 f"(|{axis}| must be < {half[k]:g} m)")
 
 
 def _check_rollers(case: "Case") -> None:

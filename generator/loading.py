@@ -62,6 +62,10 @@ def _type_radius_density(spec: Specimen) -> tuple[np.ndarray, np.ndarray]:
     return np.array(reps), np.array(rho)
 
 
+# per-atom columns of every frame (periodic dumps, and the initial, peak and final frames the runner writes)
+FRAME_COLUMNS = ("id type radius x y z vx vy vz fx fy fz omegax omegay omegaz c_bonds_per_atom c_contacts "
+                 + " ".join(f"c_stress[{k}]" for k in range(1, 7)))
+
 # strength factor of the unbreakable bearing bonds (their stiffness is that of the concrete bonds)
 BEARING_STRENGTH_FACTOR = 1e6
 
@@ -196,7 +200,8 @@ def _base_ctx(case: Case, stage: str, case_file: str, case_hash: str, data_file:
     ctx = header_context(stage, case_file, case.meta.name, case_hash, case.meta.seed)
     ctx.update(model)
     ctx.update(data_file=data_file, restart_file=restart_file, dump_every=case.output.dump_every,
-               local_damping=num(case.loading.local_damping), timestep=num(dt), thermo_every=chunk)
+               local_damping=num(case.loading.local_damping), timestep=num(dt), thermo_every=chunk,
+               frame_columns=FRAME_COLUMNS)
     return ctx
 
 

@@ -5,33 +5,16 @@ uniaxial compression: stress_strain.png; bending: force_displacement.png; bar te
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 from cdem.io import write_json, write_text
 from generator.case import load_case
 
 from .broken import read_broken_bonds
+from .figures import finish as _finish
+from .figures import pyplot as _pyplot
 from .history import read_history, read_json
 from .summary import summarize
-
-
-def _save_figure(fig, path: Path) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
-    os.close(fd)
-    fig.savefig(tmp, dpi=130)
-    os.replace(tmp, path)
-
-
-def _pyplot():
-    """matplotlib's pyplot on the file-only Agg backend (no display needed)."""
-    import matplotlib  # noqa: PLC0415
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
-
-    return plt
 
 
 def _panels(ncols: int):
@@ -60,12 +43,6 @@ def _against_reference(bx, x, y, label: str, ref_x: float, ref_y: float, peak_y:
     bx.set_ylabel(ylabel)
     bx.set_title("against the dissertation")
     bx.legend(loc="upper left", fontsize=8)
-
-
-def _finish(plt, fig, path: Path) -> None:
-    fig.tight_layout()
-    _save_figure(fig, path)
-    plt.close(fig)
 
 
 def plot_stress_strain(df, summary: dict, path: Path) -> None:
@@ -290,6 +267,7 @@ def make_report(folder: str | Path) -> dict:
         "timestep_s": old.get("timestep_s"),
         "steps": int(df["step"].iloc[-1] - df["step"].iloc[0]),
         "broken": read_broken_bonds(folder / "broken_bonds.dump"),
+        "n_bearing_bonds": old.get("n_bearing_bonds", 0),
     }
     summary = summarize(case, history, specimen, ranks=run.get("ranks", 1),
                         wall_time_s=old.get("wall_time_s", run.get("wall_time_s", 0.0)), n_bonds=specimen["n_bonds"])
@@ -307,4 +285,29 @@ def make_report(folder: str | Path) -> dict:
     else:
         plot_force_displacement(df, summary, folder / "force_displacement.png")
         write_text(folder / "report.md", report_markdown_bending(summary, specimen))
+    if test != "bar_tension" and (folder / "dumps" / "atoms.initial.dump").exists():
+        from .analysis import analyse_run  # noqa: PLC0415
+        from .analysis_report import analysis_markdown  # noqa: PLC0415
+        from .vtk_export import export_vtk, render_picture  # noqa: PLC0415
+
+        extras = analyse_run(folder)
+        export_vtk(folder)
+        render_picture(folder, None, folder / "particles_end.png")
+        summary.update(extras)
+        write_json(folder / "summary.json", summary)
+        text = (folder / "report.md").read_text() + analysis_markdown(summary)
+        write_text(folder / "report.md", text)
+    write_html(folder / "report.md", folder / "report.html")
     return summary
+
+
+def write_html(md_path: Path, html_path: Path) -> None:
+    """report.html from report.md (figures referenced by their file names in the same folder)."""
+    import markdown  # noqa: PLC0415
+
+    body = markdown.markdown(md_path.read_text(), extensions=["tables"])
+    page = ("<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>" + md_path.parent.name + "</title>"
+            "<style>body{font-family:sans-serif;max-width:70em;margin:auto}img{max-width:100%}"
+            "table{border-collapse:collapse}td,th{border:1px solid #999;padding:2px 6px}</style></head><body>\n"
+            + body + "\n</body></html>\n")
+    write_text(html_path, page)

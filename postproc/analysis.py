@@ -1,0 +1,174 @@
+"""The crack and structure analyses of a run folder, each writing its tables and figures into the folder.
+
+``analyse_run`` runs them all (what ``cdem report`` calls) and returns the numbers that go into
+summary.json; the CLI's ``cracks`` and ``sphere`` commands call the single analyses.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from cdem.io import write_text
+
+from . import crack_plots
+from .apertures import apertures
+from .cracks import rosette_peaks, write_catalogue
+from .fragments import fragment_stats, intact_bonds
+from .run_folder import RunFolder
+from .spheres import Sphere, coordination, porosity_inside, sphere_strain, sphere_stress
+
+COMPONENTS = (("xx", 0, 0), ("yy", 1, 1), ("zz", 2, 2), ("xy", 0, 1), ("xz", 0, 2), ("yz", 1, 2))
+
+
+def cracks_at(run: RunFolder, step: int) -> pd.DataFrame:
+    c = run.cracks
+    return c[c["step"] <= step]
+
+
+def crack_analysis(run: RunFolder, states: list[str], plane: str = "xz", bin_deg: float = 10.0,
+                   weighted: bool = False) -> dict[str, Any]:
+    """Catalogue (cracks.csv, cracks.parquet), rosettes and a stereonet at the given load states."""
+    write_catalogue(run.cracks, run.path)
+    by_state = {s: cracks_at(run, run.step_of(s)) for s in states}
+    suffix = "_area" if weighted else ""
+    hist = crack_plots.plot_rosettes(by_state, plane, bin_deg, run.path / f"rosette_{plane}{suffix}.png", weighted)
+    last = states[-1]
+    crack_plots.plot_stereonet(by_state[last], run.path / "stereonet.png",
+                               f"poles of {len(by_state[last])} crack planes at {last} (lower hemisphere, equal area)")
+    peaks = {s: rosette_peaks(*hist[s], n=4) for s in states}
+    return {"plane": plane, "bin_deg": bin_deg, "weighted": weighted, "states": states,
+            "n_cracks": {s: int(len(by_state[s])) for s in states}, "rosette_peaks_deg": peaks}
+
+
+def _frames_by_step(run: RunFolder) -> dict[int, pd.DataFrame]:
+    """Every frame's atoms by step (a labelled frame replaces a periodic one of the same step)."""
+    return {ref.step: ref.read().data for ref in run.frames}
+
+
+def aperture_analysis(run: RunFolder, states: list[str]) -> dict[str, Any]:
+    frames = _frames_by_step(run)
+    steps = sorted(frames)
+    by_state = {}
+    for s in states:
+        step = run.step_of(s)
+        at = max((k for k in steps if k <= step), default=steps[0])
+        c = cracks_at(run, at)
+        earlier = {k: frames[k] for k in steps if k < at}
+        by_state[s] = apertures(c, run.initial, earlier, frames[at])
+    crack_plots.plot_apertures(by_state, run.cracks, run.path / "apertures.png")
+    table = pd.concat([a.assign(state=s) for s, a in by_state.items()], ignore_index=True)
+    write_text(run.path / "apertures.csv", table.to_csv(index=False))
+    last = by_state[states[-1]]["aperture_m"]
+    return {"aperture_median_m": float(last.median()) if len(last) else None,
+            "aperture_p90_m": float(last.quantile(0.9)) if len(last) else None}
+
+
+def default_spheres(run: RunFolder) -> list[Sphere]:
+    """The case's spheres, or one at the specimen's centre (radius 0.4 x its smallest half size)."""
+    if run.case.spheres:
+        return [Sphere(tuple(s.centre), s.radius, s.name or f"sphere{i + 1}") for i, s in enumerate(run.case.spheres)]
+    half = [h for h in run.case.specimen.half_extents() if h > 0]
+    return [Sphere((0.0, 0.0, 0.0), 0.4 * min(half), "centre")]
+
+
+def sphere_series(run: RunFolder, sphere: Sphere) -> pd.DataFrame:
+    """Stress, strain, porosity and coordination inside the sphere at every frame."""
+    rows = []
+    hist = run.history
+    for ref in run.frames:
+        f = ref.read().data
+        x = f[["x", "y", "z"]].to_numpy()
+        sig = sphere_stress(sphere, f)
+        eps = sphere_strain(sphere, run.initial, f)
+        row = {"step": ref.step, "label": ref.label}
+        for c in (run.travel_key, run.load_key):
+            row[c] = float(np.interp(ref.step, hist["step"], hist[c]))
+        for name, i, j in COMPONENTS:
+            row[f"stress_{name}_Pa"] = float(sig[i, j])
+            row[f"strain_{name}"] = float(eps[i, j])
+        row["porosity"] = porosity_inside(sphere, x, f["radius"].to_numpy())
+        row.update(coordination(f, sphere.inside(x)))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def sphere_analysis(run: RunFolder, spheres: list[Sphere]) -> dict[str, Any]:
+    out = {}
+    for s in spheres:
+        series = sphere_series(run, s)
+        write_text(run.path / f"sphere_{s.name}.csv", series.to_csv(index=False))
+        crack_plots.plot_sphere_series(series, run.travel_key, run.path / f"sphere_{s.name}.png",
+                                       f"measurement sphere '{s.name}': centre {tuple(round(c, 4) for c in s.centre)} m, "
+                                       f"radius {s.radius:g} m")
+        peak = series[series["label"] == "peak"]
+        at = peak.iloc[0] if len(peak) else series.iloc[int(np.argmax(series[run.load_key].to_numpy()))]
+        out[s.name] = {"centre_m": list(s.centre), "radius_m": s.radius, "step": int(at["step"]),
+                       **{f"stress_{n}_Pa": float(at[f"stress_{n}_Pa"]) for n, _, _ in COMPONENTS},
+                       "porosity": float(at["porosity"])}
+    return out
+
+
+def structure_series(run: RunFolder) -> pd.DataFrame:
+    """Coordination of the whole specimen and fragments of the intact-bond graph at every frame."""
+    rows = []
+    ini = run.initial
+    vol = 4.0 / 3.0 * np.pi * ini["radius"].to_numpy() ** 3
+    hist = run.history
+    for ref in run.frames:
+        f = ref.read().data
+        row = {"step": ref.step, "label": ref.label,
+               run.travel_key: float(np.interp(ref.step, hist["step"], hist[run.travel_key]))}
+        row.update(coordination(f))
+        row.update(fragment_stats(ini["id"].to_numpy(), vol, intact_bonds(run.bonds_at_start, run.broken, ref.step)))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def density_analysis(run: RunFolder, cell: float | None = None) -> dict[str, Any]:
+    """Crack density map (cracks per m^3) on cubic cells, default two of the largest particle diameters."""
+    ini = run.initial
+    lo = (ini[["x", "y", "z"]].to_numpy() - ini["radius"].to_numpy()[:, None]).min(axis=0)
+    hi = (ini[["x", "y", "z"]].to_numpy() + ini["radius"].to_numpy()[:, None]).max(axis=0)
+    cell = cell or 2.0 * 2.0 * float(ini["radius"].max())
+    dens, edges = crack_plots.crack_density(run.cracks, lo, hi, cell)
+    crack_plots.plot_density_slices(dens, edges, run.path / "crack_density.png")
+    np.savez_compressed(run.path / "crack_density.npz", density_per_m3=dens, x_edges=edges[0], y_edges=edges[1],
+                        z_edges=edges[2])
+    i = np.unravel_index(int(np.argmax(dens)), dens.shape)
+    return {"crack_density_cell_m": cell, "crack_density_max_per_m3": float(dens.max()),
+            "crack_density_max_at_m": [float(0.5 * (edges[k][i[k]] + edges[k][i[k] + 1])) for k in range(3)]}
+
+
+def analyse_run(folder: str | Path, plane: str = "xz") -> dict[str, Any]:
+    """Every analysis of a run folder; returns the summary.json additions."""
+    run = RunFolder(folder)
+    states = ["peak", "end"]
+    out: dict[str, Any] = {}
+    cr = crack_analysis(run, states, plane)
+    crack_analysis(run, states, plane, weighted=True)
+    c = run.cracks
+    out["n_cracks"] = int(len(c))
+    if "mode" in c:
+        out["n_cracks_tension"] = int((c["mode"] == "tension").sum())
+        out["n_cracks_shear"] = int((c["mode"] == "shear").sum())
+    out["rosette_plane"] = plane
+    out["rosette_peaks_deg"] = cr["rosette_peaks_deg"]
+    crack_plots.plot_cracks_vs_load(run.history, c, run.travel_key, run.load_key, run.path / "cracks_vs_load.png")
+    out.update(aperture_analysis(run, states))
+    out["sphere_stress_Pa"] = sphere_analysis(run, default_spheres(run))
+    st = structure_series(run)
+    write_text(run.path / "structure.csv", st.to_csv(index=False))
+    crack_plots.plot_structure_series(st, run.travel_key, run.path / "structure.png")
+    out["coordination_initial"] = float(st["Z_all"].iloc[0])
+    out["coordination_end"] = float(st["Z_all"].iloc[-1])
+    out["coordination_bonds_initial"] = float(st["Z_bonds"].iloc[0])
+    out["coordination_bonds_end"] = float(st["Z_bonds"].iloc[-1])
+    out["n_fragments"] = int(st["n_fragments_multi_particle"].iloc[-1])
+    out["largest_fragment_volume_fraction"] = float(st["largest_fragment_volume_fraction"].iloc[-1])
+    out["n_frames"] = int(len(st))
+    out.update(density_analysis(run))
+    return out

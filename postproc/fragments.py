@@ -1,0 +1,54 @@
+"""Fragments: connected components of the graph of intact bonds (SPEC.md, post-processing).
+
+The bonds of the specimen at the start of loading, less those broken up to a step, form the intact
+graph; every particle belongs to one component (a particle that lost all its bonds is a fragment of its own).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+
+def fragment_labels(n_particles: int, bonds: np.ndarray) -> np.ndarray:
+    """Component label (0-based) of each particle; ``bonds`` (m, 2) 0-based particle indices."""
+    bonds = np.asarray(bonds, dtype=np.int64).reshape(-1, 2)
+    graph = coo_matrix((np.ones(len(bonds)), (bonds[:, 0], bonds[:, 1])), shape=(n_particles, n_particles))
+    _, labels = connected_components(graph, directed=False)
+    return labels
+
+
+def _pair_keys(a: np.ndarray, b: np.ndarray, base: int) -> np.ndarray:
+    a = np.asarray(a, dtype=np.int64)
+    b = np.asarray(b, dtype=np.int64)
+    return np.minimum(a, b) * base + np.maximum(a, b)
+
+
+def intact_bonds(bonds_ids: np.ndarray, broken: pd.DataFrame, step: int) -> np.ndarray:
+    """Bonds (pairs of atom ids) still intact at ``step``: all initial bonds less those broken by then."""
+    bonds_ids = np.asarray(bonds_ids, dtype=np.int64).reshape(-1, 2)
+    if broken is None or len(broken) == 0 or len(bonds_ids) == 0:
+        return bonds_ids
+    done = broken[broken["step"] <= step]
+    base = int(max(bonds_ids.max(), done["id1"].max() if len(done) else 0, done["id2"].max() if len(done) else 0)) + 1
+    gone = _pair_keys(done["id1"].to_numpy(), done["id2"].to_numpy(), base)
+    keep = ~np.isin(_pair_keys(bonds_ids[:, 0], bonds_ids[:, 1], base), gone)
+    return bonds_ids[keep]
+
+
+def fragment_stats(ids: np.ndarray, volumes: np.ndarray, bonds_ids: np.ndarray) -> dict[str, float]:
+    """Number of fragments and the volume fraction of the largest (particles given by id, with volumes m^3)."""
+    ids = np.asarray(ids, dtype=np.int64)
+    order = np.argsort(ids)
+    bonds_ids = np.asarray(bonds_ids, dtype=np.int64).reshape(-1, 2)
+    pos = np.searchsorted(ids, bonds_ids, sorter=order)
+    pos = np.clip(pos, 0, len(ids) - 1)
+    known = (ids[order][pos] == bonds_ids).all(axis=1)
+    pairs = order[pos[known]]
+    labels = fragment_labels(len(ids), pairs)
+    vol = np.bincount(labels, weights=np.asarray(volumes, dtype=float))
+    return {"n_fragments": int(labels.max() + 1) if len(labels) else 0,
+            "largest_fragment_volume_fraction": float(vol.max() / vol.sum()) if vol.sum() > 0 else float("nan"),
+            "n_fragments_multi_particle": int(np.sum(np.bincount(labels) > 1))}

@@ -1,0 +1,121 @@
+"""A finished run folder, read lazily: case, history, frames, broken bonds, the bond list at bonding.
+
+Everything the analyses need comes from here, so each reads the folder the same way.
+"""
+
+from __future__ import annotations
+
+import json
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from cdem.errors import RunFolderError
+
+from .broken import read_broken_bonds
+from .cracks import crack_catalogue
+from .dumps import Frame, FrameRef, frame_index, read_frame, select_frames
+from .history import read_history
+
+
+def read_data_bonds(path: str | Path) -> np.ndarray:
+    """(m, 2) atom ids of the bonds in a LAMMPS data file (the bonds at the start of loading)."""
+    pairs: list[tuple[int, int]] = []
+    in_bonds = False
+    with Path(path).open() as fh:
+        for line in fh:
+            s = line.strip()
+            if not s:
+                continue
+            if s[0].isalpha():
+                in_bonds = s.startswith("Bonds")
+                continue
+            if in_bonds:
+                f = s.split()
+                pairs.append((int(f[2]), int(f[3])))
+    return np.array(pairs, dtype=np.int64).reshape(-1, 2)
+
+
+class RunFolder:
+    def __init__(self, folder: str | Path):
+        self.path = Path(folder)
+        if not (self.path / "case.toml").exists():
+            raise RunFolderError(f"{self.path}: not a run folder (no case.toml)")
+
+    @cached_property
+    def case(self):
+        from generator.case import load_case  # noqa: PLC0415
+
+        return load_case(self.path / "case.toml")
+
+    @cached_property
+    def history(self) -> pd.DataFrame:
+        return read_history(self.path)
+
+    @cached_property
+    def specimen_report(self) -> dict:
+        p = self.path / "specimen" / "specimen.json"
+        return json.loads(p.read_text()) if p.exists() else {}
+
+    @property
+    def load_key(self) -> str:
+        """History column of the load (stress or force) and of the matching displacement measure."""
+        return "stress_Pa" if "stress_Pa" in self.history else "load_force_N"
+
+    @property
+    def travel_key(self) -> str:
+        for c in ("platen_strain", "jack_disp_m", "strain"):
+            if c in self.history:
+                return c
+        return "step"
+
+    @cached_property
+    def frames(self) -> list[FrameRef]:
+        return frame_index(self.path)
+
+    def frame(self, state: str) -> Frame:
+        return select_frames(self.frames, [state])[0].read()
+
+    @cached_property
+    def initial(self) -> pd.DataFrame:
+        p = self.path / "dumps" / "atoms.initial.dump"
+        if not p.exists():
+            raise RunFolderError(f"{p}: missing (the frame at the start of loading)")
+        return read_frame(p, "initial").data
+
+    @cached_property
+    def broken(self) -> pd.DataFrame:
+        return read_broken_bonds(self.path / "broken_bonds.dump")
+
+    @cached_property
+    def bonds_at_start(self) -> np.ndarray:
+        for name in ("loading.data", "specimen.data"):
+            p = self.path / "specimen" / name
+            if p.exists():
+                return read_data_bonds(p)
+        raise RunFolderError(f"{self.path / 'specimen'}: no specimen data file")
+
+    @property
+    def n_concrete_types(self) -> int | None:
+        tm = self.specimen_report.get("type_map")
+        return int(tm["n_concrete"]) if tm else None
+
+    @cached_property
+    def cracks(self) -> pd.DataFrame:
+        lam = self.case.bonds.radius_multiplier if self.case.bonds is not None else 1.0
+        return crack_catalogue(self.broken, self.initial, self.history, lam, self.n_concrete_types)
+
+    def step_of(self, state: str) -> int:
+        """Step of a named state: 'initial', 'peak', 'end'/'final', or a step number."""
+        h = self.history
+        if state == "initial":
+            return int(h["step"].iloc[0])
+        if state == "peak":
+            return int(h["step"].iloc[int(np.argmax(h[self.load_key].to_numpy()))])
+        if state in ("end", "final"):
+            return int(h["step"].iloc[-1])
+        if state.isdigit():
+            return int(state)
+        raise RunFolderError(f"unknown state {state!r} (use initial, peak, end or a step number)")

@@ -1,0 +1,297 @@
+"""VTK output for ParaView: per frame, the particles (points with radius, displacement, broken-bond
+count, fragment id), the intact bonds (lines) and the cracks (oriented disks), plus the rollers or
+platens as surfaces; ``.pvd`` files tie the frames into time series. Also an offscreen picture.
+
+Files go to ``<run>/vtk/``: particles_<step>.vtp, bonds_<step>.vtp, cracks_<step>.vtp, walls.vtp,
+particles.pvd, bonds.pvd, cracks.pvd. Lengths in m.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from cdem.io import write_text
+
+from .fragments import fragment_labels, intact_bonds
+from .run_folder import RunFolder
+
+DISK_SIDES = 12
+
+
+def _vtk():
+    import vtk  # noqa: PLC0415
+    from vtk.util import numpy_support  # noqa: PLC0415
+
+    return vtk, numpy_support
+
+
+def _points(vtk, ns, xyz: np.ndarray):
+    pts = vtk.vtkPoints()
+    pts.SetData(ns.numpy_to_vtk(np.ascontiguousarray(xyz, dtype=np.float64), deep=True))
+    return pts
+
+
+def _add_array(ns, data, name: str, values: np.ndarray) -> None:
+    arr = ns.numpy_to_vtk(np.ascontiguousarray(values), deep=True)
+    arr.SetName(name)
+    data.AddArray(arr)
+
+
+def _cells(vtk, ns, conn: np.ndarray, width: int):
+    """vtkCellArray of cells with ``width`` points each from an (n, width) connectivity."""
+    cells = vtk.vtkCellArray()
+    n = len(conn)
+    offsets = np.arange(0, (n + 1) * width, width, dtype=np.int64)
+    cells.SetData(ns.numpy_to_vtkIdTypeArray(offsets, deep=True),
+                  ns.numpy_to_vtkIdTypeArray(np.ascontiguousarray(conn, dtype=np.int64).ravel(), deep=True))
+    return cells
+
+
+def _write(vtk, poly, path: Path) -> None:
+    w = vtk.vtkXMLPolyDataWriter()
+    tmp = path.with_name(f".{path.name}.tmp")
+    w.SetFileName(str(tmp))
+    w.SetInputData(poly)
+    w.SetDataModeToAppended()
+    w.SetCompressorTypeToZLib()
+    if not w.Write():
+        raise OSError(f"could not write {path}")
+    os.replace(tmp, path)
+
+
+def particles_polydata(frame, initial, broken_counts: np.ndarray, fragment: np.ndarray):
+    vtk, ns = _vtk()
+    poly = vtk.vtkPolyData()
+    xyz = frame[["x", "y", "z"]].to_numpy()
+    poly.SetPoints(_points(vtk, ns, xyz))
+    poly.SetVerts(_cells(vtk, ns, np.arange(len(xyz))[:, None], 1))
+    pd_ = poly.GetPointData()
+    ini = initial.set_index("id").loc[frame["id"].to_numpy()]
+    _add_array(ns, pd_, "radius", frame["radius"].to_numpy())
+    _add_array(ns, pd_, "id", frame["id"].to_numpy().astype(np.int64))
+    _add_array(ns, pd_, "type", frame["type"].to_numpy().astype(np.int32))
+    _add_array(ns, pd_, "displacement", xyz - ini[["x", "y", "z"]].to_numpy())
+    _add_array(ns, pd_, "broken_bonds", broken_counts.astype(np.int32))
+    _add_array(ns, pd_, "fragment", fragment.astype(np.int64))
+    if "c_bonds_per_atom" in frame:
+        _add_array(ns, pd_, "bonds", frame["c_bonds_per_atom"].to_numpy().astype(np.int32))
+    if "c_contacts" in frame:
+        _add_array(ns, pd_, "contacts", frame["c_contacts"].to_numpy().astype(np.int32))
+    return poly
+
+
+def bonds_polydata(frame, bonds_ids: np.ndarray):
+    vtk, ns = _vtk()
+    ids = frame["id"].to_numpy()
+    order = np.argsort(ids)
+    pos = np.searchsorted(ids, bonds_ids, sorter=order)
+    pos = np.clip(pos, 0, len(ids) - 1)
+    ok = (ids[order][pos] == bonds_ids).all(axis=1)
+    conn = order[pos[ok]]
+    poly = vtk.vtkPolyData()
+    poly.SetPoints(_points(vtk, ns, frame[["x", "y", "z"]].to_numpy()))
+    poly.SetLines(_cells(vtk, ns, conn, 2))
+    return poly
+
+
+def disk_vertices(centres: np.ndarray, normals: np.ndarray, radii: np.ndarray, sides: int = DISK_SIDES) -> np.ndarray:
+    """(n * sides, 3) vertices of regular polygons of the given radii in the planes normal to ``normals``."""
+    n = np.asarray(normals, dtype=float)
+    helper = np.where(np.abs(n[:, [0]]) < 0.9, np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
+    u = np.cross(n, helper)
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    v = np.cross(n, u)
+    t = np.linspace(0.0, 2.0 * np.pi, sides, endpoint=False)
+    ring = (np.cos(t)[None, :, None] * u[:, None, :] + np.sin(t)[None, :, None] * v[:, None, :]) * radii[:, None, None]
+    return (centres[:, None, :] + ring).reshape(-1, 3)
+
+
+def cracks_polydata(cracks):
+    vtk, ns = _vtk()
+    poly = vtk.vtkPolyData()
+    m = len(cracks)
+    verts = disk_vertices(cracks[["x", "y", "z"]].to_numpy(), cracks[["nx", "ny", "nz"]].to_numpy(),
+                          cracks["radius_m"].to_numpy()) if m else np.empty((0, 3))
+    poly.SetPoints(_points(vtk, ns, verts))
+    poly.SetPolys(_cells(vtk, ns, np.arange(m * DISK_SIDES).reshape(m, DISK_SIDES), DISK_SIDES))
+    cd = poly.GetCellData()
+    _add_array(ns, cd, "radius", cracks["radius_m"].to_numpy() if m else np.empty(0))
+    _add_array(ns, cd, "step", cracks["step"].to_numpy().astype(np.int64) if m else np.empty(0, dtype=np.int64))
+    _add_array(ns, cd, "dip", cracks["dip_deg"].to_numpy() if m else np.empty(0))
+    _add_array(ns, cd, "dip_direction", cracks["dip_direction_deg"].to_numpy() if m else np.empty(0))
+    if "mode" in cracks:
+        _add_array(ns, cd, "tension", (cracks["mode"] == "tension").to_numpy().astype(np.int8) if m else np.empty(0, dtype=np.int8))
+    return poly
+
+
+def walls_polydata(run: RunFolder):
+    """Rollers (cylinders along y) of a bending run, or the platen planes of a uniaxial run, at the start."""
+    vtk, _ = _vtk()
+    app = vtk.vtkAppendPolyData()
+    case = run.case
+    hx, hy, hz = case.specimen.half_extents()
+    if case.rollers:
+        for r in case.rollers:
+            src = vtk.vtkCylinderSource()  # axis along y by construction
+            src.SetRadius(r.radius)
+            src.SetHeight(2.0 * hy + 4.0 * r.radius)
+            src.SetCenter(r.x, 0.0, r.z)
+            src.SetResolution(48)
+            src.Update()
+            app.AddInputData(src.GetOutput())
+    elif case.specimen.shape == "cylinder":
+        ini = run.initial
+        top = float((ini["z"] + ini["radius"]).max())
+        bottom = float((ini["z"] - ini["radius"]).min())
+        for z in (top, bottom):
+            src = vtk.vtkPlaneSource()
+            src.SetOrigin(-1.2 * hx, -1.2 * hy, z)
+            src.SetPoint1(1.2 * hx, -1.2 * hy, z)
+            src.SetPoint2(-1.2 * hx, 1.2 * hy, z)
+            src.Update()
+            app.AddInputData(src.GetOutput())
+    else:
+        return None
+    app.Update()
+    return app.GetOutput()
+
+
+def _pvd(entries: list[tuple[float, str]]) -> str:
+    lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">', "  <Collection>"]
+    lines += [f'    <DataSet timestep="{t:.9g}" group="" part="0" file="{name}"/>' for t, name in entries]
+    lines += ["  </Collection>", "</VTKFile>"]
+    return "\n".join(lines) + "\n"
+
+
+def export_vtk(folder: str | Path) -> list[Path]:
+    """Write the VTK series of a run folder; returns the .pvd files (and walls.vtp if any)."""
+    vtk, _ = _vtk()
+    run = RunFolder(folder)
+    out = run.path / "vtk"
+    out.mkdir(exist_ok=True)
+    hist = run.history
+    ini = run.initial
+    n_ini = len(ini)
+    series: dict[str, list[tuple[float, str]]] = {"particles": [], "bonds": [], "cracks": []}
+    seen_steps = set()
+    for ref in run.frames:
+        if ref.step in seen_steps:
+            continue  # a labelled frame at the step of a periodic one: write the state once
+        seen_steps.add(ref.step)
+        f = ref.read().data
+        t = float(np.interp(ref.step, hist["step"], hist["time_s"])) if "time_s" in hist else float(ref.step)
+        intact = intact_bonds(run.bonds_at_start, run.broken, ref.step)
+        gone = run.broken[run.broken["step"] <= ref.step]
+        counts = np.bincount(np.concatenate([gone["id1"].to_numpy(), gone["id2"].to_numpy()]).astype(np.int64),
+                             minlength=int(ini["id"].max()) + 1)
+        ids_ini = ini["id"].to_numpy()
+        order = np.argsort(ids_ini)
+        pos = np.clip(np.searchsorted(ids_ini, intact, sorter=order), 0, n_ini - 1)
+        ok = (ids_ini[order][pos] == intact).all(axis=1)
+        labels_ini = fragment_labels(n_ini, order[pos[ok]])
+        label_of = dict(zip(ids_ini.tolist(), labels_ini.tolist()))
+        frag = np.array([label_of.get(int(i), -1) for i in f["id"].to_numpy()])
+        for name, poly in (("particles", particles_polydata(f, ini, counts[f["id"].to_numpy()], frag)),
+                           ("bonds", bonds_polydata(f, intact)),
+                           ("cracks", cracks_polydata(run.cracks[run.cracks["step"] <= ref.step]))):
+            fname = f"{name}_{ref.step}.vtp"
+            _write(vtk, poly, out / fname)
+            series[name].append((t, fname))
+    written = []
+    for name, entries in series.items():
+        write_text(out / f"{name}.pvd", _pvd(entries))
+        written.append(out / f"{name}.pvd")
+    walls = walls_polydata(run)
+    if walls is not None:
+        _write(vtk, walls, out / "walls.vtp")
+        written.append(out / "walls.vtp")
+    return written
+
+
+def read_vtp(path: str | Path):
+    """Read a .vtp back with VTK's XML reader (what ParaView uses)."""
+    vtk, _ = _vtk()
+    r = vtk.vtkXMLPolyDataReader()
+    r.SetFileName(str(path))
+    r.Update()
+    return r.GetOutput()
+
+
+def render_picture(folder: str | Path, step: int | None, path: str | Path, size: tuple[int, int] = (1200, 800)) -> Path:
+    """Offscreen picture of the particles (coloured by broken bonds) and cracks of one VTK frame."""
+    vtk, _ = _vtk()
+    folder = Path(folder)
+    vdir = folder / "vtk"
+    steps = sorted(int(p.stem.split("_")[1]) for p in vdir.glob("particles_*.vtp"))
+    if not steps:
+        raise FileNotFoundError(f"{vdir}: no particles_*.vtp (run `cdem vtk` first)")
+    step = steps[-1] if step is None else min(steps, key=lambda s: abs(s - step))
+    ren = vtk.vtkRenderer()
+    ren.SetBackground(1.0, 1.0, 1.0)
+    parts = read_vtp(vdir / f"particles_{step}.vtp")
+    parts.GetPointData().SetActiveScalars("radius")
+    sphere = vtk.vtkSphereSource()
+    sphere.SetThetaResolution(10)
+    sphere.SetPhiResolution(8)
+    sphere.SetRadius(1.0)
+    glyph = vtk.vtkGlyph3D()
+    glyph.SetInputData(parts)
+    glyph.SetSourceConnection(sphere.GetOutputPort())
+    glyph.SetScaleModeToScaleByScalar()
+    glyph.SetColorModeToColorByScalar()
+    glyph.Update()
+    # colour by broken bonds per particle
+    out = glyph.GetOutput()
+    out.GetPointData().SetActiveScalars("broken_bonds")
+    mapper = vtk.vtkPolyDataMapper()
+    mapper.SetInputData(out)
+    rng = parts.GetPointData().GetArray("broken_bonds").GetRange()
+    mapper.SetScalarRange(0.0, max(1.0, rng[1]))
+    lut = vtk.vtkLookupTable()
+    lut.SetHueRange(0.66, 0.0)
+    lut.Build()
+    mapper.SetLookupTable(lut)
+    actor = vtk.vtkActor()
+    actor.SetMapper(mapper)
+    actor.GetProperty().SetOpacity(0.35)
+    ren.AddActor(actor)
+    cracks = read_vtp(vdir / f"cracks_{step}.vtp")
+    if cracks.GetNumberOfCells():
+        cm = vtk.vtkPolyDataMapper()
+        cm.SetInputData(cracks)
+        cm.ScalarVisibilityOff()
+        ca = vtk.vtkActor()
+        ca.SetMapper(cm)
+        ca.GetProperty().SetColor(0.1, 0.1, 0.1)
+        ren.AddActor(ca)
+    bar = vtk.vtkScalarBarActor()
+    bar.SetLookupTable(lut)
+    bar.SetTitle("broken bonds")
+    bar.GetTitleTextProperty().SetColor(0, 0, 0)
+    bar.GetLabelTextProperty().SetColor(0, 0, 0)
+    bar.SetNumberOfLabels(4)
+    ren.AddViewProp(bar)
+    cam = ren.GetActiveCamera()
+    cam.SetPosition(0.0, -1.0, 0.25)
+    cam.SetFocalPoint(0.0, 0.0, 0.0)
+    cam.SetViewUp(0.0, 0.0, 1.0)
+    ren.ResetCamera()
+    win = vtk.vtkRenderWindow()
+    win.SetOffScreenRendering(1)
+    win.AddRenderer(ren)
+    win.SetSize(*size)
+    win.Render()
+    grab = vtk.vtkWindowToImageFilter()
+    grab.SetInput(win)
+    grab.Update()
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    w = vtk.vtkPNGWriter()
+    w.SetFileName(str(tmp))
+    w.SetInputConnection(grab.GetOutputPort())
+    w.Write()
+    os.replace(tmp, path)
+    return path

@@ -1,0 +1,64 @@
+"""Crack geometry with known answers: dip / dip direction, trace angles, rosettes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from postproc.cracks import crack_catalogue, dip_and_direction, rosette, rosette_peaks, trace_angle
+
+S45 = np.sqrt(0.5)
+
+
+@pytest.mark.parametrize("normal, dip, direction", [
+    ((0.0, 0.0, 1.0), 0.0, 0.0),          # horizontal plane
+    ((1.0, 0.0, 0.0), 90.0, 90.0),        # vertical plane facing +x (dip direction east = +x)
+    ((0.0, 1.0, 0.0), 90.0, 0.0),         # vertical plane facing +y (north)
+    ((S45, 0.0, S45), 45.0, 90.0),
+    ((-0.5, 0.0, np.sqrt(0.75)), 30.0, 270.0),
+    ((0.0, -S45, -S45), 45.0, 0.0),       # a downward normal describes the same plane as its opposite
+])
+def test_dip_and_dip_direction_of_hand_made_normals(normal, dip, direction):
+    d, a = dip_and_direction(np.array([normal]))
+    assert d[0] == pytest.approx(dip, abs=1e-9)
+    assert a[0] % 360.0 == pytest.approx(direction, abs=1e-9)
+
+
+def test_trace_angles_in_the_xz_plane():
+    normals = np.array([[0, 0, 1], [1, 0, 0], [S45, 0, S45], [-S45, 0, S45], [0, 1, 0.0]])
+    # horizontal crack -> 0, vertical -> 90, normal tilted to +x -> trace at 135, to -x -> 45
+    assert trace_angle(normals[:4], "xz") == pytest.approx([0.0, 90.0, 135.0, 45.0])
+    with pytest.raises(ValueError, match="plane"):
+        trace_angle(normals, "xq")
+
+
+def test_rosette_puts_cracks_of_known_orientation_in_their_bins():
+    rng = np.random.default_rng(1)
+    # 300 vertical cracks (+-3 deg) and 100 at 20 deg
+    angles = np.concatenate([90.0 + rng.uniform(-3, 3, 300), 20.0 + rng.uniform(-3, 3, 100)])
+    centres, counts = rosette(angles, 10.0)
+    assert len(centres) == 36 and counts.sum() == 2 * len(angles)  # axial: each trace twice
+    assert counts[list(centres).index(90.0)] == counts[list(centres).index(270.0)] == 300
+    assert counts[list(centres).index(20.0)] == counts[list(centres).index(200.0)] == 100
+    assert rosette_peaks(centres, counts, 4) == [90.0, 270.0, 20.0, 200.0]
+    # weights: area-weighted histogram
+    _, w = rosette(np.array([0.0, 90.0]), 10.0, weights=np.array([2.0, 5.0]))
+    assert w[0] == 2.0 and w[9] == 5.0 and w[18] == 2.0 and w[27] == 5.0
+    with pytest.raises(ValueError, match="divide 180"):
+        rosette(angles, 7.0)
+
+
+def test_catalogue_geometry_and_load_state():
+    initial = pd.DataFrame({"id": [1, 2, 3], "type": [1, 1, 4], "radius": [0.002, 0.003, 0.004],
+                            "x": [0.0, 0.0, 0.005], "y": [0.0, 0.0, 0.0], "z": [0.0, 0.005, 0.0]})
+    broken = pd.DataFrame({"id1": [1, 1], "id2": [2, 3], "step": [150, 300],
+                           "x": [0.0, 0.0025], "y": [0.0, 0.0], "z": [0.0025, 0.0]})
+    history = pd.DataFrame({"step": [0, 200, 400], "load_force_N": [0.0, 100.0, 50.0], "jack_disp_m": [0.0, 1e-4, 2e-4]})
+    cat = crack_catalogue(broken, initial, history, radius_multiplier=1.0, n_concrete_types=3)
+    assert cat[["nx", "ny", "nz"]].to_numpy() == pytest.approx(np.array([[0, 0, 1.0], [-1.0, 0, 0]]))
+    assert list(cat["dip_deg"]) == pytest.approx([0.0, 90.0])
+    assert list(cat["radius_m"]) == [0.002, 0.002] and list(cat["diameter_m"]) == [0.004, 0.004]
+    assert list(cat["kind"]) == ["concrete", "interface"]
+    assert list(cat["load_force_N"]) == pytest.approx([75.0, 75.0])
+    assert list(cat["jack_disp_m"]) == pytest.approx([7.5e-5, 1.5e-4])

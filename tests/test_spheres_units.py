@@ -1,0 +1,90 @@
+"""Measurement-sphere kinematics and graph analyses with known answers (no engine)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from postproc.fragments import fragment_labels, fragment_stats, intact_bonds
+from postproc.spheres import Sphere, best_fit_strain, coordination, porosity_inside, sphere_strain, sphere_stress
+
+
+def test_best_fit_strain_of_an_affine_field_is_exact():
+    rng = np.random.default_rng(3)
+    x0 = rng.uniform(-0.05, 0.05, (200, 3))
+    grad = np.array([[1e-3, 2e-4, -1e-4], [4e-4, -5e-4, 3e-4], [0.0, 6e-4, 2e-3]])
+    u = np.array([1e-3, -2e-3, 5e-4]) + x0 @ grad.T  # translation + gradient (incl. rotation part)
+    eps = best_fit_strain(x0, u)
+    assert eps == pytest.approx(0.5 * (grad + grad.T), abs=1e-15)
+    # a rigid rotation has no strain (to first order the antisymmetric part only)
+    w = np.array([[0.0, -1e-4, 0.0], [1e-4, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    assert best_fit_strain(x0, x0 @ w.T) == pytest.approx(np.zeros((3, 3)), abs=1e-18)
+    # points in a plane cannot give a 3D gradient
+    assert np.isnan(best_fit_strain(np.c_[x0[:, :2], np.zeros(200)], u)).all()
+
+
+def test_sphere_strain_matches_particles_by_id():
+    rng = np.random.default_rng(4)
+    x0 = rng.uniform(-0.05, 0.05, (300, 3))
+    ref = pd.DataFrame({"id": np.arange(1, 301), "x": x0[:, 0], "y": x0[:, 1], "z": x0[:, 2]})
+    x1 = x0 * np.array([1.0, 1.0, 0.998])  # uniaxial shortening along z
+    cur = pd.DataFrame({"id": np.arange(1, 301), "x": x1[:, 0], "y": x1[:, 1], "z": x1[:, 2]}).sample(frac=1, random_state=1)
+    eps = sphere_strain(Sphere((0.0, 0.0, 0.0), 0.04), ref, cur)
+    assert eps[2, 2] == pytest.approx(-0.002, rel=1e-9) and abs(eps[0, 0]) < 1e-12
+
+
+def test_stress_sum_and_porosity_correction():
+    """Two particles inside: (1 - n) / sum(V_p) x sum of their virials equals the sum over the sphere volume."""
+    r = np.array([0.01, 0.01, 0.01])
+    atoms = pd.DataFrame({"x": [0.0, 0.02, 0.2], "y": [0.0, 0.0, 0.0], "z": [0.0, 0.0, 0.0], "radius": r,
+                          "c_stress[1]": [-1.0, -3.0, -100.0], "c_stress[2]": [0.0, 0.0, 0.0],
+                          "c_stress[3]": [-2.0, -2.0, 0.0], "c_stress[4]": [0.5, 0.5, 0.0],
+                          "c_stress[5]": [0.0, 0.0, 0.0], "c_stress[6]": [0.0, 0.0, 0.0]})
+    s = Sphere((0.0, 0.0, 0.0), 0.05)
+    v_sphere = 4.0 / 3.0 * np.pi * 0.05**3
+    n = porosity_inside(s, atoms[["x", "y", "z"]].to_numpy(), r)
+    assert n == pytest.approx(1.0 - 2 * (4.0 / 3.0 * np.pi * 0.01**3) / v_sphere)
+    sig = sphere_stress(s, atoms)
+    assert sig[0, 0] == pytest.approx(-4.0 / v_sphere) and sig[2, 2] == pytest.approx(-4.0 / v_sphere)
+    assert sig[0, 1] == sig[1, 0] == pytest.approx(1.0 / v_sphere)
+
+
+def test_coordination_numbers():
+    atoms = pd.DataFrame({"c_bonds_per_atom": [2, 2, 1, 1, 0], "c_contacts": [0, 1, 1, 0, 0]})
+    z = coordination(atoms)
+    assert z["Z_bonds"] == pytest.approx(2 * 3 / 5)
+    # all interactions per particle: 2 3 2 1 0 -> Nc = 4, Np1 = 1, Np0 = 1: Z_m = 2 (4 - 1) / 3
+    assert z["Z_all"] == pytest.approx(8 / 5) and z["Zm_all"] == pytest.approx(2.0)
+
+
+def test_fragments_of_a_hand_built_bond_graph():
+    # chain 1-2-3, pair 4-5, single 6; then bond 2-3 breaks
+    bonds = np.array([[1, 2], [2, 3], [4, 5]])
+    labels = fragment_labels(6, bonds - 1)
+    assert len(set(labels)) == 3 and labels[0] == labels[2] and labels[3] == labels[4] != labels[5]
+    broken = pd.DataFrame({"id1": [3], "id2": [2], "step": [100]})
+    assert len(intact_bonds(bonds, broken, 50)) == 3
+    left = intact_bonds(bonds, broken, 100)
+    assert left.tolist() == [[1, 2], [4, 5]]
+    st = fragment_stats(np.arange(1, 7), np.array([1.0, 1.0, 1.0, 3.0, 3.0, 1.0]), left)
+    assert st["n_fragments"] == 4 and st["largest_fragment_volume_fraction"] == pytest.approx(0.6)
+    assert st["n_fragments_multi_particle"] == 2
+
+
+def test_aperture_of_a_pair_moved_apart_by_a_known_distance():
+    from postproc.apertures import apertures
+
+    initial = pd.DataFrame({"id": [1, 2, 3, 4], "x": [0.0, 0.01, 0.0, 0.0], "y": [0.0] * 4, "z": [0.0, 0.0, 0.05, 0.06]})
+    # bond 1-2 (along x) opens by 30 um; bond 3-4 (along z) breaks at step 200 and then slides 50 um along x
+    mid = initial.copy()
+    mid.loc[mid.id == 2, "x"] += 1e-5
+    now = initial.copy()
+    now.loc[now.id == 2, "x"] += 3e-5
+    now.loc[now.id == 4, "x"] += 5e-5
+    cracks = pd.DataFrame({"id1": [1, 3], "id2": [2, 4], "step": [150, 200]})
+    ap = apertures(cracks, initial, {100: initial, 180: mid}, now)
+    assert ap["normal_opening_m"].iloc[0] == pytest.approx(3e-5, rel=1e-9)
+    assert ap["tangential_slip_m"].iloc[0] == pytest.approx(0.0, abs=1e-12)
+    assert ap["tangential_slip_m"].iloc[1] == pytest.approx(5e-5, rel=1e-9)
+    assert ap["normal_opening_m"].iloc[1] == pytest.approx(np.hypot(0.01, 5e-5) - 0.01, rel=1e-6)
