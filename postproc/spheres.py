@@ -41,11 +41,30 @@ def tensor_from_voigt(v: np.ndarray) -> np.ndarray:
     return t
 
 
+def solid_volume_inside(sphere: Sphere, x: np.ndarray, r: np.ndarray) -> float:
+    """m^3 of particle material inside the sphere: the exact sphere-sphere intersection of every particle."""
+    big = float(sphere.radius)
+    d = np.linalg.norm(np.asarray(x) - np.asarray(sphere.centre), axis=1)
+    r = np.asarray(r, dtype=float)
+    vol = np.zeros(len(r))
+    whole = d <= big - r
+    vol[whole] = 4.0 / 3.0 * np.pi * r[whole] ** 3
+    engulf = d <= r - big
+    vol[engulf] = 4.0 / 3.0 * np.pi * big**3
+    lens = ~whole & ~engulf & (d < big + r)
+    dl, rl = d[lens], r[lens]
+    vol[lens] = (np.pi * (big + rl - dl) ** 2
+                 * (dl**2 + 2 * dl * rl - 3 * rl**2 + 2 * dl * big + 6 * rl * big - 3 * big**2) / (12.0 * dl))
+    return float(vol.sum())
+
+
 def porosity_inside(sphere: Sphere, x: np.ndarray, r: np.ndarray) -> float:
-    """1 - (volume of the particles whose centre is inside) / (sphere volume)."""
-    sel = sphere.inside(x)
+    """Porosity of the sphere's volume: 1 - (particle material inside it, cut exactly) / (sphere volume).
+
+    With this porosity the Love-Weber estimate does not depend on how many particle centres happen
+    to fall inside: (1 - n) / sum(V_p) rescales the sum over those particles to the sphere's volume."""
     v_sphere = 4.0 / 3.0 * np.pi * sphere.radius**3
-    return float(1.0 - np.sum(4.0 / 3.0 * np.pi * r[sel] ** 3) / v_sphere)
+    return 1.0 - solid_volume_inside(sphere, x, r) / v_sphere
 
 
 def sphere_stress(sphere: Sphere, atoms: pd.DataFrame) -> np.ndarray:

@@ -34,20 +34,41 @@ def test_sphere_strain_matches_particles_by_id():
     assert eps[2, 2] == pytest.approx(-0.002, rel=1e-9) and abs(eps[0, 0]) < 1e-12
 
 
-def test_stress_sum_and_porosity_correction():
-    """Two particles inside: (1 - n) / sum(V_p) x sum of their virials equals the sum over the sphere volume."""
-    r = np.array([0.01, 0.01, 0.01])
-    atoms = pd.DataFrame({"x": [0.0, 0.02, 0.2], "y": [0.0, 0.0, 0.0], "z": [0.0, 0.0, 0.0], "radius": r,
-                          "c_stress[1]": [-1.0, -3.0, -100.0], "c_stress[2]": [0.0, 0.0, 0.0],
-                          "c_stress[3]": [-2.0, -2.0, 0.0], "c_stress[4]": [0.5, 0.5, 0.0],
-                          "c_stress[5]": [0.0, 0.0, 0.0], "c_stress[6]": [0.0, 0.0, 0.0]})
+def test_solid_volume_of_the_sphere_cuts_particles_exactly():
+    from postproc.spheres import solid_volume_inside
+
     s = Sphere((0.0, 0.0, 0.0), 0.05)
-    v_sphere = 4.0 / 3.0 * np.pi * 0.05**3
-    n = porosity_inside(s, atoms[["x", "y", "z"]].to_numpy(), r)
-    assert n == pytest.approx(1.0 - 2 * (4.0 / 3.0 * np.pi * 0.01**3) / v_sphere)
-    sig = sphere_stress(s, atoms)
-    assert sig[0, 0] == pytest.approx(-4.0 / v_sphere) and sig[2, 2] == pytest.approx(-4.0 / v_sphere)
-    assert sig[0, 1] == sig[1, 0] == pytest.approx(1.0 / v_sphere)
+    v = lambda r: 4.0 / 3.0 * np.pi * r**3  # noqa: E731
+    # whole particle inside, outside, engulfing the sphere, and a half-cut particle of the same radius as a
+    # large sphere (the lens of two unit spheres a distance d apart: pi (4 + d) (2 - d)^2 / 12)
+    assert solid_volume_inside(s, np.array([[0.01, 0, 0]]), np.array([0.01])) == pytest.approx(v(0.01))
+    assert solid_volume_inside(s, np.array([[0.2, 0, 0]]), np.array([0.01])) == 0.0
+    assert solid_volume_inside(s, np.array([[0.01, 0, 0]]), np.array([0.1])) == pytest.approx(v(0.05))
+    d = 0.05
+    lens = np.pi * (4 * 0.05 + d) * (2 * 0.05 - d) ** 2 / 12.0
+    assert solid_volume_inside(s, np.array([[d, 0, 0]]), np.array([0.05])) == pytest.approx(lens)
+    # a particle cut by the boundary: Monte Carlo check of the lens formula
+    rng = np.random.default_rng(5)
+    p = rng.uniform(-1, 1, (400_000, 3)) * 0.012 + np.array([0.045, 0, 0])
+    inside = (np.linalg.norm(p - [0.045, 0, 0], axis=1) <= 0.012) & (np.linalg.norm(p, axis=1) <= 0.05)
+    mc = inside.mean() * 0.024**3
+    assert solid_volume_inside(s, np.array([[0.045, 0, 0]]), np.array([0.012])) == pytest.approx(mc, rel=0.01)
+
+
+def test_stress_of_a_regular_lattice_does_not_depend_on_the_sphere():
+    """Simple cubic lattice of spheres (cell 2r), every particle carrying the virial of a uniform stress
+    sigma: with the exact porosity correction the sphere returns sigma for any centre and radius."""
+    r = 0.004
+    g = np.arange(-10, 11) * 2 * r
+    x = np.array(np.meshgrid(g, g, g, indexing="ij")).reshape(3, -1).T
+    cell = (2 * r) ** 3
+    sigma = np.array([-2e6, -1e6, -5e6, 3e5, 0.0, 1e5])
+    atoms = pd.DataFrame({"x": x[:, 0], "y": x[:, 1], "z": x[:, 2], "radius": np.full(len(x), r)})
+    for k in range(6):
+        atoms[f"c_stress[{k + 1}]"] = sigma[k] * cell
+    for centre, radius in (((0.0, 0.0, 0.0), 0.02), ((0.003, -0.002, 0.001), 0.017), ((0.01, 0.0, 0.0), 0.031)):
+        sig = sphere_stress(Sphere(centre, radius), atoms)
+        assert sig[2, 2] == pytest.approx(-5e6, rel=0.03) and sig[0, 1] == pytest.approx(3e5, rel=0.03)
 
 
 def test_coordination_numbers():

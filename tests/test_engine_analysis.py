@@ -1,0 +1,124 @@
+"""Crack and structure analyses of the tiny cylinder's real run: report, VTK, spheres, fragments."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+pytestmark = pytest.mark.engine
+
+
+@pytest.fixture(scope="module")
+def reported(tiny_run):
+    from postproc.report import make_report
+
+    return tiny_run.out, make_report(tiny_run.out)
+
+
+def test_report_writes_every_analysis(reported):
+    out, summ = reported
+    for name in ("cracks.csv", "cracks.parquet", "rosette_xz.png", "rosette_xz_area.png", "stereonet.png",
+                 "apertures.png", "apertures.csv", "cracks_vs_load.png", "crack_density.png", "structure.png",
+                 "sphere_centre.png", "sphere_centre.csv", "particles_end.png", "report.md", "report.html"):
+        assert (out / name).exists(), name
+    for png in out.glob("*.png"):
+        assert png.stat().st_size > 10_000, png.name
+    for key in ("n_cracks", "rosette_peaks_deg", "aperture_median_m", "n_fragments", "coordination_initial",
+                "coordination_end", "sphere_stress_Pa"):
+        assert key in summ, key
+    assert json.loads((out / "summary.json").read_text())["n_cracks"] == summ["n_broken_end"]
+    md = (out / "report.md").read_text()
+    assert "## Cracks and structure" in md and "![rosettes (count)](rosette_xz.png)" in md
+    assert "<img" in (out / "report.html").read_text()
+
+
+def test_crack_catalogue_has_one_row_per_broken_bond(reported):
+    out, summ = reported
+    cat = pd.read_parquet(out / "cracks.parquet")
+    assert len(cat) == summ["n_broken_end"] == len(pd.read_csv(out / "cracks.csv"))
+    n = cat[["nx", "ny", "nz"]].to_numpy()
+    assert np.allclose(np.linalg.norm(n, axis=1), 1.0) and (n[:, 2] >= 0).all()
+    assert cat["dip_deg"].between(0, 90).all() and cat["dip_direction_deg"].between(0, 360, inclusive="left").all()
+    # the load state at break lies on the measured curve, the crack count grows with it
+    hist = pd.read_csv(out / "history.csv")
+    assert cat["stress_Pa"].max() <= hist["stress_Pa"].max() + 1e-6
+    assert np.all(np.diff(cat["step"].to_numpy()) >= 0)
+    # a crack's size is the bond radius, within the specimen's particle radii
+    from postproc.dumps import read_frame
+
+    ini = read_frame(out / "dumps" / "atoms.initial.dump").data
+    assert cat["radius_m"].between(ini["radius"].min() - 1e-12, ini["radius"].max() + 1e-12).all()
+
+
+def test_measurement_sphere_reads_the_platen_stress(reported):
+    """At the centre of the cylinder, before the peak, the Love-Weber stress of a sphere of 15 mm radius
+    (about 70 particles) equals the platen stress within 5 % in the median (the stress of a random
+    packing is carried by force chains: single frames scatter by a few percent)."""
+    from postproc.analysis import sphere_series
+    from postproc.run_folder import RunFolder
+    from postproc.spheres import Sphere
+
+    out, _ = reported
+    run = RunFolder(out)
+    s = sphere_series(run, Sphere((0.0, 0.0, 0.0), 0.015, "test"))
+    peak = s["stress_Pa"].max()
+    pre = s[(s["stress_Pa"] > 0.2 * peak) & (s["step"] <= run.step_of("peak"))]
+    assert len(pre) >= 4
+    ratio = -pre["stress_zz_Pa"] / pre["stress_Pa"]
+    assert abs(float(np.median(ratio)) - 1.0) < 0.05
+    # axial compression: zz is the largest compressive component, lateral stresses are small
+    assert (pre["stress_zz_Pa"].abs() > 3 * pre["stress_xx_Pa"].abs()).all()
+    # strain: shortening along the axis, of the order of the platen strain
+    assert (pre["strain_zz"] < 0).all()
+
+
+def test_coordination_and_fragments_follow_the_bonds(reported):
+    out, summ = reported
+    st = pd.read_csv(out / "structure.csv")
+    spec = json.loads((out / "specimen" / "specimen.json").read_text())
+    assert st["Z_bonds"].iloc[0] == pytest.approx(2.0 * summ["n_bonds"] / spec["n_particles"])
+    # bonds only break: the bond coordination falls and fragments never merge
+    assert np.all(np.diff(st["Z_bonds"].to_numpy()) <= 1e-12)
+    assert np.all(np.diff(st["n_fragments"].to_numpy()) >= 0)
+    assert 0.0 < summ["largest_fragment_volume_fraction"] <= 1.0
+
+
+def test_vtk_files_read_back_with_vtk(reported):
+    from postproc.dumps import read_frame
+    from postproc.vtk_export import read_vtp
+
+    out, summ = reported
+    final = read_frame(out / "dumps" / "atoms.final.dump").data
+    pvd = (out / "vtk" / "particles.pvd").read_text()
+    steps = sorted(int(p.stem.split("_")[1]) for p in (out / "vtk").glob("particles_*.vtp"))
+    assert pvd.count("<DataSet") == len(steps) == summ["n_frames"]
+    parts = read_vtp(out / "vtk" / f"particles_{steps[-1]}.vtp")
+    assert parts.GetNumberOfPoints() == len(final)
+    for name in ("radius", "displacement", "broken_bonds", "fragment"):
+        assert parts.GetPointData().GetArray(name) is not None, name
+    cracks = read_vtp(out / "vtk" / f"cracks_{steps[-1]}.vtp")
+    assert cracks.GetNumberOfCells() == summ["n_cracks"]
+    bonds = read_vtp(out / "vtk" / f"bonds_{steps[-1]}.vtp")
+    assert bonds.GetNumberOfLines() == summ["n_bonds"] - summ["n_broken_end"]
+    walls = read_vtp(out / "vtk" / "walls.vtp")
+    assert walls.GetNumberOfPoints() == 8  # the two platen planes
+
+
+def test_cli_cracks_and_sphere(reported):
+    out, _ = reported
+    res = subprocess.run([sys.executable, "-m", "cdem.cli", "cracks", str(out), "--plane", "xz", "--at", "peak,end"],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert "largest rosette bins" in res.stdout
+    res = subprocess.run([sys.executable, "-m", "cdem.cli", "sphere", str(out), "--center", "0,0,0", "--radius", "0.012"],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert (out / "sphere_cli.csv").exists()
+    bad = subprocess.run([sys.executable, "-m", "cdem.cli", "sphere", str(out), "--center", "0,0", "--radius", "0.01"],
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 1 and "--center" in bad.stderr
