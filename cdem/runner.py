@@ -251,10 +251,20 @@ class Runner:
             bar = tqdm(total=max_steps, unit="step", desc=f"{case.meta.name} loading", dynamic_ncols=True)
         with working_dir(self.out), Lammps(log_file="log.load.lammps" if restart is None else "log.load.resumed.lammps") as lmp:
             lmp.run_deck(plan.deck, f"decks/{deck_name}.lmp")
+            states = None
+            if case.has_concrete:
+                from cdem.bond_states import BondStateRecorder  # noqa: PLC0415
+
+                states = BondStateRecorder(plan.bond_table, spec.type_map.n_concrete, self.rank, Path("bond_states"))
+                lmp.commands(states.commands(), "bond-state recorder")
+                if restart is not None:
+                    states.load_existing()
             lmp.command("run 0")
             if restart is None:
                 rows.append(measure.row(lmp, None))
                 lmp.command(f"write_dump all custom dumps/atoms.initial.dump {FRAME_COLUMNS}")
+            if states is not None:
+                states.record(lmp, lmp.step())
             peak = max((r[key] for r in rows), default=0.0)
             peak_idx = int(np.argmax([r[key] for r in rows])) if rows else 0
             steps_done = rows[-1]["step"] - rows[0]["step"] if rows else 0
@@ -263,18 +273,19 @@ class Runner:
             reason = "max_displacement" if L.test in BENDING else "max_strain"
             min_peak = measure.min_peak()
             monitor = QuasiStaticMonitor(L.quasi_static_ke_ratio, measure.monitor_floor(), key)
-            setup = "no"
             while steps_done < max_steps:
-                # a run after write_restart needs its setup again (atoms migrated, special lists rebuilt)
-                lmp.command(f"run {chunk} pre {setup} post no")
-                setup = "no"
+                # every chunk sets up again ('pre yes'): skipping it ('pre no') let a 2-rank run of the
+                # tiny cylinder fail at 42 % of its strength (measured) and a run after write_restart
+                # abort; the setup costs no measurable time at these chunk lengths
+                lmp.command(f"run {chunk} pre yes post no")
                 steps_done += chunk
                 if plan.after_hold and steps_done == plan.hold_steps:
                     for line in plan.after_hold:  # the hold is over: the loading's damping from here on
                         lmp.command(line)
-                    setup = "yes"
                 row = measure.row(lmp, rows[-1])
                 rows.append(row)
+                if states is not None:
+                    states.record(lmp, lmp.step())
                 if row[key] > peak:
                     peak, peak_idx = row[key], len(rows) - 1
                     # the frame at the highest load so far (overwritten until the peak is passed)
@@ -292,10 +303,13 @@ class Runner:
                     break
                 if case.output.checkpoint_every and row["step"] % case.output.checkpoint_every < chunk:
                     self._checkpoint(lmp, rows, time.time() - t0)
-                    setup = "yes"
+                    if states is not None:
+                        states.save()
             if bar is not None:
                 bar.close()
             self._write_history(rows)  # before the engine closes: nothing measured is lost if it fails then
+            if states is not None:
+                states.save()
             lmp.command(f"write_dump all custom dumps/atoms.final.dump {FRAME_COLUMNS}")
         self._write_history(rows)
         self._say(f"loading stopped ({reason}) after {steps_done} steps; peak {peak / measure.scale:.4g} {measure.unit}")

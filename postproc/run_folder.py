@@ -104,8 +104,15 @@ class RunFolder:
 
     @cached_property
     def cracks(self) -> pd.DataFrame:
+        from cdem.bond_states import failure_modes, merge_states  # noqa: PLC0415
+
         lam = self.case.bonds.radius_multiplier if self.case.bonds is not None else 1.0
-        return crack_catalogue(self.broken, self.initial, self.history, lam, self.n_concrete_types)
+        cat = crack_catalogue(self.broken, self.initial, self.history, lam, self.n_concrete_types)
+        modes = failure_modes(cat["id1"].to_numpy(), cat["id2"].to_numpy(), cat["step"].to_numpy(),
+                              merge_states(self.path / "bond_states"))
+        for k, v in modes.items():
+            cat[k] = v
+        return cat
 
     def step_of(self, state: str) -> int:
         """Step of a named state: 'initial', 'peak', 'end'/'final', or a step number."""

@@ -86,7 +86,7 @@ def test_beam_on_its_supports_carries_its_weight(tmp_path):
         lmp.run_deck(plan.deck, "load_bending.lmp")
         lmp.command("run 0")
         for _ in range(100):  # 10,000 of the hold's steps
-            lmp.command("run 100 pre no post no")
+            lmp.command("run 100 pre yes post no")
         support = lmp.scalar("support_force_avg")
         s1, s2 = lmp.scalar("support1_force_avg"), lmp.scalar("support2_force_avg")
         load = lmp.scalar("load_force_avg")
