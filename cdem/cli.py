@@ -1,4 +1,4 @@
-"""The ``cdem`` command: validate, run, report, cracks, sphere, vtk, rate-study, doctor.
+"""The ``cdem`` command: validate, run, report, cracks, sphere, vtk, compare, rate-study, doctor.
 
 Library code raises ``cdem.errors`` exceptions; only ``main`` turns them into messages and exit codes.
 """
@@ -134,6 +134,19 @@ def _vtk(args) -> int:
     return 0
 
 
+def _compare(args) -> int:
+    from postproc.compare import compare_with_experiment  # noqa: PLC0415
+
+    res = compare_with_experiment(args.folder, args.experiment)
+    name = Path(args.experiment).stem
+    print(f"{args.folder}: compare_{name}.png and compare_{name}.json")
+    gap = res["rms_gap_relative_to_experiment_peak"]
+    print(f"  peak: run {res['run_peak']:.4g}, experiment {res['experiment_peak']:.4g} ({res['units']}); "
+          f"ratio {res['peak_ratio']:.3g}; rms gap on the common range "
+          + ("n/a" if gap is None else f"{gap:.1%} of the experiment's peak"))
+    return 0
+
+
 def _rate_study(args) -> int:
     from cdem.rate_study import rate_study  # noqa: PLC0415
 
@@ -194,6 +207,11 @@ def build_parser() -> argparse.ArgumentParser:
     vt = sub.add_parser("vtk", help="VTK series (.vtp + .pvd) of a run folder for ParaView, and a picture")
     vt.add_argument("folder")
     vt.set_defaults(func=_vtk)
+    cp = sub.add_parser("compare", help="plot a run against a laboratory curve (CSV)")
+    cp.add_argument("folder")
+    cp.add_argument("--experiment", required=True,
+                    help="CSV: strain,stress_MPa (uniaxial) or displacement_mm,force_kN (bending)")
+    cp.set_defaults(func=_compare)
     rs = sub.add_parser("rate-study", help="run a case at several loading rates and compare the peaks")
     rs.add_argument("case")
     rs.add_argument("--factors", default="0.5,1,2", help="velocity multipliers (default 0.5,1,2)")

@@ -15,7 +15,7 @@ import pandas as pd
 from cdem.io import write_text
 
 from . import crack_plots
-from .apertures import apertures
+from .apertures import ApertureTracker
 from .cracks import rosette_peaks, write_catalogue
 from .fragments import fragment_stats, intact_bonds
 from .run_folder import RunFolder
@@ -38,33 +38,10 @@ def crack_analysis(run: RunFolder, states: list[str], plane: str = "xz", bin_deg
     hist = crack_plots.plot_rosettes(by_state, plane, bin_deg, run.path / f"rosette_{plane}{suffix}.png", weighted)
     last = states[-1]
     crack_plots.plot_stereonet(by_state[last], run.path / "stereonet.png",
-                               f"poles of {len(by_state[last])} crack planes at {last} (lower hemisphere, equal area)")
+                               f"poles of {len(by_state[last])} crack planes at {last}\n(lower hemisphere, equal area)")
     peaks = {s: rosette_peaks(*hist[s], n=4) for s in states}
     return {"plane": plane, "bin_deg": bin_deg, "weighted": weighted, "states": states,
             "n_cracks": {s: int(len(by_state[s])) for s in states}, "rosette_peaks_deg": peaks}
-
-
-def _frames_by_step(run: RunFolder) -> dict[int, pd.DataFrame]:
-    """Every frame's atoms by step (a labelled frame replaces a periodic one of the same step)."""
-    return {ref.step: ref.read().data for ref in run.frames}
-
-
-def aperture_analysis(run: RunFolder, states: list[str]) -> dict[str, Any]:
-    frames = _frames_by_step(run)
-    steps = sorted(frames)
-    by_state = {}
-    for s in states:
-        step = run.step_of(s)
-        at = max((k for k in steps if k <= step), default=steps[0])
-        c = cracks_at(run, at)
-        earlier = {k: frames[k] for k in steps if k < at}
-        by_state[s] = apertures(c, run.initial, earlier, frames[at])
-    crack_plots.plot_apertures(by_state, run.cracks, run.path / "apertures.png")
-    table = pd.concat([a.assign(state=s) for s, a in by_state.items()], ignore_index=True)
-    write_text(run.path / "apertures.csv", table.to_csv(index=False))
-    last = by_state[states[-1]]["aperture_m"]
-    return {"aperture_median_m": float(last.median()) if len(last) else None,
-            "aperture_p90_m": float(last.quantile(0.9)) if len(last) else None}
 
 
 def default_spheres(run: RunFolder) -> list[Sphere]:
@@ -75,57 +52,60 @@ def default_spheres(run: RunFolder) -> list[Sphere]:
     return [Sphere((0.0, 0.0, 0.0), 0.4 * min(half), "centre")]
 
 
+def _interp(run: RunFolder, step: int, column: str) -> float:
+    h = run.history
+    return float(np.interp(step, h["step"], h[column]))
+
+
+def sphere_row(run: RunFolder, sphere: Sphere, step: int, label: str, frame: pd.DataFrame) -> dict[str, Any]:
+    """Stress, strain, porosity and coordination inside the sphere in one frame."""
+    x = frame[["x", "y", "z"]].to_numpy()
+    sig = sphere_stress(sphere, frame)
+    eps = sphere_strain(sphere, run.initial, frame)
+    row: dict[str, Any] = {"step": step, "label": label}
+    for c in (run.travel_key, run.load_key):
+        row[c] = _interp(run, step, c)
+    for name, i, j in COMPONENTS:
+        row[f"stress_{name}_Pa"] = float(sig[i, j])
+        row[f"strain_{name}"] = float(eps[i, j])
+    row["porosity"] = porosity_inside(sphere, x, frame["radius"].to_numpy())
+    row.update(coordination(frame, sphere.inside(x)))
+    return row
+
+
 def sphere_series(run: RunFolder, sphere: Sphere) -> pd.DataFrame:
-    """Stress, strain, porosity and coordination inside the sphere at every frame."""
-    rows = []
-    hist = run.history
-    for ref in run.frames:
-        f = ref.read().data
-        x = f[["x", "y", "z"]].to_numpy()
-        sig = sphere_stress(sphere, f)
-        eps = sphere_strain(sphere, run.initial, f)
-        row = {"step": ref.step, "label": ref.label}
-        for c in (run.travel_key, run.load_key):
-            row[c] = float(np.interp(ref.step, hist["step"], hist[c]))
-        for name, i, j in COMPONENTS:
-            row[f"stress_{name}_Pa"] = float(sig[i, j])
-            row[f"strain_{name}"] = float(eps[i, j])
-        row["porosity"] = porosity_inside(sphere, x, f["radius"].to_numpy())
-        row.update(coordination(f, sphere.inside(x)))
-        rows.append(row)
-    return pd.DataFrame(rows)
+    """The sphere's row at every frame (one frame in memory at a time)."""
+    return pd.DataFrame([sphere_row(run, sphere, ref.step, ref.label, ref.read().data) for ref in run.frames])
+
+
+def _sphere_outputs(run: RunFolder, sphere: Sphere, series: pd.DataFrame) -> dict[str, Any]:
+    write_text(run.path / f"sphere_{sphere.name}.csv", series.to_csv(index=False))
+    crack_plots.plot_sphere_series(series, run.travel_key, run.path / f"sphere_{sphere.name}.png",
+                                   f"measurement sphere '{sphere.name}': centre {tuple(round(c, 4) for c in sphere.centre)} m, "
+                                   f"radius {sphere.radius:g} m")
+    peak = series[series["label"] == "peak"]
+    at = peak.iloc[0] if len(peak) else series.iloc[int(np.argmax(series[run.load_key].to_numpy()))]
+    return {"centre_m": list(sphere.centre), "radius_m": sphere.radius, "step": int(at["step"]),
+            **{f"stress_{n}_Pa": float(at[f"stress_{n}_Pa"]) for n, _, _ in COMPONENTS},
+            "porosity": float(at["porosity"])}
 
 
 def sphere_analysis(run: RunFolder, spheres: list[Sphere]) -> dict[str, Any]:
-    out = {}
-    for s in spheres:
-        series = sphere_series(run, s)
-        write_text(run.path / f"sphere_{s.name}.csv", series.to_csv(index=False))
-        crack_plots.plot_sphere_series(series, run.travel_key, run.path / f"sphere_{s.name}.png",
-                                       f"measurement sphere '{s.name}': centre {tuple(round(c, 4) for c in s.centre)} m, "
-                                       f"radius {s.radius:g} m")
-        peak = series[series["label"] == "peak"]
-        at = peak.iloc[0] if len(peak) else series.iloc[int(np.argmax(series[run.load_key].to_numpy()))]
-        out[s.name] = {"centre_m": list(s.centre), "radius_m": s.radius, "step": int(at["step"]),
-                       **{f"stress_{n}_Pa": float(at[f"stress_{n}_Pa"]) for n, _, _ in COMPONENTS},
-                       "porosity": float(at["porosity"])}
-    return out
+    return {s.name: _sphere_outputs(run, s, sphere_series(run, s)) for s in spheres}
 
 
-def structure_series(run: RunFolder) -> pd.DataFrame:
-    """Coordination of the whole specimen and fragments of the intact-bond graph at every frame."""
-    rows = []
-    ini = run.initial
-    vol = 4.0 / 3.0 * np.pi * ini["radius"].to_numpy() ** 3
-    hist = run.history
-    for ref in run.frames:
-        f = ref.read().data
-        row = {"step": ref.step, "label": ref.label,
-               run.travel_key: float(np.interp(ref.step, hist["step"], hist[run.travel_key]))}
-        row.update(coordination(f))
-        row.update(fragment_stats(ini["id"].to_numpy(), vol, intact_bonds(run.bonds_at_start, run.broken, ref.step)))
-        rows.append(row)
-    return pd.DataFrame(rows)
+def structure_row(run: RunFolder, step: int, label: str, frame: pd.DataFrame, intact: np.ndarray,
+                  volumes: np.ndarray) -> dict[str, Any]:
+    row: dict[str, Any] = {"step": step, "label": label, run.travel_key: _interp(run, step, run.travel_key)}
+    row.update(coordination(frame))
+    row.update(fragment_stats(run.initial["id"].to_numpy(), volumes, intact))
+    return row
+
+
+def state_frames(run: RunFolder, states: list[str]) -> dict[str, int]:
+    """Step of the frame that represents each state: the latest frame at or before the state's step."""
+    steps = sorted({r.step for r in run.frames})
+    return {s: max((k for k in steps if k <= run.step_of(s)), default=steps[0]) for s in states}
 
 
 def density_analysis(run: RunFolder, cell: float | None = None) -> dict[str, Any]:
@@ -143,8 +123,10 @@ def density_analysis(run: RunFolder, cell: float | None = None) -> dict[str, Any
             "crack_density_max_at_m": [float(0.5 * (edges[k][i[k]] + edges[k][i[k] + 1])) for k in range(3)]}
 
 
-def analyse_run(folder: str | Path, plane: str = "xz") -> dict[str, Any]:
-    """Every analysis of a run folder; returns the summary.json additions."""
+def analyse_run(folder: str | Path, plane: str = "xz", vtk: bool = True) -> dict[str, Any]:
+    """Every analysis of a run folder in one pass over its frames; returns the summary.json additions."""
+    from .vtk_export import VtkSeries  # noqa: PLC0415
+
     run = RunFolder(folder)
     states = ["peak", "end"]
     out: dict[str, Any] = {}
@@ -153,14 +135,42 @@ def analyse_run(folder: str | Path, plane: str = "xz") -> dict[str, Any]:
     c = run.cracks
     out["n_cracks"] = int(len(c))
     if "mode" in c:
-        out["n_cracks_tension"] = int((c["mode"] == "tension").sum())
-        out["n_cracks_shear"] = int((c["mode"] == "shear").sum())
+        for mode in ("tension", "shear", "unknown"):
+            out[f"n_cracks_{mode}"] = int((c["mode"] == mode).sum())
     out["rosette_plane"] = plane
     out["rosette_peaks_deg"] = cr["rosette_peaks_deg"]
     crack_plots.plot_cracks_vs_load(run.history, c, run.travel_key, run.load_key, run.path / "cracks_vs_load.png")
-    out.update(aperture_analysis(run, states))
-    out["sphere_stress_Pa"] = sphere_analysis(run, default_spheres(run))
-    st = structure_series(run)
+
+    spheres = default_spheres(run)
+    at_state = state_frames(run, states)
+    tracker = ApertureTracker(c, run.initial)
+    vols = 4.0 / 3.0 * np.pi * run.initial["radius"].to_numpy() ** 3
+    sphere_rows: dict[str, list] = {s.name: [] for s in spheres}
+    structure, by_state = [], {}
+    series = VtkSeries(run) if vtk else None
+    for ref in run.frames:  # one frame in memory at a time
+        f = ref.read().data
+        intact = intact_bonds(run.bonds_at_start, run.broken, ref.step)
+        for s in spheres:
+            sphere_rows[s.name].append(sphere_row(run, s, ref.step, ref.label, f))
+        structure.append(structure_row(run, ref.step, ref.label, f, intact, vols))
+        ap = tracker.measure(f, ref.step)
+        for state, step in at_state.items():
+            if step == ref.step and state not in by_state:
+                by_state[state] = ap
+        if series is not None:
+            series.add(ref, f, intact)
+    if series is not None:
+        series.finish()
+
+    crack_plots.plot_apertures(by_state, c, run.path / "apertures.png")
+    table = pd.concat([a.assign(state=s) for s, a in by_state.items()], ignore_index=True)
+    write_text(run.path / "apertures.csv", table.to_csv(index=False))
+    last = by_state[states[-1]]["aperture_m"]
+    out["aperture_median_m"] = float(last.median()) if len(last) else None
+    out["aperture_p90_m"] = float(last.quantile(0.9)) if len(last) else None
+    out["sphere_stress_Pa"] = {s.name: _sphere_outputs(run, s, pd.DataFrame(sphere_rows[s.name])) for s in spheres}
+    st = pd.DataFrame(structure)
     write_text(run.path / "structure.csv", st.to_csv(index=False))
     crack_plots.plot_structure_series(st, run.travel_key, run.path / "structure.png")
     out["coordination_initial"] = float(st["Z_all"].iloc[0])

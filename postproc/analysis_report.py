@@ -16,7 +16,7 @@ def _fmt(v, scale=1.0, digits=3) -> str:
     return "n/a" if v is None else f"{v * scale:.{digits}g}"
 
 
-def analysis_markdown(s: dict) -> str:
+def analysis_markdown(s: dict, compare_figures: list[str] = ()) -> str:
     test = s.get("test", "")
     peaks = s.get("rosette_peaks_deg", {})
     lines = ["", "## Cracks and structure", ""]
@@ -24,8 +24,9 @@ def analysis_markdown(s: dict) -> str:
               + (f" ({s['n_cracks_tension']} tension, {s['n_cracks_shear']} shear)" if "n_cracks_tension" in s else
                  " (failure mode not recorded by this bond model: see README)")]
     for state, p in peaks.items():
-        lines.append(f"- rosette maxima at {state} ({s.get('rosette_plane', 'xz')} plane, 10 deg bins, axial): "
-                     + ", ".join(f"{a:g}" for a in p) + " deg")
+        lines.append(f"- rosette maxima at {state} ({s.get('rosette_plane', 'xz')} plane, 10 deg bins, axial): crack traces at "
+                     + ", ".join(f"{a:g}" for a in p) + " deg, i.e. crack normals at "
+                     + ", ".join(f"{(a + 90) % 360:g}" for a in p) + " deg")
     lines.append(f"- dissertation: {DISSERTATION.get(test, 'n/a')}")
     lines.append(f"- aperture at the end (normal opening + tangential slip): median {_fmt(s.get('aperture_median_m'), 1e6)} um, "
                  f"90th percentile {_fmt(s.get('aperture_p90_m'), 1e6)} um")
@@ -52,6 +53,7 @@ def analysis_markdown(s: dict) -> str:
             ("crack_density.png", "crack density"), ("structure.png", "coordination and fragments"),
             ("particles_end.png", "particles (colour: broken bonds) and cracks at the end, from the VTK files")]
     figs += [(f"sphere_{n}.png", f"measurement sphere '{n}'") for n in (s.get("sphere_stress_Pa") or {})]
+    figs += [(name, f"against the laboratory curve {name[len('compare_'):-4]} (cdem compare)") for name in compare_figures]
     for f, title in figs:
         lines += [f"### {title}", "", f"![{title}]({f})", ""]
     return "\n".join(lines)

@@ -2,6 +2,9 @@
 minus at bonding) and its tangential slip since it broke (relative displacement of the two centres
 from the last frame before the break to now, less its part along the bond), in m.
 The aperture is their sum, as SPEC.md defines it.
+
+``ApertureTracker`` streams the frames in step order and keeps, per crack, only the relative position
+of its two particles in the latest frame before its break, so the frames never sit in memory together.
 """
 
 from __future__ import annotations
@@ -10,35 +13,58 @@ import numpy as np
 import pandas as pd
 
 
-def _positions(frame: pd.DataFrame, ids: np.ndarray) -> np.ndarray:
-    f = frame.set_index("id")
-    return f.loc[ids, ["x", "y", "z"]].to_numpy()
+def id_lookup(ids: np.ndarray) -> np.ndarray:
+    """Array mapping atom id -> row (-1 where absent)."""
+    ids = np.asarray(ids, dtype=np.int64)
+    out = np.full(int(ids.max()) + 1 if len(ids) else 1, -1, dtype=np.int64)
+    out[ids] = np.arange(len(ids))
+    return out
+
+
+def _relative(frame: pd.DataFrame, id1: np.ndarray, id2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """x(id1) - x(id2) in the frame, and a mask of the pairs whose two atoms are in it."""
+    look = id_lookup(frame["id"].to_numpy())
+    x = frame[["x", "y", "z"]].to_numpy()
+    ok = (id1 < len(look)) & (id2 < len(look))
+    i1 = np.where(ok, look[np.minimum(id1, len(look) - 1)], -1)
+    i2 = np.where(ok, look[np.minimum(id2, len(look) - 1)], -1)
+    ok &= (i1 >= 0) & (i2 >= 0)
+    rel = np.zeros((len(id1), 3))
+    rel[ok] = x[i1[ok]] - x[i2[ok]]
+    return rel, ok
+
+
+class ApertureTracker:
+    def __init__(self, cracks: pd.DataFrame, initial: pd.DataFrame):
+        self.id1 = cracks["id1"].to_numpy(dtype=np.int64)
+        self.id2 = cracks["id2"].to_numpy(dtype=np.int64)
+        self.step = cracks["step"].to_numpy(dtype=np.int64)
+        self.d0, _ = _relative(initial, self.id1, self.id2)
+        self.len0 = np.linalg.norm(self.d0, axis=1)
+        self.n = self.d0 / np.where(self.len0 == 0.0, 1.0, self.len0)[:, None]
+        self.ref = self.d0.copy()
+
+    def measure(self, frame: pd.DataFrame, frame_step: int, update: bool = True) -> pd.DataFrame:
+        """Apertures of the cracks broken by ``frame_step`` whose particles are in the frame; with
+        ``update`` the frame becomes the slip reference of the cracks that break at or after it."""
+        rel, ok = _relative(frame, self.id1, self.id2)
+        sel = ok & (self.step <= frame_step)
+        du = rel[sel] - self.ref[sel]
+        n = self.n[sel]
+        slip = np.linalg.norm(du - np.sum(du * n, axis=1)[:, None] * n, axis=1)
+        opening = np.linalg.norm(rel[sel], axis=1) - self.len0[sel]
+        if update:
+            later = ok & (self.step >= frame_step)
+            self.ref[later] = rel[later]
+        return pd.DataFrame({"id1": self.id1[sel], "id2": self.id2[sel], "step": self.step[sel],
+                             "normal_opening_m": opening, "tangential_slip_m": slip, "aperture_m": opening + slip})
 
 
 def apertures(cracks: pd.DataFrame, initial: pd.DataFrame, before: dict[int, pd.DataFrame],
-              current: pd.DataFrame) -> pd.DataFrame:
-    """Openings of the cracks (rows of the catalogue with id1, id2, step) present in ``current``.
-
-    ``initial``: the frame at bonding; ``before``: frames by step, the reference for the slip of a
-    crack is the latest of them at or before its break (the initial frame if none)."""
-    present = set(current["id"].to_numpy().tolist())
-    keep = cracks["id1"].isin(present) & cracks["id2"].isin(present)
-    c = cracks[keep]
-    id1, id2 = c["id1"].to_numpy(), c["id2"].to_numpy()
-    x0a, x0b = _positions(initial, id1), _positions(initial, id2)
-    d0 = x0a - x0b
-    n = d0 / np.linalg.norm(d0, axis=1)[:, None]
-    xa, xb = _positions(current, id1), _positions(current, id2)
-    opening = np.linalg.norm(xa - xb, axis=1) - np.linalg.norm(d0, axis=1)
-    steps = np.array(sorted(before))
-    rel_ref = d0.copy()
-    if len(steps):
-        which = np.searchsorted(steps, c["step"].to_numpy(), side="right") - 1
-        for k in np.unique(which[which >= 0]):
-            sel = which == k
-            frame = before[int(steps[k])]
-            rel_ref[sel] = _positions(frame, id1[sel]) - _positions(frame, id2[sel])
-    du = (xa - xb) - rel_ref
-    slip = np.linalg.norm(du - np.sum(du * n, axis=1)[:, None] * n, axis=1)
-    return pd.DataFrame({"id1": id1, "id2": id2, "step": c["step"].to_numpy(), "normal_opening_m": opening,
-                         "tangential_slip_m": slip, "aperture_m": opening + slip})
+              current: pd.DataFrame, current_step: int | None = None) -> pd.DataFrame:
+    """Apertures at ``current`` of the cracks broken by then, with ``before`` the earlier frames by step."""
+    tracker = ApertureTracker(cracks, initial)
+    for step in sorted(before):
+        tracker.measure(before[step], step)
+    step = int(cracks["step"].max()) if current_step is None and len(cracks) else (current_step or 0)
+    return tracker.measure(current, step, update=False)

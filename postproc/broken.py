@@ -14,19 +14,15 @@ COLUMNS = ["id1", "id2", "step", "x", "y", "z", "xref", "yref", "zref"]
 
 def read_broken_bonds(path: str | Path) -> pd.DataFrame:
     """All broken bonds in a dump local file, sorted by the step of breakage (stable)."""
+    from .dumps import iter_frames  # noqa: PLC0415
+
     path = Path(path)
-    rows: list[list[float]] = []
-    if path.exists():
-        with path.open() as fh:
-            in_entries = False
-            for line in fh:
-                if line.startswith("ITEM:"):
-                    in_entries = line.startswith("ITEM: ENTRIES")
-                    continue
-                if in_entries and line.strip():
-                    rows.append([float(v) for v in line.split()])
-    width = max((len(r) for r in rows), default=6)
-    df = pd.DataFrame(rows, columns=COLUMNS[:width]) if rows else pd.DataFrame(columns=COLUMNS[:width])
+    parts = [f.data for f in iter_frames(path) if len(f.data)] if path.exists() else []
+    if not parts:
+        df = pd.DataFrame({c: pd.Series(dtype=np.int64 if c in ("id1", "id2", "step") else float) for c in COLUMNS[:6]})
+        return df
+    df = pd.concat(parts, ignore_index=True)
+    df.columns = COLUMNS[: df.shape[1]]
     for c in ("id1", "id2", "step"):
         df[c] = df[c].astype(np.int64)
     return df.sort_values("step", kind="stable").reset_index(drop=True)

@@ -288,14 +288,14 @@ def make_report(folder: str | Path) -> dict:
     if test != "bar_tension" and (folder / "dumps" / "atoms.initial.dump").exists():
         from .analysis import analyse_run  # noqa: PLC0415
         from .analysis_report import analysis_markdown  # noqa: PLC0415
-        from .vtk_export import export_vtk, render_picture  # noqa: PLC0415
+        from .vtk_export import render_picture  # noqa: PLC0415
 
-        extras = analyse_run(folder)
-        export_vtk(folder)
+        extras = analyse_run(folder)  # writes the VTK series too
         render_picture(folder, None, folder / "particles_end.png")
         summary.update(extras)
         write_json(folder / "summary.json", summary)
-        text = (folder / "report.md").read_text() + analysis_markdown(summary)
+        compares = sorted(p.name for p in folder.glob("compare_*.png"))
+        text = (folder / "report.md").read_text() + analysis_markdown(summary, compares)
         write_text(folder / "report.md", text)
     write_html(folder / "report.md", folder / "report.html")
     return summary

@@ -166,49 +166,64 @@ def _pvd(entries: list[tuple[float, str]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def export_vtk(folder: str | Path) -> list[Path]:
-    """Write the VTK series of a run folder; returns the .pvd files (and walls.vtp if any)."""
-    vtk, _ = _vtk()
-    run = RunFolder(folder)
-    out = run.path / "vtk"
-    out.mkdir(exist_ok=True)
-    hist = run.history
-    ini = run.initial
-    n_ini = len(ini)
-    series: dict[str, list[tuple[float, str]]] = {"particles": [], "bonds": [], "cracks": []}
-    seen_steps = set()
-    for ref in run.frames:
-        if ref.step in seen_steps:
-            continue  # a labelled frame at the step of a periodic one: write the state once
-        seen_steps.add(ref.step)
-        f = ref.read().data
+class VtkSeries:
+    """Writes one frame at a time into ``<run>/vtk/`` and the .pvd series files at the end."""
+
+    def __init__(self, run: RunFolder):
+        self.vtk, _ = _vtk()
+        self.run = run
+        self.out = run.path / "vtk"
+        self.out.mkdir(exist_ok=True)
+        ini = run.initial
+        self.ids_ini = ini["id"].to_numpy()
+        self.order = np.argsort(self.ids_ini)
+        self.series: dict[str, list[tuple[float, str]]] = {"particles": [], "bonds": [], "cracks": []}
+        self.seen: set[int] = set()
+
+    def add(self, ref, frame, intact: np.ndarray) -> None:
+        """One frame: particles, its intact bonds and the cracks so far."""
+        if ref.step in self.seen:
+            return  # a labelled frame at the step of another: the state is written once
+        self.seen.add(ref.step)
+        run, hist = self.run, self.run.history
         t = float(np.interp(ref.step, hist["step"], hist["time_s"])) if "time_s" in hist else float(ref.step)
-        intact = intact_bonds(run.bonds_at_start, run.broken, ref.step)
         gone = run.broken[run.broken["step"] <= ref.step]
         counts = np.bincount(np.concatenate([gone["id1"].to_numpy(), gone["id2"].to_numpy()]).astype(np.int64),
-                             minlength=int(ini["id"].max()) + 1)
-        ids_ini = ini["id"].to_numpy()
-        order = np.argsort(ids_ini)
-        pos = np.clip(np.searchsorted(ids_ini, intact, sorter=order), 0, n_ini - 1)
-        ok = (ids_ini[order][pos] == intact).all(axis=1)
-        labels_ini = fragment_labels(n_ini, order[pos[ok]])
-        label_of = dict(zip(ids_ini.tolist(), labels_ini.tolist()))
-        frag = np.array([label_of.get(int(i), -1) for i in f["id"].to_numpy()])
-        for name, poly in (("particles", particles_polydata(f, ini, counts[f["id"].to_numpy()], frag)),
-                           ("bonds", bonds_polydata(f, intact)),
+                             minlength=int(self.ids_ini.max()) + 1)
+        n_ini = len(self.ids_ini)
+        pos = np.clip(np.searchsorted(self.ids_ini, intact, sorter=self.order), 0, n_ini - 1)
+        ok = (self.ids_ini[self.order][pos] == intact).all(axis=1)
+        labels_ini = fragment_labels(n_ini, self.order[pos[ok]])
+        label_of = np.full(int(self.ids_ini.max()) + 1, -1, dtype=np.int64)
+        label_of[self.ids_ini] = labels_ini
+        ids = frame["id"].to_numpy()
+        frag = label_of[np.clip(ids, 0, len(label_of) - 1)]
+        for name, poly in (("particles", particles_polydata(frame, run.initial, counts[ids], frag)),
+                           ("bonds", bonds_polydata(frame, intact)),
                            ("cracks", cracks_polydata(run.cracks[run.cracks["step"] <= ref.step]))):
             fname = f"{name}_{ref.step}.vtp"
-            _write(vtk, poly, out / fname)
-            series[name].append((t, fname))
-    written = []
-    for name, entries in series.items():
-        write_text(out / f"{name}.pvd", _pvd(entries))
-        written.append(out / f"{name}.pvd")
-    walls = walls_polydata(run)
-    if walls is not None:
-        _write(vtk, walls, out / "walls.vtp")
-        written.append(out / "walls.vtp")
-    return written
+            _write(self.vtk, poly, self.out / fname)
+            self.series[name].append((t, fname))
+
+    def finish(self) -> list[Path]:
+        written = []
+        for name, entries in self.series.items():
+            write_text(self.out / f"{name}.pvd", _pvd(entries))
+            written.append(self.out / f"{name}.pvd")
+        walls = walls_polydata(self.run)
+        if walls is not None:
+            _write(self.vtk, walls, self.out / "walls.vtp")
+            written.append(self.out / "walls.vtp")
+        return written
+
+
+def export_vtk(folder: str | Path) -> list[Path]:
+    """Write the VTK series of a run folder (one frame in memory at a time); returns the files."""
+    run = RunFolder(folder)
+    series = VtkSeries(run)
+    for ref in run.frames:
+        series.add(ref, ref.read().data, intact_bonds(run.bonds_at_start, run.broken, ref.step))
+    return series.finish()
 
 
 def read_vtp(path: str | Path):
@@ -279,6 +294,8 @@ def render_picture(folder: str | Path, step: int | None, path: str | Path, size:
     cam.SetFocalPoint(0.0, 0.0, 0.0)
     cam.SetViewUp(0.0, 0.0, 1.0)
     ren.ResetCamera()
+    # the wheel tries an X display first and falls back to EGL offscreen: keep its warning off the terminal
+    vtk.vtkObject.GlobalWarningDisplayOff()
     win = vtk.vtkRenderWindow()
     win.SetOffScreenRendering(1)
     win.AddRenderer(ren)

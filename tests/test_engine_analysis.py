@@ -122,3 +122,21 @@ def test_cli_cracks_and_sphere(reported):
     bad = subprocess.run([sys.executable, "-m", "cdem.cli", "sphere", str(out), "--center", "0,0", "--radius", "0.01"],
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 1 and "--center" in bad.stderr
+
+
+def test_compare_with_a_laboratory_curve(reported, tmp_path):
+    from cdem.errors import CdemError
+    from postproc.compare import compare_with_experiment
+
+    out, summ = reported
+    csv = out.parent / "lab.csv"
+    csv.write_text("# a made-up curve\nstrain,stress_MPa\n0,0\n0.0005,2.0\n0.001,3.0\n")
+    res = compare_with_experiment(out, csv)
+    assert res["peak_ratio"] == pytest.approx(summ["peak_stress_Pa"] / 3.0e6)
+    assert (out / "compare_lab.png").stat().st_size > 10_000 and (out / "compare_lab.json").exists()
+    (tmp_path / "bad.csv").write_text("displacement_mm,force_kN\n0,1\n")
+    with pytest.raises(CdemError, match="needs a column strain"):
+        compare_with_experiment(out, tmp_path / "bad.csv")
+    (tmp_path / "text.csv").write_text("strain,stress_MPa\n0,0\n0.001,abc\n")
+    with pytest.raises(CdemError, match="row 3"):
+        compare_with_experiment(out, tmp_path / "text.csv")

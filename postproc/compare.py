@@ -1,0 +1,93 @@
+"""Validation against a laboratory curve given as CSV.
+
+Uniaxial runs take ``strain`` and ``stress_MPa`` (or ``stress_Pa``) columns, compression positive;
+bending runs take ``displacement_mm`` (or ``displacement_m``, jack travel) and ``force_kN`` (or
+``force_N``). The comparison plot shows both curves with the dissertation's peak marked, and
+``compare_<name>.json`` gives both peaks, their ratio and the root-mean-square gap between the curves
+on their common range, relative to the experiment's peak.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from cdem.errors import CdemError
+from cdem.io import write_json
+
+from .figures import finish, pyplot
+from .run_folder import RunFolder
+
+UNITS = {
+    "uniaxial": ({"strain": 1.0}, {"stress_MPa": 1e6, "stress_Pa": 1.0}),
+    "bending": ({"displacement_mm": 1e-3, "displacement_m": 1.0}, {"force_kN": 1e3, "force_N": 1.0}),
+}
+
+
+def read_experiment(path: str | Path, kind: str) -> tuple[np.ndarray, np.ndarray]:
+    """(x, y) in SI units from a lab CSV; errors name the file and the columns it needs."""
+    path = Path(path)
+    if not path.exists():
+        raise CdemError(f"{path}: no such file")
+    try:
+        df = pd.read_csv(path, comment="#")
+    except (pd.errors.ParserError, UnicodeDecodeError) as exc:
+        raise CdemError(f"{path}: not a readable CSV file ({exc})") from None
+    xs, ys = UNITS[kind]
+    xcol = next((c for c in xs if c in df), None)
+    ycol = next((c for c in ys if c in df), None)
+    if xcol is None or ycol is None:
+        raise CdemError(f"{path}: needs a column {' or '.join(xs)} and a column {' or '.join(ys)} "
+                        f"for a {kind} run, found {', '.join(df.columns)}")
+    x = pd.to_numeric(df[xcol], errors="coerce").to_numpy() * xs[xcol]
+    y = pd.to_numeric(df[ycol], errors="coerce").to_numpy() * ys[ycol]
+    bad = ~np.isfinite(x) | ~np.isfinite(y)
+    if bad.any():
+        row = int(np.argmax(bad)) + 2  # 1-based, after the header
+        raise CdemError(f"{path}: row {row}: {xcol} and {ycol} must be numbers")
+    if len(x) < 2:
+        raise CdemError(f"{path}: needs at least 2 rows, got {len(x)}")
+    order = np.argsort(x, kind="stable")
+    return x[order], y[order]
+
+
+def compare_with_experiment(folder: str | Path, csv_path: str | Path) -> dict[str, Any]:
+    run = RunFolder(folder)
+    kind = "uniaxial" if run.case.loading.test == "uniaxial_compression" else "bending"
+    if run.case.loading.test == "bar_tension":
+        raise CdemError("compare: bar tension runs have no laboratory curve format; use a uniaxial or bending run")
+    ex, ey = read_experiment(csv_path, kind)
+    h = run.history
+    if kind == "uniaxial":
+        rx, ry = h["platen_strain"].to_numpy(), h["stress_Pa"].to_numpy()
+        xlabel, ylabel, xs, ys = "axial strain", "stress (MPa)", 1.0, 1e-6
+        ref = (run.case.reference.strain_at_peak, run.case.reference.peak_stress)
+    else:
+        rx, ry = h["jack_disp_m"].to_numpy(), h["load_force_N"].to_numpy()
+        xlabel, ylabel, xs, ys = "jack displacement (mm)", "force (kN)", 1e3, 1e-3
+        ref = (run.case.reference.displacement_at_peak, run.case.reference.peak_force)
+    lo, hi = max(rx.min(), ex.min()), min(rx.max(), ex.max())
+    grid = np.linspace(lo, hi, 200) if hi > lo else np.empty(0)
+    rms = float(np.sqrt(np.mean((np.interp(grid, rx, ry) - np.interp(grid, ex, ey)) ** 2)) / ey.max()) if len(grid) else None
+    name = Path(csv_path).stem
+    out = {"experiment": str(csv_path), "kind": kind, "run_peak": float(ry.max()), "experiment_peak": float(ey.max()),
+           "peak_ratio": float(ry.max() / ey.max()) if ey.max() > 0 else None,
+           "run_x_at_peak": float(rx[int(np.argmax(ry))]), "experiment_x_at_peak": float(ex[int(np.argmax(ey))]),
+           "common_range": [float(lo), float(hi)] if hi > lo else None, "rms_gap_relative_to_experiment_peak": rms,
+           "units": "Pa and strain" if kind == "uniaxial" else "N and m"}
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7.0, 4.6))
+    ax.plot(rx * xs, ry * ys, color="C0", label=f"this run ({run.case.meta.name})")
+    ax.plot(ex * xs, ey * ys, color="k", ls="--", label=f"experiment ({name})")
+    if ref[0] and ref[1]:
+        ax.plot([ref[0] * xs], [ref[1] * ys], "r*", ms=12, label="dissertation peak")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=8)
+    ax.set_title(f"peak ratio run / experiment {out['peak_ratio']:.3g}", fontsize=9)
+    finish(plt, fig, run.path / f"compare_{name}.png")
+    write_json(run.path / f"compare_{name}.json", out)
+    return out
