@@ -40,11 +40,12 @@ def _frame_text(step: int, ids, x, r, rng) -> str:
     data[:, cols.index("c_contacts")] = rng.integers(0, 3, n)
     for k in range(1, 7):
         data[:, cols.index(f"c_stress[{k}]")] = rng.normal(0.0, 1e-3, n)
-    lines = np.char.mod("%.7g", data).astype(object)
-    text_rows = [" ".join(row) for row in lines]
+    import pandas as pd  # noqa: PLC0415
+
+    body = pd.DataFrame(data).to_csv(sep=" ", header=False, index=False, float_format="%.7g")
     head = (f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS mm mm mm\n"
             "-0.08 0.08\n-0.08 0.08\n-0.16 0.16\n" f"ITEM: ATOMS {FRAME_COLUMNS}\n")
-    return head + "\n".join(text_rows) + "\n"
+    return head + body
 
 
 def build(folder: Path, n_particles: int, n_frames: int, n_cracks: int, seed: int = 1) -> None:
@@ -108,24 +109,32 @@ def main() -> None:
     t0 = time.time()
     build(folder, args.particles, args.frames, args.cracks)
     t_build = time.time() - t0
-    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    def rss_mb() -> float:
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # peak so far (Linux: kB)
+
+    import matplotlib.pyplot  # noqa: F401  (the libraries' own memory, counted before the analyses)
+    import vtk  # noqa: F401
+
     from postproc.analysis import analyse_run
     from postproc.vtk_export import render_picture
 
+    rss_libs = rss_mb()
     t1 = time.time()
     extras = analyse_run(folder)
     t_analyse = time.time() - t1
+    rss_analyses = rss_mb()
     t2 = time.time()
     render_picture(folder, None, folder / "particles_end.png")
     t_picture = time.time() - t2
-    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    rss_picture = rss_mb()
     frame_mb = args.particles * len(FRAME_COLUMNS.split()) * 8 / 1e6
     print(f"synthetic run: {args.particles} particles x {args.frames} frames, {args.cracks} broken bonds "
           f"(built in {t_build:.0f} s at {folder})")
     print(f"analyses (catalogue, rosettes, apertures, spheres, structure, density, VTK): {t_analyse:.1f} s")
     print(f"offscreen picture: {t_picture:.1f} s; total {t_analyse + t_picture:.1f} s (target 60 s)")
-    print(f"peak resident memory {peak_mb:.0f} MB (before the analyses {rss0:.0f} MB); one frame in memory "
-          f"about {frame_mb:.0f} MB of numbers; cracks {extras['n_cracks']}, frames {extras['n_frames']}")
+    print(f"peak resident memory: {rss_libs:.0f} MB with the libraries loaded, {rss_analyses:.0f} MB after the "
+          f"analyses (+{rss_analyses - rss_libs:.0f} MB), {rss_picture:.0f} MB after the offscreen picture (EGL/Mesa); "
+          f"one frame is {frame_mb:.0f} MB of numbers; cracks {extras['n_cracks']}, frames {extras['n_frames']}")
     if not args.keep:
         shutil.rmtree(folder.parent)
 

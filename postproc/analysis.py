@@ -12,12 +12,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from cdem.io import write_text
+from cdem.io import write_bytes, write_text
 
 from . import crack_plots
 from .apertures import ApertureTracker
-from .cracks import rosette_peaks, write_catalogue
-from .fragments import fragment_stats, intact_bonds
+from .cracks import rosette_peaks, table_bytes, write_catalogue
+from .fragments import bond_break_steps, fragment_stats
 from .run_folder import RunFolder
 from .spheres import Sphere, coordination, porosity_inside, sphere_strain, sphere_stress
 
@@ -30,9 +30,10 @@ def cracks_at(run: RunFolder, step: int) -> pd.DataFrame:
 
 
 def crack_analysis(run: RunFolder, states: list[str], plane: str = "xz", bin_deg: float = 10.0,
-                   weighted: bool = False) -> dict[str, Any]:
+                   weighted: bool = False, catalogue: bool = True) -> dict[str, Any]:
     """Catalogue (cracks.csv, cracks.parquet), rosettes and a stereonet at the given load states."""
-    write_catalogue(run.cracks, run.path)
+    if catalogue:
+        write_catalogue(run.cracks, run.path)
     by_state = {s: cracks_at(run, run.step_of(s)) for s in states}
     suffix = "_area" if weighted else ""
     hist = crack_plots.plot_rosettes(by_state, plane, bin_deg, run.path / f"rosette_{plane}{suffix}.png", weighted)
@@ -131,7 +132,7 @@ def analyse_run(folder: str | Path, plane: str = "xz", vtk: bool = True) -> dict
     states = ["peak", "end"]
     out: dict[str, Any] = {}
     cr = crack_analysis(run, states, plane)
-    crack_analysis(run, states, plane, weighted=True)
+    crack_analysis(run, states, plane, weighted=True, catalogue=False)
     c = run.cracks
     out["n_cracks"] = int(len(c))
     if "mode" in c:
@@ -148,9 +149,10 @@ def analyse_run(folder: str | Path, plane: str = "xz", vtk: bool = True) -> dict
     sphere_rows: dict[str, list] = {s.name: [] for s in spheres}
     structure, by_state = [], {}
     series = VtkSeries(run) if vtk else None
+    bonds, broke_at = bond_break_steps(run.bonds_at_start, run.broken)
     for ref in run.frames:  # one frame in memory at a time
         f = ref.read().data
-        intact = intact_bonds(run.bonds_at_start, run.broken, ref.step)
+        intact = bonds[broke_at > ref.step]
         for s in spheres:
             sphere_rows[s.name].append(sphere_row(run, s, ref.step, ref.label, f))
         structure.append(structure_row(run, ref.step, ref.label, f, intact, vols))
@@ -165,7 +167,7 @@ def analyse_run(folder: str | Path, plane: str = "xz", vtk: bool = True) -> dict
 
     crack_plots.plot_apertures(by_state, c, run.path / "apertures.png")
     table = pd.concat([a.assign(state=s) for s, a in by_state.items()], ignore_index=True)
-    write_text(run.path / "apertures.csv", table.to_csv(index=False))
+    write_bytes(run.path / "apertures.csv", table_bytes(table, "csv"))
     last = by_state[states[-1]]["aperture_m"]
     out["aperture_median_m"] = float(last.median()) if len(last) else None
     out["aperture_p90_m"] = float(last.quantile(0.9)) if len(last) else None

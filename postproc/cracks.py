@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from cdem.io import write_bytes, write_text
+from cdem.io import write_bytes
 
 # history columns that describe the load state, per test (all that exist are interpolated)
 LOAD_STATE_COLUMNS = ["time_s", "platen_strain", "gauge_strain", "stress_Pa", "jack_disp_m", "deflection_m",
@@ -88,15 +88,28 @@ def crack_catalogue(broken: pd.DataFrame, initial: pd.DataFrame, history: pd.Dat
     return out
 
 
-def write_catalogue(table: pd.DataFrame, folder: str | Path) -> list[Path]:
-    """cracks.csv and cracks.parquet in ``folder`` (both written atomically)."""
+def table_bytes(table: pd.DataFrame, fmt: str) -> bytes:
+    """CSV or Parquet bytes of a table, through pyarrow's writers (fast on a million rows)."""
     import io
 
-    folder = Path(folder)
-    write_text(folder / "cracks.csv", table.to_csv(index=False))
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+    import pyarrow.parquet as pq
+
+    t = pa.Table.from_pandas(table, preserve_index=False)
     buf = io.BytesIO()
-    table.to_parquet(buf, index=False)
-    write_bytes(folder / "cracks.parquet", buf.getvalue())
+    if fmt == "csv":
+        pacsv.write_csv(t, buf)
+    else:
+        pq.write_table(t, buf)
+    return buf.getvalue()
+
+
+def write_catalogue(table: pd.DataFrame, folder: str | Path) -> list[Path]:
+    """cracks.csv and cracks.parquet in ``folder`` (both written atomically)."""
+    folder = Path(folder)
+    write_bytes(folder / "cracks.csv", table_bytes(table, "csv"))
+    write_bytes(folder / "cracks.parquet", table_bytes(table, "parquet"))
     return [folder / "cracks.csv", folder / "cracks.parquet"]
 
 

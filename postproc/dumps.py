@@ -34,7 +34,7 @@ class Frame:
 def _lines_to_array(lines: list[str], n_cols: int) -> np.ndarray:
     if not lines:
         return np.empty((0, n_cols))
-    values = np.array(" ".join(lines).split(), dtype=float)
+    values = np.fromstring("".join(lines), sep=" ")  # the C text parser (rows end in newlines)
     if values.size != len(lines) * n_cols:
         raise RunFolderError(f"ragged dump rows ({values.size} values for {len(lines)} rows of {n_cols} columns)")
     return values.reshape(len(lines), n_cols)

@@ -38,6 +38,23 @@ def intact_bonds(bonds_ids: np.ndarray, broken: pd.DataFrame, step: int) -> np.n
     return bonds_ids[keep]
 
 
+def bond_break_steps(bonds_ids: np.ndarray, broken: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    """The bonds (pairs of atom ids) and the step each broke at (max int64 for the intact ones), so that
+    the intact bonds at any step are ``bonds[break_step > step]``."""
+    bonds_ids = np.asarray(bonds_ids, dtype=np.int64).reshape(-1, 2)
+    at = np.full(len(bonds_ids), np.iinfo(np.int64).max, dtype=np.int64)
+    if broken is None or len(broken) == 0 or len(bonds_ids) == 0:
+        return bonds_ids, at
+    base = int(max(bonds_ids.max(), broken["id1"].max(), broken["id2"].max())) + 1
+    keys = _pair_keys(bonds_ids[:, 0], bonds_ids[:, 1], base)
+    gone = _pair_keys(broken["id1"].to_numpy(), broken["id2"].to_numpy(), base)
+    order = np.argsort(keys)
+    pos = np.clip(np.searchsorted(keys, gone, sorter=order), 0, len(keys) - 1)
+    hit = keys[order][pos] == gone
+    at[order[pos[hit]]] = broken["step"].to_numpy()[hit]
+    return bonds_ids, at
+
+
 def fragment_stats(ids: np.ndarray, volumes: np.ndarray, bonds_ids: np.ndarray) -> dict[str, float]:
     """Number of fragments and the volume fraction of the largest (particles given by id, with volumes m^3)."""
     ids = np.asarray(ids, dtype=np.int64)

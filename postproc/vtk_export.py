@@ -2,7 +2,9 @@
 count, fragment id), the intact bonds (lines) and the cracks (oriented disks), plus the rollers or
 platens as surfaces; ``.pvd`` files tie the frames into time series. Also an offscreen picture.
 
-Files go to ``<run>/vtk/``: particles_<step>.vtp, bonds_<step>.vtp, cracks_<step>.vtp, walls.vtp,
+Files go to ``<run>/vtk/``: particles_<step>.vtp for every frame; bonds_<step>.vtp and
+cracks_<step>.vtp for the labelled frames (initial, peak, final: a bond network of a million lines
+per frame would not fit on a disk); cracks_all.vtp (every crack with the step it broke); walls.vtp;
 particles.pvd, bonds.pvd, cracks.pvd. Lengths in m.
 """
 
@@ -15,10 +17,11 @@ import numpy as np
 
 from cdem.io import write_text
 
-from .fragments import fragment_labels, intact_bonds
+from .fragments import bond_break_steps, fragment_labels
 from .run_folder import RunFolder
 
-DISK_SIDES = 12
+DISK_SIDES = 8
+MAX_PICTURE_CRACKS = 20_000  # the picture draws at most this many cracks (an even sample)
 
 
 def _vtk():
@@ -30,7 +33,7 @@ def _vtk():
 
 def _points(vtk, ns, xyz: np.ndarray):
     pts = vtk.vtkPoints()
-    pts.SetData(ns.numpy_to_vtk(np.ascontiguousarray(xyz, dtype=np.float64), deep=True))
+    pts.SetData(ns.numpy_to_vtk(np.ascontiguousarray(xyz, dtype=np.float32), deep=True))
     return pts
 
 
@@ -56,7 +59,7 @@ def _write(vtk, poly, path: Path) -> None:
     w.SetFileName(str(tmp))
     w.SetInputData(poly)
     w.SetDataModeToAppended()
-    w.SetCompressorTypeToZLib()
+    w.SetCompressorTypeToLZ4()
     if not w.Write():
         raise OSError(f"could not write {path}")
     os.replace(tmp, path)
@@ -198,15 +201,20 @@ class VtkSeries:
         label_of[self.ids_ini] = labels_ini
         ids = frame["id"].to_numpy()
         frag = label_of[np.clip(ids, 0, len(label_of) - 1)]
-        for name, poly in (("particles", particles_polydata(frame, run.initial, counts[ids], frag)),
-                           ("bonds", bonds_polydata(frame, intact)),
-                           ("cracks", cracks_polydata(run.cracks[run.cracks["step"] <= ref.step]))):
+        polys = [("particles", lambda: particles_polydata(frame, run.initial, counts[ids], frag))]
+        if ref.label:  # bonds and cracks (large) at the labelled states only; all cracks are in cracks_all.vtp
+            polys += [("bonds", lambda: bonds_polydata(frame, intact)),
+                      ("cracks", lambda: cracks_polydata(run.cracks[run.cracks["step"] <= ref.step]))]
+        for name, make in polys:
             fname = f"{name}_{ref.step}.vtp"
-            _write(self.vtk, poly, self.out / fname)
+            _write(self.vtk, make(), self.out / fname)
             self.series[name].append((t, fname))
 
     def finish(self) -> list[Path]:
-        written = []
+        # every crack once, at its final place, with the step it broke: a Threshold on 'step' in
+        # ParaView shows the cracks up to any moment
+        _write(self.vtk, cracks_polydata(self.run.cracks), self.out / "cracks_all.vtp")
+        written = [self.out / "cracks_all.vtp"]
         for name, entries in self.series.items():
             write_text(self.out / f"{name}.pvd", _pvd(entries))
             written.append(self.out / f"{name}.pvd")
@@ -221,8 +229,9 @@ def export_vtk(folder: str | Path) -> list[Path]:
     """Write the VTK series of a run folder (one frame in memory at a time); returns the files."""
     run = RunFolder(folder)
     series = VtkSeries(run)
+    bonds, broke_at = bond_break_steps(run.bonds_at_start, run.broken)
     for ref in run.frames:
-        series.add(ref, ref.read().data, intact_bonds(run.bonds_at_start, run.broken, ref.step))
+        series.add(ref, ref.read().data, bonds[broke_at > ref.step])
     return series.finish()
 
 
@@ -248,9 +257,10 @@ def render_picture(folder: str | Path, step: int | None, path: str | Path, size:
     ren.SetBackground(1.0, 1.0, 1.0)
     parts = read_vtp(vdir / f"particles_{step}.vtp")
     parts.GetPointData().SetActiveScalars("radius")
+    coarse = parts.GetNumberOfPoints() > 20_000  # a picture: fewer facets per sphere for big assemblies
     sphere = vtk.vtkSphereSource()
-    sphere.SetThetaResolution(10)
-    sphere.SetPhiResolution(8)
+    sphere.SetThetaResolution(6 if coarse else 10)
+    sphere.SetPhiResolution(4 if coarse else 8)
     sphere.SetRadius(1.0)
     glyph = vtk.vtkGlyph3D()
     glyph.SetInputData(parts)
@@ -273,9 +283,16 @@ def render_picture(folder: str | Path, step: int | None, path: str | Path, size:
     actor.SetMapper(mapper)
     actor.GetProperty().SetOpacity(0.35)
     ren.AddActor(actor)
-    cracks = read_vtp(vdir / f"cracks_{step}.vtp")
-    if cracks.GetNumberOfCells():
+    crack_file = vdir / f"cracks_{step}.vtp"
+    cracks = read_vtp(crack_file) if crack_file.exists() else None
+    if cracks is not None and cracks.GetNumberOfCells():
         cm = vtk.vtkPolyDataMapper()
+        if cracks.GetNumberOfCells() > MAX_PICTURE_CRACKS:  # draw an even sample (every k-th crack)
+            thin = vtk.vtkMaskPolyData()
+            thin.SetInputData(cracks)
+            thin.SetOnRatio(int(np.ceil(cracks.GetNumberOfCells() / MAX_PICTURE_CRACKS)))
+            thin.Update()
+            cracks = thin.GetOutput()
         cm.SetInputData(cracks)
         cm.ScalarVisibilityOff()
         ca = vtk.vtkActor()

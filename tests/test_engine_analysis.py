@@ -105,6 +105,7 @@ def test_vtk_files_read_back_with_vtk(reported):
     assert cracks.GetNumberOfCells() == summ["n_cracks"]
     bonds = read_vtp(out / "vtk" / f"bonds_{steps[-1]}.vtp")
     assert bonds.GetNumberOfLines() == summ["n_bonds"] - summ["n_broken_end"]
+    assert read_vtp(out / "vtk" / "cracks_all.vtp").GetNumberOfCells() == summ["n_cracks"]
     walls = read_vtp(out / "vtk" / "walls.vtp")
     assert walls.GetNumberOfPoints() == 8  # the two platen planes
 

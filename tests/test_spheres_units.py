@@ -109,3 +109,13 @@ def test_aperture_of_a_pair_moved_apart_by_a_known_distance():
     assert ap["tangential_slip_m"].iloc[0] == pytest.approx(0.0, abs=1e-12)
     assert ap["tangential_slip_m"].iloc[1] == pytest.approx(5e-5, rel=1e-9)
     assert ap["normal_opening_m"].iloc[1] == pytest.approx(np.hypot(0.01, 5e-5) - 0.01, rel=1e-6)
+
+
+def test_bond_break_steps_give_the_intact_bonds_at_any_step():
+    from postproc.fragments import bond_break_steps
+
+    bonds = np.array([[1, 2], [2, 3], [4, 5], [5, 6]])
+    broken = pd.DataFrame({"id1": [3, 6], "id2": [2, 5], "step": [100, 300]})
+    b, at = bond_break_steps(bonds, broken)
+    for step in (0, 100, 200, 300):
+        assert b[at > step].tolist() == intact_bonds(bonds, broken, step).tolist()
