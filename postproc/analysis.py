@@ -17,7 +17,7 @@ from cdem.io import write_bytes, write_text
 from . import crack_plots
 from .apertures import ApertureTracker
 from .cracks import rosette_peaks, table_bytes, write_catalogue
-from .fragments import bond_break_steps, fragment_stats
+from .fragments import bond_break_steps, fragment_stats, id_lookup
 from .run_folder import RunFolder
 from .spheres import Sphere, coordination, porosity_inside, sphere_strain, sphere_stress
 
@@ -96,10 +96,10 @@ def sphere_analysis(run: RunFolder, spheres: list[Sphere]) -> dict[str, Any]:
 
 
 def structure_row(run: RunFolder, step: int, label: str, frame: pd.DataFrame, intact: np.ndarray,
-                  volumes: np.ndarray) -> dict[str, Any]:
+                  volumes: np.ndarray, lookup: np.ndarray) -> dict[str, Any]:
     row: dict[str, Any] = {"step": step, "label": label, run.travel_key: _interp(run, step, run.travel_key)}
     row.update(coordination(frame))
-    row.update(fragment_stats(run.initial["id"].to_numpy(), volumes, intact))
+    row.update(fragment_stats(run.initial["id"].to_numpy(), volumes, intact, lookup))
     return row
 
 
@@ -150,12 +150,13 @@ def analyse_run(folder: str | Path, plane: str = "xz", vtk: bool = True) -> dict
     structure, by_state = [], {}
     series = VtkSeries(run) if vtk else None
     bonds, broke_at = bond_break_steps(run.bonds_at_start, run.broken)
+    lookup = id_lookup(run.initial["id"].to_numpy())
     for ref in run.frames:  # one frame in memory at a time
         f = ref.read().data
         intact = bonds[broke_at > ref.step]
         for s in spheres:
             sphere_rows[s.name].append(sphere_row(run, s, ref.step, ref.label, f))
-        structure.append(structure_row(run, ref.step, ref.label, f, intact, vols))
+        structure.append(structure_row(run, ref.step, ref.label, f, intact, vols, lookup))
         ap = tracker.measure(f, ref.step)
         for state, step in at_state.items():
             if step == ref.step and state not in by_state:

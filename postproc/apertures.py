@@ -12,13 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-
-def id_lookup(ids: np.ndarray) -> np.ndarray:
-    """Array mapping atom id -> row (-1 where absent)."""
-    ids = np.asarray(ids, dtype=np.int64)
-    out = np.full(int(ids.max()) + 1 if len(ids) else 1, -1, dtype=np.int64)
-    out[ids] = np.arange(len(ids))
-    return out
+from .fragments import id_lookup
 
 
 def _relative(frame: pd.DataFrame, id1: np.ndarray, id2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -12,6 +12,22 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 
+def id_lookup(ids: np.ndarray) -> np.ndarray:
+    """Array mapping atom id -> row (-1 where absent): O(n) lookups instead of searches."""
+    ids = np.asarray(ids, dtype=np.int64)
+    out = np.full(int(ids.max()) + 1 if len(ids) else 1, -1, dtype=np.int64)
+    out[ids] = np.arange(len(ids))
+    return out
+
+
+def rows_of_pairs(lookup: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+    """(m, 2) rows of the id pairs whose two atoms are both known to ``lookup`` (others dropped)."""
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    inside = (pairs >= 0) & (pairs < len(lookup))
+    rows = np.where(inside, lookup[np.clip(pairs, 0, len(lookup) - 1)], -1)
+    return rows[(rows >= 0).all(axis=1)]
+
+
 def fragment_labels(n_particles: int, bonds: np.ndarray) -> np.ndarray:
     """Component label (0-based) of each particle; ``bonds`` (m, 2) 0-based particle indices."""
     bonds = np.asarray(bonds, dtype=np.int64).reshape(-1, 2)
@@ -48,22 +64,18 @@ def bond_break_steps(bonds_ids: np.ndarray, broken: pd.DataFrame) -> tuple[np.nd
     base = int(max(bonds_ids.max(), broken["id1"].max(), broken["id2"].max())) + 1
     keys = _pair_keys(bonds_ids[:, 0], bonds_ids[:, 1], base)
     gone = _pair_keys(broken["id1"].to_numpy(), broken["id2"].to_numpy(), base)
-    order = np.argsort(keys)
+    order = np.argsort(keys)  # one sort for all broken bonds
     pos = np.clip(np.searchsorted(keys, gone, sorter=order), 0, len(keys) - 1)
     hit = keys[order][pos] == gone
     at[order[pos[hit]]] = broken["step"].to_numpy()[hit]
     return bonds_ids, at
 
 
-def fragment_stats(ids: np.ndarray, volumes: np.ndarray, bonds_ids: np.ndarray) -> dict[str, float]:
+def fragment_stats(ids: np.ndarray, volumes: np.ndarray, bonds_ids: np.ndarray,
+                   lookup: np.ndarray | None = None) -> dict[str, float]:
     """Number of fragments and the volume fraction of the largest (particles given by id, with volumes m^3)."""
     ids = np.asarray(ids, dtype=np.int64)
-    order = np.argsort(ids)
-    bonds_ids = np.asarray(bonds_ids, dtype=np.int64).reshape(-1, 2)
-    pos = np.searchsorted(ids, bonds_ids, sorter=order)
-    pos = np.clip(pos, 0, len(ids) - 1)
-    known = (ids[order][pos] == bonds_ids).all(axis=1)
-    pairs = order[pos[known]]
+    pairs = rows_of_pairs(id_lookup(ids) if lookup is None else lookup, bonds_ids)
     labels = fragment_labels(len(ids), pairs)
     vol = np.bincount(labels, weights=np.asarray(volumes, dtype=float))
     return {"n_fragments": int(labels.max() + 1) if len(labels) else 0,

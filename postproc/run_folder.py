@@ -22,20 +22,15 @@ from .history import read_history
 
 def read_data_bonds(path: str | Path) -> np.ndarray:
     """(m, 2) atom ids of the bonds in a LAMMPS data file (the bonds at the start of loading)."""
-    pairs: list[tuple[int, int]] = []
-    in_bonds = False
-    with Path(path).open() as fh:
-        for line in fh:
-            s = line.strip()
-            if not s:
-                continue
-            if s[0].isalpha():
-                in_bonds = s.startswith("Bonds")
-                continue
-            if in_bonds:
-                f = s.split()
-                pairs.append((int(f[2]), int(f[3])))
-    return np.array(pairs, dtype=np.int64).reshape(-1, 2)
+    text = Path(path).read_text()
+    start = text.find("\nBonds")
+    if start < 0:
+        return np.empty((0, 2), dtype=np.int64)
+    body = text[text.index("\n", start + 1):]
+    nxt = [i for i in (body.find("\nAngles"), body.find("\nVelocities"), body.find("\nAtoms")) if i >= 0]
+    body = body[: min(nxt)] if nxt else body
+    values = np.fromstring(body, sep=" ", dtype=np.int64) if body.strip() else np.empty(0, dtype=np.int64)
+    return values.reshape(-1, 4)[:, 2:4].copy()
 
 
 class RunFolder:

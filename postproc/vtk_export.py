@@ -17,7 +17,7 @@ import numpy as np
 
 from cdem.io import write_text
 
-from .fragments import bond_break_steps, fragment_labels
+from .fragments import bond_break_steps, fragment_labels, id_lookup, rows_of_pairs
 from .run_folder import RunFolder
 
 DISK_SIDES = 8
@@ -88,12 +88,7 @@ def particles_polydata(frame, initial, broken_counts: np.ndarray, fragment: np.n
 
 def bonds_polydata(frame, bonds_ids: np.ndarray):
     vtk, ns = _vtk()
-    ids = frame["id"].to_numpy()
-    order = np.argsort(ids)
-    pos = np.searchsorted(ids, bonds_ids, sorter=order)
-    pos = np.clip(pos, 0, len(ids) - 1)
-    ok = (ids[order][pos] == bonds_ids).all(axis=1)
-    conn = order[pos[ok]]
+    conn = rows_of_pairs(id_lookup(frame["id"].to_numpy()), bonds_ids)
     poly = vtk.vtkPolyData()
     poly.SetPoints(_points(vtk, ns, frame[["x", "y", "z"]].to_numpy()))
     poly.SetLines(_cells(vtk, ns, conn, 2))
@@ -179,7 +174,7 @@ class VtkSeries:
         self.out.mkdir(exist_ok=True)
         ini = run.initial
         self.ids_ini = ini["id"].to_numpy()
-        self.order = np.argsort(self.ids_ini)
+        self.lookup = id_lookup(self.ids_ini)
         self.series: dict[str, list[tuple[float, str]]] = {"particles": [], "bonds": [], "cracks": []}
         self.seen: set[int] = set()
 
@@ -193,10 +188,7 @@ class VtkSeries:
         gone = run.broken[run.broken["step"] <= ref.step]
         counts = np.bincount(np.concatenate([gone["id1"].to_numpy(), gone["id2"].to_numpy()]).astype(np.int64),
                              minlength=int(self.ids_ini.max()) + 1)
-        n_ini = len(self.ids_ini)
-        pos = np.clip(np.searchsorted(self.ids_ini, intact, sorter=self.order), 0, n_ini - 1)
-        ok = (self.ids_ini[self.order][pos] == intact).all(axis=1)
-        labels_ini = fragment_labels(n_ini, self.order[pos[ok]])
+        labels_ini = fragment_labels(len(self.ids_ini), rows_of_pairs(self.lookup, intact))
         label_of = np.full(int(self.ids_ini.max()) + 1, -1, dtype=np.int64)
         label_of[self.ids_ini] = labels_ini
         ids = frame["id"].to_numpy()
