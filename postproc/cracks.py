@@ -78,9 +78,9 @@ def crack_catalogue(broken: pd.DataFrame, initial: pd.DataFrame, history: pd.Dat
     })
     if n_concrete_types is not None:
         steel = (a["type"].to_numpy() > n_concrete_types) | (b["type"].to_numpy() > n_concrete_types)
-        out["kind"] = np.where(steel, "interface", "concrete")
+        out["kind"] = pd.Categorical(np.where(steel, "interface", "concrete"), categories=["concrete", "interface"])
     else:
-        out["kind"] = "concrete"
+        out["kind"] = pd.Categorical(["concrete"] * len(out), categories=["concrete", "interface"])
     steps = history["step"].to_numpy(dtype=float)
     for c in dict.fromkeys(LOAD_STATE_COLUMNS):
         if c in history:

@@ -106,7 +106,7 @@ class RunFolder:
         modes = failure_modes(cat["id1"].to_numpy(), cat["id2"].to_numpy(), cat["step"].to_numpy(),
                               merge_states(self.path / "bond_states"))
         for k, v in modes.items():
-            cat[k] = v
+            cat[k] = pd.Categorical(v, categories=["tension", "shear", "unknown"]) if k == "mode" else v
         return cat
 
     def step_of(self, state: str) -> int:
