@@ -23,6 +23,14 @@ import numpy as np
 KEY_BASE = 1 << 31  # pair key: min(id) * KEY_BASE + max(id)
 
 
+def latest_per_key(keys: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """Indices of the latest entry (highest step) of each key, in ascending key order."""
+    order = np.lexsort((-steps, keys))
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = keys[order][1:] != keys[order][:-1]
+    return order[first]
+
+
 def pair_keys(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     a = np.asarray(a, dtype=np.int64)
     b = np.asarray(b, dtype=np.int64)
@@ -82,10 +90,7 @@ class BondStateRecorder:
     def _merge(self, keys, steps, tension, shear) -> None:
         all_keys = np.concatenate([keys, self.keys])
         all_steps = np.concatenate([steps, self.step])
-        order = np.lexsort((-all_steps, all_keys))  # per key, the latest step first
-        first = np.ones(len(order), dtype=bool)
-        first[1:] = all_keys[order][1:] != all_keys[order][:-1]
-        pick = order[first]
+        pick = latest_per_key(all_keys, all_steps)
         self.keys = all_keys[pick]
         self.step = all_steps[pick]
         self.tension = np.concatenate([tension, self.tension])[pick]
@@ -113,10 +118,7 @@ def merge_states(folder: str | Path) -> dict[str, np.ndarray] | None:
     parts = [np.load(f) for f in files]
     keys = np.concatenate([p["keys"] for p in parts])
     step = np.concatenate([p["step"] for p in parts])
-    order = np.lexsort((-step, keys))
-    first = np.ones(len(order), dtype=bool)
-    first[1:] = keys[order][1:] != keys[order][:-1]
-    pick = order[first]
+    pick = latest_per_key(keys, step)
     return {"keys": keys[pick], "step": step[pick],
             "tension": np.concatenate([p["tension"] for p in parts])[pick],
             "shear": np.concatenate([p["shear"] for p in parts])[pick]}

@@ -62,3 +62,23 @@ def test_catalogue_geometry_and_load_state():
     assert list(cat["kind"]) == ["concrete", "interface"]
     assert list(cat["load_force_N"]) == pytest.approx([75.0, 75.0])
     assert list(cat["jack_disp_m"]) == pytest.approx([7.5e-5, 1.5e-4])
+
+
+def test_failure_mode_from_the_last_state_before_the_break(tmp_path):
+    """Two ranks' tables merge (latest step wins) and a crack takes the larger force ratio of its last
+    state at or before its break; a bond never recorded is 'unknown'."""
+    from cdem.bond_states import failure_modes, merge_states, pair_keys
+
+    k = pair_keys(np.array([1, 3, 5]), np.array([2, 4, 6]))
+    np.savez(tmp_path / "rank0.npz", keys=k, step=np.array([100, 100, 100]), tension=np.array([0.1, 0.0, 0.2]),
+             shear=np.array([0.05, 0.3, 0.1]))
+    # rank 1 saw bond 1-2 later (it migrated), now shear-dominated
+    np.savez(tmp_path / "rank1.npz", keys=k[:1], step=np.array([200]), tension=np.array([0.02]), shear=np.array([0.4]))
+    states = merge_states(tmp_path)
+    assert states["step"].tolist() == [200, 100, 100]
+    m = failure_modes(np.array([2, 3, 5, 7]), np.array([1, 4, 6, 8]), np.array([250, 150, 150, 150]), states)
+    assert m["mode"].tolist() == ["shear", "shear", "tension", "unknown"]
+    assert m["state_step"].tolist() == [200, 100, 100, -1]
+    # a state recorded after the break does not count
+    late = failure_modes(np.array([1]), np.array([2]), np.array([150]), states)
+    assert late["mode"].tolist() == ["unknown"]

@@ -202,6 +202,13 @@ def test_two_ranks_give_the_same_material(tiny_run, tiny_case, tmp_path, copy_ca
     # another domain decomposition (measured 5.5 %; a 0.02 % perturbation at a restart gave 3 %);
     # the 3 % criterion is checked on ucs_small (4,300 particles) by the long test below
     assert summ["peak_stress_Pa"] == pytest.approx(tiny_run.summary["peak_stress_Pa"], rel=0.10)
+    # each rank kept the last states of its bonds; merged, every crack has a failure mode
+    from postproc.run_folder import RunFolder
+
+    assert sorted(p.name for p in (out / "bond_states").glob("rank*.npz")) == ["rank0.npz", "rank1.npz"]
+    cracks = RunFolder(out).cracks
+    assert len(cracks) == summ["n_broken_end"] and (cracks["mode"] != "unknown").all()
+    assert (cracks["state_step"] <= cracks["step"]).all()
 
 
 @pytest.mark.long
