@@ -74,7 +74,7 @@ def model_context(case: Case, spec: Specimen, chunk: int,
                   bearing: bool = False) -> tuple[dict, list[dict], np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Pair and bond coefficients for every type pair (shared by all loading decks).
 
-    ``bearing``: the specimen carries the bearing bond types of ``bearing_specimen``.
+    ``bearing``: the specimen carries the bearing bond types (bending with `loading.bearing_zone`).
     Returns (template context, bond table, and per bond: kn N/m, ks N/m, kb N m/rad, length m).
     """
     tm = spec.type_map
