@@ -262,7 +262,7 @@ class Runner:
             lmp.command("run 0")
             if restart is None:
                 rows.append(measure.row(lmp, None))
-                lmp.command(f"write_dump all custom dumps/atoms.initial.dump {FRAME_COLUMNS}")
+                self._write_frame(lmp, "initial")
             if states is not None:
                 states.record(lmp, lmp.step())
             peak = max((r[key] for r in rows), default=0.0)
@@ -288,10 +288,7 @@ class Runner:
                     states.record(lmp, lmp.step())
                 if row[key] > peak:
                     peak, peak_idx = row[key], len(rows) - 1
-                    # the frame at the highest load so far (overwritten until the peak is passed)
-                    lmp.command(f"write_dump all custom dumps/atoms.peak.dump.tmp {FRAME_COLUMNS}")
-                    if self.rank == 0:  # written by rank 0, complete when the command returns
-                        os.replace("dumps/atoms.peak.dump.tmp", "dumps/atoms.peak.dump")
+                    self._write_frame(lmp, "peak")  # the highest load so far (replaced until the peak is passed)
                 warning = monitor.check(rows, peak_idx)
                 if warning and self.rank == 0:
                     (bar.write if bar is not None else self._say)(warning)
@@ -310,7 +307,7 @@ class Runner:
             self._write_history(rows)  # before the engine closes: nothing measured is lost if it fails then
             if states is not None:
                 states.save()
-            lmp.command(f"write_dump all custom dumps/atoms.final.dump {FRAME_COLUMNS}")
+            self._write_frame(lmp, "final")
         self._write_history(rows)
         self._say(f"loading stopped ({reason}) after {steps_done} steps; peak {peak / measure.scale:.4g} {measure.unit}")
         return {"rows": rows, "stop_reason": reason, "timestep_s": plan.timestep, "steps": steps_done,
@@ -321,6 +318,12 @@ class Runner:
         for r in rows:
             lines.append(",".join(f"{r[c]:.10g}" if isinstance(r[c], float) else str(r[c]) for c in self.columns))
         self._write("history.csv", "\n".join(lines) + "\n")
+
+    def _write_frame(self, lmp, label: str) -> None:
+        """dumps/atoms.<label>.dump, written by the engine's rank 0 under a temporary name, then renamed."""
+        lmp.command(f"write_dump all custom dumps/atoms.{label}.dump.tmp {FRAME_COLUMNS}")
+        if self.rank == 0:  # complete when the collective command returns
+            os.replace(f"dumps/atoms.{label}.dump.tmp", f"dumps/atoms.{label}.dump")
 
     def _checkpoint(self, lmp, rows: list[dict], elapsed: float) -> None:
         lmp.command("write_restart checkpoint/load.restart.tmp")

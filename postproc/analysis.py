@@ -30,10 +30,9 @@ def cracks_at(run: RunFolder, step: int) -> pd.DataFrame:
 
 
 def crack_analysis(run: RunFolder, states: list[str], plane: str = "xz", bin_deg: float = 10.0,
-                   weighted: bool = False, catalogue: bool = True) -> dict[str, Any]:
+                   weighted: bool = False) -> dict[str, Any]:
     """Catalogue (cracks.csv, cracks.parquet), rosettes and a stereonet at the given load states."""
-    if catalogue:
-        write_catalogue(run.cracks, run.path)
+    write_catalogue(run.cracks, run.path)
     by_state = {s: cracks_at(run, run.step_of(s)) for s in states}
     suffix = "_area" if weighted else ""
     hist = crack_plots.plot_rosettes(by_state, plane, bin_deg, run.path / f"rosette_{plane}{suffix}.png", weighted)
@@ -132,7 +131,8 @@ def analyse_run(folder: str | Path, plane: str = "xz", vtk: bool = True) -> dict
     states = ["peak", "end"]
     out: dict[str, Any] = {}
     cr = crack_analysis(run, states, plane)
-    crack_analysis(run, states, plane, weighted=True, catalogue=False)
+    crack_plots.plot_rosettes({s: cracks_at(run, run.step_of(s)) for s in states}, plane, cr["bin_deg"],
+                              run.path / f"rosette_{plane}_area.png", weighted=True)
     c = run.cracks
     out["n_cracks"] = int(len(c))
     if "mode" in c:

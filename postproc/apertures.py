@@ -12,19 +12,15 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .fragments import id_lookup
+from .fragments import id_lookup, pair_rows
 
 
 def _relative(frame: pd.DataFrame, id1: np.ndarray, id2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """x(id1) - x(id2) in the frame, and a mask of the pairs whose two atoms are in it."""
-    look = id_lookup(frame["id"].to_numpy())
+    rows, ok = pair_rows(id_lookup(frame["id"].to_numpy()), np.c_[id1, id2])
     x = frame[["x", "y", "z"]].to_numpy()
-    ok = (id1 < len(look)) & (id2 < len(look))
-    i1 = np.where(ok, look[np.minimum(id1, len(look) - 1)], -1)
-    i2 = np.where(ok, look[np.minimum(id2, len(look) - 1)], -1)
-    ok &= (i1 >= 0) & (i2 >= 0)
     rel = np.zeros((len(id1), 3))
-    rel[ok] = x[i1[ok]] - x[i2[ok]]
+    rel[ok] = x[rows[ok, 0]] - x[rows[ok, 1]]
     return rel, ok
 
 
@@ -53,12 +49,3 @@ class ApertureTracker:
         return pd.DataFrame({"id1": self.id1[sel], "id2": self.id2[sel], "step": self.step[sel],
                              "normal_opening_m": opening, "tangential_slip_m": slip, "aperture_m": opening + slip})
 
-
-def apertures(cracks: pd.DataFrame, initial: pd.DataFrame, before: dict[int, pd.DataFrame],
-              current: pd.DataFrame, current_step: int | None = None) -> pd.DataFrame:
-    """Apertures at ``current`` of the cracks broken by then, with ``before`` the earlier frames by step."""
-    tracker = ApertureTracker(cracks, initial)
-    for step in sorted(before):
-        tracker.measure(before[step], step)
-    step = int(cracks["step"].max()) if current_step is None and len(cracks) else (current_step or 0)
-    return tracker.measure(current, step, update=False)

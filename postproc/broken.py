@@ -1,6 +1,6 @@
-"""Broken bonds as LAMMPS writes them (``dump local`` of the bond style's store/local fix), read line by
-line into one table: id1, id2, step, x, y, z (m, the bond's centre at breakage) and, where stored,
-xref, yref, zref (at bonding). Empty chunks (header only) are skipped."""
+"""Broken bonds as LAMMPS writes them (``dump local`` of the bond style's store/local fix), read frame by
+frame (``postproc.dumps``) into one table: id1, id2, step, x, y, z (m, the bond's centre at breakage)
+and, where stored, xref, yref, zref (at bonding). Empty chunks (header only) are skipped."""
 
 from __future__ import annotations
 

@@ -11,6 +11,8 @@ import pandas as pd
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from cdem.bond_states import pair_keys
+
 
 def id_lookup(ids: np.ndarray) -> np.ndarray:
     """Array mapping atom id -> row (-1 where absent): O(n) lookups instead of searches."""
@@ -20,12 +22,18 @@ def id_lookup(ids: np.ndarray) -> np.ndarray:
     return out
 
 
-def rows_of_pairs(lookup: np.ndarray, pairs: np.ndarray) -> np.ndarray:
-    """(m, 2) rows of the id pairs whose two atoms are both known to ``lookup`` (others dropped)."""
+def pair_rows(lookup: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(m, 2) rows of id pairs through ``lookup`` (-1 where unknown) and the mask of pairs with both known."""
     pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
     inside = (pairs >= 0) & (pairs < len(lookup))
     rows = np.where(inside, lookup[np.clip(pairs, 0, len(lookup) - 1)], -1)
-    return rows[(rows >= 0).all(axis=1)]
+    return rows, (rows >= 0).all(axis=1)
+
+
+def rows_of_pairs(lookup: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+    """(m, 2) rows of the id pairs whose two atoms are both known to ``lookup`` (others dropped)."""
+    rows, ok = pair_rows(lookup, pairs)
+    return rows[ok]
 
 
 def fragment_labels(n_particles: int, bonds: np.ndarray) -> np.ndarray:
@@ -36,22 +44,10 @@ def fragment_labels(n_particles: int, bonds: np.ndarray) -> np.ndarray:
     return labels
 
 
-def _pair_keys(a: np.ndarray, b: np.ndarray, base: int) -> np.ndarray:
-    a = np.asarray(a, dtype=np.int64)
-    b = np.asarray(b, dtype=np.int64)
-    return np.minimum(a, b) * base + np.maximum(a, b)
-
-
 def intact_bonds(bonds_ids: np.ndarray, broken: pd.DataFrame, step: int) -> np.ndarray:
     """Bonds (pairs of atom ids) still intact at ``step``: all initial bonds less those broken by then."""
-    bonds_ids = np.asarray(bonds_ids, dtype=np.int64).reshape(-1, 2)
-    if broken is None or len(broken) == 0 or len(bonds_ids) == 0:
-        return bonds_ids
-    done = broken[broken["step"] <= step]
-    base = int(max(bonds_ids.max(), done["id1"].max() if len(done) else 0, done["id2"].max() if len(done) else 0)) + 1
-    gone = _pair_keys(done["id1"].to_numpy(), done["id2"].to_numpy(), base)
-    keep = ~np.isin(_pair_keys(bonds_ids[:, 0], bonds_ids[:, 1], base), gone)
-    return bonds_ids[keep]
+    bonds, broke_at = bond_break_steps(bonds_ids, broken)
+    return bonds[broke_at > step]
 
 
 def bond_break_steps(bonds_ids: np.ndarray, broken: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
@@ -61,9 +57,8 @@ def bond_break_steps(bonds_ids: np.ndarray, broken: pd.DataFrame) -> tuple[np.nd
     at = np.full(len(bonds_ids), np.iinfo(np.int64).max, dtype=np.int64)
     if broken is None or len(broken) == 0 or len(bonds_ids) == 0:
         return bonds_ids, at
-    base = int(max(bonds_ids.max(), broken["id1"].max(), broken["id2"].max())) + 1
-    keys = _pair_keys(bonds_ids[:, 0], bonds_ids[:, 1], base)
-    gone = _pair_keys(broken["id1"].to_numpy(), broken["id2"].to_numpy(), base)
+    keys = pair_keys(bonds_ids[:, 0], bonds_ids[:, 1])
+    gone = pair_keys(broken["id1"].to_numpy(), broken["id2"].to_numpy())
     order = np.argsort(keys)  # one sort for all broken bonds
     pos = np.clip(np.searchsorted(keys, gone, sorter=order), 0, len(keys) - 1)
     hit = keys[order][pos] == gone

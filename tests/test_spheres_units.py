@@ -94,7 +94,7 @@ def test_fragments_of_a_hand_built_bond_graph():
 
 
 def test_aperture_of_a_pair_moved_apart_by_a_known_distance():
-    from postproc.apertures import apertures
+    from postproc.apertures import ApertureTracker
 
     initial = pd.DataFrame({"id": [1, 2, 3, 4], "x": [0.0, 0.01, 0.0, 0.0], "y": [0.0] * 4, "z": [0.0, 0.0, 0.05, 0.06]})
     # bond 1-2 (along x) opens by 30 um; bond 3-4 (along z) breaks at step 200 and then slides 50 um along x
@@ -104,7 +104,10 @@ def test_aperture_of_a_pair_moved_apart_by_a_known_distance():
     now.loc[now.id == 2, "x"] += 3e-5
     now.loc[now.id == 4, "x"] += 5e-5
     cracks = pd.DataFrame({"id1": [1, 3], "id2": [2, 4], "step": [150, 200]})
-    ap = apertures(cracks, initial, {100: initial, 180: mid}, now)
+    tracker = ApertureTracker(cracks, initial)
+    for step, frame in ((100, initial), (180, mid)):  # the frames before, in step order
+        tracker.measure(frame, step)
+    ap = tracker.measure(now, 200, update=False)
     assert ap["normal_opening_m"].iloc[0] == pytest.approx(3e-5, rel=1e-9)
     assert ap["tangential_slip_m"].iloc[0] == pytest.approx(0.0, abs=1e-12)
     assert ap["tangential_slip_m"].iloc[1] == pytest.approx(5e-5, rel=1e-9)
