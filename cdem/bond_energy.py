@@ -88,6 +88,8 @@ class BondState:
     criterion: np.ndarray  # B = F_r/F_cr + |F_s|/F_cs + |T_b|/T_cb + |T_t|/T_ct, >= 0
     linear_energy: np.ndarray  # sum of F^2 / (2 K) over the four springs
     force_on_1: np.ndarray  # (n, 3): elastic force on particle 1, before smoothing
+    term_energy: tuple  # (normal, shear, bending, twisting) parts of linear_energy
+    limits: tuple  # (F_cr, F_cs, T_ct, T_cb)
 
     def stored_energy(self, smooth: bool) -> np.ndarray:
         """J: work done on each bond (proportional loading), the smoothing's share removed."""
@@ -96,13 +98,19 @@ class BondState:
         return self.linear_energy * (1.0 - self.criterion**4 / 3.0)
 
     def energy_at_break(self, smooth: bool) -> np.ndarray:
-        """J: the stored energy when the bond reaches B = 1, its present state scaled in proportion
-        (energies grow as B^2); bonds in compression (B = 0) keep their present energy."""
-        scale = np.divide(1.0, self.criterion**2, out=np.ones_like(self.criterion), where=self.criterion > 0)
-        at_break = self.linear_energy * scale
-        if smooth:
-            at_break = at_break * (2.0 / 3.0)
-        return np.where(self.criterion > 0, at_break, self.linear_energy)
+        """J: estimated energy when the bond reaches B = 1. The terms that push B up (tension, shear,
+        bending, twisting) grow in proportion by the factor that brings B to 1; a compressive normal
+        force, which holds B down, stays as it is. Energies grow as the square of the force, and
+        with the smoothing the work done on the bond is 2/3 of the linear energy at B = 1."""
+        tension = self.normal > 0
+        neg = np.where(tension, 0.0, self.normal / self.limits[0])
+        pos = np.where(tension, self.normal / self.limits[0], 0.0) + self.shear / self.limits[1] \
+            + self.bending / self.limits[3] + self.twisting / self.limits[2]
+        grow = np.divide(1.0 - neg, pos, out=np.ones_like(pos), where=pos > 0)
+        e_pos = self.term_energy[1] + self.term_energy[2] + self.term_energy[3] + np.where(tension, self.term_energy[0], 0.0)
+        e_neg = np.where(tension, 0.0, self.term_energy[0])
+        at_break = e_neg + grow**2 * e_pos
+        return at_break * (2.0 / 3.0) if smooth else at_break
 
 
 def elastic_state(r: np.ndarray, r0: np.ndarray, q1: np.ndarray, q2: np.ndarray, k: BondStiffness) -> BondState:
@@ -159,8 +167,9 @@ def elastic_state(r: np.ndarray, r0: np.ndarray, q1: np.ndarray, q2: np.ndarray,
     force_on_1 = -qrot(q2, f_rot)
 
     crit = np.maximum(fr / k.fcr + fs_mag / k.fcs + tb / k.tcb + tt / k.tct, 0.0)
-    energy = 0.5 * (fr**2 / k.kr + fs_mag**2 / k.ks + tb**2 / k.kb + tt**2 / k.kt)
-    return BondState(fr, fs_mag, tb, tt, crit, energy, force_on_1)
+    terms = (0.5 * fr**2 / k.kr, 0.5 * fs_mag**2 / k.ks, 0.5 * tb**2 / k.kb, 0.5 * tt**2 / k.kt)
+    return BondState(fr, fs_mag, tb, tt, crit, terms[0] + terms[1] + terms[2] + terms[3], force_on_1, terms,
+                     (k.fcr, k.fcs, k.tct, k.tcb))
 
 
 def dashpot_power(r: np.ndarray, v1: np.ndarray, v2: np.ndarray, w1: np.ndarray, w2: np.ndarray,

@@ -1,14 +1,13 @@
-"""The last recorded state of every concrete bond, kept so a crack's failure mode can be told afterwards.
+"""The last recorded state of every concrete bond, kept so a crack's failure mode and the energy it
+released can be told afterwards.
 
 LAMMPS' bpm/rotational records a broken bond's ids, step and position, not which term of its
-criterion broke it. Every history chunk, each rank reads the normal and shear force of the bonds it
-owns (``compute bond/local``: the force on particle I, split along the current branch vector) and
-keeps, per bond, the latest tensile ratio F_n / F_cr (tension positive) and shear ratio |F_s| / F_cs
-with the step. A crack's mode is the larger of the two in the last state recorded before it broke
-(at most one chunk earlier). The bending and twisting terms of the criterion are not exposed by the
-engine, so a bond broken mainly by a moment is classed by its force terms. The engine reports the
-forces after its smoothing factor 1 - B^4 (B the breakage criterion), which shrinks both ratios of a
-bond near breakage alike: their sizes understate its state, their ratio (the mode) does not change.
+criterion broke it. Every history chunk, each rank rebuilds the elastic state of the bonds it owns
+from positions and orientations (``cdem.bond_energy``: the engine's own force law, before its
+smoothing) and keeps, per bond, the latest ratios of the criterion's four terms, F_n / F_cr (tension
+positive), |F_s| / F_cs, |T_b| / T_cb and |T_t| / T_ct, with the step, and the energy the bond would
+hold at B = 1 in proportion to its state. A crack's mode is the largest term ('tension', 'shear',
+'bending', 'twisting') in the last state recorded before it broke (at most one chunk earlier).
 
 Each rank writes ``bond_states/rank<r>.npz``; ``merge_states`` joins them (latest step wins).
 """
@@ -21,6 +20,8 @@ from pathlib import Path
 import numpy as np
 
 KEY_BASE = 1 << 31  # pair key: min(id) * KEY_BASE + max(id)
+MODES = ("tension", "shear", "bending", "twisting")
+FIELDS = ("tension", "shear", "bending", "twisting", "energy", "break_energy")  # per bond, besides keys and step
 
 
 def latest_per_key(keys: np.ndarray, steps: np.ndarray) -> np.ndarray:
@@ -38,109 +39,114 @@ def pair_keys(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 class BondStateRecorder:
-    """Per-rank table of the latest (step, tensile ratio, shear ratio) of every concrete bond seen."""
+    """Per-rank table of the latest step, criterion ratios and energy at break of every concrete bond seen."""
 
     def __init__(self, bond_table: list[dict], n_concrete_types: int, rank: int, folder: Path):
-        n = max((t["bond_type"] for t in bond_table), default=0) + 1
-        self.fcr = np.zeros(n)
-        self.fcs = np.zeros(n)
-        for t in bond_table:
-            if t.get("style") == "bpm/rotational":
-                self.fcr[t["bond_type"]] = t["fcr"]
-                self.fcs[t["bond_type"]] = t["fcs"]
+        from cdem.energy_states import BondTable  # noqa: PLC0415
+
+        self.table = BondTable(bond_table)
         self.n_concrete_types = n_concrete_types
         self.rank = rank
         self.folder = Path(folder)
         self.keys = np.empty(0, dtype=np.int64)
         self.step = np.empty(0, dtype=np.int64)
-        self.tension = np.empty(0)
-        self.shear = np.empty(0)
+        self.values = {f: np.empty(0) for f in FIELDS}
 
     def commands(self) -> list[str]:
         # concrete atoms only: interface bonds (one steel atom) and steel bonds are left out; the
         # steel's bond style has other extra quantities
         return [f"group           cdem_bond_state type 1:{self.n_concrete_types}",
-                "compute         cdem_bond_force cdem_bond_state bond/local dx dy dz b5 b6 b7",
+                "compute         cdem_bond_force cdem_bond_state bond/local dx dy dz b1 b2 b3 b4 b5 b6 b7",
                 "compute         cdem_bond_atoms cdem_bond_state property/local batom1 batom2 btype"]
 
-    def record(self, lmp, step: int) -> None:
+    def record(self, lmp, step: int, arrays) -> dict | None:
+        """Rebuild the local bonds' states (``arrays``: ``cdem.energy_states.AtomArrays``), keep them, and
+        return the per-bond sample (``cdem.energy_states.bond_sample``), None where the rank has none."""
         from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY  # noqa: PLC0415
 
-        force = lmp._lmp.numpy.extract_compute("cdem_bond_force", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
-        atoms = lmp._lmp.numpy.extract_compute("cdem_bond_atoms", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
-        if force is None or atoms is None or len(force) == 0:
-            return
-        force = np.asarray(force, dtype=float).reshape(-1, 6)
-        atoms = np.asarray(atoms, dtype=float).reshape(-1, 3)
-        if len(force) != len(atoms):
-            raise RuntimeError(f"bond/local ({len(force)}) and property/local ({len(atoms)}) disagree on rank {self.rank}")
-        btype = atoms[:, 2].astype(np.int64)
-        ok = (btype > 0) & (btype < len(self.fcr))
-        ok &= self.fcr[np.clip(btype, 0, len(self.fcr) - 1)] > 0
-        d = force[ok, 0:3]
-        f = force[ok, 3:6]  # force on particle I (batom1), d = x_I - x_J
-        rhat = d / np.linalg.norm(d, axis=1)[:, None]
-        fn = -np.sum(f * rhat, axis=1)  # > 0: the bond pulls I towards J (tension)
-        fs = np.linalg.norm(f + fn[:, None] * rhat, axis=1)
-        bt = btype[ok]
-        keys = pair_keys(atoms[ok, 0], atoms[ok, 1])
-        self._merge(keys, np.full(len(keys), step, dtype=np.int64), np.maximum(fn, 0.0) / self.fcr[bt],
-                    fs / self.fcs[bt])
+        from cdem.energy_states import bond_sample  # noqa: PLC0415
 
-    def _merge(self, keys, steps, tension, shear) -> None:
+        rows = lmp._lmp.numpy.extract_compute("cdem_bond_force", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
+        atoms = lmp._lmp.numpy.extract_compute("cdem_bond_atoms", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
+        if rows is None or atoms is None or len(rows) == 0:
+            return None
+        rows = np.asarray(rows, dtype=float).reshape(-1, 10)
+        atoms = np.asarray(atoms, dtype=float).reshape(-1, 3)
+        if len(rows) != len(atoms):
+            raise RuntimeError(f"bond/local ({len(rows)}) and property/local ({len(atoms)}) disagree on rank {self.rank}")
+        b = bond_sample(rows, atoms, arrays, self.table)
+        keys = pair_keys(b["id1"], b["id2"])
+        self._merge(keys, np.full(len(keys), step, dtype=np.int64),
+                    {"tension": b["tension_ratio"], "shear": b["shear_ratio"], "bending": b["bending_ratio"],
+                     "twisting": b["twisting_ratio"], "energy": b["stored"], "break_energy": b["at_break"]})
+        return b
+
+    def _merge(self, keys, steps, values: dict) -> None:
         all_keys = np.concatenate([keys, self.keys])
         all_steps = np.concatenate([steps, self.step])
         pick = latest_per_key(all_keys, all_steps)
         self.keys = all_keys[pick]
         self.step = all_steps[pick]
-        self.tension = np.concatenate([tension, self.tension])[pick]
-        self.shear = np.concatenate([shear, self.shear])[pick]
+        self.values = {f: np.concatenate([values[f], self.values[f]])[pick] for f in FIELDS}
 
     def save(self) -> None:
         self.folder.mkdir(parents=True, exist_ok=True)
         path = self.folder / f"rank{self.rank}.npz"
         tmp = self.folder / f".rank{self.rank}.tmp.npz"
-        np.savez(tmp, keys=self.keys, step=self.step, tension=self.tension, shear=self.shear)
+        np.savez(tmp, keys=self.keys, step=self.step, **self.values)
         os.replace(tmp, path)
 
     def load_existing(self) -> None:
         """On resume: start from every rank's saved table (the rank count may have changed)."""
         merged = merge_states(self.folder)
         if merged is not None:
-            self._merge(merged["keys"], merged["step"], merged["tension"], merged["shear"])
+            self._merge(merged["keys"], merged["step"], merged)
 
 
 def merge_states(folder: str | Path) -> dict[str, np.ndarray] | None:
-    """All ranks' tables joined, the latest state of each bond kept; None when nothing was recorded."""
+    """All ranks' tables joined, the latest state of each bond kept; None when nothing was recorded.
+    Fields a table lacks (older runs: tension and shear only) read as zero (bending, twisting) or NaN
+    (energy at break)."""
     files = sorted(Path(folder).glob("rank*.npz"))
     if not files:
         return None
-    parts = [np.load(f) for f in files]
+    parts = [dict(np.load(f)) for f in files]
+    for p in parts:
+        for f in FIELDS:
+            if f not in p:
+                p[f] = np.full(len(p["keys"]), np.nan if f.endswith("energy") else 0.0)
     keys = np.concatenate([p["keys"] for p in parts])
     step = np.concatenate([p["step"] for p in parts])
     pick = latest_per_key(keys, step)
-    return {"keys": keys[pick], "step": step[pick],
-            "tension": np.concatenate([p["tension"] for p in parts])[pick],
-            "shear": np.concatenate([p["shear"] for p in parts])[pick]}
+    out = {"keys": keys[pick], "step": step[pick]}
+    out.update({f: np.concatenate([p[f] for p in parts])[pick] for f in FIELDS})
+    return out
 
 
 def failure_modes(id1: np.ndarray, id2: np.ndarray, break_step: np.ndarray, states: dict | None) -> dict[str, np.ndarray]:
-    """Mode ('tension', 'shear', or 'unknown' where no state before the break was recorded), the two
-    ratios and the step of the state used, for broken bonds given by atom ids and break step."""
+    """Mode (the largest criterion term: 'tension', 'shear', 'bending', 'twisting'; 'unknown' where no
+    state before the break was recorded), the four ratios, the energy at break (J) and the step of the
+    state used, for broken bonds given by atom ids and break step."""
     n = len(id1)
     mode = np.full(n, "unknown", dtype=object)
-    tension = np.full(n, np.nan)
-    shear = np.full(n, np.nan)
+    ratios = {m: np.full(n, np.nan) for m in MODES}
+    energy = np.full(n, np.nan)
     at = np.full(n, -1, dtype=np.int64)
+    before = np.full(n, np.nan)
+    out = {"mode": mode, **{f"{m}_ratio": ratios[m] for m in MODES}, "energy_before_J": before,
+           "energy_at_break_upper_J": energy, "state_step": at}
     if states is None or n == 0:
-        return {"mode": mode, "tension_ratio": tension, "shear_ratio": shear, "state_step": at}
+        return out
     keys = pair_keys(id1, id2)
     pos = np.searchsorted(states["keys"], keys)
     pos = np.clip(pos, 0, len(states["keys"]) - 1)
     found = (states["keys"][pos] == keys) & (states["step"][pos] <= np.asarray(break_step))
     p = pos[found]
-    tension[found] = states["tension"][p]
-    shear[found] = states["shear"][p]
+    for m in MODES:
+        ratios[m][found] = states[m][p]
+    energy[found] = states["break_energy"][p]
+    before[found] = states["energy"][p]
     at[found] = states["step"][p]
-    mode[found] = np.where(tension[found] >= shear[found], "tension", "shear")
-    return {"mode": mode, "tension_ratio": tension, "shear_ratio": shear, "state_step": at}
+    stack = np.stack([ratios[m][found] for m in MODES], axis=1)
+    mode[found] = np.array(MODES, dtype=object)[np.argmax(stack, axis=1)] if len(stack) else []
+    return out

@@ -251,20 +251,25 @@ class Runner:
             bar = tqdm(total=max_steps, unit="step", desc=f"{case.meta.name} loading", dynamic_ncols=True)
         with working_dir(self.out), Lammps(log_file="log.load.lammps" if restart is None else "log.load.resumed.lammps") as lmp:
             lmp.run_deck(plan.deck, f"decks/{deck_name}.lmp")
-            states = None
+            states = energy = None
             if case.has_concrete:
                 from cdem.bond_states import BondStateRecorder  # noqa: PLC0415
+                from cdem.energy_states import EnergySampler  # noqa: PLC0415
 
                 states = BondStateRecorder(plan.bond_table, spec.type_map.n_concrete, self.rank, Path("bond_states"))
                 lmp.commands(states.commands(), "bond-state recorder")
                 if restart is not None:
                     states.load_existing()
+                if plan.has_energy_budget:
+                    energy = EnergySampler(plan.bond_table, plan.contact_table)
+                    lmp.commands(energy.commands(), "energy sampler")
+                    self.columns = measure.columns + energy.all_columns
             lmp.command("run 0")
             if restart is None:
-                rows.append(measure.row(lmp, None))
+                rows.append(self._row(lmp, measure, None, states, energy))
                 self._write_frame(lmp, "initial")
-            if states is not None:
-                states.record(lmp, lmp.step())
+            elif states is not None:
+                self._sample(lmp, states, energy)
             peak = max((r[key] for r in rows), default=0.0)
             peak_idx = int(np.argmax([r[key] for r in rows])) if rows else 0
             steps_done = rows[-1]["step"] - rows[0]["step"] if rows else 0
@@ -282,10 +287,8 @@ class Runner:
                 if plan.after_hold and steps_done == plan.hold_steps:
                     for line in plan.after_hold:  # the hold is over: the loading's damping from here on
                         lmp.command(line)
-                row = measure.row(lmp, rows[-1])
+                row = self._row(lmp, measure, rows[-1], states, energy)
                 rows.append(row)
-                if states is not None:
-                    states.record(lmp, lmp.step())
                 if row[key] > peak:
                     peak, peak_idx = row[key], len(rows) - 1
                     self._write_frame(lmp, "peak")  # the highest load so far (replaced until the peak is passed)
@@ -312,6 +315,25 @@ class Runner:
         self._say(f"loading stopped ({reason}) after {steps_done} steps; peak {peak / measure.scale:.4g} {measure.unit}")
         return {"rows": rows, "stop_reason": reason, "timestep_s": plan.timestep, "steps": steps_done,
                 "n_bearing_bonds": plan.n_bearing_bonds}, time.time() - t0
+
+    @staticmethod
+    def _sample(lmp, states, energy, chunk_done: bool = False) -> dict:
+        """Bond states (kept for the crack modes) and the energy columns of this step's row; the
+        engine's chunk-averaged powers exist once a chunk has run (``chunk_done``), zero before."""
+        from cdem.energy_states import ENGINE_COLUMNS, AtomArrays, engine_powers  # noqa: PLC0415
+
+        arrays = AtomArrays(lmp)
+        bonds = states.record(lmp, lmp.step(), arrays)
+        if energy is None:
+            return {}
+        powers = engine_powers(lmp) if chunk_done else dict.fromkeys(ENGINE_COLUMNS, 0.0)
+        return {**energy.sample(lmp, arrays, bonds), **powers}
+
+    def _row(self, lmp, measure, prev: dict | None, states, energy) -> dict:
+        row = measure.row(lmp, prev)
+        if states is not None:
+            row.update(self._sample(lmp, states, energy, chunk_done=prev is not None))
+        return row
 
     def _write_history(self, rows: list[dict]) -> None:
         lines = [",".join(self.columns)]

@@ -46,6 +46,9 @@ class LoadingPlan:
     data_specimen: Specimen | None = None
     data_file: str = ""
     n_bearing_bonds: int = 0
+    # pair coefficients per type pair (i, j, kn N/m, eta 1/s, kt N/m, friction), for the energy budget
+    contact_table: list[dict] = field(default_factory=list)
+    has_energy_budget: bool = False  # the deck sums the walls' work, local damping and gravity (_energy.lmp.j2)
 
 
 def _type_radius_density(spec: Specimen) -> tuple[np.ndarray, np.ndarray]:
@@ -237,9 +240,12 @@ def _plan_uniaxial(case, spec, case_file, case_hash, data_file, chunk, restart_f
         gauge_mid=[num(zc - half), num(zc + half)],
         gauge_length=num(zh - zl),
         rho_mid0=num(rho_mid0),
+        energy={"walls": ["top", "bottom"], "gamma": num(L.local_damping), "gravity": None,
+                "boundary": f"{num(L.platen_velocity)}*(v_top_force+v_bottom_force)"},
     )
     deck = render("lammps", "load_ucs.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, len(spec.bonds), table, L.test, height=height)
+    return LoadingPlan(deck, dt, len(spec.bonds), table, L.test, height=height, contact_table=model["contacts"],
+                       has_energy_budget=True)
 
 
 def _lvdt_slab(spec: Specimen, x0: float, half_x: float, z_bottom: float, thickness: float) -> float:
@@ -358,13 +364,18 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
         steel_types=f"{spec.type_map.n_concrete + 1}:{spec.type_map.n_types}" if spec.n_steel else "",
         steel_groups=steel_groups,
         bearing={"zone": num(L.bearing_zone), "n_bonds": n_bearing} if L.bearing_zone else None,
+        # the loading rollers move down at the roller velocity once the hold is over
+        energy={"walls": [r["name"] for r in rollers], "gamma": num(L.local_damping),
+                "gravity": num(GRAVITY) if L.gravity else None,
+                "boundary": f"{num(L.roller_velocity)}*(time>{num(hold_time)})*v_load_force"},
     )
     deck = render("lammps", "load_bending.lmp.j2", ctx)
     return LoadingPlan(deck, dt, len(spec.bonds), table, L.test,
                        rollers=[{k: r[k] for k in ("name", "role", "x", "z", "radius", "seating_shift")} for r in rollers],
                        weight=weight, hold_time=hold_time, hold_steps=hold_steps, after_hold=after_hold,
                        steel_types=steel_groups, data_specimen=data_specimen, data_file=data_file,
-                       n_bearing_bonds=n_bearing)
+                       n_bearing_bonds=n_bearing, contact_table=model["contacts"],
+                       has_energy_budget=True)
 
 
 def _steel_groups(spec: Specimen) -> list[dict]:
@@ -399,4 +410,5 @@ def _plan_bar_tension(case, spec, case_file, case_hash, data_file, chunk, restar
         area=num(math.pi * bar.radius**2),
     )
     deck = render("lammps", "load_bar.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, len(spec.bonds), table, L.test, steel_types=_steel_groups(spec))
+    return LoadingPlan(deck, dt, len(spec.bonds), table, L.test, steel_types=_steel_groups(spec),
+                       contact_table=model["contacts"])

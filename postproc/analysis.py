@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from cdem.bond_states import MODES
 from cdem.io import write_bytes, write_text
 
 from . import crack_plots
@@ -123,6 +124,18 @@ def density_analysis(run: RunFolder, cell: float | None = None) -> dict[str, Any
             "crack_density_max_at_m": [float(0.5 * (edges[k][i[k]] + edges[k][i[k] + 1])) for k in range(3)]}
 
 
+def energy_analysis(run: RunFolder) -> dict[str, Any]:
+    """energy.csv, energy_budget.png and the summary entries; nothing for runs without the budget columns."""
+    from .energy import budget_summary, energy_budget, has_budget, plot_budget  # noqa: PLC0415
+
+    if not has_budget(run.history):
+        return {}
+    b = energy_budget(run.history, run.cracks, run.timestep)
+    write_text(run.path / "energy.csv", b.to_csv(index=False))
+    plot_budget(b, run.travel_key, run.path / "energy_budget.png")
+    return budget_summary(b, run.step_of("peak"))
+
+
 def analyse_run(folder: str | Path, plane: str = "xz", vtk: bool = True) -> dict[str, Any]:
     """Every analysis of a run folder in one pass over its frames; returns the summary.json additions."""
     from .vtk_export import VtkSeries  # noqa: PLC0415
@@ -136,11 +149,12 @@ def analyse_run(folder: str | Path, plane: str = "xz", vtk: bool = True) -> dict
     c = run.cracks
     out["n_cracks"] = int(len(c))
     if "mode" in c:
-        for mode in ("tension", "shear", "unknown"):
+        for mode in (*MODES, "unknown"):
             out[f"n_cracks_{mode}"] = int((c["mode"] == mode).sum())
     out["rosette_plane"] = plane
     out["rosette_peaks_deg"] = cr["rosette_peaks_deg"]
     crack_plots.plot_cracks_vs_load(run.history, c, run.travel_key, run.load_key, run.path / "cracks_vs_load.png")
+    out.update(energy_analysis(run))
 
     spheres = default_spheres(run)
     at_state = state_frames(run, states)

@@ -12,17 +12,45 @@ DISSERTATION = {
 }
 
 
+ENERGY_DISSERTATION = {
+    "uniaxial_compression": "strain energy peaks of 21 J in the contact springs and 28 J in the bonds (Figure 51)",
+    "three_point_bending": "strain energy peaks of 0.081 J in the contact springs and 0.122 J in the bonds (Figure 66)",
+}
+
+
 def _fmt(v, scale=1.0, digits=3) -> str:
     return "n/a" if v is None else f"{v * scale:.{digits}g}"
+
+
+def energy_lines(s: dict) -> list[str]:
+    """The energy budget at the peak and at the end, with the closure error."""
+    b = s.get("energy_budget_J")
+    if not b:
+        return []
+    from .energy import DISSIPATED, LABELS, STORED  # noqa: PLC0415
+
+    def part(names, when):
+        return ", ".join(f"{LABELS[c]} {b[c][when] * 1e3:.3g}" for c in names)
+
+    out = []
+    for when in ("peak", "end"):
+        out.append(f"- energy at the {when} (mJ, since the start of loading): work in {b['work_in_J'][when] * 1e3:.3g} "
+                   f"(load cell: {b['work_boundary_J'][when] * 1e3:.3g}); stored: {part(STORED, when)}; "
+                   f"dissipated: {part(DISSIPATED, when)}")
+    out.append(f"- energy closure error |W - (stored + dissipated)| / W: {_fmt(s.get('energy_closure_error_at_peak'), 100)} % "
+               f"at the peak, {_fmt(s.get('energy_closure_error'), 100)} % at the end (energy.csv; the dissertation gives "
+               f"{ENERGY_DISSERTATION.get(s.get('test', ''), 'n/a')})")
+    return out
 
 
 def analysis_markdown(s: dict, compare_figures: list[str] = ()) -> str:
     test = s.get("test", "")
     peaks = s.get("rosette_peaks_deg", {})
     lines = ["", "## Cracks and structure", ""]
+    modes = [m for m in ("tension", "shear", "bending", "twisting", "unknown") if f"n_cracks_{m}" in s]
     lines += [f"- cracks (broken bonds): {s.get('n_cracks')}"
-              + (f" ({s['n_cracks_tension']} tension, {s['n_cracks_shear']} shear)" if "n_cracks_tension" in s else
-                 " (failure mode not recorded by this bond model: see README)")]
+              + (" (" + ", ".join(f"{s[f'n_cracks_{m}']} {m}" for m in modes) + "; the largest term of the breakage "
+                 "criterion in the bond's last state)" if modes else " (failure mode not recorded: see README)")]
     for state, p in peaks.items():
         lines.append(f"- rosette maxima at {state} ({s.get('rosette_plane', 'xz')} plane, 10 deg bins, axial): crack traces at "
                      + ", ".join(f"{a:g}" for a in p) + " deg, i.e. crack normals at "
@@ -43,6 +71,7 @@ def analysis_markdown(s: dict, compare_figures: list[str] = ()) -> str:
         lines.append(f"- measurement sphere '{name}' (centre {tuple(round(c * 1e3, 1) for c in sp['centre_m'])} mm, "
                      f"radius {sp['radius_m'] * 1e3:.1f} mm) at the peak: stress {comps} MPa (compression negative), "
                      f"porosity {sp['porosity']:.3f}")
+    lines += energy_lines(s)
     lines += ["", f"Frames analysed: {s.get('n_frames')} (dumps/). Tables: cracks.csv / cracks.parquet (one row per crack), "
               "apertures.csv, sphere_<name>.csv, structure.csv, crack_density.npz; VTK series in vtk/ (open the .pvd "
               "files in ParaView).", ""]
@@ -51,6 +80,7 @@ def analysis_markdown(s: dict, compare_figures: list[str] = ()) -> str:
             (f"rosette_{s.get('rosette_plane', 'xz')}_area.png", "rosettes (weighted by crack area)"),
             ("stereonet.png", "crack-plane poles"), ("apertures.png", "apertures and crack sizes"),
             ("crack_density.png", "crack density"), ("structure.png", "coordination and fragments"),
+            *([("energy_budget.png", "energy budget")] if "energy_budget_J" in s else []),
             ("particles_end.png", "particles (colour: broken bonds) and cracks at the end, from the VTK files")]
     figs += [(f"sphere_{n}.png", f"measurement sphere '{n}'") for n in (s.get("sphere_stress_Pa") or {})]
     figs += [(name, f"against the laboratory curve {name[len('compare_'):-4]} (cdem compare)") for name in compare_figures]

@@ -101,7 +101,7 @@ def plot_cracks_vs_load(history: pd.DataFrame, cracks: pd.DataFrame, travel: str
         c = cracks.sort_values("step")
         ax2.plot(c[travel], np.arange(1, len(c) + 1), color="C3", label="cracks (all)")
         if "mode" in c:
-            for mode, colour in (("tension", "C1"), ("shear", "C2")):
+            for mode, colour in (("tension", "C1"), ("shear", "C2"), ("bending", "C4"), ("twisting", "C5")):
                 m = c[c["mode"] == mode]
                 if len(m):
                     ax2.plot(m[travel], np.arange(1, len(m) + 1), color=colour, lw=1, label=f"cracks ({mode})")

@@ -54,6 +54,17 @@ class RunFolder:
         p = self.path / "specimen" / "specimen.json"
         return json.loads(p.read_text()) if p.exists() else {}
 
+    @cached_property
+    def timestep(self) -> float:
+        """s: the loading stage's time step (summary.json, else from the history's time and steps)."""
+        p = self.path / "summary.json"
+        if p.exists():
+            dt = json.loads(p.read_text()).get("timestep_s")
+            if dt:
+                return float(dt)
+        h = self.history
+        return float((h["time_s"].iloc[-1] - h["time_s"].iloc[0]) / (h["step"].iloc[-1] - h["step"].iloc[0]))
+
     @property
     def load_key(self) -> str:
         """History column of the load (stress or force) and of the matching displacement measure."""
@@ -99,14 +110,14 @@ class RunFolder:
 
     @cached_property
     def cracks(self) -> pd.DataFrame:
-        from cdem.bond_states import failure_modes, merge_states  # noqa: PLC0415
+        from cdem.bond_states import MODES, failure_modes, merge_states  # noqa: PLC0415
 
         lam = self.case.bonds.radius_multiplier if self.case.bonds is not None else 1.0
         cat = crack_catalogue(self.broken, self.initial, self.history, lam, self.n_concrete_types)
         modes = failure_modes(cat["id1"].to_numpy(), cat["id2"].to_numpy(), cat["step"].to_numpy(),
                               merge_states(self.path / "bond_states"))
         for k, v in modes.items():
-            cat[k] = pd.Categorical(v, categories=["tension", "shear", "unknown"]) if k == "mode" else v
+            cat[k] = pd.Categorical(v, categories=[*MODES, "unknown"]) if k == "mode" else v
         return cat
 
     def step_of(self, state: str) -> int:

@@ -1,0 +1,220 @@
+"""Stored energies and dissipation rates the engine does not tally, sampled after every history chunk.
+
+Every rank works on what it owns and the engine sums over ranks: each interaction's value is put on
+its local particle (the first atom of a local pair or bond entry, which the engine always owns) in
+per-atom vectors, and ``compute reduce sum`` adds them up. Sampled (J, W):
+
+- bonds (bpm/rotational): strain energy rebuilt from positions and orientations
+  (``cdem.bond_energy``) and the power of their normal and sliding dashpots;
+- contacts (pair granular, hooke + linear_history): normal spring kn delta^2 / 2 and tangential
+  spring |F_t|^2 / (2 kt), the normal dashpot's power F_d^2 / (eta m_eff) with F_d the total normal
+  force minus kn delta, and friction F_t |v_t| at the contacts that slide (|F_t| = mu |F_n|), v_t the
+  tangential velocity of the contact points.
+
+The powers are instantaneous values at the end of each chunk; integrated over time (trapezoid rule)
+they are the dissipated energies (``postproc.energy``). The walls' work, local damping and gravity
+are summed in the engine every step (``_energy.lmp.j2``). Steel bonds (bpm/spring/plastic) are not
+rebuilt: their elastic energy and plastic work are not in the budget.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cdem.bond_energy import BondStiffness, dashpot_power, elastic_state
+
+SLIDING_TOLERANCE = 1e-6  # relative: a contact slides when |F_t| >= mu |F_n| (1 - this)
+COLUMNS = ["bond_energy_J", "contact_energy_normal_J", "contact_energy_tangential_J",
+           "power_contact_dashpot_W", "power_friction_W", "power_bond_dashpot_W", "sliding_contacts"]
+ENGINE_COLUMNS = {"power_in_W": "power_in", "power_local_damping_W": "power_local_damping",
+                  "power_gravity_W": "power_gravity", "power_boundary_W": "power_boundary"}
+_VECTORS = ["cdem_ebond", "cdem_ecn", "cdem_ect", "cdem_pdash", "cdem_pfric", "cdem_pbdash", "cdem_nslide"]
+
+
+class AtomIndex:
+    """Local index (owned or ghost) of atom ids on this rank."""
+
+    def __init__(self, tags: np.ndarray):
+        self.order = np.argsort(tags, kind="stable")
+        self.sorted = tags[self.order]
+
+    def __call__(self, ids: np.ndarray) -> np.ndarray:
+        pos = np.searchsorted(self.sorted, ids)
+        pos = np.clip(pos, 0, len(self.sorted) - 1)
+        if len(ids) and not np.all(self.sorted[pos] == ids):
+            raise RuntimeError("an atom of a local bond or contact is unknown to its rank")
+        return self.order[pos]
+
+
+class AtomArrays:
+    """Views of the per-atom arrays this rank knows (owned then ghost atoms), copied."""
+
+    def __init__(self, lmp):
+        L = lmp._lmp
+        self.nlocal = int(L.extract_setting("nlocal"))
+        n = self.nlocal + int(L.extract_setting("nghost"))
+
+        def get(name):
+            return np.array(L.numpy.extract_atom(name, nelem=n), copy=True)
+
+        self.tags = get("id").astype(np.int64)
+        self.x = get("x").reshape(n, 3)
+        self.v = get("v").reshape(n, 3)
+        self.omega = get("omega").reshape(n, 3)
+        self.quat = get("quat").reshape(n, 4)
+        self.radius = get("radius")
+        self.mass = get("rmass")
+        self.index = AtomIndex(self.tags)
+
+
+class ContactTable:
+    """Pair coefficients by atom type pair: kn (N/m), eta (1/s), kt (N/m), friction."""
+
+    def __init__(self, contacts: list[dict]):
+        n = max((max(int(c["i"]), int(c["j"])) for c in contacts), default=0) + 1
+        self.kn, self.eta, self.kt, self.mu = (np.zeros((n, n)) for _ in range(4))
+        for c in contacts:
+            i, j = int(c["i"]), int(c["j"])
+            for a, b in ((i, j), (j, i)):
+                self.kn[a, b], self.eta[a, b] = float(c["kn"]), float(c["eta"])
+                self.kt[a, b], self.mu[a, b] = float(c["kt"]), float(c["friction"])
+
+
+class BondTable:
+    """bpm/rotational coefficients by bond type; ``valid`` marks the types of that style."""
+
+    def __init__(self, bond_table: list[dict]):
+        n = max((t["bond_type"] for t in bond_table), default=0) + 1
+        self.valid = np.zeros(n, dtype=bool)
+        self.coef = {k: np.ones(n) for k in ("kr", "ks", "kt", "kb", "fcr", "fcs", "tct", "tcb")}
+        self.gn = np.zeros(n)
+        self.gs = np.zeros(n)
+        for t in bond_table:
+            if t.get("style") != "bpm/rotational":
+                continue
+            k = t["bond_type"]
+            self.valid[k] = True
+            for name in self.coef:
+                self.coef[name][k] = float(t[name])
+            self.gn[k], self.gs[k] = float(t["gn"]), float(t["gs"])
+
+    def stiffness(self, btype: np.ndarray, r0: np.ndarray) -> BondStiffness:
+        """Per bond; kr and ks divided by the bonding distance r0 (m), as the engine's ``normalize yes``."""
+        c = {k: v[btype] for k, v in self.coef.items()}
+        return BondStiffness(c["kr"] / r0, c["ks"] / r0, c["kt"], c["kb"], c["fcr"], c["fcs"], c["tct"], c["tcb"])
+
+
+def bond_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, table: BondTable, smooth: bool = True) -> dict:
+    """Per local bond entry (``compute bond/local dx dy dz b1 b2 b3 b4 b5 b6 b7`` and ``property/local
+    batom1 batom2 btype`` rows): ids, elastic state, stored energy (J), energy at break (J), dashpot
+    power (W) and the local index of its first atom."""
+    btype = atoms[:, 2].astype(np.int64)
+    ok = (btype > 0) & (btype < len(table.valid))
+    ok[ok] = table.valid[btype[ok]]
+    rows, atoms, btype = rows[ok], atoms[ok], btype[ok]
+    id1 = atoms[:, 0].astype(np.int64)
+    id2 = atoms[:, 1].astype(np.int64)
+    # the engine's frame: particle 1 the smaller id, r = x_1 - x_2; b2-b4 the reference vector of
+    # the entry's own order
+    flip = id1 > id2
+    sign = np.where(flip, -1.0, 1.0)[:, None]
+    r = rows[:, 0:3] * sign
+    r0 = rows[:, 4:7] * sign
+    i_entry = arrays.index(id1)
+    i_small = np.where(flip, arrays.index(id2), i_entry)
+    i_large = np.where(flip, i_entry, arrays.index(id2))
+    k = table.stiffness(btype, rows[:, 3])
+    st = elastic_state(r, r0, arrays.quat[i_small], arrays.quat[i_large], k)
+    smooth_factor = 1.0 - st.criterion**4 if smooth else 1.0
+    power = smooth_factor * dashpot_power(r, arrays.v[i_small], arrays.v[i_large], arrays.omega[i_small],
+                                          arrays.omega[i_large], table.gn[btype], table.gs[btype])
+    k_r, k_s = k.fcr, k.fcs
+    return {"id1": id1, "id2": id2, "state": st, "stored": st.stored_energy(smooth),
+            "at_break": st.energy_at_break(smooth), "power": power, "owner": i_entry,
+            "tension_ratio": np.maximum(st.normal, 0.0) / k_r, "shear_ratio": st.shear / k_s,
+            "bending_ratio": st.bending / k.tcb, "twisting_ratio": st.twisting / k.tct}
+
+
+def contact_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, table: ContactTable) -> dict:
+    """Per local contact (``compute pair/local dist force p1 p2 p3`` and ``property/local patom1 patom2
+    ptype1 ptype2`` rows): spring energies (J), dashpot and friction powers (W), sliding flag."""
+    i = arrays.index(atoms[:, 0].astype(np.int64))
+    j = arrays.index(atoms[:, 1].astype(np.int64))
+    ti, tj = atoms[:, 2].astype(np.int64), atoms[:, 3].astype(np.int64)
+    dist = rows[:, 0]
+    delta = arrays.radius[i] + arrays.radius[j] - dist
+    # bonded pairs stay in the pair list with their force switched off (special_bonds lj 0): the
+    # engine reports exactly zero for them, which no touching contact has
+    engaged = (rows[:, 1] != 0.0) | np.any(rows[:, 2:5] != 0.0, axis=1)
+    touch = (delta > 0) & engaged
+    i, j, ti, tj, delta, rows = i[touch], j[touch], ti[touch], tj[touch], delta[touch], rows[touch]
+    kn, eta, kt, mu = table.kn[ti, tj], table.eta[ti, tj], table.kt[ti, tj], table.mu[ti, tj]
+    fn = rows[:, 1]  # total normal force, repulsive positive
+    ft = np.linalg.norm(rows[:, 2:5], axis=1)
+    e_n = 0.5 * kn * delta**2
+    e_t = np.divide(0.5 * ft**2, kt, out=np.zeros_like(ft), where=kt > 0)
+    m_eff = arrays.mass[i] * arrays.mass[j] / (arrays.mass[i] + arrays.mass[j])
+    f_damp = fn - kn * delta
+    p_dash = np.divide(f_damp**2, eta * m_eff, out=np.zeros_like(fn), where=eta > 0)
+    n = (arrays.x[i] - arrays.x[j]) / dist[touch][:, None]
+    rel = arrays.v[i] - arrays.v[j] - np.cross(arrays.radius[i][:, None] * arrays.omega[i]
+                                              + arrays.radius[j][:, None] * arrays.omega[j], n)
+    vt = rel - np.sum(rel * n, axis=1)[:, None] * n
+    sliding = (ft > 0) & (ft >= mu * np.abs(fn) * (1.0 - SLIDING_TOLERANCE))
+    p_fric = np.where(sliding, ft * np.linalg.norm(vt, axis=1), 0.0)
+    return {"owner": i, "e_n": e_n, "e_t": e_t, "p_dash": p_dash, "p_fric": p_fric, "sliding": sliding}
+
+
+class EnergySampler:
+    """Per-rank sampler; ``sample`` returns the global sums (identical on every rank)."""
+
+    columns = COLUMNS
+    all_columns = COLUMNS + list(ENGINE_COLUMNS)
+
+    def __init__(self, bond_table: list[dict], contacts: list[dict], smooth: bool = True):
+        self.bonds = BondTable(bond_table)
+        self.contacts = ContactTable(contacts)
+        self.smooth = smooth
+
+    @staticmethod
+    def commands() -> list[str]:
+        return ["compute         cdem_pair all pair/local dist force p1 p2 p3",
+                "compute         cdem_pair_atoms all property/local patom1 patom2 ptype1 ptype2",
+                f"fix             cdem_energy_atoms all property/atom {' '.join('d_' + v for v in _VECTORS)}",
+                f"compute         cdem_energy_atoms all property/atom {' '.join('d_' + v for v in _VECTORS)}",
+                "compute         cdem_energy_sum all reduce sum "
+                + " ".join(f"c_cdem_energy_atoms[{k}]" for k in range(1, len(_VECTORS) + 1))]
+
+    def sample(self, lmp, arrays: AtomArrays, bonds: dict | None) -> dict:
+        from lammps import LMP_STYLE_GLOBAL, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY, LMP_TYPE_VECTOR  # noqa: PLC0415
+
+        L = lmp._lmp
+        nl = arrays.nlocal
+        vec = {v: np.zeros(nl) for v in _VECTORS}
+        if bonds is not None and len(bonds["owner"]):
+            o = bonds["owner"]
+            np.add.at(vec["cdem_ebond"], o, bonds["stored"])
+            np.add.at(vec["cdem_pbdash"], o, bonds["power"])
+        rows = L.numpy.extract_compute("cdem_pair", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
+        atoms = L.numpy.extract_compute("cdem_pair_atoms", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
+        if rows is not None and atoms is not None and len(rows):
+            c = contact_sample(np.asarray(rows, dtype=float).reshape(-1, 5), np.asarray(atoms, dtype=float).reshape(-1, 4),
+                               arrays, self.contacts)
+            o = c["owner"]
+            np.add.at(vec["cdem_ecn"], o, c["e_n"])
+            np.add.at(vec["cdem_ect"], o, c["e_t"])
+            np.add.at(vec["cdem_pdash"], o, c["p_dash"])
+            np.add.at(vec["cdem_pfric"], o, c["p_fric"])
+            np.add.at(vec["cdem_nslide"], o, c["sliding"].astype(float))
+        for v in _VECTORS:
+            if nl:
+                L.numpy.extract_atom(f"d_{v}", nelem=nl)[:] = vec[v]
+        sums = np.array(L.numpy.extract_compute("cdem_energy_sum", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR), copy=True)
+        out = dict(zip(COLUMNS, (float(s) for s in sums)))
+        out["sliding_contacts"] = int(round(out["sliding_contacts"]))
+        return out
+
+
+def engine_powers(lmp) -> dict:
+    """Chunk-averaged powers (W) summed by the engine every step of the last chunk."""
+    return {col: lmp.scalar(var) for col, var in ENGINE_COLUMNS.items()}
