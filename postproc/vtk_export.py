@@ -14,7 +14,9 @@ import os
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
+from cdem.bond_states import MODES
 from cdem.io import write_text
 
 from .fragments import bond_break_steps, fragment_labels, id_lookup, rows_of_pairs
@@ -121,7 +123,9 @@ def cracks_polydata(cracks):
     _add_array(ns, cd, "dip", cracks["dip_deg"].to_numpy() if m else np.empty(0))
     _add_array(ns, cd, "dip_direction", cracks["dip_direction_deg"].to_numpy() if m else np.empty(0))
     if "mode" in cracks:
-        _add_array(ns, cd, "tension", (cracks["mode"] == "tension").to_numpy().astype(np.int8) if m else np.empty(0, dtype=np.int8))
+        # failure mode code: 0 tension, 1 shear, 2 bending, 3 twisting, 4 unknown (cdem.bond_states.MODES)
+        codes = pd.Categorical(cracks["mode"], categories=[*MODES, "unknown"]).codes.astype(np.int8)
+        _add_array(ns, cd, "mode", codes if m else np.empty(0, dtype=np.int8))
     return poly
 
 

@@ -141,3 +141,25 @@ def test_compare_with_a_laboratory_curve(reported, tmp_path):
     (tmp_path / "text.csv").write_text("strain,stress_MPa\n0,0\n0.001,abc\n")
     with pytest.raises(CdemError, match="row 3"):
         compare_with_experiment(out, tmp_path / "text.csv")
+
+
+def test_energy_budget_closes(reported):
+    """Input work = stored + dissipated within 5 % at the peak and at the end of the tiny cylinder's
+    run; before the first bond breaks nearly all of it is stored in the bonds and contacts."""
+    out, summ = reported
+    assert summ["energy_closure_error"] < 0.05 and summ["energy_closure_error_at_peak"] < 0.05
+    b = pd.read_csv(out / "energy.csv")
+    hist = pd.read_csv(out / "history.csv")
+    first_break = int(hist.loc[hist["broken_bonds"] > 0, "step"].iloc[0])
+    pre = b[(b["step"] < first_break) & (b["work_in_J"] > 0)]
+    assert len(pre) > 5
+    assert ((pre["stored_J"] - pre["kinetic_J"]) / pre["work_in_J"]).iloc[-1] > 0.9
+    # the walls' contacts keep a little of the load cell's work; the particles get the rest
+    end = b.iloc[-1]
+    assert 0.8 * end["work_boundary_J"] < end["work_in_J"] < end["work_boundary_J"]
+    # after the peak the bonds give energy back: breakage and damping grow, strain energy falls
+    part = summ["energy_budget_J"]
+    assert part["bond_strain_J"]["end"] < part["bond_strain_J"]["peak"]
+    for c in ("bond_breakage_J", "local_damping_J", "bond_dashpot_J"):
+        assert part[c]["end"] > part[c]["peak"] > 0, c
+    assert "energy_budget.png" in (out / "report.md").read_text()

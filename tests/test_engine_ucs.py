@@ -209,6 +209,14 @@ def test_two_ranks_give_the_same_material(tiny_run, tiny_case, tmp_path, copy_ca
     cracks = RunFolder(out).cracks
     assert len(cracks) == summ["n_broken_end"] and (cracks["mode"] != "unknown").all()
     assert (cracks["state_step"] <= cracks["step"]).all()
+    # the energies each rank samples add up: the same elastic energy as one rank, and a closed budget
+    from postproc.energy import energy_budget
+
+    one, two = _history(tiny_run), pd.read_csv(out / "history.csv")
+    early = one.index[(one["broken_bonds"] == 0) & (one["bond_energy_J"] > 0.1 * one["bond_energy_J"].max())][:5]
+    assert two.loc[early, "bond_energy_J"].to_numpy() == pytest.approx(one.loc[early, "bond_energy_J"].to_numpy(), rel=0.01)
+    budget = energy_budget(two, cracks, summ["timestep_s"])
+    assert budget["closure_error"].iloc[-1] < 0.05
 
 
 @pytest.mark.long
