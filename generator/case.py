@@ -296,6 +296,16 @@ class Output(Section):
     history_every: int = Field(default=200, ge=1, le=10_000_000, description="steps")
     dump_every: int = Field(default=0, ge=0, le=100_000_000, description="steps; 0 = first and last state only")
     checkpoint_every: int = Field(default=20_000, ge=0, le=100_000_000, description="steps; 0 = none")
+    # the energy budget's powers of the walls, local damping and gravity: one sample every this many
+    # steps, averaged over each history chunk. 1 = every step (exact), which costs the engine 65 %
+    # more time per step on the 4,300-particle cylinder; every 10 steps costs 8 % (measured)
+    energy_every: int = Field(default=10, ge=1, le=10_000, description="steps; must divide history_every")
+
+    @model_validator(mode="after")
+    def _energy_every_divides_chunk(self):
+        if self.history_every % self.energy_every:
+            raise ValueError(f"energy_every: must divide history_every ({self.history_every}), got {self.energy_every}")
+        return self
 
 
 class MeasurementSphere(Section):

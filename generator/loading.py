@@ -208,6 +208,13 @@ def _base_ctx(case: Case, stage: str, case_file: str, case_hash: str, data_file:
     return ctx
 
 
+def _energy_sampling(case: Case, chunk: int) -> dict:
+    """fix ave/time arguments of the energy budget's powers: every ``output.energy_every`` steps,
+    averaged over the chunk."""
+    every = case.output.energy_every if chunk % case.output.energy_every == 0 else 1
+    return {"every": every, "samples": chunk // every}
+
+
 def _plan_uniaxial(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
     L = case.loading
     model, table, kn, ks, kb, lengths = model_context(case, spec, chunk)
@@ -240,7 +247,7 @@ def _plan_uniaxial(case, spec, case_file, case_hash, data_file, chunk, restart_f
         gauge_mid=[num(zc - half), num(zc + half)],
         gauge_length=num(zh - zl),
         rho_mid0=num(rho_mid0),
-        energy={"walls": ["top", "bottom"], "gamma": num(L.local_damping), "gravity": None,
+        energy={**_energy_sampling(case, chunk), "walls": ["top", "bottom"], "gamma": num(L.local_damping), "gravity": None,
                 "boundary": f"{num(L.platen_velocity)}*(v_top_force+v_bottom_force)"},
     )
     deck = render("lammps", "load_ucs.lmp.j2", ctx)
@@ -365,7 +372,7 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
         steel_groups=steel_groups,
         bearing={"zone": num(L.bearing_zone), "n_bonds": n_bearing} if L.bearing_zone else None,
         # the loading rollers move down at the roller velocity once the hold is over
-        energy={"walls": [r["name"] for r in rollers], "gamma": num(L.local_damping),
+        energy={**_energy_sampling(case, chunk), "walls": [r["name"] for r in rollers], "gamma": num(L.local_damping),
                 "gravity": num(GRAVITY) if L.gravity else None,
                 "boundary": f"{num(L.roller_velocity)}*(time>{num(hold_time)})*v_load_force"},
     )
