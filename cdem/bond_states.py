@@ -21,7 +21,9 @@ import numpy as np
 
 KEY_BASE = 1 << 31  # pair key: min(id) * KEY_BASE + max(id)
 MODES = ("tension", "shear", "bending", "twisting")
-FIELDS = ("tension", "shear", "bending", "twisting", "energy", "break_energy")  # per bond, besides keys and step
+# per bond, besides keys and step: the four criterion ratios, the work done on the bond so far (J),
+# its linear spring energy and criterion B at the last sample, the proportional estimate at B = 1 (J)
+FIELDS = ("tension", "shear", "bending", "twisting", "energy", "linear_energy", "criterion", "break_energy")
 
 
 def latest_per_key(keys: np.ndarray, steps: np.ndarray) -> np.ndarray:
@@ -76,10 +78,29 @@ class BondStateRecorder:
             raise RuntimeError(f"bond/local ({len(rows)}) and property/local ({len(atoms)}) disagree on rank {self.rank}")
         b = bond_sample(rows, atoms, arrays, self.table)
         keys = pair_keys(b["id1"], b["id2"])
+        b["stored"] = self._work_done(keys, b["state"])
         self._merge(keys, np.full(len(keys), step, dtype=np.int64),
                     {"tension": b["tension_ratio"], "shear": b["shear_ratio"], "bending": b["bending_ratio"],
-                     "twisting": b["twisting_ratio"], "energy": b["stored"], "break_energy": b["at_break"]})
+                     "twisting": b["twisting_ratio"], "energy": b["stored"], "linear_energy": b["state"].linear_energy,
+                     "criterion": b["state"].criterion, "break_energy": b["at_break"]})
         return b
+
+    def _work_done(self, keys: np.ndarray, state) -> np.ndarray:
+        """J: the work the particles have done on each bond, the integral of (1 - B^4) dE_lin along its
+        path (the engine scales every force of a bond by 1 - B^4), by the trapezoid rule between this
+        sample and the bond's last one; a bond seen for the first time (the start, or one that came
+        from another rank) starts from the proportional-path value E_lin (1 - B^4 / 3)."""
+        e, b = state.linear_energy, state.criterion
+        work = e * (1.0 - b**4 / 3.0)
+        if len(self.keys):
+            pos = np.clip(np.searchsorted(self.keys, keys), 0, len(self.keys) - 1)
+            seen = self.keys[pos] == keys
+            p = pos[seen]
+            b0 = self.values["criterion"][p]
+            known = np.isfinite(self.values["linear_energy"][p])
+            step = 0.5 * ((1.0 - b0**4) + (1.0 - b[seen] ** 4)) * (e[seen] - self.values["linear_energy"][p])
+            work[seen] = np.where(known, self.values["energy"][p] + step, work[seen])
+        return work
 
     def _merge(self, keys, steps, values: dict) -> None:
         all_keys = np.concatenate([keys, self.keys])
@@ -114,7 +135,7 @@ def merge_states(folder: str | Path) -> dict[str, np.ndarray] | None:
     for p in parts:
         for f in FIELDS:
             if f not in p:
-                p[f] = np.full(len(p["keys"]), np.nan if f.endswith("energy") else 0.0)
+                p[f] = np.full(len(p["keys"]), np.nan if f.endswith("energy") or f == "criterion" else 0.0)
     keys = np.concatenate([p["keys"] for p in parts])
     step = np.concatenate([p["step"] for p in parts])
     pick = latest_per_key(keys, step)

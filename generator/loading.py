@@ -248,6 +248,7 @@ def _plan_uniaxial(case, spec, case_file, case_hash, data_file, chunk, restart_f
         gauge_length=num(zh - zl),
         rho_mid0=num(rho_mid0),
         energy={**_energy_sampling(case, chunk), "walls": ["top", "bottom"], "gamma": num(L.local_damping), "gravity": None,
+                "gravity_after_damping": None,
                 "boundary": f"{num(L.platen_velocity)}*(v_top_force+v_bottom_force)"},
     )
     deck = render("lammps", "load_ucs.lmp.j2", ctx)
@@ -374,6 +375,8 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
         # the loading rollers move down at the roller velocity once the hold is over
         energy={**_energy_sampling(case, chunk), "walls": [r["name"] for r in rollers], "gamma": num(L.local_damping),
                 "gravity": num(GRAVITY) if L.gravity else None,
+                # with a hold the runner creates the damping after the gravity fix, so it damps gravity too
+                "gravity_after_damping": num(GRAVITY) if L.gravity and not settle else None,
                 "boundary": f"{num(L.roller_velocity)}*(time>{num(hold_time)})*v_load_force"},
     )
     deck = render("lammps", "load_bending.lmp.j2", ctx)
