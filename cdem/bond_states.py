@@ -5,8 +5,9 @@ LAMMPS' bpm/rotational records a broken bond's ids, step and position, not which
 criterion broke it. Every history chunk, each rank rebuilds the elastic state of the bonds it owns
 from positions and orientations (``cdem.bond_energy``: the engine's own force law, before its
 smoothing) and keeps, per bond, the latest ratios of the criterion's four terms, F_n / F_cr (tension
-positive), |F_s| / F_cs, |T_b| / T_cb and |T_t| / T_ct, with the step, and the energy the bond would
-hold at B = 1 in proportion to its state. A crack's mode is the largest term ('tension', 'shear',
+positive), |F_s| / F_cs, |T_b| / T_cb and |T_t| / T_ct, with the step, the work done on the bond so
+far (the energy it takes away when it breaks) and, as an upper estimate, the energy it would hold at
+B = 1 in proportion to its state. A crack's mode is the largest term ('tension', 'shear',
 'bending', 'twisting') in the last state recorded before it broke (at most one chunk earlier).
 
 Each rank writes ``bond_states/rank<r>.npz``; ``merge_states`` joins them (latest step wins).

@@ -4,8 +4,9 @@ Every rank works on what it owns and the engine sums over ranks: each interactio
 its local particle (the first atom of a local pair or bond entry, which the engine always owns) in
 per-atom vectors, and ``compute reduce sum`` adds them up. Sampled (J, W):
 
-- bonds (bpm/rotational): strain energy rebuilt from positions and orientations
-  (``cdem.bond_energy``) and the power of their normal and sliding dashpots;
+- bonds (bpm/rotational): the work done on each bond, from its elastic state rebuilt from positions
+  and orientations (``cdem.bond_energy``; integrated between samples by ``BondStateRecorder``), and
+  the power of their normal and sliding dashpots;
 - contacts (pair granular, hooke + linear_history): normal spring kn delta^2 / 2 and tangential
   spring |F_t|^2 / (2 kt), the normal dashpot's power F_d^2 / (eta m_eff) with F_d the total normal
   force minus kn delta, and friction F_t |v_t| at the contacts that slide (|F_t| = mu |F_n|), v_t the
@@ -106,8 +107,9 @@ class BondTable:
 
 def bond_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, table: BondTable, smooth: bool = True) -> dict:
     """Per local bond entry (``compute bond/local dx dy dz b1 b2 b3 b4 b5 b6 b7`` and ``property/local
-    batom1 batom2 btype`` rows): ids, elastic state, stored energy (J), energy at break (J), dashpot
-    power (W) and the local index of its first atom."""
+    batom1 batom2 btype`` rows): ids, elastic state, proportional-path stored energy (J; the recorder
+    replaces it by the work integrated along the bond's path), energy at break (J), dashpot power (W)
+    and the local index of its first atom."""
     btype = atoms[:, 2].astype(np.int64)
     ok = (btype > 0) & (btype < len(table.valid))
     ok[ok] = table.valid[btype[ok]]
