@@ -13,11 +13,11 @@ import numpy as np
 import pandas as pd
 
 from cdem.bond_states import MODES
-from cdem.io import write_bytes, write_text
+from cdem.io import write_text
 
 from . import crack_plots
 from .apertures import ApertureTracker
-from .cracks import rosette_peaks, table_bytes, write_catalogue
+from .cracks import rosette_peaks, write_catalogue, write_table
 from .fragments import bond_break_steps, fragment_stats, id_lookup
 from .run_folder import RunFolder
 from .spheres import Sphere, coordination, porosity_inside, sphere_strain, sphere_stress
@@ -182,7 +182,7 @@ def analyse_run(folder: str | Path, plane: str = "xz", vtk: bool = True) -> dict
 
     crack_plots.plot_apertures(by_state, c, run.path / "apertures.png")
     table = pd.concat([a.assign(state=s) for s, a in by_state.items()], ignore_index=True)
-    write_bytes(run.path / "apertures.csv", table_bytes(table, "csv"))
+    write_table(table, run.path / "apertures.csv", "csv")
     last = by_state[states[-1]]["aperture_m"]
     out["aperture_median_m"] = float(last.median()) if len(last) else None
     out["aperture_p90_m"] = float(last.quantile(0.9)) if len(last) else None

@@ -15,7 +15,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from cdem.io import write_bytes
+from cdem.io import atomic_path
+
+from .fragments import id_lookup, pair_rows
 
 # history columns that describe the load state, per test (all that exist are interpolated)
 LOAD_STATE_COLUMNS = ["time_s", "platen_strain", "gauge_strain", "stress_Pa", "jack_disp_m", "deflection_m",
@@ -61,15 +63,21 @@ def crack_catalogue(broken: pd.DataFrame, initial: pd.DataFrame, history: pd.Dat
             "radius_m", "diameter_m", "kind"]
     if broken is None or len(broken) == 0:
         return pd.DataFrame(columns=cols + [c for c in LOAD_STATE_COLUMNS if c in history])
-    atoms = initial.set_index("id")
-    a = atoms.loc[broken["id1"].to_numpy()]
-    b = atoms.loc[broken["id2"].to_numpy()]
-    branch = a[["x", "y", "z"]].to_numpy() - b[["x", "y", "z"]].to_numpy()
+    # rows of both atoms by id (array lookups: no copy of the frame per crack)
+    rows, known = pair_rows(id_lookup(initial["id"].to_numpy()), broken[["id1", "id2"]].to_numpy())
+    if not known.all():
+        missing = broken.loc[~known, ["id1", "id2"]].to_numpy()[0]
+        raise KeyError(f"broken bond {tuple(int(v) for v in missing)}: atom not in the initial frame")
+    xyz = initial[["x", "y", "z"]].to_numpy()
+    rad = initial["radius"].to_numpy()
+    typ = initial["type"].to_numpy()
+    ia, ib = rows[:, 0], rows[:, 1]
+    branch = xyz[ia] - xyz[ib]
     length = np.linalg.norm(branch, axis=1)
     normal = branch / np.where(length == 0.0, 1.0, length)[:, None]
     normal[normal[:, 2] < 0.0] *= -1.0  # one representative per plane: upward normal
     dip, direction = dip_and_direction(normal)
-    radius = radius_multiplier * np.minimum(a["radius"].to_numpy(), b["radius"].to_numpy())
+    radius = radius_multiplier * np.minimum(rad[ia], rad[ib])
     out = pd.DataFrame({
         "id1": broken["id1"].to_numpy(), "id2": broken["id2"].to_numpy(), "step": broken["step"].to_numpy(),
         "x": broken["x"].to_numpy(), "y": broken["y"].to_numpy(), "z": broken["z"].to_numpy(),
@@ -77,7 +85,7 @@ def crack_catalogue(broken: pd.DataFrame, initial: pd.DataFrame, history: pd.Dat
         "dip_deg": dip, "dip_direction_deg": direction, "radius_m": radius, "diameter_m": 2.0 * radius,
     })
     if n_concrete_types is not None:
-        steel = (a["type"].to_numpy() > n_concrete_types) | (b["type"].to_numpy() > n_concrete_types)
+        steel = (typ[ia] > n_concrete_types) | (typ[ib] > n_concrete_types)
         out["kind"] = pd.Categorical(np.where(steel, "interface", "concrete"), categories=["concrete", "interface"])
     else:
         out["kind"] = pd.Categorical(["concrete"] * len(out), categories=["concrete", "interface"])
@@ -88,29 +96,26 @@ def crack_catalogue(broken: pd.DataFrame, initial: pd.DataFrame, history: pd.Dat
     return out
 
 
-def table_bytes(table: pd.DataFrame, fmt: str) -> bytes:
-    """CSV or Parquet bytes of a table, through pyarrow's writers (fast on a million rows)."""
-    import io
-
+def write_table(table: pd.DataFrame, path: str | Path, fmt: str) -> Path:
+    """A table as CSV or Parquet, streamed by pyarrow's writers to a temporary file that replaces
+    ``path`` when complete (no copy of the whole file in memory; fast on a million rows)."""
     import pyarrow as pa
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
 
     t = pa.Table.from_pandas(table, preserve_index=False)
-    buf = io.BytesIO()
-    if fmt == "csv":
-        pacsv.write_csv(t, buf)
-    else:
-        pq.write_table(t, buf)
-    return buf.getvalue()
+    with atomic_path(path) as tmp:
+        if fmt == "csv":
+            pacsv.write_csv(t, str(tmp))
+        else:
+            pq.write_table(t, str(tmp))
+    return Path(path)
 
 
 def write_catalogue(table: pd.DataFrame, folder: str | Path) -> list[Path]:
     """cracks.csv and cracks.parquet in ``folder`` (both written atomically)."""
     folder = Path(folder)
-    write_bytes(folder / "cracks.csv", table_bytes(table, "csv"))
-    write_bytes(folder / "cracks.parquet", table_bytes(table, "parquet"))
-    return [folder / "cracks.csv", folder / "cracks.parquet"]
+    return [write_table(table, folder / "cracks.csv", "csv"), write_table(table, folder / "cracks.parquet", "parquet")]
 
 
 def rosette(angles_deg: np.ndarray, bin_deg: float = 10.0, weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
