@@ -62,6 +62,7 @@ def _write(vtk, poly, path: Path) -> None:
     w.SetInputData(poly)
     w.SetDataModeToAppended()
     w.SetCompressorTypeToLZ4()
+    w.EncodeAppendedDataOff()  # raw binary: no base64 copy of the data in memory
     if not w.Write():
         raise OSError(f"could not write {path}")
     os.replace(tmp, path)
@@ -98,15 +99,19 @@ def bonds_polydata(frame, bonds_ids: np.ndarray):
 
 
 def disk_vertices(centres: np.ndarray, normals: np.ndarray, radii: np.ndarray, sides: int = DISK_SIDES) -> np.ndarray:
-    """(n * sides, 3) vertices of regular polygons of the given radii in the planes normal to ``normals``."""
+    """(n * sides, 3) float32 vertices of regular polygons of the given radii in the planes normal to
+    ``normals`` (built one polygon corner at a time: a million disks stay within a few hundred MB)."""
     n = np.asarray(normals, dtype=float)
     helper = np.where(np.abs(n[:, [0]]) < 0.9, np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
     u = np.cross(n, helper)
     u /= np.linalg.norm(u, axis=1)[:, None]
     v = np.cross(n, u)
-    t = np.linspace(0.0, 2.0 * np.pi, sides, endpoint=False)
-    ring = (np.cos(t)[None, :, None] * u[:, None, :] + np.sin(t)[None, :, None] * v[:, None, :]) * radii[:, None, None]
-    return (centres[:, None, :] + ring).reshape(-1, 3)
+    u *= np.asarray(radii, dtype=float)[:, None]
+    v *= np.asarray(radii, dtype=float)[:, None]
+    out = np.empty((len(n), sides, 3), dtype=np.float32)
+    for k, t in enumerate(np.linspace(0.0, 2.0 * np.pi, sides, endpoint=False)):
+        out[:, k, :] = centres + np.cos(t) * u + np.sin(t) * v
+    return out.reshape(-1, 3)
 
 
 def cracks_polydata(cracks):
