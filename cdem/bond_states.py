@@ -42,7 +42,7 @@ def pair_keys(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 class BondStateRecorder:
-    """Per-rank table of the latest step, criterion ratios and energy at break of every concrete bond seen."""
+    """Per-rank table of the latest step, criterion ratios and work done of every concrete bond seen."""
 
     def __init__(self, bond_table: list[dict], n_concrete_types: int, rank: int, folder: Path):
         from cdem.energy_states import BondTable  # noqa: PLC0415
@@ -64,7 +64,8 @@ class BondStateRecorder:
 
     def record(self, lmp, step: int, arrays) -> dict | None:
         """Rebuild the local bonds' states (``arrays``: ``cdem.energy_states.AtomArrays``), keep them, and
-        return the per-bond sample (``cdem.energy_states.bond_sample``), None where the rank has none."""
+        return the per-bond sample (``cdem.energy_states.bond_sample``) with the work done on each bond
+        (``work``, J), None where the rank has none."""
         from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY  # noqa: PLC0415
 
         from cdem.energy_states import bond_sample  # noqa: PLC0415
@@ -79,10 +80,10 @@ class BondStateRecorder:
             raise RuntimeError(f"bond/local ({len(rows)}) and property/local ({len(atoms)}) disagree on rank {self.rank}")
         b = bond_sample(rows, atoms, arrays, self.table)
         keys = pair_keys(b["id1"], b["id2"])
-        b["stored"] = self._work_done(keys, b["state"])
+        b["work"] = self._work_done(keys, b["state"])
         self._merge(keys, np.full(len(keys), step, dtype=np.int64),
                     {"tension": b["tension_ratio"], "shear": b["shear_ratio"], "bending": b["bending_ratio"],
-                     "twisting": b["twisting_ratio"], "energy": b["stored"], "linear_energy": b["state"].linear_energy,
+                     "twisting": b["twisting_ratio"], "energy": b["work"], "linear_energy": b["state"].linear_energy,
                      "criterion": b["state"].criterion, "break_energy": b["at_break"]})
         return b
 
@@ -92,7 +93,7 @@ class BondStateRecorder:
         sample and the bond's last one; a bond seen for the first time (the start, or one that came
         from another rank) starts from the proportional-path value E_lin (1 - B^4 / 3)."""
         e, b = state.linear_energy, state.criterion
-        work = e * (1.0 - b**4 / 3.0)
+        work = state.stored_energy(smooth=True)
         if len(self.keys):
             pos = np.clip(np.searchsorted(self.keys, keys), 0, len(self.keys) - 1)
             seen = self.keys[pos] == keys

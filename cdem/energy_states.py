@@ -14,7 +14,7 @@ per-atom vectors, and ``compute reduce sum`` adds them up. Sampled (J, W):
 
 The powers are instantaneous values at the end of each chunk; integrated over time (trapezoid rule)
 they are the dissipated energies (``postproc.energy``). The walls' work, local damping and gravity
-are summed in the engine every step (``_energy.lmp.j2``). Steel bonds (bpm/spring/plastic) are not
+are summed in the engine every ``output.energy_every`` steps (``_energy.lmp.j2``). Steel bonds (bpm/spring/plastic) are not
 rebuilt: their elastic energy and plastic work are not in the budget.
 """
 
@@ -107,9 +107,8 @@ class BondTable:
 
 def bond_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, table: BondTable, smooth: bool = True) -> dict:
     """Per local bond entry (``compute bond/local dx dy dz b1 b2 b3 b4 b5 b6 b7`` and ``property/local
-    batom1 batom2 btype`` rows): ids, elastic state, proportional-path stored energy (J; the recorder
-    replaces it by the work integrated along the bond's path), energy at break (J), dashpot power (W)
-    and the local index of its first atom."""
+    batom1 batom2 btype`` rows): ids, elastic state, the four criterion ratios, energy at break (J,
+    upper estimate), dashpot power (W) and the local index of its first atom."""
     btype = atoms[:, 2].astype(np.int64)
     ok = (btype > 0) & (btype < len(table.valid))
     ok[ok] = table.valid[btype[ok]]
@@ -130,10 +129,8 @@ def bond_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, table: 
     smooth_factor = 1.0 - st.criterion**4 if smooth else 1.0
     power = smooth_factor * dashpot_power(r, arrays.v[i_small], arrays.v[i_large], arrays.omega[i_small],
                                           arrays.omega[i_large], table.gn[btype], table.gs[btype])
-    k_r, k_s = k.fcr, k.fcs
-    return {"id1": id1, "id2": id2, "state": st, "stored": st.stored_energy(smooth),
-            "at_break": st.energy_at_break(smooth), "power": power, "owner": i_entry,
-            "tension_ratio": np.maximum(st.normal, 0.0) / k_r, "shear_ratio": st.shear / k_s,
+    return {"id1": id1, "id2": id2, "state": st, "at_break": st.energy_at_break(smooth), "power": power,
+            "owner": i_entry, "tension_ratio": np.maximum(st.normal, 0.0) / k.fcr, "shear_ratio": st.shear / k.fcs,
             "bending_ratio": st.bending / k.tcb, "twisting_ratio": st.twisting / k.tct}
 
 
@@ -168,15 +165,13 @@ def contact_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, tabl
 
 
 class EnergySampler:
-    """Per-rank sampler; ``sample`` returns the global sums (identical on every rank)."""
+    """Per-rank sampler; ``sample`` returns the global sums (identical on every rank). The bonds come
+    from ``BondStateRecorder.record``, which integrates the work done on each one."""
 
-    columns = COLUMNS
     all_columns = COLUMNS + list(ENGINE_COLUMNS)
 
-    def __init__(self, bond_table: list[dict], contacts: list[dict], smooth: bool = True):
-        self.bonds = BondTable(bond_table)
+    def __init__(self, contacts: list[dict]):
         self.contacts = ContactTable(contacts)
-        self.smooth = smooth
 
     @staticmethod
     def commands() -> list[str]:
@@ -195,7 +190,7 @@ class EnergySampler:
         vec = {v: np.zeros(nl) for v in _VECTORS}
         if bonds is not None and len(bonds["owner"]):
             o = bonds["owner"]
-            np.add.at(vec["cdem_ebond"], o, bonds["stored"])
+            np.add.at(vec["cdem_ebond"], o, bonds["work"])
             np.add.at(vec["cdem_pbdash"], o, bonds["power"])
         rows = L.numpy.extract_compute("cdem_pair", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
         atoms = L.numpy.extract_compute("cdem_pair_atoms", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
@@ -218,5 +213,5 @@ class EnergySampler:
 
 
 def engine_powers(lmp) -> dict:
-    """Chunk-averaged powers (W) summed by the engine every step of the last chunk."""
+    """Powers (W) summed by the engine, averaged over the samples of the last chunk."""
     return {col: lmp.scalar(var) for col, var in ENGINE_COLUMNS.items()}

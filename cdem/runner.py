@@ -261,7 +261,7 @@ class Runner:
                 if restart is not None:
                     states.load_existing()
                 if plan.has_energy_budget:
-                    energy = EnergySampler(plan.bond_table, plan.contact_table)
+                    energy = EnergySampler(plan.contact_table)
                     lmp.commands(energy.commands(), "energy sampler")
                     self.columns = measure.columns + energy.all_columns
             lmp.command("run 0")

@@ -1,13 +1,14 @@
 """Energy budget of a run: where the work that enters the specimen goes (J, from history.csv).
 
-Input (summed by the engine every step): the work of the walls on the particles, W_in = sum over
-contacts of wall force x particle velocity, plus gravity's work. The load cell's view, wall force x
-wall velocity, is reported beside it; the two differ by what the wall contacts themselves store and
-dissipate. Stored (sampled at the end of each chunk): bond strain energy, contact springs (normal
-and tangential), kinetic energy (translation + rotation). Dissipated: local (Cundall) damping
-(summed every step), contact dashpots, friction slip and bond dashpots (instantaneous powers at the
-end of each chunk, trapezoid rule in time), and the energy the broken bonds held when they broke
-(each one's stored energy in its last recorded state, at most one chunk before its break).
+Input (summed by the engine every ``output.energy_every`` steps and averaged per chunk): the work of
+the walls on the particles, W_in = the power of the wall contact forces on the particles' motion
+(force x velocity + torque x spin), plus gravity's work. The load cell's view, wall force x wall
+velocity, is reported beside it; the two differ by what the wall contacts themselves store and
+dissipate. Stored (sampled at the end of each chunk): the work done on the intact bonds, contact
+springs (normal and tangential), kinetic energy (translation + rotation). Dissipated: local
+(Cundall) damping (summed by the engine), contact dashpots, friction slip and bond dashpots
+(instantaneous powers at the end of each chunk, trapezoid rule in time), and the work done on the
+broken bonds up to their last recorded state (at most one chunk before the break).
 
 Everything is counted from the start of the budget: the first row (uniaxial), or the end of the
 hold (bending: the rollers start moving). Closure error: |W_in - (stored change + dissipated)| / W_in.
@@ -71,8 +72,8 @@ def energy_budget(history: pd.DataFrame, cracks: pd.DataFrame, timestep: float) 
     for c in ("platen_strain", "gauge_strain", "jack_disp_m", "deflection_m"):
         if c in h:
             out[c] = h[c]
-    out["work_in_J"] = _chunk_sum(h["power_in_W"], h["step"], timestep) + _chunk_sum(h["power_gravity_W"], h["step"], timestep)
     out["work_gravity_J"] = _chunk_sum(h["power_gravity_W"], h["step"], timestep)
+    out["work_in_J"] = _chunk_sum(h["power_in_W"], h["step"], timestep) + out["work_gravity_J"]
     out["work_boundary_J"] = _chunk_sum(h["power_boundary_W"], h["step"], timestep)
     out["bond_strain_J"] = h["bond_energy_J"] - h["bond_energy_J"].iloc[0]
     out["contact_normal_J"] = h["contact_energy_normal_J"] - h["contact_energy_normal_J"].iloc[0]
