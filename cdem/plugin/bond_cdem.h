@@ -1,0 +1,67 @@
+/* Bonds of concrete DEM: PFC's linear parallel bond and Hentz's cohesive law with softening.
+
+   bond_style cdem HIST_NAME
+   bond_coeff T model E krat lambda sigma_t c phi beta zeta softening
+
+   HIST_NAME: a per-atom double array (fix property/atom d2_HIST_NAME, at least
+   bond_per_atom x NHIST columns) holding each bond's state on both atoms (newton_bond off) or on the
+   atom that stores the bond; it travels with the atoms between ranks and is kept in restart files.
+
+   Per type: model 1 = parallel bond, 2 = Hentz; E (Pa) bond modulus, krat = kn/ks, lambda: bond
+   radius R = lambda min(Ra, Rb); sigma_t (Pa) tensile strength; c (Pa) cohesion; phi (deg) friction
+   angle; beta moment-contribution factor (parallel bond); zeta normal dashpot, fraction of critical;
+   softening: Hentz's softening factor (D_max = D_eq + (softening + 1) F_max / K_n).
+
+   Geometry from the two spheres' radii: A = pi R^2, I = pi R^4 / 4, J = 2 I, L = Ra + Rb,
+   kn = E / L (Pa/m), ks = kn / krat. The bond acts between the two spheres' surfaces at the point of
+   eq. x = x_a + (Ra + (D - Ra - Rb) / 2) n; shear force and moments are built incrementally. SI units.
+*/
+
+#ifndef CDEM_BOND_CDEM_H
+#define CDEM_BOND_CDEM_H
+
+#include "bond.h"
+
+#include <string>
+
+namespace LAMMPS_NS {
+
+class FixCdemBreaks;
+
+class BondCdem : public Bond {
+ public:
+  // bond state, per bond slot of an atom
+  enum Slot { R0 = 0, FS = 1, MB = 4, MT = 7, UMAX = 8, GN = 9, XREF = 10, NHIST = 13 };
+  enum Model { PARALLEL = 1, HENTZ = 2 };
+  enum Mode { TENSION = 1, SHEAR = 2, BENDING = 3, TWISTING = 4 };
+
+  BondCdem(class LAMMPS *);
+  ~BondCdem() override;
+  void compute(int, int) override;
+  void settings(int, char **) override;
+  void coeff(int, char **) override;
+  void init_style() override;
+  double equilibrium_distance(int) override { return 0.0; }
+  void write_restart(FILE *) override;
+  void read_restart(FILE *) override;
+  void write_restart_settings(FILE *) override;
+  void read_restart_settings(FILE *) override;
+  double single(int, double, int, int, double &) override;
+
+ protected:
+  std::string hist_name;
+  int hist_index;
+  FixCdemBreaks *breaks;
+
+  int *model;
+  double *emod, *krat, *lambda, *sigma_t, *cohesion, *tan_phi, *beta, *zeta, *softening;
+
+  void allocate();
+  double **history() const;
+  double *slot(int i, tagint partner, int &m) const;
+  void remove_bond(int i, tagint partner);
+};
+
+}    // namespace LAMMPS_NS
+
+#endif

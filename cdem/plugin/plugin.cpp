@@ -1,0 +1,57 @@
+/* Registers bond style cdem and fix cdem/bond/breaks with LAMMPS' plugin loader (`plugin load`).
+   The registration record follows the documented plugin interface of LAMMPS' PLUGIN package. */
+
+#include "bond_cdem.h"
+#include "fix_cdem_breaks.h"
+#include "lammps.h"
+
+using namespace LAMMPS_NS;
+
+extern "C" {
+typedef void *(lammpsplugin_factory1) (void *);
+typedef void *(lammpsplugin_factory2) (void *, int, char **);
+typedef struct {
+  const char *version;
+  const char *style;
+  const char *name;
+  const char *info;
+  const char *author;
+  union {
+    lammpsplugin_factory1 *v1;
+    lammpsplugin_factory2 *v2;
+  } creator;
+  void *handle;
+} lammpsplugin_t;
+typedef void (*lammpsplugin_regfunc)(lammpsplugin_t *, void *);
+}
+
+static Bond *bond_creator(LAMMPS *lmp)
+{
+  return new BondCdem(lmp);
+}
+
+static Fix *fix_creator(LAMMPS *lmp, int narg, char **arg)
+{
+  return new FixCdemBreaks(lmp, narg, arg);
+}
+
+extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
+{
+  auto reg = (lammpsplugin_regfunc) regfunc;
+  lammpsplugin_t plugin;
+  plugin.version = static_cast<LAMMPS *>(lmp)->version;
+  plugin.handle = handle;
+  plugin.author = "cdem";
+
+  plugin.style = "bond";
+  plugin.name = "cdem";
+  plugin.info = "parallel bond and Hentz cohesive law for concrete";
+  plugin.creator.v1 = (lammpsplugin_factory1 *) &bond_creator;
+  (*reg)(&plugin, lmp);
+
+  plugin.style = "fix";
+  plugin.name = "cdem/bond/breaks";
+  plugin.info = "break records and energy totals of bond style cdem";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_creator;
+  (*reg)(&plugin, lmp);
+}

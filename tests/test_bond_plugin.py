@@ -1,0 +1,301 @@
+"""The bond plugin (``cdem/plugin``: bond style cdem, fix cdem/bond/breaks) on two spheres whose
+motion is prescribed (fix move), against hand-computed forces, moments, thresholds and energies; and
+a free pair across two MPI ranks and through a restart file, compared bit for bit."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.engine
+
+R = 1e-3  # m, both spheres; they touch at the start (L = D0 = 2R)
+E, KRAT = 30e9, 2.4
+SIGMA_T, COHESION, PHI = 5e6, 10e6, 20.0
+DT = 1e-8  # s
+AREA = math.pi * R**2
+INERTIA = math.pi * R**4 / 4.0
+POLAR = 2.0 * INERTIA
+KN = E / (2 * R)  # Pa/m
+KS = KN / KRAT
+SCRIPT = Path(__file__).parent / "scripts" / "bond_pair_motion.py"
+
+
+def deck(dump: Path, model: int = 1, beta: float = 1.0, softening: float = 0.0, cohesion: float = COHESION) -> str:
+    from cdem.plugin_build import plugin_path
+
+    return f"""
+units si
+atom_style bpm/sphere
+atom_modify map array
+boundary m m m
+newton on off
+special_bonds lj 1 1 1 coul 1 1 1
+comm_modify vel yes
+region box block -0.01 0.01 -0.01 0.01 -0.01 0.01
+create_box 1 box bond/types 1 extra/bond/per/atom 2 extra/special/per/atom 2
+create_atoms 1 single 0.0 0.0 0.0
+create_atoms 1 single {2 * R} 0.0 0.0
+set type 1 diameter {2 * R}
+set type 1 density 2500
+pair_style zero {4 * R}
+pair_coeff * *
+plugin load {plugin_path()}
+fix hist all property/atom d2_cdem_hist 26
+fix breaks all cdem/bond/breaks 1
+dump broken all local 1 {dump} f_breaks[*]
+bond_style cdem cdem_hist
+bond_coeff 1 {model} {E} {KRAT} 1.0 {SIGMA_T} {cohesion} {PHI} {beta} 0.0 {softening}
+create_bonds single/bond 1 1 2
+group one id 1
+group two id 2
+timestep {DT}
+fix hold one move linear 0 0 0
+thermo_style custom step ebond f_breaks[1]
+thermo_modify lost ignore
+"""
+
+
+class Pair:
+    """The running engine with the two spheres; sphere 1 held, sphere 2 moved by ``move``."""
+
+    def __init__(self, lmp, dump: Path):
+        self.lmp = lmp
+        self.dump = dump
+        self.n_moves = 0
+
+    def move(self, style: str, steps: int) -> None:
+        if self.n_moves:
+            self.lmp.command(f"unfix m{self.n_moves}")
+        self.n_moves += 1
+        self.lmp.command(f"fix m{self.n_moves} two move {style}")
+        self.lmp.command(f"run {steps}")
+
+    def force(self, atom: int) -> np.ndarray:
+        return np.array(self.lmp._lmp.numpy.extract_atom("f")[atom - 1], dtype=float)
+
+    def torque(self, atom: int) -> np.ndarray:
+        return np.array(self.lmp._lmp.numpy.extract_atom("torque")[atom - 1], dtype=float)
+
+    def totals(self) -> np.ndarray:
+        from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR
+
+        return np.array([self.lmp._lmp.numpy.extract_fix("breaks", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, nrow=k)
+                         for k in range(8)])
+
+    def broken_rows(self) -> np.ndarray:
+        """Every row the fix published, as dump local wrote them."""
+        from postproc.dumps import iter_frames
+
+        self.lmp.command("undump broken")  # flushes the file
+        parts = [f.data.to_numpy(dtype=float) for f in iter_frames(self.dump) if len(f.data)]
+        self.lmp.command(f"dump broken all local 1 {self.dump} f_breaks[*]")
+        self.lmp.command("dump_modify broken append yes")
+        return np.vstack(parts) if parts else np.empty((0, 15))
+
+    def ebond(self) -> float:
+        return float(self.lmp._lmp.get_thermo("ebond"))
+
+
+@pytest.fixture
+def run_pair(tmp_path):
+    """Factory: (engine, Pair) for a model and coefficients; the caller closes the engine."""
+    from cdem.engine import Lammps
+
+    def make(model: int = 1, **kw):
+        dump = tmp_path / f"broken_{len(list(tmp_path.iterdir()))}.dump"
+        lmp = Lammps()
+        lmp.run_deck(deck(dump, model, **kw), "two bonded spheres")
+        return lmp, Pair(lmp, dump)
+
+    return make
+
+
+def test_stretch_stiffness_and_energy(run_pair):
+    lmp, p = run_pair()
+    with lmp:
+        p.move("linear 0.01 0 0", 100)  # opening u = 1e-8 m
+        u = 0.01 * DT * 100
+        assert p.force(2)[0] == pytest.approx(-KN * AREA * u, rel=1e-9)
+        assert p.force(1)[0] == pytest.approx(KN * AREA * u, rel=1e-9)
+        assert p.ebond() == pytest.approx(0.5 * KN * AREA * u**2, rel=1e-9)
+
+
+def test_shear_stiffness_and_its_moment(run_pair):
+    lmp, p = run_pair()
+    with lmp:
+        p.move("linear 0 0.01 0", 100)  # slide s = 1e-8 m along y
+        s = 0.01 * DT * 100
+        assert p.force(2)[1] == pytest.approx(-KS * AREA * s, rel=1e-6)
+        # the shear force acts at the bond's point, R from each centre: torque R F about z on both
+        assert p.torque(2)[2] == pytest.approx(KS * AREA * s * R, rel=1e-6)
+        assert p.torque(1)[2] == pytest.approx(KS * AREA * s * R, rel=1e-6)
+        assert p.ebond() == pytest.approx(0.5 * KS * AREA * s**2, rel=1e-6)
+
+
+def test_bending_stiffness(run_pair):
+    """Sphere 2 turned about its own centre (z axis) by theta: bending moment kn I theta plus the
+    shear of its surface point, R theta, acting at lever R."""
+    lmp, p = run_pair()
+    with lmp:
+        period = 1.0
+        p.move(f"rotate {2 * R} 0 0 0 0 1 {period}", 100)
+        theta = 2 * math.pi / period * DT * 100
+        assert p.torque(2)[2] == pytest.approx(-(KN * INERTIA + KS * AREA * R**2) * theta, rel=1e-5)
+        assert p.force(2)[1] == pytest.approx(KS * AREA * R * theta, rel=1e-5)
+
+
+def test_twisting_stiffness(run_pair):
+    lmp, p = run_pair()
+    with lmp:
+        period = 1.0
+        p.move(f"rotate {2 * R} 0 0 1 0 0 {period}", 100)
+        theta = 2 * math.pi / period * DT * 100
+        assert p.torque(2)[0] == pytest.approx(-KS * POLAR * theta, rel=1e-6)
+        assert p.torque(1)[0] == pytest.approx(KS * POLAR * theta, rel=1e-6)
+        assert np.abs(p.force(2)).max() < 1e-9 * KS * AREA * R * theta
+
+
+def test_tensile_break_at_the_strength(run_pair):
+    lmp, p = run_pair(beta=1.0)
+    with lmp:
+        v = 0.01
+        u_c = SIGMA_T / KN  # opening at sigma = sigma_t
+        steps = int(1.5 * u_c / (v * DT))
+        p.move(f"linear {v} 0 0", steps)
+        rows = p.broken_rows()
+        totals = p.totals()
+    assert totals[0] == 1 and totals[1] == 1  # one break, in tension
+    step = int(rows[0, 2])
+    assert step == math.ceil(u_c / (v * DT) - 1e-9)  # the first step at which sigma >= sigma_t
+    assert rows[0, 10] == pytest.approx(SIGMA_T * AREA, rel=v * DT / u_c * 1.01)
+    assert rows[0, 9] == 1
+    assert rows[0, 14] == pytest.approx(0.5 * rows[0, 10] ** 2 / (KN * AREA), rel=1e-9)
+    assert totals[5] == pytest.approx(rows[0, 14])
+    assert np.allclose(rows[0, 6:9], [R, 0, 0])  # the bond's point when it was made
+
+
+@pytest.mark.parametrize("compression", [0.0, 0.5])
+def test_shear_strength_rises_with_compression_by_tan_phi(run_pair, compression):
+    """Slide after pressing the spheres together to sigma_n = -compression x c: the bond breaks in
+    shear when |F_s| / A reaches c + |sigma_n| tan(phi)."""
+    lmp, p = run_pair(beta=1.0)
+    with lmp:
+        v = 0.01
+        sigma_n = compression * COHESION
+        press_steps = int(round(sigma_n / KN / (v * DT)))
+        if press_steps:
+            p.move(f"linear {-v} 0 0", press_steps)
+        sigma = -KN * press_steps * v * DT  # Pa, the normal stress reached (negative: compression)
+        tau_c = COHESION - sigma * math.tan(math.radians(PHI))
+        steps = int(1.5 * tau_c / KS / (v * DT))
+        p.move(f"linear 0 {v} 0", steps)
+        rows = p.broken_rows()
+        totals = p.totals()
+    assert totals[0] == 1 and totals[2] == 1 and rows[0, 9] == 2  # shear
+    # sliding s also opens the pair by sqrt(D^2 + s^2) - D: the normal stress at the break
+    s_break = rows[0, 11] / (KS * AREA)
+    d = 2 * R - press_steps * v * DT
+    sigma_break = KN * (math.hypot(d, s_break) - 2 * R)
+    assert rows[0, 10] / AREA == pytest.approx(sigma_break, rel=1e-3, abs=1e-4 * COHESION)
+    assert rows[0, 10] / AREA == pytest.approx(sigma, rel=5e-3, abs=1e-3 * COHESION)
+    # broke within one step's shear increment of c - sigma tan(phi)
+    tau_c_break = COHESION - rows[0, 10] / AREA * math.tan(math.radians(PHI))
+    assert tau_c_break <= rows[0, 11] / AREA <= tau_c_break + KS * v * DT * 1.01
+    assert rows[0, 11] / AREA == pytest.approx(tau_c, rel=2e-3)
+
+
+def test_bending_break_is_recorded_as_bending(run_pair):
+    lmp, p = run_pair(beta=1.0)
+    with lmp:
+        period = 0.1  # s: theta grows by 6.3e-5 rad a step, 0.19 % of the bending stress at the break
+        p.move(f"rotate {2 * R} 0 0 0 0 1 {period}", 2000)
+        rows = p.broken_rows()
+    assert len(rows) == 1 and rows[0, 9] == 3  # tensile failure from the bending term
+    sigma = rows[0, 10] / AREA + rows[0, 12] * R / INERTIA
+    assert SIGMA_T <= sigma <= SIGMA_T * 1.003
+
+
+def _hentz_pull(run_pair, softening: float, back_at: float | None = None):
+    """Pull sphere 2 away 20 steps at a time, recording (opening, force on 2 along x); returns the
+    curve, totals, break rows, F_max, K_n, D_max - D_eq, and the open engine and pair."""
+    lmp, p = run_pair(model=2, softening=softening)
+    fmax = SIGMA_T * AREA
+    k = KN * AREA
+    d_max = (softening + 1.0) * fmax / k
+    v = 0.01
+    du = v * DT
+    curve = [(0.0, 0.0)]
+    lmp.command(f"fix pull two move linear {v} 0 0")
+    u = 0.0
+    while p.totals()[0] == 0 and u < 1.2 * d_max:
+        lmp.command("run 20")
+        u += 20 * du
+        curve.append((u, -p.force(2)[0]))
+        if back_at is not None and u >= back_at * d_max:
+            break
+    return np.array(curve), p.totals(), p.broken_rows(), fmax, k, d_max, p, lmp
+
+
+def test_hentz_softening_dissipates_the_area_under_the_curve(run_pair):
+    curve, totals, rows, fmax, k, d_max, _, lmp = _hentz_pull(run_pair, softening=2.0)
+    lmp.close()
+    assert totals[0] == 1 and totals[1] == 1  # broke in tension at D_max
+    assert curve[:, 1].max() == pytest.approx(fmax, rel=5e-3)
+    area = np.trapezoid(curve[:, 1], curve[:, 0])
+    dissipated = totals[6] + totals[5]  # softening + released at breakage (zero left at D_max)
+    assert dissipated == pytest.approx(0.5 * fmax * d_max, rel=1e-3)
+    assert dissipated == pytest.approx(area, rel=5e-3)
+    assert totals[5] < 1e-3 * dissipated
+
+
+def test_hentz_unloads_along_the_secant(run_pair):
+    """Half-way down the softening branch, pushed back: the force follows the line to the origin."""
+    lmp_curve, totals, _, fmax, k, d_max, p, lmp = _hentz_pull(run_pair, softening=2.0, back_at=0.6)
+    with lmp:
+        umax = lmp_curve[-1, 0]
+        f_at_umax = lmp_curve[-1, 1]
+        assert fmax * 0.5 < f_at_umax < fmax * 0.9  # on the softening branch
+        lmp.command("unfix pull")
+        lmp.command("fix push two move linear -0.01 0 0")
+        lmp.command(f"run {int(round(0.5 * umax / (0.01 * DT)))}")
+        u = umax - int(round(0.5 * umax / (0.01 * DT))) * 0.01 * DT
+        assert -p.force(2)[0] == pytest.approx(f_at_umax * u / umax, rel=1e-3)
+        assert p.totals()[0] == 0
+
+
+def test_hentz_without_softening_is_brittle(run_pair):
+    curve, totals, rows, fmax, k, d_max, _, lmp = _hentz_pull(run_pair, softening=0.0)
+    lmp.close()
+    assert totals[0] == 1
+    assert rows[0, 14] == pytest.approx(0.5 * fmax**2 / k, rel=5e-3)  # all the elastic energy released
+    assert totals[6] == pytest.approx(0.0, abs=1e-12)
+
+
+def _free_pair(model: int, ranks: int, extra: list[str] | None = None) -> str:
+    mpiexec = Path(sys.executable).parent / "mpiexec"
+    cmd = [str(mpiexec), "-n", str(ranks), sys.executable, str(SCRIPT), str(model), *(extra or [])]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=Path(__file__).parent.parent)
+    assert res.returncode == 0, res.stdout + res.stderr
+    return next(line for line in res.stdout.splitlines() if line.startswith("STATE"))
+
+
+@pytest.mark.parametrize("model", [1, 2])
+def test_bond_across_two_ranks_matches_one_rank_bit_for_bit(model):
+    assert _free_pair(model, 2, ["1000"]) == _free_pair(model, 1, ["1000"])
+
+
+@pytest.mark.parametrize("model", [1, 2])
+def test_restart_gives_the_identical_next_1000_steps(tmp_path, model):
+    """Run 500 steps and write a restart file; the next 1,000 steps read back from it equal the next
+    1,000 steps of the run that carried on (two runs of 500 in the same engine)."""
+    restart = tmp_path / "pair.restart"
+    _free_pair(model, 1, ["500", "write", str(restart)])
+    resumed = _free_pair(model, 1, ["1000", "read", str(restart)])
+    carried_on = _free_pair(model, 1, ["1500", "split500"])
+    assert resumed == carried_on
