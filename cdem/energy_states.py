@@ -164,14 +164,23 @@ def contact_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, tabl
     return {"owner": i, "e_n": e_n, "e_t": e_t, "p_dash": p_dash, "p_fric": p_fric, "sliding": sliding}
 
 
+# the toolkit's bond style tallies its own bonds (deck variables of _broken.lmp.j2): elastic energy of
+# the intact bonds, and since the start of loading, energy released at breakage, dissipated by
+# softening and by the bond dashpots (J)
+ENGINE_BOND_COLUMNS = {"bond_energy_J": "bond_energy", "bond_released_total_J": "bond_released",
+                       "bond_softening_total_J": "bond_softening", "bond_dashpot_total_J": "bond_dashpot"}
+
+
 class EnergySampler:
-    """Per-rank sampler; ``sample`` returns the global sums (identical on every rank). The bonds come
-    from ``BondStateRecorder.record``, which integrates the work done on each one."""
+    """Per-rank sampler; ``sample`` returns the global sums (identical on every rank). The bpm bonds
+    come from ``BondStateRecorder.record``, which integrates the work done on each one; with
+    ``engine_bonds`` (bond style cdem) the bond columns are the engine's own totals."""
 
-    all_columns = COLUMNS + list(ENGINE_COLUMNS)
-
-    def __init__(self, contacts: list[dict]):
+    def __init__(self, contacts: list[dict], engine_bonds: bool = False):
         self.contacts = ContactTable(contacts)
+        self.engine_bonds = engine_bonds
+        extra = [c for c in ENGINE_BOND_COLUMNS if c not in COLUMNS] if engine_bonds else []
+        self.all_columns = COLUMNS + list(ENGINE_COLUMNS) + extra
 
     @staticmethod
     def commands() -> list[str]:
@@ -209,6 +218,8 @@ class EnergySampler:
         sums = np.array(L.numpy.extract_compute("cdem_energy_sum", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR), copy=True)
         out = dict(zip(COLUMNS, (float(s) for s in sums)))
         out["sliding_contacts"] = int(round(out["sliding_contacts"]))
+        if self.engine_bonds:
+            out.update({col: lmp.scalar(var) for col, var in ENGINE_BOND_COLUMNS.items()})
         return out
 
 

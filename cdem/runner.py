@@ -249,6 +249,11 @@ class Runner:
 
             # the bar runs to the case's maximum strain or displacement; the stop criterion usually ends the run earlier
             bar = tqdm(total=max_steps, unit="step", desc=f"{case.meta.name} loading", dynamic_ncols=True)
+        own_style = case.has_concrete and case.bonds.model != "bpm"
+        if own_style:
+            from cdem.plugin_build import plugin_path  # noqa: PLC0415
+
+            plugin_path()  # compiled once per source version (the deck loads it)
         with working_dir(self.out), Lammps(log_file="log.load.lammps" if restart is None else "log.load.resumed.lammps") as lmp:
             lmp.run_deck(plan.deck, f"decks/{deck_name}.lmp")
             states = energy = None
@@ -256,19 +261,20 @@ class Runner:
                 from cdem.bond_states import BondStateRecorder  # noqa: PLC0415
                 from cdem.energy_states import EnergySampler  # noqa: PLC0415
 
-                states = BondStateRecorder(plan.bond_table, spec.type_map.n_concrete, self.rank, Path("bond_states"))
-                lmp.commands(states.commands(), "bond-state recorder")
-                if restart is not None:
-                    states.load_existing()
+                if not own_style:  # the toolkit's bond style records modes and energies itself
+                    states = BondStateRecorder(plan.bond_table, spec.type_map.n_concrete, self.rank, Path("bond_states"))
+                    lmp.commands(states.commands(), "bond-state recorder")
+                    if restart is not None:
+                        states.load_existing()
                 if plan.has_energy_budget:
-                    energy = EnergySampler(plan.contact_table)
+                    energy = EnergySampler(plan.contact_table, engine_bonds=own_style)
                     lmp.commands(energy.commands(), "energy sampler")
                     self.columns = measure.columns + energy.all_columns
             lmp.command("run 0")
             if restart is None:
                 rows.append(self._row(lmp, measure, None, states, energy))
                 self._write_frame(lmp, "initial")
-            elif states is not None:
+            elif states is not None or energy is not None:
                 self._sample(lmp, states, energy)
             peak = max((r[key] for r in rows), default=0.0)
             peak_idx = int(np.argmax([r[key] for r in rows])) if rows else 0
@@ -323,7 +329,7 @@ class Runner:
         from cdem.energy_states import ENGINE_COLUMNS, AtomArrays, engine_powers  # noqa: PLC0415
 
         arrays = AtomArrays(lmp)
-        bonds = states.record(lmp, lmp.step(), arrays)
+        bonds = states.record(lmp, lmp.step(), arrays) if states is not None else None
         if energy is None:
             return {}
         powers = engine_powers(lmp) if chunk_done else dict.fromkeys(ENGINE_COLUMNS, 0.0)
@@ -331,7 +337,7 @@ class Runner:
 
     def _row(self, lmp, measure, prev: dict | None, states, energy) -> dict:
         row = measure.row(lmp, prev)
-        if states is not None:
+        if states is not None or energy is not None:
             row.update(self._sample(lmp, states, energy, chunk_done=prev is not None))
         return row
 

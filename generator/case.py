@@ -122,18 +122,46 @@ class Contacts(Section):
     damping_ratio: float = Field(ge=0.0, lt=1.0, description="fraction of critical damping, normal")
 
 
-class Bonds(Section):
-    """Parallel-bond quantities, mapped onto LAMMPS bpm/rotational (see README)."""
+BOND_MODELS = ("bpm", "parallel_bond", "hentz")
 
-    model: Literal["bpm/rotational"] = "bpm/rotational"
+
+class Bonds(Section):
+    """Concrete bonds. ``model``: "bpm" maps the parallel-bond quantities onto LAMMPS bpm/rotational;
+    "parallel_bond" (PFC's linear parallel bond) and "hentz" (Hentz's cohesive law with softening) run
+    in the toolkit's own bond style (see README, "Bond models")."""
+
+    model: Literal["bpm", "parallel_bond", "hentz"] = "bpm"
     gap: float = Field(ge=0.0, le=0.1, description="m, surface gap within which neighbours are bonded")
     radius_multiplier: float = Field(default=1.0, gt=0.0, le=2.0, description="lambda: R_bond = lambda min(Ra, Rb)")
     young_modulus: Optional[float] = Field(default=None, gt=1e6, le=1e12, description="Pa, bond modulus E_b")
     stiffness_ratio: Optional[float] = Field(default=None, ge=1.0, le=100.0, description="kn/ks of the bond")
-    tensile_strength: float = Field(gt=0.0, le=1e10, description="Pa, sigma_t (pb_ten)")
-    cohesion: float = Field(gt=0.0, le=1e13, description="Pa, c (pb_coh)")
-    friction_angle: float = Field(default=0.0, ge=0.0, lt=90.0, description="degrees (pb_fa); bpm/rotational has no friction term")
+    tensile_strength: float = Field(gt=0.0, le=1e10, description="Pa, sigma_t (pb_ten; Hentz's T)")
+    cohesion: float = Field(gt=0.0, le=1e13, description="Pa, c (pb_coh; Hentz's c)")
+    friction_angle: float = Field(default=0.0, ge=0.0, lt=90.0,
+                                  description="degrees (pb_fa; Hentz's phi_i); bpm/rotational has no friction term")
     damping_ratio: Optional[float] = Field(default=None, ge=0.0, lt=1.0, description="defaults to contacts.damping_ratio")
+    moment_factor: Optional[float] = Field(default=None, ge=0.0, le=1.0,
+                                           description="beta (pb_mcf), parallel_bond only; default 1")
+    softening: Optional[float] = Field(default=None, ge=0.0, le=100.0,
+                                       description="Hentz's softening factor (D_max = D_eq + (softening + 1) F_max / K_n), hentz only; default 0")
+    interaction_range: Optional[float] = Field(default=None, ge=1.0, le=2.0,
+                                               description="gamma, hentz only: also bond pairs with D <= gamma (Ra + Rb)")
+
+    @model_validator(mode="after")
+    def _keys_of_model(self) -> "Bonds":
+        only = {"moment_factor": "parallel_bond", "softening": "hentz", "interaction_range": "hentz"}
+        for key, model in only.items():
+            if getattr(self, key) is not None and self.model != model:
+                raise ValueError(f"{key}: only bonds.model = {model!r} uses it, got model {self.model!r}")
+        return self
+
+    @property
+    def beta(self) -> float:
+        return 1.0 if self.moment_factor is None else self.moment_factor
+
+    @property
+    def softening_factor(self) -> float:
+        return 0.0 if self.softening is None else self.softening
 
 
 class Packing(Section):
@@ -402,6 +430,9 @@ def check_case(case: "Case") -> None:
         raise ValueError(f"reinforcement.bars: bar_tension needs exactly one bar, got {len(case.reinforcement.bars)}")
     if L.test == "bar_tension" and case.reinforcement.stirrups is not None:
         raise ValueError("reinforcement.stirrups: not used by bar_tension")
+    if case.has_steel and case.has_concrete and case.bonds.model != "bpm":
+        raise ValueError(f"bonds.model: reinforced specimens run with model 'bpm' only (steel bonds are "
+                         f"bpm/spring/plastic), got {case.bonds.model!r}")
     if s.shape == "cylinder" and case.has_steel:
         raise ValueError("reinforcement: only prisms and bars take reinforcement")
     _check_rollers(case)
@@ -622,6 +653,8 @@ def specimen_hash(case: Case) -> str:
             "strength": (d["material"] or {}).get("compressive_strength"),
             "reinforcement": d["reinforcement"], "interface_gap": (d["interface"] or {}).get("gap"),
             "steel_density": (d["steel"] or {}).get("density")}
+    if (d["bonds"] or {}).get("interaction_range") is not None:
+        keep["interaction_range"] = d["bonds"]["interaction_range"]
     return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()[:16]
 
 

@@ -18,7 +18,10 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .case import BENDING, Case, bending_geometry
-from .micro import bond_coeffs, contact_coeffs, critical_timestep, steel_bond_coeffs, type_pairs, wall_coeffs
+from cdem.plugin_build import plugin_path
+
+from .micro import (CDEM_BOND_STATE_SIZE, CdemBondCoeffs, bond_coeffs, cdem_bond_stiffness, contact_coeffs,
+                    critical_timestep, steel_bond_coeffs, type_pairs, wall_coeffs)
 from .render import header_context, num, render
 from .specimen import Specimen
 
@@ -103,9 +106,13 @@ def model_context(case: Case, spec: Specimen, chunk: int,
     lengths = np.linalg.norm(spec.x[spec.bonds[:, 0]] - spec.x[spec.bonds[:, 1]], axis=1) if len(spec.bonds) else np.empty(0)
     bonds, table = [], []
     kinds = tm.bond_kinds(bearing)
+    own_style = case.bonds is not None and case.bonds.model != "bpm"
     for k, (kind, i, j) in enumerate(kinds, start=1):
         ra, rb = reps[i - 1], reps[j - 1]
-        if kind in ("concrete", "bearing"):
+        if own_style:  # concrete and bearing bonds only (check_case keeps steel out of these models)
+            b = _cdem_coeffs(case, BEARING_STRENGTH_FACTOR if kind == "bearing" else 1.0)
+            style = "cdem"
+        elif kind in ("concrete", "bearing"):
             f = BEARING_STRENGTH_FACTOR if kind == "bearing" else 1.0
             b = bond_coeffs(ra, rb, case.bond_modulus, case.bond_ratio, case.bonds.radius_multiplier,
                             f * case.bonds.tensile_strength, f * case.bonds.cohesion, case.bond_damping,
@@ -128,7 +135,7 @@ def model_context(case: Case, spec: Specimen, chunk: int,
         bonds.append({"type": k, "style": style, "args": " ".join(num(v) for v in b.args())})
         table.append({"bond_type": k, "kind": kind, "types": [i, j], "radius_a_m": float(ra), "radius_b_m": float(rb),
                       "style": style, **b.__dict__})
-    styles = sorted({b["style"] for b in bonds}) or ["bpm/rotational"]
+    styles = sorted({b["style"] for b in bonds}) or (["cdem"] if own_style else ["bpm/rotational"])
     hybrid = len(styles) > 1
     if not hybrid:
         for b in bonds:
@@ -141,13 +148,22 @@ def model_context(case: Case, spec: Specimen, chunk: int,
     kb = np.zeros(len(bt))
     for k, t in enumerate(table):
         sel = bt == k
-        if t["style"] == "bpm/rotational":
+        if t["style"] == "cdem":
+            kn[sel], ks[sel], kb[sel] = cdem_bond_stiffness(spec.r[spec.bonds[sel, 0]], spec.r[spec.bonds[sel, 1]],
+                                                            _cdem_coeffs(case, 1.0))
+        elif t["style"] == "bpm/rotational":
             kn[sel] = t["kr"] / lengths[sel]
             ks[sel] = t["ks"] / lengths[sel]
             kb[sel] = t["kb"]
         else:
             kn[sel] = t["k"] / lengths[sel]
+    degree = np.bincount(spec.bonds.ravel()).max() if len(spec.bonds) else 1
     ctx = {
+        "own_style": own_style,
+        "bond_model": case.bonds.model if case.bonds is not None else "bpm",
+        "plugin_file": str(plugin_path(build=False)) if own_style else "",
+        # per-atom bond state: every bond of the most bonded particle (newton_bond off keeps both ends)
+        "state_columns": int(degree) * CDEM_BOND_STATE_SIZE,
         "hybrid": hybrid,
         "has_rotational": "bpm/rotational" in styles,
         "has_steel_bonds": "bpm/spring/plastic" in styles,
@@ -158,6 +174,13 @@ def model_context(case: Case, spec: Specimen, chunk: int,
         "skin": num(max(0.2 * float(spec.r.min()), 1.5 * (case.bonds.gap if case.bonds is not None else 0.0))),
     }
     return ctx, table, kn, ks, kb, lengths
+
+
+def _cdem_coeffs(case: Case, strength_factor: float) -> CdemBondCoeffs:
+    """Bond style cdem coefficients of the concrete bonds (strengths x ``strength_factor``: bearing bonds)."""
+    b = case.bonds
+    return CdemBondCoeffs(b.model, case.bond_modulus, case.bond_ratio, b.radius_multiplier, strength_factor * b.tensile_strength,
+                          strength_factor * b.cohesion, b.friction_angle, b.beta, case.bond_damping, b.softening_factor)
 
 
 def _timestep(case: Case, spec: Specimen, kn, ks, kb, lengths, extra_k: float) -> float:

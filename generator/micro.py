@@ -181,6 +181,43 @@ def bond_coeffs(ra: float, rb: float, modulus: float, ratio: float, multiplier: 
     )
 
 
+# bond state values the toolkit's bond style keeps per bond (BondCdem::NHIST in cdem/plugin/bond_cdem.h)
+CDEM_BOND_STATE_SIZE = 13
+CDEM_MODEL_CODES = {"parallel_bond": 1, "hentz": 2}
+
+
+@dataclass(frozen=True)
+class CdemBondCoeffs:
+    """The toolkit's bond style ``cdem`` (one bond type): material constants; the geometry (R, A, I,
+    J, L) comes from each bond's own two radii in the engine."""
+
+    model: str  # "parallel_bond" | "hentz"
+    modulus: float  # Pa, E_b
+    ratio: float  # kn/ks
+    multiplier: float  # lambda
+    tensile: float  # Pa, sigma_t (Hentz: T)
+    cohesion: float  # Pa
+    friction_angle: float  # degrees
+    moment_factor: float  # beta (parallel bond)
+    damping_ratio: float  # normal dashpot, fraction of critical
+    softening: float  # Hentz's softening factor
+
+    def args(self) -> list[float]:
+        """bond_coeff arguments: model E krat lambda sigma_t c phi beta zeta softening."""
+        return [CDEM_MODEL_CODES[self.model], self.modulus, self.ratio, self.multiplier, self.tensile, self.cohesion,
+                self.friction_angle, self.moment_factor, self.damping_ratio, self.softening]
+
+
+def cdem_bond_stiffness(ra: np.ndarray, rb: np.ndarray, c: CdemBondCoeffs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per bond: normal kn (N/m), shear ks (N/m) and bending kb (N m/rad) stiffness, as the engine
+    builds them: kn = E A / L, ks = kn / krat, kb = E I / L (PFC's parallel-bond stiffness)."""
+    rbond = c.multiplier * np.minimum(ra, rb)
+    length = ra + rb
+    kn = c.modulus * np.pi * rbond**2 / length
+    kb = c.modulus * np.pi * rbond**4 / 4.0 / length
+    return kn, kn / c.ratio, (kb if c.model == "parallel_bond" else np.zeros_like(kb))
+
+
 @dataclass(frozen=True)
 class SteelBondCoeffs:
     """bpm/spring/plastic with normalize yes: F = k (r - r_eq) / r0; plastic beyond strain eps_p, breaks at eps_c."""

@@ -236,11 +236,18 @@ def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lam
     overlap_shrink = shrink[conc] / r[conc]
     r = r - shrink
     # bonds: concrete partners within bonds.gap, steel-concrete within interface.gap, the cage's own bonds
-    gap_all = max(case.bonds.gap, case.interface.gap if case.interface is not None else 0.0)
+    #        (with bonds.interaction_range gamma, also concrete pairs with D <= gamma (Ra + Rb))
+    gamma = case.bonds.interaction_range
+    range_gap = (gamma - 1.0) * 2.0 * float(r[conc].max()) if gamma is not None else 0.0
+    gap_all = max(case.bonds.gap, range_gap, case.interface.gap if case.interface is not None else 0.0)
     pairs, gaps = neighbour_pairs(x, r, gap_all)
     cc = conc[pairs[:, 0]] & conc[pairs[:, 1]]
     sc = conc[pairs[:, 0]] != conc[pairs[:, 1]]
-    keep_pair = (cc & (gaps <= case.bonds.gap))
+    within = gaps <= case.bonds.gap
+    if gamma is not None:
+        sum_r = r[pairs[:, 0]] + r[pairs[:, 1]]
+        within |= sum_r + gaps <= gamma * sum_r
+    keep_pair = cc & within
     if layout is not None:
         keep_pair |= sc & (gaps <= case.interface.gap)
     pairs = pairs[keep_pair]

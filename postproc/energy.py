@@ -8,7 +8,9 @@ dissipate. Stored (sampled at the end of each chunk): the work done on the intac
 springs (normal and tangential), kinetic energy (translation + rotation). Dissipated: local
 (Cundall) damping (summed by the engine), contact dashpots, friction slip and bond dashpots
 (instantaneous powers at the end of each chunk, trapezoid rule in time), and the work done on the
-broken bonds up to their last recorded state (at most one chunk before the break).
+broken bonds up to their last recorded state (at most one chunk before the break). With the bond
+models parallel_bond and hentz the bond style tallies its bonds itself, every step: elastic energy,
+dashpot and softening dissipation, and the energy each bond held when it broke.
 
 Everything is counted from the start of the budget: the first row (uniaxial), or the end of the
 hold (bending: the rollers start moving). Closure error: |W_in - (stored change + dissipated)| / W_in.
@@ -24,11 +26,12 @@ import pandas as pd
 from .figures import finish, pyplot
 
 STORED = ["bond_strain_J", "contact_normal_J", "contact_tangential_J", "kinetic_J"]
-DISSIPATED = ["local_damping_J", "contact_dashpot_J", "friction_J", "bond_dashpot_J", "bond_breakage_J"]
+DISSIPATED = ["local_damping_J", "contact_dashpot_J", "friction_J", "bond_dashpot_J", "bond_softening_J", "bond_breakage_J"]
 LABELS = {"bond_strain_J": "bond strain", "contact_normal_J": "contact springs, normal",
           "contact_tangential_J": "contact springs, tangential", "kinetic_J": "kinetic",
           "local_damping_J": "local damping", "contact_dashpot_J": "contact dashpots", "friction_J": "friction slip",
-          "bond_dashpot_J": "bond dashpots", "bond_breakage_J": "released by bond breakage"}
+          "bond_dashpot_J": "bond dashpots", "bond_softening_J": "bond softening",
+          "bond_breakage_J": "released by bond breakage"}
 
 
 def has_budget(history: pd.DataFrame) -> bool:
@@ -82,10 +85,16 @@ def energy_budget(history: pd.DataFrame, cracks: pd.DataFrame, timestep: float) 
     out["local_damping_J"] = _chunk_sum(h["power_local_damping_W"], h["step"], timestep)
     out["contact_dashpot_J"] = _trapezoid(h["power_contact_dashpot_W"], h["time_s"])
     out["friction_J"] = _trapezoid(h["power_friction_W"], h["time_s"])
-    out["bond_dashpot_J"] = _trapezoid(h["power_bond_dashpot_W"], h["time_s"])
-    e = cracks["energy_before_J"].to_numpy() if "energy_before_J" in cracks else np.zeros(len(cracks))
-    released = released_energy(h["step"].to_numpy(), cracks["step"].to_numpy(), e)
-    out["bond_breakage_J"] = released - released[0]
+    if "bond_released_total_J" in h:  # the bond style's own totals (bond models parallel_bond, hentz)
+        for col, total in (("bond_dashpot_J", "bond_dashpot_total_J"), ("bond_softening_J", "bond_softening_total_J"),
+                           ("bond_breakage_J", "bond_released_total_J")):
+            out[col] = h[total] - h[total].iloc[0]
+    else:  # bpm: rebuilt bond states
+        out["bond_dashpot_J"] = _trapezoid(h["power_bond_dashpot_W"], h["time_s"])
+        out["bond_softening_J"] = 0.0
+        e = cracks["energy_before_J"].to_numpy() if "energy_before_J" in cracks else np.zeros(len(cracks))
+        released = released_energy(h["step"].to_numpy(), cracks["step"].to_numpy(), e)
+        out["bond_breakage_J"] = released - released[0]
     out["stored_J"] = out[STORED].sum(axis=1)
     out["dissipated_J"] = out[DISSIPATED].sum(axis=1)
     balance = out["work_in_J"] - out["stored_J"] - out["dissipated_J"]

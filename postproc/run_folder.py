@@ -14,7 +14,7 @@ import pandas as pd
 
 from cdem.errors import RunFolderError
 
-from .broken import read_broken_bonds
+from .broken import engine_modes, read_broken_bonds
 from .cracks import crack_catalogue
 from .dumps import Frame, FrameRef, frame_index, read_frame, select_frames
 from .history import read_history
@@ -114,8 +114,11 @@ class RunFolder:
 
         lam = self.case.bonds.radius_multiplier if self.case.bonds is not None else 1.0
         cat = crack_catalogue(self.broken, self.initial, self.history, lam, self.n_concrete_types)
-        modes = failure_modes(cat["id1"].to_numpy(), cat["id2"].to_numpy(), cat["step"].to_numpy(),
-                              merge_states(self.path / "bond_states"))
+        if "mode_code" in self.broken:  # recorded by the bond style at breakage (same row order)
+            modes = engine_modes(self.broken)
+        else:  # bpm: from the bond states recorded before each break
+            modes = failure_modes(cat["id1"].to_numpy(), cat["id2"].to_numpy(), cat["step"].to_numpy(),
+                                  merge_states(self.path / "bond_states"))
         for k, v in modes.items():
             cat[k] = pd.Categorical(v, categories=[*MODES, "unknown"]) if k == "mode" else v
         return cat
