@@ -90,6 +90,36 @@ class UniaxialMeasure(Measure):
         return row
 
 
+class TensionMeasure(UniaxialMeasure):
+    """Direct tension of a cylinder: stress and strains tension positive (extension of the gauge)."""
+
+    columns = ["step", "time_s", "platen_disp_m", "platen_strain", "gauge_strain", "lateral_strain", "stress_Pa",
+               "top_force_N", "bottom_force_N", "intact_bonds", "broken_bonds", "kinetic_J", "boundary_work_J"]
+
+    def max_steps(self) -> int:
+        L = self.case.loading
+        return int(np.ceil(L.max_strain * self.plan.height / 2.0 / L.grip_velocity / self.plan.timestep))
+
+    def min_peak(self) -> float:
+        return 0.02 * self.case.material.tensile_strength
+
+    def row(self, lmp, prev):
+        row = {
+            "step": lmp.step(),
+            "time_s": lmp.step_time(),
+            "platen_disp_m": lmp.scalar("platen_disp"),
+            "platen_strain": lmp.scalar("platen_strain"),
+            "gauge_strain": lmp.scalar("gauge_strain"),
+            "lateral_strain": lmp.scalar("lateral_strain"),
+            "stress_Pa": lmp.scalar("stress"),
+            "top_force_N": lmp.scalar("top_force"),
+            "bottom_force_N": lmp.scalar("bottom_force"),
+        }
+        self._bonds(lmp, row)
+        row["boundary_work_J"] = self._work(row, prev, "platen_disp_m", lambda r: r["top_force_N"] + r["bottom_force_N"])
+        return row
+
+
 def estimated_bending_peak(case: Case) -> float:
     """N: the force at which the elastic bottom fibre reaches the bond tensile strength (order of the peak)."""
     g = bending_geometry(case)
@@ -217,9 +247,11 @@ def measure_for(case: Case, plan: LoadingPlan, spec: Specimen) -> Measure:
     test = case.loading.test
     if test == "uniaxial_compression":
         return UniaxialMeasure(case, plan, spec)
+    if test == "uniaxial_tension":
+        return TensionMeasure(case, plan, spec)
     if test == "bar_tension":
         return BarTensionMeasure(case, plan, spec)
     return BendingMeasure(case, plan, spec)
 
 
-__all__ = ["Measure", "UniaxialMeasure", "BendingMeasure", "BarTensionMeasure", "measure_for"]
+__all__ = ["Measure", "UniaxialMeasure", "TensionMeasure", "BendingMeasure", "BarTensionMeasure", "measure_for"]

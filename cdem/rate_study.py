@@ -7,14 +7,13 @@ rate is the only difference between the runs.
 from __future__ import annotations
 
 import shutil
-import tomllib
 from pathlib import Path
 
 import tomli_w
 
 from cdem.io import write_json, write_text
 from cdem.errors import CdemError
-from generator.case import load_case
+from generator.case import load_case, resolved_case_data
 
 
 def rate_study(case_file: str, out: str, factors: list[float], progress: bool = True) -> dict:
@@ -24,7 +23,7 @@ def rate_study(case_file: str, out: str, factors: list[float], progress: bool = 
     if base.loading.test != "uniaxial_compression":
         raise CdemError(f"{case_file}: rate-study runs uniaxial_compression cases; loading.test is {base.loading.test!r}")
     v0 = base.loading.platen_velocity
-    data = tomllib.loads(Path(case_file).read_text())
+    data = resolved_case_data(case_file)
     out_dir = Path(out)
     rows = []
     first_specimen: Path | None = None

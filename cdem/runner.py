@@ -37,10 +37,10 @@ import numpy as np
 from cdem import __version__
 from cdem.errors import RunFolderError
 from cdem.io import write_json, write_text
-from generator.case import BENDING, Case, case_hash, load_case, specimen_hash
+from generator.case import BENDING, Case, case_hash, load_case, resolved_case_data, specimen_hash
 from generator.loading import FRAME_COLUMNS
 
-DECK_NAMES = {"uniaxial_compression": "load_ucs", "three_point_bending": "load_bending",
+DECK_NAMES = {"uniaxial_compression": "load_ucs", "uniaxial_tension": "load_tension", "three_point_bending": "load_bending",
               "four_point_bending": "load_bending", "bar_tension": "load_bar"}
 
 
@@ -121,7 +121,7 @@ class Runner:
         if self.rank == 0:
             for sub in ("decks", "specimen", "dumps", "checkpoint"):
                 (self.out / sub).mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(self.case_file, self.out / "case.toml")
+            write_case_copy(self.case_file, self.out / "case.toml")
         meta = {
             "toolkit": "concrete-dem", "version": __version__, "case_file": str(self.case_file),
             "case_name": self.case.meta.name, "case_hash": self.hash, "seed": self.case.meta.seed,
@@ -359,6 +359,20 @@ class Runner:
             os.replace(self.out / "checkpoint" / "load.restart.tmp", self.out / "checkpoint" / "load.restart")
             write_json(self.out / "checkpoint" / "state.json", {"history": rows, "loading_wall_time_s": elapsed})
         self._write_history(rows)
+
+
+def write_case_copy(case_file: Path, dst: Path) -> None:
+    """The run folder's copy of the case: the file itself, or, when it names a ``meta.base``, the
+    resolved case (every key in one file, so the folder stands alone)."""
+    import tomllib  # noqa: PLC0415
+
+    raw = tomllib.loads(Path(case_file).read_text(encoding="utf-8"))
+    if "base" not in raw.get("meta", {}):
+        shutil.copyfile(case_file, dst)
+        return
+    import tomli_w  # noqa: PLC0415
+
+    write_text(dst, f"# {Path(case_file).name} with its base case(s) resolved\n" + tomli_w.dumps(resolved_case_data(case_file)))
 
 
 def past_stop_fraction(rows: list[dict], peak_idx: int, fraction: float, min_peak: float, key: str = "stress_Pa") -> bool:

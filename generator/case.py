@@ -181,19 +181,24 @@ class Packing(Section):
     timestep_safety: float = Field(default=0.2, gt=0.0, le=0.5)
 
 
-TESTS = ("uniaxial_compression", "three_point_bending", "four_point_bending", "bar_tension")
+TESTS = ("uniaxial_compression", "uniaxial_tension", "three_point_bending", "four_point_bending", "bar_tension")
+UNIAXIAL = ("uniaxial_compression", "uniaxial_tension")
 BENDING = ("three_point_bending", "four_point_bending")
-VELOCITY_KEY = {"uniaxial_compression": "platen_velocity", "three_point_bending": "roller_velocity",
+VELOCITY_KEY = {"uniaxial_compression": "platen_velocity", "uniaxial_tension": "grip_velocity", "three_point_bending": "roller_velocity",
                 "four_point_bending": "roller_velocity", "bar_tension": "grip_velocity"}
-SHAPE_OF_TEST = {"uniaxial_compression": "cylinder", "three_point_bending": "prism", "four_point_bending": "prism",
+SHAPE_OF_TEST = {"uniaxial_compression": "cylinder", "uniaxial_tension": "cylinder", "three_point_bending": "prism", "four_point_bending": "prism",
                  "bar_tension": "bar"}
 
 
 class Loading(Section):
-    test: Literal["uniaxial_compression", "three_point_bending", "four_point_bending", "bar_tension"] = "uniaxial_compression"
+    test: Literal["uniaxial_compression", "uniaxial_tension", "three_point_bending", "four_point_bending",
+                  "bar_tension"] = "uniaxial_compression"
     platen_velocity: Optional[float] = Field(default=None, gt=0.0, le=10.0, description="m/s, each platen (uniaxial)")
     roller_velocity: Optional[float] = Field(default=None, gt=0.0, le=10.0, description="m/s, loading roller(s) down (bending)")
-    grip_velocity: Optional[float] = Field(default=None, gt=0.0, le=10.0, description="m/s, each grip outwards (bar tension)")
+    grip_velocity: Optional[float] = Field(default=None, gt=0.0, le=10.0, description="m/s, each grip outwards (bar or direct tension)")
+    grip_depth: Optional[float] = Field(default=None, gt=0.0, le=1.0,
+                                        description="m (uniaxial_tension): particles whose centre lies this close to an end "
+                                                    "are glued to its grip; default 0.1 x specimen height")
     stop_fraction: float = Field(default=0.7, gt=0.0, lt=1.0, description="stop when stress or force < fraction x peak")
     local_damping: float = Field(default=0.1, ge=0.0, lt=1.0)
     max_strain: float = Field(default=0.05, gt=0.0, le=0.5, description="platen or bar strain at which to stop anyway")
@@ -219,6 +224,8 @@ class Loading(Section):
                 raise ValueError(f"hold_steps: only the bending tests hold before loading, not {self.test!r}")
             if self.bearing_zone:
                 raise ValueError(f"bearing_zone: only the bending tests have rollers, not {self.test!r}")
+        if self.grip_depth is not None and self.test != "uniaxial_tension":
+            raise ValueError(f"grip_depth: only uniaxial_tension has glued grips, not {self.test!r}")
         for key in ("platen_velocity", "roller_velocity", "grip_velocity"):
             if key != want and getattr(self, key) is not None:
                 raise ValueError(f"{key}: not used by test {self.test!r} (it uses {want})")
@@ -433,6 +440,8 @@ def check_case(case: "Case") -> None:
     if case.has_steel and case.has_concrete and case.bonds.model != "bpm":
         raise ValueError(f"bonds.model: reinforced specimens run with model 'bpm' only (steel bonds are "
                          f"bpm/spring/plastic), got {case.bonds.model!r}")
+    if L.test == "uniaxial_tension" and L.grip_depth is not None and L.grip_depth >= 0.4 * s.height:
+        raise ValueError(f"loading.grip_depth: must be below 0.4 x specimen.height ({0.4 * s.height:g} m), got {L.grip_depth}")
     if s.shape == "cylinder" and case.has_steel:
         raise ValueError("reinforcement: only prisms and bars take reinforcement")
     _check_rollers(case)
@@ -625,18 +634,51 @@ def parse_case(data: dict[str, Any], path: str = "<case>") -> Case:
         raise CaseError(path, problems) from None
 
 
-def load_case(path: str | Path) -> Case:
-    """Read and validate a case file."""
-    path = Path(path)
+def _read_toml(path: Path, label: str) -> dict[str, Any]:
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
-        raise CaseError(str(path), [("", f"cannot read case file: {exc.strerror}")]) from None
+        raise CaseError(label, [("", f"cannot read case file {path}: {exc.strerror}")]) from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise CaseError(str(path), [("", f"not valid TOML: {exc}")]) from None
-    return parse_case(data, str(path))
+        raise CaseError(label, [("", f"{path}: not valid TOML: {exc}")]) from None
+
+
+def _merge(base: dict[str, Any], over: dict[str, Any], top: bool = True) -> dict[str, Any]:
+    """``over`` on top of ``base``: tables merge key by key, anything else (numbers, arrays) is
+    replaced; a [loading] table that names its ``test`` replaces the base's whole (another test
+    takes other keys)."""
+    out = dict(base)
+    for key, value in over.items():
+        whole = top and key == "loading" and isinstance(value, dict) and "test" in value
+        mergeable = isinstance(value, dict) and isinstance(out.get(key), dict) and not whole
+        out[key] = _merge(out[key], value, top=False) if mergeable else value
+    return out
+
+
+def resolved_case_data(path: str | Path) -> dict[str, Any]:
+    """The case file's TOML with its ``meta.base`` chain applied: ``base`` names another case file
+    (relative to this one) whose keys this file overrides, table by table."""
+    path = Path(path)
+    label = str(path)
+    data = _read_toml(path, label)
+    seen = [path.resolve()]
+    while isinstance(data.get("meta"), dict) and "base" in data["meta"]:
+        base_name = data["meta"].pop("base")
+        if not isinstance(base_name, str):
+            raise CaseError(label, [("meta.base", f"must be a file name (string), got {base_name!r}")])
+        base_path = (seen[-1].parent / base_name).resolve()
+        if base_path in seen:
+            raise CaseError(label, [("meta.base", f"{base_name}: the base chain comes back to {base_path}")])
+        seen.append(base_path)
+        data = _merge(_read_toml(base_path, label), data)
+    return data
+
+
+def load_case(path: str | Path) -> Case:
+    """Read and validate a case file (with its ``meta.base`` chain, if any)."""
+    return parse_case(resolved_case_data(path), str(path))
 
 
 def case_hash(case: Case) -> str:

@@ -216,6 +216,8 @@ def plan_loading(case: Case, spec: Specimen, case_file: str, case_hash: str, dat
     test = case.loading.test
     if test == "uniaxial_compression":
         return _plan_uniaxial(case, spec, case_file, case_hash, data_file, chunk, restart_file)
+    if test == "uniaxial_tension":
+        return _plan_tension(case, spec, case_file, case_hash, data_file, chunk, restart_file)
     if test in BENDING:
         return _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_file)
     return _plan_bar_tension(case, spec, case_file, case_hash, data_file, chunk, restart_file)
@@ -238,38 +240,43 @@ def _energy_sampling(case: Case, chunk: int) -> dict:
     return {"every": every, "samples": chunk // every}
 
 
+def _cylinder_gauges(case: Case, spec: Specimen) -> dict:
+    """Ends, height and area of a cylinder, and its gauge slabs (at +-gauge_fraction x height) and
+    mid-height slab for the lateral strain, as template context (m, m^2)."""
+    ztop = float((spec.x[:, 2] + spec.r).max())
+    zbottom = float((spec.x[:, 2] - spec.r).min())
+    height = ztop - zbottom
+    half = max(2.0 * float(np.mean(spec.r)), 0.04 * height)
+    zc = 0.5 * (ztop + zbottom)
+    z_lo = zc - case.loading.gauge_fraction * height
+    z_hi = zc + case.loading.gauge_fraction * height
+    zl = _slab_mass_centre(spec, z_lo, half)
+    zh = _slab_mass_centre(spec, z_hi, half)
+    mid = np.abs(spec.x[:, 2] - zc) <= half
+    rho_mid0 = float(np.mean(np.hypot(spec.x[mid, 0], spec.x[mid, 1])))
+    return {"ztop": ztop, "zbottom": zbottom, "height": height, "area": math.pi * (case.specimen.diameter / 2.0) ** 2,
+            "gauge_low": [num(z_lo - half), num(z_lo + half)], "gauge_high": [num(z_hi - half), num(z_hi + half)],
+            "gauge_mid": [num(zc - half), num(zc + half)], "gauge_length": num(zh - zl), "rho_mid0": num(rho_mid0)}
+
+
 def _plan_uniaxial(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
     L = case.loading
     model, table, kn, ks, kb, lengths = model_context(case, spec, chunk)
     w = _concrete_wall(case, spec)
     # each particle: its bonds plus at most one platen contact
     dt = _timestep(case, spec, kn, ks, kb, lengths, w.kn)
-    ztop = float((spec.x[:, 2] + spec.r).max())
-    zbottom = float((spec.x[:, 2] - spec.r).min())
-    height = ztop - zbottom
-    area = math.pi * (case.specimen.diameter / 2.0) ** 2
-    half = max(2.0 * float(np.mean(spec.r)), 0.04 * height)
-    zc = 0.5 * (ztop + zbottom)
-    z_lo = zc - L.gauge_fraction * height
-    z_hi = zc + L.gauge_fraction * height
-    zl = _slab_mass_centre(spec, z_lo, half)
-    zh = _slab_mass_centre(spec, z_hi, half)
-    mid = np.abs(spec.x[:, 2] - zc) <= half
-    rho_mid0 = float(np.mean(np.hypot(spec.x[mid, 0], spec.x[mid, 1])))
+    g = _cylinder_gauges(case, spec)
+    height = g["height"]
     ctx = _base_ctx(case, "uniaxial loading", case_file, case_hash, data_file, restart_file, chunk, model, dt)
+    ctx.update(g)
     ctx.update(
         velocity=num(L.platen_velocity),
         time0="0",
-        ztop=num(ztop),
-        zbottom=num(zbottom),
+        ztop=num(g["ztop"]),
+        zbottom=num(g["zbottom"]),
         wall=_wall_ctx(w),
-        area=num(area),
+        area=num(g["area"]),
         height=num(height),
-        gauge_low=[num(z_lo - half), num(z_lo + half)],
-        gauge_high=[num(z_hi - half), num(z_hi + half)],
-        gauge_mid=[num(zc - half), num(zc + half)],
-        gauge_length=num(zh - zl),
-        rho_mid0=num(rho_mid0),
         energy={**_energy_sampling(case, chunk), "walls": ["top", "bottom"], "gamma": num(L.local_damping), "gravity": None,
                 "gravity_after_damping": None,
                 "boundary": f"{num(L.platen_velocity)}*(v_top_force+v_bottom_force)"},
@@ -419,6 +426,22 @@ def _steel_groups(spec: Specimen) -> list[dict]:
         t = tm.n_concrete + 1 + k
         out.append({"type": t, "name": f"steel_t{t}", "radius": float(r), "area": math.pi * r**2, "area_text": num(math.pi * r**2)})
     return out
+
+
+def _plan_tension(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
+    """Direct tension of a cylinder: the particles within loading.grip_depth of each end move with
+    their grip (glued ends), the rest is free."""
+    L = case.loading
+    model, table, kn, ks, kb, lengths = model_context(case, spec, chunk)
+    dt = _timestep(case, spec, kn, ks, kb, lengths, 0.0)
+    g = _cylinder_gauges(case, spec)
+    depth = L.grip_depth if L.grip_depth is not None else 0.1 * case.specimen.height
+    ctx = _base_ctx(case, "direct tension", case_file, case_hash, data_file, restart_file, chunk, model, dt)
+    ctx.update(g)
+    ctx.update(velocity=num(L.grip_velocity), time0="0", area=num(g["area"]), height=num(g["height"]),
+               grip_depth=num(depth), z_grip_top=num(g["ztop"] - depth), z_grip_bottom=num(g["zbottom"] + depth))
+    deck = render("lammps", "load_tension.lmp.j2", ctx)
+    return LoadingPlan(deck, dt, len(spec.bonds), table, L.test, height=g["height"], contact_table=model["contacts"])
 
 
 def _plan_bar_tension(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:

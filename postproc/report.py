@@ -45,18 +45,23 @@ def _against_reference(bx, x, y, label: str, ref_x: float, ref_y: float, peak_y:
     bx.legend(loc="upper left", fontsize=8)
 
 
+TEST_TITLES = {"uniaxial_compression": ("uniaxial compression", "compression positive", "platens"),
+               "uniaxial_tension": ("direct tension", "tension positive", "grips")}
+
+
 def plot_stress_strain(df, summary: dict, path: Path) -> None:
     """Left: the run at its own scale with the broken-bond count; right: the run against the dissertation."""
+    title, sign, ends = TEST_TITLES[summary["test"]]
     ref = summary.get("reference")
     plt, fig, axes = _panels(2 if ref and ref.get("strain_at_peak") else 1)
     ncols = axes.shape[1]
     ax = axes[0, 0]
-    ax.plot(df["platen_strain"], df["stress_Pa"] / 1e6, color="C0", label="vs platen strain")
+    ax.plot(df["platen_strain"], df["stress_Pa"] / 1e6, color="C0", label=f"vs {ends} strain")
     ax.plot(df["gauge_strain"], df["stress_Pa"] / 1e6, color="C0", ls="--", alpha=0.7, label="vs gauge strain")
-    ax.set_xlabel("axial strain (compression positive)")
+    ax.set_xlabel(f"axial strain ({sign})")
     ax.set_ylabel("axial stress (MPa)")
-    ax.set_title(f"{summary['case']}: uniaxial compression")
-    _broken_bonds_axis(ax, df["platen_strain"], df["broken_bonds"], "broken bonds (platen strain)")
+    ax.set_title(f"{summary['case']}: {title}")
+    _broken_bonds_axis(ax, df["platen_strain"], df["broken_bonds"], f"broken bonds ({ends} strain)")
     if ncols == 2:
         _against_reference(axes[0, 1], df["platen_strain"], df["stress_Pa"] / 1e6, "this run (platen strain)",
                            ref["strain_at_peak"], ref["peak_stress_Pa"] / 1e6, summary["peak_stress_Pa"] / 1e6,
@@ -72,16 +77,19 @@ def _fmt(v, unit="", scale=1.0, digits=4):
 
 def report_markdown(summary: dict, specimen: dict) -> str:
     s = summary
+    title, _, ends = TEST_TITLES[s["test"]]
+    love = ([f"| platen stress vs Love-Weber stress, relative gap | {_fmt(s['love_vs_platen_stress_error_median_prepeak'])} | "
+             f"{_fmt(s['love_vs_platen_stress_error_max_prepeak'])} |"] if "love_vs_platen_stress_error_median_prepeak" in s else [])
     lines = [
-        f"# {s['case']}: uniaxial compression", "",
+        f"# {s['case']}: {title}", "",
         "![stress-strain](stress_strain.png)", "",
         "## Result", "",
         "| quantity | value |", "|---|---|",
         f"| peak stress | {_fmt(s['peak_stress_Pa'], ' MPa', 1e6)} |",
-        f"| strain at peak (platens) | {_fmt(s['strain_at_peak'])} |",
+        f"| strain at peak ({ends}) | {_fmt(s['strain_at_peak'])} |",
         f"| strain at peak (gauge) | {_fmt(s['gauge_strain_at_peak'])} |",
         f"| secant modulus 0-40 % of peak (gauge) | {_fmt(s['secant_modulus_Pa'], ' GPa', 1e9)} |",
-        f"| secant modulus 0-40 % of peak (platens) | {_fmt(s['secant_modulus_platen_Pa'], ' GPa', 1e9)} |",
+        f"| secant modulus 0-40 % of peak ({ends}) | {_fmt(s['secant_modulus_platen_Pa'], ' GPa', 1e9)} |",
         f"| Poisson's ratio (gauge) | {_fmt(s['poisson_ratio'])} |",
         f"| first broken bond at strain | {_fmt(s['strain_at_first_break'])} |",
         f"| broken bonds at peak / end | {s['n_broken_at_peak']} / {s['n_broken_end']} of {s['n_bonds']} |",
@@ -112,14 +120,14 @@ def report_markdown(summary: dict, specimen: dict) -> str:
         "## Quasi-static check", "",
         "| rising branch above 20 % of peak | median | worst row |", "|---|---|---|",
         f"| kinetic energy / platen work (limit {s['kinetic_to_work_limit']} on the median) | {_fmt(s['kinetic_to_work_median_prepeak'])} | {_fmt(s['kinetic_to_work_max_prepeak'])} |",
-        f"| platen force imbalance abs(top - bottom) / mean | {_fmt(s['platen_force_imbalance_median_prepeak'])} | {_fmt(s['platen_force_imbalance_max_prepeak'])} |",
-        f"| platen stress vs Love-Weber stress, relative gap | {_fmt(s['love_vs_platen_stress_error_median_prepeak'])} | {_fmt(s['love_vs_platen_stress_error_max_prepeak'])} |",
+        f"| {ends} force imbalance abs(top - bottom) / mean | {_fmt(s['platen_force_imbalance_median_prepeak'])} | {_fmt(s['platen_force_imbalance_max_prepeak'])} |",
+        *love,
         "",
-        f"Quasi-static: **{'yes' if s['quasi_static_ok'] else 'no, lower loading.platen_velocity'}** (decided on the "
+        f"Quasi-static: **{'yes' if s['quasi_static_ok'] else 'no, lower the loading velocity'}** (decided on the "
         "median: bursts of kinetic energy when bonds break are the material's, not the loading rate's).",
         "",
         "## Run", "",
-        f"{s['steps']} steps of {_fmt(s['timestep_s'], ' s')} at {s['platen_velocity_m_per_s']} m/s per platen, "
+        f"{s['steps']} steps of {_fmt(s['timestep_s'], ' s')} at {s['platen_velocity_m_per_s']} m/s per {ends[:-1]}, "
         f"{s['ranks']} rank(s), {_fmt(s['wall_time_s'], ' s', 1, 3)} wall time.", "",
     ]
     return "\n".join(lines)
@@ -127,7 +135,7 @@ def report_markdown(summary: dict, specimen: dict) -> str:
 
 def headline(s: dict) -> str:
     """One line with the test's main result."""
-    if s["test"] == "uniaxial_compression":
+    if s["test"] in ("uniaxial_compression", "uniaxial_tension"):
         return (f"peak {s['peak_stress_Pa'] / 1e6:.3f} MPa at strain {s['strain_at_peak']:.5f}, "
                 f"secant E {s['secant_modulus_Pa'] / 1e9:.2f} GPa, nu {s['poisson_ratio']:.3f}, {s['n_broken_end']} broken bonds")
     if s["test"] == "bar_tension":
@@ -276,7 +284,7 @@ def make_report(folder: str | Path) -> dict:
             summary[key] = old[key]
     write_json(folder / "summary.json", summary)
     test = case.loading.test
-    if test == "uniaxial_compression":
+    if test in ("uniaxial_compression", "uniaxial_tension"):
         plot_stress_strain(df, summary, folder / "stress_strain.png")
         write_text(folder / "report.md", report_markdown(summary, specimen))
     elif test == "bar_tension":

@@ -1,6 +1,7 @@
 """Curve analysis of a uniaxial history: peak, strain at peak, secant modulus, Poisson's ratio, checks.
 
-Stress is positive in compression (mean platen force / platen area, Pa). ``platen_strain`` is
+Stress is positive in compression (mean platen force / platen area, Pa); in direct tension
+(``uniaxial_tension``) stress and strains are positive in tension (mean grip force / area). ``platen_strain`` is
 2 x platen displacement / height (the thesis' definition); ``gauge_strain`` is the change of distance
 between two particle slabs at +-gauge_fraction x height (what an extensometer reads).
 """
@@ -24,7 +25,9 @@ def _interp_rising(stress: np.ndarray, strain: np.ndarray, level: float) -> floa
     return float(strain[idx - 1] + f * (strain[idx] - strain[idx - 1]))
 
 
-def curve_metrics(rows: list[dict], secant_fraction: float = 0.4) -> dict[str, Any]:
+def curve_metrics(rows: list[dict], secant_fraction: float = 0.4, tension: bool = False) -> dict[str, Any]:
+    """Peak, strains at peak, secant moduli, Poisson's ratio (lateral over axial gauge strain; in
+    ``tension`` the lateral strain is a contraction) and broken-bond counts of a uniaxial history."""
     stress = np.array([r["stress_Pa"] for r in rows])
     eps_p = np.array([r["platen_strain"] for r in rows])
     eps_g = np.array([r["gauge_strain"] for r in rows])
@@ -39,7 +42,7 @@ def curve_metrics(rows: list[dict], secant_fraction: float = 0.4) -> dict[str, A
     sel = (stress[pre] <= level) & (stress[pre] > 0.05 * peak)
     if sel.sum() >= 2:
         slope = np.polyfit(eps_g[pre][sel], eps_l[pre][sel], 1)[0]
-        nu = float(slope)
+        nu = float(-slope if tension else slope)
     else:
         nu = float("nan")
     first_break = int(np.argmax(broken > 0)) if np.any(broken > 0) else None
@@ -70,21 +73,23 @@ def quasi_static_checks(rows: list[dict], ke_limit: float) -> dict[str, Any]:
     work = np.array([r["boundary_work_J"] for r in rows])
     top = np.array([r["top_force_N"] for r in rows])
     bot = np.array([r["bottom_force_N"] for r in rows])
-    love = np.array([r["love_stress_Pa"] for r in rows])
+    love = np.array([r.get("love_stress_Pa", np.nan) for r in rows])  # direct tension has no Love-Weber check
     sel = np.arange(len(rows)) <= ip
     sel &= stress > 0.2 * peak
     ratio = ke[sel] / np.maximum(work[sel], 1e-30) if sel.any() else np.array([np.nan])
     imbalance = np.abs(top[sel] - bot[sel]) / np.maximum(0.5 * (top[sel] + bot[sel]), 1e-30) if sel.any() else np.array([np.nan])
-    love_err = np.abs(love[sel] - stress[sel]) / np.maximum(stress[sel], 1e-30) if sel.any() else np.array([np.nan])
+    love_err = np.abs(love[sel] - stress[sel]) / np.maximum(stress[sel], 1e-30) if sel.any() and np.isfinite(love).any() else None
     median_ratio = float(np.nanmedian(ratio))
+    love_keys = {} if love_err is None else {
+        "love_vs_platen_stress_error_median_prepeak": float(np.nanmedian(love_err)),
+        "love_vs_platen_stress_error_max_prepeak": float(np.nanmax(love_err))}
     return {
         "kinetic_to_work_median_prepeak": median_ratio,
         "kinetic_to_work_max_prepeak": float(np.nanmax(ratio)),
         "kinetic_to_work_limit": ke_limit,
         "platen_force_imbalance_median_prepeak": float(np.nanmedian(imbalance)),
         "platen_force_imbalance_max_prepeak": float(np.nanmax(imbalance)),
-        "love_vs_platen_stress_error_median_prepeak": float(np.nanmedian(love_err)),
-        "love_vs_platen_stress_error_max_prepeak": float(np.nanmax(love_err)),
+        **love_keys,
         # inertia from the loading rate is present all along the rising branch (KE ~ v^2); the bursts of
         # kinetic energy when bonds break are transient and belong to the material, so the median decides
         "quasi_static_ok": bool(median_ratio < ke_limit),
@@ -94,7 +99,7 @@ def quasi_static_checks(rows: list[dict], ke_limit: float) -> dict[str, Any]:
 def summarize(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int) -> dict[str, Any]:
     """summary.json of a run, for the case's test."""
     test = case.loading.test
-    if test == "uniaxial_compression":
+    if test in ("uniaxial_compression", "uniaxial_tension"):
         return summarize_uniaxial(case, history, specimen, ranks, wall_time_s, n_bonds)
     if test == "bar_tension":
         from .tension import summarize_bar_tension  # noqa: PLC0415
@@ -107,7 +112,7 @@ def summarize(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s
 
 def summarize_uniaxial(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int) -> dict[str, Any]:
     rows = history["rows"]
-    m = curve_metrics(rows)
+    m = curve_metrics(rows, tension=case.loading.test == "uniaxial_tension")
     q = quasi_static_checks(rows, case.loading.quasi_static_ke_ratio)
     out: dict[str, Any] = {
         "case": case.meta.name,
@@ -122,7 +127,7 @@ def summarize_uniaxial(case: Case, history: dict, specimen: dict, ranks: int, wa
         "min_partners": specimen["min_partners"],
         "steps": history["steps"],
         "timestep_s": history["timestep_s"],
-        "platen_velocity_m_per_s": case.loading.platen_velocity,
+        "platen_velocity_m_per_s": case.loading.velocity,
         "stop_reason": history["stop_reason"],
         "wall_time_s": wall_time_s,
         "ranks": ranks,
