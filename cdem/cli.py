@@ -35,9 +35,17 @@ def _validate(args) -> int:
         for b, n in zip(bins, counts):
             print(f"               d {b.d_lo * 1e3:6.2f}-{b.d_hi * 1e3:6.2f} mm  volume fraction {b.fraction:.3f}  ~{n} particles")
         print(f"  contacts   : E* {case.contact_modulus:.3g} Pa, kn/ks {case.contact_ratio:.3g}, friction {case.contacts.friction}")
-        print(f"  bonds      : bpm/rotational, gap {case.bonds.gap} m, lambda {case.bonds.radius_multiplier}, "
-              f"E_b {case.bond_modulus:.3g} Pa, kn/ks {case.bond_ratio:.3g}, sigma_t {case.bonds.tensile_strength:.3g} Pa, c {case.bonds.cohesion:.3g} Pa")
-        if case.bonds.friction_angle:
+        b = case.bonds
+        style = {"bpm": "bpm/rotational", "parallel_bond": "parallel bond (bond style cdem)",
+                 "hentz": "Hentz cohesive law (bond style cdem)"}[b.model]
+        print(f"  bonds      : {style}, gap {b.gap} m, lambda {b.radius_multiplier}, "
+              f"E_b {case.bond_modulus:.3g} Pa, kn/ks {case.bond_ratio:.3g}, sigma_t {b.tensile_strength:.3g} Pa, c {b.cohesion:.3g} Pa, "
+              f"phi {b.friction_angle} deg")
+        if b.model == "parallel_bond":
+            print(f"               moment-contribution factor beta {b.beta}")
+        if b.model == "hentz":
+            print(f"               softening factor {b.softening_factor}, interaction range {b.interaction_range or 'off'}")
+        if b.model == "bpm" and b.friction_angle:
             print(f"               note: bonds.friction_angle = {case.bonds.friction_angle} deg is recorded but bpm/rotational "
                   "has no friction term in its breakage criterion")
     if case.has_steel:
@@ -163,10 +171,17 @@ def _rate_study(args) -> int:
 def _doctor(args) -> int:
     from cdem.engine import Lammps  # noqa: PLC0415
 
+    from cdem.plugin_build import plugin_path  # noqa: PLC0415
+
+    lib = plugin_path()  # compiles the bond plugin if its sources changed
     with Lammps() as lmp:
         need = {"bond": ["bpm/rotational"], "pair": ["granular"], "fix": ["nve/bpm/sphere", "wall/gran/region", "damping/cundall"]}
         missing = [f"{k} {s}" for k, styles in need.items() for s in styles if s not in lmp._lmp.available_styles(k)]
         print(f"LAMMPS {lmp._lmp.version()} loaded, {lmp.nprocs} rank(s)")
+        lmp.command(f"plugin load {lib}")
+        missing += [f"{k} {s} (plugin)" for k, s in (("bond", "cdem"), ("fix", "cdem/bond/breaks"))
+                    if s not in lmp._lmp.available_styles(k)]
+        print(f"bond plugin {lib.name} built and loaded")
     if missing:
         print("missing styles: " + ", ".join(missing))
         return 1

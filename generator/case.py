@@ -648,8 +648,10 @@ def _read_toml(path: Path, label: str) -> dict[str, Any]:
 def _merge(base: dict[str, Any], over: dict[str, Any], top: bool = True) -> dict[str, Any]:
     """``over`` on top of ``base``: tables merge key by key, anything else (numbers, arrays) is
     replaced; a [loading] table that names its ``test`` replaces the base's whole (another test
-    takes other keys)."""
+    takes other keys) and drops the base's [reference] unless this file has its own."""
     out = dict(base)
+    if top and "test" in over.get("loading", {}) and "reference" not in over:
+        out.pop("reference", None)  # the base's reference values belong to the base's test
     for key, value in over.items():
         whole = top and key == "loading" and isinstance(value, dict) and "test" in value
         mergeable = isinstance(value, dict) and isinstance(out.get(key), dict) and not whole

@@ -120,8 +120,30 @@ def density_analysis(run: RunFolder, cell: float | None = None) -> dict[str, Any
     np.savez_compressed(run.path / "crack_density.npz", density_per_m3=dens, x_edges=edges[0], y_edges=edges[1],
                         z_edges=edges[2])
     i = np.unravel_index(int(np.argmax(dens)), dens.shape)
-    return {"crack_density_cell_m": cell, "crack_density_max_per_m3": float(dens.max()),
-            "crack_density_max_at_m": [float(0.5 * (edges[k][i[k]] + edges[k][i[k] + 1])) for k in range(3)]}
+    out = {"crack_density_cell_m": cell, "crack_density_max_per_m3": float(dens.max()),
+           "crack_density_max_at_m": [float(0.5 * (edges[k][i[k]] + edges[k][i[k] + 1])) for k in range(3)]}
+    out.update(localization_analysis(run, lo, hi))
+    return out
+
+
+def localization_analysis(run: RunFolder, lo: np.ndarray, hi: np.ndarray) -> dict[str, Any]:
+    """Share of the solid volume holding half the breaks, at the peak and at the end, on cells of
+    1/8 of the specimen's smallest side; beside each, the same measure for as many breaks placed at
+    random particles (probability by volume, seed 0): what damage spread evenly would give."""
+    ini = run.initial
+    centres = ini[["x", "y", "z"]].to_numpy()
+    volumes = 4.0 / 3.0 * np.pi * ini["radius"].to_numpy() ** 3
+    cell = float((hi - lo).min()) / 8.0
+    cracks = run.cracks
+    rng = np.random.default_rng(0)
+    out: dict[str, Any] = {"localization_cell_m": cell}
+    for state in ("peak", "end"):
+        sel = cracks["step"].to_numpy() <= run.step_of(state)
+        breaks = cracks.loc[sel, ["x", "y", "z"]].to_numpy()
+        even = centres[rng.choice(len(centres), size=len(breaks), p=volumes / volumes.sum())]
+        out[f"half_breaks_volume_share_{state}"] = crack_plots.half_breaks_volume_share(breaks, centres, volumes, lo, hi, cell)
+        out[f"half_breaks_volume_share_even_{state}"] = crack_plots.half_breaks_volume_share(even, centres, volumes, lo, hi, cell)
+    return out
 
 
 def energy_analysis(run: RunFolder) -> dict[str, Any]:

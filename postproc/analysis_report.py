@@ -63,6 +63,11 @@ def analysis_markdown(s: dict, compare_figures: list[str] = ()) -> str:
                  f"{_fmt(s.get('coordination_bonds_end'))}")
     lines.append(f"- fragments of more than one particle at the end: {s.get('n_fragments')}; the largest holds "
                  f"{_fmt(s.get('largest_fragment_volume_fraction'), 100)} % of the volume")
+    if "half_breaks_volume_share_end" in s:
+        lines.append(f"- localization (cells of {_fmt(s.get('localization_cell_m'), 1e3)} mm): half of the breaks lie in "
+                     f"{_fmt(100 * s['half_breaks_volume_share_peak'])} % of the solid volume at the peak and "
+                     f"{_fmt(100 * s['half_breaks_volume_share_end'])} % at the end (breaks spread evenly: "
+                     f"{_fmt(100 * s['half_breaks_volume_share_even_peak'])} % and {_fmt(100 * s['half_breaks_volume_share_even_end'])} %)")
     lines.append(f"- crack density (cells of {_fmt(s.get('crack_density_cell_m'), 1e3)} mm): highest "
                  f"{_fmt(s.get('crack_density_max_per_m3'))} per m^3 at "
                  f"{tuple(round(v * 1e3, 1) for v in s.get('crack_density_max_at_m', []))} mm")

@@ -120,6 +120,22 @@ def crack_density(cracks: pd.DataFrame, lo: np.ndarray, hi: np.ndarray, cell: fl
     return counts / cell**3, edges
 
 
+def half_breaks_volume_share(breaks: np.ndarray, centres: np.ndarray, volumes: np.ndarray, lo: np.ndarray,
+                             hi: np.ndarray, cell: float) -> float:
+    """Smallest share of the solid volume that holds half of the breaks: cubic cells of side ``cell``
+    (m) over lo..hi, ranked by breaks per solid volume (particle volumes by centre); nan without breaks.
+    Breaks spread evenly give about 0.5; a localized crack band much less."""
+    if len(breaks) == 0:
+        return float("nan")
+    edges = [np.arange(lo[k], hi[k] + cell, cell) for k in range(3)]
+    counts = np.histogramdd(breaks, bins=edges)[0].ravel()
+    solid = np.histogramdd(centres, bins=edges, weights=volumes)[0].ravel()
+    density = counts / np.maximum(solid, 1e-300)
+    order = np.argsort(-density, kind="stable")
+    k = int(np.searchsorted(np.cumsum(counts[order]), 0.5 * counts.sum()))
+    return float(solid[order][: k + 1].sum() / solid.sum())
+
+
 def plot_density_slices(density: np.ndarray, edges: list[np.ndarray], path: Path) -> None:
     """Crack density averaged through y (x-z map) and through x (y-z map)."""
     plt = pyplot()

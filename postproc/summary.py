@@ -120,6 +120,7 @@ def summarize_uniaxial(case: Case, history: dict, specimen: dict, ranks: int, wa
         **{k: v for k, v in m.items() if k != "peak_index"},
         "n_particles": specimen["n_particles"],
         "n_bonds": n_bonds,
+        "broken_fraction_at_peak": m["n_broken_at_peak"] / n_bonds if n_bonds else float("nan"),
         "porosity": specimen["porosity"],
         "porosity_target": specimen["porosity_target"],
         "grading_max_error": specimen["grading_max_error"],

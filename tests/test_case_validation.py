@@ -12,6 +12,8 @@ from cdem.errors import CaseError
 from generator.case import load_case, parse_case, stiffness_ratio_from_poisson, with_changes
 
 BAD = Path(__file__).parent / "data" / "bad"
+DATA = Path(__file__).parent / "data"
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def _expected():
@@ -96,3 +98,32 @@ def test_poisson_relation_inverts():
         ratio = stiffness_ratio_from_poisson(nu)
         r = 1.0 / ratio
         assert (1.0 - r) / (ALPHA + r) == pytest.approx(nu, rel=1e-9)
+
+
+def test_base_case_keys_are_overridden_table_by_table(tmp_path):
+    """A case naming a base takes every key of the base and overrides only what it sets."""
+    base = load_case(DATA / "ucs_tiny.toml")
+    child = tmp_path / "child.toml"
+    child.write_text(f'[meta]\nbase = "{DATA / "ucs_tiny.toml"}"\nname = "child"\n\n[bonds]\nmodel = "hentz"\nsoftening = 3.0\n')
+    case = load_case(child)
+    assert case.meta.name == "child" and case.meta.seed == base.meta.seed
+    assert case.bonds.model == "hentz" and case.bonds.softening_factor == 3.0
+    assert case.bonds.tensile_strength == base.bonds.tensile_strength  # kept from the base's [bonds]
+    assert case.grading == base.grading
+
+
+def test_base_case_with_another_test_replaces_loading_and_drops_the_reference(tmp_path):
+    child = tmp_path / "tension.toml"
+    child.write_text(f'[meta]\nbase = "{ROOT / "cases" / "ucs_small.toml"}"\nname = "t"\n\n'
+                     '[loading]\ntest = "uniaxial_tension"\ngrip_velocity = 0.01\n')
+    case = load_case(child)
+    assert case.loading.test == "uniaxial_tension" and case.loading.platen_velocity is None
+    assert case.reference.peak_stress is None
+
+
+def test_base_chain_that_loops_is_refused(tmp_path):
+    a, b = tmp_path / "a.toml", tmp_path / "b.toml"
+    a.write_text('[meta]\nbase = "b.toml"\n')
+    b.write_text('[meta]\nbase = "a.toml"\n')
+    with pytest.raises(CaseError, match="comes back"):
+        load_case(a)

@@ -82,3 +82,28 @@ def test_failure_mode_from_the_last_state_before_the_break(tmp_path):
     # a state recorded after the break does not count
     late = failure_modes(np.array([1]), np.array([2]), np.array([150]), states)
     assert late["mode"].tolist() == ["unknown"]
+
+
+def _cube_of_particles(n: int = 8):
+    """n^3 equal particles on a grid filling the unit cube (centres at cell centres of side 1/n)."""
+    g = (np.arange(n) + 0.5) / n
+    centres = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3)
+    return centres, np.ones(len(centres))
+
+
+def test_half_breaks_volume_share_of_a_single_cell_and_of_even_damage():
+    from postproc.crack_plots import half_breaks_volume_share
+
+    centres, volumes = _cube_of_particles()
+    lo, hi = np.zeros(3), np.ones(3)
+    cell = 0.25  # 64 cells of 8 particles each
+    # every break in one cell: half of them lie in 1/64 of the volume
+    one_cell = np.full((100, 3), 0.1)
+    assert half_breaks_volume_share(one_cell, centres, volumes, lo, hi, cell) == pytest.approx(1 / 64)
+    # one break in every cell: half of them need half of the volume
+    even = (np.stack(np.meshgrid(*[np.arange(4) * 0.25 + 0.125] * 3, indexing="ij"), axis=-1)).reshape(-1, 3)
+    assert half_breaks_volume_share(even, centres, volumes, lo, hi, cell) == pytest.approx(0.5)
+    # a band of two cell layers holding all breaks: half of them in a quarter of the band (2/64 of 32/64)
+    band = even[even[:, 2] < 0.5]
+    assert half_breaks_volume_share(np.repeat(band, 3, axis=0), centres, volumes, lo, hi, cell) == pytest.approx(16 / 64)
+    assert np.isnan(half_breaks_volume_share(np.empty((0, 3)), centres, volumes, lo, hi, cell))

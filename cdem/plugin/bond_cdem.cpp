@@ -28,26 +28,21 @@ inline void cross(const double *a, const double *b, double *c)
   c[2] = a[0] * b[1] - a[1] * b[0];
 }
 
-// turn a vector that lay in the old bond plane into the plane normal to n, keeping its length,
-// then rotate it about n by angle (the pair's mean spin about the bond axis over the step)
+// turn a vector that lay in the old bond plane into the plane normal to n and rotate it about n by
+// angle (the pair's mean spin about the bond axis over the step, ~1e-6 rad: first order), keeping
+// its length
 void follow_plane(double *vec, const double *n, double angle)
 {
-  double mag = std::sqrt(dot(vec, vec));
-  if (mag == 0.0) return;
-  double p = dot(vec, n);
-  for (int k = 0; k < 3; k++) vec[k] -= p * n[k];
-  double m2 = std::sqrt(dot(vec, vec));
-  if (m2 == 0.0) {
-    vec[0] = vec[1] = vec[2] = 0.0;
-    return;
-  }
-  for (int k = 0; k < 3; k++) vec[k] *= mag / m2;
-  if (angle != 0.0) {
-    double t[3];
-    cross(n, vec, t);
-    double c = std::cos(angle), s = std::sin(angle);
-    for (int k = 0; k < 3; k++) vec[k] = c * vec[k] + s * t[k];
-  }
+  const double mag2 = dot(vec, vec);
+  if (mag2 == 0.0) return;
+  const double p = dot(vec, n);
+  double t[3];
+  cross(n, vec, t);
+  for (int k = 0; k < 3; k++) vec[k] += angle * t[k] - p * n[k];
+  const double m2 = dot(vec, vec);
+  if (m2 == 0.0) return;
+  const double scale = std::sqrt(mag2 / m2);
+  for (int k = 0; k < 3; k++) vec[k] *= scale;
 }
 
 // Hentz's normal law: tension-positive force (N) at opening u (m) after a largest opening umax
@@ -72,7 +67,7 @@ double hentz_dissipated(double umax, double d_el, double d_max, double fmax)
 BondCdem::BondCdem(LAMMPS *lmp) :
     Bond(lmp), hist_index(-1), breaks(nullptr), model(nullptr), emod(nullptr), krat(nullptr),
     lambda(nullptr), sigma_t(nullptr), cohesion(nullptr), tan_phi(nullptr), beta(nullptr),
-    zeta(nullptr), softening(nullptr)
+    zeta(nullptr), softening(nullptr), slot_cache(nullptr), nmax_cache(0), cache_lastcall(-1)
 {
   partial_flag = 1;
   writedata = 0;
@@ -80,6 +75,7 @@ BondCdem::BondCdem(LAMMPS *lmp) :
 
 BondCdem::~BondCdem()
 {
+  memory->destroy(slot_cache);
   if (allocated) {
     memory->destroy(setflag);
     memory->destroy(model);
@@ -177,6 +173,33 @@ double **BondCdem::history() const
   return atom->darray[hist_index];
 }
 
+int BondCdem::find_slot(int i, tagint partner) const
+{
+  for (int m = 0; m < atom->num_bond[i]; m++)
+    if (atom->bond_atom[i][m] == partner) return m;
+  return -1;
+}
+
+void BondCdem::rebuild_slot_cache()
+{
+  const int nbondlist = neighbor->nbondlist;
+  if (2 * nbondlist > nmax_cache) {
+    memory->destroy(slot_cache);
+    nmax_cache = 2 * nbondlist;
+    memory->create(slot_cache, nmax_cache, "bond:slot_cache");
+  }
+  int **bondlist = neighbor->bondlist;
+  tagint *tag = atom->tag;
+  const int nlocal = atom->nlocal;
+  for (int n = 0; n < nbondlist; n++) {
+    int a = bondlist[n][0], b = bondlist[n][1];
+    if (tag[a] > tag[b]) std::swap(a, b);
+    slot_cache[2 * n] = (a < nlocal) ? find_slot(a, tag[b]) : -1;
+    slot_cache[2 * n + 1] = (b < nlocal) ? find_slot(b, tag[a]) : -1;
+  }
+  cache_lastcall = neighbor->lastcall;
+}
+
 double *BondCdem::slot(int i, tagint partner, int &m) const
 {
   for (m = 0; m < atom->num_bond[i]; m++)
@@ -215,6 +238,9 @@ void BondCdem::compute(int eflag, int vflag)
   const int nbondlist = neighbor->nbondlist;
   const double dt = update->dt;
   const bool advance = !update->setupflag;    // setup re-evaluates the last step: no increment
+  if (neighbor->lastcall != cache_lastcall) rebuild_slot_cache();
+  bool cached = true;    // until a break shifts slots this step
+  double **state = history();
 
   for (int n = 0; n < nbondlist; n++) {
     const int type = bondlist[n][2];
@@ -222,9 +248,10 @@ void BondCdem::compute(int eflag, int vflag)
     // the lower id is particle a: both ranks of a bond across a boundary do the same arithmetic
     int a = bondlist[n][0], b = bondlist[n][1];
     if (tag[a] > tag[b]) std::swap(a, b);
-    int ma, mb;
-    double *ha = (a < nlocal) ? slot(a, tag[b], ma) : nullptr;
-    double *hb = (b < nlocal) ? slot(b, tag[a], mb) : nullptr;
+    const int ma = cached ? slot_cache[2 * n] : ((a < nlocal) ? find_slot(a, tag[b]) : -1);
+    const int mb = cached ? slot_cache[2 * n + 1] : ((b < nlocal) ? find_slot(b, tag[a]) : -1);
+    double *ha = (ma >= 0) ? &state[a][ma * NHIST] : nullptr;
+    double *hb = (mb >= 0) ? &state[b][mb * NHIST] : nullptr;
     double *h = ha ? ha : hb;
     if (!h) error->one(FLERR, "bond style cdem: no state stored for bond {}-{}", tag[a], tag[b]);
     double s[NHIST];
@@ -322,6 +349,8 @@ void BondCdem::compute(int eflag, int vflag)
       if (a < nlocal) remove_bond(a, tag[b]);
       if (b < nlocal) remove_bond(b, tag[a]);
       bondlist[n][2] = 0;
+      cached = false;    // slots moved: look them up for the rest of this step, rebuild the cache next
+      cache_lastcall = -1;
       continue;
     }
 

@@ -56,9 +56,16 @@ class BondCdem : public Bond {
   int *model;
   double *emod, *krat, *lambda, *sigma_t, *cohesion, *tan_phi, *beta, *zeta, *softening;
 
+  // slot of each bondlist entry's bond on its two particles (-1: ghost), valid for one neighbor list
+  int *slot_cache;
+  int nmax_cache;
+  bigint cache_lastcall;
+
   void allocate();
   double **history() const;
   double *slot(int i, tagint partner, int &m) const;
+  int find_slot(int i, tagint partner) const;
+  void rebuild_slot_cache();
   void remove_bond(int i, tagint partner);
 };
 
