@@ -53,3 +53,20 @@ def run_on_two_ranks(case: Path, out: Path, timeout: int) -> dict:
     summ = json.loads((out / "summary.json").read_text())
     assert summ["ranks"] == 2
     return summ
+
+
+def kill_after_first_checkpoint(cmd: list[str], out: Path) -> int:
+    """Start ``cmd`` (a `cdem run` into ``out``), kill it once it has written a checkpoint, and
+    return the step of the last history row that checkpoint holds."""
+    import signal
+    import time
+
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    state = out / "checkpoint" / "state.json"
+    t0 = time.time()
+    while not state.exists() and proc.poll() is None and time.time() - t0 < 300:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert state.exists(), "no checkpoint was written"
+    return json.loads(state.read_text())["history"][-1]["step"]

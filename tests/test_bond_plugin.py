@@ -12,9 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from two_spheres import R, two_sphere_deck
+
 pytestmark = pytest.mark.engine
 
-R = 1e-3  # m, both spheres; they touch at the start (L = D0 = 2R)
+# both spheres of radius R touch at the start (L = D0 = 2R)
 E, KRAT = 30e9, 2.4
 SIGMA_T, COHESION, PHI = 5e6, 10e6, 20.0
 DT = 1e-8  # s
@@ -27,31 +29,10 @@ SCRIPT = Path(__file__).parent / "scripts" / "bond_pair_motion.py"
 
 
 def deck(dump: Path, model: int = 1, beta: float = 1.0, softening: float = 0.0, cohesion: float = COHESION) -> str:
-    from cdem.plugin_build import plugin_path
-
-    return f"""
-units si
-atom_style bpm/sphere
-atom_modify map array
-boundary m m m
-newton on off
-special_bonds lj 1 1 1 coul 1 1 1
-comm_modify vel yes
-region box block -0.01 0.01 -0.01 0.01 -0.01 0.01
-create_box 1 box bond/types 1 extra/bond/per/atom 2 extra/special/per/atom 2
-create_atoms 1 single 0.0 0.0 0.0
-create_atoms 1 single {2 * R} 0.0 0.0
-set type 1 diameter {2 * R}
-set type 1 density 2500
-pair_style zero {4 * R}
-pair_coeff * *
-plugin load {plugin_path()}
-fix hist all property/atom d2_cdem_hist 26
-fix breaks all cdem/bond/breaks 1
+    coeffs = f"{model} {E} {KRAT} 1.0 {SIGMA_T} {cohesion} {PHI} {beta} 0.0 {softening}"
+    return two_sphere_deck(0.0, 2 * R, coeffs, 1) + f"""
 dump broken all local 1 {dump} f_breaks[*]
-bond_style cdem cdem_hist
-bond_coeff 1 {model} {E} {KRAT} 1.0 {SIGMA_T} {cohesion} {PHI} {beta} 0.0 {softening}
-create_bonds single/bond 1 1 2
+compute bond_local all bond/local engpot
 group one id 1
 group two id 2
 timestep {DT}
@@ -101,6 +82,12 @@ class Pair:
     def ebond(self) -> float:
         return float(self.lmp._lmp.get_thermo("ebond"))
 
+    def bond_local_energy(self) -> float:
+        """The one bond's energy as compute bond/local reports it (J)."""
+        from lammps import LMP_STYLE_LOCAL, LMP_TYPE_VECTOR
+
+        return float(np.asarray(self.lmp._lmp.numpy.extract_compute("bond_local", LMP_STYLE_LOCAL, LMP_TYPE_VECTOR))[0])
+
 
 @pytest.fixture
 def run_pair(tmp_path):
@@ -136,6 +123,7 @@ def test_shear_stiffness_and_its_moment(run_pair):
         assert p.torque(2)[2] == pytest.approx(KS * AREA * s * R, rel=1e-6)
         assert p.torque(1)[2] == pytest.approx(KS * AREA * s * R, rel=1e-6)
         assert p.ebond() == pytest.approx(0.5 * KS * AREA * s**2, rel=1e-6)
+        assert p.bond_local_energy() == pytest.approx(p.ebond(), rel=1e-9)  # per-bond energy
 
 
 def test_bending_stiffness(run_pair):
@@ -148,6 +136,9 @@ def test_bending_stiffness(run_pair):
         theta = 2 * math.pi / period * DT * 100
         assert p.torque(2)[2] == pytest.approx(-(KN * INERTIA + KS * AREA * R**2) * theta, rel=1e-5)
         assert p.force(2)[1] == pytest.approx(KS * AREA * R * theta, rel=1e-5)
+        energy = 0.5 * KN * INERTIA * theta**2 + 0.5 * KS * AREA * (R * theta) ** 2
+        assert p.ebond() == pytest.approx(energy, rel=1e-4)
+        assert p.bond_local_energy() == pytest.approx(p.ebond(), rel=1e-9)
 
 
 def test_twisting_stiffness(run_pair):

@@ -18,7 +18,7 @@ from generator.grading import grading_error
 from generator.micro import RadiusClasses
 from generator.specimen import read_specimen
 
-from conftest import run_on_two_ranks
+from conftest import kill_after_first_checkpoint, run_on_two_ranks
 
 pytestmark = pytest.mark.engine
 
@@ -251,22 +251,11 @@ def test_engine_error_names_the_deck_line():
 
 def test_interrupted_run_resumes_from_its_checkpoint(tiny_run, tiny_case, tmp_path, copy_case):
     """Kill a run after its first checkpoint, resume it, and get the uninterrupted run's curve."""
-    import signal
-    import time
-
     case = copy_case(tiny_case, tmp_path, {"checkpoint_every = 0": "checkpoint_every = 4000"})
     out = tmp_path / "resumed"
     _with_specimen(tiny_run, out)
     cmd = [sys.executable, "-m", "cdem.cli", "run", str(case), "--out", str(out), "--no-progress"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    state = out / "checkpoint" / "state.json"
-    t0 = time.time()
-    while not state.exists() and proc.poll() is None and time.time() - t0 < 300:
-        time.sleep(0.2)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
-    assert state.exists(), "no checkpoint was written"
-    ckpt = json.loads(state.read_text())["history"][-1]["step"]
+    ckpt = kill_after_first_checkpoint(cmd, out)
     assert json.loads((out / "run.json").read_text())["status"] == "running"
     # without --resume the folder is protected
     res = subprocess.run(cmd, capture_output=True, text=True)

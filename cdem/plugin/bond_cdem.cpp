@@ -390,24 +390,32 @@ void BondCdem::compute(int eflag, int vflag)
 
 double BondCdem::single(int type, double rsq, int i, int j, double &fforce)
 {
-  // normal part only (what compute bond/local asks for): tension-positive force from the stored r0
+  // what compute bond/local asks for: the elastic energy the bond holds (normal, shear and moment
+  // springs, from its stored state) and the normal force / distance (tension pulls: negative)
   fforce = 0.0;
   if (type <= 0) return 0.0;
   int m;
   double *h = slot(i, atom->tag[j], m);
+  if (!h) h = slot(j, atom->tag[i], m);
   if (!h || h[R0] == 0.0) return 0.0;
   const double dist = std::sqrt(rsq);
   const double ra = atom->radius[i], rb = atom->radius[j];
   const double rbond = lambda[type] * std::min(ra, rb);
-  const double knf = emod[type] / (ra + rb) * PI * rbond * rbond;
+  const double area = PI * rbond * rbond, inertia = 0.25 * PI * rbond * rbond * rbond * rbond;
+  const double kn = emod[type] / (ra + rb), ks = kn / krat[type];
   const double u = dist - h[R0];
-  double tn = knf * u;
+  const double fs2 = dot(&h[FS], &h[FS]);
+  double tn = kn * area * u, energy;
   if (model[type] == HENTZ) {
-    const double fmax = sigma_t[type] * PI * rbond * rbond, d_el = fmax / knf;
-    tn = hentz_normal(u, h[UMAX], knf, d_el, (softening[type] + 1.0) * d_el, fmax);
+    const double fmax = sigma_t[type] * area, d_el = fmax / (kn * area);
+    tn = hentz_normal(u, h[UMAX], kn * area, d_el, (softening[type] + 1.0) * d_el, fmax);
+    energy = 0.5 * (tn * u + fs2 / (ks * area));
+  } else {
+    energy = 0.5 * (tn * tn / (kn * area) + fs2 / (ks * area) + dot(&h[MB], &h[MB]) / (kn * inertia) +
+                    h[MT] * h[MT] / (ks * 2.0 * inertia));
   }
   fforce = -tn / dist;
-  return 0.5 * tn * u;
+  return energy;
 }
 
 void BondCdem::write_restart(FILE *fp)

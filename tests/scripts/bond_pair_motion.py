@@ -9,40 +9,21 @@ splitN: the first N steps as one run command, the rest as another (what a restar
 """
 
 import sys
+from pathlib import Path
 
 import numpy as np
 
 from cdem.engine import Lammps
 from cdem.plugin_build import plugin_path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from two_spheres import R, two_sphere_deck  # noqa: E402
+
 MODEL, STEPS = int(sys.argv[1]), int(sys.argv[2])
 MODE = sys.argv[3] if len(sys.argv) > 3 else ""
 RESTART = sys.argv[4] if len(sys.argv) > 4 else ""
-R = 1e-3
 
-SETUP = f"""
-units si
-atom_style bpm/sphere
-atom_modify map array
-boundary m m m
-newton on off
-special_bonds lj 1 1 1 coul 1 1 1
-comm_modify vel yes
-processors * 1 1
-region box block -0.01 0.01 -0.01 0.01 -0.01 0.01
-create_box 1 box bond/types 1 extra/bond/per/atom 2 extra/special/per/atom 2
-create_atoms 1 single {-R} 0.0 0.0
-create_atoms 1 single {R} 0.0 0.0
-set type 1 diameter {2 * R}
-set type 1 density 2500
-pair_style zero {4 * R}
-pair_coeff * *
-plugin load {plugin_path()}
-fix hist all property/atom d2_cdem_hist 26
-fix breaks all cdem/bond/breaks 10
-bond_style cdem cdem_hist
-bond_coeff 1 {MODEL} 30e9 2.4 1.0 5e6 10e6 20 1.0 0.1 1.0
-create_bonds single/bond 1 1 2
+SETUP = two_sphere_deck(-R, R, f"{MODEL} 30e9 2.4 1.0 5e6 10e6 20 1.0 0.1 1.0", 10, "processors * 1 1") + """
 velocity all set 0.0 0.0 0.0
 set atom 1 vx 0.02 vy -0.01 vz 0.005
 set atom 2 vx -0.015 vy 0.02 vz -0.01
