@@ -89,8 +89,9 @@ def _breaks_with_geometry(folder: Path, multiplier: float):
 
 
 def test_every_parallel_bond_break_met_its_criterion(runs):
-    """From the recorded forces and moments: tension/bending breaks reached sigma_t, shear/twisting
-    breaks stayed below it and reached c - sigma tan(phi); the mode names the larger term."""
+    """From the recorded forces and moments (10 digits in the dump): tension/bending breaks reached
+    sigma_t, shear/twisting breaks stayed below it and reached c - sigma tan(phi); the mode names the
+    larger term. Tolerance 1e-4: the radii come from the initial frame, written with 6 digits."""
     from generator.case import load_case
 
     case = load_case(runs["ucs_parallel_bond"][0] / "case.toml")
@@ -102,13 +103,13 @@ def test_every_parallel_bond_break_met_its_criterion(runs):
     shear = b["shear_force_N"] / area
     twist = bd.beta * b["twisting_moment_Nm"] * r / polar
     tensile = b["mode_code"].isin([1, 3]).to_numpy()
-    assert np.all(axial[tensile] + bend[tensile] >= bd.tensile_strength * (1 - 1e-9))
+    assert np.all(axial[tensile] + bend[tensile] >= bd.tensile_strength * (1 - 1e-4))
     assert np.all((axial >= bend)[b["mode_code"] == 1]) and np.all((axial < bend)[b["mode_code"] == 3])
     sliding = ~tensile
     assert sliding.sum() > 0
     strength = bd.cohesion - axial[sliding] * math.tan(math.radians(bd.friction_angle))
     assert np.all(axial[sliding] + bend[sliding] < bd.tensile_strength)
-    assert np.all(shear[sliding] + twist[sliding] >= strength * (1 - 1e-9))
+    assert np.all(shear[sliding] + twist[sliding] >= strength - 1e-4 * np.abs(strength))
     # energy at breakage: the elastic energy of the four springs, positive
     assert np.all(b["energy_J"] > 0)
 
@@ -126,7 +127,7 @@ def test_every_hentz_break_met_its_criterion(runs):
     assert np.allclose(t["normal_force_N"], 0.0, atol=1e-9 * bd.tensile_strength * area.max())
     s = b["mode_code"] == 2
     limit = bd.cohesion * area[s] - b.loc[s, "normal_force_N"] * math.tan(math.radians(bd.friction_angle))
-    assert np.all(b.loc[s, "shear_force_N"] >= limit * (1 - 1e-9))
+    assert np.all(b.loc[s, "shear_force_N"] >= limit - 1e-4 * np.abs(limit))
     assert runs["ucs_hentz"][1]["n_cracks_bending"] == 0 and runs["ucs_hentz"][1]["n_cracks_twisting"] == 0
 
 
@@ -175,7 +176,7 @@ def test_elastic_modulus_matches_bpm_with_matched_stiffness(tmp_path):
     that bpm/rotational's stiffness per bond length and the parallel bond's per Ra + Rb agree; contacts
     nearly stiffness-free and bonds too strong to break: the gauge moduli agree within 2 %."""
     common = ('[grading]\nsieve_sizes = [0.006, 0.00601]\npassing = [0.0, 1.0]\nd_min = 0.006\nporosity = 0.4\n\n'
-              '[contacts]\nyoung_modulus = 2e6\n\n[packing]\nn_types = 1\n\n'
+              '[contacts]\nyoung_modulus = 2e6\n\n[packing]\nn_types = 1\ninitial_fraction = 0.2\n\n'
               '[loading]\nmax_strain = 0.0002\n\n[output]\nhistory_every = 100\n')
     strong = 'tensile_strength = 5.4e9\ncohesion = 10.5e9\ngap = 1e-5\n'
     bpm = _case(tmp_path, "elastic_bpm", common + "\n[bonds]\n" + strong)
