@@ -179,8 +179,9 @@ def _doctor(args) -> int:
         missing = [f"{k} {s}" for k, styles in need.items() for s in styles if s not in lmp._lmp.available_styles(k)]
         print(f"LAMMPS {lmp._lmp.version()} loaded, {lmp.nprocs} rank(s)")
         lmp.command(f"plugin load {lib}")
+        # has_style, not available_styles: the wheel caches the style lists at their first call
         missing += [f"{k} {s} (plugin)" for k, s in (("bond", "cdem"), ("fix", "cdem/bond/breaks"))
-                    if s not in lmp._lmp.available_styles(k)]
+                    if not lmp._lmp.has_style(k, s)]
         print(f"bond plugin {lib.name} built and loaded")
     if missing:
         print("missing styles: " + ", ".join(missing))
