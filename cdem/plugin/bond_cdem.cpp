@@ -202,10 +202,8 @@ void BondCdem::rebuild_slot_cache()
 
 double *BondCdem::slot(int i, tagint partner, int &m) const
 {
-  for (m = 0; m < atom->num_bond[i]; m++)
-    if (atom->bond_atom[i][m] == partner) return &history()[i][m * NHIST];
-  m = -1;
-  return nullptr;
+  m = find_slot(i, partner);
+  return (m >= 0) ? &history()[i][m * NHIST] : nullptr;
 }
 
 void BondCdem::remove_bond(int i, tagint partner)
