@@ -50,6 +50,8 @@ def run_on_two_ranks(case: Path, out: Path, timeout: int) -> dict:
     res = subprocess.run([str(mpiexec), "-n", "2", sys.executable, "-m", "cdem.cli", "run", str(case), "--out",
                           str(out), "--no-progress"], capture_output=True, text=True, timeout=timeout)
     assert res.returncode == 0, res.stdout + res.stderr
+    listing = sorted(p.name for p in out.iterdir()) if out.exists() else "no folder"
+    assert (out / "summary.json").exists(), f"rc 0 but no summary.json in {out} ({listing}):\n{res.stdout}\n{res.stderr}"
     summ = json.loads((out / "summary.json").read_text())
     assert summ["ranks"] == 2
     return summ
