@@ -1,4 +1,4 @@
-"""The ``cdem`` command: validate, run, report, cracks, sphere, vtk, compare, rate-study, doctor.
+"""The ``cdem`` command: validate, run, report, cracks, sphere, vtk, compare, rate-study, sweep, calibrate, doctor.
 
 Library code raises ``cdem.errors`` exceptions; only ``main`` turns them into messages and exit codes.
 """
@@ -69,7 +69,12 @@ def _run(args) -> int:
 
     out = args.out or str(Path("runs") / Path(args.case).stem)
     runner = Runner(args.case, out, progress=not args.no_progress)
-    result = runner.run(resume=args.resume, force=args.force)
+    result = runner.run(resume=args.resume, force=args.force, specimen_only=args.specimen_only)
+    if args.specimen_only:
+        if runner.rank == 0:
+            rep = result.summary["specimen"]
+            print(f"{result.out}: specimen of {rep['n_particles']} particles and {rep['n_bonds']} bonds")
+        return 0
     if runner.rank == 0:
         s = result.summary
         print(f"{result.out}: {headline(s)}; {s['steps']} steps, {s['wall_time_s']:.1f} s on {s['ranks']} rank(s)")
@@ -159,13 +164,40 @@ def _rate_study(args) -> int:
     from cdem.rate_study import rate_study  # noqa: PLC0415
 
     factors = [float(f) for f in args.factors.split(",")]
-    table = rate_study(args.case, args.out or str(Path("runs") / (Path(args.case).stem + "_rates")), factors)
-    print(f"{'velocity m/s':>13} {'peak MPa':>9} {'vs base':>8} {'strain at peak':>15} {'KE/work (median)':>17} quasi-static")
+    table = rate_study(args.case, args.out or str(Path("runs") / (Path(args.case).stem + "_rates")), factors,
+                       jobs=args.jobs)
+    stress = table["peak_key"] == "peak_stress_Pa"
+    unit, scale = ("MPa", 1e6) if stress else ("kN", 1e3)
+    print(f"{'velocity m/s':>13} {'peak ' + unit:>9} {'vs base':>8} {'at peak':>10} {'KE/work (median)':>17} quasi-static")
     for r in table["runs"]:
-        print(f"{r['velocity_m_per_s']:13.4g} {r['peak_stress_Pa'] / 1e6:9.3f} {r['peak_relative_to_base']:8.3f} "
-              f"{r['strain_at_peak']:15.5f} {r['kinetic_to_work_median_prepeak']:17.3g} {r['quasi_static_ok']}")
+        ke = r["kinetic_to_work_median_prepeak"]
+        print(f"{r['velocity_m_per_s']:13.4g} {r['peak'] / scale:9.3f} {r['peak_relative_to_base']:8.3f} "
+              f"{r['strain_at_peak']:10.5g} {ke if ke is not None else float('nan'):17.3g} {r['quasi_static_ok']}")
     print(f"peak spread over the rates: {table['peak_spread_relative']:.1%} of the base peak")
     return 0
+
+
+def _sweep(args) -> int:
+    from cdem.sweep import sweep  # noqa: PLC0415
+
+    out = args.out or str(Path("runs") / (Path(args.case).stem + "_sweep"))
+    rows = sweep(args.case, args.set, out, jobs=args.jobs, ranks=args.ranks, progress=not args.no_progress)
+    print((Path(out) / "sweep.md").read_text(), end="")
+    failed = [r for r in rows if r["status"] != "complete"]
+    print(f"{len(rows)} runs, {len(failed)} failed; table in {out}/sweep.csv")
+    return 1 if failed else 0
+
+
+def _calibrate(args) -> int:
+    from cdem.calibrate import Calibration, parse_targets  # noqa: PLC0415
+
+    targets = parse_targets(args.targets)
+    out = Path(args.out or str(Path("runs") / (Path(args.case).stem + "_calibration")))
+    rec = Calibration(args.case, targets, out, rve=args.rve, fixed=args.set, tolerance=args.tolerance,
+                      max_iterations=args.max_iterations, progress=not args.no_progress, case_out=args.case_out).run()
+    print((out / "calibration.md").read_text(), end="")
+    print(f"calibrated case: {rec['calibrated_case']}; record: {out / 'calibration.json'}")
+    return 0 if rec["converged"] else 3
 
 
 def _doctor(args) -> int:
@@ -203,6 +235,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--resume", action="store_true", help="continue from the folder's last checkpoint")
     r.add_argument("--force", action="store_true", help="discard what the folder holds and rerun")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.add_argument("--specimen-only", action="store_true", help="pack (or reuse) the specimen and stop")
     r.set_defaults(func=_run)
     rp = sub.add_parser("report", help="summary.json, stress_strain.png and report.md of a run folder")
     rp.add_argument("folder")
@@ -233,6 +266,28 @@ def build_parser() -> argparse.ArgumentParser:
     rs.add_argument("--factors", default="0.5,1,2", help="velocity multipliers (default 0.5,1,2)")
     rs.add_argument("--out", help="parent folder of the runs")
     rs.set_defaults(func=_rate_study)
+    rs.add_argument("--jobs", type=int, help="runs at once (default: the machine's cores)")
+    sw = sub.add_parser("sweep", help="run a grid of case variants in parallel and tabulate the summaries")
+    sw.add_argument("case")
+    sw.add_argument("--set", action="append", required=True, metavar="KEY=V1,V2",
+                    help="a dotted case key and its values, e.g. bonds.tensile_strength=2e6,4e6 (repeat for a grid)")
+    sw.add_argument("--out", help="parent folder of the runs (default runs/<case>_sweep)")
+    sw.add_argument("--jobs", type=int, help="runs at once (default: cores / ranks)")
+    sw.add_argument("--ranks", type=int, default=1, help="MPI ranks per run (default 1)")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sw.set_defaults(func=_sweep)
+    ca = sub.add_parser("calibrate", help="fit the bond and contact micro parameters to macro targets")
+    ca.add_argument("case")
+    ca.add_argument("--targets", required=True, help="e.g. E=30e9,nu=0.2,fc=30e6,ft=3e6 (Pa)")
+    ca.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a case key fixed for the calibration, e.g. bonds.moment_factor=0 (repeatable)")
+    ca.add_argument("--rve", default="auto", help="calibration cylinder: auto (10 median diameters), case, or D,H in m")
+    ca.add_argument("--tolerance", type=float, default=0.05, help="relative error at which to stop (default 0.05)")
+    ca.add_argument("--max-iterations", type=int, default=8)
+    ca.add_argument("--out", help="calibration folder (default runs/<case>_calibration)")
+    ca.add_argument("--case-out", help="where to write the calibrated case (default in the calibration folder)")
+    ca.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ca.set_defaults(func=_calibrate)
     d = sub.add_parser("doctor", help="check that the engines load")
     d.set_defaults(func=_doctor)
     return p

@@ -1,55 +1,56 @@
-"""Run one specimen at several platen velocities and report the sensitivity of the peak.
+"""Run one specimen at several loading rates (in parallel) and report the sensitivity of the peak.
 
-The first run packs the specimen; the others reuse it (same seed, grading and packing), so that the
-rate is the only difference between the runs.
+The variants differ only in the loading velocity of the case's test; they share one packed specimen
+(same seed, grading and packing), so that the rate is the only difference between the runs.
 """
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
-import tomli_w
-
-from cdem.io import write_json, write_text
 from cdem.errors import CdemError
-from generator.case import load_case, resolved_case_data
+from cdem.io import write_json
+from cdem.sweep import Variant, _copy, run_variants
+from generator.case import VELOCITY_KEY, load_case, resolved_case_data
 
 
-def rate_study(case_file: str, out: str, factors: list[float], progress: bool = True) -> dict:
-    from cdem.runner import Runner  # noqa: PLC0415
-
+def rate_study(case_file: str, out: str, factors: list[float], progress: bool = True, jobs: int | None = None) -> dict:
+    """Runs at ``factors`` x the case's loading velocity; writes rate_study.json in ``out``."""
     base = load_case(case_file)  # validates before anything runs
-    if base.loading.test != "uniaxial_compression":
-        raise CdemError(f"{case_file}: rate-study runs uniaxial_compression cases; loading.test is {base.loading.test!r}")
-    v0 = base.loading.platen_velocity
+    test = base.loading.test
+    key = VELOCITY_KEY[test]
+    if any(f <= 0 for f in factors):
+        raise CdemError(f"rate-study factors must be positive, got {factors}")
+    v0 = base.loading.velocity
     data = resolved_case_data(case_file)
-    out_dir = Path(out)
-    rows = []
-    first_specimen: Path | None = None
+    out_dir = Path(out).resolve()
+    variants = []
     for f in sorted(factors):
         v = v0 * f
-        sub = out_dir / f"v{v:.4g}"
-        data["loading"]["platen_velocity"] = v
-        data["meta"]["name"] = f"{base.meta.name}_v{v:.4g}"
-        case_path = out_dir / f"{base.meta.name}_v{v:.4g}.toml"
-        write_text(case_path, tomli_w.dumps(data))
-        if first_specimen is not None and not (sub / "specimen").exists():
-            sub.mkdir(parents=True, exist_ok=True)
-            shutil.copytree(first_specimen, sub / "specimen")
-        result = Runner(case_path, sub, progress=progress).run()
-        first_specimen = first_specimen or sub / "specimen"
-        s = result.summary
-        rows.append({"velocity_m_per_s": v, "factor": f, "peak_stress_Pa": s["peak_stress_Pa"],
-                     "strain_at_peak": s["strain_at_peak"], "quasi_static_ok": s["quasi_static_ok"],
-                     "kinetic_to_work_median_prepeak": s["kinetic_to_work_median_prepeak"],
-                     "kinetic_to_work_max_prepeak": s["kinetic_to_work_max_prepeak"], "steps": s["steps"],
-                     "wall_time_s": s["wall_time_s"], "folder": str(sub)})
+        d = _copy(data)
+        d["loading"][key] = v
+        d["meta"]["name"] = f"{base.meta.name}_v{v:.4g}"
+        variants.append(Variant(d["meta"]["name"], d, out_dir / f"v{v:.4g}", {f"loading.{key}": v}))
+    records = run_variants(variants, jobs=jobs, progress=progress, desc=f"rate study of {len(variants)}",
+                           header=f"# {case_file} at another loading rate (cdem rate-study)\n")
+    failed = [r for r in records if r["status"] != "complete"]
+    if failed:
+        raise CdemError("rate-study: " + "; ".join(f"{r['folder']}: {r['error']}" for r in failed))
+    peak_key = "peak_stress_Pa" if "peak_stress_Pa" in records[0]["summary"] else "peak_force_N"
+    rows = []
+    for f, v, r in zip(sorted(factors), variants, records):
+        s = r["summary"]
+        rows.append({"velocity_m_per_s": v0 * f, "factor": f, "peak": s[peak_key], peak_key: s[peak_key],
+                     "strain_at_peak": s.get("strain_at_peak", s.get("displacement_at_peak_m")),
+                     "quasi_static_ok": s.get("quasi_static_ok"),
+                     "kinetic_to_work_median_prepeak": s.get("kinetic_to_work_median_prepeak"),
+                     "kinetic_to_work_max_prepeak": s.get("kinetic_to_work_max_prepeak"), "steps": s["steps"],
+                     "wall_time_s": s["wall_time_s"], "folder": r["folder"]})
     ref = min(rows, key=lambda r: abs(r["factor"] - 1.0))
     for r in rows:
-        r["peak_relative_to_base"] = r["peak_stress_Pa"] / ref["peak_stress_Pa"]
-    peaks = [r["peak_stress_Pa"] for r in rows]
-    table = {"case": base.meta.name, "base_velocity_m_per_s": v0, "runs": rows,
-             "peak_spread_relative": (max(peaks) - min(peaks)) / ref["peak_stress_Pa"]}
+        r["peak_relative_to_base"] = r["peak"] / ref["peak"]
+    peaks = [r["peak"] for r in rows]
+    table = {"case": base.meta.name, "test": test, "velocity_key": f"loading.{key}", "base_velocity_m_per_s": v0,
+             "peak_key": peak_key, "runs": rows, "peak_spread_relative": (max(peaks) - min(peaks)) / ref["peak"]}
     write_json(out_dir / "rate_study.json", table)
     return table

@@ -99,7 +99,9 @@ class Runner:
         return info
 
     # ---- stages -----------------------------------------------------------------------------
-    def run(self, resume: bool = False, force: bool = False) -> RunResult:
+    def run(self, resume: bool = False, force: bool = False, specimen_only: bool = False) -> RunResult:
+        """Pack (or reuse) the specimen and run the test; ``specimen_only`` stops after the specimen
+        (the folder then holds specimen/ for later runs of cases with the same specimen hash)."""
         from cdem.engine import Lammps, preload_mpi  # noqa: PLC0415
 
         preload_mpi()
@@ -131,6 +133,10 @@ class Runner:
 
         try:
             spec, spec_report, t_pack = self._specimen()
+            if specimen_only:
+                meta.update(status="specimen", finished=time.strftime("%Y-%m-%dT%H:%M:%S"))
+                self._json("run.json", meta)
+                return RunResult(self.out, {"specimen": spec_report})
             history, t_load = self._load(spec, resume)
         except BaseException as exc:
             meta.update(status="failed", error=str(exc).splitlines()[0] if str(exc) else type(exc).__name__)

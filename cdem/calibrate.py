@@ -1,0 +1,365 @@
+"""``cdem calibrate``: fit a case's micro parameters to macro targets (E, nu, fc, ft) with virtual tests.
+
+Method (documented in the README, "Calibration"):
+
+1. The virtual tests run on a representative cylinder of the case's own grading, packing, seed and
+   bond model (``rve``): uniaxial compression gives E and nu (secant at 40 % of the peak, mid-height
+   gauge and lateral strain, never platen travel) and fc; direct tension gives ft. The two run in
+   parallel, one process each, on one packed specimen.
+2. Parameters and responses are handled as logarithms. Each target moves one group of micro
+   parameters: E the bond and contact moduli (together), nu the bond and contact kn/ks ratios
+   (together), fc the bond cohesion, ft the bond tensile strength; without an ft target the two
+   strengths move together (their ratio kept), and likewise without fc.
+3. The first step solves a linear model whose sensitivities come from the micro-macro relations
+   (E proportional to the bond modulus; nu rising with kn/ks as in nu = (1 - ks/kn) / (alpha + ks/kn);
+   strengths proportional to the bond strengths, fc mostly carried by cohesion and ft by tensile
+   strength). After each iteration the sensitivity matrix gets Broyden's rank-one secant update from
+   the measured change, so the method is a multivariate secant iteration. Steps are limited to a factor
+   ``max_step`` per parameter per iteration. It stops when every relative error is within ``tolerance``
+   or after ``max_iterations``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import tomli_w
+
+from cdem.errors import CdemError
+from cdem.io import write_json, write_text
+from cdem.sweep import Variant, _copy, parse_sets, run_variants, set_dotted
+from generator.case import load_case, parse_case, resolved_case_data
+
+TARGETS = ("E", "nu", "fc", "ft")
+TARGET_RANGE = {"E": (1e8, 1e12), "nu": (0.0, 0.5), "fc": (1e5, 1e9), "ft": (1e4, 1e8)}  # Pa, -, Pa, Pa
+TARGET_UNITS = {"E": "Pa", "nu": "", "fc": "Pa", "ft": "Pa"}
+PARAMS = ("modulus", "stiffness_ratio", "cohesion", "tensile_strength")  # bond micro parameters, in J's column order
+# d log(response) / d log(parameter), rows E, nu, fc, ft (first guess; see the module docstring)
+INITIAL_SENSITIVITY = np.array([
+    [1.0, -0.15, 0.0, 0.0],
+    [0.0, 0.6, 0.0, 0.0],
+    [0.0, 0.0, 0.7, 0.3],
+    [0.0, 0.0, 0.1, 0.9],
+])
+
+
+def parse_targets(text: str) -> dict[str, float]:
+    """``E=30e9,nu=0.2,fc=30e6,ft=3e6`` -> {"E": 3e10, ...}; names and ranges checked."""
+    out: dict[str, float] = {}
+    for item in text.split(","):
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or key not in TARGETS:
+            raise CdemError(f"--targets {text!r}: each item is NAME=VALUE with NAME one of {', '.join(TARGETS)}")
+        try:
+            v = float(value)
+        except ValueError:
+            raise CdemError(f"--targets: {key}={value!r} is not a number") from None
+        lo, hi = TARGET_RANGE[key]
+        if not lo < v < hi:
+            raise CdemError(f"--targets: {key} must lie in ({lo:g}, {hi:g}) {TARGET_UNITS[key]}, got {v:g}")
+        out[key] = v
+    if not out:
+        raise CdemError("--targets: give at least one of E, nu, fc, ft")
+    return out
+
+
+# ---- the fitter (no engine) ---------------------------------------------------------------------
+def free_parameter_map(targets: dict[str, float]) -> np.ndarray:
+    """M (4 parameters x n free): log parameters = log start + M z. Each target frees its own group;
+    a lone strength target moves both strengths together."""
+    cols = []
+    if "E" in targets:
+        cols.append([1, 0, 0, 0])
+    if "nu" in targets:
+        cols.append([0, 1, 0, 0])
+    if "fc" in targets and "ft" in targets:
+        cols += [[0, 0, 1, 0], [0, 0, 0, 1]]
+    elif "fc" in targets or "ft" in targets:
+        cols.append([0, 0, 1, 1])
+    return np.array(cols, dtype=float).T
+
+
+@dataclass
+class SecantFitter:
+    """Multivariate secant (Broyden) iteration in log space for responses of ``targets``."""
+
+    targets: dict[str, float]
+    start: np.ndarray  # the 4 micro parameters (PARAMS order)
+    max_step: float = 2.0  # largest factor per parameter per iteration
+
+    def __post_init__(self):
+        self.names = [t for t in TARGETS if t in self.targets]
+        rows = [TARGETS.index(t) for t in self.names]
+        self.M = free_parameter_map(self.targets)
+        self.J = INITIAL_SENSITIVITY[rows] @ self.M  # d log y / d z
+        self.log_target = np.log([self.targets[t] for t in self.names])
+        self.log_x0 = np.log(self.start)
+        self.z = np.zeros(self.M.shape[1])
+        self.prev: tuple[np.ndarray, np.ndarray] | None = None
+
+    def params(self) -> np.ndarray:
+        return np.exp(self.log_x0 + self.M @ self.z)
+
+    def errors(self, measured: dict[str, float]) -> dict[str, float]:
+        return {t: measured[t] / self.targets[t] - 1.0 for t in self.names}
+
+    def update(self, measured: dict[str, float]) -> np.ndarray:
+        """Take the responses measured at ``params()`` and return the next parameters."""
+        log_y = np.log([max(measured[t], 1e-12) for t in self.names])
+        if self.prev is not None:
+            dz, dy = self.z - self.prev[0], log_y - self.prev[1]
+            if float(dz @ dz) > 1e-12:
+                self.J = self.J + np.outer(dy - self.J @ dz, dz) / float(dz @ dz)
+        self.prev = (self.z.copy(), log_y)
+        step = np.linalg.lstsq(self.J, self.log_target - log_y, rcond=None)[0]
+        limit = math.log(self.max_step)
+        biggest = float(np.max(np.abs(self.M @ step))) if step.size else 0.0
+        if biggest > limit:
+            step *= limit / biggest
+        self.z = self.z + step
+        return self.params()
+
+
+def fit(targets: dict[str, float], start: np.ndarray, respond: Callable[[np.ndarray], dict[str, float]],
+        tolerance: float = 0.05, max_iterations: int = 8, on_iteration: Callable[[dict], None] | None = None) -> dict:
+    """Iterate ``respond(params) -> measured`` until every relative error is within ``tolerance``.
+    Returns {"params", "measured", "relative_errors", "iterations", "converged"} of the best iterate."""
+    fitter = SecantFitter(targets, np.asarray(start, dtype=float))
+    x = fitter.params()
+    iterations = []
+    for i in range(max_iterations):
+        measured = respond(x)
+        err = fitter.errors(measured)
+        rec = {"iteration": i, "params": dict(zip(PARAMS, map(float, x))), "measured": measured,
+               "relative_errors": err, "max_abs_error": max(abs(e) for e in err.values())}
+        iterations.append(rec)
+        if on_iteration:
+            on_iteration(rec)
+        if rec["max_abs_error"] <= tolerance:
+            break
+        x = fitter.update(measured)
+    best = min(iterations, key=lambda r: r["max_abs_error"])
+    return {"params": best["params"], "measured": best["measured"], "relative_errors": best["relative_errors"],
+            "best_iteration": best["iteration"], "iterations": iterations, "converged": best["max_abs_error"] <= tolerance}
+
+
+# ---- virtual tests ------------------------------------------------------------------------------
+def rve_geometry(case, spec: str = "auto") -> tuple[float, float]:
+    """(diameter, height) in m of the calibration cylinder. ``auto``: ten median particle diameters of the
+    grading (at least 50 mm), never larger than a cylindrical case itself, height twice the diameter;
+    ``case``: the case's own cylinder; ``D,H`` in m."""
+    s = case.specimen
+    if spec == "case":
+        if s.shape != "cylinder":
+            raise CdemError(f"--rve case: the case's specimen is a {s.shape}, not a cylinder")
+        return s.diameter, s.height
+    if spec != "auto":
+        try:
+            d, h = (float(v) for v in spec.split(","))
+        except ValueError:
+            raise CdemError(f"--rve {spec!r}: expected auto, case or D,H in m") from None
+        if not (0.005 < d < 2.0 and 0.005 < h < 4.0):
+            raise CdemError(f"--rve {spec!r}: D in (0.005, 2) m and H in (0.005, 4) m")
+        return d, h
+    g = case.grading
+    d50 = float(np.interp(0.5, g.passing, g.sieve_sizes))
+    d = max(0.05, round(10.0 * d50, 3))
+    if s.shape == "cylinder":
+        d = min(d, s.diameter)
+    return d, 2.0 * d
+
+
+def virtual_case_data(data: dict[str, Any], test: str, geometry: tuple[float, float], name: str) -> dict[str, Any]:
+    """Resolved TOML of one virtual test on the calibration cylinder: the case's meta (seed), grading,
+    material, contacts, bonds and packing; the test's own loading; no rollers, steel, reference, spheres."""
+    keep = ("meta", "grading", "material", "contacts", "bonds", "packing")
+    d = {k: _copy(data[k]) for k in keep if k in data}
+    d["meta"]["name"] = name
+    d["meta"]["description"] = f"{test} calibration test of {data['meta'].get('name', '')}"
+    d["specimen"] = {"shape": "cylinder", "diameter": geometry[0], "height": geometry[1]}
+    old = data.get("loading", {})
+    damping = old.get("local_damping", 0.1)
+    if test == "compression":
+        v = old.get("platen_velocity", 0.02) if old.get("test", "uniaxial_compression") == "uniaxial_compression" else 0.02
+        d["loading"] = {"test": "uniaxial_compression", "platen_velocity": v, "stop_fraction": 0.8,
+                        "local_damping": damping, "max_strain": 0.01}
+    elif test == "tension":
+        v = old.get("grip_velocity", 0.005) if old.get("test") == "uniaxial_tension" else 0.005
+        d["loading"] = {"test": "uniaxial_tension", "grip_velocity": v, "grip_depth": round(0.1 * geometry[1], 4),
+                        "stop_fraction": 0.5, "local_damping": damping, "max_strain": 0.003}
+    else:
+        raise CdemError(f"unknown virtual test {test!r}")
+    d["output"] = {"history_every": 200, "dump_every": 0, "checkpoint_every": 0}
+    return d
+
+
+def measured_quantities(test: str, summary: dict) -> dict[str, float]:
+    """What a virtual test gives (SI units): compression E, nu, fc; tension ft (and its E, nu)."""
+    if test == "compression":
+        return {"E": summary["secant_modulus_Pa"], "nu": summary["poisson_ratio"], "fc": summary["peak_stress_Pa"]}
+    return {"ft": summary["peak_stress_Pa"], "E_tension": summary["secant_modulus_Pa"],
+            "nu_tension": summary["poisson_ratio"]}
+
+
+def set_params(data: dict[str, Any], start: dict[str, float], base: dict[str, float], x: np.ndarray) -> None:
+    """Write the 4 micro parameters into a case's TOML: moduli and kn/ks of bonds and contacts scale together
+    (their ratios kept as in the case)."""
+    p = dict(zip(PARAMS, map(float, x)))
+    f_mod, f_rat = p["modulus"] / base["modulus"], p["stiffness_ratio"] / base["stiffness_ratio"]
+    set_dotted(data, "bonds.young_modulus", _round(start["bond_modulus"] * f_mod))
+    set_dotted(data, "contacts.young_modulus", _round(start["contact_modulus"] * f_mod))
+    set_dotted(data, "bonds.stiffness_ratio", _round(start["bond_ratio"] * f_rat))
+    set_dotted(data, "contacts.stiffness_ratio", _round(start["contact_ratio"] * f_rat))
+    set_dotted(data, "bonds.tensile_strength", _round(p["tensile_strength"]))
+    set_dotted(data, "bonds.cohesion", _round(p["cohesion"]))
+
+
+def _round(v: float) -> float:
+    """Four significant digits: case files stay readable and the fit is not that precise."""
+    return float(f"{v:.4g}")
+
+
+@dataclass
+class Calibration:
+    case_file: str
+    targets: dict[str, float]
+    out: Path
+    rve: str = "auto"
+    fixed: list[str] | None = None  # "--set KEY=VALUE" applied to the case before fitting
+    tolerance: float = 0.05
+    max_iterations: int = 8
+    progress: bool = True
+    case_out: str | None = None
+
+    def run(self) -> dict:
+        t0 = time.time()
+        case = load_case(self.case_file)
+        if case.specimen.shape == "bar" or case.bonds is None:
+            raise CdemError(f"{self.case_file}: calibration needs a concrete case (grading, contacts, bonds)")
+        data = resolved_case_data(self.case_file)
+        fixed = {k: v[0] for k, v in parse_sets(self.fixed or []).items()}
+        for k, v in fixed.items():
+            set_dotted(data, k, v)
+        case = parse_case(_copy(data), f"{self.case_file} with {fixed}" if fixed else self.case_file)
+        start = {"bond_modulus": case.bond_modulus, "contact_modulus": case.contact_modulus,
+                 "bond_ratio": case.bond_ratio, "contact_ratio": case.contact_ratio}
+        x0 = np.array([case.bond_modulus, case.bond_ratio, case.bonds.cohesion, case.bonds.tensile_strength])
+        base = dict(zip(PARAMS, x0))
+        geometry = rve_geometry(case, self.rve)
+        tests = (["compression"] if {"E", "nu", "fc"} & set(self.targets) else []) + (["tension"] if "ft" in self.targets else [])
+        name = case.meta.name
+        self.out.mkdir(parents=True, exist_ok=True)
+        log: list[dict] = []
+
+        def respond(x: np.ndarray) -> dict[str, float]:
+            i = len(log)
+            variants = []
+            for test in tests:
+                d = virtual_case_data(data, test, geometry, f"{name}_cal{i:02d}_{test}")
+                set_params(d, start, base, x)
+                variants.append(Variant(d["meta"]["name"], d, self.out / f"iter{i:02d}" / test))
+            packed = self.out / "iter00" / tests[0] / "specimen"
+            for v in variants:  # every iteration loads the specimen packed in the first one
+                if i > 0 and not (v.folder / "specimen").exists():
+                    shutil.copytree(packed, v.folder / "specimen")
+            records = run_variants(variants, jobs=len(variants), progress=self.progress, desc=f"calibration iteration {i}",
+                                   header=f"# virtual test of {self.case_file} (cdem calibrate)\n")
+            measured: dict[str, float] = {}
+            for test, r in zip(tests, records):
+                if r["status"] != "complete":
+                    raise CdemError(f"calibration iteration {i}, {test} test in {r['folder']}: {r['error']}")
+                measured.update(measured_quantities(test, r["summary"]))
+                measured[f"wall_time_{test}_s"] = r["summary"]["wall_time_s"]
+                measured.setdefault("n_particles", r["summary"]["n_particles"])
+            if "fc" in measured and "ft" in measured:
+                measured["fc_over_ft"] = measured["fc"] / measured["ft"]
+            log.append(measured)
+            return measured
+
+        def on_iteration(rec: dict) -> None:
+            write_json(self.out / "calibration.partial.json", {"targets": self.targets, "iterations": log_records + [rec]})
+            log_records.append(rec)
+
+        log_records: list[dict] = []
+        result = fit(self.targets, x0, respond, self.tolerance, self.max_iterations, on_iteration)
+        fitted = _copy(data)
+        set_params(fitted, start, base, np.array([result["params"][p] for p in PARAMS]))
+        case_path = Path(self.case_out) if self.case_out else self.out / f"{name}_calibrated.toml"
+        overrides = calibrated_case(self.case_file, case_path, fitted, fixed, name, self.targets, result)
+        write_text(case_path, overrides)
+        load_case(case_path)  # the written case is valid
+        record = {
+            "case": str(self.case_file), "calibrated_case": str(case_path), "targets": self.targets,
+            "achieved": {k: v for k, v in result["measured"].items() if not k.startswith("wall_time")},
+            "relative_errors": result["relative_errors"], "converged": result["converged"],
+            "tolerance": self.tolerance, "best_iteration": result["best_iteration"],
+            "parameters": _micro(fitted), "fixed": fixed, "rve": {"diameter_m": geometry[0], "height_m": geometry[1],
+                                                                    "tests": tests},
+            "method": "multivariate secant (Broyden) iteration in log space, started from micro-macro sensitivities",
+            "iterations": result["iterations"], "wall_time_s": time.time() - t0, "cores": os.cpu_count(),
+        }
+        write_json(self.out / "calibration.json", record)
+        write_text(self.out / "calibration.md", calibration_report(record))
+        (self.out / "calibration.partial.json").unlink(missing_ok=True)
+        return record
+
+
+def _micro(data: dict[str, Any]) -> dict[str, Any]:
+    b, c = data["bonds"], data.get("contacts", {})
+    return {"bonds.model": b.get("model", "bpm"), "bonds.young_modulus": b.get("young_modulus"),
+            "bonds.stiffness_ratio": b.get("stiffness_ratio"), "bonds.tensile_strength": b["tensile_strength"],
+            "bonds.cohesion": b["cohesion"], "contacts.young_modulus": c.get("young_modulus"),
+            "contacts.stiffness_ratio": c.get("stiffness_ratio")}
+
+
+def calibrated_case(case_file: str, case_path: Path, fitted: dict, fixed: dict, name: str, targets: dict,
+                    result: dict) -> str:
+    """The calibrated case as a ``meta.base`` file over the original: only the fitted (and fixed) keys."""
+    rel = os.path.relpath(Path(case_file).resolve(), case_path.resolve().parent)
+    over: dict[str, Any] = {"meta": {"base": rel, "name": f"{name}_calibrated",
+                                     "description": f"{fitted['meta'].get('description', name)}, calibrated by cdem calibrate"}}
+    for k in fixed:
+        set_dotted(over, k, fixed[k])
+    for dotted, v in _micro(fitted).items():
+        if dotted != "bonds.model" and v is not None:
+            set_dotted(over, dotted, v)
+    ach = ", ".join(f"{k} {result['measured'][k]:.4g} ({result['relative_errors'][k]:+.1%})" for k in result["relative_errors"])
+    head = (f"# {case_file} with micro parameters fitted by `cdem calibrate` to "
+            + ", ".join(f"{k} = {v:g}" for k, v in targets.items())
+            + f".\n# Achieved on the calibration cylinder: {ach}.\n")
+    return head + tomli_w.dumps(over)
+
+
+def calibration_report(rec: dict) -> str:
+    """calibration.md: targets, each iteration's parameters and responses, final errors."""
+    t = rec["targets"]
+    lines = [f"# Calibration of {rec['case']}", "",
+             f"Method: {rec['method']}; tolerance {rec['tolerance']:.0%}; "
+             f"{'converged' if rec['converged'] else 'NOT converged'} (best iteration {rec['best_iteration']}).",
+             f"Calibration cylinder: {rec['rve']['diameter_m'] * 1e3:.0f} x {rec['rve']['height_m'] * 1e3:.0f} mm, "
+             f"tests {', '.join(rec['rve']['tests'])}; wall time {rec['wall_time_s'] / 60:.1f} min.",
+             f"Calibrated case: `{rec['calibrated_case']}`.", "",
+             "| iteration | E_b GPa | kn/ks | c MPa | sigma_t MPa | E GPa | nu | fc MPa | ft MPa | fc/ft | max error |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for it in rec["iterations"]:
+        p, m = it["params"], it["measured"]
+
+        def g(key, scale=1.0, fmt=".3g"):
+            return format(m[key] / scale, fmt) if key in m else ""
+
+        lines.append(f"| {it['iteration']} | {p['modulus'] / 1e9:.3g} | {p['stiffness_ratio']:.3g} | {p['cohesion'] / 1e6:.3g} | "
+                     f"{p['tensile_strength'] / 1e6:.3g} | {g('E', 1e9)} | {g('nu')} | {g('fc', 1e6)} | {g('ft', 1e6)} | "
+                     f"{g('fc_over_ft')} | {it['max_abs_error']:.1%} |")
+    lines += ["", "| target | wanted | achieved | error |", "|---|---|---|---|"]
+    for k, v in t.items():
+        lines.append(f"| {k} | {v:.4g} | {rec['achieved'][k]:.4g} | {rec['relative_errors'][k]:+.1%} |")
+    lines += ["", "Fitted micro parameters:", ""] + [f"- `{k}` = {v}" for k, v in rec["parameters"].items()]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,282 @@
+"""Run many variants of one case in parallel and tabulate their summaries.
+
+A variant is the case's resolved TOML with some dotted keys replaced (``bonds.tensile_strength``).
+Every variant is validated before any engine starts. Variants that share a specimen (same
+``specimen_hash``) share one packing: it runs once, and its ``specimen/`` folder is copied into each
+variant's run folder. Each run is its own ``cdem run`` process (``ranks`` MPI ranks each); as many run
+at once as the machine's cores allow. The sweep driver also serves the rate study and the calibration.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import itertools
+import os
+import shutil
+import subprocess
+import sys
+import time
+import tomllib
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from cdem.errors import CaseError, CdemError
+from cdem.io import write_json, write_text
+from generator.case import load_case, resolved_case_data, specimen_hash
+
+# summary keys tabulated per test (when present)
+TABLE_KEYS = {
+    "uniaxial_compression": ["peak_stress_Pa", "secant_modulus_Pa", "poisson_ratio", "strain_at_peak",
+                             "broken_fraction_at_peak", "quasi_static_ok"],
+    "uniaxial_tension": ["peak_stress_Pa", "secant_modulus_Pa", "poisson_ratio", "strain_at_peak",
+                         "broken_fraction_at_peak", "quasi_static_ok"],
+    "three_point_bending": ["peak_force_N", "displacement_at_peak_m", "initial_stiffness_N_per_m"],
+    "four_point_bending": ["peak_force_N", "displacement_at_peak_m", "initial_stiffness_N_per_m"],
+    "bar_tension": ["yield_stress_Pa"],
+}
+
+
+@dataclass
+class Variant:
+    """One run of a sweep: ``changes`` are dotted keys set on ``data`` (the resolved case)."""
+
+    name: str
+    data: dict[str, Any]
+    folder: Path
+    changes: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def case_file(self) -> Path:
+        return self.folder.parent / f"{self.name}.toml"
+
+
+def parse_value(text: str) -> Any:
+    """A command-line value as TOML reads it (2e6 -> float, true -> bool, [1, 2] -> list); else a string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def parse_sets(sets: list[str]) -> dict[str, list[Any]]:
+    """``["bonds.tensile_strength=2e6,4e6", ...]`` -> {"bonds.tensile_strength": [2e6, 4e6]}."""
+    grid: dict[str, list[Any]] = {}
+    for item in sets:
+        key, sep, values = item.partition("=")
+        if not sep or not key.strip() or not values.strip():
+            raise CdemError(f"--set {item!r}: expected KEY=V1,V2,... (a dotted case key, e.g. bonds.tensile_strength=2e6,4e6)")
+        if key.count(".") < 1:
+            raise CdemError(f"--set {item!r}: the key must name a table and a key, e.g. bonds.cohesion")
+        grid[key.strip()] = [parse_value(v.strip()) for v in values.split(",")]
+    return grid
+
+
+def set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
+    node = data
+    keys = dotted.split(".")
+    for key in keys[:-1]:
+        node = node.setdefault(key, {})
+        if not isinstance(node, dict):
+            raise CdemError(f"{dotted}: {key} is not a table of the case")
+    node[keys[-1]] = value
+
+
+def grid_variants(case_file: str | Path, grid: dict[str, list[Any]], out: Path) -> list[Variant]:
+    """The full grid (every combination of the values), one variant each, named by its index."""
+    base = resolved_case_data(case_file)
+    name = base.get("meta", {}).get("name", Path(case_file).stem)
+    keys = list(grid)
+    variants = []
+    for i, combo in enumerate(itertools.product(*(grid[k] for k in keys))):
+        data = _copy(base)
+        changes = dict(zip(keys, combo))
+        for k, v in changes.items():
+            set_dotted(data, k, v)
+        vname = f"{name}_{i:03d}"
+        data.setdefault("meta", {})["name"] = vname
+        variants.append(Variant(vname, data, out / vname, changes))
+    return variants
+
+
+def _copy(data: Any) -> Any:
+    return tomllib.loads(tomli_w.dumps(data))
+
+
+def write_and_validate(variants: list[Variant], header: str = "") -> dict[str, str]:
+    """Write every variant's case file and validate it (CaseError names the file and key); returns
+    the specimen hash of each variant."""
+    hashes = {}
+    for v in variants:
+        v.folder.parent.mkdir(parents=True, exist_ok=True)
+        write_text(v.case_file, header + tomli_w.dumps(v.data))
+        hashes[v.name] = specimen_hash(load_case(v.case_file))
+    return hashes
+
+
+def cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def _command(case_file: Path, out: Path, ranks: int, extra: list[str]) -> list[str]:
+    cli = [sys.executable, "-m", "cdem.cli", "run", str(case_file), "--out", str(out), "--no-progress", *extra]
+    if ranks > 1:
+        return [str(Path(sys.executable).parent / "mpiexec"), "-n", str(ranks), *cli]
+    return cli
+
+
+def _run_one(case_file: Path, out: Path, ranks: int, extra: list[str]) -> tuple[int, str]:
+    out.mkdir(parents=True, exist_ok=True)
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    res = subprocess.run(_command(case_file, out, ranks, extra), capture_output=True, text=True, env=env)
+    text = res.stdout + res.stderr
+    write_text(out / "run.out", text)
+    return res.returncode, text
+
+
+def run_variants(variants: list[Variant], jobs: int | None = None, ranks: int = 1, progress: bool = True,
+                 desc: str = "runs", header: str = "") -> list[dict[str, Any]]:
+    """Run every variant (validated first); returns one record per variant, in order, with its
+    ``status`` ("complete" or "failed"), ``summary`` (None when failed) and ``error`` (the tail of the
+    run's output). ``jobs`` runs go at once (default: cores // ranks)."""
+    hashes = write_and_validate(variants, header)
+    jobs = max(1, jobs or cores() // max(1, ranks))
+    # one packing per specimen hash, in the first variant that has it
+    first: dict[str, Variant] = {}
+    for v in variants:
+        first.setdefault(hashes[v.name], v)
+    bar = _bar(progress, len(variants) + len(first), desc)
+    records: dict[str, dict[str, Any]] = {}
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        todo = {pool.submit(_run_one, v.case_file, v.folder, ranks, ["--specimen-only"]): v for v in first.values()
+                if not _complete(v.folder)}
+        for fut in as_completed(todo):
+            v = todo[fut]
+            rc, text = fut.result()
+            if rc != 0:
+                records[v.name] = _failed(v, text, "packing")
+            bar.update(1)
+        bar.update(len(first) - len(todo))
+        for v in variants:
+            src = first[hashes[v.name]]
+            if v is not src and src.name not in records and not (v.folder / "specimen" / "specimen.json").exists():
+                shutil.copytree(src.folder / "specimen", v.folder / "specimen", dirs_exist_ok=True)
+        todo = {}
+        for v in variants:
+            src = first[hashes[v.name]]
+            if src.name in records and records[src.name]["status"] == "failed":
+                records.setdefault(v.name, _failed(v, records[src.name]["error"], "packing"))
+                continue
+            todo[pool.submit(_run_one, v.case_file, v.folder, ranks, [])] = v
+        for fut in as_completed(todo):
+            v = todo[fut]
+            rc, text = fut.result()
+            records[v.name] = _record(v) if rc == 0 else _failed(v, text, "run")
+            bar.update(1)
+    bar.close()
+    return [records[v.name] for v in variants]
+
+
+def _complete(folder: Path) -> bool:
+    import json  # noqa: PLC0415
+
+    meta = folder / "run.json"
+    return meta.exists() and json.loads(meta.read_text()).get("status") in ("complete", "specimen")
+
+
+def _record(v: Variant) -> dict[str, Any]:
+    import json  # noqa: PLC0415
+
+    summary = json.loads((v.folder / "summary.json").read_text())
+    return {"name": v.name, "folder": str(v.folder), "changes": v.changes, "status": "complete", "summary": summary,
+            "error": None}
+
+
+def _failed(v: Variant, text: str, stage: str) -> dict[str, Any]:
+    tail = "\n".join(text.strip().splitlines()[-12:])
+    return {"name": v.name, "folder": str(v.folder), "changes": v.changes, "status": "failed", "summary": None,
+            "error": f"{stage} failed: {tail}"}
+
+
+class _NoBar:
+    def update(self, n: int) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def _bar(progress: bool, total: int, desc: str):
+    if not progress:
+        return _NoBar()
+    from tqdm import tqdm  # noqa: PLC0415
+
+    return tqdm(total=total, unit="run", desc=desc, dynamic_ncols=True)
+
+
+def table_rows(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One flat row per variant: its set keys, status, the summary's main quantities, wall time."""
+    rows = []
+    for r in records:
+        row: dict[str, Any] = {"name": r["name"], **r["changes"], "status": r["status"]}
+        s = r["summary"] or {}
+        for key in TABLE_KEYS.get(s.get("test", ""), []):
+            row[key] = s.get(key)
+        row["n_particles"] = s.get("n_particles")
+        row["wall_time_s"] = s.get("wall_time_s")
+        if r["error"]:
+            row["error"] = r["error"].splitlines()[-1]
+        rows.append(row)
+    return rows
+
+
+def write_table(rows: list[dict[str, Any]], out: Path, stem: str = "sweep") -> None:
+    """``<stem>.csv`` and ``<stem>.md`` in ``out`` (atomically)."""
+    cols: list[str] = []
+    for r in rows:
+        cols += [k for k in r if k not in cols]
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=cols)
+    w.writeheader()
+    w.writerows(rows)
+    write_text(out / f"{stem}.csv", buf.getvalue())
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    lines += ["| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |" for r in rows]
+    write_text(out / f"{stem}.md", "\n".join(lines) + "\n")
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
+
+
+def sweep(case_file: str, sets: list[str], out: str, jobs: int | None = None, ranks: int = 1,
+          progress: bool = True) -> list[dict[str, Any]]:
+    """``cdem sweep``: the grid of ``--set`` values, run in parallel; writes sweep.json/.csv/.md in ``out``."""
+    t0 = time.time()
+    load_case(case_file)  # the base case is valid before anything else
+    grid = parse_sets(sets)
+    out_dir = Path(out).resolve()
+    variants = grid_variants(case_file, grid, out_dir)
+    records = run_variants(variants, jobs, ranks, progress, desc=f"sweep of {len(variants)}",
+                           header=f"# variant of {case_file} written by cdem sweep\n")
+    rows = table_rows(records)
+    write_table(rows, out_dir)
+    write_json(out_dir / "sweep.json", {"case": str(case_file), "grid": grid, "runs": records,
+                                        "wall_time_s": time.time() - t0})
+    return rows
+
+
+__all__ = ["Variant", "parse_sets", "parse_value", "grid_variants", "run_variants", "table_rows", "write_table",
+           "sweep", "cores", "CaseError"]
