@@ -120,6 +120,10 @@ class Contacts(Section):
     stiffness_ratio: Optional[float] = Field(default=None, ge=1.0, le=100.0, description="kn/ks")
     friction: float = Field(ge=0.0, le=10.0)
     damping_ratio: float = Field(ge=0.0, lt=1.0, description="fraction of critical damping, normal")
+    rolling_friction: Optional[float] = Field(
+        default=None, ge=0.0, le=1.0,
+        description="mu_r: rolling (spring-dashpot-slider, k_roll = kt) and twisting (Marshall) resistance of "
+                    "concrete contacts, the rolling torque limited to mu_r Fn r_eff; default none")
 
 
 BOND_MODELS = ("bpm", "parallel_bond", "hentz")

@@ -101,7 +101,11 @@ def model_context(case: Case, spec: Specimen, chunk: int,
             f = case.interface
             c = contact_coeffs(ra, rb, f.young_modulus, f.stiffness_ratio, f.friction, f.damping_ratio,
                                rho[i - 1], rho[j - 1])
-        contacts.append({"i": i, "j": j, "kn": num(c.kn), "eta": num(c.eta), "kt": num(c.kt), "friction": num(c.friction)})
+        mu_r = case.contacts.rolling_friction if not si and not sj else None
+        # rolling resistance (sds: k_roll N/m, gamma_roll, mu_r) and twisting from the tangential model (marshall)
+        extra = f" rolling sds {num(c.kt)} 0.0 {num(mu_r)} twisting marshall" if mu_r else ""
+        contacts.append({"i": i, "j": j, "kn": num(c.kn), "eta": num(c.eta), "kt": num(c.kt), "friction": num(c.friction),
+                         "extra": extra})
 
     lengths = np.linalg.norm(spec.x[spec.bonds[:, 0]] - spec.x[spec.bonds[:, 1]], axis=1) if len(spec.bonds) else np.empty(0)
     bonds, table = [], []

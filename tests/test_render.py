@@ -55,6 +55,22 @@ def test_load_deck_golden(tiny_case):
     _check_golden("load_lattice.lmp", plan.deck)
 
 
+def test_rolling_resistance_renders_on_concrete_contacts_only(tiny_case):
+    from generator.case import with_changes
+
+    case = with_changes(load_case(tiny_case), {"contacts.rolling_friction": 0.05})
+    deck = plan_loading(case, _lattice_specimen(case), "ucs_tiny.toml", case_hash(case), "specimen/specimen.data", 100).deck
+    lines = [ln.split() for ln in deck.splitlines() if ln.startswith("pair_coeff")]
+    assert lines
+    for w in lines:
+        kt = w[w.index("linear_history") + 1]
+        k = w.index("rolling")
+        # k_roll = the contact's tangential stiffness, no rolling dashpot, mu_r; twisting from the tangential model
+        assert w[k:k + 7] == ["rolling", "sds", kt, "0.0", "0.05", "twisting", "marshall"], w
+    plain = plan_loading(load_case(tiny_case), _lattice_specimen(case), "x", "h", "d.data", 100).deck
+    assert "rolling" not in plain
+
+
 def test_deck_header_names_case_units_and_hash(tiny_case):
     case = load_case(tiny_case)
     plan = plan_packing(case, str(tiny_case), case_hash(case), "initial.data")
