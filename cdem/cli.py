@@ -181,7 +181,8 @@ def _sweep(args) -> int:
     from cdem.sweep import sweep  # noqa: PLC0415
 
     out = args.out or str(Path("runs") / (Path(args.case).stem + "_sweep"))
-    rows = sweep(args.case, args.set, out, jobs=args.jobs, ranks=args.ranks, progress=not args.no_progress)
+    rows = sweep(args.case, args.set, out, jobs=args.jobs, ranks=args.ranks, progress=not args.no_progress,
+                 one_at_a_time=args.one_at_a_time)
     print((Path(out) / "sweep.md").read_text(), end="")
     failed = [r for r in rows if r["status"] != "complete"]
     print(f"{len(rows)} runs, {len(failed)} failed; table in {out}/sweep.csv")
@@ -274,6 +275,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--out", help="parent folder of the runs (default runs/<case>_sweep)")
     sw.add_argument("--jobs", type=int, help="runs at once (default: cores / ranks)")
     sw.add_argument("--ranks", type=int, default=1, help="MPI ranks per run (default 1)")
+    sw.add_argument("--one-at-a-time", action="store_true",
+                    help="the case itself, then each key's values alone (a sensitivity study) instead of the full grid")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     sw.set_defaults(func=_sweep)
     ca = sub.add_parser("calibrate", help="fit the bond and contact micro parameters to macro targets")

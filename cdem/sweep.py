@@ -87,15 +87,19 @@ def set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
     node[keys[-1]] = value
 
 
-def grid_variants(case_file: str | Path, grid: dict[str, list[Any]], out: Path) -> list[Variant]:
-    """The full grid (every combination of the values), one variant each, named by its index."""
+def grid_variants(case_file: str | Path, grid: dict[str, list[Any]], out: Path, one_at_a_time: bool = False) -> list[Variant]:
+    """The full grid (every combination of the values), one variant each, named by its index; with
+    ``one_at_a_time`` the case itself first, then each key's values alone (the others as in the case)."""
     base = resolved_case_data(case_file)
     name = base.get("meta", {}).get("name", Path(case_file).stem)
     keys = list(grid)
+    if one_at_a_time:
+        combos = [{}] + [{k: v} for k in keys for v in grid[k]]
+    else:
+        combos = [dict(zip(keys, combo)) for combo in itertools.product(*(grid[k] for k in keys))]
     variants = []
-    for i, combo in enumerate(itertools.product(*(grid[k] for k in keys))):
+    for i, changes in enumerate(combos):
         data = _copy(base)
-        changes = dict(zip(keys, combo))
         for k, v in changes.items():
             set_dotted(data, k, v)
         vname = f"{name}_{i:03d}"
@@ -262,13 +266,14 @@ def _fmt(v: Any) -> str:
 
 
 def sweep(case_file: str, sets: list[str], out: str, jobs: int | None = None, ranks: int = 1,
-          progress: bool = True) -> list[dict[str, Any]]:
-    """``cdem sweep``: the grid of ``--set`` values, run in parallel; writes sweep.json/.csv/.md in ``out``."""
+          progress: bool = True, one_at_a_time: bool = False) -> list[dict[str, Any]]:
+    """``cdem sweep``: the grid of ``--set`` values (or each alone), run in parallel; writes
+    sweep.json/.csv/.md in ``out``."""
     t0 = time.time()
     load_case(case_file)  # the base case is valid before anything else
     grid = parse_sets(sets)
     out_dir = Path(out).resolve()
-    variants = grid_variants(case_file, grid, out_dir)
+    variants = grid_variants(case_file, grid, out_dir, one_at_a_time)
     records = run_variants(variants, jobs, ranks, progress, desc=f"sweep of {len(variants)}",
                            header=f"# variant of {case_file} written by cdem sweep\n")
     rows = table_rows(records)

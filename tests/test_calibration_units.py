@@ -166,3 +166,11 @@ def test_sweep_table_has_one_row_per_run(tmp_path):
     csv = (tmp_path / "sweep.csv").read_text().splitlines()
     assert len(csv) == 3 and csv[0].startswith("name,bonds.cohesion,status")
     assert "boom" in (tmp_path / "sweep.md").read_text()
+
+
+def test_one_at_a_time_varies_each_key_alone_after_the_case_itself(tmp_path):
+    grid = {"bonds.tensile_strength": [2e6, 4e6], "contacts.friction": [0.6]}
+    variants = grid_variants(CASES / "ucs_small.toml", grid, tmp_path, one_at_a_time=True)
+    assert [v.changes for v in variants] == [{}, {"bonds.tensile_strength": 2e6}, {"bonds.tensile_strength": 4e6},
+                                             {"contacts.friction": 0.6}]
+    assert variants[3].data["bonds"]["tensile_strength"] == load_case(CASES / "ucs_small.toml").bonds.tensile_strength
