@@ -4,8 +4,10 @@ Method (documented in the README, "Calibration"):
 
 1. The virtual tests run on a representative cylinder of the case's own grading, packing, seed and
    bond model (``rve``): uniaxial compression gives E and nu (secant at 40 % of the peak, mid-height
-   gauge and lateral strain, never platen travel) and fc; direct tension gives ft. The two run in
-   parallel, one process each, on one packed specimen.
+   gauge and lateral strain, never platen travel) and fc; direct tension gives ft; Brazilian splitting
+   of a disc of the same diameter, half as thick, gives ft,sp = 2P/(pi l D) (``ft_test``: which of the
+   two stands for ft). They run in parallel, one process each; compression and tension share one
+   packed specimen.
 2. Parameters and responses are handled as logarithms. Each target moves one group of micro
    parameters: E the bond and contact moduli (together), nu the bond and contact kn/ks ratios
    (together), fc the bond cohesion, ft the bond tensile strength; without an ft target the two
@@ -195,6 +197,11 @@ def virtual_case_data(data: dict[str, Any], test: str, geometry: tuple[float, fl
         v = old.get("grip_velocity", 0.005) if old.get("test") == "uniaxial_tension" else 0.005
         d["loading"] = {"test": "uniaxial_tension", "grip_velocity": v, "grip_depth": round(0.1 * geometry[1], 4),
                         "stop_fraction": 0.5, "local_damping": damping, "max_strain": 0.003}
+    elif test == "brazilian":
+        # a disc of the calibration diameter, half as thick, squeezed across a diameter
+        d["specimen"]["height"] = round(0.5 * geometry[0], 4)
+        d["loading"] = {"test": "brazilian_splitting", "platen_velocity": 0.01, "stop_fraction": 0.5,
+                        "local_damping": damping, "max_strain": 0.01}
     else:
         raise CdemError(f"unknown virtual test {test!r}")
     d["output"] = {"history_every": 200, "dump_every": 0, "checkpoint_every": 0}
@@ -205,6 +212,8 @@ def measured_quantities(test: str, summary: dict) -> dict[str, float]:
     """What a virtual test gives (SI units): compression E, nu, fc; tension ft (and its E, nu)."""
     if test == "compression":
         return {"E": summary["secant_modulus_Pa"], "nu": summary["poisson_ratio"], "fc": summary["peak_stress_Pa"]}
+    if test == "brazilian":
+        return {"ft_sp": summary["splitting_strength_Pa"]}
     return {"ft": summary["peak_stress_Pa"], "E_tension": summary["secant_modulus_Pa"],
             "nu_tension": summary["poisson_ratio"]}
 
@@ -238,6 +247,7 @@ class Calibration:
     max_iterations: int = 8
     progress: bool = True
     case_out: str | None = None
+    ft_test: str = "direct"  # which test's strength is ft: "direct", "brazilian", or "both" (fit the direct one)
 
     def run(self) -> dict:
         t0 = time.time()
@@ -254,7 +264,11 @@ class Calibration:
         x0 = np.array([case.bond_modulus, case.bond_ratio, case.bonds.cohesion, case.bonds.tensile_strength])
         base = dict(zip(PARAMS, x0))
         geometry = rve_geometry(case, self.rve)
-        tests = (["compression"] if {"E", "nu", "fc"} & set(self.targets) else []) + (["tension"] if "ft" in self.targets else [])
+        if self.ft_test not in ("direct", "brazilian", "both"):
+            raise CdemError(f"--ft-test: direct, brazilian or both, got {self.ft_test!r}")
+        tests = ["compression"] if {"E", "nu", "fc"} & set(self.targets) else []
+        if "ft" in self.targets or self.ft_test == "both":
+            tests += {"direct": ["tension"], "brazilian": ["brazilian"], "both": ["tension", "brazilian"]}[self.ft_test]
         name = case.meta.name
         self.out.mkdir(parents=True, exist_ok=True)
         log: list[dict] = []
@@ -266,8 +280,8 @@ class Calibration:
                 d = virtual_case_data(data, test, geometry, f"{name}_cal{i:02d}_{test}")
                 set_params(d, start, base, x)
                 variants.append(Variant(d["meta"]["name"], d, self.out / f"iter{i:02d}" / test))
-            packed = self.out / "iter00" / tests[0] / "specimen"
-            for v in variants:  # every iteration loads the specimen packed in the first one
+            for v in variants:  # every iteration loads the specimens packed in the first one
+                packed = self.out / "iter00" / v.folder.name / "specimen"
                 if i > 0 and not (v.folder / "specimen").exists():
                     shutil.copytree(packed, v.folder / "specimen")
             records = run_variants(variants, jobs=len(variants), progress=self.progress, desc=f"calibration iteration {i}",
@@ -279,6 +293,8 @@ class Calibration:
                 measured.update(measured_quantities(test, r["summary"]))
                 measured[f"wall_time_{test}_s"] = r["summary"]["wall_time_s"]
                 measured.setdefault("n_particles", r["summary"]["n_particles"])
+            if self.ft_test == "brazilian":
+                measured["ft"] = measured["ft_sp"]  # the splitting strength stands for ft
             if "fc" in measured and "ft" in measured:
                 measured["fc_over_ft"] = measured["fc"] / measured["ft"]
             log.append(measured)

@@ -195,7 +195,8 @@ def _calibrate(args) -> int:
     targets = parse_targets(args.targets)
     out = Path(args.out or str(Path("runs") / (Path(args.case).stem + "_calibration")))
     rec = Calibration(args.case, targets, out, rve=args.rve, fixed=args.set, tolerance=args.tolerance,
-                      max_iterations=args.max_iterations, progress=not args.no_progress, case_out=args.case_out).run()
+                      max_iterations=args.max_iterations, progress=not args.no_progress, case_out=args.case_out,
+                      ft_test=args.ft_test).run()
     print((out / "calibration.md").read_text(), end="")
     print(f"calibrated case: {rec['calibrated_case']}; record: {out / 'calibration.json'}")
     return 0 if rec["converged"] else 3
@@ -285,6 +286,8 @@ def build_parser() -> argparse.ArgumentParser:
     ca.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="a case key fixed for the calibration, e.g. bonds.moment_factor=0 (repeatable)")
     ca.add_argument("--rve", default="auto", help="calibration cylinder: auto (10 median diameters), case, or D,H in m")
+    ca.add_argument("--ft-test", default="direct", choices=["direct", "brazilian", "both"],
+                    help="the test whose strength is ft: direct tension (default), Brazilian splitting, or both (fit the direct one)")
     ca.add_argument("--tolerance", type=float, default=0.05, help="relative error at which to stop (default 0.05)")
     ca.add_argument("--max-iterations", type=int, default=8)
     ca.add_argument("--out", help="calibration folder (default runs/<case>_calibration)")

@@ -120,6 +120,38 @@ class TensionMeasure(UniaxialMeasure):
         return row
 
 
+class BrazilianMeasure(Measure):
+    """Brazilian splitting: ``stress_Pa`` is the splitting tensile stress 2P/(pi l D), P the mean of the two
+    platen forces (N); ``platen_strain`` the diametral shortening 2 x platen displacement / D."""
+
+    columns = ["step", "time_s", "platen_disp_m", "platen_strain", "stress_Pa", "right_force_N", "left_force_N",
+               "intact_bonds", "broken_bonds", "kinetic_J", "boundary_work_J"]
+    load_key = "stress_Pa"
+    unit = "MPa"
+    scale = 1e6
+
+    def max_steps(self) -> int:
+        L = self.case.loading
+        return int(np.ceil(L.max_strain * self.case.specimen.diameter / 2.0 / L.platen_velocity / self.plan.timestep))
+
+    def min_peak(self) -> float:
+        return 0.02 * self.case.material.tensile_strength
+
+    def row(self, lmp, prev):
+        row = {
+            "step": lmp.step(),
+            "time_s": lmp.step_time(),
+            "platen_disp_m": lmp.scalar("platen_disp"),
+            "platen_strain": lmp.scalar("platen_strain"),
+            "stress_Pa": lmp.scalar("stress"),
+            "right_force_N": lmp.scalar("right_force"),
+            "left_force_N": lmp.scalar("left_force"),
+        }
+        self._bonds(lmp, row)
+        row["boundary_work_J"] = self._work(row, prev, "platen_disp_m", lambda r: r["right_force_N"] + r["left_force_N"])
+        return row
+
+
 def estimated_bending_peak(case: Case) -> float:
     """N: the force at which the elastic bottom fibre reaches the bond tensile strength (order of the peak)."""
     g = bending_geometry(case)
@@ -249,9 +281,11 @@ def measure_for(case: Case, plan: LoadingPlan, spec: Specimen) -> Measure:
         return UniaxialMeasure(case, plan, spec)
     if test == "uniaxial_tension":
         return TensionMeasure(case, plan, spec)
+    if test == "brazilian_splitting":
+        return BrazilianMeasure(case, plan, spec)
     if test == "bar_tension":
         return BarTensionMeasure(case, plan, spec)
     return BendingMeasure(case, plan, spec)
 
 
-__all__ = ["Measure", "UniaxialMeasure", "TensionMeasure", "BendingMeasure", "BarTensionMeasure", "measure_for"]
+__all__ = ["Measure", "UniaxialMeasure", "TensionMeasure", "BrazilianMeasure", "BendingMeasure", "BarTensionMeasure", "measure_for"]

@@ -40,7 +40,8 @@ from cdem.io import write_json, write_text
 from generator.case import BENDING, Case, case_hash, load_case, resolved_case_data, specimen_hash
 from generator.loading import FRAME_COLUMNS
 
-DECK_NAMES = {"uniaxial_compression": "load_ucs", "uniaxial_tension": "load_tension", "three_point_bending": "load_bending",
+DECK_NAMES = {"uniaxial_compression": "load_ucs", "uniaxial_tension": "load_tension", "brazilian_splitting": "load_brazilian",
+              "three_point_bending": "load_bending",
               "four_point_bending": "load_bending", "bar_tension": "load_bar"}
 
 

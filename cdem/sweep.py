@@ -36,6 +36,8 @@ TABLE_KEYS = {
                              "broken_fraction_at_peak", "quasi_static_ok"],
     "uniaxial_tension": ["peak_stress_Pa", "secant_modulus_Pa", "poisson_ratio", "strain_at_peak",
                          "broken_fraction_at_peak", "quasi_static_ok"],
+    "brazilian_splitting": ["splitting_strength_Pa", "peak_force_N", "strain_at_peak", "broken_fraction_at_peak",
+                            "quasi_static_ok"],
     "three_point_bending": ["peak_force_N", "displacement_at_peak_m", "initial_stiffness_N_per_m"],
     "four_point_bending": ["peak_force_N", "displacement_at_peak_m", "initial_stiffness_N_per_m"],
     "bar_tension": ["yield_stress_Pa"],

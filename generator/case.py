@@ -185,19 +185,23 @@ class Packing(Section):
     timestep_safety: float = Field(default=0.2, gt=0.0, le=0.5)
 
 
-TESTS = ("uniaxial_compression", "uniaxial_tension", "three_point_bending", "four_point_bending", "bar_tension")
+TESTS = ("uniaxial_compression", "uniaxial_tension", "brazilian_splitting", "three_point_bending", "four_point_bending",
+         "bar_tension")
 UNIAXIAL = ("uniaxial_compression", "uniaxial_tension")
 BENDING = ("three_point_bending", "four_point_bending")
-VELOCITY_KEY = {"uniaxial_compression": "platen_velocity", "uniaxial_tension": "grip_velocity", "three_point_bending": "roller_velocity",
+VELOCITY_KEY = {"uniaxial_compression": "platen_velocity", "uniaxial_tension": "grip_velocity",
+                "brazilian_splitting": "platen_velocity", "three_point_bending": "roller_velocity",
                 "four_point_bending": "roller_velocity", "bar_tension": "grip_velocity"}
-SHAPE_OF_TEST = {"uniaxial_compression": "cylinder", "uniaxial_tension": "cylinder", "three_point_bending": "prism", "four_point_bending": "prism",
+SHAPE_OF_TEST = {"uniaxial_compression": "cylinder", "uniaxial_tension": "cylinder", "brazilian_splitting": "cylinder",
+                 "three_point_bending": "prism", "four_point_bending": "prism",
                  "bar_tension": "bar"}
 
 
 class Loading(Section):
-    test: Literal["uniaxial_compression", "uniaxial_tension", "three_point_bending", "four_point_bending",
-                  "bar_tension"] = "uniaxial_compression"
-    platen_velocity: Optional[float] = Field(default=None, gt=0.0, le=10.0, description="m/s, each platen (uniaxial)")
+    test: Literal["uniaxial_compression", "uniaxial_tension", "brazilian_splitting", "three_point_bending",
+                  "four_point_bending", "bar_tension"] = "uniaxial_compression"
+    platen_velocity: Optional[float] = Field(default=None, gt=0.0, le=10.0,
+                                             description="m/s, each platen (uniaxial compression, Brazilian splitting)")
     roller_velocity: Optional[float] = Field(default=None, gt=0.0, le=10.0, description="m/s, loading roller(s) down (bending)")
     grip_velocity: Optional[float] = Field(default=None, gt=0.0, le=10.0, description="m/s, each grip outwards (bar or direct tension)")
     grip_depth: Optional[float] = Field(default=None, gt=0.0, le=1.0,

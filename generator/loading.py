@@ -222,6 +222,8 @@ def plan_loading(case: Case, spec: Specimen, case_file: str, case_hash: str, dat
         return _plan_uniaxial(case, spec, case_file, case_hash, data_file, chunk, restart_file)
     if test == "uniaxial_tension":
         return _plan_tension(case, spec, case_file, case_hash, data_file, chunk, restart_file)
+    if test == "brazilian_splitting":
+        return _plan_brazilian(case, spec, case_file, case_hash, data_file, chunk, restart_file)
     if test in BENDING:
         return _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_file)
     return _plan_bar_tension(case, spec, case_file, case_hash, data_file, chunk, restart_file)
@@ -430,6 +432,26 @@ def _steel_groups(spec: Specimen) -> list[dict]:
         t = tm.n_concrete + 1 + k
         out.append({"type": t, "name": f"steel_t{t}", "radius": float(r), "area": math.pi * r**2, "area_text": num(math.pi * r**2)})
     return out
+
+
+def _plan_brazilian(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
+    """Brazilian splitting: flat platens normal to x squeeze the cylinder across a diameter; the splitting
+    stress is 2P/(pi l D) with the nominal diameter D and thickness l (specimen.height)."""
+    L = case.loading
+    model, table, kn, ks, kb, lengths = model_context(case, spec, chunk)
+    w = _concrete_wall(case, spec)
+    dt = _timestep(case, spec, kn, ks, kb, lengths, w.kn)
+    ctx = _base_ctx(case, "Brazilian splitting", case_file, case_hash, data_file, restart_file, chunk, model, dt)
+    ctx.update(
+        velocity=num(L.platen_velocity), time0="0", wall=_wall_ctx(w),
+        xright=num(float((spec.x[:, 0] + spec.r).max())), xleft=num(float((spec.x[:, 0] - spec.r).min())),
+        diameter=num(case.specimen.diameter), thickness=num(case.specimen.height),
+        energy={**_energy_sampling(case, chunk), "walls": ["right", "left"], "gamma": num(L.local_damping), "gravity": None,
+                "gravity_after_damping": None, "boundary": f"{num(L.platen_velocity)}*(v_right_force+v_left_force)"},
+    )
+    deck = render("lammps", "load_brazilian.lmp.j2", ctx)
+    return LoadingPlan(deck, dt, len(spec.bonds), table, L.test, height=case.specimen.height,
+                       contact_table=model["contacts"], has_energy_budget=True)
 
 
 def _plan_tension(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:

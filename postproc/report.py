@@ -138,6 +138,9 @@ def headline(s: dict) -> str:
     if s["test"] in ("uniaxial_compression", "uniaxial_tension"):
         return (f"peak {s['peak_stress_Pa'] / 1e6:.3f} MPa at strain {s['strain_at_peak']:.5f}, "
                 f"secant E {s['secant_modulus_Pa'] / 1e9:.2f} GPa, nu {s['poisson_ratio']:.3f}, {s['n_broken_end']} broken bonds")
+    if s["test"] == "brazilian_splitting":
+        return (f"splitting strength {s['splitting_strength_Pa'] / 1e6:.3f} MPa (peak force {s['peak_force_N'] / 1e3:.2f} kN) "
+                f"at diametral strain {s['strain_at_peak']:.5f}, {s['n_broken_end']} broken bonds")
     if s["test"] == "bar_tension":
         ys = s["yield_stress_Pa"]
         return (f"E {s['young_modulus_Pa'] / 1e9:.1f} GPa, yield {ys / 1e6:.1f} MPa" if ys else
@@ -182,6 +185,39 @@ def plot_bar_tension(df, summary: dict, path: Path) -> None:
     ax.set_title(f"{summary['case']}: bar tension")
     ax.legend(loc="lower right", fontsize=8)
     _finish(plt, fig, path)
+
+
+def plot_brazilian(df, summary: dict, path: Path) -> None:
+    """Splitting stress 2P/(pi l D) against the diametral strain, with the broken-bond count."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.2, 4.4))
+    ax.plot(df["platen_strain"], df["stress_Pa"] / 1e6, color="C0", label="splitting stress 2P/(pi l D)")
+    ax.set_xlabel("diametral strain (2 x platen displacement / D)")
+    ax.set_ylabel("splitting stress (MPa)")
+    ax.set_title(f"{summary['case']}: Brazilian splitting")
+    bx = ax.twinx()
+    bx.plot(df["platen_strain"], df["broken_bonds"], color="C3", lw=0.8, alpha=0.7)
+    bx.set_ylabel("broken bonds", color="C3")
+    ax.legend(loc="upper left", fontsize=8)
+    _finish(plt, fig, path)
+
+
+def report_markdown_brazilian(s: dict) -> str:
+    lines = [
+        f"# {s['case']}: Brazilian splitting", "", "![splitting stress](stress_strain.png)", "",
+        "| quantity | value |", "|---|---|",
+        f"| splitting tensile strength ft,sp = 2 P / (pi l D) | {_fmt(s['splitting_strength_Pa'], ' MPa', 1e6)} |",
+        f"| peak force P | {_fmt(s['peak_force_N'], ' kN', 1e3)} (D {_fmt(s['diameter_m'], ' m')}, l {_fmt(s['thickness_m'], ' m')}) |",
+        f"| diametral strain at peak | {_fmt(s['strain_at_peak'])} |",
+        f"| broken bonds at peak / end | {s['n_broken_at_peak']} / {s['n_broken_end']} |",
+        f"| softened after the peak | {'yes' if s['softened'] else 'no'} (last {_fmt(s['final_stress_fraction_of_peak'])} of the peak) |",
+        f"| kinetic / platen work before the peak (median) | {_fmt(s['kinetic_to_work_median_prepeak'])} "
+        f"({'quasi-static' if s['quasi_static_ok'] else 'NOT quasi-static'}) |",
+        "",
+        f"{s['steps']} steps of {_fmt(s['timestep_s'], ' s')} at {s['platen_velocity_m_per_s']} m/s per platen, "
+        f"{s['ranks']} rank(s), {_fmt(s['wall_time_s'], ' s', 1, 3)} wall time.", "",
+    ]
+    return "\n".join(lines)
 
 
 def report_markdown_bending(s: dict, specimen: dict) -> str:
@@ -287,6 +323,9 @@ def make_report(folder: str | Path) -> dict:
     if test in ("uniaxial_compression", "uniaxial_tension"):
         plot_stress_strain(df, summary, folder / "stress_strain.png")
         write_text(folder / "report.md", report_markdown(summary, specimen))
+    elif test == "brazilian_splitting":
+        plot_brazilian(df, summary, folder / "stress_strain.png")
+        write_text(folder / "report.md", report_markdown_brazilian(summary))
     elif test == "bar_tension":
         plot_bar_tension(df, summary, folder / "stress_strain.png")
         write_text(folder / "report.md", report_markdown_bar(summary))

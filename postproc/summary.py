@@ -101,6 +101,8 @@ def summarize(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s
     test = case.loading.test
     if test in ("uniaxial_compression", "uniaxial_tension"):
         return summarize_uniaxial(case, history, specimen, ranks, wall_time_s, n_bonds)
+    if test == "brazilian_splitting":
+        return summarize_brazilian(case, history, specimen, ranks, wall_time_s, n_bonds)
     if test == "bar_tension":
         from .tension import summarize_bar_tension  # noqa: PLC0415
 
@@ -144,3 +146,44 @@ def summarize_uniaxial(case: Case, history: dict, specimen: dict, ranks: int, wa
             "strain_at_peak_ratio": (m["strain_at_peak"] / ref.strain_at_peak) if ref.strain_at_peak else None,
         }
     return out
+
+
+def summarize_brazilian(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int) -> dict[str, Any]:
+    """Brazilian splitting: the peak splitting stress ft,sp = 2 P_max / (pi l D) (Pa), the peak force, the
+    diametral strain at the peak, softening and the quasi-static checks."""
+    rows = history["rows"]
+    stress = np.array([r["stress_Pa"] for r in rows])
+    eps = np.array([r["platen_strain"] for r in rows])
+    broken = np.array([r["broken_bonds"] for r in rows])
+    ip = int(np.argmax(stress))
+    peak = float(stress[ip])
+    force = 0.5 * (rows[ip]["right_force_N"] + rows[ip]["left_force_N"])
+    # the platen checks read the two platens as "top" and "bottom"
+    q = quasi_static_checks([{**r, "top_force_N": r["right_force_N"], "bottom_force_N": r["left_force_N"]} for r in rows],
+                            case.loading.quasi_static_ke_ratio)
+    after = stress[ip:]
+    return {
+        "case": case.meta.name,
+        "test": case.loading.test,
+        "splitting_strength_Pa": peak,
+        "peak_stress_Pa": peak,
+        "peak_force_N": float(force),
+        "strain_at_peak": float(eps[ip]),
+        "diameter_m": case.specimen.diameter,
+        "thickness_m": case.specimen.height,
+        "n_broken_at_peak": int(broken[ip]),
+        "n_broken_end": int(broken[-1]),
+        "broken_fraction_at_peak": int(broken[ip]) / n_bonds if n_bonds else float("nan"),
+        "final_stress_fraction_of_peak": float(after[-1] / peak) if peak > 0 else float("nan"),
+        "softened": bool(peak > 0 and after.min() < 0.95 * peak and ip < len(stress) - 1),
+        "n_particles": specimen["n_particles"],
+        "n_bonds": n_bonds,
+        "porosity": specimen["porosity"],
+        "steps": history["steps"],
+        "timestep_s": history["timestep_s"],
+        "platen_velocity_m_per_s": case.loading.velocity,
+        "stop_reason": history["stop_reason"],
+        "wall_time_s": wall_time_s,
+        "ranks": ranks,
+        **q,
+    }

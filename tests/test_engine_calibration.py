@@ -76,3 +76,22 @@ def test_virtual_tests_return_their_quantities_with_sign_and_units(tiny_run, tmp
     from generator.case import load_case
 
     assert load_case(cal).meta.name == "ucs_tiny_calibrated"
+
+
+def test_brazilian_splitting_peaks_softens_and_reports_2P_over_pi_l_D(tiny_run, tmp_path):
+    """The splitting test on a disc of the tiny cylinder's concrete: a peak then softening, the strength
+    2P/(pi l D) of the peak force, both platens carrying the load, and a splitting strength below the
+    compressive strength of the same concrete."""
+    import math
+
+    from cdem.runner import Runner
+
+    res = Runner(DATA / "bz_tiny.toml", tmp_path / "bz", progress=False, echo=None).run()
+    s = res.summary
+    assert s["test"] == "brazilian_splitting" and s["softened"] and s["stop_reason"] == "stop_fraction"
+    assert s["splitting_strength_Pa"] == pytest.approx(2.0 * s["peak_force_N"] / (math.pi * 0.03 * 0.06), rel=1e-9)
+    assert 1e4 < s["splitting_strength_Pa"] < tiny_run.summary["peak_stress_Pa"]
+    assert s["platen_force_imbalance_median_prepeak"] < 0.1
+    h = pd.read_csv(tmp_path / "bz" / "history.csv")
+    assert (h["platen_strain"].diff().dropna() > 0).all()  # the platens close
+    assert h["broken_bonds"].iloc[-1] > h["broken_bonds"].iloc[int(h["stress_Pa"].idxmax())] > 0  # cracking goes on

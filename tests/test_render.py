@@ -20,7 +20,8 @@ from generator.packing import plan_packing
 from generator.render import environment, render
 from generator.specimen import Specimen
 
-GOLDEN = Path(__file__).parent / "data" / "golden"
+DATA = Path(__file__).parent / "data"
+GOLDEN = DATA / "golden"
 
 
 def _check_golden(name: str, text: str) -> None:
@@ -69,6 +70,18 @@ def test_rolling_resistance_renders_on_concrete_contacts_only(tiny_case):
         assert w[k:k + 7] == ["rolling", "sds", kt, "0.0", "0.05", "twisting", "marshall"], w
     plain = plan_loading(load_case(tiny_case), _lattice_specimen(case), "x", "h", "d.data", 100).deck
     assert "rolling" not in plain
+
+
+def test_brazilian_deck_squeezes_across_x_and_divides_by_pi_l_d(tiny_case):
+    case = load_case(DATA / "bz_tiny.toml")
+    spec = _lattice_specimen(load_case(tiny_case))
+    deck = plan_loading(case, spec, "bz_tiny.toml", case_hash(case), "specimen/specimen.data", 100).deck
+    xr, xl = (spec.x[:, 0] + spec.r).max(), (spec.x[:, 0] - spec.r).min()
+    right = next(ln for ln in deck.splitlines() if ln.startswith("region          right"))
+    left = next(ln for ln in deck.splitlines() if ln.startswith("region          left"))
+    assert float(right.split()[3]) == pytest.approx(xr, rel=1e-6) and right.split()[6:9] == ["-1.0", "0.0", "0.0"]
+    assert float(left.split()[3]) == pytest.approx(xl, rel=1e-6) and left.split()[6:9] == ["1.0", "0.0", "0.0"]
+    assert "variable        stress equal (v_right_force+v_left_force)/(PI*0.03*0.06)" in deck
 
 
 def test_deck_header_names_case_units_and_hash(tiny_case):
