@@ -36,7 +36,7 @@ import tomli_w
 
 from cdem.errors import CdemError
 from cdem.io import write_json, write_text
-from cdem.sweep import Variant, _copy, parse_sets, run_variants, set_dotted
+from cdem.sweep import Variant, _copy, parse_sets, run_variants, set_dotted, table_rows, write_table
 from generator.case import load_case, parse_case, resolved_case_data
 
 TARGETS = ("E", "nu", "fc", "ft")
@@ -272,6 +272,7 @@ class Calibration:
         name = case.meta.name
         self.out.mkdir(parents=True, exist_ok=True)
         log: list[dict] = []
+        runs: list[dict] = []  # every virtual test run, for the folder's sweep table
 
         def respond(x: np.ndarray) -> dict[str, float]:
             i = len(log)
@@ -286,6 +287,9 @@ class Calibration:
                     shutil.copytree(packed, v.folder / "specimen")
             records = run_variants(variants, jobs=len(variants), progress=self.progress, desc=f"calibration iteration {i}",
                                    header=f"# virtual test of {self.case_file} (cdem calibrate)\n")
+            runs.extend({**r, "changes": {"iteration": i, "test": test, **dict(zip(PARAMS, map(float, x)))}}
+                        for test, r in zip(tests, records))
+            write_table(table_rows(runs), self.out)
             measured: dict[str, float] = {}
             for test, r in zip(tests, records):
                 if r["status"] != "complete":
@@ -312,8 +316,11 @@ class Calibration:
         overrides = calibrated_case(self.case_file, case_path, fitted, fixed, name, self.targets, result)
         write_text(case_path, overrides)
         load_case(case_path)  # the written case is valid
+        command = (f"cdem calibrate {self.case_file} --targets " + ",".join(f"{k}={v:g}" for k, v in self.targets.items())
+                   + "".join(f" --set {k}={v}" for k, v in fixed.items()) + f" --rve {self.rve} --ft-test {self.ft_test}"
+                   + f" --tolerance {self.tolerance} --max-iterations {self.max_iterations}")
         record = {
-            "case": str(self.case_file), "calibrated_case": str(case_path), "targets": self.targets,
+            "case": str(self.case_file), "command": command, "calibrated_case": str(case_path), "targets": self.targets,
             "achieved": {k: v for k, v in result["measured"].items() if not k.startswith("wall_time")},
             "relative_errors": result["relative_errors"], "converged": result["converged"],
             "tolerance": self.tolerance, "best_iteration": result["best_iteration"],
@@ -362,7 +369,8 @@ def calibration_report(rec: dict) -> str:
              f"{'converged' if rec['converged'] else 'NOT converged'} (best iteration {rec['best_iteration']}).",
              f"Calibration cylinder: {rec['rve']['diameter_m'] * 1e3:.0f} x {rec['rve']['height_m'] * 1e3:.0f} mm, "
              f"tests {', '.join(rec['rve']['tests'])}; wall time {rec['wall_time_s'] / 60:.1f} min.",
-             f"Calibrated case: `{rec['calibrated_case']}`.", "",
+             f"Calibrated case: `{rec['calibrated_case']}`. Command: `{rec.get('command', '')}`.",
+             "Every virtual test run: `sweep.csv` / `sweep.md` in this folder.", "",
              "| iteration | E_b GPa | kn/ks | c MPa | sigma_t MPa | E GPa | nu | fc MPa | ft MPa | fc/ft | max error |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for it in rec["iterations"]:
