@@ -151,12 +151,20 @@ class Bonds(Section):
     interaction_range: Optional[float] = Field(default=None, ge=1.0, le=2.0,
                                                description="gamma, hentz only: also bond pairs with D <= gamma (Ra + Rb)")
 
+    strength_scatter: Optional[float] = Field(
+        default=None, ge=0.0, le=0.5,
+        description="coefficient of variation of each bond's sigma_t and c (normal, truncated at 0.1 of the mean, "
+                    "drawn per bond from meta.seed); parallel_bond and hentz only")
+
     @model_validator(mode="after")
     def _keys_of_model(self) -> "Bonds":
         only = {"moment_factor": "parallel_bond", "softening": "hentz", "interaction_range": "hentz"}
         for key, model in only.items():
             if getattr(self, key) is not None and self.model != model:
                 raise ValueError(f"{key}: only bonds.model = {model!r} uses it, got model {self.model!r}")
+        if self.strength_scatter and self.model == "bpm":
+            raise ValueError("strength_scatter: bpm/rotational has one strength per bond type; use bonds.model = "
+                             "\"parallel_bond\" or \"hentz\" for a per-bond scatter")
         return self
 
     @property

@@ -184,7 +184,8 @@ def _cdem_coeffs(case: Case, strength_factor: float) -> CdemBondCoeffs:
     """Bond style cdem coefficients of the concrete bonds (strengths x ``strength_factor``: bearing bonds)."""
     b = case.bonds
     return CdemBondCoeffs(b.model, case.bond_modulus, case.bond_ratio, b.radius_multiplier, strength_factor * b.tensile_strength,
-                          strength_factor * b.cohesion, b.friction_angle, b.beta, case.bond_damping, b.softening_factor)
+                          strength_factor * b.cohesion, b.friction_angle, b.beta, case.bond_damping, b.softening_factor,
+                          b.strength_scatter or 0.0, case.meta.seed)
 
 
 def _timestep(case: Case, spec: Specimen, kn, ks, kb, lengths, extra_k: float) -> float:

@@ -201,11 +201,42 @@ class CdemBondCoeffs:
     moment_factor: float  # beta (parallel bond)
     damping_ratio: float  # normal dashpot, fraction of critical
     softening: float  # Hentz's softening factor
+    scatter: float = 0.0  # coefficient of variation of each bond's strengths
+    seed: int = 0  # of the strength draw
 
     def args(self) -> list[float]:
-        """bond_coeff arguments: model E krat lambda sigma_t c phi beta zeta softening."""
+        """bond_coeff arguments: model E krat lambda sigma_t c phi beta zeta softening cv seed."""
         return [CDEM_MODEL_CODES[self.model], self.modulus, self.ratio, self.multiplier, self.tensile, self.cohesion,
-                self.friction_angle, self.moment_factor, self.damping_ratio, self.softening]
+                self.friction_angle, self.moment_factor, self.damping_ratio, self.softening, self.scatter, self.seed]
+
+
+_M64 = (1 << 64) - 1
+
+
+def _mix64(z: np.ndarray) -> np.ndarray:
+    """splitmix64 on uint64 arrays (wrapping arithmetic), as the bond style computes it."""
+    with np.errstate(over="ignore"):
+        z = z + np.uint64(0x9E3779B97F4A7C15)
+        z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+        z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+        return z ^ (z >> np.uint64(31))
+
+
+def bond_strength_factors(pairs: np.ndarray, cv: float, seed: int) -> np.ndarray:
+    """The factor on both strengths of each bond (atom ids, lower first) that bond style cdem draws for
+    ``bonds.strength_scatter`` = cv: 1 + cv z, z standard normal (Box-Muller on a hash of the two ids and
+    the seed), truncated below at 0.1."""
+    pairs = np.asarray(pairs, dtype=np.uint64)
+    if cv <= 0.0:
+        return np.ones(len(pairs))
+    with np.errstate(over="ignore"):
+        salt = np.uint64(seed) * np.uint64(0x632BE59BD9B4E019)
+        h1 = _mix64(_mix64(pairs[:, 0]) ^ _mix64(pairs[:, 1] + salt))
+    h2 = _mix64(h1)
+    u1 = ((h1 >> np.uint64(11)).astype(np.float64) + 0.5) / 9007199254740992.0
+    u2 = (h2 >> np.uint64(11)).astype(np.float64) / 9007199254740992.0
+    z = np.sqrt(-2.0 * np.log(u1)) * np.cos(2.0 * np.pi * u2)
+    return np.maximum(0.1, 1.0 + cv * z)
 
 
 def cdem_bond_stiffness(ra: np.ndarray, rb: np.ndarray, c: CdemBondCoeffs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -28,8 +28,9 @@ KS = KN / KRAT
 SCRIPT = Path(__file__).parent / "scripts" / "bond_pair_motion.py"
 
 
-def deck(dump: Path, model: int = 1, beta: float = 1.0, softening: float = 0.0, cohesion: float = COHESION) -> str:
-    coeffs = f"{model} {E} {KRAT} 1.0 {SIGMA_T} {cohesion} {PHI} {beta} 0.0 {softening}"
+def deck(dump: Path, model: int = 1, beta: float = 1.0, softening: float = 0.0, cohesion: float = COHESION,
+         scatter: float = 0.0, seed: int = 0) -> str:
+    coeffs = f"{model} {E} {KRAT} 1.0 {SIGMA_T} {cohesion} {PHI} {beta} 0.0 {softening} {scatter} {seed}"
     return two_sphere_deck(0.0, 2 * R, coeffs, 1) + f"""
 dump broken all local 1 {dump} f_breaks[*]
 compute bond_local all bond/local engpot
@@ -169,6 +170,40 @@ def test_tensile_break_at_the_strength(run_pair):
     assert rows[0, 14] == pytest.approx(0.5 * rows[0, 10] ** 2 / (KN * AREA), rel=1e-9)
     assert totals[5] == pytest.approx(rows[0, 14])
     assert np.allclose(rows[0, 6:9], [R, 0, 0])  # the bond's point when it was made
+
+
+@pytest.mark.parametrize("model", [1, 2])
+def test_scattered_strength_is_the_hashed_factor_of_the_pair(run_pair, model):
+    """bonds.strength_scatter: the bond of particles 1 and 2 breaks at f sigma_t, f = 1 + cv z with z drawn
+    from the hash of the two ids and the seed (recomputed here independently of the engine)."""
+    from generator.micro import bond_strength_factors
+
+    cv, seed = 0.3, 7
+    f = float(bond_strength_factors(np.array([[1, 2]]), cv, seed)[0])
+    assert abs(f - 1.0) > 0.02  # the draw for this pair and seed is not the mean, so the test can tell
+    lmp, p = run_pair(model, beta=0.0, scatter=cv, seed=seed)
+    with lmp:
+        v = 0.01
+        u_c = f * SIGMA_T / KN
+        p.move(f"linear {v} 0 0", int(1.5 * u_c / (v * DT)))
+        rows = p.broken_rows()
+    assert len(rows) == 1 and rows[0, 9] == 1
+    if model == 1:
+        assert rows[0, 10] == pytest.approx(f * SIGMA_T * AREA, rel=v * DT / u_c * 1.01)
+    else:  # Hentz without softening breaks on reaching D_max = F_max / K_n
+        assert int(rows[0, 2]) == math.ceil(u_c / (v * DT) - 1e-9)
+
+
+def test_strength_factors_have_the_asked_scatter_and_are_reproducible():
+    from generator.micro import bond_strength_factors
+
+    rng = np.random.default_rng(0)
+    pairs = np.sort(rng.integers(1, 10**6, size=(20000, 2)), axis=1)
+    f = bond_strength_factors(pairs, 0.2, 11)
+    assert np.mean(f) == pytest.approx(1.0, abs=0.01) and np.std(f) == pytest.approx(0.2, rel=0.03)
+    assert np.array_equal(f, bond_strength_factors(pairs, 0.2, 11))
+    assert not np.array_equal(f, bond_strength_factors(pairs, 0.2, 12))
+    assert np.all(bond_strength_factors(pairs, 0.0, 11) == 1.0) and f.min() >= 0.1
 
 
 @pytest.mark.parametrize("compression", [0.0, 0.5])

@@ -11,7 +11,9 @@
 #include "update.h"
 #include "utils.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <mpi.h>
 
@@ -45,6 +47,29 @@ void follow_plane(double *vec, const double *n, double angle)
   for (int k = 0; k < 3; k++) vec[k] *= scale;
 }
 
+// splitmix64: a well-mixed 64-bit hash (Steele, Lea and Flood 2014)
+inline uint64_t mix64(uint64_t z)
+{
+  z += 0x9E3779B97F4A7C15ULL;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+// strength factor of the bond between particles ta < tb: 1 + cv z with z standard normal from a hash
+// of the two ids and the seed (the same on every rank and after a restart, whatever the
+// decomposition), truncated below at 0.1
+double strength_factor(tagint ta, tagint tb, double cv, double seed)
+{
+  if (cv <= 0.0) return 1.0;
+  const uint64_t h1 = mix64(mix64((uint64_t) ta) ^ mix64((uint64_t) tb + (uint64_t) seed * 0x632BE59BD9B4E019ULL));
+  const uint64_t h2 = mix64(h1);
+  const double u1 = ((double) (h1 >> 11) + 0.5) * (1.0 / 9007199254740992.0);    // (0, 1)
+  const double u2 = (double) (h2 >> 11) * (1.0 / 9007199254740992.0);
+  const double z = std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * PI * u2);
+  return std::max(0.1, 1.0 + cv * z);
+}
+
 // Hentz's normal law: tension-positive force (N) at opening u (m) after a largest opening umax
 double hentz_normal(double u, double umax, double kn, double d_el, double d_max, double fmax)
 {
@@ -66,7 +91,7 @@ double hentz_dissipated(double umax, double d_el, double d_max, double fmax)
 
 BondCdem::BondCdem(LAMMPS *lmp) :
     Bond(lmp), hist_index(-1), breaks(nullptr), model(nullptr), emod(nullptr), krat(nullptr),
-    lambda(nullptr), sigma_t(nullptr), cohesion(nullptr), tan_phi(nullptr), beta(nullptr),
+    lambda(nullptr), sigma_t(nullptr), cohesion(nullptr), tan_phi(nullptr), beta(nullptr), scatter(nullptr), seed(nullptr),
     zeta(nullptr), softening(nullptr), slot_cache(nullptr), nmax_cache(0), cache_lastcall(-1)
 {
   partial_flag = 1;
@@ -84,6 +109,8 @@ BondCdem::~BondCdem()
     memory->destroy(lambda);
     memory->destroy(sigma_t);
     memory->destroy(cohesion);
+    memory->destroy(scatter);
+    memory->destroy(seed);
     memory->destroy(tan_phi);
     memory->destroy(beta);
     memory->destroy(zeta);
@@ -103,6 +130,8 @@ void BondCdem::allocate()
   memory->create(lambda, np1, "bond:lambda");
   memory->create(sigma_t, np1, "bond:sigma_t");
   memory->create(cohesion, np1, "bond:cohesion");
+  memory->create(scatter, np1, "bond:scatter");
+  memory->create(seed, np1, "bond:seed");
   memory->create(tan_phi, np1, "bond:tan_phi");
   memory->create(beta, np1, "bond:beta");
   memory->create(zeta, np1, "bond:zeta");
@@ -117,15 +146,15 @@ void BondCdem::settings(int narg, char **arg)
 
 void BondCdem::coeff(int narg, char **arg)
 {
-  if (narg != 11)
-    error->all(FLERR, "bond_coeff cdem: need T model E krat lambda sigma_t c phi beta zeta softening, got {} values", narg);
+  if (narg != 13)
+    error->all(FLERR, "bond_coeff cdem: need T model E krat lambda sigma_t c phi beta zeta softening cv seed, got {} values", narg);
   if (!allocated) allocate();
   int ilo, ihi;
   utils::bounds(FLERR, arg[0], 1, atom->nbondtypes, ilo, ihi, error);
 
   int m_model = utils::inumeric(FLERR, arg[1], false, lmp);
-  double v[9];
-  for (int k = 0; k < 9; k++) v[k] = utils::numeric(FLERR, arg[2 + k], false, lmp);
+  double v[11];
+  for (int k = 0; k < 11; k++) v[k] = utils::numeric(FLERR, arg[2 + k], false, lmp);
   if (m_model != PARALLEL && m_model != HENTZ) error->all(FLERR, "bond_coeff cdem: model must be 1 (parallel bond) or 2 (Hentz), got {}", m_model);
   if (v[0] <= 0.0) error->all(FLERR, "bond_coeff cdem: E must be > 0, got {}", v[0]);
   if (v[1] <= 0.0) error->all(FLERR, "bond_coeff cdem: krat must be > 0, got {}", v[1]);
@@ -135,6 +164,8 @@ void BondCdem::coeff(int narg, char **arg)
   if (v[6] < 0.0 || v[6] > 1.0) error->all(FLERR, "bond_coeff cdem: beta must be in [0, 1], got {}", v[6]);
   if (v[7] < 0.0 || v[7] >= 1.0) error->all(FLERR, "bond_coeff cdem: zeta must be in [0, 1), got {}", v[7]);
   if (v[8] < 0.0) error->all(FLERR, "bond_coeff cdem: softening must be >= 0, got {}", v[8]);
+  if (v[9] < 0.0 || v[9] > 1.0) error->all(FLERR, "bond_coeff cdem: strength scatter cv must be in [0, 1], got {}", v[9]);
+  if (v[10] < 0.0) error->all(FLERR, "bond_coeff cdem: seed must be >= 0, got {}", v[10]);
 
   for (int i = ilo; i <= ihi; i++) {
     model[i] = m_model;
@@ -147,6 +178,8 @@ void BondCdem::coeff(int narg, char **arg)
     beta[i] = v[6];
     zeta[i] = v[7];
     softening[i] = v[8];
+    scatter[i] = v[9];
+    seed[i] = v[10];
     setflag[i] = 1;
   }
 }
@@ -300,7 +333,8 @@ void BondCdem::compute(int eflag, int vflag)
       if (u > s[UMAX]) s[UMAX] = u;
     }
 
-    // normal force (tension positive), stored energy and the strength check
+    // normal force (tension positive), stored energy and the strength check (this bond's strengths)
+    const double sf = strength_factor(tag[a], tag[b], scatter[type], seed[type]);
     double tn, energy;
     const double fs_mag = std::sqrt(dot(fs, fs));
     int mode = 0;
@@ -314,20 +348,20 @@ void BondCdem::compute(int eflag, int vflag)
       if (advance) {
         const double s_axial = tn / area, s_bend = beta[type] * mb_mag * rbond / inertia;
         const double t_shear = fs_mag / area, t_twist = beta[type] * mt_mag * rbond / polar;
-        if (s_axial + s_bend >= sigma_t[type])
+        if (s_axial + s_bend >= sf * sigma_t[type])
           mode = (s_axial >= s_bend) ? TENSION : BENDING;
-        else if (t_shear + t_twist >= cohesion[type] - s_axial * tan_phi[type])
+        else if (t_shear + t_twist >= sf * cohesion[type] - s_axial * tan_phi[type])
           mode = (t_shear >= t_twist) ? SHEAR : TWISTING;
       }
     } else {
-      const double knf = kn * area, fmax = sigma_t[type] * area;
+      const double knf = kn * area, fmax = sf * sigma_t[type] * area;
       const double d_el = fmax / knf, d_max = (softening[type] + 1.0) * d_el;
       // at D_max the bond breaks with what it holds there: nothing after softening, all of its
       // elastic energy without (softening 0, D_max = the elastic limit)
       if (advance && s[UMAX] >= d_max) mode = TENSION;
       tn = hentz_normal(u, std::min(s[UMAX], d_max), knf, d_el, d_max, fmax);
       energy = 0.5 * (tn * u + fs_mag * fs_mag / (ks * area));
-      if (advance && !mode && fs_mag >= cohesion[type] * area - tn * tan_phi[type]) mode = SHEAR;
+      if (advance && !mode && fs_mag >= sf * cohesion[type] * area - tn * tan_phi[type]) mode = SHEAR;
       if (advance && a < nlocal && s[UMAX] > umax_old)
         breaks->tally(FixCdemBreaks::E_SOFTENING, hentz_dissipated(std::min(s[UMAX], d_max), d_el, d_max, fmax) -
                                                   hentz_dissipated(umax_old, d_el, d_max, fmax));
@@ -405,7 +439,9 @@ double BondCdem::single(int type, double rsq, int i, int j, double &fforce)
   const double fs2 = dot(&h[FS], &h[FS]);
   double tn = kn * area * u, energy;
   if (model[type] == HENTZ) {
-    const double fmax = sigma_t[type] * area, d_el = fmax / (kn * area);
+    const tagint ti = atom->tag[i], tj = atom->tag[j];
+    const double sf = strength_factor(std::min(ti, tj), std::max(ti, tj), scatter[type], seed[type]);
+    const double fmax = sf * sigma_t[type] * area, d_el = fmax / (kn * area);
     tn = hentz_normal(u, h[UMAX], kn * area, d_el, (softening[type] + 1.0) * d_el, fmax);
     energy = 0.5 * (tn * u + fs2 / (ks * area));
   } else {
@@ -421,7 +457,7 @@ void BondCdem::write_restart(FILE *fp)
   write_restart_settings(fp);
   const int np1 = atom->nbondtypes + 1;
   fwrite(&model[1], sizeof(int), np1 - 1, fp);
-  for (double *arr : {emod, krat, lambda, sigma_t, cohesion, tan_phi, beta, zeta, softening})
+  for (double *arr : {emod, krat, lambda, sigma_t, cohesion, tan_phi, beta, zeta, softening, scatter, seed})
     fwrite(&arr[1], sizeof(double), np1 - 1, fp);
 }
 
@@ -432,11 +468,11 @@ void BondCdem::read_restart(FILE *fp)
   const int nt = atom->nbondtypes;
   if (comm->me == 0) {
     utils::sfread(FLERR, &model[1], sizeof(int), nt, fp, nullptr, error);
-    for (double *arr : {emod, krat, lambda, sigma_t, cohesion, tan_phi, beta, zeta, softening})
+    for (double *arr : {emod, krat, lambda, sigma_t, cohesion, tan_phi, beta, zeta, softening, scatter, seed})
       utils::sfread(FLERR, &arr[1], sizeof(double), nt, fp, nullptr, error);
   }
   MPI_Bcast(&model[1], nt, MPI_INT, 0, world);
-  for (double *arr : {emod, krat, lambda, sigma_t, cohesion, tan_phi, beta, zeta, softening})
+  for (double *arr : {emod, krat, lambda, sigma_t, cohesion, tan_phi, beta, zeta, softening, scatter, seed})
     MPI_Bcast(&arr[1], nt, MPI_DOUBLE, 0, world);
   for (int i = 1; i <= nt; i++) setflag[i] = 1;
 }

@@ -55,6 +55,7 @@ class BondCdem : public Bond {
 
   int *model;
   double *emod, *krat, *lambda, *sigma_t, *cohesion, *tan_phi, *beta, *zeta, *softening;
+  double *scatter, *seed;    // coefficient of variation of the bond strengths, and the seed of their draw
 
   // slot of each bondlist entry's bond on its two particles (-1: ghost), valid for one neighbor list
   int *slot_cache;

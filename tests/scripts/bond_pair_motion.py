@@ -23,7 +23,7 @@ MODEL, STEPS = int(sys.argv[1]), int(sys.argv[2])
 MODE = sys.argv[3] if len(sys.argv) > 3 else ""
 RESTART = sys.argv[4] if len(sys.argv) > 4 else ""
 
-SETUP = two_sphere_deck(-R, R, f"{MODEL} 30e9 2.4 1.0 5e6 10e6 20 1.0 0.1 1.0", 10, "processors * 1 1") + """
+SETUP = two_sphere_deck(-R, R, f"{MODEL} 30e9 2.4 1.0 5e6 10e6 20 1.0 0.1 1.0 0 0", 10, "processors * 1 1") + """
 velocity all set 0.0 0.0 0.0
 set atom 1 vx 0.02 vy -0.01 vz 0.005
 set atom 2 vx -0.015 vy 0.02 vz -0.01
