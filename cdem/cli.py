@@ -45,6 +45,10 @@ def _validate(args) -> int:
             print(f"               moment-contribution factor beta {b.beta}")
         if b.model == "hentz":
             print(f"               softening factor {b.softening_factor}, interaction range {b.interaction_range or 'off'}")
+        if b.strength_scatter:
+            print(f"               strength scatter: coefficient of variation {b.strength_scatter} per bond (seed {case.meta.seed})")
+        if case.contacts.rolling_friction:
+            print(f"               contact rolling and twisting resistance mu_r {case.contacts.rolling_friction}")
         if b.model == "bpm" and b.friction_angle:
             print(f"               note: bonds.friction_angle = {case.bonds.friction_angle} deg is recorded but bpm/rotational "
                   "has no friction term in its breakage criterion")
