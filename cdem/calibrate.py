@@ -189,9 +189,13 @@ def virtual_case_data(data: dict[str, Any], test: str, geometry: tuple[float, fl
     d["specimen"] = {"shape": "cylinder", "diameter": geometry[0], "height": geometry[1]}
     old = data.get("loading", {})
     damping = old.get("local_damping", 0.1)
+    same = old.get("test", "uniaxial_compression") == "uniaxial_compression"
     if test == "compression":
-        v = old.get("platen_velocity", 0.02) if old.get("test", "uniaxial_compression") == "uniaxial_compression" else 0.02
-        d["loading"] = {"test": "uniaxial_compression", "platen_velocity": v, "stop_fraction": 0.8,
+        # a compression case keeps its own rate and stop criterion (a small specimen's first local drop
+        # must not end the test before its peak)
+        v = old.get("platen_velocity", 0.02) if same else 0.02
+        d["loading"] = {"test": "uniaxial_compression", "platen_velocity": v,
+                        "stop_fraction": old.get("stop_fraction", 0.7) if same else 0.7,
                         "local_damping": damping, "max_strain": 0.01}
     elif test == "tension":
         v = old.get("grip_velocity", 0.005) if old.get("test") == "uniaxial_tension" else 0.005
@@ -204,7 +208,8 @@ def virtual_case_data(data: dict[str, Any], test: str, geometry: tuple[float, fl
                         "local_damping": damping, "max_strain": 0.01}
     else:
         raise CdemError(f"unknown virtual test {test!r}")
-    d["output"] = {"history_every": 200, "dump_every": 0, "checkpoint_every": 0}
+    d["output"] = {"history_every": data.get("output", {}).get("history_every", 200), "dump_every": 0,
+                   "checkpoint_every": 0}
     return d
 
 
