@@ -40,6 +40,22 @@ def preload_mpi() -> None:
         ) from exc
 
 
+MPICH_COMM_WORLD = 0x44000000  # MPI_COMM_WORLD's handle in the MPICH ABI (libmpi.so.12)
+
+
+def mpi_barrier() -> None:
+    """Wait until every rank gets here (MPI_Barrier on the world communicator); nothing without MPI.
+
+    The runner calls it once rank 0 has written a run's results: a rank that finishes early and leaves
+    the process must not let the launcher end the job while rank 0 is still writing."""
+    preload_mpi()
+    mpi = ctypes.CDLL("libmpi.so.12")
+    flag = ctypes.c_int(0)
+    mpi.MPI_Initialized(ctypes.byref(flag))
+    if flag.value:
+        mpi.MPI_Barrier(ctypes.c_int(MPICH_COMM_WORLD))
+
+
 def lmp_binary() -> Path:
     """Path of the wheel's bare ``lmp`` executable."""
     preload_mpi()

@@ -137,6 +137,7 @@ class Runner:
             if specimen_only:
                 meta.update(status="specimen", finished=time.strftime("%Y-%m-%dT%H:%M:%S"))
                 self._json("run.json", meta)
+                self._all_ranks_done()
                 return RunResult(self.out, {"specimen": spec_report})
             history, t_load = self._load(spec, resume)
         except BaseException as exc:
@@ -156,7 +157,16 @@ class Runner:
         self._json("summary.json", summary)
         meta.update(status="complete", finished=time.strftime("%Y-%m-%dT%H:%M:%S"), wall_time_s=time.time() - t_start)
         self._json("run.json", meta)
+        self._all_ranks_done()
         return RunResult(self.out, summary)
+
+    def _all_ranks_done(self) -> None:
+        """Every rank waits here for rank 0's files: under mpiexec a rank that left first could let the
+        launcher end the job before summary.json was written (seen as exit code 0 without a summary)."""
+        if self.nprocs > 1:
+            from cdem.engine import mpi_barrier  # noqa: PLC0415
+
+            mpi_barrier()
 
     def _specimen(self):
         """Pack the specimen, or reuse the one already in the folder for this case."""
