@@ -23,6 +23,7 @@ Method (documented in the README, "Calibration"):
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 import shutil
@@ -36,7 +37,7 @@ import tomli_w
 
 from cdem.errors import CdemError
 from cdem.io import write_json, write_text
-from cdem.sweep import Variant, _copy, parse_sets, run_variants, set_dotted, table_rows, write_table
+from cdem.sweep import Variant, parse_sets, run_variants, set_dotted, table_rows, write_table
 from generator.case import load_case, parse_case, resolved_case_data
 
 TARGETS = ("E", "nu", "fc", "ft")
@@ -183,7 +184,7 @@ def virtual_case_data(data: dict[str, Any], test: str, geometry: tuple[float, fl
     """Resolved TOML of one virtual test on the calibration cylinder: the case's meta (seed), grading,
     material, contacts, bonds and packing; the test's own loading; no rollers, steel, reference, spheres."""
     keep = ("meta", "grading", "material", "contacts", "bonds", "packing")
-    d = {k: _copy(data[k]) for k in keep if k in data}
+    d = {k: copy.deepcopy(data[k]) for k in keep if k in data}
     d["meta"]["name"] = name
     d["meta"]["description"] = f"{test} calibration test of {data['meta'].get('name', '')}"
     d["specimen"] = {"shape": "cylinder", "diameter": geometry[0], "height": geometry[1]}
@@ -263,7 +264,7 @@ class Calibration:
         fixed = {k: v[0] for k, v in parse_sets(self.fixed or []).items()}
         for k, v in fixed.items():
             set_dotted(data, k, v)
-        case = parse_case(_copy(data), f"{self.case_file} with {fixed}" if fixed else self.case_file)
+        case = parse_case(copy.deepcopy(data), f"{self.case_file} with {fixed}" if fixed else self.case_file)
         start = {"bond_modulus": case.bond_modulus, "contact_modulus": case.contact_modulus,
                  "bond_ratio": case.bond_ratio, "contact_ratio": case.contact_ratio}
         x0 = np.array([case.bond_modulus, case.bond_ratio, case.bonds.cohesion, case.bonds.tensile_strength])
@@ -315,7 +316,7 @@ class Calibration:
 
         log_records: list[dict] = []
         result = fit(self.targets, x0, respond, self.tolerance, self.max_iterations, on_iteration)
-        fitted = _copy(data)
+        fitted = copy.deepcopy(data)
         set_params(fitted, start, base, np.array([result["params"][p] for p in PARAMS]))
         case_path = Path(self.case_out) if self.case_out else self.out / f"{name}_calibrated.toml"
         overrides = calibrated_case(self.case_file, case_path, fitted, fixed, name, self.targets, result)

@@ -6,11 +6,12 @@ The variants differ only in the loading velocity of the case's test; they share 
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 
 from cdem.errors import CdemError
 from cdem.io import write_json
-from cdem.sweep import Variant, _copy, run_variants
+from cdem.sweep import Variant, run_variants
 from generator.case import VELOCITY_KEY, load_case, resolved_case_data
 
 
@@ -27,7 +28,7 @@ def rate_study(case_file: str, out: str, factors: list[float], progress: bool = 
     variants = []
     for f in sorted(factors):
         v = v0 * f
-        d = _copy(data)
+        d = copy.deepcopy(data)
         d["loading"][key] = v
         d["meta"]["name"] = f"{base.meta.name}_v{v:.4g}"
         variants.append(Variant(d["meta"]["name"], d, out_dir / f"v{v:.4g}", {f"loading.{key}": v}))

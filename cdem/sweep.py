@@ -9,9 +9,11 @@ at once as the machine's cores allow. The sweep driver also serves the rate stud
 
 from __future__ import annotations
 
+import copy
 import csv
 import io
 import itertools
+import json
 import os
 import shutil
 import subprocess
@@ -26,7 +28,7 @@ from typing import Any
 
 import tomli_w
 
-from cdem.errors import CaseError, CdemError
+from cdem.errors import CdemError
 from cdem.io import write_json, write_text
 from generator.case import load_case, resolved_case_data, specimen_hash
 
@@ -101,17 +103,13 @@ def grid_variants(case_file: str | Path, grid: dict[str, list[Any]], out: Path, 
         combos = [dict(zip(keys, combo)) for combo in itertools.product(*(grid[k] for k in keys))]
     variants = []
     for i, changes in enumerate(combos):
-        data = _copy(base)
+        data = copy.deepcopy(base)
         for k, v in changes.items():
             set_dotted(data, k, v)
         vname = f"{name}_{i:03d}"
         data.setdefault("meta", {})["name"] = vname
         variants.append(Variant(vname, data, out / vname, changes))
     return variants
-
-
-def _copy(data: Any) -> Any:
-    return tomllib.loads(tomli_w.dumps(data))
 
 
 def write_and_validate(variants: list[Variant], header: str = "") -> dict[str, str]:
@@ -192,15 +190,11 @@ def run_variants(variants: list[Variant], jobs: int | None = None, ranks: int = 
 
 
 def _complete(folder: Path) -> bool:
-    import json  # noqa: PLC0415
-
     meta = folder / "run.json"
     return meta.exists() and json.loads(meta.read_text()).get("status") in ("complete", "specimen")
 
 
 def _record(v: Variant) -> dict[str, Any]:
-    import json  # noqa: PLC0415
-
     summary = json.loads((v.folder / "summary.json").read_text())
     return {"name": v.name, "folder": str(v.folder), "changes": v.changes, "status": "complete", "summary": summary,
             "error": None}
