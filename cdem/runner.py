@@ -191,6 +191,8 @@ class Runner:
                 return spec, report, 0.0
         if not self.case.has_concrete:
             return self._bar_specimen()
+        if self.case.packing.engine == "liggghts":
+            return self._liggghts_specimen()
         t0 = time.time()
         plan = plan_packing(self.case, str(self.case_file), self.hash, "specimen/initial.data")
         if self.rank == 0:
@@ -214,6 +216,100 @@ class Runner:
             f"locked-in stress {report['locked_in_stress_Pa'] / 1e6:.3f} MPa"
         )
         return spec, report, time.time() - t0
+
+    def _liggghts_specimen(self):
+        """Pack with LIGGGHTS in a child process (rank 0 only; other ranks wait for its files), then
+        bond the packed assembly here (the same rules as the LAMMPS packing's last steps)."""
+        from cdem.errors import SpecimenError  # noqa: PLC0415
+        from cdem.liggghts import run_stage  # noqa: PLC0415
+        from generator.grading import grading_error  # noqa: PLC0415
+        from generator.handover import concrete_volume, packed_specimen, read_assembly  # noqa: PLC0415
+        from generator.liggghts_packing import plan_liggghts_packing, template_radii  # noqa: PLC0415
+        from generator.packing import bond_packed  # noqa: PLC0415
+
+        t0 = time.time()
+        case = self.case
+        plan = plan_liggghts_packing(case, str(self.case_file), self.hash)
+        stage = self.out / "liggghts"
+        result_file = stage / "liggghts.json"
+        if self.rank == 0:
+            for name, text in plan.meshes.items():
+                write_text(stage / "meshes" / name, text)
+            write_text(stage / "pack.lig", plan.deck)
+            self._write("decks/pack.lig", plan.deck)
+            self._say(f"specimen: LIGGGHTS packs {plan.n_particles} particles in {len(plan.templates)} templates "
+                      f"(deck liggghts/pack.lig, meshes liggghts/meshes/)")
+            (stage / "failed").unlink(missing_ok=True)
+            try:
+                result = run_stage(plan.worker_plan("pack.lig", "assembly.npz") | {"token": specimen_hash(case)}, stage, ranks=1,
+                                   on_status=self._liggghts_status())
+            except BaseException as exc:
+                write_text(stage / "failed", f"{exc}\n")  # lets the other ranks stop waiting
+                raise
+        else:  # the other ranks sleep (they must not spin in MPI while LIGGGHTS has the cores)
+            result = {}
+            while result.get("token") != specimen_hash(case):  # a file left by another case is not this one's
+                if (stage / "failed").exists():
+                    raise SpecimenError(f"the LIGGGHTS stage failed on rank 0: {(stage / 'failed').read_text().strip()}")
+                time.sleep(0.5)
+                result = json.loads(result_file.read_text()) if result_file.exists() else {}
+        if not result["converged"]:
+            raise SpecimenError(
+                f"LIGGGHTS servo compaction did not settle within packing.liggghts.max_steps = "
+                f"{case.packing.liggghts.max_steps} steps: the platen force is {result['final_ratio']:.3f} x the target "
+                f"(tolerance {case.packing.liggghts.servo_tolerance}); raise max_steps or servo_tolerance")
+        assembly = read_assembly(stage / "assembly.npz")
+        packed = packed_specimen(case, assembly)
+        if self.rank == 0:
+            packed.write_data(self.out / "specimen" / "packed.data", f"{case.meta.name} LIGGGHTS-packed assembly", 0.02)
+        spec, report = bond_packed(case, packed.x, packed.r, packed.types, packed.classes, packed.type_map, None,
+                                   concrete_volume(case, assembly))
+        g = case.grading
+        stress = result["final_force_N"] / plan.area
+        limit = case.packing.locked_in_stress_fraction * case.material.compressive_strength
+        report.update({
+            "engine": "liggghts",
+            "grading_max_error_sampled": grading_error(template_radii(plan.templates), g.sieve_sizes, g.passing),
+            "packed_height_m": assembly.height(),
+            "locked_in_stress_Pa": float(stress),
+            "locked_in_stress_limit_Pa": float(limit),
+            "locked_in_stress_ok": bool(stress <= limit),
+            "packing_steps": int(result["hold_steps"]),
+            "packing_timestep_s": plan.timestep,
+            "liggghts": {k: v for k, v in result.items() if k != "history"} | {
+                "servo_stress_Pa": plan.servo_stress, "n_templates": len(plan.templates),
+                "templates": [{"radius_m": t.radius, "count": t.count} for t in plan.templates]},
+        })
+        report["case_hash"] = self.hash
+        report["specimen_hash"] = specimen_hash(case)
+        report["wall_time_s"] = time.time() - t0
+        report["radius_classes"] = {"edges": spec.classes.edges.tolist(), "representative": spec.classes.representative.tolist()}
+        report["type_map"] = {"n_concrete": spec.type_map.n_concrete, "steel_radii": list(spec.type_map.steel_radii)}
+        report["n_bond_types"] = spec.n_bond_types
+        if self.rank == 0:
+            spec.write_data(self.out / "specimen" / "specimen.data", f"{case.meta.name} bonded specimen", 0.02)
+        self._json("specimen/specimen.json", report)
+        self._say(
+            f"specimen: {report['n_particles']} particles, {report['n_bonds']} bonds, porosity {report['porosity']:.3f} "
+            f"(target {report['porosity_target']}), grading error {report['grading_max_error']:.4f}, "
+            f"servo stress {stress / 1e6:.3f} MPa after {result['hold_steps']} steps "
+            f"({result['wall_time_s']:.0f} s in LIGGGHTS)")
+        return spec, report, time.time() - t0
+
+    def _liggghts_status(self):
+        """A progress bar over the compaction's steps (or nothing)."""
+        if not self.progress:
+            return None
+        from tqdm import tqdm  # noqa: PLC0415
+
+        bar = tqdm(total=self.case.packing.liggghts.max_steps, unit="step", desc="LIGGGHTS compaction", leave=False)
+
+        def update(status: dict) -> None:
+            bar.n = status.get("step", 0)
+            bar.set_postfix(force_ratio=f"{status.get('ratio', 0.0):.3f}")
+            bar.refresh()
+
+        return update
 
     def _bar_specimen(self):
         """A steel bar needs no packing: its spheres and bonds come from the layout."""

@@ -176,8 +176,35 @@ class Bonds(Section):
         return 0.0 if self.softening is None else self.softening
 
 
+class LiggghtsPacking(Section):
+    """The LIGGGHTS packing stage (``packing.engine = "liggghts"``): insertion into a mesh mould,
+    servo compaction by the top platen, hold until the servo force is steady."""
+
+    templates_per_bin: int = Field(default=3, ge=1, le=20,
+                                   description="constant-radius templates per sieve bin (LIGGGHTS 3.8 has no radius ranges)")
+    mesh_edge: Optional[float] = Field(default=None, gt=0.0, le=1.0,
+                                       description="m, longest mesh edge of the walls; default 2 x grading.d_min")
+    insertion_fraction: float = Field(default=0.25, ge=0.05, le=0.4,
+                                      description="solid fraction of the loose insertion volume above the bottom platen")
+    servo_stress: Optional[float] = Field(default=None, gt=0.0, le=1e8,
+                                          description="Pa, compaction stress on the top platen; default half of "
+                                                      "packing.locked_in_stress_fraction x material.compressive_strength")
+    servo_velocity: float = Field(default=1.0, gt=0.0, le=20.0, description="m/s, the servo platen's speed before it touches")
+    servo_contact_velocity: float = Field(default=0.1, gt=0.0, le=5.0,
+                                          description="m/s, the servo platen's largest speed in contact (LIGGGHTS auto mode)")
+    servo_tolerance: float = Field(default=0.01, gt=0.0, le=0.2, description="hold ends when |F / F_target - 1| stays below this")
+    hold_window: int = Field(default=5, ge=1, le=1000, description="consecutive checks within tolerance that end the hold")
+    check_every: int = Field(default=1000, ge=10, le=1_000_000, description="steps between servo checks")
+    max_steps: int = Field(default=400_000, ge=1000, le=100_000_000, description="steps before the compaction gives up")
+    friction: float = Field(default=0.0, ge=0.0, le=2.0, description="particle and wall friction while packing")
+    restitution: float = Field(default=0.1, gt=0.0, le=1.0, description="coefficient of restitution while packing")
+
+
 class Packing(Section):
-    engine: Literal["lammps"] = "lammps"
+    engine: Literal["lammps", "liggghts"] = Field(
+        default="lammps", description="lammps: radius growth in a rigid mould; liggghts: insertion and servo compaction "
+                                      "between STL mesh walls, then bonded in LAMMPS")
+    liggghts: LiggghtsPacking = LiggghtsPacking()
     n_types: int = Field(default=6, ge=1, le=16, description="radius classes for per-type stiffness")
     initial_fraction: float = Field(default=0.30, gt=0.05, le=0.5, description="solid fraction of the random placement")
     young_modulus: float = Field(default=1.0e9, gt=1e5, le=1e12, description="Pa, contact modulus during packing")
@@ -460,6 +487,9 @@ def check_case(case: "Case") -> None:
         raise ValueError(f"loading.grip_depth: must be below 0.4 x specimen.height ({0.4 * s.height:g} m), got {L.grip_depth}")
     if s.shape == "cylinder" and case.has_steel:
         raise ValueError("reinforcement: only prisms and bars take reinforcement")
+    if case.packing.engine == "liggghts" and (case.has_steel or not case.has_concrete):
+        raise ValueError("packing.engine: 'liggghts' packs plain concrete cylinders and prisms; "
+                         "reinforced specimens and bars use 'lammps'")
     _check_rollers(case)
     _check_reinforcement(case)
     half = s.half_extents()
@@ -699,15 +729,23 @@ def load_case(path: str | Path) -> Case:
     return parse_case(resolved_case_data(path), str(path))
 
 
+def _hashed_dump(case: Case) -> dict[str, Any]:
+    """The case as hashed: the LIGGGHTS settings count only when LIGGGHTS packs."""
+    d = case.model_dump(mode="json")
+    if d["packing"]["engine"] == "lammps":
+        d["packing"] = {k: v for k, v in d["packing"].items() if k != "liggghts"}
+    return d
+
+
 def case_hash(case: Case) -> str:
     """Stable hash of the validated case (independent of comments and key order)."""
-    blob = json.dumps(case.model_dump(mode="json"), sort_keys=True).encode()
+    blob = json.dumps(_hashed_dump(case), sort_keys=True).encode()
     return hashlib.sha256(blob).hexdigest()[:16]
 
 
 def specimen_hash(case: Case) -> str:
     """Hash of what decides the specimen (seed, geometry, grading, packing, bonding gaps, density, steel layout)."""
-    d = case.model_dump(mode="json")
+    d = _hashed_dump(case)
     keep = {"seed": d["meta"]["seed"], "specimen": d["specimen"], "grading": d["grading"], "packing": d["packing"],
             "gap": (d["bonds"] or {}).get("gap"), "density": (d["material"] or {}).get("density"),
             "strength": (d["material"] or {}).get("compressive_strength"),

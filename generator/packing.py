@@ -125,7 +125,6 @@ def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lam
     tpi = types - 1
     tmap = plan.specimen.type_map
     conc = ~plan.specimen.is_steel  # concrete first, steel last
-    nconc = int(conc.sum())
     steel_r = plan.specimen.r[~conc]
     engine.run_deck(plan.deck, "pack.lmp")
     steps = 0
@@ -162,9 +161,6 @@ def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lam
     def mean_overlap(r, pairs, gaps) -> float:
         touching = gaps < 0.0
         return float(np.mean(-gaps[touching] / (r[pairs[touching, 0]] + r[pairs[touching, 1]]))) if touching.any() else 0.0
-
-    def concrete_pairs(pairs):
-        return pairs[conc[pairs[:, 0]] & conc[pairs[:, 1]]]
 
     # 1. grow to full size (the target porosity) in increments; stress is judged on relaxed states only
     limit = p.locked_in_stress_fraction * case.material.compressive_strength
@@ -213,6 +209,41 @@ def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lam
     n_grown = int(np.sum(grown > 1.0))
     reduce_stress()  # growth adds overlap: bring the stress back under the limit
     log(f"coordination: {n_grown} particles grown; locked-in stress {stress:.3g} Pa, force ratio {ratio:.2g}")
+
+    spec, report = bond_packed(case, x, r, types, plan.specimen.classes, tmap, layout, volume - v_steel)
+    report.update({
+        "n_grown_for_contacts": n_grown,
+        "n_under_coordinated_before_growth": n_under_before,
+        "max_growth_applied": float(grown.max() - 1.0),
+        "steel_volume_m3": v_steel,
+        "grading_max_error_sampled": grading_error(plan.radii, case.grading.sieve_sizes, case.grading.passing),
+        "locked_in_stress_Pa": float(stress),
+        "locked_in_stress_limit_Pa": float(limit),
+        "locked_in_stress_ok": bool(stress <= limit),
+        "radius_shrink_factor": float(shrink_total),
+        "force_ratio": float(ratio),
+        "force_ratio_target": p.force_ratio,
+        "packing_steps": int(steps),
+        "packing_timestep_s": plan.timestep,
+    })
+    return spec, report
+
+
+def bond_packed(case: Case, x: np.ndarray, r: np.ndarray, types: np.ndarray, classes, tmap, layout,
+                concrete_volume: float) -> tuple[Specimen, dict]:
+    """Steps 4 and 5 on a packed assembly (either engine's): overlap removal, bonds, floaters.
+
+    ``x`` (n, 3) m and ``r`` (n,) m hold the concrete first and the steel (``layout``, or None) last;
+    ``concrete_volume`` (m^3) is the volume the concrete fills, for the porosity. Returns the bonded
+    specimen at true density and the part of the packing report that these steps decide.
+    """
+    p, g = case.packing, case.grading
+    conc = types <= tmap.n_concrete
+    nconc = int(conc.sum())
+    pairs, gaps = neighbour_pairs(x, r, case.bonds.gap)
+
+    def concrete_pairs(pp):
+        return pp[conc[pp[:, 0]] & conc[pp[:, 1]]]
 
     # 4. bonds carry the load from here on: remove the packing overlaps so that a broken bond's contact
     #    starts force-free, as PFC's reset of the linear contact force at bonding does (the engine's
@@ -263,12 +294,11 @@ def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lam
     x_k, r_k, t_k = x[keep], r[keep], types[keep]
     conc_k = conc[keep]
     z_k = coordination(bonds, len(r_k))[conc_k]
-    spec = Specimen(x=x_k, r=r_k, types=t_k, classes=plan.specimen.classes, density=case.material.density,
+    spec = Specimen(x=x_k, r=r_k, types=t_k, classes=classes, density=case.material.density,
                     bonds=bonds, bond_types=tmap.bond_type_of(t_k[bonds[:, 0]], t_k[bonds[:, 1]]),
                     n_bond_types=len(tmap.bond_kinds()), type_map=tmap,
                     steel_density=layout.density if layout is not None else np.empty(0))
     z_touch = z_packed[keep & conc]
-    g = case.grading
     rc_k = r_k[conc_k]
     kinds = np.array([k for k, _, _ in tmap.bond_kinds()])[spec.bond_types - 1] if len(bonds) else np.array([])
     report = {
@@ -276,31 +306,18 @@ def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lam
         "n_particles": int(len(rc_k)),
         "n_steel": int(spec.n_steel),
         "n_removed_floaters": int(nconc - len(rc_k)),
-        "n_grown_for_contacts": n_grown,
         "n_bonds": int(len(bonds)),
         "n_bonds_by_kind": {k: int(np.sum(kinds == k)) for k in ("concrete", "interface", "steel")},
         "bonds_per_particle": float(2 * np.sum(kinds == "concrete") / max(len(rc_k), 1)),
         "min_partners": int(z_k.min()) if len(z_k) else 0,
         "min_partners_rule": p.min_contacts,
-        "n_under_coordinated_before_growth": n_under_before,
         "n_under_coordinated": int(np.sum(z_k < p.min_contacts)),
         "fraction_under_coordinated": float(np.mean(z_k < p.min_contacts)) if len(z_k) else 0.0,
-        "max_growth_applied": float(grown.max() - 1.0),
         "contact_coordination_Z": float(z_touch.mean()) if len(z_touch) else 0.0,
         "porosity_target": g.porosity,
-        "porosity": 1.0 - solid_fraction(rc_k, volume - v_steel),
-        "steel_volume_m3": v_steel,
+        "porosity": 1.0 - solid_fraction(rc_k, concrete_volume),
         "grading_max_error": grading_error(rc_k, g.sieve_sizes, g.passing),
-        "grading_max_error_sampled": grading_error(plan.radii, g.sieve_sizes, g.passing),
-        "locked_in_stress_Pa": float(stress),
-        "locked_in_stress_limit_Pa": float(limit),
-        "locked_in_stress_ok": bool(stress <= limit),
-        "radius_shrink_factor": float(shrink_total),
         "overlap_removal_max": float(overlap_shrink.max()) if len(overlap_shrink) else 0.0,
         "overlap_removal_mean": float(overlap_shrink.mean()) if len(overlap_shrink) else 0.0,
-        "force_ratio": float(ratio),
-        "force_ratio_target": p.force_ratio,
-        "packing_steps": int(steps),
-        "packing_timestep_s": plan.timestep,
     }
     return spec, report

@@ -13,7 +13,7 @@ import jinja2
 from cdem import __version__
 
 TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "templates"
-ENGINES = {"lammps": TEMPLATE_DIR / "lammps"}
+ENGINES = {"lammps": TEMPLATE_DIR / "lammps", "liggghts": TEMPLATE_DIR / "liggghts"}
 
 
 def num(value: float) -> str:

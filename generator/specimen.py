@@ -74,7 +74,8 @@ class Specimen:
                 f"{lo[2]:.10g} {hi[2]:.10g} zlo zhi", "", "Atoms # bpm/sphere", ""]
         d = 2.0 * self.r
         rho = self.densities()
-        out += [f"{i + 1} 0 {self.types[i]} {d[i]:.12g} {rho[i]:.10g} {self.x[i, 0]:.12g} {self.x[i, 1]:.12g} {self.x[i, 2]:.12g}"
+        # 17 significant digits: the file holds exactly the doubles of the specimen
+        out += [f"{i + 1} 0 {self.types[i]} {d[i]:.17g} {rho[i]:.17g} {self.x[i, 0]:.17g} {self.x[i, 1]:.17g} {self.x[i, 2]:.17g}"
                 for i in range(self.n)]
         if len(self.bonds):
             out += ["", "Bonds", ""]
