@@ -6,9 +6,28 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 NP     ?= 2
 
-.PHONY: demo test test-long install bench clean-runs
+.PHONY: demo test test-long install liggghts bench clean-runs
 
-install: $(STAMP)
+install: liggghts $(STAMP)
+
+# LIGGGHTS 3.8.0 from Debian (packing stage, packing.engine = "liggghts"); no recommends, which would
+# pull in paraview. Quick when present; without root or apt it says how to get it and goes on.
+LIGGGHTS_LIB := $(firstword $(wildcard /usr/lib/*-linux-gnu/libliggghts.so.3 /usr/lib/libliggghts.so.3))
+liggghts:
+ifeq ($(LIGGGHTS_LIB),)
+	@if command -v apt-get >/dev/null 2>&1 && [ "$$(id -u)" = 0 ]; then \
+	  apt-get install -y --no-install-recommends liggghts >/dev/null 2>&1 || \
+	  { apt-get update -qq && apt-get install -y -qq --no-install-recommends liggghts; } || \
+	  echo "LIGGGHTS could not be installed from Debian; everything but packing.engine = \"liggghts\" works without it"; \
+	elif command -v apt-get >/dev/null 2>&1 && command -v sudo >/dev/null 2>&1; then \
+	  sudo apt-get install -y --no-install-recommends liggghts || \
+	  { sudo apt-get update -qq && sudo apt-get install -y -qq --no-install-recommends liggghts; } || \
+	  echo "LIGGGHTS could not be installed from Debian; everything but packing.engine = \"liggghts\" works without it"; \
+	else \
+	  echo "LIGGGHTS not installed (needs the Debian package liggghts: apt-get install -y --no-install-recommends liggghts);"; \
+	  echo "everything but packing.engine = \"liggghts\" works without it"; \
+	fi
+endif
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -17,14 +36,14 @@ $(STAMP): pyproject.toml
 	$(BIN)/cdem doctor
 	touch $(STAMP)
 
-demo: $(STAMP)
+demo: install
 	$(BIN)/mpiexec -n $(NP) $(BIN)/cdem run cases/ucs_small.toml --out runs/ucs_small
 	$(BIN)/cdem report runs/ucs_small
 
-test: $(STAMP)
+test: install
 	$(BIN)/python -m pytest -q
 
-test-long: $(STAMP)
+test-long: install
 	$(BIN)/python -m pytest -q -m long
 
 bench: $(STAMP)

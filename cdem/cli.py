@@ -221,6 +221,12 @@ def _doctor(args) -> int:
         missing += [f"{k} {s} (plugin)" for k, s in (("bond", "cdem"), ("fix", "cdem/bond/breaks"))
                     if not lmp._lmp.has_style(k, s)]
         print(f"bond plugin {lib.name} built and loaded")
+    from cdem import liggghts  # noqa: PLC0415
+
+    if liggghts.available():
+        print(f"{liggghts.smoke_test()} runs from {liggghts.library_path()} (packing.engine = \"liggghts\")")
+    else:
+        print(f"optional: {liggghts.INSTALL_HINT}")
     if missing:
         print("missing styles: " + ", ".join(missing))
         return 1

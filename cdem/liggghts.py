@@ -184,6 +184,27 @@ def run_stage(plan: dict, folder: str | Path, ranks: int = 1, on_status=None, po
     return result
 
 
+SMOKE_DECK = """# smallest LIGGGHTS deck: the library loads and takes commands
+atom_style granular
+units si
+region box block 0 1 0 1 0 1 units box
+create_box 1 box
+"""
+
+
+def smoke_test() -> str:
+    """Run the smallest deck through the worker; return LIGGGHTS' version line (for ``cdem doctor``)."""
+    import tempfile  # noqa: PLC0415
+
+    from cdem.io import write_text  # noqa: PLC0415
+
+    with tempfile.TemporaryDirectory(prefix="cdem-liggghts-") as tmp:
+        write_text(Path(tmp) / "smoke.lig", SMOKE_DECK)
+        run_stage({"deck": "smoke.lig", "out": "smoke.npz"}, tmp, poll_s=0.1)
+        screen = (Path(tmp) / SCREEN_FILE).read_text(errors="replace")
+    return next((line.strip() for line in screen.splitlines() if line.startswith("LIGGGHTS")), "LIGGGHTS (version unknown)")
+
+
 def _read_json(path: Path) -> dict | None:
     try:
         return json.loads(path.read_text())

@@ -29,7 +29,7 @@ class StageFailed(Exception):
 
 
 def deck_commands(text: str) -> list[tuple[int, str]]:
-    """(line number, command) of every non-blank, non-comment line; '&' continues a line."""
+    """(line number, command) of every non-blank, non-comment line, blanks collapsed; '&' continues a line."""
     out, pending, start = [], "", 0
     for number, raw in enumerate(text.splitlines(), start=1):
         line = raw.split("#", 1)[0].rstrip()
@@ -38,7 +38,7 @@ def deck_commands(text: str) -> list[tuple[int, str]]:
         if line.endswith("&"):
             pending += line[:-1] + " "
             continue
-        line = (pending + line).strip()
+        line = " ".join((pending + line).split())
         pending = ""
         if line:
             out.append((start, line))

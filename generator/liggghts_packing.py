@@ -140,7 +140,7 @@ def plan_liggghts_packing(case: Case, case_file: str, case_hash: str) -> Liggght
         fill_region = f"cylinder z 0.0 0.0 {num(hx)} {num(z_bottom)} {num(z_fill)}"
     else:
         fill_region = f"block {num(-hx)} {num(hx)} {num(-hy)} {num(hy)} {num(z_bottom)} {num(z_fill)}"
-    ctx = header_context("packing (LIGGGHTS)", case_file, case.meta.name, case_hash, case.meta.seed)
+    ctx = header_context("packing", case_file, case.meta.name, case_hash, case.meta.seed)
     ctx.update(
         box={"xlo": num(-hx - margin), "xhi": num(hx + margin), "ylo": num(-hy - margin), "yhi": num(hy + margin),
              "zlo": num(z_bottom - plate - margin), "zhi": num(z_mould + margin)},
@@ -153,6 +153,7 @@ def plan_liggghts_packing(case: Case, case_file: str, case_hash: str) -> Liggght
         fill_text=f"{num(fill_height)} m of bore above the bottom platen at solid fraction {num(lg.insertion_fraction)}",
         stress=num(stress), mesh_edge=num(edge),
     )
+    ctx["fixed_meshes"] = [name[:-4] for name in meshes if name != "top.stl"]
     deck = render("liggghts", "pack.lig.j2", ctx)
     hold = {"tolerance": lg.servo_tolerance, "window": lg.hold_window, "check_every": lg.check_every,
             "max_steps": lg.max_steps, "n_particles": int(cum[-1])}
@@ -170,12 +171,12 @@ def _meshes(shape: str, hx: float, hy: float, z_bottom: float, z_top0: float, z_
             "top": stl.disc(hx - 0.25 * edge, plate, z_top0 + plate / 2.0, edge),
         }
     else:
-        # four walls; the y walls run across the x walls' ends so that no two faces coincide
-        sides = [((-hx - wall, -hy - wall), (-hx, hy + wall)), ((hx, -hy - wall), (hx + wall, hy + wall)),
-                 ((-hx - 2 * wall, -hy - wall), (hx + 2 * wall, -hy)), ((-hx - 2 * wall, hy), (hx + 2 * wall, hy + wall))]
-        walls = [stl.box((a[0], a[1], z_bottom - plate), (b[0], b[1], z_mould), edge) for a, b in sides]
-        bodies = {
-            "mould": stl.concatenate(walls),
+        # four walls, each its own closed box (and file); the y walls overlap the x walls' ends
+        sides = {"mould_xlo": ((-hx - wall, -hy - wall), (-hx, hy + wall)), "mould_xhi": ((hx, -hy - wall), (hx + wall, hy + wall)),
+                 "mould_ylo": ((-hx - 2 * wall, -hy - wall), (hx + 2 * wall, -hy)),
+                 "mould_yhi": ((-hx - 2 * wall, hy), (hx + 2 * wall, hy + wall))}
+        bodies = {name: stl.box((a[0], a[1], z_bottom - plate), (b[0], b[1], z_mould), edge) for name, (a, b) in sides.items()}
+        bodies |= {
             "bottom": stl.box((-hx, -hy, z_bottom - plate), (hx, hy, z_bottom), edge),
             "top": stl.box((-hx + 0.25 * edge, -hy + 0.25 * edge, z_top0), (hx - 0.25 * edge, hy - 0.25 * edge, z_top0 + plate),
                            edge),

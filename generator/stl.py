@@ -108,11 +108,6 @@ def box(lo: tuple[float, float, float], hi: tuple[float, float, float], edge: fl
     return mesh
 
 
-def concatenate(bodies: list[trimesh.Trimesh]) -> trimesh.Trimesh:
-    """Several solids in one mesh, each keeping its own vertices (so each stays closed)."""
-    return trimesh.util.concatenate(bodies)
-
-
 def check_solid(mesh: trimesh.Trimesh) -> list[str]:
     """Problems that would make a wall mesh unsafe: open edges, inconsistent winding, inward normals."""
     problems = []
