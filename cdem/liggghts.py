@@ -215,10 +215,11 @@ def _read_json(path: Path) -> dict | None:
 def _stage_error(folder: Path, deck: str, rc: int) -> EngineError:
     """The LIGGGHTS (or worker) message and the deck line it stopped at."""
     screen = (folder / SCREEN_FILE).read_text(errors="replace") if (folder / SCREEN_FILE).exists() else ""
-    errors = [line.strip() for line in screen.splitlines() if line.strip().startswith(("ERROR", "CDEM-ERROR"))]
+    errors = [line.strip().removeprefix("CDEM-ERROR: ").removeprefix("ERROR: ")
+              for line in screen.splitlines() if line.strip().startswith(("ERROR", "CDEM-ERROR"))]
     message = " / ".join(errors) if errors else (
         f"the LIGGGHTS child process ended with exit code {rc} and no error message; see {folder / SCREEN_FILE}")
     progress = _read_json(folder / PROGRESS_FILE) or {}
     line = progress.get("command", "")
     where = f"{deck} line {progress['line']}" if "line" in progress else deck
-    return EngineError("LIGGGHTS", message.replace("CDEM-ERROR: ", ""), line, where)
+    return EngineError("LIGGGHTS", message, line, where)

@@ -91,6 +91,7 @@ class LiggghtsPlan:
     target_force: float  # N, compaction force on the top platen
     servo_stress: float  # Pa
     timestep: float  # s
+    plate_thickness: float  # m, of the platens
     hold: dict = field(default_factory=dict)  # what the worker's hold loop needs
 
     def worker_plan(self, deck_file: str, out_file: str) -> dict:
@@ -157,7 +158,7 @@ def plan_liggghts_packing(case: Case, case_file: str, case_hash: str) -> Liggght
     deck = render("liggghts", "pack.lig.j2", ctx)
     hold = {"tolerance": lg.servo_tolerance, "window": lg.hold_window, "check_every": lg.check_every,
             "max_steps": lg.max_steps, "n_particles": int(cum[-1])}
-    return LiggghtsPlan(deck, meshes, templates, int(cum[-1]), area, z_bottom, force, stress, dt, hold)
+    return LiggghtsPlan(deck, meshes, templates, int(cum[-1]), area, z_bottom, force, stress, dt, plate, hold)
 
 
 def _meshes(shape: str, hx: float, hy: float, z_bottom: float, z_top0: float, z_mould: float, plate: float,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -26,6 +27,18 @@ def tiny_run(tmp_path_factory, tiny_case):
     out = tmp_path_factory.mktemp("runs") / "ucs_tiny"
     result = Runner(tiny_case, out, progress=False, echo=None).run()
     return result
+
+
+@pytest.fixture(scope="session")
+def liggghts_ready() -> None:
+    """LIGGGHTS tests run the real engine: skipped where it is not installed, but never on CI
+    (`make test` installs it there, so a missing LIGGGHTS is a failed install)."""
+    from cdem import liggghts
+
+    if not liggghts.available():
+        if os.environ.get("CI"):
+            pytest.fail("LIGGGHTS is not installed on CI: `make install` should have installed it")
+        pytest.skip(liggghts.INSTALL_HINT)
 
 
 def _copy_case(src: Path, dst_dir: Path, replace: dict[str, str] | None = None) -> Path:
