@@ -72,6 +72,8 @@ def _run(args) -> int:
     from postproc.report import headline  # noqa: PLC0415
 
     out = args.out or str(Path("runs") / Path(args.case).stem)
+    if args.ranks > 1:
+        return _launch_on_ranks(args, out)
     runner = Runner(args.case, out, progress=not args.no_progress)
     result = runner.run(resume=args.resume, force=args.force, specimen_only=args.specimen_only)
     if args.specimen_only:
@@ -83,6 +85,29 @@ def _run(args) -> int:
         s = result.summary
         print(f"{result.out}: {headline(s)}; {s['steps']} steps, {s['wall_time_s']:.1f} s on {s['ranks']} rank(s)")
     return 0
+
+
+def _launch_on_ranks(args, out: str) -> int:
+    """`cdem run --ranks N`: each engine under its own MPI. A LIGGGHTS packing runs on N ranks of the
+    system OpenMPI (in a child, as always); the LAMMPS stage then runs under the wheel's mpiexec."""
+    import os  # noqa: PLC0415
+    import subprocess  # noqa: PLC0415
+
+    from cdem.runner import Runner  # noqa: PLC0415
+    from generator.case import load_case  # noqa: PLC0415
+
+    if any(k in os.environ for k in ("PMI_RANK", "PMI_SIZE", "OMPI_COMM_WORLD_SIZE")):
+        raise CdemError("--ranks starts its own MPI jobs: run `cdem run --ranks N` without mpiexec")
+    flags = [f for f, on in (("--resume", args.resume), ("--no-progress", args.no_progress),
+                             ("--specimen-only", args.specimen_only)) if on]
+    if load_case(args.case).packing.engine == "liggghts":
+        Runner(args.case, out, progress=not args.no_progress, liggghts_ranks=args.ranks).run(
+            force=args.force, specimen_only=True)
+    elif args.force:
+        flags.append("--force")
+    mpiexec = Path(sys.executable).parent / "mpiexec"
+    cmd = [str(mpiexec), "-n", str(args.ranks), sys.executable, "-m", "cdem.cli", "run", args.case, "--out", out, *flags]
+    return subprocess.call(cmd)
 
 
 def _report(args) -> int:
@@ -248,6 +273,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--force", action="store_true", help="discard what the folder holds and rerun")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.add_argument("--specimen-only", action="store_true", help="pack (or reuse) the specimen and stop")
+    r.add_argument("--ranks", type=int, default=1,
+                   help="MPI ranks; cdem starts the jobs itself (LIGGGHTS under the system mpirun, LAMMPS under the "
+                        "wheel's mpiexec); without it, run `mpiexec -n N cdem run` for a LAMMPS-packed case")
     r.set_defaults(func=_run)
     rp = sub.add_parser("report", help="summary.json, stress_strain.png and report.md of a run folder")
     rp.add_argument("folder")

@@ -64,7 +64,7 @@ class RunResult:
 class Runner:
     """One run of one case into one folder."""
 
-    def __init__(self, case_file: str | Path, out: str | Path, progress: bool = True, echo=print):
+    def __init__(self, case_file: str | Path, out: str | Path, progress: bool = True, echo=print, liggghts_ranks: int = 1):
         self.case_file = Path(case_file)
         self.case: Case = load_case(case_file)
         self.hash = case_hash(self.case)
@@ -73,6 +73,7 @@ class Runner:
         self.echo = echo
         self.rank = 0
         self.nprocs = 1
+        self.liggghts_ranks = liggghts_ranks  # the LIGGGHTS child's ranks (system OpenMPI), see `cdem run --ranks`
 
     # ---- helpers ----------------------------------------------------------------------------
     def _write(self, rel: str, text: str) -> None:
@@ -241,7 +242,8 @@ class Runner:
                       f"(deck liggghts/pack.lig, meshes liggghts/meshes/)")
             (stage / "failed").unlink(missing_ok=True)
             try:
-                result = run_stage(plan.worker_plan("pack.lig", "assembly.npz") | {"token": specimen_hash(case)}, stage, ranks=1,
+                result = run_stage(plan.worker_plan("pack.lig", "assembly.npz") | {"token": specimen_hash(case)}, stage,
+                                   ranks=self.liggghts_ranks,
                                    on_status=self._liggghts_status())
             except BaseException as exc:
                 write_text(stage / "failed", f"{exc}\n")  # lets the other ranks stop waiting
