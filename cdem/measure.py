@@ -65,17 +65,23 @@ class UniaxialMeasure(Measure):
     scale = 1e6
 
     def max_steps(self) -> int:
+        """Steps to loading.max_strain at the platen speed; under stress-rate control plus 1.5 x the time
+        the servo needs to reach material.compressive_strength."""
         L = self.case.loading
-        return int(np.ceil(L.max_strain * self.plan.height / 2.0 / L.platen_velocity / self.plan.timestep))
+        t = L.max_strain * self.plan.height / 2.0 / L.platen_velocity
+        if L.control == "stress_rate":
+            t += 1.5 * self.case.material.compressive_strength / L.stress_rate
+        return int(np.ceil(t / self.plan.timestep))
 
     def min_peak(self) -> float:
         return 0.02 * self.case.material.compressive_strength
 
     def row(self, lmp, prev):
         v = self.case.loading.platen_velocity
+        servo = self.case.loading.control == "stress_rate"  # the platens' speed changes: time from the engine
         row = {
             "step": lmp.step(),
-            "time_s": lmp.scalar("platen_disp") / v,
+            "time_s": lmp.step_time() if servo else lmp.scalar("platen_disp") / v,
             "platen_disp_m": lmp.scalar("platen_disp"),
             "platen_strain": lmp.scalar("platen_strain"),
             "gauge_strain": lmp.scalar("gauge_strain"),

@@ -74,6 +74,7 @@ class Runner:
         self.rank = 0
         self.nprocs = 1
         self.liggghts_ranks = liggghts_ranks  # the LIGGGHTS child's ranks (system OpenMPI), see `cdem run --ranks`
+        self.servo = None  # the stress-rate servo of a run under loading.control = "stress_rate"
 
     # ---- helpers ----------------------------------------------------------------------------
     def _write(self, rel: str, text: str) -> None:
@@ -153,6 +154,10 @@ class Runner:
 
         summary = summarize(self.case, history, spec_report, ranks=self.nprocs,
                             wall_time_s=time.time() - t_start, n_bonds=len(spec.bonds))
+        if "servo" in history:
+            from cdem.servo import control_summary  # noqa: PLC0415
+
+            summary["stress_rate_control"] = control_summary(history["servo"], history["rows"])
         summary["packing_wall_time_s"] = spec_report.get("wall_time_s", t_pack)  # also when the specimen is reused
         summary["loading_wall_time_s"] = t_load  # includes the time before a checkpoint when resumed
         self._json("summary.json", summary)
@@ -339,11 +344,18 @@ class Runner:
         restart = None
         rows: list[dict] = []
         earlier = 0.0  # loading wall time (s) spent before the checkpoint
+        servo = None
+        if case.loading.control == "stress_rate":
+            from cdem.servo import StressRateServo  # noqa: PLC0415
+
+            servo = StressRateServo(case.loading.stress_rate, case.loading.platen_velocity, 1.0, case.material.young_modulus)
         if resume and state_path.exists():
             state = json.loads(state_path.read_text())
             restart = "checkpoint/load.restart"
             rows = state["history"]
             earlier = float(state.get("loading_wall_time_s", 0.0))
+            if servo is not None:
+                servo = StressRateServo.from_state(state["servo"])
             self._say(f"resuming from step {rows[-1]['step']}")
         plan = plan_loading(case, spec, str(self.case_file), self.hash, "specimen/specimen.data", chunk, restart)
         if plan.data_specimen is not None and self.rank == 0:
@@ -385,9 +397,21 @@ class Runner:
                     energy = EnergySampler(plan.contact_table, engine_bonds=own_style)
                     lmp.commands(energy.commands(), "energy sampler")
                     self.columns = measure.columns + energy.all_columns
+            if servo is not None:
+                if restart is None:
+                    servo.height, servo.floor = plan.height, measure.min_peak()
+                    servo.start()
+                    self._set_platen_speed(lmp, servo.velocity, 0.0, 0.0)
+                else:
+                    self._set_platen_speed(lmp, servo.velocity, rows[-1]["platen_disp_m"], rows[-1]["time_s"])
+            self.servo = servo
             lmp.command("run 0")
+            if servo is not None and "platen_speed_m_s" not in self.columns:
+                self.columns = self.columns + ["platen_speed_m_s"]
             if restart is None:
                 rows.append(self._row(lmp, measure, None, states, energy))
+                if servo is not None:
+                    rows[-1]["platen_speed_m_s"] = servo.velocity
                 self._write_frame(lmp, "initial")
             elif states is not None or energy is not None:
                 self._sample(lmp, states, energy)
@@ -410,6 +434,14 @@ class Runner:
                         lmp.command(line)
                 row = self._row(lmp, measure, rows[-1], states, energy)
                 rows.append(row)
+                if servo is not None:
+                    row["platen_speed_m_s"] = servo.velocity  # the speed of the chunk just run
+                    before = servo.mode
+                    v = servo.next_velocity(row["time_s"], row["stress_Pa"], row["platen_strain"], chunk * plan.timestep)
+                    self._set_platen_speed(lmp, v, row["platen_disp_m"], row["time_s"])
+                    if servo.mode != before:
+                        self._say(f"stress-rate control ends at {row['stress_Pa'] / 1e6:.4g} MPa (step {row['step']}): "
+                                  f"the platens need more than {servo.v_max} m/s; constant speed from here")
                 if row[key] > peak:
                     peak, peak_idx = row[key], len(rows) - 1
                     self._write_frame(lmp, "peak")  # the highest load so far (replaced until the peak is passed)
@@ -434,8 +466,17 @@ class Runner:
             self._write_frame(lmp, "final")
         self._write_history(rows)
         self._say(f"loading stopped ({reason}) after {steps_done} steps; peak {peak / measure.scale:.4g} {measure.unit}")
-        return {"rows": rows, "stop_reason": reason, "timestep_s": plan.timestep, "steps": steps_done,
-                "n_bearing_bonds": plan.n_bearing_bonds}, time.time() - t0
+        out = {"rows": rows, "stop_reason": reason, "timestep_s": plan.timestep, "steps": steps_done,
+               "n_bearing_bonds": plan.n_bearing_bonds}
+        if servo is not None:
+            out["servo"] = servo.state()
+        return out, time.time() - t0
+
+    @staticmethod
+    def _set_platen_speed(lmp, velocity: float, disp: float, time_s: float) -> None:
+        """Stress-rate control: the platens go on from ``disp`` (m) at ``time_s`` (s) at ``velocity`` (m/s each)."""
+        lmp.commands([f"variable disp0 equal {disp:.17g}", f"variable t0 equal {time_s:.17g}",
+                      f"variable platen_vel equal {velocity:.17g}"], "stress-rate servo")
 
     @staticmethod
     def _sample(lmp, states, energy, chunk_done: bool = False) -> dict:
@@ -472,7 +513,10 @@ class Runner:
         lmp.command("write_restart checkpoint/load.restart.tmp")
         if self.rank == 0:
             os.replace(self.out / "checkpoint" / "load.restart.tmp", self.out / "checkpoint" / "load.restart")
-            write_json(self.out / "checkpoint" / "state.json", {"history": rows, "loading_wall_time_s": elapsed})
+            state = {"history": rows, "loading_wall_time_s": elapsed}
+            if getattr(self, "servo", None) is not None:
+                state["servo"] = self.servo.state()
+            write_json(self.out / "checkpoint" / "state.json", state)
         self._write_history(rows)
 
 

@@ -236,7 +236,12 @@ class Loading(Section):
     test: Literal["uniaxial_compression", "uniaxial_tension", "brazilian_splitting", "three_point_bending",
                   "four_point_bending", "bar_tension"] = "uniaxial_compression"
     platen_velocity: Optional[float] = Field(default=None, gt=0.0, le=10.0,
-                                             description="m/s, each platen (uniaxial compression, Brazilian splitting)")
+                                             description="m/s, each platen (uniaxial compression, Brazilian splitting); "
+                                                         "with control = stress_rate the ceiling and the post-peak speed")
+    control: Literal["displacement", "stress_rate"] = Field(
+        default="displacement", description="uniaxial compression: platens at constant speed, or a servo that keeps the "
+                                            "stress rising at stress_rate until the peak, then constant speed")
+    stress_rate: Optional[float] = Field(default=None, gt=0.0, le=1e14, description="Pa/s (control = stress_rate)")
     roller_velocity: Optional[float] = Field(default=None, gt=0.0, le=10.0, description="m/s, loading roller(s) down (bending)")
     grip_velocity: Optional[float] = Field(default=None, gt=0.0, le=10.0, description="m/s, each grip outwards (bar or direct tension)")
     grip_depth: Optional[float] = Field(default=None, gt=0.0, le=1.0,
@@ -487,6 +492,12 @@ def check_case(case: "Case") -> None:
         raise ValueError(f"loading.grip_depth: must be below 0.4 x specimen.height ({0.4 * s.height:g} m), got {L.grip_depth}")
     if s.shape == "cylinder" and case.has_steel:
         raise ValueError("reinforcement: only prisms and bars take reinforcement")
+    if L.control == "stress_rate" and L.test != "uniaxial_compression":
+        raise ValueError(f"loading.control: 'stress_rate' is for uniaxial_compression, not {L.test!r}")
+    if L.control == "stress_rate" and L.stress_rate is None:
+        raise ValueError("loading.stress_rate: required with control = 'stress_rate' (Pa/s)")
+    if L.control == "displacement" and L.stress_rate is not None:
+        raise ValueError("loading.stress_rate: only used with control = 'stress_rate'")
     if case.packing.engine == "liggghts" and (case.has_steel or not case.has_concrete):
         raise ValueError("packing.engine: 'liggghts' packs plain concrete cylinders and prisms; "
                          "reinforced specimens and bars use 'lammps'")
@@ -729,11 +740,19 @@ def load_case(path: str | Path) -> Case:
     return parse_case(resolved_case_data(path), str(path))
 
 
+# keys added after case hashes were first recorded: at their defaults they leave a case's hash (and
+# its cached specimens and run folders) as it was
+LATER_KEYS = {("loading", "control"): "displacement", ("loading", "stress_rate"): None}
+
+
 def _hashed_dump(case: Case) -> dict[str, Any]:
-    """The case as hashed: the LIGGGHTS settings count only when LIGGGHTS packs."""
+    """The case as hashed: the LIGGGHTS settings count only when LIGGGHTS packs, later keys only when set."""
     d = case.model_dump(mode="json")
     if d["packing"]["engine"] == "lammps":
         d["packing"] = {k: v for k, v in d["packing"].items() if k != "liggghts"}
+    for (section, key), default in LATER_KEYS.items():
+        if d.get(section) is not None and d[section].get(key, default) == default:
+            d[section].pop(key, None)
     return d
 
 

@@ -276,9 +276,11 @@ def _plan_uniaxial(case, spec, case_file, case_hash, data_file, chunk, restart_f
     height = g["height"]
     ctx = _base_ctx(case, "uniaxial loading", case_file, case_hash, data_file, restart_file, chunk, model, dt)
     ctx.update(g)
+    servo = L.control == "stress_rate"
     ctx.update(
         velocity=num(L.platen_velocity),
         time0="0",
+        servo={"rate": num(L.stress_rate)} if servo else None,
         ztop=num(g["ztop"]),
         zbottom=num(g["zbottom"]),
         wall=_wall_ctx(w),
@@ -286,7 +288,7 @@ def _plan_uniaxial(case, spec, case_file, case_hash, data_file, chunk, restart_f
         height=num(height),
         energy={**_energy_sampling(case, chunk), "walls": ["top", "bottom"], "gamma": num(L.local_damping), "gravity": None,
                 "gravity_after_damping": None,
-                "boundary": f"{num(L.platen_velocity)}*(v_top_force+v_bottom_force)"},
+                "boundary": f"{'v_platen_vel' if servo else num(L.platen_velocity)}*(v_top_force+v_bottom_force)"},
     )
     deck = render("lammps", "load_ucs.lmp.j2", ctx)
     return LoadingPlan(deck, dt, len(spec.bonds), table, L.test, height=height, contact_table=model["contacts"],
