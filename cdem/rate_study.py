@@ -16,7 +16,8 @@ from generator.case import VELOCITY_KEY, load_case, resolved_case_data
 
 
 def rate_study(case_file: str, out: str, factors: list[float], progress: bool = True, jobs: int | None = None) -> dict:
-    """Runs at ``factors`` x the case's loading velocity; writes rate_study.json in ``out``."""
+    """Runs at ``factors`` x the case's loading velocity (and stress rate, under stress-rate control);
+    writes rate_study.json in ``out``."""
     base = load_case(case_file)  # validates before anything runs
     test = base.loading.test
     key = VELOCITY_KEY[test]
@@ -30,6 +31,8 @@ def rate_study(case_file: str, out: str, factors: list[float], progress: bool = 
         v = v0 * f
         d = copy.deepcopy(data)
         d["loading"][key] = v
+        if base.loading.control == "stress_rate":  # the servo's rate and its speed ceiling scale together
+            d["loading"]["stress_rate"] = base.loading.stress_rate * f
         d["meta"]["name"] = f"{base.meta.name}_v{v:.4g}"
         variants.append(Variant(d["meta"]["name"], d, out_dir / f"v{v:.4g}", {f"loading.{key}": v}))
     records = run_variants(variants, jobs=jobs, progress=progress, desc=f"rate study of {len(variants)}",
