@@ -207,6 +207,11 @@ class Runner:
         self._say(f"specimen: {plan.specimen.n} particles placed; densifying (packing deck decks/pack.lmp)")
         with working_dir(self.out), Lammps(log_file="log.pack.lammps") as lmp:
             spec, report = pack(self.case, plan, lmp, log=self._say)
+        self._save_specimen(spec, report, t0, f"locked-in stress {report['locked_in_stress_Pa'] / 1e6:.3f} MPa")
+        return spec, report, time.time() - t0
+
+    def _save_specimen(self, spec, report: dict, t0: float, detail: str) -> None:
+        """Complete the preparation report, write specimen.data and specimen.json, say what was built."""
         report["case_hash"] = self.hash
         report["specimen_hash"] = specimen_hash(self.case)
         report["wall_time_s"] = time.time() - t0
@@ -218,10 +223,7 @@ class Runner:
         self._json("specimen/specimen.json", report)
         self._say(
             f"specimen: {report['n_particles']} particles, {report['n_bonds']} bonds, porosity {report['porosity']:.3f} "
-            f"(target {report['porosity_target']}), grading error {report['grading_max_error']:.4f}, "
-            f"locked-in stress {report['locked_in_stress_Pa'] / 1e6:.3f} MPa"
-        )
-        return spec, report, time.time() - t0
+            f"(target {report['porosity_target']}), grading error {report['grading_max_error']:.4f}, {detail}")
 
     def _liggghts_specimen(self):
         """Pack with LIGGGHTS in a child process (rank 0 only; other ranks wait for its files), then
@@ -287,20 +289,8 @@ class Runner:
                 "servo_stress_Pa": plan.servo_stress, "n_templates": len(plan.templates),
                 "templates": [{"radius_m": t.radius, "count": t.count} for t in plan.templates]},
         })
-        report["case_hash"] = self.hash
-        report["specimen_hash"] = specimen_hash(case)
-        report["wall_time_s"] = time.time() - t0
-        report["radius_classes"] = {"edges": spec.classes.edges.tolist(), "representative": spec.classes.representative.tolist()}
-        report["type_map"] = {"n_concrete": spec.type_map.n_concrete, "steel_radii": list(spec.type_map.steel_radii)}
-        report["n_bond_types"] = spec.n_bond_types
-        if self.rank == 0:
-            spec.write_data(self.out / "specimen" / "specimen.data", f"{case.meta.name} bonded specimen", 0.02)
-        self._json("specimen/specimen.json", report)
-        self._say(
-            f"specimen: {report['n_particles']} particles, {report['n_bonds']} bonds, porosity {report['porosity']:.3f} "
-            f"(target {report['porosity_target']}), grading error {report['grading_max_error']:.4f}, "
-            f"servo stress {stress / 1e6:.3f} MPa after {result['hold_steps']} steps "
-            f"({result['wall_time_s']:.0f} s in LIGGGHTS)")
+        self._save_specimen(spec, report, t0, f"servo stress {stress / 1e6:.3f} MPa after {result['hold_steps']} steps "
+                                              f"({result['wall_time_s']:.0f} s in LIGGGHTS)")
         return spec, report, time.time() - t0
 
     def _liggghts_status(self):
