@@ -20,11 +20,13 @@ CASE = DATA / "ucs_tiny_liggghts.toml"
 
 @pytest.fixture(scope="module")
 def packed(tmp_path_factory, liggghts_ready):
-    """The tiny cylinder packed by LIGGGHTS and bonded (about 40 s)."""
+    """The tiny cylinder packed by LIGGGHTS on 2 ranks of the system OpenMPI (what `cdem run --ranks 2`
+    does) and bonded (about 40 s)."""
     from cdem.runner import Runner
 
     out = tmp_path_factory.mktemp("liggghts") / "ucs_tiny_liggghts"
-    Runner(CASE, out, progress=False, echo=None).run(specimen_only=True)
+    Runner(CASE, out, progress=False, echo=None, liggghts_ranks=2).run(specimen_only=True)
+    assert json.loads((out / "liggghts" / "liggghts.json").read_text())["ranks"] == 2
     return out
 
 
