@@ -270,7 +270,8 @@ class Runner:
         assembly = read_assembly(stage / "assembly.npz")
         packed = packed_specimen(case, assembly)
         if self.rank == 0:
-            packed.write_data(self.out / "specimen" / "packed.data", f"{case.meta.name} LIGGGHTS-packed assembly", 0.02)
+            packed.write_data(self.out / "specimen" / "packed.data", f"{case.meta.name} LIGGGHTS-packed assembly", 0.02,
+                              exact=True)
         spec, report = bond_packed(case, packed.x, packed.r, packed.types, packed.classes, packed.type_map, None,
                                    concrete_volume(case, assembly))
         g = case.grading

@@ -64,8 +64,9 @@ class Specimen:
         hi = (self.x + self.r[:, None]).max(axis=0) + margin
         return lo, hi
 
-    def data_text(self, title: str, margin: float) -> str:
-        """LAMMPS data file (atom_style bpm/sphere: id mol type diameter density x y z)."""
+    def data_text(self, title: str, margin: float, exact: bool = False) -> str:
+        """LAMMPS data file (atom_style bpm/sphere: id mol type diameter density x y z). ``exact``: 17
+        significant digits, so the file holds exactly the doubles (the LIGGGHTS hand-over); else 12."""
         lo, hi = self.bounds(margin)
         out = [f"{title}", "", f"{self.n} atoms", f"{self.type_map.n_types} atom types"]
         if len(self.bonds):
@@ -74,16 +75,16 @@ class Specimen:
                 f"{lo[2]:.10g} {hi[2]:.10g} zlo zhi", "", "Atoms # bpm/sphere", ""]
         d = 2.0 * self.r
         rho = self.densities()
-        # 17 significant digits: the file holds exactly the doubles of the specimen
-        out += [f"{i + 1} 0 {self.types[i]} {d[i]:.17g} {rho[i]:.17g} {self.x[i, 0]:.17g} {self.x[i, 1]:.17g} {self.x[i, 2]:.17g}"
+        p, q = (17, 17) if exact else (12, 10)
+        out += [f"{i + 1} 0 {self.types[i]} {d[i]:.{p}g} {rho[i]:.{q}g} {self.x[i, 0]:.{p}g} {self.x[i, 1]:.{p}g} {self.x[i, 2]:.{p}g}"
                 for i in range(self.n)]
         if len(self.bonds):
             out += ["", "Bonds", ""]
             out += [f"{k + 1} {self.bond_types[k]} {a + 1} {b + 1}" for k, (a, b) in enumerate(self.bonds)]
         return "\n".join(out) + "\n"
 
-    def write_data(self, path: str | Path, title: str, margin: float) -> None:
-        write_text(path, self.data_text(title, margin))
+    def write_data(self, path: str | Path, title: str, margin: float, exact: bool = False) -> None:
+        write_text(path, self.data_text(title, margin, exact))
 
 
 def steel_volume(layout: SteelLayout, density: float) -> float:
