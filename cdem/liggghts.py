@@ -80,23 +80,22 @@ class Liggghts:
     def command(self, line: str) -> None:
         self.lib.lammps_command(self.handle, line.encode())
 
-    def fix_vector(self, fix_id: str, index: int) -> float:
-        """Global vector element ``index`` (0-based) of a fix."""
-        ptr = self.lib.lammps_extract_fix(self.handle, fix_id.encode(), 0, 1, index, 0)
+    def _fix_double(self, fix_id: str, style: int, kind: int, index: int, what: str) -> float:
+        """One double of a fix through lammps_extract_fix (the library allocates it; we free it)."""
+        ptr = self.lib.lammps_extract_fix(self.handle, fix_id.encode(), style, kind, index, 0)
         if not ptr:
-            raise KeyError(f"fix {fix_id} has no global vector element {index}")
+            raise KeyError(f"fix {fix_id} has no {what}")
         value = ctypes.cast(ptr, ctypes.POINTER(ctypes.c_double))[0]
         self.lib.lammps_free(ptr)
         return float(value)
 
+    def fix_vector(self, fix_id: str, index: int) -> float:
+        """Global vector element ``index`` (0-based) of a fix."""
+        return self._fix_double(fix_id, 0, 1, index, f"global vector element {index}")
+
     def fix_scalar(self, fix_id: str) -> float:
         """Global scalar of a fix (e.g. fix ave/time of one value)."""
-        ptr = self.lib.lammps_extract_fix(self.handle, fix_id.encode(), 0, 0, 0, 0)
-        if not ptr:
-            raise KeyError(f"fix {fix_id} has no global scalar")
-        value = ctypes.cast(ptr, ctypes.POINTER(ctypes.c_double))[0]
-        self.lib.lammps_free(ptr)
-        return float(value)
+        return self._fix_double(fix_id, 0, 0, 0, "global scalar")
 
     def natoms(self) -> int:
         return int(self.lib.lammps_get_natoms(self.handle))

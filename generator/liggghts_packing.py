@@ -23,7 +23,7 @@ import numpy as np
 
 from . import stl
 from .case import Case
-from .grading import particle_counts, size_bins
+from .grading import SizeBin, particle_counts, size_bins
 from .render import header_context, num, render
 
 
@@ -39,19 +39,18 @@ def grading_templates(case: Case, solid_volume: float) -> list[Template]:
     g = case.grading
     per_bin = case.packing.liggghts.templates_per_bin
     out: dict[float, list] = {}
-    for i, (b, n) in enumerate(zip(size_bins(g.sieve_sizes, g.passing, g.d_min), particle_counts(
-            size_bins(g.sieve_sizes, g.passing, g.d_min), solid_volume))):
+    bins = size_bins(g.sieve_sizes, g.passing, g.d_min)
+    for i, (b, n) in enumerate(zip(bins, particle_counts(bins, solid_volume))):
         if n == 0:
             continue
-        a, c = b.d_lo / 2.0, b.d_hi / 2.0
-        parts = 1 if c - a < 1e-15 else per_bin
+        parts = 1 if b.d_hi - b.d_lo < 1e-15 else per_bin
+        step = (b.d_hi - b.d_lo) / parts
         for k in range(parts):
-            lo, hi = a + (c - a) * k / parts, a + (c - a) * (k + 1) / parts
-            r = lo if hi - lo < 1e-15 else ((hi**4 - lo**4) / (4.0 * (hi - lo))) ** (1.0 / 3.0)
+            part = SizeBin(b.d_lo + k * step, b.d_lo + (k + 1) * step, 0.0)
+            r = part.mean_cubed_radius ** (1.0 / 3.0)  # keeps the part's solid volume
             count = n // parts + (1 if k < n % parts else 0)
             if count:
-                key = round(r, 15)
-                entry = out.setdefault(key, [r, 0, i])
+                entry = out.setdefault(round(r, 15), [r, 0, i])
                 entry[1] += count
     return [Template(r, cnt, i) for _, (r, cnt, i) in sorted(out.items(), reverse=True)]
 
