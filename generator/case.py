@@ -178,14 +178,26 @@ class Bonds(Section):
 
 class LiggghtsPacking(Section):
     """The LIGGGHTS packing stage (``packing.engine = "liggghts"``): insertion into a mesh mould,
-    servo compaction by the top platen, hold until the servo force is steady."""
+    radius growth or gravity settling, servo compaction by the top platen, hold until the servo force
+    is steady."""
 
+    compaction: Literal["grow", "pour"] = Field(
+        default="grow", description="grow: inserted at reduced radii into the closed mould and grown to full size "
+                                    "(to growth_fraction, still loose), then compacted by the servo platen; pour: inserted loose above the bottom platen, settled under gravity, "
+                                    "then compacted by the servo platen")
+    growth_fraction: float = Field(default=0.6, ge=0.3, le=0.64,
+                                   description="grow: solid fraction the particles reach at full size in the closed mould, "
+                                               "below jamming, so that the servo platen compacts them from there")
+    young_modulus: float = Field(default=1.0e10, gt=1e6, le=1e12,
+                                 description="Pa, Hertz contact modulus while LIGGGHTS packs: stiff enough that the "
+                                             "overlaps at the servo stress, which the bonding removes, leave flat ends")
     templates_per_bin: int = Field(default=3, ge=1, le=20,
                                    description="constant-radius templates per sieve bin (LIGGGHTS 3.8 has no radius ranges)")
     mesh_edge: Optional[float] = Field(default=None, gt=0.0, le=1.0,
                                        description="m, longest mesh edge of the walls; default 2 x grading.d_min")
     insertion_fraction: float = Field(default=0.25, ge=0.05, le=0.4,
-                                      description="solid fraction of the loose insertion volume above the bottom platen")
+                                      description="solid fraction of the loose insertion (pour: of the volume above the bottom "
+                                                  "platen; grow: of the closed mould, at the reduced radii)")
     servo_stress: Optional[float] = Field(default=None, gt=0.0, le=1e8,
                                           description="Pa, compaction stress on the top platen; default half of "
                                                       "packing.locked_in_stress_fraction x material.compressive_strength")
@@ -195,7 +207,7 @@ class LiggghtsPacking(Section):
     servo_tolerance: float = Field(default=0.01, gt=0.0, le=0.2, description="hold ends when |F / F_target - 1| stays below this")
     hold_window: int = Field(default=5, ge=1, le=1000, description="consecutive checks within tolerance that end the hold")
     check_every: int = Field(default=1000, ge=10, le=1_000_000, description="steps between servo checks")
-    max_steps: int = Field(default=400_000, ge=1000, le=100_000_000, description="steps before the compaction gives up")
+    max_steps: int = Field(default=1_000_000, ge=1000, le=100_000_000, description="steps before the compaction gives up")
     friction: float = Field(default=0.0, ge=0.0, le=2.0, description="particle and wall friction while packing")
     restitution: float = Field(default=0.1, gt=0.0, le=1.0, description="coefficient of restitution while packing")
 
@@ -501,6 +513,11 @@ def check_case(case: "Case") -> None:
     if case.packing.engine == "liggghts" and (case.has_steel or not case.has_concrete):
         raise ValueError("packing.engine: 'liggghts' packs plain concrete cylinders and prisms; "
                          "reinforced specimens and bars use 'lammps'")
+    lg = case.packing.liggghts
+    if case.packing.engine == "liggghts" and lg.compaction == "grow" and lg.insertion_fraction >= lg.growth_fraction:
+        raise ValueError(f"packing.liggghts.insertion_fraction: with compaction = 'grow' it must be below "
+                         f"packing.liggghts.growth_fraction ({lg.growth_fraction:g}; the particles grow from the one to "
+                         f"the other), got {lg.insertion_fraction}")
     _check_rollers(case)
     _check_reinforcement(case)
     half = s.half_extents()

@@ -7,11 +7,13 @@ gets its exact share of the particle count of eq. 3.1 (the same count the LAMMPS
 the templates are inserted one after another, largest first, with ``particles_in_region`` as a
 running total: no random draw stands between the sieve curve and the assembly.
 
-Geometry (m): the bottom platen's top face is at z = -height/2, as in the LAMMPS packing. The
-particles are inserted loose (``insertion_fraction``) into a taller bore; the top platen starts just
-above them and is driven by LIGGGHTS' servo (``fix mesh/surface/stress/servo``) to the compaction
-force. Masses are scaled by ``packing.density_scale``, as in the LAMMPS packing (statics do not
-depend on them).
+Geometry (m): the bottom platen's top face is at z = -height/2, as in the LAMMPS packing. With
+``compaction = "grow"`` the particles go in at a reduced size into the mould closed by the top platen
+at the height where, at full size, they fill ``growth_fraction`` of it, and grow to full size there,
+so that both ends form against a platen; with ``"pour"`` they go in loose above the bottom platen and
+settle under gravity, leaving a free top surface. Either way the top platen is then driven by
+LIGGGHTS' servo (``fix mesh/surface/stress/servo``) to the compaction force. Masses are scaled by
+``packing.density_scale``, as in the LAMMPS packing (statics do not depend on them).
 """
 
 from __future__ import annotations
@@ -113,27 +115,37 @@ def plan_liggghts_packing(case: Case, case_file: str, case_hash: str) -> Liggght
     r_min, r_max = float(radii.min()), float(radii.max())
     edge = lg.mesh_edge if lg.mesh_edge is not None else 2.0 * case.grading.d_min
     z_bottom = -hz
-    fill_height = float(np.sum(4.0 / 3.0 * np.pi * radii**3)) / (lg.insertion_fraction * area)
-    z_fill = z_bottom + fill_height
-    gap = 0.5 * r_max
+    grow = lg.compaction == "grow"
+    rho = case.material.density * p.density_scale
+    poisson = 0.25
+    dt = hertz_timestep(r_min, rho, lg.young_modulus, poisson, p.timestep_safety)
+    chunk = lg.check_every  # the hold's chunks must end on multiples of check_every steps (fix ave/time)
     plate = max(2.0 * edge, 0.05 * min(hx, hy) * 2.0)  # platen thickness, m
-    z_top0 = z_fill + gap  # lower face of the top platen at the start
+    solid = float(np.sum(4.0 / 3.0 * np.pi * radii**3))  # m^3
+    if grow:  # inserted at reduced radii into the closed mould, grown to full size (still loose), then compacted
+        scale = (lg.insertion_fraction / lg.growth_fraction) ** (1.0 / 3.0)
+        fill_height = solid / (lg.growth_fraction * area)
+        z_top0 = z_bottom + fill_height  # the top platen closes the mould while the particles grow
+        growth_steps = p.growth_increments * p.steps_per_increment
+        settle_steps = p.steps_per_increment + (-(p.steps_per_increment + growth_steps + len(templates))) % chunk
+    else:  # inserted loose above the bottom platen, settled under gravity, compacted by the servo
+        scale = 1.0
+        fill_height = solid / (lg.insertion_fraction * area)
+        z_top0 = z_bottom + fill_height + 0.5 * r_max  # lower face of the top platen at the start
+        growth_steps = 0
+        settle_steps = int(math.ceil(3.0 * math.sqrt(2.0 * fill_height / 9.81) / dt))  # three fall times
+        settle_steps += (-(settle_steps + len(templates))) % chunk
+    z_fill = z_bottom + fill_height
     z_mould = z_top0 + plate + 2.0 * r_max
     wall = plate
     meshes = _meshes(s.shape, hx, hy, z_bottom, z_top0, z_mould, plate, wall, edge)
     stress = lg.servo_stress if lg.servo_stress is not None else (
         0.5 * p.locked_in_stress_fraction * case.material.compressive_strength)
     force = stress * area
-    rho = case.material.density * p.density_scale
-    poisson = 0.25
-    dt = hertz_timestep(r_min, rho, p.young_modulus, poisson, p.timestep_safety)
     seeds = primes(case.meta.seed, 3 * len(templates))
-    settle_steps = int(math.ceil(3.0 * math.sqrt(2.0 * fill_height / 9.81) / dt))
-    chunk = lg.check_every  # the insertions take one step each: end the settling on a multiple of a chunk
-    settle_steps += (-(settle_steps + len(templates))) % chunk
     margin = 2.0 * r_max + wall
     cum = np.cumsum([t.count for t in templates])
-    rows = [{"i": k + 1, "radius": num(t.radius), "count": t.count, "total": int(cum[k]),
+    rows = [{"i": k + 1, "radius": repr(scale * t.radius), "count": t.count, "total": int(cum[k]),
              "seed_template": seeds[3 * k], "seed_distribution": seeds[3 * k + 1], "seed_insert": seeds[3 * k + 2]}
             for k, t in enumerate(templates)]
     if s.shape == "cylinder":
@@ -144,13 +156,18 @@ def plan_liggghts_packing(case: Case, case_file: str, case_hash: str) -> Liggght
     ctx.update(
         box={"xlo": num(-hx - margin), "xhi": num(hx + margin), "ylo": num(-hy - margin), "yhi": num(hy + margin),
              "zlo": num(z_bottom - plate - margin), "zhi": num(z_mould + margin)},
-        skin=num(0.3 * r_min), modulus=num(p.young_modulus), poisson=num(poisson), restitution=num(lg.restitution),
+        skin=num(0.3 * r_min), modulus=num(lg.young_modulus), poisson=num(poisson), restitution=num(lg.restitution),
         friction=num(lg.friction), timestep=num(dt), density=num(rho), templates=rows, fill_region=fill_region,
         top_centre=num(z_top0 + plate / 2.0), target_force=num(force), servo_velocity=num(lg.servo_velocity),
         contact_velocity=num(lg.servo_contact_velocity), servo_ratio=num(lg.servo_contact_velocity * dt / r_min),
         thermo_every=lg.check_every, n_particles=int(cum[-1]), settle_steps=settle_steps,
         average_every=max(1, lg.check_every // 100), average_count=min(100, lg.check_every),
-        fill_text=f"{num(fill_height)} m of bore above the bottom platen at solid fraction {num(lg.insertion_fraction)}",
+        compaction=lg.compaction, scale=num(scale), growth_increments=p.growth_increments,
+        steps_per_increment=p.steps_per_increment, growth_factor=repr((1.0 / scale) ** (1.0 / p.growth_increments)),
+        growth_timestep=num(dt * scale),  # the Rayleigh step is proportional to the radius
+        fill_text=(f"the closed mould ({num(fill_height)} m) at {num(scale)} x their radii (solid fraction "
+                   f"{num(lg.insertion_fraction)})" if grow else
+                   f"{num(fill_height)} m of bore above the bottom platen at solid fraction {num(lg.insertion_fraction)}"),
         stress=num(stress), mesh_edge=num(edge),
     )
     ctx["fixed_meshes"] = [name[:-4] for name in meshes if name != "top.stl"]

@@ -57,10 +57,29 @@ def test_servo_holds_the_platen_at_the_target_force(packed):
     a = read_assembly(packed / "liggghts" / "assembly.npz")
     overlap = a.r - (a.x[:, 2] - plan.z_bottom)
     touching = overlap > 0.0
-    y_star = case.packing.young_modulus / (2.0 * (1.0 - 0.25**2))
+    y_star = case.packing.liggghts.young_modulus / (2.0 * (1.0 - 0.25**2))
     force = np.sum(4.0 / 3.0 * y_star * np.sqrt(a.r[touching]) * overlap[touching] ** 1.5)
     assert touching.sum() >= 5
     assert force == pytest.approx(plan.target_force, rel=0.015)
+
+
+def test_both_ends_are_seated_on_their_platens(packed):
+    """The loading platens of the LAMMPS stage press on the particles that touch the packing's platens.
+    Grown in the closed mould, the top end forms against its platen as the bottom one does, so about
+    as many particles touch each (a gravity-settled bed under a servo platen touched half as many at the
+    top of ucs_small: the loading then crushed the top end first, 27 % below the LAMMPS-packed peak).
+    The counts are judged with a tolerance of 2 % of the smallest radius; 0.75: the tiny cylinder has
+    about 40 particles on each end, so a quarter covers the scatter of a random packing."""
+    case = load_case(CASE)
+    plan = plan_liggghts_packing(case, str(CASE), "t")
+    a = read_assembly(packed / "liggghts" / "assembly.npz")
+    result = json.loads((packed / "liggghts" / "liggghts.json").read_text())
+    top_face = result["platen_z_m"] - plan.plate_thickness / 2.0
+    tol = 0.02 * a.r.min()
+    on_top = int(np.sum(a.x[:, 2] + a.r >= top_face - tol))
+    on_bottom = int(np.sum(a.x[:, 2] - a.r <= plan.z_bottom + tol))
+    assert on_bottom >= 15
+    assert on_top >= 0.75 * on_bottom, (on_top, on_bottom)
 
 
 def test_hand_over_keeps_count_radii_and_positions_exactly(packed):

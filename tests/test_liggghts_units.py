@@ -79,3 +79,42 @@ def test_servo_stress_from_the_case(small):
 def test_deck_commands_skip_comments_and_join_continuations():
     text = "# header\nunits si\n\nfix a all &\n   gravity 9.81 vector 0 0 -1  # down\nrun 10\n"
     assert deck_commands(text) == [(2, "units si"), (4, "fix a all gravity 9.81 vector 0 0 -1"), (6, "run 10")]
+
+
+def test_grow_deck_inserts_small_and_grows_to_the_template_radii(small):
+    """compaction = "grow": the templates go in at scale x their radii into the closed mould, and the
+    growth runs multiply every diameter back to full size (to round-off) before the servo starts."""
+    lg = small.packing.liggghts
+    assert lg.compaction == "grow"
+    plan = plan_liggghts_packing(small, "c.toml", "h")
+    commands = [c for _, c in deck_commands(plan.deck)]
+    scale = (lg.insertion_fraction / lg.growth_fraction) ** (1 / 3)
+    inserted = [float(c.split("radius constant ")[1]) for c in commands if c.startswith("fix pts")]
+    assert inserted == pytest.approx([scale * t.radius for t in plan.templates], rel=1e-15)
+    factor = float(next(c for c in commands if c.startswith("variable grown atom")).split("*")[-1])
+    growth = sum(c == "set group all diameter v_grown" for c in commands)
+    assert growth == small.packing.growth_increments
+    assert scale * factor**growth == pytest.approx(1.0, rel=1e-12)
+    assert not any("gravity" in c for c in commands)
+    # the mould closes at the height where the full-size particles fill growth_fraction of it
+    solid = np.sum(4 / 3 * np.pi * template_radii(plan.templates) ** 3)
+    top = next(c for c in commands if c.startswith("fix top all mesh/surface/stress/servo"))
+    z_centre = float(top.split(" com ")[1].split()[2])
+    assert z_centre - plan.plate_thickness / 2 - plan.z_bottom == pytest.approx(solid / (lg.growth_fraction * plan.area))
+    # the chunks of the hold end on multiples of check_every: insertion, growth and relaxation steps add up
+    steps = [int(c.split()[1]) for c in commands if c.startswith("run ")]
+    assert sum(steps) % lg.check_every == 0
+    # the growth runs use the step of the reduced radii, the rest the full-size step
+    timesteps = [float(c.split()[1]) for c in commands if c.startswith("timestep")]
+    assert timesteps[-1] == pytest.approx(plan.timestep) and min(timesteps) == pytest.approx(scale * plan.timestep)
+
+
+def test_pour_deck_settles_under_gravity(small):
+    plan = plan_liggghts_packing(with_changes(small, {"packing.liggghts.compaction": "pour"}), "c.toml", "h")
+    commands = [c for _, c in deck_commands(plan.deck)]
+    assert any(c.startswith("fix settle all gravity 9.81") for c in commands)
+    assert not any(c.startswith("set group all diameter") for c in commands)
+    inserted = [float(c.split("radius constant ")[1]) for c in commands if c.startswith("fix pts")]
+    assert inserted == pytest.approx([t.radius for t in plan.templates], rel=1e-9)
+    steps = [int(c.split()[1]) for c in commands if c.startswith("run ")]
+    assert sum(steps) % small.packing.liggghts.check_every == 0
