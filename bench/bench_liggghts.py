@@ -1,9 +1,9 @@
-"""Throughput of the LIGGGHTS packing stage: the case's insertion, settling and servo hold on 1 and 2 ranks.
+"""Throughput of the LIGGGHTS packing stage: the case's insertion, growth (or settling) and servo hold on 1 and 2 ranks.
 
     .venv/bin/python bench/bench_liggghts.py [CASE] [--ranks 1,2]
 
 Prints, per rank count, the particles, the steps of the servo hold, its wall time and atom-steps/s
-(hold phase only: insertion and settling are reported as the deck's wall time).
+(hold phase only: insertion and growth or settling are reported as the deck's wall time).
 """
 
 from __future__ import annotations

@@ -266,7 +266,9 @@ class Runner:
             raise SpecimenError(
                 f"LIGGGHTS servo compaction did not settle within packing.liggghts.max_steps = "
                 f"{case.packing.liggghts.max_steps} steps: the platen force is {result['final_ratio']:.3f} x the target "
-                f"(tolerance {case.packing.liggghts.servo_tolerance}); raise max_steps or servo_tolerance")
+                f"(tolerance {case.packing.liggghts.servo_tolerance}); raise max_steps or servo_tolerance"
+                + ("; a force that stays above the target means the grown assembly was already jammed: lower "
+                   "packing.liggghts.growth_fraction" if case.packing.liggghts.compaction == "grow" else ""))
         assembly = read_assembly(stage / "assembly.npz")
         packed = packed_specimen(case, assembly)
         if self.rank == 0:
