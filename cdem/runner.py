@@ -507,7 +507,7 @@ class Runner:
         if self.rank == 0:
             os.replace(self.out / "checkpoint" / "load.restart.tmp", self.out / "checkpoint" / "load.restart")
             state = {"history": rows, "loading_wall_time_s": elapsed}
-            if getattr(self, "servo", None) is not None:
+            if self.servo is not None:
                 state["servo"] = self.servo.state()
             write_json(self.out / "checkpoint" / "state.json", state)
         self._write_history(rows)

@@ -183,8 +183,9 @@ class LiggghtsPacking(Section):
 
     compaction: Literal["grow", "pour"] = Field(
         default="grow", description="grow: inserted at reduced radii into the closed mould and grown to full size "
-                                    "(to growth_fraction, still loose), then compacted by the servo platen; pour: inserted loose above the bottom platen, settled under gravity, "
-                                    "then compacted by the servo platen")
+                                    "(to growth_fraction, still loose), then compacted by the servo platen; pour: "
+                                    "inserted loose above the bottom platen, settled under gravity, then compacted "
+                                    "by the servo platen")
     growth_fraction: float = Field(default=0.6, ge=0.3, le=0.64,
                                    description="grow: solid fraction the particles reach at full size in the closed mould, "
                                                "below jamming, so that the servo platen compacts them from there")

@@ -127,14 +127,15 @@ def plan_liggghts_packing(case: Case, case_file: str, case_hash: str) -> Liggght
         fill_height = solid / (lg.growth_fraction * area)
         z_top0 = z_bottom + fill_height  # the top platen closes the mould while the particles grow
         growth_steps = p.growth_increments * p.steps_per_increment
-        settle_steps = p.steps_per_increment + (-(p.steps_per_increment + growth_steps + len(templates))) % chunk
+        settle_steps = p.steps_per_increment  # relaxation at full size, platen held
     else:  # inserted loose above the bottom platen, settled under gravity, compacted by the servo
         scale = 1.0
         fill_height = solid / (lg.insertion_fraction * area)
         z_top0 = z_bottom + fill_height + 0.5 * r_max  # lower face of the top platen at the start
         growth_steps = 0
         settle_steps = int(math.ceil(3.0 * math.sqrt(2.0 * fill_height / 9.81) / dt))  # three fall times
-        settle_steps += (-(settle_steps + len(templates))) % chunk
+    # the insertions take one step each: the last run before the hold ends on a multiple of a chunk
+    settle_steps += (-(len(templates) + growth_steps + settle_steps)) % chunk
     z_fill = z_bottom + fill_height
     z_mould = z_top0 + plate + 2.0 * r_max
     wall = plate
