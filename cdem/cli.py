@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 from cdem import __version__
-from cdem.errors import CaseError, CdemError
+from cdem.errors import CaseError, CdemError, RunInterrupted
 
 
 def _validate(args) -> int:
@@ -115,6 +115,8 @@ def _report(args) -> int:
 
     s = make_report(args.folder)
     print(f"{args.folder}: summary.json, report.md and plots written")
+    if not s.get("complete", True):
+        print(f"  warning: the run is incomplete (status {s['run_status']}); the report covers the loading so far")
     print(f"  {headline(s)}")
     ref = s.get("reference")
     if ref and "peak_stress_ratio" in ref:
@@ -130,8 +132,12 @@ def _cracks(args) -> int:
     from postproc.analysis import crack_analysis  # noqa: PLC0415
     from postproc.run_folder import RunFolder  # noqa: PLC0415
 
+    if not 0.0 < args.bin <= 90.0 or abs(180.0 / args.bin - round(180.0 / args.bin)) > 1e-9:
+        raise CdemError(f"--bin: the rosette bin width must divide 180 and lie in (0, 90] degrees, got {args.bin:g}")
     run = RunFolder(args.folder)
     states = [t.strip() for t in args.at.split(",") if t.strip()]
+    if not states:
+        raise CdemError("--at: name at least one state (initial, peak, end or a step number)")
     res = crack_analysis(run, states, args.plane, args.bin, args.weighted)
     print(f"{args.folder}: cracks.csv, cracks.parquet, rosette_{args.plane}{'_area' if args.weighted else ''}.png, stereonet.png")
     for st in states:
@@ -141,12 +147,27 @@ def _cracks(args) -> int:
 
 
 def _floats(text: str, n: int, name: str) -> list[float]:
+    import math  # noqa: PLC0415
+
     try:
         vals = [float(v) for v in text.split(",")]
     except ValueError:
         vals = []
-    if len(vals) != n:
+    if len(vals) != n or not all(math.isfinite(v) for v in vals):
         raise CdemError(f"--{name}: expected {n} comma-separated numbers, got {text!r}")
+    return vals
+
+
+def _positive_list(text: str, name: str) -> list[float]:
+    """Comma-separated finite numbers > 0 (at most 32 of them)."""
+    import math  # noqa: PLC0415
+
+    try:
+        vals = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise CdemError(f"--{name}: expected comma-separated numbers > 0, got {text!r}") from None
+    if not vals or len(vals) > 32 or not all(math.isfinite(v) and v > 0 for v in vals):
+        raise CdemError(f"--{name}: expected 1 to 32 comma-separated finite numbers > 0, got {text!r}")
     return vals
 
 
@@ -156,8 +177,8 @@ def _sphere(args) -> int:
     from postproc.spheres import Sphere  # noqa: PLC0415
 
     centre = _floats(args.center, 3, "center")
-    if not args.radius > 0:
-        raise CdemError(f"--radius: must be > 0 m, got {args.radius}")
+    if not 0 < args.radius < 100:
+        raise CdemError(f"--radius: must be > 0 and < 100 m, got {args.radius}")
     run = RunFolder(args.folder)
     name = args.name or "cli"
     res = sphere_analysis(run, [Sphere(tuple(centre), args.radius, name)])[name]
@@ -192,7 +213,7 @@ def _compare(args) -> int:
 def _rate_study(args) -> int:
     from cdem.rate_study import rate_study  # noqa: PLC0415
 
-    factors = [float(f) for f in args.factors.split(",")]
+    factors = _positive_list(args.factors, "factors")
     table = rate_study(args.case, args.out or str(Path("runs") / (Path(args.case).stem + "_rates")), factors,
                        jobs=args.jobs)
     stress = table["peak_key"] == "peak_stress_Pa"
@@ -259,6 +280,28 @@ def _doctor(args) -> int:
     return 0
 
 
+def _count(text: str) -> int:
+    """argparse type: a whole number from 1 to 1024 (ranks, jobs, iterations)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number from 1 to 1024, got {text!r}") from None
+    if not 1 <= value <= 1024:
+        raise argparse.ArgumentTypeError(f"expected a whole number from 1 to 1024, got {value}")
+    return value
+
+
+def _fraction(text: str) -> float:
+    """argparse type: a number in (0, 1)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text!r}") from None
+    if not 0.0 < value < 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {value}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="cdem", description="Concrete discrete-element laboratory")
     p.add_argument("--version", action="version", version=f"concrete-dem {__version__}")
@@ -273,7 +316,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--force", action="store_true", help="discard what the folder holds and rerun")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.add_argument("--specimen-only", action="store_true", help="pack (or reuse) the specimen and stop")
-    r.add_argument("--ranks", type=int, default=1,
+    r.add_argument("--ranks", type=_count, default=1,
                    help="MPI ranks; cdem starts the jobs itself (LIGGGHTS under the system mpirun, LAMMPS under the "
                         "wheel's mpiexec); without it, run `mpiexec -n N cdem run` for a LAMMPS-packed case")
     r.set_defaults(func=_run)
@@ -306,14 +349,14 @@ def build_parser() -> argparse.ArgumentParser:
     rs.add_argument("--factors", default="0.5,1,2", help="velocity multipliers (default 0.5,1,2)")
     rs.add_argument("--out", help="parent folder of the runs")
     rs.set_defaults(func=_rate_study)
-    rs.add_argument("--jobs", type=int, help="runs at once (default: the machine's cores)")
+    rs.add_argument("--jobs", type=_count, help="runs at once (default: the machine's cores)")
     sw = sub.add_parser("sweep", help="run a grid of case variants in parallel and tabulate the summaries")
     sw.add_argument("case")
     sw.add_argument("--set", action="append", required=True, metavar="KEY=V1,V2",
                     help="a dotted case key and its values, e.g. bonds.tensile_strength=2e6,4e6 (repeat for a grid)")
     sw.add_argument("--out", help="parent folder of the runs (default runs/<case>_sweep)")
-    sw.add_argument("--jobs", type=int, help="runs at once (default: cores / ranks)")
-    sw.add_argument("--ranks", type=int, default=1, help="MPI ranks per run (default 1)")
+    sw.add_argument("--jobs", type=_count, help="runs at once (default: cores / ranks)")
+    sw.add_argument("--ranks", type=_count, default=1, help="MPI ranks per run (default 1)")
     sw.add_argument("--one-at-a-time", action="store_true",
                     help="the case itself, then each key's values alone (a sensitivity study) instead of the full grid")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -326,8 +369,8 @@ def build_parser() -> argparse.ArgumentParser:
     ca.add_argument("--rve", default="auto", help="calibration cylinder: auto (10 median diameters), case, or D,H in m")
     ca.add_argument("--ft-test", default="direct", choices=["direct", "brazilian", "both"],
                     help="the test whose strength is ft: direct tension (default), Brazilian splitting, or both (fit the direct one)")
-    ca.add_argument("--tolerance", type=float, default=0.05, help="relative error at which to stop (default 0.05)")
-    ca.add_argument("--max-iterations", type=int, default=8)
+    ca.add_argument("--tolerance", type=_fraction, default=0.05, help="relative error at which to stop (default 0.05)")
+    ca.add_argument("--max-iterations", type=_count, default=8)
     ca.add_argument("--out", help="calibration folder (default runs/<case>_calibration)")
     ca.add_argument("--case-out", help="where to write the calibrated case (default in the calibration folder)")
     ca.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -344,6 +387,9 @@ def main(argv: list[str] | None = None) -> int:
     except CaseError as exc:
         print(f"error: invalid case file\n{exc}", file=sys.stderr)
         return 2
+    except RunInterrupted as exc:
+        print(str(exc), file=sys.stderr)
+        return 130
     except CdemError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1

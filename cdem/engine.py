@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 from typing import Iterable
 
+from .deck_guard import check_command, deck_commands
 from .errors import EngineError, EngineMissing
 
 _MPI_PRELOADED = False
@@ -54,6 +55,27 @@ def mpi_barrier() -> None:
     mpi.MPI_Initialized(ctypes.byref(flag))
     if flag.value:
         mpi.MPI_Barrier(ctypes.c_int(MPICH_COMM_WORLD))
+
+
+MPICH_INT = 0x4C000405  # MPI_INT in the MPICH ABI
+MPICH_MAX = 0x58000001  # MPI_MAX
+
+
+def mpi_any(flag: bool) -> bool:
+    """True on every rank when ``flag`` is true on any rank (MPI_Allreduce with MPI_MAX); ``flag`` without MPI.
+
+    The runner agrees through it on what one rank saw (a signal, a folder lock that failed), so that
+    every rank takes the same branch of a collective engine command."""
+    preload_mpi()
+    mpi = ctypes.CDLL("libmpi.so.12")
+    initialised = ctypes.c_int(0)
+    mpi.MPI_Initialized(ctypes.byref(initialised))
+    if not initialised.value:
+        return bool(flag)
+    send, recv = ctypes.c_int(int(bool(flag))), ctypes.c_int(0)
+    mpi.MPI_Allreduce(ctypes.byref(send), ctypes.byref(recv), ctypes.c_int(1), ctypes.c_int(MPICH_INT),
+                      ctypes.c_int(MPICH_MAX), ctypes.c_int(MPICH_COMM_WORLD))
+    return bool(recv.value)
 
 
 def lmp_binary() -> Path:
@@ -98,7 +120,9 @@ class Lammps:
 
     # -- commands ---------------------------------------------------------------------------
     def command(self, line: str, where: str = "") -> None:
-        """Send one command; an engine error is re-raised with the offending line."""
+        """Send one command; a line the toolkit could not have written is refused before the engine
+        sees it (``cdem.deck_guard``), an engine error is re-raised with the offending line."""
+        check_command(line, self.name, where)
         text = line.strip()
         if not text or text.startswith("#"):
             return
@@ -109,18 +133,10 @@ class Lammps:
             raise EngineError(self.name, str(exc).splitlines()[0], deck_line=text, where=where) from None
 
     def run_deck(self, text: str, name: str) -> None:
-        """Execute a rendered deck line by line (the engine strips comments; '&' continues a line)."""
-        pending = ""
-        start = 0
-        for number, raw in enumerate(text.splitlines(), start=1):
-            line = raw.rstrip()
-            if not pending:
-                start = number
-            if line.endswith("&"):
-                pending += line[:-1] + " "
-                continue
-            self.command(pending + line, where=f"{name}:{start}")
-            pending = ""
+        """Execute a rendered deck command by command: the whole deck is checked first (printable
+        ASCII and newlines only, every command one the toolkit uses), then sent ('&' continues a line)."""
+        for number, command in deck_commands(text, self.name, name):
+            self.command(command, where=f"{name}:{number}")
 
     def commands(self, lines: Iterable[str], where: str = "") -> None:
         for line in lines:

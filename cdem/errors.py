@@ -40,3 +40,14 @@ class SpecimenError(CdemError):
 
 class RunFolderError(CdemError):
     """A run folder is missing files or belongs to another case."""
+
+
+class DeckRefused(EngineError):
+    """A deck line the toolkit could not have written: refused before the engine sees it."""
+
+    def __init__(self, engine: str, message: str, deck_line: str = "", where: str = ""):
+        super().__init__(engine, f"deck line refused before it reached the engine: {message}", deck_line, where)
+
+
+class RunInterrupted(CdemError):
+    """A run stopped on SIGINT or SIGTERM after writing its checkpoint; the message says how to resume."""

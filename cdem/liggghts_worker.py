@@ -20,6 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
+from cdem.deck_guard import check_command
+from cdem.deck_guard import deck_commands as guarded_commands
+from cdem.errors import CdemError
 from cdem.io import write_bytes, write_json
 from cdem.liggghts import PROGRESS_FILE, Liggghts, mpi_finalize, unbuffered_stdout, worker_rank
 
@@ -28,21 +31,10 @@ class StageFailed(Exception):
     pass
 
 
-def deck_commands(text: str) -> list[tuple[int, str]]:
-    """(line number, command) of every non-blank, non-comment line, blanks collapsed; '&' continues a line."""
-    out, pending, start = [], "", 0
-    for number, raw in enumerate(text.splitlines(), start=1):
-        line = raw.split("#", 1)[0].rstrip()
-        if not pending:
-            start = number
-        if line.endswith("&"):
-            pending += line[:-1] + " "
-            continue
-        line = " ".join((pending + line).split())
-        pending = ""
-        if line:
-            out.append((start, line))
-    return out
+def deck_commands(text: str, name: str = "deck") -> list[tuple[int, str]]:
+    """(line number, command) of every command, blanks collapsed, '&' joined; every line checked by
+    ``cdem.deck_guard`` (printable ASCII, commands the toolkit's LIGGGHTS decks use) before any runs."""
+    return guarded_commands(text, "LIGGGHTS", name)
 
 
 def run(plan: dict) -> dict:
@@ -50,7 +42,7 @@ def run(plan: dict) -> dict:
     t0 = time.time()
     lmp = Liggghts(["-log", plan.get("log", "log.liggghts"), "-echo", "none"])
     deck_file = plan["deck"]
-    for number, command in deck_commands(Path(deck_file).read_text()):
+    for number, command in deck_commands(Path(deck_file).read_text(encoding="ascii", errors="replace"), deck_file):
         if rank == 0:
             write_json(PROGRESS_FILE, {"deck": deck_file, "line": number, "command": command})
         lmp.command(command)
@@ -68,7 +60,9 @@ def run(plan: dict) -> dict:
     converged = not hold
     t1 = time.time()
     while hold and steps < plan["max_steps"]:
-        lmp.command(f"run {plan['check_every']}")
+        command = f"run {int(plan['check_every'])}"
+        check_command(command, "LIGGGHTS", "hold loop")
+        lmp.command(command)
         steps += plan["check_every"]
         force = lmp.fix_scalar(plan["force_fix"])  # N, +z: the particles push the platen up
         ratio = force / plan["target_force"]
@@ -113,8 +107,8 @@ def main(argv: list[str] | None = None) -> int:
     code = 0
     try:
         run(plan)
-    except StageFailed as exc:
-        print(f"CDEM-ERROR: {exc}", flush=True)
+    except (StageFailed, CdemError) as exc:
+        print("CDEM-ERROR: " + " / ".join(str(exc).splitlines()), flush=True)
         code = 3
     finally:
         if "OMPI_COMM_WORLD_SIZE" in os.environ:

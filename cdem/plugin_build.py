@@ -21,6 +21,8 @@ from cdem.errors import CdemError
 
 SOURCE_DIR = Path(__file__).resolve().parent / "plugin"
 BUILD_DIR = Path(__file__).resolve().parent.parent / "build" / "plugin"
+# a run folder's copy of the library, which its decks load by this relative path (no absolute path in a deck)
+PLUGIN_FOLDER = "plugin"
 FLAGS = ["-O3", "-shared", "-fPIC", "-std=c++17", "-DLAMMPS_SMALLBIG", "-Wall"]
 
 
@@ -79,3 +81,18 @@ def plugin_path(build: bool = True) -> Path:
             if old != lib:
                 old.unlink(missing_ok=True)
     return lib
+
+
+def copy_into(folder: Path) -> Path:
+    """Copy the plugin into ``folder/plugin/`` (atomically; kept when already there) so that the run
+    folder's decks load it by a relative path and run as they are under the bare ``lmp``."""
+    import shutil  # noqa: PLC0415
+
+    lib = plugin_path()
+    dst = Path(folder) / PLUGIN_FOLDER / lib.name
+    if not dst.exists():
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        tmp = dst.with_suffix(f".{os.getpid()}.tmp")
+        shutil.copyfile(lib, tmp)
+        os.replace(tmp, dst)
+    return dst

@@ -35,7 +35,7 @@ from typing import Iterator
 import numpy as np
 
 from cdem import __version__
-from cdem.errors import RunFolderError
+from cdem.errors import RunFolderError, RunInterrupted
 from cdem.io import write_json, write_text
 from generator.case import BENDING, Case, case_hash, load_case, resolved_case_data, specimen_hash
 from generator.loading import FRAME_COLUMNS
@@ -75,6 +75,7 @@ class Runner:
         self.nprocs = 1
         self.liggghts_ranks = liggghts_ranks  # the LIGGGHTS child's ranks (system OpenMPI), see `cdem run --ranks`
         self.servo = None  # the stress-rate servo of a run under loading.control = "stress_rate"
+        self.lock = None  # the folder's lock while the run holds it (rank 0)
 
     # ---- helpers ----------------------------------------------------------------------------
     def _write(self, rel: str, text: str) -> None:
@@ -90,10 +91,11 @@ class Runner:
             self.echo(msg)
 
     def _check_folder(self) -> dict | None:
-        meta = self.out / "run.json"
-        if not meta.exists():
+        from cdem.folder import read_marker  # noqa: PLC0415
+
+        info = read_marker(self.out)
+        if info is None:
             return None
-        info = json.loads(meta.read_text())
         if info.get("case_hash") != self.hash:
             raise RunFolderError(
                 f"{self.out} holds a run of another case (hash {info.get('case_hash')}, this case {self.hash}); "
@@ -112,17 +114,49 @@ class Runner:
         probe = Lammps(log_file=None)
         self.rank, self.nprocs = probe.rank, probe.nprocs
         probe.close()
-        if force and self.rank == 0 and self.out.exists():
-            shutil.rmtree(self.out)
-        info = None if force else self._check_folder()
+        self._claim_folder(force)
+        try:
+            return self._run_claimed(resume, specimen_only, t_start)
+        finally:
+            self.lock.release()
+
+    def _claim_folder(self, force: bool) -> None:
+        """Check the folder (cdem writes only into a new, empty or its own run folder; ``--force`` clears only
+        its own entries), then take its lock; every rank agrees on the outcome before anything is written."""
+        from cdem import folder as run_folder  # noqa: PLC0415
+        from cdem.engine import mpi_any  # noqa: PLC0415
+
+        problem = None
+        try:
+            (run_folder.check_removable if force else run_folder.check_writable)(self.out, self.case_file)
+        except RunFolderError as exc:
+            problem = exc
+        if mpi_any(problem is not None):
+            raise problem or RunFolderError(f"{self.out}: refused on another rank")
+        self.lock = run_folder.FolderLock(self.out)
+        locked = self.lock.acquire() if self.rank == 0 else True
+        if mpi_any(not locked):
+            raise RunFolderError(f"{self.out}: another cdem run is using this folder (it holds {self.out / run_folder.LOCK_NAME}); "
+                                 "wait for it to end or choose another --out")
+        if force and self.rank == 0:
+            run_folder.clear(self.out)
+        self._all_ranks_done()
+
+    def _run_claimed(self, resume: bool, specimen_only: bool, t_start: float) -> RunResult:
+        info = self._check_folder()
         if info and info.get("status") == "complete":
             self._say(f"{self.out}: already complete for this case (hash {self.hash}); use --force to rerun")
             return RunResult(self.out, json.loads((self.out / "summary.json").read_text()))
-        if info and not resume and (self.out / "checkpoint" / "state.json").exists():
+        has_checkpoint = bool(self._checkpoints())
+        if info and not resume and has_checkpoint:
+            how = ("its process is gone (run.json still says 'running')" if info.get("status") == "running"
+                   else f"status '{info.get('status')}'")
             raise RunFolderError(
-                f"{self.out} holds an interrupted run of this case with a checkpoint; "
+                f"{self.out} holds an interrupted run of this case with a checkpoint ({how}); "
                 "pass --resume to continue it or --force to discard it"
             )
+        if resume and not has_checkpoint:
+            self._say(f"{self.out}: no checkpoint to resume from; the loading starts at step 0")
         if self.rank == 0:
             for sub in ("decks", "specimen", "dumps", "checkpoint"):
                 (self.out / sub).mkdir(parents=True, exist_ok=True)
@@ -141,7 +175,15 @@ class Runner:
                 self._json("run.json", meta)
                 self._all_ranks_done()
                 return RunResult(self.out, {"specimen": spec_report})
-            history, t_load = self._load(spec, resume)
+            self._install_signal_handlers()
+            try:
+                history, t_load = self._load(spec, resume)
+            finally:
+                self._restore_signal_handlers()
+        except (RunInterrupted, KeyboardInterrupt) as exc:
+            meta.update(status="interrupted", error=str(exc) or "interrupted (no checkpoint written by a second signal)")
+            self._json("run.json", meta)
+            raise
         except BaseException as exc:
             meta.update(status="failed", error=str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
             self._json("run.json", meta)
@@ -228,6 +270,7 @@ class Runner:
     def _liggghts_specimen(self):
         """Pack with LIGGGHTS in a child process (rank 0 only; other ranks wait for its files), then
         bond the packed assembly here (the same rules as the LAMMPS packing's last steps)."""
+        from cdem.deck_guard import deck_commands  # noqa: PLC0415
         from cdem.errors import SpecimenError  # noqa: PLC0415
         from cdem.liggghts import run_stage  # noqa: PLC0415
         from generator.grading import grading_error  # noqa: PLC0415
@@ -238,6 +281,7 @@ class Runner:
         t0 = time.time()
         case = self.case
         plan = plan_liggghts_packing(case, str(self.case_file), self.hash)
+        deck_commands(plan.deck, "LIGGGHTS", "decks/pack.lig")  # refused here, before the child starts
         stage = self.out / "liggghts"
         result_file = stage / "liggghts.json"
         if self.rank == 0:
@@ -333,7 +377,6 @@ class Runner:
 
         case = self.case
         chunk = case.output.history_every
-        state_path = self.out / "checkpoint" / "state.json"
         restart = None
         rows: list[dict] = []
         earlier = 0.0  # loading wall time (s) spent before the checkpoint
@@ -342,19 +385,28 @@ class Runner:
             from cdem.servo import StressRateServo  # noqa: PLC0415
 
             servo = StressRateServo(case.loading.stress_rate, case.loading.platen_velocity, 1.0, case.material.young_modulus)
-        if resume and state_path.exists():
-            state = json.loads(state_path.read_text())
-            restart = "checkpoint/load.restart"
+        found = self._checkpoints(echo=self._say) if resume else []
+        self.resumed_from = found[0] if found else None
+        if self.resumed_from is not None:
+            ck = self.resumed_from
+            state = ck.state
+            restart = ck.restart
             rows = state["history"]
             earlier = float(state.get("loading_wall_time_s", 0.0))
             if servo is not None:
                 servo = StressRateServo.from_state(state["servo"])
-            self._say(f"resuming from step {rows[-1]['step']}")
+            if self.rank == 0:
+                from cdem import checkpoint  # noqa: PLC0415
+
+                checkpoint.restore(self.out, ck, self.out / "bond_states")
+            self._all_ranks_done()
+            self._say(f"resuming from the checkpoint at step {rows[-1]['step']} ({ck.path.name})")
         plan = plan_loading(case, spec, str(self.case_file), self.hash, "specimen/specimen.data", chunk, restart)
         if plan.data_specimen is not None and self.rank == 0:
             plan.data_specimen.write_data(self.out / plan.data_file, f"{case.meta.name} loading stage", 0.02)
         deck_name = DECK_NAMES[case.loading.test]
-        self._write(f"decks/{deck_name}.lmp", plan.deck)
+        deck_file = f"decks/{deck_name}.lmp" if restart is None else f"decks/{deck_name}_resume.lmp"
+        self._write(deck_file, plan.deck)
         measure = measure_for(case, plan, spec)
         self.columns = measure.columns
         if restart is None:
@@ -371,11 +423,13 @@ class Runner:
             bar = tqdm(total=max_steps, unit="step", desc=f"{case.meta.name} loading", dynamic_ncols=True)
         own_style = case.has_concrete and case.bonds.model != "bpm"
         if own_style:
-            from cdem.plugin_build import plugin_path  # noqa: PLC0415
+            from cdem.plugin_build import copy_into  # noqa: PLC0415
 
-            plugin_path()  # compiled once per source version (the deck loads it)
+            if self.rank == 0:
+                copy_into(self.out)  # compiled once per source version; the deck loads the folder's copy
+            self._all_ranks_done()
         with working_dir(self.out), Lammps(log_file="log.load.lammps" if restart is None else "log.load.resumed.lammps") as lmp:
-            lmp.run_deck(plan.deck, f"decks/{deck_name}.lmp")
+            lmp.run_deck(plan.deck, deck_file)
             states = energy = None
             if case.has_concrete:
                 from cdem.bond_states import BondStateRecorder  # noqa: PLC0415
@@ -406,8 +460,15 @@ class Runner:
                 if servo is not None:
                     rows[-1]["platen_speed_m_s"] = servo.velocity
                 self._write_frame(lmp, "initial")
-            elif states is not None or energy is not None:
-                self._sample(lmp, states, energy)
+                self._start_history(rows)
+            else:
+                if states is not None or energy is not None:
+                    self._sample(lmp, states, energy)
+                self._start_history(rows)
+                if self.rank == 0:  # the setup above wrote the checkpoint step's (empty) break record again
+                    from cdem import checkpoint  # noqa: PLC0415
+
+                    checkpoint.cut_appended(self.out, self.resumed_from.state.get("appended_bytes", {}))
             peak = max((r[key] for r in rows), default=0.0)
             peak_idx = int(np.argmax([r[key] for r in rows])) if rows else 0
             steps_done = rows[-1]["step"] - rows[0]["step"] if rows else 0
@@ -427,6 +488,7 @@ class Runner:
                         lmp.command(line)
                 row = self._row(lmp, measure, rows[-1], states, energy)
                 rows.append(row)
+                self._append_history(row)
                 if servo is not None:
                     row["platen_speed_m_s"] = servo.velocity  # the speed of the chunk just run
                     before = servo.mode
@@ -447,10 +509,11 @@ class Runner:
                 if past_stop_fraction(rows, peak_idx, L.stop_fraction, min_peak, key):
                     reason = "stop_fraction"
                     break
+                if self._stop_requested():
+                    self._checkpoint(lmp, rows, time.time() - t0, states)
+                    raise RunInterrupted(self._interrupted_message(row["step"]))
                 if case.output.checkpoint_every and row["step"] % case.output.checkpoint_every < chunk:
-                    self._checkpoint(lmp, rows, time.time() - t0)
-                    if states is not None:
-                        states.save()
+                    self._checkpoint(lmp, rows, time.time() - t0, states)
             if bar is not None:
                 bar.close()
             self._write_history(rows)  # before the engine closes: nothing measured is lost if it fails then
@@ -490,11 +553,24 @@ class Runner:
             row.update(self._sample(lmp, states, energy, chunk_done=prev is not None))
         return row
 
+    def _history_line(self, row: dict) -> str:
+        return ",".join(f"{row[c]:.10g}" if isinstance(row[c], float) else str(row[c]) for c in self.columns) + "\n"
+
     def _write_history(self, rows: list[dict]) -> None:
-        lines = [",".join(self.columns)]
-        for r in rows:
-            lines.append(",".join(f"{r[c]:.10g}" if isinstance(r[c], float) else str(r[c]) for c in self.columns))
-        self._write("history.csv", "\n".join(lines) + "\n")
+        self._write("history.csv", ",".join(self.columns) + "\n" + "".join(self._history_line(r) for r in rows))
+
+    def _start_history(self, rows: list[dict]) -> None:
+        """history.csv with the rows so far (atomically), to which every chunk then appends its row."""
+        self._write_history(rows)
+
+    def _append_history(self, row: dict) -> None:
+        """One row appended to history.csv in one write (a crash keeps every finished chunk's row)."""
+        if self.rank == 0:
+            fd = os.open(self.out / "history.csv", os.O_WRONLY | os.O_APPEND)
+            try:
+                os.write(fd, self._history_line(row).encode("ascii"))
+            finally:
+                os.close(fd)
 
     def _write_frame(self, lmp, label: str) -> None:
         """dumps/atoms.<label>.dump, written by the engine's rank 0 under a temporary name, then renamed."""
@@ -502,15 +578,64 @@ class Runner:
         if self.rank == 0:  # complete when the collective command returns
             os.replace(f"dumps/atoms.{label}.dump.tmp", f"dumps/atoms.{label}.dump")
 
-    def _checkpoint(self, lmp, rows: list[dict], elapsed: float) -> None:
-        lmp.command("write_restart checkpoint/load.restart.tmp")
+    def _checkpoints(self, echo=None) -> list:
+        from cdem import checkpoint  # noqa: PLC0415
+
+        return checkpoint.find(self.out, echo)
+
+    def _checkpoint(self, lmp, rows: list[dict], elapsed: float, states) -> None:
+        """checkpoint/step<N>/: restart file, runner state, bond states and the appended files' sizes;
+        the last two are kept."""
+        from cdem import checkpoint  # noqa: PLC0415
+
+        step = rows[-1]["step"]
+        tmp = None
         if self.rank == 0:
-            os.replace(self.out / "checkpoint" / "load.restart.tmp", self.out / "checkpoint" / "load.restart")
+            tmp = checkpoint.begin(self.out, step)
+        self._all_ranks_done()
+        lmp.command(f"write_restart {checkpoint.FOLDER}/.step{step:010d}.tmp/{checkpoint.RESTART}{RESTART_OPTIONS}")
+        if states is not None:
+            states.save()
+        self._all_ranks_done()
+        if self.rank == 0:
             state = {"history": rows, "loading_wall_time_s": elapsed}
             if self.servo is not None:
                 state["servo"] = self.servo.state()
-            write_json(self.out / "checkpoint" / "state.json", state)
-        self._write_history(rows)
+            checkpoint.finish(self.out, tmp, step, state, self.out / "bond_states" if states is not None else None)
+
+    # ---- interruptions ------------------------------------------------------------------------
+    def _install_signal_handlers(self) -> None:
+        """SIGINT and SIGTERM ask the loading loop to stop after its chunk (checkpoint, history, status);
+        a second signal stops at once."""
+        import signal  # noqa: PLC0415
+
+        self._signals = 0
+
+        def handler(signum, frame):
+            self._signals += 1
+            if self._signals > 1:
+                raise KeyboardInterrupt
+        self._old_handlers = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+
+    def _restore_signal_handlers(self) -> None:
+        import signal  # noqa: PLC0415
+
+        for sig, old in getattr(self, "_old_handlers", {}).items():
+            signal.signal(sig, old)
+        self._old_handlers = {}
+
+    def _stop_requested(self) -> bool:
+        from cdem.engine import mpi_any  # noqa: PLC0415
+
+        return mpi_any(getattr(self, "_signals", 0) > 0) if self.nprocs > 1 else getattr(self, "_signals", 0) > 0
+
+    def _interrupted_message(self, step: int) -> str:
+        return (f"interrupted at step {step}: checkpoint and history written; continue with "
+                f"`cdem run {self.case_file} --out {self.out} --resume`")
+
+
+# write_restart options: see the checkpoint determinism notes in the README
+RESTART_OPTIONS = ""
 
 
 def write_case_copy(case_file: Path, dst: Path) -> None:
@@ -518,6 +643,8 @@ def write_case_copy(case_file: Path, dst: Path) -> None:
     resolved case (every key in one file, so the folder stands alone)."""
     import tomllib  # noqa: PLC0415
 
+    if dst.exists() and dst.samefile(case_file):  # the run folder's own copy, run again
+        return
     raw = tomllib.loads(Path(case_file).read_text(encoding="utf-8"))
     if "base" not in raw.get("meta", {}):
         shutil.copyfile(case_file, dst)
@@ -539,11 +666,12 @@ def past_stop_fraction(rows: list[dict], peak_idx: int, fraction: float, min_pea
 
 
 class QuasiStaticMonitor:
-    """Warns once if, on the rising branch, the kinetic energy stays above ``limit`` x the boundary work.
+    """Warns once while the run goes on when the quasi-static rule of the summary
+    (``postproc.summary.QUASI_STATIC_RULE``), applied to the rows so far, fails.
 
-    Rows whose ``key`` (stress or force) is below ``min_stress`` are the start-up of loading, when the
-    boundary work is still tiny.
-    """
+    It looks only while the load rises and once ``window`` rows lie above ``min_stress`` (the start-up
+    of loading, when the boundary work is still tiny); the summary applies the same rule to the whole
+    rising branch and decides."""
 
     window = 20
 
@@ -554,16 +682,19 @@ class QuasiStaticMonitor:
         self.warned = False
 
     def check(self, rows: list[dict], peak_idx: int) -> str | None:
+        from postproc.summary import prepeak_kinetic_ratio  # noqa: PLC0415
+
         if self.warned or peak_idx != len(rows) - 1 or len(rows) <= self.window:
             return None
-        if min(r[self.key] for r in rows[-self.window:]) <= self.min_stress:
+        if sum(r[self.key] > self.min_stress for r in rows) < self.window:
             return None
-        recent = [r["kinetic_J"] / max(r["boundary_work_J"], 1e-30) for r in rows[-self.window:]]
-        if float(np.median(recent)) <= self.limit:
+        ratio = prepeak_kinetic_ratio(rows, self.key)
+        if not ratio > self.limit:
             return None
         self.warned = True
-        return (f"warning: kinetic energy stays above {self.limit:.1%} of the boundary work (step {rows[-1]['step']}): "
-                "loading is not quasi-static, lower the loading velocity")
+        return (f"warning: so far the median kinetic energy is {ratio:.2%} of the boundary work on the rising branch "
+                f"(limit {self.limit:.1%}, step {rows[-1]['step']}): loading may not be quasi-static; the summary "
+                "applies the same rule to the whole rising branch")
 
 
 def standalone_tail(steps: int) -> str:

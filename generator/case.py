@@ -19,26 +19,49 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from cdem.errors import CaseError
 
-SAFE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
+SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")  # used with fullmatch: no trailing newline slips by
+# free text (descriptions, sources): no control characters, no line or paragraph separators
+_UNSAFE_TEXT = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029]")
+
+# a loading whose estimated steps to its maximum strain or displacement exceed this is refused: at the
+# 1e5-1e6 particle-steps per second of two cores it would not end within weeks
+MAX_LOADING_STEPS = 200_000_000
+# packing steps (growth and relaxation, or LIGGGHTS compaction) allowed in all
+MAX_PACKING_STEPS = 100_000_000
+# the stop criterion is checked once per history chunk: a run must span at least this many chunks
+MIN_CHUNKS = 10
+
+
+def free_text(v: str) -> str:
+    """Refuse control characters and line separators in free text (it reaches reports and JSON)."""
+    bad = _UNSAFE_TEXT.search(v)
+    if bad:
+        raise ValueError(f"control or line-separator character U+{ord(bad.group()):04X} is not allowed")
+    return v
 
 
 class Section(BaseModel):
     """Base for every case section: unknown keys are errors, no silent type coercion."""
 
-    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False)
 
 
 class Meta(Section):
     name: str = Field(description="run name; letters, digits, '_', '-', '.' (reaches decks and paths)")
-    description: str = ""
+    description: str = Field(default="", max_length=2000)
     seed: int = Field(ge=1, le=2**31 - 1, description="random seed for the specimen")
 
     @field_validator("name")
     @classmethod
     def _safe(cls, v: str) -> str:
-        if not SAFE_NAME.match(v):
+        if not SAFE_NAME.fullmatch(v):
             raise ValueError("must match [A-Za-z0-9][A-Za-z0-9_.-]{0,63} (it is used in file names and decks)")
         return v
+
+    @field_validator("description")
+    @classmethod
+    def _text(cls, v: str) -> str:
+        return free_text(v)
 
 
 SHAPE_KEYS = {"cylinder": ("diameter", "height"), "prism": ("length", "width", "height"), "bar": ("length",)}
@@ -77,8 +100,8 @@ class Specimen(Section):
 class Grading(Section):
     """Sieve curve: cumulative passing fraction (by volume/mass) at each sieve size (m)."""
 
-    sieve_sizes: list[float] = Field(min_length=1, description="m, strictly increasing")
-    passing: list[float] = Field(min_length=1, description="fraction in [0, 1], non-decreasing, last = 1.0")
+    sieve_sizes: list[float] = Field(min_length=1, max_length=64, description="m, strictly increasing")
+    passing: list[float] = Field(min_length=1, max_length=64, description="fraction in [0, 1], non-decreasing, last = 1.0")
     d_min: float = Field(gt=0.0, description="m, smallest particle diameter (<= first sieve size)")
     porosity: float = Field(gt=0.05, lt=0.9, description="target porosity of the packed specimen")
     max_particles: int = Field(default=500_000, ge=10, le=20_000_000)
@@ -384,7 +407,7 @@ class Stirrups(Section):
 
 
 class Reinforcement(Section):
-    bars: list[Bar] = Field(default_factory=list)
+    bars: list[Bar] = Field(default_factory=list, max_length=64)
     stirrups: Optional[Stirrups] = None
 
 
@@ -415,11 +438,16 @@ class MeasurementSphere(Section):
 class Reference(Section):
     """Published figures to compare with (never used by the simulation)."""
 
-    source: str = ""
+    source: str = Field(default="", max_length=2000)
     peak_stress: Optional[float] = Field(default=None, gt=0.0, description="Pa")
     strain_at_peak: Optional[float] = Field(default=None, gt=0.0)
     peak_force: Optional[float] = Field(default=None, gt=0.0, description="N")
     displacement_at_peak: Optional[float] = Field(default=None, gt=0.0, description="m, jack travel")
+
+    @field_validator("source")
+    @classmethod
+    def _text(cls, v: str) -> str:
+        return free_text(v)
 
 
 class Case(Section):
@@ -431,12 +459,12 @@ class Case(Section):
     bonds: Optional[Bonds] = None
     packing: Packing = Packing()
     loading: Loading
-    rollers: list[Roller] = Field(default_factory=list)
+    rollers: list[Roller] = Field(default_factory=list, max_length=4)
     steel: Optional[Steel] = None
     interface: Optional[Interface] = None
     reinforcement: Reinforcement = Reinforcement()
     output: Output = Output()
-    spheres: list[MeasurementSphere] = Field(default_factory=list)
+    spheres: list[MeasurementSphere] = Field(default_factory=list, max_length=64)
     reference: Reference = Reference()
 
     @model_validator(mode="after")
@@ -521,6 +549,7 @@ def check_case(case: "Case") -> None:
                          f"the other), got {lg.insertion_fraction}")
     _check_rollers(case)
     _check_reinforcement(case)
+    _check_budget(case)
     half = s.half_extents()
     for i, sp in enumerate(case.spheres):
         for k, axis in enumerate("xyz"):
@@ -545,6 +574,9 @@ def _check_rollers(case: "Case") -> None:
     hx, _, hz = s.half_extents()
     tol = 1e-6
     for i, r in enumerate(rollers):
+        if r.radius > 2 * hz:
+            raise ValueError(f"rollers[{i}].radius: a roller larger than the specimen (radius {r.radius:g} m; at most "
+                             f"specimen.height = {2 * hz:g} m)")
         if abs(r.x) >= hx:
             raise ValueError(f"rollers[{i}].x: roller outside the specimen (|x| must be < length/2 = {hx:g} m), got {r.x}")
         if r.role == "support":
@@ -567,6 +599,12 @@ def _check_rollers(case: "Case") -> None:
     span = xs[1] - xs[0]
     if span <= 0.0:
         raise ValueError(f"rollers: span (distance between the two supports) must be > 0, got {span:g} m")
+    for i, a in enumerate(rollers):
+        for j in range(i + 1, len(rollers)):
+            b = rollers[j]
+            if a.role == b.role and abs(a.x - b.x) < a.radius + b.radius:
+                raise ValueError(f"rollers[{j}].x: rollers[{i}] and rollers[{j}] overlap (their axes are {abs(a.x - b.x):g} m "
+                                 f"apart, less than the sum of their radii {a.radius + b.radius:g} m)")
     for i, r in enumerate(rollers):
         if r.role == "load" and not xs[0] < r.x < xs[1]:
             raise ValueError(f"rollers[{i}].x: loading roller must lie between the supports ({xs[0]:g}, {xs[1]:g}) m, got {r.x}")
@@ -581,6 +619,70 @@ def _check_rollers(case: "Case") -> None:
                 if d <= 2.0 * zone:
                     raise ValueError(f"loading.bearing_zone: the zones of rollers[{i}] and rollers[{j}] overlap (their contact "
                                      f"lines are {d:g} m apart; bearing_zone must be < {d / 2:g} m), got {zone:g}")
+
+
+def estimated_particles(case: "Case") -> int:
+    """Expected concrete particle count of the sieve curve (eq. 3.1 per bin), before any sampling."""
+    from generator.grading import particle_counts, size_bins  # noqa: PLC0415
+
+    g = case.grading
+    bins = size_bins(g.sieve_sizes, g.passing, g.d_min)
+    return int(sum(particle_counts(bins, specimen_volume(case) * (1.0 - g.porosity))))
+
+
+def estimated_timestep(case: "Case") -> float:
+    """s, the order of the loading step: 0.5 x safety x r sqrt(rho / E) of the smallest sphere with the
+    stiffest modulus (the specimen's own rule, applied later, is within a factor of a few of it)."""
+    safety = case.loading.timestep_safety
+    candidates = []
+    if case.has_concrete:
+        modulus = max(case.contact_modulus, case.bond_modulus)
+        candidates.append(case.grading.d_min / 2.0 * math.sqrt(case.material.density / modulus))
+    if case.has_steel:
+        radii = [b.radius for b in case.reinforcement.bars]
+        if case.reinforcement.stirrups is not None:
+            radii.append(case.reinforcement.stirrups.sphere_radius)
+        candidates.append(min(radii) * math.sqrt(case.steel.density / case.steel.young_modulus))
+    return 0.5 * safety * min(candidates)
+
+
+def estimated_loading_steps(case: "Case") -> float:
+    """Steps to the loading's maximum strain (uniaxial, bar) or jack travel (bending), at the estimated step."""
+    L, s = case.loading, case.specimen
+    if L.test in BENDING:
+        travel = L.max_displacement
+    elif L.test == "brazilian_splitting":
+        travel = L.max_strain * s.diameter / 2.0
+    elif s.shape == "bar":
+        travel = L.max_strain * s.length / 2.0
+    else:
+        travel = L.max_strain * s.height / 2.0
+    return travel / (L.velocity * estimated_timestep(case))
+
+
+def _check_budget(case: "Case") -> None:
+    """Refuse what could never finish: more particles than allowed, loadings or packings of too many steps."""
+    if case.has_concrete:
+        n = estimated_particles(case)
+        if n > case.grading.max_particles:
+            raise ValueError(f"grading.max_particles: the sieve curve gives about {n:,} particles in this specimen "
+                             f"(eq. 3.1), more than max_particles = {case.grading.max_particles:,}; raise it (at most "
+                             f"20,000,000) or coarsen grading.d_min")
+        p = case.packing
+        steps = p.growth_increments * p.steps_per_increment + p.max_relax_steps
+        if p.engine == "lammps" and steps > MAX_PACKING_STEPS:
+            raise ValueError(f"packing.steps_per_increment: growth_increments x steps_per_increment + max_relax_steps "
+                             f"= {steps:,} packing steps, more than the {MAX_PACKING_STEPS:,} allowed")
+    steps = estimated_loading_steps(case)
+    key = f"loading.{VELOCITY_KEY[case.loading.test]}"
+    if steps > MAX_LOADING_STEPS:
+        raise ValueError(f"{key}: about {steps:.3g} steps to the maximum {'displacement' if case.loading.test in BENDING else 'strain'} "
+                         f"at this velocity (time step about {estimated_timestep(case):.2g} s), more than the "
+                         f"{MAX_LOADING_STEPS:,} allowed; raise the velocity or lower the maximum")
+    chunk = case.output.history_every
+    if steps < MIN_CHUNKS * chunk:
+        raise ValueError(f"output.history_every: {chunk:,} steps per history row, but the whole loading takes about "
+                         f"{steps:.3g} steps; at least {MIN_CHUNKS} rows are needed (the stop criterion is checked once a row)")
 
 
 def _check_reinforcement(case: "Case") -> None:
@@ -709,15 +811,41 @@ def parse_case(data: dict[str, Any], path: str = "<case>") -> Case:
         raise CaseError(path, problems) from None
 
 
+CASE_FILE_LIMIT = 1_000_000  # bytes: a case file is a few kB
+MAX_NESTING = 8  # tables and arrays within each other
+MAX_BASES = 8  # meta.base files in one chain
+
+
+def _depth(value: Any) -> int:
+    """Nesting depth of parsed TOML (tables and arrays), without recursion."""
+    deepest, stack = 0, [(value, 0)]
+    while stack:
+        node, level = stack.pop()
+        deepest = max(deepest, level)
+        if isinstance(node, dict):
+            stack.extend((v, level + 1) for v in node.values())
+        elif isinstance(node, list):
+            stack.extend((v, level + 1) for v in node)
+    return deepest
+
+
 def _read_toml(path: Path, label: str) -> dict[str, Any]:
+    from cdem.io import UnreadableFile, read_user_text  # noqa: PLC0415
+
+    where = "" if str(path) == label else f"base file {path}: "
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise CaseError(label, [("", f"cannot read case file {path}: {exc.strerror}")]) from None
+        text = read_user_text(path, CASE_FILE_LIMIT)
+    except UnreadableFile as exc:
+        raise CaseError(label, [("", f"case file: {exc}")]) from None
     try:
-        return tomllib.loads(text)
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise CaseError(label, [("", f"{path}: not valid TOML: {exc}")]) from None
+        raise CaseError(label, [("", f"{where}not valid TOML: {exc}")]) from None
+    except RecursionError:
+        raise CaseError(label, [("", f"{where}arrays or tables nested too deeply (at most {MAX_NESTING} levels)")]) from None
+    if _depth(data) > MAX_NESTING:
+        raise CaseError(label, [("", f"{where}arrays or tables nested too deeply (at most {MAX_NESTING} levels)")])
+    return data
 
 
 def _merge(base: dict[str, Any], over: dict[str, Any], top: bool = True) -> dict[str, Any]:
@@ -749,6 +877,8 @@ def resolved_case_data(path: str | Path) -> dict[str, Any]:
         if base_path in seen:
             raise CaseError(label, [("meta.base", f"{base_name}: the base chain comes back to {base_path}")])
         seen.append(base_path)
+        if len(seen) > MAX_BASES + 1:
+            raise CaseError(label, [("meta.base", f"more than {MAX_BASES} base files in one chain")])
         data = _merge(_read_toml(base_path, label), data)
     return data
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .case import BENDING, Case, bending_geometry
-from cdem.plugin_build import plugin_path
+from cdem.plugin_build import PLUGIN_FOLDER, plugin_path
 
 from .micro import (CDEM_BOND_STATE_SIZE, CdemBondCoeffs, bond_coeffs, cdem_bond_stiffness, contact_coeffs,
                     critical_timestep, steel_bond_coeffs, type_pairs, wall_coeffs)
@@ -165,7 +165,7 @@ def model_context(case: Case, spec: Specimen, chunk: int,
     ctx = {
         "own_style": own_style,
         "bond_model": case.bonds.model if case.bonds is not None else "bpm",
-        "plugin_file": str(plugin_path(build=False)) if own_style else "",
+        "plugin_file": f"{PLUGIN_FOLDER}/{plugin_path(build=False).name}" if own_style else "",
         # per-atom bond state: every bond of the most bonded particle (newton_bond off keeps both ends)
         "state_columns": int(degree) * CDEM_BOND_STATE_SIZE,
         "hybrid": hybrid,

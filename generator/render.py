@@ -11,6 +11,7 @@ from typing import Any
 import jinja2
 
 from cdem import __version__
+from cdem.deck_guard import safe_label
 
 TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "templates"
 ENGINES = {"lammps": TEMPLATE_DIR / "lammps", "liggghts": TEMPLATE_DIR / "liggghts"}
@@ -42,8 +43,8 @@ def header_context(stage: str, case_file: str, case_name: str, case_hash: str, s
     return {
         "version": __version__,
         "stage": stage,
-        "case_file": Path(case_file).name,
-        "case_name": case_name,
+        "case_file": safe_label(Path(case_file).name),  # a user's file name: unsafe characters shown as '?'
+        "case_name": safe_label(case_name),
         "case_hash": case_hash,
         "seed": seed,
     }

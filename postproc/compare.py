@@ -21,6 +21,7 @@ from cdem.io import write_json
 from .figures import finish, pyplot
 from .run_folder import RunFolder
 
+CSV_LIMIT = 50_000_000  # bytes of a laboratory curve
 UNITS = {
     "uniaxial": ({"strain": 1.0}, {"stress_MPa": 1e6, "stress_Pa": 1.0}),
     "bending": ({"displacement_mm": 1e-3, "displacement_m": 1.0}, {"force_kN": 1e3, "force_N": 1.0}),
@@ -29,13 +30,21 @@ UNITS = {
 
 def read_experiment(path: str | Path, kind: str) -> tuple[np.ndarray, np.ndarray]:
     """(x, y) in SI units from a lab CSV; errors name the file and the columns it needs."""
+    import io  # noqa: PLC0415
+
+    from cdem.io import UnreadableFile, read_user_text  # noqa: PLC0415
+
     path = Path(path)
-    if not path.exists():
-        raise CdemError(f"{path}: no such file")
     try:
-        df = pd.read_csv(path, comment="#")
-    except (pd.errors.ParserError, UnicodeDecodeError) as exc:
-        raise CdemError(f"{path}: not a readable CSV file ({exc})") from None
+        text = read_user_text(path, CSV_LIMIT)
+    except UnreadableFile as exc:
+        raise CdemError(str(exc)) from None
+    try:
+        df = pd.read_csv(io.StringIO(text), comment="#")
+    except pd.errors.EmptyDataError:
+        raise CdemError(f"{path}: empty CSV file (needs a header and at least 2 rows)") from None
+    except (pd.errors.ParserError, ValueError) as exc:
+        raise CdemError(f"{path}: not a readable CSV file ({str(exc).splitlines()[0]})") from None
     xs, ys = UNITS[kind]
     xcol = next((c for c in xs if c in df), None)
     ycol = next((c for c in ys if c in df), None)
@@ -50,6 +59,14 @@ def read_experiment(path: str | Path, kind: str) -> tuple[np.ndarray, np.ndarray
         raise CdemError(f"{path}: row {row}: {xcol} and {ycol} must be numbers")
     if len(x) < 2:
         raise CdemError(f"{path}: needs at least 2 rows, got {len(x)}")
+    if (x < 0).any():
+        row = int(np.argmax(x < 0)) + 2
+        raise CdemError(f"{path}: row {row}: {xcol} must be >= 0 (strain and displacement grow from 0)")
+    if not np.ptp(x) > 0:
+        raise CdemError(f"{path}: {xcol} does not vary (all rows at {x[0]:g})")
+    if not y.max() > 0:
+        raise CdemError(f"{path}: {ycol} never exceeds 0; the curve needs a positive peak (compression and loads "
+                        "are positive)")
     order = np.argsort(x, kind="stable")
     return x[order], y[order]
 

@@ -45,30 +45,37 @@ def iter_frames(path: str | Path, label: str = "") -> Iterator[Frame]:
     path = Path(path)
     if not path.exists():
         raise RunFolderError(f"{path}: no such dump file")
-    with path.open() as fh:
-        step, n, box = None, 0, np.zeros((3, 2))
-        for line in fh:
-            if not line.startswith("ITEM:"):
-                continue
-            item = line[5:].strip()
-            if item.startswith("TIMESTEP"):
-                step = int(next(fh).split()[0])
-            elif item.startswith("NUMBER OF"):
-                n = int(next(fh).split()[0])
-            elif item.startswith("BOX BOUNDS"):
-                box = np.array([[float(v) for v in next(fh).split()[:2]] for _ in range(3)])
-            elif item.startswith("ATOMS") or item.startswith("ENTRIES"):
-                cols = item.split()[1:]
-                rows = [next(fh) for _ in range(n)]
-                arr = _lines_to_array(rows, len(cols))
-                df = pd.DataFrame(arr, columns=cols)
-                for c in ("id", "type", "id1", "id2", "step", "c_bonds_per_atom", "c_contacts"):
-                    if c in df:
-                        df[c] = df[c].astype(np.int64)
-                if step is None:
-                    raise RunFolderError(f"{path}: frame without ITEM: TIMESTEP")
-                yield Frame(step=step, box=box, data=df, path=path, label=label)
-                step = None
+    try:
+        with path.open(encoding="utf-8") as fh:
+            step, n, box = None, 0, np.zeros((3, 2))
+            for line in fh:
+                if not line.startswith("ITEM:"):
+                    continue
+                item = line[5:].strip()
+                if item.startswith("TIMESTEP"):
+                    step = int(next(fh).split()[0])
+                elif item.startswith("NUMBER OF"):
+                    n = int(next(fh).split()[0])
+                elif item.startswith("BOX BOUNDS"):
+                    box = np.array([[float(v) for v in next(fh).split()[:2]] for _ in range(3)])
+                elif item.startswith("ATOMS") or item.startswith("ENTRIES"):
+                    cols = item.split()[1:]
+                    rows = [next(fh) for _ in range(n)]
+                    arr = _lines_to_array(rows, len(cols))
+                    df = pd.DataFrame(arr, columns=cols)
+                    for c in ("id", "type", "id1", "id2", "step", "c_bonds_per_atom", "c_contacts"):
+                        if c in df:
+                            df[c] = df[c].astype(np.int64)
+                    if step is None:
+                        raise RunFolderError(f"{path}: frame without ITEM: TIMESTEP")
+                    yield Frame(step=step, box=box, data=df, path=path, label=label)
+                    step = None
+    except (ValueError, IndexError, StopIteration, UnicodeDecodeError) as exc:
+        raise RunFolderError(f"{path}: corrupt dump file ({type(exc).__name__}: {exc}); rerun or delete it") from None
+    except RunFolderError as exc:
+        if str(path) in str(exc):
+            raise
+        raise RunFolderError(f"{path}: corrupt dump file ({exc}); rerun or delete it") from None
 
 
 def read_frame(path: str | Path, label: str = "") -> Frame:

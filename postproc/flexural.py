@@ -14,6 +14,8 @@ import numpy as np
 
 from generator.case import Case, bending_geometry
 
+from .summary import QUASI_STATIC_RULE, prepeak_kinetic_ratio
+
 
 def modulus_of_rupture(case: Case, force: float) -> float:
     """Pa: three-point 3FL/(2bd^2); four-point with the loads a from the supports 3Fa/(bd^2) (= FL/(bd^2) for a = L/3)."""
@@ -72,7 +74,7 @@ def bending_metrics(case: Case, rows: list[dict]) -> dict[str, Any]:
         "weight_N": float(weight[0]),
         "weight_balance_error_at_hold_end": (float(abs(support[held][-1] - weight[held][-1]) / weight[held][-1])
                                              if held.any() and weight[0] > 0 else None),
-        "kinetic_to_work_median_prepeak": float(np.median(ratio[loaded])) if loaded.any() else float("nan"),
+        "kinetic_to_work_median_prepeak": prepeak_kinetic_ratio(rows, "load_force_N"),
         "kinetic_to_work_max_prepeak": float(np.max(ratio[loaded])) if loaded.any() else float("nan"),
         "peak_index": ip,
         **bending_geometry(case),
@@ -157,6 +159,7 @@ def summarize_bending(case: Case, history: dict, specimen: dict, ranks: int, wal
         "ranks": ranks,
         "kinetic_to_work_limit": case.loading.quasi_static_ke_ratio,
         "quasi_static_ok": bool(m["kinetic_to_work_median_prepeak"] < case.loading.quasi_static_ke_ratio),
+        "quasi_static_rule": QUASI_STATIC_RULE,
     }
     ref = case.reference
     if ref.peak_force:

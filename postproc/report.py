@@ -298,8 +298,20 @@ def report_markdown_bar(s: dict) -> str:
     return "\n".join(lines)
 
 
+def incomplete_banner(status: str, last_step: int) -> str:
+    """The line at the top of report.md of a run that did not finish ('' for a complete run)."""
+    if status == "complete":
+        return ""
+    what = {"interrupted": "was interrupted", "running": "is still running", "failed": "failed"}.get(status, f"has status '{status}'")
+    return (f"> **Incomplete run**: this run {what} at step {last_step}; every number below describes the loading "
+            "up to that step only. `cdem run ... --resume` continues it.\n\n")
+
+
 def make_report(folder: str | Path) -> dict:
+    from cdem.folder import run_status  # noqa: PLC0415
+
     folder = Path(folder)
+    status = run_status(folder)
     case = load_case(folder / "case.toml")
     df = read_history(folder)
     specimen = read_json(folder, "specimen/specimen.json")
@@ -318,20 +330,23 @@ def make_report(folder: str | Path) -> dict:
     for key in ("packing_wall_time_s", "loading_wall_time_s"):
         if key in old:
             summary[key] = old[key]
+    summary["run_status"] = status
+    summary["complete"] = status == "complete"
     write_json(folder / "summary.json", summary)
+    banner = incomplete_banner(status, int(df["step"].iloc[-1]))
     test = case.loading.test
     if test in ("uniaxial_compression", "uniaxial_tension"):
         plot_stress_strain(df, summary, folder / "stress_strain.png")
-        write_text(folder / "report.md", report_markdown(summary, specimen))
+        write_text(folder / "report.md", banner + report_markdown(summary, specimen))
     elif test == "brazilian_splitting":
         plot_brazilian(df, summary, folder / "stress_strain.png")
-        write_text(folder / "report.md", report_markdown_brazilian(summary))
+        write_text(folder / "report.md", banner + report_markdown_brazilian(summary))
     elif test == "bar_tension":
         plot_bar_tension(df, summary, folder / "stress_strain.png")
-        write_text(folder / "report.md", report_markdown_bar(summary))
+        write_text(folder / "report.md", banner + report_markdown_bar(summary))
     else:
         plot_force_displacement(df, summary, folder / "force_displacement.png")
-        write_text(folder / "report.md", report_markdown_bending(summary, specimen))
+        write_text(folder / "report.md", banner + report_markdown_bending(summary, specimen))
     if test != "bar_tension" and (folder / "dumps" / "atoms.initial.dump").exists():
         from .analysis import analyse_run  # noqa: PLC0415
         from .analysis_report import analysis_markdown  # noqa: PLC0415

@@ -63,6 +63,25 @@ def curve_metrics(rows: list[dict], secant_fraction: float = 0.4, tension: bool 
     }
 
 
+QUASI_STATIC_RULE = ("quasi-static when the median, over the rows of the rising branch whose load exceeds 20 % of the peak, "
+                     "of kinetic energy / boundary work is below loading.quasi_static_ke_ratio")
+
+
+def prepeak_kinetic_ratio(rows: list[dict], key: str = "stress_Pa") -> float:
+    """The quasi-static rule's figure: median kinetic energy / boundary work over the rising branch above
+    20 % of the peak of ``key`` (the peak so far, while a run goes on); NaN before such rows exist."""
+    load = np.array([r[key] for r in rows], dtype=float)
+    if not len(load):
+        return float("nan")
+    ip = int(np.argmax(load))
+    sel = (np.arange(len(rows)) <= ip) & (load > 0.2 * load[ip])
+    if not sel.any() or load[ip] <= 0:
+        return float("nan")
+    ke = np.array([r["kinetic_J"] for r in rows], dtype=float)[sel]
+    work = np.array([r["boundary_work_J"] for r in rows], dtype=float)[sel]
+    return float(np.median(ke / np.maximum(work, 1e-30)))
+
+
 def quasi_static_checks(rows: list[dict], ke_limit: float) -> dict[str, Any]:
     """Rising branch above 20 % of the peak: kinetic energy / platen work, platen force imbalance, and the
     gap between platen stress and Love-Weber stress (median and worst row of each)."""
@@ -79,7 +98,7 @@ def quasi_static_checks(rows: list[dict], ke_limit: float) -> dict[str, Any]:
     ratio = ke[sel] / np.maximum(work[sel], 1e-30) if sel.any() else np.array([np.nan])
     imbalance = np.abs(top[sel] - bot[sel]) / np.maximum(0.5 * (top[sel] + bot[sel]), 1e-30) if sel.any() else np.array([np.nan])
     love_err = np.abs(love[sel] - stress[sel]) / np.maximum(stress[sel], 1e-30) if sel.any() and np.isfinite(love).any() else None
-    median_ratio = float(np.nanmedian(ratio))
+    median_ratio = prepeak_kinetic_ratio(rows, "stress_Pa")
     love_keys = {} if love_err is None else {
         "love_vs_platen_stress_error_median_prepeak": float(np.nanmedian(love_err)),
         "love_vs_platen_stress_error_max_prepeak": float(np.nanmax(love_err))}
@@ -93,6 +112,7 @@ def quasi_static_checks(rows: list[dict], ke_limit: float) -> dict[str, Any]:
         # inertia from the loading rate is present all along the rising branch (KE ~ v^2); the bursts of
         # kinetic energy when bonds break are transient and belong to the material, so the median decides
         "quasi_static_ok": bool(median_ratio < ke_limit),
+        "quasi_static_rule": QUASI_STATIC_RULE,
     }
 
 

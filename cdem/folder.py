@@ -1,0 +1,184 @@
+"""Run folders: what cdem may write into, what ``--force`` may delete, and one lock per folder.
+
+A run folder is cdem's when it carries a marker cdem wrote: ``run.json`` naming the toolkit, or a
+shared packing's ``specimen/specimen.json`` (sweeps copy one into each variant's folder). cdem
+
+* writes only into a new or empty folder or its own run folder, never into a folder of a user's files;
+* with ``--force`` deletes only the entries it writes (``owns``), only in its own run folder, and
+  never the current folder, one of its parents, the home folder or a folder holding the case file;
+* holds an exclusive lock (``.lock``, ``fcntl.flock``) on the folder while it runs: a second run into
+  a folder in use stops with an error, and a folder whose ``run.json`` says ``running`` while nobody
+  holds its lock belongs to a run whose process is gone (``interrupted``).
+"""
+
+from __future__ import annotations
+
+import fcntl
+import fnmatch
+import json
+import os
+import shutil
+from pathlib import Path
+
+from cdem.errors import RunFolderError
+
+TOOLKIT = "concrete-dem"
+LOCK_NAME = ".lock"
+
+# top-level entries of a run folder that cdem writes (files and folders), exact names and patterns
+OWN_NAMES = frozenset({
+    "case.toml", "run.json", LOCK_NAME, "run.out", "history.csv", "summary.json", "report.md", "report.html",
+    "stress_strain.png", "force_displacement.png", "broken_bonds.dump", "broken_steel_bonds.dump",
+    "cracks.csv", "cracks.parquet", "apertures.csv", "apertures.png", "crack_density.npz", "crack_density.png",
+    "cracks_vs_load.png", "energy.csv", "energy_budget.png", "stereonet.png", "structure.csv", "structure.png",
+    "particles_end.png", "decks", "specimen", "dumps", "checkpoint", "bond_states", "vtk", "liggghts", "plugin",
+})
+OWN_PATTERNS = ("log.*.lammps", "rosette_*.png", "sphere_*.csv", "sphere_*.png", "compare_*.png", "compare_*.json",
+                ".*.tmp", "*.tmp")
+
+
+def owns(name: str) -> bool:
+    """True for a top-level entry name that cdem writes into a run folder."""
+    return name in OWN_NAMES or any(fnmatch.fnmatchcase(name, p) for p in OWN_PATTERNS)
+
+
+def read_marker(folder: Path) -> dict | None:
+    """``run.json`` of a cdem run folder (None when absent); a foreign or corrupt one is an error."""
+    meta = folder / "run.json"
+    if not meta.exists():
+        return None
+    try:
+        info = json.loads(meta.read_text(encoding="utf-8"))
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
+        raise RunFolderError(f"{meta}: not a run record of cdem ({exc}); choose another --out") from None
+    if not isinstance(info, dict) or info.get("toolkit") != TOOLKIT:
+        raise RunFolderError(f"{meta}: not written by cdem; choose another --out")
+    return info
+
+
+def _specimen_marker(folder: Path) -> bool:
+    try:
+        return "specimen_hash" in json.loads((folder / "specimen" / "specimen.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError, UnicodeDecodeError, TypeError):
+        return False
+
+
+def foreign_entries(folder: Path) -> list[str]:
+    """Top-level entries of ``folder`` that cdem does not write."""
+    return sorted(p.name for p in folder.iterdir() if not owns(p.name))
+
+
+def is_cdem_folder(folder: Path) -> bool:
+    return folder.is_dir() and ((folder / "run.json").exists() or _specimen_marker(folder))
+
+
+def check_writable(out: Path, case_file: Path) -> None:
+    """Refuse an ``--out`` that is not new, empty or cdem's own run folder (before anything is written)."""
+    if out.exists() and not out.is_dir():
+        raise RunFolderError(f"--out {out}: exists and is not a folder")
+    if not out.exists() or not any(out.iterdir()):
+        return
+    if is_cdem_folder(out):
+        read_marker(out)  # a run.json of another tool is refused
+        return
+    some = ", ".join(sorted(p.name for p in out.iterdir())[:5])
+    raise RunFolderError(f"--out {out}: holds files cdem did not write ({some}); cdem writes only into a new or empty "
+                         "folder or its own run folder: choose another --out")
+
+
+def _is_within(path: Path, folder: Path) -> bool:
+    return path == folder or folder in path.parents
+
+
+def check_removable(out: Path, case_file: Path) -> None:
+    """Refuse ``--force`` on anything but a cdem run folder holding only cdem's entries."""
+    out = out.resolve()
+    cwd = Path.cwd().resolve()
+    home = Path.home().resolve()
+    case_dir = case_file.resolve().parent
+    if out == Path(out.anchor) or _is_within(cwd, out):
+        raise RunFolderError(f"--force: {out} is the current folder or one of its parents; cdem deletes only run folders")
+    if _is_within(home, out):
+        raise RunFolderError(f"--force: {out} is the home folder or one of its parents; cdem deletes only run folders")
+    if _is_within(case_dir, out):
+        raise RunFolderError(f"--force: {out} holds the case file {case_file}; cdem deletes only run folders")
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise RunFolderError(f"--force: {out} is not a folder")
+    if not any(out.iterdir()):
+        return
+    if not is_cdem_folder(out):
+        raise RunFolderError(f"--force: {out} is not a cdem run folder (no run.json of cdem); nothing deleted")
+    read_marker(out)
+    foreign = foreign_entries(out)
+    if foreign:
+        raise RunFolderError(f"--force: {out} holds files cdem did not write ({', '.join(foreign[:5])}); nothing deleted: "
+                             "move them out or choose another --out")
+
+
+def clear(out: Path) -> None:
+    """Delete cdem's entries of a run folder checked by ``check_removable`` (the lock file stays)."""
+    for entry in out.iterdir():
+        if entry.name == LOCK_NAME or not owns(entry.name):
+            continue
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry)
+        else:
+            entry.unlink()
+
+
+class FolderLock:
+    """Exclusive lock on a run folder for the life of a run (released by the kernel if the process dies)."""
+
+    def __init__(self, folder: Path):
+        self.folder = folder
+        self._fh = None
+
+    def acquire(self) -> bool:
+        """Take the lock; False when another process holds it."""
+        self.folder.mkdir(parents=True, exist_ok=True)
+        fh = open(self.folder / LOCK_NAME, "a+")
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            fh.close()
+            return False
+        fh.seek(0)
+        fh.truncate()
+        fh.write(f"{os.getpid()}\n")
+        fh.flush()
+        self._fh = fh
+        return True
+
+    def release(self) -> None:
+        if self._fh is not None:
+            fcntl.flock(self._fh, fcntl.LOCK_UN)
+            self._fh.close()
+            self._fh = None
+
+
+def in_use(folder: Path) -> bool:
+    """True while a process holds the folder's lock (a run is going on in it)."""
+    path = folder / LOCK_NAME
+    if not path.exists():
+        return False
+    with open(path, "a+") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            return True
+        fcntl.flock(fh, fcntl.LOCK_UN)
+    return False
+
+
+def run_status(folder: Path) -> str:
+    """Status of a run folder: ``complete``, ``specimen``, ``failed``, ``interrupted`` (also a ``running``
+    record whose process is gone), ``running`` (its lock is held) or ``unknown`` (no run.json)."""
+    info = read_marker(folder)
+    if info is None:
+        return "unknown"
+    status = str(info.get("status", "unknown"))
+    if status == "running" and not in_use(folder):
+        return "interrupted"
+    return status
