@@ -128,13 +128,3 @@ def restore(out: Path, ck: Checkpoint, bond_states: Path | None) -> None:
             f.unlink()
         for f in ck.path.glob("rank*.npz"):
             shutil.copyfile(f, bond_states / f.name)
-
-
-def cut_appended(out: Path, sizes: dict[str, int]) -> None:
-    """Cut the appended files back to ``sizes`` (the engine's setup of a resumed run writes the
-    checkpoint step's empty break record a second time)."""
-    for name, keep in sizes.items():
-        path = out / name
-        if path.exists() and path.stat().st_size > keep:
-            with open(path, "r+b") as fh:
-                fh.truncate(keep)

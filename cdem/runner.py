@@ -217,30 +217,48 @@ class Runner:
             mpi_barrier()
 
     def _specimen(self):
-        """Pack the specimen, or reuse the one already in the folder for this case."""
-        from cdem.engine import Lammps  # noqa: PLC0415
-        from generator.packing import pack, plan_packing  # noqa: PLC0415
+        """Pack the specimen, or reuse the one already in the folder for this case. Either way the loading
+        starts from the specimen as read back from specimen/specimen.data, so that a fresh run, a run on a
+        reused specimen and a resumed run render the same decks to the last digit."""
+        reused = self._read_specimen()
+        if reused is not None:
+            self._say("specimen: reusing specimen/specimen.data")
+            return reused
+        if not self.case.has_concrete:
+            _, _, t_pack = self._bar_specimen()
+        elif self.case.packing.engine == "liggghts":
+            _, _, t_pack = self._liggghts_specimen()
+        else:
+            _, _, t_pack = self._lammps_specimen()
+        self._all_ranks_done()  # rank 0 has written the data file
+        spec, report, _ = self._read_specimen()
+        return spec, report, t_pack
+
+    def _read_specimen(self):
+        """(specimen, report, 0.0) from the folder's specimen/ when it holds this case's specimen, else None."""
         from generator.specimen import read_specimen  # noqa: PLC0415
 
         report_path = self.out / "specimen" / "specimen.json"
-        if report_path.exists():
-            report = json.loads(report_path.read_text())
-            if report.get("specimen_hash") == specimen_hash(self.case):
-                self._say("specimen: reusing specimen/specimen.data")
-                from generator.micro import RadiusClasses, TypeMap  # noqa: PLC0415
+        if not report_path.exists():
+            return None
+        report = json.loads(report_path.read_text())
+        if report.get("specimen_hash") != specimen_hash(self.case):
+            return None
+        from generator.micro import RadiusClasses, TypeMap  # noqa: PLC0415
 
-                rc = report.get("radius_classes")
-                classes = RadiusClasses(np.array(rc["edges"]), np.array(rc["representative"])) if rc else None
-                tm = report.get("type_map")
-                tmap = TypeMap(tm["n_concrete"], tuple(tm["steel_radii"])) if tm else None
-                density = self.case.material.density if self.case.has_concrete else self.case.steel.density
-                spec = read_specimen(self.out / "specimen" / "specimen.data", classes, density,
-                                     report["n_bond_types"], tmap)
-                return spec, report, 0.0
-        if not self.case.has_concrete:
-            return self._bar_specimen()
-        if self.case.packing.engine == "liggghts":
-            return self._liggghts_specimen()
+        rc = report.get("radius_classes")
+        classes = RadiusClasses(np.array(rc["edges"]), np.array(rc["representative"])) if rc else None
+        tm = report.get("type_map")
+        tmap = TypeMap(tm["n_concrete"], tuple(tm["steel_radii"])) if tm else None
+        density = self.case.material.density if self.case.has_concrete else self.case.steel.density
+        spec = read_specimen(self.out / "specimen" / "specimen.data", classes, density, report["n_bond_types"], tmap)
+        return spec, report, 0.0
+
+    def _lammps_specimen(self):
+        """Pack with LAMMPS: placement, radius growth in the mould, relaxation, bonding."""
+        from cdem.engine import Lammps  # noqa: PLC0415
+        from generator.packing import pack, plan_packing  # noqa: PLC0415
+
         t0 = time.time()
         plan = plan_packing(self.case, str(self.case_file), self.hash, "specimen/initial.data")
         if self.rank == 0:
@@ -405,6 +423,8 @@ class Runner:
         if plan.data_specimen is not None and self.rank == 0:
             plan.data_specimen.write_data(self.out / plan.data_file, f"{case.meta.name} loading stage", 0.02)
         deck_name = DECK_NAMES[case.loading.test]
+        # the run's time step as first planned (a resumed plan reads the specimen back from its data file)
+        self.timestep = plan.timestep if self.resumed_from is None else self.resumed_from.state.get("timestep_s", plan.timestep)
         deck_file = f"decks/{deck_name}.lmp" if restart is None else f"decks/{deck_name}_resume.lmp"
         self._write(deck_file, plan.deck)
         measure = measure_for(case, plan, spec)
@@ -452,23 +472,22 @@ class Runner:
                 else:
                     self._set_platen_speed(lmp, servo.velocity, rows[-1]["platen_disp_m"], rows[-1]["time_s"])
             self.servo = servo
-            lmp.command("run 0")
             if servo is not None and "platen_speed_m_s" not in self.columns:
                 self.columns = self.columns + ["platen_speed_m_s"]
             if restart is None:
+                lmp.command("run 0")
                 rows.append(self._row(lmp, measure, None, states, energy))
                 if servo is not None:
                     rows[-1]["platen_speed_m_s"] = servo.velocity
                 self._write_frame(lmp, "initial")
                 self._start_history(rows)
             else:
-                if states is not None or energy is not None:
-                    self._sample(lmp, states, energy)
+                # no 'run 0' and no sample at the checkpoint step: every setup caps the tangential history of
+                # sliding contacts at the friction limit (pair granular, fix wall/gran/region), so a second
+                # setup at this step would change the trajectory; the bond states come back with the
+                # checkpoint, and no dump writes again at this step (its files were cut back to it)
                 self._start_history(rows)
-                if self.rank == 0:  # the setup above wrote the checkpoint step's (empty) break record again
-                    from cdem import checkpoint  # noqa: PLC0415
-
-                    checkpoint.cut_appended(self.out, self.resumed_from.state.get("appended_bytes", {}))
+                self._delay_dumps(lmp, plan.deck, rows[-1]["step"])
             peak = max((r[key] for r in rows), default=0.0)
             peak_idx = int(np.argmax([r[key] for r in rows])) if rows else 0
             steps_done = rows[-1]["step"] - rows[0]["step"] if rows else 0
@@ -483,6 +502,20 @@ class Runner:
                 # abort; the setup costs no measurable time at these chunk lengths
                 lmp.command(f"run {chunk} pre yes post no")
                 steps_done += chunk
+                stop = self._stop_requested()
+                if stop and steps_done < plan.hold_steps:
+                    raise RunInterrupted(f"interrupted during the settling hold at step {lmp.step()}, before loading: no "
+                                         f"checkpoint (a resumed deck starts after the hold); run the case again")
+                every = case.output.checkpoint_every
+                # checkpoints from the end of the hold on (the resumed deck has the loading's damping, not the hold's)
+                due = stop or (bool(every) and lmp.step() % every < chunk and steps_done >= plan.hold_steps)
+                if due:
+                    # the restart file is written before anything samples the state: compute pair/local (the
+                    # energy sampler) calls pair granular's single(), which caps the tangential history of
+                    # sliding contacts in the neighbour list, and write_restart copies that list into the
+                    # atoms (fix NEIGH_HISTORY), so after sampling it would carry the change into the run;
+                    # without a checkpoint the next setup discards it
+                    self._write_restart(lmp, lmp.step())
                 if plan.after_hold and steps_done == plan.hold_steps:
                     for line in plan.after_hold:  # the hold is over: the loading's damping from here on
                         lmp.command(line)
@@ -492,7 +525,7 @@ class Runner:
                 if servo is not None:
                     row["platen_speed_m_s"] = servo.velocity  # the speed of the chunk just run
                     before = servo.mode
-                    v = servo.next_velocity(row["time_s"], row["stress_Pa"], row["platen_strain"], chunk * plan.timestep)
+                    v = servo.next_velocity(row["time_s"], row["stress_Pa"], row["platen_strain"], chunk * self.timestep)
                     self._set_platen_speed(lmp, v, row["platen_disp_m"], row["time_s"])
                     if servo.mode != before:
                         self._say(f"stress-rate control ends at {row['stress_Pa'] / 1e6:.4g} MPa (step {row['step']}): "
@@ -509,11 +542,10 @@ class Runner:
                 if past_stop_fraction(rows, peak_idx, L.stop_fraction, min_peak, key):
                     reason = "stop_fraction"
                     break
-                if self._stop_requested():
-                    self._checkpoint(lmp, rows, time.time() - t0, states)
+                if due:
+                    self._checkpoint(rows, time.time() - t0, states)
+                if stop:
                     raise RunInterrupted(self._interrupted_message(row["step"]))
-                if case.output.checkpoint_every and row["step"] % case.output.checkpoint_every < chunk:
-                    self._checkpoint(lmp, rows, time.time() - t0, states)
             if bar is not None:
                 bar.close()
             self._write_history(rows)  # before the engine closes: nothing measured is lost if it fails then
@@ -522,7 +554,7 @@ class Runner:
             self._write_frame(lmp, "final")
         self._write_history(rows)
         self._say(f"loading stopped ({reason}) after {steps_done} steps; peak {peak / measure.scale:.4g} {measure.unit}")
-        out = {"rows": rows, "stop_reason": reason, "timestep_s": plan.timestep, "steps": steps_done,
+        out = {"rows": rows, "stop_reason": reason, "timestep_s": self.timestep, "steps": steps_done,
                "n_bearing_bonds": plan.n_bearing_bonds}
         if servo is not None:
             out["servo"] = servo.state()
@@ -583,25 +615,40 @@ class Runner:
 
         return checkpoint.find(self.out, echo)
 
-    def _checkpoint(self, lmp, rows: list[dict], elapsed: float, states) -> None:
-        """checkpoint/step<N>/: restart file, runner state, bond states and the appended files' sizes;
-        the last two are kept."""
+    def _write_restart(self, lmp, step: int) -> None:
+        """The engine's restart file of ``step`` into a fresh hidden checkpoint folder (collective)."""
         from cdem import checkpoint  # noqa: PLC0415
 
-        step = rows[-1]["step"]
-        tmp = None
         if self.rank == 0:
-            tmp = checkpoint.begin(self.out, step)
+            checkpoint.begin(self.out, step)
         self._all_ranks_done()
-        lmp.command(f"write_restart {checkpoint.FOLDER}/.step{step:010d}.tmp/{checkpoint.RESTART}{RESTART_OPTIONS}")
+        lmp.command(f"write_restart {checkpoint.FOLDER}/.step{step:010d}.tmp/{checkpoint.RESTART}")
+
+    def _checkpoint(self, rows: list[dict], elapsed: float, states) -> None:
+        """Complete checkpoint/step<N>/ begun by ``_write_restart``: runner state, bond states and the appended
+        files' sizes; the last two checkpoints are kept."""
+        from cdem import checkpoint  # noqa: PLC0415
+
         if states is not None:
-            states.save()
+            states.save()  # every rank's table, before rank 0 copies them
         self._all_ranks_done()
         if self.rank == 0:
-            state = {"history": rows, "loading_wall_time_s": elapsed}
+            step = rows[-1]["step"]
+            state = {"history": rows, "loading_wall_time_s": elapsed, "timestep_s": self.timestep}
             if self.servo is not None:
                 state["servo"] = self.servo.state()
+            tmp = self.out / checkpoint.FOLDER / f".step{step:010d}.tmp"
             checkpoint.finish(self.out, tmp, step, state, self.out / "bond_states" if states is not None else None)
+        self._all_ranks_done()
+
+    @staticmethod
+    def _delay_dumps(lmp, deck: str, step: int) -> None:
+        """On resume: no dump writes again at the checkpoint step (the first chunk's setup would write an
+        empty break record and frames with setup forces there)."""
+        for line in deck.split("\n"):
+            words = line.split()
+            if len(words) > 1 and words[0] == "dump":
+                lmp.command(f"dump_modify {words[1]} delay {step + 1}", "resume")
 
     # ---- interruptions ------------------------------------------------------------------------
     def _install_signal_handlers(self) -> None:
@@ -632,10 +679,6 @@ class Runner:
     def _interrupted_message(self, step: int) -> str:
         return (f"interrupted at step {step}: checkpoint and history written; continue with "
                 f"`cdem run {self.case_file} --out {self.out} --resume`")
-
-
-# write_restart options: see the checkpoint determinism notes in the README
-RESTART_OPTIONS = ""
 
 
 def write_case_copy(case_file: Path, dst: Path) -> None:

@@ -77,11 +77,14 @@ def kill_after_first_checkpoint(cmd: list[str], out: Path) -> int:
     import time
 
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    state = out / "checkpoint" / "state.json"
     t0 = time.time()
-    while not state.exists() and proc.poll() is None and time.time() - t0 < 300:
+
+    def states() -> list[Path]:
+        return sorted((out / "checkpoint").glob("step*/state.json"))
+
+    while not states() and proc.poll() is None and time.time() - t0 < 300:
         time.sleep(0.2)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    assert state.exists(), "no checkpoint was written"
-    return json.loads(state.read_text())["history"][-1]["step"]
+    assert states(), "no checkpoint was written"
+    return json.loads(states()[-1].read_text())["history"][-1]["step"]

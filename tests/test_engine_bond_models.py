@@ -147,28 +147,24 @@ def test_energy_budget_closes_with_the_engine_tallies(runs, name):
 
 
 def test_killed_parallel_bond_run_resumes_from_its_checkpoint(runs, tiny_run, tmp_path):
-    """The bond states (per-atom array) and break totals come back from the restart file: the
-    resumed run repeats the rows after the checkpoint of the uninterrupted one."""
+    """The bond states (per-atom array) and break totals come back from the restart file: killed after
+    its first checkpoint and resumed, the run is the uninterrupted one bit for bit (one rank)."""
     case = _case(tmp_path, "ucs_parallel_bond", MODELS["parallel_bond"] + "\n[output]\ncheckpoint_every = 4000\n")
     out = tmp_path / "resumed"
     out.mkdir()
     shutil.copytree(tiny_run.out / "specimen", out / "specimen")
     cmd = [sys.executable, "-m", "cdem.cli", "run", str(case), "--out", str(out), "--no-progress"]
-    ckpt = kill_after_first_checkpoint(cmd, out)
+    kill_after_first_checkpoint(cmd, out)
     res = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=900)
     assert res.returncode == 0, res.stdout + res.stderr
-    full = pd.read_csv(runs["ucs_parallel_bond"][0] / "history.csv").set_index("step")
-    part = pd.read_csv(out / "history.csv").set_index("step")
-    assert np.array_equal(full.loc[:ckpt, "stress_Pa"].to_numpy(), part.loc[:ckpt, "stress_Pa"].to_numpy())
-    nxt = [st for st in part.index if ckpt < st <= ckpt + 5 * (part.index[1] - part.index[0])]
-    assert np.allclose(part.loc[nxt, "stress_Pa"], full.loc[nxt, "stress_Pa"], rtol=5e-3)
-    assert np.allclose(part.loc[nxt, "bond_energy_J"], full.loc[nxt, "bond_energy_J"], rtol=5e-3)
-    # the break totals carry on from the restart file (not from zero)
-    released = part["bond_released_total_J"].to_numpy()
-    assert np.all(np.diff(released) >= 0)
-    assert np.allclose(part.loc[nxt, "bond_released_total_J"], full.loc[nxt, "bond_released_total_J"], rtol=0.05, atol=1e-9)
+    reference = runs["ucs_parallel_bond"][0]
+    for name in ("history.csv", "broken_bonds.dump"):
+        assert (out / name).read_bytes() == (reference / name).read_bytes(), name
+    part = pd.read_csv(out / "history.csv")
+    assert np.all(np.diff(part["bond_released_total_J"].to_numpy()) >= 0)  # carried on from the restart file
     summ = json.loads((out / "summary.json").read_text())
-    assert summ["peak_stress_Pa"] == pytest.approx(runs["ucs_parallel_bond"][1]["peak_stress_Pa"], rel=0.05)
+    # the reference was reported (its summary recomputed from the 10-digit history): equal to that precision
+    assert summ["peak_stress_Pa"] == pytest.approx(runs["ucs_parallel_bond"][1]["peak_stress_Pa"], rel=1e-9)
 
 
 def test_elastic_modulus_matches_bpm_with_matched_stiffness(tmp_path):

@@ -194,7 +194,7 @@ def test_two_ranks_give_the_same_material(tiny_run, tiny_case, tmp_path, copy_ca
     set up again once atoms have migrated between ranks): same elastic branch, a close peak."""
     out = tmp_path / "mpi"
     _with_specimen(tiny_run, out)
-    case = copy_case(tiny_case, tmp_path, {"checkpoint_every = 0": "checkpoint_every = 4000"})
+    case = copy_case(tiny_case, tmp_path, {"[output]\n": "[output]\ncheckpoint_every = 4000\n"})
     summ = run_on_two_ranks(case, out, timeout=900)
     # the elastic branch is the same material on any number of ranks
     assert summ["secant_modulus_Pa"] == pytest.approx(tiny_run.summary["secant_modulus_Pa"], rel=0.01)
@@ -249,37 +249,95 @@ def test_engine_error_names_the_deck_line():
     assert "fix 1 all nosuchfix" in str(info.value)
 
 
-def test_interrupted_run_resumes_from_its_checkpoint(tiny_run, tiny_case, tmp_path, copy_case):
-    """Kill a run after its first checkpoint, resume it, and get the uninterrupted run's curve."""
-    case = copy_case(tiny_case, tmp_path, {"checkpoint_every = 0": "checkpoint_every = 4000"})
+TIMING_KEYS = ("wall_time_s", "packing_wall_time_s", "loading_wall_time_s")
+
+
+def _same_run(folder: Path, reference: Path) -> None:
+    """``folder`` holds the same run as ``reference``: history and break records byte for byte, the
+    summary equal but for wall times."""
+    for name in ("history.csv", "broken_bonds.dump"):
+        assert (folder / name).read_bytes() == (reference / name).read_bytes(), name
+    a, b = (json.loads((f / "summary.json").read_text()) for f in (folder, reference))
+    assert {k: v for k, v in a.items() if k not in TIMING_KEYS} == {k: v for k, v in b.items() if k not in TIMING_KEYS}
+
+
+def test_checkpoints_change_nothing(tiny_run, tiny_case, tmp_path, copy_case):
+    """One rank: a checkpoint every 2,000 steps (27 of them, the first breaks near step 9,300) gives the
+    curve and the break records of the run with the default two, bit for bit."""
+    from cdem.runner import Runner
+
+    case = copy_case(tiny_case, tmp_path, {"[output]\n": "[output]\ncheckpoint_every = 2000\n"})
+    out = tmp_path / "often"
+    _with_specimen(tiny_run, out)
+    Runner(case, out, progress=False, echo=None).run()
+    assert len(list((out / "checkpoint").glob("step*"))) == 2  # the last two are kept
+    _same_run(out, tiny_run.out)
+
+
+def _wait_for(predicate, proc, what: str, limit: float = 300.0) -> None:
+    import time
+
+    t0 = time.time()
+    while not predicate():
+        assert proc.poll() is None, f"the run ended before {what}: {proc.stdout.read() if proc.stdout else ''}"
+        assert time.time() - t0 < limit, f"no {what} within {limit} s"
+        time.sleep(0.1)
+
+
+def _history_steps(out: Path) -> int:
+    path = out / "history.csv"
+    if not path.exists():
+        return 0
+    lines = path.read_text().splitlines()
+    return int(lines[-1].split(",")[0]) if len(lines) > 1 else 0
+
+
+def test_interrupted_runs_resume_bit_for_bit(tiny_run, tiny_case, tmp_path, copy_case):
+    """SIGTERM, then SIGKILL in the middle of a chunk, then a corrupt newest checkpoint: each resume
+    continues from a checkpoint, and the finished run is the uninterrupted one, bit for bit."""
+    import signal
+
+    case = copy_case(tiny_case, tmp_path, {"[output]\n": "[output]\ncheckpoint_every = 4000\n"})
     out = tmp_path / "resumed"
     _with_specimen(tiny_run, out)
     cmd = [sys.executable, "-m", "cdem.cli", "run", str(case), "--out", str(out), "--no-progress"]
-    ckpt = kill_after_first_checkpoint(cmd, out)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    _wait_for(lambda: _history_steps(out) >= 6100, proc, "step 6,100")
+    # a second run into the folder in use is refused
+    res = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 1 and "another cdem run is using this folder" in res.stderr
+    proc.send_signal(signal.SIGTERM)
+    text, _ = proc.communicate(timeout=300)
+    assert proc.returncode == 130, text
+    assert "--resume" in text
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "interrupted"
+    stopped = _history_steps(out)
+    assert (out / "checkpoint" / f"step{stopped:010d}").is_dir()  # a checkpoint at the chunk it stopped after
+    # the history so far is the uninterrupted run's
+    assert tiny_run.out.joinpath("history.csv").read_text().startswith((out / "history.csv").read_text())
+    # resumed, then killed in the middle of a chunk after the next checkpoint
+    proc = subprocess.Popen(cmd + ["--resume"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    _wait_for(lambda: _history_steps(out) >= 12_250, proc, "step 12,250")
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
     assert json.loads((out / "run.json").read_text())["status"] == "running"
+    res = subprocess.run([sys.executable, "-m", "cdem.cli", "report", str(out)], capture_output=True, text=True,
+                         timeout=600)
+    assert res.returncode == 0, res.stderr
+    assert "incomplete (status interrupted)" in res.stdout
+    assert (out / "report.md").read_text().startswith("> **Incomplete run**")
     # without --resume the folder is protected
-    res = subprocess.run(cmd, capture_output=True, text=True)
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert res.returncode == 1 and "--resume" in res.stderr
+    # the newest checkpoint truncated: the resume falls back to the one before
+    newest = sorted((out / "checkpoint").glob("step*"))[-1]
+    restart = newest / "load.restart"
+    restart.write_bytes(restart.read_bytes()[: restart.stat().st_size // 2])
     res = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=900)
     assert res.returncode == 0, res.stdout + res.stderr
-    full = _history(tiny_run)
-    part = pd.read_csv(out / "history.csv")
-    assert np.all(np.diff(part["step"]) > 0)
-    assert part["step"].iloc[0] == full["step"].iloc[0]
-    a = full.set_index("step")["stress_Pa"]
-    b = part.set_index("step")["stress_Pa"]
-    # up to the checkpoint the rows are the interrupted run's own; just after it the resumed engine
-    # continues the same state (measured: 0.02 % apart, restart files do not keep every contact history
-    # bit for bit); a brittle peak then amplifies round-off, so the peak is held to 5 %
-    assert np.array_equal(a.loc[:ckpt].to_numpy(), b.loc[:ckpt].to_numpy())
-    nxt = [st for st in b.index if ckpt < st <= ckpt + 5 * (b.index[1] - b.index[0])]
-    assert np.allclose(b.loc[nxt].to_numpy(), a.loc[nxt].to_numpy(), rtol=5e-3)
-    # the gauges keep their particles across the restart
-    ga = full.set_index("step")["gauge_strain"]
-    gb = part.set_index("step")["gauge_strain"]
-    assert np.allclose(gb.loc[nxt].to_numpy(), ga.loc[nxt].to_numpy(), rtol=0.02)
-    summ = json.loads((out / "summary.json").read_text())
-    assert summ["peak_stress_Pa"] == pytest.approx(tiny_run.summary["peak_stress_Pa"], rel=0.05)
+    assert f"checkpoint {newest.name} is not usable" in res.stdout + res.stderr
+    _same_run(out, tiny_run.out)
 
 
 def test_rate_study_reuses_the_specimen_and_tabulates_peaks(tiny_run, tiny_case, tmp_path):

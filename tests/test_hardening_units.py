@@ -1,0 +1,215 @@
+"""No input becomes an engine command; cdem deletes only what it wrote; bad command-line values are
+clean errors. Unit tests: no engine runs here."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from cdem import folder as run_folder
+from cdem.deck_guard import check_command, deck_commands, safe_label
+from cdem.errors import DeckRefused, RunFolderError
+from cdem.io import write_json
+from generator.case import load_case
+from generator.liggghts_packing import plan_liggghts_packing
+from generator.packing import plan_packing
+
+ROOT = Path(__file__).resolve().parent.parent
+DATA = Path(__file__).parent / "data"
+SEPARATORS = ["\n", "\r", "\v", "\f", "\x1c", "\x1d", "\x1e", "\x85", "\u2028", "\u2029"]
+
+
+# ---- the deck guard -------------------------------------------------------------------------
+@pytest.mark.parametrize("sep", SEPARATORS)
+@pytest.mark.parametrize("engine", ["LAMMPS", "LIGGGHTS"])
+def test_a_separator_anywhere_in_a_deck_is_refused(sep, engine):
+    deck = f"units si\n# case file : a{sep}shell touch PWNED\nrun 0\n"
+    if sep == "\n":  # a plain line break makes the rest a command: refused as one
+        with pytest.raises(DeckRefused, match="shell"):
+            deck_commands(deck, engine, "deck.lmp")
+        return
+    with pytest.raises(DeckRefused) as info:
+        deck_commands(deck, engine, "deck.lmp")
+    assert "deck.lmp:2" in str(info.value)
+    assert f"U+{ord(sep):04X}" in str(info.value)
+
+
+@pytest.mark.parametrize("line", [
+    "shell touch PWNED", "include other.lmp", "python f input 1 v_x format f file x.py", "variable a getenv HOME",
+    "variable a python f", "variable a string hello", "variable a file /etc/passwd", "jump SELF loop", "label loop",
+    "print hello file out.txt", "log /tmp/x.log", "run 100 every 10 \"shell touch X\"", "fix 1 all python/invoke 1 end_of_step f",
+    "read_data /etc/passwd", "dump d all custom 1 ../../outside.dump id", "plugin load /tmp/evil.so", "clear", "quit",
+    "variable nsteps index shell", "next a",
+])
+def test_commands_the_decks_never_use_are_refused(line):
+    with pytest.raises(DeckRefused):
+        check_command(line, "LAMMPS", "test")
+
+
+def test_the_decks_own_commands_pass():
+    for line in ["variable stress equal 0.5*(v_top_force+v_bottom_force)/0.0012", "run 200 pre yes post no",
+                 "write_restart checkpoint/.step0000002000.tmp/load.restart", "variable nsteps index 4000",
+                 "run ${nsteps}", "plugin load plugin/cdem_bonds-0123456789ab.so",
+                 "write_dump all custom dumps/atoms.peak.dump.tmp id type radius x y z"]:
+        check_command(line, "LAMMPS", "test")
+
+
+@pytest.mark.parametrize("sep", SEPARATORS)
+def test_a_case_file_name_with_a_separator_renders_a_clean_deck(tmp_path, sep):
+    """The case path reaches the deck header only through safe_label: both engines' decks pass the guard."""
+    name = f"a{sep}shell touch PWNED{sep}#.toml"
+    lammps_case = load_case(DATA / "ucs_tiny.toml")
+    deck = plan_packing(lammps_case, str(tmp_path / name), "0" * 16, "specimen/initial.data").deck
+    deck_commands(deck, "LAMMPS", "pack.lmp")
+    commands = [c for _, c in deck_commands(deck, "LAMMPS", "pack.lmp")]
+    assert not any(c.startswith("shell") for c in commands)
+    assert sep == "\n" or sep not in deck
+    lig_case = load_case(DATA / "ucs_tiny_liggghts.toml")
+    deck = plan_liggghts_packing(lig_case, str(tmp_path / name), "0" * 16).deck
+    commands = [c for _, c in deck_commands(deck, "LIGGGHTS", "pack.lig")]
+    assert not any(c.startswith("shell") for c in commands)
+    assert sep == "\n" or sep not in deck
+
+
+def test_safe_label_keeps_safe_names_and_masks_the_rest():
+    assert safe_label("ucs_tiny.toml") == "ucs_tiny.toml"
+    assert safe_label("a\nshell x") == "a?shell?x"
+    assert "\u2028" not in safe_label("a\u2028b")
+
+
+def test_cli_path_with_a_separator_runs_no_engine_command(tmp_path):
+    """`cdem validate` on a case file whose name holds a line break and a shell command creates nothing."""
+    src = (DATA / "ucs_tiny.toml").read_text()
+    case_dir = tmp_path / "dir"
+    case_dir.mkdir()
+    path = case_dir / "a\nshell touch PWNED\n#.toml"
+    path.write_text(src)
+    res = subprocess.run([sys.executable, "-m", "cdem.cli", "validate", str(path)], capture_output=True, text=True,
+                         cwd=tmp_path, timeout=60)
+    assert res.returncode == 0, res.stderr
+    assert not (tmp_path / "PWNED").exists()
+
+
+# ---- run folders ----------------------------------------------------------------------------
+def _fake_run(folder: Path, case_hash: str = "abc") -> None:
+    folder.mkdir(parents=True)
+    write_json(folder / "run.json", {"toolkit": "concrete-dem", "case_hash": case_hash, "status": "complete"})
+    (folder / "history.csv").write_text("step\n0\n")
+    (folder / "decks").mkdir()
+    (folder / "decks" / "load_ucs.lmp").write_text("units si\n")
+
+
+def test_force_refuses_the_current_folder_its_parents_home_and_the_case_folder(tmp_path, monkeypatch):
+    case = tmp_path / "cases" / "c.toml"
+    case.parent.mkdir()
+    case.write_text("")
+    monkeypatch.chdir(tmp_path)
+    for out in (tmp_path, tmp_path.parent, Path.home(), case.parent, Path("/")):
+        with pytest.raises(RunFolderError):
+            run_folder.check_removable(out, case)
+
+
+def test_force_refuses_a_folder_cdem_did_not_mark_or_with_a_user_file(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    case = tmp_path / "c.toml"
+    case.write_text("")
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "thesis.docx").write_text("years of work")
+    with pytest.raises(RunFolderError, match="not a cdem run folder"):
+        run_folder.check_removable(mine, case)
+    run = tmp_path / "runs" / "x"
+    _fake_run(run)
+    (run / "notes.txt").write_text("mine")
+    with pytest.raises(RunFolderError, match="notes.txt"):
+        run_folder.check_removable(run, case)
+    (run / "notes.txt").unlink()
+    run_folder.check_removable(run, case)  # only cdem's entries: allowed
+    run_folder.clear(run)
+    assert [p.name for p in run.iterdir()] == []
+
+
+def test_a_foreign_run_json_is_not_a_marker(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    case = tmp_path / "c.toml"
+    case.write_text("")
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "run.json").write_text(json.dumps({"tool": "someone else"}))
+    with pytest.raises(RunFolderError, match="not written by cdem"):
+        run_folder.check_removable(other, case)
+    with pytest.raises(RunFolderError, match="not written by cdem"):
+        run_folder.check_writable(other, case)
+
+
+def test_without_force_cdem_writes_only_into_new_empty_or_its_own_folders(tmp_path):
+    case = tmp_path / "c.toml"
+    case.write_text("")
+    run_folder.check_writable(tmp_path / "new", case)
+    (tmp_path / "empty").mkdir()
+    run_folder.check_writable(tmp_path / "empty", case)
+    _fake_run(tmp_path / "own")
+    run_folder.check_writable(tmp_path / "own", case)
+    with pytest.raises(RunFolderError, match="did not write"):
+        run_folder.check_writable(tmp_path, case)  # holds the case file and the other folders
+
+
+def test_the_lock_is_exclusive_and_released_with_its_process(tmp_path):
+    lock = run_folder.FolderLock(tmp_path)
+    assert lock.acquire()
+    code = ("import sys; from pathlib import Path; from cdem.folder import FolderLock, in_use; "
+            "print(FolderLock(Path(sys.argv[1])).acquire(), in_use(Path(sys.argv[1])))")
+    res = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, timeout=60)
+    assert res.stdout.split() == ["False", "True"], res.stderr
+    lock.release()
+    res = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, timeout=60)
+    assert res.stdout.split()[0] == "True", res.stderr
+
+
+def test_a_running_record_without_a_process_reads_as_interrupted(tmp_path):
+    tmp_path.joinpath("run.json").write_text(json.dumps({"toolkit": "concrete-dem", "status": "running"}))
+    assert run_folder.run_status(tmp_path) == "interrupted"
+    lock = run_folder.FolderLock(tmp_path)
+    assert lock.acquire()
+    try:
+        code = "import sys; from pathlib import Path; from cdem.folder import run_status; print(run_status(Path(sys.argv[1])))"
+        res = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, timeout=60)
+        assert res.stdout.strip() == "running", res.stderr
+    finally:
+        lock.release()
+
+
+# ---- command-line values ----------------------------------------------------------------------
+@pytest.mark.parametrize("argv,text", [
+    (["rate-study", "CASE", "--factors", "x"], "--factors"),
+    (["rate-study", "CASE", "--factors", "1,nan"], "--factors"),
+    (["rate-study", "CASE", "--factors", "0,1"], "--factors"),
+    (["sweep", "CASE", "--set", "a=1", "--jobs", "0"], "--jobs"),
+    (["run", "CASE", "--ranks", "-3"], "--ranks"),
+])
+def test_bad_command_line_values_are_one_line_errors(argv, text):
+    argv = [str(DATA / "ucs_tiny.toml") if a == "CASE" else a for a in argv]
+    res = subprocess.run([sys.executable, "-m", "cdem.cli", *argv], capture_output=True, text=True, timeout=60)
+    assert res.returncode != 0
+    assert "Traceback" not in res.stderr
+    assert text in res.stderr
+
+
+def test_unreadable_user_files_are_refused_before_reading(tmp_path):
+    from cdem.io import UnreadableFile, read_user_text
+
+    big = tmp_path / "big.csv"
+    big.write_bytes(b"x" * 2000)
+    for path, text in ((Path("/dev/zero"), "not a regular file"), (tmp_path, "a folder"), (big, "more than"),
+                       (tmp_path / "missing", "cannot read")):
+        with pytest.raises(UnreadableFile, match=text):
+            read_user_text(path, 1000)
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    with pytest.raises(UnreadableFile, match="not a regular file"):
+        read_user_text(fifo, 1000)
