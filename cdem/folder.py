@@ -50,9 +50,9 @@ def read_marker(folder: Path) -> dict | None:
     try:
         info = json.loads(meta.read_text(encoding="utf-8"))
     except (OSError, ValueError, UnicodeDecodeError) as exc:
-        raise RunFolderError(f"{meta}: not a run record of cdem ({exc}); choose another --out") from None
+        raise RunFolderError(f"{meta}: not a run record of cdem ({exc})") from None
     if not isinstance(info, dict) or info.get("toolkit") != TOOLKIT:
-        raise RunFolderError(f"{meta}: not written by cdem; choose another --out")
+        raise RunFolderError(f"{meta}: not written by cdem")
     return info
 
 

@@ -70,7 +70,9 @@ def iter_frames(path: str | Path, label: str = "") -> Iterator[Frame]:
                         raise RunFolderError(f"{path}: frame without ITEM: TIMESTEP")
                     yield Frame(step=step, box=box, data=df, path=path, label=label)
                     step = None
-    except (ValueError, IndexError, StopIteration, UnicodeDecodeError) as exc:
+    except StopIteration:
+        raise RunFolderError(f"{path}: corrupt dump file (it ends in the middle of a frame); rerun or delete it") from None
+    except (ValueError, IndexError, UnicodeDecodeError) as exc:
         raise RunFolderError(f"{path}: corrupt dump file ({type(exc).__name__}: {exc}); rerun or delete it") from None
     except RunFolderError as exc:
         if str(path) in str(exc):

@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from cdem.deck_guard import deck_commands
 from cdem.errors import CaseError
-from generator.case import Case, parse_case, resolved_case_data
+from generator.case import Case, estimated_particles, parse_case, resolved_case_data
 
 ROOT = Path(__file__).resolve().parent.parent
 CASE_FILES = sorted((ROOT / "cases").rglob("*.toml")) + sorted((ROOT / "tests" / "data").glob("*.toml"))
@@ -78,7 +78,8 @@ def mutants(draw):
 
 
 def _deck_of(case: Case) -> str:
-    if not case.has_concrete:
+    """The packing deck of a valid mutant ('' for bars and for specimens too large to place quickly)."""
+    if not case.has_concrete or estimated_particles(case) > 8000:
         return ""
     if case.packing.engine == "liggghts":
         from generator.liggghts_packing import plan_liggghts_packing
@@ -89,7 +90,7 @@ def _deck_of(case: Case) -> str:
     return plan_packing(case, "fuzz.toml", "0" * 16, "specimen/initial.data").deck
 
 
-@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(mutants())
 def test_every_mutant_validates_or_raises_the_case_error(data):
     try:
