@@ -24,7 +24,7 @@ from cdem.errors import DeckRefused
 ALLOWED = {
     "LAMMPS": frozenset({
         "atom_modify", "atom_style", "bond_coeff", "bond_style", "boundary", "comm_modify", "compute",
-        "create_atoms", "create_box", "delete_atoms", "displace_atoms", "dump", "dump_modify", "fix",
+        "create_atoms", "create_bonds", "create_box", "delete_atoms", "delete_bonds", "displace_atoms", "dump", "dump_modify", "fix",
         "fix_modify", "group", "mass", "neigh_modify", "neighbor", "newton", "pair_coeff", "pair_style",
         "plugin", "processors", "read_data", "read_restart", "region", "reset_timestep", "run", "set",
         "special_bonds", "thermo", "thermo_modify", "thermo_style", "timestep", "uncompute", "undump",

@@ -91,12 +91,15 @@ class Pair:
 
 
 @pytest.fixture
-def run_pair(tmp_path):
-    """Factory: (engine, Pair) for a model and coefficients; the caller closes the engine."""
+def run_pair(tmp_path, monkeypatch):
+    """Factory: (engine, Pair) for a model and coefficients; the caller closes the engine. The engine
+    runs in ``tmp_path`` (decks name files by relative paths only)."""
     from cdem.engine import Lammps
 
+    monkeypatch.chdir(tmp_path)
+
     def make(model: int = 1, **kw):
-        dump = tmp_path / f"broken_{len(list(tmp_path.iterdir()))}.dump"
+        dump = Path(f"broken_{len(list(tmp_path.iterdir()))}.dump")
         lmp = Lammps()
         lmp.run_deck(deck(dump, model, **kw), "two bonded spheres")
         return lmp, Pair(lmp, dump)
@@ -303,10 +306,10 @@ def test_hentz_without_softening_is_brittle(run_pair):
     assert totals[6] == pytest.approx(0.0, abs=1e-12)
 
 
-def _free_pair(model: int, ranks: int, extra: list[str] | None = None) -> str:
+def _free_pair(model: int, ranks: int, extra: list[str] | None = None, cwd: Path | None = None) -> str:
     mpiexec = Path(sys.executable).parent / "mpiexec"
     cmd = [str(mpiexec), "-n", str(ranks), sys.executable, str(SCRIPT), str(model), *(extra or [])]
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=Path(__file__).parent.parent)
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=cwd or Path(__file__).parent.parent)
     assert res.returncode == 0, res.stdout + res.stderr
     return next(line for line in res.stdout.splitlines() if line.startswith("STATE"))
 
@@ -320,8 +323,7 @@ def test_bond_across_two_ranks_matches_one_rank_bit_for_bit(model):
 def test_restart_gives_the_identical_next_1000_steps(tmp_path, model):
     """Run 500 steps and write a restart file; the next 1,000 steps read back from it equal the next
     1,000 steps of the run that carried on (two runs of 500 in the same engine)."""
-    restart = tmp_path / "pair.restart"
-    _free_pair(model, 1, ["500", "write", str(restart)])
-    resumed = _free_pair(model, 1, ["1000", "read", str(restart)])
+    _free_pair(model, 1, ["500", "write", "pair.restart"], cwd=tmp_path)  # relative: decks name no absolute path
+    resumed = _free_pair(model, 1, ["1000", "read", "pair.restart"], cwd=tmp_path)
     carried_on = _free_pair(model, 1, ["1500", "split500"])
     assert resumed == carried_on

@@ -105,8 +105,8 @@ def test_every_mutant_validates_or_raises_the_case_error(data):
 
 @pytest.mark.parametrize("sep", SEPARATORS)
 def test_separators_in_every_string_field_are_refused(sep):
-    """Each separator placed in each string field of the tiny cylinder: validation refuses it, or the
-    field is free text that never reaches a deck (and the rendered deck still passes the guard)."""
+    """Each separator placed in each string field of the tiny cylinder (the name, free text, a measurement
+    sphere's name) is refused by validation, naming the key."""
     base = resolved_case_data(ROOT / "tests" / "data" / "ucs_tiny.toml")
     fields = [("meta", "name"), ("meta", "description"), ("reference", "source")]
     for section, key in fields:
@@ -115,6 +115,11 @@ def test_separators_in_every_string_field_are_refused(sep):
         with pytest.raises(CaseError) as info:
             parse_case(data, "sep.toml")
         assert f"{section}.{key}" in str(info.value)
+    data = copy.deepcopy(base)
+    data["spheres"] = [{"name": f"c{sep}shell touch PWNED", "centre": [0.0, 0.0, 0.0], "radius": 0.01}]
+    with pytest.raises(CaseError) as info:
+        parse_case(data, "sep.toml")
+    assert "spheres[0].name" in str(info.value)
 
 
 def test_fuzz_never_imports_an_engine():
