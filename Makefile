@@ -41,7 +41,7 @@ demo: install
 	$(BIN)/cdem report runs/ucs_small
 
 test: install
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q --durations=15
 
 test-long: install
 	$(BIN)/python -m pytest -q -m long

@@ -29,7 +29,7 @@ MAX_LOADING_STEPS = 200_000_000
 # packing steps (growth and relaxation, or LIGGGHTS compaction) allowed in all
 MAX_PACKING_STEPS = 100_000_000
 # the stop criterion is checked once per history chunk: a run must span at least this many chunks
-MIN_CHUNKS = 10
+MIN_CHUNKS = 5
 
 
 def free_text(v: str) -> str:

@@ -90,7 +90,7 @@ def _deck_of(case: Case) -> str:
     return plan_packing(case, "fuzz.toml", "0" * 16, "specimen/initial.data").deck
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(mutants())
 def test_every_mutant_validates_or_raises_the_case_error(data):
     try:

@@ -82,15 +82,16 @@ def test_both_ends_are_seated_on_their_platens(packed):
     assert on_top >= 0.75 * on_bottom, (on_top, on_bottom)
 
 
-def test_hand_over_keeps_count_radii_and_positions_exactly(packed):
+def test_hand_over_keeps_count_radii_and_positions_exactly(packed, monkeypatch):
     from cdem.engine import Lammps
 
+    monkeypatch.chdir(packed)  # decks name files by relative paths only
     a = read_assembly(packed / "liggghts" / "assembly.npz")
     result = json.loads((packed / "liggghts" / "liggghts.json").read_text())
     assert a.n == result["n_particles"] == plan_liggghts_packing(load_case(CASE), str(CASE), "t").n_particles
     with Lammps() as lmp:
         lmp.commands(["units si", "atom_style bpm/sphere", "boundary f f f", "atom_modify map array",
-                      f"read_data {packed / 'specimen' / 'packed.data'}"])
+                      "read_data specimen/packed.data"])
         x = lmp.gather("x", 3)
         r = lmp.gather("radius", 1)
     assert len(r) == a.n

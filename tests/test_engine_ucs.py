@@ -18,7 +18,9 @@ from generator.grading import grading_error
 from generator.micro import RadiusClasses
 from generator.specimen import read_specimen
 
-from conftest import kill_after_first_checkpoint, run_on_two_ranks
+from conftest import run_on_two_ranks
+
+from cdem.io import write_json
 
 pytestmark = pytest.mark.engine
 
@@ -155,10 +157,6 @@ def test_completed_folder_is_not_rerun(tiny_run, tiny_case):
     assert (tiny_run.out / "history.csv").stat().st_mtime_ns == before
 
 
-def _short_case(copy_case, tmp: Path, tiny_case: Path) -> Path:
-    return copy_case(tiny_case, tmp, {"max_strain = 0.02": "max_strain = 0.00012"})
-
-
 def _with_specimen(tiny_run, folder: Path) -> None:
     folder.mkdir(parents=True)
     shutil.copytree(tiny_run.out / "specimen", folder / "specimen")
@@ -167,12 +165,14 @@ def _with_specimen(tiny_run, folder: Path) -> None:
 def test_one_rank_curve_is_deterministic(tiny_run, tiny_case, tmp_path, copy_case):
     from cdem.runner import Runner
 
-    case = _short_case(copy_case, tmp_path, tiny_case)
     curves = []
-    for name in ("a", "b"):
-        _with_specimen(tiny_run, tmp_path / name)
-        Runner(case, tmp_path / name, progress=False, echo=None).run()
-        curves.append((tmp_path / name / "history.csv").read_text())
+    for name, every in (("a", 0), ("b", 500)):  # no checkpoint, and one every 500 steps: the same curve
+        (tmp_path / name).mkdir()
+        case = copy_case(tiny_case, tmp_path / name,
+                         {"max_strain = 0.02": "max_strain = 0.00012", "[output]\n": f"[output]\ncheckpoint_every = {every}\n"})
+        _with_specimen(tiny_run, tmp_path / f"{name}_run")
+        Runner(case, tmp_path / f"{name}_run", progress=False, echo=None).run()
+        curves.append((tmp_path / f"{name}_run" / "history.csv").read_text())
     assert curves[0] == curves[1]
 
 
@@ -252,26 +252,17 @@ def test_engine_error_names_the_deck_line():
 TIMING_KEYS = ("wall_time_s", "packing_wall_time_s", "loading_wall_time_s")
 
 
-def _same_run(folder: Path, reference: Path) -> None:
-    """``folder`` holds the same run as ``reference``: history and break records byte for byte, the
-    summary equal but for wall times."""
+def _same_run(folder: Path, reference) -> None:
+    """``folder`` holds the same run as ``reference`` (a RunResult): history and break records byte for
+    byte, the run's summary equal but for wall times (the reference's summary as the run returned it:
+    `cdem report` rewrites its summary.json from the 10-digit history)."""
     for name in ("history.csv", "broken_bonds.dump"):
-        assert (folder / name).read_bytes() == (reference / name).read_bytes(), name
-    a, b = (json.loads((f / "summary.json").read_text()) for f in (folder, reference))
+        assert (folder / name).read_bytes() == (reference.out / name).read_bytes(), name
+    a = json.loads((folder / "summary.json").read_text())
+    write_json(folder / "reference_summary.tmp", reference.summary)  # as the run wrote it
+    b = json.loads((folder / "reference_summary.tmp").read_text())
+    (folder / "reference_summary.tmp").unlink()
     assert {k: v for k, v in a.items() if k not in TIMING_KEYS} == {k: v for k, v in b.items() if k not in TIMING_KEYS}
-
-
-def test_checkpoints_change_nothing(tiny_run, tiny_case, tmp_path, copy_case):
-    """One rank: a checkpoint every 2,000 steps (27 of them, the first breaks near step 9,300) gives the
-    curve and the break records of the run with the default two, bit for bit."""
-    from cdem.runner import Runner
-
-    case = copy_case(tiny_case, tmp_path, {"[output]\n": "[output]\ncheckpoint_every = 2000\n"})
-    out = tmp_path / "often"
-    _with_specimen(tiny_run, out)
-    Runner(case, out, progress=False, echo=None).run()
-    assert len(list((out / "checkpoint").glob("step*"))) == 2  # the last two are kept
-    _same_run(out, tiny_run.out)
 
 
 def _wait_for(predicate, proc, what: str, limit: float = 300.0) -> None:
@@ -294,7 +285,9 @@ def _history_steps(out: Path) -> int:
 
 def test_interrupted_runs_resume_bit_for_bit(tiny_run, tiny_case, tmp_path, copy_case):
     """SIGTERM, then SIGKILL in the middle of a chunk, then a corrupt newest checkpoint: each resume
-    continues from a checkpoint, and the finished run is the uninterrupted one, bit for bit."""
+    continues from a checkpoint, and the finished run is the uninterrupted one, bit for bit. The run
+    checkpoints every 4,000 steps, the reference every 20,000 (the default): through the breaks and the
+    sliding contacts of the whole run, the checkpoints change nothing either."""
     import signal
 
     case = copy_case(tiny_case, tmp_path, {"[output]\n": "[output]\ncheckpoint_every = 4000\n"})
@@ -337,7 +330,7 @@ def test_interrupted_runs_resume_bit_for_bit(tiny_run, tiny_case, tmp_path, copy
     res = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=900)
     assert res.returncode == 0, res.stdout + res.stderr
     assert f"checkpoint {newest.name} is not usable" in res.stdout + res.stderr
-    _same_run(out, tiny_run.out)
+    _same_run(out, tiny_run)
 
 
 def test_rate_study_reuses_the_specimen_and_tabulates_peaks(tiny_run, tiny_case, tmp_path):
