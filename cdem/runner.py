@@ -416,7 +416,8 @@ class Runner:
             if self.rank == 0:
                 from cdem import checkpoint  # noqa: PLC0415
 
-                checkpoint.restore(self.out, ck, self.out / "bond_states")
+                recorded = case.has_concrete and case.bonds.model == "bpm"  # the bond-state recorder's tables
+                checkpoint.restore(self.out, ck, self.out / "bond_states" if recorded else None)
             self._all_ranks_done()
             self._say(f"resuming from the checkpoint at step {rows[-1]['step']} ({ck.path.name})")
         plan = plan_loading(case, spec, str(self.case_file), self.hash, "specimen/specimen.data", chunk, restart)
