@@ -200,6 +200,10 @@ class Runner:
             from cdem.servo import control_summary  # noqa: PLC0415
 
             summary["stress_rate_control"] = control_summary(history["servo"], history["rows"])
+        ratio, limit = summary.get("kinetic_to_work_median_prepeak"), summary.get("kinetic_to_work_limit")
+        if ratio is not None and limit is not None:
+            self._say(f"quasi-static check (median kinetic energy / boundary work on the rising branch above 20 % of the "
+                      f"peak): {ratio:.2%}, limit {limit:.1%}: {'passed' if summary.get('quasi_static_ok') else 'FAILED'}")
         summary["packing_wall_time_s"] = spec_report.get("wall_time_s", t_pack)  # also when the specimen is reused
         summary["loading_wall_time_s"] = t_load  # includes the time before a checkpoint when resumed
         self._json("summary.json", summary)
