@@ -41,9 +41,10 @@ def test_a_separator_anywhere_in_a_deck_is_refused(sep, engine):
 
 @pytest.mark.parametrize("line", [
     "shell touch PWNED", "include other.lmp", "python f input 1 v_x format f file x.py", "variable a getenv HOME",
-    "variable a python f", "variable a string hello", "variable a file /etc/passwd", "jump SELF loop", "label loop",
-    "print hello file out.txt", "log /tmp/x.log", "run 100 every 10 \"shell touch X\"", "fix 1 all python/invoke 1 end_of_step f",
-    "read_data /etc/passwd", "dump d all custom 1 ../../outside.dump id", "plugin load /tmp/evil.so", "clear", "quit",
+    "variable a python f", "variable a string hello", "variable a file values.txt", "jump SELF loop", "label loop",
+    "print hello file out.txt", f"log {os.path.abspath('x.log')}", "run 100 every 10 \"shell touch X\"",
+    "fix 1 all python/invoke 1 end_of_step f", f"read_data {os.path.abspath('other.data')}",
+    "dump d all custom 1 ../../outside.dump id", f"plugin load {os.path.abspath('evil.so')}", "clear", "quit",
     "variable nsteps index shell", "next a",
 ])
 def test_commands_the_decks_never_use_are_refused(line):
@@ -114,10 +115,16 @@ def test_force_refuses_the_current_folder_its_parents_home_and_the_case_folder(t
             run_folder.check_removable(out, case)
 
 
-def test_force_refuses_a_folder_cdem_did_not_mark_or_with_a_user_file(tmp_path, monkeypatch):
+@pytest.fixture
+def case(tmp_path, monkeypatch) -> Path:
+    """An (empty) case file in ``tmp_path``, the current folder."""
     monkeypatch.chdir(tmp_path)
-    case = tmp_path / "c.toml"
-    case.write_text("")
+    path = tmp_path / "c.toml"
+    path.write_text("")
+    return path
+
+
+def test_force_refuses_a_folder_cdem_did_not_mark_or_with_a_user_file(tmp_path, case):
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "thesis.docx").write_text("years of work")
@@ -134,10 +141,7 @@ def test_force_refuses_a_folder_cdem_did_not_mark_or_with_a_user_file(tmp_path, 
     assert [p.name for p in run.iterdir()] == []
 
 
-def test_a_foreign_run_json_is_not_a_marker(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    case = tmp_path / "c.toml"
-    case.write_text("")
+def test_a_foreign_run_json_is_not_a_marker(tmp_path, case):
     other = tmp_path / "other"
     other.mkdir()
     (other / "run.json").write_text(json.dumps({"tool": "someone else"}))
@@ -147,9 +151,7 @@ def test_a_foreign_run_json_is_not_a_marker(tmp_path, monkeypatch):
         run_folder.check_writable(other, case)
 
 
-def test_without_force_cdem_writes_only_into_new_empty_or_its_own_folders(tmp_path):
-    case = tmp_path / "c.toml"
-    case.write_text("")
+def test_without_force_cdem_writes_only_into_new_empty_or_its_own_folders(tmp_path, case):
     run_folder.check_writable(tmp_path / "new", case)
     (tmp_path / "empty").mkdir()
     run_folder.check_writable(tmp_path / "empty", case)
