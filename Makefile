@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 NP     ?= 2
 
-.PHONY: demo test test-long install liggghts bench clean-runs
+.PHONY: demo test test-long install liggghts bench bench-speed clean-runs
 
 install: liggghts $(STAMP)
 
@@ -48,6 +48,11 @@ test-long: install
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_overhead.py
+
+# before / after of the speed levers on the calibration cylinder, 3pb_small and 4pb_rc_small (2 ranks,
+# about an hour on 2 cores); writes bench/results/speed.md
+bench-speed: $(STAMP)
+	$(BIN)/python bench/bench_speed.py --ranks $(NP)
 
 clean-runs:
 	rm -rf runs/

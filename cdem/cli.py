@@ -252,6 +252,36 @@ def _calibrate(args) -> int:
     return 0 if rec["converged"] else 3
 
 
+def _timestep(args) -> int:
+    from cdem.stability import GROWTH_LIMIT, probe_folder  # noqa: PLC0415
+
+    folder = Path(args.folder)
+    if not (folder / "case.toml").is_file() or not (folder / "specimen" / "specimen.json").is_file():
+        raise CdemError(f"{folder}: not a run folder with a packed specimen (case.toml and specimen/specimen.json; "
+                        f"make one with `cdem run CASE --specimen-only`)")
+    factors = _positive_list(args.factors, "factors")
+    try:
+        steps = int(args.steps)
+    except ValueError:
+        steps = 0
+    if not 100 <= steps <= 1_000_000:
+        raise CdemError(f"--steps: expected a whole number from 100 to 1,000,000, got {args.steps!r}")
+    r = probe_folder(folder, factors, steps, damped=args.damped)
+    print(f"undamped stability bound of the free specimen: {r['bound_s']:.4g} s; the case's loading step "
+          f"{r['case_timestep_s']:.4g} s = {r['case_factor']:.3f} x bound")
+    print(f"{'dashpots kept' if r['damped'] else 'no dashpots'}, unbreakable bonds, {steps} steps per probe; "
+          f"stable: kinetic energy growth <= {GROWTH_LIMIT} and no bond lost")
+    for p in r["probes"]:
+        print(f"  {p['factor']:7.3f} x bound = {p['timestep_s']:.4g} s: growth {p['growth']:.3g} -> "
+              f"{'stable' if p['stable'] else 'UNSTABLE'}")
+    lo, hi = r["largest_stable_factor"], r["smallest_unstable_factor"]
+    print(f"largest stable: {lo} x bound; smallest unstable: {hi} x bound")
+    if hi is not None and r["case_factor"] >= hi:
+        print("the case's step is at or above a measured unstable step")
+        return 1
+    return 0
+
+
 def _doctor(args) -> int:
     from cdem.engine import Lammps  # noqa: PLC0415
 
@@ -375,6 +405,14 @@ def build_parser() -> argparse.ArgumentParser:
     ca.add_argument("--case-out", help="where to write the calibrated case (default in the calibration folder)")
     ca.add_argument("--no-progress", action="store_true", help="no progress bar")
     ca.set_defaults(func=_calibrate)
+    ts = sub.add_parser("timestep", help="measure the largest stable time step of a run folder's specimen "
+                                         "against the time step rule's bound")
+    ts.add_argument("folder", help="a run folder holding case.toml and specimen/ (e.g. from `cdem run --specimen-only`)")
+    ts.add_argument("--factors", default="0.5,1,1.25,1.5,2,3",
+                    help="multiples of the undamped stability bound to run (comma-separated, default %(default)s)")
+    ts.add_argument("--steps", default="4000", help="steps per probe (default %(default)s)")
+    ts.add_argument("--damped", action="store_true", help="keep the case's dashpots (default: none)")
+    ts.set_defaults(func=_timestep)
     d = sub.add_parser("doctor", help="check that the engines load")
     d.set_defaults(func=_doctor)
     return p

@@ -292,9 +292,26 @@ class Loading(Section):
     bearing_zone: float = Field(default=0.0, ge=0.0, le=0.5,
                                 description="m (bending): concrete bonds whose two particles lie within this distance of a "
                                             "roller's contact line do not break, as under a bearing plate; 0: off")
-    timestep_safety: float = Field(default=0.2, gt=0.0, le=0.5)
+    timestep_rule: Literal["stability", "legacy"] = Field(
+        default="stability", description="stability: a guaranteed bound from each bond model's kinematics; legacy: "
+                                         "the first rule, 0.2 x sqrt(m / sum k) with bpm's lever arm (README, \"Time step\")")
+    timestep_safety: Optional[float] = Field(default=None, gt=0.0, le=1.0,
+                                             description="fraction of the rule's step; default 0.8 (stability), 0.2 (legacy)")
     gauge_fraction: float = Field(default=0.25, gt=0.0, lt=0.5, description="gauge slabs at z = +-fraction x height")
     quasi_static_ke_ratio: float = Field(default=0.01, gt=0.0, lt=1.0, description="max kinetic / boundary work before peak")
+
+    @property
+    def safety(self) -> float:
+        """The fraction of the time step rule's bound in use."""
+        from generator.timestep import DEFAULT_SAFETY  # noqa: PLC0415
+
+        return self.timestep_safety if self.timestep_safety is not None else DEFAULT_SAFETY[self.timestep_rule]
+
+    @model_validator(mode="after")
+    def _legacy_safety(self) -> "Loading":
+        if self.timestep_rule == "legacy" and self.timestep_safety is not None and self.timestep_safety > 0.5:
+            raise ValueError(f"timestep_safety: at most 0.5 with timestep_rule = \"legacy\", got {self.timestep_safety}")
+        return self
 
     @model_validator(mode="after")
     def _velocity_for_test(self) -> "Loading":
@@ -633,7 +650,7 @@ def estimated_particles(case: "Case") -> int:
 def estimated_timestep(case: "Case") -> float:
     """s, the order of the loading step: 0.5 x safety x r sqrt(rho / E) of the smallest sphere with the
     stiffest modulus (the specimen's own rule, applied later, is within a factor of a few of it)."""
-    safety = case.loading.timestep_safety
+    safety = case.loading.safety
     candidates = []
     if case.has_concrete:
         modulus = max(case.contact_modulus, case.bond_modulus)

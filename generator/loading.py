@@ -21,7 +21,8 @@ from .case import BENDING, Case, bending_geometry
 from cdem.plugin_build import PLUGIN_FOLDER, plugin_path
 
 from .micro import (CDEM_BOND_STATE_SIZE, CdemBondCoeffs, bond_coeffs, cdem_bond_stiffness, contact_coeffs,
-                    critical_timestep, steel_bond_coeffs, type_pairs, wall_coeffs)
+                    steel_bond_coeffs, type_pairs, wall_coeffs)
+from .timestep import LEVER_OF_STYLE, BondStiffness, legacy_timestep, levers, stability_timestep
 from .render import header_context, num, render
 from .specimen import Specimen
 
@@ -76,17 +77,28 @@ FRAME_COLUMNS = ("id type radius x y z vx vy vz fx fy fz omegax omegay omegaz c_
 BEARING_STRENGTH_FACTOR = 1e6
 
 
-def model_context(case: Case, spec: Specimen, chunk: int,
-                  bearing: bool = False) -> tuple[dict, list[dict], np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+@dataclass(frozen=True)
+class Stiffness:
+    """What the time step rules need: per bond springs and levers (``bonds``: with the contact spring
+    a bonded pair keeps in bond style cdem; ``legacy``: bond springs only, as the first rule took them),
+    and the largest viscous damping ratio of any contact or bond."""
+
+    bonds: BondStiffness
+    legacy: BondStiffness
+    damping_ratio: float
+
+
+def model_context(case: Case, spec: Specimen, chunk: int, bearing: bool = False) -> tuple[dict, list[dict], Stiffness]:
     """Pair and bond coefficients for every type pair (shared by all loading decks).
 
     ``bearing``: the specimen carries the bearing bond types (bending with `loading.bearing_zone`).
-    Returns (template context, bond table, and per bond: kn N/m, ks N/m, kb N m/rad, length m).
+    Returns (template context, bond table, the springs the time step rules need).
     """
     tm = spec.type_map
     reps, rho = _type_radius_density(spec)
     steel_t = set(range(tm.n_concrete + 1, tm.n_types + 1))
     contacts = []
+    contact_by_pair: dict[tuple[int, int], object] = {}
     for i, j in type_pairs(tm.n_types):
         ra, rb = reps[i - 1], reps[j - 1]
         si, sj = i in steel_t, j in steel_t
@@ -106,6 +118,7 @@ def model_context(case: Case, spec: Specimen, chunk: int,
         extra = f" rolling sds {num(c.kt)} 0.0 {num(mu_r)} twisting marshall" if mu_r else ""
         contacts.append({"i": i, "j": j, "kn": num(c.kn), "eta": num(c.eta), "kt": num(c.kt), "friction": num(c.friction),
                          "extra": extra})
+        contact_by_pair[(i, j)] = c
 
     lengths = np.linalg.norm(spec.x[spec.bonds[:, 0]] - spec.x[spec.bonds[:, 1]], axis=1) if len(spec.bonds) else np.empty(0)
     bonds, table = [], []
@@ -145,22 +158,7 @@ def model_context(case: Case, spec: Specimen, chunk: int,
         for b in bonds:
             b["style"] = ""
 
-    # per-bond stiffness for the time step
-    bt = spec.bond_types - 1
-    kn = np.zeros(len(bt))
-    ks = np.zeros(len(bt))
-    kb = np.zeros(len(bt))
-    for k, t in enumerate(table):
-        sel = bt == k
-        if t["style"] == "cdem":
-            kn[sel], ks[sel], kb[sel] = cdem_bond_stiffness(spec.r[spec.bonds[sel, 0]], spec.r[spec.bonds[sel, 1]],
-                                                            _cdem_coeffs(case, 1.0))
-        elif t["style"] == "bpm/rotational":
-            kn[sel] = t["kr"] / lengths[sel]
-            ks[sel] = t["ks"] / lengths[sel]
-            kb[sel] = t["kb"]
-        else:
-            kn[sel] = t["k"] / lengths[sel]
+    stiffness = _bond_stiffness(case, spec, table, lengths, contact_by_pair)
     degree = np.bincount(spec.bonds.ravel()).max() if len(spec.bonds) else 1
     ctx = {
         "own_style": own_style,
@@ -177,7 +175,52 @@ def model_context(case: Case, spec: Specimen, chunk: int,
         "broken_every": chunk,
         "skin": num(max(0.2 * float(spec.r.min()), 1.5 * (case.bonds.gap if case.bonds is not None else 0.0))),
     }
-    return ctx, table, kn, ks, kb, lengths
+    return ctx, table, stiffness
+
+
+def _bond_stiffness(case: Case, spec: Specimen, table: list[dict], lengths: np.ndarray, contact_by_pair: dict) -> Stiffness:
+    """Per bond: normal, shear, bending and twisting springs and the lever arms of its style
+    (generator/timestep.py). In bond style cdem a bonded pair keeps its contact (PFC's parallel bond):
+    its contact springs act in parallel at the same point."""
+    nb = len(spec.bonds)
+    kn, ks, kb, kt = (np.zeros(nb) for _ in range(4))
+    ckn, ckt = np.zeros(nb), np.zeros(nb)
+    la, lb = np.zeros(nb), np.zeros(nb)
+    bt = spec.bond_types - 1 if nb else np.empty(0, dtype=int)
+    ra = spec.r[spec.bonds[:, 0]] if nb else np.empty(0)
+    rb = spec.r[spec.bonds[:, 1]] if nb else np.empty(0)
+    zeta = [case.bond_damping] if case.bonds is not None else []
+    for k, t in enumerate(table):
+        sel = bt == k
+        if not sel.any():
+            continue
+        if t["style"] == "cdem":
+            c = _cdem_coeffs(case, 1.0)
+            kn[sel], ks[sel], kb[sel] = cdem_bond_stiffness(ra[sel], rb[sel], c)
+            rbond = c.multiplier * np.minimum(ra[sel], rb[sel])
+            kt[sel] = ks[sel] * rbond**2 / 2.0 if c.model == "parallel_bond" else 0.0
+            pair = tuple(sorted(t["types"]))
+            cc = contact_by_pair[pair]
+            ckn[sel], ckt[sel] = cc.kn, cc.kt
+        elif t["style"] == "bpm/rotational":
+            kn[sel] = t["kr"] / lengths[sel]
+            ks[sel] = t["ks"] / lengths[sel]
+            kb[sel] = t["kb"]
+            kt[sel] = t["kt"]
+        else:
+            kn[sel] = t["k"] / lengths[sel]
+        la[sel], lb[sel] = levers(LEVER_OF_STYLE[t["style"]], ra[sel], rb[sel], lengths[sel])
+    if case.has_concrete:
+        zeta.append(case.contacts.damping_ratio)
+    if case.steel is not None:
+        zeta.append(case.steel.damping_ratio)
+    if case.interface is not None:
+        zeta.append(case.interface.damping_ratio)
+    pairs = spec.bonds if nb else np.empty((0, 2), dtype=int)
+    half = 0.5 * lengths if nb else np.empty(0)
+    return Stiffness(bonds=BondStiffness(pairs, kn + ckn, ks + ckt, kb, kt, la, lb),
+                     legacy=BondStiffness(pairs, kn, ks, kb, kt, half, half),
+                     damping_ratio=float(max(zeta, default=0.0)))
 
 
 def _cdem_coeffs(case: Case, strength_factor: float) -> CdemBondCoeffs:
@@ -188,9 +231,16 @@ def _cdem_coeffs(case: Case, strength_factor: float) -> CdemBondCoeffs:
                           b.strength_scatter or 0.0, case.meta.seed)
 
 
-def _timestep(case: Case, spec: Specimen, kn, ks, kb, lengths, extra_k: float) -> float:
-    return case.loading.timestep_safety * critical_timestep(spec.r, spec.densities(), spec.bonds, kn, ks, kb, lengths,
-                                                            extra_k=extra_k)
+def timestep_of(case: Case, spec: Specimen, stiffness: Stiffness, wall=None) -> float:
+    """s: the loading step by ``loading.timestep_rule`` x ``loading.timestep_safety`` (generator/timestep.py).
+    ``wall``: the contact coefficients of a platen or roller every particle may touch."""
+    rule, safety = case.loading.timestep_rule, case.loading.safety
+    masses = spec.masses()
+    if rule == "legacy":
+        return safety * legacy_timestep(spec.r, masses, stiffness.legacy, extra_k=wall.kn if wall is not None else 0.0)
+    return safety * stability_timestep(spec.r, masses, stiffness.bonds, stiffness.damping_ratio,
+                                       wall_kn=wall.kn if wall is not None else 0.0,
+                                       wall_kt=wall.kt if wall is not None else 0.0)
 
 
 def _concrete_wall(case: Case, spec: Specimen):
@@ -268,10 +318,10 @@ def _cylinder_gauges(case: Case, spec: Specimen) -> dict:
 
 def _plan_uniaxial(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
     L = case.loading
-    model, table, kn, ks, kb, lengths = model_context(case, spec, chunk)
+    model, table, stiffness = model_context(case, spec, chunk)
     w = _concrete_wall(case, spec)
     # each particle: its bonds plus at most one platen contact
-    dt = _timestep(case, spec, kn, ks, kb, lengths, w.kn)
+    dt = timestep_of(case, spec, stiffness, w)
     g = _cylinder_gauges(case, spec)
     height = g["height"]
     ctx = _base_ctx(case, "uniaxial loading", case_file, case_hash, data_file, restart_file, chunk, model, dt)
@@ -353,9 +403,9 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
         types[mask] = spec.type_map.bearing_type(types[mask])
         spec = replace(spec, bond_types=types, n_bond_types=len(spec.type_map.bond_kinds(bearing=True)))
         data_specimen, data_file = spec, "specimen/loading.data"
-    model, table, kn, ks, kb, lengths = model_context(case, spec, chunk, bearing=bool(L.bearing_zone))
+    model, table, stiffness = model_context(case, spec, chunk, bearing=bool(L.bearing_zone))
     w = _concrete_wall(case, spec)
-    dt = _timestep(case, spec, kn, ks, kb, lengths, w.kn)
+    dt = timestep_of(case, spec, stiffness, w)
     rollers = []
     n_sup = n_load = 0
     for r in case.rollers:
@@ -441,9 +491,9 @@ def _plan_brazilian(case, spec, case_file, case_hash, data_file, chunk, restart_
     """Brazilian splitting: flat platens normal to x squeeze the cylinder across a diameter; the splitting
     stress is 2P/(pi l D) with the nominal diameter D and thickness l (specimen.height)."""
     L = case.loading
-    model, table, kn, ks, kb, lengths = model_context(case, spec, chunk)
+    model, table, stiffness = model_context(case, spec, chunk)
     w = _concrete_wall(case, spec)
-    dt = _timestep(case, spec, kn, ks, kb, lengths, w.kn)
+    dt = timestep_of(case, spec, stiffness, w)
     ctx = _base_ctx(case, "Brazilian splitting", case_file, case_hash, data_file, restart_file, chunk, model, dt)
     ctx.update(
         velocity=num(L.platen_velocity), time0="0", wall=_wall_ctx(w),
@@ -461,8 +511,8 @@ def _plan_tension(case, spec, case_file, case_hash, data_file, chunk, restart_fi
     """Direct tension of a cylinder: the particles within loading.grip_depth of each end move with
     their grip (glued ends), the rest is free."""
     L = case.loading
-    model, table, kn, ks, kb, lengths = model_context(case, spec, chunk)
-    dt = _timestep(case, spec, kn, ks, kb, lengths, 0.0)
+    model, table, stiffness = model_context(case, spec, chunk)
+    dt = timestep_of(case, spec, stiffness)
     g = _cylinder_gauges(case, spec)
     depth = L.grip_depth if L.grip_depth is not None else 0.1 * case.specimen.height
     ctx = _base_ctx(case, "direct tension", case_file, case_hash, data_file, restart_file, chunk, model, dt)
@@ -475,8 +525,8 @@ def _plan_tension(case, spec, case_file, case_hash, data_file, chunk, restart_fi
 
 def _plan_bar_tension(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
     L = case.loading
-    model, table, kn, ks, kb, lengths = model_context(case, spec, chunk)
-    dt = _timestep(case, spec, kn, ks, kb, lengths, 0.0)
+    model, table, stiffness = model_context(case, spec, chunk)
+    dt = timestep_of(case, spec, stiffness)
     bar = case.reinforcement.bars[0]
     order = np.argsort(spec.x[:, 0])
     n = len(order)

@@ -273,28 +273,3 @@ def steel_bond_coeffs(ra: float, rb: float, pitch: float, modulus: float, yield_
     return SteelBondCoeffs(radius=r, k=k, eps_c=fracture_strain,
                            gamma=2.0 * damping_ratio * math.sqrt(m_eff * k / pitch),
                            eps_p=yield_strength / modulus)
-
-
-def critical_timestep(radii: np.ndarray, density: float, pairs: np.ndarray, kn: np.ndarray,
-                      ks: np.ndarray, kb: np.ndarray, lengths: np.ndarray, extra_k: float = 0.0) -> float:
-    """min over particles of sqrt(m / sum k) (translation) and sqrt(I / sum(kb + ks (L/2)^2)) (rotation), s.
-
-    bpm/rotational applies a bond's shear force at the bond's midpoint, a lever arm of half the bond
-    length L for both particles: a small particle bonded to a large one sees a rotational stiffness
-    far above ks r^2 (measured: a lever arm of r made 1 mm spheres bonded to 11 mm ones unstable).
-    ``pairs`` (m, 2) index interactions; kn, ks (N/m), kb (N m/rad) and lengths (m) per interaction.
-    ``extra_k`` (N/m) is added to every particle (one wall contact).
-    """
-    n = len(radii)
-    mass = 4.0 / 3.0 * np.pi * radii**3 * density
-    inertia = 0.4 * mass * radii**2
-    k_tr = np.full(n, float(extra_k))
-    k_rot = np.zeros(n)
-    for col in (0, 1):
-        np.add.at(k_tr, pairs[:, col], kn + ks)
-        np.add.at(k_rot, pairs[:, col], kb + ks * (lengths / 2.0) ** 2)
-    # a particle without stiffness of one kind (e.g. a steel sphere with axial springs only) sets no limit
-    with np.errstate(divide="ignore"):
-        t_tr = np.where(k_tr > 0, np.sqrt(mass / np.where(k_tr > 0, k_tr, 1.0)), np.inf)
-        t_rot = np.where(k_rot > 0, np.sqrt(inertia / np.where(k_rot > 0, k_rot, 1.0)), np.inf)
-    return float(min(t_tr.min(), t_rot.min()))

@@ -219,3 +219,18 @@ def test_bar_tension_is_elastic_perfectly_plastic(tmp_path):
     late = df[df["bar_strain"] > 2 * 500e6 / 210e9]
     assert len(late) > 5 and late["bar_stress_Pa"].min() > 0.95 * 500e6
     assert math.isfinite(s["young_modulus_error"])
+
+
+def test_beam_result_unchanged_by_the_time_step_rule(beam, tmp_path):
+    """The tiny beam with the first time step rule (`timestep_rule = "legacy"`, a step about 3x smaller)
+    on the same specimen: peak force and initial stiffness within 2 % of the default rule's."""
+    out, summ = beam
+    legacy = tmp_path / "legacy"
+    legacy.mkdir()
+    shutil.copytree(out / "specimen", legacy / "specimen")
+    case = tmp_path / "beam_tiny_legacy.toml"
+    case.write_text(f'[meta]\nbase = "{DATA / "beam_tiny.toml"}"\n\n[loading]\ntimestep_rule = "legacy"\n')
+    old = run_on_two_ranks(case, legacy, timeout=1800)
+    assert old["timestep_s"] < 0.5 * summ["timestep_s"]
+    assert summ["peak_force_N"] == pytest.approx(old["peak_force_N"], rel=0.02)
+    assert summ["initial_stiffness_N_per_m"] == pytest.approx(old["initial_stiffness_N_per_m"], rel=0.02)

@@ -353,20 +353,29 @@ def test_rate_study_reuses_the_specimen_and_tabulates_peaks(tiny_run, tiny_case,
     assert table["peak_spread_relative"] == pytest.approx(abs(runs[1]["peak_stress_Pa"] - runs[0]["peak_stress_Pa"]) / runs[0]["peak_stress_Pa"])
 
 
-def test_small_sphere_bonded_to_a_large_one_is_stable():
-    """Worst lever arm of the thesis grading (1.15 mm bonded to 11.3 mm) at the planned time step:
-    a spun small sphere must not gain energy nor break its bond."""
+@pytest.mark.parametrize("rule", ["stability", "legacy"])
+def test_small_sphere_bonded_to_a_large_one_is_stable(rule):
+    """Worst lever arm of the thesis grading (1.15 mm bonded to 11.3 mm, bpm/rotational's midpoint lever)
+    at each rule's planned time step: a spun small sphere must not gain energy nor break its bond."""
     import math
 
     from cdem.engine import Lammps
-    from generator.micro import bond_coeffs, critical_timestep
+    from generator.micro import bond_coeffs
     from generator.render import num
+    from generator.timestep import DEFAULT_SAFETY, MIDPOINT, BondStiffness, legacy_timestep, levers, stability_timestep
 
     ra, rb, rho = 0.00115, 0.0113, 2500.0
     b = bond_coeffs(ra, rb, 30e9, 2.4, 1.0, 5.4e6, 10.5e6, 0.5, rho)
     L = ra + rb
-    dt = 0.2 * critical_timestep(np.array([ra, rb]), rho, np.array([[0, 1]]), np.array([b.kr / L]),
-                                 np.array([b.ks / L]), np.array([b.kb]), np.array([L]))
+    radii = np.array([ra, rb])
+    masses = 4.0 / 3.0 * math.pi * radii**3 * rho
+    la, lb = levers(MIDPOINT, radii[:1], radii[1:], np.array([L]))
+    springs = BondStiffness(np.array([[0, 1]]), np.array([b.kr / L]), np.array([b.ks / L]), np.array([b.kb]),
+                            np.array([b.kt]), la, lb)
+    if rule == "legacy":
+        dt = DEFAULT_SAFETY[rule] * legacy_timestep(radii, masses, springs)
+    else:
+        dt = DEFAULT_SAFETY[rule] * stability_timestep(radii, masses, springs, damping_ratio=0.5)
     deck = f"""units si
 atom_style bpm/sphere
 atom_modify map array

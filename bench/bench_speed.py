@@ -1,0 +1,177 @@
+"""Benchmark (not a test): time to result of the calibration cylinder, 3pb_small and 4pb_rc_small with
+the first settings ("before": timestep_rule legacy, energy sampled every 10 steps) and the current
+defaults ("after"), on the same specimen, and the changes of peak and initial stiffness.
+
+    .venv/bin/python bench/bench_speed.py [--ranks 2] [--only NAME ...] [--bare-steps 2000] [--out FILE]
+
+Each case is packed once (bench/runs/speed/<name>/specimen); both variants start from a copy of it.
+For each run it prints: loading wall time, steps, time step, atom-steps/s of the runner, atom-steps/s of
+the bare `lmp` on the same standalone deck, peak, initial stiffness, quasi-static verdict and energy
+closure. The table is written as Markdown (default bench/results/speed.md) with the machine it ran on.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+CASES = {
+    "calibration_cylinder": ROOT / "cases" / "calibration" / "ucs_thesis_rve.toml",
+    "3pb_small": ROOT / "cases" / "3pb_small.toml",
+    "4pb_rc_small": ROOT / "cases" / "4pb_rc_small.toml",
+}
+# the settings before the speed work, as case keys (everything else is the case's own)
+BEFORE = {"loading": {"timestep_rule": "legacy"}, "output": {"energy_every": 10}}
+AFTER: dict = {}
+
+
+def variant_file(case: Path, folder: Path, name: str, changes: dict) -> Path:
+    """A case file in ``folder`` that takes ``case`` as its base and overrides ``changes``."""
+    lines = ["[meta]", f'base = "{os.path.relpath(case, folder)}"', ""]
+    for section, keys in changes.items():
+        lines.append(f"[{section}]")
+        lines += [f"{k} = {json.dumps(v)}" for k, v in keys.items()]
+        lines.append("")
+    path = folder / f"{name}.toml"
+    path.write_text("\n".join(lines))
+    return path
+
+
+def cdem(*args: str) -> None:
+    subprocess.run([sys.executable, "-m", "cdem.cli", *args], check=True, capture_output=True, text=True)
+
+
+def run_variant(case: Path, base: Path, name: str, changes: dict, ranks: int, reuse: bool) -> dict:
+    """Run one variant from a copy of the packed specimen (``reuse``: keep a finished run of the same
+    variant file), then `cdem report` for the energy budget."""
+    folder = base / name
+    variant = variant_file(case, base, f"{name}_case", changes)
+    done = folder / "summary.json"
+    if not (reuse and done.exists() and json.loads((folder / "run.json").read_text()).get("status") == "complete"
+            and (folder / "case.toml").exists()):
+        if folder.exists():
+            shutil.rmtree(folder)
+        folder.mkdir(parents=True)
+        shutil.copytree(base / "specimen", folder / "specimen")
+        cdem("run", str(variant), "--out", str(folder), "--no-progress", "--ranks", str(ranks))
+    cdem("report", str(folder))
+    s = json.loads(done.read_text())
+    return {"name": name, "folder": folder, "summary": s}
+
+
+def run_bare(folder: Path, ranks: int, steps: int) -> float:
+    """Loop time (s) of ``steps`` steps of the run's standalone loading deck under the bare lmp binary."""
+    from cdem.engine import lmp_binary
+
+    deck_path = next((folder / "decks").glob("*_standalone.lmp"))
+    deck = re.sub(r"variable        nsteps index \d+", f"variable        nsteps index {steps}", deck_path.read_text())
+    bare = folder / "bare"
+    bare.mkdir(exist_ok=True)
+    (bare / "dumps").mkdir(exist_ok=True)
+    shutil.copytree(folder / "specimen", bare / "specimen", dirs_exist_ok=True)
+    if (folder / "plugin").exists():
+        shutil.copytree(folder / "plugin", bare / "plugin", dirs_exist_ok=True)
+    (bare / "in.lmp").write_text(deck)
+    env = dict(os.environ, LD_LIBRARY_PATH=str(Path(sys.prefix) / "lib"))
+    mpiexec = Path(sys.executable).parent / "mpiexec"
+    subprocess.run([str(mpiexec), "-n", str(ranks), str(lmp_binary()), "-in", "in.lmp", "-log", "log.lammps",
+                    "-screen", "none"], cwd=bare, env=env, check=True)
+    loop = re.search(r"Loop time of ([0-9.eE+-]+)", (bare / "log.lammps").read_text())
+    return float(loop.group(1))
+
+
+def figures(r: dict, ranks: int, bare_steps: int) -> dict:
+    s = r["summary"]
+    n = s["n_particles"]
+    t_load = s["loading_wall_time_s"]
+    flexural = "peak_force_N" in s and "peak_stress_Pa" not in s
+    t_bare = run_bare(r["folder"], ranks, bare_steps)
+    return {
+        "variant": r["name"], "time_to_result_s": t_load, "steps": s["steps"], "timestep_s": s["timestep_s"],
+        "atom_steps_per_s": n * s["steps"] / t_load, "bare_atom_steps_per_s": n * bare_steps / t_bare,
+        "peak": s["peak_force_N"] if flexural else s["peak_stress_Pa"],
+        "stiffness": s["initial_stiffness_N_per_m"] if flexural else s["secant_modulus_Pa"],
+        "peak_unit": "N" if flexural else "Pa", "stiffness_unit": "N/m" if flexural else "Pa",
+        "quasi_static_ok": s.get("quasi_static_ok"), "energy_closure_error": s.get("energy_closure_error"),
+        "stop_reason": s["stop_reason"], "n_particles": n,
+    }
+
+
+def machine() -> str:
+    cpu = "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} logical cores, {platform.system()} {platform.machine()}, Python {platform.python_version()}"
+
+
+def markdown(rows: dict[str, list[dict]], ranks: int, bare_steps: int) -> str:
+    out = ["# Speed: before and after, same specimen", "",
+           f"Machine: {machine()}; {ranks} MPI ranks. Command: `make bench-speed`.", "",
+           "before = `loading.timestep_rule = \"legacy\"`, `output.energy_every = 10`; after = the defaults. "
+           f"Bare engine: the run's standalone deck, {bare_steps} steps under `lmp`.", "",
+           "| case | variant | time to result (s) | steps | time step (s) | atom-steps/s | bare atom-steps/s "
+           "| peak | initial stiffness | quasi-static | energy closure | stop |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for case, (before, after) in rows.items():
+        for r in (before, after):
+            out.append(f"| {case} | {r['variant']} | {r['time_to_result_s']:.1f} | {r['steps']:,} | {r['timestep_s']:.3g} "
+                       f"| {r['atom_steps_per_s']:.3g} | {r['bare_atom_steps_per_s']:.3g} | {r['peak']:.4g} {r['peak_unit']} "
+                       f"| {r['stiffness']:.4g} {r['stiffness_unit']} | {r['quasi_static_ok']} "
+                       f"| {r['energy_closure_error']:.2%} | {r['stop_reason']} |")
+    out += ["", "| case | speed-up (time to result) | peak change | stiffness change |", "|---|---|---|---|"]
+    for case, (before, after) in rows.items():
+        out.append(f"| {case} | x{before['time_to_result_s'] / after['time_to_result_s']:.2f} "
+                   f"| {after['peak'] / before['peak'] - 1:+.2%} | {after['stiffness'] / before['stiffness'] - 1:+.2%} |")
+    return "\n".join(out) + "\n"
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--ranks", type=int, default=2)
+    ap.add_argument("--only", nargs="*", choices=sorted(CASES), default=None)
+    ap.add_argument("--bare-steps", type=int, default=2000)
+    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "speed.md"))
+    ap.add_argument("--reuse", action="store_true", help="keep finished runs of the same variants (bench/runs/speed)")
+    args = ap.parse_args()
+    rows = {}
+    for name in args.only or CASES:
+        case = CASES[name]
+        base = ROOT / "bench" / "runs" / "speed" / name
+        base.mkdir(parents=True, exist_ok=True)
+        if not (base / "specimen" / "specimen.data").exists():
+            cdem("run", str(case), "--out", str(base), "--specimen-only", "--no-progress", "--ranks", str(args.ranks))
+        pair = []
+        for variant, changes in (("before", BEFORE), ("after", AFTER)):
+            r = figures(run_variant(case, base, variant, changes, args.ranks, args.reuse), args.ranks, args.bare_steps)
+            print(f"{name} {variant}: {r['time_to_result_s']:.1f} s, {r['steps']:,} steps of {r['timestep_s']:.3g} s, "
+                  f"{r['atom_steps_per_s']:.3g} atom-steps/s (bare {r['bare_atom_steps_per_s']:.3g}), "
+                  f"peak {r['peak']:.4g} {r['peak_unit']}, stiffness {r['stiffness']:.4g} {r['stiffness_unit']}, "
+                  f"quasi-static {r['quasi_static_ok']}, energy closure {r['energy_closure_error']:.2%}", flush=True)
+            pair.append(r)
+        rows[name] = pair
+    text = markdown(rows, args.ranks, args.bare_steps)
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(args.out).with_suffix(".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, args.out)
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,146 @@
+"""Measure the largest stable time step of a packed specimen (``cdem timestep``).
+
+The specimen is run free (no walls), undamped and with unbreakable bonds, from random velocities,
+at multiples of the undamped stability bound of ``generator.timestep``. Energy can then only be
+exchanged between kinetic and elastic forms; an unstable step makes the kinetic energy grow
+exponentially. A step counts as stable when the largest kinetic energy of the run's second half is
+at most ``GROWTH_LIMIT`` times that of its first half.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from generator.case import Case, load_case, with_changes
+from generator.loading import model_context
+from generator.micro import RadiusClasses, TypeMap
+from generator.render import header_context, num, render
+from generator.specimen import Specimen, read_specimen
+from generator.timestep import frequency_bound, verlet_limit
+
+from .engine import Lammps
+
+GROWTH_LIMIT = 2.0
+CHECK_EVERY = 10  # steps between kinetic energy checks
+BLOW_UP = 1e3  # kinetic energy / the initial one: the run is stopped as unstable
+BOLTZMANN = 1.380649e-23  # J/K (LAMMPS units si)
+PROBE_SPEED = 1e-3  # m/s, rms of the random velocities
+
+
+@dataclass(frozen=True)
+class Probe:
+    """One run: the step as a multiple of the undamped bound, the kinetic energy growth, stability."""
+
+    factor: float
+    timestep_s: float
+    growth: float  # max KE of the second half / max KE of the first half
+    intact_bonds: int
+    stable: bool
+
+
+def unbreakable(case: Case, damped: bool = False) -> Case:
+    """The case with bonds that cannot break or soften, and (``damped`` False) every dashpot removed."""
+    changes: dict = {}
+    if case.bonds is not None:
+        changes.update({"bonds.tensile_strength": 1e10, "bonds.cohesion": 1e13})
+        if case.bonds.model == "hentz":
+            changes["bonds.softening"] = 0.0
+    if case.steel is not None:
+        changes.update({"steel.fracture_strain": 1.0, "steel.yield_strength": 1e10})
+    if case.interface is not None:
+        changes.update({"interface.tensile_strength": 1e10, "interface.cohesion": 1e13})
+    if not damped:
+        changes["contacts.damping_ratio"] = 0.0
+        for section in ("bonds", "steel", "interface"):
+            if getattr(case, section) is not None:
+                changes[f"{section}.damping_ratio"] = 0.0
+    return with_changes(case, changes)
+
+
+def folder_specimen(folder: Path, case: Case) -> Specimen:
+    """The packed specimen of a run folder (specimen/specimen.data and its report)."""
+    report = json.loads((folder / "specimen" / "specimen.json").read_text())
+    rc = report.get("radius_classes")
+    classes = RadiusClasses(np.array(rc["edges"]), np.array(rc["representative"])) if rc else None
+    tm = report.get("type_map")
+    tmap = TypeMap(tm["n_concrete"], tuple(tm["steel_radii"])) if tm else None
+    density = case.material.density if case.has_concrete else case.steel.density
+    return read_specimen(folder / "specimen" / "specimen.data", classes, density, report["n_bond_types"], tmap)
+
+
+def undamped_bound(case: Case, spec: Specimen) -> float:
+    """s: the undamped stability bound of the free specimen (no wall), generator.timestep."""
+    _, _, stiffness = model_context(case, spec, 100)
+    return verlet_limit(frequency_bound(spec.r, spec.masses(), stiffness.bonds))
+
+
+def case_timestep(case: Case, spec: Specimen) -> float:
+    """s: the loading step the case's own rule gives this specimen (as its loading deck sets it)."""
+    from generator.loading import plan_loading  # noqa: PLC0415
+
+    return plan_loading(case, spec, "case.toml", "-", "specimen/specimen.data", case.output.history_every).timestep
+
+
+def probe_deck(case: Case, spec: Specimen, timestep: float, steps: int, seed: int) -> str:
+    chunk = max(1, steps // 20)  # thermo rows
+    model, _, _ = model_context(case, spec, chunk)
+    ctx = header_context("time step probe", "case.toml", case.meta.name, "-", seed)
+    ctx.update(model)
+    temperature = float(np.mean(spec.masses())) * PROBE_SPEED**2 / BOLTZMANN
+    ctx.update(data_file="specimen/specimen.data", restart_file=None, timestep=num(timestep), thermo_every=chunk,
+               speed=num(PROBE_SPEED), temperature=num(temperature), seed=seed)
+    return render("lammps", "stability.lmp.j2", ctx)
+
+
+def run_probe(case: Case, spec: Specimen, factor: float, bound: float, steps: int = 4000, seed: int = 4321) -> Probe:
+    """Run ``steps`` steps at ``factor`` x ``bound`` (the working directory is the run folder)."""
+    chunks = max(2, steps // CHECK_EVERY)
+    deck = probe_deck(case, spec, factor * bound, steps, seed)
+    kinetic = []
+    blew_up = False
+    with Lammps() as lmp:
+        lmp.run_deck(deck, "stability.lmp")
+        lmp.command("run 0")
+        start = lmp.scalar("kinetic")
+        for _ in range(chunks):
+            lmp.command(f"run {max(1, steps // chunks)}")
+            kinetic.append(lmp.scalar("kinetic"))
+            # an unstable step: stop before the particles fly apart (the neighbour bins would follow them)
+            if not math.isfinite(kinetic[-1]) or kinetic[-1] > BLOW_UP * start:
+                blew_up = True
+                break
+        bonds = int(round(lmp.scalar("intact_bonds")))
+    half = chunks // 2
+    first, second = max(kinetic[:half]), max(kinetic[half:], default=0.0)
+    growth = math.inf if blew_up or first <= 0 else second / first
+    return Probe(factor, factor * bound, growth, bonds, stable=growth <= GROWTH_LIMIT and bonds == len(spec.bonds))
+
+
+def probe_folder(folder: str | Path, factors: list[float], steps: int = 4000, damped: bool = False) -> dict:
+    """Probe a run folder's specimen at each factor x the undamped bound; the first unstable factor
+    bounds the empirical limit from above. ``damped``: keep the case's dashpots (the bound stays the
+    undamped one, so that the two measurements share a scale)."""
+    from .plugin_build import copy_into  # noqa: PLC0415
+    from .runner import working_dir  # noqa: PLC0415
+
+    folder = Path(folder)
+    own = load_case(folder / "case.toml")
+    case = unbreakable(own, damped)
+    spec = folder_specimen(folder, case)
+    bound = undamped_bound(case, spec)
+    chosen = case_timestep(own, spec)
+    if case.bonds is not None and case.bonds.model != "bpm":
+        copy_into(folder)
+    with working_dir(folder):
+        probes = [run_probe(case, spec, f, bound, steps) for f in sorted(factors)]
+    stable = [p.factor for p in probes if p.stable]
+    unstable = [p.factor for p in probes if not p.stable]
+    return {"bound_s": bound, "case_timestep_s": chosen, "case_factor": chosen / bound, "damped": damped,
+            "probes": [p.__dict__ for p in probes],
+            "largest_stable_factor": max(stable) if stable else None,
+            "smallest_unstable_factor": min(unstable) if unstable else None}
