@@ -221,16 +221,27 @@ def test_bar_tension_is_elastic_perfectly_plastic(tmp_path):
     assert math.isfinite(s["young_modulus_error"])
 
 
+@pytest.mark.long  # about 5.5 min on 2 cores (the legacy run holds 53,000 steps); `make test-long`
 def test_beam_result_unchanged_by_the_time_step_rule(beam, tmp_path):
-    """The tiny beam with the first time step rule (`timestep_rule = "legacy"`, a step about 3x smaller)
-    on the same specimen: peak force and initial stiffness within 2 % of the default rule's."""
+    """The tiny beam with the first time step rule (`timestep_rule = "legacy"`, a step about 5x smaller)
+    on the same specimen, holding on its supports for the same time (the hold is counted in steps):
+    peak force and initial stiffness within 2 % of the default rule's."""
+    from generator.loading import plan_loading
+
     out, summ = beam
     legacy = tmp_path / "legacy"
     legacy.mkdir()
     shutil.copytree(out / "specimen", legacy / "specimen")
     case = tmp_path / "beam_tiny_legacy.toml"
-    case.write_text(f'[meta]\nbase = "{DATA / "beam_tiny.toml"}"\n\n[loading]\ntimestep_rule = "legacy"\n')
+    text = f'[meta]\nbase = "{DATA / "beam_tiny.toml"}"\n\n[loading]\ntimestep_rule = "legacy"\n'
+    case.write_text(text)
+    spec, _ = _specimen(out)
+    old_case = load_case(case)
+    dt_old = plan_loading(old_case, spec, case.name, "-", "specimen/specimen.data", old_case.output.history_every).timestep
+    hold = round(old_case.loading.hold_steps * summ["timestep_s"] / dt_old)
+    case.write_text(text + f"hold_steps = {hold}\n")
     old = run_on_two_ranks(case, legacy, timeout=1800)
+    assert old["timestep_s"] == pytest.approx(dt_old)
     assert old["timestep_s"] < 0.5 * summ["timestep_s"]
     assert summ["peak_force_N"] == pytest.approx(old["peak_force_N"], rel=0.02)
     assert summ["initial_stiffness_N_per_m"] == pytest.approx(old["initial_stiffness_N_per_m"], rel=0.02)

@@ -181,7 +181,8 @@ def test_packing_is_deterministic(tiny_case, tmp_path, copy_case):
     from cdem.runner import Runner
 
     case = copy_case(tiny_case, tmp_path, {"diameter = 0.04": "diameter = 0.03", "height = 0.08": "height = 0.05",
-                                           "max_strain = 0.02": "max_strain = 0.00002"})
+                                           "max_strain = 0.02": "max_strain = 0.00002",
+                                           "history_every = 100": "history_every = 20"})
     texts = []
     for name in ("a", "b"):
         Runner(case, tmp_path / name, progress=False, echo=None).run()
@@ -196,8 +197,16 @@ def test_two_ranks_give_the_same_material(tiny_run, tiny_case, tmp_path, copy_ca
     _with_specimen(tiny_run, out)
     case = copy_case(tiny_case, tmp_path, {"[output]\n": "[output]\ncheckpoint_every = 4000\n"})
     summ = run_on_two_ranks(case, out, timeout=900)
-    # the elastic branch is the same material on any number of ranks
-    assert summ["secant_modulus_Pa"] == pytest.approx(tiny_run.summary["secant_modulus_Pa"], rel=0.01)
+    # the elastic branch is the same material on any number of ranks: the secant modulus at one stress
+    # level for both (each run's own 40 % of its peak would also compare two different peaks)
+    one_rows, two_rows = _history(tiny_run), pd.read_csv(out / "history.csv")
+    level = 0.4 * min(one_rows["stress_Pa"].max(), two_rows["stress_Pa"].max())
+
+    def secant(h):
+        rising = h.loc[: h["stress_Pa"].idxmax()]
+        return level / np.interp(level, rising["stress_Pa"].cummax(), rising["gauge_strain"])
+
+    assert secant(two_rows) == pytest.approx(secant(one_rows), rel=0.01)
     # the peak of a 650-particle cylinder hangs on a handful of bonds and amplifies the round-off of
     # another domain decomposition (measured 5.5 %; a 0.02 % perturbation at a restart gave 3 %);
     # the 3 % criterion is checked on ucs_small (4,300 particles) by the long test below
