@@ -31,15 +31,17 @@ def run_cdem(case: Path, folder: Path, ranks: int) -> float:
 
 
 def run_bare(folder: Path, ranks: int, steps: int) -> float:
-    """Loop time of the standalone deck (same deck + one `run`) under the bare lmp binary (s)."""
+    """Loop time (s) of ``steps`` steps of the run's standalone loading deck under the bare lmp binary."""
     from cdem.engine import lmp_binary
 
-    deck = (folder / "decks" / "load_ucs_standalone.lmp").read_text()
-    deck = re.sub(r"variable        nsteps index \d+", f"variable        nsteps index {steps}", deck)
+    deck_path = next((folder / "decks").glob("*_standalone.lmp"))
+    deck = re.sub(r"variable        nsteps index \d+", f"variable        nsteps index {steps}", deck_path.read_text())
     bare = folder / "bare"
     bare.mkdir(exist_ok=True)
     (bare / "dumps").mkdir(exist_ok=True)
     shutil.copytree(folder / "specimen", bare / "specimen", dirs_exist_ok=True)
+    if (folder / "plugin").exists():  # the toolkit's bond style, loaded by a relative path
+        shutil.copytree(folder / "plugin", bare / "plugin", dirs_exist_ok=True)
     (bare / "in.lmp").write_text(deck)
     env = dict(os.environ, LD_LIBRARY_PATH=str(Path(sys.prefix) / "lib"))
     mpiexec = Path(sys.executable).parent / "mpiexec"

@@ -16,7 +16,6 @@ import argparse
 import json
 import os
 import platform
-import re
 import shutil
 import subprocess
 import sys
@@ -24,6 +23,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "bench"))
+
+from bench_overhead import run_bare  # noqa: E402  (the bare-engine timing, shared)
 
 CASES = {
     "calibration_cylinder": ROOT / "cases" / "calibration" / "ucs_thesis_rve.toml",
@@ -67,27 +69,6 @@ def run_variant(case: Path, base: Path, name: str, changes: dict, ranks: int, re
     cdem("report", str(folder))
     s = json.loads(done.read_text())
     return {"name": name, "folder": folder, "summary": s}
-
-
-def run_bare(folder: Path, ranks: int, steps: int) -> float:
-    """Loop time (s) of ``steps`` steps of the run's standalone loading deck under the bare lmp binary."""
-    from cdem.engine import lmp_binary
-
-    deck_path = next((folder / "decks").glob("*_standalone.lmp"))
-    deck = re.sub(r"variable        nsteps index \d+", f"variable        nsteps index {steps}", deck_path.read_text())
-    bare = folder / "bare"
-    bare.mkdir(exist_ok=True)
-    (bare / "dumps").mkdir(exist_ok=True)
-    shutil.copytree(folder / "specimen", bare / "specimen", dirs_exist_ok=True)
-    if (folder / "plugin").exists():
-        shutil.copytree(folder / "plugin", bare / "plugin", dirs_exist_ok=True)
-    (bare / "in.lmp").write_text(deck)
-    env = dict(os.environ, LD_LIBRARY_PATH=str(Path(sys.prefix) / "lib"))
-    mpiexec = Path(sys.executable).parent / "mpiexec"
-    subprocess.run([str(mpiexec), "-n", str(ranks), str(lmp_binary()), "-in", "in.lmp", "-log", "log.lammps",
-                    "-screen", "none"], cwd=bare, env=env, check=True)
-    loop = re.search(r"Loop time of ([0-9.eE+-]+)", (bare / "log.lammps").read_text())
-    return float(loop.group(1))
 
 
 def figures(r: dict, ranks: int, bare_steps: int) -> dict:

@@ -240,7 +240,7 @@ class Runner:
 
     def _read_specimen(self):
         """(specimen, report, 0.0) from the folder's specimen/ when it holds this case's specimen, else None."""
-        from generator.specimen import read_specimen  # noqa: PLC0415
+        from generator.specimen import read_folder_specimen  # noqa: PLC0415
 
         report_path = self.out / "specimen" / "specimen.json"
         if not report_path.exists():
@@ -248,14 +248,7 @@ class Runner:
         report = json.loads(report_path.read_text())
         if report.get("specimen_hash") != specimen_hash(self.case):
             return None
-        from generator.micro import RadiusClasses, TypeMap  # noqa: PLC0415
-
-        rc = report.get("radius_classes")
-        classes = RadiusClasses(np.array(rc["edges"]), np.array(rc["representative"])) if rc else None
-        tm = report.get("type_map")
-        tmap = TypeMap(tm["n_concrete"], tuple(tm["steel_radii"])) if tm else None
-        density = self.case.material.density if self.case.has_concrete else self.case.steel.density
-        spec = read_specimen(self.out / "specimen" / "specimen.data", classes, density, report["n_bond_types"], tmap)
+        spec = read_folder_specimen(self.out / "specimen", self.case, report)
         return spec, report, 0.0
 
     def _lammps_specimen(self):

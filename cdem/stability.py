@@ -18,9 +18,8 @@ import numpy as np
 
 from generator.case import Case, load_case, with_changes
 from generator.loading import model_context
-from generator.micro import RadiusClasses, TypeMap
 from generator.render import header_context, num, render
-from generator.specimen import Specimen, read_specimen
+from generator.specimen import Specimen, read_folder_specimen
 from generator.timestep import frequency_bound, verlet_limit
 
 from .engine import Lammps
@@ -65,12 +64,7 @@ def unbreakable(case: Case, damped: bool = False) -> Case:
 def folder_specimen(folder: Path, case: Case) -> Specimen:
     """The packed specimen of a run folder (specimen/specimen.data and its report)."""
     report = json.loads((folder / "specimen" / "specimen.json").read_text())
-    rc = report.get("radius_classes")
-    classes = RadiusClasses(np.array(rc["edges"]), np.array(rc["representative"])) if rc else None
-    tm = report.get("type_map")
-    tmap = TypeMap(tm["n_concrete"], tuple(tm["steel_radii"])) if tm else None
-    density = case.material.density if case.has_concrete else case.steel.density
-    return read_specimen(folder / "specimen" / "specimen.data", classes, density, report["n_bond_types"], tmap)
+    return read_folder_specimen(folder / "specimen", case, report)
 
 
 def undamped_bound(case: Case, spec: Specimen) -> float:

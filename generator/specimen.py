@@ -182,3 +182,14 @@ def read_specimen(path: str | Path, classes: RadiusClasses | None, density: floa
         spec.bonds = b[:, 2:4] - 1
         spec.bond_types = b[:, 1]
     return spec
+
+
+def read_folder_specimen(specimen_dir: str | Path, case: Case, report: dict) -> Specimen:
+    """The packed specimen of a run folder's ``specimen/``: its data file, with the radius classes and
+    type map that ``report`` (its specimen.json) records, at the case's density."""
+    rc = report.get("radius_classes")
+    classes = RadiusClasses(np.array(rc["edges"]), np.array(rc["representative"])) if rc else None
+    tm = report.get("type_map")
+    tmap = TypeMap(tm["n_concrete"], tuple(tm["steel_radii"])) if tm else None
+    density = case.material.density if case.has_concrete else case.steel.density
+    return read_specimen(Path(specimen_dir) / "specimen.data", classes, density, report["n_bond_types"], tmap)
