@@ -112,17 +112,23 @@ def budget_summary(budget: pd.DataFrame, peak_step: int) -> dict[str, Any]:
             "energy_budget_J": part}
 
 
+# x axis of the budget plot per travel column: label and the factor from the column's SI unit
+TRAVEL_AXES = {"jack_disp_m": ("jack displacement (mm)", 1e3), "deflection_m": ("mid-span deflection (mm)", 1e3),
+               "platen_strain": ("platen strain (-)", 1.0), "gauge_strain": ("gauge strain (-)", 1.0)}
+
+
 def plot_budget(budget: pd.DataFrame, travel: str, path) -> None:
     """Stacked partition of the input work against strain or jack travel, input work on top."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 4.8))
-    x = budget[travel] if travel in budget else budget["step"]
+    label, scale = TRAVEL_AXES.get(travel, (travel.replace("_", " "), 1.0)) if travel in budget else ("step", 1.0)
+    x = budget[travel] * scale if travel in budget else budget["step"]
     cols = [*STORED, *DISSIPATED]
     ys = [np.maximum(budget[c].to_numpy(), 0.0) for c in cols]
     ax.stackplot(x, ys, labels=[LABELS[c] for c in cols], alpha=0.85)
     ax.plot(x, budget["work_in_J"], color="k", lw=1.6, label="work of the walls on the particles (+ gravity)")
     ax.plot(x, budget["work_boundary_J"], color="k", lw=1.0, ls="--", label="wall force x wall travel")
-    ax.set_xlabel(travel.replace("_", " ") + (" (m)" if travel.endswith("_m") else ""))
+    ax.set_xlabel(label)
     ax.set_ylabel("energy since the start of loading (J)")
     ax.legend(fontsize=7, loc="upper left")
     finish(plt, fig, path)
