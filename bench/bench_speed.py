@@ -7,7 +7,12 @@ defaults ("after"), on the same specimen, and the changes of peak and initial st
 Each case is packed once (bench/runs/speed/<name>/specimen); both variants start from a copy of it.
 For each run it prints: loading wall time, steps, time step, atom-steps/s of the runner, atom-steps/s of
 the bare `lmp` on the same standalone deck, peak, initial stiffness, quasi-static verdict and energy
-closure. The table is written as Markdown (default bench/results/speed.md) with the machine it ran on.
+closure. The figures of each case are kept in bench/results/speed.json (a later `--only` run replaces
+its own cases and keeps the others, each with the machine and date it ran on), and the table of all of
+them is written as Markdown (default bench/results/speed.md).
+
+Both variants keep the case's own settling hold and history-row spacing: the beams give them in seconds
+(`loading.hold_time`, `output.history_interval`), so the comparison changes the time step alone.
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ import platform
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -100,11 +106,20 @@ def machine() -> str:
     return f"{cpu}, {os.cpu_count()} logical cores, {platform.system()} {platform.machine()}, Python {platform.python_version()}"
 
 
-def markdown(rows: dict[str, list[dict]], ranks: int, bare_steps: int) -> str:
+def _closure(value) -> str:
+    return "not defined" if value is None or value != value else f"{value:.2%}"
+
+
+def markdown(rows: dict[str, list[dict]]) -> str:
+    """The table of every case in ``rows`` (case -> [before, after]), with where and when each ran."""
     out = ["# Speed: before and after, same specimen", "",
-           f"Machine: {machine()}; {ranks} MPI ranks. Command: `make bench-speed`.", "",
-           "before = `loading.timestep_rule = \"legacy\"`, `output.energy_every = 10`; after = the defaults. "
-           f"Bare engine: the run's standalone deck, {bare_steps} steps under `lmp`.", "",
+           "Command: `make bench-speed` (or `bench/bench_speed.py --only CASE ...`, which replaces those cases' rows). "
+           "before = `loading.timestep_rule = \"legacy\"`, `output.energy_every = 10`; after = the defaults; both with "
+           "the case's own hold and history spacing. Bare engine: the run's standalone deck under `lmp`.", "",
+           "| case | ran on | ranks | bare steps |", "|---|---|---|---|"]
+    for case, (before, _) in rows.items():
+        out.append(f"| {case} | {before['machine']}, {before['date']} | {before['ranks']} | {before['bare_steps']:,} |")
+    out += ["",
            "| case | variant | time to result (s) | steps | time step (s) | atom-steps/s | bare atom-steps/s "
            "| peak | initial stiffness | quasi-static | energy closure | stop |",
            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -113,12 +128,19 @@ def markdown(rows: dict[str, list[dict]], ranks: int, bare_steps: int) -> str:
             out.append(f"| {case} | {r['variant']} | {r['time_to_result_s']:.1f} | {r['steps']:,} | {r['timestep_s']:.3g} "
                        f"| {r['atom_steps_per_s']:.3g} | {r['bare_atom_steps_per_s']:.3g} | {r['peak']:.4g} {r['peak_unit']} "
                        f"| {r['stiffness']:.4g} {r['stiffness_unit']} | {r['quasi_static_ok']} "
-                       f"| {r['energy_closure_error']:.2%} | {r['stop_reason']} |")
+                       f"| {_closure(r['energy_closure_error'])} | {r['stop_reason']} |")
     out += ["", "| case | speed-up (time to result) | peak change | stiffness change |", "|---|---|---|---|"]
     for case, (before, after) in rows.items():
         out.append(f"| {case} | x{before['time_to_result_s'] / after['time_to_result_s']:.2f} "
                    f"| {after['peak'] / before['peak'] - 1:+.2%} | {after['stiffness'] / before['stiffness'] - 1:+.2%} |")
     return "\n".join(out) + "\n"
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
 
 
 def main() -> int:
@@ -139,17 +161,20 @@ def main() -> int:
         pair = []
         for variant, changes in (("before", BEFORE), ("after", AFTER)):
             r = figures(run_variant(case, base, variant, changes, args.ranks, args.reuse), args.ranks, args.bare_steps)
+            r.update(machine=machine(), date=time.strftime("%Y-%m-%d"), ranks=args.ranks, bare_steps=args.bare_steps)
             print(f"{name} {variant}: {r['time_to_result_s']:.1f} s, {r['steps']:,} steps of {r['timestep_s']:.3g} s, "
                   f"{r['atom_steps_per_s']:.3g} atom-steps/s (bare {r['bare_atom_steps_per_s']:.3g}), "
                   f"peak {r['peak']:.4g} {r['peak_unit']}, stiffness {r['stiffness']:.4g} {r['stiffness_unit']}, "
-                  f"quasi-static {r['quasi_static_ok']}, energy closure {r['energy_closure_error']:.2%}", flush=True)
+                  f"quasi-static {r['quasi_static_ok']}, energy closure {_closure(r['energy_closure_error'])}", flush=True)
             pair.append(r)
         rows[name] = pair
-    text = markdown(rows, args.ranks, args.bare_steps)
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(args.out).with_suffix(".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, args.out)
+    store = Path(args.out).with_suffix(".json")
+    kept = json.loads(store.read_text()) if store.exists() else {}
+    kept.update(rows)
+    kept = {name: kept[name] for name in CASES if name in kept}
+    _write_atomic(store, json.dumps(kept, indent=1, default=str) + "\n")
+    text = markdown(kept)
+    _write_atomic(Path(args.out), text)
     print(text)
     return 0
 

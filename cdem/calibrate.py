@@ -209,8 +209,8 @@ def virtual_case_data(data: dict[str, Any], test: str, geometry: tuple[float, fl
                         "local_damping": damping, "max_strain": 0.01}
     else:
         raise CdemError(f"unknown virtual test {test!r}")
-    d["output"] = {"history_every": data.get("output", {}).get("history_every", 200), "dump_every": 0,
-                   "checkpoint_every": 0}
+    spacing = {k: v for k, v in data.get("output", {}).items() if k in ("history_every", "history_interval")}
+    d["output"] = {**(spacing or {"history_every": 200}), "dump_every": 0, "checkpoint_every": 0}
     return d
 
 

@@ -391,7 +391,7 @@ class Runner:
         from generator.loading import plan_loading  # noqa: PLC0415
 
         case = self.case
-        chunk = case.output.history_every
+        chunk = None  # steps per history row: the plan's, or on resume the run's own
         restart = None
         rows: list[dict] = []
         earlier = 0.0  # loading wall time (s) spent before the checkpoint
@@ -407,6 +407,7 @@ class Runner:
             state = ck.state
             restart = ck.restart
             rows = state["history"]
+            chunk = int(state.get("chunk_steps", case.output.history_every))  # checkpoints before history_interval
             earlier = float(state.get("loading_wall_time_s", 0.0))
             if servo is not None:
                 servo = StressRateServo.from_state(state["servo"])
@@ -418,6 +419,8 @@ class Runner:
             self._all_ranks_done()
             self._say(f"resuming from the checkpoint at step {rows[-1]['step']} ({ck.path.name})")
         plan = plan_loading(case, spec, str(self.case_file), self.hash, "specimen/specimen.data", chunk, restart)
+        chunk = plan.chunk
+        self.chunk = chunk
         if plan.data_specimen is not None and self.rank == 0:
             plan.data_specimen.write_data(self.out / plan.data_file, f"{case.meta.name} loading stage", 0.02)
         deck_name = DECK_NAMES[case.loading.test]
@@ -632,7 +635,7 @@ class Runner:
         self._all_ranks_done()
         if self.rank == 0:
             step = rows[-1]["step"]
-            state = {"history": rows, "loading_wall_time_s": elapsed, "timestep_s": self.timestep}
+            state = {"history": rows, "loading_wall_time_s": elapsed, "timestep_s": self.timestep, "chunk_steps": self.chunk}
             if self.servo is not None:
                 state["servo"] = self.servo.state()
             tmp = self.out / checkpoint.FOLDER / f".step{step:010d}.tmp"

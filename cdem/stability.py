@@ -69,7 +69,7 @@ def folder_specimen(folder: Path, case: Case) -> Specimen:
 
 def undamped_bound(case: Case, spec: Specimen) -> float:
     """s: the undamped stability bound of the free specimen (no wall), generator.timestep."""
-    _, _, stiffness = model_context(case, spec, 100)
+    _, _, stiffness = model_context(case, spec)
     return verlet_limit(frequency_bound(spec.r, spec.masses(), stiffness.bonds))
 
 
@@ -77,16 +77,16 @@ def case_timestep(case: Case, spec: Specimen) -> float:
     """s: the loading step the case's own rule gives this specimen (as its loading deck sets it)."""
     from generator.loading import plan_loading  # noqa: PLC0415
 
-    return plan_loading(case, spec, "case.toml", "-", "specimen/specimen.data", case.output.history_every).timestep
+    return plan_loading(case, spec, "case.toml", "-", "specimen/specimen.data").timestep
 
 
 def probe_deck(case: Case, spec: Specimen, timestep: float, steps: int, seed: int) -> str:
     chunk = max(1, steps // 20)  # thermo rows
-    model, _, _ = model_context(case, spec, chunk)
+    model, _, _ = model_context(case, spec)
     ctx = header_context("time step probe", "case.toml", case.meta.name, "-", seed)
     ctx.update(model)
     temperature = float(np.mean(spec.masses())) * PROBE_SPEED**2 / BOLTZMANN
-    ctx.update(data_file="specimen/specimen.data", restart_file=None, timestep=num(timestep), thermo_every=chunk,
+    ctx.update(data_file="specimen/specimen.data", restart_file=None, timestep=num(timestep), thermo_every=chunk, broken_every=chunk,
                speed=num(PROBE_SPEED), temperature=num(temperature), seed=seed)
     return render("lammps", "stability.lmp.j2", ctx)
 

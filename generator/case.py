@@ -289,6 +289,9 @@ class Loading(Section):
     max_displacement: float = Field(default=0.01, gt=0.0, le=1.0, description="m, jack travel at which a bending test stops anyway")
     gravity: bool = Field(default=False, description="gravity (9.81 m/s^2, -z) during loading")
     hold_steps: int = Field(default=0, ge=0, le=10_000_000, description="steps with stationary rollers/platens before loading (settle under gravity)")
+    hold_time: Optional[float] = Field(default=None, gt=0.0, le=1.0,
+                                       description="s with stationary rollers before loading, instead of hold_steps: the "
+                                                   "same settling time whatever the time step")
     bearing_zone: float = Field(default=0.0, ge=0.0, le=0.5,
                                 description="m (bending): concrete bonds whose two particles lie within this distance of a "
                                             "roller's contact line do not break, as under a bearing plate; 0: off")
@@ -321,10 +324,14 @@ class Loading(Section):
         if self.test not in BENDING:
             if self.gravity:
                 raise ValueError(f"gravity: only the bending tests apply gravity, not {self.test!r}")
-            if self.hold_steps:
-                raise ValueError(f"hold_steps: only the bending tests hold before loading, not {self.test!r}")
+            for key in ("hold_steps", "hold_time"):
+                if getattr(self, key):
+                    raise ValueError(f"{key}: only the bending tests hold before loading, not {self.test!r}")
             if self.bearing_zone:
                 raise ValueError(f"bearing_zone: only the bending tests have rollers, not {self.test!r}")
+        if self.hold_time is not None and self.hold_steps:
+            raise ValueError(f"hold_time: give the hold in seconds (hold_time) or in steps (hold_steps), not both; "
+                             f"got hold_time = {self.hold_time} and hold_steps = {self.hold_steps}")
         if self.grip_depth is not None and self.test != "uniaxial_tension":
             raise ValueError(f"grip_depth: only uniaxial_tension has glued grips, not {self.test!r}")
         for key in ("platen_velocity", "roller_velocity", "grip_velocity"):
@@ -336,6 +343,12 @@ class Loading(Section):
     def velocity(self) -> float:
         """m/s of the moving boundary (each platen, the loading roller(s), or each grip)."""
         return getattr(self, VELOCITY_KEY[self.test])
+
+    def hold_steps_at(self, timestep: float) -> int:
+        """Steps of the settling hold at this time step (s): hold_steps, or hold_time / timestep rounded up."""
+        if self.hold_time is None:
+            return self.hold_steps
+        return int(math.ceil(self.hold_time / timestep - 1e-9))
 
 
 class Roller(Section):
@@ -429,7 +442,11 @@ class Reinforcement(Section):
 
 
 class Output(Section):
-    history_every: int = Field(default=200, ge=1, le=10_000_000, description="steps")
+    history_every: int = Field(default=200, ge=1, le=10_000_000, description="steps between history rows")
+    history_interval: Optional[float] = Field(default=None, gt=0.0, le=1.0,
+                                              description="s between history rows, instead of history_every: the same "
+                                                          "spacing in time whatever the time step (rounded to whole "
+                                                          "multiples of energy_every steps)")
     dump_every: int = Field(default=0, ge=0, le=100_000_000, description="steps; 0 = first and last state only")
     checkpoint_every: int = Field(default=20_000, ge=0, le=100_000_000, description="steps; 0 = none")
     # the energy budget's powers of the walls, local damping and gravity: one sample every this many
@@ -439,9 +456,21 @@ class Output(Section):
 
     @model_validator(mode="after")
     def _energy_every_divides_chunk(self):
-        if self.history_every % self.energy_every:
+        if self.history_interval is not None:
+            if "history_every" in self.model_fields_set:
+                raise ValueError(f"history_interval: give the row spacing in seconds (history_interval) or in steps "
+                                 f"(history_every), not both; got history_interval = {self.history_interval} and "
+                                 f"history_every = {self.history_every}")
+        elif self.history_every % self.energy_every:
             raise ValueError(f"energy_every: must divide history_every ({self.history_every}), got {self.energy_every}")
         return self
+
+    def chunk_steps(self, timestep: float) -> int:
+        """Steps per history row at this time step (s): history_every, or history_interval / timestep
+        rounded to the nearest multiple of energy_every (at least one)."""
+        if self.history_interval is None:
+            return self.history_every
+        return max(1, round(self.history_interval / (timestep * self.energy_every))) * self.energy_every
 
 
 class MeasurementSphere(Section):
@@ -696,9 +725,10 @@ def _check_budget(case: "Case") -> None:
         raise ValueError(f"{key}: about {steps:.3g} steps to the maximum {'displacement' if case.loading.test in BENDING else 'strain'} "
                          f"at this velocity (time step about {estimated_timestep(case):.2g} s), more than the "
                          f"{MAX_LOADING_STEPS:,} allowed; raise the velocity or lower the maximum")
-    chunk = case.output.history_every
+    chunk = case.output.chunk_steps(estimated_timestep(case))
     if steps < MIN_CHUNKS * chunk:
-        raise ValueError(f"output.history_every: {chunk:,} steps per history row, but the whole loading takes about "
+        key = "output.history_every" if case.output.history_interval is None else "output.history_interval"
+        raise ValueError(f"{key}: {chunk:,} steps per history row, but the whole loading takes about "
                          f"{steps:.3g} steps; at least {MIN_CHUNKS} rows are needed (the stop criterion is checked once a row)")
 
 

@@ -33,6 +33,7 @@ GRAVITY = 9.81  # m/s^2, along -z
 class LoadingPlan:
     deck: str
     timestep: float  # s
+    chunk: int  # steps per history row (the deck's thermo and break-record interval)
     n_bonds: int
     bond_table: list[dict]  # per bond type, for the report
     test: str
@@ -88,7 +89,7 @@ class Stiffness:
     damping_ratio: float
 
 
-def model_context(case: Case, spec: Specimen, chunk: int, bearing: bool = False) -> tuple[dict, list[dict], Stiffness]:
+def model_context(case: Case, spec: Specimen, bearing: bool = False) -> tuple[dict, list[dict], Stiffness]:
     """Pair and bond coefficients for every type pair (shared by all loading decks).
 
     ``bearing``: the specimen carries the bearing bond types (bending with `loading.bearing_zone`).
@@ -172,7 +173,6 @@ def model_context(case: Case, spec: Specimen, chunk: int, bearing: bool = False)
         "contacts": contacts,
         "bonds": bonds,
         "friction": num(case.contacts.friction if case.contacts is not None else 0.0),
-        "broken_every": chunk,
         "skin": num(max(0.2 * float(spec.r.min()), 1.5 * (case.bonds.gap if case.bonds is not None else 0.0))),
     }
     return ctx, table, stiffness
@@ -267,7 +267,10 @@ def _slab_mass_centre(spec: Specimen, centre: float, half: float) -> float:
 
 
 def plan_loading(case: Case, spec: Specimen, case_file: str, case_hash: str, data_file: str,
-                 chunk: int, restart_file: str | None = None) -> LoadingPlan:
+                 chunk: int | None = None, restart_file: str | None = None) -> LoadingPlan:
+    """The loading deck and what the runner needs to drive it. ``chunk``: steps per history row;
+    None takes the case's (``output.chunk_steps`` at the plan's time step); a resumed run passes
+    the chunk of the run it continues."""
     test = case.loading.test
     if test == "uniaxial_compression":
         return _plan_uniaxial(case, spec, case_file, case_hash, data_file, chunk, restart_file)
@@ -286,7 +289,7 @@ def _base_ctx(case: Case, stage: str, case_file: str, case_hash: str, data_file:
     ctx.update(model)
     ctx.update(data_file=data_file, restart_file=restart_file, dump_every=case.output.dump_every,
                local_damping=num(case.loading.local_damping), timestep=num(dt), thermo_every=chunk,
-               frame_columns=FRAME_COLUMNS)
+               broken_every=chunk, frame_columns=FRAME_COLUMNS)
     return ctx
 
 
@@ -318,10 +321,11 @@ def _cylinder_gauges(case: Case, spec: Specimen) -> dict:
 
 def _plan_uniaxial(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
     L = case.loading
-    model, table, stiffness = model_context(case, spec, chunk)
+    model, table, stiffness = model_context(case, spec)
     w = _concrete_wall(case, spec)
     # each particle: its bonds plus at most one platen contact
     dt = timestep_of(case, spec, stiffness, w)
+    chunk = chunk or case.output.chunk_steps(dt)
     g = _cylinder_gauges(case, spec)
     height = g["height"]
     ctx = _base_ctx(case, "uniaxial loading", case_file, case_hash, data_file, restart_file, chunk, model, dt)
@@ -341,7 +345,7 @@ def _plan_uniaxial(case, spec, case_file, case_hash, data_file, chunk, restart_f
                 "boundary": f"{'v_platen_vel' if servo else num(L.platen_velocity)}*(v_top_force+v_bottom_force)"},
     )
     deck = render("lammps", "load_ucs.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, len(spec.bonds), table, L.test, height=height, contact_table=model["contacts"],
+    return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test, height=height, contact_table=model["contacts"],
                        has_energy_budget=True)
 
 
@@ -403,9 +407,10 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
         types[mask] = spec.type_map.bearing_type(types[mask])
         spec = replace(spec, bond_types=types, n_bond_types=len(spec.type_map.bond_kinds(bearing=True)))
         data_specimen, data_file = spec, "specimen/loading.data"
-    model, table, stiffness = model_context(case, spec, chunk, bearing=bool(L.bearing_zone))
+    model, table, stiffness = model_context(case, spec, bearing=bool(L.bearing_zone))
     w = _concrete_wall(case, spec)
     dt = timestep_of(case, spec, stiffness, w)
+    chunk = chunk or case.output.chunk_steps(dt)
     rollers = []
     n_sup = n_load = 0
     for r in case.rollers:
@@ -433,7 +438,7 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
         lvdt[key] = {"x": [num(x0 - half_x), num(x0 + half_x)], "z": [num(zbottom - 1.0), num(zbottom + thickness)], "z0": z0}
     deflection0 = 0.5 * (lvdt["left"]["z0"] + lvdt["right"]["z0"]) - lvdt["mid"]["z0"]
     weight = float(np.sum(spec.masses())) * GRAVITY if L.gravity else 0.0
-    hold_steps = int(math.ceil(L.hold_steps / chunk)) * chunk  # the runner swaps damping at a chunk's end
+    hold_steps = int(math.ceil(L.hold_steps_at(dt) / chunk)) * chunk  # the runner swaps damping at a chunk's end
     hold_time = hold_steps * dt
     settle = None
     after_hold: list[str] = []
@@ -469,7 +474,7 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
                 "boundary": f"{num(L.roller_velocity)}*(time>{num(hold_time)})*v_load_force"},
     )
     deck = render("lammps", "load_bending.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, len(spec.bonds), table, L.test,
+    return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test,
                        rollers=[{k: r[k] for k in ("name", "role", "x", "z", "radius", "seating_shift")} for r in rollers],
                        weight=weight, hold_time=hold_time, hold_steps=hold_steps, after_hold=after_hold,
                        steel_types=steel_groups, data_specimen=data_specimen, data_file=data_file,
@@ -491,9 +496,10 @@ def _plan_brazilian(case, spec, case_file, case_hash, data_file, chunk, restart_
     """Brazilian splitting: flat platens normal to x squeeze the cylinder across a diameter; the splitting
     stress is 2P/(pi l D) with the nominal diameter D and thickness l (specimen.height)."""
     L = case.loading
-    model, table, stiffness = model_context(case, spec, chunk)
+    model, table, stiffness = model_context(case, spec)
     w = _concrete_wall(case, spec)
     dt = timestep_of(case, spec, stiffness, w)
+    chunk = chunk or case.output.chunk_steps(dt)
     ctx = _base_ctx(case, "Brazilian splitting", case_file, case_hash, data_file, restart_file, chunk, model, dt)
     ctx.update(
         velocity=num(L.platen_velocity), time0="0", wall=_wall_ctx(w),
@@ -503,7 +509,7 @@ def _plan_brazilian(case, spec, case_file, case_hash, data_file, chunk, restart_
                 "gravity_after_damping": None, "boundary": f"{num(L.platen_velocity)}*(v_right_force+v_left_force)"},
     )
     deck = render("lammps", "load_brazilian.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, len(spec.bonds), table, L.test, height=case.specimen.height,
+    return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test, height=case.specimen.height,
                        contact_table=model["contacts"], has_energy_budget=True)
 
 
@@ -511,8 +517,9 @@ def _plan_tension(case, spec, case_file, case_hash, data_file, chunk, restart_fi
     """Direct tension of a cylinder: the particles within loading.grip_depth of each end move with
     their grip (glued ends), the rest is free."""
     L = case.loading
-    model, table, stiffness = model_context(case, spec, chunk)
+    model, table, stiffness = model_context(case, spec)
     dt = timestep_of(case, spec, stiffness)
+    chunk = chunk or case.output.chunk_steps(dt)
     g = _cylinder_gauges(case, spec)
     depth = L.grip_depth if L.grip_depth is not None else 0.1 * case.specimen.height
     ctx = _base_ctx(case, "direct tension", case_file, case_hash, data_file, restart_file, chunk, model, dt)
@@ -520,13 +527,14 @@ def _plan_tension(case, spec, case_file, case_hash, data_file, chunk, restart_fi
     ctx.update(velocity=num(L.grip_velocity), time0="0", area=num(g["area"]), height=num(g["height"]),
                grip_depth=num(depth), z_grip_top=num(g["ztop"] - depth), z_grip_bottom=num(g["zbottom"] + depth))
     deck = render("lammps", "load_tension.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, len(spec.bonds), table, L.test, height=g["height"], contact_table=model["contacts"])
+    return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test, height=g["height"], contact_table=model["contacts"])
 
 
 def _plan_bar_tension(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
     L = case.loading
-    model, table, stiffness = model_context(case, spec, chunk)
+    model, table, stiffness = model_context(case, spec)
     dt = timestep_of(case, spec, stiffness)
+    chunk = chunk or case.output.chunk_steps(dt)
     bar = case.reinforcement.bars[0]
     order = np.argsort(spec.x[:, 0])
     n = len(order)
@@ -545,5 +553,5 @@ def _plan_bar_tension(case, spec, case_file, case_hash, data_file, chunk, restar
         area=num(math.pi * bar.radius**2),
     )
     deck = render("lammps", "load_bar.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, len(spec.bonds), table, L.test, steel_types=_steel_groups(spec),
+    return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test, steel_types=_steel_groups(spec),
                        contact_table=model["contacts"])

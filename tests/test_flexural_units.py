@@ -175,3 +175,29 @@ def test_bearing_zones_retype_the_concrete_bonds_under_the_rollers(tmp_path):
         b, c = rows[k + len(tm.bond_kinds())], rows[k]
         assert b["kind"] == "bearing" and c["kind"] == "concrete"
         assert b["kr"] == c["kr"] and b["fcr"] == pytest.approx(1e6 * c["fcr"])
+
+
+def test_hold_time_and_row_interval_follow_the_time_step(tmp_path):
+    """hold_time and history_interval (s) give the same settling time and row spacing under either time
+    step rule: the steps scale with 1 / dt, the hold is a whole number of rows, and the deck's thermo and
+    energy sampling follow the chunk."""
+    text = (DATA / "beam_tiny.toml").read_text().replace("hold_steps = 10000", "hold_time = 0.002", 1)
+    text = text.replace("history_every = 100", "history_interval = 2e-5\nenergy_every = 5", 1)
+    plans = {}
+    for rule in ("stability", "legacy"):
+        (tmp_path / f"{rule}.toml").write_text(text.replace("[loading]", f"[loading]\ntimestep_rule = \"{rule}\"", 1))
+        case = load_case(tmp_path / f"{rule}.toml")
+        spec, _, _ = initial_assembly(case)
+        spec.bonds = np.array([[0, 1]])
+        spec.bond_types = np.array([1])
+        spec.n_bond_types = 3
+        plans[rule] = plan = plan_loading(case, spec, f"{rule}.toml", case_hash(case), "specimen.data")
+        # the nearest multiple of energy_every: within 2.5 steps of the interval
+        assert plan.chunk % 5 == 0 and abs(plan.chunk * plan.timestep - 2e-5) <= 2.5 * plan.timestep
+        assert plan.hold_steps % plan.chunk == 0
+        assert 0.002 <= plan.hold_time < 0.002 + plan.chunk * plan.timestep
+        assert f"thermo          {plan.chunk}\n" in plan.deck
+        assert f"ave/time 5 {plan.chunk // 5} {plan.chunk} " in plan.deck
+    new, old = plans["stability"], plans["legacy"]
+    assert new.timestep > 2.0 * old.timestep  # the two rules differ, the physical times do not
+    assert new.chunk < old.chunk and new.hold_steps < old.hold_steps
