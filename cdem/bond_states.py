@@ -44,23 +44,25 @@ def pair_keys(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 class BondStateRecorder:
     """Per-rank table of the latest step, criterion ratios and work done of every concrete bond seen."""
 
-    def __init__(self, bond_table: list[dict], n_concrete_types: int, rank: int, folder: Path):
+    def __init__(self, bond_table: list[dict], reference, rank: int, folder: Path):
+        """``reference``: ``cdem.energy_states.BondReference`` of the specimen the loading started from."""
         from cdem.energy_states import BondTable  # noqa: PLC0415
 
         self.table = BondTable(bond_table)
-        self.n_concrete_types = n_concrete_types
+        self.reference = reference
         self.rank = rank
         self.folder = Path(folder)
         self.keys = np.empty(0, dtype=np.int64)
         self.step = np.empty(0, dtype=np.int64)
         self.values = {f: np.empty(0) for f in FIELDS}
 
-    def commands(self) -> list[str]:
-        # concrete atoms only: interface bonds (one steel atom) and steel bonds are left out; the
-        # steel's bond style has other extra quantities
-        return [f"group           cdem_bond_state type 1:{self.n_concrete_types}",
-                "compute         cdem_bond_force cdem_bond_state bond/local dx dy dz b1 b2 b3 b4 b5 b6 b7",
-                "compute         cdem_bond_atoms cdem_bond_state property/local batom1 batom2 btype"]
+    @staticmethod
+    def commands() -> list[str]:
+        # every bond: the bpm/rotational ones (concrete and steel-concrete interface) are kept, the
+        # steel's (bpm/spring/plastic) left to the energy sampler; the reference of each bond comes
+        # from the specimen (``BondReference``), not from the engine's extras
+        return ["compute         cdem_bond_force all bond/local dx dy dz",
+                "compute         cdem_bond_atoms all property/local batom1 batom2 btype"]
 
     def record(self, lmp, step: int, arrays) -> dict | None:
         """Rebuild the local bonds' states (``arrays``: ``cdem.energy_states.AtomArrays``), keep them, and
@@ -74,11 +76,11 @@ class BondStateRecorder:
         atoms = lmp._lmp.numpy.extract_compute("cdem_bond_atoms", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
         if rows is None or atoms is None or len(rows) == 0:
             return None
-        rows = np.asarray(rows, dtype=float).reshape(-1, 10)
+        rows = np.asarray(rows, dtype=float).reshape(-1, 3)
         atoms = np.asarray(atoms, dtype=float).reshape(-1, 3)
         if len(rows) != len(atoms):
             raise RuntimeError(f"bond/local ({len(rows)}) and property/local ({len(atoms)}) disagree on rank {self.rank}")
-        b = bond_sample(rows, atoms, arrays, self.table)
+        b = bond_sample(rows, atoms, arrays, self.table, self.reference)
         keys = pair_keys(b["id1"], b["id2"])
         b["work"] = self._work_done(keys, b["state"])
         self._merge(keys, np.full(len(keys), step, dtype=np.int64),

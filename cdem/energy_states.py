@@ -12,10 +12,16 @@ per-atom vectors, and ``compute reduce sum`` adds them up. Sampled (J, W):
   force minus kn delta, and friction F_t |v_t| at the contacts that slide (|F_t| = mu |F_n|), v_t the
   tangential velocity of the contact points.
 
+- steel bonds (bpm/spring/plastic, normalize yes: axial force k (e - e_p) + gamma v_r, times the
+  style's smoothing 1 - (e / e_c)^8): from the engine's bond force and length and the bond's length
+  when the loading started (r0, from the specimen), the elastic strain e - e_p, so the elastic
+  energy k r0 (e - e_p)^2 / 2, the plastic work k e_y r0 |e_p| (the yield force times the plastic
+  elongation: exact while a bar yields one way, as under monotonic loading) and the dashpot power
+  gamma v_r^2.
+
 The powers are instantaneous values at the end of each chunk; integrated over time (trapezoid rule)
 they are the dissipated energies (``postproc.energy``). The walls' work, local damping and gravity
-are summed in the engine every ``output.energy_every`` steps (``_energy.lmp.j2``). Steel bonds (bpm/spring/plastic) are not
-rebuilt: their elastic energy and plastic work are not in the budget.
+are summed in the engine every ``output.energy_every`` steps (``_energy.lmp.j2``).
 """
 
 from __future__ import annotations
@@ -23,10 +29,13 @@ from __future__ import annotations
 import numpy as np
 
 from cdem.bond_energy import BondStiffness, dashpot_power, elastic_state
+from cdem.bond_states import pair_keys
 
 SLIDING_TOLERANCE = 1e-6  # relative: a contact slides when |F_t| >= mu |F_n| (1 - this)
 COLUMNS = ["bond_energy_J", "contact_energy_normal_J", "contact_energy_tangential_J",
            "power_contact_dashpot_W", "power_friction_W", "power_bond_dashpot_W", "sliding_contacts"]
+STEEL_COLUMNS = ["steel_elastic_J", "steel_plastic_J", "power_steel_dashpot_W"]
+_STEEL_VECTORS = ["cdem_esteel", "cdem_psteel", "cdem_pdsteel"]
 ENGINE_COLUMNS = {"power_in_W": "power_in", "power_local_damping_W": "power_local_damping",
                   "power_gravity_W": "power_gravity", "power_boundary_W": "power_boundary"}
 _VECTORS = ["cdem_ebond", "cdem_ecn", "cdem_ect", "cdem_pdash", "cdem_pfric", "cdem_pbdash", "cdem_nslide"]
@@ -105,26 +114,52 @@ class BondTable:
         return BondStiffness(c["kr"] / r0, c["ks"] / r0, c["kt"], c["kb"], c["fcr"], c["fcs"], c["tct"], c["tcb"])
 
 
-def bond_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, table: BondTable, smooth: bool = True) -> dict:
-    """Per local bond entry (``compute bond/local dx dy dz b1 b2 b3 b4 b5 b6 b7`` and ``property/local
-    batom1 batom2 btype`` rows): ids, elastic state, the four criterion ratios, energy at break (J,
-    upper estimate), dashpot power (W) and the local index of its first atom."""
+class BondReference:
+    """Reference vectors of the specimen's bonds (m), x_small - x_large of the two particles (smaller
+    and larger atom id) where the loading started, by pair key.
+
+    bpm/rotational keeps exactly this as each bond's reference (its length and direction at the first
+    setup, the particles' orientations then the identity; its own extras b1-b4 report the same under
+    a single bond style). Under ``bond_style hybrid`` (the reinforced beams) the engine's bond/local
+    extras are the previous bond's (the hybrid style copies its sub-style's extras before calling it),
+    so the reference is taken from the specimen instead.
+    """
+
+    def __init__(self, spec):
+        a, b = spec.bonds[:, 0] + 1, spec.bonds[:, 1] + 1  # atom ids of the data file
+        keys = pair_keys(a, b)
+        order = np.argsort(keys)
+        small, large = np.minimum(a, b) - 1, np.maximum(a, b) - 1
+        self.keys = keys[order]
+        self.vector = (spec.x[small] - spec.x[large])[order]
+
+    def __call__(self, keys: np.ndarray) -> np.ndarray:
+        pos = np.clip(np.searchsorted(self.keys, keys), 0, max(len(self.keys) - 1, 0))
+        if len(keys) and (len(self.keys) == 0 or not np.all(self.keys[pos] == keys)):
+            raise RuntimeError("a bond of the engine is not in the specimen")
+        return self.vector[pos]
+
+
+def bond_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, table: BondTable, reference: BondReference,
+                smooth: bool = True) -> dict:
+    """Per local bond entry (``compute bond/local dx dy dz`` and ``property/local batom1 batom2 btype``
+    rows): ids, elastic state, the four criterion ratios, energy at break (J, upper estimate), dashpot
+    power (W) and the local index of its first atom."""
     btype = atoms[:, 2].astype(np.int64)
     ok = (btype > 0) & (btype < len(table.valid))
     ok[ok] = table.valid[btype[ok]]
     rows, atoms, btype = rows[ok], atoms[ok], btype[ok]
     id1 = atoms[:, 0].astype(np.int64)
     id2 = atoms[:, 1].astype(np.int64)
-    # the engine's frame: particle 1 the smaller id, r = x_1 - x_2; b2-b4 the reference vector of
-    # the entry's own order
+    # the engine's frame: particle 1 the smaller id, r = x_1 - x_2, the reference likewise
     flip = id1 > id2
     sign = np.where(flip, -1.0, 1.0)[:, None]
     r = rows[:, 0:3] * sign
-    r0 = rows[:, 4:7] * sign
+    r0 = reference(pair_keys(id1, id2))
     i_entry = arrays.index(id1)
     i_small = np.where(flip, arrays.index(id2), i_entry)
     i_large = np.where(flip, i_entry, arrays.index(id2))
-    k = table.stiffness(btype, rows[:, 3])
+    k = table.stiffness(btype, np.linalg.norm(r0, axis=1))
     st = elastic_state(r, r0, arrays.quat[i_small], arrays.quat[i_large], k)
     smooth_factor = 1.0 - st.criterion**4 if smooth else 1.0
     power = smooth_factor * dashpot_power(r, arrays.v[i_small], arrays.v[i_large], arrays.omega[i_small],
@@ -132,6 +167,49 @@ def bond_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, table: 
     return {"id1": id1, "id2": id2, "state": st, "at_break": st.energy_at_break(smooth), "power": power,
             "owner": i_entry, "tension_ratio": np.maximum(st.normal, 0.0) / k.fcr, "shear_ratio": st.shear / k.fcs,
             "bending_ratio": st.bending / k.tcb, "twisting_ratio": st.twisting / k.tct}
+
+
+class SteelTable:
+    """bpm/spring/plastic coefficients by bond type: k (N), yield and fracture strains, gamma (N s/m)."""
+
+    def __init__(self, bond_table: list[dict]):
+        n = max((t["bond_type"] for t in bond_table), default=0) + 1
+        self.valid = np.zeros(n, dtype=bool)
+        self.k, self.eps_p, self.eps_c, self.gamma = (np.zeros(n) for _ in range(4))
+        for t in bond_table:
+            if t.get("style") != "bpm/spring/plastic":
+                continue
+            k = t["bond_type"]
+            self.valid[k] = True
+            self.k[k], self.eps_p[k], self.eps_c[k], self.gamma[k] = (float(t[c]) for c in ("k", "eps_p", "eps_c", "gamma"))
+
+    def __bool__(self) -> bool:
+        return bool(self.valid.any())
+
+
+def steel_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, table: SteelTable,
+                 reference: BondReference) -> dict:
+    """Per local steel bond (``compute bond/local dist force`` and ``property/local batom1 batom2 btype``
+    rows): elastic energy and plastic work (J), dashpot power (W), the local index of its first atom."""
+    btype = atoms[:, 2].astype(np.int64)
+    ok = (btype > 0) & (btype < len(table.valid))
+    ok[ok] = table.valid[btype[ok]]
+    rows, atoms, btype = rows[ok], atoms[ok], btype[ok]
+    id1 = atoms[:, 0].astype(np.int64)
+    id2 = atoms[:, 1].astype(np.int64)
+    i, j = arrays.index(id1), arrays.index(id2)
+    r0 = np.linalg.norm(reference(pair_keys(id1, id2)), axis=1)  # the length when the loading started
+    r = rows[:, 0]
+    d = arrays.x[i] - arrays.x[j]
+    v_r = np.sum(d * (arrays.v[i] - arrays.v[j]), axis=1) / r  # separation speed (m/s)
+    k, g = table.k[btype], table.gamma[btype]
+    strain = (r - r0) / r0
+    smooth = 1.0 - (strain / table.eps_c[btype]) ** 8
+    tension = np.divide(-rows[:, 1], smooth, out=np.zeros_like(r), where=smooth > 0)  # k (e - e_p) + gamma v_r
+    elastic = (tension - g * v_r) / k
+    plastic_strain = strain - elastic
+    return {"owner": i, "elastic": 0.5 * k * r0 * elastic**2, "plastic": k * table.eps_p[btype] * r0 * np.abs(plastic_strain),
+            "power": smooth * g * v_r**2}
 
 
 def contact_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, table: ContactTable) -> dict:
@@ -176,27 +254,38 @@ class EnergySampler:
     come from ``BondStateRecorder.record``, which integrates the work done on each one; with
     ``engine_bonds`` (bond style cdem) the bond columns are the engine's own totals."""
 
-    def __init__(self, contacts: list[dict], engine_bonds: bool = False):
+    def __init__(self, contacts: list[dict], engine_bonds: bool = False, steel: SteelTable | None = None,
+                 reference: BondReference | None = None):
         self.contacts = ContactTable(contacts)
         self.engine_bonds = engine_bonds
+        self.steel = steel if steel else None
+        if self.steel is not None and reference is None:
+            raise ValueError("the steel bonds' energies need the specimen's bond reference")
+        self.reference = reference
+        self.vectors = _VECTORS + (_STEEL_VECTORS if self.steel is not None else [])
+        self.columns = COLUMNS + (STEEL_COLUMNS if self.steel is not None else [])
         extra = [c for c in ENGINE_BOND_COLUMNS if c not in COLUMNS] if engine_bonds else []
-        self.all_columns = COLUMNS + list(ENGINE_COLUMNS) + extra
+        self.all_columns = self.columns + list(ENGINE_COLUMNS) + extra
 
-    @staticmethod
-    def commands() -> list[str]:
-        return ["compute         cdem_pair all pair/local dist force p1 p2 p3",
-                "compute         cdem_pair_atoms all property/local patom1 patom2 ptype1 ptype2",
-                f"fix             cdem_energy_atoms all property/atom {' '.join('d_' + v for v in _VECTORS)}",
-                f"compute         cdem_energy_atoms all property/atom {' '.join('d_' + v for v in _VECTORS)}",
-                "compute         cdem_energy_sum all reduce sum "
-                + " ".join(f"c_cdem_energy_atoms[{k}]" for k in range(1, len(_VECTORS) + 1))]
+    def commands(self) -> list[str]:
+        names = " ".join("d_" + v for v in self.vectors)
+        out = ["compute         cdem_pair all pair/local dist force p1 p2 p3",
+               "compute         cdem_pair_atoms all property/local patom1 patom2 ptype1 ptype2",
+               f"fix             cdem_energy_atoms all property/atom {names}",
+               f"compute         cdem_energy_atoms all property/atom {names}",
+               "compute         cdem_energy_sum all reduce sum "
+               + " ".join(f"c_cdem_energy_atoms[{k}]" for k in range(1, len(self.vectors) + 1))]
+        if self.steel is not None:
+            out += ["compute         cdem_steel_force all bond/local dist force",
+                    "compute         cdem_steel_atoms all property/local batom1 batom2 btype"]
+        return out
 
     def sample(self, lmp, arrays: AtomArrays, bonds: dict | None) -> dict:
         from lammps import LMP_STYLE_GLOBAL, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY, LMP_TYPE_VECTOR  # noqa: PLC0415
 
         L = lmp._lmp
         nl = arrays.nlocal
-        vec = {v: np.zeros(nl) for v in _VECTORS}
+        vec = {v: np.zeros(nl) for v in self.vectors}
         if bonds is not None and len(bonds["owner"]):
             o = bonds["owner"]
             np.add.at(vec["cdem_ebond"], o, bonds["work"])
@@ -212,11 +301,21 @@ class EnergySampler:
             np.add.at(vec["cdem_pdash"], o, c["p_dash"])
             np.add.at(vec["cdem_pfric"], o, c["p_fric"])
             np.add.at(vec["cdem_nslide"], o, c["sliding"].astype(float))
-        for v in _VECTORS:
+        if self.steel is not None:
+            rows = L.numpy.extract_compute("cdem_steel_force", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
+            atoms = L.numpy.extract_compute("cdem_steel_atoms", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
+            if rows is not None and atoms is not None and len(rows):
+                st = steel_sample(np.asarray(rows, dtype=float).reshape(-1, 2), np.asarray(atoms, dtype=float).reshape(-1, 3),
+                                  arrays, self.steel, self.reference)
+                o = st["owner"]
+                np.add.at(vec["cdem_esteel"], o, st["elastic"])
+                np.add.at(vec["cdem_psteel"], o, st["plastic"])
+                np.add.at(vec["cdem_pdsteel"], o, st["power"])
+        for v in self.vectors:
             if nl:
                 L.numpy.extract_atom(f"d_{v}", nelem=nl)[:] = vec[v]
         sums = np.array(L.numpy.extract_compute("cdem_energy_sum", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR), copy=True)
-        out = dict(zip(COLUMNS, (float(s) for s in sums)))
+        out = dict(zip(self.columns, (float(s) for s in sums)))
         out["sliding_contacts"] = int(round(out["sliding_contacts"]))
         if self.engine_bonds:
             out.update({col: lmp.scalar(var) for col, var in ENGINE_BOND_COLUMNS.items()})

@@ -454,15 +454,18 @@ class Runner:
             states = energy = None
             if case.has_concrete:
                 from cdem.bond_states import BondStateRecorder  # noqa: PLC0415
-                from cdem.energy_states import EnergySampler  # noqa: PLC0415
+                from cdem.energy_states import BondReference, EnergySampler, SteelTable  # noqa: PLC0415
 
+                # the bonds' reference state: the specimen the loading deck reads
+                reference = BondReference(plan.data_specimen if plan.data_specimen is not None else spec)
                 if not own_style:  # the toolkit's bond style records modes and energies itself
-                    states = BondStateRecorder(plan.bond_table, spec.type_map.n_concrete, self.rank, Path("bond_states"))
+                    states = BondStateRecorder(plan.bond_table, reference, self.rank, Path("bond_states"))
                     lmp.commands(states.commands(), "bond-state recorder")
                     if restart is not None:
                         states.load_existing()
                 if plan.has_energy_budget:
-                    energy = EnergySampler(plan.contact_table, engine_bonds=own_style)
+                    steel = SteelTable(plan.bond_table) if spec.n_steel else None
+                    energy = EnergySampler(plan.contact_table, engine_bonds=own_style, steel=steel, reference=reference)
                     lmp.commands(energy.commands(), "energy sampler")
                     self.columns = measure.columns + energy.all_columns
             if servo is not None:

@@ -30,7 +30,9 @@ def energy_lines(s: dict) -> list[str]:
     from .energy import DISSIPATED, LABELS, STORED  # noqa: PLC0415
 
     def part(names, when):
-        return ", ".join(f"{LABELS[c]} {b[c][when] * 1e3:.3g}" for c in names)
+        # the steel's terms only where the run has steel (and older summaries lack them)
+        shown = [c for c in names if c in b and (not c.startswith("steel_") or any(b[c].values()))]
+        return ", ".join(f"{LABELS[c]} {b[c][when] * 1e3:.3g}" for c in shown)
 
     out = []
     for when in ("peak", "end"):

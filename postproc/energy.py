@@ -5,10 +5,12 @@ the walls on the particles, W_in = the power of the wall contact forces on the p
 (force x velocity + torque x spin), plus gravity's work. The load cell's view, wall force x wall
 velocity, is reported beside it; the two differ by what the wall contacts themselves store and
 dissipate. Stored (sampled at the end of each chunk): the work done on the intact bonds, contact
-springs (normal and tangential), kinetic energy (translation + rotation). Dissipated: local
+springs (normal and tangential), the steel bonds' elastic energy, kinetic energy (translation +
+rotation). Dissipated: local
 (Cundall) damping (summed by the engine), contact dashpots, friction slip and bond dashpots
 (instantaneous powers at the end of each chunk, trapezoid rule in time), and the work done on the
-broken bonds up to their last recorded state (at most one chunk before the break). With the bond
+broken bonds up to their last recorded state (at most one chunk before the break), the steel's plastic
+work and its dashpots. With the bond
 models parallel_bond and hentz the bond style tallies its bonds itself, every step: elastic energy,
 dashpot and softening dissipation, and the energy each bond held when it broke.
 
@@ -25,9 +27,11 @@ import pandas as pd
 
 from .figures import finish, pyplot
 
-STORED = ["bond_strain_J", "contact_normal_J", "contact_tangential_J", "kinetic_J"]
-DISSIPATED = ["local_damping_J", "contact_dashpot_J", "friction_J", "bond_dashpot_J", "bond_softening_J", "bond_breakage_J"]
-LABELS = {"bond_strain_J": "bond strain", "contact_normal_J": "contact springs, normal",
+STORED = ["bond_strain_J", "steel_elastic_J", "contact_normal_J", "contact_tangential_J", "kinetic_J"]
+DISSIPATED = ["local_damping_J", "contact_dashpot_J", "friction_J", "bond_dashpot_J", "bond_softening_J", "bond_breakage_J",
+              "steel_plastic_J", "steel_dashpot_J"]
+LABELS = {"bond_strain_J": "bond strain", "steel_elastic_J": "steel, elastic", "steel_plastic_J": "steel, plastic work",
+          "steel_dashpot_J": "steel dashpots", "contact_normal_J": "contact springs, normal",
           "contact_tangential_J": "contact springs, tangential", "kinetic_J": "kinetic",
           "local_damping_J": "local damping", "contact_dashpot_J": "contact dashpots", "friction_J": "friction slip",
           "bond_dashpot_J": "bond dashpots", "bond_softening_J": "bond softening",
@@ -95,6 +99,12 @@ def energy_budget(history: pd.DataFrame, cracks: pd.DataFrame, timestep: float) 
         e = cracks["energy_before_J"].to_numpy() if "energy_before_J" in cracks else np.zeros(len(cracks))
         released = released_energy(h["step"].to_numpy(), cracks["step"].to_numpy(), e)
         out["bond_breakage_J"] = released - released[0]
+    if "steel_elastic_J" in h:  # reinforced (bpm): the steel bonds' energies, sampled at the rows
+        out["steel_elastic_J"] = h["steel_elastic_J"] - h["steel_elastic_J"].iloc[0]
+        out["steel_plastic_J"] = h["steel_plastic_J"] - h["steel_plastic_J"].iloc[0]
+        out["steel_dashpot_J"] = _trapezoid(h["power_steel_dashpot_W"], h["time_s"])
+    else:
+        out["steel_elastic_J"] = out["steel_plastic_J"] = out["steel_dashpot_J"] = 0.0
     out["stored_J"] = out[STORED].sum(axis=1)
     out["dissipated_J"] = out[DISSIPATED].sum(axis=1)
     balance = out["work_in_J"] - out["stored_J"] - out["dissipated_J"]
@@ -123,7 +133,8 @@ def plot_budget(budget: pd.DataFrame, travel: str, path) -> None:
     fig, ax = plt.subplots(figsize=(7.5, 4.8))
     label, scale = TRAVEL_AXES.get(travel, (travel.replace("_", " "), 1.0)) if travel in budget else ("step", 1.0)
     x = budget[travel] * scale if travel in budget else budget["step"]
-    cols = [*STORED, *DISSIPATED]
+    steel = [c for c in ("steel_elastic_J", "steel_plastic_J", "steel_dashpot_J") if not budget[c].any()]
+    cols = [c for c in (*STORED, *DISSIPATED) if c not in steel]  # the steel's terms where a run has steel
     ys = [np.maximum(budget[c].to_numpy(), 0.0) for c in cols]
     ax.stackplot(x, ys, labels=[LABELS[c] for c in cols], alpha=0.85)
     ax.plot(x, budget["work_in_J"], color="k", lw=1.6, label="work of the walls on the particles (+ gravity)")

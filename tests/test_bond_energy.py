@@ -147,3 +147,65 @@ run 0
     assert s.bending[0] > 0 and s.twisting[0] > 0 and s.shear[0] > 0
     engine_force = row[7:10]
     assert engine_force == pytest.approx(s.force_on_1[0] * (1.0 - s.criterion[0] ** 4), rel=1e-6)
+
+
+def _placed_beam_deck(name: str, folder):
+    """A placed (unpacked) test beam with every near pair bonded, written as the loading stage reads it."""
+    from scipy.spatial import cKDTree
+
+    from generator.case import case_hash, load_case
+    from generator.loading import plan_loading
+    from generator.specimen import initial_assembly
+
+    from conftest import DATA
+
+    case = load_case(DATA / f"{name}.toml")
+    spec, _, _ = initial_assembly(case)
+    spec.bonds = np.array(sorted(cKDTree(spec.x).query_pairs(1.6 * float(spec.r.max()))))
+    tm = spec.type_map
+    spec.bond_types = tm.bond_type_of(spec.types[spec.bonds[:, 0]], spec.types[spec.bonds[:, 1]])
+    spec.n_bond_types = len(tm.bond_kinds())
+    (folder / "specimen").mkdir(parents=True)
+    spec.write_data(folder / "specimen" / "specimen.data", name, 0.02)
+    return spec, plan_loading(case, spec, f"{name}.toml", case_hash(case), "specimen/specimen.data", 100)
+
+
+@pytest.mark.engine
+@pytest.mark.parametrize("name", ["beam_tiny", "beam_tiny_rc"])
+def test_bond_reference_is_the_engines(name, tmp_path, monkeypatch):
+    """The reference vectors the bond-state recorder takes from the specimen are bpm/rotational's own:
+    equal to the engine's extras b1-b4 under one bond style (the plain beam), and to every bond's
+    length at the first setup under bond_style hybrid (the reinforced beam, whose extras are not the
+    bond's own), where the rebuilt bonds then hold no energy."""
+    from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
+
+    from cdem.bond_states import pair_keys
+    from cdem.energy_states import AtomArrays, BondReference, BondTable, bond_sample
+    from cdem.engine import Lammps
+
+    spec, plan = _placed_beam_deck(name, tmp_path)
+    monkeypatch.chdir(tmp_path)
+    with Lammps() as lmp:
+        lmp.run_deck(plan.deck, "loading deck")
+        lmp.command("compute bb all bond/local dx dy dz b1 b2 b3 b4")
+        lmp.command("compute ba all property/local batom1 batom2 btype")
+        lmp.command("run 0")
+        rows = np.array(lmp._lmp.numpy.extract_compute("bb", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY), copy=True).reshape(-1, 7)
+        atoms = np.array(lmp._lmp.numpy.extract_compute("ba", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY), copy=True).reshape(-1, 3)
+        arrays = AtomArrays(lmp)
+    table = BondTable(plan.bond_table)
+    rotational = table.valid[atoms[:, 2].astype(int)]
+    rows, atoms = rows[rotational], atoms[rotational]
+    assert len(rows) > 100
+    id1, id2 = atoms[:, 0].astype(np.int64), atoms[:, 1].astype(np.int64)
+    ref = BondReference(spec)(pair_keys(id1, id2))
+    assert np.allclose(np.linalg.norm(ref, axis=1), np.linalg.norm(rows[:, 0:3], axis=1), rtol=1e-9)
+    if not plan.bond_table or all(t["style"] == "bpm/rotational" for t in plan.bond_table):
+        sign = np.where(id1 > id2, -1.0, 1.0)[:, None]
+        assert np.allclose(rows[:, 3], np.linalg.norm(ref, axis=1), rtol=1e-9)
+        assert np.allclose(rows[:, 4:7] * sign, ref, rtol=1e-6, atol=1e-12)
+    else:
+        assert "bond_style      hybrid" in plan.deck
+    sample = bond_sample(rows[:, 0:3], atoms, arrays, table, BondReference(spec))
+    # round-off only (the arccos of the tilt near 1): the test beams' bonds hold millijoules at their peak
+    assert float(np.sum(sample["state"].stored_energy(smooth=True))) < 1e-9
