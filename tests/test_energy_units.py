@@ -56,3 +56,28 @@ def test_bending_budget_starts_when_the_hold_ends():
     h = pd.DataFrame({"jack_disp_m": [0.0, 0.0, 0.0, 1e-6, 2e-6]})
     assert budget_start(h) == 2
     assert budget_start(pd.DataFrame({"platen_strain": [0.0, 1e-5]})) == 0
+
+
+def test_steel_bond_energies_from_force_and_length():
+    """A steel bond (bpm/spring/plastic, normalize yes) stretched to 3 x its yield strain after
+    yielding, opening at 1 mm/s: elastic energy k r0 e_y^2 / 2, plastic work k e_y r0 x (2 e_y),
+    dashpot power gamma v^2, recovered from the force the engine reports for it."""
+    from types import SimpleNamespace
+
+    from cdem.energy_states import AtomIndex, BondReference, SteelTable, steel_sample
+
+    k, eps_y, eps_c, gamma, r0 = 3.0e7, 2.5e-3, 0.1, 50.0, 0.004
+    table = SteelTable([{"bond_type": 1, "style": "bpm/spring/plastic", "k": k, "eps_p": eps_y, "eps_c": eps_c,
+                         "gamma": gamma}])
+    spec = SimpleNamespace(bonds=np.array([[0, 1]]), x=np.array([[0.0, 0.0, 0.0], [r0, 0.0, 0.0]]))  # at bonding
+    e, v = 3.0 * eps_y, 1e-3
+    r = r0 * (1.0 + e)
+    x = np.array([[0.0, 0.0, 0.0], [r, 0.0, 0.0]])
+    vel = np.array([[0.0, 0.0, 0.0], [v, 0.0, 0.0]])
+    arrays = SimpleNamespace(x=x, v=vel, index=AtomIndex(np.array([1, 2])))
+    smooth = 1.0 - (e / eps_c) ** 8
+    force = -(k * eps_y + gamma * v) * smooth  # repulsive positive: the engine's bond/local force
+    out = steel_sample(np.array([[r, force]]), np.array([[1.0, 2.0, 1.0]]), arrays, table, BondReference(spec))
+    assert out["elastic"][0] == pytest.approx(0.5 * k * r0 * eps_y**2, rel=1e-9)
+    assert out["plastic"][0] == pytest.approx(k * eps_y * r0 * 2.0 * eps_y, rel=1e-9)
+    assert out["power"][0] == pytest.approx(smooth * gamma * v**2, rel=1e-9)
