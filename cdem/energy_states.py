@@ -140,17 +140,20 @@ class BondReference:
         return self.vector[pos]
 
 
+def _of_types(rows: np.ndarray, atoms: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The bond/local rows whose bond type is marked in ``valid``, with their types and atom ids."""
+    btype = atoms[:, 2].astype(np.int64)
+    ok = (btype > 0) & (btype < len(valid))
+    ok[ok] = valid[btype[ok]]
+    return rows[ok], btype[ok], atoms[ok, 0].astype(np.int64), atoms[ok, 1].astype(np.int64)
+
+
 def bond_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, table: BondTable, reference: BondReference,
                 smooth: bool = True) -> dict:
     """Per local bond entry (``compute bond/local dx dy dz`` and ``property/local batom1 batom2 btype``
     rows): ids, elastic state, the four criterion ratios, energy at break (J, upper estimate), dashpot
     power (W) and the local index of its first atom."""
-    btype = atoms[:, 2].astype(np.int64)
-    ok = (btype > 0) & (btype < len(table.valid))
-    ok[ok] = table.valid[btype[ok]]
-    rows, atoms, btype = rows[ok], atoms[ok], btype[ok]
-    id1 = atoms[:, 0].astype(np.int64)
-    id2 = atoms[:, 1].astype(np.int64)
+    rows, btype, id1, id2 = _of_types(rows, atoms, table.valid)
     # the engine's frame: particle 1 the smaller id, r = x_1 - x_2, the reference likewise
     flip = id1 > id2
     sign = np.where(flip, -1.0, 1.0)[:, None]
@@ -191,12 +194,7 @@ def steel_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, table:
                  reference: BondReference) -> dict:
     """Per local steel bond (``compute bond/local dist force`` and ``property/local batom1 batom2 btype``
     rows): elastic energy and plastic work (J), dashpot power (W), the local index of its first atom."""
-    btype = atoms[:, 2].astype(np.int64)
-    ok = (btype > 0) & (btype < len(table.valid))
-    ok[ok] = table.valid[btype[ok]]
-    rows, atoms, btype = rows[ok], atoms[ok], btype[ok]
-    id1 = atoms[:, 0].astype(np.int64)
-    id2 = atoms[:, 1].astype(np.int64)
+    rows, btype, id1, id2 = _of_types(rows, atoms, table.valid)
     i, j = arrays.index(id1), arrays.index(id2)
     r0 = np.linalg.norm(reference(pair_keys(id1, id2)), axis=1)  # the length when the loading started
     r = rows[:, 0]
