@@ -122,6 +122,11 @@ def budget_summary(budget: pd.DataFrame, peak_step: int) -> dict[str, Any]:
             "energy_budget_J": part}
 
 
+# one tab20 colour per term, the same in every run (stored: blues, greens, purple; dissipated: the rest)
+COLOUR_INDEX = {"bond_strain_J": 0, "steel_elastic_J": 1, "contact_normal_J": 4, "contact_tangential_J": 5, "kinetic_J": 8,
+                "local_damping_J": 10, "contact_dashpot_J": 12, "friction_J": 14, "bond_dashpot_J": 16,
+                "bond_softening_J": 17, "bond_breakage_J": 6, "steel_plastic_J": 2, "steel_dashpot_J": 3}
+
 # x axis of the budget plot per travel column: label and the factor from the column's SI unit
 TRAVEL_AXES = {"jack_disp_m": ("jack displacement (mm)", 1e3), "deflection_m": ("mid-span deflection (mm)", 1e3),
                "platen_strain": ("platen strain (-)", 1.0), "gauge_strain": ("gauge strain (-)", 1.0)}
@@ -133,10 +138,10 @@ def plot_budget(budget: pd.DataFrame, travel: str, path) -> None:
     fig, ax = plt.subplots(figsize=(7.5, 4.8))
     label, scale = TRAVEL_AXES.get(travel, (travel.replace("_", " "), 1.0)) if travel in budget else ("step", 1.0)
     x = budget[travel] * scale if travel in budget else budget["step"]
-    steel = [c for c in ("steel_elastic_J", "steel_plastic_J", "steel_dashpot_J") if not budget[c].any()]
-    cols = [c for c in (*STORED, *DISSIPATED) if c not in steel]  # the steel's terms where a run has steel
+    cols = [c for c in (*STORED, *DISSIPATED) if budget[c].any()]  # terms a run does not have (all zero) left out
     ys = [np.maximum(budget[c].to_numpy(), 0.0) for c in cols]
-    ax.stackplot(x, ys, labels=[LABELS[c] for c in cols], alpha=0.85)
+    tab = plt.get_cmap("tab20").colors
+    ax.stackplot(x, ys, labels=[LABELS[c] for c in cols], colors=[tab[COLOUR_INDEX[c]] for c in cols], alpha=0.9)
     ax.plot(x, budget["work_in_J"], color="k", lw=1.6, label="work of the walls on the particles (+ gravity)")
     ax.plot(x, budget["work_boundary_J"], color="k", lw=1.0, ls="--", label="wall force x wall travel")
     ax.set_xlabel(label)
