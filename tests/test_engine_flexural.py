@@ -204,6 +204,23 @@ def test_reinforced_beam_layout_bonds_and_cracks(rc_beam):
     assert summ["modulus_of_rupture_Pa"] == pytest.approx(3 * summ["peak_force_N"] * 0.04 / (0.04 * 0.04**2))
 
 
+def test_reinforced_beam_energy_budget_closes(rc_beam):
+    """Reinforced (bond_style hybrid): every bond rebuilt from its own reference holds no energy before
+    the rollers move, and with the steel's elastic energy, plastic work and dashpots the budget
+    closes. Measured on 2 ranks: 8.5 % at the peak, 4.4 % at the end (a burst of breakage at 0.053 mm
+    of jack travel is the gap); bonds rebuilt from the hybrid style's extras gave 1e18 %."""
+    import pandas as pd
+
+    from postproc.report import make_report
+
+    out, _ = rc_beam
+    history = pd.read_csv(out / "history.csv")
+    assert abs(history["bond_energy_J"].iloc[0]) < 1e-9 and history["steel_elastic_J"].iloc[0] < 1e-9
+    s = make_report(out)
+    assert s["energy_budget_J"]["steel_elastic_J"]["peak"] > 0.0
+    assert s["energy_closure_error_at_peak"] < 0.15 and s["energy_closure_error"] < 0.10
+
+
 def test_bar_tension_is_elastic_perfectly_plastic(tmp_path):
     """cases/bar_tension.toml: E within 10 % of 210 GPa, yield within 10 % of 500 MPa, and a plateau (no snap)."""
     from cdem.runner import Runner

@@ -184,13 +184,15 @@ def test_hold_time_and_row_interval_follow_the_time_step(tmp_path):
     text = (DATA / "beam_tiny.toml").read_text().replace("hold_steps = 10000", "hold_time = 0.002", 1)
     text = text.replace("history_every = 100", "history_interval = 2e-5\nenergy_every = 5", 1)
     plans = {}
+    spec = None
     for rule in ("stability", "legacy"):
         (tmp_path / f"{rule}.toml").write_text(text.replace("[loading]", f"[loading]\ntimestep_rule = \"{rule}\"", 1))
         case = load_case(tmp_path / f"{rule}.toml")
-        spec, _, _ = initial_assembly(case)
-        spec.bonds = np.array([[0, 1]])
-        spec.bond_types = np.array([1])
-        spec.n_bond_types = 3
+        if spec is None:  # one placed beam for both rules
+            spec, _, _ = initial_assembly(case)
+            spec.bonds = np.array([[0, 1]])
+            spec.bond_types = np.array([1])
+            spec.n_bond_types = 3
         plans[rule] = plan = plan_loading(case, spec, f"{rule}.toml", case_hash(case), "specimen.data")
         # the nearest multiple of energy_every: within 2.5 steps of the interval
         assert plan.chunk % 5 == 0 and abs(plan.chunk * plan.timestep - 2e-5) <= 2.5 * plan.timestep
