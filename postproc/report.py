@@ -104,8 +104,7 @@ def report_markdown(summary: dict, specimen: dict) -> str:
         if ref.get("strain_at_peak"):
             lines.append(f"| strain at peak | {_fmt(s['strain_at_peak'])} | {_fmt(ref['strain_at_peak'])} | {_fmt(ref['strain_at_peak_ratio'])} |")
         gap = (1.0 - ref["peak_stress_ratio"]) * 100.0
-        lines += ["", f"Gap in peak stress: {gap:.1f} % {'below' if gap > 0 else 'above'} the dissertation ({ref['source']}). "
-                  "Micro parameters are not calibrated yet; see the README on what bpm/rotational can reach.", ""]
+        lines += ["", f"Gap in peak stress: {abs(gap):.1f} % {'below' if gap > 0 else 'above'} the dissertation ({ref['source']}).", ""]
     lines += [
         "## Specimen", "",
         "| quantity | value |", "|---|---|",
@@ -254,7 +253,7 @@ def report_markdown_bending(s: dict, specimen: dict) -> str:
         if ref.get("displacement_at_peak_m"):
             lines.append(f"| jack displacement at peak | {_fmt(s['displacement_at_peak_m'], ' mm', 1e-3)} | "
                          f"{_fmt(ref['displacement_at_peak_m'], ' mm', 1e-3)} | {_fmt(ref['displacement_at_peak_ratio'])} |")
-        lines += ["", f"Source: {ref['source']}. Micro parameters are not calibrated yet.", ""]
+        lines += ["", f"Source: {ref['source']}.", ""]
     wb = s.get("weight_balance_error_at_hold_end")
     lines += [
         "## Specimen", "",
