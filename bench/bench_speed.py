@@ -32,6 +32,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
 from bench_overhead import run_bare  # noqa: E402  (the bare-engine timing, shared)
+from cdem.io import write_json, write_text  # noqa: E402
 
 CASES = {
     "calibration_cylinder": ROOT / "cases" / "calibration" / "ucs_thesis_rve.toml",
@@ -136,13 +137,6 @@ def markdown(rows: dict[str, list[dict]]) -> str:
     return "\n".join(out) + "\n"
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--ranks", type=int, default=2)
@@ -172,9 +166,9 @@ def main() -> int:
     kept = json.loads(store.read_text()) if store.exists() else {}
     kept.update(rows)
     kept = {name: kept[name] for name in CASES if name in kept}
-    _write_atomic(store, json.dumps(kept, indent=1, default=str) + "\n")
+    write_json(store, kept)
     text = markdown(kept)
-    _write_atomic(Path(args.out), text)
+    write_text(args.out, text)
     print(text)
     return 0
 

@@ -42,17 +42,19 @@ _VECTORS = ["cdem_ebond", "cdem_ecn", "cdem_ect", "cdem_pdash", "cdem_pfric", "c
 
 
 class AtomIndex:
-    """Local index (owned or ghost) of atom ids on this rank."""
+    """Position of each id in ``tags`` (by default the atom ids a rank knows, owned or ghost); an id
+    not there raises ``unknown``."""
 
-    def __init__(self, tags: np.ndarray):
+    def __init__(self, tags: np.ndarray, unknown: str = "an atom of a local bond or contact is unknown to its rank"):
         self.order = np.argsort(tags, kind="stable")
         self.sorted = tags[self.order]
+        self.unknown = unknown
 
     def __call__(self, ids: np.ndarray) -> np.ndarray:
         pos = np.searchsorted(self.sorted, ids)
-        pos = np.clip(pos, 0, len(self.sorted) - 1)
-        if len(ids) and not np.all(self.sorted[pos] == ids):
-            raise RuntimeError("an atom of a local bond or contact is unknown to its rank")
+        pos = np.clip(pos, 0, max(len(self.sorted) - 1, 0))
+        if len(ids) and (len(self.sorted) == 0 or not np.all(self.sorted[pos] == ids)):
+            raise RuntimeError(self.unknown)
         return self.order[pos]
 
 
@@ -127,17 +129,12 @@ class BondReference:
 
     def __init__(self, spec):
         a, b = spec.bonds[:, 0] + 1, spec.bonds[:, 1] + 1  # atom ids of the data file
-        keys = pair_keys(a, b)
-        order = np.argsort(keys)
         small, large = np.minimum(a, b) - 1, np.maximum(a, b) - 1
-        self.keys = keys[order]
-        self.vector = (spec.x[small] - spec.x[large])[order]
+        self.index = AtomIndex(pair_keys(a, b), unknown="a bond of the engine is not in the specimen")
+        self.vector = spec.x[small] - spec.x[large]
 
     def __call__(self, keys: np.ndarray) -> np.ndarray:
-        pos = np.clip(np.searchsorted(self.keys, keys), 0, max(len(self.keys) - 1, 0))
-        if len(keys) and (len(self.keys) == 0 or not np.all(self.keys[pos] == keys)):
-            raise RuntimeError("a bond of the engine is not in the specimen")
-        return self.vector[pos]
+        return self.vector[self.index(keys)]
 
 
 def _of_types(rows: np.ndarray, atoms: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -185,9 +182,6 @@ class SteelTable:
             k = t["bond_type"]
             self.valid[k] = True
             self.k[k], self.eps_p[k], self.eps_c[k], self.gamma[k] = (float(t[c]) for c in ("k", "eps_p", "eps_c", "gamma"))
-
-    def __bool__(self) -> bool:
-        return bool(self.valid.any())
 
 
 def steel_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, table: SteelTable,
@@ -256,8 +250,8 @@ class EnergySampler:
                  reference: BondReference | None = None):
         self.contacts = ContactTable(contacts)
         self.engine_bonds = engine_bonds
-        self.steel = steel if steel else None
-        if self.steel is not None and reference is None:
+        self.steel = steel
+        if steel is not None and reference is None:
             raise ValueError("the steel bonds' energies need the specimen's bond reference")
         self.reference = reference
         self.vectors = _VECTORS + (_STEEL_VECTORS if self.steel is not None else [])
