@@ -35,6 +35,7 @@ from typing import Any, Callable
 import numpy as np
 import tomli_w
 
+from cdem import __version__
 from cdem.errors import CdemError
 from cdem.io import write_json, write_text
 from cdem.sweep import Variant, parse_sets, run_variants, set_dotted, table_rows, write_table
@@ -186,6 +187,7 @@ def virtual_case_data(data: dict[str, Any], test: str, geometry: tuple[float, fl
     keep = ("meta", "grading", "material", "contacts", "bonds", "packing")
     d = {k: copy.deepcopy(data[k]) for k in keep if k in data}
     d["meta"]["name"] = name
+    d["meta"].pop("calibration", None)  # a virtual test is what a record is made of, not a calibrated case
     d["meta"]["description"] = f"{test} calibration test of {data['meta'].get('name', '')}"
     d["specimen"] = {"shape": "cylinder", "diameter": geometry[0], "height": geometry[1]}
     old = data.get("loading", {})
@@ -212,6 +214,17 @@ def virtual_case_data(data: dict[str, Any], test: str, geometry: tuple[float, fl
     spacing = {k: v for k, v in data.get("output", {}).items() if k in ("history_every", "history_interval")}
     d["output"] = {**(spacing or {"history_every": 200}), "dump_every": 0, "checkpoint_every": 0}
     return d
+
+
+RECORDED = ("specimen_hash", "specimen_fingerprint", "toolkit_version", "n_particles", "n_bonds", "strain_at_peak",
+            "gauge_strain_at_peak", "peak_to_initial_secant_ratio", "broken_fraction_at_peak", "peak_stress_Pa",
+            "secant_modulus_Pa", "poisson_ratio", "wall_time_s", "ranks")
+
+
+def test_record(test: str, summary: dict, seed: int) -> dict[str, Any]:
+    """What a record keeps of one virtual test: its specimen (hash, fingerprint, seed), the toolkit
+    version, the measured quantities, and the state at the peak (strain, secant ratio, broken share)."""
+    return {"seed": seed, **{k: summary.get(k) for k in RECORDED}, **measured_quantities(test, summary)}
 
 
 def measured_quantities(test: str, summary: dict) -> dict[str, float]:
@@ -253,7 +266,10 @@ class Calibration:
     max_iterations: int = 8
     progress: bool = True
     case_out: str | None = None
+    record_out: str | None = None  # where the record goes (default calibration.json in ``out``); its .md beside it
     ft_test: str = "direct"  # which test's strength is ft: "direct", "brazilian", or "both" (fit the direct one)
+    start_values: list[str] | None = None  # "--start KEY=VALUE": where the fitted parameters start (not fixed)
+    strain_rate: float | None = None  # 1/s, 2 x platen velocity / height of the compression test (default: the case's)
 
     def run(self) -> dict:
         t0 = time.time()
@@ -262,7 +278,12 @@ class Calibration:
             raise CdemError(f"{self.case_file}: calibration needs a concrete case (grading, contacts, bonds)")
         data = resolved_case_data(self.case_file)
         fixed = {k: v[0] for k, v in parse_sets(self.fixed or []).items()}
-        for k, v in fixed.items():
+        starts = {k: v[0] for k, v in parse_sets(self.start_values or []).items()}
+        fitted_keys = set(_micro(data)) - {"bonds.model"}
+        for k in starts:
+            if k not in fitted_keys:
+                raise CdemError(f"--start {k}: only fitted parameters start elsewhere ({', '.join(sorted(fitted_keys))})")
+        for k, v in {**starts, **fixed}.items():
             set_dotted(data, k, v)
         case = parse_case(copy.deepcopy(data), f"{self.case_file} with {fixed}" if fixed else self.case_file)
         start = {"bond_modulus": case.bond_modulus, "contact_modulus": case.contact_modulus,
@@ -270,6 +291,8 @@ class Calibration:
         x0 = np.array([case.bond_modulus, case.bond_ratio, case.bonds.cohesion, case.bonds.tensile_strength])
         base = dict(zip(PARAMS, x0))
         geometry = rve_geometry(case, self.rve)
+        if self.strain_rate is not None and not 1e-4 <= self.strain_rate <= 10.0:
+            raise CdemError(f"--strain-rate must lie in [1e-4, 10] 1/s, got {self.strain_rate:g}")
         if self.ft_test not in ("direct", "brazilian", "both"):
             raise CdemError(f"--ft-test: direct, brazilian or both, got {self.ft_test!r}")
         tests = ["compression"] if {"E", "nu", "fc"} & set(self.targets) else []
@@ -279,12 +302,15 @@ class Calibration:
         self.out.mkdir(parents=True, exist_ok=True)
         log: list[dict] = []
         runs: list[dict] = []  # every virtual test run, for the folder's sweep table
+        tested: list[dict[str, dict]] = []  # per iteration, per test: test_record()
 
         def respond(x: np.ndarray) -> dict[str, float]:
             i = len(log)
             variants = []
             for test in tests:
                 d = virtual_case_data(data, test, geometry, f"{name}_cal{i:02d}_{test}")
+                if test == "compression" and self.strain_rate is not None:
+                    d["loading"]["platen_velocity"] = _round(0.5 * self.strain_rate * geometry[1])
                 set_params(d, start, base, x)
                 variants.append(Variant(d["meta"]["name"], d, self.out / f"iter{i:02d}" / test))
             for v in variants:  # every iteration loads the specimens packed in the first one
@@ -297,9 +323,11 @@ class Calibration:
                         for test, r in zip(tests, records))
             write_table(table_rows(runs), self.out)
             measured: dict[str, float] = {}
+            tested.append({})
             for test, r in zip(tests, records):
                 if r["status"] != "complete":
                     raise CdemError(f"calibration iteration {i}, {test} test in {r['folder']}: {r['error']}")
+                tested[i][test] = test_record(test, r["summary"], case.meta.seed)
                 measured.update(measured_quantities(test, r["summary"]))
                 measured[f"wall_time_{test}_s"] = r["summary"]["wall_time_s"]
                 measured.setdefault("n_particles", r["summary"]["n_particles"])
@@ -319,11 +347,14 @@ class Calibration:
         fitted = copy.deepcopy(data)
         set_params(fitted, start, base, np.array([result["params"][p] for p in PARAMS]))
         case_path = Path(self.case_out) if self.case_out else self.out / f"{name}_calibrated.toml"
-        overrides = calibrated_case(self.case_file, case_path, fitted, fixed, name, self.targets, result)
+        record_path = Path(self.record_out) if self.record_out else self.out / "calibration.json"
+        overrides = calibrated_case(self.case_file, case_path, record_path, fitted, fixed, name, self.targets, result)
         write_text(case_path, overrides)
         load_case(case_path)  # the written case is valid
         command = (f"cdem calibrate {self.case_file} --targets " + ",".join(f"{k}={v:g}" for k, v in self.targets.items())
                    + "".join(f" --set {k}={v}" for k, v in fixed.items()) + f" --rve {self.rve} --ft-test {self.ft_test}"
+                   + "".join(f" --start {k}={v}" for k, v in starts.items())
+                   + (f" --strain-rate {self.strain_rate:g}" if self.strain_rate is not None else "")
                    + f" --tolerance {self.tolerance} --max-iterations {self.max_iterations}")
         record = {
             "case": str(self.case_file), "command": command, "calibrated_case": str(case_path), "targets": self.targets,
@@ -333,10 +364,11 @@ class Calibration:
             "parameters": _micro(fitted), "fixed": fixed, "rve": {"diameter_m": geometry[0], "height_m": geometry[1],
                                                                     "tests": tests},
             "method": "multivariate secant (Broyden) iteration in log space, started from micro-macro sensitivities",
+            "virtual_tests": tested[result["best_iteration"]], "toolkit_version": __version__,
             "iterations": result["iterations"], "wall_time_s": time.time() - t0, "cores": os.cpu_count(),
         }
-        write_json(self.out / "calibration.json", record)
-        write_text(self.out / "calibration.md", calibration_report(record))
+        write_json(record_path, record)
+        write_text(record_path.with_suffix(".md"), calibration_report(record))
         (self.out / "calibration.partial.json").unlink(missing_ok=True)
         return record
 
@@ -349,11 +381,13 @@ def _micro(data: dict[str, Any]) -> dict[str, Any]:
             "contacts.stiffness_ratio": c.get("stiffness_ratio")}
 
 
-def calibrated_case(case_file: str, case_path: Path, fitted: dict, fixed: dict, name: str, targets: dict,
-                    result: dict) -> str:
-    """The calibrated case as a ``meta.base`` file over the original: only the fitted (and fixed) keys."""
+def calibrated_case(case_file: str, case_path: Path, record_path: Path, fitted: dict, fixed: dict, name: str,
+                    targets: dict, result: dict) -> str:
+    """The calibrated case as a ``meta.base`` file over the original: only the fitted (and fixed) keys,
+    and ``meta.calibration`` naming the record."""
     rel = os.path.relpath(Path(case_file).resolve(), case_path.resolve().parent)
-    over: dict[str, Any] = {"meta": {"base": rel, "name": f"{name}_calibrated",
+    rec = os.path.relpath(record_path.resolve(), case_path.resolve().parent)
+    over: dict[str, Any] = {"meta": {"base": rel, "name": f"{name}_calibrated", "calibration": rec,
                                      "description": f"{fitted['meta'].get('description', name)}, calibrated by cdem calibrate"}}
     for k in fixed:
         set_dotted(over, k, fixed[k])
@@ -392,4 +426,21 @@ def calibration_report(rec: dict) -> str:
     for k, v in t.items():
         lines.append(f"| {k} | {v:.4g} | {rec['achieved'][k]:.4g} | {rec['relative_errors'][k]:+.1%} |")
     lines += ["", "Fitted micro parameters:", ""] + [f"- `{k}` = {v}" for k, v in rec["parameters"].items()]
+    tests = rec.get("virtual_tests", {})
+    if tests:
+        lines += ["", f"The final virtual tests (iteration {rec['best_iteration']}), at their peak:", "",
+                  "| test | particles | bonds | strain at peak (platen) | gauge strain at peak | secant at peak / initial secant "
+                  "| bonds broken at peak | specimen hash | specimen fingerprint | cdem |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        for test, t in tests.items():
+            def f(key, fmt):
+                return "" if t.get(key) is None else format(t[key], fmt)
+
+            lines.append(f"| {test} | {t.get('n_particles')} | {t.get('n_bonds')} | {f('strain_at_peak', '.3e')} | "
+                         f"{f('gauge_strain_at_peak', '.3e')} | {f('peak_to_initial_secant_ratio', '.3f')} | "
+                         f"{f('broken_fraction_at_peak', '.1%')} | `{t.get('specimen_hash')}` | `{t.get('specimen_fingerprint')}` "
+                         f"| {t.get('toolkit_version')} |")
+        lines += ["", "The initial secant is at 40 % of the peak (the E above); for C30/37 concrete EN 1992-1-1 Table 3.1 "
+                  "gives a secant at the peak of about 0.52 of it (fcm 38 MPa / strain 2.2e-3 / Ecm 33 GPa) and a strain "
+                  "at the peak of 2.2e-3."]
     return "\n".join(lines) + "\n"

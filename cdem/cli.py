@@ -1,4 +1,4 @@
-"""The ``cdem`` command: validate, run, report, cracks, sphere, vtk, compare, rate-study, sweep, calibrate, doctor.
+"""The ``cdem`` command: validate, run, report, cracks, sphere, vtk, compare, rate-study, sweep, calibrate, recheck, doctor.
 
 Library code raises ``cdem.errors`` exceptions; only ``main`` turns them into messages and exit codes.
 """
@@ -19,6 +19,10 @@ def _validate(args) -> int:
 
     case = load_case(args.case)
     print(f"{args.case}: valid (case hash {case_hash(case)})")
+    from cdem.calibration_record import case_warnings  # noqa: PLC0415
+
+    for warning in case_warnings(args.case):
+        print(f"  warning: {warning}")
     s = case.specimen
     if s.shape == "cylinder":
         dims = f"diameter {s.diameter * 1e3:.1f} x height {s.height * 1e3:.1f} mm"
@@ -57,7 +61,10 @@ def _validate(args) -> int:
 
         lay = steel_layout(case)
         st = case.steel
-        print(f"  steel      : bpm/spring/plastic, E {st.young_modulus:.3g} Pa, yield {st.yield_strength:.3g} Pa, "
+        kind = ("elastic-perfectly plastic bond (bond style cdem; shear yield "
+                f"{case.steel_shear_yield:.3g} Pa, fracture strain {st.fracture_strain:g})" if case.steel_bond == "cdem"
+                else "bpm/spring/plastic")
+        print(f"  steel      : {kind}, E {st.young_modulus:.3g} Pa, yield {st.yield_strength:.3g} Pa, "
               f"{lay.n} spheres ({int(lay.is_bar.sum())} in {len(case.reinforcement.bars)} bars, "
               f"{int((~lay.is_bar).sum())} in stirrups)")
     L = case.loading
@@ -244,12 +251,30 @@ def _calibrate(args) -> int:
 
     targets = parse_targets(args.targets)
     out = Path(args.out or str(Path("runs") / (Path(args.case).stem + "_calibration")))
+    record = Path(args.record) if args.record else out / "calibration.json"
     rec = Calibration(args.case, targets, out, rve=args.rve, fixed=args.set, tolerance=args.tolerance,
                       max_iterations=args.max_iterations, progress=not args.no_progress, case_out=args.case_out,
-                      ft_test=args.ft_test).run()
-    print((out / "calibration.md").read_text(), end="")
-    print(f"calibrated case: {rec['calibrated_case']}; record: {out / 'calibration.json'}")
+                      record_out=str(record), ft_test=args.ft_test, start_values=args.start,
+                      strain_rate=args.strain_rate).run()
+    print(record.with_suffix(".md").read_text(), end="")
+    print(f"calibrated case: {rec['calibrated_case']}; record: {record}")
     return 0 if rec["converged"] else 3
+
+
+def _recheck(args) -> int:
+    from cdem.calibration_record import recheck  # noqa: PLC0415
+
+    failed = 0
+    for i, record in enumerate(args.records):
+        out = Path(args.out or "runs/recheck") / Path(record).stem.replace(".calibration", "")
+        r = recheck(record, out, ranks=args.ranks, progress=not args.no_progress)
+        same = "same" if r["fingerprint_now"] == r["fingerprint_recorded"] else "OTHER"
+        print(f"{record}: fc {r['recorded']['fc'] / 1e6:.4g} -> {r['now']['fc'] / 1e6:.4g} MPa "
+              f"({r['relative_change']['fc']:+.2%}), E {r['recorded']['E'] / 1e9:.4g} -> {r['now']['E'] / 1e9:.4g} GPa "
+              f"({r['relative_change']['E']:+.2%}); specimen {same} ({r['fingerprint_now']}); "
+              f"{'holds' if r['holds'] else 'MOVED'} (limit {r['tolerance']:.0%}); {r['wall_time_s']:.0f} s; folder {r['folder']}")
+        failed += not r["holds"]
+    return 1 if failed else 0
 
 
 def _timestep(args) -> int:
@@ -396,6 +421,10 @@ def build_parser() -> argparse.ArgumentParser:
     ca.add_argument("--targets", required=True, help="e.g. E=30e9,nu=0.2,fc=30e6,ft=3e6 (Pa)")
     ca.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="a case key fixed for the calibration, e.g. bonds.moment_factor=0 (repeatable)")
+    ca.add_argument("--start", action="append", default=[], metavar="KEY=VALUE",
+                    help="where a fitted parameter starts, e.g. bonds.cohesion=23e6 (repeatable; default the case's value)")
+    ca.add_argument("--strain-rate", type=float, help="1/s: 2 x platen velocity / height of the compression test "
+                                                      "(default the case's platen velocity, 0.02 m/s for other tests)")
     ca.add_argument("--rve", default="auto", help="calibration cylinder: auto (10 median diameters), case, or D,H in m")
     ca.add_argument("--ft-test", default="direct", choices=["direct", "brazilian", "both"],
                     help="the test whose strength is ft: direct tension (default), Brazilian splitting, or both (fit the direct one)")
@@ -403,8 +432,16 @@ def build_parser() -> argparse.ArgumentParser:
     ca.add_argument("--max-iterations", type=_count, default=8)
     ca.add_argument("--out", help="calibration folder (default runs/<case>_calibration)")
     ca.add_argument("--case-out", help="where to write the calibrated case (default in the calibration folder)")
+    ca.add_argument("--record", help="where to write the record (default calibration.json in --out); its report beside it (.md)")
     ca.add_argument("--no-progress", action="store_true", help="no progress bar")
     ca.set_defaults(func=_calibrate)
+    rc = sub.add_parser("recheck", help="rerun the final compression test of calibration records; exit 1 when fc or E "
+                                        "moved by more than 2 %%")
+    rc.add_argument("records", nargs="+", help="calibration records (JSON written by cdem calibrate)")
+    rc.add_argument("--out", help="folder for the reruns (default runs/recheck)")
+    rc.add_argument("--ranks", type=_count, default=1, help="MPI ranks per run (default 1, as the calibration ran)")
+    rc.add_argument("--no-progress", action="store_true", help="no progress bar")
+    rc.set_defaults(func=_recheck)
     ts = sub.add_parser("timestep", help="measure the largest stable time step of a run folder's specimen "
                                          "against the time step rule's bound")
     ts.add_argument("folder", help="a run folder holding case.toml and specimen/ (e.g. from `cdem run --specimen-only`)")

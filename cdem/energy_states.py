@@ -238,7 +238,8 @@ def contact_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, tabl
 # the intact bonds, and since the start of loading, energy released at breakage, dissipated by
 # softening and by the bond dashpots (J)
 ENGINE_BOND_COLUMNS = {"bond_energy_J": "bond_energy", "bond_released_total_J": "bond_released",
-                       "bond_softening_total_J": "bond_softening", "bond_dashpot_total_J": "bond_dashpot"}
+                       "bond_softening_total_J": "bond_softening", "bond_dashpot_total_J": "bond_dashpot",
+                       "bond_plastic_total_J": "bond_plastic"}
 
 
 class EnergySampler:

@@ -147,6 +147,7 @@ class Runner:
         if info and info.get("status") == "complete":
             self._say(f"{self.out}: already complete for this case (hash {self.hash}); use --force to rerun")
             return RunResult(self.out, json.loads((self.out / "summary.json").read_text()))
+        self._warn_calibration()
         has_checkpoint = bool(self._checkpoints())
         if info and not resume and has_checkpoint:
             how = ("its process is gone (run.json still says 'running')" if info.get("status") == "running"
@@ -204,6 +205,9 @@ class Runner:
         if ratio is not None and limit is not None:
             self._say(f"quasi-static check (median kinetic energy / boundary work on the rising branch above 20 % of the "
                       f"peak): {ratio:.2%}, limit {limit:.1%}: {'passed' if summary.get('quasi_static_ok') else 'FAILED'}")
+        summary["specimen_hash"] = specimen_hash(self.case)
+        summary["specimen_fingerprint"] = spec.fingerprint()  # of the specimen as read back, which the loading used
+        summary["toolkit_version"] = __version__
         summary["packing_wall_time_s"] = spec_report.get("wall_time_s", t_pack)  # also when the specimen is reused
         summary["loading_wall_time_s"] = t_load  # includes the time before a checkpoint when resumed
         self._json("summary.json", summary)
@@ -211,6 +215,14 @@ class Runner:
         self._json("run.json", meta)
         self._all_ranks_done()
         return RunResult(self.out, summary)
+
+    def _warn_calibration(self) -> None:
+        """Say so when the case names a calibration record that does not vouch for it (cdem.calibration_record)."""
+        from cdem.calibration_record import case_warnings  # noqa: PLC0415
+
+        if self.rank == 0:
+            for warning in case_warnings(self.case_file):
+                self._say(f"warning: {warning}")
 
     def _all_ranks_done(self) -> None:
         """Every rank waits here for rank 0's files: under mpiexec a rank that left first could let the
@@ -271,6 +283,7 @@ class Runner:
         """Complete the preparation report, write specimen.data and specimen.json, say what was built."""
         report["case_hash"] = self.hash
         report["specimen_hash"] = specimen_hash(self.case)
+        report["toolkit_version"] = __version__
         report["wall_time_s"] = time.time() - t0
         report["radius_classes"] = {"edges": spec.classes.edges.tolist(), "representative": spec.classes.representative.tolist()}
         report["type_map"] = {"n_concrete": spec.type_map.n_concrete, "steel_radii": list(spec.type_map.steel_radii)}
@@ -442,7 +455,7 @@ class Runner:
 
             # the bar runs to the case's maximum strain or displacement; the stop criterion usually ends the run earlier
             bar = tqdm(total=max_steps, unit="step", desc=f"{case.meta.name} loading", dynamic_ncols=True)
-        own_style = case.has_concrete and case.bonds.model != "bpm"
+        own_style = case.own_bond_style
         if own_style:
             from cdem.plugin_build import copy_into  # noqa: PLC0415
 
@@ -464,7 +477,8 @@ class Runner:
                     if restart is not None:
                         states.load_existing()
                 if plan.has_energy_budget:
-                    steel = SteelTable(plan.bond_table) if spec.n_steel else None
+                    # bpm/spring/plastic steel is sampled here; bond style cdem tallies its steel itself
+                    steel = SteelTable(plan.bond_table) if spec.n_steel and case.steel_bond == "bpm" else None
                     energy = EnergySampler(plan.contact_table, engine_bonds=own_style, steel=steel, reference=reference)
                     lmp.commands(energy.commands(), "energy sampler")
                     self.columns = measure.columns + energy.all_columns

@@ -95,6 +95,8 @@ def grid_variants(case_file: str | Path, grid: dict[str, list[Any]], out: Path, 
     """The full grid (every combination of the values), one variant each, named by its index; with
     ``one_at_a_time`` the case itself first, then each key's values alone (the others as in the case)."""
     base = resolved_case_data(case_file)
+    if base.get("meta", {}).get("calibration"):  # the variants' case files lie elsewhere
+        base["meta"]["calibration"] = str((Path(case_file).parent / base["meta"]["calibration"]).resolve())
     name = base.get("meta", {}).get("name", Path(case_file).stem)
     keys = list(grid)
     if one_at_a_time:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 import re
 import tomllib
 import typing
@@ -50,6 +51,8 @@ class Meta(Section):
     name: str = Field(description="run name; letters, digits, '_', '-', '.' (reaches decks and paths)")
     description: str = Field(default="", max_length=2000)
     seed: int = Field(ge=1, le=2**31 - 1, description="random seed for the specimen")
+    calibration: str | None = Field(default=None, max_length=500,
+                                    description="the calibration record (cdem calibrate's JSON) of this concrete, relative to the case file")
 
     @field_validator("name")
     @classmethod
@@ -58,10 +61,10 @@ class Meta(Section):
             raise ValueError("must match [A-Za-z0-9][A-Za-z0-9_.-]{0,63} (it is used in file names and decks)")
         return v
 
-    @field_validator("description")
+    @field_validator("description", "calibration")
     @classmethod
-    def _text(cls, v: str) -> str:
-        return free_text(v)
+    def _text(cls, v: str | None) -> str | None:
+        return v if v is None else free_text(v)
 
 
 SHAPE_KEYS = {"cylinder": ("diameter", "height"), "prism": ("length", "width", "height"), "bar": ("length",)}
@@ -361,11 +364,18 @@ class Roller(Section):
 
 
 class Steel(Section):
-    """Steel of bars and stirrups: elastic-perfectly plastic in tension and compression (bpm/spring/plastic)."""
+    """Steel of bars and stirrups, elastic-perfectly plastic in tension and compression, in one of two bonds:
+    ``cdem`` (the toolkit's bond style: axial, shear, bending and twisting springs, each capped at its yield:
+    f_y A, the shear yield x A, the plastic moment f_y 4 R^3 / 3 and the twist c 2 pi R^3 / 3) or ``bpm``
+    (LAMMPS' bpm/spring/plastic: an axial spring only). By default the concrete's bond style decides:
+    ``cdem`` for bonds.model parallel_bond or hentz, ``bpm`` for bpm and for a bare bar."""
 
+    bond: Optional[Literal["cdem", "bpm"]] = Field(default=None, description="steel bond: cdem or bpm (default: as the concrete)")
     young_modulus: float = Field(default=210e9, gt=1e9, le=1e13, description="Pa")
-    poisson_ratio: float = Field(default=0.25, ge=0.0, lt=0.5, description="recorded; a central spring has no lateral effect")
+    poisson_ratio: float = Field(default=0.25, ge=0.0, lt=0.5, description="cdem: sets kn/ks = 2 (1 + nu); bpm: recorded only")
     yield_strength: float = Field(gt=1e6, le=1e10, description="Pa")
+    shear_yield_strength: Optional[float] = Field(default=None, gt=1e5, le=1e10,
+                                                  description="Pa, cdem only (default yield_strength / sqrt(3), von Mises)")
     fracture_strain: float = Field(default=0.1, gt=0.0, le=1.0, description="bond strain at which steel breaks")
     density: float = Field(default=8050.0, gt=100.0, le=30000.0, description="kg/m^3 of the bar (mass per length preserved)")
     damping_ratio: float = Field(default=0.5, ge=0.0, lt=1.0, description="fraction of critical damping of the axial spring")
@@ -379,7 +389,8 @@ class Steel(Section):
 
 
 class Interface(Section):
-    """Steel-concrete bonds (bpm/rotational, parallel-bond quantities as in [bonds])."""
+    """Steel-concrete bonds, parallel-bond quantities as in [bonds]: bpm/rotational beside bpm concrete; in
+    bond style cdem the concrete's bond model (parallel bond or Hentz) with these constants, its own bond type."""
 
     gap: float = Field(ge=0.0, le=0.05, description="m, surface gap within which steel and concrete are bonded")
     young_modulus: float = Field(gt=1e6, le=1e13, description="Pa")
@@ -527,6 +538,26 @@ class Case(Section):
         r = self.reinforcement
         return bool(r.bars) or r.stirrups is not None
 
+    @property
+    def steel_bond(self) -> str | None:
+        """'cdem' or 'bpm': the bond the steel runs with (None without steel)."""
+        if self.steel is None:
+            return None
+        if self.steel.bond is not None:
+            return self.steel.bond
+        return "cdem" if self.bonds is not None and self.bonds.model != "bpm" else "bpm"
+
+    @property
+    def own_bond_style(self) -> bool:
+        """True when the deck runs the toolkit's bond style (cdem concrete or cdem steel)."""
+        return (self.bonds is not None and self.bonds.model != "bpm") or (self.has_steel and self.steel_bond == "cdem")
+
+    @property
+    def steel_shear_yield(self) -> float:
+        """Pa: the steel's shear yield stress (von Mises f_y / sqrt(3) unless given)."""
+        st = self.steel
+        return st.shear_yield_strength if st.shear_yield_strength is not None else st.yield_strength / math.sqrt(3.0)
+
     # ---- derived, documented choices ---------------------------------------------------
     @property
     def contact_modulus(self) -> float:
@@ -572,9 +603,14 @@ def check_case(case: "Case") -> None:
         raise ValueError(f"reinforcement.bars: bar_tension needs exactly one bar, got {len(case.reinforcement.bars)}")
     if L.test == "bar_tension" and case.reinforcement.stirrups is not None:
         raise ValueError("reinforcement.stirrups: not used by bar_tension")
-    if case.has_steel and case.has_concrete and case.bonds.model != "bpm":
-        raise ValueError(f"bonds.model: reinforced specimens run with model 'bpm' only (steel bonds are "
-                         f"bpm/spring/plastic), got {case.bonds.model!r}")
+    if case.has_steel and case.has_concrete and case.bonds.model == "bpm" and case.steel_bond == "cdem":
+        raise ValueError("steel.bond: 'cdem' steel needs concrete in the same bond style (bonds.model 'parallel_bond' "
+                         "or 'hentz'); bonds.model 'bpm' takes steel.bond = 'bpm' (bpm/spring/plastic)")
+    if case.has_steel and case.has_concrete and case.bonds.model != "bpm" and case.steel_bond == "bpm":
+        raise ValueError(f"steel.bond: bonds.model {case.bonds.model!r} has no bpm/spring/plastic steel (its bond style "
+                         f"is cdem); use steel.bond = 'cdem' (or leave it out)")
+    if case.has_steel and case.has_concrete and case.interface is not None and case.steel is not None:
+        _check_interface(case)
     if L.test == "uniaxial_tension" and L.grip_depth is not None and L.grip_depth >= 0.4 * s.height:
         raise ValueError(f"loading.grip_depth: must be below 0.4 x specimen.height ({0.4 * s.height:g} m), got {L.grip_depth}")
     if s.shape == "cylinder" and case.has_steel:
@@ -674,6 +710,20 @@ def estimated_particles(case: "Case") -> int:
     g = case.grading
     bins = size_bins(g.sieve_sizes, g.passing, g.d_min)
     return int(sum(particle_counts(bins, specimen_volume(case) * (1.0 - g.porosity))))
+
+
+def _check_interface(case: "Case") -> None:
+    """The steel-concrete bond is the weakest link between the two: it may not be stronger than the bar it
+    holds (steel.yield_strength), and in bond style cdem not stiffer than the steel."""
+    f, st = case.interface, case.steel
+    for key in ("tensile_strength", "cohesion"):
+        v = getattr(f, key)
+        if v > st.yield_strength:
+            raise ValueError(f"interface.{key}: must not exceed steel.yield_strength ({st.yield_strength:g} Pa): "
+                             f"the bond would be stronger than the bar it holds; got {v:g} Pa")
+    if case.steel_bond == "cdem" and f.young_modulus > st.young_modulus:
+        raise ValueError(f"interface.young_modulus: must not exceed steel.young_modulus ({st.young_modulus:g} Pa), "
+                         f"got {f.young_modulus:g} Pa")
 
 
 def estimated_timestep(case: "Case") -> float:
@@ -926,8 +976,17 @@ def resolved_case_data(path: str | Path) -> dict[str, Any]:
         seen.append(base_path)
         if len(seen) > MAX_BASES + 1:
             raise CaseError(label, [("meta.base", f"more than {MAX_BASES} base files in one chain")])
-        data = _merge(_read_toml(base_path, label), data)
+        base = _read_toml(base_path, label)
+        _rebase_calibration(base, base_path.parent, path.parent)
+        data = _merge(base, data)
     return data
+
+
+def _rebase_calibration(data: dict[str, Any], declared_in: Path, case_dir: Path) -> None:
+    """A base file's ``meta.calibration`` is relative to the base file: make it relative to the case file."""
+    meta = data.get("meta")
+    if isinstance(meta, dict) and isinstance(meta.get("calibration"), str):
+        meta["calibration"] = os.path.relpath((declared_in / meta["calibration"]).resolve(), case_dir.resolve())
 
 
 def load_case(path: str | Path) -> Case:
@@ -943,6 +1002,7 @@ LATER_KEYS = {("loading", "control"): "displacement", ("loading", "stress_rate")
 def _hashed_dump(case: Case) -> dict[str, Any]:
     """The case as hashed: the LIGGGHTS settings count only when LIGGGHTS packs, later keys only when set."""
     d = case.model_dump(mode="json")
+    d["meta"].pop("calibration", None)  # where the record lies is not what the case computes
     if d["packing"]["engine"] == "lammps":
         d["packing"] = {k: v for k, v in d["packing"].items() if k != "liggghts"}
     for (section, key), default in LATER_KEYS.items():

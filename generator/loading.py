@@ -124,11 +124,17 @@ def model_context(case: Case, spec: Specimen, bearing: bool = False) -> tuple[di
     lengths = np.linalg.norm(spec.x[spec.bonds[:, 0]] - spec.x[spec.bonds[:, 1]], axis=1) if len(spec.bonds) else np.empty(0)
     bonds, table = [], []
     kinds = tm.bond_kinds(bearing)
-    own_style = case.bonds is not None and case.bonds.model != "bpm"
+    own_style = case.own_bond_style
     for k, (kind, i, j) in enumerate(kinds, start=1):
         ra, rb = reps[i - 1], reps[j - 1]
-        if own_style:  # concrete and bearing bonds only (check_case keeps steel out of these models)
+        if own_style and kind in ("concrete", "bearing"):
             b = _cdem_coeffs(case, BEARING_STRENGTH_FACTOR if kind == "bearing" else 1.0)
+            style = "cdem"
+        elif own_style and kind == "interface":
+            b = _cdem_interface_coeffs(case)
+            style = "cdem"
+        elif own_style:
+            b = _cdem_steel_coeffs(case)
             style = "cdem"
         elif kind in ("concrete", "bearing"):
             f = BEARING_STRENGTH_FACTOR if kind == "bearing" else 1.0
@@ -153,23 +159,28 @@ def model_context(case: Case, spec: Specimen, bearing: bool = False) -> tuple[di
         bonds.append({"type": k, "style": style, "args": " ".join(num(v) for v in b.args())})
         table.append({"bond_type": k, "kind": kind, "types": [i, j], "radius_a_m": float(ra), "radius_b_m": float(rb),
                       "style": style, **b.__dict__})
+    # in bond style cdem bonded pairs keep their contact; steel spheres of a bar overlap (pitch < diameter),
+    # so steel never touches steel there: its bonds carry it
+    exclude = [(i, j) for i, j in type_pairs(tm.n_types) if i in steel_t and j in steel_t] if own_style else []
     styles = sorted({b["style"] for b in bonds}) or (["cdem"] if own_style else ["bpm/rotational"])
     hybrid = len(styles) > 1
     if not hybrid:
         for b in bonds:
             b["style"] = ""
 
-    stiffness = _bond_stiffness(case, spec, table, lengths, contact_by_pair)
+    stiffness = _bond_stiffness(case, spec, table, lengths, contact_by_pair, exclude)
     degree = np.bincount(spec.bonds.ravel()).max() if len(spec.bonds) else 1
     ctx = {
         "own_style": own_style,
-        "bond_model": case.bonds.model if case.bonds is not None else "bpm",
+        "bond_model": " and ".join(m for m in (case.bonds.model if case.bonds is not None else None,
+                                                 "steel" if case.has_steel and case.steel_bond == "cdem" else None) if m),
         "plugin_file": f"{PLUGIN_FOLDER}/{plugin_path(build=False).name}" if own_style else "",
         # per-atom bond state: every bond of the most bonded particle (newton_bond off keeps both ends)
         "state_columns": int(degree) * CDEM_BOND_STATE_SIZE,
         "hybrid": hybrid,
         "has_rotational": "bpm/rotational" in styles,
         "has_steel_bonds": "bpm/spring/plastic" in styles,
+        "exclude_pairs": exclude,
         "contacts": contacts,
         "bonds": bonds,
         "friction": num(case.contacts.friction if case.contacts is not None else 0.0),
@@ -178,7 +189,8 @@ def model_context(case: Case, spec: Specimen, bearing: bool = False) -> tuple[di
     return ctx, table, stiffness
 
 
-def _bond_stiffness(case: Case, spec: Specimen, table: list[dict], lengths: np.ndarray, contact_by_pair: dict) -> Stiffness:
+def _bond_stiffness(case: Case, spec: Specimen, table: list[dict], lengths: np.ndarray, contact_by_pair: dict,
+                    exclude: list[tuple[int, int]]) -> Stiffness:
     """Per bond: normal, shear, bending and twisting springs and the lever arms of its style
     (generator/timestep.py). In bond style cdem a bonded pair keeps its contact (PFC's parallel bond):
     its contact springs act in parallel at the same point."""
@@ -195,13 +207,14 @@ def _bond_stiffness(case: Case, spec: Specimen, table: list[dict], lengths: np.n
         if not sel.any():
             continue
         if t["style"] == "cdem":
-            c = _cdem_coeffs(case, 1.0)
-            kn[sel], ks[sel], kb[sel] = cdem_bond_stiffness(ra[sel], rb[sel], c)
+            c = {"interface": _cdem_interface_coeffs, "steel": _cdem_steel_coeffs}.get(t["kind"], lambda cs: _cdem_coeffs(cs, 1.0))(case)
+            kn[sel], ks[sel], kb[sel] = cdem_bond_stiffness(ra[sel], rb[sel], c, lengths[sel])
             rbond = c.multiplier * np.minimum(ra[sel], rb[sel])
-            kt[sel] = ks[sel] * rbond**2 / 2.0 if c.model == "parallel_bond" else 0.0
+            kt[sel] = ks[sel] * rbond**2 / 2.0 if c.model != "hentz" else 0.0
             pair = tuple(sorted(t["types"]))
-            cc = contact_by_pair[pair]
-            ckn[sel], ckt[sel] = cc.kn, cc.kt
+            if pair not in exclude:
+                cc = contact_by_pair[pair]
+                ckn[sel], ckt[sel] = cc.kn, cc.kt
         elif t["style"] == "bpm/rotational":
             kn[sel] = t["kr"] / lengths[sel]
             ks[sel] = t["ks"] / lengths[sel]
@@ -229,6 +242,22 @@ def _cdem_coeffs(case: Case, strength_factor: float) -> CdemBondCoeffs:
     return CdemBondCoeffs(b.model, case.bond_modulus, case.bond_ratio, b.radius_multiplier, strength_factor * b.tensile_strength,
                           strength_factor * b.cohesion, b.friction_angle, b.beta, case.bond_damping, b.softening_factor,
                           b.strength_scatter or 0.0, case.meta.seed)
+
+
+def _cdem_interface_coeffs(case: Case) -> CdemBondCoeffs:
+    """Bond style cdem coefficients of the steel-concrete bonds: the concrete's bond model (and its moment
+    factor and softening) with the [interface] constants, unit radius multiplier."""
+    b, f = case.bonds, case.interface
+    return CdemBondCoeffs(b.model, f.young_modulus, f.stiffness_ratio, 1.0, f.tensile_strength, f.cohesion,
+                          f.friction_angle, b.beta, f.damping_ratio, b.softening_factor, 0.0, case.meta.seed)
+
+
+def _cdem_steel_coeffs(case: Case) -> CdemBondCoeffs:
+    """Bond style cdem coefficients of the steel bonds (model 3): E, kn/ks = E / G = 2 (1 + nu), the member's
+    radius (multiplier 1: the smaller sphere's, the bar's), yield and shear yield stress, fracture strain."""
+    st = case.steel
+    return CdemBondCoeffs("steel", st.young_modulus, 2.0 * (1.0 + st.poisson_ratio), 1.0, st.yield_strength,
+                          case.steel_shear_yield, 0.0, 1.0, st.damping_ratio, st.fracture_strain, 0.0, case.meta.seed)
 
 
 def timestep_of(case: Case, spec: Specimen, stiffness: Stiffness, wall=None) -> float:

@@ -183,7 +183,7 @@ def bond_coeffs(ra: float, rb: float, modulus: float, ratio: float, multiplier: 
 
 # bond state values the toolkit's bond style keeps per bond (BondCdem::NHIST in cdem/plugin/bond_cdem.h)
 CDEM_BOND_STATE_SIZE = 13
-CDEM_MODEL_CODES = {"parallel_bond": 1, "hentz": 2}
+CDEM_MODEL_CODES = {"parallel_bond": 1, "hentz": 2, "steel": 3}
 
 
 @dataclass(frozen=True)
@@ -191,7 +191,7 @@ class CdemBondCoeffs:
     """The toolkit's bond style ``cdem`` (one bond type): material constants; the geometry (R, A, I,
     J, L) comes from each bond's own two radii in the engine."""
 
-    model: str  # "parallel_bond" | "hentz"
+    model: str  # "parallel_bond" | "hentz" | "steel" (tensile: yield stress, cohesion: shear yield, softening: fracture strain)
     modulus: float  # Pa, E_b
     ratio: float  # kn/ks
     multiplier: float  # lambda
@@ -239,14 +239,18 @@ def bond_strength_factors(pairs: np.ndarray, cv: float, seed: int) -> np.ndarray
     return np.maximum(0.1, 1.0 + cv * z)
 
 
-def cdem_bond_stiffness(ra: np.ndarray, rb: np.ndarray, c: CdemBondCoeffs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def cdem_bond_stiffness(ra: np.ndarray, rb: np.ndarray, c: CdemBondCoeffs,
+                        rest_length: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per bond: normal kn (N/m), shear ks (N/m) and bending kb (N m/rad) stiffness, as the engine
-    builds them: kn = E A / L, ks = kn / krat, kb = E I / L (PFC's parallel-bond stiffness)."""
+    builds them: kn = E A / L, ks = kn / krat, kb = E I / L (PFC's parallel-bond stiffness), with
+    L = Ra + Rb, or for steel the bond's ``rest_length`` (m, the centre distance at bonding)."""
     rbond = c.multiplier * np.minimum(ra, rb)
-    length = ra + rb
+    length = rest_length if c.model == "steel" else ra + rb
+    if length is None:
+        raise ValueError("steel bonds' stiffness needs their rest length")
     kn = c.modulus * np.pi * rbond**2 / length
     kb = c.modulus * np.pi * rbond**4 / 4.0 / length
-    return kn, kn / c.ratio, (kb if c.model == "parallel_bond" else np.zeros_like(kb))
+    return kn, kn / c.ratio, (kb if c.model != "hentz" else np.zeros_like(kb))
 
 
 @dataclass(frozen=True)

@@ -6,6 +6,7 @@ overlap; ``generator.packing`` then densifies it in the engine. Lengths in m, de
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -54,6 +55,16 @@ class Specimen:
     def densities(self) -> np.ndarray:
         """kg/m^3 of every atom (concrete, then steel)."""
         return np.concatenate([np.full(self.n - self.n_steel, self.density), self.steel_density])
+
+    def fingerprint(self) -> str:
+        """Hash of what was built: centres (to 1 nm), radii, types and bonds. Two runs that pack the same
+        specimen give the same fingerprint; a change of the generator that moves one sphere changes it."""
+        h = hashlib.sha256()
+        for part in (np.round(self.x * 1e9).astype(np.int64), np.round(self.r * 1e9).astype(np.int64),
+                     self.types.astype(np.int64), np.sort(np.sort(self.bonds, axis=1), axis=0).astype(np.int64)
+                     if len(self.bonds) else np.empty(0, dtype=np.int64)):
+            h.update(np.ascontiguousarray(part).tobytes())
+        return h.hexdigest()[:16]
 
     def masses(self) -> np.ndarray:
         """kg"""

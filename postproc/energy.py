@@ -103,8 +103,10 @@ def energy_budget(history: pd.DataFrame, cracks: pd.DataFrame, timestep: float) 
         out["steel_elastic_J"] = h["steel_elastic_J"] - h["steel_elastic_J"].iloc[0]
         out["steel_plastic_J"] = h["steel_plastic_J"] - h["steel_plastic_J"].iloc[0]
         out["steel_dashpot_J"] = _trapezoid(h["power_steel_dashpot_W"], h["time_s"])
-    else:
+    else:  # bond style cdem: the steel's elastic energy is in the bonds' (bond_strain_J), its dashpot in theirs
         out["steel_elastic_J"] = out["steel_plastic_J"] = out["steel_dashpot_J"] = 0.0
+        if "bond_plastic_total_J" in h:
+            out["steel_plastic_J"] = h["bond_plastic_total_J"] - h["bond_plastic_total_J"].iloc[0]
     out["stored_J"] = out[STORED].sum(axis=1)
     out["dissipated_J"] = out[DISSIPATED].sum(axis=1)
     balance = out["work_in_J"] - out["stored_J"] - out["dissipated_J"]

@@ -47,11 +47,15 @@ def curve_metrics(rows: list[dict], secant_fraction: float = 0.4, tension: bool 
         nu = float("nan")
     first_break = int(np.argmax(broken > 0)) if np.any(broken > 0) else None
     after = stress[ip:]
+    e_sec = float(level / e_g) if e_g > 0 else float("nan")
+    e_peak = float(peak / eps_g[ip]) if eps_g[ip] > 0 else float("nan")
     return {
         "peak_stress_Pa": peak,
         "strain_at_peak": float(eps_p[ip]),
         "gauge_strain_at_peak": float(eps_g[ip]),
-        "secant_modulus_Pa": float(level / e_g) if e_g > 0 else float("nan"),
+        "secant_modulus_Pa": e_sec,
+        "peak_secant_modulus_Pa": e_peak,  # peak stress / gauge strain at the peak
+        "peak_to_initial_secant_ratio": e_peak / e_sec,  # 1: linear up to the peak; C30/37 about 0.52 (EN 1992-1-1 Table 3.1: fcm / eps_c1 / Ecm)
         "secant_modulus_platen_Pa": float(level / e_p) if e_p > 0 else float("nan"),
         "poisson_ratio": nu,
         "n_broken_at_peak": int(broken[ip]),

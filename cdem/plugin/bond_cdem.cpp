@@ -47,6 +47,17 @@ void follow_plane(double *vec, const double *n, double angle)
   for (int k = 0; k < 3; k++) vec[k] *= scale;
 }
 
+// cap a vector's length at cap; returns the part of its length beyond the cap (0 when within)
+double clip(double *vec, int n, double cap)
+{
+  double mag2 = 0.0;
+  for (int k = 0; k < n; k++) mag2 += vec[k] * vec[k];
+  const double mag = std::sqrt(mag2);
+  if (mag <= cap) return 0.0;
+  for (int k = 0; k < n; k++) vec[k] *= cap / mag;
+  return mag - cap;
+}
+
 // splitmix64: a well-mixed 64-bit hash (Steele, Lea and Flood 2014)
 inline uint64_t mix64(uint64_t z)
 {
@@ -155,7 +166,8 @@ void BondCdem::coeff(int narg, char **arg)
   int m_model = utils::inumeric(FLERR, arg[1], false, lmp);
   double v[11];
   for (int k = 0; k < 11; k++) v[k] = utils::numeric(FLERR, arg[2 + k], false, lmp);
-  if (m_model != PARALLEL && m_model != HENTZ) error->all(FLERR, "bond_coeff cdem: model must be 1 (parallel bond) or 2 (Hentz), got {}", m_model);
+  if (m_model != PARALLEL && m_model != HENTZ && m_model != STEEL)
+    error->all(FLERR, "bond_coeff cdem: model must be 1 (parallel bond), 2 (Hentz) or 3 (steel), got {}", m_model);
   if (v[0] <= 0.0) error->all(FLERR, "bond_coeff cdem: E must be > 0, got {}", v[0]);
   if (v[1] <= 0.0) error->all(FLERR, "bond_coeff cdem: krat must be > 0, got {}", v[1]);
   if (v[2] <= 0.0) error->all(FLERR, "bond_coeff cdem: lambda must be > 0, got {}", v[2]);
@@ -164,6 +176,8 @@ void BondCdem::coeff(int narg, char **arg)
   if (v[6] < 0.0 || v[6] > 1.0) error->all(FLERR, "bond_coeff cdem: beta must be in [0, 1], got {}", v[6]);
   if (v[7] < 0.0 || v[7] >= 1.0) error->all(FLERR, "bond_coeff cdem: zeta must be in [0, 1), got {}", v[7]);
   if (v[8] < 0.0) error->all(FLERR, "bond_coeff cdem: softening must be >= 0, got {}", v[8]);
+  if (m_model == STEEL && !(v[8] > v[3] / v[0]))
+    error->all(FLERR, "bond_coeff cdem: steel's fracture strain ({}) must exceed its yield strain f_y / E ({})", v[8], v[3] / v[0]);
   if (v[9] < 0.0 || v[9] > 1.0) error->all(FLERR, "bond_coeff cdem: strength scatter cv must be in [0, 1], got {}", v[9]);
   if (v[10] < 0.0) error->all(FLERR, "bond_coeff cdem: seed must be >= 0, got {}", v[10]);
 
@@ -300,12 +314,16 @@ void BondCdem::compute(int eflag, int vflag)
     const double area = PI * rbond * rbond;
     const double inertia = 0.25 * PI * rbond * rbond * rbond * rbond;
     const double polar = 2.0 * inertia;
-    const double kn = emod[type] / (ra + rb);    // Pa/m
-    const double ks = kn / krat[type];
+    const bool steel = model[type] == STEEL;
 
-    if (s[R0] == 0.0) {    // first sight of this bond: its reference state
+    const bool first = s[R0] == 0.0;    // first sight of this bond: its reference state
+    if (first) {
       s[R0] = dist;
       for (int k = 0; k < 3; k++) s[XREF + k] = x[a][k] + da[k];
+    }
+    const double kn = emod[type] / (steel ? s[R0] : ra + rb);    // Pa/m
+    const double ks = kn / krat[type];
+    if (first) {
       const double meff = rmass[a] * rmass[b] / (rmass[a] + rmass[b]);
       s[GN] = 2.0 * zeta[type] * std::sqrt(meff * kn * area);
     }
@@ -324,22 +342,49 @@ void BondCdem::compute(int eflag, int vflag)
       follow_plane(fs, nrm, spin);
       follow_plane(mbv, nrm, spin);
       for (int k = 0; k < 3; k++) fs[k] -= ks * area * dt * (vrel[k] - vn * nrm[k]);
-      if (model[type] == PARALLEL) {
+      if (model[type] != HENTZ) {
         double wrel[3] = {omega[b][0] - omega[a][0], omega[b][1] - omega[a][1], omega[b][2] - omega[a][2]};
         const double wt = dot(wrel, nrm);
         for (int k = 0; k < 3; k++) mbv[k] -= kn * inertia * dt * (wrel[k] - wt * nrm[k]);
         s[MT] -= ks * polar * dt * wt;
       }
-      if (u > s[UMAX]) s[UMAX] = u;
+      if (!steel && u > s[UMAX]) s[UMAX] = u;
     }
 
     // normal force (tension positive), stored energy and the strength check (this bond's strengths)
     const double sf = strength_factor(tag[a], tag[b], scatter[type], seed[type]);
     double tn, energy;
-    const double fs_mag = std::sqrt(dot(fs, fs));
+    double fs_mag = std::sqrt(dot(fs, fs));
     int mode = 0;
     double mb_mag = 0.0, mt_mag = 0.0;
-    if (model[type] == PARALLEL) {
+    if (steel) {
+      // elastic-perfectly plastic: return each force and moment to its yield surface, tally the work
+      const double fy = sigma_t[type], ty = cohesion[type];
+      const double r3 = rbond * rbond * rbond;
+      tn = kn * area * (u - s[UMAX]);
+      double plastic = 0.0;
+      if (std::fabs(tn) > fy * area) {
+        const double cap = std::copysign(fy * area, tn);
+        const double du = (tn - cap) / (kn * area);    // plastic elongation this step
+        if (advance) {
+          s[UMAX] += du;
+          plastic += std::fabs(cap * du);
+        }
+        tn = cap;
+      }
+      if (advance) {
+        plastic += fy * 4.0 / 3.0 * r3 * clip(mbv, 3, fy * 4.0 / 3.0 * r3) / (kn * inertia);
+        plastic += ty * area * clip(fs, 3, ty * area) / (ks * area);
+        plastic += ty * 2.0 / 3.0 * PI * r3 * clip(&s[MT], 1, ty * 2.0 / 3.0 * PI * r3) / (ks * polar);
+        if (a < nlocal) breaks->tally(FixCdemBreaks::E_PLASTIC, plastic);
+      }
+      fs_mag = std::sqrt(dot(fs, fs));
+      mb_mag = std::sqrt(dot(mbv, mbv));
+      mt_mag = std::fabs(s[MT]);
+      energy = 0.5 * (tn * tn / (kn * area) + fs_mag * fs_mag / (ks * area) + mb_mag * mb_mag / (kn * inertia) +
+                      mt_mag * mt_mag / (ks * polar));
+      if (advance && u >= softening[type] * s[R0]) mode = TENSION;    // ductile fracture
+    } else if (model[type] == PARALLEL) {
       tn = kn * area * u;
       mb_mag = std::sqrt(dot(mbv, mbv));
       mt_mag = std::fabs(s[MT]);
@@ -434,11 +479,16 @@ double BondCdem::single(int type, double rsq, int i, int j, double &fforce)
   const double ra = atom->radius[i], rb = atom->radius[j];
   const double rbond = lambda[type] * std::min(ra, rb);
   const double area = PI * rbond * rbond, inertia = 0.25 * PI * rbond * rbond * rbond * rbond;
-  const double kn = emod[type] / (ra + rb), ks = kn / krat[type];
+  const double kn = emod[type] / (model[type] == STEEL ? h[R0] : ra + rb), ks = kn / krat[type];
   const double u = dist - h[R0];
   const double fs2 = dot(&h[FS], &h[FS]);
   double tn = kn * area * u, energy;
-  if (model[type] == HENTZ) {
+  if (model[type] == STEEL) {
+    const double cap = sigma_t[type] * area;
+    tn = std::max(-cap, std::min(cap, kn * area * (u - h[UMAX])));
+    energy = 0.5 * (tn * tn / (kn * area) + fs2 / (ks * area) + dot(&h[MB], &h[MB]) / (kn * inertia) +
+                    h[MT] * h[MT] / (ks * 2.0 * inertia));
+  } else if (model[type] == HENTZ) {
     const tagint ti = atom->tag[i], tj = atom->tag[j];
     const double sf = strength_factor(std::min(ti, tj), std::max(ti, tj), scatter[type], seed[type]);
     const double fmax = sf * sigma_t[type] * area, d_el = fmax / (kn * area);

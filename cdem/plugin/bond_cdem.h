@@ -12,6 +12,14 @@
    angle; beta moment-contribution factor (parallel bond); zeta normal dashpot, fraction of critical;
    softening: Hentz's softening factor (D_max = D_eq + (softening + 1) F_max / K_n).
 
+   model 3 = steel, elastic-perfectly plastic: sigma_t is the yield stress f_y, c the shear yield stress,
+   softening the fracture strain (the bond breaks, in tension, when its elongation over its rest length
+   reaches it); phi and beta are not used. Its springs use the bond's rest length L0 (the centre distance
+   when it was first seen, not Ra + Rb: bar spheres overlap): kn = E / L0. The axial force is capped at
+   f_y A in tension and compression (a plastic elongation is kept), the bending moment at the plastic
+   moment f_y 4 R^3 / 3 of a solid circle, the shear force at c A and the twisting moment at c 2 pi R^3 / 3;
+   the work beyond each cap is tallied as plastic work.
+
    Geometry from the two spheres' radii: A = pi R^2, I = pi R^4 / 4, J = 2 I, L = Ra + Rb,
    kn = E / L (Pa/m), ks = kn / krat. The bond acts between the two spheres' surfaces at the point of
    eq. x = x_a + (Ra + (D - Ra - Rb) / 2) n; shear force and moments are built incrementally. SI units.
@@ -31,8 +39,9 @@ class FixCdemBreaks;
 class BondCdem : public Bond {
  public:
   // bond state, per bond slot of an atom
+  // UMAX: largest opening (Hentz), plastic elongation (steel)
   enum Slot { R0 = 0, FS = 1, MB = 4, MT = 7, UMAX = 8, GN = 9, XREF = 10, NHIST = 13 };
-  enum Model { PARALLEL = 1, HENTZ = 2 };
+  enum Model { PARALLEL = 1, HENTZ = 2, STEEL = 3 };
   enum Mode { TENSION = 1, SHEAR = 2, BENDING = 3, TWISTING = 4 };
 
   BondCdem(class LAMMPS *);

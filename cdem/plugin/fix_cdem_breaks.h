@@ -11,7 +11,7 @@
    Global vector (sums over all ranks, cumulative since the fix was defined, kept in restart files):
      1 bonds broken  2-5 broken in tension, shear, bending, twisting
      6 energy released at breakage (J)  7 energy dissipated by softening (J)
-     8 energy dissipated by the bond dashpots (J)
+     8 energy dissipated by the bond dashpots (J)  9 plastic work of the steel bonds (J)
 */
 
 #ifndef CDEM_FIX_BREAKS_H
@@ -27,7 +27,7 @@ class FixCdemBreaks : public Fix {
  public:
   static constexpr int NCOLS = 15;
   enum Total { N_BROKEN = 0, N_TENSION, N_SHEAR, N_BENDING, N_TWISTING, E_RELEASED, E_SOFTENING,
-               E_DASHPOT, NTOTALS };
+               E_DASHPOT, E_PLASTIC, NTOTALS };
 
   FixCdemBreaks(class LAMMPS *, int, char **);
   ~FixCdemBreaks() override;

@@ -1,0 +1,135 @@
+"""A calibration record (the JSON ``cdem calibrate`` writes) and the cases it vouches for.
+
+A calibrated case names its record with ``meta.calibration``. The record holds, for the virtual tests of
+its best iteration, the specimen hash (what decides the specimen: grading, packing, gaps, seed, size),
+the specimen fingerprint (a hash of the spheres and bonds actually built) and the toolkit version.
+
+- ``case_warnings``: before a run, is this case still the concrete the record calibrated? It rebuilds
+  the case's own compression virtual test (no engine) and compares its specimen hash (seed aside: another
+  seed is another specimen of the same concrete) and the micro parameters with the record's.
+- ``recheck``: rerun the record's final compression test and say how far fc and E (and the specimen
+  fingerprint) moved; ``cdem calibrate --check`` and a long test use it.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from cdem import __version__
+from cdem.errors import CdemError
+from generator.case import parse_case, resolved_case_data, specimen_hash
+
+RECHECK_TOLERANCE = 0.02  # relative change of fc or E beyond which a record no longer holds
+
+
+def read_record(path: str | Path) -> dict[str, Any]:
+    path = Path(path)
+    try:
+        rec = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise CdemError(f"{path}: no such calibration record") from None
+    except json.JSONDecodeError as exc:
+        raise CdemError(f"{path}: not a calibration record (JSON error: {exc})") from None
+    for key in ("case", "parameters", "rve", "targets"):
+        if key not in rec:
+            raise CdemError(f"{path}: not a calibration record (no {key!r})")
+    return rec
+
+
+def record_path(case_file: str | Path, data: dict[str, Any]) -> Path | None:
+    """The record a case names (``meta.calibration``, relative to the case file), or None."""
+    rel = data.get("meta", {}).get("calibration")
+    return None if rel is None else (Path(case_file).parent / rel)
+
+
+def virtual_compression_data(data: dict[str, Any], rec: dict[str, Any], seed: int | None = None) -> dict[str, Any]:
+    """The compression virtual test the record ran, built from ``data`` (a resolved case) on the record's
+    cylinder; ``seed`` replaces the case's."""
+    from cdem.calibrate import virtual_case_data  # noqa: PLC0415
+
+    d = copy.deepcopy(data)
+    if seed is not None:
+        d["meta"]["seed"] = seed
+    geometry = (rec["rve"]["diameter_m"], rec["rve"]["height_m"])
+    return virtual_case_data(d, "compression", geometry, f"{d['meta'].get('name', 'case')}_check")
+
+
+def case_warnings(case_file: str | Path) -> list[str]:
+    """Warnings for a case that names a calibration record: the record is missing, was made by another
+    toolkit version, calibrated another specimen, or holds other micro parameters. [] when all agree or
+    the case names no record."""
+    data = resolved_case_data(case_file)
+    path = record_path(case_file, data)
+    if path is None:
+        return []
+    where = f"{case_file}: meta.calibration = {data['meta']['calibration']!r}"
+    try:
+        rec = read_record(path)
+    except CdemError as exc:
+        return [f"{where}: {exc}; the calibration cannot be checked"]
+    out = []
+    test = rec.get("virtual_tests", {}).get("compression")
+    if test is None:
+        return [f"{where}: the record holds no specimen hash (made before records carried one); rerun cdem calibrate"]
+    if test.get("toolkit_version") != __version__:
+        out.append(f"{where}: calibrated with cdem {test.get('toolkit_version')}, this is cdem {__version__}; "
+                   f"`cdem calibrate --check {path}` reruns its final test")
+    virtual = virtual_compression_data(data, rec, seed=test.get("seed"))
+    mine = specimen_hash(parse_case(virtual, f"{case_file} (calibration cylinder)"))
+    if mine != test.get("specimen_hash"):
+        out.append(f"{where}: this case's concrete (grading, packing, bond gap or density) is not the one calibrated: "
+                   f"specimen hash {mine} of its calibration cylinder, the record's {test.get('specimen_hash')}")
+    for dotted, want in rec["parameters"].items():
+        section, key = dotted.split(".")
+        have = data.get(section, {}).get(key, "bpm" if dotted == "bonds.model" else None)
+        same = have == want if isinstance(want, str) or want is None or have is None else math.isclose(have, want, rel_tol=1e-9)
+        if not same:
+            out.append(f"{where}: {dotted} = {have!r}, the record calibrated {want!r}")
+    return out
+
+
+def recheck(record_file: str | Path, out: Path, ranks: int = 1, progress: bool = True) -> dict[str, Any]:
+    """Rerun the record's final compression test in ``out``; returns the record's and the new fc, E,
+    fingerprint and the relative changes, with ``holds`` (both within RECHECK_TOLERANCE)."""
+    from cdem.sweep import Variant, run_variants  # noqa: PLC0415
+
+    rec = read_record(record_file)
+    test = rec.get("virtual_tests", {}).get("compression")
+    if test is None:
+        raise CdemError(f"{record_file}: the record holds no final virtual test to rerun (made before records carried one)")
+    case_file = resolve_record_case(record_file, rec)
+    data = resolved_case_data(case_file)
+    from cdem.sweep import set_dotted  # noqa: PLC0415
+
+    for dotted, value in {**rec.get("fixed", {}), **rec["parameters"]}.items():
+        set_dotted(data, dotted, value)
+    virtual = virtual_compression_data(data, rec)
+    variant = Variant(virtual["meta"]["name"], virtual, out / "compression")
+    r = run_variants([variant], jobs=1, ranks=ranks, progress=progress, desc="calibration check")[0]
+    if r["status"] != "complete":
+        raise CdemError(f"calibration check of {record_file} in {r['folder']}: {r['error']}")
+    s = r["summary"]
+    new = {"fc": s["peak_stress_Pa"], "E": s["secant_modulus_Pa"]}
+    old = {"fc": test["fc"], "E": test["E"]}
+    change = {k: new[k] / old[k] - 1.0 for k in new}
+    return {"record": str(record_file), "recorded": old, "now": new, "relative_change": change,
+            "tolerance": RECHECK_TOLERANCE, "holds": all(abs(c) <= RECHECK_TOLERANCE for c in change.values()),
+            "fingerprint_recorded": test.get("specimen_fingerprint"), "fingerprint_now": s.get("specimen_fingerprint"),
+            "toolkit_version_recorded": test.get("toolkit_version"), "toolkit_version_now": __version__,
+            "wall_time_s": s["wall_time_s"], "folder": str(r["folder"])}
+
+
+def resolve_record_case(record_file: str | Path, rec: dict[str, Any]) -> Path:
+    """The record's case file: as written (relative to the working folder), else relative to the
+    record's folder or one of its parents (a record kept in cases/calibration/ names cases/...)."""
+    given = Path(rec["case"])
+    if given.is_file():
+        return given
+    for parent in Path(record_file).resolve().parents:
+        if (parent / given).is_file():
+            return parent / given
+    raise CdemError(f"{record_file}: its case {rec['case']!r} is not found from here or the record's folders")
