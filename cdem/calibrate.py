@@ -387,7 +387,7 @@ def calibrated_case(case_file: str, case_path: Path, record_path: Path, fitted: 
     and ``meta.calibration`` naming the record."""
     rel = os.path.relpath(Path(case_file).resolve(), case_path.resolve().parent)
     rec = os.path.relpath(record_path.resolve(), case_path.resolve().parent)
-    over: dict[str, Any] = {"meta": {"base": rel, "name": f"{name}_calibrated", "calibration": rec,
+    over: dict[str, Any] = {"meta": {"base": rel, "name": case_path.stem, "calibration": rec,
                                      "description": f"{fitted['meta'].get('description', name)}, calibrated by cdem calibrate"}}
     for k in fixed:
         set_dotted(over, k, fixed[k])

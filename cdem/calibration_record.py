@@ -8,7 +8,7 @@ the specimen fingerprint (a hash of the spheres and bonds actually built) and th
   the case's own compression virtual test (no engine) and compares its specimen hash (seed aside: another
   seed is another specimen of the same concrete) and the micro parameters with the record's.
 - ``recheck``: rerun the record's final compression test and say how far fc and E (and the specimen
-  fingerprint) moved; ``cdem calibrate --check`` and a long test use it.
+  fingerprint) moved; ``cdem recheck`` and a long test use it.
 """
 
 from __future__ import annotations
@@ -77,7 +77,7 @@ def case_warnings(case_file: str | Path) -> list[str]:
         return [f"{where}: the record holds no specimen hash (made before records carried one); rerun cdem calibrate"]
     if test.get("toolkit_version") != __version__:
         out.append(f"{where}: calibrated with cdem {test.get('toolkit_version')}, this is cdem {__version__}; "
-                   f"`cdem calibrate --check {path}` reruns its final test")
+                   f"`cdem recheck {path}` reruns its final test")
     virtual = virtual_compression_data(data, rec, seed=test.get("seed"))
     mine = specimen_hash(parse_case(virtual, f"{case_file} (calibration cylinder)"))
     if mine != test.get("specimen_hash"):

@@ -196,7 +196,7 @@ class Runner:
         history["broken"] = read_broken_bonds(self.out / "broken_bonds.dump")
 
         summary = summarize(self.case, history, spec_report, ranks=self.nprocs,
-                            wall_time_s=time.time() - t_start, n_bonds=len(spec.bonds))
+                            wall_time_s=time.time() - t_start, n_bonds=len(spec.bonds), folder=self.out)
         if "servo" in history:
             from cdem.servo import control_summary  # noqa: PLC0415
 
@@ -217,11 +217,13 @@ class Runner:
         return RunResult(self.out, summary)
 
     def _warn_calibration(self) -> None:
-        """Say so when the case names a calibration record that does not vouch for it (cdem.calibration_record)."""
+        """Say so when the case names a calibration record that does not vouch for it (cdem.calibration_record),
+        or when a reinforced beam's jack stops before its bars can yield (postproc.hand_calc)."""
         from cdem.calibration_record import case_warnings  # noqa: PLC0415
+        from postproc.hand_calc import case_warnings as beam_warnings  # noqa: PLC0415
 
         if self.rank == 0:
-            for warning in case_warnings(self.case_file):
+            for warning in case_warnings(self.case_file) + beam_warnings(self.case):
                 self._say(f"warning: {warning}")
 
     def _all_ranks_done(self) -> None:
@@ -707,12 +709,21 @@ def write_case_copy(case_file: Path, dst: Path) -> None:
     if dst.exists() and dst.samefile(case_file):  # the run folder's own copy, run again
         return
     raw = tomllib.loads(Path(case_file).read_text(encoding="utf-8"))
-    if "base" not in raw.get("meta", {}):
+    data = resolved_case_data(case_file)
+    record = data.get("meta", {}).get("calibration")
+    if record is not None:  # the concrete's calibration record travels with the folder (the report's cross-check)
+        src = Path(case_file).parent / record
+        if src.is_file():
+            write_text(dst.parent / "calibration.json", src.read_text(encoding="utf-8"))
+            data["meta"]["calibration"] = "calibration.json"
+        else:
+            data["meta"].pop("calibration")
+    elif "base" not in raw.get("meta", {}):
         shutil.copyfile(case_file, dst)
         return
     import tomli_w  # noqa: PLC0415
 
-    write_text(dst, f"# {Path(case_file).name} with its base case(s) resolved\n" + tomli_w.dumps(resolved_case_data(case_file)))
+    write_text(dst, f"# {Path(case_file).name} with its base case(s) resolved\n" + tomli_w.dumps(data))
 
 
 def past_stop_fraction(rows: list[dict], peak_idx: int, fraction: float, min_peak: float, key: str = "stress_Pa") -> bool:

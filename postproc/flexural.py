@@ -97,6 +97,9 @@ def steel_metrics(case: Case, rows: list[dict], ip: int) -> dict[str, Any]:
         "steel_stress_at_peak_force_Pa": float(smax[ip]),
         "steel_yield_strength_Pa": fy,
         "steel_yielded": first is not None,
+        # the first row with a bar bond past the yield strain f_y / E_s
+        "steel_yield_force_N": float(rows[first]["load_force_N"]) if first is not None else None,
+        "steel_yield_deflection_m": float(rows[first]["deflection_m"]) if first is not None else None,
         "steel_yield_displacement_m": float(jack[first]) if first is not None else None,
         "steel_yield_x_m": float(rows[first]["steel_strain_max_x_m"]) if first is not None else None,
         "steel_bonds_yielded_end": int(n_yield[-1]),
@@ -133,10 +136,31 @@ def crack_metrics(case: Case, rows: list[dict], broken, ip: int, n_first: int = 
     }
 
 
+def cracking_metrics(case: Case, rows: list[dict], broken, n_concrete: int) -> dict[str, Any]:
+    """The load at the first crack: the first broken concrete bond (both particles concrete, ids up to
+    ``n_concrete``) in the tension zone (below mid-depth) outside the rollers' contact zones; the jack
+    force of the history at that step (linear between rows)."""
+    none = {"cracking_force_N": None, "cracking_step": None, "cracking_x_m": None, "cracking_z_m": None}
+    if broken is None or len(broken) == 0:
+        return none
+    x, z = broken["x"].to_numpy(), broken["z"].to_numpy()
+    concrete = (broken["id1"].to_numpy() <= n_concrete) & (broken["id2"].to_numpy() <= n_concrete)
+    sel = concrete & (z < 0.0) & ~roller_contact_zone(case, x, z)
+    if not sel.any():
+        return none
+    k = int(np.flatnonzero(sel)[0])  # the table is sorted by step
+    step = int(broken["step"].iloc[k])
+    steps = np.array([r["step"] for r in rows], dtype=float)
+    force = np.array([r["load_force_N"] for r in rows])
+    return {"cracking_force_N": float(np.interp(step, steps, force)), "cracking_step": step,
+            "cracking_x_m": float(x[k]), "cracking_z_m": float(z[k])}
+
+
 def summarize_bending(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int) -> dict[str, Any]:
     rows = history["rows"]
     m = bending_metrics(case, rows)
     m.update(crack_metrics(case, rows, history.get("broken"), m["peak_index"]))
+    m.update(cracking_metrics(case, rows, history.get("broken"), specimen["n_particles"]))
     out: dict[str, Any] = {
         "case": case.meta.name,
         "test": case.loading.test,

@@ -33,10 +33,17 @@ def _broken_bonds_axis(ax, x, broken, label: str) -> None:
     ax.legend(h1 + h2, l1 + l2, loc="upper left", fontsize=8)
 
 
-def _against_reference(bx, x, y, label: str, ref_x: float, ref_y: float, peak_y: float, xlabel: str, ylabel: str) -> None:
-    """The run's curve with the dissertation's peak as a star, axes spanning both."""
+def _against_reference(bx, x, y, label: str, ref_x: float, ref_y: float, peak_y: float, xlabel: str, ylabel: str,
+                       targets: dict | None = None) -> None:
+    """The run's curve with the dissertation's peak as a star, axes spanning both; ``targets`` (fc, E in the
+    plot's units) drawn as the calibration's strength line and modulus slope."""
     bx.plot(x, y, color="C0", label=label)
     bx.plot([ref_x], [ref_y], "k*", ms=12, label="dissertation peak")
+    if targets:
+        bx.axhline(targets["fc"], color="C2", ls=":", lw=1.2, label=f"calibration target fc {targets['fc']:.3g} MPa")
+        e = targets["E"]
+        bx.plot([0.0, targets["fc"] / e], [0.0, targets["fc"]], color="C2", ls="--", lw=1.0,
+                label=f"calibration target E {e / 1e3:.3g} GPa")
     bx.set_xlim(0.0, 1.3 * max(ref_x, float(x.max())))
     bx.set_ylim(0.0, 1.2 * max(ref_y, peak_y))
     bx.set_xlabel(xlabel)
@@ -63,9 +70,12 @@ def plot_stress_strain(df, summary: dict, path: Path) -> None:
     ax.set_title(f"{summary['case']}: {title}")
     _broken_bonds_axis(ax, df["platen_strain"], df["broken_bonds"], f"broken bonds ({ends} strain)")
     if ncols == 2:
+        cal = summary.get("calibration_check")
+        targets = ({"fc": cal["targets"]["fc"] / 1e6, "E": cal["targets"]["E"] / 1e6}
+                   if cal and {"fc", "E"} <= set(cal["targets"]) else None)
         _against_reference(axes[0, 1], df["platen_strain"], df["stress_Pa"] / 1e6, "this run (platen strain)",
                            ref["strain_at_peak"], ref["peak_stress_Pa"] / 1e6, summary["peak_stress_Pa"] / 1e6,
-                           "axial strain (platens)", "axial stress (MPa)")
+                           "axial strain (platens)", "axial stress (MPa)", targets)
     _finish(plt, fig, path)
 
 
@@ -91,11 +101,26 @@ def report_markdown(summary: dict, specimen: dict) -> str:
         f"| secant modulus 0-40 % of peak (gauge) | {_fmt(s['secant_modulus_Pa'], ' GPa', 1e9)} |",
         f"| secant modulus 0-40 % of peak ({ends}) | {_fmt(s['secant_modulus_platen_Pa'], ' GPa', 1e9)} |",
         f"| Poisson's ratio (gauge) | {_fmt(s['poisson_ratio'])} |",
+        f"| secant modulus at the peak / at 40 % of it | {_fmt(s.get('peak_to_initial_secant_ratio'))} (C30/37 concrete: about 0.52, EN 1992-1-1 Table 3.1) |",
         f"| first broken bond at strain | {_fmt(s['strain_at_first_break'])} |",
-        f"| broken bonds at peak / end | {s['n_broken_at_peak']} / {s['n_broken_end']} of {s['n_bonds']} |",
+        f"| broken bonds at peak / end | {s['n_broken_at_peak']} / {s['n_broken_end']} of {s['n_bonds']} ({_fmt(100 * s['broken_fraction_at_peak'], ' %', 1, 3)} at the peak) |",
         f"| stop | {s['stop_reason']} (final stress {_fmt(s['final_stress_fraction_of_peak'] * 100, ' %')} of peak) |",
         "",
     ]
+    cal = s.get("calibration_check")
+    if cal:
+        names = {"E": ("E (secant 0-40 %)", " GPa", 1e9), "nu": ("Poisson's ratio", "", 1.0), "fc": ("fc", " MPa", 1e6)}
+        d, h = cal["calibration_cylinder_m"]
+        lines += ["## Against the calibration targets", "",
+                  f"The concrete was calibrated by `cdem calibrate` on a {d * 1e3:.0f} x {h * 1e3:.0f} mm cylinder to these targets "
+                  f"(and ft {_fmt(cal['target_ft_Pa'], ' MPa', 1e6)}, reached there as {_fmt(cal['calibrated_ft_Pa'], ' MPa', 1e6)} "
+                  "in direct tension).", "",
+                  "| quantity | target | calibration cylinder | this run | this run vs target |", "|---|---|---|---|---|"]
+        for k, t in cal["targets"].items():
+            label, unit, scale = names[k]
+            lines.append(f"| {label} | {_fmt(t, unit, scale)} | {_fmt(cal['calibration_cylinder'][k], unit, scale)} | "
+                         f"{_fmt(cal['this_run'][k], unit, scale)} | {cal['relative_error'][k]:+.1%} |")
+        lines.append("")
     ref = s.get("reference")
     if ref:
         lines += ["## Against the dissertation", "",
@@ -219,6 +244,47 @@ def report_markdown_brazilian(s: dict) -> str:
     return "\n".join(lines)
 
 
+def hand_calculation_markdown(s: dict) -> list[str]:
+    """The engineer's cross-check: DEM beside what hand calculation predicts from the same concrete."""
+    h = s.get("hand_calculation")
+    if not h:
+        return []
+    c, r = h["concrete"], h["dem_over_hand"]
+
+    def row(label, dem, hand, ratio, unit, scale):
+        dem_text = _fmt(dem, unit, scale) if dem is not None else "none"
+        return f"| {label} | {dem_text} | {_fmt(hand, unit, scale)} | {_fmt(ratio) if ratio is not None else ''} |"
+
+    lines = ["## Against hand calculation", "",
+             f"Concrete: E {_fmt(c['E_Pa'], ' GPa', 1e9)}, nu {_fmt(c['nu'])}, fc {_fmt(c['fc_Pa'], ' MPa', 1e6)}, "
+             f"ft {_fmt(c['ft_Pa'], ' MPa', 1e6)} ({c['source']}). Method: {h['method']}.", "",
+             "| quantity | DEM | hand calculation | DEM / hand |", "|---|---|---|---|",
+             row("mid-span stiffness (Timoshenko, with shear)", s.get("initial_stiffness_N_per_m"), h["stiffness_N_per_m"],
+                 r.get("stiffness"), " kN/mm", 1e6),
+             f"| of which bending alone | | {_fmt(h['stiffness_bending_only_N_per_m'], ' kN/mm', 1e6)} | |",
+             row("cracking load (bottom fibre at ft; DEM: first concrete bond broken in the tension zone away from the rollers)",
+                 s.get("cracking_force_N"), h["cracking_force_N"], r.get("cracking_force"), " kN", 1e3),
+             row(f"cracking load with the flexural size effect (EN 1992-1-1 eq. 3.23: {_fmt(h['flexural_tensile_strength_Pa'], ' MPa', 1e6)})",
+                 s.get("cracking_force_N"), h["cracking_force_size_effect_N"], r.get("cracking_force_size_effect"), " kN", 1e3)]
+    if "yield_force_N" in h:
+        lines += [row("first yield of the bottom bars (cracked elastic section)", s.get("steel_yield_force_N"), h["yield_force_N"],
+                      r.get("yield_force"), " kN", 1e3),
+                  row("mid-span deflection at first yield (Branson's effective inertia)", s.get("steel_yield_deflection_m"),
+                      h["yield_deflection_m"], r.get("yield_deflection"), " mm", 1e-3),
+                  row("ultimate load (rectangular stress block) vs the DEM peak", s.get("peak_force_N"), h["ultimate_force_N"],
+                      r.get("peak_force_over_ultimate"), " kN", 1e3),
+                  "",
+                  f"Section: cracked neutral axis {_fmt(h['cracked_neutral_axis_m'], ' mm', 1e-3)}, at first yield the top fibre "
+                  f"at {_fmt(h['concrete_stress_at_yield_Pa'], ' MPa', 1e6)} (elastic; fc {_fmt(c['fc_Pa'], ' MPa', 1e6)}); "
+                  f"ultimate neutral axis {_fmt(h['ultimate_neutral_axis_m'], ' mm', 1e-3)}, bottom bars at strain "
+                  f"{_fmt(h['ultimate_bottom_steel_strain'])}: {'under' if h['under_reinforced'] else 'over'}-reinforced "
+                  f"(the bars {'yield' if h['under_reinforced'] else 'do not yield'} before the concrete crushes)."]
+    else:
+        lines.append(row("peak load vs the cracking load (a plain beam fails as it cracks)", s.get("peak_force_N"),
+                         h["cracking_force_N"], r.get("peak_force_over_cracking"), " kN", 1e3))
+    return lines + [""]
+
+
 def report_markdown_bending(s: dict, specimen: dict) -> str:
     lines = [
         f"# {s['case']}: {s['test'].replace('_', ' ')}", "",
@@ -238,13 +304,15 @@ def report_markdown_bending(s: dict, specimen: dict) -> str:
         "",
     ]
     if "steel_yielded" in s:
-        when = (f"at jack displacement {_fmt(s['steel_yield_displacement_m'], ' mm', 1e-3)}, x = {_fmt(s['steel_yield_x_m'], ' m')}"
+        when = (f"at {_fmt(s.get('steel_yield_force_N'), ' kN', 1e3)}, jack displacement {_fmt(s['steel_yield_displacement_m'], ' mm', 1e-3)}, "
+                f"mid-span deflection {_fmt(s.get('steel_yield_deflection_m'), ' mm', 1e-3)}, x = {_fmt(s['steel_yield_x_m'], ' m')}"
                 if s["steel_yielded"] else "no")
         lines += ["## Steel", "", "| quantity | value |", "|---|---|",
                   f"| largest axial tensile stress (engine bond forces) | {_fmt(s['steel_peak_stress_Pa'], ' MPa', 1e6)} (yield strength {_fmt(s['steel_yield_strength_Pa'], ' MPa', 1e6)}) |",
                   f"| axial stress at peak force | {_fmt(s['steel_stress_at_peak_force_Pa'], ' MPa', 1e6)} |",
                   f"| bars yielded | {when} |",
                   f"| bar bonds past the yield strain at the end | {s['steel_bonds_yielded_end']} |", ""]
+    lines += hand_calculation_markdown(s)
     ref = s.get("reference")
     if ref:
         lines += ["## Against the dissertation", "",
@@ -325,7 +393,8 @@ def make_report(folder: str | Path) -> dict:
         "n_bearing_bonds": old.get("n_bearing_bonds", 0),
     }
     summary = summarize(case, history, specimen, ranks=run.get("ranks", 1),
-                        wall_time_s=old.get("wall_time_s", run.get("wall_time_s", 0.0)), n_bonds=specimen["n_bonds"])
+                        wall_time_s=old.get("wall_time_s", run.get("wall_time_s", 0.0)), n_bonds=specimen["n_bonds"],
+                        folder=folder)
     for key in ("packing_wall_time_s", "loading_wall_time_s"):
         if key in old:
             summary[key] = old[key]

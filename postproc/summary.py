@@ -120,11 +120,17 @@ def quasi_static_checks(rows: list[dict], ke_limit: float) -> dict[str, Any]:
     }
 
 
-def summarize(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int) -> dict[str, Any]:
-    """summary.json of a run, for the case's test."""
+def summarize(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int,
+              folder=None) -> dict[str, Any]:
+    """summary.json of a run, for the case's test; a bending run's hand-calculation cross-check takes the
+    concrete from the run ``folder``'s calibration.json when there is one."""
     test = case.loading.test
     if test in ("uniaxial_compression", "uniaxial_tension"):
-        return summarize_uniaxial(case, history, specimen, ranks, wall_time_s, n_bonds)
+        out = summarize_uniaxial(case, history, specimen, ranks, wall_time_s, n_bonds)
+        record = folder_record(folder)
+        if record is not None and test == "uniaxial_compression":
+            out["calibration_check"] = calibration_check(out, record)
+        return out
     if test == "brazilian_splitting":
         return summarize_brazilian(case, history, specimen, ranks, wall_time_s, n_bonds)
     if test == "bar_tension":
@@ -132,8 +138,33 @@ def summarize(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s
 
         return summarize_bar_tension(case, history, specimen, ranks, wall_time_s, n_bonds)
     from .flexural import summarize_bending  # noqa: PLC0415
+    from .hand_calc import cross_check  # noqa: PLC0415
 
-    return summarize_bending(case, history, specimen, ranks, wall_time_s, n_bonds)
+    out = summarize_bending(case, history, specimen, ranks, wall_time_s, n_bonds)
+    out["hand_calculation"] = cross_check(case, out, folder)
+    return out
+
+
+def folder_record(folder) -> dict | None:
+    """The calibration record a run folder carries (calibration.json, copied by the runner), or None."""
+    import json  # noqa: PLC0415
+    from pathlib import Path  # noqa: PLC0415
+
+    if folder is None or not (Path(folder) / "calibration.json").is_file():
+        return None
+    return json.loads((Path(folder) / "calibration.json").read_text(encoding="utf-8"))
+
+
+def calibration_check(summary: dict, record: dict) -> dict[str, Any]:
+    """This compression run against its concrete's calibration targets (and what the calibration cylinder
+    gave): E (secant at 40 %), nu, fc; relative errors of this run."""
+    mine = {"E": summary["secant_modulus_Pa"], "nu": summary["poisson_ratio"], "fc": summary["peak_stress_Pa"]}
+    targets = {k: v for k, v in record["targets"].items() if k in mine}
+    return {"targets": targets, "calibration_cylinder": {k: record["achieved"].get(k) for k in targets},
+            "this_run": {k: mine[k] for k in targets},
+            "relative_error": {k: mine[k] / v - 1.0 for k, v in targets.items()},
+            "calibration_cylinder_m": [record["rve"]["diameter_m"], record["rve"]["height_m"]],
+            "calibrated_ft_Pa": record["achieved"].get("ft"), "target_ft_Pa": record["targets"].get("ft")}
 
 
 def summarize_uniaxial(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int) -> dict[str, Any]:

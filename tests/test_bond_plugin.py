@@ -68,7 +68,7 @@ class Pair:
         from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR
 
         return np.array([self.lmp._lmp.numpy.extract_fix("breaks", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, nrow=k)
-                         for k in range(8)])
+                         for k in range(9)])
 
     def broken_rows(self) -> np.ndarray:
         """Every row the fix published, as dump local wrote them."""
@@ -314,12 +314,12 @@ def _free_pair(model: int, ranks: int, extra: list[str] | None = None, cwd: Path
     return next(line for line in res.stdout.splitlines() if line.startswith("STATE"))
 
 
-@pytest.mark.parametrize("model", [1, 2])
+@pytest.mark.parametrize("model", [1, 2, 3])
 def test_bond_across_two_ranks_matches_one_rank_bit_for_bit(model):
     assert _free_pair(model, 2, ["1000"]) == _free_pair(model, 1, ["1000"])
 
 
-@pytest.mark.parametrize("model", [1, 2])
+@pytest.mark.parametrize("model", [1, 2, 3])
 def test_restart_gives_the_identical_next_1000_steps(tmp_path, model):
     """Run 500 steps and write a restart file; the next 1,000 steps read back from it equal the next
     1,000 steps of the run that carried on (two runs of 500 in the same engine)."""
@@ -327,3 +327,68 @@ def test_restart_gives_the_identical_next_1000_steps(tmp_path, model):
     resumed = _free_pair(model, 1, ["1000", "read", "pair.restart"], cwd=tmp_path)
     carried_on = _free_pair(model, 1, ["1500", "split500"])
     assert resumed == carried_on
+
+
+# ---- steel (model 3): sigma_t is the yield stress, c the shear yield, softening the fracture strain ----
+FY, TAU_Y, EPS_U = 5e6, 3e6, 0.01  # Pa, Pa, - (a weak "steel" on the test pair: yield at u = FY / KN)
+
+
+def test_steel_yields_on_a_flat_plateau_and_unloads_elastically(run_pair):
+    """Pull past yield: the force stops at f_y A; the plastic work is f_y A times the plastic elongation;
+    pushed back, it unloads along the elastic slope and keeps its plastic elongation."""
+    lmp, p = run_pair(model=3, cohesion=TAU_Y, softening=EPS_U)
+    with lmp:
+        v = 0.01
+        u_y = FY / KN  # 3e-7 m: 1.5 x 10^-4 strain on L0 = 2R
+        steps = int(3 * u_y / (v * DT))
+        p.move(f"linear {v} 0 0", steps)
+        u = v * DT * steps
+        assert -p.force(2)[0] == pytest.approx(FY * AREA, rel=1e-9)
+        totals = p.totals()
+        assert totals[8] == pytest.approx(FY * AREA * (u - u_y), rel=2e-3)
+        assert p.ebond() == pytest.approx(0.5 * (FY * AREA) ** 2 / (KN * AREA), rel=1e-9)  # elastic part only
+        assert p.bond_local_energy() == pytest.approx(p.ebond(), rel=1e-9)
+        back = int(0.5 * u_y / (v * DT))
+        p.move(f"linear {-v} 0 0", back)
+        expected = FY * AREA - KN * AREA * v * DT * back
+        assert -p.force(2)[0] == pytest.approx(expected, rel=1e-6)
+        assert p.totals()[8] == pytest.approx(totals[8], rel=1e-9)  # no plastic work while unloading
+        assert p.totals()[0] == 0
+
+
+def test_steel_yields_in_compression_too(run_pair):
+    lmp, p = run_pair(model=3, cohesion=TAU_Y, softening=EPS_U)
+    with lmp:
+        v = 0.01
+        p.move(f"linear {-v} 0 0", int(2 * FY / KN / (v * DT)))
+        assert p.force(2)[0] == pytest.approx(FY * AREA, rel=1e-9)  # pushed back by the yield force
+
+
+def test_steel_bending_moment_is_capped_at_the_plastic_moment(run_pair):
+    """Sphere 2 turned about z far past the elastic rotation: the bending moment stays at
+    f_y 4 R^3 / 3 (plastic moment of a solid circle) and the shear force at the shear yield."""
+    lmp, p = run_pair(model=3, cohesion=TAU_Y, softening=EPS_U)
+    with lmp:
+        m_p = FY * 4.0 / 3.0 * R**3
+        theta_y = m_p / (KN * INERTIA)
+        period = 1.0
+        steps = int(4 * theta_y / (2 * math.pi / period * DT)) + 1
+        p.move(f"rotate {2 * R} 0 0 0 0 1 {period}", steps)
+        shear = TAU_Y * AREA
+        assert abs(p.force(2)[1]) == pytest.approx(shear, rel=1e-6)
+        assert abs(p.torque(2)[2]) == pytest.approx(m_p + shear * R, rel=1e-3)
+        assert p.totals()[8] > 0.0 and p.totals()[0] == 0
+
+
+def test_steel_breaks_at_its_fracture_strain_not_before(run_pair):
+    lmp, p = run_pair(model=3, cohesion=TAU_Y, softening=EPS_U)
+    with lmp:
+        v = 1.0
+        u_c = EPS_U * 2 * R  # rest length 2R
+        p.move(f"linear {v} 0 0", int(0.98 * u_c / (v * DT)))
+        assert p.totals()[0] == 0 and -p.force(2)[0] == pytest.approx(FY * AREA, rel=1e-9)
+        p.move(f"linear {v} 0 0", int(0.04 * u_c / (v * DT)))
+        rows = p.broken_rows()
+        totals = p.totals()
+    assert totals[0] == 1 and totals[1] == 1 and rows[0, 9] == 1  # a tension break
+    assert rows[0, 10] == pytest.approx(FY * AREA, rel=1e-5)  # the dump writes 6 digits

@@ -41,10 +41,13 @@ def beam(tmp_path_factory):
     return out, summ
 
 
-@pytest.fixture(scope="module")
-def rc_beam(tmp_path_factory):
-    out = tmp_path_factory.mktemp("beams") / "beam_tiny_rc"
-    summ = run_on_two_ranks(DATA / "beam_tiny_rc.toml", out, timeout=1200)
+# the tiny reinforced beam in both steel bonds: the toolkit's own (bond style cdem: parallel-bond concrete,
+# cdem steel and interface) in CI; bpm concrete with bpm/spring/plastic steel under bond_style hybrid in the
+# long suite (about 5 min on 2 cores)
+@pytest.fixture(scope="module", params=[pytest.param("beam_tiny_rc.toml", marks=pytest.mark.long), "beam_tiny_rc_cdem.toml"])
+def rc_beam(tmp_path_factory, request):
+    out = tmp_path_factory.mktemp("beams") / Path(request.param).stem
+    summ = run_on_two_ranks(DATA / request.param, out, timeout=1200)
     return out, summ
 
 
@@ -178,7 +181,7 @@ def test_reinforced_beam_layout_bonds_and_cracks(rc_beam):
     out, summ = rc_beam
     spec, rep = _specimen(out)
     steel = spec.is_steel
-    case = load_case(DATA / "beam_tiny_rc.toml")
+    case = load_case(out / "case.toml")
     from generator.reinforcement import steel_layout
 
     lay = steel_layout(case)
@@ -205,30 +208,52 @@ def test_reinforced_beam_layout_bonds_and_cracks(rc_beam):
 
 
 def test_reinforced_beam_energy_budget_closes(rc_beam):
-    """Reinforced (bond_style hybrid): every bond rebuilt from its own reference holds no energy before
-    the rollers move, and with the steel's elastic energy, plastic work and dashpots the budget
-    closes. Measured on 2 ranks: 8.5 % at the peak, 4.4 % at the end (a burst of breakage at 0.053 mm
-    of jack travel is the gap); bonds rebuilt from the hybrid style's extras gave 1e18 %."""
+    """Every bond holds no energy before the rollers move, and with the steel's energies the budget
+    closes. bpm (bond_style hybrid): each bond rebuilt from its own reference, the steel's elastic energy,
+    plastic work and dashpots sampled; measured on 2 ranks 8.5 % at the peak, 4.4 % at the end (a burst of
+    breakage at 0.053 mm of jack travel is the gap); bonds rebuilt from the hybrid style's extras gave 1e18 %.
+    Bond style cdem: the engine's own totals (steel in the bonds' energy and the plastic work total);
+    measured 1.9 % at the peak and at the end."""
     import pandas as pd
 
     from postproc.report import make_report
 
     out, _ = rc_beam
     history = pd.read_csv(out / "history.csv")
-    assert abs(history["bond_energy_J"].iloc[0]) < 1e-9 and history["steel_elastic_J"].iloc[0] < 1e-9
+    assert abs(history["bond_energy_J"].iloc[0]) < 1e-9
     s = make_report(out)
-    assert s["energy_budget_J"]["steel_elastic_J"]["peak"] > 0.0
+    if "steel_elastic_J" in history:  # bpm/spring/plastic steel
+        assert history["steel_elastic_J"].iloc[0] < 1e-9
+        assert s["energy_budget_J"]["steel_elastic_J"]["peak"] > 0.0
+    else:
+        assert "bond_plastic_total_J" in history and s["energy_budget_J"]["bond_strain_J"]["peak"] > 0.0
     assert s["energy_closure_error_at_peak"] < 0.15 and s["energy_closure_error"] < 0.10
 
 
-def test_bar_tension_is_elastic_perfectly_plastic(tmp_path):
-    """cases/bar_tension.toml: E within 10 % of 210 GPa, yield within 10 % of 500 MPa, and a plateau (no snap)."""
+def test_reinforced_beam_report_carries_the_hand_calculation(rc_beam):
+    """The cross-check of every beam report: hand-calculated stiffness, cracking and (reinforced) yield and
+    ultimate loads, and the DEM / hand ratios in summary.json."""
+    from postproc.report import make_report
+
+    out, _ = rc_beam
+    s = make_report(out)
+    h = s["hand_calculation"]
+    assert h["yield_force_N"] > h["cracking_force_N"] > 0.0 and h["ultimate_force_N"] > h["cracking_force_N"]
+    assert h["dem_over_hand"]["stiffness"] == pytest.approx(s["initial_stiffness_N_per_m"] / h["stiffness_N_per_m"])
+    assert s["cracking_force_N"] is not None and 0.0 < s["cracking_force_N"] < s["peak_force_N"]
+    assert "Against hand calculation" in (out / "report.md").read_text()
+
+
+@pytest.mark.parametrize("case", ["bar_tension.toml", "bar_tension_cdem.toml"])
+def test_bar_tension_is_elastic_perfectly_plastic(tmp_path, case):
+    """bpm/spring/plastic and the cdem steel bond: E within 5 % of 210 GPa, the 0.2 % yield within 5 % of
+    500 MPa, and a flat plateau (no snap)."""
     from cdem.runner import Runner
 
-    res = Runner(ROOT / "cases" / "bar_tension.toml", tmp_path / "bar", progress=False, echo=None).run()
+    res = Runner(ROOT / "cases" / case, tmp_path / "bar", progress=False, echo=None).run()
     s = res.summary
-    assert s["young_modulus_Pa"] == pytest.approx(210e9, rel=0.10)
-    assert s["yield_stress_Pa"] == pytest.approx(500e6, rel=0.10)
+    assert s["young_modulus_Pa"] == pytest.approx(210e9, rel=0.05)
+    assert s["yield_stress_Pa"] == pytest.approx(500e6, rel=0.05)
     assert s["n_broken_end"] == 0
     assert s["plateau_strain_range"][1] > 3 * 500e6 / 210e9  # the plateau reaches well past the yield strain
     assert s["plateau_stress_spread"] < 0.02  # flat: elastic-perfectly plastic, not hardening or snapping

@@ -1,0 +1,122 @@
+"""Calibration records that stay true (cdem/calibration_record.py): a calibrated case is checked against its
+record before any engine starts; records carry what identifies their specimen. No engine."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import cdem.calibration_record as cr
+from cdem.calibrate import virtual_case_data
+from generator.case import load_case, resolved_case_data
+
+CASES = Path(__file__).resolve().parent.parent / "cases"
+
+
+@pytest.fixture
+def cases(tmp_path):
+    """A copy of the cases folder (so that variants can sit beside the calibrated case)."""
+    dst = tmp_path / "cases"
+    shutil.copytree(CASES, dst)
+    return dst
+
+
+def _variant(cases: Path, text: str) -> Path:
+    path = cases / "variant.toml"
+    path.write_text('[meta]\nbase = "3pb_thesis_calibrated.toml"\nname = "variant"\n' + text)
+    return path
+
+
+@pytest.mark.parametrize("name", ["ucs_thesis_calibrated", "3pb_thesis_calibrated", "4pb_rc_thesis_calibrated",
+                                  "3pb_small_calibrated", "ucs_small_calibrated", "calibration/ucs_thesis_rve"])
+def test_every_calibrated_case_is_the_concrete_of_its_record(name):
+    path = CASES / f"{name}.toml"
+    if not path.exists():
+        pytest.skip(f"{name}.toml is not there")
+    assert resolved_case_data(path)["meta"]["calibration"]
+    assert cr.case_warnings(path) == []
+
+
+def test_another_seed_is_the_same_concrete(cases):
+    assert cr.case_warnings(_variant(cases, "seed = 4242\n")) == []
+
+
+def test_another_packing_or_micro_parameter_is_not(cases):
+    (w,) = cr.case_warnings(_variant(cases, "seed = 1\n[grading]\nporosity = 0.25\n"))
+    assert "not the one calibrated" in w and "meta.calibration" in w
+    (w,) = cr.case_warnings(_variant(cases, "seed = 1\n[bonds]\ncohesion = 2e7\n"))
+    assert "bonds.cohesion = 20000000.0, the record calibrated 19140000.0" in w
+
+
+def test_a_record_of_another_toolkit_version_asks_for_a_recheck(cases, monkeypatch):
+    monkeypatch.setattr(cr, "__version__", "9.9.9")
+    (w,) = cr.case_warnings(CASES / "3pb_thesis_calibrated.toml")
+    assert "this is cdem 9.9.9" in w and "cdem calibrate --check" not in w and "recheck" in w
+
+
+def test_a_missing_record_is_said(cases):
+    (cases / "calibration" / "3pb_thesis.calibration.json").unlink()
+    (w,) = cr.case_warnings(cases / "3pb_thesis_calibrated.toml")
+    assert "no such calibration record" in w
+
+
+def test_the_record_path_follows_the_file_that_names_it(cases):
+    """3pb_small_calibrated names no record itself: its base does, relative to the base file."""
+    sub = cases / "deeper"
+    sub.mkdir()
+    path = sub / "x.toml"
+    path.write_text('[meta]\nbase = "../3pb_small_calibrated.toml"\nname = "x"\n')
+    assert resolved_case_data(path)["meta"]["calibration"] == "../calibration/3pb_thesis.calibration.json"
+    assert cr.case_warnings(path) == []
+
+
+def test_virtual_tests_and_hashes_leave_the_record_out():
+    data = resolved_case_data(CASES / "3pb_thesis_calibrated.toml")
+    v = virtual_case_data(data, "compression", (0.089, 0.178), "v")
+    assert "calibration" not in v["meta"]
+    from generator.case import case_hash
+
+    plain = dict(data, meta={k: val for k, val in data["meta"].items() if k != "calibration"})
+    from generator.case import parse_case
+
+    assert case_hash(parse_case(data)) == case_hash(parse_case(plain))
+
+
+@pytest.mark.parametrize("name", ["ucs_thesis", "3pb_thesis", "4pb_rc_thesis"])
+def test_records_carry_their_specimen_and_the_state_at_the_peak(name):
+    path = CASES / "calibration" / f"{name}.calibration.json"
+    if not path.exists():
+        pytest.skip(f"{path.name} is not there")
+    rec = json.loads(path.read_text())
+    assert 8.0 <= rec["achieved"]["fc_over_ft"] <= 14.0
+    for test in ("compression", "tension"):
+        t = rec["virtual_tests"][test]
+        assert len(t["specimen_hash"]) == 16 and len(t["specimen_fingerprint"]) == 16 and t["toolkit_version"]
+        assert 0.0 < t["strain_at_peak"] < 0.01 and 0.0 < t["peak_to_initial_secant_ratio"] <= 1.2
+        assert 0.0 <= t["broken_fraction_at_peak"] < 1.0
+    text = path.with_suffix(".md").read_text()
+    assert "secant at peak / initial secant" in text and rec["virtual_tests"]["compression"]["specimen_fingerprint"] in text
+
+
+def test_specimen_fingerprint_sees_one_moved_sphere():
+    from generator.micro import radius_classes
+    from generator.specimen import Specimen
+
+    rng = np.random.default_rng(1)
+    x, r = rng.random((50, 3)) * 0.1, np.full(50, 0.004)
+    cl = radius_classes(r, 1)
+    bonds = np.array([[0, 1], [2, 3]])
+
+    def spec(x):
+        return Specimen(x=x, r=r, types=cl.classify(r), classes=cl, density=2500.0, bonds=bonds,
+                        bond_types=np.ones(2, dtype=int))
+
+    a, b = spec(x.copy()), spec(x.copy())
+    assert a.fingerprint() == b.fingerprint()
+    x2 = x.copy()
+    x2[7, 0] += 1e-6
+    assert spec(x2).fingerprint() != a.fingerprint()
