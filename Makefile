@@ -37,8 +37,8 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: install
-	$(BIN)/mpiexec -n $(NP) $(BIN)/cdem run cases/ucs_small.toml --out runs/ucs_small
-	$(BIN)/cdem report runs/ucs_small
+	$(BIN)/mpiexec -n $(NP) $(BIN)/cdem run cases/ucs_small_calibrated.toml --out runs/ucs_small_calibrated
+	$(BIN)/cdem report runs/ucs_small_calibrated
 
 test: install
 	$(BIN)/python -m pytest -q --durations=15
