@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 NP     ?= 2
 
-.PHONY: demo test test-long install liggghts bench bench-speed clean-runs
+.PHONY: demo test test-long install liggghts bench bench-speed bench-calibration clean-runs
 
 install: liggghts $(STAMP)
 
@@ -53,6 +53,11 @@ bench: $(STAMP)
 # about an hour on 2 cores); writes bench/results/speed.md
 bench-speed: $(STAMP)
 	$(BIN)/python bench/bench_speed.py --ranks $(NP)
+
+# rerun the final compression test of every committed calibration record (fc, E and the specimen against
+# the record; exit 1 when one moved by more than 2 %)
+bench-calibration: $(STAMP)
+	$(BIN)/cdem recheck cases/calibration/*.calibration.json --out runs/recheck
 
 clean-runs:
 	rm -rf runs/

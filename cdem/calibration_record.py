@@ -108,6 +108,8 @@ def recheck(record_file: str | Path, out: Path, ranks: int = 1, progress: bool =
     for dotted, value in {**rec.get("fixed", {}), **rec["parameters"]}.items():
         set_dotted(data, dotted, value)
     virtual = virtual_compression_data(data, rec)
+    if test.get("platen_velocity_m_per_s"):  # the rate the calibration ran (cdem calibrate --strain-rate)
+        virtual["loading"]["platen_velocity"] = test["platen_velocity_m_per_s"]
     variant = Variant(virtual["meta"]["name"], virtual, out / "compression")
     r = run_variants([variant], jobs=1, ranks=ranks, progress=progress, desc="calibration check")[0]
     if r["status"] != "complete":

@@ -43,13 +43,13 @@ def _against_reference(bx, x, y, label: str, ref_x: float, ref_y: float, peak_y:
         bx.axhline(targets["fc"], color="C2", ls=":", lw=1.2, label=f"calibration target fc {targets['fc']:.3g} MPa")
         e = targets["E"]
         bx.plot([0.0, targets["fc"] / e], [0.0, targets["fc"]], color="C2", ls="--", lw=1.0,
-                label=f"calibration target E {e / 1e3:.3g} GPa")
+                label=f"calibration target E {e / 1e3:.3g} GPa (gauge secant)")
     bx.set_xlim(0.0, 1.3 * max(ref_x, float(x.max())))
     bx.set_ylim(0.0, 1.2 * max(ref_y, peak_y))
     bx.set_xlabel(xlabel)
     bx.set_ylabel(ylabel)
     bx.set_title("against the dissertation")
-    bx.legend(loc="upper left", fontsize=8)
+    bx.legend(loc="lower right", fontsize=8)  # the curves rise from the lower left
 
 
 TEST_TITLES = {"uniaxial_compression": ("uniaxial compression", "compression positive", "platens"),
@@ -63,12 +63,12 @@ def plot_stress_strain(df, summary: dict, path: Path) -> None:
     plt, fig, axes = _panels(2 if ref and ref.get("strain_at_peak") else 1)
     ncols = axes.shape[1]
     ax = axes[0, 0]
-    ax.plot(df["platen_strain"], df["stress_Pa"] / 1e6, color="C0", label=f"vs {ends} strain")
+    ax.plot(df["platen_strain"], df["stress_Pa"] / 1e6, color="C0", label=f"vs {ends[:-1]} strain")
     ax.plot(df["gauge_strain"], df["stress_Pa"] / 1e6, color="C0", ls="--", alpha=0.7, label="vs gauge strain")
     ax.set_xlabel(f"axial strain ({sign})")
     ax.set_ylabel("axial stress (MPa)")
     ax.set_title(f"{summary['case']}: {title}")
-    _broken_bonds_axis(ax, df["platen_strain"], df["broken_bonds"], f"broken bonds ({ends} strain)")
+    _broken_bonds_axis(ax, df["platen_strain"], df["broken_bonds"], f"broken bonds (vs {ends[:-1]} strain)")
     if ncols == 2:
         cal = summary.get("calibration_check")
         targets = ({"fc": cal["targets"]["fc"] / 1e6, "E": cal["targets"]["E"] / 1e6}
