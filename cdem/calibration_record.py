@@ -95,7 +95,7 @@ def case_warnings(case_file: str | Path) -> list[str]:
 def recheck(record_file: str | Path, out: Path, ranks: int = 1, progress: bool = True) -> dict[str, Any]:
     """Rerun the record's final compression test in ``out``; returns the record's and the new fc, E,
     fingerprint and the relative changes, with ``holds`` (both within RECHECK_TOLERANCE)."""
-    from cdem.sweep import Variant, run_variants  # noqa: PLC0415
+    from cdem.sweep import Variant, run_variants, set_dotted  # noqa: PLC0415
 
     rec = read_record(record_file)
     test = rec.get("virtual_tests", {}).get("compression")
@@ -103,8 +103,6 @@ def recheck(record_file: str | Path, out: Path, ranks: int = 1, progress: bool =
         raise CdemError(f"{record_file}: the record holds no final virtual test to rerun (made before records carried one)")
     case_file = resolve_record_case(record_file, rec)
     data = resolved_case_data(case_file)
-    from cdem.sweep import set_dotted  # noqa: PLC0415
-
     for dotted, value in {**rec.get("fixed", {}), **rec["parameters"]}.items():
         set_dotted(data, dotted, value)
     virtual = virtual_compression_data(data, rec)

@@ -147,7 +147,7 @@ class Runner:
         if info and info.get("status") == "complete":
             self._say(f"{self.out}: already complete for this case (hash {self.hash}); use --force to rerun")
             return RunResult(self.out, json.loads((self.out / "summary.json").read_text()))
-        self._warn_calibration()
+        self._warn_about_case()
         has_checkpoint = bool(self._checkpoints())
         if info and not resume and has_checkpoint:
             how = ("its process is gone (run.json still says 'running')" if info.get("status") == "running"
@@ -216,7 +216,7 @@ class Runner:
         self._all_ranks_done()
         return RunResult(self.out, summary)
 
-    def _warn_calibration(self) -> None:
+    def _warn_about_case(self) -> None:
         """Say so when the case names a calibration record that does not vouch for it (cdem.calibration_record),
         or when a reinforced beam's jack stops before its bars can yield (postproc.hand_calc)."""
         from cdem.calibration_record import case_warnings  # noqa: PLC0415
@@ -706,13 +706,14 @@ def write_case_copy(case_file: Path, dst: Path) -> None:
     resolved case (every key in one file, so the folder stands alone)."""
     import tomllib  # noqa: PLC0415
 
+    from cdem.calibration_record import record_path  # noqa: PLC0415
+
     if dst.exists() and dst.samefile(case_file):  # the run folder's own copy, run again
         return
     raw = tomllib.loads(Path(case_file).read_text(encoding="utf-8"))
     data = resolved_case_data(case_file)
-    record = data.get("meta", {}).get("calibration")
-    if record is not None:  # the concrete's calibration record travels with the folder (the report's cross-check)
-        src = Path(case_file).parent / record
+    src = record_path(case_file, data)
+    if src is not None:  # the concrete's calibration record travels with the folder (the report's cross-check)
         if src.is_file():
             write_text(dst.parent / "calibration.json", src.read_text(encoding="utf-8"))
             data["meta"]["calibration"] = "calibration.json"

@@ -94,9 +94,12 @@ def set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
 def grid_variants(case_file: str | Path, grid: dict[str, list[Any]], out: Path, one_at_a_time: bool = False) -> list[Variant]:
     """The full grid (every combination of the values), one variant each, named by its index; with
     ``one_at_a_time`` the case itself first, then each key's values alone (the others as in the case)."""
+    from cdem.calibration_record import record_path  # noqa: PLC0415
+
     base = resolved_case_data(case_file)
-    if base.get("meta", {}).get("calibration"):  # the variants' case files lie elsewhere
-        base["meta"]["calibration"] = str((Path(case_file).parent / base["meta"]["calibration"]).resolve())
+    record = record_path(case_file, base)
+    if record is not None:  # the variants' case files lie elsewhere
+        base["meta"]["calibration"] = str(record.resolve())
     name = base.get("meta", {}).get("name", Path(case_file).stem)
     keys = list(grid)
     if one_at_a_time:

@@ -127,14 +127,8 @@ def model_context(case: Case, spec: Specimen, bearing: bool = False) -> tuple[di
     own_style = case.own_bond_style
     for k, (kind, i, j) in enumerate(kinds, start=1):
         ra, rb = reps[i - 1], reps[j - 1]
-        if own_style and kind in ("concrete", "bearing"):
-            b = _cdem_coeffs(case, BEARING_STRENGTH_FACTOR if kind == "bearing" else 1.0)
-            style = "cdem"
-        elif own_style and kind == "interface":
-            b = _cdem_interface_coeffs(case)
-            style = "cdem"
-        elif own_style:
-            b = _cdem_steel_coeffs(case)
+        if own_style:
+            b = _cdem_kind_coeffs(case, kind)
             style = "cdem"
         elif kind in ("concrete", "bearing"):
             f = BEARING_STRENGTH_FACTOR if kind == "bearing" else 1.0
@@ -207,7 +201,7 @@ def _bond_stiffness(case: Case, spec: Specimen, table: list[dict], lengths: np.n
         if not sel.any():
             continue
         if t["style"] == "cdem":
-            c = {"interface": _cdem_interface_coeffs, "steel": _cdem_steel_coeffs}.get(t["kind"], lambda cs: _cdem_coeffs(cs, 1.0))(case)
+            c = _cdem_kind_coeffs(case, t["kind"])
             kn[sel], ks[sel], kb[sel] = cdem_bond_stiffness(ra[sel], rb[sel], c, lengths[sel])
             rbond = c.multiplier * np.minimum(ra[sel], rb[sel])
             kt[sel] = ks[sel] * rbond**2 / 2.0 if c.model != "hentz" else 0.0
@@ -242,6 +236,15 @@ def _cdem_coeffs(case: Case, strength_factor: float) -> CdemBondCoeffs:
     return CdemBondCoeffs(b.model, case.bond_modulus, case.bond_ratio, b.radius_multiplier, strength_factor * b.tensile_strength,
                           strength_factor * b.cohesion, b.friction_angle, b.beta, case.bond_damping, b.softening_factor,
                           b.strength_scatter or 0.0, case.meta.seed)
+
+
+def _cdem_kind_coeffs(case: Case, kind: str) -> CdemBondCoeffs:
+    """Bond style cdem coefficients of one bond kind: concrete, bearing (unbreakable concrete), interface, steel."""
+    if kind == "interface":
+        return _cdem_interface_coeffs(case)
+    if kind == "steel":
+        return _cdem_steel_coeffs(case)
+    return _cdem_coeffs(case, BEARING_STRENGTH_FACTOR if kind == "bearing" else 1.0)
 
 
 def _cdem_interface_coeffs(case: Case) -> CdemBondCoeffs:
