@@ -27,7 +27,7 @@ LOCK_NAME = ".lock"
 
 # top-level entries of a run folder that cdem writes (files and folders), exact names and patterns
 OWN_NAMES = frozenset({
-    "case.toml", "run.json", LOCK_NAME, "run.out", "history.csv", "summary.json", "report.md", "report.html",
+    "case.toml", "calibration.json", "run.json", LOCK_NAME, "run.out", "history.csv", "summary.json", "report.md", "report.html",
     "stress_strain.png", "force_displacement.png", "broken_bonds.dump", "broken_steel_bonds.dump",
     "cracks.csv", "cracks.parquet", "apertures.csv", "apertures.png", "crack_density.npz", "crack_density.png",
     "cracks_vs_load.png", "energy.csv", "energy_budget.png", "stereonet.png", "structure.csv", "structure.png",

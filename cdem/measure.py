@@ -187,7 +187,8 @@ class BendingMeasure(Measure):
 
     def max_steps(self) -> int:
         L = self.case.loading
-        return int(np.ceil((self.plan.hold_time + L.max_displacement / L.roller_velocity) / self.plan.timestep))
+        return int(np.ceil((self.plan.hold_time + 0.5 * self.plan.ramp_time + L.max_displacement / L.roller_velocity)
+                           / self.plan.timestep))
 
     def min_peak(self) -> float:
         return 0.02 * estimated_bending_peak(self.case)

@@ -218,12 +218,14 @@ class Runner:
 
     def _warn_about_case(self) -> None:
         """Say so when the case names a calibration record that does not vouch for it (cdem.calibration_record),
-        or when a reinforced beam's jack stops before its bars can yield (postproc.hand_calc)."""
+        when a beam under gravity settles too briefly (generator.loading), or when a reinforced beam's jack stops
+        before its bars can yield (postproc.hand_calc)."""
         from cdem.calibration_record import case_warnings  # noqa: PLC0415
+        from generator.loading import start_warnings  # noqa: PLC0415
         from postproc.hand_calc import case_warnings as beam_warnings  # noqa: PLC0415
 
         if self.rank == 0:
-            for warning in case_warnings(self.case_file) + beam_warnings(self.case):
+            for warning in case_warnings(self.case_file) + start_warnings(self.case) + beam_warnings(self.case):
                 self._say(f"warning: {warning}")
 
     def _all_ranks_done(self) -> None:

@@ -1031,13 +1031,14 @@ def specimen_hash(case: Case) -> str:
 
 
 def with_changes(case: Case, changes: dict[str, Any], path: str = "<case>") -> Case:
-    """A copy of the case with dotted keys replaced (revalidated)."""
-    data = case.model_dump(mode="python")
+    """A copy of the case with dotted keys replaced (revalidated). Only the keys the case set are carried
+    over, so defaults that exclude one another (history_every beside history_interval) stay unset."""
+    data = case.model_dump(mode="python", exclude_unset=True)
     for dotted, value in changes.items():
         node = data
         keys = dotted.split(".")
         for key in keys[:-1]:
-            node = node[key]
+            node = node.setdefault(key, {})
         node[keys[-1]] = value
     return parse_case(data, path)
 
@@ -1049,6 +1050,25 @@ def bending_geometry(case: Case) -> dict[str, float]:
     loads = [r.x for r in case.rollers if r.role == "load"]
     a = min(min(x - sup[0], sup[1] - x) for x in loads)
     return {"span_m": sup[1] - sup[0], "shear_span_m": a, "width_m": case.specimen.width, "depth_m": case.specimen.height}
+
+
+def first_bending_period(case: Case) -> float:
+    """s: period of the first bending mode of a bending case's beam, simply supported on its span.
+
+    A Timoshenko beam of the concrete's macro E and nu (``material``) and the packed mass per unit
+    length (density x (1 - porosity) x b h; the bars left out): the Euler-Bernoulli bending mode and
+    the shear mode, (pi/L)^2 sqrt(E I / rho A) and (pi/L) sqrt(k G / rho) with k = 5/6, are combined
+    by Dunkerley's rule, 1/w^2 = 1/w_b^2 + 1/w_s^2. It sets the time scales of the settling hold
+    and of the rollers' start (generator.loading)."""
+    g = bending_geometry(case)
+    m = case.material
+    span, b, h = g["span_m"], g["width_m"], g["depth_m"]
+    rho = m.density * (1.0 - case.grading.porosity)
+    w_bend = (math.pi / span) ** 2 * math.sqrt(m.young_modulus * h**2 / (12.0 * rho))
+    shear_modulus = m.young_modulus / (2.0 * (1.0 + m.poisson_ratio))
+    w_shear = (math.pi / span) * math.sqrt(5.0 / 6.0 * shear_modulus / rho)
+    omega = 1.0 / math.sqrt(1.0 / w_bend**2 + 1.0 / w_shear**2)
+    return 2.0 * math.pi / omega
 
 
 def specimen_volume(case: Case) -> float:

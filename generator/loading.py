@@ -17,7 +17,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .case import BENDING, Case, bending_geometry
+from .case import BENDING, Case, bending_geometry, first_bending_period
 from cdem.plugin_build import PLUGIN_FOLDER, plugin_path
 
 from .micro import (CDEM_BOND_STATE_SIZE, CdemBondCoeffs, bond_coeffs, cdem_bond_stiffness, contact_coeffs,
@@ -44,6 +44,7 @@ class LoadingPlan:
     weight: float = 0.0  # N, specimen weight (0 without gravity)
     hold_time: float = 0.0  # s before the loading roller moves
     hold_steps: int = 0  # steps of the hold (a multiple of the chunk)
+    ramp_time: float = 0.0  # s over which the loading rollers' speed rises from 0 once the hold is over
     after_hold: list[str] = field(default_factory=list)  # commands the runner sends when the hold ends
     steel_types: list[dict] = field(default_factory=list)  # atom type, radius, area
     # a loading-stage copy of the specimen the runner writes to ``data_file`` before the deck runs
@@ -422,6 +423,15 @@ def bearing_bonds(spec: Specimen, lines: list[tuple[float, float]], zone: float)
     return near[spec.bonds[:, 0]] & near[spec.bonds[:, 1]] & (spec.bond_types <= n_concrete_kinds)
 
 
+# The beam settling onto its supports under gravity is slower than its first bending mode (first_bending_period):
+# the overhangs' mass, the few particles that first touch each support and the assembly's own compliance
+# there. Measured on 3pb_small_calibrated (span 200 mm, T1 0.33 ms), the supports' reaction approached the
+# weight with a time constant of 0.56 ms under a drag of 26 us, as a mode of 2.3 T1 would: the drag damps a
+# mode of SETTLING_PERIODS x T1 critically, and the hold lasts HOLD_PERIODS x T1 at least
+SETTLING_PERIODS = 2.0
+HOLD_PERIODS = 3.0  # holds shorter than this many first-mode periods leave the beam still sinking onto its supports
+
+
 def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
     L = case.loading
     s = case.specimen
@@ -472,10 +482,15 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
     weight = float(np.sum(spec.masses())) * GRAVITY if L.gravity else 0.0
     hold_steps = int(math.ceil(L.hold_steps_at(dt) / chunk)) * chunk  # the runner swaps damping at a chunk's end
     hold_time = hold_steps * dt
+    # the beam's first bending mode sets both time scales of the start: the rollers' speed rises linearly
+    # over one period T1, a ramp that leaves that mode unexcited (a step start sends a wave that can lift
+    # the beam off its supports), and the settling drag damps critically a mode of SETTLING_PERIODS x T1
+    period = first_bending_period(case)
+    ramp = period
     settle = None
     after_hold: list[str] = []
     if hold_steps and restart_file is None:
-        tau = hold_time / 20.0  # the hold lasts twenty relaxation times of the drag
+        tau = SETTLING_PERIODS * period / (4.0 * math.pi)
         masses = spec.masses()
         scale = [{"type": int(t), "factor": num(float(masses[spec.types == t].mean()) / tau)}
                  for t in np.unique(spec.types)]
@@ -487,6 +502,7 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
     ctx.update(
         velocity=num(L.roller_velocity),
         hold_time=num(hold_time),
+        ramp={"time": num(ramp), "period": num(period)},
         settle=settle,
         rollers=rollers,
         wall=_wall_ctx(w),
@@ -503,12 +519,12 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
                 "gravity": num(GRAVITY) if L.gravity else None,
                 # with a hold the runner creates the damping after the gravity fix, so it damps gravity too
                 "gravity_after_damping": num(GRAVITY) if L.gravity and not settle else None,
-                "boundary": f"{num(L.roller_velocity)}*(time>{num(hold_time)})*v_load_force"},
+                "boundary": "v_jack_speed*v_load_force"},
     )
     deck = render("lammps", "load_bending.lmp.j2", ctx)
     return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test,
                        rollers=[{k: r[k] for k in ("name", "role", "x", "z", "radius", "seating_shift")} for r in rollers],
-                       weight=weight, hold_time=hold_time, hold_steps=hold_steps, after_hold=after_hold,
+                       weight=weight, hold_time=hold_time, hold_steps=hold_steps, ramp_time=ramp, after_hold=after_hold,
                        steel_types=steel_groups, data_specimen=data_specimen, data_file=data_file,
                        n_bearing_bonds=n_bearing, contact_table=model["contacts"],
                        has_energy_budget=True)
@@ -587,3 +603,19 @@ def _plan_bar_tension(case, spec, case_file, case_hash, data_file, chunk, restar
     deck = render("lammps", "load_bar.lmp.j2", ctx)
     return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test, steel_types=_steel_groups(spec),
                        contact_table=model["contacts"])
+
+
+def start_warnings(case: Case) -> list[str]:
+    """Warnings for a bending case under gravity whose settling hold is too short for the beam to come to rest
+    on its supports (see HOLD_PERIODS). A hold given in steps is not checked: its length in seconds waits
+    for the packed specimen's time step."""
+    L = case.loading
+    if L.test not in BENDING or not L.gravity or L.hold_steps:
+        return []
+    period = first_bending_period(case)
+    if L.hold_time is not None and L.hold_time >= HOLD_PERIODS * period:
+        return []
+    given = f"loading.hold_time = {L.hold_time:g} s" if L.hold_time is not None else "no settling hold (loading.hold_time)"
+    return [f"{given} with gravity on: the beam's first bending mode has a period of {period:.3g} s, and the supports "
+            f"carry its weight only after about {HOLD_PERIODS:g} periods; give loading.hold_time of at least "
+            f"{HOLD_PERIODS * period:.3g} s (or set loading.gravity = false)"]

@@ -203,3 +203,78 @@ def test_hold_time_and_row_interval_follow_the_time_step(tmp_path):
     new, old = plans["stability"], plans["legacy"]
     assert new.timestep > 2.0 * old.timestep  # the two rules differ, the physical times do not
     assert new.chunk < old.chunk and new.hold_steps < old.hold_steps
+
+
+def _period_case(tmp_path, length, height, span):
+    """beam_tiny with another prism and supports at +-span/2 (m)."""
+    from generator.case import parse_case
+
+    case = load_case(DATA / "beam_tiny.toml")
+    data = case.model_dump(mode="python")
+    data["specimen"].update(length=length, height=height)
+    for r in data["rollers"]:
+        if r["role"] == "support":
+            r["x"] = math.copysign(span / 2.0, r["x"])
+        r["z"] = math.copysign(height / 2.0 + r["radius"], r["z"])
+    return parse_case(data, str(tmp_path / "beam.toml"))
+
+
+def test_first_bending_period_is_euler_bernoulli_for_a_slender_beam_and_longer_for_a_deep_one(tmp_path):
+    """first_bending_period (s): a slender beam (span / depth 100) within 0.1 % of the Euler-Bernoulli
+    simply supported beam, 2 pi / ((pi / L)^2 sqrt(E I / rho A)), with rho the packed density; a deep one
+    (span / depth 2) longer, as shear adds compliance (Dunkerley's combination with the shear mode)."""
+    from generator.case import first_bending_period
+
+    slender = _period_case(tmp_path, 1.1, 0.01, 1.0)
+    m = slender.material
+    rho = m.density * (1.0 - slender.grading.porosity)
+    euler = 2.0 * math.pi / ((math.pi / 1.0) ** 2 * math.sqrt(m.young_modulus * 0.01**2 / (12.0 * rho)))
+    assert first_bending_period(slender) == pytest.approx(euler, rel=1e-3)
+    deep = _period_case(tmp_path, 0.25, 0.1, 0.2)
+    euler_deep = 2.0 * math.pi / ((math.pi / 0.2) ** 2 * math.sqrt(m.young_modulus * 0.1**2 / (12.0 * rho)))
+    shear = (math.pi * 0.1 / 0.2) ** 2 * m.young_modulus / (12.0 * 5.0 / 6.0 * m.young_modulus / (2.0 * (1.0 + m.poisson_ratio)))
+    assert first_bending_period(deep) == pytest.approx(euler_deep * math.sqrt(1.0 + shear), rel=1e-9)
+    assert first_bending_period(deep) > 1.2 * euler_deep
+
+
+def test_rollers_ramp_up_over_one_period_and_the_drag_damps_the_settling(tmp_path):
+    """The loading rollers' speed rises linearly over one first-mode period after the hold (the deck's jack
+    displacement integrates it: v t^2 / (2 T1), then v (t - T1 / 2)); the settling drag's time constant is
+    SETTLING_PERIODS x T1 / (4 pi); the energy budget's boundary power uses the ramped speed."""
+    from generator.case import first_bending_period
+    from generator.loading import SETTLING_PERIODS
+
+    case = load_case(DATA / "beam_tiny.toml")
+    spec, _, _ = initial_assembly(case)
+    spec.bonds = np.array([[0, 1]])
+    spec.bond_types = np.array([1])
+    spec.n_bond_types = 3
+    plan = plan_loading(case, spec, "beam_tiny.toml", case_hash(case), "specimen.data", 100)
+    period = first_bending_period(case)
+    assert plan.ramp_time == pytest.approx(period)
+    h, v = plan.hold_time, case.loading.roller_velocity
+    line = next(ln for ln in plan.deck.splitlines() if ln.startswith("variable        jack_disp equal"))
+    expr = line.split("equal", 1)[1]
+    for t, want in ((h - 1e-9, 0.0), (h + 0.5 * period, v * (0.5 * period) ** 2 / (2 * period)),
+                    (h + 3.0 * period, v * (3.0 * period - 0.5 * period))):
+        got = eval(expr.replace("^", "**").replace("time", repr(t)))  # the deck's own formula, in Python
+        assert got == pytest.approx(want, rel=1e-6, abs=1e-15)
+    tau = float(plan.deck.split("gamma = m / ", 1)[1].split(" s", 1)[0])
+    assert tau == pytest.approx(SETTLING_PERIODS * period / (4.0 * math.pi), rel=1e-6)
+    assert "variable        cdem_p_boundary equal v_jack_speed*v_load_force" in plan.deck
+
+
+def test_a_short_settling_hold_under_gravity_is_warned_about(tmp_path):
+    """start_warnings names loading.hold_time and the period when a beam under gravity holds for less than
+    HOLD_PERIODS first-mode periods; enough hold, no gravity, or a hold in steps: no warning."""
+    from generator.case import first_bending_period, with_changes
+    from generator.loading import HOLD_PERIODS, start_warnings
+
+    case = load_case(ROOT / "cases" / "3pb_thesis.toml")
+    period = first_bending_period(case)
+    assert start_warnings(case) == []  # the shipped case holds long enough
+    short = with_changes(case, {"loading.hold_time": 0.5 * HOLD_PERIODS * period})
+    [warning] = start_warnings(short)
+    assert "loading.hold_time" in warning and f"{period:.3g} s" in warning
+    assert start_warnings(with_changes(short, {"loading.gravity": False})) == []
+    assert "no settling hold" in start_warnings(with_changes(case, {"loading.hold_time": None}))[0]
