@@ -96,12 +96,23 @@ class Runner:
         info = read_marker(self.out)
         if info is None:
             return None
-        if info.get("case_hash") != self.hash:
+        if info.get("case_hash") != self.hash and not self._holds_my_specimen_only(info):
             raise RunFolderError(
                 f"{self.out} holds a run of another case (hash {info.get('case_hash')}, this case {self.hash}); "
                 "choose another --out or pass --force to overwrite it"
             )
         return info
+
+    def _holds_my_specimen_only(self, info: dict) -> bool:
+        """True for a folder that `cdem run --specimen-only` left with this case's specimen (same specimen
+        hash) and nothing run on it: any case with that specimen may load it."""
+        if info.get("status") != "specimen":
+            return False
+        try:
+            report = json.loads((self.out / "specimen" / "specimen.json").read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return False
+        return report.get("specimen_hash") == specimen_hash(self.case)
 
     # ---- stages -----------------------------------------------------------------------------
     def run(self, resume: bool = False, force: bool = False, specimen_only: bool = False) -> RunResult:
