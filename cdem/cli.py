@@ -296,6 +296,8 @@ def _timestep(args) -> int:
     r = probe_folder(folder, factors, steps, damped=args.damped)
     print(f"undamped stability bound of the free specimen: {r['bound_s']:.4g} s; the case's loading step "
           f"{r['case_timestep_s']:.4g} s = {r['case_factor']:.3f} x bound")
+    print(f"undamped limit of the exact highest frequency (timestep_rule \"eigen\"): {r['exact_s']:.4g} s = "
+          f"{r['exact_s'] / r['bound_s']:.3f} x bound")
     print(f"{'dashpots kept' if r['damped'] else 'no dashpots'}, unbreakable bonds, {steps} steps per probe; "
           f"stable: kinetic energy growth <= {GROWTH_LIMIT} and no bond lost")
     for p in r["probes"]:

@@ -20,7 +20,7 @@ from generator.case import Case, load_case, with_changes
 from generator.loading import model_context
 from generator.render import header_context, num, render
 from generator.specimen import Specimen, read_folder_specimen
-from generator.timestep import frequency_bound, verlet_limit
+from generator.timestep import frequency_bound, highest_frequency, verlet_limit
 
 from .engine import Lammps
 
@@ -52,7 +52,8 @@ def unbreakable(case: Case, damped: bool = False) -> Case:
     if case.steel is not None:
         changes.update({"steel.fracture_strain": 1.0, "steel.yield_strength": 1e10})
     if case.interface is not None:
-        changes.update({"interface.tensile_strength": 1e10, "interface.cohesion": 1e13})
+        # 10 GPa: out of reach in a probe, and no stronger than the bar (the case checks refuse that)
+        changes.update({"interface.tensile_strength": 1e10, "interface.cohesion": 1e10})
     if not damped:
         changes["contacts.damping_ratio"] = 0.0
         for section in ("bonds", "steel", "interface"):
@@ -71,6 +72,12 @@ def undamped_bound(case: Case, spec: Specimen) -> float:
     """s: the undamped stability bound of the free specimen (no wall), generator.timestep."""
     _, _, stiffness = model_context(case, spec)
     return verlet_limit(frequency_bound(spec.r, spec.masses(), stiffness.bonds))
+
+
+def undamped_exact(case: Case, spec: Specimen) -> float:
+    """s: the undamped limit for the exact highest frequency of the free specimen (timestep_rule "eigen")."""
+    _, _, stiffness = model_context(case, spec)
+    return verlet_limit(highest_frequency(spec.x, spec.r, spec.masses(), stiffness.bonds))
 
 
 def case_timestep(case: Case, spec: Specimen) -> float:
@@ -134,7 +141,8 @@ def probe_folder(folder: str | Path, factors: list[float], steps: int = 4000, da
         probes = [run_probe(case, spec, f, bound, steps) for f in sorted(factors)]
     stable = [p.factor for p in probes if p.stable]
     unstable = [p.factor for p in probes if not p.stable]
-    return {"bound_s": bound, "case_timestep_s": chosen, "case_factor": chosen / bound, "damped": damped,
+    return {"bound_s": bound, "exact_s": undamped_exact(case, spec), "case_timestep_s": chosen,
+            "case_factor": chosen / bound, "damped": damped,
             "probes": [p.__dict__ for p in probes],
             "largest_stable_factor": max(stable) if stable else None,
             "smallest_unstable_factor": min(unstable) if unstable else None}

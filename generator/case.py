@@ -298,9 +298,11 @@ class Loading(Section):
     bearing_zone: float = Field(default=0.0, ge=0.0, le=0.5,
                                 description="m (bending): concrete bonds whose two particles lie within this distance of a "
                                             "roller's contact line do not break, as under a bearing plate; 0: off")
-    timestep_rule: Literal["stability", "legacy"] = Field(
-        default="stability", description="stability: a guaranteed bound from each bond model's kinematics; legacy: "
-                                         "the first rule, 0.2 x sqrt(m / sum k) with bpm's lever arm (README, \"Time step\")")
+    timestep_rule: Literal["stability", "eigen", "legacy"] = Field(
+        default="stability", description="stability: a guaranteed bound from each bond model's kinematics; eigen: the "
+                                         "exact highest frequency of the linearised assembly (Lanczos), a step 1.5-1.7 "
+                                         "times longer; legacy: the first rule, 0.2 x sqrt(m / sum k) with bpm's lever "
+                                         "arm (README, \"Time step\")")
     timestep_safety: Optional[float] = Field(default=None, gt=0.0, le=1.0,
                                              description="fraction of the rule's step; default 0.8 (stability), 0.2 (legacy)")
     gauge_fraction: float = Field(default=0.25, gt=0.0, lt=0.5, description="gauge slabs at z = +-fraction x height")

@@ -22,7 +22,7 @@ from cdem.plugin_build import PLUGIN_FOLDER, plugin_path
 
 from .micro import (CDEM_BOND_STATE_SIZE, CdemBondCoeffs, bond_coeffs, cdem_bond_stiffness, contact_coeffs,
                     steel_bond_coeffs, type_pairs, wall_coeffs)
-from .timestep import LEVER_OF_STYLE, BondStiffness, legacy_timestep, levers, stability_timestep
+from .timestep import LEVER_OF_STYLE, BondStiffness, eigen_timestep, legacy_timestep, levers, stability_timestep
 from .render import header_context, num, render
 from .specimen import Specimen
 
@@ -271,6 +271,10 @@ def timestep_of(case: Case, spec: Specimen, stiffness: Stiffness, wall=None) -> 
     masses = spec.masses()
     if rule == "legacy":
         return safety * legacy_timestep(spec.r, masses, stiffness.legacy, extra_k=wall.kn if wall is not None else 0.0)
+    if rule == "eigen":
+        return safety * eigen_timestep(spec.x, spec.r, masses, stiffness.bonds, stiffness.damping_ratio,
+                                       wall_kn=wall.kn if wall is not None else 0.0,
+                                       wall_kt=wall.kt if wall is not None else 0.0)
     return safety * stability_timestep(spec.r, masses, stiffness.bonds, stiffness.damping_ratio,
                                        wall_kn=wall.kn if wall is not None else 0.0,
                                        wall_kt=wall.kt if wall is not None else 0.0)

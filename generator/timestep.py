@@ -27,6 +27,15 @@ The step used is ``timestep_safety`` x that bound: contacts that form later, non
 and rounding are what the fraction covers. `cdem timestep CASE` measures the largest stable step
 of the packed specimen against the bound.
 
+``eigen``: the same velocity-Verlet limit for the exact highest frequency of the linearised bonded
+assembly instead of its bound. The stiffness is written as K = C^T C, one row of C per bond mode
+(normal, two shears at the bond's point, two bendings, twist) holding sqrt(k) times that mode's
+deformation per unit displacement or rotation of the two particles; Lanczos iteration (scipy's eigsh on
+the operator M^-1/2 C^T C M^-1/2, never formed) finds its largest eigenvalue. Wall contacts are added
+by Weyl's inequality: omega_max^2 <= lambda_max(bonds) + the largest wall term of any particle, as in
+the bound. On the packed specimens here the exact frequency is 0.6-0.66 of the bound, so the step is
+1.5-1.7 times longer; ``cdem timestep`` measures how far the engine stays stable beyond it.
+
 ``legacy``: the project's first rule, 0.2 x min over particles of sqrt(m / sum(kn + ks)) and
 sqrt(I / sum(kb + ks (L/2)^2)), the (L/2)^2 lever arm being bpm/rotational's, applied to every
 bond model. It is kept so that results can be compared with it.
@@ -39,8 +48,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-RULES = ("stability", "legacy")
-DEFAULT_SAFETY = {"stability": 0.8, "legacy": 0.2}
+RULES = ("stability", "eigen", "legacy")
+DEFAULT_SAFETY = {"stability": 0.8, "eigen": 0.8, "legacy": 0.2}
 
 # where each bond style applies its shear force (see the module docstring)
 CONTACT_POINT = "contact_point"
@@ -102,6 +111,72 @@ def frequency_bound(radii: np.ndarray, masses: np.ndarray, bonds: BondStiffness,
     return math.sqrt(g) if g > 0 else 0.0
 
 
+def _wall_terms(radii: np.ndarray, masses: np.ndarray, wall_kn: float, wall_kt: float) -> float:
+    """rad^2/s^2: the largest row of one wall contact on any particle (translation or rotation)."""
+    if not (wall_kn or wall_kt) or not len(radii):
+        return 0.0
+    m = np.asarray(masses, dtype=float)
+    inertia = 0.4 * m * radii**2
+    sm, si = np.sqrt(m), np.sqrt(inertia)
+    row_u = wall_kn / m + wall_kt * radii / (sm * si)
+    row_t = wall_kt * radii**2 / inertia + wall_kt * radii / (sm * si)
+    return float(max(row_u.max(), row_t.max()))
+
+
+def bond_modes_operator(positions: np.ndarray, radii: np.ndarray, masses: np.ndarray, bonds: BondStiffness):
+    """The sparse matrix C M^-1/2 (6 rows per bond, 6 columns per particle: translations then rotations)
+    whose Gram matrix is the mass-scaled stiffness M^-1/2 K M^-1/2 of the bonds (see the module docstring)."""
+    from scipy import sparse  # noqa: PLC0415
+
+    n, nb = len(radii), len(bonds.pairs)
+    a, b = bonds.pairs[:, 0], bonds.pairs[:, 1]
+    d = positions[b] - positions[a]
+    nrm = d / np.linalg.norm(d, axis=1)[:, None]
+    ref = np.where(np.abs(nrm[:, [0]]) < 0.9, np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
+    t1 = np.cross(nrm, ref)
+    t1 /= np.linalg.norm(t1, axis=1)[:, None]
+    t2 = np.cross(nrm, t1)
+    zero = np.zeros_like(nrm)
+    # per mode: stiffness and the deformation per unit (u_a, theta_a, u_b, theta_b); the shear at the bond's
+    # point is t . (u_b - u_a - la theta_a x n - lb theta_b x n), and t . (theta x n) = theta . (n x t)
+    modes = [(bonds.kn, -nrm, zero, nrm, zero), (bonds.kt, zero, -nrm, zero, nrm)]
+    for t in (t1, t2):
+        nt = np.cross(nrm, t)
+        modes.append((bonds.ks, -t, -bonds.lever_a[:, None] * nt, t, -bonds.lever_b[:, None] * nt))
+        modes.append((bonds.kb, zero, -t, zero, t))
+    m = np.asarray(masses, dtype=float)
+    inertia = 0.4 * m * radii**2
+    scale = 1.0 / np.sqrt(np.stack([m, m, m, inertia, inertia, inertia], axis=1).ravel())
+    rows, cols, vals = [], [], []
+    base = np.arange(nb)
+    for q, (k, *blocks) in enumerate(modes):
+        root = np.sqrt(k)
+        for block, particle, offset in zip(blocks, (a, a, b, b), (0, 3, 0, 3)):
+            for j in range(3):
+                col = 6 * particle + offset + j
+                rows.append(q * nb + base)
+                cols.append(col)
+                vals.append(root * block[:, j] * scale[col])
+    return sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(6 * nb, 6 * n))
+
+
+def highest_frequency(positions: np.ndarray, radii: np.ndarray, masses: np.ndarray, bonds: BondStiffness,
+                      wall_kn: float = 0.0, wall_kt: float = 0.0) -> float:
+    """rad/s: the highest natural frequency of the linearised bonded assembly (Lanczos), with one wall
+    contact on every particle added by Weyl's inequality; never above ``frequency_bound``."""
+    from scipy.sparse.linalg import LinearOperator, eigsh  # noqa: PLC0415
+
+    lam = 0.0
+    if len(bonds.pairs):
+        c = bond_modes_operator(positions, radii, masses, bonds)
+        ct = c.T.tocsr()
+        op = LinearOperator((c.shape[1], c.shape[1]), matvec=lambda v: ct @ (c @ v), dtype=float)
+        start = np.random.default_rng(0).standard_normal(c.shape[1])  # a fixed start: the same step every time
+        lam = float(eigsh(op, k=1, which="LA", tol=1e-8, v0=start, return_eigenvectors=False)[0])
+    omega = math.sqrt(max(lam, 0.0) + _wall_terms(radii, masses, wall_kn, wall_kt))
+    return min(omega, frequency_bound(radii, masses, bonds, wall_kn, wall_kt))
+
+
 def verlet_limit(omega_max: float, damping_ratio: float = 0.0) -> float:
     """s: the largest stable central-difference step for frequency ``omega_max`` (rad/s) and viscous
     damping ratio ``damping_ratio``."""
@@ -115,6 +190,12 @@ def stability_timestep(radii: np.ndarray, masses: np.ndarray, bonds: BondStiffne
                        wall_kn: float = 0.0, wall_kt: float = 0.0) -> float:
     """s: the guaranteed-stable step of the linearised assembly (before any safety fraction)."""
     return verlet_limit(frequency_bound(radii, masses, bonds, wall_kn, wall_kt), damping_ratio)
+
+
+def eigen_timestep(positions: np.ndarray, radii: np.ndarray, masses: np.ndarray, bonds: BondStiffness,
+                   damping_ratio: float, wall_kn: float = 0.0, wall_kt: float = 0.0) -> float:
+    """s: the stable step for the exact highest frequency of the linearised assembly (before any safety fraction)."""
+    return verlet_limit(highest_frequency(positions, radii, masses, bonds, wall_kn, wall_kt), damping_ratio)
 
 
 def legacy_timestep(radii: np.ndarray, masses: np.ndarray, bonds: BondStiffness, extra_k: float = 0.0) -> float:

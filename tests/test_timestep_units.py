@@ -4,6 +4,8 @@ of the bound's block norms."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -114,3 +116,37 @@ def test_legacy_rule_is_the_first_rule():
     b = _springs(r, x, np.array([[0, 1]]), MIDPOINT)
     expected = min(np.sqrt(mass[0] / (b.kn[0] + b.ks[0])), np.sqrt(0.4 * mass[0] * r[0] ** 2 / (b.kb[0] + b.ks[0] * 0.003**2)))
     assert legacy_timestep(r, mass, b) == pytest.approx(expected)
+
+
+@pytest.mark.parametrize("name", ["beam_tiny_rc_cdem.toml", "beam_tiny_rc.toml", "beam_tiny.toml"])
+def test_unbreakable_variant_of_every_bond_kind_is_a_valid_case(name):
+    """`cdem timestep` probes an unbreakable copy of the case (cdem.stability.unbreakable): it must pass the
+    case checks, the interface no stronger than its bar included, with every strength raised and, undamped,
+    every dashpot removed."""
+    from cdem.stability import unbreakable
+    from generator.case import load_case
+
+    case = load_case(Path(__file__).parent / "data" / name)
+    for damped in (False, True):
+        probe = unbreakable(case, damped=damped)
+        if probe.steel is not None:
+            assert probe.steel.yield_strength >= probe.interface.cohesion >= 1e10
+            assert probe.steel.damping_ratio == (case.steel.damping_ratio if damped else 0.0)
+        assert probe.bonds.tensile_strength == 1e10
+
+
+@pytest.mark.parametrize("kind", [CONTACT_POINT, MIDPOINT])
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_eigen_rule_finds_the_exact_highest_frequency(kind, seed):
+    """highest_frequency (sparse Lanczos on C^T C) equals the dense eigenvalue solution of the same
+    clusters, assembled independently above, to 1e-6; with a wall contact on every particle it lies
+    between the bond-only value and the block Gershgorin bound (Weyl's inequality)."""
+    from generator.timestep import eigen_timestep, highest_frequency
+
+    r, x, pairs, mass = _cluster(seed, n=40)
+    b = _springs(r, x, pairs, kind)
+    exact = _exact_omega_max(r, x, mass, b)
+    assert highest_frequency(x, r, mass, b) == pytest.approx(exact, rel=1e-6)
+    walled = highest_frequency(x, r, mass, b, wall_kn=1e8, wall_kt=4e7)
+    assert exact < walled <= frequency_bound(r, mass, b, 1e8, 4e7) * (1 + 1e-12)
+    assert eigen_timestep(x, r, mass, b, 0.1) == pytest.approx(verlet_limit(exact, 0.1), rel=1e-6)
