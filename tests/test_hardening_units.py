@@ -215,3 +215,32 @@ def test_unreadable_user_files_are_refused_before_reading(tmp_path):
     os.mkfifo(fifo)
     with pytest.raises(UnreadableFile, match="not a regular file"):
         read_user_text(fifo, 1000)
+
+
+def test_a_specimen_only_folder_serves_any_case_of_its_specimen_and_force_keeps_the_record(tmp_path):
+    """A folder `cdem run --specimen-only` left (status 'specimen') is taken by a case whose loading differs
+    but whose specimen hash is the same; a case of another specimen, or a folder that ran a test, is refused.
+    The calibration record the runner copies in (calibration.json) is cdem's own: --force may clear it."""
+    from cdem.runner import Runner
+    from generator.case import case_hash, specimen_hash
+
+    base = DATA / "beam_tiny.toml"
+    text = base.read_text()
+    packed = load_case(base)
+    out = tmp_path / "run"
+    (out / "specimen").mkdir(parents=True)
+    write_json(out / "specimen" / "specimen.json", {"specimen_hash": specimen_hash(packed)})
+    marker = {"toolkit": run_folder.TOOLKIT, "case_hash": "0" * 16, "status": "specimen"}
+    write_json(out / "run.json", marker)
+    assert Runner(base, out, progress=False, echo=None)._check_folder()["status"] == "specimen"
+    other = tmp_path / "other_seed.toml"
+    other.write_text(text.replace("seed = ", "seed = 1", 1))
+    assert specimen_hash(load_case(other)) != specimen_hash(packed)
+    with pytest.raises(RunFolderError, match="another case"):
+        Runner(other, out, progress=False, echo=None)._check_folder()
+    write_json(out / "run.json", {**marker, "status": "interrupted"})
+    with pytest.raises(RunFolderError, match="another case"):
+        Runner(base, out, progress=False, echo=None)._check_folder()
+    assert case_hash(packed) != marker["case_hash"]
+    (out / "calibration.json").write_text("{}")
+    run_folder.check_removable(out, base)
