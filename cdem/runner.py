@@ -193,11 +193,13 @@ class Runner:
             finally:
                 self._restore_signal_handlers()
         except (RunInterrupted, KeyboardInterrupt) as exc:
-            meta.update(status="interrupted", error=str(exc) or "interrupted (no checkpoint written by a second signal)")
+            meta.update(status="interrupted", error=str(exc) or "interrupted (no checkpoint written by a second signal)",
+                        finished=time.strftime("%Y-%m-%dT%H:%M:%S"), wall_time_s=time.time() - t_start)
             self._json("run.json", meta)
             raise
         except BaseException as exc:
-            meta.update(status="failed", error=str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
+            meta.update(status="failed", error=str(exc).splitlines()[0] if str(exc) else type(exc).__name__,
+                        finished=time.strftime("%Y-%m-%dT%H:%M:%S"), wall_time_s=time.time() - t_start)
             self._json("run.json", meta)
             raise
 

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from cdem.io import write_json, write_text
 from generator.case import load_case
 
@@ -374,6 +376,13 @@ def incomplete_banner(status: str, last_step: int) -> str:
             "up to that step only. `cdem run ... --resume` continues it.\n\n")
 
 
+def _history_timestep(df) -> float | None:
+    """s: the time step the history's rows were written at (a run that ended before its summary)."""
+    steps, times = df["step"].diff().to_numpy()[1:], df["time_s"].diff().to_numpy()[1:]
+    ok = steps > 0
+    return float(np.median(times[ok] / steps[ok])) if ok.any() else None
+
+
 def make_report(folder: str | Path) -> dict:
     from cdem.folder import run_status  # noqa: PLC0415
 
@@ -386,18 +395,20 @@ def make_report(folder: str | Path) -> dict:
     run = read_json(folder, "run.json")
     history = {
         "rows": df.to_dict("records"),
-        "stop_reason": old.get("stop_reason", "unknown"),
-        "timestep_s": old.get("timestep_s"),
+        "stop_reason": (old.get("stop_reason") if old.get("stop_reason") not in (None, "unknown")
+                        else status if status in ("interrupted", "failed", "running") else "unknown"),
+        "timestep_s": old.get("timestep_s") or _history_timestep(df),
         "steps": int(df["step"].iloc[-1] - df["step"].iloc[0]),
         "broken": read_broken_bonds(folder / "broken_bonds.dump"),
         "n_bearing_bonds": old.get("n_bearing_bonds", 0),
     }
     summary = summarize(case, history, specimen, ranks=run.get("ranks", 1),
-                        wall_time_s=old.get("wall_time_s", run.get("wall_time_s", 0.0)), n_bonds=specimen["n_bonds"],
+                        wall_time_s=old.get("wall_time_s") or run.get("wall_time_s"), n_bonds=specimen["n_bonds"],
                         folder=folder)
     for key in ("packing_wall_time_s", "loading_wall_time_s"):
-        if key in old:
+        if old.get(key) is not None:
             summary[key] = old[key]
+    summary.setdefault("packing_wall_time_s", specimen.get("wall_time_s"))
     summary["run_status"] = status
     summary["complete"] = status == "complete"
     write_json(folder / "summary.json", summary)

@@ -53,3 +53,16 @@ def test_quasi_static_monitor_warns_once_on_persistent_kinetic_energy():
     assert sum(m is not None for m in msgs) == 1
     assert quasi_static_checks(calm, 0.01)["quasi_static_ok"]
     assert not quasi_static_checks(loud, 0.01)["quasi_static_ok"]
+
+
+def test_an_interrupted_run_reports_its_time_step_from_the_history():
+    """A run stopped before its summary (interrupted, failed) still gets the time step its rows were
+    written at: the median of d(time) / d(step) over the history, rows that repeat a step skipped."""
+    import pandas as pd
+
+    from postproc.report import _history_timestep
+
+    steps = np.array([0, 70, 140, 140, 210, 280])
+    df = pd.DataFrame({"step": steps, "time_s": steps * 2.5e-7})
+    assert _history_timestep(df) == pytest.approx(2.5e-7)
+    assert _history_timestep(df.iloc[:1]) is None

@@ -50,7 +50,10 @@ def readme() -> str:
     for path in sorted(p for p in HERE.glob("*.summary.json") if p.name.count(".") == 2):
         s = json.loads(path.read_text())
         case, ref = path.name.removesuffix(".summary.json"), s.get("reference") or {}
-        run = f"{_f(s['wall_time_s'] / 60, 1, 3)} min on {s['ranks']} rank(s)"
+        wall = s.get("wall_time_s")
+        run = f"{_f(wall / 60, 1, 3) if wall is not None else 'n/a'} min on {s['ranks']} rank(s)"
+        if s.get("run_status", "complete") != "complete":
+            run += f", {s['run_status']} at step {s['steps']}"
         if s["test"] == "uniaxial_compression":
             cal = s.get("calibration_check", {}).get("relative_error", {})
             rows_u.append(f"| [{case}]({case}.report.md) | {s['n_particles']} | {_f(s['peak_stress_Pa'], 1e6, 4, ' MPa')} "
