@@ -104,6 +104,24 @@ def steel_metrics(case: Case, rows: list[dict], ip: int) -> dict[str, Any]:
         "steel_yield_x_m": float(rows[first]["steel_strain_max_x_m"]) if first is not None else None,
         "steel_bonds_yielded_end": int(n_yield[-1]),
         "steel_strain_max_end": float(rows[-1]["steel_strain_max"]),
+        **_bar_fracture(case, rows, first),
+    }
+
+
+def _bar_fracture(case: Case, rows: list[dict], first_yield: int | None) -> dict[str, Any]:
+    """When a bar bond first reached ``steel.fracture_strain`` (the bond breaks there), the load at the row
+    before, and the lowest load between first yield and that fracture (or the end): the yield plateau."""
+    strain = np.array([r["steel_strain_max"] for r in rows])
+    load = np.array([r["load_force_N"] for r in rows])
+    hit = np.flatnonzero(strain >= case.steel.fracture_strain)
+    k = int(hit[0]) if len(hit) else None
+    end = k if k is not None else len(rows)
+    plateau = load[first_yield:end] if first_yield is not None and end > first_yield else np.zeros(0)
+    return {
+        "steel_fractured": k is not None,
+        "steel_fracture_displacement_m": float(rows[k]["jack_disp_m"]) if k is not None else None,
+        "steel_fracture_force_N": float(load[max(k - 1, 0)]) if k is not None else None,
+        "steel_plateau_min_force_N": float(plateau.min()) if len(plateau) else None,
     }
 
 

@@ -313,6 +313,12 @@ def report_markdown_bending(s: dict, specimen: dict) -> str:
                   f"| largest axial tensile stress (engine bond forces) | {_fmt(s['steel_peak_stress_Pa'], ' MPa', 1e6)} (yield strength {_fmt(s['steel_yield_strength_Pa'], ' MPa', 1e6)}) |",
                   f"| axial stress at peak force | {_fmt(s['steel_stress_at_peak_force_Pa'], ' MPa', 1e6)} |",
                   f"| bars yielded | {when} |",
+                  f"| lowest load from first yield to the first bar fracture (or the end): the plateau | "
+                  f"{_fmt(s.get('steel_plateau_min_force_N'), ' kN', 1e3)} |",
+                  f"| first bar fracture (a bar bond at steel.fracture_strain) | "
+                  + (f"at jack displacement {_fmt(s['steel_fracture_displacement_m'], ' mm', 1e-3)}, "
+                     f"after {_fmt(s['steel_fracture_force_N'], ' kN', 1e3)}" if s.get("steel_fractured") else "none")
+                  + " |",
                   f"| bar bonds past the yield strain at the end | {s['steel_bonds_yielded_end']} |", ""]
     lines += hand_calculation_markdown(s)
     ref = s.get("reference")

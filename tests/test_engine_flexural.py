@@ -287,3 +287,22 @@ def test_beam_result_unchanged_by_the_time_step_rule(beam, tmp_path):
     assert old["timestep_s"] < 0.5 * summ["timestep_s"]
     assert summ["peak_force_N"] == pytest.approx(old["peak_force_N"], rel=0.02)
     assert summ["initial_stiffness_N_per_m"] == pytest.approx(old["initial_stiffness_N_per_m"], rel=0.02)
+
+
+@pytest.mark.long  # about 55 min on 2 cores (203,000 steps of 204 ns): `make test-long`
+def test_flexural_reinforced_beam_yields_and_keeps_its_plateau(tmp_path):
+    """The small flexural beam of the thesis' reinforced section on the calibrated concrete (a/d 3.0, the
+    toolkit's steel bond): its bottom bars yield, at a load within 25 % of the hand calculation's first
+    yield (an under-reinforced section's yield load is the bars' force times the lever arm, which the
+    concrete changes little), and the beam is ductile: from first yield until a bar bond reaches the
+    steel's fracture strain (or the end) the load stays above 90 % of the yield load, over a jack travel
+    of at least half the travel to first yield (displacement ductility 1.5 or more)."""
+    out = tmp_path / "flexural"
+    summ = run_on_two_ranks(ROOT / "cases" / "4pb_rc_flexural_calibrated.toml", out, timeout=3 * 3600)
+    assert summ["steel_yielded"]
+    assert summ["steel_yield_force_N"] == pytest.approx(summ["hand_calculation"]["yield_force_N"], rel=0.25)
+    assert summ["steel_plateau_min_force_N"] >= 0.9 * summ["steel_yield_force_N"]
+    plateau_end = summ["steel_fracture_displacement_m"] or float(pd.read_csv(out / "history.csv")["jack_disp_m"].iloc[-1])
+    assert plateau_end - summ["steel_yield_displacement_m"] >= 0.5 * summ["steel_yield_displacement_m"]
+    assert summ["stop_reason"] == "max_displacement"
+    assert summ["quasi_static_ok"] and summ["energy_closure_error"] < 0.05

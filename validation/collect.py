@@ -68,7 +68,8 @@ def readme() -> str:
             if "steel_yielded" in s and not s["steel_yielded"]:
                 yield_text = f"not reached (hand {_f(h.get('yield_force_N'), 1e3, 3, ' kN')})"
             rows_b.append(f"| [{case}]({case}.report.md) | {s['n_particles']} + {s.get('n_steel', 0)} steel | "
-                          f"{_f(s['peak_force_N'], 1e3, 4, ' kN')} ({_f(ref.get('peak_force_N'), 1e3, 3, ' kN')}) | "
+                          f"{_f(s['peak_force_N'], 1e3, 4, ' kN')}"
+                          f"{' (' + _f(ref['peak_force_N'], 1e3, 3, ' kN') + ')' if ref.get('peak_force_N') else ''} | "
                           f"{_f(s['initial_stiffness_N_per_m'], 1e6, 4, ' kN/mm')} (x{_f(r.get('stiffness'), 1, 3)} hand) | "
                           f"{_f(s.get('cracking_force_N'), 1e3, 4, ' kN')} (x{_f(r.get('cracking_force'), 1, 3)} hand at ft, "
                           f"x{_f(r.get('cracking_force_size_effect'), 1, 3)} with the size effect) | {yield_text} | "
