@@ -121,14 +121,19 @@ def test_bar_specimen_and_deck():
     assert plan.timestep > 0
 
 
-def test_bending_deck_seats_rollers_and_measures_each(tmp_path):
-    """Rendered from a placed (not yet packed) beam: one wall per roller, the loading roller moving, gravity."""
+def _placed_tiny_beam_plan():
+    """The tiny beam placed (not packed), one bond, and its loading plan (100 steps a row)."""
     case = load_case(DATA / "beam_tiny.toml")
     spec, _, _ = initial_assembly(case)
     spec.bonds = np.array([[0, 1]])
     spec.bond_types = np.array([1])
     spec.n_bond_types = 3
-    plan = plan_loading(case, spec, "beam_tiny.toml", case_hash(case), "specimen.data", 100)
+    return case, spec, plan_loading(case, spec, "beam_tiny.toml", case_hash(case), "specimen.data", 100)
+
+
+def test_bending_deck_seats_rollers_and_measures_each(tmp_path):
+    """Rendered from a placed (not yet packed) beam: one wall per roller, the loading roller moving, gravity."""
+    case, spec, plan = _placed_tiny_beam_plan()
     deck = plan.deck
     assert deck.count("wall/gran/region") == 3
     assert "region          load1 cylinder y 0 " in deck and "move NULL NULL v_jack_dz" in deck
@@ -244,12 +249,7 @@ def test_rollers_ramp_up_over_one_period_and_the_drag_damps_the_settling(tmp_pat
     from generator.case import first_bending_period
     from generator.loading import SETTLING_PERIODS
 
-    case = load_case(DATA / "beam_tiny.toml")
-    spec, _, _ = initial_assembly(case)
-    spec.bonds = np.array([[0, 1]])
-    spec.bond_types = np.array([1])
-    spec.n_bond_types = 3
-    plan = plan_loading(case, spec, "beam_tiny.toml", case_hash(case), "specimen.data", 100)
+    case, _, plan = _placed_tiny_beam_plan()
     period = first_bending_period(case)
     assert plan.ramp_time == pytest.approx(period)
     h, v = plan.hold_time, case.loading.roller_velocity
