@@ -19,11 +19,9 @@ def _validate(args) -> int:
 
     case = load_case(args.case)
     print(f"{args.case}: valid (case hash {case_hash(case)})")
-    from cdem.calibration_record import case_warnings  # noqa: PLC0415
-    from generator.loading import start_warnings  # noqa: PLC0415
-    from postproc.hand_calc import case_warnings as beam_warnings  # noqa: PLC0415
+    from cdem.runner import case_warnings  # noqa: PLC0415
 
-    for warning in case_warnings(args.case) + start_warnings(case) + beam_warnings(case):
+    for warning in case_warnings(args.case, case):
         print(f"  warning: {warning}")
     s = case.specimen
     if s.shape == "cylinder":

@@ -61,6 +61,16 @@ class RunResult:
     summary: dict
 
 
+def case_warnings(case_file: str | Path, case: Case) -> list[str]:
+    """Everything `cdem validate` and `cdem run` warn about before an engine starts: a calibration record
+    that does not vouch for the case, a settling hold too short for the beam, a jack stopping before the bars yield."""
+    from cdem.calibration_record import case_warnings as record_warnings  # noqa: PLC0415
+    from generator.loading import start_warnings  # noqa: PLC0415
+    from postproc.hand_calc import case_warnings as beam_warnings  # noqa: PLC0415
+
+    return record_warnings(case_file) + start_warnings(case) + beam_warnings(case)
+
+
 class Runner:
     """One run of one case into one folder."""
 
@@ -233,12 +243,8 @@ class Runner:
         """Say so when the case names a calibration record that does not vouch for it (cdem.calibration_record),
         when a beam under gravity settles too briefly (generator.loading), or when a reinforced beam's jack stops
         before its bars can yield (postproc.hand_calc)."""
-        from cdem.calibration_record import case_warnings  # noqa: PLC0415
-        from generator.loading import start_warnings  # noqa: PLC0415
-        from postproc.hand_calc import case_warnings as beam_warnings  # noqa: PLC0415
-
         if self.rank == 0:
-            for warning in case_warnings(self.case_file) + start_warnings(self.case) + beam_warnings(self.case):
+            for warning in case_warnings(self.case_file, self.case):
                 self._say(f"warning: {warning}")
 
     def _all_ranks_done(self) -> None:

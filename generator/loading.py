@@ -490,7 +490,6 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
     # over one period T1, a ramp that leaves that mode unexcited (a step start sends a wave that can lift
     # the beam off its supports), and the settling drag damps critically a mode of SETTLING_PERIODS x T1
     period = first_bending_period(case)
-    ramp = period
     settle = None
     after_hold: list[str] = []
     if hold_steps and restart_file is None:
@@ -498,7 +497,7 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
         masses = spec.masses()
         scale = [{"type": int(t), "factor": num(float(masses[spec.types == t].mean()) / tau)}
                  for t in np.unique(spec.types)]
-        settle = {"tau": num(tau), "scale": scale}
+        settle = {"tau": num(tau), "scale": scale, "period": num(SETTLING_PERIODS * period)}
         after_hold = ["unfix settle", f"fix damping all damping/cundall {num(L.local_damping)} {num(L.local_damping)}"]
     steel_groups = _steel_groups(spec)
     ctx = _base_ctx(case, f"{L.test.replace('_', ' ')} loading", case_file, case_hash, data_file, restart_file,
@@ -506,7 +505,7 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
     ctx.update(
         velocity=num(L.roller_velocity),
         hold_time=num(hold_time),
-        ramp={"time": num(ramp), "period": num(period)},
+        ramp_time=num(period),
         settle=settle,
         rollers=rollers,
         wall=_wall_ctx(w),
@@ -528,7 +527,7 @@ def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fi
     deck = render("lammps", "load_bending.lmp.j2", ctx)
     return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test,
                        rollers=[{k: r[k] for k in ("name", "role", "x", "z", "radius", "seating_shift")} for r in rollers],
-                       weight=weight, hold_time=hold_time, hold_steps=hold_steps, ramp_time=ramp, after_hold=after_hold,
+                       weight=weight, hold_time=hold_time, hold_steps=hold_steps, ramp_time=period, after_hold=after_hold,
                        steel_types=steel_groups, data_specimen=data_specimen, data_file=data_file,
                        n_bearing_bonds=n_bearing, contact_table=model["contacts"],
                        has_energy_budget=True)

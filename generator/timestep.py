@@ -81,6 +81,16 @@ def levers(kind: str, ra: np.ndarray, rb: np.ndarray, length: np.ndarray) -> tup
     return np.zeros_like(length), np.zeros_like(length)
 
 
+def _wall_rows(radii: np.ndarray, masses: np.ndarray, wall_kn: float, wall_kt: float) -> tuple[np.ndarray, np.ndarray]:
+    """rad^2/s^2 per particle: one wall contact's share of its translation and rotation rows, the
+    tangential spring acting at the particle's surface (``masses`` as floats)."""
+    inertia = 0.4 * masses * radii**2
+    sm, si = np.sqrt(masses), np.sqrt(inertia)
+    row_u = wall_kn / masses + wall_kt * radii / (sm * si)
+    row_t = wall_kt * radii**2 / inertia + wall_kt * radii / (sm * si)
+    return np.array(row_u, dtype=float) * np.ones(len(radii)), np.array(row_t, dtype=float) * np.ones(len(radii))
+
+
 def frequency_bound(radii: np.ndarray, masses: np.ndarray, bonds: BondStiffness,
                     wall_kn: float = 0.0, wall_kt: float = 0.0) -> float:
     """Upper bound (rad/s) on the highest natural frequency of the linearised assembly (block Gershgorin).
@@ -88,14 +98,10 @@ def frequency_bound(radii: np.ndarray, masses: np.ndarray, bonds: BondStiffness,
     ``wall_kn``, ``wall_kt`` (N/m): one wall contact on every particle, its tangential spring acting
     at the particle's surface.
     """
-    n = len(radii)
     m = np.asarray(masses, dtype=float)
     inertia = 0.4 * m * radii**2
     sm, si = np.sqrt(m), np.sqrt(inertia)
-    row_u = (wall_kn / m) + wall_kt * radii / (sm * si)
-    row_t = wall_kt * radii**2 / inertia + wall_kt * radii / (sm * si)
-    row_u = np.array(row_u, dtype=float) * np.ones(n)
-    row_t = np.array(row_t, dtype=float) * np.ones(n)
+    row_u, row_t = _wall_rows(radii, m, wall_kn, wall_kt)
     if len(bonds.pairs):
         a, b = bonds.pairs[:, 0], bonds.pairs[:, 1]
         la, lb = bonds.lever_a, bonds.lever_b
@@ -113,13 +119,9 @@ def frequency_bound(radii: np.ndarray, masses: np.ndarray, bonds: BondStiffness,
 
 def _wall_terms(radii: np.ndarray, masses: np.ndarray, wall_kn: float, wall_kt: float) -> float:
     """rad^2/s^2: the largest row of one wall contact on any particle (translation or rotation)."""
-    if not (wall_kn or wall_kt) or not len(radii):
+    if not len(radii):
         return 0.0
-    m = np.asarray(masses, dtype=float)
-    inertia = 0.4 * m * radii**2
-    sm, si = np.sqrt(m), np.sqrt(inertia)
-    row_u = wall_kn / m + wall_kt * radii / (sm * si)
-    row_t = wall_kt * radii**2 / inertia + wall_kt * radii / (sm * si)
+    row_u, row_t = _wall_rows(radii, np.asarray(masses, dtype=float), wall_kn, wall_kt)
     return float(max(row_u.max(), row_t.max()))
 
 
