@@ -5,7 +5,7 @@
 The folder holds a uniaxial case (a copy of cases/ucs_thesis.toml), a history, ``--frames`` atom frames
 of ``--particles`` particles (random positions in the cylinder, each frame moved a little), a bond list
 of 1.2 x ``--cracks`` bonds and ``--cracks`` broken bonds spread over the test. It then runs what
-``cdem report`` runs after the curve analysis (``postproc.analysis.analyse_run``: catalogue, rosettes,
+``cdem report`` runs after the curve analysis (``cdem.postproc.analysis.analyse_run``: catalogue, rosettes,
 stereonet, apertures, spheres, coordination, fragments, density, VTK series) and the offscreen picture,
 and prints wall time and peak resident memory next to the size of one frame in memory.
 """
@@ -25,7 +25,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from generator.loading import FRAME_COLUMNS  # noqa: E402
+from cdem.generator.loading import FRAME_COLUMNS  # noqa: E402
 
 
 def _frame_text(step: int, ids, x, r, rng) -> str:
@@ -115,8 +115,8 @@ def main() -> None:
     import matplotlib.pyplot  # noqa: F401  (the libraries' own memory, counted before the analyses)
     import vtk  # noqa: F401
 
-    from postproc.analysis import analyse_run
-    from postproc.vtk_export import render_picture
+    from cdem.postproc.analysis import analyse_run
+    from cdem.postproc.vtk_export import render_picture
 
     rss_libs = rss_mb()
     t1 = time.time()

@@ -3,7 +3,7 @@ released can be told afterwards.
 
 LAMMPS' bpm/rotational records a broken bond's ids, step and position, not which term of its
 criterion broke it. Every history chunk, each rank rebuilds the elastic state of the bonds it owns
-from positions and orientations (``cdem.bond_energy``: the engine's own force law, before its
+from positions and orientations (``cdem.run.bond_energy``: the engine's own force law, before its
 smoothing) and keeps, per bond, the latest ratios of the criterion's four terms, F_n / F_cr (tension
 positive), |F_s| / F_cs, |T_b| / T_cb and |T_t| / T_ct, with the step, the work done on the bond so
 far (the energy it takes away when it breaks) and, as an upper estimate, the energy it would hold at
@@ -45,8 +45,8 @@ class BondStateRecorder:
     """Per-rank table of the latest step, criterion ratios and work done of every concrete bond seen."""
 
     def __init__(self, bond_table: list[dict], reference, rank: int, folder: Path):
-        """``reference``: ``cdem.energy_states.BondReference`` of the specimen the loading started from."""
-        from cdem.energy_states import BondTable  # noqa: PLC0415
+        """``reference``: ``cdem.run.energy_states.BondReference`` of the specimen the loading started from."""
+        from cdem.run.energy_states import BondTable  # noqa: PLC0415
 
         self.table = BondTable(bond_table)
         self.reference = reference
@@ -65,12 +65,12 @@ class BondStateRecorder:
                 "compute         cdem_bond_atoms all property/local batom1 batom2 btype"]
 
     def record(self, lmp, step: int, arrays) -> dict | None:
-        """Rebuild the local bonds' states (``arrays``: ``cdem.energy_states.AtomArrays``), keep them, and
-        return the per-bond sample (``cdem.energy_states.bond_sample``) with the work done on each bond
+        """Rebuild the local bonds' states (``arrays``: ``cdem.run.energy_states.AtomArrays``), keep them, and
+        return the per-bond sample (``cdem.run.energy_states.bond_sample``) with the work done on each bond
         (``work``, J), None where the rank has none."""
         from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY  # noqa: PLC0415
 
-        from cdem.energy_states import bond_sample  # noqa: PLC0415
+        from cdem.run.energy_states import bond_sample  # noqa: PLC0415
 
         rows = lmp._lmp.numpy.extract_compute("cdem_bond_force", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
         atoms = lmp._lmp.numpy.extract_compute("cdem_bond_atoms", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)

@@ -39,7 +39,7 @@ from cdem import __version__
 from cdem.errors import CdemError
 from cdem.io import write_json, write_text
 from cdem.sweep import Variant, parse_sets, run_variants, set_dotted, table_rows, write_table
-from generator.case import load_case, parse_case, resolved_case_data
+from cdem.generator.case import load_case, parse_case, resolved_case_data
 
 TARGETS = ("E", "nu", "fc", "ft")
 TARGET_RANGE = {"E": (1e8, 1e12), "nu": (0.0, 0.5), "fc": (1e5, 1e9), "ft": (1e4, 1e8)}  # Pa, -, Pa, Pa

@@ -14,8 +14,8 @@ from cdem.errors import CaseError, CdemError, RunInterrupted
 
 
 def _validate(args) -> int:
-    from generator.case import case_hash, load_case, specimen_volume  # noqa: PLC0415
-    from generator.grading import particle_counts, size_bins  # noqa: PLC0415
+    from cdem.generator.case import case_hash, load_case, specimen_volume  # noqa: PLC0415
+    from cdem.generator.grading import particle_counts, size_bins  # noqa: PLC0415
 
     case = load_case(args.case)
     print(f"{args.case}: valid (case hash {case_hash(case)})")
@@ -57,7 +57,7 @@ def _validate(args) -> int:
             print(f"               note: bonds.friction_angle = {case.bonds.friction_angle} deg is recorded but bpm/rotational "
                   "has no friction term in its breakage criterion")
     if case.has_steel:
-        from generator.reinforcement import steel_layout  # noqa: PLC0415
+        from cdem.generator.reinforcement import steel_layout  # noqa: PLC0415
 
         lay = steel_layout(case)
         st = case.steel
@@ -76,7 +76,7 @@ def _validate(args) -> int:
 
 def _run(args) -> int:
     from cdem.runner import Runner  # noqa: PLC0415
-    from postproc.report import headline  # noqa: PLC0415
+    from cdem.postproc.report import headline  # noqa: PLC0415
 
     out = args.out or str(Path("runs") / Path(args.case).stem)
     if args.ranks > 1:
@@ -101,7 +101,7 @@ def _launch_on_ranks(args, out: str) -> int:
     import subprocess  # noqa: PLC0415
 
     from cdem.runner import Runner  # noqa: PLC0415
-    from generator.case import load_case  # noqa: PLC0415
+    from cdem.generator.case import load_case  # noqa: PLC0415
 
     if any(k in os.environ for k in ("PMI_RANK", "PMI_SIZE", "OMPI_COMM_WORLD_SIZE")):
         raise CdemError("--ranks starts its own MPI jobs: run `cdem run --ranks N` without mpiexec")
@@ -118,7 +118,7 @@ def _launch_on_ranks(args, out: str) -> int:
 
 
 def _report(args) -> int:
-    from postproc.report import headline, make_report  # noqa: PLC0415
+    from cdem.postproc.report import headline, make_report  # noqa: PLC0415
 
     s = make_report(args.folder)
     print(f"{args.folder}: summary.json, report.md and plots written")
@@ -136,8 +136,8 @@ def _report(args) -> int:
 
 
 def _cracks(args) -> int:
-    from postproc.analysis import crack_analysis  # noqa: PLC0415
-    from postproc.run_folder import RunFolder  # noqa: PLC0415
+    from cdem.postproc.analysis import crack_analysis  # noqa: PLC0415
+    from cdem.postproc.run_folder import RunFolder  # noqa: PLC0415
 
     if not 0.0 < args.bin <= 90.0 or abs(180.0 / args.bin - round(180.0 / args.bin)) > 1e-9:
         raise CdemError(f"--bin: the rosette bin width must divide 180 and lie in (0, 90] degrees, got {args.bin:g}")
@@ -179,9 +179,9 @@ def _positive_list(text: str, name: str) -> list[float]:
 
 
 def _sphere(args) -> int:
-    from postproc.analysis import sphere_analysis  # noqa: PLC0415
-    from postproc.run_folder import RunFolder  # noqa: PLC0415
-    from postproc.spheres import Sphere  # noqa: PLC0415
+    from cdem.postproc.analysis import sphere_analysis  # noqa: PLC0415
+    from cdem.postproc.run_folder import RunFolder  # noqa: PLC0415
+    from cdem.postproc.spheres import Sphere  # noqa: PLC0415
 
     centre = _floats(args.center, 3, "center")
     if not 0 < args.radius < 100:
@@ -196,7 +196,7 @@ def _sphere(args) -> int:
 
 
 def _vtk(args) -> int:
-    from postproc.vtk_export import export_vtk, render_picture  # noqa: PLC0415
+    from cdem.postproc.vtk_export import export_vtk, render_picture  # noqa: PLC0415
 
     files = export_vtk(args.folder)
     pic = render_picture(args.folder, None, Path(args.folder) / "particles_end.png")
@@ -205,7 +205,7 @@ def _vtk(args) -> int:
 
 
 def _compare(args) -> int:
-    from postproc.compare import compare_with_experiment  # noqa: PLC0415
+    from cdem.postproc.compare import compare_with_experiment  # noqa: PLC0415
 
     res = compare_with_experiment(args.folder, args.experiment)
     name = Path(args.experiment).stem
@@ -278,7 +278,7 @@ def _recheck(args) -> int:
 
 
 def _timestep(args) -> int:
-    from cdem.stability import GROWTH_LIMIT, probe_folder  # noqa: PLC0415
+    from cdem.run.stability import GROWTH_LIMIT, probe_folder  # noqa: PLC0415
 
     folder = Path(args.folder)
     if not (folder / "case.toml").is_file() or not (folder / "specimen" / "specimen.json").is_file():
@@ -310,9 +310,9 @@ def _timestep(args) -> int:
 
 
 def _doctor(args) -> int:
-    from cdem.engine import Lammps  # noqa: PLC0415
+    from cdem.run.engine import Lammps  # noqa: PLC0415
 
-    from cdem.plugin_build import plugin_path  # noqa: PLC0415
+    from cdem.run.plugin_build import plugin_path  # noqa: PLC0415
 
     lib = plugin_path()  # compiles the bond plugin if its sources changed
     with Lammps() as lmp:
@@ -324,7 +324,7 @@ def _doctor(args) -> int:
         missing += [f"{k} {s} (plugin)" for k, s in (("bond", "cdem"), ("fix", "cdem/bond/breaks"))
                     if not lmp._lmp.has_style(k, s)]
         print(f"bond plugin {lib.name} built and loaded")
-    from cdem import liggghts  # noqa: PLC0415
+    from cdem.run import liggghts  # noqa: PLC0415
 
     if liggghts.available():
         print(f"{liggghts.smoke_test()} runs from {liggghts.library_path()} (packing.engine = \"liggghts\")")

@@ -108,3 +108,14 @@ def read_user_text(path: str | os.PathLike, limit: int) -> str:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise UnreadableFile(f"{p} is not UTF-8 text (byte {exc.start} is 0x{data[exc.start]:02x})") from None
+
+
+@contextmanager
+def working_dir(path: str | os.PathLike) -> Iterator[None]:
+    """Run the block in ``path`` (engines write their logs and dumps relative to it), then go back."""
+    old = Path.cwd()
+    os.chdir(path)
+    try:
+        yield
+    finally:
+        os.chdir(old)

@@ -12,7 +12,7 @@ from pathlib import Path
 from cdem.errors import CdemError
 from cdem.io import write_json
 from cdem.sweep import Variant, run_variants
-from generator.case import VELOCITY_KEY, load_case, resolved_case_data
+from cdem.generator.case import VELOCITY_KEY, load_case, resolved_case_data
 
 
 def rate_study(case_file: str, out: str, factors: list[float], progress: bool = True, jobs: int | None = None) -> dict:

@@ -1,6 +1,6 @@
 """Run a case end to end: specimen (packing) -> bonded deck -> chunked loading -> history and summary.
 
-The engine is driven through ``cdem.engine.Lammps``; under ``mpiexec`` every rank makes the same
+The engine is driven through ``cdem.run.engine.Lammps``; under ``mpiexec`` every rank makes the same
 calls and only rank 0 writes files (the engine reads data and restart files on rank 0 only).
 
 Run folder layout::
@@ -23,36 +23,24 @@ Run folder layout::
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
 import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 
 from cdem import __version__
 from cdem.errors import RunFolderError, RunInterrupted
-from cdem.io import write_json, write_text
-from generator.case import BENDING, Case, case_hash, load_case, resolved_case_data, specimen_hash
-from generator.loading import FRAME_COLUMNS
+from cdem.io import working_dir, write_json, write_text
+from cdem.generator.case import BENDING, Case, case_hash, load_case, resolved_case_data, specimen_hash
+from cdem.generator.loading import FRAME_COLUMNS
 
 DECK_NAMES = {"uniaxial_compression": "load_ucs", "uniaxial_tension": "load_tension", "brazilian_splitting": "load_brazilian",
               "three_point_bending": "load_bending",
               "four_point_bending": "load_bending", "bar_tension": "load_bar"}
-
-
-@contextlib.contextmanager
-def working_dir(path: Path) -> Iterator[None]:
-    old = Path.cwd()
-    os.chdir(path)
-    try:
-        yield
-    finally:
-        os.chdir(old)
 
 
 @dataclass
@@ -65,8 +53,8 @@ def case_warnings(case_file: str | Path, case: Case) -> list[str]:
     """Everything `cdem validate` and `cdem run` warn about before an engine starts: a calibration record
     that does not vouch for the case, a settling hold too short for the beam, a jack stopping before the bars yield."""
     from cdem.calibration_record import case_warnings as record_warnings  # noqa: PLC0415
-    from generator.loading import start_warnings  # noqa: PLC0415
-    from postproc.hand_calc import case_warnings as beam_warnings  # noqa: PLC0415
+    from cdem.generator.loading import start_warnings  # noqa: PLC0415
+    from cdem.postproc.hand_calc import case_warnings as beam_warnings  # noqa: PLC0415
 
     return record_warnings(case_file) + start_warnings(case) + beam_warnings(case)
 
@@ -128,7 +116,7 @@ class Runner:
     def run(self, resume: bool = False, force: bool = False, specimen_only: bool = False) -> RunResult:
         """Pack (or reuse) the specimen and run the test; ``specimen_only`` stops after the specimen
         (the folder then holds specimen/ for later runs of cases with the same specimen hash)."""
-        from cdem.engine import Lammps, preload_mpi  # noqa: PLC0415
+        from cdem.run.engine import Lammps, preload_mpi  # noqa: PLC0415
 
         preload_mpi()
         t_start = time.time()
@@ -145,7 +133,7 @@ class Runner:
         """Check the folder (cdem writes only into a new, empty or its own run folder; ``--force`` clears only
         its own entries), then take its lock; every rank agrees on the outcome before anything is written."""
         from cdem import folder as run_folder  # noqa: PLC0415
-        from cdem.engine import mpi_any  # noqa: PLC0415
+        from cdem.run.engine import mpi_any  # noqa: PLC0415
 
         problem = None
         try:
@@ -213,15 +201,15 @@ class Runner:
             self._json("run.json", meta)
             raise
 
-        from postproc.broken import read_broken_bonds  # noqa: PLC0415
-        from postproc.summary import summarize  # noqa: PLC0415
+        from cdem.postproc.broken import read_broken_bonds  # noqa: PLC0415
+        from cdem.postproc.summary import summarize  # noqa: PLC0415
 
         history["broken"] = read_broken_bonds(self.out / "broken_bonds.dump")
 
         summary = summarize(self.case, history, spec_report, ranks=self.nprocs,
                             wall_time_s=time.time() - t_start, n_bonds=len(spec.bonds), folder=self.out)
         if "servo" in history:
-            from cdem.servo import control_summary  # noqa: PLC0415
+            from cdem.run.servo import control_summary  # noqa: PLC0415
 
             summary["stress_rate_control"] = control_summary(history["servo"], history["rows"])
         ratio, limit = summary.get("kinetic_to_work_median_prepeak"), summary.get("kinetic_to_work_limit")
@@ -251,7 +239,7 @@ class Runner:
         """Every rank waits here for rank 0's files: under mpiexec a rank that left first could let the
         launcher end the job before summary.json was written (seen as exit code 0 without a summary)."""
         if self.nprocs > 1:
-            from cdem.engine import mpi_barrier  # noqa: PLC0415
+            from cdem.run.engine import mpi_barrier  # noqa: PLC0415
 
             mpi_barrier()
 
@@ -275,7 +263,7 @@ class Runner:
 
     def _read_specimen(self):
         """(specimen, report, 0.0) from the folder's specimen/ when it holds this case's specimen, else None."""
-        from generator.specimen import read_folder_specimen  # noqa: PLC0415
+        from cdem.generator.specimen import read_folder_specimen  # noqa: PLC0415
 
         report_path = self.out / "specimen" / "specimen.json"
         if not report_path.exists():
@@ -288,8 +276,8 @@ class Runner:
 
     def _lammps_specimen(self):
         """Pack with LAMMPS: placement, radius growth in the mould, relaxation, bonding."""
-        from cdem.engine import Lammps  # noqa: PLC0415
-        from generator.packing import pack, plan_packing  # noqa: PLC0415
+        from cdem.run.engine import Lammps  # noqa: PLC0415
+        from cdem.generator.packing import pack, plan_packing  # noqa: PLC0415
 
         t0 = time.time()
         plan = plan_packing(self.case, str(self.case_file), self.hash, "specimen/initial.data")
@@ -321,13 +309,13 @@ class Runner:
     def _liggghts_specimen(self):
         """Pack with LIGGGHTS in a child process (rank 0 only; other ranks wait for its files), then
         bond the packed assembly here (the same rules as the LAMMPS packing's last steps)."""
-        from cdem.deck_guard import deck_commands  # noqa: PLC0415
+        from cdem.generator.deck_guard import deck_commands  # noqa: PLC0415
         from cdem.errors import SpecimenError  # noqa: PLC0415
-        from cdem.liggghts import run_stage  # noqa: PLC0415
-        from generator.grading import grading_error  # noqa: PLC0415
-        from generator.handover import concrete_volume, packed_specimen, read_assembly  # noqa: PLC0415
-        from generator.liggghts_packing import plan_liggghts_packing, template_radii  # noqa: PLC0415
-        from generator.packing import bond_packed  # noqa: PLC0415
+        from cdem.run.liggghts import run_stage  # noqa: PLC0415
+        from cdem.generator.grading import grading_error  # noqa: PLC0415
+        from cdem.generator.handover import concrete_volume, packed_specimen, read_assembly  # noqa: PLC0415
+        from cdem.generator.liggghts_packing import plan_liggghts_packing, template_radii  # noqa: PLC0415
+        from cdem.generator.packing import bond_packed  # noqa: PLC0415
 
         t0 = time.time()
         case = self.case
@@ -408,7 +396,7 @@ class Runner:
 
     def _bar_specimen(self):
         """A steel bar needs no packing: its spheres and bonds come from the layout."""
-        from generator.specimen import bar_specimen  # noqa: PLC0415
+        from cdem.generator.specimen import bar_specimen  # noqa: PLC0415
 
         spec = bar_specimen(self.case)
         report = {"n_particles": 0, "n_steel": spec.n_steel, "n_bonds": int(len(spec.bonds)),
@@ -422,9 +410,9 @@ class Runner:
         return spec, report, 0.0
 
     def _load(self, spec, resume: bool):
-        from cdem.engine import Lammps  # noqa: PLC0415
-        from cdem.measure import measure_for  # noqa: PLC0415
-        from generator.loading import plan_loading  # noqa: PLC0415
+        from cdem.run.engine import Lammps  # noqa: PLC0415
+        from cdem.run.measure import measure_for  # noqa: PLC0415
+        from cdem.generator.loading import plan_loading  # noqa: PLC0415
 
         case = self.case
         chunk = None  # steps per history row: the plan's, or on resume the run's own
@@ -433,7 +421,7 @@ class Runner:
         earlier = 0.0  # loading wall time (s) spent before the checkpoint
         servo = None
         if case.loading.control == "stress_rate":
-            from cdem.servo import StressRateServo  # noqa: PLC0415
+            from cdem.run.servo import StressRateServo  # noqa: PLC0415
 
             servo = StressRateServo(case.loading.stress_rate, case.loading.platen_velocity, 1.0, case.material.young_modulus)
         found = self._checkpoints(echo=self._say) if resume else []
@@ -448,7 +436,7 @@ class Runner:
             if servo is not None:
                 servo = StressRateServo.from_state(state["servo"])
             if self.rank == 0:
-                from cdem import checkpoint  # noqa: PLC0415
+                from cdem.run import checkpoint  # noqa: PLC0415
 
                 recorded = case.has_concrete and case.bonds.model == "bpm"  # the bond-state recorder's tables
                 checkpoint.restore(self.out, ck, self.out / "bond_states" if recorded else None)
@@ -480,7 +468,7 @@ class Runner:
             bar = tqdm(total=max_steps, unit="step", desc=f"{case.meta.name} loading", dynamic_ncols=True)
         own_style = case.own_bond_style
         if own_style:
-            from cdem.plugin_build import copy_into  # noqa: PLC0415
+            from cdem.run.plugin_build import copy_into  # noqa: PLC0415
 
             if self.rank == 0:
                 copy_into(self.out)  # compiled once per source version; the deck loads the folder's copy
@@ -490,7 +478,7 @@ class Runner:
             states = energy = None
             if case.has_concrete:
                 from cdem.bond_states import BondStateRecorder  # noqa: PLC0415
-                from cdem.energy_states import BondReference, EnergySampler, SteelTable  # noqa: PLC0415
+                from cdem.run.energy_states import BondReference, EnergySampler, SteelTable  # noqa: PLC0415
 
                 # the bonds' reference state: the specimen the loading deck reads
                 reference = BondReference(plan.data_specimen if plan.data_specimen is not None else spec)
@@ -611,7 +599,7 @@ class Runner:
     def _sample(lmp, states, energy, chunk_done: bool = False) -> dict:
         """Bond states (kept for the crack modes) and the energy columns of this step's row; the
         engine's chunk-averaged powers exist once a chunk has run (``chunk_done``), zero before."""
-        from cdem.energy_states import ENGINE_COLUMNS, AtomArrays, engine_powers  # noqa: PLC0415
+        from cdem.run.energy_states import ENGINE_COLUMNS, AtomArrays, engine_powers  # noqa: PLC0415
 
         arrays = AtomArrays(lmp)
         bonds = states.record(lmp, lmp.step(), arrays) if states is not None else None
@@ -652,13 +640,13 @@ class Runner:
             os.replace(f"dumps/atoms.{label}.dump.tmp", f"dumps/atoms.{label}.dump")
 
     def _checkpoints(self, echo=None) -> list:
-        from cdem import checkpoint  # noqa: PLC0415
+        from cdem.run import checkpoint  # noqa: PLC0415
 
         return checkpoint.find(self.out, echo)
 
     def _write_restart(self, lmp, step: int) -> None:
         """The engine's restart file of ``step`` into a fresh hidden checkpoint folder (collective)."""
-        from cdem import checkpoint  # noqa: PLC0415
+        from cdem.run import checkpoint  # noqa: PLC0415
 
         if self.rank == 0:
             checkpoint.begin(self.out, step)
@@ -668,7 +656,7 @@ class Runner:
     def _checkpoint(self, rows: list[dict], elapsed: float, states) -> None:
         """Complete checkpoint/step<N>/ begun by ``_write_restart``: runner state, bond states and the appended
         files' sizes; the last two checkpoints are kept."""
-        from cdem import checkpoint  # noqa: PLC0415
+        from cdem.run import checkpoint  # noqa: PLC0415
 
         if states is not None:
             states.save()  # every rank's table, before rank 0 copies them
@@ -713,7 +701,7 @@ class Runner:
         self._old_handlers = {}
 
     def _stop_requested(self) -> bool:
-        from cdem.engine import mpi_any  # noqa: PLC0415
+        from cdem.run.engine import mpi_any  # noqa: PLC0415
 
         return mpi_any(getattr(self, "_signals", 0) > 0) if self.nprocs > 1 else getattr(self, "_signals", 0) > 0
 
@@ -761,7 +749,7 @@ def past_stop_fraction(rows: list[dict], peak_idx: int, fraction: float, min_pea
 
 class QuasiStaticMonitor:
     """Warns once while the run goes on when the quasi-static rule of the summary
-    (``postproc.summary.QUASI_STATIC_RULE``), applied to the rows so far, fails.
+    (``cdem.postproc.summary.QUASI_STATIC_RULE``), applied to the rows so far, fails.
 
     It looks only while the load rises and once ``window`` rows lie above ``min_stress`` (the start-up
     of loading, when the boundary work is still tiny); the summary applies the same rule to the whole
@@ -776,7 +764,7 @@ class QuasiStaticMonitor:
         self.warned = False
 
     def check(self, rows: list[dict], peak_idx: int) -> str | None:
-        from postproc.summary import prepeak_kinetic_ratio  # noqa: PLC0415
+        from cdem.postproc.summary import prepeak_kinetic_ratio  # noqa: PLC0415
 
         if self.warned or peak_idx != len(rows) - 1 or len(rows) <= self.window:
             return None

@@ -30,7 +30,7 @@ import tomli_w
 
 from cdem.errors import CdemError
 from cdem.io import write_json, write_text
-from generator.case import load_case, resolved_case_data, specimen_hash
+from cdem.generator.case import load_case, resolved_case_data, specimen_hash
 
 # summary keys tabulated per test (when present)
 TABLE_KEYS = {

@@ -311,7 +311,7 @@ class Loading(Section):
     @property
     def safety(self) -> float:
         """The fraction of the time step rule's bound in use."""
-        from generator.timestep import DEFAULT_SAFETY  # noqa: PLC0415
+        from cdem.generator.timestep import DEFAULT_SAFETY  # noqa: PLC0415
 
         return self.timestep_safety if self.timestep_safety is not None else DEFAULT_SAFETY[self.timestep_rule]
 
@@ -707,7 +707,7 @@ def _check_rollers(case: "Case") -> None:
 
 def estimated_particles(case: "Case") -> int:
     """Expected concrete particle count of the sieve curve (eq. 3.1 per bin), before any sampling."""
-    from generator.grading import particle_counts, size_bins  # noqa: PLC0415
+    from cdem.generator.grading import particle_counts, size_bins  # noqa: PLC0415
 
     g = case.grading
     bins = size_bins(g.sieve_sizes, g.passing, g.d_min)

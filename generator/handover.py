@@ -3,7 +3,7 @@
 The worker writes the assembly as the engine holds it (``assembly.npz``: id, x, radius, density, all
 doubles). ``packed_specimen`` turns it into an unbonded ``Specimen`` with the same count, radii and
 positions, ordered by LIGGGHTS atom id; ``write_data`` keeps every double exactly (17 digits), so
-LAMMPS reads the very assembly LIGGGHTS packed. Bonding (``generator.packing.bond_packed``) follows.
+LAMMPS reads the very assembly LIGGGHTS packed. Bonding (``cdem.generator.packing.bond_packed``) follows.
 Lengths in m, density kg/m^3.
 """
 

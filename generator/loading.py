@@ -18,7 +18,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .case import BENDING, Case, bending_geometry, first_bending_period
-from cdem.plugin_build import PLUGIN_FOLDER, plugin_path
+from cdem.paths import PLUGIN_FILE
 
 from .micro import (CDEM_BOND_STATE_SIZE, CdemBondCoeffs, bond_coeffs, cdem_bond_stiffness, contact_coeffs,
                     steel_bond_coeffs, type_pairs, wall_coeffs)
@@ -169,7 +169,7 @@ def model_context(case: Case, spec: Specimen, bearing: bool = False) -> tuple[di
         "own_style": own_style,
         "bond_model": " and ".join(m for m in (case.bonds.model if case.bonds is not None else None,
                                                  "steel" if case.has_steel and case.steel_bond == "cdem" else None) if m),
-        "plugin_file": f"{PLUGIN_FOLDER}/{plugin_path(build=False).name}" if own_style else "",
+        "plugin_file": PLUGIN_FILE if own_style else "",
         # per-atom bond state: every bond of the most bonded particle (newton_bond off keeps both ends)
         "state_columns": int(degree) * CDEM_BOND_STATE_SIZE,
         "hybrid": hybrid,

@@ -15,7 +15,7 @@
    thesis grading and spoilt its sieve curve; a bpm/rotational bond carries moments, so one bond
    already fixes a particle, unlike PFC's contact bonds for which the rule was written.
 
-The engine is driven through the object passed in (``cdem.engine.Lammps``); nothing is imported here.
+The engine is driven through the object passed in (``cdem.run.engine.Lammps``); nothing is imported here.
 """
 
 from __future__ import annotations

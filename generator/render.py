@@ -11,7 +11,7 @@ from typing import Any
 import jinja2
 
 from cdem import __version__
-from cdem.deck_guard import safe_label
+from cdem.generator.deck_guard import safe_label
 
 TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "templates"
 ENGINES = {"lammps": TEMPLATE_DIR / "lammps", "liggghts": TEMPLATE_DIR / "liggghts"}

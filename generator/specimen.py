@@ -1,7 +1,7 @@
 """The specimen: particles (centres, radii, radius classes) and bonds, written as a LAMMPS data file.
 
 ``initial_assembly`` samples the sieve curve and places the particles at a reduced size without
-overlap; ``generator.packing`` then densifies it in the engine. Lengths in m, density kg/m^3.
+overlap; ``cdem.generator.packing`` then densifies it in the engine. Lengths in m, density kg/m^3.
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Broken bonds as LAMMPS writes them (``dump local`` of bpm/rotational's store/local fix or of the
-toolkit's fix cdem/bond/breaks), read frame by frame (``postproc.dumps``) into one table: id1, id2,
+toolkit's fix cdem/bond/breaks), read frame by frame (``cdem.postproc.dumps``) into one table: id1, id2,
 step, x, y, z (m, the bond's centre at breakage) and, where stored, xref, yref, zref (at bonding).
 The toolkit's bond style adds the failure mode (code 1-4: tension, shear, bending, twisting), the
 normal force (N, tension positive), the shear force, bending and twisting moments (N, N m) and the

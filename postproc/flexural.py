@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from generator.case import Case, bending_geometry
+from cdem.generator.case import Case, bending_geometry
 
 from .summary import QUASI_STATIC_RULE, prepeak_kinetic_ratio
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from cdem.io import write_json, write_text
-from generator.case import load_case
+from cdem.generator.case import load_case
 
 from .broken import read_broken_bonds
 from .figures import finish as _finish

@@ -41,7 +41,7 @@ class RunFolder:
 
     @cached_property
     def case(self):
-        from generator.case import load_case  # noqa: PLC0415
+        from cdem.generator.case import load_case  # noqa: PLC0415
 
         return load_case(self.path / "case.toml")
 

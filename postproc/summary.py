@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from generator.case import Case
+from cdem.generator.case import Case
 
 
 def _interp_rising(stress: np.ndarray, strain: np.ndarray, level: float) -> float:

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from generator.case import Case
+from cdem.generator.case import Case
 
 
 def tension_metrics(rows: list[dict], offset: float = 0.002) -> dict[str, Any]:

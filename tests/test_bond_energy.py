@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cdem.bond_energy import BondStiffness, dashpot_power, elastic_state, qrot, quat_about
+from cdem.run.bond_energy import BondStiffness, dashpot_power, elastic_state, qrot, quat_about
 
 R0 = 0.01  # m, centre distance at bonding
 KR, KS, KT, KB = 2.0e5, 8.0e4, 3.0e-2, 4.0e-2  # N (normalised by R0: N/m = K / R0), N m/rad
@@ -78,7 +78,7 @@ def test_state_does_not_change_under_a_rigid_rotation():
     s = state(r, q1, q2)
     axis = rng.normal(size=3)
     g = quat_about(axis, 0.7)[None, :]
-    from cdem.bond_energy import qmul
+    from cdem.run.bond_energy import qmul
 
     s_rot = state(qrot(g, r), qmul(g, q1), qmul(g, q2))
     assert s_rot.linear_energy[0] == pytest.approx(s.linear_energy[0], rel=1e-6)
@@ -102,7 +102,7 @@ def test_dashpot_power_of_relative_motion():
 def test_rebuilt_bond_force_matches_the_engine():
     """Two bonded particles stretched, slid, bent and twisted: the engine's force on particle 1
     (compute bond/local b5-b7, smoothed) equals the rebuilt elastic force x (1 - B^4)."""
-    from cdem.engine import Lammps
+    from cdem.run.engine import Lammps
 
     deck = f"""
 units si
@@ -153,9 +153,9 @@ def _placed_beam_deck(name: str, folder):
     """A placed (unpacked) test beam with every near pair bonded, written as the loading stage reads it."""
     from scipy.spatial import cKDTree
 
-    from generator.case import case_hash, load_case
-    from generator.loading import plan_loading
-    from generator.specimen import initial_assembly
+    from cdem.generator.case import case_hash, load_case
+    from cdem.generator.loading import plan_loading
+    from cdem.generator.specimen import initial_assembly
 
     from conftest import DATA
 
@@ -180,8 +180,8 @@ def test_bond_reference_is_the_engines(name, tmp_path, monkeypatch):
     from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
 
     from cdem.bond_states import pair_keys
-    from cdem.energy_states import AtomArrays, BondReference, BondTable, bond_sample
-    from cdem.engine import Lammps
+    from cdem.run.energy_states import AtomArrays, BondReference, BondTable, bond_sample
+    from cdem.run.engine import Lammps
 
     spec, plan = _placed_beam_deck(name, tmp_path)
     monkeypatch.chdir(tmp_path)

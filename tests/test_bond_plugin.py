@@ -72,7 +72,7 @@ class Pair:
 
     def broken_rows(self) -> np.ndarray:
         """Every row the fix published, as dump local wrote them."""
-        from postproc.dumps import iter_frames
+        from cdem.postproc.dumps import iter_frames
 
         self.lmp.command("undump broken")  # flushes the file
         parts = [f.data.to_numpy(dtype=float) for f in iter_frames(self.dump) if len(f.data)]
@@ -94,7 +94,7 @@ class Pair:
 def run_pair(tmp_path, monkeypatch):
     """Factory: (engine, Pair) for a model and coefficients; the caller closes the engine. The engine
     runs in ``tmp_path`` (decks name files by relative paths only)."""
-    from cdem.engine import Lammps
+    from cdem.run.engine import Lammps
 
     monkeypatch.chdir(tmp_path)
 
@@ -179,7 +179,7 @@ def test_tensile_break_at_the_strength(run_pair):
 def test_scattered_strength_is_the_hashed_factor_of_the_pair(run_pair, model):
     """bonds.strength_scatter: the bond of particles 1 and 2 breaks at f sigma_t, f = 1 + cv z with z drawn
     from the hash of the two ids and the seed (recomputed here independently of the engine)."""
-    from generator.micro import bond_strength_factors
+    from cdem.generator.micro import bond_strength_factors
 
     cv, seed = 0.3, 7
     f = float(bond_strength_factors(np.array([[1, 2]]), cv, seed)[0])
@@ -198,7 +198,7 @@ def test_scattered_strength_is_the_hashed_factor_of_the_pair(run_pair, model):
 
 
 def test_strength_factors_have_the_asked_scatter_and_are_reproducible():
-    from generator.micro import bond_strength_factors
+    from cdem.generator.micro import bond_strength_factors
 
     rng = np.random.default_rng(0)
     pairs = np.sort(rng.integers(1, 10**6, size=(20000, 2)), axis=1)

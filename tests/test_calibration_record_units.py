@@ -12,7 +12,7 @@ import pytest
 
 import cdem.calibration_record as cr
 from cdem.calibrate import virtual_case_data
-from generator.case import load_case, resolved_case_data
+from cdem.generator.case import load_case, resolved_case_data
 
 CASES = Path(__file__).resolve().parent.parent / "cases"
 
@@ -78,10 +78,10 @@ def test_virtual_tests_and_hashes_leave_the_record_out():
     data = resolved_case_data(CASES / "3pb_thesis_calibrated.toml")
     v = virtual_case_data(data, "compression", (0.089, 0.178), "v")
     assert "calibration" not in v["meta"]
-    from generator.case import case_hash
+    from cdem.generator.case import case_hash
 
     plain = dict(data, meta={k: val for k, val in data["meta"].items() if k != "calibration"})
-    from generator.case import parse_case
+    from cdem.generator.case import parse_case
 
     assert case_hash(parse_case(data)) == case_hash(parse_case(plain))
 
@@ -103,8 +103,8 @@ def test_records_carry_their_specimen_and_the_state_at_the_peak(name):
 
 
 def test_specimen_fingerprint_sees_one_moved_sphere():
-    from generator.micro import radius_classes
-    from generator.specimen import Specimen
+    from cdem.generator.micro import radius_classes
+    from cdem.generator.specimen import Specimen
 
     rng = np.random.default_rng(1)
     x, r = rng.random((50, 3)) * 0.1, np.full(50, 0.004)

@@ -10,7 +10,7 @@ from cdem.calibrate import (INITIAL_SENSITIVITY, PARAMS, fit, parse_targets, rve
                             virtual_case_data)
 from cdem.errors import CdemError
 from cdem.sweep import grid_variants, parse_sets, parse_value, table_rows, write_and_validate, write_table
-from generator.case import load_case, parse_case, resolved_case_data
+from cdem.generator.case import load_case, parse_case, resolved_case_data
 
 from conftest import ROOT
 

@@ -13,9 +13,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cdem.deck_guard import deck_commands
+from cdem.generator.deck_guard import deck_commands
 from cdem.errors import CaseError
-from generator.case import Case, estimated_particles, parse_case, resolved_case_data
+from cdem.generator.case import Case, estimated_particles, parse_case, resolved_case_data
 
 ROOT = Path(__file__).resolve().parent.parent
 CASE_FILES = sorted((ROOT / "cases").rglob("*.toml")) + sorted((ROOT / "tests" / "data").glob("*.toml"))
@@ -82,10 +82,10 @@ def _deck_of(case: Case) -> str:
     if not case.has_concrete or estimated_particles(case) > 8000:
         return ""
     if case.packing.engine == "liggghts":
-        from generator.liggghts_packing import plan_liggghts_packing
+        from cdem.generator.liggghts_packing import plan_liggghts_packing
 
         return plan_liggghts_packing(case, "fuzz.toml", "0" * 16).deck
-    from generator.packing import plan_packing
+    from cdem.generator.packing import plan_packing
 
     return plan_packing(case, "fuzz.toml", "0" * 16, "specimen/initial.data").deck
 

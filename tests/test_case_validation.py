@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from cdem.errors import CaseError
-from generator.case import load_case, parse_case, stiffness_ratio_from_poisson, with_changes
+from cdem.generator.case import load_case, parse_case, stiffness_ratio_from_poisson, with_changes
 
 BAD = Path(__file__).parent / "data" / "bad"
 DATA = Path(__file__).parent / "data"
@@ -92,7 +92,7 @@ def test_several_problems_are_all_reported(tiny_case):
 
 
 def test_poisson_relation_inverts():
-    from generator.case import ALPHA
+    from cdem.generator.case import ALPHA
 
     for nu in (0.1, 0.15, 0.2, 0.25):
         ratio = stiffness_ratio_from_poisson(nu)

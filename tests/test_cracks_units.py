@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from postproc.cracks import crack_catalogue, dip_and_direction, rosette, rosette_peaks, trace_angle
+from cdem.postproc.cracks import crack_catalogue, dip_and_direction, rosette, rosette_peaks, trace_angle
 
 S45 = np.sqrt(0.5)
 
@@ -92,7 +92,7 @@ def _cube_of_particles(n: int = 8):
 
 
 def test_half_breaks_volume_share_of_a_single_cell_and_of_even_damage():
-    from postproc.crack_plots import half_breaks_volume_share
+    from cdem.postproc.crack_plots import half_breaks_volume_share
 
     centres, volumes = _cube_of_particles()
     lo, hi = np.zeros(3), np.ones(3)

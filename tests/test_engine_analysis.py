@@ -15,7 +15,7 @@ pytestmark = pytest.mark.engine
 
 @pytest.fixture(scope="module")
 def reported(tiny_run):
-    from postproc.report import make_report
+    from cdem.postproc.report import make_report
 
     return tiny_run.out, make_report(tiny_run.out)
 
@@ -49,7 +49,7 @@ def test_crack_catalogue_has_one_row_per_broken_bond(reported):
     assert cat["stress_Pa"].max() <= hist["stress_Pa"].max() + 1e-6
     assert np.all(np.diff(cat["step"].to_numpy()) >= 0)
     # a crack's size is the bond radius, within the specimen's particle radii
-    from postproc.dumps import read_frame
+    from cdem.postproc.dumps import read_frame
 
     ini = read_frame(out / "dumps" / "atoms.initial.dump").data
     assert cat["radius_m"].between(ini["radius"].min() - 1e-12, ini["radius"].max() + 1e-12).all()
@@ -59,9 +59,9 @@ def test_measurement_sphere_reads_the_platen_stress(reported):
     """At the centre of the cylinder, before the peak, the Love-Weber stress of a sphere of 15 mm radius
     (about 70 particles) equals the platen stress within 5 % in the median (the stress of a random
     packing is carried by force chains: single frames scatter by a few percent)."""
-    from postproc.analysis import sphere_series
-    from postproc.run_folder import RunFolder
-    from postproc.spheres import Sphere
+    from cdem.postproc.analysis import sphere_series
+    from cdem.postproc.run_folder import RunFolder
+    from cdem.postproc.spheres import Sphere
 
     out, _ = reported
     run = RunFolder(out)
@@ -89,8 +89,8 @@ def test_coordination_and_fragments_follow_the_bonds(reported):
 
 
 def test_vtk_files_read_back_with_vtk(reported):
-    from postproc.dumps import read_frame
-    from postproc.vtk_export import read_vtp
+    from cdem.postproc.dumps import read_frame
+    from cdem.postproc.vtk_export import read_vtp
 
     out, summ = reported
     final = read_frame(out / "dumps" / "atoms.final.dump").data
@@ -127,7 +127,7 @@ def test_cli_cracks_and_sphere(reported):
 
 def test_compare_with_a_laboratory_curve(reported, tmp_path):
     from cdem.errors import CdemError
-    from postproc.compare import compare_with_experiment
+    from cdem.postproc.compare import compare_with_experiment
 
     out, summ = reported
     csv = out.parent / "lab.csv"

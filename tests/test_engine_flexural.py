@@ -16,10 +16,10 @@ import pandas as pd
 import pytest
 
 from conftest import ROOT, run_on_two_ranks
-from generator.case import load_case
-from generator.micro import RadiusClasses, TypeMap
-from generator.specimen import read_specimen
-from postproc.broken import read_broken_bonds
+from cdem.generator.case import load_case
+from cdem.generator.micro import RadiusClasses, TypeMap
+from cdem.generator.specimen import read_specimen
+from cdem.postproc.broken import read_broken_bonds
 
 pytestmark = pytest.mark.engine
 DATA = Path(__file__).parent / "data"
@@ -54,8 +54,8 @@ def rc_beam(tmp_path_factory, request):
 def _lattice_beam(case):
     """A 20 x 5 x 5 simple-cubic beam of bonded 4 mm spheres (160 x 40 x 40 mm): a flat bottom face, so
     each roller bears on a whole row of spheres across the width."""
-    from generator.micro import radius_classes
-    from generator.specimen import Specimen
+    from cdem.generator.micro import radius_classes
+    from cdem.generator.specimen import Specimen
 
     r = 0.004
     idx = np.array([(i, j, k) for i in range(20) for j in range(5) for k in range(5)])
@@ -74,10 +74,10 @@ def test_beam_on_its_supports_carries_its_weight(tmp_path):
     """Rollers and their force measurement: a flat-bottomed bonded beam resting on its two supports under
     gravity (loading roller not yet moving) settles, and the support reactions sum to its weight within 1 %,
     half on each support."""
-    from cdem.engine import Lammps
-    from cdem.runner import working_dir
-    from generator.case import case_hash
-    from generator.loading import plan_loading
+    from cdem.run.engine import Lammps
+    from cdem.io import working_dir
+    from cdem.generator.case import case_hash
+    from cdem.generator.loading import plan_loading
 
     case = load_case(DATA / "beam_tiny.toml")
     spec = _lattice_beam(case)
@@ -133,7 +133,7 @@ def test_three_point_beam_cracks_first_at_midspan_bottom(beam):
 
 
 def test_beam_report_writes_plot_and_tables(beam):
-    from postproc.report import make_report
+    from cdem.postproc.report import make_report
 
     out, summ = beam
     s = make_report(out)
@@ -182,7 +182,7 @@ def test_reinforced_beam_layout_bonds_and_cracks(rc_beam):
     spec, rep = _specimen(out)
     steel = spec.is_steel
     case = load_case(out / "case.toml")
-    from generator.reinforcement import steel_layout
+    from cdem.generator.reinforcement import steel_layout
 
     lay = steel_layout(case)
     assert steel.sum() == lay.n == rep["n_steel"]
@@ -216,7 +216,7 @@ def test_reinforced_beam_energy_budget_closes(rc_beam):
     measured 1.9 % at the peak and at the end."""
     import pandas as pd
 
-    from postproc.report import make_report
+    from cdem.postproc.report import make_report
 
     out, _ = rc_beam
     history = pd.read_csv(out / "history.csv")
@@ -233,7 +233,7 @@ def test_reinforced_beam_energy_budget_closes(rc_beam):
 def test_reinforced_beam_report_carries_the_hand_calculation(rc_beam):
     """The cross-check of every beam report: hand-calculated stiffness, cracking and (reinforced) yield and
     ultimate loads, and the DEM / hand ratios in summary.json."""
-    from postproc.report import make_report
+    from cdem.postproc.report import make_report
 
     out, _ = rc_beam
     s = make_report(out)
@@ -268,7 +268,7 @@ def test_beam_result_unchanged_by_the_time_step_rule(beam, tmp_path):
     """The tiny beam with the first time step rule (`timestep_rule = "legacy"`, a step about 5x smaller)
     on the same specimen, holding on its supports for the same time (the hold is counted in steps):
     peak force and initial stiffness within 2 % of the default rule's."""
-    from generator.loading import plan_loading
+    from cdem.generator.loading import plan_loading
 
     out, summ = beam
     legacy = tmp_path / "legacy"

@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cdem import liggghts
+from cdem.run import liggghts
 from cdem.errors import EngineError
-from generator.case import load_case
-from generator.handover import read_assembly
-from generator.liggghts_packing import plan_liggghts_packing
+from cdem.generator.case import load_case
+from cdem.generator.handover import read_assembly
+from cdem.generator.liggghts_packing import plan_liggghts_packing
 
 DATA = Path(__file__).parent / "data"
 CASE = DATA / "ucs_tiny_liggghts.toml"
@@ -83,7 +83,7 @@ def test_both_ends_are_seated_on_their_platens(packed):
 
 
 def test_hand_over_keeps_count_radii_and_positions_exactly(packed, monkeypatch):
-    from cdem.engine import Lammps
+    from cdem.run.engine import Lammps
 
     monkeypatch.chdir(packed)  # decks name files by relative paths only
     a = read_assembly(packed / "liggghts" / "assembly.npz")
@@ -102,8 +102,8 @@ def test_hand_over_keeps_count_radii_and_positions_exactly(packed, monkeypatch):
 
 
 def _passing(run: Path) -> np.ndarray:
-    from generator.grading import passing_fractions
-    from generator.specimen import read_specimen
+    from cdem.generator.grading import passing_fractions
+    from cdem.generator.specimen import read_specimen
 
     report = json.loads((run / "specimen" / "specimen.json").read_text())
     spec = read_specimen(run / "specimen" / "specimen.data", None, 2500.0, report["n_bond_types"])

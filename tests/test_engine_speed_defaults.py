@@ -33,8 +33,8 @@ def test_cylinder_result_unchanged_by_the_time_step_rule(tiny_run, tmp_path):
     assert new["steps"] < 0.5 * old["steps"]
     assert new["peak_stress_Pa"] == pytest.approx(old["peak_stress_Pa"], rel=0.05)
     assert new["secant_modulus_Pa"] == pytest.approx(old["secant_modulus_Pa"], rel=0.02)
-    from postproc.energy import energy_budget
-    from postproc.run_folder import RunFolder
+    from cdem.postproc.energy import energy_budget
+    from cdem.postproc.run_folder import RunFolder
 
     for folder, s in ((out, old), (tiny_run.out, new)):
         assert s["quasi_static_ok"]

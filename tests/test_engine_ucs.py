@@ -12,11 +12,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from generator.assembly import coordination, neighbour_pairs, solid_fraction
-from generator.case import load_case, specimen_volume
-from generator.grading import grading_error
-from generator.micro import RadiusClasses
-from generator.specimen import read_specimen
+from cdem.generator.assembly import coordination, neighbour_pairs, solid_fraction
+from cdem.generator.case import load_case, specimen_volume
+from cdem.generator.grading import grading_error
+from cdem.generator.micro import RadiusClasses
+from cdem.generator.specimen import read_specimen
 
 from conftest import run_on_two_ranks
 
@@ -139,7 +139,7 @@ def _counts(path: Path):
 
 
 def test_report_writes_plot_and_markdown(tiny_run):
-    from postproc.report import make_report
+    from cdem.postproc.report import make_report
 
     summ = make_report(tiny_run.out)
     assert (tiny_run.out / "stress_strain.png").stat().st_size > 10_000
@@ -212,14 +212,14 @@ def test_two_ranks_give_the_same_material(tiny_run, tiny_case, tmp_path, copy_ca
     # the 3 % criterion is checked on ucs_small (4,300 particles) by the long test below
     assert summ["peak_stress_Pa"] == pytest.approx(tiny_run.summary["peak_stress_Pa"], rel=0.10)
     # each rank kept the last states of its bonds; merged, every crack has a failure mode
-    from postproc.run_folder import RunFolder
+    from cdem.postproc.run_folder import RunFolder
 
     assert sorted(p.name for p in (out / "bond_states").glob("rank*.npz")) == ["rank0.npz", "rank1.npz"]
     cracks = RunFolder(out).cracks
     assert len(cracks) == summ["n_broken_end"] and (cracks["mode"] != "unknown").all()
     assert (cracks["state_step"] <= cracks["step"]).all()
     # the energies each rank samples add up: the same elastic energy as one rank, and a closed budget
-    from postproc.energy import energy_budget
+    from cdem.postproc.energy import energy_budget
 
     one, two = _history(tiny_run), pd.read_csv(out / "history.csv")
     early = one.index[(one["broken_bonds"] == 0) & (one["bond_energy_J"] > 0.1 * one["bond_energy_J"].max())][:5]
@@ -248,7 +248,7 @@ def test_ucs_small_on_two_ranks_peaks_within_3_percent(tmp_path):
 
 
 def test_engine_error_names_the_deck_line():
-    from cdem.engine import Lammps
+    from cdem.run.engine import Lammps
     from cdem.errors import EngineError
 
     with Lammps() as lmp:
@@ -368,10 +368,10 @@ def test_small_sphere_bonded_to_a_large_one_is_stable(rule):
     at each rule's planned time step: a spun small sphere must not gain energy nor break its bond."""
     import math
 
-    from cdem.engine import Lammps
-    from generator.micro import bond_coeffs
-    from generator.render import num
-    from generator.timestep import DEFAULT_SAFETY, MIDPOINT, BondStiffness, legacy_timestep, levers, stability_timestep
+    from cdem.run.engine import Lammps
+    from cdem.generator.micro import bond_coeffs
+    from cdem.generator.render import num
+    from cdem.generator.timestep import DEFAULT_SAFETY, MIDPOINT, BondStiffness, legacy_timestep, levers, stability_timestep
 
     ra, rb, rho = 0.00115, 0.0113, 2500.0
     b = bond_coeffs(ra, rb, 30e9, 2.4, 1.0, 5.4e6, 10.5e6, 0.5, rho)

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from generator.assembly import coordination, k_core, neighbour_pairs
-from generator.grading import grading_error, particle_counts, passing_fractions, sample_radii, size_bins
-from generator.placement import place_in_cylinder
+from cdem.generator.assembly import coordination, k_core, neighbour_pairs
+from cdem.generator.grading import grading_error, particle_counts, passing_fractions, sample_radii, size_bins
+from cdem.generator.placement import place_in_cylinder
 
 THESIS_SIEVE = [0.00236, 0.005, 0.010, 0.014, 0.020, 0.028]
 THESIS_PASSING = [0.01, 0.152, 0.902, 0.989, 0.991, 1.0]

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from generator.case import load_case
-from postproc.hand_calc import (Beam, Concrete, Layer, beam_of_case, case_warnings, cracked_section, dem_ratios,
+from cdem.generator.case import load_case
+from cdem.postproc.hand_calc import (Beam, Concrete, Layer, beam_of_case, case_warnings, cracked_section, dem_ratios,
                                 flexural_tensile_strength, hand_calculation, ultimate_section)
 
 CASES = Path(__file__).resolve().parent.parent / "cases"

@@ -12,12 +12,12 @@ from pathlib import Path
 import pytest
 
 from cdem import folder as run_folder
-from cdem.deck_guard import check_command, deck_commands, safe_label
+from cdem.generator.deck_guard import check_command, deck_commands, safe_label
 from cdem.errors import DeckRefused, RunFolderError
 from cdem.io import write_json
-from generator.case import load_case
-from generator.liggghts_packing import plan_liggghts_packing
-from generator.packing import plan_packing
+from cdem.generator.case import load_case
+from cdem.generator.liggghts_packing import plan_liggghts_packing
+from cdem.generator.packing import plan_packing
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = Path(__file__).parent / "data"
@@ -55,7 +55,7 @@ def test_commands_the_decks_never_use_are_refused(line):
 def test_the_decks_own_commands_pass():
     for line in ["variable stress equal 0.5*(v_top_force+v_bottom_force)/0.0012", "run 200 pre yes post no",
                  "write_restart checkpoint/.step0000002000.tmp/load.restart", "variable nsteps index 4000",
-                 "run ${nsteps}", "plugin load plugin/cdem_bonds-0123456789ab.so",
+                 "run ${nsteps}", "plugin load plugin/cdem_bonds.so",
                  "write_dump all custom dumps/atoms.peak.dump.tmp id type radius x y z"]:
         check_command(line, "LAMMPS", "test")
 
@@ -222,7 +222,7 @@ def test_a_specimen_only_folder_serves_any_case_of_its_specimen_and_force_keeps_
     but whose specimen hash is the same; a case of another specimen, or a folder that ran a test, is refused.
     The calibration record the runner copies in (calibration.json) is cdem's own: --force may clear it."""
     from cdem.runner import Runner
-    from generator.case import case_hash, specimen_hash
+    from cdem.generator.case import case_hash, specimen_hash
 
     base = DATA / "beam_tiny.toml"
     text = base.read_text()

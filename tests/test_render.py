@@ -13,12 +13,12 @@ import jinja2
 import numpy as np
 import pytest
 
-from generator.case import case_hash, load_case
-from generator.loading import plan_loading
-from generator.micro import bond_coeffs, bond_type_of, radius_classes, type_pairs
-from generator.packing import plan_packing
-from generator.render import environment, render
-from generator.specimen import Specimen
+from cdem.generator.case import case_hash, load_case
+from cdem.generator.loading import plan_loading
+from cdem.generator.micro import bond_coeffs, bond_type_of, radius_classes, type_pairs
+from cdem.generator.packing import plan_packing
+from cdem.generator.render import environment, render
+from cdem.generator.specimen import Specimen
 
 DATA = Path(__file__).parent / "data"
 GOLDEN = DATA / "golden"
@@ -57,7 +57,7 @@ def test_load_deck_golden(tiny_case):
 
 
 def test_rolling_resistance_renders_on_concrete_contacts_only(tiny_case):
-    from generator.case import with_changes
+    from cdem.generator.case import with_changes
 
     case = with_changes(load_case(tiny_case), {"contacts.rolling_friction": 0.05})
     deck = plan_loading(case, _lattice_specimen(case), "ucs_tiny.toml", case_hash(case), "specimen/specimen.data", 100).deck
@@ -140,7 +140,7 @@ def test_bond_types_cover_every_class_pair():
 
 
 def test_data_file_round_trip(tiny_case, tmp_path):
-    from generator.specimen import read_specimen
+    from cdem.generator.specimen import read_specimen
 
     case = load_case(tiny_case)
     s = _lattice_specimen(case)

@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from postproc.fragments import fragment_labels, fragment_stats, intact_bonds
-from postproc.spheres import Sphere, best_fit_strain, coordination, porosity_inside, sphere_strain, sphere_stress
+from cdem.postproc.fragments import fragment_labels, fragment_stats, intact_bonds
+from cdem.postproc.spheres import Sphere, best_fit_strain, coordination, porosity_inside, sphere_strain, sphere_stress
 
 
 def test_best_fit_strain_of_an_affine_field_is_exact():
@@ -35,7 +35,7 @@ def test_sphere_strain_matches_particles_by_id():
 
 
 def test_solid_volume_of_the_sphere_cuts_particles_exactly():
-    from postproc.spheres import solid_volume_inside
+    from cdem.postproc.spheres import solid_volume_inside
 
     s = Sphere((0.0, 0.0, 0.0), 0.05)
     v = lambda r: 4.0 / 3.0 * np.pi * r**3  # noqa: E731
@@ -94,7 +94,7 @@ def test_fragments_of_a_hand_built_bond_graph():
 
 
 def test_aperture_of_a_pair_moved_apart_by_a_known_distance():
-    from postproc.apertures import ApertureTracker
+    from cdem.postproc.apertures import ApertureTracker
 
     initial = pd.DataFrame({"id": [1, 2, 3, 4], "x": [0.0, 0.01, 0.0, 0.0], "y": [0.0] * 4, "z": [0.0, 0.0, 0.05, 0.06]})
     # bond 1-2 (along x) opens by 30 um; bond 3-4 (along z) breaks at step 200 and then slides 50 um along x
@@ -115,7 +115,7 @@ def test_aperture_of_a_pair_moved_apart_by_a_known_distance():
 
 
 def test_bond_break_steps_give_the_intact_bonds_at_any_step():
-    from postproc.fragments import bond_break_steps
+    from cdem.postproc.fragments import bond_break_steps
 
     bonds = np.array([[1, 2], [2, 3], [4, 5], [5, 6]])
     broken = pd.DataFrame({"id1": [3, 6], "id2": [2, 5], "step": [100, 300]})

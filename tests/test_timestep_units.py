@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from generator.timestep import (CONTACT_POINT, MIDPOINT, BondStiffness, frequency_bound, levers, legacy_timestep,
+from cdem.generator.timestep import (CONTACT_POINT, MIDPOINT, BondStiffness, frequency_bound, levers, legacy_timestep,
                                 verlet_limit)
 
 
@@ -120,11 +120,11 @@ def test_legacy_rule_is_the_first_rule():
 
 @pytest.mark.parametrize("name", ["beam_tiny_rc_cdem.toml", "beam_tiny_rc.toml", "beam_tiny.toml"])
 def test_unbreakable_variant_of_every_bond_kind_is_a_valid_case(name):
-    """`cdem timestep` probes an unbreakable copy of the case (cdem.stability.unbreakable): it must pass the
+    """`cdem timestep` probes an unbreakable copy of the case (cdem.run.stability.unbreakable): it must pass the
     case checks, the interface no stronger than its bar included, with every strength raised and, undamped,
     every dashpot removed."""
-    from cdem.stability import unbreakable
-    from generator.case import load_case
+    from cdem.run.stability import unbreakable
+    from cdem.generator.case import load_case
 
     case = load_case(Path(__file__).parent / "data" / name)
     for damped in (False, True):
@@ -141,7 +141,7 @@ def test_eigen_rule_finds_the_exact_highest_frequency(kind, seed):
     """highest_frequency (sparse Lanczos on C^T C) equals the dense eigenvalue solution of the same
     clusters, assembled independently above, to 1e-6; with a wall contact on every particle it lies
     between the bond-only value and the block Gershgorin bound (Weyl's inequality)."""
-    from generator.timestep import eigen_timestep, highest_frequency
+    from cdem.generator.timestep import eigen_timestep, highest_frequency
 
     r, x, pairs, mass = _cluster(seed, n=40)
     b = _springs(r, x, pairs, kind)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import re
 
 from cdem.errors import DeckRefused
+from cdem.paths import PLUGIN_FILE
 
 # first words of every command the rendered decks and the runner send, per engine
 ALLOWED = {
@@ -53,7 +54,6 @@ _NUMBER = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
 # a deck is printable ASCII and newlines only
 _SAFE_TEXT = re.compile(r"[\x20-\x7e\n]*")
 _WORD = re.compile(r"[^\s]+")
-_PLUGIN_FILE = re.compile(r"plugin/cdem_bonds-[0-9a-f]+\.so")
 
 # names and paths that may appear in a deck (comments included)
 SAFE_LABEL = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]{0,127}")
@@ -81,8 +81,12 @@ def check_text(text: str, engine: str, name: str) -> None:
                                   where=f"{name}:{number}", deck_line=line.encode("unicode_escape").decode("ascii"))
 
 
-def check_command(line: str, engine: str, where: str = "") -> None:
-    """Refuse one command (comments stripped, continuation lines joined) the toolkit could not have written."""
+def check_command(line: str, engine: str, where: str = "", trusted_plugin: str | None = None) -> None:
+    """Refuse one command (comments stripped, continuation lines joined) the toolkit could not have written.
+
+    ``plugin load`` takes the run folder's copy of the bond plugin (``cdem.paths.PLUGIN_FILE``) or
+    ``trusted_plugin``, the absolute path of the toolkit's own build, which only the engine wrapper passes
+    (``cdem doctor`` and the plugin's tests load the build in place)."""
     if not _SAFE_TEXT.fullmatch(line) or "\n" in line:
         bad = next(c for c in line if not ("\x20" <= c <= "\x7e"))
         raise DeckRefused(engine, f"character {_describe(bad)} (only printable ASCII may appear in a deck)",
@@ -98,7 +102,7 @@ def check_command(line: str, engine: str, where: str = "") -> None:
         low = word.lower().strip("'\"")
         if low in FORBIDDEN or low.startswith(("python", "shell")):
             raise DeckRefused(engine, f"word {word!r} is not allowed in a deck", where=where, deck_line=line)
-        if (low.startswith("/") or low.startswith("~") or "../" in low or low == "..") and not _own_plugin(words):
+        if (low.startswith("/") or low.startswith("~") or "../" in low or low == "..") and not _own_plugin(words, trusted_plugin):
             raise DeckRefused(engine, f"path {word!r} leaves the run folder (decks use relative paths only)",
                               where=where, deck_line=line)
     if words[0] == "variable":
@@ -110,21 +114,17 @@ def check_command(line: str, engine: str, where: str = "") -> None:
     if words[0] == "run" and not _RUN.fullmatch(" ".join(words)):
         raise DeckRefused(engine, "run: only 'run N [upto] [pre yes|no] [post yes|no]'", where=where, deck_line=line)
     if words[0] == "plugin" and not (len(words) == 3 and words[1] == "load"
-                                     and (_PLUGIN_FILE.fullmatch(words[2]) or _own_plugin(words))):
+                                     and (words[2] == PLUGIN_FILE or _own_plugin(words, trusted_plugin))):
         raise DeckRefused(engine, "plugin: only 'plugin load <file>.so' of the toolkit's bond plugin", where=where,
                           deck_line=line)
 
 
-def _own_plugin(words: list[str]) -> bool:
-    """``plugin load <the toolkit's own built library>`` (doctor and the plugin's tests load it in place)."""
-    if words[:2] != ["plugin", "load"] or len(words) != 3:
-        return False
-    from cdem.plugin_build import plugin_path  # noqa: PLC0415
-
-    return words[2] == str(plugin_path(build=False))
+def _own_plugin(words: list[str], trusted_plugin: str | None) -> bool:
+    """``plugin load <trusted_plugin>``: the toolkit's own built library, loaded in place."""
+    return trusted_plugin is not None and words[:2] == ["plugin", "load"] and len(words) == 3 and words[2] == trusted_plugin
 
 
-def deck_commands(text: str, engine: str, name: str) -> list[tuple[int, str]]:
+def deck_commands(text: str, engine: str, name: str, trusted_plugin: str | None = None) -> list[tuple[int, str]]:
     """(first line number, command) of every command of a checked deck; '&' continues a line.
 
     Lines are split on ``\\n`` only, after ``check_text`` has made sure no other line break exists."""
@@ -141,7 +141,7 @@ def deck_commands(text: str, engine: str, name: str) -> list[tuple[int, str]]:
         command = " ".join((pending + line).split())
         pending = ""
         if command:
-            check_command(command, engine, f"{name}:{start}")
+            check_command(command, engine, f"{name}:{start}", trusted_plugin)
             out.append((start, command))
     if pending.strip():
         raise DeckRefused(engine, "the deck ends inside a continued line ('&')", where=f"{name}:{start}", deck_line=pending)

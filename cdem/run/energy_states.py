@@ -5,7 +5,7 @@ its local particle (the first atom of a local pair or bond entry, which the engi
 per-atom vectors, and ``compute reduce sum`` adds them up. Sampled (J, W):
 
 - bonds (bpm/rotational): the work done on each bond, from its elastic state rebuilt from positions
-  and orientations (``cdem.bond_energy``; integrated between samples by ``BondStateRecorder``), and
+  and orientations (``cdem.run.bond_energy``; integrated between samples by ``BondStateRecorder``), and
   the power of their normal and sliding dashpots;
 - contacts (pair granular, hooke + linear_history): normal spring kn delta^2 / 2 and tangential
   spring |F_t|^2 / (2 kt), the normal dashpot's power F_d^2 / (eta m_eff) with F_d the total normal
@@ -20,7 +20,7 @@ per-atom vectors, and ``compute reduce sum`` adds them up. Sampled (J, W):
   gamma v_r^2.
 
 The powers are instantaneous values at the end of each chunk; integrated over time (trapezoid rule)
-they are the dissipated energies (``postproc.energy``). The walls' work, local damping and gravity
+they are the dissipated energies (``cdem.postproc.energy``). The walls' work, local damping and gravity
 are summed in the engine every ``output.energy_every`` steps (``_energy.lmp.j2``).
 """
 
@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cdem.bond_energy import BondStiffness, dashpot_power, elastic_state
+from cdem.run.bond_energy import BondStiffness, dashpot_power, elastic_state
 from cdem.bond_states import pair_keys
 
 SLIDING_TOLERANCE = 1e-6  # relative: a contact slides when |F_t| >= mu |F_n| (1 - this)

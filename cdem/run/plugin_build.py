@@ -18,11 +18,10 @@ import sys
 from pathlib import Path
 
 from cdem.errors import CdemError
+from cdem.paths import PLUGIN_FILE
 
-SOURCE_DIR = Path(__file__).resolve().parent / "plugin"
-BUILD_DIR = Path(__file__).resolve().parent.parent / "build" / "plugin"
-# a run folder's copy of the library, which its decks load by this relative path (no absolute path in a deck)
-PLUGIN_FOLDER = "plugin"
+SOURCE_DIR = Path(__file__).resolve().parent.parent / "plugin"
+BUILD_DIR = Path(__file__).resolve().parent.parent.parent / "build" / "plugin"
 FLAGS = ["-O3", "-shared", "-fPIC", "-std=c++17", "-DLAMMPS_SMALLBIG", "-Wall"]
 
 
@@ -84,13 +83,15 @@ def plugin_path(build: bool = True) -> Path:
 
 
 def copy_into(folder: Path) -> Path:
-    """Copy the plugin into ``folder/plugin/`` (atomically; kept when already there) so that the run
-    folder's decks load it by a relative path and run as they are under the bare ``lmp``."""
+    """Copy the plugin to ``folder/plugin/cdem_bonds.so`` (``cdem.paths.PLUGIN_FILE``; atomically, and only
+    when the copy there is not this build) so that the run folder's decks load it by a relative path and run
+    as they are under the bare ``lmp``."""
+    import filecmp  # noqa: PLC0415
     import shutil  # noqa: PLC0415
 
     lib = plugin_path()
-    dst = Path(folder) / PLUGIN_FOLDER / lib.name
-    if not dst.exists():
+    dst = Path(folder) / PLUGIN_FILE
+    if not (dst.exists() and filecmp.cmp(lib, dst, shallow=False)):
         dst.parent.mkdir(parents=True, exist_ok=True)
         tmp = dst.with_suffix(f".{os.getpid()}.tmp")
         shutil.copyfile(lib, tmp)

@@ -13,8 +13,8 @@ import sys
 from pathlib import Path
 from typing import Iterable
 
-from .deck_guard import check_command, deck_commands
-from .errors import EngineError, EngineMissing
+from cdem.generator.deck_guard import check_command, deck_commands
+from cdem.errors import EngineError, EngineMissing
 
 _MPI_PRELOADED = False
 
@@ -121,8 +121,8 @@ class Lammps:
     # -- commands ---------------------------------------------------------------------------
     def command(self, line: str, where: str = "") -> None:
         """Send one command; a line the toolkit could not have written is refused before the engine
-        sees it (``cdem.deck_guard``), an engine error is re-raised with the offending line."""
-        check_command(line, self.name, where)
+        sees it (``cdem.generator.deck_guard``), an engine error is re-raised with the offending line."""
+        check_command(line, self.name, where, self._trusted_plugin())
         text = line.strip()
         if not text or text.startswith("#"):
             return
@@ -135,8 +135,15 @@ class Lammps:
     def run_deck(self, text: str, name: str) -> None:
         """Execute a rendered deck command by command: the whole deck is checked first (printable
         ASCII and newlines only, every command one the toolkit uses), then sent ('&' continues a line)."""
-        for number, command in deck_commands(text, self.name, name):
+        for number, command in deck_commands(text, self.name, name, self._trusted_plugin()):
             self.command(command, where=f"{name}:{number}")
+
+    @staticmethod
+    def _trusted_plugin() -> str:
+        """The toolkit's own plugin build, which ``plugin load`` may name by its absolute path."""
+        from cdem.run.plugin_build import plugin_path  # noqa: PLC0415
+
+        return str(plugin_path(build=False))
 
     def commands(self, lines: Iterable[str], where: str = "") -> None:
         for line in lines:

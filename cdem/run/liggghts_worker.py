@@ -1,4 +1,4 @@
-"""The child process that runs a LIGGGHTS stage: ``python -m cdem.liggghts_worker PLAN.json``.
+"""The child process that runs a LIGGGHTS stage: ``python -m cdem.run.liggghts_worker PLAN.json``.
 
 It runs in the stage's folder. Before each deck command it records the line in
 ``liggghts.progress.json``, so that when LIGGGHTS aborts the parent can name it. After the deck it
@@ -20,11 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
-from cdem.deck_guard import check_command
-from cdem.deck_guard import deck_commands as guarded_commands
+from cdem.generator.deck_guard import check_command
+from cdem.generator.deck_guard import deck_commands as guarded_commands
 from cdem.errors import CdemError
 from cdem.io import write_bytes, write_json
-from cdem.liggghts import PROGRESS_FILE, Liggghts, mpi_finalize, unbuffered_stdout, worker_rank
+from cdem.run.liggghts import PROGRESS_FILE, Liggghts, mpi_finalize, unbuffered_stdout, worker_rank
 
 
 class StageFailed(Exception):
@@ -33,7 +33,7 @@ class StageFailed(Exception):
 
 def deck_commands(text: str, name: str = "deck") -> list[tuple[int, str]]:
     """(line number, command) of every command, blanks collapsed, '&' joined; every line checked by
-    ``cdem.deck_guard`` (printable ASCII, commands the toolkit's LIGGGHTS decks use) before any runs."""
+    ``cdem.generator.deck_guard`` (printable ASCII, commands the toolkit's LIGGGHTS decks use) before any runs."""
     return guarded_commands(text, "LIGGGHTS", name)
 
 

@@ -1,7 +1,7 @@
 """Measure the largest stable time step of a packed specimen (``cdem timestep``).
 
 The specimen is run free (no walls), undamped and with unbreakable bonds, from random velocities,
-at multiples of the undamped stability bound of ``generator.timestep``. Energy can then only be
+at multiples of the undamped stability bound of ``cdem.generator.timestep``. Energy can then only be
 exchanged between kinetic and elastic forms; an unstable step makes the kinetic energy grow
 exponentially. A step counts as stable when the largest kinetic energy of the run's second half is
 at most ``GROWTH_LIMIT`` times that of its first half.
@@ -16,13 +16,13 @@ from pathlib import Path
 
 import numpy as np
 
-from generator.case import Case, load_case, with_changes
-from generator.loading import model_context
-from generator.render import header_context, num, render
-from generator.specimen import Specimen, read_folder_specimen
-from generator.timestep import frequency_bound, highest_frequency, verlet_limit
+from cdem.generator.case import Case, load_case, with_changes
+from cdem.generator.loading import model_context
+from cdem.generator.render import header_context, num, render
+from cdem.generator.specimen import Specimen, read_folder_specimen
+from cdem.generator.timestep import frequency_bound, highest_frequency, verlet_limit
 
-from .engine import Lammps
+from cdem.run.engine import Lammps
 
 GROWTH_LIMIT = 2.0
 CHECK_EVERY = 10  # steps between kinetic energy checks
@@ -82,7 +82,7 @@ def undamped_exact(case: Case, spec: Specimen) -> float:
 
 def case_timestep(case: Case, spec: Specimen) -> float:
     """s: the loading step the case's own rule gives this specimen (as its loading deck sets it)."""
-    from generator.loading import plan_loading  # noqa: PLC0415
+    from cdem.generator.loading import plan_loading  # noqa: PLC0415
 
     return plan_loading(case, spec, "case.toml", "-", "specimen/specimen.data").timestep
 
@@ -126,8 +126,8 @@ def probe_folder(folder: str | Path, factors: list[float], steps: int = 4000, da
     """Probe a run folder's specimen at each factor x the undamped bound; the first unstable factor
     bounds the empirical limit from above. ``damped``: keep the case's dashpots (the bound stays the
     undamped one, so that the two measurements share a scale)."""
-    from .plugin_build import copy_into  # noqa: PLC0415
-    from .runner import working_dir  # noqa: PLC0415
+    from cdem.run.plugin_build import copy_into  # noqa: PLC0415
+    from cdem.io import working_dir  # noqa: PLC0415
 
     folder = Path(folder)
     own = load_case(folder / "case.toml")

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from generator.case import Case, bending_geometry
-from generator.loading import LoadingPlan
-from generator.specimen import Specimen
+from cdem.generator.case import Case, bending_geometry
+from cdem.generator.loading import LoadingPlan
+from cdem.generator.specimen import Specimen
 
 
 class Measure:
