@@ -277,7 +277,8 @@ class Runner:
     def _lammps_specimen(self):
         """Pack with LAMMPS: placement, radius growth in the mould, relaxation, bonding."""
         from cdem.run.engine import Lammps  # noqa: PLC0415
-        from cdem.generator.packing import pack, plan_packing  # noqa: PLC0415
+        from cdem.generator.packing import plan_packing  # noqa: PLC0415
+        from cdem.run.packing import pack  # noqa: PLC0415
 
         t0 = time.time()
         plan = plan_packing(self.case, str(self.case_file), self.hash, "specimen/initial.data")
@@ -477,7 +478,7 @@ class Runner:
             lmp.run_deck(plan.deck, deck_file)
             states = energy = None
             if case.has_concrete:
-                from cdem.bond_states import BondStateRecorder  # noqa: PLC0415
+                from cdem.run.bond_recorder import BondStateRecorder  # noqa: PLC0415
                 from cdem.run.energy_states import BondReference, EnergySampler, SteelTable  # noqa: PLC0415
 
                 # the bonds' reference state: the specimen the loading deck reads

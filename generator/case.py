@@ -1064,7 +1064,7 @@ def first_bending_period(case: Case) -> float:
     and of the rollers' start (generator.loading)."""
     g = bending_geometry(case)
     m = case.material
-    span, b, h = g["span_m"], g["width_m"], g["depth_m"]
+    span, h = g["span_m"], g["depth_m"]
     rho = m.density * (1.0 - case.grading.porosity)
     w_bend = (math.pi / span) ** 2 * math.sqrt(m.young_modulus * h**2 / (12.0 * rho))
     shear_modulus = m.young_modulus / (2.0 * (1.0 + m.poisson_ratio))

@@ -15,23 +15,23 @@
    thesis grading and spoilt its sieve curve; a bpm/rotational bond carries moments, so one bond
    already fixes a particle, unlike PFC's contact bonds for which the rule was written.
 
-The engine is driven through the object passed in (``cdem.run.engine.Lammps``); nothing is imported here.
+This module decides the plan and the rules (no engine); ``cdem.run.packing`` drives the engine through
+steps 1-3 and hands the packed assembly to ``bond_packed`` for steps 4 and 5.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
-from .assembly import coordination, isotropic_stress, k_core, mould_overlaps, neighbour_pairs, solid_fraction
-from .case import Case, specimen_volume
+from .assembly import coordination, k_core, neighbour_pairs, solid_fraction
+from .case import Case
 from .grading import grading_error
 from .micro import contact_coeffs, type_pairs, wall_coeffs
-from .reinforcement import steel_layout, steel_pairs
+from .reinforcement import steel_pairs
 from .render import header_context, num, render
-from .specimen import Specimen, initial_assembly, steel_volume
+from .specimen import Specimen, initial_assembly
 
 
 @dataclass
@@ -105,128 +105,6 @@ def packing_masses(r: np.ndarray, density: float, r_ref: float) -> np.ndarray:
     Static equilibrium does not depend on the masses.
     """
     return density * 4.0 / 3.0 * np.pi * r_ref**2 * r
-
-
-def _set_radii(engine, r: np.ndarray, density: float, r_ref: float) -> None:
-    """Radii and packing masses of all atoms (the steel is never integrated while packing)."""
-    engine.scatter("radius", r)
-    engine.scatter("rmass", packing_masses(r, density, r_ref))
-
-
-def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lambda s: None) -> tuple[Specimen, dict]:
-    """Run the packing procedure; return the final specimen (true density, bonded) and its report."""
-    p = case.packing
-    s = case.specimen
-    half = s.half_extents()
-    layout = steel_layout(case) if case.has_steel else None
-    v_steel = steel_volume(layout, case.steel.density) if layout is not None else 0.0
-    volume = specimen_volume(case)
-    types = plan.specimen.types
-    tpi = types - 1
-    tmap = plan.specimen.type_map
-    conc = ~plan.specimen.is_steel  # concrete first, steel last
-    steel_r = plan.specimen.r[~conc]
-    engine.run_deck(plan.deck, "pack.lmp")
-    steps = 0
-
-    def full(rc: np.ndarray) -> np.ndarray:
-        return np.concatenate([rc, steel_r])
-
-    _set_radii(engine, full(plan.radii * plan.scale), plan.density, plan.r_ref)
-
-    def relax(max_steps: int) -> float:
-        nonlocal steps
-        block = p.steps_per_increment
-        done = 0
-        ratio = engine.scalar("force_ratio")
-        while done < max_steps and not ratio < p.force_ratio:
-            engine.command(f"run {block}")
-            done += block
-            ratio = engine.scalar("force_ratio")
-        steps += done
-        return ratio
-
-    def state():
-        x = engine.gather("x", 3)
-        rr = engine.gather("radius", 1)
-        pairs, gaps = neighbour_pairs(x, rr, case.bonds.gap)
-        touching = gaps <= 0.0
-        if layout is not None:  # the cage's own overlaps are steel bonds, not contacts
-            touching &= conc[pairs[:, 0]] | conc[pairs[:, 1]]
-        kn = plan.kn_table[tpi[pairs[touching, 0]], tpi[pairs[touching, 1]]]
-        walls = mould_overlaps(x, rr, s.shape, half)
-        stress = isotropic_stress(x, rr, pairs[touching], gaps[touching], kn, walls, plan.kn_wall, volume)
-        return x, rr, pairs, gaps, stress
-
-    def mean_overlap(r, pairs, gaps) -> float:
-        touching = gaps < 0.0
-        return float(np.mean(-gaps[touching] / (r[pairs[touching, 0]] + r[pairs[touching, 1]]))) if touching.any() else 0.0
-
-    # 1. grow to full size (the target porosity) in increments; stress is judged on relaxed states only
-    limit = p.locked_in_stress_fraction * case.material.compressive_strength
-    for k in range(1, p.growth_increments + 1):
-        size = plan.scale + (1.0 - plan.scale) * k / p.growth_increments
-        _set_radii(engine, full(plan.radii * size), plan.density, plan.r_ref)
-        engine.command(f"run {p.steps_per_increment}")
-        steps += p.steps_per_increment
-    ratio = relax(p.max_relax_steps)
-    x, r, pairs, gaps, stress = state()
-    shrink_total = 1.0
-    log(f"grown to full size in {steps} steps: stress {stress:.3g} Pa, force ratio {ratio:.2g}, "
-        f"solid fraction {solid_fraction(r[conc], volume - v_steel):.3f}")
-
-    # 2. locked-in stress above the limit: shrink the concrete radii in halving steps (the assembly stays jammed)
-    def reduce_stress():
-        nonlocal shrink_total, x, r, pairs, gaps, stress, ratio
-        for _ in range(40):
-            if stress <= limit:
-                return
-            eps = max(0.5 * mean_overlap(r, pairs, gaps) * (1.0 - limit / stress), 1e-6)
-            shrink_total *= 1.0 - eps
-            r = np.where(conc, r * (1.0 - eps), r)
-            _set_radii(engine, r, plan.density, plan.r_ref)
-            ratio = relax(p.max_relax_steps)
-            x, r, pairs, gaps, stress = state()
-
-    reduce_stress()
-    log(f"locked-in stress {stress:.3g} Pa (limit {limit:.3g} Pa), radii x{shrink_total:.5f}, force ratio {ratio:.2g}")
-
-    # 3. coordination: grow under-coordinated concrete particles in steps, never by more than the allowance
-    grown = np.ones(len(r))
-    step = (1.0 + 0.99 * p.max_coordination_growth) ** 0.25  # four steps stay just under the allowance
-    n_under_before = int(np.sum(coordination(pairs, len(r))[conc] < p.min_contacts))
-    for _ in range(4):
-        z = coordination(pairs, len(r))
-        under = conc & (z < p.min_contacts) & (grown * step < 1.0 + p.max_coordination_growth)
-        if not under.any() or p.max_coordination_growth == 0.0:
-            break
-        grown[under] *= step
-        r = r.copy()
-        r[under] *= step
-        _set_radii(engine, r, plan.density, plan.r_ref)
-        ratio = relax(max(p.steps_per_increment * 5, p.max_relax_steps // 10))
-        x, r, pairs, gaps, stress = state()
-    n_grown = int(np.sum(grown > 1.0))
-    reduce_stress()  # growth adds overlap: bring the stress back under the limit
-    log(f"coordination: {n_grown} particles grown; locked-in stress {stress:.3g} Pa, force ratio {ratio:.2g}")
-
-    spec, report = bond_packed(case, x, r, types, plan.specimen.classes, tmap, layout, volume - v_steel)
-    report.update({
-        "n_grown_for_contacts": n_grown,
-        "n_under_coordinated_before_growth": n_under_before,
-        "max_growth_applied": float(grown.max() - 1.0),
-        "steel_volume_m3": v_steel,
-        "grading_max_error_sampled": grading_error(plan.radii, case.grading.sieve_sizes, case.grading.passing),
-        "locked_in_stress_Pa": float(stress),
-        "locked_in_stress_limit_Pa": float(limit),
-        "locked_in_stress_ok": bool(stress <= limit),
-        "radius_shrink_factor": float(shrink_total),
-        "force_ratio": float(ratio),
-        "force_ratio_target": p.force_ratio,
-        "packing_steps": int(steps),
-        "packing_timestep_s": plan.timestep,
-    })
-    return spec, report
 
 
 def bond_packed(case: Case, x: np.ndarray, r: np.ndarray, types: np.ndarray, classes, tmap, layout,

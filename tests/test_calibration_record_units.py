@@ -12,7 +12,7 @@ import pytest
 
 import cdem.calibration_record as cr
 from cdem.calibrate import virtual_case_data
-from cdem.generator.case import load_case, resolved_case_data
+from cdem.generator.case import resolved_case_data
 
 CASES = Path(__file__).resolve().parent.parent / "cases"
 

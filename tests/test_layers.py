@@ -1,0 +1,95 @@
+"""The package's layers import one way: base <- model <- run, postproc <- lab tests <- application.
+
+- base: errors, atomic writes, run-folder names and rules, the bond-state file format;
+- model: the case, grading, specimen and deck rendering (``cdem.generator``, ``cdem.templates``): pure,
+  no engine;
+- run (``cdem.run``): every loop that drives an engine, and what observes it between chunks;
+- postproc (``cdem.postproc``): readers and analyses of run folders; run and postproc do not import
+  each other;
+- lab tests (``cdem.labtests``): one entry per test, joining its model, run and postproc parts;
+- application: the runner, the CLI, sweeps, calibration, the rate study.
+
+Function-local imports count as much as module-level ones.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+import cdem
+
+BASE = {"cdem", "cdem.errors", "cdem.io", "cdem.paths", "cdem.folder", "cdem.bond_states"}
+APPLICATION = {"cdem.cli", "cdem.runner", "cdem.sweep", "cdem.calibrate", "cdem.calibration_record", "cdem.rate_study"}
+RANK = {"base": 0, "model": 1, "run": 2, "postproc": 2, "labtests": 3, "application": 4}
+
+
+def layer_of(module: str) -> str:
+    if module in BASE:
+        return "base"
+    if module in APPLICATION:
+        return "application"
+    for prefix, layer in (("cdem.generator", "model"), ("cdem.templates", "model"), ("cdem.run", "run"),
+                          ("cdem.postproc", "postproc"), ("cdem.labtests", "labtests")):
+        if module == prefix or module.startswith(prefix + "."):
+            return layer
+    raise AssertionError(f"{module}: no layer; add it to tests/test_layers.py")
+
+
+# subpackages whose folders lie outside cdem/ in the repository (pyproject's package-dir)
+MAPPED = ("cdem.generator", "cdem.postproc", "cdem.templates")
+
+
+def package_modules() -> dict[str, Path]:
+    """Every module of the installed package ``cdem``, by dotted name, with its source file."""
+    import importlib  # noqa: PLC0415
+    import pkgutil  # noqa: PLC0415
+
+    found = {"cdem": Path(cdem.__file__)}
+    for name, paths in [("cdem", cdem.__path__)] + [(m, importlib.import_module(m).__path__) for m in MAPPED]:
+        found[name] = Path(importlib.import_module(name).__file__)
+        for info in pkgutil.walk_packages(paths, name + "."):
+            found[info.name] = Path(info.module_finder.find_spec(info.name).origin)
+    return found
+
+
+def imported(module: str, path: Path) -> set[str]:
+    """Dotted names of the cdem modules ``module`` imports (absolute and relative, at any depth)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parts = package.split(".")
+                base = ".".join(parts[: len(parts) - node.level + 1] + ([base] if base else []))
+            names.add(base)
+            names.update(f"{base}.{a.name}" for a in node.names)
+    return {n for n in names if n == "cdem" or n.startswith("cdem.")}
+
+
+MODULES = package_modules()
+
+
+def test_every_layer_has_modules():
+    layers = {layer_of(m) for m in MODULES}
+    assert layers == set(RANK), f"layers without a module: {set(RANK) - layers}"
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_imports_go_one_way(module):
+    mine = layer_of(module)
+    wrong = []
+    for target in sorted(imported(module, MODULES[module])):
+        if target not in MODULES:  # a name imported from a module (from cdem.io import write_text)
+            continue
+        theirs = layer_of(target)
+        sideways = {mine, theirs} == {"run", "postproc"}
+        if RANK[theirs] > RANK[mine] or sideways:
+            wrong.append(f"{target} ({theirs})")
+    assert not wrong, f"{module} ({mine}) imports {', '.join(wrong)}"
