@@ -37,9 +37,17 @@ import tomli_w
 
 from cdem import __version__
 from cdem.errors import CdemError
+from cdem.generator.case import resolved_case_data
 from cdem.io import write_json, write_text
-from cdem.sweep import Variant, parse_sets, run_variants, set_dotted, table_rows, write_table
-from cdem.generator.case import load_case, parse_case, resolved_case_data
+from cdem.labtests import LAB_TESTS, load_case, parse_case
+from cdem.sweep import (
+    Variant,
+    parse_sets,
+    run_variants,
+    set_dotted,
+    table_rows,
+    write_table,
+)
 
 TARGETS = ("E", "nu", "fc", "ft")
 TARGET_RANGE = {"E": (1e8, 1e12), "nu": (0.0, 0.5), "fc": (1e5, 1e9), "ft": (1e4, 1e8)}  # Pa, -, Pa, Pa
@@ -181,6 +189,10 @@ def rve_geometry(case, spec: str = "auto") -> tuple[float, float]:
     return d, 2.0 * d
 
 
+# the lab tests that serve as virtual tests, by their name in the calibration ("compression", "tension", "brazilian")
+VIRTUAL_TESTS = {t.calibration.name: t for t in LAB_TESTS.values() if t.calibration is not None}
+
+
 def virtual_case_data(data: dict[str, Any], test: str, geometry: tuple[float, float], name: str) -> dict[str, Any]:
     """Resolved TOML of one virtual test on the calibration cylinder: the case's meta (seed), grading,
     material, contacts, bonds and packing; the test's own loading; no rollers, steel, reference, spheres."""
@@ -190,27 +202,10 @@ def virtual_case_data(data: dict[str, Any], test: str, geometry: tuple[float, fl
     d["meta"].pop("calibration", None)  # a virtual test is what a record is made of, not a calibrated case
     d["meta"]["description"] = f"{test} calibration test of {data['meta'].get('name', '')}"
     d["specimen"] = {"shape": "cylinder", "diameter": geometry[0], "height": geometry[1]}
-    old = data.get("loading", {})
-    damping = old.get("local_damping", 0.1)
-    same = old.get("test", "uniaxial_compression") == "uniaxial_compression"
-    if test == "compression":
-        # a compression case keeps its own rate and stop criterion (a small specimen's first local drop
-        # must not end the test before its peak)
-        v = old.get("platen_velocity", 0.02) if same else 0.02
-        d["loading"] = {"test": "uniaxial_compression", "platen_velocity": v,
-                        "stop_fraction": old.get("stop_fraction", 0.7) if same else 0.7,
-                        "local_damping": damping, "max_strain": 0.01}
-    elif test == "tension":
-        v = old.get("grip_velocity", 0.005) if old.get("test") == "uniaxial_tension" else 0.005
-        d["loading"] = {"test": "uniaxial_tension", "grip_velocity": v, "grip_depth": round(0.1 * geometry[1], 4),
-                        "stop_fraction": 0.5, "local_damping": damping, "max_strain": 0.003}
-    elif test == "brazilian":
-        # a disc of the calibration diameter, half as thick, squeezed across a diameter
-        d["specimen"]["height"] = round(0.5 * geometry[0], 4)
-        d["loading"] = {"test": "brazilian_splitting", "platen_velocity": 0.01, "stop_fraction": 0.5,
-                        "local_damping": damping, "max_strain": 0.01}
-    else:
-        raise CdemError(f"unknown virtual test {test!r}")
+    if test not in VIRTUAL_TESTS:
+        raise CdemError(f"unknown virtual test {test!r}; the calibration's tests are {', '.join(VIRTUAL_TESTS)}")
+    specimen, d["loading"] = VIRTUAL_TESTS[test].calibration.loading(data.get("loading", {}), geometry)
+    d["specimen"].update(specimen)
     spacing = {k: v for k, v in data.get("output", {}).items() if k in ("history_every", "history_interval")}
     d["output"] = {**(spacing or {"history_every": 200}), "dump_every": 0, "checkpoint_every": 0}
     return d
@@ -228,13 +223,8 @@ def test_record(test: str, summary: dict, seed: int) -> dict[str, Any]:
 
 
 def measured_quantities(test: str, summary: dict) -> dict[str, float]:
-    """What a virtual test gives (SI units): compression E, nu, fc; tension ft (and its E, nu)."""
-    if test == "compression":
-        return {"E": summary["secant_modulus_Pa"], "nu": summary["poisson_ratio"], "fc": summary["peak_stress_Pa"]}
-    if test == "brazilian":
-        return {"ft_sp": summary["splitting_strength_Pa"]}
-    return {"ft": summary["peak_stress_Pa"], "E_tension": summary["secant_modulus_Pa"],
-            "nu_tension": summary["poisson_ratio"]}
+    """What a virtual test gives (SI units): compression E, nu, fc; tension ft (and its E, nu); Brazilian ft,sp."""
+    return VIRTUAL_TESTS[test].calibration.quantities(summary)
 
 
 def set_params(data: dict[str, Any], start: dict[str, float], base: dict[str, float], x: np.ndarray) -> None:

@@ -14,8 +14,9 @@ from cdem.errors import CaseError, CdemError, RunInterrupted
 
 
 def _validate(args) -> int:
-    from cdem.generator.case import case_hash, load_case, specimen_volume  # noqa: PLC0415
+    from cdem.generator.case import case_hash, specimen_volume  # noqa: PLC0415
     from cdem.generator.grading import particle_counts, size_bins  # noqa: PLC0415
+    from cdem.labtests import load_case  # noqa: PLC0415
 
     case = load_case(args.case)
     print(f"{args.case}: valid (case hash {case_hash(case)})")
@@ -75,8 +76,8 @@ def _validate(args) -> int:
 
 
 def _run(args) -> int:
-    from cdem.runner import Runner  # noqa: PLC0415
     from cdem.postproc.report import headline  # noqa: PLC0415
+    from cdem.runner import Runner  # noqa: PLC0415
 
     out = args.out or str(Path("runs") / Path(args.case).stem)
     if args.ranks > 1:
@@ -100,8 +101,8 @@ def _launch_on_ranks(args, out: str) -> int:
     import os  # noqa: PLC0415
     import subprocess  # noqa: PLC0415
 
+    from cdem.labtests import load_case  # noqa: PLC0415
     from cdem.runner import Runner  # noqa: PLC0415
-    from cdem.generator.case import load_case  # noqa: PLC0415
 
     if any(k in os.environ for k in ("PMI_RANK", "PMI_SIZE", "OMPI_COMM_WORLD_SIZE")):
         raise CdemError("--ranks starts its own MPI jobs: run `cdem run --ranks N` without mpiexec")
@@ -118,7 +119,8 @@ def _launch_on_ranks(args, out: str) -> int:
 
 
 def _report(args) -> int:
-    from cdem.postproc.report import headline, make_report  # noqa: PLC0415
+    from cdem.postproc.report import headline  # noqa: PLC0415
+    from cdem.report import make_report  # noqa: PLC0415
 
     s = make_report(args.folder)
     print(f"{args.folder}: summary.json, report.md and plots written")
@@ -205,9 +207,9 @@ def _vtk(args) -> int:
 
 
 def _compare(args) -> int:
-    from cdem.postproc.compare import compare_with_experiment  # noqa: PLC0415
+    from cdem.report import compare_run  # noqa: PLC0415
 
-    res = compare_with_experiment(args.folder, args.experiment)
+    res = compare_run(args.folder, args.experiment)
     name = Path(args.experiment).stem
     print(f"{args.folder}: compare_{name}.png and compare_{name}.json")
     gap = res["rms_gap_relative_to_experiment_peak"]
@@ -277,8 +279,19 @@ def _recheck(args) -> int:
     return 1 if failed else 0
 
 
+def probe_timesteps(folder: Path, factors: list[float], steps: int = 4000, damped: bool = False) -> dict:
+    """`cdem timestep`: probe a run folder's specimen at factors x the undamped bound, beside the step its
+    case's loading deck takes (cdem.run.stability.probe_folder)."""
+    from cdem.labtests import load_case, plan_loading  # noqa: PLC0415
+    from cdem.run.stability import folder_specimen, probe_folder  # noqa: PLC0415
+
+    case = load_case(Path(folder) / "case.toml")
+    chosen = plan_loading(case, folder_specimen(Path(folder), case), "case.toml", "-", "specimen/specimen.data").timestep
+    return probe_folder(folder, case, chosen, factors, steps, damped)
+
+
 def _timestep(args) -> int:
-    from cdem.run.stability import GROWTH_LIMIT, probe_folder  # noqa: PLC0415
+    from cdem.run.stability import GROWTH_LIMIT  # noqa: PLC0415
 
     folder = Path(args.folder)
     if not (folder / "case.toml").is_file() or not (folder / "specimen" / "specimen.json").is_file():
@@ -291,7 +304,7 @@ def _timestep(args) -> int:
         steps = 0
     if not 100 <= steps <= 1_000_000:
         raise CdemError(f"--steps: expected a whole number from 100 to 1,000,000, got {args.steps!r}")
-    r = probe_folder(folder, factors, steps, damped=args.damped)
+    r = probe_timesteps(folder, factors, steps, damped=args.damped)
     print(f"undamped stability bound of the free specimen: {r['bound_s']:.4g} s; the case's loading step "
           f"{r['case_timestep_s']:.4g} s = {r['case_factor']:.3f} x bound")
     print(f"undamped limit of the exact highest frequency (timestep_rule \"eigen\"): {r['exact_s']:.4g} s = "
@@ -311,7 +324,6 @@ def _timestep(args) -> int:
 
 def _doctor(args) -> int:
     from cdem.run.engine import Lammps  # noqa: PLC0415
-
     from cdem.run.plugin_build import plugin_path  # noqa: PLC0415
 
     lib = plugin_path()  # compiles the bond plugin if its sources changed

@@ -10,9 +10,10 @@ import copy
 from pathlib import Path
 
 from cdem.errors import CdemError
+from cdem.generator.case import resolved_case_data
 from cdem.io import write_json
+from cdem.labtests import lab_test, load_case
 from cdem.sweep import Variant, run_variants
-from cdem.generator.case import VELOCITY_KEY, load_case, resolved_case_data
 
 
 def rate_study(case_file: str, out: str, factors: list[float], progress: bool = True, jobs: int | None = None) -> dict:
@@ -20,7 +21,8 @@ def rate_study(case_file: str, out: str, factors: list[float], progress: bool = 
     writes rate_study.json in ``out``."""
     base = load_case(case_file)  # validates before anything runs
     test = base.loading.test
-    key = VELOCITY_KEY[test]
+    lab = lab_test(base)
+    key = base.loading.velocity_key
     if any(f <= 0 for f in factors):
         raise CdemError(f"rate-study factors must be positive, got {factors}")
     v0 = base.loading.velocity
@@ -40,12 +42,12 @@ def rate_study(case_file: str, out: str, factors: list[float], progress: bool = 
     failed = [r for r in records if r["status"] != "complete"]
     if failed:
         raise CdemError("rate-study: " + "; ".join(f"{r['folder']}: {r['error']}" for r in failed))
-    peak_key = "peak_stress_Pa" if "peak_stress_Pa" in records[0]["summary"] else "peak_force_N"
+    peak_key = lab.peak_key
     rows = []
     for f, v, r in zip(sorted(factors), variants, records):
         s = r["summary"]
         rows.append({"velocity_m_per_s": v0 * f, "factor": f, "peak": s[peak_key], peak_key: s[peak_key],
-                     "strain_at_peak": s.get("strain_at_peak", s.get("displacement_at_peak_m")),
+                     "strain_at_peak": s.get(lab.x_at_peak_key),
                      "quasi_static_ok": s.get("quasi_static_ok"),
                      "kinetic_to_work_median_prepeak": s.get("kinetic_to_work_median_prepeak"),
                      "kinetic_to_work_max_prepeak": s.get("kinetic_to_work_max_prepeak"), "steps": s["steps"],

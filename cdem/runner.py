@@ -34,13 +34,10 @@ import numpy as np
 
 from cdem import __version__
 from cdem.errors import RunFolderError, RunInterrupted
-from cdem.io import working_dir, write_json, write_text
-from cdem.generator.case import BENDING, Case, case_hash, load_case, resolved_case_data, specimen_hash
+from cdem.generator.case import Case, case_hash, resolved_case_data, specimen_hash
 from cdem.generator.loading import FRAME_COLUMNS
-
-DECK_NAMES = {"uniaxial_compression": "load_ucs", "uniaxial_tension": "load_tension", "brazilian_splitting": "load_brazilian",
-              "three_point_bending": "load_bending",
-              "four_point_bending": "load_bending", "bar_tension": "load_bar"}
+from cdem.io import working_dir, write_json, write_text
+from cdem.labtests import lab_test, load_case
 
 
 @dataclass
@@ -53,10 +50,8 @@ def case_warnings(case_file: str | Path, case: Case) -> list[str]:
     """Everything `cdem validate` and `cdem run` warn about before an engine starts: a calibration record
     that does not vouch for the case, a settling hold too short for the beam, a jack stopping before the bars yield."""
     from cdem.calibration_record import case_warnings as record_warnings  # noqa: PLC0415
-    from cdem.generator.loading import start_warnings  # noqa: PLC0415
-    from cdem.postproc.hand_calc import case_warnings as beam_warnings  # noqa: PLC0415
 
-    return record_warnings(case_file) + start_warnings(case) + beam_warnings(case)
+    return record_warnings(case_file) + lab_test(case).warnings(case)
 
 
 class Runner:
@@ -202,25 +197,24 @@ class Runner:
             raise
 
         from cdem.postproc.broken import read_broken_bonds  # noqa: PLC0415
-        from cdem.postproc.summary import summarize  # noqa: PLC0415
+        from cdem.report import build_summary  # noqa: PLC0415
+        from cdem.run.servo import control_summary  # noqa: PLC0415
 
         history["broken"] = read_broken_bonds(self.out / "broken_bonds.dump")
-
-        summary = summarize(self.case, history, spec_report, ranks=self.nprocs,
-                            wall_time_s=time.time() - t_start, n_bonds=len(spec.bonds), folder=self.out)
-        if "servo" in history:
-            from cdem.run.servo import control_summary  # noqa: PLC0415
-
-            summary["stress_rate_control"] = control_summary(history["servo"], history["rows"])
+        provenance = {
+            "stress_rate_control": control_summary(history["servo"], history["rows"]) if "servo" in history else None,
+            "specimen_hash": specimen_hash(self.case),
+            "specimen_fingerprint": spec.fingerprint(),  # of the specimen as read back, which the loading used
+            "toolkit_version": __version__,
+            "packing_wall_time_s": spec_report.get("wall_time_s", t_pack),  # also when the specimen is reused
+            "loading_wall_time_s": t_load,  # includes the time before a checkpoint when resumed
+        }
+        summary = build_summary(self.case, history, spec_report, ranks=self.nprocs, wall_time_s=time.time() - t_start,
+                                n_bonds=len(spec.bonds), folder=self.out, provenance=provenance)
         ratio, limit = summary.get("kinetic_to_work_median_prepeak"), summary.get("kinetic_to_work_limit")
         if ratio is not None and limit is not None:
             self._say(f"quasi-static check (median kinetic energy / boundary work on the rising branch above 20 % of the "
                       f"peak): {ratio:.2%}, limit {limit:.1%}: {'passed' if summary.get('quasi_static_ok') else 'FAILED'}")
-        summary["specimen_hash"] = specimen_hash(self.case)
-        summary["specimen_fingerprint"] = spec.fingerprint()  # of the specimen as read back, which the loading used
-        summary["toolkit_version"] = __version__
-        summary["packing_wall_time_s"] = spec_report.get("wall_time_s", t_pack)  # also when the specimen is reused
-        summary["loading_wall_time_s"] = t_load  # includes the time before a checkpoint when resumed
         self._json("summary.json", summary)
         meta.update(status="complete", finished=time.strftime("%Y-%m-%dT%H:%M:%S"), wall_time_s=time.time() - t_start)
         self._json("run.json", meta)
@@ -276,8 +270,8 @@ class Runner:
 
     def _lammps_specimen(self):
         """Pack with LAMMPS: placement, radius growth in the mould, relaxation, bonding."""
-        from cdem.run.engine import Lammps  # noqa: PLC0415
         from cdem.generator.packing import plan_packing  # noqa: PLC0415
+        from cdem.run.engine import Lammps  # noqa: PLC0415
         from cdem.run.packing import pack  # noqa: PLC0415
 
         t0 = time.time()
@@ -310,13 +304,20 @@ class Runner:
     def _liggghts_specimen(self):
         """Pack with LIGGGHTS in a child process (rank 0 only; other ranks wait for its files), then
         bond the packed assembly here (the same rules as the LAMMPS packing's last steps)."""
-        from cdem.generator.deck_guard import deck_commands  # noqa: PLC0415
         from cdem.errors import SpecimenError  # noqa: PLC0415
-        from cdem.run.liggghts import run_stage  # noqa: PLC0415
+        from cdem.generator.deck_guard import deck_commands  # noqa: PLC0415
         from cdem.generator.grading import grading_error  # noqa: PLC0415
-        from cdem.generator.handover import concrete_volume, packed_specimen, read_assembly  # noqa: PLC0415
-        from cdem.generator.liggghts_packing import plan_liggghts_packing, template_radii  # noqa: PLC0415
+        from cdem.generator.handover import (  # noqa: PLC0415
+            concrete_volume,
+            packed_specimen,
+            read_assembly,
+        )
+        from cdem.generator.liggghts_packing import (  # noqa: PLC0415
+            plan_liggghts_packing,
+            template_radii,
+        )
         from cdem.generator.packing import bond_packed  # noqa: PLC0415
+        from cdem.run.liggghts import run_stage  # noqa: PLC0415
 
         t0 = time.time()
         case = self.case
@@ -411,9 +412,8 @@ class Runner:
         return spec, report, 0.0
 
     def _load(self, spec, resume: bool):
+        from cdem.labtests import plan_loading  # noqa: PLC0415
         from cdem.run.engine import Lammps  # noqa: PLC0415
-        from cdem.run.measure import measure_for  # noqa: PLC0415
-        from cdem.generator.loading import plan_loading  # noqa: PLC0415
 
         case = self.case
         chunk = None  # steps per history row: the plan's, or on resume the run's own
@@ -448,12 +448,12 @@ class Runner:
         self.chunk = chunk
         if plan.data_specimen is not None and self.rank == 0:
             plan.data_specimen.write_data(self.out / plan.data_file, f"{case.meta.name} loading stage", 0.02)
-        deck_name = DECK_NAMES[case.loading.test]
+        deck_name = lab_test(case).deck_name
         # the run's time step as first planned (a resumed plan reads the specimen back from its data file)
         self.timestep = plan.timestep if self.resumed_from is None else self.resumed_from.state.get("timestep_s", plan.timestep)
         deck_file = f"decks/{deck_name}.lmp" if restart is None else f"decks/{deck_name}_resume.lmp"
         self._write(deck_file, plan.deck)
-        measure = measure_for(case, plan, spec)
+        measure = lab_test(case).measure(case, plan, spec)
         self.columns = measure.columns
         if restart is None:
             self._write(f"decks/{deck_name}_standalone.lmp", plan.deck + standalone_tail(measure.max_steps()))
@@ -479,7 +479,11 @@ class Runner:
             states = energy = None
             if case.has_concrete:
                 from cdem.run.bond_recorder import BondStateRecorder  # noqa: PLC0415
-                from cdem.run.energy_states import BondReference, EnergySampler, SteelTable  # noqa: PLC0415
+                from cdem.run.energy_states import (  # noqa: PLC0415
+                    BondReference,
+                    EnergySampler,
+                    SteelTable,
+                )
 
                 # the bonds' reference state: the specimen the loading deck reads
                 reference = BondReference(plan.data_specimen if plan.data_specimen is not None else spec)
@@ -523,7 +527,7 @@ class Runner:
             steps_done = rows[-1]["step"] - rows[0]["step"] if rows else 0
             if bar is not None:
                 bar.update(steps_done)
-            reason = "max_displacement" if L.test in BENDING else "max_strain"
+            reason = measure.limit_reason
             min_peak = measure.min_peak()
             monitor = QuasiStaticMonitor(L.quasi_static_ke_ratio, measure.monitor_floor(), key)
             while steps_done < max_steps:

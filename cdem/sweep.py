@@ -28,21 +28,11 @@ from typing import Any
 import tomli_w
 
 from cdem.errors import CdemError
+from cdem.generator.case import resolved_case_data, specimen_hash
 from cdem.io import write_json, write_text
-from cdem.generator.case import load_case, resolved_case_data, specimen_hash
 
 # summary keys tabulated per test (when present)
-TABLE_KEYS = {
-    "uniaxial_compression": ["peak_stress_Pa", "secant_modulus_Pa", "poisson_ratio", "strain_at_peak",
-                             "broken_fraction_at_peak", "quasi_static_ok"],
-    "uniaxial_tension": ["peak_stress_Pa", "secant_modulus_Pa", "poisson_ratio", "strain_at_peak",
-                         "broken_fraction_at_peak", "quasi_static_ok"],
-    "brazilian_splitting": ["splitting_strength_Pa", "peak_force_N", "strain_at_peak", "broken_fraction_at_peak",
-                            "quasi_static_ok"],
-    "three_point_bending": ["peak_force_N", "displacement_at_peak_m", "initial_stiffness_N_per_m"],
-    "four_point_bending": ["peak_force_N", "displacement_at_peak_m", "initial_stiffness_N_per_m"],
-    "bar_tension": ["yield_stress_Pa"],
-}
+from cdem.labtests import LAB_TESTS, load_case
 
 
 @dataclass
@@ -232,7 +222,8 @@ def table_rows(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
     for r in records:
         row: dict[str, Any] = {"name": r["name"], **r["changes"], "status": r["status"]}
         s = r["summary"] or {}
-        for key in TABLE_KEYS.get(s.get("test", ""), []):
+        keys = LAB_TESTS[s["test"]].sweep_keys if s.get("test") in LAB_TESTS else ()
+        for key in keys:
             row[key] = s.get(key)
         row["n_particles"] = s.get("n_particles")
         row["wall_time_s"] = s.get("wall_time_s")

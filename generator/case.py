@@ -14,9 +14,16 @@ import re
 import tomllib
 import typing
 from pathlib import Path
-from typing import Any, Literal, Optional
+from typing import Any, ClassVar, Generic, Literal, Optional, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from cdem.errors import CaseError
 
@@ -259,21 +266,26 @@ class Packing(Section):
     timestep_safety: float = Field(default=0.2, gt=0.0, le=0.5)
 
 
-TESTS = ("uniaxial_compression", "uniaxial_tension", "brazilian_splitting", "three_point_bending", "four_point_bending",
-         "bar_tension")
-UNIAXIAL = ("uniaxial_compression", "uniaxial_tension")
-BENDING = ("three_point_bending", "four_point_bending")
-VELOCITY_KEY = {"uniaxial_compression": "platen_velocity", "uniaxial_tension": "grip_velocity",
-                "brazilian_splitting": "platen_velocity", "three_point_bending": "roller_velocity",
-                "four_point_bending": "roller_velocity", "bar_tension": "grip_velocity"}
-SHAPE_OF_TEST = {"uniaxial_compression": "cylinder", "uniaxial_tension": "cylinder", "brazilian_splitting": "cylinder",
-                 "three_point_bending": "prism", "four_point_bending": "prism",
-                 "bar_tension": "bar"}
+# the test of a [loading] section that names none
+DEFAULT_TEST = "uniaxial_compression"
+VELOCITY_KEYS = ("platen_velocity", "roller_velocity", "grip_velocity")
 
 
 class Loading(Section):
-    test: Literal["uniaxial_compression", "uniaxial_tension", "brazilian_splitting", "three_point_bending",
-                  "four_point_bending", "bar_tension"] = "uniaxial_compression"
+    """The [loading] section's keys. Each lab test (``cdem.labtests``) validates a case with its own
+    subclass, which sets the class variables below (what its boundary is) and adds its own cross-section
+    rules (``check_case``) and its travel to the stop (``travel``). This class itself reads a run
+    folder's copy of a case, validated when it ran, without a test's rules."""
+
+    # the boundary of the lab test: its speed's key, the specimen shape it loads, and which optional
+    # parts it has (rollers with gravity, a settling hold and bearing zones; glued grips; a stress-rate servo)
+    velocity_key: ClassVar[Optional[str]] = None
+    shape: ClassVar[Optional[str]] = None
+    on_rollers: ClassVar[bool] = False
+    glued_grips: ClassVar[bool] = False
+    stress_rate_servo: ClassVar[bool] = False
+
+    test: str = Field(default=DEFAULT_TEST, max_length=64, description="the lab test (cdem.labtests lists them)")
     platen_velocity: Optional[float] = Field(default=None, gt=0.0, le=10.0,
                                              description="m/s, each platen (uniaxial compression, Brazilian splitting); "
                                                          "with control = stress_rate the ceiling and the post-peak speed")
@@ -322,11 +334,16 @@ class Loading(Section):
         return self
 
     @model_validator(mode="after")
-    def _velocity_for_test(self) -> "Loading":
-        want = VELOCITY_KEY[self.test]
+    def _boundary_keys(self) -> "Loading":
+        if self.hold_time is not None and self.hold_steps:
+            raise ValueError(f"hold_time: give the hold in seconds (hold_time) or in steps (hold_steps), not both; "
+                             f"got hold_time = {self.hold_time} and hold_steps = {self.hold_steps}")
+        want = self.velocity_key
+        if want is None:  # a run folder's copy: no test's rules
+            return self
         if getattr(self, want) is None:
             raise ValueError(f"{want}: required for test {self.test!r}")
-        if self.test not in BENDING:
+        if not self.on_rollers:
             if self.gravity:
                 raise ValueError(f"gravity: only the bending tests apply gravity, not {self.test!r}")
             for key in ("hold_steps", "hold_time"):
@@ -334,12 +351,12 @@ class Loading(Section):
                     raise ValueError(f"{key}: only the bending tests hold before loading, not {self.test!r}")
             if self.bearing_zone:
                 raise ValueError(f"bearing_zone: only the bending tests have rollers, not {self.test!r}")
-        if self.hold_time is not None and self.hold_steps:
-            raise ValueError(f"hold_time: give the hold in seconds (hold_time) or in steps (hold_steps), not both; "
-                             f"got hold_time = {self.hold_time} and hold_steps = {self.hold_steps}")
-        if self.grip_depth is not None and self.test != "uniaxial_tension":
-            raise ValueError(f"grip_depth: only uniaxial_tension has glued grips, not {self.test!r}")
-        for key in ("platen_velocity", "roller_velocity", "grip_velocity"):
+        if self.grip_depth is not None and not self.glued_grips:
+            raise ValueError(f"grip_depth: test {self.test!r} has no glued grips")
+        if self.control == "stress_rate" and not self.stress_rate_servo:
+            raise ValueError(f"control: test {self.test!r} has no stress-rate servo (only the platens of uniaxial "
+                             f"compression have one)")
+        for key in VELOCITY_KEYS:
             if key != want and getattr(self, key) is not None:
                 raise ValueError(f"{key}: not used by test {self.test!r} (it uses {want})")
         return self
@@ -347,7 +364,15 @@ class Loading(Section):
     @property
     def velocity(self) -> float:
         """m/s of the moving boundary (each platen, the loading roller(s), or each grip)."""
-        return getattr(self, VELOCITY_KEY[self.test])
+        key = self.velocity_key or next(k for k in VELOCITY_KEYS if getattr(self, k) is not None)
+        return getattr(self, key)
+
+    def check_case(self, case: "Case") -> None:
+        """The lab test's own rules across sections (raise ValueError("dotted.key: ...")); none here."""
+
+    def travel(self, case: "Case") -> Optional[float]:
+        """m: how far the moving boundary goes to the loading's maximum strain or displacement (None: unknown)."""
+        return None
 
     def hold_steps_at(self, timestep: float) -> int:
         """Steps of the settling hold at this time step (s): hold_steps, or hold_time / timestep rounded up."""
@@ -509,7 +534,12 @@ class Reference(Section):
         return free_text(v)
 
 
-class Case(Section):
+LoadingT = TypeVar("LoadingT", bound=Loading)
+
+
+class Case(Section, Generic[LoadingT]):
+    """A whole case; ``Case[S]`` validates its [loading] with the lab test's section ``S`` (``parse_case``)."""
+
     meta: Meta
     specimen: Specimen
     grading: Optional[Grading] = None
@@ -517,7 +547,7 @@ class Case(Section):
     contacts: Optional[Contacts] = None
     bonds: Optional[Bonds] = None
     packing: Packing = Packing()
-    loading: Loading
+    loading: LoadingT
     rollers: list[Roller] = Field(default_factory=list, max_length=4)
     steel: Optional[Steel] = None
     interface: Optional[Interface] = None
@@ -585,8 +615,8 @@ class Case(Section):
 def check_case(case: "Case") -> None:
     """Cross-section rules; each failure names its dotted key."""
     s, L = case.specimen, case.loading
-    want = SHAPE_OF_TEST[L.test]
-    if s.shape != want:
+    want = L.shape
+    if want is not None and s.shape != want:
         raise ValueError(f"specimen.shape: test {L.test!r} needs shape {want!r}, got {s.shape!r}")
     if case.has_concrete:
         for key in ("grading", "material", "contacts", "bonds"):
@@ -601,10 +631,6 @@ def check_case(case: "Case") -> None:
         raise ValueError("steel: section required when [reinforcement] has bars or stirrups")
     if case.has_steel and case.has_concrete and case.interface is None:
         raise ValueError("interface: section required (steel-concrete bonds) when a concrete specimen has reinforcement")
-    if L.test == "bar_tension" and len(case.reinforcement.bars) != 1:
-        raise ValueError(f"reinforcement.bars: bar_tension needs exactly one bar, got {len(case.reinforcement.bars)}")
-    if L.test == "bar_tension" and case.reinforcement.stirrups is not None:
-        raise ValueError("reinforcement.stirrups: not used by bar_tension")
     if case.has_steel and case.has_concrete and case.bonds.model == "bpm" and case.steel_bond == "cdem":
         raise ValueError("steel.bond: 'cdem' steel needs concrete in the same bond style (bonds.model 'parallel_bond' "
                          "or 'hentz'); bonds.model 'bpm' takes steel.bond = 'bpm' (bpm/spring/plastic)")
@@ -613,12 +639,8 @@ def check_case(case: "Case") -> None:
                          f"is cdem); use steel.bond = 'cdem' (or leave it out)")
     if case.has_steel and case.has_concrete and case.interface is not None and case.steel is not None:
         _check_interface(case)
-    if L.test == "uniaxial_tension" and L.grip_depth is not None and L.grip_depth >= 0.4 * s.height:
-        raise ValueError(f"loading.grip_depth: must be below 0.4 x specimen.height ({0.4 * s.height:g} m), got {L.grip_depth}")
     if s.shape == "cylinder" and case.has_steel:
         raise ValueError("reinforcement: only prisms and bars take reinforcement")
-    if L.control == "stress_rate" and L.test != "uniaxial_compression":
-        raise ValueError(f"loading.control: 'stress_rate' is for uniaxial_compression, not {L.test!r}")
     if L.control == "stress_rate" and L.stress_rate is None:
         raise ValueError("loading.stress_rate: required with control = 'stress_rate' (Pa/s)")
     if L.control == "displacement" and L.stress_rate is not None:
@@ -631,7 +653,9 @@ def check_case(case: "Case") -> None:
         raise ValueError(f"packing.liggghts.insertion_fraction: with compaction = 'grow' it must be below "
                          f"packing.liggghts.growth_fraction ({lg.growth_fraction:g}; the particles grow from the one to "
                          f"the other), got {lg.insertion_fraction}")
-    _check_rollers(case)
+    if L.velocity_key is not None and not L.on_rollers and case.rollers:
+        raise ValueError(f"rollers: not used by test {L.test!r}")
+    L.check_case(case)
     _check_reinforcement(case)
     _check_budget(case)
     half = s.half_extents()
@@ -640,69 +664,6 @@ def check_case(case: "Case") -> None:
             if abs(sp.centre[k]) >= half[k] and half[k] > 0:
                 raise ValueError(f"spheres[{i}].centre: {axis} = {sp.centre[k]:g} m lies outside the specimen "
                                  f"(|{axis}| must be < {half[k]:g} m)")
-
-
-def _check_rollers(case: "Case") -> None:
-    L, s = case.loading, case.specimen
-    rollers = case.rollers
-    if L.test not in BENDING:
-        if rollers:
-            raise ValueError(f"rollers: not used by test {L.test!r}")
-        return
-    n_load = 1 if L.test == "three_point_bending" else 2
-    supports = [r for r in rollers if r.role == "support"]
-    loads = [r for r in rollers if r.role == "load"]
-    if len(supports) != 2 or len(loads) != n_load:
-        raise ValueError(f"rollers: {L.test} needs 2 support rollers and {n_load} loading roller(s), "
-                         f"got {len(supports)} and {len(loads)}")
-    hx, _, hz = s.half_extents()
-    tol = 1e-6
-    for i, r in enumerate(rollers):
-        if r.radius > 2 * hz:
-            raise ValueError(f"rollers[{i}].radius: a roller larger than the specimen (radius {r.radius:g} m; at most "
-                             f"specimen.height = {2 * hz:g} m)")
-        if abs(r.x) >= hx:
-            raise ValueError(f"rollers[{i}].x: roller outside the specimen (|x| must be < length/2 = {hx:g} m), got {r.x}")
-        if r.role == "support":
-            top = r.z + r.radius
-            if top > -hz + tol:
-                raise ValueError(f"rollers[{i}].z: support roller cuts into the specimen (its top z + radius = {top:g} m "
-                                 f"must be <= the bottom face {-hz:g} m)")
-            if top < -hz - 0.1 * 2 * hz:
-                raise ValueError(f"rollers[{i}].z: support roller too far below the specimen (top {top:g} m, bottom face {-hz:g} m; "
-                                 "allowed gap 0.1 x height)")
-        else:
-            bottom = r.z - r.radius
-            if bottom < hz - tol:
-                raise ValueError(f"rollers[{i}].z: loading roller cuts into the specimen (its bottom z - radius = {bottom:g} m "
-                                 f"must be >= the top face {hz:g} m)")
-            if bottom > hz + 0.1 * 2 * hz:
-                raise ValueError(f"rollers[{i}].z: loading roller too far above the specimen (bottom {bottom:g} m, top face {hz:g} m; "
-                                 "allowed gap 0.1 x height)")
-    xs = sorted(r.x for r in supports)
-    span = xs[1] - xs[0]
-    if span <= 0.0:
-        raise ValueError(f"rollers: span (distance between the two supports) must be > 0, got {span:g} m")
-    for i, a in enumerate(rollers):
-        for j in range(i + 1, len(rollers)):
-            b = rollers[j]
-            if a.role == b.role and abs(a.x - b.x) < a.radius + b.radius:
-                raise ValueError(f"rollers[{j}].x: rollers[{i}] and rollers[{j}] overlap (their axes are {abs(a.x - b.x):g} m "
-                                 f"apart, less than the sum of their radii {a.radius + b.radius:g} m)")
-    for i, r in enumerate(rollers):
-        if r.role == "load" and not xs[0] < r.x < xs[1]:
-            raise ValueError(f"rollers[{i}].x: loading roller must lie between the supports ({xs[0]:g}, {xs[1]:g}) m, got {r.x}")
-    zone = L.bearing_zone
-    if zone:
-        if zone >= hz:
-            raise ValueError(f"loading.bearing_zone: must be < height/2 = {hz:g} m, got {zone:g}")
-        faces = [(r.x, -hz if r.role == "support" else hz) for r in rollers]
-        for i in range(len(faces)):
-            for j in range(i + 1, len(faces)):
-                d = math.dist(faces[i], faces[j])
-                if d <= 2.0 * zone:
-                    raise ValueError(f"loading.bearing_zone: the zones of rollers[{i}] and rollers[{j}] overlap (their contact "
-                                     f"lines are {d:g} m apart; bearing_zone must be < {d / 2:g} m), got {zone:g}")
 
 
 def estimated_particles(case: "Case") -> int:
@@ -744,18 +705,10 @@ def estimated_timestep(case: "Case") -> float:
     return 0.5 * safety * min(candidates)
 
 
-def estimated_loading_steps(case: "Case") -> float:
-    """Steps to the loading's maximum strain (uniaxial, bar) or jack travel (bending), at the estimated step."""
-    L, s = case.loading, case.specimen
-    if L.test in BENDING:
-        travel = L.max_displacement
-    elif L.test == "brazilian_splitting":
-        travel = L.max_strain * s.diameter / 2.0
-    elif s.shape == "bar":
-        travel = L.max_strain * s.length / 2.0
-    else:
-        travel = L.max_strain * s.height / 2.0
-    return travel / (L.velocity * estimated_timestep(case))
+def estimated_loading_steps(case: "Case") -> Optional[float]:
+    """Steps to the loading's maximum strain or jack travel at the estimated step (None: the section has no test)."""
+    travel = case.loading.travel(case)
+    return None if travel is None else travel / (case.loading.velocity * estimated_timestep(case))
 
 
 def _check_budget(case: "Case") -> None:
@@ -772,9 +725,11 @@ def _check_budget(case: "Case") -> None:
             raise ValueError(f"packing.steps_per_increment: growth_increments x steps_per_increment + max_relax_steps "
                              f"= {steps:,} packing steps, more than the {MAX_PACKING_STEPS:,} allowed")
     steps = estimated_loading_steps(case)
-    key = f"loading.{VELOCITY_KEY[case.loading.test]}"
+    if steps is None:
+        return
+    key = f"loading.{case.loading.velocity_key}"
     if steps > MAX_LOADING_STEPS:
-        raise ValueError(f"{key}: about {steps:.3g} steps to the maximum {'displacement' if case.loading.test in BENDING else 'strain'} "
+        raise ValueError(f"{key}: about {steps:.3g} steps to the maximum {'displacement' if case.loading.on_rollers else 'strain'} "
                          f"at this velocity (time step about {estimated_timestep(case):.2g} s), more than the "
                          f"{MAX_LOADING_STEPS:,} allowed; raise the velocity or lower the maximum")
     chunk = case.output.chunk_steps(estimated_timestep(case))
@@ -894,10 +849,24 @@ def _wants_float_list(ann) -> bool:
 _FIELD_PREFIX = re.compile(r"^([a-z_][a-z0-9_.\[\]]*): ")
 
 
-def parse_case(data: dict[str, Any], path: str = "<case>") -> Case:
-    """Validate a parsed TOML mapping; raise CaseError naming every bad key."""
+def loading_section(data: dict[str, Any], path: str, sections: Optional[dict[str, type[Loading]]]) -> type[Loading]:
+    """The [loading] section class of the test the case names: ``sections`` maps test names to the lab
+    tests' sections (``cdem.labtests.SECTIONS``); None takes the plain ``Loading`` (a run folder's copy)."""
+    if sections is None:
+        return Loading
+    loading = data.get("loading") if isinstance(data, dict) else None
+    test = loading.get("test", DEFAULT_TEST) if isinstance(loading, dict) else DEFAULT_TEST
+    if not isinstance(test, str) or test not in sections:
+        raise CaseError(path, [("loading.test", f"unknown test {test!r}; the lab tests are {', '.join(sorted(sections))}")])
+    return sections[test]
+
+
+def parse_case(data: dict[str, Any], path: str = "<case>", *, sections: Optional[dict[str, type[Loading]]]) -> Case:
+    """Validate a parsed TOML mapping with the [loading] section of its test (``loading_section``);
+    raise CaseError naming every bad key."""
+    model = Case[loading_section(data, path, sections)]
     try:
-        return Case.model_validate(_coerce_ints(Case, data))
+        return model.model_validate(_coerce_ints(model, data))
     except ValidationError as exc:
         problems = []
         for e in exc.errors():
@@ -991,9 +960,10 @@ def _rebase_calibration(data: dict[str, Any], declared_in: Path, case_dir: Path)
         meta["calibration"] = os.path.relpath((declared_in / meta["calibration"]).resolve(), case_dir.resolve())
 
 
-def load_case(path: str | Path) -> Case:
-    """Read and validate a case file (with its ``meta.base`` chain, if any)."""
-    return parse_case(resolved_case_data(path), str(path))
+def load_case(path: str | Path, *, sections: Optional[dict[str, type[Loading]]]) -> Case:
+    """Read and validate a case file (with its ``meta.base`` chain, if any); ``sections`` as in
+    ``parse_case`` (``cdem.labtests.load_case`` passes the lab tests')."""
+    return parse_case(resolved_case_data(path), str(path), sections=sections)
 
 
 # keys added after case hashes were first recorded: at their defaults they leave a case's hash (and
@@ -1042,7 +1012,7 @@ def with_changes(case: Case, changes: dict[str, Any], path: str = "<case>") -> C
         for key in keys[:-1]:
             node = node.setdefault(key, {})
         node[keys[-1]] = value
-    return parse_case(data, path)
+    return parse_case(data, path, sections={case.loading.test: type(case.loading)})
 
 
 def bending_geometry(case: Case) -> dict[str, float]:

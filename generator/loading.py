@@ -1,30 +1,40 @@
-"""Plans of the loading stage: coefficient tables, time step, measurement groups, and the rendered deck.
+"""What every loading plan shares: the plan record, the bonded model's coefficient tables and template
+context, the time step, the walls and the deck header. Each lab test's own plan (its boundary, gauges
+and deck) is in ``cdem.labtests``; ``cdem.labtests.plan_loading`` picks it from ``case.loading.test``.
 
-``plan_loading`` picks the test from ``case.loading.test``:
-
-- uniaxial compression: planar platens at both ends, gauge slabs at +-gauge_fraction x height;
-- three- and four-point bending: rollers (cylinders along y) as granular walls, supports fixed and
-  loading roller(s) moving down; an LVDT-like mid-span deflection relative to the supports;
-- bar tension: the spheres at both ends of a steel bar are grips moving apart; a gauge in the middle.
-
-Every number in a deck is decided here; the templates hold syntax only. SI units.
+Every number in a deck is decided here or there; the templates hold syntax only. SI units.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from .case import BENDING, Case, bending_geometry, first_bending_period
 from cdem.paths import PLUGIN_FILE
 
-from .micro import (CDEM_BOND_STATE_SIZE, CdemBondCoeffs, bond_coeffs, cdem_bond_stiffness, contact_coeffs,
-                    steel_bond_coeffs, type_pairs, wall_coeffs)
-from .timestep import LEVER_OF_STYLE, BondStiffness, eigen_timestep, legacy_timestep, levers, stability_timestep
-from .render import header_context, num, render
+from .case import Case
+from .micro import (
+    CDEM_BOND_STATE_SIZE,
+    CdemBondCoeffs,
+    bond_coeffs,
+    cdem_bond_stiffness,
+    contact_coeffs,
+    steel_bond_coeffs,
+    type_pairs,
+    wall_coeffs,
+)
+from .render import header_context, num
 from .specimen import Specimen
+from .timestep import (
+    LEVER_OF_STYLE,
+    BondStiffness,
+    eigen_timestep,
+    legacy_timestep,
+    levers,
+    stability_timestep,
+)
 
 GRAVITY = 9.81  # m/s^2, along -z
 
@@ -280,7 +290,7 @@ def timestep_of(case: Case, spec: Specimen, stiffness: Stiffness, wall=None) -> 
                                        wall_kt=wall.kt if wall is not None else 0.0)
 
 
-def _concrete_wall(case: Case, spec: Specimen):
+def concrete_wall(case: Case, spec: Specimen):
     conc = ~spec.is_steel
     r = spec.r[conc]
     r_wall = float(np.average(r, weights=r**3))
@@ -288,39 +298,22 @@ def _concrete_wall(case: Case, spec: Specimen):
                        case.contacts.damping_ratio, case.material.density)
 
 
-def _wall_ctx(w) -> dict:
+def wall_ctx(w) -> dict:
     return {"kn": num(w.kn), "eta": num(w.eta), "kt": num(w.kt), "friction": num(w.friction)}
 
 
-def _mass_centre_z(spec: Specimen, sel: np.ndarray) -> float:
+def mass_centre_z(spec: Specimen, sel: np.ndarray) -> float:
     """z (m) of the mass centre of the selected particles (equal density: weights r^3, as the engine's xcm)."""
     m = spec.r[sel] ** 3
     return float(np.sum(spec.x[sel, 2] * m) / np.sum(m))
 
 
-def _slab_mass_centre(spec: Specimen, centre: float, half: float) -> float:
+def slab_mass_centre(spec: Specimen, centre: float, half: float) -> float:
     """z (m) of the mass centre of the particles whose centre lies within +-half of ``centre``."""
-    return _mass_centre_z(spec, np.abs(spec.x[:, 2] - centre) <= half)
+    return mass_centre_z(spec, np.abs(spec.x[:, 2] - centre) <= half)
 
 
-def plan_loading(case: Case, spec: Specimen, case_file: str, case_hash: str, data_file: str,
-                 chunk: int | None = None, restart_file: str | None = None) -> LoadingPlan:
-    """The loading deck and what the runner needs to drive it. ``chunk``: steps per history row;
-    None takes the case's (``output.chunk_steps`` at the plan's time step); a resumed run passes
-    the chunk of the run it continues."""
-    test = case.loading.test
-    if test == "uniaxial_compression":
-        return _plan_uniaxial(case, spec, case_file, case_hash, data_file, chunk, restart_file)
-    if test == "uniaxial_tension":
-        return _plan_tension(case, spec, case_file, case_hash, data_file, chunk, restart_file)
-    if test == "brazilian_splitting":
-        return _plan_brazilian(case, spec, case_file, case_hash, data_file, chunk, restart_file)
-    if test in BENDING:
-        return _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_file)
-    return _plan_bar_tension(case, spec, case_file, case_hash, data_file, chunk, restart_file)
-
-
-def _base_ctx(case: Case, stage: str, case_file: str, case_hash: str, data_file: str, restart_file: str | None,
+def base_ctx(case: Case, stage: str, case_file: str, case_hash: str, data_file: str, restart_file: str | None,
               chunk: int, model: dict, dt: float) -> dict:
     ctx = header_context(stage, case_file, case.meta.name, case_hash, case.meta.seed)
     ctx.update(model)
@@ -330,210 +323,14 @@ def _base_ctx(case: Case, stage: str, case_file: str, case_hash: str, data_file:
     return ctx
 
 
-def _energy_sampling(case: Case, chunk: int) -> dict:
+def energy_sampling(case: Case, chunk: int) -> dict:
     """fix ave/time arguments of the energy budget's powers: every ``output.energy_every`` steps,
     averaged over the chunk."""
     every = case.output.energy_every if chunk % case.output.energy_every == 0 else 1
     return {"every": every, "samples": chunk // every}
 
 
-def _cylinder_gauges(case: Case, spec: Specimen) -> dict:
-    """Ends, height and area of a cylinder, and its gauge slabs (at +-gauge_fraction x height) and
-    mid-height slab for the lateral strain, as template context (m, m^2)."""
-    ztop = float((spec.x[:, 2] + spec.r).max())
-    zbottom = float((spec.x[:, 2] - spec.r).min())
-    height = ztop - zbottom
-    half = max(2.0 * float(np.mean(spec.r)), 0.04 * height)
-    zc = 0.5 * (ztop + zbottom)
-    z_lo = zc - case.loading.gauge_fraction * height
-    z_hi = zc + case.loading.gauge_fraction * height
-    zl = _slab_mass_centre(spec, z_lo, half)
-    zh = _slab_mass_centre(spec, z_hi, half)
-    mid = np.abs(spec.x[:, 2] - zc) <= half
-    rho_mid0 = float(np.mean(np.hypot(spec.x[mid, 0], spec.x[mid, 1])))
-    return {"ztop": ztop, "zbottom": zbottom, "height": height, "area": math.pi * (case.specimen.diameter / 2.0) ** 2,
-            "gauge_low": [num(z_lo - half), num(z_lo + half)], "gauge_high": [num(z_hi - half), num(z_hi + half)],
-            "gauge_mid": [num(zc - half), num(zc + half)], "gauge_length": num(zh - zl), "rho_mid0": num(rho_mid0)}
-
-
-def _plan_uniaxial(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
-    L = case.loading
-    model, table, stiffness = model_context(case, spec)
-    w = _concrete_wall(case, spec)
-    # each particle: its bonds plus at most one platen contact
-    dt = timestep_of(case, spec, stiffness, w)
-    chunk = chunk or case.output.chunk_steps(dt)
-    g = _cylinder_gauges(case, spec)
-    height = g["height"]
-    ctx = _base_ctx(case, "uniaxial loading", case_file, case_hash, data_file, restart_file, chunk, model, dt)
-    ctx.update(g)
-    servo = L.control == "stress_rate"
-    ctx.update(
-        velocity=num(L.platen_velocity),
-        time0="0",
-        servo={"rate": num(L.stress_rate)} if servo else None,
-        ztop=num(g["ztop"]),
-        zbottom=num(g["zbottom"]),
-        wall=_wall_ctx(w),
-        area=num(g["area"]),
-        height=num(height),
-        energy={**_energy_sampling(case, chunk), "walls": ["top", "bottom"], "gamma": num(L.local_damping), "gravity": None,
-                "gravity_after_damping": None,
-                "boundary": f"{'v_platen_vel' if servo else num(L.platen_velocity)}*(v_top_force+v_bottom_force)"},
-    )
-    deck = render("lammps", "load_ucs.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test, height=height, contact_table=model["contacts"],
-                       has_energy_budget=True)
-
-
-def _lvdt_slab(spec: Specimen, x0: float, half_x: float, z_bottom: float, thickness: float) -> float:
-    """z (m) of the mass centre of the concrete particles near the bottom face around x0."""
-    return _mass_centre_z(spec, (~spec.is_steel) & (np.abs(spec.x[:, 0] - x0) <= half_x)
-                          & (spec.x[:, 2] <= z_bottom + thickness))
-
-
-def roller_gap(spec: Specimen, x: float, z: float, radius: float) -> float:
-    """Smallest surface gap (m) between a roller (axis along y at x, z) and the particles (negative: overlap)."""
-    d = np.hypot(spec.x[:, 0] - x, spec.x[:, 2] - z) - radius - spec.r
-    return float(d.min())
-
-
-def seated_z(spec: Specimen, x: float, z: float, radius: float, up: bool) -> float:
-    """z (m) of a roller moved vertically until it just touches the specimen (iterated: the nearest
-    particle need not lie straight above or below the axis)."""
-    for _ in range(100):
-        gap = roller_gap(spec, x, z, radius)
-        if abs(gap) < 1e-12:
-            break
-        z = z + gap if up else z - gap
-    return z
-
-
-def contact_line(x: float, z: float, radius: float, role: str) -> tuple[float, float]:
-    """(x, z) m of the line where a roller meets the specimen: the top of a support, the bottom of a load."""
-    return x, z + radius if role == "support" else z - radius
-
-
-def bearing_bonds(spec: Specimen, lines: list[tuple[float, float]], zone: float) -> np.ndarray:
-    """Mask of the concrete bonds whose two particles both lie within ``zone`` (m, in the x-z plane) of
-    one contact line: the bonds a bearing plate keeps from breaking."""
-    n_concrete_kinds = sum(1 for k, _, _ in spec.type_map.bond_kinds() if k == "concrete")
-    near = np.zeros(spec.n, dtype=bool)
-    for x, z in lines:
-        near |= np.hypot(spec.x[:, 0] - x, spec.x[:, 2] - z) <= zone
-    near &= ~spec.is_steel
-    if not len(spec.bonds):
-        return np.zeros(0, dtype=bool)
-    return near[spec.bonds[:, 0]] & near[spec.bonds[:, 1]] & (spec.bond_types <= n_concrete_kinds)
-
-
-# The beam settling onto its supports under gravity is slower than its first bending mode (first_bending_period):
-# the overhangs' mass, the few particles that first touch each support and the assembly's own compliance
-# there. Measured on 3pb_small_calibrated (span 200 mm, T1 0.33 ms), the supports' reaction approached the
-# weight with a time constant of 0.56 ms under a drag of 26 us, as a mode of 2.3 T1 would: the drag damps a
-# mode of SETTLING_PERIODS x T1 critically, and the hold lasts HOLD_PERIODS x T1 at least
-SETTLING_PERIODS = 2.0
-HOLD_PERIODS = 3.0  # holds shorter than this many first-mode periods leave the beam still sinking onto its supports
-
-
-def _plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
-    L = case.loading
-    s = case.specimen
-    hy = s.width / 2.0
-    # seating: each roller is moved along z until it touches the nearest particle (a lab seats the
-    # beam on its supports and brings the loading roller into contact before the test starts)
-    seated = [seated_z(spec, r.x, r.z, r.radius, up=r.role == "support") for r in case.rollers]
-    data_specimen = None
-    n_bearing = 0
-    if L.bearing_zone:
-        lines = [contact_line(r.x, z, r.radius, r.role) for r, z in zip(case.rollers, seated)]
-        mask = bearing_bonds(spec, lines, L.bearing_zone)
-        n_bearing = int(mask.sum())
-        types = spec.bond_types.copy()
-        types[mask] = spec.type_map.bearing_type(types[mask])
-        spec = replace(spec, bond_types=types, n_bond_types=len(spec.type_map.bond_kinds(bearing=True)))
-        data_specimen, data_file = spec, "specimen/loading.data"
-    model, table, stiffness = model_context(case, spec, bearing=bool(L.bearing_zone))
-    w = _concrete_wall(case, spec)
-    dt = timestep_of(case, spec, stiffness, w)
-    chunk = chunk or case.output.chunk_steps(dt)
-    rollers = []
-    n_sup = n_load = 0
-    for r in case.rollers:
-        if r.role == "support":
-            n_sup += 1
-            name = f"support{n_sup}"
-        else:
-            n_load += 1
-            name = f"load{n_load}"
-        z = seated[len(rollers)]
-        rollers.append({"name": name, "role": r.role, "x": r.x, "z": z, "radius": r.radius, "seating_shift": z - r.z,
-                        "c1": num(r.x), "c2": num(z), "R": num(r.radius),
-                        "ylo": num(-hy - 2.0 * r.radius), "yhi": num(hy + 2.0 * r.radius)})
-    sup_x = sorted(r["x"] for r in rollers if r["role"] == "support")
-    load_x = [r["x"] for r in rollers if r["role"] == "load"]
-    span = bending_geometry(case)["span_m"]
-    x_mid = load_x[0] if len(load_x) == 1 else 0.5 * (sup_x[0] + sup_x[1])
-    zbottom = float((spec.x[:, 2] - spec.r).min())
-    r_mean = float(np.mean(spec.r[~spec.is_steel]))
-    thickness = 2.5 * r_mean
-    half_x = max(2.0 * r_mean, 0.03 * span)
-    lvdt = {}
-    for key, x0 in (("mid", x_mid), ("left", sup_x[0]), ("right", sup_x[1])):
-        z0 = _lvdt_slab(spec, x0, half_x, zbottom, thickness)
-        lvdt[key] = {"x": [num(x0 - half_x), num(x0 + half_x)], "z": [num(zbottom - 1.0), num(zbottom + thickness)], "z0": z0}
-    deflection0 = 0.5 * (lvdt["left"]["z0"] + lvdt["right"]["z0"]) - lvdt["mid"]["z0"]
-    weight = float(np.sum(spec.masses())) * GRAVITY if L.gravity else 0.0
-    hold_steps = int(math.ceil(L.hold_steps_at(dt) / chunk)) * chunk  # the runner swaps damping at a chunk's end
-    hold_time = hold_steps * dt
-    # the beam's first bending mode sets both time scales of the start: the rollers' speed rises linearly
-    # over one period T1, a ramp that leaves that mode unexcited (a step start sends a wave that can lift
-    # the beam off its supports), and the settling drag damps critically a mode of SETTLING_PERIODS x T1
-    period = first_bending_period(case)
-    settle = None
-    after_hold: list[str] = []
-    if hold_steps and restart_file is None:
-        tau = SETTLING_PERIODS * period / (4.0 * math.pi)
-        masses = spec.masses()
-        scale = [{"type": int(t), "factor": num(float(masses[spec.types == t].mean()) / tau)}
-                 for t in np.unique(spec.types)]
-        settle = {"tau": num(tau), "scale": scale, "period": num(SETTLING_PERIODS * period)}
-        after_hold = ["unfix settle", f"fix damping all damping/cundall {num(L.local_damping)} {num(L.local_damping)}"]
-    steel_groups = _steel_groups(spec)
-    ctx = _base_ctx(case, f"{L.test.replace('_', ' ')} loading", case_file, case_hash, data_file, restart_file,
-                    chunk, model, dt)
-    ctx.update(
-        velocity=num(L.roller_velocity),
-        hold_time=num(hold_time),
-        ramp_time=num(period),
-        settle=settle,
-        rollers=rollers,
-        wall=_wall_ctx(w),
-        gravity=L.gravity,
-        g=num(GRAVITY),
-        lvdt=lvdt,
-        deflection0=num(deflection0),
-        n_steel=spec.n_steel,
-        steel_types=f"{spec.type_map.n_concrete + 1}:{spec.type_map.n_types}" if spec.n_steel else "",
-        steel_groups=steel_groups,
-        bearing={"zone": num(L.bearing_zone), "n_bonds": n_bearing} if L.bearing_zone else None,
-        # the loading rollers move down at the roller velocity once the hold is over
-        energy={**_energy_sampling(case, chunk), "walls": [r["name"] for r in rollers], "gamma": num(L.local_damping),
-                "gravity": num(GRAVITY) if L.gravity else None,
-                # with a hold the runner creates the damping after the gravity fix, so it damps gravity too
-                "gravity_after_damping": num(GRAVITY) if L.gravity and not settle else None,
-                "boundary": "v_jack_speed*v_load_force"},
-    )
-    deck = render("lammps", "load_bending.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test,
-                       rollers=[{k: r[k] for k in ("name", "role", "x", "z", "radius", "seating_shift")} for r in rollers],
-                       weight=weight, hold_time=hold_time, hold_steps=hold_steps, ramp_time=period, after_hold=after_hold,
-                       steel_types=steel_groups, data_specimen=data_specimen, data_file=data_file,
-                       n_bearing_bonds=n_bearing, contact_table=model["contacts"],
-                       has_energy_budget=True)
-
-
-def _steel_groups(spec: Specimen) -> list[dict]:
+def steel_groups(spec: Specimen) -> list[dict]:
     """One entry per steel atom type: its radius and the cross-section area of its members."""
     tm = spec.type_map
     out = []
@@ -541,84 +338,3 @@ def _steel_groups(spec: Specimen) -> list[dict]:
         t = tm.n_concrete + 1 + k
         out.append({"type": t, "name": f"steel_t{t}", "radius": float(r), "area": math.pi * r**2, "area_text": num(math.pi * r**2)})
     return out
-
-
-def _plan_brazilian(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
-    """Brazilian splitting: flat platens normal to x squeeze the cylinder across a diameter; the splitting
-    stress is 2P/(pi l D) with the nominal diameter D and thickness l (specimen.height)."""
-    L = case.loading
-    model, table, stiffness = model_context(case, spec)
-    w = _concrete_wall(case, spec)
-    dt = timestep_of(case, spec, stiffness, w)
-    chunk = chunk or case.output.chunk_steps(dt)
-    ctx = _base_ctx(case, "Brazilian splitting", case_file, case_hash, data_file, restart_file, chunk, model, dt)
-    ctx.update(
-        velocity=num(L.platen_velocity), time0="0", wall=_wall_ctx(w),
-        xright=num(float((spec.x[:, 0] + spec.r).max())), xleft=num(float((spec.x[:, 0] - spec.r).min())),
-        diameter=num(case.specimen.diameter), thickness=num(case.specimen.height),
-        energy={**_energy_sampling(case, chunk), "walls": ["right", "left"], "gamma": num(L.local_damping), "gravity": None,
-                "gravity_after_damping": None, "boundary": f"{num(L.platen_velocity)}*(v_right_force+v_left_force)"},
-    )
-    deck = render("lammps", "load_brazilian.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test, height=case.specimen.height,
-                       contact_table=model["contacts"], has_energy_budget=True)
-
-
-def _plan_tension(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
-    """Direct tension of a cylinder: the particles within loading.grip_depth of each end move with
-    their grip (glued ends), the rest is free."""
-    L = case.loading
-    model, table, stiffness = model_context(case, spec)
-    dt = timestep_of(case, spec, stiffness)
-    chunk = chunk or case.output.chunk_steps(dt)
-    g = _cylinder_gauges(case, spec)
-    depth = L.grip_depth if L.grip_depth is not None else 0.1 * case.specimen.height
-    ctx = _base_ctx(case, "direct tension", case_file, case_hash, data_file, restart_file, chunk, model, dt)
-    ctx.update(g)
-    ctx.update(velocity=num(L.grip_velocity), time0="0", area=num(g["area"]), height=num(g["height"]),
-               grip_depth=num(depth), z_grip_top=num(g["ztop"] - depth), z_grip_bottom=num(g["zbottom"] + depth))
-    deck = render("lammps", "load_tension.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test, height=g["height"], contact_table=model["contacts"])
-
-
-def _plan_bar_tension(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
-    L = case.loading
-    model, table, stiffness = model_context(case, spec)
-    dt = timestep_of(case, spec, stiffness)
-    chunk = chunk or case.output.chunk_steps(dt)
-    bar = case.reinforcement.bars[0]
-    order = np.argsort(spec.x[:, 0])
-    n = len(order)
-    n_grip = max(2, n // 20)
-    left_ids = order[:n_grip] + 1
-    right_ids = order[-n_grip:] + 1
-    i_lo, i_hi = order[n // 4], order[(3 * n) // 4]
-    gauge_length = float(spec.x[i_hi, 0] - spec.x[i_lo, 0])
-    ctx = _base_ctx(case, "bar tension", case_file, case_hash, data_file, restart_file, chunk, model, dt)
-    ctx.update(
-        velocity=num(L.grip_velocity),
-        left_ids=" ".join(str(i) for i in left_ids),
-        right_ids=" ".join(str(i) for i in right_ids),
-        gauge_ids=[int(i_lo + 1), int(i_hi + 1)],
-        gauge_length=num(gauge_length),
-        area=num(math.pi * bar.radius**2),
-    )
-    deck = render("lammps", "load_bar.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test, steel_types=_steel_groups(spec),
-                       contact_table=model["contacts"])
-
-
-def start_warnings(case: Case) -> list[str]:
-    """Warnings for a bending case under gravity whose settling hold is too short for the beam to come to rest
-    on its supports (see HOLD_PERIODS). A hold given in steps is not checked: its length in seconds waits
-    for the packed specimen's time step."""
-    L = case.loading
-    if L.test not in BENDING or not L.gravity or L.hold_steps:
-        return []
-    period = first_bending_period(case)
-    if L.hold_time is not None and L.hold_time >= HOLD_PERIODS * period:
-        return []
-    given = f"loading.hold_time = {L.hold_time:g} s" if L.hold_time is not None else "no settling hold (loading.hold_time)"
-    return [f"{given} with gravity on: the beam's first bending mode has a period of {period:.3g} s, and the supports "
-            f"carry its weight only after about {HOLD_PERIODS:g} periods; give loading.hold_time of at least "
-            f"{HOLD_PERIODS * period:.3g} s (or set loading.gravity = false)"]

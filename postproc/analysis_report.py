@@ -2,28 +2,14 @@
 
 from __future__ import annotations
 
-# what the dissertation reports for the same pictures (thesis 4.2.4, 4.3.3)
-DISSERTATION = {
-    "uniaxial_compression": "rosette maxima at 0, 20, 60 and 340 deg in the x-z plane (Figure 50); crack opening "
-                            "diameters 4.0-5.0 mm",
-    "three_point_bending": "rosette maxima at 0, 20 and 180 deg in the x-z plane (Figure 65); zz stress the highest "
-                           "in the measurement sphere; crack opening diameters 4.0-5.1 mm",
-    "four_point_bending": "no rosette is given for the reinforced beam",
-}
-
-
-ENERGY_DISSERTATION = {
-    "uniaxial_compression": "strain energy peaks of 21 J in the contact springs and 28 J in the bonds (Figure 51)",
-    "three_point_bending": "strain energy peaks of 0.081 J in the contact springs and 0.122 J in the bonds (Figure 66)",
-}
-
 
 def _fmt(v, scale=1.0, digits=3) -> str:
     return "n/a" if v is None else f"{v * scale:.{digits}g}"
 
 
-def energy_lines(s: dict) -> list[str]:
-    """The energy budget at the peak and at the end, with the closure error."""
+def energy_lines(s: dict, findings: dict[str, str] | None = None) -> list[str]:
+    """The energy budget at the peak and at the end, with the closure error; ``findings["energy"]``: what
+    the dissertation reports for the same test."""
     b = s.get("energy_budget_J")
     if not b:
         return []
@@ -41,12 +27,14 @@ def energy_lines(s: dict) -> list[str]:
                    f"dissipated: {part(DISSIPATED, when)}")
     out.append(f"- energy closure error |W - (stored + dissipated)| / W: {_fmt(s.get('energy_closure_error_at_peak'), 100)} % "
                f"at the peak, {_fmt(s.get('energy_closure_error'), 100)} % at the end (energy.csv; the dissertation gives "
-               f"{ENERGY_DISSERTATION.get(s.get('test', ''), 'n/a')})")
+               f"{(findings or {}).get('energy', 'n/a')})")
     return out
 
 
-def analysis_markdown(s: dict, compare_figures: list[str] = ()) -> str:
-    test = s.get("test", "")
+def analysis_markdown(s: dict, compare_figures: list[str] = (), findings: dict[str, str] | None = None) -> str:
+    """The section itself; ``findings``: the dissertation's findings for the same test ("rosette", "energy";
+    cdem.labtests)."""
+    findings = findings or {}
     peaks = s.get("rosette_peaks_deg", {})
     lines = ["", "## Cracks and structure", ""]
     modes = [m for m in ("tension", "shear", "bending", "twisting", "unknown") if f"n_cracks_{m}" in s]
@@ -57,7 +45,7 @@ def analysis_markdown(s: dict, compare_figures: list[str] = ()) -> str:
         lines.append(f"- rosette maxima at {state} ({s.get('rosette_plane', 'xz')} plane, 10 deg bins, axial): crack traces at "
                      + ", ".join(f"{a:g}" for a in p) + " deg, i.e. crack normals at "
                      + ", ".join(f"{(a + 90) % 360:g}" for a in p) + " deg")
-    lines.append(f"- dissertation: {DISSERTATION.get(test, 'n/a')}")
+    lines.append(f"- dissertation: {findings.get('rosette', 'n/a')}")
     lines.append(f"- aperture at the end (normal opening + tangential slip): median {_fmt(s.get('aperture_median_m'), 1e6)} um, "
                  f"90th percentile {_fmt(s.get('aperture_p90_m'), 1e6)} um")
     lines.append(f"- coordination Z (contacts + bonds): {_fmt(s.get('coordination_initial'))} at the start, "
@@ -78,7 +66,7 @@ def analysis_markdown(s: dict, compare_figures: list[str] = ()) -> str:
         lines.append(f"- measurement sphere '{name}' (centre {tuple(round(c * 1e3, 1) for c in sp['centre_m'])} mm, "
                      f"radius {sp['radius_m'] * 1e3:.1f} mm) at the peak: stress {comps} MPa (compression negative), "
                      f"porosity {sp['porosity']:.3f}")
-    lines += energy_lines(s)
+    lines += energy_lines(s, findings)
     lines += ["", f"Frames analysed: {s.get('n_frames')} (dumps/). Tables: cracks.csv / cracks.parquet (one row per crack), "
               "apertures.csv, sphere_<name>.csv, structure.csv, crack_density.npz; VTK series in vtk/ (open the .pvd "
               "files in ParaView).", ""]

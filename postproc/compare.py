@@ -71,21 +71,19 @@ def read_experiment(path: str | Path, kind: str) -> tuple[np.ndarray, np.ndarray
     return x[order], y[order]
 
 
-def compare_with_experiment(folder: str | Path, csv_path: str | Path) -> dict[str, Any]:
+def compare_with_experiment(folder: str | Path, csv_path: str | Path, curve) -> dict[str, Any]:
+    """The run's curve against a laboratory CSV; ``curve``: the lab test's curve (``cdem.labtests.base.Curve``:
+    history columns, the CSV's column set, labels, the case's reference keys), None for a test without one."""
     run = RunFolder(folder)
-    kind = "uniaxial" if run.case.loading.test == "uniaxial_compression" else "bending"
-    if run.case.loading.test == "bar_tension":
-        raise CdemError("compare: bar tension runs have no laboratory curve format; use a uniaxial or bending run")
+    if curve is None:
+        raise CdemError(f"compare: {run.case.loading.test} runs have no laboratory curve format; use a uniaxial "
+                        "compression or bending run")
+    kind = curve.kind
     ex, ey = read_experiment(csv_path, kind)
     h = run.history
-    if kind == "uniaxial":
-        rx, ry = h["platen_strain"].to_numpy(), h["stress_Pa"].to_numpy()
-        xlabel, ylabel, xs, ys = "axial strain", "stress (MPa)", 1.0, 1e-6
-        ref = (run.case.reference.strain_at_peak, run.case.reference.peak_stress)
-    else:
-        rx, ry = h["jack_disp_m"].to_numpy(), h["load_force_N"].to_numpy()
-        xlabel, ylabel, xs, ys = "jack displacement (mm)", "force (kN)", 1e3, 1e-3
-        ref = (run.case.reference.displacement_at_peak, run.case.reference.peak_force)
+    rx, ry = h[curve.x].to_numpy(), h[curve.y].to_numpy()
+    xlabel, ylabel, xs, ys = curve.xlabel, curve.ylabel, curve.x_scale, curve.y_scale
+    ref = (getattr(run.case.reference, curve.reference_x), getattr(run.case.reference, curve.reference_y))
     lo, hi = max(rx.min(), ex.min()), min(rx.max(), ex.max())
     grid = np.linspace(lo, hi, 200) if hi > lo else np.empty(0)
     rms = float(np.sqrt(np.mean((np.interp(grid, rx, ry) - np.interp(grid, ex, ey)) ** 2)) / ey.max()) if len(grid) else None

@@ -11,18 +11,16 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-
 from cdem.generator.case import Case, bending_geometry
 
 from .summary import QUASI_STATIC_RULE, prepeak_kinetic_ratio
 
 
 def modulus_of_rupture(case: Case, force: float) -> float:
-    """Pa: three-point 3FL/(2bd^2); four-point with the loads a from the supports 3Fa/(bd^2) (= FL/(bd^2) for a = L/3)."""
+    """Pa: 3 F a / (b d^2) with the loads a from the supports (four-point: F L / (b d^2) for a = L/3;
+    three-point, a = L / 2: 3 F L / (2 b d^2))."""
     g = bending_geometry(case)
     b, d = g["width_m"], g["depth_m"]
-    if case.loading.test == "three_point_bending":
-        return 3.0 * force * g["span_m"] / (2.0 * b * d**2)
     return 3.0 * force * g["shear_span_m"] / (b * d**2)
 
 

@@ -52,7 +52,6 @@ class Beam:
     """A simply supported rectangular beam: span L, shear span a (four-point; three-point: L / 2),
     width b, height h (m); bar layers and the steel's E and f_y (Pa), if reinforced."""
 
-    test: str  # "three_point_bending" | "four_point_bending"
     span: float
     shear_span: float
     width: float
@@ -62,18 +61,15 @@ class Beam:
     steel_fy: float = 0.0
 
     def load_of_moment(self, moment: float) -> float:
-        """N: the total jack force at which the largest moment is ``moment`` (N m)."""
-        if self.test == "three_point_bending":
-            return 4.0 * moment / self.span
+        """N: the total jack force at which the largest moment is ``moment`` (N m): M = F a / 2 (a single
+        load at mid-span: a = L / 2, M = F L / 4)."""
         return 2.0 * moment / self.shear_span
 
     def midspan_compliance(self, EI: float, GA: float | None) -> float:
         """m/N: mid-span deflection per unit jack force (bending, plus shear when GA is given)."""
         L, a = self.span, self.shear_span
-        if self.test == "three_point_bending":
-            bend, shear = L**3 / (48.0 * EI), L / 4.0
-        else:
-            bend, shear = a * (3.0 * L**2 - 4.0 * a**2) / (48.0 * EI), a / 2.0
+        # two loads a from the supports; a = L / 2 is the single load at mid-span (L^3 / 48 EI, L / 4)
+        bend, shear = a * (3.0 * L**2 - 4.0 * a**2) / (48.0 * EI), a / 2.0
         return bend + (shear / (SHEAR_COEFFICIENT * GA) if GA else 0.0)
 
 
@@ -225,9 +221,8 @@ def beam_of_case(case) -> Beam:
     for bar in case.reinforcement.bars:
         depth = round(h / 2.0 - bar.z, 9)
         rows[depth] = rows.get(depth, 0.0) + math.pi * bar.radius**2
-    shear_span = g["shear_span_m"] if case.loading.test == "four_point_bending" else g["span_m"] / 2.0
     st = case.steel
-    return Beam(case.loading.test, g["span_m"], shear_span, g["width_m"], h,
+    return Beam(g["span_m"], g["shear_span_m"], g["width_m"], h,
                 tuple(Layer(a, d) for d, a in sorted(rows.items())),
                 st.young_modulus if st is not None and rows else 0.0, st.yield_strength if st is not None and rows else 0.0)
 
@@ -258,15 +253,13 @@ def cross_check(case, summary: dict, folder=None) -> dict:
 def load_point_deflection_at_yield(beam: Beam, hand: dict) -> float:
     """m: how far the loading roller(s) have travelled on the beam when its bottom bars first yield
     (Branson's effective inertia, bending only); the jack's own travel is this plus the seating."""
-    if beam.test == "three_point_bending":
-        return hand["yield_deflection_m"]
-    L, a = beam.span, beam.shear_span
+    L, a = beam.span, beam.shear_span  # a = L / 2 (a single load at mid-span): the factor is 1
     return hand["yield_deflection_m"] * 4.0 * a * (3.0 * L - 4.0 * a) / (3.0 * L**2 - 4.0 * a**2)
 
 
 def case_warnings(case) -> list[str]:
     """Warnings for a reinforced beam whose jack stops before its bars can yield (from the case's [material])."""
-    if case.loading.test not in ("three_point_bending", "four_point_bending") or not case.reinforcement.bars:
+    if not case.reinforcement.bars:
         return []
     beam = beam_of_case(case)
     hand = hand_calculation(beam, concrete_of_case(case))

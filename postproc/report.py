@@ -1,6 +1,5 @@
-"""Report of a run folder: summary.json, the test's curve plot and report.md (all written atomically).
-
-uniaxial compression: stress_strain.png; bending: force_displacement.png; bar tension: stress_strain.png.
+"""The parts of a run folder's report: each test's curve plot and report.md section, the banner of an
+incomplete run, report.html. ``cdem.report.make_report`` puts them together for the folder's lab test.
 """
 
 from __future__ import annotations
@@ -9,14 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
-from cdem.io import write_json, write_text
-from cdem.generator.case import load_case
+from cdem.io import write_text
 
-from .broken import read_broken_bonds
 from .figures import finish as _finish
 from .figures import pyplot as _pyplot
-from .history import read_history, read_json
-from .summary import summarize
 
 
 def _panels(ncols: int):
@@ -387,65 +382,6 @@ def _history_timestep(df) -> float | None:
     steps, times = df["step"].diff().to_numpy()[1:], df["time_s"].diff().to_numpy()[1:]
     ok = steps > 0
     return float(np.median(times[ok] / steps[ok])) if ok.any() else None
-
-
-def make_report(folder: str | Path) -> dict:
-    from cdem.folder import run_status  # noqa: PLC0415
-
-    folder = Path(folder)
-    status = run_status(folder)
-    case = load_case(folder / "case.toml")
-    df = read_history(folder)
-    specimen = read_json(folder, "specimen/specimen.json")
-    old = read_json(folder, "summary.json") if (folder / "summary.json").exists() else {}
-    run = read_json(folder, "run.json")
-    history = {
-        "rows": df.to_dict("records"),
-        "stop_reason": (old.get("stop_reason") if old.get("stop_reason") not in (None, "unknown")
-                        else status if status in ("interrupted", "failed", "running") else "unknown"),
-        "timestep_s": old.get("timestep_s") or _history_timestep(df),
-        "steps": int(df["step"].iloc[-1] - df["step"].iloc[0]),
-        "broken": read_broken_bonds(folder / "broken_bonds.dump"),
-        "n_bearing_bonds": old.get("n_bearing_bonds", 0),
-    }
-    summary = summarize(case, history, specimen, ranks=run.get("ranks", 1),
-                        wall_time_s=old.get("wall_time_s") or run.get("wall_time_s"), n_bonds=specimen["n_bonds"],
-                        folder=folder)
-    for key in ("packing_wall_time_s", "loading_wall_time_s"):
-        if old.get(key) is not None:
-            summary[key] = old[key]
-    summary.setdefault("packing_wall_time_s", specimen.get("wall_time_s"))
-    summary["run_status"] = status
-    summary["complete"] = status == "complete"
-    write_json(folder / "summary.json", summary)
-    banner = incomplete_banner(status, int(df["step"].iloc[-1]))
-    test = case.loading.test
-    if test in ("uniaxial_compression", "uniaxial_tension"):
-        plot_stress_strain(df, summary, folder / "stress_strain.png")
-        write_text(folder / "report.md", banner + report_markdown(summary, specimen))
-    elif test == "brazilian_splitting":
-        plot_brazilian(df, summary, folder / "stress_strain.png")
-        write_text(folder / "report.md", banner + report_markdown_brazilian(summary))
-    elif test == "bar_tension":
-        plot_bar_tension(df, summary, folder / "stress_strain.png")
-        write_text(folder / "report.md", banner + report_markdown_bar(summary))
-    else:
-        plot_force_displacement(df, summary, folder / "force_displacement.png")
-        write_text(folder / "report.md", banner + report_markdown_bending(summary, specimen))
-    if test != "bar_tension" and (folder / "dumps" / "atoms.initial.dump").exists():
-        from .analysis import analyse_run  # noqa: PLC0415
-        from .analysis_report import analysis_markdown  # noqa: PLC0415
-        from .vtk_export import render_picture  # noqa: PLC0415
-
-        extras = analyse_run(folder)  # writes the VTK series too
-        render_picture(folder, None, folder / "particles_end.png")
-        summary.update(extras)
-        write_json(folder / "summary.json", summary)
-        compares = sorted(p.name for p in folder.glob("compare_*.png"))
-        text = (folder / "report.md").read_text() + analysis_markdown(summary, compares)
-        write_text(folder / "report.md", text)
-    write_html(folder / "report.md", folder / "report.html")
-    return summary
 
 
 def write_html(md_path: Path, html_path: Path) -> None:

@@ -41,9 +41,11 @@ class RunFolder:
 
     @cached_property
     def case(self):
+        """The folder's copy of its case, read with the plain [loading] section (the lab test's own rules
+        were applied when it ran)."""
         from cdem.generator.case import load_case  # noqa: PLC0415
 
-        return load_case(self.path / "case.toml")
+        return load_case(self.path / "case.toml", sections=None)
 
     @cached_property
     def history(self) -> pd.DataFrame:

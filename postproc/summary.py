@@ -11,7 +11,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-
 from cdem.generator.case import Case
 
 
@@ -120,31 +119,6 @@ def quasi_static_checks(rows: list[dict], ke_limit: float) -> dict[str, Any]:
     }
 
 
-def summarize(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int,
-              folder=None) -> dict[str, Any]:
-    """summary.json of a run, for the case's test; a bending run's hand-calculation cross-check takes the
-    concrete from the run ``folder``'s calibration.json when there is one."""
-    test = case.loading.test
-    if test in ("uniaxial_compression", "uniaxial_tension"):
-        out = summarize_uniaxial(case, history, specimen, ranks, wall_time_s, n_bonds)
-        record = folder_record(folder)
-        if record is not None and test == "uniaxial_compression":
-            out["calibration_check"] = calibration_check(out, record)
-        return out
-    if test == "brazilian_splitting":
-        return summarize_brazilian(case, history, specimen, ranks, wall_time_s, n_bonds)
-    if test == "bar_tension":
-        from .tension import summarize_bar_tension  # noqa: PLC0415
-
-        return summarize_bar_tension(case, history, specimen, ranks, wall_time_s, n_bonds)
-    from .flexural import summarize_bending  # noqa: PLC0415
-    from .hand_calc import cross_check  # noqa: PLC0415
-
-    out = summarize_bending(case, history, specimen, ranks, wall_time_s, n_bonds)
-    out["hand_calculation"] = cross_check(case, out, folder)
-    return out
-
-
 def folder_record(folder) -> dict | None:
     """The calibration record a run folder carries (calibration.json, copied by the runner), or None."""
     import json  # noqa: PLC0415
@@ -167,9 +141,12 @@ def calibration_check(summary: dict, record: dict) -> dict[str, Any]:
             "calibrated_ft_Pa": record["achieved"].get("ft"), "target_ft_Pa": record["targets"].get("ft")}
 
 
-def summarize_uniaxial(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int) -> dict[str, Any]:
+def summarize_uniaxial(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int,
+                       tension: bool = False) -> dict[str, Any]:
+    """A cylinder's curve (compression, or direct ``tension``): peak, moduli, Poisson's ratio, strains at the
+    peak, softening, the specimen and the quasi-static checks."""
     rows = history["rows"]
-    m = curve_metrics(rows, tension=case.loading.test == "uniaxial_tension")
+    m = curve_metrics(rows, tension=tension)
     q = quasi_static_checks(rows, case.loading.quasi_static_ke_ratio)
     out: dict[str, Any] = {
         "case": case.meta.name,

@@ -6,7 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cdem.run.bond_energy import BondStiffness, dashpot_power, elastic_state, qrot, quat_about
+from cdem.run.bond_energy import (
+    BondStiffness,
+    dashpot_power,
+    elastic_state,
+    qrot,
+    quat_about,
+)
 
 R0 = 0.01  # m, centre distance at bonding
 KR, KS, KT, KB = 2.0e5, 8.0e4, 3.0e-2, 4.0e-2  # N (normalised by R0: N/m = K / R0), N m/rad
@@ -151,13 +157,12 @@ run 0
 
 def _placed_beam_deck(name: str, folder):
     """A placed (unpacked) test beam with every near pair bonded, written as the loading stage reads it."""
+    from cdem.generator.case import case_hash
+    from cdem.generator.specimen import initial_assembly
+    from conftest import DATA
     from scipy.spatial import cKDTree
 
-    from cdem.generator.case import case_hash, load_case
-    from cdem.generator.loading import plan_loading
-    from cdem.generator.specimen import initial_assembly
-
-    from conftest import DATA
+    from cdem.labtests import load_case, plan_loading
 
     case = load_case(DATA / f"{name}.toml")
     spec, _, _ = initial_assembly(case)

@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cdem.generator.case import resolved_case_data
 
 import cdem.calibration_record as cr
 from cdem.calibrate import virtual_case_data
-from cdem.generator.case import resolved_case_data
 
 CASES = Path(__file__).resolve().parent.parent / "cases"
 
@@ -81,7 +81,7 @@ def test_virtual_tests_and_hashes_leave_the_record_out():
     from cdem.generator.case import case_hash
 
     plain = dict(data, meta={k: val for k, val in data["meta"].items() if k != "calibration"})
-    from cdem.generator.case import parse_case
+    from cdem.labtests import parse_case
 
     assert case_hash(parse_case(data)) == case_hash(parse_case(plain))
 

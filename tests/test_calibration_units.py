@@ -5,14 +5,28 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from cdem.calibrate import (INITIAL_SENSITIVITY, PARAMS, fit, parse_targets, rve_geometry, set_params,
-                            virtual_case_data)
-from cdem.errors import CdemError
-from cdem.sweep import grid_variants, parse_sets, parse_value, table_rows, write_and_validate, write_table
-from cdem.generator.case import load_case, parse_case, resolved_case_data
-
+from cdem.generator.case import resolved_case_data
 from conftest import ROOT
+
+from cdem.calibrate import (
+    INITIAL_SENSITIVITY,
+    PARAMS,
+    fit,
+    parse_targets,
+    rve_geometry,
+    set_params,
+    virtual_case_data,
+)
+from cdem.errors import CdemError
+from cdem.labtests import load_case, parse_case
+from cdem.sweep import (
+    grid_variants,
+    parse_sets,
+    parse_value,
+    table_rows,
+    write_and_validate,
+    write_table,
+)
 
 CASES = ROOT / "cases"
 

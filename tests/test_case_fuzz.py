@@ -10,12 +10,13 @@ import sys
 from pathlib import Path
 
 import pytest
+from cdem.generator.case import Case, estimated_particles, resolved_case_data
+from cdem.generator.deck_guard import deck_commands
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cdem.generator.deck_guard import deck_commands
 from cdem.errors import CaseError
-from cdem.generator.case import Case, estimated_particles, parse_case, resolved_case_data
+from cdem.labtests import parse_case
 
 ROOT = Path(__file__).resolve().parent.parent
 CASE_FILES = sorted((ROOT / "cases").rglob("*.toml")) + sorted((ROOT / "tests" / "data").glob("*.toml"))
@@ -126,7 +127,7 @@ def test_fuzz_never_imports_an_engine():
     """Validation of the mutants above needs no engine: the case model never imports lammps."""
     import subprocess
 
-    code = ("import sys; from generator.case import load_case; load_case(sys.argv[1]); "
+    code = ("import sys; from cdem.labtests import load_case; load_case(sys.argv[1]); "
             "print('lammps' in sys.modules)")
     res = subprocess.run([sys.executable, "-c", code, str(ROOT / "tests" / "data" / "ucs_tiny.toml")],
                          capture_output=True, text=True, timeout=60, cwd=ROOT)

@@ -15,7 +15,7 @@ pytestmark = pytest.mark.engine
 
 @pytest.fixture(scope="module")
 def reported(tiny_run):
-    from cdem.postproc.report import make_report
+    from cdem.report import make_report
 
     return tiny_run.out, make_report(tiny_run.out)
 
@@ -127,7 +127,7 @@ def test_cli_cracks_and_sphere(reported):
 
 def test_compare_with_a_laboratory_curve(reported, tmp_path):
     from cdem.errors import CdemError
-    from cdem.postproc.compare import compare_with_experiment
+    from cdem.report import compare_run as compare_with_experiment
 
     out, summ = reported
     csv = out.parent / "lab.csv"

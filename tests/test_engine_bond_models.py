@@ -15,7 +15,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-
 from conftest import kill_after_first_checkpoint
 
 pytestmark = pytest.mark.engine
@@ -44,7 +43,7 @@ def _run(case: Path, out: Path, specimen_from: Path):
 def runs(tiny_run, tmp_path_factory):
     """Compression with both models and direct tension with the parallel bond, on the tiny specimen
     (1 rank), each reported (crack catalogue, energy budget)."""
-    from cdem.postproc.report import make_report
+    from cdem.report import make_report
 
     folder = tmp_path_factory.mktemp("bond_models")
     out = {}
@@ -92,7 +91,7 @@ def test_every_parallel_bond_break_met_its_criterion(runs):
     """From the recorded forces and moments (10 digits in the dump): tension/bending breaks reached
     sigma_t, shear/twisting breaks stayed below it and reached c - sigma tan(phi); the mode names the
     larger term. Tolerance 1e-4: the radii come from the initial frame, written with 6 digits."""
-    from cdem.generator.case import load_case
+    from cdem.labtests import load_case
 
     case = load_case(runs["ucs_parallel_bond"][0] / "case.toml")
     bd = case.bonds
@@ -117,7 +116,7 @@ def test_every_parallel_bond_break_met_its_criterion(runs):
 def test_every_hentz_break_met_its_criterion(runs):
     """Tension breaks at D_max carry no force any more (softening > 0); shear breaks reached
     c A + F_n tan(phi_i) with F_n the compressive force."""
-    from cdem.generator.case import load_case
+    from cdem.labtests import load_case
 
     case = load_case(runs["ucs_hentz"][0] / "case.toml")
     bd = case.bonds

@@ -10,7 +10,6 @@ from datetime import datetime
 
 import pandas as pd
 import pytest
-
 from conftest import DATA
 
 pytestmark = pytest.mark.engine
@@ -73,7 +72,7 @@ def test_virtual_tests_return_their_quantities_with_sign_and_units(tiny_run, tmp
     assert rec["relative_errors"]["fc"] == pytest.approx(m["fc"] / 5e6 - 1.0)
     cal = out / "ucs_tiny_calibrated.toml"
     assert cal.exists() and "calibration" in (out / "calibration.md").read_text().lower()
-    from cdem.generator.case import load_case
+    from cdem.labtests import load_case
 
     assert load_case(cal).meta.name == "ucs_tiny_calibrated"
 

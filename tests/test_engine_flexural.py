@@ -14,12 +14,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-
-from conftest import ROOT, run_on_two_ranks
-from cdem.generator.case import load_case
 from cdem.generator.micro import RadiusClasses, TypeMap
 from cdem.generator.specimen import read_specimen
 from cdem.postproc.broken import read_broken_bonds
+from conftest import ROOT, run_on_two_ranks
+
+from cdem.labtests import load_case
 
 pytestmark = pytest.mark.engine
 DATA = Path(__file__).parent / "data"
@@ -74,10 +74,11 @@ def test_beam_on_its_supports_carries_its_weight(tmp_path):
     """Rollers and their force measurement: a flat-bottomed bonded beam resting on its two supports under
     gravity (loading roller not yet moving) settles, and the support reactions sum to its weight within 1 %,
     half on each support."""
-    from cdem.run.engine import Lammps
-    from cdem.io import working_dir
     from cdem.generator.case import case_hash
-    from cdem.generator.loading import plan_loading
+
+    from cdem.io import working_dir
+    from cdem.labtests import plan_loading
+    from cdem.run.engine import Lammps
 
     case = load_case(DATA / "beam_tiny.toml")
     spec = _lattice_beam(case)
@@ -133,7 +134,7 @@ def test_three_point_beam_cracks_first_at_midspan_bottom(beam):
 
 
 def test_beam_report_writes_plot_and_tables(beam):
-    from cdem.postproc.report import make_report
+    from cdem.report import make_report
 
     out, summ = beam
     s = make_report(out)
@@ -216,7 +217,7 @@ def test_reinforced_beam_energy_budget_closes(rc_beam):
     measured 1.9 % at the peak and at the end."""
     import pandas as pd
 
-    from cdem.postproc.report import make_report
+    from cdem.report import make_report
 
     out, _ = rc_beam
     history = pd.read_csv(out / "history.csv")
@@ -233,7 +234,7 @@ def test_reinforced_beam_energy_budget_closes(rc_beam):
 def test_reinforced_beam_report_carries_the_hand_calculation(rc_beam):
     """The cross-check of every beam report: hand-calculated stiffness, cracking and (reinforced) yield and
     ultimate loads, and the DEM / hand ratios in summary.json."""
-    from cdem.postproc.report import make_report
+    from cdem.report import make_report
 
     out, _ = rc_beam
     s = make_report(out)
@@ -268,7 +269,7 @@ def test_beam_result_unchanged_by_the_time_step_rule(beam, tmp_path):
     """The tiny beam with the first time step rule (`timestep_rule = "legacy"`, a step about 5x smaller)
     on the same specimen, holding on its supports for the same time (the hold is counted in steps):
     peak force and initial stiffness within 2 % of the default rule's."""
-    from cdem.generator.loading import plan_loading
+    from cdem.labtests import plan_loading
 
     out, summ = beam
     legacy = tmp_path / "legacy"

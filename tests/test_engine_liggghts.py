@@ -7,12 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from cdem.run import liggghts
-from cdem.errors import EngineError
-from cdem.generator.case import load_case
 from cdem.generator.handover import read_assembly
 from cdem.generator.liggghts_packing import plan_liggghts_packing
+
+from cdem.errors import EngineError
+from cdem.labtests import load_case
+from cdem.run import liggghts
 
 DATA = Path(__file__).parent / "data"
 CASE = DATA / "ucs_tiny_liggghts.toml"

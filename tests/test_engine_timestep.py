@@ -19,14 +19,15 @@ MODELS = {"bpm": "", "parallel_bond": '[bonds]\nmodel = "parallel_bond"\n',
 
 @pytest.mark.parametrize("model", sorted(MODELS))
 def test_chosen_step_and_bound_are_stable_four_times_the_bound_is_not(model, tiny_run, tmp_path):
-    from cdem.run.stability import GROWTH_LIMIT, probe_folder
+    from cdem.cli import probe_timesteps
+    from cdem.run.stability import GROWTH_LIMIT
 
     folder = tmp_path / model
     folder.mkdir()
     shutil.copytree(tiny_run.out / "specimen", folder / "specimen")
     (folder / "case.toml").write_text(f'[meta]\nbase = "{DATA / "ucs_tiny.toml"}"\nname = "ucs_tiny_{model}"\n\n{MODELS[model]}')
-    first = probe_folder(folder, [1.0, 4.0], steps=1500)
-    chosen = probe_folder(folder, [first["case_factor"]], steps=1500)["probes"][0]
+    first = probe_timesteps(folder, [1.0, 4.0], steps=1500)
+    chosen = probe_timesteps(folder, [first["case_factor"]], steps=1500)["probes"][0]
     by_factor = {p["factor"]: p for p in first["probes"]}
     assert chosen["stable"], f"{model}: the case's step {chosen['timestep_s']:.3g} s gained energy x{chosen['growth']:.3g}"
     assert chosen["growth"] <= GROWTH_LIMIT

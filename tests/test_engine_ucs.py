@@ -11,16 +11,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-
 from cdem.generator.assembly import coordination, neighbour_pairs, solid_fraction
-from cdem.generator.case import load_case, specimen_volume
+from cdem.generator.case import specimen_volume
 from cdem.generator.grading import grading_error
 from cdem.generator.micro import RadiusClasses
 from cdem.generator.specimen import read_specimen
-
 from conftest import run_on_two_ranks
 
 from cdem.io import write_json
+from cdem.labtests import load_case
 
 pytestmark = pytest.mark.engine
 
@@ -139,7 +138,7 @@ def _counts(path: Path):
 
 
 def test_report_writes_plot_and_markdown(tiny_run):
-    from cdem.postproc.report import make_report
+    from cdem.report import make_report
 
     summ = make_report(tiny_run.out)
     assert (tiny_run.out / "stress_strain.png").stat().st_size > 10_000
@@ -248,8 +247,8 @@ def test_ucs_small_on_two_ranks_peaks_within_3_percent(tmp_path):
 
 
 def test_engine_error_names_the_deck_line():
-    from cdem.run.engine import Lammps
     from cdem.errors import EngineError
+    from cdem.run.engine import Lammps
 
     with Lammps() as lmp:
         with pytest.raises(EngineError) as info:
@@ -368,10 +367,18 @@ def test_small_sphere_bonded_to_a_large_one_is_stable(rule):
     at each rule's planned time step: a spun small sphere must not gain energy nor break its bond."""
     import math
 
-    from cdem.run.engine import Lammps
     from cdem.generator.micro import bond_coeffs
     from cdem.generator.render import num
-    from cdem.generator.timestep import DEFAULT_SAFETY, MIDPOINT, BondStiffness, legacy_timestep, levers, stability_timestep
+    from cdem.generator.timestep import (
+        DEFAULT_SAFETY,
+        MIDPOINT,
+        BondStiffness,
+        legacy_timestep,
+        levers,
+        stability_timestep,
+    )
+
+    from cdem.run.engine import Lammps
 
     ra, rb, rho = 0.00115, 0.0113, 2500.0
     b = bond_coeffs(ra, rb, 30e9, 2.4, 1.0, 5.4e6, 10.5e6, 0.5, rho)

@@ -7,15 +7,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
-
-from cdem.generator.case import bending_geometry, case_hash, load_case
-from cdem.generator.loading import plan_loading, roller_gap
+from cdem.generator.case import bending_geometry, case_hash
 from cdem.generator.micro import TypeMap, steel_bond_coeffs, type_pairs
 from cdem.generator.reinforcement import hoop_points, steel_layout, steel_pairs
 from cdem.generator.specimen import bar_specimen, initial_assembly
 from cdem.postproc.flexural import modulus_of_rupture
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from cdem.labtests import load_case, plan_loading
+from cdem.labtests.bending import roller_gap
 
 ROOT = Path(__file__).resolve().parent.parent
 CASES = ROOT / "cases"
@@ -149,7 +150,7 @@ def test_bearing_zones_retype_the_concrete_bonds_under_the_rollers(tmp_path):
     """Bonds with both particles within bearing_zone of a contact line get the unbreakable bearing types."""
     from scipy.spatial import cKDTree
 
-    from cdem.generator.loading import bearing_bonds, contact_line
+    from cdem.labtests.bending import bearing_bonds, contact_line
 
     text = (DATA / "beam_tiny.toml").read_text().replace("hold_steps = ", "bearing_zone = 0.008\nhold_steps = ", 1)
     (tmp_path / "beam.toml").write_text(text)
@@ -212,7 +213,7 @@ def test_hold_time_and_row_interval_follow_the_time_step(tmp_path):
 
 def _period_case(tmp_path, length, height, span):
     """beam_tiny with another prism and supports at +-span/2 (m)."""
-    from cdem.generator.case import parse_case
+    from cdem.labtests import parse_case
 
     case = load_case(DATA / "beam_tiny.toml")
     data = case.model_dump(mode="python")
@@ -247,7 +248,8 @@ def test_rollers_ramp_up_over_one_period_and_the_drag_damps_the_settling(tmp_pat
     displacement integrates it: v t^2 / (2 T1), then v (t - T1 / 2)); the settling drag's time constant is
     SETTLING_PERIODS x T1 / (4 pi); the energy budget's boundary power uses the ramped speed."""
     from cdem.generator.case import first_bending_period
-    from cdem.generator.loading import SETTLING_PERIODS
+
+    from cdem.labtests.bending import SETTLING_PERIODS
 
     case, _, plan = _placed_tiny_beam_plan()
     period = first_bending_period(case)
@@ -268,7 +270,8 @@ def test_a_short_settling_hold_under_gravity_is_warned_about(tmp_path):
     """start_warnings names loading.hold_time and the period when a beam under gravity holds for less than
     HOLD_PERIODS first-mode periods; enough hold, no gravity, or a hold in steps: no warning."""
     from cdem.generator.case import first_bending_period, with_changes
-    from cdem.generator.loading import HOLD_PERIODS, start_warnings
+
+    from cdem.labtests.bending import HOLD_PERIODS, start_warnings
 
     case = load_case(ROOT / "cases" / "3pb_thesis.toml")
     period = first_bending_period(case)

@@ -6,10 +6,20 @@ import math
 from pathlib import Path
 
 import pytest
+from cdem.postproc.hand_calc import (
+    Beam,
+    Concrete,
+    Layer,
+    beam_of_case,
+    case_warnings,
+    cracked_section,
+    dem_ratios,
+    flexural_tensile_strength,
+    hand_calculation,
+    ultimate_section,
+)
 
-from cdem.generator.case import load_case
-from cdem.postproc.hand_calc import (Beam, Concrete, Layer, beam_of_case, case_warnings, cracked_section, dem_ratios,
-                                flexural_tensile_strength, hand_calculation, ultimate_section)
+from cdem.labtests import load_case
 
 CASES = Path(__file__).resolve().parent.parent / "cases"
 DATA = Path(__file__).resolve().parent / "data"
@@ -17,7 +27,7 @@ C30 = Concrete(30e9, 0.2, 30e6, 3e6, "test")
 
 
 def test_plain_three_point_beam_stiffness_and_cracking_load():
-    b = Beam("three_point_bending", 0.4, 0.2, 0.15, 0.15)
+    b = Beam(0.4, 0.2, 0.15, 0.15)
     h = hand_calculation(b, C30)
     inertia = 0.15**4 / 12.0
     bend = 0.4**3 / (48.0 * 30e9 * inertia)
@@ -31,7 +41,7 @@ def test_plain_three_point_beam_stiffness_and_cracking_load():
 
 def test_four_point_deflection_formula():
     """P/2 at a from each support: mid-span bending deflection (P/2) a (3 L^2 - 4 a^2) / (24 E I)."""
-    b = Beam("four_point_bending", 1.2, 0.4, 0.1, 0.2)
+    b = Beam(1.2, 0.4, 0.1, 0.2)
     ei = 30e9 * 0.1 * 0.2**3 / 12.0
     assert 1.0 / b.midspan_compliance(ei, None) == pytest.approx(24.0 * ei / (0.5 * 0.4 * (3 * 1.2**2 - 4 * 0.4**2)), rel=1e-12)
     assert b.load_of_moment(1000.0) == pytest.approx(2.0 * 1000.0 / 0.4)
@@ -44,7 +54,7 @@ def test_flexural_tensile_strength_of_en_1992():
 
 def test_single_layer_sections_match_the_closed_forms():
     d, area, width = 0.45, 1.2e-3, 0.3
-    b = Beam("four_point_bending", 4.0, 1.3, width, 0.5, (Layer(area, d),), 200e9, 500e6)
+    b = Beam(4.0, 1.3, width, 0.5, (Layer(area, d),), 200e9, 500e6)
     n, rho = 200e9 / 30e9, area / (width * d)
     x, i_cr = cracked_section(b, 30e9)
     assert x == pytest.approx(d * n * rho * (math.sqrt(1.0 + 2.0 / (n * rho)) - 1.0), rel=1e-9)
@@ -60,7 +70,7 @@ def test_single_layer_sections_match_the_closed_forms():
 
 
 def test_an_over_reinforced_section_is_said_to_be_one():
-    b = Beam("four_point_bending", 1.0, 0.3, 0.1, 0.2, (Layer(2.5e-3, 0.17),), 200e9, 500e6)  # rho 15 %
+    b = Beam(1.0, 0.3, 0.1, 0.2, (Layer(2.5e-3, 0.17),), 200e9, 500e6)  # rho 15 %
     assert not ultimate_section(b, 30e6)["bottom_steel_yields"]
 
 
@@ -81,7 +91,7 @@ def test_jack_limit_below_the_yield_estimate_is_named():
 
 
 def test_ratios_skip_what_the_run_lacks():
-    h = hand_calculation(Beam("three_point_bending", 0.4, 0.2, 0.15, 0.15), C30)
+    h = hand_calculation(Beam(0.4, 0.2, 0.15, 0.15), C30)
     r = dem_ratios({"initial_stiffness_N_per_m": 3e8, "cracking_force_N": None, "peak_force_N": 2e4}, h)
     assert r["stiffness"] == pytest.approx(3e8 / h["stiffness_N_per_m"]) and r["cracking_force"] is None
     assert r["peak_force_over_cracking"] == pytest.approx(2e4 / h["cracking_force_N"]) and "yield_force" not in r

@@ -7,7 +7,7 @@
 - postproc (``cdem.postproc``): readers and analyses of run folders; run and postproc do not import
   each other;
 - lab tests (``cdem.labtests``): one entry per test, joining its model, run and postproc parts;
-- application: the runner, the CLI, sweeps, calibration, the rate study.
+- application: the runner, the report, the CLI, sweeps, calibration, the rate study.
 
 Function-local imports count as much as module-level ones.
 """
@@ -22,7 +22,7 @@ import pytest
 import cdem
 
 BASE = {"cdem", "cdem.errors", "cdem.io", "cdem.paths", "cdem.folder", "cdem.bond_states"}
-APPLICATION = {"cdem.cli", "cdem.runner", "cdem.sweep", "cdem.calibrate", "cdem.calibration_record", "cdem.rate_study"}
+APPLICATION = {"cdem.cli", "cdem.runner", "cdem.report", "cdem.sweep", "cdem.calibrate", "cdem.calibration_record", "cdem.rate_study"}
 RANK = {"base": 0, "model": 1, "run": 2, "postproc": 2, "labtests": 3, "application": 4}
 
 

@@ -6,11 +6,23 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cdem.generator.case import with_changes
+from cdem.generator.grading import (
+    grading_error,
+    particle_counts,
+    passing_fractions,
+    size_bins,
+)
+from cdem.generator.liggghts_packing import (
+    _is_prime,
+    grading_templates,
+    plan_liggghts_packing,
+    primes,
+    template_radii,
+)
 
+from cdem.labtests import load_case
 from cdem.run.liggghts_worker import deck_commands
-from cdem.generator.case import load_case, with_changes
-from cdem.generator.grading import grading_error, particle_counts, passing_fractions, size_bins
-from cdem.generator.liggghts_packing import _is_prime, grading_templates, plan_liggghts_packing, primes, template_radii
 
 DATA = Path(__file__).parent / "data"
 ROOT = Path(__file__).resolve().parent.parent

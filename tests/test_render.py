@@ -12,13 +12,13 @@ from pathlib import Path
 import jinja2
 import numpy as np
 import pytest
-
-from cdem.generator.case import case_hash, load_case
-from cdem.generator.loading import plan_loading
+from cdem.generator.case import case_hash
 from cdem.generator.micro import bond_coeffs, bond_type_of, radius_classes, type_pairs
 from cdem.generator.packing import plan_packing
 from cdem.generator.render import environment, render
 from cdem.generator.specimen import Specimen
+
+from cdem.labtests import load_case, plan_loading
 
 DATA = Path(__file__).parent / "data"
 GOLDEN = DATA / "golden"

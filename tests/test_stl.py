@@ -4,16 +4,15 @@ from __future__ import annotations
 
 import io
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 import trimesh
-
 from cdem.generator import stl
-from cdem.generator.case import load_case
 from cdem.generator.liggghts_packing import plan_liggghts_packing
 
-from pathlib import Path
+from cdem.labtests import load_case
 
 DATA = Path(__file__).parent / "data"
 

@@ -8,9 +8,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from cdem.generator.timestep import (CONTACT_POINT, MIDPOINT, BondStiffness, frequency_bound, levers, legacy_timestep,
-                                verlet_limit)
+from cdem.generator.timestep import (
+    CONTACT_POINT,
+    MIDPOINT,
+    BondStiffness,
+    frequency_bound,
+    legacy_timestep,
+    levers,
+    verlet_limit,
+)
 
 
 def _cluster(seed: int, n: int = 12):
@@ -123,8 +129,8 @@ def test_unbreakable_variant_of_every_bond_kind_is_a_valid_case(name):
     """`cdem timestep` probes an unbreakable copy of the case (cdem.run.stability.unbreakable): it must pass the
     case checks, the interface no stronger than its bar included, with every strength raised and, undamped,
     every dashpot removed."""
+    from cdem.labtests import load_case
     from cdem.run.stability import unbreakable
-    from cdem.generator.case import load_case
 
     case = load_case(Path(__file__).parent / "data" / name)
     for damped in (False, True):

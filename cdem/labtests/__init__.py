@@ -1,1 +1,65 @@
-"""Lab tests."""
+"""The lab tests, one ``LabTest`` each (``cdem.labtests.base``), registered in ``LAB_TESTS``.
+
+Every part of the toolkit that depends on the test asks this registry: the case's [loading] section
+(``parse_case``, ``load_case``), the loading plan (``plan_loading``), the runner's history row, the
+summary and report, sweeps, the rate study, ``cdem compare`` and ``cdem calibrate``. A new test is a
+module of its own here, with its deck template, and one line below.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Optional
+
+from cdem.errors import CdemError
+from cdem.generator import case as case_model
+from cdem.generator.case import Case
+from cdem.generator.loading import LoadingPlan
+from cdem.generator.specimen import Specimen
+
+from .bar import BAR_TENSION
+from .base import LabTest
+from .bending import FOUR_POINT_BENDING, THREE_POINT_BENDING
+from .brazilian import BRAZILIAN_SPLITTING
+from .uniaxial import UNIAXIAL_COMPRESSION, UNIAXIAL_TENSION
+
+LAB_TESTS: dict[str, LabTest] = {t.name: t for t in (
+    UNIAXIAL_COMPRESSION,
+    UNIAXIAL_TENSION,
+    BRAZILIAN_SPLITTING,
+    THREE_POINT_BENDING,
+    FOUR_POINT_BENDING,
+    BAR_TENSION,
+)}
+
+# the [loading] section of each test, which validates a case naming it
+SECTIONS = {name: t.section for name, t in LAB_TESTS.items()}
+
+
+def lab_test(which: str | Case) -> LabTest:
+    """The lab test of that name, or of that case's loading.test; an unknown name lists the known ones."""
+    name = which.loading.test if isinstance(which, Case) else which
+    if name not in LAB_TESTS:
+        raise CdemError(f"unknown lab test {name!r}; the lab tests are {', '.join(LAB_TESTS)}")
+    return LAB_TESTS[name]
+
+
+def parse_case(data: dict[str, Any], path: str = "<case>") -> Case:
+    """Validate a parsed case mapping with its test's [loading] section; CaseError names every bad key."""
+    return case_model.parse_case(data, path, sections=SECTIONS)
+
+
+def load_case(path: str | Path) -> Case:
+    """Read and validate a case file (its ``meta.base`` chain applied) with its test's [loading] section."""
+    return case_model.load_case(path, sections=SECTIONS)
+
+
+def plan_loading(case: Case, spec: Specimen, case_file: str, case_hash: str, data_file: str,
+                 chunk: Optional[int] = None, restart_file: Optional[str] = None) -> LoadingPlan:
+    """The loading deck of the case's test and what the runner drives it with. ``chunk``: steps per
+    history row; None takes the case's (``output.chunk_steps`` at the plan's time step); a resumed run
+    passes the chunk of the run it continues."""
+    return lab_test(case).plan(case, spec, case_file, case_hash, data_file, chunk, restart_file)
+
+
+__all__ = ["LAB_TESTS", "SECTIONS", "LabTest", "lab_test", "load_case", "parse_case", "plan_loading"]

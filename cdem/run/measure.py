@@ -18,6 +18,7 @@ class Measure:
     load_key = ""
     unit = ""
     scale = 1.0  # for the progress text
+    limit_reason = "max_strain"  # the stop reason when the loading reaches its travel limit (max_steps)
 
     def __init__(self, case: Case, plan: LoadingPlan, spec: Specimen):
         self.case = case
@@ -159,16 +160,15 @@ class BrazilianMeasure(Measure):
 
 
 def estimated_bending_peak(case: Case) -> float:
-    """N: the force at which the elastic bottom fibre reaches the bond tensile strength (order of the peak)."""
+    """N: the force at which the elastic bottom fibre reaches the bond tensile strength (order of the peak):
+    M = F a / 2 with a the shear span, which is L / 2 for a single load at mid-span."""
     g = bending_geometry(case)
     b, d = g["width_m"], g["depth_m"]
-    ft = case.bonds.tensile_strength
-    if case.loading.test == "three_point_bending":
-        return 2.0 * b * d**2 * ft / (3.0 * g["span_m"])
-    return b * d**2 * ft / (3.0 * g["shear_span_m"])
+    return b * d**2 * case.bonds.tensile_strength / (3.0 * g["shear_span_m"])
 
 
 class BendingMeasure(Measure):
+    limit_reason = "max_displacement"
     load_key = "load_force_N"
     unit = "kN"
     scale = 1e3
@@ -282,17 +282,4 @@ class SteelStrain:
                 "steel_bonds_yielded": int(np.sum(eps >= self.eps_y))}
 
 
-def measure_for(case: Case, plan: LoadingPlan, spec: Specimen) -> Measure:
-    test = case.loading.test
-    if test == "uniaxial_compression":
-        return UniaxialMeasure(case, plan, spec)
-    if test == "uniaxial_tension":
-        return TensionMeasure(case, plan, spec)
-    if test == "brazilian_splitting":
-        return BrazilianMeasure(case, plan, spec)
-    if test == "bar_tension":
-        return BarTensionMeasure(case, plan, spec)
-    return BendingMeasure(case, plan, spec)
-
-
-__all__ = ["Measure", "UniaxialMeasure", "TensionMeasure", "BrazilianMeasure", "BendingMeasure", "BarTensionMeasure", "measure_for"]
+__all__ = ["Measure", "UniaxialMeasure", "TensionMeasure", "BrazilianMeasure", "BendingMeasure", "BarTensionMeasure"]

@@ -16,12 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from cdem.generator.case import Case, load_case, with_changes
+from cdem.generator.case import Case, with_changes
 from cdem.generator.loading import model_context
 from cdem.generator.render import header_context, num, render
 from cdem.generator.specimen import Specimen, read_folder_specimen
 from cdem.generator.timestep import frequency_bound, highest_frequency, verlet_limit
-
 from cdem.run.engine import Lammps
 
 GROWTH_LIMIT = 2.0
@@ -80,13 +79,6 @@ def undamped_exact(case: Case, spec: Specimen) -> float:
     return verlet_limit(highest_frequency(spec.x, spec.r, spec.masses(), stiffness.bonds))
 
 
-def case_timestep(case: Case, spec: Specimen) -> float:
-    """s: the loading step the case's own rule gives this specimen (as its loading deck sets it)."""
-    from cdem.generator.loading import plan_loading  # noqa: PLC0415
-
-    return plan_loading(case, spec, "case.toml", "-", "specimen/specimen.data").timestep
-
-
 def probe_deck(case: Case, spec: Specimen, timestep: float, steps: int, seed: int) -> str:
     chunk = max(1, steps // 20)  # thermo rows
     model, _, _ = model_context(case, spec)
@@ -122,19 +114,19 @@ def run_probe(case: Case, spec: Specimen, factor: float, bound: float, steps: in
     return Probe(factor, factor * bound, growth, bonds, stable=growth <= GROWTH_LIMIT and bonds == len(spec.bonds))
 
 
-def probe_folder(folder: str | Path, factors: list[float], steps: int = 4000, damped: bool = False) -> dict:
-    """Probe a run folder's specimen at each factor x the undamped bound; the first unstable factor
-    bounds the empirical limit from above. ``damped``: keep the case's dashpots (the bound stays the
-    undamped one, so that the two measurements share a scale)."""
-    from cdem.run.plugin_build import copy_into  # noqa: PLC0415
+def probe_folder(folder: str | Path, own: Case, chosen: float, factors: list[float], steps: int = 4000,
+                 damped: bool = False) -> dict:
+    """Probe a run folder's specimen (of the case ``own``, whose loading deck takes the step ``chosen``, s)
+    at each factor x the undamped bound; the first unstable factor bounds the empirical limit from above.
+    ``damped``: keep the case's dashpots (the bound stays the undamped one, so that the two measurements
+    share a scale)."""
     from cdem.io import working_dir  # noqa: PLC0415
+    from cdem.run.plugin_build import copy_into  # noqa: PLC0415
 
     folder = Path(folder)
-    own = load_case(folder / "case.toml")
     case = unbreakable(own, damped)
     spec = folder_specimen(folder, case)
     bound = undamped_bound(case, spec)
-    chosen = case_timestep(own, spec)
     if case.bonds is not None and case.bonds.model != "bpm":
         copy_into(folder)
     with working_dir(folder):

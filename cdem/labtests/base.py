@@ -1,0 +1,77 @@
+"""What one lab test is: the record every part of the toolkit asks instead of branching on the test's name.
+
+A lab test joins parts of every layer: its case section and rules and its loading plan (model), the
+history row it reads from the engine after every chunk (run), its summary and report section
+(postproc), and what sweeps, the rate study, ``cdem compare`` and ``cdem calibrate`` take from its
+summary. ``cdem.labtests.LAB_TESTS`` holds one per test.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Optional
+
+from cdem.generator.case import Case, Loading
+from cdem.generator.loading import LoadingPlan
+from cdem.generator.specimen import Specimen
+from cdem.run.measure import Measure
+
+# plan(case, specimen, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan
+PlanFunction = Callable[[Case, Specimen, str, str, str, Optional[int], Optional[str]], LoadingPlan]
+# summarize(case, history, specimen report, ranks, wall_time_s, n_bonds, folder) -> summary.json
+SummaryFunction = Callable[..., dict[str, Any]]
+# report(history DataFrame, summary, specimen report, folder) -> report.md text; writes the test's figure
+ReportFunction = Callable[[Any, dict, dict, Path], str]
+
+
+@dataclass(frozen=True)
+class Curve:
+    """The test's curve in history.csv and in a laboratory CSV (``cdem compare``): columns in SI units."""
+
+    kind: str  # the laboratory CSV's column set, "uniaxial" (strain, stress) or "bending" (displacement, force)
+    x: str  # history column of the abscissa
+    y: str  # history column of the load
+    xlabel: str
+    ylabel: str
+    x_scale: float  # plotted = SI x scale
+    y_scale: float
+    reference_x: str  # the case's [reference] key of the dissertation's peak abscissa
+    reference_y: str  # ... and of its peak
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """The test as a virtual test of ``cdem calibrate`` on the calibration cylinder."""
+
+    name: str  # its name in the calibration's options (--ft-test) and records
+    loading: Callable[[dict, tuple[float, float]], tuple[dict, dict]]  # (old [loading], (D, H) m) -> (specimen changes, [loading])
+    quantities: Callable[[dict], dict[str, float]]  # summary -> the quantities it measures (Pa, -)
+
+
+@dataclass(frozen=True)
+class LabTest:
+    """One lab test. Units in its parts are SI; the summary keys it names are summary.json's."""
+
+    name: str  # the case's loading.test
+    title: str  # in words, for decks, reports and tables
+    section: type[Loading]  # the case's [loading] section of this test: its keys, rules and travel
+    template: str  # the loading deck's template under templates/lammps/ (and its name in the run folder)
+    plan: PlanFunction  # the loading deck and what the runner drives it with
+    measure: type[Measure]  # the history row after every chunk, the stop criterion's load and limit
+    summarize: SummaryFunction
+    report: ReportFunction
+    sweep_keys: tuple[str, ...]  # summary keys a sweep tabulates
+    peak_key: str  # summary key of the peak load (rate study, sweeps)
+    x_at_peak_key: str  # summary key of the strain or displacement at the peak
+    curve: Optional[Curve] = None  # None: no laboratory curve to compare with
+    concrete_analyses: bool = True  # crack catalogue, rosettes, apertures, spheres and pictures after the report
+    findings: dict[str, str] = field(default_factory=dict)  # what the dissertation reports: "rosette", "energy"
+    calibration: Optional[Calibration] = None
+    warnings: Callable[[Case], list[str]] = lambda case: []  # before a run: what in the case will spoil it
+
+
+    @property
+    def deck_name(self) -> str:
+        """The loading deck's file name in the run folder's decks/ (without .lmp)."""
+        return self.template

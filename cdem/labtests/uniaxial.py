@@ -1,0 +1,192 @@
+"""Uniaxial compression and direct tension of a cylinder (EN 12390-3; thesis 4.2).
+
+Compression: planar platens at both ends, at constant speed or under a stress-rate servo. Tension: the
+particles within ``loading.grip_depth`` of each end are glued to their grip, which moves outwards.
+Both read the platen and gauge strains, the lateral strain at mid-height and the stress.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+
+from cdem.generator.case import Case, Loading
+from cdem.generator.loading import (
+    LoadingPlan,
+    base_ctx,
+    concrete_wall,
+    energy_sampling,
+    model_context,
+    slab_mass_centre,
+    timestep_of,
+    wall_ctx,
+)
+from cdem.generator.render import num, render
+from cdem.generator.specimen import Specimen
+from cdem.postproc.report import plot_stress_strain, report_markdown
+from cdem.postproc.summary import calibration_check, folder_record, summarize_uniaxial
+from cdem.run.measure import TensionMeasure, UniaxialMeasure
+
+from .base import Calibration, Curve, LabTest
+
+
+class CompressionLoading(Loading):
+    velocity_key = "platen_velocity"
+    shape = "cylinder"
+    stress_rate_servo = True
+
+    test: Literal["uniaxial_compression"] = "uniaxial_compression"
+
+    def travel(self, case: Case) -> float:
+        return self.max_strain * case.specimen.height / 2.0
+
+
+class TensionLoading(Loading):
+    velocity_key = "grip_velocity"
+    shape = "cylinder"
+    glued_grips = True
+
+    test: Literal["uniaxial_tension"]
+
+    def check_case(self, case: Case) -> None:
+        h = case.specimen.height
+        if self.grip_depth is not None and self.grip_depth >= 0.4 * h:
+            raise ValueError(f"loading.grip_depth: must be below 0.4 x specimen.height ({0.4 * h:g} m), got {self.grip_depth}")
+
+    def travel(self, case: Case) -> float:
+        return self.max_strain * case.specimen.height / 2.0
+
+
+def cylinder_gauges(case: Case, spec: Specimen) -> dict:
+    """Ends, height and area of a cylinder, and its gauge slabs (at +-gauge_fraction x height) and
+    mid-height slab for the lateral strain, as template context (m, m^2)."""
+    ztop = float((spec.x[:, 2] + spec.r).max())
+    zbottom = float((spec.x[:, 2] - spec.r).min())
+    height = ztop - zbottom
+    half = max(2.0 * float(np.mean(spec.r)), 0.04 * height)
+    zc = 0.5 * (ztop + zbottom)
+    z_lo = zc - case.loading.gauge_fraction * height
+    z_hi = zc + case.loading.gauge_fraction * height
+    zl = slab_mass_centre(spec, z_lo, half)
+    zh = slab_mass_centre(spec, z_hi, half)
+    mid = np.abs(spec.x[:, 2] - zc) <= half
+    rho_mid0 = float(np.mean(np.hypot(spec.x[mid, 0], spec.x[mid, 1])))
+    return {"ztop": ztop, "zbottom": zbottom, "height": height, "area": math.pi * (case.specimen.diameter / 2.0) ** 2,
+            "gauge_low": [num(z_lo - half), num(z_lo + half)], "gauge_high": [num(z_hi - half), num(z_hi + half)],
+            "gauge_mid": [num(zc - half), num(zc + half)], "gauge_length": num(zh - zl), "rho_mid0": num(rho_mid0)}
+
+
+
+def plan_compression(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
+    """Uniaxial compression: planar platens at both ends move towards each other; gauge slabs at
+    +-gauge_fraction x height give the strain, a mid-height slab the lateral strain."""
+    L = case.loading
+    model, table, stiffness = model_context(case, spec)
+    w = concrete_wall(case, spec)
+    # each particle: its bonds plus at most one platen contact
+    dt = timestep_of(case, spec, stiffness, w)
+    chunk = chunk or case.output.chunk_steps(dt)
+    g = cylinder_gauges(case, spec)
+    height = g["height"]
+    ctx = base_ctx(case, "uniaxial loading", case_file, case_hash, data_file, restart_file, chunk, model, dt)
+    ctx.update(g)
+    servo = L.control == "stress_rate"
+    ctx.update(
+        velocity=num(L.platen_velocity),
+        time0="0",
+        servo={"rate": num(L.stress_rate)} if servo else None,
+        ztop=num(g["ztop"]),
+        zbottom=num(g["zbottom"]),
+        wall=wall_ctx(w),
+        area=num(g["area"]),
+        height=num(height),
+        energy={**energy_sampling(case, chunk), "walls": ["top", "bottom"], "gamma": num(L.local_damping), "gravity": None,
+                "gravity_after_damping": None,
+                "boundary": f"{'v_platen_vel' if servo else num(L.platen_velocity)}*(v_top_force+v_bottom_force)"},
+    )
+    deck = render("lammps", "load_ucs.lmp.j2", ctx)
+    return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test, height=height, contact_table=model["contacts"],
+                       has_energy_budget=True)
+
+
+
+def plan_tension(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
+    """Direct tension of a cylinder: the particles within loading.grip_depth of each end move with
+    their grip (glued ends), the rest is free."""
+    L = case.loading
+    model, table, stiffness = model_context(case, spec)
+    dt = timestep_of(case, spec, stiffness)
+    chunk = chunk or case.output.chunk_steps(dt)
+    g = cylinder_gauges(case, spec)
+    depth = L.grip_depth if L.grip_depth is not None else 0.1 * case.specimen.height
+    ctx = base_ctx(case, "direct tension", case_file, case_hash, data_file, restart_file, chunk, model, dt)
+    ctx.update(g)
+    ctx.update(velocity=num(L.grip_velocity), time0="0", area=num(g["area"]), height=num(g["height"]),
+               grip_depth=num(depth), z_grip_top=num(g["ztop"] - depth), z_grip_bottom=num(g["zbottom"] + depth))
+    deck = render("lammps", "load_tension.lmp.j2", ctx)
+    return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test, height=g["height"], contact_table=model["contacts"])
+
+
+
+
+def summarize_compression(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int,
+                          folder=None) -> dict:
+    """The uniaxial summary, and this run against its concrete's calibration record when the folder has one."""
+    out = summarize_uniaxial(case, history, specimen, ranks, wall_time_s, n_bonds)
+    record = folder_record(folder)
+    if record is not None:
+        out["calibration_check"] = calibration_check(out, record)
+    return out
+
+
+def summarize_tension(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int,
+                      folder=None) -> dict:
+    return summarize_uniaxial(case, history, specimen, ranks, wall_time_s, n_bonds, tension=True)
+
+
+def report_uniaxial(df, summary: dict, specimen: dict, folder) -> str:
+    plot_stress_strain(df, summary, folder / "stress_strain.png")
+    return report_markdown(summary, specimen)
+
+
+def compression_on_cylinder(old: dict, geometry: tuple[float, float]) -> tuple[dict, dict]:
+    """A compression case keeps its own rate and stop criterion (a small specimen's first local drop must
+    not end the test before its peak); any other case is compressed at 0.02 m/s."""
+    same = old.get("test", "uniaxial_compression") == "uniaxial_compression"
+    return {}, {"test": "uniaxial_compression", "platen_velocity": old.get("platen_velocity", 0.02) if same else 0.02,
+                "stop_fraction": old.get("stop_fraction", 0.7) if same else 0.7,
+                "local_damping": old.get("local_damping", 0.1), "max_strain": 0.01}
+
+
+def tension_on_cylinder(old: dict, geometry: tuple[float, float]) -> tuple[dict, dict]:
+    v = old.get("grip_velocity", 0.005) if old.get("test") == "uniaxial_tension" else 0.005
+    return {}, {"test": "uniaxial_tension", "grip_velocity": v, "grip_depth": round(0.1 * geometry[1], 4),
+                "stop_fraction": 0.5, "local_damping": old.get("local_damping", 0.1), "max_strain": 0.003}
+
+
+UNIAXIAL_KEYS = ("peak_stress_Pa", "secant_modulus_Pa", "poisson_ratio", "strain_at_peak", "broken_fraction_at_peak",
+                 "quasi_static_ok")
+
+UNIAXIAL_COMPRESSION = LabTest(
+    name="uniaxial_compression", title="uniaxial compression", section=CompressionLoading, template="load_ucs",
+    plan=plan_compression, measure=UniaxialMeasure, summarize=summarize_compression, report=report_uniaxial,
+    sweep_keys=UNIAXIAL_KEYS, peak_key="peak_stress_Pa", x_at_peak_key="strain_at_peak",
+    curve=Curve("uniaxial", "platen_strain", "stress_Pa", "axial strain", "stress (MPa)", 1.0, 1e-6,
+                "strain_at_peak", "peak_stress"),
+    findings={"rosette": "rosette maxima at 0, 20, 60 and 340 deg in the x-z plane (Figure 50); crack opening "
+                         "diameters 4.0-5.0 mm",
+              "energy": "strain energy peaks of 21 J in the contact springs and 28 J in the bonds (Figure 51)"},
+    calibration=Calibration("compression", compression_on_cylinder,
+                            lambda s: {"E": s["secant_modulus_Pa"], "nu": s["poisson_ratio"], "fc": s["peak_stress_Pa"]}),
+)
+
+UNIAXIAL_TENSION = LabTest(
+    name="uniaxial_tension", title="direct tension", section=TensionLoading, template="load_tension",
+    plan=plan_tension, measure=TensionMeasure, summarize=summarize_tension, report=report_uniaxial,
+    sweep_keys=UNIAXIAL_KEYS, peak_key="peak_stress_Pa", x_at_peak_key="strain_at_peak",
+    calibration=Calibration("tension", tension_on_cylinder,
+                            lambda s: {"ft": s["peak_stress_Pa"], "E_tension": s["secant_modulus_Pa"],
+                                       "nu_tension": s["poisson_ratio"]}),
+)
