@@ -102,8 +102,8 @@ double hentz_dissipated(double umax, double d_el, double d_max, double fmax)
 
 BondCdem::BondCdem(LAMMPS *lmp) :
     Bond(lmp), hist_index(-1), breaks(nullptr), model(nullptr), emod(nullptr), krat(nullptr),
-    lambda(nullptr), sigma_t(nullptr), cohesion(nullptr), tan_phi(nullptr), beta(nullptr), scatter(nullptr), seed(nullptr),
-    zeta(nullptr), softening(nullptr), slot_cache(nullptr), nmax_cache(0), cache_lastcall(-1)
+    lambda(nullptr), sigma_t(nullptr), cohesion(nullptr), tan_phi(nullptr), beta(nullptr), zeta(nullptr),
+    softening(nullptr), scatter(nullptr), seed(nullptr), slot_cache(nullptr), nmax_cache(0), cache_lastcall(-1)
 {
   partial_flag = 1;
   writedata = 0;
@@ -269,23 +269,291 @@ void BondCdem::remove_bond(int i, tagint partner)
   atom->num_bond[i]--;
 }
 
+// the state of bondlist entry n on particle a and on b (nullptr where the particle is a ghost)
+void BondCdem::bond_state(int n, int a, int b, bool cached, double *&ha, double *&hb) const
+{
+  tagint *tag = atom->tag;
+  const int nlocal = atom->nlocal;
+  double **state = history();
+  const int ma = cached ? slot_cache[2 * n] : ((a < nlocal) ? find_slot(a, tag[b]) : -1);
+  const int mb = cached ? slot_cache[2 * n + 1] : ((b < nlocal) ? find_slot(b, tag[a]) : -1);
+  ha = (ma >= 0) ? &state[a][ma * NHIST] : nullptr;
+  hb = (mb >= 0) ? &state[b][mb * NHIST] : nullptr;
+  if (!ha && !hb) error->one(FLERR, "bond style cdem: no state stored for bond {}-{}", tag[a], tag[b]);
+}
+
+// the bond's section from the radii (m) and its springs: steel's over its rest length r0 (m), the
+// others' over Ra + Rb
+void BondCdem::section(int type, double ra, double rb, double r0, BondGeometry &g) const
+{
+  g.type = type;
+  g.rbond = lambda[type] * std::min(ra, rb);
+  g.area = PI * g.rbond * g.rbond;
+  g.inertia = 0.25 * PI * g.rbond * g.rbond * g.rbond * g.rbond;
+  g.polar = 2.0 * g.inertia;
+  g.kn = emod[type] / (model[type] == STEEL ? r0 : ra + rb);    // Pa/m
+  g.ks = g.kn / krat[type];
+}
+
+// the bond's geometry and motion this step; on first sight its reference state goes into s: rest
+// length (m), point (m) and normal dashpot (N s/m)
+void BondCdem::bond_geometry(int a, int b, int type, double *s, BondGeometry &g) const
+{
+  double **x = atom->x, **v = atom->v, **omega = atom->omega;
+  const double ra = atom->radius[a], rb = atom->radius[b];
+  g.a = a;
+  g.b = b;
+  g.advance = !update->setupflag;
+  for (int k = 0; k < 3; k++) g.del[k] = x[b][k] - x[a][k];
+  g.dist = std::sqrt(dot(g.del, g.del));
+  for (int k = 0; k < 3; k++) g.nrm[k] = g.del[k] / g.dist;
+  const double la = ra + 0.5 * (g.dist - ra - rb);    // from a's centre to the bond's point
+  for (int k = 0; k < 3; k++) g.da[k] = la * g.nrm[k];
+  for (int k = 0; k < 3; k++) g.db[k] = g.da[k] - g.del[k];
+
+  const bool first = s[R0] == 0.0;
+  if (first) {
+    s[R0] = g.dist;
+    for (int k = 0; k < 3; k++) s[XREF + k] = x[a][k] + g.da[k];
+  }
+  section(type, ra, rb, s[R0], g);
+  if (first) {
+    const double meff = atom->rmass[a] * atom->rmass[b] / (atom->rmass[a] + atom->rmass[b]);
+    s[GN] = 2.0 * zeta[type] * std::sqrt(meff * g.kn * g.area);
+  }
+  g.u = g.dist - s[R0];
+
+  double wa[3], wb[3];
+  cross(omega[a], g.da, wa);
+  cross(omega[b], g.db, wb);
+  for (int k = 0; k < 3; k++) g.vrel[k] = (v[b][k] + wb[k]) - (v[a][k] + wa[k]);
+  g.vn = dot(g.vrel, g.nrm);
+}
+
+// one step of the incremental springs: the shear force (N) and bending moment (N m) turn with the bond
+// plane, then take this step's shear, bending and twisting; the largest opening (m) is kept (not steel's)
+void BondCdem::increment(const BondGeometry &g, double *s) const
+{
+  double **omega = atom->omega;
+  const double *nrm = g.nrm;
+  const int a = g.a, b = g.b;
+  const double dt = update->dt;
+  double *fs = &s[FS], *mbv = &s[MB];
+  const double spin = 0.5 * dt * (dot(omega[a], nrm) + dot(omega[b], nrm));
+  follow_plane(fs, nrm, spin);
+  follow_plane(mbv, nrm, spin);
+  for (int k = 0; k < 3; k++) fs[k] -= g.ks * g.area * dt * (g.vrel[k] - g.vn * nrm[k]);
+  if (model[g.type] != HENTZ) {    // Hentz's bond carries no moment
+    double wrel[3] = {omega[b][0] - omega[a][0], omega[b][1] - omega[a][1], omega[b][2] - omega[a][2]};
+    const double wt = dot(wrel, nrm);
+    for (int k = 0; k < 3; k++) mbv[k] -= g.kn * g.inertia * dt * (wrel[k] - wt * nrm[k]);
+    s[MT] -= g.ks * g.polar * dt * wt;
+  }
+  if (model[g.type] != STEEL && g.u > s[UMAX]) s[UMAX] = g.u;
+}
+
+// force on b (a gets the opposite: N) and the torques about each centre (N m), tallied with the
+// dashpot's work (J) and the bond's energy (J)
+void BondCdem::apply_forces(const BondGeometry &g, const double *s, const BondResponse &r)
+{
+  double **f = atom->f, **torque = atom->torque;
+  const int a = g.a, b = g.b;
+  const int nlocal = atom->nlocal;
+  const int newton_bond = force->newton_bond;
+  const double *fs = &s[FS], *mbv = &s[MB];
+
+  const double fn = -r.tn - s[GN] * g.vn;
+  double fb[3], ta[3], tb[3];
+  for (int k = 0; k < 3; k++) fb[k] = fn * g.nrm[k] + fs[k];
+  cross(g.db, fb, tb);
+  cross(g.da, fb, ta);    // torque on a is da x (-fb): subtracted below
+  for (int k = 0; k < 3; k++) {
+    const double moment = mbv[k] + s[MT] * g.nrm[k];
+    tb[k] += moment;
+    ta[k] = -ta[k] - moment;
+  }
+  if (g.advance && a < nlocal) breaks->tally(FixCdemBreaks::E_DASHPOT, s[GN] * g.vn * g.vn * update->dt);
+
+  if (newton_bond || a < nlocal) {
+    for (int k = 0; k < 3; k++) {
+      f[a][k] -= fb[k];
+      torque[a][k] += ta[k];
+    }
+  }
+  if (newton_bond || b < nlocal) {
+    for (int k = 0; k < 3; k++) {
+      f[b][k] += fb[k];
+      torque[b][k] += tb[k];
+    }
+  }
+  if (evflag)
+    ev_tally_xyz(a, b, nlocal, newton_bond, r.energy, -fb[0], -fb[1], -fb[2], -g.del[0], -g.del[1], -g.del[2]);
+}
+
+// record the broken bond (on a's rank), tally it with the energy it releases (J) and remove it from both
+// particles and from this step's bond list
+void BondCdem::break_bond(int n, const BondGeometry &g, const double *s, const BondResponse &r)
+{
+  double **x = atom->x;
+  tagint *tag = atom->tag;
+  const int a = g.a, b = g.b;
+  const int nlocal = atom->nlocal;
+  if (a < nlocal) {
+    double row[FixCdemBreaks::NCOLS] = {(double) tag[a], (double) tag[b], (double) update->ntimestep,
+                                        x[a][0] + g.da[0], x[a][1] + g.da[1], x[a][2] + g.da[2],
+                                        s[XREF], s[XREF + 1], s[XREF + 2], (double) r.mode, r.tn, r.fs_mag,
+                                        r.mb_mag, r.mt_mag, r.energy};
+    breaks->add_break(row);
+    breaks->tally(FixCdemBreaks::N_BROKEN, 1.0);
+    breaks->tally(FixCdemBreaks::N_BROKEN + r.mode, 1.0);
+    breaks->tally(FixCdemBreaks::E_RELEASED, r.energy);
+  }
+  if (a < nlocal) remove_bond(a, tag[b]);
+  if (b < nlocal) remove_bond(b, tag[a]);
+  neighbor->bondlist[n][2] = 0;
+  cache_lastcall = -1;    // slots moved: rebuild the cache next step
+}
+
+// this bond's strength factor (the same whichever particle asks)
+double BondCdem::strength(int type, tagint ti, tagint tj) const
+{
+  return strength_factor(std::min(ti, tj), std::max(ti, tj), scatter[type], seed[type]);
+}
+
+// elastic energy (J) of the normal, shear, bending and twisting springs, from the squared normal force
+// (tn: N), shear force (N^2) and moments (N^2 m^2)
+double BondCdem::elastic_energy(const BondGeometry &g, double tn, double fs2, double mb2, double mt2) const
+{
+  return 0.5 * (tn * tn / (g.kn * g.area) + fs2 / (g.ks * g.area) + mb2 / (g.kn * g.inertia) +
+                mt2 / (g.ks * g.polar));
+}
+
+// parallel bond: linear springs; it breaks in tension (or bending) when the largest normal stress (Pa)
+// reaches sigma_t, in shear (or twisting) when the largest shear stress reaches c - sigma tan(phi)
+BondCdem::BondResponse BondCdem::parallel_law(const BondGeometry &g, const double *s) const
+{
+  const int type = g.type;
+  const double sf = strength(type, atom->tag[g.a], atom->tag[g.b]);
+  BondResponse r;
+  r.tn = g.kn * g.area * g.u;
+  r.fs_mag = std::sqrt(dot(&s[FS], &s[FS]));
+  r.mb_mag = std::sqrt(dot(&s[MB], &s[MB]));
+  r.mt_mag = std::fabs(s[MT]);
+  r.energy = elastic_energy(g, r.tn, r.fs_mag * r.fs_mag, r.mb_mag * r.mb_mag, r.mt_mag * r.mt_mag);
+  r.mode = 0;
+  if (g.advance) {
+    const double s_axial = r.tn / g.area, s_bend = beta[type] * r.mb_mag * g.rbond / g.inertia;
+    const double t_shear = r.fs_mag / g.area, t_twist = beta[type] * r.mt_mag * g.rbond / g.polar;
+    if (s_axial + s_bend >= sf * sigma_t[type])
+      r.mode = (s_axial >= s_bend) ? TENSION : BENDING;
+    else if (t_shear + t_twist >= sf * cohesion[type] - s_axial * tan_phi[type])
+      r.mode = (t_shear >= t_twist) ? SHEAR : TWISTING;
+  }
+  return r;
+}
+
+// Hentz's law for a bond of strength factor sf
+BondCdem::HentzLimits BondCdem::hentz_limits(const BondGeometry &g, double sf) const
+{
+  HentzLimits hz;
+  hz.knf = g.kn * g.area;
+  hz.fmax = sf * sigma_t[g.type] * g.area;
+  hz.d_el = hz.fmax / hz.knf;
+  hz.d_max = (softening[g.type] + 1.0) * hz.d_el;
+  return hz;
+}
+
+// Hentz's normal force (N, tension positive) after a largest opening umax (m)
+double BondCdem::hentz_force(const BondGeometry &g, double umax, const HentzLimits &hz) const
+{
+  return hentz_normal(g.u, std::min(umax, hz.d_max), hz.knf, hz.d_el, hz.d_max, hz.fmax);
+}
+
+// energy (J) Hentz's bond holds: the normal force's secant and the shear spring (fs2: N^2)
+double BondCdem::hentz_energy(const BondGeometry &g, double tn, double fs2) const
+{
+  return 0.5 * (tn * g.u + fs2 / (g.ks * g.area));
+}
+
+// Hentz's bond: it breaks in tension when the largest opening reaches D_max, in shear when the shear
+// force reaches c A - F_n tan(phi); the energy the softening dissipated this step (J) is tallied
+BondCdem::BondResponse BondCdem::hentz_law(const BondGeometry &g, const double *s, double umax_old)
+{
+  const int type = g.type;
+  const double sf = strength(type, atom->tag[g.a], atom->tag[g.b]);
+  const HentzLimits hz = hentz_limits(g, sf);
+  BondResponse r;
+  r.fs_mag = std::sqrt(dot(&s[FS], &s[FS]));
+  r.mb_mag = 0.0;
+  r.mt_mag = 0.0;
+  r.mode = 0;
+  // at D_max the bond breaks with what it holds there: nothing after softening, all of its
+  // elastic energy without (softening 0, D_max = the elastic limit)
+  if (g.advance && s[UMAX] >= hz.d_max) r.mode = TENSION;
+  r.tn = hentz_force(g, s[UMAX], hz);
+  r.energy = hentz_energy(g, r.tn, r.fs_mag * r.fs_mag);
+  if (g.advance && !r.mode && r.fs_mag >= sf * cohesion[type] * g.area - r.tn * tan_phi[type]) r.mode = SHEAR;
+  if (g.advance && g.a < atom->nlocal && s[UMAX] > umax_old)
+    breaks->tally(FixCdemBreaks::E_SOFTENING,
+                  hentz_dissipated(std::min(s[UMAX], hz.d_max), hz.d_el, hz.d_max, hz.fmax) -
+                      hentz_dissipated(umax_old, hz.d_el, hz.d_max, hz.fmax));
+  return r;
+}
+
+// steel's axial force (N, tension positive): the elastic one from the opening less the plastic
+// elongation s[UMAX], capped at f_y A; du: the elongation beyond the cap (m, 0 within it)
+double BondCdem::steel_axial(const BondGeometry &g, const double *s, double &du) const
+{
+  const double yield = sigma_t[g.type] * g.area;
+  double tn = g.kn * g.area * (g.u - s[UMAX]);
+  du = 0.0;
+  if (std::fabs(tn) > yield) {
+    const double cap = std::copysign(yield, tn);
+    du = (tn - cap) / (g.kn * g.area);
+    tn = cap;
+  }
+  return tn;
+}
+
+// steel, elastic-perfectly plastic: each force and moment returns to its yield surface and the work
+// beyond it (J) is tallied; it breaks in tension at the fracture strain
+BondCdem::BondResponse BondCdem::steel_law(const BondGeometry &g, double *s)
+{
+  const int type = g.type;
+  const double fy = sigma_t[type], ty = cohesion[type];    // Pa
+  const double r3 = g.rbond * g.rbond * g.rbond;
+  double *fs = &s[FS], *mbv = &s[MB];
+  BondResponse r;
+  double du;
+  r.tn = steel_axial(g, s, du);
+  if (g.advance) {
+    double plastic = 0.0;
+    if (du != 0.0) {
+      s[UMAX] += du;
+      plastic += std::fabs(r.tn * du);
+    }
+    const double m_bend = fy * 4.0 / 3.0 * r3, f_shear = ty * g.area, m_twist = ty * 2.0 / 3.0 * PI * r3;
+    plastic += m_bend * clip(mbv, 3, m_bend) / (g.kn * g.inertia);
+    plastic += f_shear * clip(fs, 3, f_shear) / (g.ks * g.area);
+    plastic += m_twist * clip(&s[MT], 1, m_twist) / (g.ks * g.polar);
+    if (g.a < atom->nlocal) breaks->tally(FixCdemBreaks::E_PLASTIC, plastic);
+  }
+  r.fs_mag = std::sqrt(dot(fs, fs));
+  r.mb_mag = std::sqrt(dot(mbv, mbv));
+  r.mt_mag = std::fabs(s[MT]);
+  r.energy = elastic_energy(g, r.tn, r.fs_mag * r.fs_mag, r.mb_mag * r.mb_mag, r.mt_mag * r.mt_mag);
+  r.mode = (g.advance && g.u >= softening[type] * s[R0]) ? TENSION : 0;    // ductile fracture
+  return r;
+}
+
 void BondCdem::compute(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
-
-  double **x = atom->x, **v = atom->v, **f = atom->f;
-  double **omega = atom->omega, **torque = atom->torque;
-  double *radius = atom->radius, *rmass = atom->rmass;
   tagint *tag = atom->tag;
-  const int nlocal = atom->nlocal;
-  const int newton_bond = force->newton_bond;
   int **bondlist = neighbor->bondlist;
   const int nbondlist = neighbor->nbondlist;
-  const double dt = update->dt;
-  const bool advance = !update->setupflag;    // setup re-evaluates the last step: no increment
   if (neighbor->lastcall != cache_lastcall) rebuild_slot_cache();
   bool cached = true;    // until a break shifts slots this step
-  double **state = history();
 
   for (int n = 0; n < nbondlist; n++) {
     const int type = bondlist[n][2];
@@ -293,175 +561,33 @@ void BondCdem::compute(int eflag, int vflag)
     // the lower id is particle a: both ranks of a bond across a boundary do the same arithmetic
     int a = bondlist[n][0], b = bondlist[n][1];
     if (tag[a] > tag[b]) std::swap(a, b);
-    const int ma = cached ? slot_cache[2 * n] : ((a < nlocal) ? find_slot(a, tag[b]) : -1);
-    const int mb = cached ? slot_cache[2 * n + 1] : ((b < nlocal) ? find_slot(b, tag[a]) : -1);
-    double *ha = (ma >= 0) ? &state[a][ma * NHIST] : nullptr;
-    double *hb = (mb >= 0) ? &state[b][mb * NHIST] : nullptr;
-    double *h = ha ? ha : hb;
-    if (!h) error->one(FLERR, "bond style cdem: no state stored for bond {}-{}", tag[a], tag[b]);
+    double *ha, *hb;
+    bond_state(n, a, b, cached, ha, hb);
     double s[NHIST];
-    for (int k = 0; k < NHIST; k++) s[k] = h[k];
+    for (int k = 0; k < NHIST; k++) s[k] = ha ? ha[k] : hb[k];
 
-    const double ra = radius[a], rb = radius[b];
-    double del[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
-    const double dist = std::sqrt(dot(del, del));
-    double nrm[3] = {del[0] / dist, del[1] / dist, del[2] / dist};
-    const double la = ra + 0.5 * (dist - ra - rb);    // from a's centre to the bond's point
-    double da[3] = {la * nrm[0], la * nrm[1], la * nrm[2]};
-    double db[3] = {da[0] - del[0], da[1] - del[1], da[2] - del[2]};
+    BondGeometry g;
+    bond_geometry(a, b, type, s, g);
+    const double umax_old = s[UMAX];
+    if (g.advance) increment(g, s);
 
-    const double rbond = lambda[type] * std::min(ra, rb);
-    const double area = PI * rbond * rbond;
-    const double inertia = 0.25 * PI * rbond * rbond * rbond * rbond;
-    const double polar = 2.0 * inertia;
-    const bool steel = model[type] == STEEL;
-
-    const bool first = s[R0] == 0.0;    // first sight of this bond: its reference state
-    if (first) {
-      s[R0] = dist;
-      for (int k = 0; k < 3; k++) s[XREF + k] = x[a][k] + da[k];
-    }
-    const double kn = emod[type] / (steel ? s[R0] : ra + rb);    // Pa/m
-    const double ks = kn / krat[type];
-    if (first) {
-      const double meff = rmass[a] * rmass[b] / (rmass[a] + rmass[b]);
-      s[GN] = 2.0 * zeta[type] * std::sqrt(meff * kn * area);
-    }
-    const double u = dist - s[R0];    // opening, m
-
-    double vrel[3], wa[3], wb[3];
-    cross(omega[a], da, wa);
-    cross(omega[b], db, wb);
-    for (int k = 0; k < 3; k++) vrel[k] = (v[b][k] + wb[k]) - (v[a][k] + wa[k]);
-    const double vn = dot(vrel, nrm);
-
-    double *fs = &s[FS], *mbv = &s[MB];
-    double umax_old = s[UMAX];
-    if (advance) {
-      const double spin = 0.5 * dt * (dot(omega[a], nrm) + dot(omega[b], nrm));
-      follow_plane(fs, nrm, spin);
-      follow_plane(mbv, nrm, spin);
-      for (int k = 0; k < 3; k++) fs[k] -= ks * area * dt * (vrel[k] - vn * nrm[k]);
-      if (model[type] != HENTZ) {
-        double wrel[3] = {omega[b][0] - omega[a][0], omega[b][1] - omega[a][1], omega[b][2] - omega[a][2]};
-        const double wt = dot(wrel, nrm);
-        for (int k = 0; k < 3; k++) mbv[k] -= kn * inertia * dt * (wrel[k] - wt * nrm[k]);
-        s[MT] -= ks * polar * dt * wt;
-      }
-      if (!steel && u > s[UMAX]) s[UMAX] = u;
+    BondResponse r;
+    switch (model[type]) {
+      case PARALLEL: r = parallel_law(g, s); break;
+      case HENTZ: r = hentz_law(g, s, umax_old); break;
+      default: r = steel_law(g, s); break;
     }
 
-    // normal force (tension positive), stored energy and the strength check (this bond's strengths)
-    const double sf = strength_factor(tag[a], tag[b], scatter[type], seed[type]);
-    double tn, energy;
-    double fs_mag = std::sqrt(dot(fs, fs));
-    int mode = 0;
-    double mb_mag = 0.0, mt_mag = 0.0;
-    if (steel) {
-      // elastic-perfectly plastic: return each force and moment to its yield surface, tally the work
-      const double fy = sigma_t[type], ty = cohesion[type];
-      const double r3 = rbond * rbond * rbond;
-      tn = kn * area * (u - s[UMAX]);
-      double plastic = 0.0;
-      if (std::fabs(tn) > fy * area) {
-        const double cap = std::copysign(fy * area, tn);
-        const double du = (tn - cap) / (kn * area);    // plastic elongation this step
-        if (advance) {
-          s[UMAX] += du;
-          plastic += std::fabs(cap * du);
-        }
-        tn = cap;
-      }
-      if (advance) {
-        plastic += fy * 4.0 / 3.0 * r3 * clip(mbv, 3, fy * 4.0 / 3.0 * r3) / (kn * inertia);
-        plastic += ty * area * clip(fs, 3, ty * area) / (ks * area);
-        plastic += ty * 2.0 / 3.0 * PI * r3 * clip(&s[MT], 1, ty * 2.0 / 3.0 * PI * r3) / (ks * polar);
-        if (a < nlocal) breaks->tally(FixCdemBreaks::E_PLASTIC, plastic);
-      }
-      fs_mag = std::sqrt(dot(fs, fs));
-      mb_mag = std::sqrt(dot(mbv, mbv));
-      mt_mag = std::fabs(s[MT]);
-      energy = 0.5 * (tn * tn / (kn * area) + fs_mag * fs_mag / (ks * area) + mb_mag * mb_mag / (kn * inertia) +
-                      mt_mag * mt_mag / (ks * polar));
-      if (advance && u >= softening[type] * s[R0]) mode = TENSION;    // ductile fracture
-    } else if (model[type] == PARALLEL) {
-      tn = kn * area * u;
-      mb_mag = std::sqrt(dot(mbv, mbv));
-      mt_mag = std::fabs(s[MT]);
-      energy = 0.5 * (tn * tn / (kn * area) + fs_mag * fs_mag / (ks * area) + mb_mag * mb_mag / (kn * inertia) +
-                      mt_mag * mt_mag / (ks * polar));
-      if (advance) {
-        const double s_axial = tn / area, s_bend = beta[type] * mb_mag * rbond / inertia;
-        const double t_shear = fs_mag / area, t_twist = beta[type] * mt_mag * rbond / polar;
-        if (s_axial + s_bend >= sf * sigma_t[type])
-          mode = (s_axial >= s_bend) ? TENSION : BENDING;
-        else if (t_shear + t_twist >= sf * cohesion[type] - s_axial * tan_phi[type])
-          mode = (t_shear >= t_twist) ? SHEAR : TWISTING;
-      }
-    } else {
-      const double knf = kn * area, fmax = sf * sigma_t[type] * area;
-      const double d_el = fmax / knf, d_max = (softening[type] + 1.0) * d_el;
-      // at D_max the bond breaks with what it holds there: nothing after softening, all of its
-      // elastic energy without (softening 0, D_max = the elastic limit)
-      if (advance && s[UMAX] >= d_max) mode = TENSION;
-      tn = hentz_normal(u, std::min(s[UMAX], d_max), knf, d_el, d_max, fmax);
-      energy = 0.5 * (tn * u + fs_mag * fs_mag / (ks * area));
-      if (advance && !mode && fs_mag >= sf * cohesion[type] * area - tn * tan_phi[type]) mode = SHEAR;
-      if (advance && a < nlocal && s[UMAX] > umax_old)
-        breaks->tally(FixCdemBreaks::E_SOFTENING, hentz_dissipated(std::min(s[UMAX], d_max), d_el, d_max, fmax) -
-                                                  hentz_dissipated(umax_old, d_el, d_max, fmax));
-    }
-
-    if (mode) {
-      if (a < nlocal) {
-        double row[FixCdemBreaks::NCOLS] = {(double) tag[a], (double) tag[b], (double) update->ntimestep,
-                                            x[a][0] + da[0], x[a][1] + da[1], x[a][2] + da[2],
-                                            s[XREF], s[XREF + 1], s[XREF + 2], (double) mode, tn, fs_mag,
-                                            mb_mag, mt_mag, energy};
-        breaks->add_break(row);
-        breaks->tally(FixCdemBreaks::N_BROKEN, 1.0);
-        breaks->tally(FixCdemBreaks::N_BROKEN + mode, 1.0);
-        breaks->tally(FixCdemBreaks::E_RELEASED, energy);
-      }
-      if (a < nlocal) remove_bond(a, tag[b]);
-      if (b < nlocal) remove_bond(b, tag[a]);
-      bondlist[n][2] = 0;
-      cached = false;    // slots moved: look them up for the rest of this step, rebuild the cache next
-      cache_lastcall = -1;
+    if (r.mode) {
+      break_bond(n, g, s, r);
+      cached = false;    // slots moved: look them up for the rest of this step
       continue;
     }
-
     for (int k = 0; k < NHIST; k++) {
       if (ha) ha[k] = s[k];
       if (hb) hb[k] = s[k];
     }
-
-    // force on b (a gets the opposite), torques about each centre
-    const double fn = -tn - s[GN] * vn;
-    double fb[3], ta[3], tb[3];
-    for (int k = 0; k < 3; k++) fb[k] = fn * nrm[k] + fs[k];
-    cross(db, fb, tb);
-    cross(da, fb, ta);    // torque on a is da x (-fb): subtracted below
-    for (int k = 0; k < 3; k++) {
-      const double moment = mbv[k] + s[MT] * nrm[k];
-      tb[k] += moment;
-      ta[k] = -ta[k] - moment;
-    }
-    if (advance && a < nlocal) breaks->tally(FixCdemBreaks::E_DASHPOT, s[GN] * vn * vn * dt);
-
-    if (newton_bond || a < nlocal) {
-      for (int k = 0; k < 3; k++) {
-        f[a][k] -= fb[k];
-        torque[a][k] += ta[k];
-      }
-    }
-    if (newton_bond || b < nlocal) {
-      for (int k = 0; k < 3; k++) {
-        f[b][k] += fb[k];
-        torque[b][k] += tb[k];
-      }
-    }
-    if (evflag) ev_tally_xyz(a, b, nlocal, newton_bond, energy, -fb[0], -fb[1], -fb[2], -del[0], -del[1], -del[2]);
+    apply_forces(g, s, r);
   }
 }
 
@@ -476,27 +602,19 @@ double BondCdem::single(int type, double rsq, int i, int j, double &fforce)
   if (!h) h = slot(j, atom->tag[i], m);
   if (!h || h[R0] == 0.0) return 0.0;
   const double dist = std::sqrt(rsq);
-  const double ra = atom->radius[i], rb = atom->radius[j];
-  const double rbond = lambda[type] * std::min(ra, rb);
-  const double area = PI * rbond * rbond, inertia = 0.25 * PI * rbond * rbond * rbond * rbond;
-  const double kn = emod[type] / (model[type] == STEEL ? h[R0] : ra + rb), ks = kn / krat[type];
-  const double u = dist - h[R0];
-  const double fs2 = dot(&h[FS], &h[FS]);
-  double tn = kn * area * u, energy;
-  if (model[type] == STEEL) {
-    const double cap = sigma_t[type] * area;
-    tn = std::max(-cap, std::min(cap, kn * area * (u - h[UMAX])));
-    energy = 0.5 * (tn * tn / (kn * area) + fs2 / (ks * area) + dot(&h[MB], &h[MB]) / (kn * inertia) +
-                    h[MT] * h[MT] / (ks * 2.0 * inertia));
-  } else if (model[type] == HENTZ) {
-    const tagint ti = atom->tag[i], tj = atom->tag[j];
-    const double sf = strength_factor(std::min(ti, tj), std::max(ti, tj), scatter[type], seed[type]);
-    const double fmax = sf * sigma_t[type] * area, d_el = fmax / (kn * area);
-    tn = hentz_normal(u, h[UMAX], kn * area, d_el, (softening[type] + 1.0) * d_el, fmax);
-    energy = 0.5 * (tn * u + fs2 / (ks * area));
+  BondGeometry g;
+  section(type, atom->radius[i], atom->radius[j], h[R0], g);
+  g.u = dist - h[R0];
+  const double fs2 = dot(&h[FS], &h[FS]), mb2 = dot(&h[MB], &h[MB]), mt2 = h[MT] * h[MT];
+  double tn, energy;
+  if (model[type] == HENTZ) {
+    const HentzLimits hz = hentz_limits(g, strength(type, atom->tag[i], atom->tag[j]));
+    tn = hentz_force(g, h[UMAX], hz);
+    energy = hentz_energy(g, tn, fs2);
   } else {
-    energy = 0.5 * (tn * tn / (kn * area) + fs2 / (ks * area) + dot(&h[MB], &h[MB]) / (kn * inertia) +
-                    h[MT] * h[MT] / (ks * 2.0 * inertia));
+    double du;
+    tn = (model[type] == STEEL) ? steel_axial(g, h, du) : g.kn * g.area * g.u;
+    energy = elastic_energy(g, tn, fs2, mb2, mt2);
   }
   fforce = -tn / dist;
   return energy;

@@ -71,12 +71,54 @@ class BondCdem : public Bond {
   int nmax_cache;
   bigint cache_lastcall;
 
+  // one bond at this step: its particles (a: the lower id), its section, springs and motion
+  struct BondGeometry {
+    int a, b, type;
+    double del[3], dist, nrm[3];          // centre a to centre b (m), its length (m), its direction
+    double da[3], db[3];                  // each centre to the bond's point (m)
+    double rbond, area, inertia, polar;   // bond radius (m), A (m^2), I and J (m^4)
+    double kn, ks;                        // normal and shear stiffness (Pa/m)
+    double u;                             // opening, distance minus rest length (m)
+    double vrel[3], vn;                   // velocity of b's bond point relative to a's (m/s), its normal part
+    bool advance;                         // false in setup: the last step re-evaluated, no increment
+  };
+  // a force law's answer: normal force (N, tension positive), elastic energy held (J), break mode
+  // (0: holds), and the shear force (N), bending and twisting moments (N m) it carries
+  struct BondResponse {
+    double tn, energy;
+    int mode;
+    double fs_mag, mb_mag, mt_mag;
+  };
+  // Hentz's normal law for one bond: K_n A (N/m), F_max (N), the openings (m) at F_max and at breakage
+  struct HentzLimits {
+    double knf, fmax, d_el, d_max;
+  };
+
   void allocate();
   double **history() const;
   double *slot(int i, tagint partner, int &m) const;
   int find_slot(int i, tagint partner) const;
   void rebuild_slot_cache();
   void remove_bond(int i, tagint partner);
+
+  // shared geometry, kinematics and bookkeeping
+  void bond_state(int n, int a, int b, bool cached, double *&ha, double *&hb) const;
+  void section(int type, double ra, double rb, double r0, BondGeometry &g) const;
+  void bond_geometry(int a, int b, int type, double *s, BondGeometry &g) const;
+  void increment(const BondGeometry &g, double *s) const;
+  void apply_forces(const BondGeometry &g, const double *s, const BondResponse &r);
+  void break_bond(int n, const BondGeometry &g, const double *s, const BondResponse &r);
+
+  // the three force laws with their strength checks, and their elastic parts
+  double strength(int type, tagint ti, tagint tj) const;
+  double elastic_energy(const BondGeometry &g, double tn, double fs2, double mb2, double mt2) const;
+  BondResponse parallel_law(const BondGeometry &g, const double *s) const;
+  HentzLimits hentz_limits(const BondGeometry &g, double sf) const;
+  double hentz_force(const BondGeometry &g, double umax, const HentzLimits &hz) const;
+  double hentz_energy(const BondGeometry &g, double tn, double fs2) const;
+  BondResponse hentz_law(const BondGeometry &g, const double *s, double umax_old);
+  double steel_axial(const BondGeometry &g, const double *s, double &du) const;
+  BondResponse steel_law(const BondGeometry &g, double *s);
 };
 
 }    // namespace LAMMPS_NS
