@@ -76,7 +76,7 @@ def _validate(args) -> int:
 
 
 def _run(args) -> int:
-    from cdem.postproc.report import headline  # noqa: PLC0415
+    from cdem.labtests import lab_test  # noqa: PLC0415
     from cdem.runner import Runner  # noqa: PLC0415
 
     out = args.out or str(Path("runs") / Path(args.case).stem)
@@ -91,7 +91,7 @@ def _run(args) -> int:
         return 0
     if runner.rank == 0:
         s = result.summary
-        print(f"{result.out}: {headline(s)}; {s['steps']} steps, {s['wall_time_s']:.1f} s on {s['ranks']} rank(s)")
+        print(f"{result.out}: {lab_test(s['test']).headline(s)}; {s['steps']} steps, {s['wall_time_s']:.1f} s on {s['ranks']} rank(s)")
     return 0
 
 
@@ -119,14 +119,14 @@ def _launch_on_ranks(args, out: str) -> int:
 
 
 def _report(args) -> int:
-    from cdem.postproc.report import headline  # noqa: PLC0415
+    from cdem.labtests import lab_test  # noqa: PLC0415
     from cdem.report import make_report  # noqa: PLC0415
 
     s = make_report(args.folder)
     print(f"{args.folder}: summary.json, report.md and plots written")
     if not s.get("complete", True):
         print(f"  warning: the run is incomplete (status {s['run_status']}); the report covers the loading so far")
-    print(f"  {headline(s)}")
+    print(f"  {lab_test(s['test']).headline(s)}")
     ref = s.get("reference")
     if ref and "peak_stress_ratio" in ref:
         print(f"  dissertation: {ref['peak_stress_Pa'] / 1e6:.1f} MPa at {ref['strain_at_peak']}; "

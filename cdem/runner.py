@@ -454,6 +454,7 @@ class Runner:
         deck_file = f"decks/{deck_name}.lmp" if restart is None else f"decks/{deck_name}_resume.lmp"
         self._write(deck_file, plan.deck)
         measure = lab_test(case).measure(case, plan, spec)
+        self.measure = measure  # its control's state goes into every checkpoint
         self.columns = measure.columns
         if restart is None:
             self._write(f"decks/{deck_name}_standalone.lmp", plan.deck + standalone_tail(measure.max_steps()))
@@ -515,6 +516,7 @@ class Runner:
                     rows[-1]["platen_speed_m_s"] = servo.velocity
                 self._write_frame(lmp, "initial")
                 self._start_history(rows)
+                measure.control(lmp, rows[-1])
             else:
                 # no 'run 0' and no sample at the checkpoint step: every setup caps the tangential history of
                 # sliding contacts at the friction limit (pair granular, fix wall/gran/region), so a second
@@ -522,6 +524,9 @@ class Runner:
                 # checkpoint, and no dump writes again at this step (its files were cut back to it)
                 self._start_history(rows)
                 self._delay_dumps(lmp, plan.deck, rows[-1]["step"])
+                if self.resumed_from.state.get("measure") is not None:
+                    measure.restore(self.resumed_from.state["measure"])
+                measure.resume(lmp, rows[-1])
             peak = max((r[key] for r in rows), default=0.0)
             peak_idx = int(np.argmax([r[key] for r in rows])) if rows else 0
             steps_done = rows[-1]["step"] - rows[0]["step"] if rows else 0
@@ -556,6 +561,7 @@ class Runner:
                 row = self._row(lmp, measure, rows[-1], states, energy)
                 rows.append(row)
                 self._append_history(row)
+                measure.control(lmp, row)
                 if servo is not None:
                     row["platen_speed_m_s"] = servo.velocity  # the speed of the chunk just run
                     before = servo.mode
@@ -668,7 +674,8 @@ class Runner:
         self._all_ranks_done()
         if self.rank == 0:
             step = rows[-1]["step"]
-            state = {"history": rows, "loading_wall_time_s": elapsed, "timestep_s": self.timestep, "chunk_steps": self.chunk}
+            state = {"history": rows, "loading_wall_time_s": elapsed, "timestep_s": self.timestep, "chunk_steps": self.chunk,
+                     "measure": self.measure.state()}
             if self.servo is not None:
                 state["servo"] = self.servo.state()
             tmp = self.out / checkpoint.FOLDER / f".step{step:010d}.tmp"

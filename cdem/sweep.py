@@ -32,7 +32,7 @@ from cdem.generator.case import resolved_case_data, specimen_hash
 from cdem.io import write_json, write_text
 
 # summary keys tabulated per test (when present)
-from cdem.labtests import LAB_TESTS, load_case
+from cdem.labtests import LAB_TESTS, lab_test, load_case
 
 
 @dataclass
@@ -261,7 +261,7 @@ def sweep(case_file: str, sets: list[str], out: str, jobs: int | None = None, ra
     """``cdem sweep``: the grid of ``--set`` values (or each alone), run in parallel; writes
     sweep.json/.csv/.md in ``out``."""
     t0 = time.time()
-    load_case(case_file)  # the base case is valid before anything else
+    base = load_case(case_file)  # the base case is valid before anything else
     grid = parse_sets(sets)
     out_dir = Path(out).resolve()
     variants = grid_variants(case_file, grid, out_dir, one_at_a_time)
@@ -269,6 +269,10 @@ def sweep(case_file: str, sets: list[str], out: str, jobs: int | None = None, ra
                            header=f"# variant of {case_file} written by cdem sweep\n")
     rows = table_rows(records)
     write_table(rows, out_dir)
+    analysis = lab_test(base).sweep_report
+    if analysis is not None:  # the test's own analysis across the sweep (a triaxial sweep: Mohr-Coulomb)
+        lines = analysis([r["summary"] for r in records if r["status"] == "complete"], out_dir)
+        write_text(out_dir / "sweep.md", (out_dir / "sweep.md").read_text() + "\n" + "\n".join(lines) + "\n")
     write_json(out_dir / "sweep.json", {"case": str(case_file), "grid": grid, "runs": records,
                                         "wall_time_s": time.time() - t0})
     return rows

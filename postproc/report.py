@@ -49,13 +49,10 @@ def _against_reference(bx, x, y, label: str, ref_x: float, ref_y: float, peak_y:
     bx.legend(loc="lower right", fontsize=8)  # the curves rise from the lower left
 
 
-TEST_TITLES = {"uniaxial_compression": ("uniaxial compression", "compression positive", "platens"),
-               "uniaxial_tension": ("direct tension", "tension positive", "grips")}
-
-
-def plot_stress_strain(df, summary: dict, path: Path) -> None:
-    """Left: the run at its own scale with the broken-bond count; right: the run against the dissertation."""
-    title, sign, ends = TEST_TITLES[summary["test"]]
+def plot_stress_strain(df, summary: dict, path: Path, words: tuple[str, str, str]) -> None:
+    """Left: the run at its own scale with the broken-bond count; right: the run against the dissertation.
+    ``words``: the test's title, its sign convention and what its ends are ("platens", "grips")."""
+    title, sign, ends = words
     ref = summary.get("reference")
     plt, fig, axes = _panels(2 if ref and ref.get("strain_at_peak") else 1)
     ncols = axes.shape[1]
@@ -82,9 +79,10 @@ def _fmt(v, unit="", scale=1.0, digits=4):
     return f"{v / scale:.{digits}g}{unit}"
 
 
-def report_markdown(summary: dict, specimen: dict) -> str:
+def report_markdown(summary: dict, specimen: dict, words: tuple[str, str, str]) -> str:
+    """report.md of a cylinder's uniaxial test; ``words`` as in ``plot_stress_strain``."""
     s = summary
-    title, _, ends = TEST_TITLES[s["test"]]
+    title, _, ends = words
     love = ([f"| platen stress vs Love-Weber stress, relative gap | {_fmt(s['love_vs_platen_stress_error_median_prepeak'])} | "
              f"{_fmt(s['love_vs_platen_stress_error_max_prepeak'])} |"] if "love_vs_platen_stress_error_median_prepeak" in s else [])
     lines = [
@@ -154,18 +152,24 @@ def report_markdown(summary: dict, specimen: dict) -> str:
     return "\n".join(lines)
 
 
-def headline(s: dict) -> str:
-    """One line with the test's main result."""
-    if s["test"] in ("uniaxial_compression", "uniaxial_tension"):
-        return (f"peak {s['peak_stress_Pa'] / 1e6:.3f} MPa at strain {s['strain_at_peak']:.5f}, "
-                f"secant E {s['secant_modulus_Pa'] / 1e9:.2f} GPa, nu {s['poisson_ratio']:.3f}, {s['n_broken_end']} broken bonds")
-    if s["test"] == "brazilian_splitting":
-        return (f"splitting strength {s['splitting_strength_Pa'] / 1e6:.3f} MPa (peak force {s['peak_force_N'] / 1e3:.2f} kN) "
-                f"at diametral strain {s['strain_at_peak']:.5f}, {s['n_broken_end']} broken bonds")
-    if s["test"] == "bar_tension":
-        ys = s["yield_stress_Pa"]
-        return (f"E {s['young_modulus_Pa'] / 1e9:.1f} GPa, yield {ys / 1e6:.1f} MPa" if ys else
-                f"E {s['young_modulus_Pa'] / 1e9:.1f} GPa, no yield reached") + f", peak {s['peak_stress_Pa'] / 1e6:.1f} MPa"
+def headline_uniaxial(s: dict) -> str:
+    """One line with a uniaxial test's main result."""
+    return (f"peak {s['peak_stress_Pa'] / 1e6:.3f} MPa at strain {s['strain_at_peak']:.5f}, "
+            f"secant E {s['secant_modulus_Pa'] / 1e9:.2f} GPa, nu {s['poisson_ratio']:.3f}, {s['n_broken_end']} broken bonds")
+
+
+def headline_brazilian(s: dict) -> str:
+    return (f"splitting strength {s['splitting_strength_Pa'] / 1e6:.3f} MPa (peak force {s['peak_force_N'] / 1e3:.2f} kN) "
+            f"at diametral strain {s['strain_at_peak']:.5f}, {s['n_broken_end']} broken bonds")
+
+
+def headline_bar(s: dict) -> str:
+    ys = s["yield_stress_Pa"]
+    return (f"E {s['young_modulus_Pa'] / 1e9:.1f} GPa, yield {ys / 1e6:.1f} MPa" if ys else
+            f"E {s['young_modulus_Pa'] / 1e9:.1f} GPa, no yield reached") + f", peak {s['peak_stress_Pa'] / 1e6:.1f} MPa"
+
+
+def headline_bending(s: dict) -> str:
     text = (f"peak {s['peak_force_N'] / 1e3:.3f} kN at jack displacement {s['displacement_at_peak_m'] * 1e3:.3f} mm "
             f"(deflection {s['deflection_at_peak_m'] * 1e3:.3f} mm), modulus of rupture {s['modulus_of_rupture_Pa'] / 1e6:.2f} MPa, "
             f"{s['n_broken_end']} broken bonds")

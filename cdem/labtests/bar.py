@@ -18,7 +18,7 @@ from cdem.generator.loading import (
 )
 from cdem.generator.render import num, render
 from cdem.postproc.bar_tension import summarize_bar_tension
-from cdem.postproc.report import plot_bar_tension, report_markdown_bar
+from cdem.postproc.report import headline_bar, plot_bar_tension, report_markdown_bar
 from cdem.run.measure import BarTensionMeasure
 
 from .base import LabTest
@@ -83,6 +83,6 @@ def report(df, summary: dict, specimen: dict, folder) -> str:
 
 BAR_TENSION = LabTest(
     name="bar_tension", title="bar tension", section=BarLoading, template="load_bar", plan=plan_bar_tension,
-    measure=BarTensionMeasure, summarize=summarize, report=report, sweep_keys=("yield_stress_Pa",),
+    measure=BarTensionMeasure, summarize=summarize, report=report, headline=headline_bar, sweep_keys=("yield_stress_Pa",),
     peak_key="peak_stress_Pa", x_at_peak_key="strain_at_peak", concrete_analyses=False,
 )

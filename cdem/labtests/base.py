@@ -61,6 +61,7 @@ class LabTest:
     measure: type[Measure]  # the history row after every chunk, the stop criterion's load and limit
     summarize: SummaryFunction
     report: ReportFunction
+    headline: Callable[[dict], str]  # one line of the summary's main result
     sweep_keys: tuple[str, ...]  # summary keys a sweep tabulates
     peak_key: str  # summary key of the peak load (rate study, sweeps)
     x_at_peak_key: str  # summary key of the strain or displacement at the peak
@@ -69,6 +70,9 @@ class LabTest:
     findings: dict[str, str] = field(default_factory=dict)  # what the dissertation reports: "rosette", "energy"
     calibration: Optional[Calibration] = None
     warnings: Callable[[Case], list[str]] = lambda case: []  # before a run: what in the case will spoil it
+    # after a sweep of this test: an analysis across its complete runs' summaries, written into the sweep's
+    # folder; returns the lines it adds to sweep.md
+    sweep_report: Optional[Callable[[list[dict], Path], list[str]]] = None
 
 
     @property

@@ -31,7 +31,7 @@ from cdem.generator.specimen import Specimen
 from cdem.postproc.flexural import summarize_bending
 from cdem.postproc.hand_calc import case_warnings as beam_warnings
 from cdem.postproc.hand_calc import cross_check
-from cdem.postproc.report import plot_force_displacement, report_markdown_bending
+from cdem.postproc.report import headline_bending, plot_force_displacement, report_markdown_bending
 from cdem.run.measure import BendingMeasure
 
 from .base import Curve, LabTest
@@ -311,7 +311,7 @@ BENDING_CURVE = Curve("bending", "jack_disp_m", "load_force_N", "jack displaceme
 
 THREE_POINT_BENDING = LabTest(
     name="three_point_bending", title="three-point bending", section=ThreePointLoading, template="load_bending",
-    plan=plan_bending, measure=BendingMeasure, summarize=summarize, report=report, sweep_keys=BENDING_KEYS,
+    plan=plan_bending, measure=BendingMeasure, summarize=summarize, report=report, headline=headline_bending, sweep_keys=BENDING_KEYS,
     peak_key="peak_force_N", x_at_peak_key="displacement_at_peak_m", curve=BENDING_CURVE, warnings=warnings,
     findings={"rosette": "rosette maxima at 0, 20 and 180 deg in the x-z plane (Figure 65); zz stress the highest "
                          "in the measurement sphere; crack opening diameters 4.0-5.1 mm",
@@ -320,7 +320,7 @@ THREE_POINT_BENDING = LabTest(
 
 FOUR_POINT_BENDING = LabTest(
     name="four_point_bending", title="four-point bending", section=FourPointLoading, template="load_bending",
-    plan=plan_bending, measure=BendingMeasure, summarize=summarize, report=report, sweep_keys=BENDING_KEYS,
+    plan=plan_bending, measure=BendingMeasure, summarize=summarize, report=report, headline=headline_bending, sweep_keys=BENDING_KEYS,
     peak_key="peak_force_N", x_at_peak_key="displacement_at_peak_m", curve=BENDING_CURVE, warnings=warnings,
     findings={"rosette": "no rosette is given for the reinforced beam"},
 )

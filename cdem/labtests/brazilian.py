@@ -16,7 +16,7 @@ from cdem.generator.loading import (
     wall_ctx,
 )
 from cdem.generator.render import num, render
-from cdem.postproc.report import plot_brazilian, report_markdown_brazilian
+from cdem.postproc.report import headline_brazilian, plot_brazilian, report_markdown_brazilian
 from cdem.postproc.summary import summarize_brazilian
 from cdem.run.measure import BrazilianMeasure
 
@@ -74,7 +74,7 @@ def on_cylinder(old: dict, geometry: tuple[float, float]) -> tuple[dict, dict]:
 
 BRAZILIAN_SPLITTING = LabTest(
     name="brazilian_splitting", title="Brazilian splitting", section=BrazilianLoading, template="load_brazilian",
-    plan=plan_brazilian, measure=BrazilianMeasure, summarize=summarize, report=report,
+    plan=plan_brazilian, measure=BrazilianMeasure, summarize=summarize, report=report, headline=headline_brazilian,
     sweep_keys=("splitting_strength_Pa", "peak_force_N", "strain_at_peak", "broken_fraction_at_peak", "quasi_static_ok"),
     peak_key="peak_stress_Pa", x_at_peak_key="strain_at_peak",
     calibration=Calibration("brazilian", on_cylinder, lambda s: {"ft_sp": s["splitting_strength_Pa"]}),

@@ -25,7 +25,7 @@ from cdem.generator.loading import (
 )
 from cdem.generator.render import num, render
 from cdem.generator.specimen import Specimen
-from cdem.postproc.report import plot_stress_strain, report_markdown
+from cdem.postproc.report import headline_uniaxial, plot_stress_strain, report_markdown
 from cdem.postproc.summary import calibration_check, folder_record, summarize_uniaxial
 from cdem.run.measure import TensionMeasure, UniaxialMeasure
 
@@ -146,9 +146,15 @@ def summarize_tension(case: Case, history: dict, specimen: dict, ranks: int, wal
     return summarize_uniaxial(case, history, specimen, ranks, wall_time_s, n_bonds, tension=True)
 
 
+# the title, the sign convention and the ends of each uniaxial test, in the plot and report.md
+WORDS = {"uniaxial_compression": ("uniaxial compression", "compression positive", "platens"),
+         "uniaxial_tension": ("direct tension", "tension positive", "grips")}
+
+
 def report_uniaxial(df, summary: dict, specimen: dict, folder) -> str:
-    plot_stress_strain(df, summary, folder / "stress_strain.png")
-    return report_markdown(summary, specimen)
+    words = WORDS[summary["test"]]
+    plot_stress_strain(df, summary, folder / "stress_strain.png", words)
+    return report_markdown(summary, specimen, words)
 
 
 def compression_on_cylinder(old: dict, geometry: tuple[float, float]) -> tuple[dict, dict]:
@@ -171,7 +177,7 @@ UNIAXIAL_KEYS = ("peak_stress_Pa", "secant_modulus_Pa", "poisson_ratio", "strain
 
 UNIAXIAL_COMPRESSION = LabTest(
     name="uniaxial_compression", title="uniaxial compression", section=CompressionLoading, template="load_ucs",
-    plan=plan_compression, measure=UniaxialMeasure, summarize=summarize_compression, report=report_uniaxial,
+    plan=plan_compression, measure=UniaxialMeasure, summarize=summarize_compression, report=report_uniaxial, headline=headline_uniaxial,
     sweep_keys=UNIAXIAL_KEYS, peak_key="peak_stress_Pa", x_at_peak_key="strain_at_peak",
     curve=Curve("uniaxial", "platen_strain", "stress_Pa", "axial strain", "stress (MPa)", 1.0, 1e-6,
                 "strain_at_peak", "peak_stress"),
@@ -184,7 +190,7 @@ UNIAXIAL_COMPRESSION = LabTest(
 
 UNIAXIAL_TENSION = LabTest(
     name="uniaxial_tension", title="direct tension", section=TensionLoading, template="load_tension",
-    plan=plan_tension, measure=TensionMeasure, summarize=summarize_tension, report=report_uniaxial,
+    plan=plan_tension, measure=TensionMeasure, summarize=summarize_tension, report=report_uniaxial, headline=headline_uniaxial,
     sweep_keys=UNIAXIAL_KEYS, peak_key="peak_stress_Pa", x_at_peak_key="strain_at_peak",
     calibration=Calibration("tension", tension_on_cylinder,
                             lambda s: {"ft": s["peak_stress_Pa"], "E_tension": s["secant_modulus_Pa"],

@@ -39,6 +39,20 @@ class Measure:
     def row(self, lmp, prev: dict | None) -> dict:
         raise NotImplementedError
 
+    # a test whose boundary is controlled between chunks (a membrane, a servo) overrides these four
+    def control(self, lmp, row: dict) -> None:
+        """After each history row (the first one included): set the boundary for the next chunk."""
+
+    def resume(self, lmp, row: dict) -> None:
+        """On resume, after ``restore``: set the boundary as it was when the checkpoint's row was taken."""
+
+    def state(self) -> dict | None:
+        """What a checkpoint keeps of the control (JSON), None without one."""
+        return None
+
+    def restore(self, state: dict) -> None:
+        """The control as ``state`` left it."""
+
     def _bonds(self, lmp, row: dict) -> None:
         row["intact_bonds"] = int(round(lmp.scalar("intact_bonds")))
         row["broken_bonds"] = self.n0 - row["intact_bonds"]
