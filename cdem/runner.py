@@ -172,6 +172,7 @@ class Runner:
             "ranks": self.nprocs, "status": "running", "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
         }
         self._json("run.json", meta)
+        self.meta = meta  # the loading adds the history's load and travel columns (cdem.postproc.run_folder)
 
         try:
             spec, spec_report, t_pack = self._specimen()
@@ -455,6 +456,8 @@ class Runner:
         self._write(deck_file, plan.deck)
         measure = lab_test(case).measure(case, plan, spec)
         self.measure = measure  # its control's state goes into every checkpoint
+        self.meta.update(load_key=measure.load_key, travel_key=measure.travel_key)
+        self._json("run.json", self.meta)
         self.columns = measure.columns
         if restart is None:
             self._write(f"decks/{deck_name}_standalone.lmp", plan.deck + standalone_tail(measure.max_steps()))

@@ -849,11 +849,18 @@ def _wants_float_list(ann) -> bool:
 _FIELD_PREFIX = re.compile(r"^([a-z_][a-z0-9_.\[\]]*): ")
 
 
+class FolderLoading(Loading):
+    """A run folder's copy of a [loading] section, validated with its lab test's rules when it ran: the
+    common keys are read and checked as ever, the test's own keys are kept as they are."""
+
+    model_config = ConfigDict(extra="allow")
+
+
 def loading_section(data: dict[str, Any], path: str, sections: Optional[dict[str, type[Loading]]]) -> type[Loading]:
     """The [loading] section class of the test the case names: ``sections`` maps test names to the lab
-    tests' sections (``cdem.labtests.SECTIONS``); None takes the plain ``Loading`` (a run folder's copy)."""
+    tests' sections (``cdem.labtests.SECTIONS``); None takes ``FolderLoading`` (a run folder's copy)."""
     if sections is None:
-        return Loading
+        return FolderLoading
     loading = data.get("loading") if isinstance(data, dict) else None
     test = loading.get("test", DEFAULT_TEST) if isinstance(loading, dict) else DEFAULT_TEST
     if not isinstance(test, str) or test not in sections:

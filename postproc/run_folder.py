@@ -67,13 +67,25 @@ class RunFolder:
         h = self.history
         return float((h["time_s"].iloc[-1] - h["time_s"].iloc[0]) / (h["step"].iloc[-1] - h["step"].iloc[0]))
 
+    @cached_property
+    def _run_info(self) -> dict:
+        p = self.path / "run.json"
+        return json.loads(p.read_text()) if p.exists() else {}
+
     @property
     def load_key(self) -> str:
-        """History column of the load (stress or force) and of the matching displacement measure."""
+        """History column of the load (stress or force), as run.json names it (the lab test's; folders
+        written before run.json named it: stress if the history has it, else force)."""
+        if self._run_info.get("load_key"):
+            return self._run_info["load_key"]
         return "stress_Pa" if "stress_Pa" in self.history else "load_force_N"
 
     @property
     def travel_key(self) -> str:
+        """History column of the strain or displacement the load goes with (run.json; older folders: the first
+        of the platen strain, the jack displacement and the strain that the history has)."""
+        if self._run_info.get("travel_key"):
+            return self._run_info["travel_key"]
         for c in ("platen_strain", "jack_disp_m", "strain"):
             if c in self.history:
                 return c

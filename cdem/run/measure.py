@@ -19,6 +19,7 @@ class Measure:
     unit = ""
     scale = 1.0  # for the progress text
     limit_reason = "max_strain"  # the stop reason when the loading reaches its travel limit (max_steps)
+    travel_key = "platen_strain"  # the history column the load is plotted against (strain or displacement)
 
     def __init__(self, case: Case, plan: LoadingPlan, spec: Specimen):
         self.case = case
@@ -183,6 +184,7 @@ def estimated_bending_peak(case: Case) -> float:
 
 class BendingMeasure(Measure):
     limit_reason = "max_displacement"
+    travel_key = "jack_disp_m"
     load_key = "load_force_N"
     unit = "kN"
     scale = 1e3
@@ -242,6 +244,7 @@ class BarTensionMeasure(Measure):
     columns = ["step", "time_s", "grip_disp_m", "bar_strain", "bar_stress_Pa", "grip_force_N", "intact_bonds",
                "broken_bonds", "kinetic_J", "boundary_work_J"]
     load_key = "bar_stress_Pa"
+    travel_key = "bar_strain"
     unit = "MPa"
     scale = 1e6
 
