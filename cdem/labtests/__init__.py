@@ -21,6 +21,7 @@ from .bar import BAR_TENSION
 from .base import LabTest
 from .bending import FOUR_POINT_BENDING, THREE_POINT_BENDING
 from .brazilian import BRAZILIAN_SPLITTING
+from .triaxial import TRIAXIAL_COMPRESSION
 from .uniaxial import UNIAXIAL_COMPRESSION, UNIAXIAL_TENSION
 
 LAB_TESTS: dict[str, LabTest] = {t.name: t for t in (
@@ -30,6 +31,7 @@ LAB_TESTS: dict[str, LabTest] = {t.name: t for t in (
     THREE_POINT_BENDING,
     FOUR_POINT_BENDING,
     BAR_TENSION,
+    TRIAXIAL_COMPRESSION,
 )}
 
 # the [loading] section of each test, which validates a case naming it
