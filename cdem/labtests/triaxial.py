@@ -48,10 +48,15 @@ from .base import LabTest
 from .uniaxial import cylinder_gauges
 
 STAGES = ("confining", "holding", "shearing")  # history.csv's stage column holds the index
-HOLD_CHUNKS = 3  # chunks at the full pressure before the axial loading
+HOLD_CHUNKS = 3  # chunks at the full pressure before the axial loading, at least
+HOLD_MAX_CHUNKS = 40  # ... and at most, while the stresses settle to within HOLD_TOLERANCE of the pressure
+HOLD_TOLERANCE = 0.03
 # the pressure rises this many times slower than the axial stress would at the platens' speed, so that
 # the platens' servo keeps the state hydrostatic
-RAMP_FACTOR = 5.0
+RAMP_FACTOR = 10.0
+# the lateral wall may move this many times faster than the platens: the specimen's rough lateral surface
+# (the particles that touched the mould stand out) is softer than its ends, so the wall travels further
+WALL_SPEED_FACTOR = 4.0
 SERVO_CHUNKS = 2.0  # each servo closes its stress gap over this many chunks
 SEATED = 0.5  # a wall below this fraction of the pressure is still closing in on the specimen
 
@@ -118,12 +123,14 @@ class TriaxialMeasure(Measure):
         self.ramp = L.ramp_time(case)
         self.stage, self.velocity, self.r_rate = "confining", 0.0, 0.0
         self.hold_left = HOLD_CHUNKS
+        self.held = 0
+        self.last = None  # (axial stress, platen strain, lateral stress, radius) of the previous row: the servos' stiffness
         self.origin = {"platen_strain": 0.0, "radius": None}  # the state at the end of the hold
 
     def max_steps(self) -> int:
         L = self.case.loading
         t = self.ramp + L.max_strain * self.plan.height / 2.0 / L.platen_velocity
-        return int(np.ceil(t / self.plan.timestep)) + (HOLD_CHUNKS + 2) * self.plan.chunk
+        return int(np.ceil(t / self.plan.timestep)) + (HOLD_MAX_CHUNKS + 2) * self.plan.chunk
 
     def min_peak(self) -> float:
         return 0.02 * self.case.material.compressive_strength
@@ -170,23 +177,42 @@ class TriaxialMeasure(Measure):
             self.stage = "holding"
         elif self.stage == "holding":
             self.hold_left -= 1
-            if self.hold_left <= 0:
+            self.held += 1
+            settled = all(abs(row[k] / self.p - 1.0) < HOLD_TOLERANCE for k in ("axial_stress_Pa", "lateral_stress_Pa")) \
+                if self.p > 0 else True
+            if (self.hold_left <= 0 and settled) or self.held >= HOLD_MAX_CHUNKS:
                 self.stage = "shearing"
                 self.origin = {"platen_strain": row["platen_strain"], "radius": row["wall_radius_m"]}
         now, end = self.target(row["time_s"]), self.target(row["time_s"] + dt_chunk)
         rise = (end - now) / dt_chunk
-        E, v_max = self.case.material.young_modulus, self.case.loading.platen_velocity
+        v_max = self.case.loading.platen_velocity
+        state = (row["axial_stress_Pa"], row["platen_strain"], row["lateral_stress_Pa"], -row["wall_radius_m"])
+        previous, self.last = self.last, state
 
-        def speed(stress: float, length: float) -> float:
+        def speed(stress: float, length: float, k: int, limit: float) -> float:
             if stress < SEATED * end:  # not yet seated on the specimen's rough surface: close in at full speed
-                return v_max
-            return float(np.clip((rise + (end - stress) / (SERVO_CHUNKS * dt_chunk)) / E * length, -v_max, v_max))
+                return limit
+            rate = (rise + (end - stress) / (SERVO_CHUNKS * dt_chunk)) / self.modulus(previous, state, k, length)
+            return float(np.clip(rate * length, -limit, limit))
 
-        self.r_rate = -speed(row["lateral_stress_Pa"], row["wall_radius_m"])  # inwards for more pressure
+        # the wall moves inwards for more pressure
+        self.r_rate = -speed(row["lateral_stress_Pa"], row["wall_radius_m"], 2, WALL_SPEED_FACTOR * v_max)
         if self.stage == "shearing":
             self.velocity = v_max
         else:  # the platens follow the pressure
-            self.velocity = speed(row["axial_stress_Pa"], self.plan.height / 2.0)
+            self.velocity = speed(row["axial_stress_Pa"], self.plan.height / 2.0, 0, v_max)
+
+    def modulus(self, previous, state, k: int, length: float) -> float:
+        """Pa: the stiffness the servo of stress ``k`` (0 axial, 2 lateral) saw over the last chunk, the change of its
+        stress over the change of its strain; the material's modulus where that is not measurable, kept
+        between 2 % and twice the modulus."""
+        E = self.case.material.young_modulus
+        if previous is None:
+            return E
+        strain = (state[k + 1] - previous[k + 1]) / (1.0 if k == 0 else length)
+        if abs(strain) < 1e-9:
+            return E
+        return float(np.clip((state[k] - previous[k]) / strain, 0.02 * E, 2.0 * E))
 
     def apply(self, lmp, row: dict) -> None:
         """The walls go on from where ``row`` found them at the speeds of the next chunk."""
@@ -196,11 +222,12 @@ class TriaxialMeasure(Measure):
 
     def state(self) -> dict:
         return {"stage": self.stage, "velocity": self.velocity, "r_rate": self.r_rate, "hold_left": self.hold_left,
-                "origin": self.origin}
+                "held": self.held, "origin": self.origin, "last": self.last}
 
     def restore(self, state: dict) -> None:
         self.stage, self.velocity, self.r_rate = state["stage"], state["velocity"], state["r_rate"]
         self.hold_left, self.origin = state["hold_left"], state["origin"]
+        self.held, self.last = state["held"], tuple(state["last"]) if state["last"] is not None else None
 
     def postfix(self, row: dict, peak: float) -> str:
         return (f"{self.stage}, q {row['deviator_Pa'] / 1e6:.3g} MPa at sigma_3 {row['lateral_stress_Pa'] / 1e6:.3g}, "
