@@ -290,6 +290,27 @@ def timestep_of(case: Case, spec: Specimen, stiffness: Stiffness, wall=None) -> 
                                        wall_kt=wall.kt if wall is not None else 0.0)
 
 
+@dataclass
+class PlanStart:
+    """What every loading plan begins with: the bonded model's template context and bond table, the walls'
+    contact coefficients (None for a test without walls), the time step (s) and the steps per history row."""
+
+    model: dict
+    table: list[dict]
+    wall: object
+    timestep: float
+    chunk: int
+
+
+def plan_start(case: Case, spec: Specimen, chunk: int | None, walls: bool = True, bearing: bool = False) -> PlanStart:
+    """The model context, the walls (``walls``: platens or rollers touch the concrete) and the time step with
+    them; ``chunk`` None takes the case's steps per history row at that step (a resumed run passes its own)."""
+    model, table, stiffness = model_context(case, spec, bearing=bearing)
+    wall = concrete_wall(case, spec) if walls else None
+    dt = timestep_of(case, spec, stiffness, wall)
+    return PlanStart(model, table, wall, dt, chunk or case.output.chunk_steps(dt))
+
+
 def concrete_wall(case: Case, spec: Specimen):
     conc = ~spec.is_steel
     r = spec.r[conc]

@@ -12,9 +12,8 @@ from cdem.generator.case import Case, Loading
 from cdem.generator.loading import (
     LoadingPlan,
     base_ctx,
-    model_context,
+    plan_start,
     steel_groups,
-    timestep_of,
 )
 from cdem.generator.render import num, render
 from cdem.postproc.bar_tension import summarize_bar_tension
@@ -45,9 +44,8 @@ def plan_bar_tension(case, spec, case_file, case_hash, data_file, chunk, restart
     """The spheres at both ends of the bar (a twentieth each) are grips moving apart; the gauge spans
     its middle half."""
     L = case.loading
-    model, table, stiffness = model_context(case, spec)
-    dt = timestep_of(case, spec, stiffness)
-    chunk = chunk or case.output.chunk_steps(dt)
+    start = plan_start(case, spec, chunk, walls=False)
+    model, table, dt, chunk = start.model, start.table, start.timestep, start.chunk
     bar = case.reinforcement.bars[0]
     order = np.argsort(spec.x[:, 0])
     n = len(order)

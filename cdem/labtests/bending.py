@@ -18,12 +18,10 @@ from cdem.generator.loading import (
     GRAVITY,
     LoadingPlan,
     base_ctx,
-    concrete_wall,
     energy_sampling,
     mass_centre_z,
-    model_context,
+    plan_start,
     steel_groups,
-    timestep_of,
     wall_ctx,
 )
 from cdem.generator.render import num, render
@@ -31,7 +29,11 @@ from cdem.generator.specimen import Specimen
 from cdem.postproc.flexural import summarize_bending
 from cdem.postproc.hand_calc import case_warnings as beam_warnings
 from cdem.postproc.hand_calc import cross_check
-from cdem.postproc.report import headline_bending, plot_force_displacement, report_markdown_bending
+from cdem.postproc.report import (
+    headline_bending,
+    plot_force_displacement,
+    report_markdown_bending,
+)
 from cdem.run.measure import BendingMeasure
 
 from .base import Curve, LabTest
@@ -191,10 +193,8 @@ def plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fil
         types[mask] = spec.type_map.bearing_type(types[mask])
         spec = replace(spec, bond_types=types, n_bond_types=len(spec.type_map.bond_kinds(bearing=True)))
         data_specimen, data_file = spec, "specimen/loading.data"
-    model, table, stiffness = model_context(case, spec, bearing=bool(L.bearing_zone))
-    w = concrete_wall(case, spec)
-    dt = timestep_of(case, spec, stiffness, w)
-    chunk = chunk or case.output.chunk_steps(dt)
+    start = plan_start(case, spec, chunk, bearing=bool(L.bearing_zone))
+    model, table, w, dt, chunk = start.model, start.table, start.wall, start.timestep, start.chunk
     rollers = []
     n_sup = n_load = 0
     for r in case.rollers:

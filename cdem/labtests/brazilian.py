@@ -9,14 +9,16 @@ from cdem.generator.case import Case, Loading
 from cdem.generator.loading import (
     LoadingPlan,
     base_ctx,
-    concrete_wall,
     energy_sampling,
-    model_context,
-    timestep_of,
+    plan_start,
     wall_ctx,
 )
 from cdem.generator.render import num, render
-from cdem.postproc.report import headline_brazilian, plot_brazilian, report_markdown_brazilian
+from cdem.postproc.report import (
+    headline_brazilian,
+    plot_brazilian,
+    report_markdown_brazilian,
+)
 from cdem.postproc.summary import summarize_brazilian
 from cdem.run.measure import BrazilianMeasure
 
@@ -37,10 +39,8 @@ def plan_brazilian(case, spec, case_file, case_hash, data_file, chunk, restart_f
     """Brazilian splitting: flat platens normal to x squeeze the cylinder across a diameter; the splitting
     stress is 2P/(pi l D) with the nominal diameter D and thickness l (specimen.height)."""
     L = case.loading
-    model, table, stiffness = model_context(case, spec)
-    w = concrete_wall(case, spec)
-    dt = timestep_of(case, spec, stiffness, w)
-    chunk = chunk or case.output.chunk_steps(dt)
+    start = plan_start(case, spec, chunk)
+    model, table, w, dt, chunk = start.model, start.table, start.wall, start.timestep, start.chunk
     ctx = base_ctx(case, "Brazilian splitting", case_file, case_hash, data_file, restart_file, chunk, model, dt)
     ctx.update(
         velocity=num(L.platen_velocity), time0="0", wall=wall_ctx(w),

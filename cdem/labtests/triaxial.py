@@ -32,10 +32,8 @@ from cdem.generator.case import Case, Loading
 from cdem.generator.loading import (
     LoadingPlan,
     base_ctx,
-    concrete_wall,
     energy_sampling,
-    model_context,
-    timestep_of,
+    plan_start,
     wall_ctx,
 )
 from cdem.generator.render import num, render
@@ -87,10 +85,8 @@ def plan_triaxial(case, spec, case_file, case_hash, data_file, chunk, restart_fi
     """Platens as planes and the lateral wall as a cylinder, whose speeds the toolkit sets every chunk, and the
     energy budget over all three walls."""
     L = case.loading
-    model, table, stiffness = model_context(case, spec)
-    w = concrete_wall(case, spec)
-    dt = timestep_of(case, spec, stiffness, w)
-    chunk = chunk or case.output.chunk_steps(dt)
+    start = plan_start(case, spec, chunk)
+    model, table, w, dt, chunk = start.model, start.table, start.wall, start.timestep, start.chunk
     g = cylinder_gauges(case, spec)
     ctx = base_ctx(case, "triaxial compression", case_file, case_hash, data_file, restart_file, chunk, model, dt)
     ctx.update(g)
@@ -275,13 +271,17 @@ def report(df, summary: dict, specimen: dict, folder) -> str:
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12.4, 4.4))
     ax.plot(shearing["axial_strain"] * 1e3, shearing["deviator_Pa"] / 1e6, color="C0")
     ax.set_xlabel("axial strain (per mille, compression positive)")
-    ax.set_ylabel("deviator stress q = sigma_1 - p (MPa)")
+    ax.set_ylabel(r"deviator stress $q = \sigma_1 - \sigma_3$ (MPa)")
     ax.set_title(f"{s['case']}: triaxial, p = {s['confining_stress_Pa'] / 1e6:.3g} MPa")
     bx.plot(shearing["axial_strain"] * 1e3, shearing["volumetric_strain"] * 1e3, color="C1")
     bx.axhline(0.0, color="0.6", lw=0.8)
     bx.set_xlabel("axial strain (per mille)")
     bx.set_ylabel("volumetric strain (per mille, contraction positive)")
-    bx.set_title("volume change (dilatancy below the peak of this curve)")
+    bx.plot([s["dilatancy_onset_axial_strain"] * 1e3], [shearing["volumetric_strain"].max() * 1e3], "kv", ms=6,
+            label="onset of dilatancy (largest contraction)")
+    bx.axvline(s["axial_strain_at_peak"] * 1e3, color="C0", ls=":", lw=1.0, label="peak of q")
+    bx.legend(fontsize=8, loc="upper right")
+    bx.set_title("volumetric strain")
     finish(plt, fig, folder / "stress_strain.png")
     lines = [
         f"# {s['case']}: triaxial compression", "", "![stress-strain](stress_strain.png)", "",
@@ -345,9 +345,11 @@ def sweep_report(summaries: list[dict], out) -> list[str]:
     grid = np.linspace(0.0, s3.max() * 1.1 + 1e-9, 50)
     ax.plot(s3, s1, "o", color="C0", label="peaks of the runs")
     ax.plot(grid, mc["intercept_sigma_c_Pa"] / 1e6 + mc["slope_k"] * grid, color="k", ls="--",
-            label=f"fit: sigma_1 = {mc['intercept_sigma_c_Pa'] / 1e6:.3g} + {mc['slope_k']:.3g} sigma_3 (MPa)")
-    ax.set_xlabel("confining stress sigma_3 (MPa)")
-    ax.set_ylabel("peak axial stress sigma_1 (MPa)")
+            label=rf"fit: $\sigma_1$ = {mc['intercept_sigma_c_Pa'] / 1e6:.3g} MPa + {mc['slope_k']:.3g} $\sigma_3$")
+    ax.set_xlabel(r"lateral stress at the peak $\sigma_3$ (MPa)")
+    ax.set_ylabel(r"peak axial stress $\sigma_1$ (MPa)")
+    ax.set_xlim(0.0, None)
+    ax.set_title("peak strength against confinement")
     ax.legend(fontsize=8, loc="upper left")
     for a, b in zip(s3, s1):
         t = np.linspace(0.0, math.pi, 100)
@@ -355,11 +357,14 @@ def sweep_report(summaries: list[dict], out) -> list[str]:
     sig = np.linspace(0.0, s1.max(), 50)
     phi = math.radians(mc["friction_angle_deg"])
     bx.plot(sig, mc["cohesion_Pa"] / 1e6 + sig * math.tan(phi), color="k", ls="--",
-            label=f"tau = c + sigma tan(phi): c {mc['cohesion_Pa'] / 1e6:.3g} MPa, phi {mc['friction_angle_deg']:.1f} deg")
-    bx.set_xlabel("normal stress sigma (MPa, compression positive)")
-    bx.set_ylabel("shear stress tau (MPa)")
+            label=rf"$\tau = c + \sigma \tan\varphi$: c = {mc['cohesion_Pa'] / 1e6:.3g} MPa, "
+                  rf"$\varphi$ = {mc['friction_angle_deg']:.1f}$^\circ$")
+    bx.set_xlabel(r"normal stress $\sigma$ (MPa, compression positive)")
+    bx.set_ylabel(r"shear stress $\tau$ (MPa)")
     bx.set_aspect("equal")
-    bx.set_ylim(0.0, None)
+    bx.set_xlim(0.0, 1.05 * s1.max())
+    bx.set_ylim(0.0, 0.6 * s1.max())
+    bx.set_title("Mohr circles at the peaks and the envelope")
     bx.legend(fontsize=8, loc="upper left")
     finish(plt, fig, out / "mohr_coulomb.png")
     return ["## Mohr-Coulomb envelope of the peaks", "", "![Mohr-Coulomb](mohr_coulomb.png)", "",

@@ -16,11 +16,9 @@ from cdem.generator.case import Case, Loading
 from cdem.generator.loading import (
     LoadingPlan,
     base_ctx,
-    concrete_wall,
     energy_sampling,
-    model_context,
+    plan_start,
     slab_mass_centre,
-    timestep_of,
     wall_ctx,
 )
 from cdem.generator.render import num, render
@@ -83,11 +81,8 @@ def plan_compression(case, spec, case_file, case_hash, data_file, chunk, restart
     """Uniaxial compression: planar platens at both ends move towards each other; gauge slabs at
     +-gauge_fraction x height give the strain, a mid-height slab the lateral strain."""
     L = case.loading
-    model, table, stiffness = model_context(case, spec)
-    w = concrete_wall(case, spec)
-    # each particle: its bonds plus at most one platen contact
-    dt = timestep_of(case, spec, stiffness, w)
-    chunk = chunk or case.output.chunk_steps(dt)
+    start = plan_start(case, spec, chunk)
+    model, table, w, dt, chunk = start.model, start.table, start.wall, start.timestep, start.chunk
     g = cylinder_gauges(case, spec)
     height = g["height"]
     ctx = base_ctx(case, "uniaxial loading", case_file, case_hash, data_file, restart_file, chunk, model, dt)
@@ -116,9 +111,8 @@ def plan_tension(case, spec, case_file, case_hash, data_file, chunk, restart_fil
     """Direct tension of a cylinder: the particles within loading.grip_depth of each end move with
     their grip (glued ends), the rest is free."""
     L = case.loading
-    model, table, stiffness = model_context(case, spec)
-    dt = timestep_of(case, spec, stiffness)
-    chunk = chunk or case.output.chunk_steps(dt)
+    start = plan_start(case, spec, chunk, walls=False)
+    model, table, dt, chunk = start.model, start.table, start.timestep, start.chunk
     g = cylinder_gauges(case, spec)
     depth = L.grip_depth if L.grip_depth is not None else 0.1 * case.specimen.height
     ctx = base_ctx(case, "direct tension", case_file, case_hash, data_file, restart_file, chunk, model, dt)
