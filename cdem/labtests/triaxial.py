@@ -32,6 +32,7 @@ from cdem.generator.case import Case, Loading
 from cdem.generator.loading import (
     LoadingPlan,
     base_ctx,
+    concrete_wall,
     energy_sampling,
     plan_start,
     wall_ctx,
@@ -56,7 +57,7 @@ RAMP_FACTOR = 10.0
 # (the particles that touched the mould stand out) is softer than its ends, so the wall travels further
 WALL_SPEED_FACTOR = 4.0
 SERVO_CHUNKS = 2.0  # each servo closes its stress gap over this many chunks
-SEATED = 0.5  # a wall below this fraction of the pressure is still closing in on the specimen
+WALL_GAIN = 0.5  # the fraction of its stress gap the lateral wall closes each chunk (through its contacts' stiffness)
 
 
 class TriaxialLoading(Loading):
@@ -105,7 +106,7 @@ def plan_triaxial(case, spec, case_file, case_hash, data_file, chunk, restart_fi
 class TriaxialMeasure(Measure):
     columns = ["step", "time_s", "stage", "platen_disp_m", "platen_strain", "axial_strain", "radial_strain",
                "volumetric_strain", "axial_stress_Pa", "lateral_stress_Pa", "target_pressure_Pa", "deviator_Pa", "shear_load_Pa",
-               "wall_radius_m", "top_force_N", "bottom_force_N", "side_force_N", "intact_bonds", "broken_bonds",
+               "wall_radius_m", "top_force_N", "bottom_force_N", "side_force_N", "side_contacts", "intact_bonds", "broken_bonds",
                "kinetic_J", "boundary_work_J"]
     load_key = "shear_load_Pa"  # the deviator once the axial loading runs, 0 before (the stop criterion's load)
     travel_key = "axial_strain"
@@ -120,7 +121,7 @@ class TriaxialMeasure(Measure):
         self.stage, self.velocity, self.r_rate = "confining", 0.0, 0.0
         self.hold_left = HOLD_CHUNKS
         self.held = 0
-        self.last = None  # (axial stress, platen strain, lateral stress, radius) of the previous row: the servos' stiffness
+        self.wall_kn = concrete_wall(case, spec).kn  # N/m, the normal stiffness of one wall contact
         self.origin = {"platen_strain": 0.0, "radius": None}  # the state at the end of the hold
 
     def max_steps(self) -> int:
@@ -149,7 +150,7 @@ class TriaxialMeasure(Measure):
             "axial_stress_Pa": axial, "lateral_stress_Pa": lateral, "target_pressure_Pa": self.target(lmp.step_time()),
             "deviator_Pa": axial - lateral, "shear_load_Pa": axial - lateral if self.stage == "shearing" else 0.0,
             "wall_radius_m": radius, "top_force_N": top, "bottom_force_N": bottom,
-            "side_force_N": side,
+            "side_force_N": side, "side_contacts": lmp.scalar("side_contacts"),
         }
         row["volumetric_strain"] = row["axial_strain"] - 2.0 * row["radial_strain"]
         self._bonds(lmp, row)
@@ -165,9 +166,13 @@ class TriaxialMeasure(Measure):
         self.apply(lmp, row)
 
     def advance(self, row: dict) -> None:
-        """The stage after ``row`` and the speeds of the next chunk: each servo adds the pressure's rise over
-        the chunk (feed-forward) to the gap between its stress and the pressure closed over SERVO_CHUNKS
-        chunks, through the material's modulus (a strain rate, times R for the wall, h / 2 for each platen)."""
+        """The stage after ``row`` and the walls' speeds over the next chunk.
+
+        The platens follow the pressure through the material's modulus: its rise over the chunk
+        (feed-forward) plus the gap between the axial stress and it, closed over SERVO_CHUNKS chunks. The
+        lateral wall is servo-controlled as the walls of PFC's triaxial tests: its stiffness is that of its
+        contacts, N_c k_n over its area (dsigma / dR), and it closes WALL_GAIN of its stress gap each chunk;
+        without a contact it closes in at full speed."""
         dt_chunk = self.plan.chunk * self.plan.timestep
         if self.stage == "confining" and row["time_s"] >= self.ramp:
             self.stage = "holding"
@@ -182,33 +187,20 @@ class TriaxialMeasure(Measure):
         now, end = self.target(row["time_s"]), self.target(row["time_s"] + dt_chunk)
         rise = (end - now) / dt_chunk
         v_max = self.case.loading.platen_velocity
-        state = (row["axial_stress_Pa"], row["platen_strain"], row["lateral_stress_Pa"], -row["wall_radius_m"])
-        previous, self.last = self.last, state
-
-        def speed(stress: float, length: float, k: int, limit: float) -> float:
-            if stress < SEATED * end:  # not yet seated on the specimen's rough surface: close in at full speed
-                return limit
-            rate = (rise + (end - stress) / (SERVO_CHUNKS * dt_chunk)) / self.modulus(previous, state, k, length)
-            return float(np.clip(rate * length, -limit, limit))
-
-        # the wall moves inwards for more pressure
-        self.r_rate = -speed(row["lateral_stress_Pa"], row["wall_radius_m"], 2, WALL_SPEED_FACTOR * v_max)
+        v_wall = WALL_SPEED_FACTOR * v_max
+        radius = row["wall_radius_m"]
+        area = 2.0 * math.pi * radius * self.plan.height * (1.0 - row["platen_strain"])
+        stiffness = row["side_contacts"] * self.wall_kn / area  # Pa/m
+        if stiffness <= 0.0:
+            inward = v_wall if end > 0 else 0.0
+        else:
+            inward = (WALL_GAIN * (end - row["lateral_stress_Pa"]) / dt_chunk + rise) / stiffness
+        self.r_rate = -float(np.clip(inward, -v_wall, v_wall))
         if self.stage == "shearing":
             self.velocity = v_max
         else:  # the platens follow the pressure
-            self.velocity = speed(row["axial_stress_Pa"], self.plan.height / 2.0, 0, v_max)
-
-    def modulus(self, previous, state, k: int, length: float) -> float:
-        """Pa: the stiffness the servo of stress ``k`` (0 axial, 2 lateral) saw over the last chunk, the change of its
-        stress over the change of its strain; the material's modulus where that is not measurable, kept
-        between 2 % and twice the modulus."""
-        E = self.case.material.young_modulus
-        if previous is None:
-            return E
-        strain = (state[k + 1] - previous[k + 1]) / (1.0 if k == 0 else length)
-        if abs(strain) < 1e-9:
-            return E
-        return float(np.clip((state[k] - previous[k]) / strain, 0.02 * E, 2.0 * E))
+            rate = (rise + (end - row["axial_stress_Pa"]) / (SERVO_CHUNKS * dt_chunk)) / self.case.material.young_modulus
+            self.velocity = float(np.clip(rate * self.plan.height / 2.0, -v_max, v_max))
 
     def apply(self, lmp, row: dict) -> None:
         """The walls go on from where ``row`` found them at the speeds of the next chunk."""
@@ -218,12 +210,12 @@ class TriaxialMeasure(Measure):
 
     def state(self) -> dict:
         return {"stage": self.stage, "velocity": self.velocity, "r_rate": self.r_rate, "hold_left": self.hold_left,
-                "held": self.held, "origin": self.origin, "last": self.last}
+                "held": self.held, "origin": self.origin}
 
     def restore(self, state: dict) -> None:
         self.stage, self.velocity, self.r_rate = state["stage"], state["velocity"], state["r_rate"]
         self.hold_left, self.origin = state["hold_left"], state["origin"]
-        self.held, self.last = state["held"], tuple(state["last"]) if state["last"] is not None else None
+        self.held = state["held"]
 
     def postfix(self, row: dict, peak: float) -> str:
         return (f"{self.stage}, q {row['deviator_Pa'] / 1e6:.3g} MPa at sigma_3 {row['lateral_stress_Pa'] / 1e6:.3g}, "
