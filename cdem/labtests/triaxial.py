@@ -57,7 +57,9 @@ RAMP_FACTOR = 10.0
 # (the particles that touched the mould stand out) is softer than its ends, so the wall travels further
 WALL_SPEED_FACTOR = 4.0
 SERVO_CHUNKS = 2.0  # each servo closes its stress gap over this many chunks
-WALL_GAIN = 0.5  # the fraction of its stress gap the lateral wall closes each chunk (through its contacts' stiffness)
+WALL_GAIN = 0.5  # the fraction of its stress gap the lateral wall's servo closes each chunk (its proportional part)
+WALL_INTEGRAL = 0.1  # ... and the fraction it adds to its lasting speed each chunk (its integral part: the specimen
+                     # swells steadily as the axial load rises, which a proportional servo follows only with a lag)
 
 
 class TriaxialLoading(Loading):
@@ -122,6 +124,7 @@ class TriaxialMeasure(Measure):
         self.hold_left = HOLD_CHUNKS
         self.held = 0
         self.wall_kn = concrete_wall(case, spec).kn  # N/m, the normal stiffness of one wall contact
+        self.wall_integral = 0.0  # m/s inwards, the integral part of the wall's servo
         self.origin = {"platen_strain": 0.0, "radius": None}  # the state at the end of the hold
 
     def max_steps(self) -> int:
@@ -170,9 +173,10 @@ class TriaxialMeasure(Measure):
 
         The platens follow the pressure through the material's modulus: its rise over the chunk
         (feed-forward) plus the gap between the axial stress and it, closed over SERVO_CHUNKS chunks. The
-        lateral wall is servo-controlled as the walls of PFC's triaxial tests: its stiffness is that of its
-        contacts, N_c k_n over its area (dsigma / dR), and it closes WALL_GAIN of its stress gap each chunk;
-        without a contact it closes in at full speed."""
+        lateral wall is servo-controlled as the walls of PFC's triaxial tests, through the stiffness of its
+        contacts (N_c k_n over its area, dsigma / dR) in series with the cylinder's (E / R): a proportional
+        part closes WALL_GAIN of its stress gap each chunk, an integral part follows the specimen's steady
+        swelling; without a contact it closes in at full speed."""
         dt_chunk = self.plan.chunk * self.plan.timestep
         if self.stage == "confining" and row["time_s"] >= self.ramp:
             self.stage = "holding"
@@ -190,11 +194,14 @@ class TriaxialMeasure(Measure):
         v_wall = WALL_SPEED_FACTOR * v_max
         radius = row["wall_radius_m"]
         area = 2.0 * math.pi * radius * self.plan.height * (1.0 - row["platen_strain"])
-        stiffness = row["side_contacts"] * self.wall_kn / area  # Pa/m
-        if stiffness <= 0.0:
+        contacts = row["side_contacts"] * self.wall_kn / area  # Pa/m, the wall's contacts
+        if contacts <= 0.0:
             inward = v_wall if end > 0 else 0.0
-        else:
-            inward = (WALL_GAIN * (end - row["lateral_stress_Pa"]) / dt_chunk + rise) / stiffness
+        else:  # the contacts in series with the cylinder's own radial stiffness, about E / R
+            stiffness = 1.0 / (1.0 / contacts + radius / self.case.material.young_modulus)
+            gap = (end - row["lateral_stress_Pa"]) / (stiffness * dt_chunk)  # m/s that would close the gap in a chunk
+            self.wall_integral = float(np.clip(self.wall_integral + WALL_INTEGRAL * gap, -v_wall, v_wall))
+            inward = WALL_GAIN * gap + self.wall_integral + rise / stiffness
         self.r_rate = -float(np.clip(inward, -v_wall, v_wall))
         if self.stage == "shearing":
             self.velocity = v_max
@@ -210,12 +217,12 @@ class TriaxialMeasure(Measure):
 
     def state(self) -> dict:
         return {"stage": self.stage, "velocity": self.velocity, "r_rate": self.r_rate, "hold_left": self.hold_left,
-                "held": self.held, "origin": self.origin}
+                "held": self.held, "origin": self.origin, "wall_integral": self.wall_integral}
 
     def restore(self, state: dict) -> None:
         self.stage, self.velocity, self.r_rate = state["stage"], state["velocity"], state["r_rate"]
         self.hold_left, self.origin = state["hold_left"], state["origin"]
-        self.held = state["held"]
+        self.held, self.wall_integral = state["held"], state["wall_integral"]
 
     def postfix(self, row: dict, peak: float) -> str:
         return (f"{self.stage}, q {row['deviator_Pa'] / 1e6:.3g} MPa at sigma_3 {row['lateral_stress_Pa'] / 1e6:.3g}, "
