@@ -279,7 +279,7 @@ def report(df, summary: dict, specimen: dict, folder) -> str:
     bx.plot([s["dilatancy_onset_axial_strain"] * 1e3], [shearing["volumetric_strain"].max() * 1e3], "kv", ms=6,
             label="onset of dilatancy (largest contraction)")
     bx.axvline(s["axial_strain_at_peak"] * 1e3, color="C0", ls=":", lw=1.0, label="peak of q")
-    bx.legend(fontsize=8, loc="upper right")
+    bx.legend(fontsize=8, loc="lower center")
     bx.set_title("volumetric strain")
     finish(plt, fig, folder / "stress_strain.png")
     lines = [
