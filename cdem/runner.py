@@ -224,8 +224,8 @@ class Runner:
 
     def _warn_about_case(self) -> None:
         """Say so when the case names a calibration record that does not vouch for it (cdem.calibration_record),
-        when a beam under gravity settles too briefly (generator.loading), or when a reinforced beam's jack stops
-        before its bars can yield (postproc.hand_calc)."""
+        and what its lab test warns of (a beam under gravity that settles too briefly, a reinforced beam's jack
+        that stops before its bars can yield: cdem.labtests.bending)."""
         if self.rank == 0:
             for warning in case_warnings(self.case_file, self.case):
                 self._say(f"warning: {warning}")
@@ -449,12 +449,13 @@ class Runner:
         self.chunk = chunk
         if plan.data_specimen is not None and self.rank == 0:
             plan.data_specimen.write_data(self.out / plan.data_file, f"{case.meta.name} loading stage", 0.02)
-        deck_name = lab_test(case).deck_name
+        lab = lab_test(case)
+        deck_name = lab.deck_name
         # the run's time step as first planned (a resumed plan reads the specimen back from its data file)
         self.timestep = plan.timestep if self.resumed_from is None else self.resumed_from.state.get("timestep_s", plan.timestep)
         deck_file = f"decks/{deck_name}.lmp" if restart is None else f"decks/{deck_name}_resume.lmp"
         self._write(deck_file, plan.deck)
-        measure = lab_test(case).measure(case, plan, spec)
+        measure = lab.measure(case, plan, spec)
         self.measure = measure  # its control's state goes into every checkpoint
         self.meta.update(load_key=measure.load_key, travel_key=measure.travel_key)
         self._json("run.json", self.meta)

@@ -14,7 +14,7 @@ import numpy as np
 from cdem.generator.case import Case
 
 
-def _interp_rising(stress: np.ndarray, strain: np.ndarray, level: float) -> float:
+def interp_rising(stress: np.ndarray, strain: np.ndarray, level: float) -> float:
     """Strain where the rising branch first reaches ``level`` (linear interpolation)."""
     idx = int(np.argmax(stress >= level))
     if idx == 0:
@@ -36,8 +36,8 @@ def curve_metrics(rows: list[dict], secant_fraction: float = 0.4, tension: bool 
     peak = float(stress[ip])
     level = secant_fraction * peak
     pre = slice(0, ip + 1)
-    e_g = _interp_rising(stress[pre], eps_g[pre], level)
-    e_p = _interp_rising(stress[pre], eps_p[pre], level)
+    e_g = interp_rising(stress[pre], eps_g[pre], level)
+    e_p = interp_rising(stress[pre], eps_p[pre], level)
     sel = (stress[pre] <= level) & (stress[pre] > 0.05 * peak)
     if sel.sum() >= 2:
         slope = np.polyfit(eps_g[pre][sel], eps_l[pre][sel], 1)[0]

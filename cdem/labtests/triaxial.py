@@ -40,7 +40,7 @@ from cdem.generator.loading import (
 from cdem.generator.render import num, render
 from cdem.postproc.figures import finish, pyplot
 from cdem.postproc.report import _fmt
-from cdem.postproc.summary import quasi_static_checks
+from cdem.postproc.summary import interp_rising, quasi_static_checks
 from cdem.run.measure import Measure
 
 from .base import LabTest
@@ -121,8 +121,7 @@ class TriaxialMeasure(Measure):
         self.p = L.confining_stress
         self.ramp = L.ramp_time(case)
         self.stage, self.velocity, self.r_rate = "confining", 0.0, 0.0
-        self.hold_left = HOLD_CHUNKS
-        self.held = 0
+        self.held = 0  # chunks of the hold so far
         self.wall_kn = concrete_wall(case, spec).kn  # N/m, the normal stiffness of one wall contact
         self.wall_integral = 0.0  # m/s inwards, the integral part of the wall's servo
         self.origin = {"platen_strain": 0.0, "radius": None}  # the state at the end of the hold
@@ -181,11 +180,10 @@ class TriaxialMeasure(Measure):
         if self.stage == "confining" and row["time_s"] >= self.ramp:
             self.stage = "holding"
         elif self.stage == "holding":
-            self.hold_left -= 1
             self.held += 1
             settled = all(abs(row[k] / self.p - 1.0) < HOLD_TOLERANCE for k in ("axial_stress_Pa", "lateral_stress_Pa")) \
                 if self.p > 0 else True
-            if (self.hold_left <= 0 and settled) or self.held >= HOLD_MAX_CHUNKS:
+            if (self.held >= HOLD_CHUNKS and settled) or self.held >= HOLD_MAX_CHUNKS:
                 self.stage = "shearing"
                 self.origin = {"platen_strain": row["platen_strain"], "radius": row["wall_radius_m"]}
         now, end = self.target(row["time_s"]), self.target(row["time_s"] + dt_chunk)
@@ -216,13 +214,12 @@ class TriaxialMeasure(Measure):
                       f"variable r_rate equal {self.r_rate:.17g}"], "triaxial control")
 
     def state(self) -> dict:
-        return {"stage": self.stage, "velocity": self.velocity, "r_rate": self.r_rate, "hold_left": self.hold_left,
-                "held": self.held, "origin": self.origin, "wall_integral": self.wall_integral}
+        return {"stage": self.stage, "velocity": self.velocity, "r_rate": self.r_rate, "held": self.held,
+                "origin": self.origin, "wall_integral": self.wall_integral}
 
     def restore(self, state: dict) -> None:
         self.stage, self.velocity, self.r_rate = state["stage"], state["velocity"], state["r_rate"]
-        self.hold_left, self.origin = state["hold_left"], state["origin"]
-        self.held, self.wall_integral = state["held"], state["wall_integral"]
+        self.held, self.origin, self.wall_integral = state["held"], state["origin"], state["wall_integral"]
 
     def postfix(self, row: dict, peak: float) -> str:
         return (f"{self.stage}, q {row['deviator_Pa'] / 1e6:.3g} MPa at sigma_3 {row['lateral_stress_Pa'] / 1e6:.3g}, "
@@ -240,8 +237,8 @@ def summarize(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s
     peak = float(q[ip])
     rising = slice(0, ip + 1)
     level = 0.4 * peak
-    above = np.nonzero(q[rising] >= level)[0]
-    secant = float(level / np.interp(level, q[rising][: above[0] + 1], ea[rising][: above[0] + 1])) if len(above) and above[0] > 0 else float("nan")
+    strain = interp_rising(q[rising], ea[rising], level)
+    secant = float(level / strain) if strain > 0 else float("nan")
     iv = int(np.argmax(ev[rising]))
     p = case.loading.confining_stress
     q_checks = quasi_static_checks([{**r, "stress_Pa": r["deviator_Pa"]} for r in rows], case.loading.quasi_static_ke_ratio)
