@@ -32,6 +32,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
 from bench_overhead import run_bare  # noqa: E402  (the bare-engine timing, shared)
+
 from cdem.io import write_json, write_text  # noqa: E402
 
 CASES = {

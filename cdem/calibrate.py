@@ -37,7 +37,7 @@ import tomli_w
 
 from cdem import __version__
 from cdem.errors import CdemError
-from cdem.generator.case import resolved_case_data
+from cdem.generator.case_file import resolved_case_data
 from cdem.io import write_json, write_text
 from cdem.labtests import LAB_TESTS, load_case, parse_case
 from cdem.sweep import (

@@ -21,7 +21,8 @@ from typing import Any
 
 from cdem import __version__
 from cdem.errors import CdemError
-from cdem.generator.case import resolved_case_data, specimen_hash
+from cdem.generator.case import specimen_hash
+from cdem.generator.case_file import resolved_case_data
 from cdem.labtests import parse_case
 
 RECHECK_TOLERANCE = 0.02  # relative change of fc or E beyond which a record no longer holds

@@ -14,7 +14,8 @@ from cdem.errors import CaseError, CdemError, RunInterrupted
 
 
 def _validate(args) -> int:
-    from cdem.generator.case import case_hash, specimen_volume  # noqa: PLC0415
+    from cdem.generator.case import case_hash  # noqa: PLC0415
+    from cdem.generator.case_geometry import specimen_volume  # noqa: PLC0415
     from cdem.generator.grading import particle_counts, size_bins  # noqa: PLC0415
     from cdem.labtests import load_case  # noqa: PLC0415
 

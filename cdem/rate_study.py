@@ -10,7 +10,7 @@ import copy
 from pathlib import Path
 
 from cdem.errors import CdemError
-from cdem.generator.case import resolved_case_data
+from cdem.generator.case_file import resolved_case_data
 from cdem.io import write_json
 from cdem.labtests import lab_test, load_case
 from cdem.sweep import Variant, run_variants

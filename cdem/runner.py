@@ -34,7 +34,8 @@ import numpy as np
 
 from cdem import __version__
 from cdem.errors import RunFolderError, RunInterrupted
-from cdem.generator.case import Case, case_hash, resolved_case_data, specimen_hash
+from cdem.generator.case import Case, case_hash, specimen_hash
+from cdem.generator.case_file import resolved_case_data
 from cdem.generator.loading import FRAME_COLUMNS
 from cdem.io import working_dir, write_json, write_text
 from cdem.labtests import lab_test, load_case

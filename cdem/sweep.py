@@ -28,7 +28,8 @@ from typing import Any
 import tomli_w
 
 from cdem.errors import CdemError
-from cdem.generator.case import resolved_case_data, specimen_hash
+from cdem.generator.case import specimen_hash
+from cdem.generator.case_file import resolved_case_data
 from cdem.io import write_json, write_text
 
 # summary keys tabulated per test (when present)
@@ -279,4 +280,4 @@ def sweep(case_file: str, sets: list[str], out: str, jobs: int | None = None, ra
 
 
 __all__ = ["Variant", "parse_sets", "parse_value", "grid_variants", "run_variants", "table_rows", "write_table",
-           "sweep", "cores", "CaseError"]
+           "sweep", "cores"]

@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .case import Case
+from cdem.generator.case import Case
+
 from .micro import radius_classes
 from .specimen import Specimen
 

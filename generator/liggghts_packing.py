@@ -23,8 +23,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cdem.generator.case import Case
+
 from . import stl
-from .case import Case
 from .grading import SizeBin, particle_counts, size_bins
 from .render import header_context, num, render
 

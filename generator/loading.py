@@ -12,9 +12,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cdem.generator.case import Case
 from cdem.paths import PLUGIN_FILE
 
-from .case import Case
 from .micro import (
     CDEM_BOND_STATE_SIZE,
     CdemBondCoeffs,

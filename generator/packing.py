@@ -25,8 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cdem.generator.case import Case
+
 from .assembly import coordination, k_core, neighbour_pairs, solid_fraction
-from .case import Case
 from .grading import grading_error
 from .micro import contact_coeffs, type_pairs, wall_coeffs
 from .reinforcement import steel_pairs

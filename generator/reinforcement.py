@@ -13,7 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .case import Bar, Case, Stirrups
+from cdem.generator.case import Case
+from cdem.generator.steel_sections import Bar, Stirrups
 
 
 @dataclass

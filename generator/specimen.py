@@ -12,9 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
+from cdem.generator.case import Case
+from cdem.generator.case_geometry import specimen_volume
 from cdem.io import write_text
 
-from .case import Case, specimen_volume
 from .grading import sample_radii, size_bins
 from .micro import RadiusClasses, TypeMap, radius_classes
 from .placement import box_sampler, cylinder_sampler, place_spheres

@@ -11,7 +11,9 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from cdem.generator.case import Case, bending_geometry
+
+from cdem.generator.case import Case
+from cdem.generator.case_geometry import bending_geometry
 
 from .summary import QUASI_STATIC_RULE, prepeak_kinetic_ratio
 

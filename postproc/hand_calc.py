@@ -213,7 +213,7 @@ def dem_ratios(summary: dict, hand: dict) -> dict[str, float | None]:
 def beam_of_case(case) -> Beam:
     """The hand-calculation beam of a bending case: its span, shear span, section and bars (stirrups are
     not flexural reinforcement); bar axes at z below the section's centre (the prism is centred at 0)."""
-    from cdem.generator.case import bending_geometry  # noqa: PLC0415
+    from cdem.generator.case_geometry import bending_geometry  # noqa: PLC0415
 
     g = bending_geometry(case)
     h = case.specimen.height

@@ -314,7 +314,7 @@ def report_markdown_bending(s: dict, specimen: dict) -> str:
                   f"| bars yielded | {when} |",
                   f"| lowest load from first yield to the first bar fracture (or the end): the plateau | "
                   f"{_fmt(s.get('steel_plateau_min_force_N'), ' kN', 1e3)} |",
-                  f"| first bar fracture (a bar bond at steel.fracture_strain) | "
+                  "| first bar fracture (a bar bond at steel.fracture_strain) | "
                   + (f"at jack displacement {_fmt(s['steel_fracture_displacement_m'], ' mm', 1e-3)}, "
                      f"after {_fmt(s['steel_fracture_force_N'], ' kN', 1e3)}" if s.get("steel_fractured") else "none")
                   + " |",

@@ -43,7 +43,7 @@ class RunFolder:
     def case(self):
         """The folder's copy of its case, read with the plain [loading] section (the lab test's own rules
         were applied when it ran)."""
-        from cdem.generator.case import load_case  # noqa: PLC0415
+        from cdem.generator.case_file import load_case  # noqa: PLC0415
 
         return load_case(self.path / "case.toml", sections=None)
 

@@ -157,11 +157,11 @@ run 0
 
 def _placed_beam_deck(name: str, folder):
     """A placed (unpacked) test beam with every near pair bonded, written as the loading stage reads it."""
-    from cdem.generator.case import case_hash
-    from cdem.generator.specimen import initial_assembly
     from conftest import DATA
     from scipy.spatial import cKDTree
 
+    from cdem.generator.case import case_hash
+    from cdem.generator.specimen import initial_assembly
     from cdem.labtests import load_case, plan_loading
 
     case = load_case(DATA / f"{name}.toml")

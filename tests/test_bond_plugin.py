@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from two_spheres import R, two_sphere_deck
 
 pytestmark = pytest.mark.engine

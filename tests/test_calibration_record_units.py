@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from cdem.generator.case import resolved_case_data
 
 import cdem.calibration_record as cr
 from cdem.calibrate import virtual_case_data
+from cdem.generator.case_file import resolved_case_data
 
 CASES = Path(__file__).resolve().parent.parent / "cases"
 

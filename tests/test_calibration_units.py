@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from cdem.generator.case import resolved_case_data
 from conftest import ROOT
 
 from cdem.calibrate import (
@@ -18,6 +17,7 @@ from cdem.calibrate import (
     virtual_case_data,
 )
 from cdem.errors import CdemError
+from cdem.generator.case_file import resolved_case_data
 from cdem.labtests import load_case, parse_case
 from cdem.sweep import (
     grid_variants,

@@ -10,12 +10,14 @@ import sys
 from pathlib import Path
 
 import pytest
-from cdem.generator.case import Case, estimated_particles, resolved_case_data
-from cdem.generator.deck_guard import deck_commands
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cdem.errors import CaseError
+from cdem.generator.case import Case
+from cdem.generator.case_checks import estimated_particles
+from cdem.generator.case_file import resolved_case_data
+from cdem.generator.deck_guard import deck_commands
 from cdem.labtests import parse_case
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -7,9 +7,10 @@ import sys
 from pathlib import Path
 
 import pytest
-from cdem.generator.case import stiffness_ratio_from_poisson, with_changes
 
 from cdem.errors import CaseError
+from cdem.generator.case import stiffness_ratio_from_poisson
+from cdem.generator.case_file import with_changes
 from cdem.labtests import load_case, parse_case
 
 BAD = Path(__file__).parent / "data" / "bad"

@@ -6,7 +6,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cdem.postproc.cracks import crack_catalogue, dip_and_direction, rosette, rosette_peaks, trace_angle
+from cdem.postproc.cracks import (
+    crack_catalogue,
+    dip_and_direction,
+    rosette,
+    rosette_peaks,
+    trace_angle,
+)
 
 S45 = np.sqrt(0.5)
 

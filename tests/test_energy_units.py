@@ -64,7 +64,12 @@ def test_steel_bond_energies_from_force_and_length():
     dashpot power gamma v^2, recovered from the force the engine reports for it."""
     from types import SimpleNamespace
 
-    from cdem.run.energy_states import AtomIndex, BondReference, SteelTable, steel_sample
+    from cdem.run.energy_states import (
+        AtomIndex,
+        BondReference,
+        SteelTable,
+        steel_sample,
+    )
 
     k, eps_y, eps_c, gamma, r0 = 3.0e7, 2.5e-3, 0.1, 50.0, 0.004
     table = SteelTable([{"bond_type": 1, "style": "bpm/spring/plastic", "k": k, "eps_p": eps_y, "eps_c": eps_c,

@@ -14,12 +14,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from cdem.generator.micro import RadiusClasses, TypeMap
-from cdem.generator.specimen import read_specimen
-from cdem.postproc.broken import read_broken_bonds
 from conftest import ROOT, run_on_two_ranks
 
+from cdem.generator.micro import RadiusClasses, TypeMap
+from cdem.generator.specimen import read_specimen
 from cdem.labtests import load_case
+from cdem.postproc.broken import read_broken_bonds
 
 pytestmark = pytest.mark.engine
 DATA = Path(__file__).parent / "data"
@@ -75,7 +75,6 @@ def test_beam_on_its_supports_carries_its_weight(tmp_path):
     gravity (loading roller not yet moving) settles, and the support reactions sum to its weight within 1 %,
     half on each support."""
     from cdem.generator.case import case_hash
-
     from cdem.io import working_dir
     from cdem.labtests import plan_loading
     from cdem.run.engine import Lammps

@@ -7,10 +7,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from cdem.generator.handover import read_assembly
-from cdem.generator.liggghts_packing import plan_liggghts_packing
 
 from cdem.errors import EngineError
+from cdem.generator.handover import read_assembly
+from cdem.generator.liggghts_packing import plan_liggghts_packing
 from cdem.labtests import load_case
 from cdem.run import liggghts
 

@@ -11,13 +11,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import run_on_two_ranks
+
 from cdem.generator.assembly import coordination, neighbour_pairs, solid_fraction
-from cdem.generator.case import specimen_volume
+from cdem.generator.case_geometry import specimen_volume
 from cdem.generator.grading import grading_error
 from cdem.generator.micro import RadiusClasses
 from cdem.generator.specimen import read_specimen
-from conftest import run_on_two_ranks
-
 from cdem.io import write_json
 from cdem.labtests import load_case
 
@@ -377,7 +377,6 @@ def test_small_sphere_bonded_to_a_large_one_is_stable(rule):
         levers,
         stability_timestep,
     )
-
     from cdem.run.engine import Lammps
 
     ra, rb, rho = 0.00115, 0.0113, 2500.0

@@ -7,16 +7,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from cdem.generator.case import bending_geometry, case_hash
-from cdem.generator.micro import TypeMap, steel_bond_coeffs, type_pairs
-from cdem.generator.reinforcement import hoop_points, steel_layout, steel_pairs
-from cdem.generator.specimen import bar_specimen, initial_assembly
-from cdem.postproc.flexural import modulus_of_rupture
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from cdem.generator.case import case_hash
+from cdem.generator.case_geometry import bending_geometry
+from cdem.generator.micro import TypeMap, steel_bond_coeffs, type_pairs
+from cdem.generator.reinforcement import hoop_points, steel_layout, steel_pairs
+from cdem.generator.specimen import bar_specimen, initial_assembly
 from cdem.labtests import load_case, plan_loading
 from cdem.labtests.bending import roller_gap
+from cdem.postproc.flexural import modulus_of_rupture
 
 ROOT = Path(__file__).resolve().parent.parent
 CASES = ROOT / "cases"
@@ -229,7 +230,7 @@ def test_first_bending_period_is_euler_bernoulli_for_a_slender_beam_and_longer_f
     """first_bending_period (s): a slender beam (span / depth 100) within 0.1 % of the Euler-Bernoulli
     simply supported beam, 2 pi / ((pi / L)^2 sqrt(E I / rho A)), with rho the packed density; a deep one
     (span / depth 2) longer, as shear adds compliance (Dunkerley's combination with the shear mode)."""
-    from cdem.generator.case import first_bending_period
+    from cdem.generator.case_geometry import first_bending_period
 
     slender = _period_case(tmp_path, 1.1, 0.01, 1.0)
     m = slender.material
@@ -247,8 +248,7 @@ def test_rollers_ramp_up_over_one_period_and_the_drag_damps_the_settling(tmp_pat
     """The loading rollers' speed rises linearly over one first-mode period after the hold (the deck's jack
     displacement integrates it: v t^2 / (2 T1), then v (t - T1 / 2)); the settling drag's time constant is
     SETTLING_PERIODS x T1 / (4 pi); the energy budget's boundary power uses the ramped speed."""
-    from cdem.generator.case import first_bending_period
-
+    from cdem.generator.case_geometry import first_bending_period
     from cdem.labtests.bending import SETTLING_PERIODS
 
     case, _, plan = _placed_tiny_beam_plan()
@@ -269,8 +269,8 @@ def test_rollers_ramp_up_over_one_period_and_the_drag_damps_the_settling(tmp_pat
 def test_a_short_settling_hold_under_gravity_is_warned_about(tmp_path):
     """start_warnings names loading.hold_time and the period when a beam under gravity holds for less than
     HOLD_PERIODS first-mode periods; enough hold, no gravity, or a hold in steps: no warning."""
-    from cdem.generator.case import first_bending_period, with_changes
-
+    from cdem.generator.case_file import with_changes
+    from cdem.generator.case_geometry import first_bending_period
     from cdem.labtests.bending import HOLD_PERIODS, start_warnings
 
     case = load_case(ROOT / "cases" / "3pb_thesis.toml")

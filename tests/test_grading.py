@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from cdem.generator.assembly import coordination, k_core, neighbour_pairs
-from cdem.generator.grading import grading_error, particle_counts, passing_fractions, sample_radii, size_bins
+from cdem.generator.grading import (
+    grading_error,
+    particle_counts,
+    passing_fractions,
+    sample_radii,
+    size_bins,
+)
 from cdem.generator.placement import place_in_cylinder
 
 THESIS_SIEVE = [0.00236, 0.005, 0.010, 0.014, 0.020, 0.028]

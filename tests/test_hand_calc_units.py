@@ -6,6 +6,8 @@ import math
 from pathlib import Path
 
 import pytest
+
+from cdem.labtests import load_case
 from cdem.postproc.hand_calc import (
     Beam,
     Concrete,
@@ -18,8 +20,6 @@ from cdem.postproc.hand_calc import (
     hand_calculation,
     ultimate_section,
 )
-
-from cdem.labtests import load_case
 
 CASES = Path(__file__).resolve().parent.parent / "cases"
 DATA = Path(__file__).resolve().parent / "data"

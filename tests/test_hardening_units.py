@@ -10,12 +10,12 @@ import sys
 from pathlib import Path
 
 import pytest
-from cdem.generator.deck_guard import check_command, deck_commands, safe_label
-from cdem.generator.liggghts_packing import plan_liggghts_packing
-from cdem.generator.packing import plan_packing
 
 from cdem import folder as run_folder
 from cdem.errors import DeckRefused, RunFolderError
+from cdem.generator.deck_guard import check_command, deck_commands, safe_label
+from cdem.generator.liggghts_packing import plan_liggghts_packing
+from cdem.generator.packing import plan_packing
 from cdem.io import write_json
 from cdem.labtests import load_case
 
@@ -222,7 +222,6 @@ def test_a_specimen_only_folder_serves_any_case_of_its_specimen_and_force_keeps_
     but whose specimen hash is the same; a case of another specimen, or a folder that ran a test, is refused.
     The calibration record the runner copies in (calibration.json) is cdem's own: --force may clear it."""
     from cdem.generator.case import case_hash, specimen_hash
-
     from cdem.runner import Runner
 
     base = DATA / "beam_tiny.toml"

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from cdem.generator.case import with_changes
+
+from cdem.generator.case_file import with_changes
 from cdem.generator.grading import (
     grading_error,
     particle_counts,
@@ -20,7 +21,6 @@ from cdem.generator.liggghts_packing import (
     primes,
     template_radii,
 )
-
 from cdem.labtests import load_case
 from cdem.run.liggghts_worker import deck_commands
 

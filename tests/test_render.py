@@ -12,12 +12,12 @@ from pathlib import Path
 import jinja2
 import numpy as np
 import pytest
+
 from cdem.generator.case import case_hash
 from cdem.generator.micro import bond_coeffs, bond_type_of, radius_classes, type_pairs
 from cdem.generator.packing import plan_packing
 from cdem.generator.render import environment, render
 from cdem.generator.specimen import Specimen
-
 from cdem.labtests import load_case, plan_loading
 
 DATA = Path(__file__).parent / "data"
@@ -57,7 +57,7 @@ def test_load_deck_golden(tiny_case):
 
 
 def test_rolling_resistance_renders_on_concrete_contacts_only(tiny_case):
-    from cdem.generator.case import with_changes
+    from cdem.generator.case_file import with_changes
 
     case = with_changes(load_case(tiny_case), {"contacts.rolling_friction": 0.05})
     deck = plan_loading(case, _lattice_specimen(case), "ucs_tiny.toml", case_hash(case), "specimen/specimen.data", 100).deck

@@ -7,7 +7,13 @@ import pandas as pd
 import pytest
 
 from cdem.postproc.fragments import fragment_labels, fragment_stats, intact_bonds
-from cdem.postproc.spheres import Sphere, best_fit_strain, coordination, sphere_strain, sphere_stress
+from cdem.postproc.spheres import (
+    Sphere,
+    best_fit_strain,
+    coordination,
+    sphere_strain,
+    sphere_stress,
+)
 
 
 def test_best_fit_strain_of_an_affine_field_is_exact():

@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+
 from cdem.generator import stl
 from cdem.generator.liggghts_packing import plan_liggghts_packing
-
 from cdem.labtests import load_case
 
 DATA = Path(__file__).parent / "data"
@@ -79,7 +79,7 @@ def test_area_radius_gives_the_circle_area():
 
 @pytest.mark.parametrize("case_file", ["ucs_tiny_liggghts.toml", "beam_tiny.toml"])
 def test_planned_meshes_read_back_from_their_stl_text_as_closed_solids(case_file):
-    from cdem.generator.case import with_changes
+    from cdem.generator.case_file import with_changes
 
     case = load_case(DATA / case_file)
     if case.packing.engine != "liggghts":

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cdem.runner import QuasiStaticMonitor, past_stop_fraction
 from cdem.postproc.summary import curve_metrics, quasi_static_checks
+from cdem.runner import QuasiStaticMonitor, past_stop_fraction
 
 
 def _rows(stress, eps, nu=0.2, gauge_ratio=0.5, ke=1e-6):

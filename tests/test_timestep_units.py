@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from cdem.generator.timestep import (
     CONTACT_POINT,
     MIDPOINT,

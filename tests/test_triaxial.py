@@ -72,7 +72,6 @@ def test_mohr_coulomb_recovers_friction_angle_and_cohesion():
 def test_the_triaxial_deck_has_the_confining_wall_in_the_energy_budget(tiny_run):
     from cdem.generator.case import case_hash
     from cdem.generator.specimen import read_folder_specimen
-
     from cdem.labtests import plan_loading
 
     case = load_case(DATA / "triaxial_tiny.toml")

@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any, Optional
 
 from cdem.errors import CdemError
-from cdem.generator import case as case_model
+from cdem.generator import case_file
 from cdem.generator.case import Case
 from cdem.generator.loading import LoadingPlan
 from cdem.generator.specimen import Specimen
@@ -48,12 +48,12 @@ def lab_test(which: str | Case) -> LabTest:
 
 def parse_case(data: dict[str, Any], path: str = "<case>") -> Case:
     """Validate a parsed case mapping with its test's [loading] section; CaseError names every bad key."""
-    return case_model.parse_case(data, path, sections=SECTIONS)
+    return case_file.parse_case(data, path, sections=SECTIONS)
 
 
 def load_case(path: str | Path) -> Case:
     """Read and validate a case file (its ``meta.base`` chain applied) with its test's [loading] section."""
-    return case_model.load_case(path, sections=SECTIONS)
+    return case_file.load_case(path, sections=SECTIONS)
 
 
 def plan_loading(case: Case, spec: Specimen, case_file: str, case_hash: str, data_file: str,

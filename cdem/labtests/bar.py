@@ -8,13 +8,14 @@ from typing import Literal
 
 import numpy as np
 
-from cdem.generator.case import Case, Loading
+from cdem.generator.case import Case
 from cdem.generator.loading import (
     LoadingPlan,
     base_ctx,
     plan_start,
     steel_groups,
 )
+from cdem.generator.loading_section import Loading
 from cdem.generator.render import num, render
 from cdem.postproc.bar_tension import summarize_bar_tension
 from cdem.postproc.report import headline_bar, plot_bar_tension, report_markdown_bar

@@ -12,8 +12,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Optional
 
-from cdem.generator.case import Case, Loading
+from cdem.generator.case import Case
 from cdem.generator.loading import LoadingPlan
+from cdem.generator.loading_section import Loading
 from cdem.generator.specimen import Specimen
 from cdem.run.measure import Measure
 

@@ -13,7 +13,8 @@ from typing import ClassVar, Literal
 
 import numpy as np
 
-from cdem.generator.case import Case, Loading, bending_geometry, first_bending_period
+from cdem.generator.case import Case
+from cdem.generator.case_geometry import bending_geometry, first_bending_period
 from cdem.generator.loading import (
     GRAVITY,
     LoadingPlan,
@@ -24,6 +25,7 @@ from cdem.generator.loading import (
     steel_groups,
     wall_ctx,
 )
+from cdem.generator.loading_section import Loading
 from cdem.generator.render import num, render
 from cdem.generator.specimen import Specimen
 from cdem.postproc.flexural import summarize_bending

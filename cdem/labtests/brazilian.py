@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from cdem.generator.case import Case, Loading
+from cdem.generator.case import Case
 from cdem.generator.loading import (
     LoadingPlan,
     base_ctx,
@@ -13,6 +13,7 @@ from cdem.generator.loading import (
     plan_start,
     wall_ctx,
 )
+from cdem.generator.loading_section import Loading
 from cdem.generator.render import num, render
 from cdem.postproc.report import (
     headline_brazilian,

@@ -28,7 +28,7 @@ from typing import Literal, Optional
 import numpy as np
 from pydantic import Field
 
-from cdem.generator.case import Case, Loading
+from cdem.generator.case import Case
 from cdem.generator.loading import (
     LoadingPlan,
     base_ctx,
@@ -37,6 +37,7 @@ from cdem.generator.loading import (
     plan_start,
     wall_ctx,
 )
+from cdem.generator.loading_section import Loading
 from cdem.generator.render import num, render
 from cdem.postproc.figures import finish, pyplot
 from cdem.postproc.report import _fmt

@@ -12,7 +12,7 @@ from typing import Literal
 
 import numpy as np
 
-from cdem.generator.case import Case, Loading
+from cdem.generator.case import Case
 from cdem.generator.loading import (
     LoadingPlan,
     base_ctx,
@@ -21,6 +21,7 @@ from cdem.generator.loading import (
     slab_mass_centre,
     wall_ctx,
 )
+from cdem.generator.loading_section import Loading
 from cdem.generator.render import num, render
 from cdem.generator.specimen import Specimen
 from cdem.postproc.report import headline_uniaxial, plot_stress_strain, report_markdown

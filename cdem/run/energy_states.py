@@ -28,8 +28,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from cdem.run.bond_energy import BondStiffness, dashpot_power, elastic_state
 from cdem.bond_states import pair_keys
+from cdem.run.bond_energy import BondStiffness, dashpot_power, elastic_state
 
 SLIDING_TOLERANCE = 1e-6  # relative: a contact slides when |F_t| >= mu |F_n| (1 - this)
 COLUMNS = ["bond_energy_J", "contact_energy_normal_J", "contact_energy_tangential_J",
@@ -274,7 +274,12 @@ class EnergySampler:
         return out
 
     def sample(self, lmp, arrays: AtomArrays, bonds: dict | None) -> dict:
-        from lammps import LMP_STYLE_GLOBAL, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY, LMP_TYPE_VECTOR  # noqa: PLC0415
+        from lammps import (  # noqa: PLC0415
+            LMP_STYLE_GLOBAL,
+            LMP_STYLE_LOCAL,
+            LMP_TYPE_ARRAY,
+            LMP_TYPE_VECTOR,
+        )
 
         L = lmp._lmp
         nl = arrays.nlocal

@@ -13,8 +13,8 @@ import sys
 from pathlib import Path
 from typing import Iterable
 
-from cdem.generator.deck_guard import check_command, deck_commands
 from cdem.errors import EngineError, EngineMissing
+from cdem.generator.deck_guard import check_command, deck_commands
 
 _MPI_PRELOADED = False
 

@@ -20,11 +20,17 @@ from pathlib import Path
 
 import numpy as np
 
+from cdem.errors import CdemError
 from cdem.generator.deck_guard import check_command
 from cdem.generator.deck_guard import deck_commands as guarded_commands
-from cdem.errors import CdemError
 from cdem.io import write_bytes, write_json
-from cdem.run.liggghts import PROGRESS_FILE, Liggghts, mpi_finalize, unbuffered_stdout, worker_rank
+from cdem.run.liggghts import (
+    PROGRESS_FILE,
+    Liggghts,
+    mpi_finalize,
+    unbuffered_stdout,
+    worker_rank,
+)
 
 
 class StageFailed(Exception):

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from cdem.generator.case import Case, bending_geometry
+from cdem.generator.case import Case
+from cdem.generator.case_geometry import bending_geometry
 from cdem.generator.loading import LoadingPlan
 from cdem.generator.specimen import Specimen
 

@@ -8,8 +8,15 @@ from typing import Callable
 
 import numpy as np
 
-from cdem.generator.assembly import coordination, isotropic_stress, mould_overlaps, neighbour_pairs, solid_fraction
-from cdem.generator.case import Case, specimen_volume
+from cdem.generator.assembly import (
+    coordination,
+    isotropic_stress,
+    mould_overlaps,
+    neighbour_pairs,
+    solid_fraction,
+)
+from cdem.generator.case import Case
+from cdem.generator.case_geometry import specimen_volume
 from cdem.generator.grading import grading_error
 from cdem.generator.packing import PackingPlan, bond_packed, packing_masses
 from cdem.generator.reinforcement import steel_layout

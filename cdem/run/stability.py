@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cdem.generator.case import Case, with_changes
+from cdem.generator.case import Case
+from cdem.generator.case_file import with_changes
 from cdem.generator.loading import model_context
 from cdem.generator.render import header_context, num, render
 from cdem.generator.specimen import Specimen, read_folder_specimen
