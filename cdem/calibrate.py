@@ -33,9 +33,9 @@ from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
-import tomli_w
 
 from cdem import __version__
+from cdem.calibration_files import calibrated_case, calibration_report, micro_parameters
 from cdem.errors import CdemError
 from cdem.generator.case_file import resolved_case_data
 from cdem.io import write_json, write_text
@@ -262,25 +262,39 @@ class Calibration:
     strain_rate: float | None = None  # 1/s, 2 x platen velocity / height of the compression test (default: the case's)
 
     def run(self) -> dict:
+        """Fit, write the calibrated case and the record (JSON and .md); returns the record."""
         t0 = time.time()
+        self._prepare()
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.log: list[dict] = []  # measured quantities per iteration
+        self.runs: list[dict] = []  # every virtual test run, for the folder's sweep table
+        self.tested: list[dict[str, dict]] = []  # per iteration, per test: test_record()
+        self.log_records: list[dict] = []
+        result = fit(self.targets, self.x0, self._respond, self.tolerance, self.max_iterations, self._on_iteration)
+        return self._write_record(result, t0)
+
+    def _prepare(self) -> None:
+        """The case with the fixed keys and start values applied, its parameters, cylinder and tests."""
         case = load_case(self.case_file)
         if case.specimen.shape == "bar" or case.bonds is None:
             raise CdemError(f"{self.case_file}: calibration needs a concrete case (grading, contacts, bonds)")
         data = resolved_case_data(self.case_file)
-        fixed = {k: v[0] for k, v in parse_sets(self.fixed or []).items()}
-        starts = {k: v[0] for k, v in parse_sets(self.start_values or []).items()}
-        fitted_keys = set(_micro(data)) - {"bonds.model"}
-        for k in starts:
+        self.fixed_values = {k: v[0] for k, v in parse_sets(self.fixed or []).items()}
+        self.starts = {k: v[0] for k, v in parse_sets(self.start_values or []).items()}
+        fitted_keys = set(micro_parameters(data)) - {"bonds.model"}
+        for k in self.starts:
             if k not in fitted_keys:
                 raise CdemError(f"--start {k}: only fitted parameters start elsewhere ({', '.join(sorted(fitted_keys))})")
-        for k, v in {**starts, **fixed}.items():
+        for k, v in {**self.starts, **self.fixed_values}.items():
             set_dotted(data, k, v)
+        fixed = self.fixed_values
         case = parse_case(copy.deepcopy(data), f"{self.case_file} with {fixed}" if fixed else self.case_file)
-        start = {"bond_modulus": case.bond_modulus, "contact_modulus": case.contact_modulus,
-                 "bond_ratio": case.bond_ratio, "contact_ratio": case.contact_ratio}
-        x0 = np.array([case.bond_modulus, case.bond_ratio, case.bonds.cohesion, case.bonds.tensile_strength])
-        base = dict(zip(PARAMS, x0))
-        geometry = rve_geometry(case, self.rve)
+        self.data, self.case = data, case
+        self.start = {"bond_modulus": case.bond_modulus, "contact_modulus": case.contact_modulus,
+                      "bond_ratio": case.bond_ratio, "contact_ratio": case.contact_ratio}
+        self.x0 = np.array([case.bond_modulus, case.bond_ratio, case.bonds.cohesion, case.bonds.tensile_strength])
+        self.base = dict(zip(PARAMS, self.x0))
+        self.geometry = rve_geometry(case, self.rve)
         if self.strain_rate is not None and not 1e-4 <= self.strain_rate <= 10.0:
             raise CdemError(f"--strain-rate must lie in [1e-4, 10] 1/s, got {self.strain_rate:g}")
         if self.ft_test not in ("direct", "brazilian", "both"):
@@ -288,149 +302,81 @@ class Calibration:
         tests = ["compression"] if {"E", "nu", "fc"} & set(self.targets) else []
         if "ft" in self.targets or self.ft_test == "both":
             tests += {"direct": ["tension"], "brazilian": ["brazilian"], "both": ["tension", "brazilian"]}[self.ft_test]
-        name = case.meta.name
-        self.out.mkdir(parents=True, exist_ok=True)
-        log: list[dict] = []
-        runs: list[dict] = []  # every virtual test run, for the folder's sweep table
-        tested: list[dict[str, dict]] = []  # per iteration, per test: test_record()
+        self.tests = tests
 
-        def respond(x: np.ndarray) -> dict[str, float]:
-            i = len(log)
-            variants = []
-            for test in tests:
-                d = virtual_case_data(data, test, geometry, f"{name}_cal{i:02d}_{test}")
-                if test == "compression" and self.strain_rate is not None:
-                    d["loading"]["platen_velocity"] = _round(0.5 * self.strain_rate * geometry[1])
-                set_params(d, start, base, x)
-                variants.append(Variant(d["meta"]["name"], d, self.out / f"iter{i:02d}" / test))
-            for v in variants:  # every iteration loads the specimens packed in the first one
-                packed = self.out / "iter00" / v.folder.name / "specimen"
-                if i > 0 and not (v.folder / "specimen").exists():
-                    shutil.copytree(packed, v.folder / "specimen")
-            records = run_variants(variants, jobs=len(variants), progress=self.progress, desc=f"calibration iteration {i}",
-                                   header=f"# virtual test of {self.case_file} (cdem calibrate)\n")
-            runs.extend({**r, "changes": {"iteration": i, "test": test, **dict(zip(PARAMS, map(float, x)))}}
-                        for test, r in zip(tests, records))
-            write_table(table_rows(runs), self.out)
-            measured: dict[str, float] = {}
-            tested.append({})
-            for test, r in zip(tests, records):
-                if r["status"] != "complete":
-                    raise CdemError(f"calibration iteration {i}, {test} test in {r['folder']}: {r['error']}")
-                tested[i][test] = test_record(test, r["summary"], case.meta.seed)
-                measured.update(measured_quantities(test, r["summary"]))
-                measured[f"wall_time_{test}_s"] = r["summary"]["wall_time_s"]
-                measured.setdefault("n_particles", r["summary"]["n_particles"])
-            if self.ft_test == "brazilian":
-                measured["ft"] = measured["ft_sp"]  # the splitting strength stands for ft
-            if "fc" in measured and "ft" in measured:
-                measured["fc_over_ft"] = measured["fc"] / measured["ft"]
-            log.append(measured)
-            return measured
+    def _variants(self, i: int, x: np.ndarray) -> list[Variant]:
+        """Iteration ``i``'s virtual tests at parameters ``x``; after the first they load its specimens."""
+        variants = []
+        for test in self.tests:
+            d = virtual_case_data(self.data, test, self.geometry, f"{self.case.meta.name}_cal{i:02d}_{test}")
+            if test == "compression" and self.strain_rate is not None:
+                d["loading"]["platen_velocity"] = _round(0.5 * self.strain_rate * self.geometry[1])
+            set_params(d, self.start, self.base, x)
+            variants.append(Variant(d["meta"]["name"], d, self.out / f"iter{i:02d}" / test))
+        for v in variants:  # every iteration loads the specimens packed in the first one
+            packed = self.out / "iter00" / v.folder.name / "specimen"
+            if i > 0 and not (v.folder / "specimen").exists():
+                shutil.copytree(packed, v.folder / "specimen")
+        return variants
 
-        def on_iteration(rec: dict) -> None:
-            write_json(self.out / "calibration.partial.json", {"targets": self.targets, "iterations": log_records + [rec]})
-            log_records.append(rec)
+    def _respond(self, x: np.ndarray) -> dict[str, float]:
+        """Run one iteration's virtual tests at ``x``; the macro quantities they measured."""
+        i = len(self.log)
+        tests = self.tests
+        records = run_variants(self._variants(i, x), jobs=len(tests), progress=self.progress,
+                               desc=f"calibration iteration {i}", header=f"# virtual test of {self.case_file} (cdem calibrate)\n")
+        self.runs.extend({**r, "changes": {"iteration": i, "test": test, **dict(zip(PARAMS, map(float, x)))}}
+                         for test, r in zip(tests, records))
+        write_table(table_rows(self.runs), self.out)
+        measured: dict[str, float] = {}
+        self.tested.append({})
+        for test, r in zip(tests, records):
+            if r["status"] != "complete":
+                raise CdemError(f"calibration iteration {i}, {test} test in {r['folder']}: {r['error']}")
+            self.tested[i][test] = test_record(test, r["summary"], self.case.meta.seed)
+            measured.update(measured_quantities(test, r["summary"]))
+            measured[f"wall_time_{test}_s"] = r["summary"]["wall_time_s"]
+            measured.setdefault("n_particles", r["summary"]["n_particles"])
+        if self.ft_test == "brazilian":
+            measured["ft"] = measured["ft_sp"]  # the splitting strength stands for ft
+        if "fc" in measured and "ft" in measured:
+            measured["fc_over_ft"] = measured["fc"] / measured["ft"]
+        self.log.append(measured)
+        return measured
 
-        log_records: list[dict] = []
-        result = fit(self.targets, x0, respond, self.tolerance, self.max_iterations, on_iteration)
-        fitted = copy.deepcopy(data)
-        set_params(fitted, start, base, np.array([result["params"][p] for p in PARAMS]))
+    def _on_iteration(self, rec: dict) -> None:
+        write_json(self.out / "calibration.partial.json", {"targets": self.targets, "iterations": self.log_records + [rec]})
+        self.log_records.append(rec)
+
+    def _command(self) -> str:
+        """The command line that repeats this calibration."""
+        return (f"cdem calibrate {self.case_file} --targets " + ",".join(f"{k}={v:g}" for k, v in self.targets.items())
+                + "".join(f" --set {k}={v}" for k, v in self.fixed_values.items()) + f" --rve {self.rve} --ft-test {self.ft_test}"
+                + "".join(f" --start {k}={v}" for k, v in self.starts.items())
+                + (f" --strain-rate {self.strain_rate:g}" if self.strain_rate is not None else "")
+                + f" --tolerance {self.tolerance} --max-iterations {self.max_iterations}")
+
+    def _write_record(self, result: dict, t0: float) -> dict:
+        """The calibrated case and the record of the fit (calibration.json and .md)."""
+        name, fixed = self.case.meta.name, self.fixed_values
+        fitted = copy.deepcopy(self.data)
+        set_params(fitted, self.start, self.base, np.array([result["params"][p] for p in PARAMS]))
         case_path = Path(self.case_out) if self.case_out else self.out / f"{name}_calibrated.toml"
         record_path = Path(self.record_out) if self.record_out else self.out / "calibration.json"
-        overrides = calibrated_case(self.case_file, case_path, record_path, fitted, fixed, name, self.targets, result)
-        write_text(case_path, overrides)
+        write_text(case_path, calibrated_case(self.case_file, case_path, record_path, fitted, fixed, name, self.targets, result))
         load_case(case_path)  # the written case is valid
-        command = (f"cdem calibrate {self.case_file} --targets " + ",".join(f"{k}={v:g}" for k, v in self.targets.items())
-                   + "".join(f" --set {k}={v}" for k, v in fixed.items()) + f" --rve {self.rve} --ft-test {self.ft_test}"
-                   + "".join(f" --start {k}={v}" for k, v in starts.items())
-                   + (f" --strain-rate {self.strain_rate:g}" if self.strain_rate is not None else "")
-                   + f" --tolerance {self.tolerance} --max-iterations {self.max_iterations}")
         record = {
-            "case": str(self.case_file), "command": command, "calibrated_case": str(case_path), "targets": self.targets,
-            "achieved": {k: v for k, v in result["measured"].items() if not k.startswith("wall_time")},
+            "case": str(self.case_file), "command": self._command(), "calibrated_case": str(case_path),
+            "targets": self.targets, "achieved": {k: v for k, v in result["measured"].items() if not k.startswith("wall_time")},
             "relative_errors": result["relative_errors"], "converged": result["converged"],
             "tolerance": self.tolerance, "best_iteration": result["best_iteration"],
-            "parameters": _micro(fitted), "fixed": fixed, "rve": {"diameter_m": geometry[0], "height_m": geometry[1],
-                                                                    "tests": tests},
+            "parameters": micro_parameters(fitted), "fixed": fixed,
+            "rve": {"diameter_m": self.geometry[0], "height_m": self.geometry[1], "tests": self.tests},
             "method": "multivariate secant (Broyden) iteration in log space, started from micro-macro sensitivities",
-            "virtual_tests": tested[result["best_iteration"]], "toolkit_version": __version__,
+            "virtual_tests": self.tested[result["best_iteration"]], "toolkit_version": __version__,
             "iterations": result["iterations"], "wall_time_s": time.time() - t0, "cores": os.cpu_count(),
         }
         write_json(record_path, record)
         write_text(record_path.with_suffix(".md"), calibration_report(record))
         (self.out / "calibration.partial.json").unlink(missing_ok=True)
         return record
-
-
-def _micro(data: dict[str, Any]) -> dict[str, Any]:
-    b, c = data["bonds"], data.get("contacts", {})
-    return {"bonds.model": b.get("model", "bpm"), "bonds.young_modulus": b.get("young_modulus"),
-            "bonds.stiffness_ratio": b.get("stiffness_ratio"), "bonds.tensile_strength": b["tensile_strength"],
-            "bonds.cohesion": b["cohesion"], "contacts.young_modulus": c.get("young_modulus"),
-            "contacts.stiffness_ratio": c.get("stiffness_ratio")}
-
-
-def calibrated_case(case_file: str, case_path: Path, record_path: Path, fitted: dict, fixed: dict, name: str,
-                    targets: dict, result: dict) -> str:
-    """The calibrated case as a ``meta.base`` file over the original: only the fitted (and fixed) keys,
-    and ``meta.calibration`` naming the record."""
-    rel = os.path.relpath(Path(case_file).resolve(), case_path.resolve().parent)
-    rec = os.path.relpath(record_path.resolve(), case_path.resolve().parent)
-    over: dict[str, Any] = {"meta": {"base": rel, "name": case_path.stem, "calibration": rec,
-                                     "description": f"{fitted['meta'].get('description', name)}, calibrated by cdem calibrate"}}
-    for k in fixed:
-        set_dotted(over, k, fixed[k])
-    for dotted, v in _micro(fitted).items():
-        if dotted != "bonds.model" and v is not None:
-            set_dotted(over, dotted, v)
-    ach = ", ".join(f"{k} {result['measured'][k]:.4g} ({result['relative_errors'][k]:+.1%})" for k in result["relative_errors"])
-    head = (f"# {case_file} with micro parameters fitted by `cdem calibrate` to "
-            + ", ".join(f"{k} = {v:g}" for k, v in targets.items())
-            + f".\n# Achieved on the calibration cylinder: {ach}.\n")
-    return head + tomli_w.dumps(over)
-
-
-def calibration_report(rec: dict) -> str:
-    """calibration.md: targets, each iteration's parameters and responses, final errors."""
-    t = rec["targets"]
-    lines = [f"# Calibration of {rec['case']}", "",
-             f"Method: {rec['method']}; tolerance {rec['tolerance']:.0%}; "
-             f"{'converged' if rec['converged'] else 'NOT converged'} (best iteration {rec['best_iteration']}).",
-             f"Calibration cylinder: {rec['rve']['diameter_m'] * 1e3:.0f} x {rec['rve']['height_m'] * 1e3:.0f} mm, "
-             f"tests {', '.join(rec['rve']['tests'])}; wall time {rec['wall_time_s'] / 60:.1f} min.",
-             f"Calibrated case: `{rec['calibrated_case']}`. Command: `{rec.get('command', '')}`.",
-             "Every virtual test run: `sweep.csv` / `sweep.md` in this folder.", "",
-             "| iteration | E_b GPa | kn/ks | c MPa | sigma_t MPa | E GPa | nu | fc MPa | ft MPa | fc/ft | max error |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for it in rec["iterations"]:
-        p, m = it["params"], it["measured"]
-
-        def g(key, scale=1.0, fmt=".3g"):
-            return format(m[key] / scale, fmt) if key in m else ""
-
-        lines.append(f"| {it['iteration']} | {p['modulus'] / 1e9:.3g} | {p['stiffness_ratio']:.3g} | {p['cohesion'] / 1e6:.3g} | "
-                     f"{p['tensile_strength'] / 1e6:.3g} | {g('E', 1e9)} | {g('nu')} | {g('fc', 1e6)} | {g('ft', 1e6)} | "
-                     f"{g('fc_over_ft')} | {it['max_abs_error']:.1%} |")
-    lines += ["", "| target | wanted | achieved | error |", "|---|---|---|---|"]
-    for k, v in t.items():
-        lines.append(f"| {k} | {v:.4g} | {rec['achieved'][k]:.4g} | {rec['relative_errors'][k]:+.1%} |")
-    lines += ["", "Fitted micro parameters:", ""] + [f"- `{k}` = {v}" for k, v in rec["parameters"].items()]
-    tests = rec.get("virtual_tests", {})
-    if tests:
-        lines += ["", f"The final virtual tests (iteration {rec['best_iteration']}), at their peak:", "",
-                  "| test | particles | bonds | strain at peak (platen) | gauge strain at peak | secant at peak / initial secant "
-                  "| bonds broken at peak | specimen hash | specimen fingerprint | cdem |",
-                  "|---|---|---|---|---|---|---|---|---|---|"]
-        for test, t in tests.items():
-            def f(key, fmt):
-                return "" if t.get(key) is None else format(t[key], fmt)
-
-            lines.append(f"| {test} | {t.get('n_particles')} | {t.get('n_bonds')} | {f('strain_at_peak', '.3e')} | "
-                         f"{f('gauge_strain_at_peak', '.3e')} | {f('peak_to_initial_secant_ratio', '.3f')} | "
-                         f"{f('broken_fraction_at_peak', '.1%')} | `{t.get('specimen_hash')}` | `{t.get('specimen_fingerprint')}` "
-                         f"| {t.get('toolkit_version')} |")
-        lines += ["", "The initial secant is at 40 % of the peak (the E above); for C30/37 concrete EN 1992-1-1 Table 3.1 "
-                  "gives a secant at the peak of about 0.52 of it (fcm 38 MPa / strain 2.2e-3 / Ecm 33 GPa) and a strain "
-                  "at the peak of 2.2e-3."]
-    return "\n".join(lines) + "\n"

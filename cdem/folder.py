@@ -21,6 +21,7 @@ import shutil
 from pathlib import Path
 
 from cdem.errors import RunFolderError
+from cdem.paths import RunPaths
 
 TOOLKIT = "concrete-dem"
 LOCK_NAME = ".lock"
@@ -44,7 +45,7 @@ def owns(name: str) -> bool:
 
 def read_marker(folder: Path) -> dict | None:
     """``run.json`` of a cdem run folder (None when absent); a foreign or corrupt one is an error."""
-    meta = folder / "run.json"
+    meta = RunPaths(folder).run
     if not meta.exists():
         return None
     try:
@@ -58,7 +59,7 @@ def read_marker(folder: Path) -> dict | None:
 
 def _specimen_marker(folder: Path) -> bool:
     try:
-        return "specimen_hash" in json.loads((folder / "specimen" / "specimen.json").read_text(encoding="utf-8"))
+        return "specimen_hash" in json.loads(RunPaths(folder).specimen_report.read_text(encoding="utf-8"))
     except (OSError, ValueError, UnicodeDecodeError, TypeError):
         return False
 
@@ -69,7 +70,7 @@ def foreign_entries(folder: Path) -> list[str]:
 
 
 def is_cdem_folder(folder: Path) -> bool:
-    return folder.is_dir() and ((folder / "run.json").exists() or _specimen_marker(folder))
+    return folder.is_dir() and (RunPaths(folder).run.exists() or _specimen_marker(folder))
 
 
 def check_writable(out: Path, case_file: Path) -> None:

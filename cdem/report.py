@@ -12,36 +12,30 @@ from cdem.folder import run_status
 from cdem.generator.case import Case
 from cdem.io import write_json, write_text
 from cdem.labtests import lab_test, load_case
+from cdem.paths import RunPaths
 from cdem.postproc.broken import read_broken_bonds
 from cdem.postproc.history import read_history, read_json
-from cdem.postproc.report import _history_timestep, incomplete_banner, write_html
-
-# what summary.json records of the run beside the test's own summary, written by the runner and kept by a report
-PROVENANCE = ("stress_rate_control", "specimen_hash", "specimen_fingerprint", "toolkit_version", "packing_wall_time_s",
-              "loading_wall_time_s")
+from cdem.postproc.report_common import history_timestep, incomplete_banner, write_html
+from cdem.records import LoadingHistory, Provenance, RunFacts
 
 
-def build_summary(case: Case, history: dict, specimen: dict, *, ranks: int, wall_time_s: float | None, n_bonds: int,
-                  folder: Path, provenance: dict[str, Any]) -> dict[str, Any]:
-    """summary.json: the lab test's summary of ``history`` (rows, stop reason, time step, steps, broken
-    bonds) on the ``specimen`` report, then the run's ``provenance`` (the PROVENANCE keys it has)."""
-    summary = lab_test(case).summarize(case, history, specimen, ranks, wall_time_s, n_bonds, folder)
-    summary.update({k: provenance[k] for k in PROVENANCE if provenance.get(k) is not None})
-    return summary
+def build_summary(case: Case, run: RunFacts, provenance: Provenance) -> dict[str, Any]:
+    """summary.json: the lab test's summary of the run, then the run's provenance (the keys it has)."""
+    return {**lab_test(case).summarize(case, run), **provenance.as_dict()}
 
 
 def folder_history(folder: Path, old: dict, status: str):
-    """(history table, the history as the summary reads it) of a run folder, also of one that ended early."""
+    """(history table, the loading history as the summary reads it) of a run folder, also of one that ended early."""
     df = read_history(folder)
-    history = {
-        "rows": df.to_dict("records"),
-        "stop_reason": (old.get("stop_reason") if old.get("stop_reason") not in (None, "unknown")
-                        else status if status in ("interrupted", "failed", "running") else "unknown"),
-        "timestep_s": old.get("timestep_s") or _history_timestep(df),
-        "steps": int(df["step"].iloc[-1] - df["step"].iloc[0]),
-        "broken": read_broken_bonds(folder / "broken_bonds.dump"),
-        "n_bearing_bonds": old.get("n_bearing_bonds", 0),
-    }
+    history = LoadingHistory(
+        rows=df.to_dict("records"),
+        stop_reason=(old.get("stop_reason") if old.get("stop_reason") not in (None, "unknown")
+                     else status if status in ("interrupted", "failed", "running") else "unknown"),
+        timestep_s=old.get("timestep_s") or history_timestep(df),
+        steps=int(df["step"].iloc[-1] - df["step"].iloc[0]),
+        broken=read_broken_bonds(RunPaths(folder).broken_bonds),
+        n_bearing_bonds=old.get("n_bearing_bonds", 0),
+    )
     return df, history
 
 
@@ -49,21 +43,22 @@ def make_report(folder: str | Path) -> dict:
     """Write the folder's summary.json, figure(s), report.md and report.html; returns the summary."""
     folder = Path(folder)
     status = run_status(folder)
-    case = load_case(folder / "case.toml")
+    case = load_case(RunPaths(folder).case)
     lab = lab_test(case)
-    specimen = read_json(folder, "specimen/specimen.json")
-    old = read_json(folder, "summary.json") if (folder / "summary.json").exists() else {}
-    run = read_json(folder, "run.json")
+    specimen = read_json(folder, RunPaths.SPECIMEN_REPORT)
+    old = read_json(folder, RunPaths.SUMMARY) if RunPaths(folder).summary.exists() else {}
+    run = read_json(folder, RunPaths.RUN)
     df, history = folder_history(folder, old, status)
-    provenance = {**old, "packing_wall_time_s": old.get("packing_wall_time_s") or specimen.get("wall_time_s")}
-    summary = build_summary(case, history, specimen, ranks=run.get("ranks", 1),
-                            wall_time_s=old.get("wall_time_s") or run.get("wall_time_s"), n_bonds=specimen["n_bonds"],
-                            folder=folder, provenance=provenance)
+    provenance = Provenance.of_summary(old)
+    provenance.packing_wall_time_s = provenance.packing_wall_time_s or specimen.get("wall_time_s")
+    facts = RunFacts(history, specimen, n_bonds=specimen["n_bonds"], ranks=run.get("ranks", 1),
+                     wall_time_s=old.get("wall_time_s") or run.get("wall_time_s"), folder=folder)
+    summary = build_summary(case, facts, provenance)
     summary["run_status"] = status
     summary["complete"] = status == "complete"
-    write_json(folder / "summary.json", summary)
+    write_json(RunPaths(folder).summary, summary)
     text = incomplete_banner(status, int(df["step"].iloc[-1])) + lab.report(df, summary, specimen, folder)
-    write_text(folder / "report.md", text)
+    write_text(RunPaths(folder).report, text)
     if lab.concrete_analyses and (folder / "dumps" / "atoms.initial.dump").exists():
         from cdem.postproc.analysis import analyse_run  # noqa: PLC0415
         from cdem.postproc.analysis_report import analysis_markdown  # noqa: PLC0415
@@ -71,10 +66,10 @@ def make_report(folder: str | Path) -> dict:
 
         summary.update(analyse_run(folder))  # writes the VTK series too
         render_picture(folder, None, folder / "particles_end.png")
-        write_json(folder / "summary.json", summary)
+        write_json(RunPaths(folder).summary, summary)
         compares = sorted(p.name for p in folder.glob("compare_*.png"))
-        write_text(folder / "report.md", text + analysis_markdown(summary, compares, lab.findings))
-    write_html(folder / "report.md", folder / "report.html")
+        write_text(RunPaths(folder).report, text + analysis_markdown(summary, compares, lab.findings))
+    write_html(RunPaths(folder).report, RunPaths(folder).report_html)
     return summary
 
 
@@ -83,5 +78,5 @@ def compare_run(folder: str | Path, csv_path: str | Path) -> dict:
     (cdem.postproc.compare.compare_with_experiment); writes compare_<name>.png and .json in the folder."""
     from cdem.postproc.compare import compare_with_experiment  # noqa: PLC0415
 
-    case = load_case(Path(folder) / "case.toml")
+    case = load_case(RunPaths(Path(folder)).case)
     return compare_with_experiment(folder, csv_path, lab_test(case).curve)

@@ -34,6 +34,7 @@ from cdem.io import write_json, write_text
 
 # summary keys tabulated per test (when present)
 from cdem.labtests import LAB_TESTS, lab_test, load_case
+from cdem.paths import RunPaths
 
 
 @dataclass
@@ -166,7 +167,7 @@ def run_variants(variants: list[Variant], jobs: int | None = None, ranks: int = 
         bar.update(len(first) - len(todo))
         for v in variants:
             src = first[hashes[v.name]]
-            if v is not src and src.name not in records and not (v.folder / "specimen" / "specimen.json").exists():
+            if v is not src and src.name not in records and not RunPaths(v.folder).specimen_report.exists():
                 shutil.copytree(src.folder / "specimen", v.folder / "specimen", dirs_exist_ok=True)
         todo = {}
         for v in variants:
@@ -185,12 +186,12 @@ def run_variants(variants: list[Variant], jobs: int | None = None, ranks: int = 
 
 
 def _complete(folder: Path) -> bool:
-    meta = folder / "run.json"
+    meta = RunPaths(folder).run
     return meta.exists() and json.loads(meta.read_text()).get("status") in ("complete", "specimen")
 
 
 def _record(v: Variant) -> dict[str, Any]:
-    summary = json.loads((v.folder / "summary.json").read_text())
+    summary = json.loads(RunPaths(v.folder).summary.read_text())
     return {"name": v.name, "folder": str(v.folder), "changes": v.changes, "status": "complete", "summary": summary,
             "error": None}
 

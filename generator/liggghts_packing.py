@@ -120,23 +120,9 @@ def plan_liggghts_packing(case: Case, case_file: str, case_hash: str) -> Liggght
     rho = case.material.density * p.density_scale
     poisson = 0.25
     dt = hertz_timestep(r_min, rho, lg.young_modulus, poisson, p.timestep_safety)
-    chunk = lg.check_every  # the hold's chunks must end on multiples of check_every steps (fix ave/time)
     plate = max(2.0 * edge, 0.05 * min(hx, hy) * 2.0)  # platen thickness, m
     solid = float(np.sum(4.0 / 3.0 * np.pi * radii**3))  # m^3
-    if grow:  # inserted at reduced radii into the closed mould, grown to full size (still loose), then compacted
-        scale = (lg.insertion_fraction / lg.growth_fraction) ** (1.0 / 3.0)
-        fill_height = solid / (lg.growth_fraction * area)
-        z_top0 = z_bottom + fill_height  # the top platen closes the mould while the particles grow
-        growth_steps = p.growth_increments * p.steps_per_increment
-        settle_steps = p.steps_per_increment  # relaxation at full size, platen held
-    else:  # inserted loose above the bottom platen, settled under gravity, compacted by the servo
-        scale = 1.0
-        fill_height = solid / (lg.insertion_fraction * area)
-        z_top0 = z_bottom + fill_height + 0.5 * r_max  # lower face of the top platen at the start
-        growth_steps = 0
-        settle_steps = int(math.ceil(3.0 * math.sqrt(2.0 * fill_height / 9.81) / dt))  # three fall times
-    # the insertions take one step each: the last run before the hold ends on a multiple of a chunk
-    settle_steps += (-(len(templates) + growth_steps + settle_steps)) % chunk
+    scale, fill_height, z_top0, settle_steps = _filling(case, area, solid, dt, r_max, len(templates))
     z_fill = z_bottom + fill_height
     z_mould = z_top0 + plate + 2.0 * r_max
     wall = plate
@@ -144,12 +130,9 @@ def plan_liggghts_packing(case: Case, case_file: str, case_hash: str) -> Liggght
     stress = lg.servo_stress if lg.servo_stress is not None else (
         0.5 * p.locked_in_stress_fraction * case.material.compressive_strength)
     force = stress * area
-    seeds = primes(case.meta.seed, 3 * len(templates))
     margin = 2.0 * r_max + wall
-    cum = np.cumsum([t.count for t in templates])
-    rows = [{"i": k + 1, "radius": repr(scale * t.radius), "count": t.count, "total": int(cum[k]),
-             "seed_template": seeds[3 * k], "seed_distribution": seeds[3 * k + 1], "seed_insert": seeds[3 * k + 2]}
-            for k, t in enumerate(templates)]
+    rows = _template_rows(case, templates, scale)
+    n_particles = rows[-1]["total"]
     if s.shape == "cylinder":
         fill_region = f"cylinder z 0.0 0.0 {num(hx)} {num(z_bottom)} {num(z_fill)}"
     else:
@@ -162,7 +145,7 @@ def plan_liggghts_packing(case: Case, case_file: str, case_hash: str) -> Liggght
         friction=num(lg.friction), timestep=num(dt), density=num(rho), templates=rows, fill_region=fill_region,
         top_centre=num(z_top0 + plate / 2.0), target_force=num(force), servo_velocity=num(lg.servo_velocity),
         contact_velocity=num(lg.servo_contact_velocity), servo_ratio=num(lg.servo_contact_velocity * dt / r_min),
-        thermo_every=lg.check_every, n_particles=int(cum[-1]), settle_steps=settle_steps,
+        thermo_every=lg.check_every, n_particles=n_particles, settle_steps=settle_steps,
         average_every=max(1, lg.check_every // 100), average_count=min(100, lg.check_every),
         compaction=lg.compaction, scale=num(scale), growth_increments=p.growth_increments,
         steps_per_increment=p.steps_per_increment, growth_factor=repr((1.0 / scale) ** (1.0 / p.growth_increments)),
@@ -175,8 +158,41 @@ def plan_liggghts_packing(case: Case, case_file: str, case_hash: str) -> Liggght
     ctx["fixed_meshes"] = [name[:-4] for name in meshes if name != "top.stl"]
     deck = render("liggghts", "pack.lig.j2", ctx)
     hold = {"tolerance": lg.servo_tolerance, "window": lg.hold_window, "check_every": lg.check_every,
-            "max_steps": lg.max_steps, "n_particles": int(cum[-1])}
-    return LiggghtsPlan(deck, meshes, templates, int(cum[-1]), area, z_bottom, force, stress, dt, plate, hold)
+            "max_steps": lg.max_steps, "n_particles": n_particles}
+    return LiggghtsPlan(deck, meshes, templates, n_particles, area, z_bottom, force, stress, dt, plate, hold)
+
+
+def _filling(case: Case, area: float, solid: float, dt: float, r_max: float, n_templates: int):
+    """(radius scale at insertion, fill height m, the top platen's first z m, settling steps) of the
+    compaction: 'grow' inserts at reduced radii into the closed mould and grows them to full size (still
+    loose) before the servo compacts; 'gravity' inserts loose above the bottom platen and lets them settle."""
+    p, lg = case.packing, case.packing.liggghts
+    z_bottom = -case.specimen.half_extents()[2]
+    if lg.compaction == "grow":
+        scale = (lg.insertion_fraction / lg.growth_fraction) ** (1.0 / 3.0)
+        fill_height = solid / (lg.growth_fraction * area)
+        z_top0 = z_bottom + fill_height  # the top platen closes the mould while the particles grow
+        growth_steps = p.growth_increments * p.steps_per_increment
+        settle_steps = p.steps_per_increment  # relaxation at full size, platen held
+    else:
+        scale = 1.0
+        fill_height = solid / (lg.insertion_fraction * area)
+        z_top0 = z_bottom + fill_height + 0.5 * r_max  # lower face of the top platen at the start
+        growth_steps = 0
+        settle_steps = int(math.ceil(3.0 * math.sqrt(2.0 * fill_height / 9.81) / dt))  # three fall times
+    # the insertions take one step each: the last run before the hold ends on a multiple of a chunk (the
+    # hold's chunks must end on multiples of check_every steps, fix ave/time)
+    settle_steps += (-(n_templates + growth_steps + settle_steps)) % lg.check_every
+    return scale, fill_height, z_top0, settle_steps
+
+
+def _template_rows(case: Case, templates, scale: float) -> list[dict]:
+    """The deck's particle templates: radius (m, at insertion), count, running total and three seeds each."""
+    seeds = primes(case.meta.seed, 3 * len(templates))
+    cum = np.cumsum([t.count for t in templates])
+    return [{"i": k + 1, "radius": repr(scale * t.radius), "count": t.count, "total": int(cum[k]),
+             "seed_template": seeds[3 * k], "seed_distribution": seeds[3 * k + 1], "seed_insert": seeds[3 * k + 2]}
+            for k, t in enumerate(templates)]
 
 
 def _meshes(shape: str, hx: float, hy: float, z_bottom: float, z_top0: float, z_mould: float, plate: float,

@@ -109,61 +109,10 @@ def model_context(case: Case, spec: Specimen, bearing: bool = False) -> tuple[di
     tm = spec.type_map
     reps, rho = _type_radius_density(spec)
     steel_t = set(range(tm.n_concrete + 1, tm.n_types + 1))
-    contacts = []
-    contact_by_pair: dict[tuple[int, int], object] = {}
-    for i, j in type_pairs(tm.n_types):
-        ra, rb = reps[i - 1], reps[j - 1]
-        si, sj = i in steel_t, j in steel_t
-        if not si and not sj:
-            c = contact_coeffs(ra, rb, case.contact_modulus, case.contact_ratio, case.contacts.friction,
-                               case.contacts.damping_ratio, rho[i - 1], rho[j - 1])
-        elif si and sj:
-            st = case.steel
-            c = contact_coeffs(ra, rb, st.young_modulus, 2.0 * (1.0 + st.poisson_ratio), 0.0, st.damping_ratio,
-                               rho[i - 1], rho[j - 1])
-        else:
-            f = case.interface
-            c = contact_coeffs(ra, rb, f.young_modulus, f.stiffness_ratio, f.friction, f.damping_ratio,
-                               rho[i - 1], rho[j - 1])
-        mu_r = case.contacts.rolling_friction if not si and not sj else None
-        # rolling resistance (sds: k_roll N/m, gamma_roll, mu_r) and twisting from the tangential model (marshall)
-        extra = f" rolling sds {num(c.kt)} 0.0 {num(mu_r)} twisting marshall" if mu_r else ""
-        contacts.append({"i": i, "j": j, "kn": num(c.kn), "eta": num(c.eta), "kt": num(c.kt), "friction": num(c.friction),
-                         "extra": extra})
-        contact_by_pair[(i, j)] = c
-
+    contacts, contact_by_pair = _contact_coefficients(case, tm, reps, rho, steel_t)
     lengths = np.linalg.norm(spec.x[spec.bonds[:, 0]] - spec.x[spec.bonds[:, 1]], axis=1) if len(spec.bonds) else np.empty(0)
-    bonds, table = [], []
-    kinds = tm.bond_kinds(bearing)
     own_style = case.own_bond_style
-    for k, (kind, i, j) in enumerate(kinds, start=1):
-        ra, rb = reps[i - 1], reps[j - 1]
-        if own_style:
-            b = _cdem_kind_coeffs(case, kind)
-            style = "cdem"
-        elif kind in ("concrete", "bearing"):
-            f = BEARING_STRENGTH_FACTOR if kind == "bearing" else 1.0
-            b = bond_coeffs(ra, rb, case.bond_modulus, case.bond_ratio, case.bonds.radius_multiplier,
-                            f * case.bonds.tensile_strength, f * case.bonds.cohesion, case.bond_damping,
-                            rho[i - 1], rho[j - 1])
-            style = "bpm/rotational"
-        elif kind == "interface":
-            f = case.interface
-            b = bond_coeffs(ra, rb, f.young_modulus, f.stiffness_ratio, 1.0, f.tensile_strength, f.cohesion,
-                            f.damping_ratio, rho[i - 1], rho[j - 1])
-            style = "bpm/rotational"
-        else:
-            st = case.steel
-            sel = spec.bond_types == k
-            pitch = float(np.median(lengths[sel])) if sel.any() else ra + rb
-            ma = 4.0 / 3.0 * math.pi * ra**3 * rho[i - 1]
-            mb = 4.0 / 3.0 * math.pi * rb**3 * rho[j - 1]
-            b = steel_bond_coeffs(ra, rb, pitch, st.young_modulus, st.yield_strength, st.fracture_strain,
-                                  st.damping_ratio, ma, mb)
-            style = "bpm/spring/plastic"
-        bonds.append({"type": k, "style": style, "args": " ".join(num(v) for v in b.args())})
-        table.append({"bond_type": k, "kind": kind, "types": [i, j], "radius_a_m": float(ra), "radius_b_m": float(rb),
-                      "style": style, **b.__dict__})
+    bonds, table = _bond_coefficients(case, spec, bearing, reps, rho, lengths)
     # in bond style cdem bonded pairs keep their contact; steel spheres of a bar overlap (pitch < diameter),
     # so steel never touches steel there: its bonds carry it
     exclude = [(i, j) for i, j in type_pairs(tm.n_types) if i in steel_t and j in steel_t] if own_style else []
@@ -192,6 +141,71 @@ def model_context(case: Case, spec: Specimen, bearing: bool = False) -> tuple[di
         "skin": num(max(0.2 * float(spec.r.min()), 1.5 * (case.bonds.gap if case.bonds is not None else 0.0))),
     }
     return ctx, table, stiffness
+
+
+def _contact_coefficients(case: Case, tm, reps: np.ndarray, rho: np.ndarray, steel_t: set[int]):
+    """(the deck's pair coefficient rows, the contact coefficients by type pair): concrete-concrete from
+    [contacts], steel-steel from [steel], steel-concrete from [interface]."""
+    contacts = []
+    contact_by_pair: dict[tuple[int, int], object] = {}
+    for i, j in type_pairs(tm.n_types):
+        ra, rb = reps[i - 1], reps[j - 1]
+        si, sj = i in steel_t, j in steel_t
+        if not si and not sj:
+            c = contact_coeffs(ra, rb, case.contact_modulus, case.contact_ratio, case.contacts.friction,
+                               case.contacts.damping_ratio, rho[i - 1], rho[j - 1])
+        elif si and sj:
+            st = case.steel
+            c = contact_coeffs(ra, rb, st.young_modulus, 2.0 * (1.0 + st.poisson_ratio), 0.0, st.damping_ratio,
+                               rho[i - 1], rho[j - 1])
+        else:
+            f = case.interface
+            c = contact_coeffs(ra, rb, f.young_modulus, f.stiffness_ratio, f.friction, f.damping_ratio,
+                               rho[i - 1], rho[j - 1])
+        mu_r = case.contacts.rolling_friction if not si and not sj else None
+        # rolling resistance (sds: k_roll N/m, gamma_roll, mu_r) and twisting from the tangential model (marshall)
+        extra = f" rolling sds {num(c.kt)} 0.0 {num(mu_r)} twisting marshall" if mu_r else ""
+        contacts.append({"i": i, "j": j, "kn": num(c.kn), "eta": num(c.eta), "kt": num(c.kt), "friction": num(c.friction),
+                         "extra": extra})
+        contact_by_pair[(i, j)] = c
+    return contacts, contact_by_pair
+
+
+def _bond_coefficients(case: Case, spec: Specimen, bearing: bool, reps: np.ndarray, rho: np.ndarray,
+                       lengths: np.ndarray) -> tuple[list[dict], list[dict]]:
+    """(the deck's bond coefficient rows, the bond table) per bond type: the toolkit's bond style cdem, or
+    bpm/rotational for concrete, bearing and interface bonds and bpm/spring/plastic for steel."""
+    bonds, table = [], []
+    own_style = case.own_bond_style
+    for k, (kind, i, j) in enumerate(spec.type_map.bond_kinds(bearing), start=1):
+        ra, rb = reps[i - 1], reps[j - 1]
+        if own_style:
+            b = _cdem_kind_coeffs(case, kind)
+            style = "cdem"
+        elif kind in ("concrete", "bearing"):
+            f = BEARING_STRENGTH_FACTOR if kind == "bearing" else 1.0
+            b = bond_coeffs(ra, rb, case.bond_modulus, case.bond_ratio, case.bonds.radius_multiplier,
+                            f * case.bonds.tensile_strength, f * case.bonds.cohesion, case.bond_damping,
+                            rho[i - 1], rho[j - 1])
+            style = "bpm/rotational"
+        elif kind == "interface":
+            f = case.interface
+            b = bond_coeffs(ra, rb, f.young_modulus, f.stiffness_ratio, 1.0, f.tensile_strength, f.cohesion,
+                            f.damping_ratio, rho[i - 1], rho[j - 1])
+            style = "bpm/rotational"
+        else:
+            st = case.steel
+            sel = spec.bond_types == k
+            pitch = float(np.median(lengths[sel])) if sel.any() else ra + rb
+            ma = 4.0 / 3.0 * math.pi * ra**3 * rho[i - 1]
+            mb = 4.0 / 3.0 * math.pi * rb**3 * rho[j - 1]
+            b = steel_bond_coeffs(ra, rb, pitch, st.young_modulus, st.yield_strength, st.fracture_strain,
+                                  st.damping_ratio, ma, mb)
+            style = "bpm/spring/plastic"
+        bonds.append({"type": k, "style": style, "args": " ".join(num(v) for v in b.args())})
+        table.append({"bond_type": k, "kind": kind, "types": [i, j], "radius_a_m": float(ra), "radius_b_m": float(rb),
+                      "style": style, **b.__dict__})
+    return bonds, table
 
 
 def _bond_stiffness(case: Case, spec: Specimen, table: list[dict], lengths: np.ndarray, contact_by_pair: dict,

@@ -116,26 +116,41 @@ def bond_packed(case: Case, x: np.ndarray, r: np.ndarray, types: np.ndarray, cla
     ``concrete_volume`` (m^3) is the volume the concrete fills, for the porosity. Returns the bonded
     specimen at true density and the part of the packing report that these steps decide.
     """
-    p, g = case.packing, case.grading
     conc = types <= tmap.n_concrete
     nconc = int(conc.sum())
+    r, overlap_shrink, z_packed = _remove_overlaps(case, x, r, conc)
+    pairs = _bond_pairs(case, x, r, conc, layout, nconc)
+    # 5. floaters: concrete particles without any partner (the steel is always kept)
+    keep = k_core(pairs, len(r), 1) | ~conc
+    index = -np.ones(len(r), dtype=int)
+    index[keep] = np.arange(int(keep.sum()))
+    live = keep[pairs[:, 0]] & keep[pairs[:, 1]]
+    bonds = index[pairs[live]]
+    x_k, r_k, t_k = x[keep], r[keep], types[keep]
+    spec = Specimen(x=x_k, r=r_k, types=t_k, classes=classes, density=case.material.density,
+                    bonds=bonds, bond_types=tmap.bond_type_of(t_k[bonds[:, 0]], t_k[bonds[:, 1]]),
+                    n_bond_types=len(tmap.bond_kinds()), type_map=tmap,
+                    steel_density=layout.density if layout is not None else np.empty(0))
+    report = _bonding_report(case, spec, conc[keep], nconc, z_packed[keep & conc], overlap_shrink, concrete_volume)
+    return spec, report
+
+
+def _remove_overlaps(case: Case, x: np.ndarray, r: np.ndarray, conc: np.ndarray):
+    """Step 4: (radii without the packing overlaps, each concrete particle's shrink / radius, the concrete
+    contact coordination of the packed state per particle).
+
+    Bonds carry the load from here on: the packing overlaps are removed so that a broken bond's contact
+    starts force-free, as PFC's reset of the linear contact force at bonding does (the engine's contact
+    law is absolute in the overlap). Each concrete particle shrinks by half its largest overlap with
+    concrete and by all of its largest overlap with steel (the steel keeps its size), which leaves every
+    such pair at least touching-free; the mean change is tiny, so grading and the coordination growth survive."""
     pairs, gaps = neighbour_pairs(x, r, case.bonds.gap)
-
-    def concrete_pairs(pp):
-        return pp[conc[pp[:, 0]] & conc[pp[:, 1]]]
-
-    # 4. bonds carry the load from here on: remove the packing overlaps so that a broken bond's contact
-    #    starts force-free, as PFC's reset of the linear contact force at bonding does (the engine's
-    #    contact law is absolute in the overlap). Each concrete particle shrinks by half its largest
-    #    overlap with concrete and by all of its largest overlap with steel (the steel keeps its size),
-    #    which leaves every such pair at least touching-free; the mean change is tiny, so grading and
-    #    the coordination growth survive.
-    touching_before = gaps <= 0.0
-    touching_before &= conc[pairs[:, 0]] | conc[pairs[:, 1]]
-    z_packed = coordination(concrete_pairs(pairs[touching_before]), len(r))  # concrete contacts of the packed state
+    touching = (gaps <= 0.0) & (conc[pairs[:, 0]] | conc[pairs[:, 1]])
+    tp = pairs[touching]
+    z_packed = coordination(tp[conc[tp[:, 0]] & conc[tp[:, 1]]], len(r))
     shrink = np.zeros(len(r))
-    if touching_before.any():
-        tp, tg = pairs[touching_before], -gaps[touching_before] * (1.0 + 1e-9)
+    if touching.any():
+        tg = -gaps[touching] * (1.0 + 1e-9)
         both = conc[tp[:, 0]] & conc[tp[:, 1]]
         np.maximum.at(shrink, tp[both, 0], tg[both] / 2.0)
         np.maximum.at(shrink, tp[both, 1], tg[both] / 2.0)
@@ -143,10 +158,12 @@ def bond_packed(case: Case, x: np.ndarray, r: np.ndarray, types: np.ndarray, cla
         owner = np.where(conc[tp[mixed, 0]], tp[mixed, 0], tp[mixed, 1])
         np.maximum.at(shrink, owner, tg[mixed])
     shrink[~conc] = 0.0
-    overlap_shrink = shrink[conc] / r[conc]
-    r = r - shrink
-    # bonds: concrete partners within bonds.gap, steel-concrete within interface.gap, the cage's own bonds
-    #        (with bonds.interaction_range gamma, also concrete pairs with D <= gamma (Ra + Rb))
+    return r - shrink, shrink[conc] / r[conc], z_packed
+
+
+def _bond_pairs(case: Case, x: np.ndarray, r: np.ndarray, conc: np.ndarray, layout, nconc: int) -> np.ndarray:
+    """The bonded pairs (k, 2): concrete partners within bonds.gap (with bonds.interaction_range gamma, also
+    concrete pairs with D <= gamma (Ra + Rb)), steel-concrete within interface.gap, the cage's own bonds."""
     gamma = case.bonds.interaction_range
     range_gap = (gamma - 1.0) * 2.0 * float(r[conc].max()) if gamma is not None else 0.0
     gap_all = max(case.bonds.gap, range_gap, case.interface.gap if case.interface is not None else 0.0)
@@ -163,24 +180,17 @@ def bond_packed(case: Case, x: np.ndarray, r: np.ndarray, types: np.ndarray, cla
     pairs = pairs[keep_pair]
     if layout is not None:
         pairs = np.vstack([pairs, steel_pairs(layout) + nconc])
+    return pairs
 
-    # 5. floaters: concrete particles without any partner (the steel is always kept)
-    keep = k_core(pairs, len(r), 1) | ~conc
-    index = -np.ones(len(r), dtype=int)
-    index[keep] = np.arange(int(keep.sum()))
-    live = keep[pairs[:, 0]] & keep[pairs[:, 1]]
-    bonds = index[pairs[live]]
-    x_k, r_k, t_k = x[keep], r[keep], types[keep]
-    conc_k = conc[keep]
-    z_k = coordination(bonds, len(r_k))[conc_k]
-    spec = Specimen(x=x_k, r=r_k, types=t_k, classes=classes, density=case.material.density,
-                    bonds=bonds, bond_types=tmap.bond_type_of(t_k[bonds[:, 0]], t_k[bonds[:, 1]]),
-                    n_bond_types=len(tmap.bond_kinds()), type_map=tmap,
-                    steel_density=layout.density if layout is not None else np.empty(0))
-    z_touch = z_packed[keep & conc]
-    rc_k = r_k[conc_k]
+
+def _bonding_report(case: Case, spec: Specimen, conc_k: np.ndarray, nconc: int, z_touch: np.ndarray,
+                    overlap_shrink: np.ndarray, concrete_volume: float) -> dict:
+    """The packing report's part that bonding decides: counts, coordination, porosity, grading, overlaps."""
+    p, g, tmap, bonds = case.packing, case.grading, spec.type_map, spec.bonds
+    z_k = coordination(bonds, len(spec.r))[conc_k]
+    rc_k = spec.r[conc_k]
     kinds = np.array([k for k, _, _ in tmap.bond_kinds()])[spec.bond_types - 1] if len(bonds) else np.array([])
-    report = {
+    return {
         "n_placed": int(nconc),
         "n_particles": int(len(rc_k)),
         "n_steel": int(spec.n_steel),
@@ -199,4 +209,3 @@ def bond_packed(case: Case, x: np.ndarray, r: np.ndarray, types: np.ndarray, cla
         "overlap_removal_max": float(overlap_shrink.max()) if len(overlap_shrink) else 0.0,
         "overlap_removal_mean": float(overlap_shrink.mean()) if len(overlap_shrink) else 0.0,
     }
-    return spec, report

@@ -160,34 +160,49 @@ def energy_analysis(run: RunFolder) -> dict[str, Any]:
 
 def analyse_run(folder: str | Path, plane: str = "xz", vtk: bool = True) -> dict[str, Any]:
     """Every analysis of a run folder in one pass over its frames; returns the summary.json additions."""
-    from .vtk_export import VtkSeries  # noqa: PLC0415
-
     run = RunFolder(folder)
     states = ["peak", "end"]
-    out: dict[str, Any] = {}
+    out = _crack_outputs(run, states, plane)
+    out.update(energy_analysis(run))
+    spheres = default_spheres(run)
+    sphere_rows, structure, by_state = _frame_pass(run, states, spheres, vtk)
+    out.update(_aperture_outputs(run, by_state, states))
+    out["sphere_stress_Pa"] = {s.name: _sphere_outputs(run, s, pd.DataFrame(sphere_rows[s.name])) for s in spheres}
+    out.update(_structure_outputs(run, pd.DataFrame(structure)))
+    out.update(density_analysis(run))
+    return out
+
+
+def _crack_outputs(run: RunFolder, states: list[str], plane: str) -> dict[str, Any]:
+    """The crack catalogue and its figures (rosettes, cracks against the load); the counts by failure mode."""
     cr = crack_analysis(run, states, plane)
     crack_plots.plot_rosettes({s: cracks_at(run, run.step_of(s)) for s in states}, plane, cr["bin_deg"],
                               run.path / f"rosette_{plane}_area.png", weighted=True)
     c = run.cracks
-    out["n_cracks"] = int(len(c))
+    out: dict[str, Any] = {"n_cracks": int(len(c))}
     if "mode" in c:
         for mode in (*MODES, "unknown"):
             out[f"n_cracks_{mode}"] = int((c["mode"] == mode).sum())
     out["rosette_plane"] = plane
     out["rosette_peaks_deg"] = cr["rosette_peaks_deg"]
     crack_plots.plot_cracks_vs_load(run.history, c, run.travel_key, run.load_key, run.path / "cracks_vs_load.png")
-    out.update(energy_analysis(run))
+    return out
 
-    spheres = default_spheres(run)
+
+def _frame_pass(run: RunFolder, states: list[str], spheres, vtk: bool):
+    """One pass over the frames, one in memory at a time: (measurement-sphere rows by sphere, structure rows,
+    the crack apertures at each of ``states``); the VTK series on the way when ``vtk``."""
+    from .vtk_export import VtkSeries  # noqa: PLC0415  (vtk is imported only where a series is written)
+
     at_state = state_frames(run, states)
-    tracker = ApertureTracker(c, run.initial)
+    tracker = ApertureTracker(run.cracks, run.initial)
     vols = 4.0 / 3.0 * np.pi * run.initial["radius"].to_numpy() ** 3
     sphere_rows: dict[str, list] = {s.name: [] for s in spheres}
     structure, by_state = [], {}
     series = VtkSeries(run) if vtk else None
     bonds, broke_at = bond_break_steps(run.bonds_at_start, run.broken)
     lookup = id_lookup(run.initial["id"].to_numpy())
-    for ref in run.frames:  # one frame in memory at a time
+    for ref in run.frames:
         f = ref.read().data
         intact = bonds[broke_at > ref.step]
         for s in spheres:
@@ -201,23 +216,26 @@ def analyse_run(folder: str | Path, plane: str = "xz", vtk: bool = True) -> dict
             series.add(ref, f, intact)
     if series is not None:
         series.finish()
+    return sphere_rows, structure, by_state
 
-    crack_plots.plot_apertures(by_state, c, run.path / "apertures.png")
+
+def _aperture_outputs(run: RunFolder, by_state: dict, states: list[str]) -> dict[str, Any]:
+    """apertures.png and apertures.csv; the median and 90th percentile aperture (m) at the last state."""
+    crack_plots.plot_apertures(by_state, run.cracks, run.path / "apertures.png")
     table = pd.concat([a.assign(state=s) for s, a in by_state.items()], ignore_index=True)
     write_table(table, run.path / "apertures.csv", "csv")
     last = by_state[states[-1]]["aperture_m"]
-    out["aperture_median_m"] = float(last.median()) if len(last) else None
-    out["aperture_p90_m"] = float(last.quantile(0.9)) if len(last) else None
-    out["sphere_stress_Pa"] = {s.name: _sphere_outputs(run, s, pd.DataFrame(sphere_rows[s.name])) for s in spheres}
-    st = pd.DataFrame(structure)
+    return {"aperture_median_m": float(last.median()) if len(last) else None,
+            "aperture_p90_m": float(last.quantile(0.9)) if len(last) else None}
+
+
+def _structure_outputs(run: RunFolder, st: pd.DataFrame) -> dict[str, Any]:
+    """structure.csv and structure.png; coordination and fragments at the start and the end."""
     write_text(run.path / "structure.csv", st.to_csv(index=False))
     crack_plots.plot_structure_series(st, run.travel_key, run.path / "structure.png")
-    out["coordination_initial"] = float(st["Z_all"].iloc[0])
-    out["coordination_end"] = float(st["Z_all"].iloc[-1])
-    out["coordination_bonds_initial"] = float(st["Z_bonds"].iloc[0])
-    out["coordination_bonds_end"] = float(st["Z_bonds"].iloc[-1])
-    out["n_fragments"] = int(st["n_fragments_multi_particle"].iloc[-1])
-    out["largest_fragment_volume_fraction"] = float(st["largest_fragment_volume_fraction"].iloc[-1])
-    out["n_frames"] = int(len(st))
-    out.update(density_analysis(run))
-    return out
+    return {"coordination_initial": float(st["Z_all"].iloc[0]), "coordination_end": float(st["Z_all"].iloc[-1]),
+            "coordination_bonds_initial": float(st["Z_bonds"].iloc[0]),
+            "coordination_bonds_end": float(st["Z_bonds"].iloc[-1]),
+            "n_fragments": int(st["n_fragments_multi_particle"].iloc[-1]),
+            "largest_fragment_volume_fraction": float(st["largest_fragment_volume_fraction"].iloc[-1]),
+            "n_frames": int(len(st))}

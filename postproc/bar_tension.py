@@ -7,12 +7,13 @@ from typing import Any
 import numpy as np
 
 from cdem.generator.case import Case
+from cdem.records import RunFacts
+
+from .summary import series
 
 
 def tension_metrics(rows: list[dict], offset: float = 0.002) -> dict[str, Any]:
-    stress = np.array([r["bar_stress_Pa"] for r in rows])
-    strain = np.array([r["bar_strain"] for r in rows])
-    broken = np.array([r["broken_bonds"] for r in rows])
+    stress, strain, broken = series(rows, "bar_stress_Pa", "bar_strain", "broken_bonds")
     ip = int(np.argmax(stress))
     peak = float(stress[ip])
     rising = np.arange(len(rows)) <= ip
@@ -37,23 +38,16 @@ def tension_metrics(rows: list[dict], offset: float = 0.002) -> dict[str, Any]:
     }
 
 
-def summarize_bar_tension(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int) -> dict[str, Any]:
-    m = tension_metrics(history["rows"])
+def summarize_bar_tension(case: Case, run: RunFacts) -> dict[str, Any]:
+    """A steel bar's stress-strain curve against its input modulus and yield strength."""
+    m = tension_metrics(run.history.rows)
     st = case.steel
     return {
-        "case": case.meta.name,
-        "test": case.loading.test,
+        **run.common(case.meta.name, case.loading.test),
         **m,
         "young_modulus_input_Pa": st.young_modulus,
         "yield_strength_input_Pa": st.yield_strength,
         "young_modulus_error": m["young_modulus_Pa"] / st.young_modulus - 1.0,
         "yield_stress_error": (m["yield_stress_Pa"] / st.yield_strength - 1.0) if m["yield_stress_Pa"] else None,
-        "n_steel": specimen.get("n_steel", 0),
-        "n_bonds": n_bonds,
-        "steps": history["steps"],
-        "timestep_s": history["timestep_s"],
         "grip_velocity_m_per_s": case.loading.grip_velocity,
-        "stop_reason": history["stop_reason"],
-        "wall_time_s": wall_time_s,
-        "ranks": ranks,
     }

@@ -14,8 +14,9 @@ import numpy as np
 
 from cdem.generator.case import Case
 from cdem.generator.case_geometry import bending_geometry
+from cdem.records import RunFacts
 
-from .summary import QUASI_STATIC_RULE, prepeak_kinetic_ratio
+from .summary import QUASI_STATIC_RULE, against_reference, prepeak_kinetic_ratio, series
 
 
 def modulus_of_rupture(case: Case, force: float) -> float:
@@ -31,14 +32,9 @@ def _fit_slope(x: np.ndarray, y: np.ndarray) -> float:
 
 
 def bending_metrics(case: Case, rows: list[dict]) -> dict[str, Any]:
-    force = np.array([r["load_force_N"] for r in rows])
-    jack = np.array([r["jack_disp_m"] for r in rows])
-    defl = np.array([r["deflection_m"] for r in rows])
-    broken = np.array([r["broken_bonds"] for r in rows])
-    support = np.array([r["support_force_N"] for r in rows])
-    weight = np.array([r["weight_N"] for r in rows])
-    ke = np.array([r["kinetic_J"] for r in rows])
-    work = np.array([r["boundary_work_J"] for r in rows])
+    force, jack, defl, broken, support, weight, ke, work = series(
+        rows, "load_force_N", "jack_disp_m", "deflection_m", "broken_bonds", "support_force_N", "weight_N", "kinetic_J",
+        "boundary_work_J")
     ip = int(np.argmax(force))
     peak = float(force[ip])
     rising = np.arange(len(rows)) <= ip
@@ -88,8 +84,7 @@ def steel_metrics(case: Case, rows: list[dict], ip: int) -> dict[str, Any]:
     """Steel: largest axial tensile stress (engine bond forces) and whether, where and when the bars yielded."""
     stress_cols = [c for c in rows[0] if c.startswith("steel_t") and c.endswith("_stress_max_Pa")]
     smax = np.array([max(r[c] for c in stress_cols) if stress_cols else 0.0 for r in rows])  # tension
-    n_yield = np.array([r["steel_bonds_yielded"] for r in rows])
-    jack = np.array([r["jack_disp_m"] for r in rows])
+    n_yield, jack = series(rows, "steel_bonds_yielded", "jack_disp_m")
     first = int(np.argmax(n_yield > 0)) if np.any(n_yield > 0) else None
     fy = case.steel.yield_strength
     return {
@@ -111,8 +106,7 @@ def steel_metrics(case: Case, rows: list[dict], ip: int) -> dict[str, Any]:
 def _bar_fracture(case: Case, rows: list[dict], first_yield: int | None) -> dict[str, Any]:
     """When a bar bond first reached ``steel.fracture_strain`` (the bond breaks there), the load at the row
     before, and the lowest load between first yield and that fracture (or the end): the yield plateau."""
-    strain = np.array([r["steel_strain_max"] for r in rows])
-    load = np.array([r["load_force_N"] for r in rows])
+    strain, load = series(rows, "steel_strain_max", "load_force_N")
     hit = np.flatnonzero(strain >= case.steel.fracture_strain)
     k = int(hit[0]) if len(hit) else None
     end = k if k is not None else len(rows)
@@ -174,42 +168,28 @@ def cracking_metrics(case: Case, rows: list[dict], broken, n_concrete: int) -> d
             "cracking_x_m": float(x[k]), "cracking_z_m": float(z[k])}
 
 
-def summarize_bending(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int) -> dict[str, Any]:
-    rows = history["rows"]
+def summarize_bending(case: Case, run: RunFacts) -> dict[str, Any]:
+    """A beam's force-deflection curve: peak, stiffness, cracking load, crack metrics, the specimen and the
+    quasi-static check."""
+    h = run.history
+    rows = h.rows
     m = bending_metrics(case, rows)
-    m.update(crack_metrics(case, rows, history.get("broken"), m["peak_index"]))
-    m.update(cracking_metrics(case, rows, history.get("broken"), specimen["n_particles"]))
+    m.update(crack_metrics(case, rows, h.broken, m["peak_index"]))
+    m.update(cracking_metrics(case, rows, h.broken, run.specimen["n_particles"]))
     out: dict[str, Any] = {
-        "case": case.meta.name,
-        "test": case.loading.test,
+        **run.common(case.meta.name, case.loading.test),
         **{k: v for k, v in m.items() if k != "peak_index"},
-        "n_particles": specimen["n_particles"],
-        "n_steel": specimen.get("n_steel", 0),
-        "n_bonds": n_bonds,
-        "porosity": specimen["porosity"],
-        "porosity_target": specimen["porosity_target"],
-        "grading_max_error": specimen["grading_max_error"],
-        "locked_in_stress_Pa": specimen["locked_in_stress_Pa"],
-        "steps": history["steps"],
-        "timestep_s": history["timestep_s"],
+        **run.specimen_keys("porosity", "porosity_target", "grading_max_error", "locked_in_stress_Pa"),
         "roller_velocity_m_per_s": case.loading.roller_velocity,
         "gravity": case.loading.gravity,
         "bearing_zone_m": case.loading.bearing_zone,
-        "n_bearing_bonds": history.get("n_bearing_bonds", 0),
-        "stop_reason": history["stop_reason"],
-        "wall_time_s": wall_time_s,
-        "ranks": ranks,
+        "n_bearing_bonds": h.n_bearing_bonds,
         "kinetic_to_work_limit": case.loading.quasi_static_ke_ratio,
         "quasi_static_ok": bool(m["kinetic_to_work_median_prepeak"] < case.loading.quasi_static_ke_ratio),
         "quasi_static_rule": QUASI_STATIC_RULE,
     }
     ref = case.reference
     if ref.peak_force:
-        out["reference"] = {
-            "source": ref.source,
-            "peak_force_N": ref.peak_force,
-            "displacement_at_peak_m": ref.displacement_at_peak,
-            "peak_force_ratio": m["peak_force_N"] / ref.peak_force,
-            "displacement_at_peak_ratio": (m["displacement_at_peak_m"] / ref.displacement_at_peak) if ref.displacement_at_peak else None,
-        }
+        out["reference"] = against_reference(ref.source, m, {"peak_force_N": ref.peak_force,
+                                                             "displacement_at_peak_m": ref.displacement_at_peak})
     return out

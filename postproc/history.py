@@ -8,10 +8,11 @@ from pathlib import Path
 import pandas as pd
 
 from cdem.errors import RunFolderError
+from cdem.paths import RunPaths
 
 
 def read_history(folder: str | Path) -> pd.DataFrame:
-    path = Path(folder) / "history.csv"
+    path = RunPaths(Path(folder)).history
     if not path.exists():
         raise RunFolderError(f"{path}: no history (has `cdem run` finished in this folder?)")
     try:

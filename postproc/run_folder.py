@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from cdem.errors import RunFolderError
+from cdem.paths import RunPaths
 
 from .broken import engine_modes, read_broken_bonds
 from .cracks import crack_catalogue
@@ -36,7 +37,7 @@ def read_data_bonds(path: str | Path) -> np.ndarray:
 class RunFolder:
     def __init__(self, folder: str | Path):
         self.path = Path(folder)
-        if not (self.path / "case.toml").exists():
+        if not RunPaths(self.path).case.exists():
             raise RunFolderError(f"{self.path}: not a run folder (no case.toml)")
 
     @cached_property
@@ -45,7 +46,7 @@ class RunFolder:
         were applied when it ran)."""
         from cdem.generator.case_file import load_case  # noqa: PLC0415
 
-        return load_case(self.path / "case.toml", sections=None)
+        return load_case(RunPaths(self.path).case, sections=None)
 
     @cached_property
     def history(self) -> pd.DataFrame:
@@ -53,13 +54,13 @@ class RunFolder:
 
     @cached_property
     def specimen_report(self) -> dict:
-        p = self.path / "specimen" / "specimen.json"
+        p = RunPaths(self.path).specimen_report
         return json.loads(p.read_text()) if p.exists() else {}
 
     @cached_property
     def timestep(self) -> float:
         """s: the loading stage's time step (summary.json, else from the history's time and steps)."""
-        p = self.path / "summary.json"
+        p = RunPaths(self.path).summary
         if p.exists():
             dt = json.loads(p.read_text()).get("timestep_s")
             if dt:
@@ -69,7 +70,7 @@ class RunFolder:
 
     @cached_property
     def _run_info(self) -> dict:
-        p = self.path / "run.json"
+        p = RunPaths(self.path).run
         return json.loads(p.read_text()) if p.exists() else {}
 
     @property
@@ -107,7 +108,7 @@ class RunFolder:
 
     @cached_property
     def broken(self) -> pd.DataFrame:
-        return read_broken_bonds(self.path / "broken_bonds.dump")
+        return read_broken_bonds(RunPaths(self.path).broken_bonds)
 
     @cached_property
     def bonds_at_start(self) -> np.ndarray:

@@ -8,11 +8,28 @@ between two particle slabs at +-gauge_fraction x height (what an extensometer re
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import numpy as np
 
 from cdem.generator.case import Case
+from cdem.records import RunFacts
+
+
+def series(rows: list[dict], *keys: str) -> tuple[np.ndarray, ...]:
+    """The history columns ``keys`` of ``rows`` as arrays (one per key)."""
+    return tuple(np.array([r[k] for r in rows]) for k in keys)
+
+
+def against_reference(source: str, measured: dict[str, Any], reference: dict[str, float | None]) -> dict[str, Any]:
+    """The case's [reference] figures beside this run's: each reference value and the run's ratio to it
+    (key ``<name without its unit>_ratio``; None where the reference gives no value)."""
+    out: dict[str, Any] = {"source": source}
+    for key, ref in reference.items():
+        out[key] = ref
+        out[re.sub(r"_(Pa|N|m)$", "", key) + "_ratio"] = measured[key] / ref if ref else None
+    return out
 
 
 def interp_rising(stress: np.ndarray, strain: np.ndarray, level: float) -> float:
@@ -28,11 +45,8 @@ def interp_rising(stress: np.ndarray, strain: np.ndarray, level: float) -> float
 def curve_metrics(rows: list[dict], secant_fraction: float = 0.4, tension: bool = False) -> dict[str, Any]:
     """Peak, strains at peak, secant moduli, Poisson's ratio (lateral over axial gauge strain; in
     ``tension`` the lateral strain is a contraction) and broken-bond counts of a uniaxial history."""
-    stress = np.array([r["stress_Pa"] for r in rows])
-    eps_p = np.array([r["platen_strain"] for r in rows])
-    eps_g = np.array([r["gauge_strain"] for r in rows])
-    eps_l = np.array([r["lateral_strain"] for r in rows])
-    broken = np.array([r["broken_bonds"] for r in rows])
+    stress, eps_p, eps_g, eps_l, broken = series(
+        rows, "stress_Pa", "platen_strain", "gauge_strain", "lateral_strain", "broken_bonds")
     ip = int(np.argmax(stress))
     peak = float(stress[ip])
     level = secant_fraction * peak
@@ -92,10 +106,7 @@ def quasi_static_checks(rows: list[dict], ke_limit: float) -> dict[str, Any]:
     stress = np.array([r["stress_Pa"] for r in rows])
     ip = int(np.argmax(stress))
     peak = stress[ip]
-    ke = np.array([r["kinetic_J"] for r in rows])
-    work = np.array([r["boundary_work_J"] for r in rows])
-    top = np.array([r["top_force_N"] for r in rows])
-    bot = np.array([r["bottom_force_N"] for r in rows])
+    ke, work, top, bot = series(rows, "kinetic_J", "boundary_work_J", "top_force_N", "bottom_force_N")
     love = np.array([r.get("love_stress_Pa", np.nan) for r in rows])  # direct tension has no Love-Weber check
     sel = np.arange(len(rows)) <= ip
     sel &= stress > 0.2 * peak
@@ -142,52 +153,32 @@ def calibration_check(summary: dict, record: dict) -> dict[str, Any]:
             "calibrated_ft_Pa": record["achieved"].get("ft"), "target_ft_Pa": record["targets"].get("ft")}
 
 
-def summarize_uniaxial(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int,
-                       tension: bool = False) -> dict[str, Any]:
+def summarize_uniaxial(case: Case, run: RunFacts, tension: bool = False) -> dict[str, Any]:
     """A cylinder's curve (compression, or direct ``tension``): peak, moduli, Poisson's ratio, strains at the
     peak, softening, the specimen and the quasi-static checks."""
-    rows = history["rows"]
+    rows = run.history.rows
     m = curve_metrics(rows, tension=tension)
-    q = quasi_static_checks(rows, case.loading.quasi_static_ke_ratio)
+    n_bonds = run.n_bonds
     out: dict[str, Any] = {
-        "case": case.meta.name,
-        "test": case.loading.test,
+        **run.common(case.meta.name, case.loading.test),
         **{k: v for k, v in m.items() if k != "peak_index"},
-        "n_particles": specimen["n_particles"],
-        "n_bonds": n_bonds,
         "broken_fraction_at_peak": m["n_broken_at_peak"] / n_bonds if n_bonds else float("nan"),
-        "porosity": specimen["porosity"],
-        "porosity_target": specimen["porosity_target"],
-        "grading_max_error": specimen["grading_max_error"],
-        "locked_in_stress_Pa": specimen["locked_in_stress_Pa"],
-        "min_partners": specimen["min_partners"],
-        "steps": history["steps"],
-        "timestep_s": history["timestep_s"],
+        **run.specimen_keys("porosity", "porosity_target", "grading_max_error", "locked_in_stress_Pa", "min_partners"),
         "platen_velocity_m_per_s": case.loading.velocity,
-        "stop_reason": history["stop_reason"],
-        "wall_time_s": wall_time_s,
-        "ranks": ranks,
-        **q,
+        **quasi_static_checks(rows, case.loading.quasi_static_ke_ratio),
     }
     ref = case.reference
     if ref.peak_stress:
-        out["reference"] = {
-            "source": ref.source,
-            "peak_stress_Pa": ref.peak_stress,
-            "strain_at_peak": ref.strain_at_peak,
-            "peak_stress_ratio": m["peak_stress_Pa"] / ref.peak_stress,
-            "strain_at_peak_ratio": (m["strain_at_peak"] / ref.strain_at_peak) if ref.strain_at_peak else None,
-        }
+        out["reference"] = against_reference(ref.source, m, {"peak_stress_Pa": ref.peak_stress,
+                                                             "strain_at_peak": ref.strain_at_peak})
     return out
 
 
-def summarize_brazilian(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int) -> dict[str, Any]:
+def summarize_brazilian(case: Case, run: RunFacts) -> dict[str, Any]:
     """Brazilian splitting: the peak splitting stress ft,sp = 2 P_max / (pi l D) (Pa), the peak force, the
     diametral strain at the peak, softening and the quasi-static checks."""
-    rows = history["rows"]
-    stress = np.array([r["stress_Pa"] for r in rows])
-    eps = np.array([r["platen_strain"] for r in rows])
-    broken = np.array([r["broken_bonds"] for r in rows])
+    rows = run.history.rows
+    stress, eps, broken = series(rows, "stress_Pa", "platen_strain", "broken_bonds")
     ip = int(np.argmax(stress))
     peak = float(stress[ip])
     force = 0.5 * (rows[ip]["right_force_N"] + rows[ip]["left_force_N"])
@@ -196,8 +187,7 @@ def summarize_brazilian(case: Case, history: dict, specimen: dict, ranks: int, w
                             case.loading.quasi_static_ke_ratio)
     after = stress[ip:]
     return {
-        "case": case.meta.name,
-        "test": case.loading.test,
+        **run.common(case.meta.name, case.loading.test),
         "splitting_strength_Pa": peak,
         "peak_stress_Pa": peak,
         "peak_force_N": float(force),
@@ -206,17 +196,10 @@ def summarize_brazilian(case: Case, history: dict, specimen: dict, ranks: int, w
         "thickness_m": case.specimen.height,
         "n_broken_at_peak": int(broken[ip]),
         "n_broken_end": int(broken[-1]),
-        "broken_fraction_at_peak": int(broken[ip]) / n_bonds if n_bonds else float("nan"),
+        "broken_fraction_at_peak": int(broken[ip]) / run.n_bonds if run.n_bonds else float("nan"),
         "final_stress_fraction_of_peak": float(after[-1] / peak) if peak > 0 else float("nan"),
         "softened": bool(peak > 0 and after.min() < 0.95 * peak and ip < len(stress) - 1),
-        "n_particles": specimen["n_particles"],
-        "n_bonds": n_bonds,
-        "porosity": specimen["porosity"],
-        "steps": history["steps"],
-        "timestep_s": history["timestep_s"],
+        **run.specimen_keys("porosity"),
         "platen_velocity_m_per_s": case.loading.velocity,
-        "stop_reason": history["stop_reason"],
-        "wall_time_s": wall_time_s,
-        "ranks": ranks,
         **q,
     }

@@ -248,15 +248,30 @@ def read_vtp(path: str | Path):
 def render_picture(folder: str | Path, step: int | None, path: str | Path, size: tuple[int, int] = (1200, 800)) -> Path:
     """Offscreen picture of the particles (coloured by broken bonds) and cracks of one VTK frame."""
     vtk, _ = _vtk()
-    folder = Path(folder)
-    vdir = folder / "vtk"
+    vdir = Path(folder) / "vtk"
     steps = sorted(int(p.stem.split("_")[1]) for p in vdir.glob("particles_*.vtp"))
     if not steps:
         raise FileNotFoundError(f"{vdir}: no particles_*.vtp (run `cdem vtk` first)")
     step = steps[-1] if step is None else min(steps, key=lambda s: abs(s - step))
     ren = vtk.vtkRenderer()
     ren.SetBackground(1.0, 1.0, 1.0)
-    parts = read_vtp(vdir / f"particles_{step}.vtp")
+    actor, lut = _particle_actor(vtk, read_vtp(vdir / f"particles_{step}.vtp"))
+    ren.AddActor(actor)
+    crack_file = vdir / f"cracks_{step}.vtp"
+    cracks = read_vtp(crack_file) if crack_file.exists() else None
+    if cracks is not None and cracks.GetNumberOfCells():
+        ren.AddActor(_crack_actor(vtk, cracks))
+    ren.AddViewProp(_scalar_bar(vtk, lut, "broken bonds"))
+    cam = ren.GetActiveCamera()
+    cam.SetPosition(0.0, -1.0, 0.25)
+    cam.SetFocalPoint(0.0, 0.0, 0.0)
+    cam.SetViewUp(0.0, 0.0, 1.0)
+    ren.ResetCamera()
+    return _write_png(vtk, ren, Path(path), size)
+
+
+def _particle_actor(vtk, parts):
+    """(spheres scaled by radius and coloured by broken bonds per particle, half transparent; their colour table)."""
     parts.GetPointData().SetActiveScalars("radius")
     coarse = parts.GetNumberOfPoints() > 20_000  # a picture: fewer facets per sphere for big assemblies
     sphere = vtk.vtkSphereSource()
@@ -269,7 +284,6 @@ def render_picture(folder: str | Path, step: int | None, path: str | Path, size:
     glyph.SetScaleModeToScaleByScalar()
     glyph.SetColorModeToColorByScalar()
     glyph.Update()
-    # colour by broken bonds per particle
     out = glyph.GetOutput()
     out.GetPointData().SetActiveScalars("broken_bonds")
     mapper = vtk.vtkPolyDataMapper()
@@ -283,35 +297,38 @@ def render_picture(folder: str | Path, step: int | None, path: str | Path, size:
     actor = vtk.vtkActor()
     actor.SetMapper(mapper)
     actor.GetProperty().SetOpacity(0.35)
-    ren.AddActor(actor)
-    crack_file = vdir / f"cracks_{step}.vtp"
-    cracks = read_vtp(crack_file) if crack_file.exists() else None
-    if cracks is not None and cracks.GetNumberOfCells():
-        cm = vtk.vtkPolyDataMapper()
-        if cracks.GetNumberOfCells() > MAX_PICTURE_CRACKS:  # draw an even sample (every k-th crack)
-            thin = vtk.vtkMaskPolyData()
-            thin.SetInputData(cracks)
-            thin.SetOnRatio(int(np.ceil(cracks.GetNumberOfCells() / MAX_PICTURE_CRACKS)))
-            thin.Update()
-            cracks = thin.GetOutput()
-        cm.SetInputData(cracks)
-        cm.ScalarVisibilityOff()
-        ca = vtk.vtkActor()
-        ca.SetMapper(cm)
-        ca.GetProperty().SetColor(0.1, 0.1, 0.1)
-        ren.AddActor(ca)
+    return actor, lut
+
+
+def _crack_actor(vtk, cracks):
+    """The crack disks in dark grey (an even sample of at most MAX_PICTURE_CRACKS: every k-th crack)."""
+    if cracks.GetNumberOfCells() > MAX_PICTURE_CRACKS:
+        thin = vtk.vtkMaskPolyData()
+        thin.SetInputData(cracks)
+        thin.SetOnRatio(int(np.ceil(cracks.GetNumberOfCells() / MAX_PICTURE_CRACKS)))
+        thin.Update()
+        cracks = thin.GetOutput()
+    mapper = vtk.vtkPolyDataMapper()
+    mapper.SetInputData(cracks)
+    mapper.ScalarVisibilityOff()
+    actor = vtk.vtkActor()
+    actor.SetMapper(mapper)
+    actor.GetProperty().SetColor(0.1, 0.1, 0.1)
+    return actor
+
+
+def _scalar_bar(vtk, lut, title: str):
     bar = vtk.vtkScalarBarActor()
     bar.SetLookupTable(lut)
-    bar.SetTitle("broken bonds")
+    bar.SetTitle(title)
     bar.GetTitleTextProperty().SetColor(0, 0, 0)
     bar.GetLabelTextProperty().SetColor(0, 0, 0)
     bar.SetNumberOfLabels(4)
-    ren.AddViewProp(bar)
-    cam = ren.GetActiveCamera()
-    cam.SetPosition(0.0, -1.0, 0.25)
-    cam.SetFocalPoint(0.0, 0.0, 0.0)
-    cam.SetViewUp(0.0, 0.0, 1.0)
-    ren.ResetCamera()
+    return bar
+
+
+def _write_png(vtk, ren, path: Path, size: tuple[int, int]) -> Path:
+    """Render ``ren`` offscreen at ``size`` pixels into ``path`` (atomically)."""
     # the wheel tries an X display first and falls back to EGL offscreen: keep its warning off the terminal
     vtk.vtkObject.GlobalWarningDisplayOff()
     win = vtk.vtkRenderWindow()
@@ -322,7 +339,6 @@ def render_picture(folder: str | Path, step: int | None, path: str | Path, size:
     grab = vtk.vtkWindowToImageFilter()
     grab.SetInput(win)
     grab.Update()
-    path = Path(path)
     tmp = path.with_name(f".{path.name}.tmp.png")
     w = vtk.vtkPNGWriter()
     w.SetFileName(str(tmp))

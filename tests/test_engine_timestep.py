@@ -19,7 +19,7 @@ MODELS = {"bpm": "", "parallel_bond": '[bonds]\nmodel = "parallel_bond"\n',
 
 @pytest.mark.parametrize("model", sorted(MODELS))
 def test_chosen_step_and_bound_are_stable_four_times_the_bound_is_not(model, tiny_run, tmp_path):
-    from cdem.cli import probe_timesteps
+    from cdem.cli_analysis import probe_timesteps
     from cdem.run.stability import GROWTH_LIMIT
 
     folder = tmp_path / model

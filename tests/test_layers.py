@@ -1,6 +1,7 @@
 """The package's layers import one way: base <- model <- run, postproc <- lab tests <- application.
 
-- base: errors, atomic writes, run-folder names and rules, the bond-state file format;
+- base: errors, atomic writes, run-folder names and rules, the records a run writes (history, specimen
+  report, summary facts), the bond-state file format;
 - model: the case, grading, specimen and deck rendering (``cdem.generator``, ``cdem.templates``): pure,
   no engine;
 - run (``cdem.run``): every loop that drives an engine, and what observes it between chunks;
@@ -21,8 +22,9 @@ import pytest
 
 import cdem
 
-BASE = {"cdem", "cdem.errors", "cdem.io", "cdem.paths", "cdem.folder", "cdem.bond_states"}
-APPLICATION = {"cdem.cli", "cdem.runner", "cdem.report", "cdem.sweep", "cdem.calibrate", "cdem.calibration_record", "cdem.rate_study"}
+BASE = {"cdem", "cdem.errors", "cdem.io", "cdem.paths", "cdem.folder", "cdem.bond_states", "cdem.records"}
+APPLICATION = {"cdem.cli", "cdem.cli_args", "cdem.cli_analysis", "cdem.cli_studies", "cdem.runner", "cdem.report",
+               "cdem.sweep", "cdem.calibrate", "cdem.calibration_files", "cdem.calibration_record", "cdem.rate_study"}
 RANK = {"base": 0, "model": 1, "run": 2, "postproc": 2, "labtests": 3, "application": 4}
 
 

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from cdem.postproc.summary import curve_metrics, quasi_static_checks
-from cdem.runner import QuasiStaticMonitor, past_stop_fraction
+from cdem.run.loading_loop import past_stop_fraction
+from cdem.runner import QuasiStaticMonitor
 
 
 def _rows(stress, eps, nu=0.2, gauge_ratio=0.5, ke=1e-6):
@@ -60,9 +61,9 @@ def test_an_interrupted_run_reports_its_time_step_from_the_history():
     written at: the median of d(time) / d(step) over the history, rows that repeat a step skipped."""
     import pandas as pd
 
-    from cdem.postproc.report import _history_timestep
+    from cdem.postproc.report_common import history_timestep
 
     steps = np.array([0, 70, 140, 140, 210, 280])
     df = pd.DataFrame({"step": steps, "time_s": steps * 2.5e-7})
-    assert _history_timestep(df) == pytest.approx(2.5e-7)
-    assert _history_timestep(df.iloc[:1]) is None
+    assert history_timestep(df) == pytest.approx(2.5e-7)
+    assert history_timestep(df.iloc[:1]) is None

@@ -21,6 +21,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
 from cdem.io import write_text  # noqa: E402
+from cdem.paths import RunPaths
 
 FIGURES = ("stress_strain.png", "force_displacement.png", "energy_budget.png", "cracks_vs_load.png", "rosettes.png",
            "particles_end.png")
@@ -28,10 +29,10 @@ FIGURES = ("stress_strain.png", "force_displacement.png", "energy_budget.png", "
 
 def collect(folder: Path, case: str | None = None) -> str:
     """Copy one run folder's results in as ``case`` (default the run's case name)."""
-    summary = json.loads((folder / "summary.json").read_text())
+    summary = json.loads(RunPaths(folder).summary.read_text())
     case = case or summary["case"]
-    shutil.copyfile(folder / "summary.json", HERE / f"{case}.summary.json")
-    report = (folder / "report.md").read_text()
+    shutil.copyfile(RunPaths(folder).summary, HERE / f"{case}.summary.json")
+    report = RunPaths(folder).report.read_text()
     for fig in FIGURES:
         if (folder / fig).exists():
             shutil.copyfile(folder / fig, HERE / f"{case}.{fig}")

@@ -19,6 +19,7 @@ from cdem.generator.loading_section import Loading
 from cdem.generator.render import num, render
 from cdem.postproc.bar_tension import summarize_bar_tension
 from cdem.postproc.report import headline_bar, plot_bar_tension, report_markdown_bar
+from cdem.records import RunFacts
 from cdem.run.measure import BarTensionMeasure
 
 from .base import LabTest
@@ -71,8 +72,8 @@ def plan_bar_tension(case, spec, case_file, case_hash, data_file, chunk, restart
 
 
 
-def summarize(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int, folder=None) -> dict:
-    return summarize_bar_tension(case, history, specimen, ranks, wall_time_s, n_bonds)
+def summarize(case: Case, run: RunFacts) -> dict:
+    return summarize_bar_tension(case, run)
 
 
 def report(df, summary: dict, specimen: dict, folder) -> str:

@@ -16,12 +16,13 @@ from cdem.generator.case import Case
 from cdem.generator.loading import LoadingPlan
 from cdem.generator.loading_section import Loading
 from cdem.generator.specimen import Specimen
+from cdem.records import RunFacts
 from cdem.run.measure import Measure
 
 # plan(case, specimen, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan
 PlanFunction = Callable[[Case, Specimen, str, str, str, Optional[int], Optional[str]], LoadingPlan]
-# summarize(case, history, specimen report, ranks, wall_time_s, n_bonds, folder) -> summary.json
-SummaryFunction = Callable[..., dict[str, Any]]
+# summarize(case, the run's history, specimen report and facts) -> summary.json
+SummaryFunction = Callable[[Case, RunFacts], dict[str, Any]]
 # report(history DataFrame, summary, specimen report, folder) -> report.md text; writes the test's figure
 ReportFunction = Callable[[Any, dict, dict, Path], str]
 

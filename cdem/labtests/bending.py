@@ -31,11 +31,12 @@ from cdem.generator.specimen import Specimen
 from cdem.postproc.flexural import summarize_bending
 from cdem.postproc.hand_calc import case_warnings as beam_warnings
 from cdem.postproc.hand_calc import cross_check
-from cdem.postproc.report import (
+from cdem.postproc.report_bending import (
     headline_bending,
     plot_force_displacement,
     report_markdown_bending,
 )
+from cdem.records import RunFacts
 from cdem.run.measure import BendingMeasure
 
 from .base import Curve, LabTest
@@ -180,49 +181,18 @@ def plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fil
     """Rollers (cylinders along y) as granular walls, supports fixed and the loading roller(s) moving down
     after a settling hold; an LVDT-like mid-span deflection relative to the supports."""
     L = case.loading
-    s = case.specimen
-    hy = s.width / 2.0
     # seating: each roller is moved along z until it touches the nearest particle (a lab seats the
     # beam on its supports and brings the loading roller into contact before the test starts)
     seated = [seated_z(spec, r.x, r.z, r.radius, up=r.role == "support") for r in case.rollers]
     data_specimen = None
     n_bearing = 0
     if L.bearing_zone:
-        lines = [contact_line(r.x, z, r.radius, r.role) for r, z in zip(case.rollers, seated)]
-        mask = bearing_bonds(spec, lines, L.bearing_zone)
-        n_bearing = int(mask.sum())
-        types = spec.bond_types.copy()
-        types[mask] = spec.type_map.bearing_type(types[mask])
-        spec = replace(spec, bond_types=types, n_bond_types=len(spec.type_map.bond_kinds(bearing=True)))
+        spec, n_bearing = _with_bearing_bonds(case, spec, seated)
         data_specimen, data_file = spec, "specimen/loading.data"
     start = plan_start(case, spec, chunk, bearing=bool(L.bearing_zone))
     model, table, w, dt, chunk = start.model, start.table, start.wall, start.timestep, start.chunk
-    rollers = []
-    n_sup = n_load = 0
-    for r in case.rollers:
-        if r.role == "support":
-            n_sup += 1
-            name = f"support{n_sup}"
-        else:
-            n_load += 1
-            name = f"load{n_load}"
-        z = seated[len(rollers)]
-        rollers.append({"name": name, "role": r.role, "x": r.x, "z": z, "radius": r.radius, "seating_shift": z - r.z,
-                        "c1": num(r.x), "c2": num(z), "R": num(r.radius),
-                        "ylo": num(-hy - 2.0 * r.radius), "yhi": num(hy + 2.0 * r.radius)})
-    sup_x = sorted(r["x"] for r in rollers if r["role"] == "support")
-    load_x = [r["x"] for r in rollers if r["role"] == "load"]
-    span = bending_geometry(case)["span_m"]
-    x_mid = load_x[0] if len(load_x) == 1 else 0.5 * (sup_x[0] + sup_x[1])
-    zbottom = float((spec.x[:, 2] - spec.r).min())
-    r_mean = float(np.mean(spec.r[~spec.is_steel]))
-    thickness = 2.5 * r_mean
-    half_x = max(2.0 * r_mean, 0.03 * span)
-    lvdt = {}
-    for key, x0 in (("mid", x_mid), ("left", sup_x[0]), ("right", sup_x[1])):
-        z0 = _lvdt_slab(spec, x0, half_x, zbottom, thickness)
-        lvdt[key] = {"x": [num(x0 - half_x), num(x0 + half_x)], "z": [num(zbottom - 1.0), num(zbottom + thickness)], "z0": z0}
-    deflection0 = 0.5 * (lvdt["left"]["z0"] + lvdt["right"]["z0"]) - lvdt["mid"]["z0"]
+    rollers = _roller_ctx(case, seated)
+    lvdt, deflection0 = _lvdt_ctx(case, spec, rollers)
     weight = float(np.sum(spec.masses())) * GRAVITY if L.gravity else 0.0
     hold_steps = int(math.ceil(L.hold_steps_at(dt) / chunk)) * chunk  # the runner swaps damping at a chunk's end
     hold_time = hold_steps * dt
@@ -230,15 +200,7 @@ def plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fil
     # over one period T1, a ramp that leaves that mode unexcited (a step start sends a wave that can lift
     # the beam off its supports), and the settling drag damps critically a mode of SETTLING_PERIODS x T1
     period = first_bending_period(case)
-    settle = None
-    after_hold: list[str] = []
-    if hold_steps and restart_file is None:
-        tau = SETTLING_PERIODS * period / (4.0 * math.pi)
-        masses = spec.masses()
-        scale = [{"type": int(t), "factor": num(float(masses[spec.types == t].mean()) / tau)}
-                 for t in np.unique(spec.types)]
-        settle = {"tau": num(tau), "scale": scale, "period": num(SETTLING_PERIODS * period)}
-        after_hold = ["unfix settle", f"fix damping all damping/cundall {num(L.local_damping)} {num(L.local_damping)}"]
+    settle, after_hold = (_settling(case, spec, period) if hold_steps and restart_file is None else (None, []))
     groups = steel_groups(spec)
     ctx = base_ctx(case, f"{L.test.replace('_', ' ')} loading", case_file, case_hash, data_file, restart_file,
                     chunk, model, dt)
@@ -273,6 +235,56 @@ def plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fil
                        has_energy_budget=True)
 
 
+def _with_bearing_bonds(case, spec, seated: list[float]):
+    """(the specimen with its bonds under the rollers' bearing zones given the bearing types, their count)."""
+    lines = [contact_line(r.x, z, r.radius, r.role) for r, z in zip(case.rollers, seated)]
+    mask = bearing_bonds(spec, lines, case.loading.bearing_zone)
+    types = spec.bond_types.copy()
+    types[mask] = spec.type_map.bearing_type(types[mask])
+    return replace(spec, bond_types=types, n_bond_types=len(spec.type_map.bond_kinds(bearing=True))), int(mask.sum())
+
+
+def _roller_ctx(case, seated: list[float]) -> list[dict]:
+    """The deck's rollers: name (support1.., load1..), role, seated position (m) and its cylinder region."""
+    hy = case.specimen.width / 2.0
+    rollers = []
+    count = {"support": 0, "load": 0}
+    for r, z in zip(case.rollers, seated):
+        count[r.role] += 1
+        rollers.append({"name": f"{r.role}{count[r.role]}", "role": r.role, "x": r.x, "z": z, "radius": r.radius,
+                        "seating_shift": z - r.z, "c1": num(r.x), "c2": num(z), "R": num(r.radius),
+                        "ylo": num(-hy - 2.0 * r.radius), "yhi": num(hy + 2.0 * r.radius)})
+    return rollers
+
+
+def _lvdt_ctx(case, spec, rollers: list[dict]) -> tuple[dict, float]:
+    """The LVDT slabs at mid-span (or the single load) and over the supports, and the initial deflection (m)."""
+    sup_x = sorted(r["x"] for r in rollers if r["role"] == "support")
+    load_x = [r["x"] for r in rollers if r["role"] == "load"]
+    span = bending_geometry(case)["span_m"]
+    x_mid = load_x[0] if len(load_x) == 1 else 0.5 * (sup_x[0] + sup_x[1])
+    zbottom = float((spec.x[:, 2] - spec.r).min())
+    r_mean = float(np.mean(spec.r[~spec.is_steel]))
+    thickness = 2.5 * r_mean
+    half_x = max(2.0 * r_mean, 0.03 * span)
+    lvdt = {}
+    for key, x0 in (("mid", x_mid), ("left", sup_x[0]), ("right", sup_x[1])):
+        z0 = _lvdt_slab(spec, x0, half_x, zbottom, thickness)
+        lvdt[key] = {"x": [num(x0 - half_x), num(x0 + half_x)], "z": [num(zbottom - 1.0), num(zbottom + thickness)], "z0": z0}
+    return lvdt, 0.5 * (lvdt["left"]["z0"] + lvdt["right"]["z0"]) - lvdt["mid"]["z0"]
+
+
+def _settling(case, spec, period: float) -> tuple[dict, list[str]]:
+    """The settling hold's drag (critical for a mode of SETTLING_PERIODS x the first period, s) and the
+    commands that end it (the loading's local damping from then on)."""
+    tau = SETTLING_PERIODS * period / (4.0 * math.pi)
+    masses = spec.masses()
+    scale = [{"type": int(t), "factor": num(float(masses[spec.types == t].mean()) / tau)} for t in np.unique(spec.types)]
+    settle = {"tau": num(tau), "scale": scale, "period": num(SETTLING_PERIODS * period)}
+    damping = num(case.loading.local_damping)
+    return settle, ["unfix settle", f"fix damping all damping/cundall {damping} {damping}"]
+
+
 def start_warnings(case: Case) -> list[str]:
     """Warnings for a bending case under gravity whose settling hold is too short for the beam to come to rest
     on its supports (see HOLD_PERIODS). A hold given in steps is not checked: its length in seconds waits
@@ -289,11 +301,11 @@ def start_warnings(case: Case) -> list[str]:
             f"{HOLD_PERIODS * period:.3g} s (or set loading.gravity = false)"]
 
 
-def summarize(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int, folder=None) -> dict:
+def summarize(case: Case, run: RunFacts) -> dict:
     """The bending summary and its hand-calculation cross-check (the concrete of the folder's calibration
     record when it has one)."""
-    out = summarize_bending(case, history, specimen, ranks, wall_time_s, n_bonds)
-    out["hand_calculation"] = cross_check(case, out, folder)
+    out = summarize_bending(case, run)
+    out["hand_calculation"] = cross_check(case, out, run.folder)
     return out
 
 

@@ -21,6 +21,7 @@ from cdem.postproc.report import (
     report_markdown_brazilian,
 )
 from cdem.postproc.summary import summarize_brazilian
+from cdem.records import RunFacts
 from cdem.run.measure import BrazilianMeasure
 
 from .base import Calibration, LabTest
@@ -57,8 +58,8 @@ def plan_brazilian(case, spec, case_file, case_hash, data_file, chunk, restart_f
 
 
 
-def summarize(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int, folder=None) -> dict:
-    return summarize_brazilian(case, history, specimen, ranks, wall_time_s, n_bonds)
+def summarize(case: Case, run: RunFacts) -> dict:
+    return summarize_brazilian(case, run)
 
 
 def report(df, summary: dict, specimen: dict, folder) -> str:

@@ -40,8 +40,9 @@ from cdem.generator.loading import (
 from cdem.generator.loading_section import Loading
 from cdem.generator.render import num, render
 from cdem.postproc.figures import finish, pyplot
-from cdem.postproc.report import _fmt
-from cdem.postproc.summary import interp_rising, quasi_static_checks
+from cdem.postproc.report_common import fmt
+from cdem.postproc.summary import interp_rising, quasi_static_checks, series
+from cdem.records import RunFacts
 from cdem.run.measure import Measure
 
 from .base import LabTest
@@ -227,13 +228,11 @@ class TriaxialMeasure(Measure):
                 f"peak {peak / 1e6:.3g}, broken {row['broken_bonds']}")
 
 
-def summarize(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int, folder=None) -> dict:
+def summarize(case: Case, run: RunFacts) -> dict:
     """Peak deviator q and axial stress sigma_1 = q + p at the peak, the strains there, the secant modulus of the
     deviatoric branch (0-40 % of q), the volumetric strain's turning point (onset of dilatancy) and the checks."""
-    rows = [r for r in history["rows"] if r["stage"] == STAGES.index("shearing")] or history["rows"]
-    q = np.array([r["deviator_Pa"] for r in rows])
-    ea = np.array([r["axial_strain"] for r in rows])
-    ev = np.array([r["volumetric_strain"] for r in rows])
+    rows = [r for r in run.history.rows if r["stage"] == STAGES.index("shearing")] or run.history.rows
+    q, ea, ev = series(rows, "deviator_Pa", "axial_strain", "volumetric_strain")
     ip = int(np.argmax(q))
     peak = float(q[ip])
     rising = slice(0, ip + 1)
@@ -244,7 +243,7 @@ def summarize(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s
     p = case.loading.confining_stress
     q_checks = quasi_static_checks([{**r, "stress_Pa": r["deviator_Pa"]} for r in rows], case.loading.quasi_static_ke_ratio)
     return {
-        "case": case.meta.name, "test": case.loading.test, "confining_stress_Pa": p,
+        **run.common(case.meta.name, case.loading.test), "confining_stress_Pa": p,
         "peak_deviator_Pa": peak, "peak_axial_stress_Pa": float(rows[ip]["axial_stress_Pa"]),
         "lateral_stress_at_peak_Pa": float(rows[ip]["lateral_stress_Pa"]),
         "axial_strain_at_peak": float(ea[ip]), "volumetric_strain_at_peak": float(ev[ip]),
@@ -254,10 +253,7 @@ def summarize(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s
         "final_deviator_fraction_of_peak": float(q[-1] / peak) if peak > 0 else float("nan"),
         "softened": bool(peak > 0 and q[ip:].min() < 0.95 * peak and ip < len(q) - 1),
         "n_broken_at_peak": int(rows[ip]["broken_bonds"]), "n_broken_end": int(rows[-1]["broken_bonds"]),
-        "n_particles": specimen["n_particles"], "n_bonds": n_bonds, "porosity": specimen["porosity"],
-        "steps": history["steps"], "timestep_s": history["timestep_s"],
-        "platen_velocity_m_per_s": case.loading.velocity, "stop_reason": history["stop_reason"],
-        "wall_time_s": wall_time_s, "ranks": ranks, **q_checks,
+        **run.specimen_keys("porosity"), "platen_velocity_m_per_s": case.loading.velocity, **q_checks,
     }
 
 
@@ -283,20 +279,20 @@ def report(df, summary: dict, specimen: dict, folder) -> str:
     lines = [
         f"# {s['case']}: triaxial compression", "", "![stress-strain](stress_strain.png)", "",
         "| quantity | value |", "|---|---|",
-        f"| confining pressure p (the lateral stress at the peak) | {_fmt(s['confining_stress_Pa'], ' MPa', 1e6)} "
-        f"({_fmt(s['lateral_stress_at_peak_Pa'], ' MPa', 1e6)}) |",
-        f"| peak deviator q | {_fmt(s['peak_deviator_Pa'], ' MPa', 1e6)} (sigma_1 = {_fmt(s['peak_axial_stress_Pa'], ' MPa', 1e6)}) |",
-        f"| axial strain at peak | {_fmt(s['axial_strain_at_peak'])} |",
-        f"| volumetric strain at peak | {_fmt(s['volumetric_strain_at_peak'])} |",
-        f"| onset of dilatancy (volumetric strain's maximum) | axial strain {_fmt(s['dilatancy_onset_axial_strain'])}, "
-        f"q {_fmt(s['dilatancy_onset_deviator_Pa'], ' MPa', 1e6)} |",
-        f"| secant modulus 0-40 % of q (platens) | {_fmt(s['secant_modulus_Pa'], ' GPa', 1e9)} |",
+        f"| confining pressure p (the lateral stress at the peak) | {fmt(s['confining_stress_Pa'], ' MPa', 1e6)} "
+        f"({fmt(s['lateral_stress_at_peak_Pa'], ' MPa', 1e6)}) |",
+        f"| peak deviator q | {fmt(s['peak_deviator_Pa'], ' MPa', 1e6)} (sigma_1 = {fmt(s['peak_axial_stress_Pa'], ' MPa', 1e6)}) |",
+        f"| axial strain at peak | {fmt(s['axial_strain_at_peak'])} |",
+        f"| volumetric strain at peak | {fmt(s['volumetric_strain_at_peak'])} |",
+        f"| onset of dilatancy (volumetric strain's maximum) | axial strain {fmt(s['dilatancy_onset_axial_strain'])}, "
+        f"q {fmt(s['dilatancy_onset_deviator_Pa'], ' MPa', 1e6)} |",
+        f"| secant modulus 0-40 % of q (platens) | {fmt(s['secant_modulus_Pa'], ' GPa', 1e9)} |",
         f"| broken bonds at peak / end | {s['n_broken_at_peak']} / {s['n_broken_end']} of {s['n_bonds']} |",
-        f"| stop | {s['stop_reason']} (final q {_fmt(100 * s['final_deviator_fraction_of_peak'], ' %', 1, 3)} of peak) |",
+        f"| stop | {s['stop_reason']} (final q {fmt(100 * s['final_deviator_fraction_of_peak'], ' %', 1, 3)} of peak) |",
         f"| kinetic energy / boundary work (median, limit {s['kinetic_to_work_limit']}) | "
-        f"{_fmt(s['kinetic_to_work_median_prepeak'])} |",
-        "", f"{s['steps']} steps of {_fmt(s['timestep_s'], ' s')}, platens at {s['platen_velocity_m_per_s']} m/s each, "
-        f"{s['ranks']} rank(s), {_fmt(s['wall_time_s'], ' s', 1, 3)} wall time.", "",
+        f"{fmt(s['kinetic_to_work_median_prepeak'])} |",
+        "", f"{s['steps']} steps of {fmt(s['timestep_s'], ' s')}, platens at {s['platen_velocity_m_per_s']} m/s each, "
+        f"{s['ranks']} rank(s), {fmt(s['wall_time_s'], ' s', 1, 3)} wall time.", "",
     ]
     return "\n".join(lines)
 

@@ -26,6 +26,7 @@ from cdem.generator.render import num, render
 from cdem.generator.specimen import Specimen
 from cdem.postproc.report import headline_uniaxial, plot_stress_strain, report_markdown
 from cdem.postproc.summary import calibration_check, folder_record, summarize_uniaxial
+from cdem.records import RunFacts
 from cdem.run.measure import TensionMeasure, UniaxialMeasure
 
 from .base import Calibration, Curve, LabTest
@@ -126,19 +127,17 @@ def plan_tension(case, spec, case_file, case_hash, data_file, chunk, restart_fil
 
 
 
-def summarize_compression(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int,
-                          folder=None) -> dict:
+def summarize_compression(case: Case, run: RunFacts) -> dict:
     """The uniaxial summary, and this run against its concrete's calibration record when the folder has one."""
-    out = summarize_uniaxial(case, history, specimen, ranks, wall_time_s, n_bonds)
-    record = folder_record(folder)
+    out = summarize_uniaxial(case, run)
+    record = folder_record(run.folder)
     if record is not None:
         out["calibration_check"] = calibration_check(out, record)
     return out
 
 
-def summarize_tension(case: Case, history: dict, specimen: dict, ranks: int, wall_time_s: float, n_bonds: int,
-                      folder=None) -> dict:
-    return summarize_uniaxial(case, history, specimen, ranks, wall_time_s, n_bonds, tension=True)
+def summarize_tension(case: Case, run: RunFacts) -> dict:
+    return summarize_uniaxial(case, run, tension=True)
 
 
 # the title, the sign convention and the ends of each uniaxial test, in the plot and report.md

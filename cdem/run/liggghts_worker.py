@@ -44,6 +44,8 @@ def deck_commands(text: str, name: str = "deck") -> list[tuple[int, str]]:
 
 
 def run(plan: dict) -> dict:
+    """Run the deck, then the servo hold until the platen force stays within tolerance of the target; write
+    the assembly (``plan["out"]``, npz) and liggghts.json; returns the result."""
     rank = worker_rank()
     t0 = time.time()
     lmp = Liggghts(["-log", plan.get("log", "log.liggghts"), "-echo", "none"])
@@ -61,30 +63,9 @@ def run(plan: dict) -> dict:
         raise StageFailed(f"inserted {n} of {n_want} particles: the insertion volume is too full "
                           "(lower packing.liggghts.insertion_fraction)")
     hold = plan.get("target_force") is not None
-    history = []
-    steps, inside = 0, 0
-    converged = not hold
     t1 = time.time()
-    while hold and steps < plan["max_steps"]:
-        command = f"run {int(plan['check_every'])}"
-        check_command(command, "LIGGGHTS", "hold loop")
-        lmp.command(command)
-        steps += plan["check_every"]
-        force = lmp.fix_scalar(plan["force_fix"])  # N, +z: the particles push the platen up
-        ratio = force / plan["target_force"]
-        history.append({"step": steps, "force_N": force, "ratio": ratio})
-        inside = inside + 1 if abs(ratio - 1.0) <= plan["tolerance"] else 0
-        if rank == 0:
-            write_json("liggghts.status.json", {"step": steps, "max_steps": plan["max_steps"], "ratio": ratio})
-        if inside >= plan["window"]:
-            converged = True
-            break
+    history, steps, converged = _hold(lmp, plan, rank) if hold else ([], 0, True)
     t_hold = time.time() - t1
-    ids = lmp.gather("id", 1, integer=True)
-    x = lmp.gather("x", 3)
-    radius = lmp.gather("radius", 1)
-    density = lmp.gather("density", 1)
-    types = lmp.gather("type", 1, integer=True)
     result = {
         "n_particles": int(n), "converged": bool(converged), "hold_steps": steps,
         "platen_z_m": lmp.fix_vector(plan["servo_fix"], 8) if hold else None,
@@ -97,13 +78,45 @@ def run(plan: dict) -> dict:
         "history": history,
         "token": plan.get("token"),
     }
+    _write_assembly(lmp, plan["out"], rank)
     if rank == 0:
-        buffer = io.BytesIO()
-        np.savez(buffer, id=ids, x=x, radius=radius, density=density, type=types)
-        write_bytes(plan["out"], buffer.getvalue())
         write_json("liggghts.json", result)
     lmp.close()
     return result
+
+
+def _hold(lmp, plan: dict, rank: int) -> tuple[list[dict], int, bool]:
+    """The servo hold in chunks of check_every steps: (force history, steps, converged), converged once the
+    platen force (N) has stayed within tolerance of the target for ``window`` checks in a row."""
+    history = []
+    steps, inside = 0, 0
+    while steps < plan["max_steps"]:
+        command = f"run {int(plan['check_every'])}"
+        check_command(command, "LIGGGHTS", "hold loop")
+        lmp.command(command)
+        steps += plan["check_every"]
+        force = lmp.fix_scalar(plan["force_fix"])  # N, +z: the particles push the platen up
+        ratio = force / plan["target_force"]
+        history.append({"step": steps, "force_N": force, "ratio": ratio})
+        inside = inside + 1 if abs(ratio - 1.0) <= plan["tolerance"] else 0
+        if rank == 0:
+            write_json("liggghts.status.json", {"step": steps, "max_steps": plan["max_steps"], "ratio": ratio})
+        if inside >= plan["window"]:
+            return history, steps, True
+    return history, steps, False
+
+
+def _write_assembly(lmp, out: str, rank: int) -> None:
+    """The packed particles (id, x, radius, density, type) gathered to rank 0 and written as npz."""
+    ids = lmp.gather("id", 1, integer=True)
+    x = lmp.gather("x", 3)
+    radius = lmp.gather("radius", 1)
+    density = lmp.gather("density", 1)
+    types = lmp.gather("type", 1, integer=True)
+    if rank == 0:
+        buffer = io.BytesIO()
+        np.savez(buffer, id=ids, x=x, radius=radius, density=density, type=types)
+        write_bytes(out, buffer.getvalue())
 
 
 def main(argv: list[str] | None = None) -> int:

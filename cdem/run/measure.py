@@ -12,9 +12,18 @@ from cdem.generator.case import Case
 from cdem.generator.case_geometry import bending_geometry
 from cdem.generator.loading import LoadingPlan
 from cdem.generator.specimen import Specimen
+from cdem.run.servo import StressRateServo, control_summary
+
+BOND_COLUMNS = ["intact_bonds", "broken_bonds", "kinetic_J", "boundary_work_J"]  # every row ends with these
 
 
 class Measure:
+    """A test's history row. A test whose row is the deck's variables as they are names them in ``scalars``
+    (history column -> deck variable) and the boundary's work in ``work_disp`` and ``work_force``; a test
+    that derives its columns overrides ``row`` and sets ``columns`` itself."""
+
+    scalars: dict[str, str] = {}
+    work_disp = ""  # the column of the displacement along which the boundary does work
     columns: list[str] = []
     load_key = ""
     unit = ""
@@ -26,9 +35,15 @@ class Measure:
         self.case = case
         self.plan = plan
         self.n0 = plan.n_bonds
+        if self.scalars:
+            self.columns = ["step", "time_s", *self.scalars, *BOND_COLUMNS]
 
     def max_steps(self) -> int:
         raise NotImplementedError
+
+    def steps_for(self, seconds: float) -> int:
+        """Steps of the plan's time step in ``seconds`` (rounded up)."""
+        return int(np.ceil(seconds / self.plan.timestep))
 
     def min_peak(self) -> float:
         """Peaks below this (in load_key units) are seating noise, not the specimen's peak."""
@@ -39,11 +54,28 @@ class Measure:
         return self.min_peak()
 
     def row(self, lmp, prev: dict | None) -> dict:
+        """The history row of the engine's state now; ``prev`` the row before (None for the first)."""
+        row = {"step": lmp.step(), "time_s": self.time_s(lmp), **{c: lmp.scalar(v) for c, v in self.scalars.items()}}
+        self._bonds(lmp, row)
+        row["boundary_work_J"] = self._work(row, prev, self.work_disp, self.work_force)
+        return row
+
+    def time_s(self, lmp) -> float:
+        """s of loading now."""
+        return lmp.step_time()
+
+    def work_force(self, row: dict) -> float:
+        """N: the force that does work along ``work_disp``."""
         raise NotImplementedError
 
-    # a test whose boundary is controlled between chunks (a membrane, a servo) overrides these four
-    def control(self, lmp, row: dict) -> None:
-        """After each history row (the first one included): set the boundary for the next chunk."""
+    # a test whose boundary is controlled between chunks (a servo) overrides these
+    def start(self, lmp) -> None:
+        """On a fresh run, before the first row: set the boundary's first state."""
+
+    def control(self, lmp, row: dict) -> str | None:
+        """After each history row (the first one included), before it is written: set the boundary for
+        the next chunk (and add to ``row`` what the control did); returns a line for the log, or None."""
+        return None
 
     def resume(self, lmp, row: dict) -> None:
         """On resume, after ``restore``: set the boundary as it was when the checkpoint's row was taken."""
@@ -54,6 +86,11 @@ class Measure:
 
     def restore(self, state: dict) -> None:
         """The control as ``state`` left it."""
+
+    def provenance(self, rows: list[dict]) -> dict:
+        """What summary.json records of the control beside the test's summary (keys of
+        ``cdem.records.Provenance``); nothing without one."""
+        return {}
 
     def _bonds(self, lmp, row: dict) -> None:
         row["intact_bonds"] = int(round(lmp.scalar("intact_bonds")))
@@ -74,12 +111,66 @@ class Measure:
 
 
 class UniaxialMeasure(Measure):
-    columns = ["step", "time_s", "platen_disp_m", "platen_strain", "gauge_strain", "lateral_strain", "stress_Pa",
-               "love_stress_Pa", "top_force_N", "bottom_force_N", "intact_bonds", "broken_bonds", "kinetic_J",
-               "boundary_work_J"]
+    scalars = {"platen_disp_m": "platen_disp", "platen_strain": "platen_strain", "gauge_strain": "gauge_strain",
+               "lateral_strain": "lateral_strain", "stress_Pa": "stress", "love_stress_Pa": "love_stress",
+               "top_force_N": "top_force", "bottom_force_N": "bottom_force"}
+    work_disp = "platen_disp_m"
     load_key = "stress_Pa"
     unit = "MPa"
     scale = 1e6
+
+    def __init__(self, case: Case, plan: LoadingPlan, spec: Specimen):
+        super().__init__(case, plan, spec)
+        L = case.loading
+        # under loading.control = "stress_rate" the platens' speed is set between chunks (cdem.run.servo)
+        self.servo = None
+        if L.control == "stress_rate":
+            self.servo = StressRateServo(L.stress_rate, L.platen_velocity, plan.height, case.material.young_modulus,
+                                         floor=self.min_peak())
+            self.columns = self.columns + ["platen_speed_m_s"]
+        self.first_row = False  # True from start() until the first row's control
+
+    def start(self, lmp) -> None:
+        if self.servo is not None:
+            self.servo.start()
+            self._set_platen_speed(lmp, 0.0, 0.0)
+            self.first_row = True
+
+    def control(self, lmp, row: dict) -> str | None:
+        """Stress-rate control: the speed of the chunk just run into the row, the next chunk's speed to the deck."""
+        servo = self.servo
+        if servo is None:
+            return None
+        row["platen_speed_m_s"] = servo.velocity
+        if self.first_row:  # the first row: the servo's start speed runs the first chunk
+            self.first_row = False
+            return None
+        before = servo.mode
+        servo.next_velocity(row["time_s"], row["stress_Pa"], row["platen_strain"], self.plan.chunk * self.plan.timestep)
+        self._set_platen_speed(lmp, row["platen_disp_m"], row["time_s"])
+        if servo.mode != before:
+            return (f"stress-rate control ends at {row['stress_Pa'] / 1e6:.4g} MPa (step {row['step']}): the platens "
+                    f"need more than {servo.v_max} m/s; constant speed from here")
+        return None
+
+    def resume(self, lmp, row: dict) -> None:
+        if self.servo is not None:
+            self._set_platen_speed(lmp, row["platen_disp_m"], row["time_s"])
+
+    def state(self) -> dict | None:
+        return {"servo": self.servo.state()} if self.servo is not None else None
+
+    def restore(self, state: dict) -> None:
+        if self.servo is not None:
+            self.servo = StressRateServo.from_state(state["servo"])
+
+    def provenance(self, rows: list[dict]) -> dict:
+        return {"stress_rate_control": control_summary(self.servo.state(), rows)} if self.servo is not None else {}
+
+    def _set_platen_speed(self, lmp, disp: float, time_s: float) -> None:
+        """The platens go on from ``disp`` (m) at ``time_s`` (s) at the servo's speed (m/s each)."""
+        lmp.commands([f"variable disp0 equal {disp:.17g}", f"variable t0 equal {time_s:.17g}",
+                      f"variable platen_vel equal {self.servo.velocity:.17g}"], "stress-rate servo")
 
     def max_steps(self) -> int:
         """Steps to loading.max_strain at the platen speed; under stress-rate control plus 1.5 x the time
@@ -88,91 +179,56 @@ class UniaxialMeasure(Measure):
         t = L.max_strain * self.plan.height / 2.0 / L.platen_velocity
         if L.control == "stress_rate":
             t += 1.5 * self.case.material.compressive_strength / L.stress_rate
-        return int(np.ceil(t / self.plan.timestep))
+        return self.steps_for(t)
 
     def min_peak(self) -> float:
         return 0.02 * self.case.material.compressive_strength
 
-    def row(self, lmp, prev):
-        v = self.case.loading.platen_velocity
-        servo = self.case.loading.control == "stress_rate"  # the platens' speed changes: time from the engine
-        row = {
-            "step": lmp.step(),
-            "time_s": lmp.step_time() if servo else lmp.scalar("platen_disp") / v,
-            "platen_disp_m": lmp.scalar("platen_disp"),
-            "platen_strain": lmp.scalar("platen_strain"),
-            "gauge_strain": lmp.scalar("gauge_strain"),
-            "lateral_strain": lmp.scalar("lateral_strain"),
-            "stress_Pa": lmp.scalar("stress"),
-            "love_stress_Pa": lmp.scalar("love_stress"),
-            "top_force_N": lmp.scalar("top_force"),
-            "bottom_force_N": lmp.scalar("bottom_force"),
-        }
-        self._bonds(lmp, row)
-        row["boundary_work_J"] = self._work(row, prev, "platen_disp_m", lambda r: r["top_force_N"] + r["bottom_force_N"])
-        return row
+    def time_s(self, lmp) -> float:
+        if self.case.loading.control == "stress_rate":  # the platens' speed changes: time from the engine
+            return lmp.step_time()
+        return lmp.scalar("platen_disp") / self.case.loading.platen_velocity
+
+    def work_force(self, row: dict) -> float:
+        return row["top_force_N"] + row["bottom_force_N"]
 
 
 class TensionMeasure(UniaxialMeasure):
     """Direct tension of a cylinder: stress and strains tension positive (extension of the gauge)."""
 
-    columns = ["step", "time_s", "platen_disp_m", "platen_strain", "gauge_strain", "lateral_strain", "stress_Pa",
-               "top_force_N", "bottom_force_N", "intact_bonds", "broken_bonds", "kinetic_J", "boundary_work_J"]
+    scalars = {k: v for k, v in UniaxialMeasure.scalars.items() if k != "love_stress_Pa"}
 
     def max_steps(self) -> int:
         L = self.case.loading
-        return int(np.ceil(L.max_strain * self.plan.height / 2.0 / L.grip_velocity / self.plan.timestep))
+        return self.steps_for(L.max_strain * self.plan.height / 2.0 / L.grip_velocity)
 
     def min_peak(self) -> float:
         return 0.02 * self.case.material.tensile_strength
 
-    def row(self, lmp, prev):
-        row = {
-            "step": lmp.step(),
-            "time_s": lmp.step_time(),
-            "platen_disp_m": lmp.scalar("platen_disp"),
-            "platen_strain": lmp.scalar("platen_strain"),
-            "gauge_strain": lmp.scalar("gauge_strain"),
-            "lateral_strain": lmp.scalar("lateral_strain"),
-            "stress_Pa": lmp.scalar("stress"),
-            "top_force_N": lmp.scalar("top_force"),
-            "bottom_force_N": lmp.scalar("bottom_force"),
-        }
-        self._bonds(lmp, row)
-        row["boundary_work_J"] = self._work(row, prev, "platen_disp_m", lambda r: r["top_force_N"] + r["bottom_force_N"])
-        return row
+    def time_s(self, lmp) -> float:
+        return lmp.step_time()
 
 
 class BrazilianMeasure(Measure):
     """Brazilian splitting: ``stress_Pa`` is the splitting tensile stress 2P/(pi l D), P the mean of the two
     platen forces (N); ``platen_strain`` the diametral shortening 2 x platen displacement / D."""
 
-    columns = ["step", "time_s", "platen_disp_m", "platen_strain", "stress_Pa", "right_force_N", "left_force_N",
-               "intact_bonds", "broken_bonds", "kinetic_J", "boundary_work_J"]
+    scalars = {"platen_disp_m": "platen_disp", "platen_strain": "platen_strain", "stress_Pa": "stress",
+               "right_force_N": "right_force", "left_force_N": "left_force"}
+    work_disp = "platen_disp_m"
     load_key = "stress_Pa"
     unit = "MPa"
     scale = 1e6
 
     def max_steps(self) -> int:
         L = self.case.loading
-        return int(np.ceil(L.max_strain * self.case.specimen.diameter / 2.0 / L.platen_velocity / self.plan.timestep))
+        return self.steps_for(L.max_strain * self.case.specimen.diameter / 2.0 / L.platen_velocity)
 
     def min_peak(self) -> float:
         return 0.02 * self.case.material.tensile_strength
 
-    def row(self, lmp, prev):
-        row = {
-            "step": lmp.step(),
-            "time_s": lmp.step_time(),
-            "platen_disp_m": lmp.scalar("platen_disp"),
-            "platen_strain": lmp.scalar("platen_strain"),
-            "stress_Pa": lmp.scalar("stress"),
-            "right_force_N": lmp.scalar("right_force"),
-            "left_force_N": lmp.scalar("left_force"),
-        }
-        self._bonds(lmp, row)
-        row["boundary_work_J"] = self._work(row, prev, "platen_disp_m", lambda r: r["right_force_N"] + r["left_force_N"])
-        return row
+    def work_force(self, row: dict) -> float:
+        return row["right_force_N"] + row["left_force_N"]
 
 
 def estimated_bending_peak(case: Case) -> float:
@@ -242,8 +298,9 @@ class BendingMeasure(Measure):
 
 
 class BarTensionMeasure(Measure):
-    columns = ["step", "time_s", "grip_disp_m", "bar_strain", "bar_stress_Pa", "grip_force_N", "intact_bonds",
-               "broken_bonds", "kinetic_J", "boundary_work_J"]
+    scalars = {"grip_disp_m": "grip_disp", "bar_strain": "bar_strain", "bar_stress_Pa": "bar_stress",
+               "grip_force_N": "grip_force"}
+    work_disp = "grip_disp_m"
     load_key = "bar_stress_Pa"
     travel_key = "bar_strain"
     unit = "MPa"
@@ -251,24 +308,13 @@ class BarTensionMeasure(Measure):
 
     def max_steps(self) -> int:
         L = self.case.loading
-        return int(np.ceil(L.max_strain * self.case.specimen.length / 2.0 / L.grip_velocity / self.plan.timestep))
+        return self.steps_for(L.max_strain * self.case.specimen.length / 2.0 / L.grip_velocity)
 
     def min_peak(self) -> float:
         return 0.02 * self.case.steel.yield_strength
 
-    def row(self, lmp, prev):
-        row = {
-            "step": lmp.step(),
-            "time_s": lmp.step_time(),
-            "grip_disp_m": lmp.scalar("grip_disp"),
-            "bar_strain": lmp.scalar("bar_strain"),
-            "bar_stress_Pa": lmp.scalar("bar_stress"),
-            "grip_force_N": lmp.scalar("grip_force"),
-        }
-        self._bonds(lmp, row)
-        # both grips move: the work is twice the force times one grip's displacement
-        row["boundary_work_J"] = self._work(row, prev, "grip_disp_m", lambda r: 2.0 * r["grip_force_N"])
-        return row
+    def work_force(self, row: dict) -> float:
+        return 2.0 * row["grip_force_N"]  # both grips move: twice the force times one grip's displacement
 
 
 class SteelStrain:

@@ -22,6 +22,7 @@ from cdem.generator.loading import model_context
 from cdem.generator.render import header_context, num, render
 from cdem.generator.specimen import Specimen, read_folder_specimen
 from cdem.generator.timestep import frequency_bound, highest_frequency, verlet_limit
+from cdem.paths import RunPaths
 from cdem.run.engine import Lammps
 
 GROWTH_LIMIT = 2.0
@@ -64,7 +65,7 @@ def unbreakable(case: Case, damped: bool = False) -> Case:
 
 def folder_specimen(folder: Path, case: Case) -> Specimen:
     """The packed specimen of a run folder (specimen/specimen.data and its report)."""
-    report = json.loads((folder / "specimen" / "specimen.json").read_text())
+    report = json.loads(RunPaths(folder).specimen_report.read_text())
     return read_folder_specimen(folder / "specimen", case, report)
 
 

@@ -1,0 +1,142 @@
+"""``cdem`` subcommands that analyse a run folder: cracks, sphere, vtk, compare, timestep."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from cdem.cli_args import floats, positive_list
+from cdem.errors import CdemError
+from cdem.paths import RunPaths
+
+
+def _cracks(args) -> int:
+    from cdem.postproc.analysis import crack_analysis  # noqa: PLC0415
+    from cdem.postproc.run_folder import RunFolder  # noqa: PLC0415
+
+    if not 0.0 < args.bin <= 90.0 or abs(180.0 / args.bin - round(180.0 / args.bin)) > 1e-9:
+        raise CdemError(f"--bin: the rosette bin width must divide 180 and lie in (0, 90] degrees, got {args.bin:g}")
+    run = RunFolder(args.folder)
+    states = [t.strip() for t in args.at.split(",") if t.strip()]
+    if not states:
+        raise CdemError("--at: name at least one state (initial, peak, end or a step number)")
+    res = crack_analysis(run, states, args.plane, args.bin, args.weighted)
+    print(f"{args.folder}: cracks.csv, cracks.parquet, rosette_{args.plane}{'_area' if args.weighted else ''}.png, stereonet.png")
+    for st in states:
+        print(f"  {st:>8}: {res['n_cracks'][st]} cracks; largest rosette bins ({args.plane}, {args.bin:g} deg): "
+              + ", ".join(f"{a:g}" for a in res["rosette_peaks_deg"][st]) + " deg")
+    return 0
+
+
+def _sphere(args) -> int:
+    from cdem.postproc.analysis import sphere_analysis  # noqa: PLC0415
+    from cdem.postproc.run_folder import RunFolder  # noqa: PLC0415
+    from cdem.postproc.spheres import Sphere  # noqa: PLC0415
+
+    centre = floats(args.center, 3, "center")
+    if not 0 < args.radius < 100:
+        raise CdemError(f"--radius: must be > 0 and < 100 m, got {args.radius}")
+    run = RunFolder(args.folder)
+    name = args.name or "cli"
+    res = sphere_analysis(run, [Sphere(tuple(centre), args.radius, name)])[name]
+    print(f"{args.folder}: sphere_{name}.csv and sphere_{name}.png")
+    print(f"  at the peak (step {res['step']}): stress xx {res['stress_xx_Pa'] / 1e6:.3g}, yy {res['stress_yy_Pa'] / 1e6:.3g}, "
+          f"zz {res['stress_zz_Pa'] / 1e6:.3g} MPa (compression negative); porosity {res['porosity']:.3f}")
+    return 0
+
+
+def _vtk(args) -> int:
+    from cdem.postproc.vtk_export import export_vtk, render_picture  # noqa: PLC0415
+
+    files = export_vtk(args.folder)
+    pic = render_picture(args.folder, None, Path(args.folder) / "particles_end.png")
+    print(f"{args.folder}: " + ", ".join(str(f.relative_to(args.folder)) for f in files) + f"; picture {pic.name}")
+    return 0
+
+
+def _compare(args) -> int:
+    from cdem.report import compare_run  # noqa: PLC0415
+
+    res = compare_run(args.folder, args.experiment)
+    name = Path(args.experiment).stem
+    print(f"{args.folder}: compare_{name}.png and compare_{name}.json")
+    gap = res["rms_gap_relative_to_experiment_peak"]
+    print(f"  peak: run {res['run_peak']:.4g}, experiment {res['experiment_peak']:.4g} ({res['units']}); "
+          f"ratio {res['peak_ratio']:.3g}; rms gap on the common range "
+          + ("n/a" if gap is None else f"{gap:.1%} of the experiment's peak"))
+    return 0
+
+
+def probe_timesteps(folder: Path, factors: list[float], steps: int = 4000, damped: bool = False) -> dict:
+    """`cdem timestep`: probe a run folder's specimen at factors x the undamped bound, beside the step its
+    case's loading deck takes (cdem.run.stability.probe_folder)."""
+    from cdem.labtests import load_case, plan_loading  # noqa: PLC0415
+    from cdem.run.stability import folder_specimen, probe_folder  # noqa: PLC0415
+
+    case = load_case(RunPaths(Path(folder)).case)
+    chosen = plan_loading(case, folder_specimen(Path(folder), case), "case.toml", "-", "specimen/specimen.data").timestep
+    return probe_folder(folder, case, chosen, factors, steps, damped)
+
+
+def _timestep(args) -> int:
+    from cdem.run.stability import GROWTH_LIMIT  # noqa: PLC0415
+
+    folder = Path(args.folder)
+    if not RunPaths(folder).case.is_file() or not RunPaths(folder).specimen_report.is_file():
+        raise CdemError(f"{folder}: not a run folder with a packed specimen (case.toml and specimen/specimen.json; "
+                        f"make one with `cdem run CASE --specimen-only`)")
+    factors = positive_list(args.factors, "factors")
+    try:
+        steps = int(args.steps)
+    except ValueError:
+        steps = 0
+    if not 100 <= steps <= 1_000_000:
+        raise CdemError(f"--steps: expected a whole number from 100 to 1,000,000, got {args.steps!r}")
+    r = probe_timesteps(folder, factors, steps, damped=args.damped)
+    print(f"undamped stability bound of the free specimen: {r['bound_s']:.4g} s; the case's loading step "
+          f"{r['case_timestep_s']:.4g} s = {r['case_factor']:.3f} x bound")
+    print(f"undamped limit of the exact highest frequency (timestep_rule \"eigen\"): {r['exact_s']:.4g} s = "
+          f"{r['exact_s'] / r['bound_s']:.3f} x bound")
+    print(f"{'dashpots kept' if r['damped'] else 'no dashpots'}, unbreakable bonds, {steps} steps per probe; "
+          f"stable: kinetic energy growth <= {GROWTH_LIMIT} and no bond lost")
+    for p in r["probes"]:
+        print(f"  {p['factor']:7.3f} x bound = {p['timestep_s']:.4g} s: growth {p['growth']:.3g} -> "
+              f"{'stable' if p['stable'] else 'UNSTABLE'}")
+    lo, hi = r["largest_stable_factor"], r["smallest_unstable_factor"]
+    print(f"largest stable: {lo} x bound; smallest unstable: {hi} x bound")
+    if hi is not None and r["case_factor"] >= hi:
+        print("the case's step is at or above a measured unstable step")
+        return 1
+    return 0
+
+
+def add_commands(sub) -> None:
+    """The analysis subcommands on ``sub`` (argparse subparsers)."""
+    c = sub.add_parser("cracks", help="crack catalogue, rosettes and stereonet of a run folder at chosen load states")
+    c.add_argument("folder")
+    c.add_argument("--plane", default="xz", choices=["xz", "xy", "yz"], help="rosette plane (default xz)")
+    c.add_argument("--at", default="peak,end", help="states: initial, peak, end or step numbers (default peak,end)")
+    c.add_argument("--bin", type=float, default=10.0, help="rosette bin width in degrees (default 10)")
+    c.add_argument("--weighted", action="store_true", help="weight the rosette by crack area")
+    c.set_defaults(func=_cracks)
+    sp = sub.add_parser("sphere", help="stress/strain history of a measurement sphere")
+    sp.add_argument("folder")
+    sp.add_argument("--center", required=True, help="x,y,z in m")
+    sp.add_argument("--radius", type=float, required=True, help="m")
+    sp.add_argument("--name", default="", help="name in the output files (default 'cli')")
+    sp.set_defaults(func=_sphere)
+    vt = sub.add_parser("vtk", help="VTK series (.vtp + .pvd) of a run folder for ParaView, and a picture")
+    vt.add_argument("folder")
+    vt.set_defaults(func=_vtk)
+    cp = sub.add_parser("compare", help="plot a run against a laboratory curve (CSV)")
+    cp.add_argument("folder")
+    cp.add_argument("--experiment", required=True,
+                    help="CSV: strain,stress_MPa (uniaxial) or displacement_mm,force_kN (bending)")
+    cp.set_defaults(func=_compare)
+    ts = sub.add_parser("timestep", help="measure the largest stable time step of a run folder's specimen "
+                                         "against the time step rule's bound")
+    ts.add_argument("folder", help="a run folder holding case.toml and specimen/ (e.g. from `cdem run --specimen-only`)")
+    ts.add_argument("--factors", default="0.5,1,1.25,1.5,2,3",
+                    help="multiples of the undamped stability bound to run (comma-separated, default %(default)s)")
+    ts.add_argument("--steps", default="4000", help="steps per probe (default %(default)s)")
+    ts.add_argument("--damped", action="store_true", help="keep the case's dashpots (default: none)")
+    ts.set_defaults(func=_timestep)

@@ -1,0 +1,51 @@
+"""Argument types of the ``cdem`` command: each refuses a bad value with the flag's name and allowed range."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from cdem.errors import CdemError
+
+
+def count(text: str) -> int:
+    """argparse type: a whole number from 1 to 1024 (ranks, jobs, iterations)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number from 1 to 1024, got {text!r}") from None
+    if not 1 <= value <= 1024:
+        raise argparse.ArgumentTypeError(f"expected a whole number from 1 to 1024, got {value}")
+    return value
+
+
+def fraction(text: str) -> float:
+    """argparse type: a number in (0, 1)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text!r}") from None
+    if not 0.0 < value < 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {value}")
+    return value
+
+
+def floats(text: str, n: int, name: str) -> list[float]:
+    try:
+        vals = [float(v) for v in text.split(",")]
+    except ValueError:
+        vals = []
+    if len(vals) != n or not all(math.isfinite(v) for v in vals):
+        raise CdemError(f"--{name}: expected {n} comma-separated numbers, got {text!r}")
+    return vals
+
+
+def positive_list(text: str, name: str) -> list[float]:
+    """Comma-separated finite numbers > 0 (at most 32 of them)."""
+    try:
+        vals = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise CdemError(f"--{name}: expected comma-separated numbers > 0, got {text!r}") from None
+    if not vals or len(vals) > 32 or not all(math.isfinite(v) and v > 0 for v in vals):
+        raise CdemError(f"--{name}: expected 1 to 32 comma-separated finite numbers > 0, got {text!r}")
+    return vals

@@ -1,0 +1,114 @@
+"""``cdem`` subcommands that run many cases: rate-study, sweep, calibrate, recheck."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from cdem.cli_args import count, fraction, positive_list
+
+
+def _rate_study(args) -> int:
+    from cdem.rate_study import rate_study  # noqa: PLC0415
+
+    factors = positive_list(args.factors, "factors")
+    table = rate_study(args.case, args.out or str(Path("runs") / (Path(args.case).stem + "_rates")), factors,
+                       jobs=args.jobs)
+    stress = table["peak_key"] == "peak_stress_Pa"
+    unit, scale = ("MPa", 1e6) if stress else ("kN", 1e3)
+    print(f"{'velocity m/s':>13} {'peak ' + unit:>9} {'vs base':>8} {'at peak':>10} {'KE/work (median)':>17} quasi-static")
+    for r in table["runs"]:
+        ke = r["kinetic_to_work_median_prepeak"]
+        print(f"{r['velocity_m_per_s']:13.4g} {r['peak'] / scale:9.3f} {r['peak_relative_to_base']:8.3f} "
+              f"{r['strain_at_peak']:10.5g} {ke if ke is not None else float('nan'):17.3g} {r['quasi_static_ok']}")
+    print(f"peak spread over the rates: {table['peak_spread_relative']:.1%} of the base peak")
+    return 0
+
+
+def _sweep(args) -> int:
+    from cdem.sweep import sweep  # noqa: PLC0415
+
+    out = args.out or str(Path("runs") / (Path(args.case).stem + "_sweep"))
+    rows = sweep(args.case, args.set, out, jobs=args.jobs, ranks=args.ranks, progress=not args.no_progress,
+                 one_at_a_time=args.one_at_a_time)
+    print((Path(out) / "sweep.md").read_text(), end="")
+    failed = [r for r in rows if r["status"] != "complete"]
+    print(f"{len(rows)} runs, {len(failed)} failed; table in {out}/sweep.csv")
+    return 1 if failed else 0
+
+
+def _calibrate(args) -> int:
+    from cdem.calibrate import Calibration, parse_targets  # noqa: PLC0415
+
+    targets = parse_targets(args.targets)
+    out = Path(args.out or str(Path("runs") / (Path(args.case).stem + "_calibration")))
+    record = Path(args.record) if args.record else out / "calibration.json"
+    rec = Calibration(args.case, targets, out, rve=args.rve, fixed=args.set, tolerance=args.tolerance,
+                      max_iterations=args.max_iterations, progress=not args.no_progress, case_out=args.case_out,
+                      record_out=str(record), ft_test=args.ft_test, start_values=args.start,
+                      strain_rate=args.strain_rate).run()
+    print(record.with_suffix(".md").read_text(), end="")
+    print(f"calibrated case: {rec['calibrated_case']}; record: {record}")
+    return 0 if rec["converged"] else 3
+
+
+def _recheck(args) -> int:
+    from cdem.calibration_record import recheck  # noqa: PLC0415
+
+    failed = 0
+    for i, record in enumerate(args.records):
+        out = Path(args.out or "runs/recheck") / Path(record).stem.replace(".calibration", "")
+        r = recheck(record, out, ranks=args.ranks, progress=not args.no_progress)
+        same = "same" if r["fingerprint_now"] == r["fingerprint_recorded"] else "OTHER"
+        print(f"{record}: fc {r['recorded']['fc'] / 1e6:.4g} -> {r['now']['fc'] / 1e6:.4g} MPa "
+              f"({r['relative_change']['fc']:+.2%}), E {r['recorded']['E'] / 1e9:.4g} -> {r['now']['E'] / 1e9:.4g} GPa "
+              f"({r['relative_change']['E']:+.2%}); specimen {same} ({r['fingerprint_now']}); "
+              f"{'holds' if r['holds'] else 'MOVED'} (limit {r['tolerance']:.0%}); {r['wall_time_s']:.0f} s; folder {r['folder']}")
+        failed += not r["holds"]
+    return 1 if failed else 0
+
+
+def add_commands(sub) -> None:
+    """The study subcommands on ``sub`` (argparse subparsers)."""
+    rs = sub.add_parser("rate-study", help="run a case at several loading rates and compare the peaks")
+    rs.add_argument("case")
+    rs.add_argument("--factors", default="0.5,1,2", help="velocity multipliers (default 0.5,1,2)")
+    rs.add_argument("--out", help="parent folder of the runs")
+    rs.set_defaults(func=_rate_study)
+    rs.add_argument("--jobs", type=count, help="runs at once (default: the machine's cores)")
+    sw = sub.add_parser("sweep", help="run a grid of case variants in parallel and tabulate the summaries")
+    sw.add_argument("case")
+    sw.add_argument("--set", action="append", required=True, metavar="KEY=V1,V2",
+                    help="a dotted case key and its values, e.g. bonds.tensile_strength=2e6,4e6 (repeat for a grid)")
+    sw.add_argument("--out", help="parent folder of the runs (default runs/<case>_sweep)")
+    sw.add_argument("--jobs", type=count, help="runs at once (default: cores / ranks)")
+    sw.add_argument("--ranks", type=count, default=1, help="MPI ranks per run (default 1)")
+    sw.add_argument("--one-at-a-time", action="store_true",
+                    help="the case itself, then each key's values alone (a sensitivity study) instead of the full grid")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sw.set_defaults(func=_sweep)
+    ca = sub.add_parser("calibrate", help="fit the bond and contact micro parameters to macro targets")
+    ca.add_argument("case")
+    ca.add_argument("--targets", required=True, help="e.g. E=30e9,nu=0.2,fc=30e6,ft=3e6 (Pa)")
+    ca.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a case key fixed for the calibration, e.g. bonds.moment_factor=0 (repeatable)")
+    ca.add_argument("--start", action="append", default=[], metavar="KEY=VALUE",
+                    help="where a fitted parameter starts, e.g. bonds.cohesion=23e6 (repeatable; default the case's value)")
+    ca.add_argument("--strain-rate", type=float, help="1/s: 2 x platen velocity / height of the compression test "
+                                                      "(default the case's platen velocity, 0.02 m/s for other tests)")
+    ca.add_argument("--rve", default="auto", help="calibration cylinder: auto (10 median diameters), case, or D,H in m")
+    ca.add_argument("--ft-test", default="direct", choices=["direct", "brazilian", "both"],
+                    help="the test whose strength is ft: direct tension (default), Brazilian splitting, or both (fit the direct one)")
+    ca.add_argument("--tolerance", type=fraction, default=0.05, help="relative error at which to stop (default 0.05)")
+    ca.add_argument("--max-iterations", type=count, default=8)
+    ca.add_argument("--out", help="calibration folder (default runs/<case>_calibration)")
+    ca.add_argument("--case-out", help="where to write the calibrated case (default in the calibration folder)")
+    ca.add_argument("--record", help="where to write the record (default calibration.json in --out); its report beside it (.md)")
+    ca.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ca.set_defaults(func=_calibrate)
+    rc = sub.add_parser("recheck", help="rerun the final compression test of calibration records; exit 1 when fc or E "
+                                        "moved by more than 2 %%")
+    rc.add_argument("records", nargs="+", help="calibration records (JSON written by cdem calibrate)")
+    rc.add_argument("--out", help="folder for the reruns (default runs/recheck)")
+    rc.add_argument("--ranks", type=count, default=1, help="MPI ranks per run (default 1, as the calibration ran)")
+    rc.add_argument("--no-progress", action="store_true", help="no progress bar")
+    rc.set_defaults(func=_recheck)

@@ -1,0 +1,42 @@
+"""What a run writes and says, and where its ranks meet: under ``mpiexec`` every rank makes the same
+engine calls, but only rank 0 writes files or prints (the engine reads data and restart files on
+rank 0 only)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from cdem.io import write_json, write_text
+
+
+@dataclass
+class RankIO:
+    out: Path  # the run folder (absolute)
+    rank: int = 0
+    nprocs: int = 1
+    echo: Callable[[str], Any] | None = print
+
+    def write(self, rel: str, text: str) -> None:
+        """Write ``text`` to ``out/rel`` atomically (rank 0)."""
+        if self.rank == 0:
+            write_text(self.out / rel, text)
+
+    def json(self, rel: str, data: Any) -> None:
+        """Write ``data`` as JSON to ``out/rel`` atomically (rank 0)."""
+        if self.rank == 0:
+            write_json(self.out / rel, data)
+
+    def say(self, msg: str) -> None:
+        if self.rank == 0 and self.echo:
+            self.echo(msg)
+
+    def barrier(self) -> None:
+        """Every rank waits here for rank 0's files: under mpiexec a rank that left first could let the
+        launcher end the job before rank 0 had written (seen as exit code 0 without a summary)."""
+        if self.nprocs > 1:
+            from cdem.run.engine import mpi_barrier  # noqa: PLC0415  (the engine wheel, loaded only to run)
+
+            mpi_barrier()
