@@ -20,10 +20,12 @@ from pathlib import Path
 from typing import Any
 
 from cdem import __version__
+from cdem.calibrate import virtual_case_data
 from cdem.errors import CdemError
 from cdem.generator.case import specimen_hash
 from cdem.generator.case_file import resolved_case_data
 from cdem.labtests import parse_case
+from cdem.sweep import Variant, run_variants, set_dotted
 
 RECHECK_TOLERANCE = 0.02  # relative change of fc or E beyond which a record no longer holds
 
@@ -51,8 +53,6 @@ def record_path(case_file: str | Path, data: dict[str, Any]) -> Path | None:
 def virtual_compression_data(data: dict[str, Any], rec: dict[str, Any], seed: int | None = None) -> dict[str, Any]:
     """The compression virtual test the record ran, built from ``data`` (a resolved case) on the record's
     cylinder; ``seed`` replaces the case's."""
-    from cdem.calibrate import virtual_case_data  # noqa: PLC0415
-
     d = copy.deepcopy(data)
     if seed is not None:
         d["meta"]["seed"] = seed
@@ -97,8 +97,6 @@ def case_warnings(case_file: str | Path) -> list[str]:
 def recheck(record_file: str | Path, out: Path, ranks: int = 1, progress: bool = True) -> dict[str, Any]:
     """Rerun the record's final compression test in ``out``; returns the record's and the new fc, E,
     fingerprint and the relative changes, with ``holds`` (both within RECHECK_TOLERANCE)."""
-    from cdem.sweep import Variant, run_variants, set_dotted  # noqa: PLC0415
-
     rec = read_record(record_file)
     test = rec.get("virtual_tests", {}).get("compression")
     if test is None:

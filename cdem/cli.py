@@ -1,6 +1,9 @@
 """The ``cdem`` command: validate, run, report, cracks, sphere, vtk, compare, rate-study, sweep, calibrate, recheck, doctor.
 
 Library code raises ``cdem.errors`` exceptions; only ``main`` turns them into messages and exit codes.
+
+Each subcommand imports what it runs inside its function (the function-local imports): `cdem --help`
+and a mistyped flag load neither the engine nor the plotting libraries.
 """
 
 from __future__ import annotations

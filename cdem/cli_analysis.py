@@ -1,4 +1,8 @@
-"""``cdem`` subcommands that analyse a run folder: cracks, sphere, vtk, compare, timestep."""
+"""``cdem`` subcommands that analyse a run folder: cracks, sphere, vtk, compare, timestep.
+
+Each subcommand imports what it runs inside its function (the function-local imports): `cdem --help`
+and a mistyped flag load neither the engine nor the plotting libraries.
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,8 @@
-"""``cdem`` subcommands that run many cases: rate-study, sweep, calibrate, recheck."""
+"""``cdem`` subcommands that run many cases: rate-study, sweep, calibrate, recheck.
+
+Each subcommand imports what it runs inside its function (the function-local imports): `cdem --help`
+and a mistyped flag load neither the engine nor the plotting libraries.
+"""
 
 from __future__ import annotations
 

@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import json
+import math
 import os
+import stat
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 
 def write_text(path: str | os.PathLike, text: str) -> None:
@@ -45,10 +49,6 @@ def write_json(path: str | os.PathLike, data: Any) -> None:
 
 def finite(data: Any) -> Any:
     """``data`` with every non-finite float (NaN, +-inf, numpy's too) replaced by None."""
-    import math  # noqa: PLC0415
-
-    import numpy as np  # noqa: PLC0415
-
     if isinstance(data, dict):
         return {k: finite(v) for k, v in data.items()}
     if isinstance(data, (list, tuple)):
@@ -63,8 +63,6 @@ def finite(data: Any) -> Any:
 
 
 def _default(obj: Any) -> Any:
-    import numpy as np  # noqa: PLC0415
-
     if isinstance(obj, np.integer):
         return int(obj)
     if isinstance(obj, np.floating):
@@ -85,8 +83,6 @@ def read_user_text(path: str | os.PathLike, limit: int) -> str:
 
     Devices, pipes and folders are refused before anything is read, so that ``/dev/zero`` or a FIFO
     cannot hang a run; so are larger files and bytes that are not UTF-8."""
-    import stat  # noqa: PLC0415
-
     p = Path(path)
     try:
         info = os.stat(p)

@@ -13,9 +13,13 @@ from cdem.generator.case import Case
 from cdem.io import write_json, write_text
 from cdem.labtests import lab_test, load_case
 from cdem.paths import RunPaths
+from cdem.postproc.analysis import analyse_run
+from cdem.postproc.analysis_report import analysis_markdown
 from cdem.postproc.broken import read_broken_bonds
+from cdem.postproc.compare import compare_with_experiment
 from cdem.postproc.history import read_history, read_json
 from cdem.postproc.report_common import history_timestep, incomplete_banner, write_html
+from cdem.postproc.vtk_export import render_picture
 from cdem.records import LoadingHistory, Provenance, RunFacts
 
 
@@ -60,10 +64,6 @@ def make_report(folder: str | Path) -> dict:
     text = incomplete_banner(status, int(df["step"].iloc[-1])) + lab.report(df, summary, specimen, folder)
     write_text(RunPaths(folder).report, text)
     if lab.concrete_analyses and (folder / "dumps" / "atoms.initial.dump").exists():
-        from cdem.postproc.analysis import analyse_run  # noqa: PLC0415
-        from cdem.postproc.analysis_report import analysis_markdown  # noqa: PLC0415
-        from cdem.postproc.vtk_export import render_picture  # noqa: PLC0415
-
         summary.update(analyse_run(folder))  # writes the VTK series too
         render_picture(folder, None, folder / "particles_end.png")
         write_json(RunPaths(folder).summary, summary)
@@ -76,7 +76,5 @@ def make_report(folder: str | Path) -> dict:
 def compare_run(folder: str | Path, csv_path: str | Path) -> dict:
     """``cdem compare``: the run's curve against a laboratory CSV, in the lab test's curve
     (cdem.postproc.compare.compare_with_experiment); writes compare_<name>.png and .json in the folder."""
-    from cdem.postproc.compare import compare_with_experiment  # noqa: PLC0415
-
     case = load_case(RunPaths(Path(folder)).case)
     return compare_with_experiment(folder, csv_path, lab_test(case).curve)

@@ -26,18 +26,34 @@ from __future__ import annotations
 import json
 import shutil
 import time
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+import tomli_w
+
 from cdem import __version__
 from cdem import folder as run_folder
+from cdem.calibration_record import case_warnings as record_warnings
+from cdem.calibration_record import record_path
 from cdem.errors import RunFolderError, RunInterrupted
 from cdem.generator.case import Case, case_hash, specimen_hash
 from cdem.generator.case_file import resolved_case_data
 from cdem.io import write_text
 from cdem.labtests import lab_test, load_case, plan_loading
 from cdem.paths import RunPaths
+from cdem.postproc.broken import read_broken_bonds
+from cdem.postproc.summary import prepeak_kinetic_ratio
 from cdem.records import LoadingHistory, Provenance, RunFacts
+from cdem.report import build_summary
+from cdem.run import checkpoint
+from cdem.run.engine import Lammps, mpi_any, preload_mpi
+from cdem.run.loading_loop import (
+    LoadingLoop,
+    StopRequests,
+    resume_point,
+    standalone_tail,
+)
 from cdem.run.rank_io import RankIO
 from cdem.run.specimen_stage import SpecimenStage
 
@@ -51,8 +67,6 @@ class RunResult:
 def case_warnings(case_file: str | Path, case: Case) -> list[str]:
     """Everything `cdem validate` and `cdem run` warn about before an engine starts: a calibration record
     that does not vouch for the case, a settling hold too short for the beam, a jack stopping before the bars yield."""
-    from cdem.calibration_record import case_warnings as record_warnings  # noqa: PLC0415
-
     return record_warnings(case_file) + lab_test(case).warnings(case)
 
 
@@ -105,8 +119,6 @@ class Runner:
     def _claim_folder(self, force: bool) -> None:
         """Check the folder (cdem writes only into a new, empty or its own run folder; ``--force`` clears only
         its own entries), then take its lock; every rank agrees on the outcome before anything is written."""
-        from cdem.run.engine import mpi_any  # noqa: PLC0415
-
         problem = None
         try:
             (run_folder.check_removable if force else run_folder.check_writable)(self.out, self.case_file)
@@ -125,8 +137,6 @@ class Runner:
 
     def _check_resume(self, info: dict | None, resume: bool) -> None:
         """Refuse to start over a checkpointed run without --resume; say when --resume has nothing to resume."""
-        from cdem.run import checkpoint  # noqa: PLC0415
-
         has_checkpoint = bool(checkpoint.find(self.out))
         if info and not resume and has_checkpoint:
             how = ("its process is gone (run.json still says 'running')" if info.get("status") == "running"
@@ -142,8 +152,6 @@ class Runner:
     def run(self, resume: bool = False, force: bool = False, specimen_only: bool = False) -> RunResult:
         """Pack (or reuse) the specimen and run the test; ``specimen_only`` stops after the specimen
         (the folder then holds specimen/ for later runs of cases with the same specimen hash)."""
-        from cdem.run.engine import Lammps, preload_mpi  # noqa: PLC0415
-
         preload_mpi()
         t_start = time.time()
         probe = Lammps(log_file=None)
@@ -200,9 +208,6 @@ class Runner:
 
     def _summary(self, spec, spec_report: dict, history: LoadingHistory, t_pack: float, t_load: float, t_start: float) -> dict:
         """summary.json of the finished run (``cdem.report.build_summary``, as ``cdem report`` writes it)."""
-        from cdem.postproc.broken import read_broken_bonds  # noqa: PLC0415
-        from cdem.report import build_summary  # noqa: PLC0415
-
         history.broken = read_broken_bonds(self.paths.broken_bonds)
         provenance = Provenance(
             specimen_hash=specimen_hash(self.case),
@@ -232,12 +237,6 @@ class Runner:
 
     def _load(self, spec, resume: bool) -> tuple[LoadingHistory, float]:
         """The loading stage (``cdem.run.loading_loop``): its plan and decks, then the chunks."""
-        from cdem.run.loading_loop import (  # noqa: PLC0415
-            LoadingLoop,
-            StopRequests,
-            resume_point,
-            standalone_tail,
-        )
 
         case = self.case
         io = self.io
@@ -275,10 +274,6 @@ class Runner:
 def write_case_copy(case_file: Path, dst: Path) -> None:
     """The run folder's copy of the case: the file itself, or, when it names a ``meta.base``, the
     resolved case (every key in one file, so the folder stands alone)."""
-    import tomllib  # noqa: PLC0415
-
-    from cdem.calibration_record import record_path  # noqa: PLC0415
-
     if dst.exists() and dst.samefile(case_file):  # the run folder's own copy, run again
         return
     raw = tomllib.loads(Path(case_file).read_text(encoding="utf-8"))
@@ -293,8 +288,6 @@ def write_case_copy(case_file: Path, dst: Path) -> None:
     elif "base" not in raw.get("meta", {}):
         shutil.copyfile(case_file, dst)
         return
-    import tomli_w  # noqa: PLC0415
-
     write_text(dst, f"# {Path(case_file).name} with its base case(s) resolved\n" + tomli_w.dumps(data))
 
 
@@ -315,8 +308,6 @@ class QuasiStaticMonitor:
         self.warned = False
 
     def check(self, rows: list[dict], peak_idx: int) -> str | None:
-        from cdem.postproc.summary import prepeak_kinetic_ratio  # noqa: PLC0415
-
         if self.warned or peak_idx != len(rows) - 1 or len(rows) <= self.window:
             return None
         if sum(r[self.key] > self.min_stress for r in rows) < self.window:

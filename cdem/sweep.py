@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import tomli_w
+from tqdm import tqdm
 
 from cdem.errors import CdemError
 from cdem.generator.case import specimen_hash
@@ -85,7 +86,7 @@ def set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
 def grid_variants(case_file: str | Path, grid: dict[str, list[Any]], out: Path, one_at_a_time: bool = False) -> list[Variant]:
     """The full grid (every combination of the values), one variant each, named by its index; with
     ``one_at_a_time`` the case itself first, then each key's values alone (the others as in the case)."""
-    from cdem.calibration_record import record_path  # noqa: PLC0415
+    from cdem.calibration_record import record_path  # noqa: PLC0415  (calibration_record imports sweep)
 
     base = resolved_case_data(case_file)
     record = record_path(case_file, base)
@@ -213,8 +214,6 @@ class _NoBar:
 def _bar(progress: bool, total: int, desc: str):
     if not progress:
         return _NoBar()
-    from tqdm import tqdm  # noqa: PLC0415
-
     return tqdm(total=total, unit="run", desc=desc, dynamic_ncols=True)
 
 

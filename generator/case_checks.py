@@ -7,6 +7,7 @@ import math
 from typing import TYPE_CHECKING, Optional
 
 from cdem.generator.case_geometry import specimen_volume
+from cdem.generator.grading import particle_counts, size_bins
 
 # a loading whose estimated steps to its maximum strain or displacement exceed this is refused: at the
 # 1e5-1e6 particle-steps per second of two cores it would not end within weeks
@@ -76,8 +77,6 @@ def check_case(case: "Case") -> None:
 
 def estimated_particles(case: "Case") -> int:
     """Expected concrete particle count of the sieve curve (eq. 3.1 per bin), before any sampling."""
-    from cdem.generator.grading import particle_counts, size_bins  # noqa: PLC0415
-
     g = case.grading
     bins = size_bins(g.sieve_sizes, g.passing, g.d_min)
     return int(sum(particle_counts(bins, specimen_volume(case) * (1.0 - g.porosity))))

@@ -18,6 +18,7 @@ from pydantic import (
 from cdem.errors import CaseError
 from cdem.generator.case import Case
 from cdem.generator.loading_section import DEFAULT_TEST, FolderLoading, Loading
+from cdem.io import UnreadableFile, read_user_text
 
 
 def _dotted(loc: tuple[Any, ...]) -> str:
@@ -140,8 +141,6 @@ def _depth(value: Any) -> int:
 
 
 def _read_toml(path: Path, label: str) -> dict[str, Any]:
-    from cdem.io import UnreadableFile, read_user_text  # noqa: PLC0415
-
     where = "" if str(path) == label else f"base file {path}: "
     try:
         text = read_user_text(path, CASE_FILE_LIMIT)

@@ -65,6 +65,7 @@ class LoadingPlan:
     # pair coefficients per type pair (i, j, kn N/m, eta 1/s, kt N/m, friction), for the energy budget
     contact_table: list[dict] = field(default_factory=list)
     has_energy_budget: bool = False  # the deck sums the walls' work, local damping and gravity (_energy.lmp.j2)
+    wall_stiffness: float = 0.0  # N/m, normal stiffness of one particle-wall contact (a test whose walls are servo-controlled)
 
 
 def _type_radius_density(spec: Specimen) -> tuple[np.ndarray, np.ndarray]:

@@ -13,6 +13,7 @@ from pydantic import (
 )
 
 from cdem.generator.sections import Section
+from cdem.generator.timestep import DEFAULT_SAFETY
 
 DEFAULT_TEST = "uniaxial_compression"
 VELOCITY_KEYS = ("platen_velocity", "roller_velocity", "grip_velocity")
@@ -73,8 +74,6 @@ class Loading(Section):
     @property
     def safety(self) -> float:
         """The fraction of the time step rule's bound in use."""
-        from cdem.generator.timestep import DEFAULT_SAFETY  # noqa: PLC0415
-
         return self.timestep_safety if self.timestep_safety is not None else DEFAULT_SAFETY[self.timestep_rule]
 
     @model_validator(mode="after")

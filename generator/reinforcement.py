@@ -16,6 +16,8 @@ import numpy as np
 from cdem.generator.case import Case
 from cdem.generator.steel_sections import Bar, Stirrups
 
+from .assembly import neighbour_pairs
+
 
 @dataclass
 class SteelLayout:
@@ -91,8 +93,6 @@ def steel_pairs(layout: SteelLayout, tolerance: float = 1e-9) -> np.ndarray:
     """Steel-steel bonds (i < j, 0-based): neighbours along each member (one pitch apart, so that the
     chain carries the member's E A once), and every overlapping pair of different members (the ties
     between hoops and the bars that run through them)."""
-    from .assembly import neighbour_pairs  # noqa: PLC0415
-
     if layout.n < 2:
         return np.empty((0, 2), dtype=int)
     pairs, _ = neighbour_pairs(layout.x, layout.r, tolerance)

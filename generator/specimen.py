@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cdem.errors import SpecimenError
 from cdem.generator.case import Case
 from cdem.generator.case_geometry import specimen_volume
 from cdem.io import write_text
@@ -19,7 +20,7 @@ from cdem.io import write_text
 from .grading import sample_radii, size_bins
 from .micro import RadiusClasses, TypeMap, radius_classes
 from .placement import box_sampler, cylinder_sampler, place_spheres
-from .reinforcement import SteelLayout, steel_layout
+from .reinforcement import SteelLayout, steel_layout, steel_pairs
 
 
 @dataclass
@@ -125,8 +126,6 @@ def initial_assembly(case: Case) -> tuple[Specimen, np.ndarray, float]:
     bins = size_bins(g.sieve_sizes, g.passing, g.d_min)
     radii = sample_radii(bins, volume * (1.0 - g.porosity), rng)
     if len(radii) > g.max_particles:
-        from cdem.errors import SpecimenError  # noqa: PLC0415
-
         raise SpecimenError(f"the case needs {len(radii)} particles, more than grading.max_particles = {g.max_particles}")
     scale = (case.packing.initial_fraction / (1.0 - g.porosity)) ** (1.0 / 3.0)
     s = case.specimen
@@ -149,8 +148,6 @@ def initial_assembly(case: Case) -> tuple[Specimen, np.ndarray, float]:
 
 def bar_specimen(case: Case) -> Specimen:
     """A steel-only specimen (bar tension): the bar's spheres and their steel bonds."""
-    from .reinforcement import steel_pairs  # noqa: PLC0415
-
     layout = steel_layout(case)
     tmap = type_map_for(case, None, layout)
     types = tmap.steel_types(layout.r)

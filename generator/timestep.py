@@ -128,7 +128,7 @@ def _wall_terms(radii: np.ndarray, masses: np.ndarray, wall_kn: float, wall_kt: 
 def bond_modes_operator(positions: np.ndarray, radii: np.ndarray, masses: np.ndarray, bonds: BondStiffness):
     """The sparse matrix C M^-1/2 (6 rows per bond, 6 columns per particle: translations then rotations)
     whose Gram matrix is the mass-scaled stiffness M^-1/2 K M^-1/2 of the bonds (see the module docstring)."""
-    from scipy import sparse  # noqa: PLC0415
+    from scipy import sparse  # noqa: PLC0415  (scipy, only for the eigen rule)
 
     n, nb = len(radii), len(bonds.pairs)
     a, b = bonds.pairs[:, 0], bonds.pairs[:, 1]
@@ -166,7 +166,7 @@ def highest_frequency(positions: np.ndarray, radii: np.ndarray, masses: np.ndarr
                       wall_kn: float = 0.0, wall_kt: float = 0.0) -> float:
     """rad/s: the highest natural frequency of the linearised bonded assembly (Lanczos), with one wall
     contact on every particle added by Weyl's inequality; never above ``frequency_bound``."""
-    from scipy.sparse.linalg import LinearOperator, eigsh  # noqa: PLC0415
+    from scipy.sparse.linalg import LinearOperator, eigsh  # noqa: PLC0415  (scipy, only for the eigen rule)
 
     lam = 0.0
     if len(bonds.pairs):

@@ -18,9 +18,11 @@ from cdem.io import write_text
 from . import crack_plots
 from .apertures import ApertureTracker
 from .cracks import rosette_peaks, write_catalogue, write_table
+from .energy import budget_summary, energy_budget, has_budget, plot_budget
 from .fragments import bond_break_steps, fragment_stats, id_lookup
 from .run_folder import RunFolder
 from .spheres import Sphere, coordination, porosity_inside, sphere_strain, sphere_stress
+from .vtk_export import VtkSeries
 
 COMPONENTS = (("xx", 0, 0), ("yy", 1, 1), ("zz", 2, 2), ("xy", 0, 1), ("xz", 0, 2), ("yz", 1, 2))
 
@@ -148,8 +150,6 @@ def localization_analysis(run: RunFolder, lo: np.ndarray, hi: np.ndarray) -> dic
 
 def energy_analysis(run: RunFolder) -> dict[str, Any]:
     """energy.csv, energy_budget.png and the summary entries; nothing for runs without the budget columns."""
-    from .energy import budget_summary, energy_budget, has_budget, plot_budget  # noqa: PLC0415
-
     if not has_budget(run.history):
         return {}
     b = energy_budget(run.history, run.cracks, run.timestep)
@@ -192,8 +192,6 @@ def _crack_outputs(run: RunFolder, states: list[str], plane: str) -> dict[str, A
 def _frame_pass(run: RunFolder, states: list[str], spheres, vtk: bool):
     """One pass over the frames, one in memory at a time: (measurement-sphere rows by sphere, structure rows,
     the crack apertures at each of ``states``); the VTK series on the way when ``vtk``."""
-    from .vtk_export import VtkSeries  # noqa: PLC0415  (vtk is imported only where a series is written)
-
     at_state = state_frames(run, states)
     tracker = ApertureTracker(run.cracks, run.initial)
     vols = 4.0 / 3.0 * np.pi * run.initial["radius"].to_numpy() ** 3

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from .energy import DISSIPATED, LABELS, STORED
+
 
 def _fmt(v, scale=1.0, digits=3) -> str:
     return "n/a" if v is None else f"{v * scale:.{digits}g}"
@@ -13,8 +15,6 @@ def energy_lines(s: dict, findings: dict[str, str] | None = None) -> list[str]:
     b = s.get("energy_budget_J")
     if not b:
         return []
-    from .energy import DISSIPATED, LABELS, STORED  # noqa: PLC0415
-
     def part(names, when):
         # the steel's terms only where the run has steel (and older summaries lack them)
         shown = [c for c in names if c in b and (not c.startswith("steel_") or any(b[c].values()))]

@@ -12,6 +12,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .dumps import iter_frames
+
 COLUMNS = ["id1", "id2", "step", "x", "y", "z", "xref", "yref", "zref", "mode_code", "normal_force_N", "shear_force_N",
            "bending_moment_Nm", "twisting_moment_Nm", "energy_J"]
 MODE_NAMES = ("tension", "shear", "bending", "twisting")  # mode_code 1-4
@@ -19,8 +21,6 @@ MODE_NAMES = ("tension", "shear", "bending", "twisting")  # mode_code 1-4
 
 def read_broken_bonds(path: str | Path) -> pd.DataFrame:
     """All broken bonds in a dump local file, sorted by the step of breakage (stable)."""
-    from .dumps import iter_frames  # noqa: PLC0415
-
     path = Path(path)
     parts = [f.data for f in iter_frames(path) if len(f.data)] if path.exists() else []
     if not parts:

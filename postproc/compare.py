@@ -9,6 +9,7 @@ on their common range, relative to the experiment's peak.
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from cdem.errors import CdemError
-from cdem.io import write_json
+from cdem.io import UnreadableFile, read_user_text, write_json
 
 from .figures import finish, pyplot
 from .run_folder import RunFolder
@@ -30,10 +31,6 @@ UNITS = {
 
 def read_experiment(path: str | Path, kind: str) -> tuple[np.ndarray, np.ndarray]:
     """(x, y) in SI units from a lab CSV; errors name the file and the columns it needs."""
-    import io  # noqa: PLC0415
-
-    from cdem.io import UnreadableFile, read_user_text  # noqa: PLC0415
-
     path = Path(path)
     try:
         text = read_user_text(path, CSV_LIMIT)

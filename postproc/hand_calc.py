@@ -22,6 +22,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from cdem.generator.case_geometry import bending_geometry
+
+from .summary import folder_record
+
 SHEAR_COEFFICIENT = 5.0 / 6.0  # rectangle
 EPS_CU = 3.5e-3  # EN 1992-1-1 Table 3.1, eps_cu3 for fck <= 50 MPa
 STRESS_BLOCK_DEPTH = 0.8  # lambda, EN 1992-1-1 eq. (3.19)
@@ -213,8 +217,6 @@ def dem_ratios(summary: dict, hand: dict) -> dict[str, float | None]:
 def beam_of_case(case) -> Beam:
     """The hand-calculation beam of a bending case: its span, shear span, section and bars (stirrups are
     not flexural reinforcement); bar axes at z below the section's centre (the prism is centred at 0)."""
-    from cdem.generator.case_geometry import bending_geometry  # noqa: PLC0415
-
     g = bending_geometry(case)
     h = case.specimen.height
     rows: dict[float, float] = {}
@@ -242,8 +244,6 @@ def concrete_of_case(case, record: dict | None = None) -> Concrete:
 def cross_check(case, summary: dict, folder=None) -> dict:
     """summary.json's ``hand_calculation``: the predictions for this beam and DEM / hand ratios. The concrete
     is the run folder's calibration record (calibration.json, copied there by the runner) when it has one."""
-    from .summary import folder_record  # noqa: PLC0415
-
     record = folder_record(folder)
     hand = hand_calculation(beam_of_case(case), concrete_of_case(case, record))
     hand["dem_over_hand"] = dem_ratios(summary, hand)

@@ -72,7 +72,7 @@ def history_timestep(df) -> float | None:
 
 def write_html(md_path: Path, html_path: Path) -> None:
     """report.html from report.md (figures referenced by their file names in the same folder)."""
-    import markdown  # noqa: PLC0415
+    import markdown  # noqa: PLC0415  (only for report.html)
 
     body = markdown.markdown(md_path.read_text(), extensions=["tables"])
     page = ("<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>" + md_path.parent.name + "</title>"

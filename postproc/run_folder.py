@@ -12,7 +12,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from cdem.bond_states import MODES, failure_modes, merge_states
 from cdem.errors import RunFolderError
+from cdem.generator.case_file import load_case
 from cdem.paths import RunPaths
 
 from .broken import engine_modes, read_broken_bonds
@@ -44,8 +46,6 @@ class RunFolder:
     def case(self):
         """The folder's copy of its case, read with the plain [loading] section (the lab test's own rules
         were applied when it ran)."""
-        from cdem.generator.case_file import load_case  # noqa: PLC0415
-
         return load_case(RunPaths(self.path).case, sections=None)
 
     @cached_property
@@ -125,8 +125,6 @@ class RunFolder:
 
     @cached_property
     def cracks(self) -> pd.DataFrame:
-        from cdem.bond_states import MODES, failure_modes, merge_states  # noqa: PLC0415
-
         lam = self.case.bonds.radius_multiplier if self.case.bonds is not None else 1.0
         cat = crack_catalogue(self.broken, self.initial, self.history, lam, self.n_concrete_types)
         if "mode_code" in self.broken:  # recorded by the bond style at breakage (same row order)

@@ -8,7 +8,9 @@ between two particle slabs at +-gauge_fraction x height (what an extensometer re
 
 from __future__ import annotations
 
+import json
 import re
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -133,9 +135,6 @@ def quasi_static_checks(rows: list[dict], ke_limit: float) -> dict[str, Any]:
 
 def folder_record(folder) -> dict | None:
     """The calibration record a run folder carries (calibration.json, copied by the runner), or None."""
-    import json  # noqa: PLC0415
-    from pathlib import Path  # noqa: PLC0415
-
     if folder is None or not (Path(folder) / "calibration.json").is_file():
         return None
     return json.loads((Path(folder) / "calibration.json").read_text(encoding="utf-8"))

@@ -27,8 +27,8 @@ MAX_PICTURE_CRACKS = 20_000  # the picture draws at most this many cracks (an ev
 
 
 def _vtk():
-    import vtk  # noqa: PLC0415
-    from vtk.util import numpy_support  # noqa: PLC0415
+    import vtk  # noqa: PLC0415  (vtk, only where VTK is written)
+    from vtk.util import numpy_support  # noqa: PLC0415  (vtk, only where VTK is written)
 
     return vtk, numpy_support
 

@@ -21,7 +21,9 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
 from cdem.io import write_text  # noqa: E402
-from cdem.paths import RunPaths
+from cdem.labtests import LAB_TESTS  # noqa: E402
+from cdem.labtests.base import Table, cell  # noqa: E402
+from cdem.paths import RunPaths  # noqa: E402
 
 FIGURES = ("stress_strain.png", "force_displacement.png", "energy_budget.png", "cracks_vs_load.png", "rosettes.png",
            "particles_end.png")
@@ -42,39 +44,34 @@ def collect(folder: Path, case: str | None = None) -> str:
     return case
 
 
-def _f(v, scale=1.0, digits=4, unit=""):
-    return "" if v is None else f"{v / scale:.{digits}g}{unit}"
+def _run_cell(s: dict) -> str:
+    wall = s.get("wall_time_s")
+    run = f"{cell(wall / 60, 1, 3) if wall is not None else 'n/a'} min on {s['ranks']} rank(s)"
+    if s.get("run_status", "complete") != "complete":
+        run += f", {s['run_status']} at step {s['steps']}"
+    return run
+
+
+def tables() -> list[str]:
+    """One table per lab test's table title (``LabTest.table``) over every ``*.summary.json`` here."""
+    rows: dict[str, tuple[Table, list[str]]] = {}
+    for path in sorted(p for p in HERE.glob("*.summary.json") if p.name.count(".") == 2):
+        s = json.loads(path.read_text())
+        table = LAB_TESTS[s["test"]].table
+        if table is None:
+            continue
+        case = path.name.removesuffix(".summary.json")
+        cells = [f"[{case}]({case}.report.md)", *(f(s) for _, f in table.columns), _run_cell(s)]
+        rows.setdefault(table.title, (table, []))[1].append("| " + " | ".join(cells) + " |")
+    order = [lab.table.title for lab in LAB_TESTS.values() if lab.table is not None]  # the registry's order
+    lines = []
+    for title, (table, body) in sorted(rows.items(), key=lambda item: order.index(item[0])):
+        headers = ["case", *(h for h, _ in table.columns), "run"]
+        lines += [f"## {title}", "", "| " + " | ".join(headers) + " |", "|" + "---|" * len(headers), *body, ""]
+    return lines
 
 
 def readme() -> str:
-    rows_u, rows_b = [], []
-    for path in sorted(p for p in HERE.glob("*.summary.json") if p.name.count(".") == 2):
-        s = json.loads(path.read_text())
-        case, ref = path.name.removesuffix(".summary.json"), s.get("reference") or {}
-        wall = s.get("wall_time_s")
-        run = f"{_f(wall / 60, 1, 3) if wall is not None else 'n/a'} min on {s['ranks']} rank(s)"
-        if s.get("run_status", "complete") != "complete":
-            run += f", {s['run_status']} at step {s['steps']}"
-        if s["test"] == "uniaxial_compression":
-            cal = s.get("calibration_check", {}).get("relative_error", {})
-            rows_u.append(f"| [{case}]({case}.report.md) | {s['n_particles']} | {_f(s['peak_stress_Pa'], 1e6, 4, ' MPa')} "
-                          f"({_f(ref.get('peak_stress_Pa'), 1e6, 3, ' MPa')}) | {_f(s['secant_modulus_Pa'], 1e9, 4, ' GPa')} | "
-                          f"{_f(s['poisson_ratio'], 1, 3)} | {_f(s['strain_at_peak'], 1e-3, 3)} ({_f(ref.get('strain_at_peak'), 1e-3, 3)}) | "
-                          f"{', '.join(f'{k} {v:+.1%}' for k, v in cal.items())} | {run} |")
-        elif s["test"] in ("three_point_bending", "four_point_bending"):
-            h = s.get("hand_calculation", {})
-            r = h.get("dem_over_hand", {})
-            yield_text = (f"{_f(s.get('steel_yield_force_N'), 1e3, 4, ' kN')} (hand {_f(h.get('yield_force_N'), 1e3, 3, ' kN')})"
-                          if "steel_yielded" in s else "")
-            if "steel_yielded" in s and not s["steel_yielded"]:
-                yield_text = f"not reached (hand {_f(h.get('yield_force_N'), 1e3, 3, ' kN')})"
-            rows_b.append(f"| [{case}]({case}.report.md) | {s['n_particles']} + {s.get('n_steel', 0)} steel | "
-                          f"{_f(s['peak_force_N'], 1e3, 4, ' kN')}"
-                          f"{' (' + _f(ref['peak_force_N'], 1e3, 3, ' kN') + ')' if ref.get('peak_force_N') else ''} | "
-                          f"{_f(s['initial_stiffness_N_per_m'], 1e6, 4, ' kN/mm')} (x{_f(r.get('stiffness'), 1, 3)} hand) | "
-                          f"{_f(s.get('cracking_force_N'), 1e3, 4, ' kN')} (x{_f(r.get('cracking_force'), 1, 3)} hand at ft, "
-                          f"x{_f(r.get('cracking_force_size_effect'), 1, 3)} with the size effect) | {yield_text} | "
-                          f"{_f(s['modulus_of_rupture_Pa'], 1e6, 4, ' MPa')} | {run} |")
     lines = ["# Validation: thesis-size runs", "",
              "Results of full-size runs of the dissertation's tests on the calibrated concretes, kept here because run",
              "folders do not outlive a session. Each `<case>.report.md` is the run's own report (`cdem report`); this",
@@ -82,14 +79,7 @@ def readme() -> str:
              "dissertation's figure where it gives one, and the ratio DEM / hand calculation (Timoshenko stiffness,",
              "cracking load at ft and with the EN 1992-1-1 flexural size effect, cracked-section first yield) from the",
              "same concrete's measured E, nu, fc and ft.", ""]
-    if rows_u:
-        lines += ["## Uniaxial compression", "",
-                  "| case | particles | fc (dissertation) | E | nu | platen strain at peak, 1e-3 (dissertation) | vs the calibration targets | run |",
-                  "|---|---|---|---|---|---|---|---|", *rows_u, ""]
-    if rows_b:
-        lines += ["## Bending", "",
-                  "| case | particles | peak force (dissertation) | mid-span stiffness | cracking load | first yield of the bars | modulus of rupture | run |",
-                  "|---|---|---|---|---|---|---|---|", *rows_b, ""]
+    lines += tables()
     for notes in sorted(HERE.glob("*.notes.md")):
         lines += [notes.read_text().rstrip(), ""]
     return "\n".join(lines) + "\n"

@@ -51,6 +51,20 @@ class Calibration:
     quantities: Callable[[dict], dict[str, float]]  # summary -> the quantities it measures (Pa, -)
 
 
+def cell(v: float | None, scale: float = 1.0, digits: int = 4, unit: str = "") -> str:
+    """A table cell: ``v / scale`` to ``digits`` significant digits with its unit, empty for None."""
+    return "" if v is None else f"{v / scale:.{digits}g}{unit}"
+
+
+@dataclass(frozen=True)
+class Table:
+    """The test's row in a table of many runs (validation/README.md): the table's title (tests that share a
+    title share a table) and its columns, each a header and a cell of the summary."""
+
+    title: str
+    columns: tuple[tuple[str, Callable[[dict], str]], ...]
+
+
 @dataclass(frozen=True)
 class LabTest:
     """One lab test. Units in its parts are SI; the summary keys it names are summary.json's."""
@@ -75,6 +89,7 @@ class LabTest:
     # after a sweep of this test: an analysis across its complete runs' summaries, written into the sweep's
     # folder; returns the lines it adds to sweep.md
     sweep_report: Optional[Callable[[list[dict], Path], list[str]]] = None
+    table: Optional[Table] = None  # its columns in a table of many runs (None: not tabulated)
 
 
     @property

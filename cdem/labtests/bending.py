@@ -39,7 +39,7 @@ from cdem.postproc.report_bending import (
 from cdem.records import RunFacts
 from cdem.run.measure import BendingMeasure
 
-from .base import Curve, LabTest
+from .base import Curve, LabTest, Table, cell
 
 
 class BendingLoading(Loading):
@@ -323,6 +323,30 @@ BENDING_KEYS = ("peak_force_N", "displacement_at_peak_m", "initial_stiffness_N_p
 BENDING_CURVE = Curve("bending", "jack_disp_m", "load_force_N", "jack displacement (mm)", "force (kN)", 1e3, 1e-3,
                       "displacement_at_peak", "peak_force")
 
+def _first_yield(s: dict) -> str:
+    """The bars' first yield against the hand calculation's; empty for a beam without bars."""
+    hand = cell(s.get("hand_calculation", {}).get("yield_force_N"), 1e3, 3, " kN")
+    if "steel_yielded" not in s:
+        return ""
+    return f"{cell(s.get('steel_yield_force_N'), 1e3, 4, ' kN')} (hand {hand})" if s["steel_yielded"] else f"not reached (hand {hand})"
+
+
+def _against_hand(s: dict, key: str) -> float | None:
+    return s.get("hand_calculation", {}).get("dem_over_hand", {}).get(key)
+
+
+BENDING_TABLE = Table("Bending", (
+    ("particles", lambda s: f"{s['n_particles']} + {s.get('n_steel', 0)} steel"),
+    ("peak force (dissertation)", lambda s: cell(s["peak_force_N"], 1e3, 4, " kN") + (
+        f" ({cell(s['reference']['peak_force_N'], 1e3, 3, ' kN')})" if (s.get("reference") or {}).get("peak_force_N") else "")),
+    ("mid-span stiffness",
+     lambda s: f"{cell(s['initial_stiffness_N_per_m'], 1e6, 4, ' kN/mm')} (x{cell(_against_hand(s, 'stiffness'), 1, 3)} hand)"),
+    ("cracking load", lambda s: f"{cell(s.get('cracking_force_N'), 1e3, 4, ' kN')} (x{cell(_against_hand(s, 'cracking_force'), 1, 3)} "
+                                f"hand at ft, x{cell(_against_hand(s, 'cracking_force_size_effect'), 1, 3)} with the size effect)"),
+    ("first yield of the bars", _first_yield),
+    ("modulus of rupture", lambda s: cell(s["modulus_of_rupture_Pa"], 1e6, 4, " MPa")),
+))
+
 THREE_POINT_BENDING = LabTest(
     name="three_point_bending", title="three-point bending", section=ThreePointLoading, template="load_bending",
     plan=plan_bending, measure=BendingMeasure, summarize=summarize, report=report, headline=headline_bending, sweep_keys=BENDING_KEYS,
@@ -330,11 +354,12 @@ THREE_POINT_BENDING = LabTest(
     findings={"rosette": "rosette maxima at 0, 20 and 180 deg in the x-z plane (Figure 65); zz stress the highest "
                          "in the measurement sphere; crack opening diameters 4.0-5.1 mm",
               "energy": "strain energy peaks of 0.081 J in the contact springs and 0.122 J in the bonds (Figure 66)"},
+    table=BENDING_TABLE,
 )
 
 FOUR_POINT_BENDING = LabTest(
     name="four_point_bending", title="four-point bending", section=FourPointLoading, template="load_bending",
     plan=plan_bending, measure=BendingMeasure, summarize=summarize, report=report, headline=headline_bending, sweep_keys=BENDING_KEYS,
     peak_key="peak_force_N", x_at_peak_key="displacement_at_peak_m", curve=BENDING_CURVE, warnings=warnings,
-    findings={"rosette": "no rosette is given for the reinforced beam"},
+    findings={"rosette": "no rosette is given for the reinforced beam"}, table=BENDING_TABLE,
 )

@@ -22,6 +22,7 @@ outwards. q = sigma_1 - sigma_3 with both measured (the servo keeps sigma_3 with
 
 from __future__ import annotations
 
+import json
 import math
 from typing import Literal, Optional
 
@@ -32,20 +33,20 @@ from cdem.generator.case import Case
 from cdem.generator.loading import (
     LoadingPlan,
     base_ctx,
-    concrete_wall,
     energy_sampling,
     plan_start,
     wall_ctx,
 )
 from cdem.generator.loading_section import Loading
 from cdem.generator.render import num, render
+from cdem.io import write_text
 from cdem.postproc.figures import finish, pyplot
 from cdem.postproc.report_common import fmt
 from cdem.postproc.summary import interp_rising, quasi_static_checks, series
 from cdem.records import RunFacts
 from cdem.run.measure import Measure
 
-from .base import LabTest
+from .base import LabTest, Table, cell
 from .uniaxial import cylinder_gauges
 
 STAGES = ("confining", "holding", "shearing")  # history.csv's stage column holds the index
@@ -104,7 +105,7 @@ def plan_triaxial(case, spec, case_file, case_hash, data_file, chunk, restart_fi
     )
     deck = render("lammps", "load_triaxial.lmp.j2", ctx)
     return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test, height=g["height"], contact_table=model["contacts"],
-                       has_energy_budget=True)
+                       has_energy_budget=True, wall_stiffness=w.kn)
 
 
 class TriaxialMeasure(Measure):
@@ -124,7 +125,7 @@ class TriaxialMeasure(Measure):
         self.ramp = L.ramp_time(case)
         self.stage, self.velocity, self.r_rate = "confining", 0.0, 0.0
         self.held = 0  # chunks of the hold so far
-        self.wall_kn = concrete_wall(case, spec).kn  # N/m, the normal stiffness of one wall contact
+        self.wall_kn = plan.wall_stiffness  # N/m, the normal stiffness of one wall contact
         self.wall_integral = 0.0  # m/s inwards, the integral part of the wall's servo
         self.origin = {"platen_strain": 0.0, "radius": None}  # the state at the end of the hold
 
@@ -322,10 +323,6 @@ def mohr_coulomb(rows: list[dict]) -> dict:
 def sweep_report(summaries: list[dict], out) -> list[str]:
     """After a sweep over the confinement: the Mohr-Coulomb fit (mohr_coulomb.json), sigma_1 against sigma_3
     and the fitted envelope in the Mohr plane (mohr_coulomb.png), and report lines."""
-    import json  # noqa: PLC0415
-
-    from cdem.io import write_text  # noqa: PLC0415
-
     done = sorted((s for s in summaries if s), key=lambda s: s["confining_stress_Pa"])
     if len({s["confining_stress_Pa"] for s in done}) < 2:
         return ["Mohr-Coulomb: needs complete runs at two confining pressures at least."]
@@ -368,11 +365,21 @@ def sweep_report(summaries: list[dict], out) -> list[str]:
             f"{mc['cohesion_Pa'] / 1e6:.3g} MPa.", ""]
 
 
+TRIAXIAL_TABLE = Table("Triaxial compression", (
+    ("particles", lambda s: str(s["n_particles"])),
+    ("p", lambda s: cell(s["confining_stress_Pa"], 1e6, 3, " MPa")),
+    ("sigma_3 at peak", lambda s: cell(s["lateral_stress_at_peak_Pa"], 1e6, 4, " MPa")),
+    ("peak q", lambda s: cell(s["peak_deviator_Pa"], 1e6, 4, " MPa")),
+    ("sigma_1 at peak", lambda s: cell(s["peak_axial_stress_Pa"], 1e6, 4, " MPa")),
+    ("axial strain at peak, 1e-3", lambda s: cell(s["axial_strain_at_peak"], 1e-3, 3)),
+    ("secant modulus", lambda s: cell(s["secant_modulus_Pa"], 1e9, 4, " GPa")),
+))
+
 TRIAXIAL_COMPRESSION = LabTest(
     name="triaxial_compression", title="triaxial compression", section=TriaxialLoading, template="load_triaxial",
     plan=plan_triaxial, measure=TriaxialMeasure, summarize=summarize, report=report, headline=headline,
     sweep_keys=("confining_stress_Pa", "peak_deviator_Pa", "peak_axial_stress_Pa", "axial_strain_at_peak",
                 "volumetric_strain_at_peak", "quasi_static_ok"),
     peak_key="peak_deviator_Pa", x_at_peak_key="axial_strain_at_peak",
-    curve=None, sweep_report=sweep_report,
+    curve=None, sweep_report=sweep_report, table=TRIAXIAL_TABLE,
 )

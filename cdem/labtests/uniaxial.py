@@ -29,7 +29,7 @@ from cdem.postproc.summary import calibration_check, folder_record, summarize_un
 from cdem.records import RunFacts
 from cdem.run.measure import TensionMeasure, UniaxialMeasure
 
-from .base import Calibration, Curve, LabTest
+from .base import Calibration, Curve, LabTest, Table, cell
 
 
 class CompressionLoading(Loading):
@@ -169,6 +169,22 @@ def tension_on_cylinder(old: dict, geometry: tuple[float, float]) -> tuple[dict,
 UNIAXIAL_KEYS = ("peak_stress_Pa", "secant_modulus_Pa", "poisson_ratio", "strain_at_peak", "broken_fraction_at_peak",
                  "quasi_static_ok")
 
+def _reference(s: dict, key: str) -> float | None:
+    return (s.get("reference") or {}).get(key)
+
+
+COMPRESSION_TABLE = Table("Uniaxial compression", (
+    ("particles", lambda s: str(s["n_particles"])),
+    ("fc (dissertation)",
+     lambda s: f"{cell(s['peak_stress_Pa'], 1e6, 4, ' MPa')} ({cell(_reference(s, 'peak_stress_Pa'), 1e6, 3, ' MPa')})"),
+    ("E", lambda s: cell(s["secant_modulus_Pa"], 1e9, 4, " GPa")),
+    ("nu", lambda s: cell(s["poisson_ratio"], 1, 3)),
+    ("platen strain at peak, 1e-3 (dissertation)",
+     lambda s: f"{cell(s['strain_at_peak'], 1e-3, 3)} ({cell(_reference(s, 'strain_at_peak'), 1e-3, 3)})"),
+    ("vs the calibration targets",
+     lambda s: ", ".join(f"{k} {v:+.1%}" for k, v in s.get("calibration_check", {}).get("relative_error", {}).items())),
+))
+
 UNIAXIAL_COMPRESSION = LabTest(
     name="uniaxial_compression", title="uniaxial compression", section=CompressionLoading, template="load_ucs",
     plan=plan_compression, measure=UniaxialMeasure, summarize=summarize_compression, report=report_uniaxial, headline=headline_uniaxial,
@@ -180,6 +196,7 @@ UNIAXIAL_COMPRESSION = LabTest(
               "energy": "strain energy peaks of 21 J in the contact springs and 28 J in the bonds (Figure 51)"},
     calibration=Calibration("compression", compression_on_cylinder,
                             lambda s: {"E": s["secant_modulus_Pa"], "nu": s["poisson_ratio"], "fc": s["peak_stress_Pa"]}),
+    table=COMPRESSION_TABLE,
 )
 
 UNIAXIAL_TENSION = LabTest(

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from cdem.bond_states import FIELDS, latest_per_key, merge_states, pair_keys
+from cdem.run.energy_states import BondTable, bond_sample
 
 
 class BondStateRecorder:
@@ -16,8 +17,6 @@ class BondStateRecorder:
 
     def __init__(self, bond_table: list[dict], reference, rank: int, folder: Path):
         """``reference``: ``cdem.run.energy_states.BondReference`` of the specimen the loading started from."""
-        from cdem.run.energy_states import BondTable  # noqa: PLC0415
-
         self.table = BondTable(bond_table)
         self.reference = reference
         self.rank = rank
@@ -38,9 +37,7 @@ class BondStateRecorder:
         """Rebuild the local bonds' states (``arrays``: ``cdem.run.energy_states.AtomArrays``), keep them, and
         return the per-bond sample (``cdem.run.energy_states.bond_sample``) with the work done on each bond
         (``work``, J), None where the rank has none."""
-        from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY  # noqa: PLC0415
-
-        from cdem.run.energy_states import bond_sample  # noqa: PLC0415
+        from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY  # noqa: PLC0415  (the engine wheel, loaded only to run)
 
         rows = lmp._lmp.numpy.extract_compute("cdem_bond_force", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
         atoms = lmp._lmp.numpy.extract_compute("cdem_bond_atoms", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)

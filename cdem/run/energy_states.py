@@ -274,7 +274,7 @@ class EnergySampler:
         return out
 
     def sample(self, lmp, arrays: AtomArrays, bonds: dict | None) -> dict:
-        from lammps import (  # noqa: PLC0415
+        from lammps import (  # noqa: PLC0415  (the engine wheel, loaded only to run)
             LMP_STYLE_GLOBAL,
             LMP_STYLE_LOCAL,
             LMP_TYPE_ARRAY,

@@ -13,8 +13,11 @@ import sys
 from pathlib import Path
 from typing import Iterable
 
+import numpy as np
+
 from cdem.errors import EngineError, EngineMissing
 from cdem.generator.deck_guard import check_command, deck_commands
+from cdem.run.plugin_build import plugin_path
 
 _MPI_PRELOADED = False
 
@@ -81,7 +84,7 @@ def mpi_any(flag: bool) -> bool:
 def lmp_binary() -> Path:
     """Path of the wheel's bare ``lmp`` executable."""
     preload_mpi()
-    import lammps  # noqa: PLC0415
+    import lammps  # noqa: PLC0415  (the engine wheel, loaded only to run)
 
     return Path(lammps.__file__).parent / "lmp"
 
@@ -94,7 +97,7 @@ class Lammps:
     def __init__(self, log_file: str | os.PathLike | None = None, screen: bool = False):
         preload_mpi()
         try:
-            import lammps  # noqa: PLC0415
+            import lammps  # noqa: PLC0415  (the engine wheel, loaded only to run)
         except ImportError as exc:
             raise EngineMissing("the lammps Python module is missing: run `make install`") from exc
         args = ["-log", str(log_file) if log_file else "none"]
@@ -141,8 +144,6 @@ class Lammps:
     @staticmethod
     def _trusted_plugin() -> str:
         """The toolkit's own plugin build, which ``plugin load`` may name by its absolute path."""
-        from cdem.run.plugin_build import plugin_path  # noqa: PLC0415
-
         return str(plugin_path(build=False))
 
     def commands(self, lines: Iterable[str], where: str = "") -> None:
@@ -166,8 +167,6 @@ class Lammps:
 
     def gather(self, name: str, count: int, integer: bool = False):
         """Per-atom property ordered by atom ID (collective over ranks), as a numpy array."""
-        import numpy as np  # noqa: PLC0415
-
         kind = 0 if integer else 1
         data = self._lmp.gather_atoms(name, kind, count)
         arr = np.ctypeslib.as_array(data).copy()
@@ -175,8 +174,6 @@ class Lammps:
 
     def scatter(self, name: str, values, integer: bool = False) -> None:
         """Set a per-atom property for all atoms, ordered by atom ID (collective)."""
-        import numpy as np  # noqa: PLC0415
-
         arr = np.ascontiguousarray(values, dtype=np.int32 if integer else np.float64).ravel()
         count = 1 if np.ndim(values) == 1 else np.shape(values)[1]
         ctype = ctypes.c_int if integer else ctypes.c_double

@@ -17,12 +17,14 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
 from cdem.errors import EngineError, EngineMissing
+from cdem.io import write_json, write_text
 
 LIBRARY = "libliggghts.so.3"
 INSTALL_HINT = ("LIGGGHTS is not installed: run `make install` (it runs `apt-get install -y --no-install-recommends "
@@ -162,8 +164,6 @@ def run_stage(plan: dict, folder: str | Path, ranks: int = 1, on_status=None, po
     """
     require()
     folder = Path(folder)
-    from cdem.io import write_json  # noqa: PLC0415
-
     write_json(folder / "liggghts.plan.json", plan)
     for stale in (PROGRESS_FILE, "liggghts.status.json", "liggghts.json"):
         (folder / stale).unlink(missing_ok=True)
@@ -193,10 +193,6 @@ create_box 1 box
 
 def smoke_test() -> str:
     """Run the smallest deck through the worker; return LIGGGHTS' version line (for ``cdem doctor``)."""
-    import tempfile  # noqa: PLC0415
-
-    from cdem.io import write_text  # noqa: PLC0415
-
     with tempfile.TemporaryDirectory(prefix="cdem-liggghts-") as tmp:
         write_text(Path(tmp) / "smoke.lig", SMOKE_DECK)
         run_stage({"deck": "smoke.lig", "out": "smoke.npz"}, tmp, poll_s=0.1)

@@ -11,8 +11,11 @@ atomic rename.
 from __future__ import annotations
 
 import fcntl
+import filecmp
 import hashlib
+import importlib.util
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -30,8 +33,6 @@ class PluginBuildError(CdemError):
 
 
 def _lammps_dir() -> Path:
-    import importlib.util  # noqa: PLC0415
-
     spec = importlib.util.find_spec("lammps")
     if spec is None or spec.origin is None:
         raise PluginBuildError("the lammps package is not installed (pip install 'lammps[mpi]')")
@@ -86,9 +87,6 @@ def copy_into(folder: Path) -> Path:
     """Copy the plugin to ``folder/plugin/cdem_bonds.so`` (``cdem.paths.PLUGIN_FILE``; atomically, and only
     when the copy there is not this build) so that the run folder's decks load it by a relative path and run
     as they are under the bare ``lmp``."""
-    import filecmp  # noqa: PLC0415
-    import shutil  # noqa: PLC0415
-
     lib = plugin_path()
     dst = Path(folder) / PLUGIN_FILE
     if not (dst.exists() and filecmp.cmp(lib, dst, shallow=False)):

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from cdem.io import write_json, write_text
+from cdem.run.engine import mpi_barrier
 
 
 @dataclass
@@ -37,6 +38,4 @@ class RankIO:
         """Every rank waits here for rank 0's files: under mpiexec a rank that left first could let the
         launcher end the job before rank 0 had written (seen as exit code 0 without a summary)."""
         if self.nprocs > 1:
-            from cdem.run.engine import mpi_barrier  # noqa: PLC0415  (the engine wheel, loaded only to run)
-
             mpi_barrier()

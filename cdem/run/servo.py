@@ -16,6 +16,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 
+import numpy as np
+
 
 @dataclass
 class StressRateServo:
@@ -84,8 +86,6 @@ class StressRateServo:
 def control_summary(state: dict, rows: list[dict]) -> dict:
     """What the servo achieved: the stress rate fitted (least squares, Pa/s) to the rows between 10 % and
     90 % of the stress at which it handed over (or of the peak, if it never did)."""
-    import numpy as np  # noqa: PLC0415
-
     t = np.array([r["time_s"] for r in rows])
     sig = np.array([r["stress_Pa"] for r in rows])
     end = state["switched_at_time"] if state["switched_at_time"] is not None else float(t[int(np.argmax(sig))])

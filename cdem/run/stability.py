@@ -22,8 +22,10 @@ from cdem.generator.loading import model_context
 from cdem.generator.render import header_context, num, render
 from cdem.generator.specimen import Specimen, read_folder_specimen
 from cdem.generator.timestep import frequency_bound, highest_frequency, verlet_limit
+from cdem.io import working_dir
 from cdem.paths import RunPaths
 from cdem.run.engine import Lammps
+from cdem.run.plugin_build import copy_into
 
 GROWTH_LIMIT = 2.0
 CHECK_EVERY = 10  # steps between kinetic energy checks
@@ -122,9 +124,6 @@ def probe_folder(folder: str | Path, own: Case, chosen: float, factors: list[flo
     at each factor x the undamped bound; the first unstable factor bounds the empirical limit from above.
     ``damped``: keep the case's dashpots (the bound stays the undamped one, so that the two measurements
     share a scale)."""
-    from cdem.io import working_dir  # noqa: PLC0415
-    from cdem.run.plugin_build import copy_into  # noqa: PLC0415
-
     folder = Path(folder)
     case = unbreakable(own, damped)
     spec = folder_specimen(folder, case)
