@@ -260,6 +260,8 @@ class Calibration:
     ft_test: str = "direct"  # which test's strength is ft: "direct", "brazilian", or "both" (fit the direct one)
     start_values: list[str] | None = None  # "--start KEY=VALUE": where the fitted parameters start (not fixed)
     strain_rate: float | None = None  # 1/s, 2 x platen velocity / height of the compression test (default: the case's)
+    jobs: int | None = None  # virtual tests at once (default all of an iteration's)
+    ranks: int = 1  # MPI ranks per virtual test
 
     def run(self) -> dict:
         """Fit, write the calibrated case and the record (JSON and .md); returns the record."""
@@ -323,7 +325,8 @@ class Calibration:
         """Run one iteration's virtual tests at ``x``; the macro quantities they measured."""
         i = len(self.log)
         tests = self.tests
-        records = run_variants(self._variants(i, x), jobs=len(tests), progress=self.progress,
+        records = run_variants(self._variants(i, x), jobs=self.jobs or len(tests), ranks=self.ranks,
+                               progress=self.progress,
                                desc=f"calibration iteration {i}", header=f"# virtual test of {self.case_file} (cdem calibrate)\n")
         self.runs.extend({**r, "changes": {"iteration": i, "test": test, **dict(zip(PARAMS, map(float, x)))}}
                          for test, r in zip(tests, records))

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from cdem import __version__, cli_analysis, cli_studies
-from cdem.cli_args import count
+from cdem.cli_args import CASE_HELP, add_out, add_progress, count
 from cdem.errors import CaseError, CdemError, RunInterrupted
 
 
@@ -113,6 +113,8 @@ def _run(args) -> int:
     if runner.rank == 0:
         s = result.summary
         print(f"{result.out}: {lab_test(s['test']).headline(s)}; {s['steps']} steps, {s['wall_time_s']:.1f} s on {s['ranks']} rank(s)")
+        if args.report:
+            return _report(argparse.Namespace(folder=str(result.out)))
     return 0
 
 
@@ -136,7 +138,10 @@ def _launch_on_ranks(args, out: str) -> int:
         flags.append("--force")
     mpiexec = Path(sys.executable).parent / "mpiexec"
     cmd = [str(mpiexec), "-n", str(args.ranks), sys.executable, "-m", "cdem.cli", "run", args.case, "--out", out, *flags]
-    return subprocess.call(cmd)
+    rc = subprocess.call(cmd)
+    if rc == 0 and args.report and not args.specimen_only:  # the report reads the folder on one process
+        return _report(argparse.Namespace(folder=out))
+    return rc
 
 
 def _report(args) -> int:
@@ -186,29 +191,40 @@ def _doctor(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="cdem", description="Concrete discrete-element laboratory")
+    p = argparse.ArgumentParser(prog="cdem", description="Concrete discrete-element laboratory: lab tests of concrete "
+                                "(uniaxial, Brazilian, bending, triaxial, steel bars) on LAMMPS and LIGGGHTS.")
     p.add_argument("--version", action="version", version=f"concrete-dem {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
-    v = sub.add_parser("validate", help="check a case file and print what it will build")
-    v.add_argument("case")
+    v = sub.add_parser("validate", help="check a case file and print what it will build",
+                       description="Check a case file (every problem named by file, key and allowed range) and print "
+                                   "the specimen, grading, contacts, bonds, steel and loading it describes, with the "
+                                   "warnings a concrete test deserves; no engine starts.")
+    v.add_argument("case", help=CASE_HELP)
     v.set_defaults(func=_validate)
-    r = sub.add_parser("run", help="generate the specimen and run the test")
-    r.add_argument("case")
-    r.add_argument("--out", help="run folder (default runs/<case name>)")
+    r = sub.add_parser("run", help="generate the specimen and run the test",
+                       description="Pack (or reuse) the specimen, run the loading and write summary.json; with "
+                                   "--report also the figures and report.md (else `cdem report RUN`).")
+    r.add_argument("case", help=CASE_HELP)
+    add_out(r, "run folder", "runs/<case file's name>")
+    r.add_argument("--report", action="store_true", help="write the report (figures, report.md) when the run ends")
     r.add_argument("--resume", action="store_true", help="continue from the folder's last checkpoint")
     r.add_argument("--force", action="store_true", help="discard what the folder holds and rerun")
-    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_progress(r)
     r.add_argument("--specimen-only", action="store_true", help="pack (or reuse) the specimen and stop")
     r.add_argument("--ranks", type=count, default=1,
-                   help="MPI ranks; cdem starts the jobs itself (LIGGGHTS under the system mpirun, LAMMPS under the "
-                        "wheel's mpiexec); without it, run `mpiexec -n N cdem run` for a LAMMPS-packed case")
+                   help="MPI ranks (default 1); cdem starts the jobs itself (LIGGGHTS under the system mpirun, LAMMPS "
+                        "under the wheel's mpiexec)")
     r.set_defaults(func=_run)
-    rp = sub.add_parser("report", help="summary.json, stress_strain.png and report.md of a run folder")
-    rp.add_argument("folder")
+    rp = sub.add_parser("report", help="summary.json, figures and report.md of a run folder",
+                        description="Summary, the test's figure, report.md and report.html of a run folder, with the "
+                                    "crack, energy and structure analyses of a concrete specimen; also of a run that "
+                                    "ended early.")
+    rp.add_argument("folder", help="a run folder (what `cdem run` made)")
     rp.set_defaults(func=_report)
     cli_analysis.add_commands(sub)
     cli_studies.add_commands(sub)
-    d = sub.add_parser("doctor", help="check that the engines load")
+    d = sub.add_parser("doctor", help="check that the engines load",
+                       description="Load LAMMPS, build and load the bond plugin, look for LIGGGHTS; list missing styles.")
     d.set_defaults(func=_doctor)
     return p
 

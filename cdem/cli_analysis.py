@@ -23,8 +23,10 @@ def _cracks(args) -> int:
     states = [t.strip() for t in args.at.split(",") if t.strip()]
     if not states:
         raise CdemError("--at: name at least one state (initial, peak, end or a step number)")
-    res = crack_analysis(run, states, args.plane, args.bin, args.weighted)
-    print(f"{args.folder}: cracks.csv, cracks.parquet, rosette_{args.plane}{'_area' if args.weighted else ''}.png, stereonet.png")
+    out = Path(args.out) if args.out else RunPaths(Path(args.folder)).analysis(
+        f"cracks_{args.plane}_{'_'.join(states)}{'_area' if args.weighted else ''}")
+    res = crack_analysis(run, states, args.plane, args.bin, args.weighted, out)
+    print(f"{out}: cracks.csv, cracks.parquet, rosette_{args.plane}{'_area' if args.weighted else ''}.png, stereonet.png")
     for st in states:
         print(f"  {st:>8}: {res['n_cracks'][st]} cracks; largest rosette bins ({args.plane}, {args.bin:g} deg): "
               + ", ".join(f"{a:g}" for a in res["rosette_peaks_deg"][st]) + " deg")
@@ -36,13 +38,14 @@ def _sphere(args) -> int:
     from cdem.postproc.run_folder import RunFolder  # noqa: PLC0415
     from cdem.postproc.spheres import Sphere  # noqa: PLC0415
 
-    centre = floats(args.center, 3, "center")
+    centre = floats(args.centre, 3, "centre")
     if not 0 < args.radius < 100:
         raise CdemError(f"--radius: must be > 0 and < 100 m, got {args.radius}")
     run = RunFolder(args.folder)
     name = args.name or "cli"
-    res = sphere_analysis(run, [Sphere(tuple(centre), args.radius, name)])[name]
-    print(f"{args.folder}: sphere_{name}.csv and sphere_{name}.png")
+    out = Path(args.out) if args.out else RunPaths(Path(args.folder)).analysis(f"sphere_{name}")
+    res = sphere_analysis(run, [Sphere(tuple(centre), args.radius, name)], out)[name]
+    print(f"{out}: sphere_{name}.csv and sphere_{name}.png")
     print(f"  at the peak (step {res['step']}): stress xx {res['stress_xx_Pa'] / 1e6:.3g}, yy {res['stress_yy_Pa'] / 1e6:.3g}, "
           f"zz {res['stress_zz_Pa'] / 1e6:.3g} MPa (compression negative); porosity {res['porosity']:.3f}")
     return 0
@@ -51,22 +54,25 @@ def _sphere(args) -> int:
 def _vtk(args) -> int:
     from cdem.postproc.vtk_export import export_vtk, render_picture  # noqa: PLC0415
 
-    files = export_vtk(args.folder)
-    pic = render_picture(args.folder, None, Path(args.folder) / "particles_end.png")
-    print(f"{args.folder}: " + ", ".join(str(f.relative_to(args.folder)) for f in files) + f"; picture {pic.name}")
+    out = Path(args.out) if args.out else RunPaths(Path(args.folder)).analysis("vtk")
+    files = export_vtk(args.folder, out)
+    pic = render_picture(args.folder, None, out / "particles_end.png", vdir=out)
+    print(f"{out}: " + ", ".join(f.name for f in files) + f"; picture {pic.name}")
     return 0
 
 
 def _compare(args) -> int:
     from cdem.report import compare_run  # noqa: PLC0415
 
-    res = compare_run(args.folder, args.experiment)
     name = Path(args.experiment).stem
-    print(f"{args.folder}: compare_{name}.png and compare_{name}.json")
-    gap = res["rms_gap_relative_to_experiment_peak"]
-    print(f"  peak: run {res['run_peak']:.4g}, experiment {res['experiment_peak']:.4g} ({res['units']}); "
-          f"ratio {res['peak_ratio']:.3g}; rms gap on the common range "
-          + ("n/a" if gap is None else f"{gap:.1%} of the experiment's peak"))
+    out = Path(args.out) if args.out else RunPaths(Path(args.folder)).analysis(f"compare_{name}")
+    res = compare_run(args.folder, args.experiment, out)
+    print(f"{out}: compare_{name}.png and compare_{name}.json")
+    gap, x_ratio = res["rms_gap_relative_to_experiment_peak"], res["x_at_peak_ratio"]
+    print(f"  peak: run {res['run_peak']:.4g}, experiment {res['experiment_peak']:.4g} ({res['units']}); ratio "
+          f"{res['peak_ratio']:.3g}; at the peak, abscissa ratio {'n/a' if x_ratio is None else f'{x_ratio:.3g}'}")
+    print(f"  rms gap over the experiment's whole range: {'n/a' if gap is None else f'{gap:.1%}'} of its peak (the run "
+          f"covers {res['run_covers_fraction_of_range']:.0%} of that range; beyond its end it counts as zero load)")
     return 0
 
 
@@ -113,28 +119,46 @@ def _timestep(args) -> int:
     return 0
 
 
+FOLDER_HELP = "a run folder (what `cdem run` made)"
+
+
+def _out_help(default: str) -> str:
+    return f"folder for the output (default {default} in the run folder; the report's own files are never touched)"
+
+
 def add_commands(sub) -> None:
     """The analysis subcommands on ``sub`` (argparse subparsers)."""
-    c = sub.add_parser("cracks", help="crack catalogue, rosettes and stereonet of a run folder at chosen load states")
-    c.add_argument("folder")
+    c = sub.add_parser("cracks", help="crack catalogue, rosettes and stereonet of a run folder at chosen load states",
+                       description="Crack catalogue (cracks.csv, cracks.parquet), rosettes of the crack traces in one "
+                                   "plane and a stereonet of the crack planes' poles, at the chosen load states.")
+    c.add_argument("folder", help=FOLDER_HELP)
     c.add_argument("--plane", default="xz", choices=["xz", "xy", "yz"], help="rosette plane (default xz)")
     c.add_argument("--at", default="peak,end", help="states: initial, peak, end or step numbers (default peak,end)")
     c.add_argument("--bin", type=float, default=10.0, help="rosette bin width in degrees (default 10)")
     c.add_argument("--weighted", action="store_true", help="weight the rosette by crack area")
+    c.add_argument("--out", help=_out_help("analysis/cracks_<plane>_<states>/"))
     c.set_defaults(func=_cracks)
-    sp = sub.add_parser("sphere", help="stress/strain history of a measurement sphere")
-    sp.add_argument("folder")
-    sp.add_argument("--center", required=True, help="x,y,z in m")
+    sp = sub.add_parser("sphere", help="stress/strain history of a measurement sphere",
+                        description="Stress, strain and porosity of the particles inside a sphere, at every frame.")
+    sp.add_argument("folder", help=FOLDER_HELP)
+    sp.add_argument("--centre", "--center", dest="centre", required=True, help="x,y,z in m (the case file's `centre`)")
     sp.add_argument("--radius", type=float, required=True, help="m")
     sp.add_argument("--name", default="", help="name in the output files (default 'cli')")
+    sp.add_argument("--out", help=_out_help("analysis/sphere_<name>/"))
     sp.set_defaults(func=_sphere)
-    vt = sub.add_parser("vtk", help="VTK series (.vtp + .pvd) of a run folder for ParaView, and a picture")
-    vt.add_argument("folder")
+    vt = sub.add_parser("vtk", help="VTK series (.vtp + .pvd) of a run folder for ParaView, and a picture",
+                        description="Particles, bonds and cracks of every frame as VTK PolyData with .pvd series "
+                                    "files for ParaView, the walls, and an offscreen picture of the last frame.")
+    vt.add_argument("folder", help=FOLDER_HELP)
+    vt.add_argument("--out", help=_out_help("analysis/vtk/"))
     vt.set_defaults(func=_vtk)
-    cp = sub.add_parser("compare", help="plot a run against a laboratory curve (CSV)")
-    cp.add_argument("folder")
+    cp = sub.add_parser("compare", help="plot a run against a laboratory curve (CSV)",
+                        description="The run's curve against a laboratory curve on one scale: peak ratio, ratio of the "
+                                    "abscissae at the peaks, rms gap over the experiment's whole range.")
+    cp.add_argument("folder", help=FOLDER_HELP)
     cp.add_argument("--experiment", required=True,
                     help="CSV: strain,stress_MPa (uniaxial) or displacement_mm,force_kN (bending)")
+    cp.add_argument("--out", help=_out_help("analysis/compare_<experiment>/"))
     cp.set_defaults(func=_compare)
     ts = sub.add_parser("timestep", help="measure the largest stable time step of a run folder's specimen "
                                          "against the time step rule's bound")

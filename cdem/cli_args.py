@@ -49,3 +49,23 @@ def positive_list(text: str, name: str) -> list[float]:
     if not vals or len(vals) > 32 or not all(math.isfinite(v) and v > 0 for v in vals):
         raise CdemError(f"--{name}: expected 1 to 32 comma-separated finite numbers > 0, got {text!r}")
     return vals
+
+
+# the flags several subcommands share, each meaning the same everywhere
+CASE_HELP = "a case file (TOML; `cdem validate CASE` checks it and says what it will build)"
+
+
+def add_out(p: argparse.ArgumentParser, what: str, default: str) -> None:
+    p.add_argument("--out", help=f"{what} (default {default})")
+
+
+def add_progress(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def add_ranks(p: argparse.ArgumentParser, per: str = "per run") -> None:
+    p.add_argument("--ranks", type=count, default=1, help=f"MPI ranks {per} (default 1)")
+
+
+def add_jobs(p: argparse.ArgumentParser, default: str = "the machine's cores / ranks") -> None:
+    p.add_argument("--jobs", type=count, help=f"runs at once (default {default})")

@@ -8,7 +8,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cdem.cli_args import count, fraction, positive_list
+from cdem.cli_args import (
+    CASE_HELP,
+    add_jobs,
+    add_out,
+    add_progress,
+    add_ranks,
+    count,
+    fraction,
+    positive_list,
+)
 
 
 def _rate_study(args) -> int:
@@ -16,7 +25,7 @@ def _rate_study(args) -> int:
 
     factors = positive_list(args.factors, "factors")
     table = rate_study(args.case, args.out or str(Path("runs") / (Path(args.case).stem + "_rates")), factors,
-                       jobs=args.jobs)
+                       progress=not args.no_progress, jobs=args.jobs, ranks=args.ranks)
     stress = table["peak_key"] == "peak_stress_Pa"
     unit, scale = ("MPa", 1e6) if stress else ("kN", 1e3)
     print(f"{'velocity m/s':>13} {'peak ' + unit:>9} {'vs base':>8} {'at peak':>10} {'KE/work (median)':>17} quasi-static")
@@ -49,7 +58,7 @@ def _calibrate(args) -> int:
     rec = Calibration(args.case, targets, out, rve=args.rve, fixed=args.set, tolerance=args.tolerance,
                       max_iterations=args.max_iterations, progress=not args.no_progress, case_out=args.case_out,
                       record_out=str(record), ft_test=args.ft_test, start_values=args.start,
-                      strain_rate=args.strain_rate).run()
+                      strain_rate=args.strain_rate, jobs=args.jobs, ranks=args.ranks).run()
     print(record.with_suffix(".md").read_text(), end="")
     print(f"calibrated case: {rec['calibrated_case']}; record: {record}")
     return 0 if rec["converged"] else 3
@@ -73,28 +82,36 @@ def _recheck(args) -> int:
 
 def add_commands(sub) -> None:
     """The study subcommands on ``sub`` (argparse subparsers)."""
-    rs = sub.add_parser("rate-study", help="run a case at several loading rates and compare the peaks")
-    rs.add_argument("case")
+    rs = sub.add_parser("rate-study", help="run a case at several loading rates and compare the peaks",
+                        description="Run the case at multiples of its loading speed and tabulate the peaks and the "
+                                    "quasi-static check: a rate-independent peak shows the loading is slow enough.")
+    rs.add_argument("case", help=CASE_HELP)
     rs.add_argument("--factors", default="0.5,1,2", help="velocity multipliers (default 0.5,1,2)")
-    rs.add_argument("--out", help="parent folder of the runs")
+    add_out(rs, "parent folder of the runs", "runs/<case>_rates")
+    add_jobs(rs)
+    add_ranks(rs)
+    add_progress(rs)
     rs.set_defaults(func=_rate_study)
-    rs.add_argument("--jobs", type=count, help="runs at once (default: the machine's cores)")
-    sw = sub.add_parser("sweep", help="run a grid of case variants in parallel and tabulate the summaries")
-    sw.add_argument("case")
+    sw = sub.add_parser("sweep", help="run a grid of case variants in parallel and tabulate the summaries",
+                        description="Run every combination of the --set values (or each alone) and tabulate the "
+                                    "summaries in sweep.csv and sweep.md.")
+    sw.add_argument("case", help=CASE_HELP)
     sw.add_argument("--set", action="append", required=True, metavar="KEY=V1,V2",
                     help="a dotted case key and its values, e.g. bonds.tensile_strength=2e6,4e6 (repeat for a grid)")
-    sw.add_argument("--out", help="parent folder of the runs (default runs/<case>_sweep)")
-    sw.add_argument("--jobs", type=count, help="runs at once (default: cores / ranks)")
-    sw.add_argument("--ranks", type=count, default=1, help="MPI ranks per run (default 1)")
     sw.add_argument("--one-at-a-time", action="store_true",
                     help="the case itself, then each key's values alone (a sensitivity study) instead of the full grid")
-    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_out(sw, "parent folder of the runs", "runs/<case>_sweep")
+    add_jobs(sw)
+    add_ranks(sw)
+    add_progress(sw)
     sw.set_defaults(func=_sweep)
-    ca = sub.add_parser("calibrate", help="fit the bond and contact micro parameters to macro targets")
-    ca.add_argument("case")
+    ca = sub.add_parser("calibrate", help="fit the bond and contact micro parameters to macro targets",
+                        description="Fit the bond and contact micro parameters to E, nu, fc and ft with virtual tests on "
+                                    "a calibration cylinder; writes the calibrated case and its record.")
+    ca.add_argument("case", help=CASE_HELP)
     ca.add_argument("--targets", required=True, help="e.g. E=30e9,nu=0.2,fc=30e6,ft=3e6 (Pa)")
     ca.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="a case key fixed for the calibration, e.g. bonds.moment_factor=0 (repeatable)")
+                    help="a case key fixed for the calibration, e.g. bonds.moment_factor=0 (repeatable; one value each)")
     ca.add_argument("--start", action="append", default=[], metavar="KEY=VALUE",
                     help="where a fitted parameter starts, e.g. bonds.cohesion=23e6 (repeatable; default the case's value)")
     ca.add_argument("--strain-rate", type=float, help="1/s: 2 x platen velocity / height of the compression test "
@@ -103,16 +120,20 @@ def add_commands(sub) -> None:
     ca.add_argument("--ft-test", default="direct", choices=["direct", "brazilian", "both"],
                     help="the test whose strength is ft: direct tension (default), Brazilian splitting, or both (fit the direct one)")
     ca.add_argument("--tolerance", type=fraction, default=0.05, help="relative error at which to stop (default 0.05)")
-    ca.add_argument("--max-iterations", type=count, default=8)
-    ca.add_argument("--out", help="calibration folder (default runs/<case>_calibration)")
+    ca.add_argument("--max-iterations", type=count, default=8, help="iterations at most (default 8)")
+    add_out(ca, "calibration folder", "runs/<case>_calibration")
     ca.add_argument("--case-out", help="where to write the calibrated case (default in the calibration folder)")
     ca.add_argument("--record", help="where to write the record (default calibration.json in --out); its report beside it (.md)")
-    ca.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_jobs(ca, "one per virtual test")
+    add_ranks(ca, "per virtual test")
+    add_progress(ca)
     ca.set_defaults(func=_calibrate)
     rc = sub.add_parser("recheck", help="rerun the final compression test of calibration records; exit 1 when fc or E "
-                                        "moved by more than 2 %%")
+                                        "moved by more than 2 %%",
+                        description="Rerun each record's final compression test and compare fc, E and the specimen's "
+                                    "fingerprint with the record.")
     rc.add_argument("records", nargs="+", help="calibration records (JSON written by cdem calibrate)")
-    rc.add_argument("--out", help="folder for the reruns (default runs/recheck)")
-    rc.add_argument("--ranks", type=count, default=1, help="MPI ranks per run (default 1, as the calibration ran)")
-    rc.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_out(rc, "parent folder of the reruns", "runs/recheck")
+    add_ranks(rc, "per run (the calibration ran on 1)")
+    add_progress(rc)
     rc.set_defaults(func=_recheck)

@@ -36,6 +36,7 @@ class RunPaths:
     BOND_STATES = "bond_states"
     REPORT = "report.md"
     REPORT_HTML = "report.html"
+    ANALYSIS = "analysis"  # what `cdem cracks`, `sphere`, `vtk` and `compare` write, one subfolder each
 
     @property
     def case(self) -> Path:
@@ -92,3 +93,7 @@ class RunPaths:
     @property
     def report_html(self) -> Path:
         return self.root / self.REPORT_HTML
+
+    def analysis(self, name: str) -> Path:
+        """analysis/<name>/: where an analysis command writes by default (never over the report's files)."""
+        return self.root / self.ANALYSIS / name

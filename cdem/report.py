@@ -67,14 +67,17 @@ def make_report(folder: str | Path) -> dict:
         summary.update(analyse_run(folder))  # writes the VTK series too
         render_picture(folder, None, folder / "particles_end.png")
         write_json(RunPaths(folder).summary, summary)
-        compares = sorted(p.name for p in folder.glob("compare_*.png"))
+        compares = sorted(p.relative_to(folder).as_posix() for p in folder.glob(f"{RunPaths.ANALYSIS}/compare_*/compare_*.png"))
         write_text(RunPaths(folder).report, text + analysis_markdown(summary, compares, lab.findings))
     write_html(RunPaths(folder).report, RunPaths(folder).report_html)
     return summary
 
 
-def compare_run(folder: str | Path, csv_path: str | Path) -> dict:
+def compare_run(folder: str | Path, csv_path: str | Path, out: Path | None = None) -> dict:
     """``cdem compare``: the run's curve against a laboratory CSV, in the lab test's curve
-    (cdem.postproc.compare.compare_with_experiment); writes compare_<name>.png and .json in the folder."""
-    case = load_case(RunPaths(Path(folder)).case)
-    return compare_with_experiment(folder, csv_path, lab_test(case).curve)
+    (cdem.postproc.compare.compare_with_experiment); writes compare_<name>.png and .json into ``out``
+    (default analysis/compare_<name>/ in the folder, where the next ``cdem report`` finds the figure)."""
+    paths = RunPaths(Path(folder))
+    case = load_case(paths.case)
+    out = Path(out) if out is not None else paths.analysis(f"compare_{Path(csv_path).stem}")
+    return compare_with_experiment(folder, csv_path, lab_test(case).curve, out)

@@ -39,6 +39,7 @@ from cdem.calibration_record import record_path
 from cdem.errors import RunFolderError, RunInterrupted
 from cdem.generator.case import Case, case_hash, specimen_hash
 from cdem.generator.case_file import resolved_case_data
+from cdem.generator.case_warnings import concrete_warnings
 from cdem.io import write_text
 from cdem.labtests import lab_test, load_case, plan_loading
 from cdem.paths import RunPaths
@@ -66,8 +67,10 @@ class RunResult:
 
 def case_warnings(case_file: str | Path, case: Case) -> list[str]:
     """Everything `cdem validate` and `cdem run` warn about before an engine starts: a calibration record
-    that does not vouch for the case, a settling hold too short for the beam, a jack stopping before the bars yield."""
-    return record_warnings(case_file) + lab_test(case).warnings(case)
+    that does not vouch for the case, what a concrete test may get wrong (specimen size, sieve bins, loading
+    rate: cdem.generator.case_warnings), and what the lab test warns of (a settling hold too short for the
+    beam, a jack stopping before the bars yield, a travel that ends before the peak)."""
+    return record_warnings(case_file) + concrete_warnings(case) + lab_test(case).warnings(case)
 
 
 class Runner:

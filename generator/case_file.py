@@ -3,6 +3,7 @@ section, and errors as ``file: dotted.key: message``."""
 
 from __future__ import annotations
 
+import difflib
 import os
 import re
 import tomllib
@@ -91,7 +92,6 @@ def _wants_float_list(ann) -> bool:
 _FIELD_PREFIX = re.compile(r"^([a-z_][a-z0-9_.\[\]]*): ")
 
 
-
 def loading_section(data: dict[str, Any], path: str, sections: Optional[dict[str, type[Loading]]]) -> type[Loading]:
     """The [loading] section class of the test the case names: ``sections`` maps test names to the lab
     tests' sections (``cdem.labtests.SECTIONS``); None takes ``FolderLoading`` (a run folder's copy)."""
@@ -111,15 +111,35 @@ def parse_case(data: dict[str, Any], path: str = "<case>", *, sections: Optional
     try:
         return model.model_validate(_coerce_ints(model, data))
     except ValidationError as exc:
-        problems = []
+        problems: list[tuple[str, str]] = []
         for e in exc.errors():
             key, msg = _dotted(e["loc"]), _message(e)
             m = _FIELD_PREFIX.match(msg)
             if m:  # a model-level check that names its field: "passing: ..."
                 key = f"{key}.{m.group(1)}" if key else m.group(1)
                 msg = msg[m.end():]
-            problems.append((key, msg))
+            if e["type"] == "extra_forbidden":
+                msg += _did_you_mean(model, e["loc"])
+            if (key, msg) not in problems:  # each problem once
+                problems.append((key, msg))
         raise CaseError(path, problems) from None
+
+
+def _did_you_mean(model: type[BaseModel], loc: tuple[Any, ...]) -> str:
+    """'; did you mean ...?' for an unknown key at ``loc``: the closest keys its section allows (difflib)."""
+    section: Any = model
+    for part in loc[:-1]:
+        if isinstance(part, int):
+            continue
+        field = section.model_fields.get(part) if isinstance(section, type) and issubclass(section, BaseModel) else None
+        section = _section_type(field.annotation) if field is not None else None
+        if section is None:
+            return ""
+    allowed = list(section.model_fields)
+    close = difflib.get_close_matches(str(loc[-1]), allowed, n=1, cutoff=0.6)
+    if close:
+        return f"; did you mean {close[0]!r}?"
+    return f"; the keys of this section are {', '.join(allowed)}"
 
 
 CASE_FILE_LIMIT = 1_000_000  # bytes: a case file is a few kB

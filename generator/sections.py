@@ -101,12 +101,17 @@ class Grading(Section):
         s, p = self.sieve_sizes, self.passing
         if len(s) != len(p):
             raise ValueError(f"passing: has {len(p)} entries but sieve_sizes has {len(s)}")
-        if any(b <= a for a, b in zip(s, s[1:])):
-            raise ValueError("sieve_sizes: must be strictly increasing")
-        if any(b < a for a, b in zip(p, p[1:])):
-            raise ValueError("passing: must be non-decreasing (a sieve curve is monotone)")
-        if any(x < 0.0 or x > 1.0 for x in p):
-            raise ValueError("passing: fractions must lie in [0, 1]")
+        for i in range(1, len(s)):
+            if s[i] <= s[i - 1]:
+                raise ValueError(f"sieve_sizes[{i}]: must be larger than sieve_sizes[{i - 1}] = {s[i - 1]} m (the sizes "
+                                 f"increase strictly), got {s[i]} m")
+        for i, x in enumerate(p):
+            if not 0.0 <= x <= 1.0:
+                raise ValueError(f"passing[{i}]: fractions must lie in [0, 1], got {x}")
+        for i in range(1, len(p)):
+            if p[i] < p[i - 1]:
+                raise ValueError(f"passing[{i}]: must not be below passing[{i - 1}] = {p[i - 1]} (a sieve curve is "
+                                 f"monotone), got {p[i]}")
         if abs(p[-1] - 1.0) > 1e-9:
             raise ValueError(f"passing: must reach 1.0 at the largest sieve, got {p[-1]}")
         if self.d_min > s[0]:

@@ -33,14 +33,16 @@ def cracks_at(run: RunFolder, step: int) -> pd.DataFrame:
 
 
 def crack_analysis(run: RunFolder, states: list[str], plane: str = "xz", bin_deg: float = 10.0,
-                   weighted: bool = False) -> dict[str, Any]:
-    """Catalogue (cracks.csv, cracks.parquet), rosettes and a stereonet at the given load states."""
-    write_catalogue(run.cracks, run.path)
+                   weighted: bool = False, out: Path | None = None) -> dict[str, Any]:
+    """Catalogue (cracks.csv, cracks.parquet), rosettes and a stereonet at the given load states, written into
+    ``out`` (default the run folder, where the report puts them)."""
+    out = _out_folder(run, out)
+    write_catalogue(run.cracks, out)
     by_state = {s: cracks_at(run, run.step_of(s)) for s in states}
     suffix = "_area" if weighted else ""
-    hist = crack_plots.plot_rosettes(by_state, plane, bin_deg, run.path / f"rosette_{plane}{suffix}.png", weighted)
+    hist = crack_plots.plot_rosettes(by_state, plane, bin_deg, out / f"rosette_{plane}{suffix}.png", weighted)
     last = states[-1]
-    crack_plots.plot_stereonet(by_state[last], run.path / "stereonet.png",
+    crack_plots.plot_stereonet(by_state[last], out / "stereonet.png",
                                f"poles of {len(by_state[last])} crack planes at {last}\n(lower hemisphere, equal area)")
     peaks = {s: rosette_peaks(*hist[s], n=4) for s in states}
     return {"plane": plane, "bin_deg": bin_deg, "weighted": weighted, "states": states,
@@ -81,9 +83,19 @@ def sphere_series(run: RunFolder, sphere: Sphere) -> pd.DataFrame:
     return pd.DataFrame([sphere_row(run, sphere, ref.step, ref.label, ref.read().data) for ref in run.frames])
 
 
-def _sphere_outputs(run: RunFolder, sphere: Sphere, series: pd.DataFrame) -> dict[str, Any]:
-    write_text(run.path / f"sphere_{sphere.name}.csv", series.to_csv(index=False))
-    crack_plots.plot_sphere_series(series, run.travel_key, run.path / f"sphere_{sphere.name}.png",
+def _out_folder(run: RunFolder, out: Path | None) -> Path:
+    """Where an analysis writes: ``out`` (made if need be), or the run folder itself."""
+    if out is None:
+        return run.path
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _sphere_outputs(run: RunFolder, sphere: Sphere, series: pd.DataFrame, out: Path | None = None) -> dict[str, Any]:
+    out = _out_folder(run, out)
+    write_text(out / f"sphere_{sphere.name}.csv", series.to_csv(index=False))
+    crack_plots.plot_sphere_series(series, run.travel_key, out / f"sphere_{sphere.name}.png",
                                    f"measurement sphere '{sphere.name}': centre {tuple(round(c, 4) for c in sphere.centre)} m, "
                                    f"radius {sphere.radius:g} m")
     peak = series[series["label"] == "peak"]
@@ -93,8 +105,10 @@ def _sphere_outputs(run: RunFolder, sphere: Sphere, series: pd.DataFrame) -> dic
             "porosity": float(at["porosity"])}
 
 
-def sphere_analysis(run: RunFolder, spheres: list[Sphere]) -> dict[str, Any]:
-    return {s.name: _sphere_outputs(run, s, sphere_series(run, s)) for s in spheres}
+def sphere_analysis(run: RunFolder, spheres: list[Sphere], out: Path | None = None) -> dict[str, Any]:
+    """Each measurement sphere's history (sphere_<name>.csv and .png, into ``out``, default the run folder)
+    and its state at the peak."""
+    return {s.name: _sphere_outputs(run, s, sphere_series(run, s), out) for s in spheres}
 
 
 def structure_row(run: RunFolder, step: int, label: str, frame: pd.DataFrame, intact: np.ndarray,

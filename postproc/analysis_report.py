@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from .energy import DISSIPATED, LABELS, STORED
 
 
@@ -78,7 +80,7 @@ def analysis_markdown(s: dict, compare_figures: list[str] = (), findings: dict[s
             *([("energy_budget.png", "energy budget")] if "energy_budget_J" in s else []),
             ("particles_end.png", "particles (colour: broken bonds) and cracks at the end, from the VTK files")]
     figs += [(f"sphere_{n}.png", f"measurement sphere '{n}'") for n in (s.get("sphere_stress_Pa") or {})]
-    figs += [(name, f"against the laboratory curve {name[len('compare_'):-4]} (cdem compare)") for name in compare_figures]
+    figs += [(name, f"against the laboratory curve {Path(name).stem[len('compare_'):]} (cdem compare)") for name in compare_figures]
     for f, title in figs:
         lines += [f"### {title}", "", f"![{title}]({f})", ""]
     return "\n".join(lines)

@@ -68,9 +68,15 @@ def read_experiment(path: str | Path, kind: str) -> tuple[np.ndarray, np.ndarray
     return x[order], y[order]
 
 
-def compare_with_experiment(folder: str | Path, csv_path: str | Path, curve) -> dict[str, Any]:
+def compare_with_experiment(folder: str | Path, csv_path: str | Path, curve, out: Path | None = None) -> dict[str, Any]:
     """The run's curve against a laboratory CSV; ``curve``: the lab test's curve (``cdem.labtests.base.Curve``:
-    history columns, the CSV's column set, labels, the case's reference keys), None for a test without one."""
+    history columns, the CSV's column set, labels, the case's reference keys), None for a test without one.
+    Writes compare_<name>.png and .json into ``out`` (default the run folder).
+
+    The gap is the root mean square of run minus experiment over the experiment's whole range, relative to
+    its peak; where the run did not reach (it stopped, or failed early) it counts as zero load, so a run that
+    covers a sliver of the curve cannot look close. Beside it: the peak ratio, the ratio of the abscissae at
+    the peaks and the share of the experiment's range the run covers."""
     run = RunFolder(folder)
     if curve is None:
         raise CdemError(f"compare: {run.case.loading.test} runs have no laboratory curve format; use a uniaxial "
@@ -81,14 +87,20 @@ def compare_with_experiment(folder: str | Path, csv_path: str | Path, curve) -> 
     rx, ry = h[curve.x].to_numpy(), h[curve.y].to_numpy()
     xlabel, ylabel, xs, ys = curve.xlabel, curve.ylabel, curve.x_scale, curve.y_scale
     ref = (getattr(run.case.reference, curve.reference_x), getattr(run.case.reference, curve.reference_y))
-    lo, hi = max(rx.min(), ex.min()), min(rx.max(), ex.max())
-    grid = np.linspace(lo, hi, 200) if hi > lo else np.empty(0)
-    rms = float(np.sqrt(np.mean((np.interp(grid, rx, ry) - np.interp(grid, ex, ey)) ** 2)) / ey.max()) if len(grid) else None
+    grid = np.linspace(ex.min(), ex.max(), 400)
+    run_on_grid = np.where(grid <= rx.max(), np.interp(grid, rx, ry), 0.0)
+    rms = float(np.sqrt(np.mean((run_on_grid - np.interp(grid, ex, ey)) ** 2)) / ey.max()) if ey.max() > 0 else None
+    covered = float(np.mean((grid >= rx.min()) & (grid <= rx.max())))
+    run_x_peak, ex_x_peak = float(rx[int(np.argmax(ry))]), float(ex[int(np.argmax(ey))])
     name = Path(csv_path).stem
+    out_dir = Path(out) if out is not None else run.path
+    out_dir.mkdir(parents=True, exist_ok=True)
     out = {"experiment": str(csv_path), "kind": kind, "run_peak": float(ry.max()), "experiment_peak": float(ey.max()),
            "peak_ratio": float(ry.max() / ey.max()) if ey.max() > 0 else None,
-           "run_x_at_peak": float(rx[int(np.argmax(ry))]), "experiment_x_at_peak": float(ex[int(np.argmax(ey))]),
-           "common_range": [float(lo), float(hi)] if hi > lo else None, "rms_gap_relative_to_experiment_peak": rms,
+           "run_x_at_peak": run_x_peak, "experiment_x_at_peak": ex_x_peak,
+           "x_at_peak_ratio": run_x_peak / ex_x_peak if ex_x_peak > 0 else None,
+           "experiment_range": [float(ex.min()), float(ex.max())], "run_covers_fraction_of_range": covered,
+           "rms_gap_relative_to_experiment_peak": rms,
            "units": "Pa and strain" if kind == "uniaxial" else "N and m"}
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.0, 4.6))
@@ -99,7 +111,10 @@ def compare_with_experiment(folder: str | Path, csv_path: str | Path, curve) -> 
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.legend(fontsize=8)
-    ax.set_title(f"peak ratio run / experiment {out['peak_ratio']:.3g}", fontsize=9)
-    finish(plt, fig, run.path / f"compare_{name}.png")
-    write_json(run.path / f"compare_{name}.json", out)
+    ax.set_xlim(left=0.0)
+    ax.set_ylim(bottom=0.0)
+    ax.set_title(f"{run.case.meta.name} against {name}: peak ratio {out['peak_ratio']:.3g}, rms gap "
+                 f"{rms:.1%} of the experiment's peak over its whole range", fontsize=9)
+    finish(plt, fig, out_dir / f"compare_{name}.png")
+    write_json(out_dir / f"compare_{name}.json", out)
     return out

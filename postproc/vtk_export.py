@@ -174,13 +174,13 @@ def _pvd(entries: list[tuple[float, str]]) -> str:
 
 
 class VtkSeries:
-    """Writes one frame at a time into ``<run>/vtk/`` and the .pvd series files at the end."""
+    """Writes one frame at a time into ``out`` (default ``<run>/vtk/``) and the .pvd series files at the end."""
 
-    def __init__(self, run: RunFolder):
+    def __init__(self, run: RunFolder, out: Path | None = None):
         self.vtk, _ = _vtk()
         self.run = run
-        self.out = run.path / "vtk"
-        self.out.mkdir(exist_ok=True)
+        self.out = Path(out) if out is not None else run.path / "vtk"
+        self.out.mkdir(parents=True, exist_ok=True)
         ini = run.initial
         self.ids_ini = ini["id"].to_numpy()
         self.lookup = id_lookup(self.ids_ini)
@@ -226,10 +226,11 @@ class VtkSeries:
         return written
 
 
-def export_vtk(folder: str | Path) -> list[Path]:
-    """Write the VTK series of a run folder (one frame in memory at a time); returns the files."""
+def export_vtk(folder: str | Path, out: Path | None = None) -> list[Path]:
+    """Write the VTK series of a run folder into ``out`` (default its vtk/; one frame in memory at a time);
+    returns the files."""
     run = RunFolder(folder)
-    series = VtkSeries(run)
+    series = VtkSeries(run, out)
     bonds, broke_at = bond_break_steps(run.bonds_at_start, run.broken)
     for ref in run.frames:
         series.add(ref, ref.read().data, bonds[broke_at > ref.step])
@@ -245,10 +246,12 @@ def read_vtp(path: str | Path):
     return r.GetOutput()
 
 
-def render_picture(folder: str | Path, step: int | None, path: str | Path, size: tuple[int, int] = (1200, 800)) -> Path:
-    """Offscreen picture of the particles (coloured by broken bonds) and cracks of one VTK frame."""
+def render_picture(folder: str | Path, step: int | None, path: str | Path, size: tuple[int, int] = (1200, 800),
+                   vdir: Path | None = None) -> Path:
+    """Offscreen picture of the particles (coloured by broken bonds) and cracks of one VTK frame of the
+    series in ``vdir`` (default the run folder's vtk/)."""
     vtk, _ = _vtk()
-    vdir = Path(folder) / "vtk"
+    vdir = Path(vdir) if vdir is not None else Path(folder) / "vtk"
     steps = sorted(int(p.stem.split("_")[1]) for p in vdir.glob("particles_*.vtp"))
     if not steps:
         raise FileNotFoundError(f"{vdir}: no particles_*.vtp (run `cdem vtk` first)")

@@ -111,18 +111,24 @@ def test_vtk_files_read_back_with_vtk(reported):
 
 
 def test_cli_cracks_and_sphere(reported):
+    """The analysis commands write into analysis/<name>/ and leave the report's files as they were."""
     out, _ = reported
-    res = subprocess.run([sys.executable, "-m", "cdem.cli", "cracks", str(out), "--plane", "xz", "--at", "peak,end"],
+    report_files = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file() and p.suffix in (".png", ".csv", ".md")}
+    res = subprocess.run([sys.executable, "-m", "cdem.cli", "cracks", str(out), "--plane", "xy", "--at", "peak"],
                          capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
     assert "largest rosette bins" in res.stdout
-    res = subprocess.run([sys.executable, "-m", "cdem.cli", "sphere", str(out), "--center", "0,0,0", "--radius", "0.012"],
+    made = out / "analysis" / "cracks_xy_peak"
+    assert (made / "stereonet.png").stat().st_size > 10_000 and (made / "rosette_xy.png").exists()
+    assert (made / "cracks.csv").exists()
+    res = subprocess.run([sys.executable, "-m", "cdem.cli", "sphere", str(out), "--centre", "0,0,0", "--radius", "0.012"],
                          capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
-    assert (out / "sphere_cli.csv").exists()
+    assert (out / "analysis" / "sphere_cli" / "sphere_cli.csv").exists()
     bad = subprocess.run([sys.executable, "-m", "cdem.cli", "sphere", str(out), "--center", "0,0", "--radius", "0.01"],
                          capture_output=True, text=True, timeout=300)
-    assert bad.returncode == 1 and "--center" in bad.stderr
+    assert bad.returncode == 1 and "--centre" in bad.stderr
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.name in report_files} == report_files
 
 
 def test_compare_with_a_laboratory_curve(reported, tmp_path):
@@ -134,7 +140,12 @@ def test_compare_with_a_laboratory_curve(reported, tmp_path):
     csv.write_text("# a made-up curve\nstrain,stress_MPa\n0,0\n0.0005,2.0\n0.001,3.0\n")
     res = compare_with_experiment(out, csv)
     assert res["peak_ratio"] == pytest.approx(summ["peak_stress_Pa"] / 3.0e6)
-    assert (out / "compare_lab.png").stat().st_size > 10_000 and (out / "compare_lab.json").exists()
+    made = out / "analysis" / "compare_lab"
+    assert (made / "compare_lab.png").stat().st_size > 10_000 and (made / "compare_lab.json").exists()
+    # the gap runs over the experiment's whole range (0 to 1e-3 strain), the run's missing part counting as zero
+    assert res["experiment_range"] == [0.0, 0.001]
+    assert 0.0 < res["run_covers_fraction_of_range"] <= 1.0
+    assert res["x_at_peak_ratio"] == pytest.approx(res["run_x_at_peak"] / 0.001)
     (tmp_path / "bad.csv").write_text("displacement_mm,force_kN\n0,1\n")
     with pytest.raises(CdemError, match="needs a column strain"):
         compare_with_experiment(out, tmp_path / "bad.csv")

@@ -137,6 +137,10 @@ class TriaxialMeasure(Measure):
     def min_peak(self) -> float:
         return 0.02 * self.case.material.compressive_strength
 
+    def expected_peak(self) -> float:
+        """Pa of deviator: fc plus four times the confinement (a friction angle near 37 degrees)."""
+        return self.case.material.compressive_strength + 4.0 * self.p
+
     def target(self, time_s: float) -> float:
         """Pa: the confining pressure at ``time_s`` (its linear rise, then p)."""
         return self.p * min(1.0, time_s / self.ramp) if self.ramp > 0 else self.p

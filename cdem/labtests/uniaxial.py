@@ -169,6 +169,24 @@ def tension_on_cylinder(old: dict, geometry: tuple[float, float]) -> tuple[dict,
 UNIAXIAL_KEYS = ("peak_stress_Pa", "secant_modulus_Pa", "poisson_ratio", "strain_at_peak", "broken_fraction_at_peak",
                  "quasi_static_ok")
 
+def travel_warnings(case: Case, strength: float, key: str) -> list[str]:
+    """The loading stops at loading.max_strain: warn when that is less than twice the elastic strain at the
+    peak, strength / E (Pa / Pa; a concrete's strain at the peak is about twice it)."""
+    elastic = strength / case.material.young_modulus
+    if case.loading.max_strain >= 2.0 * elastic:
+        return []
+    return [f"loading.max_strain: {case.loading.max_strain:g} is less than twice the elastic strain at the peak "
+            f"(material.{key} / young_modulus = {elastic:.3g}): the run may stop before the peak; raise it"]
+
+
+def compression_warnings(case: Case) -> list[str]:
+    return travel_warnings(case, case.material.compressive_strength, "compressive_strength")
+
+
+def tension_warnings(case: Case) -> list[str]:
+    return travel_warnings(case, case.material.tensile_strength, "tensile_strength")
+
+
 def _reference(s: dict, key: str) -> float | None:
     return (s.get("reference") or {}).get(key)
 
@@ -196,7 +214,7 @@ UNIAXIAL_COMPRESSION = LabTest(
               "energy": "strain energy peaks of 21 J in the contact springs and 28 J in the bonds (Figure 51)"},
     calibration=Calibration("compression", compression_on_cylinder,
                             lambda s: {"E": s["secant_modulus_Pa"], "nu": s["poisson_ratio"], "fc": s["peak_stress_Pa"]}),
-    table=COMPRESSION_TABLE,
+    table=COMPRESSION_TABLE, warnings=compression_warnings,
 )
 
 UNIAXIAL_TENSION = LabTest(
@@ -205,5 +223,5 @@ UNIAXIAL_TENSION = LabTest(
     sweep_keys=UNIAXIAL_KEYS, peak_key="peak_stress_Pa", x_at_peak_key="strain_at_peak",
     calibration=Calibration("tension", tension_on_cylinder,
                             lambda s: {"ft": s["peak_stress_Pa"], "E_tension": s["secant_modulus_Pa"],
-                                       "nu_tension": s["poisson_ratio"]}),
+                                       "nu_tension": s["poisson_ratio"]}), warnings=tension_warnings,
 )

@@ -38,6 +38,7 @@ from cdem.run.energy_states import (
 from cdem.run.engine import Lammps, mpi_any
 from cdem.run.measure import Measure
 from cdem.run.plugin_build import copy_into
+from cdem.run.progress import RunEstimate
 from cdem.run.rank_io import RankIO
 
 
@@ -150,6 +151,8 @@ class LoadingLoop:
         self.interrupted_message = interrupted_message
         self.columns = list(measure.columns)
         self.bar = None
+        self.estimate = RunEstimate(measure.load_key, measure.expected_peak(), case.loading.stop_fraction,
+                                    measure.max_steps())
 
     # ---- the run ------------------------------------------------------------------------------
     def run(self) -> tuple[LoadingHistory, float]:
@@ -167,11 +170,14 @@ class LoadingLoop:
             rec = self._recorders(lmp)
             rows = self._first_rows(lmp, rec)
             if self.progress:
-                # the bar runs to the case's maximum strain or displacement; the stop criterion usually ends earlier
-                self.bar = tqdm(total=measure.max_steps(), unit="step", desc=f"{case.meta.name} loading",
+                # the bar's total is the expected stop (cdem.run.progress), updated after every chunk; on resume
+                # it starts where the run is and rates only the steps run since
+                peak_idx = int(np.argmax([r[measure.load_key] for r in rows]))
+                self.bar = tqdm(total=self.estimate.total(rows, peak_idx), unit="step", desc=f"{case.meta.name} loading",
                                 dynamic_ncols=True, initial=rows[-1]["step"] - rows[0]["step"])
             reason, steps_done, peak = self._chunks(lmp, rows, rec, t0)
             if self.bar is not None:
+                self.bar.total = self.bar.n  # the run is over: 100 %
                 self.bar.close()
             self._write_history(rows)  # before the engine closes: nothing measured is lost if it fails then
             if rec.states is not None:
@@ -294,6 +300,7 @@ class LoadingLoop:
         if warning and self.io.rank == 0:
             self._note(warning)
         if self.bar is not None:
+            self.bar.total = self.estimate.total(rows, peak_idx)
             self.bar.update(self.plan.chunk)
             self.bar.set_postfix_str(self.measure.postfix(rows[-1], peak))
 

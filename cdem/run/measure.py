@@ -45,9 +45,13 @@ class Measure:
         """Steps of the plan's time step in ``seconds`` (rounded up)."""
         return int(np.ceil(seconds / self.plan.timestep))
 
-    def min_peak(self) -> float:
-        """Peaks below this (in load_key units) are seating noise, not the specimen's peak."""
+    def expected_peak(self) -> float:
+        """The peak the case's targets lead one to expect (load_key units): the progress bar's first estimate."""
         raise NotImplementedError
+
+    def min_peak(self) -> float:
+        """Peaks below this (in load_key units) are seating noise, not the specimen's peak: 2 % of the expected."""
+        return 0.02 * self.expected_peak()
 
     def monitor_floor(self) -> float:
         """The quasi-static monitor looks at rows above this load only (the start-up has little boundary work)."""
@@ -181,8 +185,8 @@ class UniaxialMeasure(Measure):
             t += 1.5 * self.case.material.compressive_strength / L.stress_rate
         return self.steps_for(t)
 
-    def min_peak(self) -> float:
-        return 0.02 * self.case.material.compressive_strength
+    def expected_peak(self) -> float:
+        return self.case.material.compressive_strength
 
     def time_s(self, lmp) -> float:
         if self.case.loading.control == "stress_rate":  # the platens' speed changes: time from the engine
@@ -202,8 +206,8 @@ class TensionMeasure(UniaxialMeasure):
         L = self.case.loading
         return self.steps_for(L.max_strain * self.plan.height / 2.0 / L.grip_velocity)
 
-    def min_peak(self) -> float:
-        return 0.02 * self.case.material.tensile_strength
+    def expected_peak(self) -> float:
+        return self.case.material.tensile_strength
 
     def time_s(self, lmp) -> float:
         return lmp.step_time()
@@ -224,8 +228,8 @@ class BrazilianMeasure(Measure):
         L = self.case.loading
         return self.steps_for(L.max_strain * self.case.specimen.diameter / 2.0 / L.platen_velocity)
 
-    def min_peak(self) -> float:
-        return 0.02 * self.case.material.tensile_strength
+    def expected_peak(self) -> float:
+        return self.case.material.tensile_strength
 
     def work_force(self, row: dict) -> float:
         return row["right_force_N"] + row["left_force_N"]
@@ -263,8 +267,8 @@ class BendingMeasure(Measure):
         return int(np.ceil((self.plan.hold_time + 0.5 * self.plan.ramp_time + L.max_displacement / L.roller_velocity)
                            / self.plan.timestep))
 
-    def min_peak(self) -> float:
-        return 0.02 * estimated_bending_peak(self.case)
+    def expected_peak(self) -> float:
+        return estimated_bending_peak(self.case)
 
     def monitor_floor(self) -> float:
         # settling under gravity leaves some kinetic energy while the boundary work is still small
@@ -310,8 +314,8 @@ class BarTensionMeasure(Measure):
         L = self.case.loading
         return self.steps_for(L.max_strain * self.case.specimen.length / 2.0 / L.grip_velocity)
 
-    def min_peak(self) -> float:
-        return 0.02 * self.case.steel.yield_strength
+    def expected_peak(self) -> float:
+        return self.case.steel.yield_strength
 
     def work_force(self, row: dict) -> float:
         return 2.0 * row["grip_force_N"]  # both grips move: twice the force times one grip's displacement

@@ -1,0 +1,63 @@
+"""The progress bar's total: the expected stop of a run, from the rows so far (cdem.run.progress)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cdem.run.progress import RunEstimate
+
+
+def hognestad_rows(fc=30e6, peak_step=20_000, chunk=500, stop_fraction=0.7, fall=0.6):
+    """Rows of a concrete-like curve (Hognestad's parabola to the peak, then a linear fall of ``fall`` x fc per
+    peak strain) up to the stop criterion's row; and the step at which it stops."""
+    rows, step = [], 0
+    while True:
+        x = step / peak_step
+        stress = fc * (2 * x - x * x) if x <= 1 else fc * (1 - fall * (x - 1))
+        rows.append({"step": step, "stress_Pa": stress})
+        if x > 1 and stress < stop_fraction * fc:
+            return rows, step
+        step += chunk
+
+
+def estimates(rows, est):
+    """(step, load, estimated total) after every row from the third on."""
+    out = []
+    for n in range(3, len(rows) + 1):
+        part = rows[:n]
+        peak_idx = int(np.argmax([r["stress_Pa"] for r in part]))
+        out.append((part[-1]["step"], part[-1]["stress_Pa"], est.total(part, peak_idx)))
+    return out
+
+
+def test_the_estimate_tracks_the_stop_of_a_concrete_curve():
+    """A curve that falls to 70 % of its peak within half the peak strain (as the calibrated cylinder does)."""
+    rows, stop = hognestad_rows()
+    est = RunEstimate("stress_Pa", 30e6, 0.7, ceiling=2_000_000)
+    totals = estimates(rows, est)
+    # once the load passes 30 % of the peak, every estimate lies within a factor 1.6 of the true stop
+    rising = [t for s, v, t in totals if v > 0.3 * 30e6 and s <= 20_000]
+    assert all(stop / 1.6 <= t <= 1.6 * stop for t in rising), (stop, rising)
+    # falling after the peak, the estimate is within 10 % of the stop
+    falling = [t for s, v, t in totals if s > 1.2 * 20_000]
+    assert falling and all(abs(t / stop - 1.0) <= 0.1 for t in falling), (stop, falling)
+    # never past the ceiling, never behind the steps already run
+    assert all(s <= t <= 2_000_000 for s, v, t in totals)
+
+
+def test_a_slow_softening_is_followed_once_it_is_seen():
+    """A curve that softens four times slower: the estimate before the peak is short, the one after is right."""
+    rows, stop = hognestad_rows(fall=0.15)
+    totals = estimates(rows, RunEstimate("stress_Pa", 30e6, 0.7, ceiling=2_000_000))
+    falling = [t for s, v, t in totals if s > 1.2 * 20_000]
+    assert falling and all(abs(t / stop - 1.0) <= 0.1 for t in falling), (stop, falling)
+
+
+def test_an_under_estimated_peak_moves_the_estimate_on():
+    """A concrete twice as strong as its targets: the estimate grows as the load passes the expected peak."""
+    rows, stop = hognestad_rows(fc=60e6)
+    est = RunEstimate("stress_Pa", 30e6, 0.7, ceiling=2_000_000)
+    early = est.total(rows[:10], 9)
+    late = est.total(rows[:35], 34)  # the load is past 30 MPa here
+    assert late > early
+    assert rows[34]["stress_Pa"] > 30e6
