@@ -229,6 +229,26 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def command_reference(width: int = 100) -> str:
+    """README's "Command reference": every subcommand's --help at ``width`` columns."""
+    import os  # noqa: PLC0415
+
+    old = os.environ.get("COLUMNS")
+    os.environ["COLUMNS"] = str(width)  # argparse wraps to the terminal's width
+    try:
+        parser = build_parser()
+        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        parts = ["## Command reference", "", "Generated from the parser (`cdem <command> --help`).", ""]
+        for name, p in sub.choices.items():
+            parts += [f"### cdem {name}", "", "```", p.format_help().rstrip(), "```", ""]
+        return "\n".join(parts)
+    finally:
+        if old is None:
+            os.environ.pop("COLUMNS", None)
+        else:
+            os.environ["COLUMNS"] = old
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:

@@ -46,8 +46,8 @@ def _sphere(args) -> int:
     out = Path(args.out) if args.out else RunPaths(Path(args.folder)).analysis(f"sphere_{name}")
     res = sphere_analysis(run, [Sphere(tuple(centre), args.radius, name)], out)[name]
     print(f"{out}: sphere_{name}.csv and sphere_{name}.png")
-    print(f"  at the peak (step {res['step']}): stress xx {res['stress_xx_Pa'] / 1e6:.3g}, yy {res['stress_yy_Pa'] / 1e6:.3g}, "
-          f"zz {res['stress_zz_Pa'] / 1e6:.3g} MPa (compression negative); porosity {res['porosity']:.3f}")
+    print(f"  at the peak (step {res['step']}): stress xx {-res['stress_xx_Pa'] / 1e6:.3g}, yy {-res['stress_yy_Pa'] / 1e6:.3g}, "
+          f"zz {-res['stress_zz_Pa'] / 1e6:.3g} MPa (compression positive, as in every figure); porosity {res['porosity']:.3f}")
     return 0
 
 
@@ -161,7 +161,10 @@ def add_commands(sub) -> None:
     cp.add_argument("--out", help=_out_help("analysis/compare_<experiment>/"))
     cp.set_defaults(func=_compare)
     ts = sub.add_parser("timestep", help="measure the largest stable time step of a run folder's specimen "
-                                         "against the time step rule's bound")
+                                         "against the time step rule's bound",
+                        description="Run the packed specimen with unbreakable bonds at multiples of the undamped "
+                                    "stability bound and report which steps stay stable, beside the step the case's "
+                                    "loading takes.")
     ts.add_argument("folder", help="a run folder holding case.toml and specimen/ (e.g. from `cdem run --specimen-only`)")
     ts.add_argument("--factors", default="0.5,1,1.25,1.5,2,3",
                     help="multiples of the undamped stability bound to run (comma-separated, default %(default)s)")

@@ -40,10 +40,12 @@ def crack_analysis(run: RunFolder, states: list[str], plane: str = "xz", bin_deg
     write_catalogue(run.cracks, out)
     by_state = {s: cracks_at(run, run.step_of(s)) for s in states}
     suffix = "_area" if weighted else ""
-    hist = crack_plots.plot_rosettes(by_state, plane, bin_deg, out / f"rosette_{plane}{suffix}.png", weighted)
+    hist = crack_plots.plot_rosettes(by_state, plane, bin_deg, out / f"rosette_{plane}{suffix}.png", weighted,
+                                     run.case.meta.name)
     last = states[-1]
     crack_plots.plot_stereonet(by_state[last], out / "stereonet.png",
-                               f"poles of {len(by_state[last])} crack planes at {last}\n(lower hemisphere, equal area)")
+                               f"{run.case.meta.name}: poles of {len(by_state[last])} crack planes at {last}\n"
+                               "(lower hemisphere, equal area)")
     peaks = {s: rosette_peaks(*hist[s], n=4) for s in states}
     return {"plane": plane, "bin_deg": bin_deg, "weighted": weighted, "states": states,
             "n_cracks": {s: int(len(by_state[s])) for s in states}, "rosette_peaks_deg": peaks}
@@ -96,7 +98,7 @@ def _sphere_outputs(run: RunFolder, sphere: Sphere, series: pd.DataFrame, out: P
     out = _out_folder(run, out)
     write_text(out / f"sphere_{sphere.name}.csv", series.to_csv(index=False))
     crack_plots.plot_sphere_series(series, run.travel_key, out / f"sphere_{sphere.name}.png",
-                                   f"measurement sphere '{sphere.name}': centre {tuple(round(c, 4) for c in sphere.centre)} m, "
+                                   f"{run.case.meta.name}: measurement sphere '{sphere.name}': centre {tuple(round(c, 4) for c in sphere.centre)} m, "
                                    f"radius {sphere.radius:g} m")
     peak = series[series["label"] == "peak"]
     at = peak.iloc[0] if len(peak) else series.iloc[int(np.argmax(series[run.load_key].to_numpy()))]
@@ -132,7 +134,9 @@ def density_analysis(run: RunFolder, cell: float | None = None) -> dict[str, Any
     hi = (ini[["x", "y", "z"]].to_numpy() + ini["radius"].to_numpy()[:, None]).max(axis=0)
     cell = cell or 2.0 * 2.0 * float(ini["radius"].max())
     dens, edges = crack_plots.crack_density(run.cracks, lo, hi, cell)
-    crack_plots.plot_density_slices(dens, edges, run.path / "crack_density.png")
+    solid = crack_plots.solid_fraction_cells(ini[["x", "y", "z"]].to_numpy(), 4.0 / 3.0 * np.pi * ini["radius"].to_numpy() ** 3,
+                                             edges)
+    crack_plots.plot_density_slices(dens, edges, run.path / "crack_density.png", solid, run.case.meta.name)
     np.savez_compressed(run.path / "crack_density.npz", density_per_m3=dens, x_edges=edges[0], y_edges=edges[1],
                         z_edges=edges[2])
     i = np.unravel_index(int(np.argmax(dens)), dens.shape)
@@ -168,7 +172,7 @@ def energy_analysis(run: RunFolder) -> dict[str, Any]:
         return {}
     b = energy_budget(run.history, run.cracks, run.timestep)
     write_text(run.path / "energy.csv", b.to_csv(index=False))
-    plot_budget(b, run.travel_key, run.path / "energy_budget.png")
+    plot_budget(b, run.travel_key, run.path / "energy_budget.png", run.case.meta.name)
     return budget_summary(b, run.step_of("peak"))
 
 
@@ -191,7 +195,7 @@ def _crack_outputs(run: RunFolder, states: list[str], plane: str) -> dict[str, A
     """The crack catalogue and its figures (rosettes, cracks against the load); the counts by failure mode."""
     cr = crack_analysis(run, states, plane)
     crack_plots.plot_rosettes({s: cracks_at(run, run.step_of(s)) for s in states}, plane, cr["bin_deg"],
-                              run.path / f"rosette_{plane}_area.png", weighted=True)
+                              run.path / f"rosette_{plane}_area.png", weighted=True, run_name=run.case.meta.name)
     c = run.cracks
     out: dict[str, Any] = {"n_cracks": int(len(c))}
     if "mode" in c:
@@ -199,7 +203,8 @@ def _crack_outputs(run: RunFolder, states: list[str], plane: str) -> dict[str, A
             out[f"n_cracks_{mode}"] = int((c["mode"] == mode).sum())
     out["rosette_plane"] = plane
     out["rosette_peaks_deg"] = cr["rosette_peaks_deg"]
-    crack_plots.plot_cracks_vs_load(run.history, c, run.travel_key, run.load_key, run.path / "cracks_vs_load.png")
+    crack_plots.plot_cracks_vs_load(run.history, c, run.travel_key, run.load_key, run.path / "cracks_vs_load.png",
+                                    run.case.meta.name)
     return out
 
 
@@ -233,7 +238,7 @@ def _frame_pass(run: RunFolder, states: list[str], spheres, vtk: bool):
 
 def _aperture_outputs(run: RunFolder, by_state: dict, states: list[str]) -> dict[str, Any]:
     """apertures.png and apertures.csv; the median and 90th percentile aperture (m) at the last state."""
-    crack_plots.plot_apertures(by_state, run.cracks, run.path / "apertures.png")
+    crack_plots.plot_apertures(by_state, run.cracks, run.path / "apertures.png", run.case.meta.name)
     table = pd.concat([a.assign(state=s) for s, a in by_state.items()], ignore_index=True)
     write_table(table, run.path / "apertures.csv", "csv")
     last = by_state[states[-1]]["aperture_m"]
@@ -244,7 +249,7 @@ def _aperture_outputs(run: RunFolder, by_state: dict, states: list[str]) -> dict
 def _structure_outputs(run: RunFolder, st: pd.DataFrame) -> dict[str, Any]:
     """structure.csv and structure.png; coordination and fragments at the start and the end."""
     write_text(run.path / "structure.csv", st.to_csv(index=False))
-    crack_plots.plot_structure_series(st, run.travel_key, run.path / "structure.png")
+    crack_plots.plot_structure_series(st, run.travel_key, run.path / "structure.png", run.case.meta.name)
     return {"coordination_initial": float(st["Z_all"].iloc[0]), "coordination_end": float(st["Z_all"].iloc[-1]),
             "coordination_bonds_initial": float(st["Z_bonds"].iloc[0]),
             "coordination_bonds_end": float(st["Z_bonds"].iloc[-1]),

@@ -64,9 +64,9 @@ def analysis_markdown(s: dict, compare_figures: list[str] = (), findings: dict[s
                  f"{_fmt(s.get('crack_density_max_per_m3'))} per m^3 at "
                  f"{tuple(round(v * 1e3, 1) for v in s.get('crack_density_max_at_m', []))} mm")
     for name, sp in (s.get("sphere_stress_Pa") or {}).items():
-        comps = ", ".join(f"{c} {sp[f'stress_{c}_Pa'] / 1e6:.3g}" for c in ("xx", "yy", "zz", "xy", "xz", "yz"))
+        comps = ", ".join(f"{c} {-sp[f'stress_{c}_Pa'] / 1e6:.3g}" for c in ("xx", "yy", "zz", "xy", "xz", "yz"))
         lines.append(f"- measurement sphere '{name}' (centre {tuple(round(c * 1e3, 1) for c in sp['centre_m'])} mm, "
-                     f"radius {sp['radius_m'] * 1e3:.1f} mm) at the peak: stress {comps} MPa (compression negative), "
+                     f"radius {sp['radius_m'] * 1e3:.1f} mm) at the peak: stress {comps} MPa (compression positive), "
                      f"porosity {sp['porosity']:.3f}")
     lines += energy_lines(s, findings)
     lines += ["", f"Frames analysed: {s.get('n_frames')} (dumps/). Tables: cracks.csv / cracks.parquet (one row per crack), "

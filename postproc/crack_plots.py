@@ -9,26 +9,38 @@ import numpy as np
 import pandas as pd
 
 from .cracks import rosette, trace_angle
-from .figures import finish, pyplot
+from .figures import MICRO, axis, finish, pyplot, save_figure
 
 
 def plot_rosettes(cracks_by_state: dict[str, pd.DataFrame], plane: str, bin_deg: float, path: Path,
-                  weighted: bool = False) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """One polar rosette per load state (axial histogram of trace angles in ``plane``)."""
+                  weighted: bool = False, run_name: str = "") -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """One polar rosette per load state (axial histogram of trace angles in ``plane``), one radial scale."""
+    from matplotlib.ticker import MaxNLocator  # noqa: PLC0415  (matplotlib, only where a figure is drawn)
+
     plt = pyplot()
     n = max(1, len(cracks_by_state))
-    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 4.4), subplot_kw={"projection": "polar"}, squeeze=False)
+    fig, axes = plt.subplots(1, n, figsize=(4.4 * n, 4.8), subplot_kw={"projection": "polar"}, squeeze=False)
     out = {}
-    for ax, (state, c) in zip(axes[0], cracks_by_state.items()):
+    for state, c in cracks_by_state.items():
         normals = c[["nx", "ny", "nz"]].to_numpy()
         w = (np.pi * c["radius_m"].to_numpy() ** 2) if weighted else None
-        centres, counts = rosette(trace_angle(normals, plane) if len(c) else np.empty(0), bin_deg, w)
-        out[state] = (centres, counts)
-        ax.bar(np.radians(centres), counts, width=np.radians(bin_deg) * 0.9, color="C0", edgecolor="k", lw=0.3)
-        ax.set_title(f"{state}: {len(c)} cracks\ntrace angle in {plane[0]}-{plane[1]} "
-                     f"(0 deg = +{plane[0]}, 90 deg = +{plane[1]})", fontsize=9)
+        out[state] = rosette(trace_angle(normals, plane) if len(c) else np.empty(0), bin_deg, w)
+    scale, unit = (1e6, "crack area per bin (mm²)") if weighted else (1.0, f"cracks per {bin_deg:g}° bin")
+    top = max([float(counts.max()) * scale for _, counts in out.values() if len(counts)] + [1.0])
+    for ax, (state, c) in zip(axes[0], cracks_by_state.items()):
+        centres, counts = out[state]
+        ax.bar(np.radians(centres), counts * scale, width=np.radians(bin_deg) * 0.9, color="C0", edgecolor="k", lw=0.3)
+        ax.set_ylim(0.0, 1.05 * top)
+        ax.yaxis.set_major_locator(MaxNLocator(3))
+        ax.set_rlabel_position(112.5)  # between the 90 and 135 degree spokes, clear of the bars' usual maxima
+        ax.tick_params(axis="y", labelsize=7)
+        for label in ax.get_yticklabels():  # readable over the bars
+            label.set_bbox({"facecolor": "white", "alpha": 0.8, "edgecolor": "none", "pad": 1.0})
         ax.set_theta_zero_location("E")
         ax.set_theta_direction(1)
+        ax.set_title(f"{state}: {len(c)} cracks", fontsize=9)
+    fig.suptitle(f"{run_name}: rosette of crack traces in the {plane[0]}-{plane[1]} plane (0° = +{plane[0]}, "
+                 f"90° = +{plane[1]}); radius: {unit}", fontsize=9)
     finish(plt, fig, path)
     return out
 
@@ -43,81 +55,120 @@ def equal_area(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return rho * np.sin(trend), rho * np.cos(trend)
 
 
+def pole_plunge_bearing(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(plunge, bearing) in degrees of the lower-hemisphere poles of planes with ``normals`` (x east, y north,
+    z up); bearing clockwise from north (+y)."""
+    n = np.asarray(normals, dtype=float).copy()
+    n[n[:, 2] > 0] *= -1.0  # the pole that points down
+    plunge = np.degrees(np.arcsin(np.clip(-n[:, 2], -1.0, 1.0)))
+    bearing = np.degrees(np.arctan2(n[:, 0], n[:, 1])) % 360.0
+    return plunge, bearing
+
+
 def plot_stereonet(cracks: pd.DataFrame, path: Path, title: str) -> None:
-    """Poles of the crack planes, lower hemisphere, equal area, density-shaded."""
+    """Poles of the crack planes, lower hemisphere, equal area: density contours (exponential Kamb, Vollmer
+    1995, counting circle of sigma = 3; the density in standard deviations of a uniform sample, which a
+    uniform distribution would put at about 3) under the poles, clipped to the primitive circle (mplstereonet)."""
+    import mplstereonet  # noqa: PLC0415  (only where a stereonet is drawn)
+
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(5.0, 5.0))
-    if len(cracks):
-        x, y = equal_area(cracks[["nx", "ny", "nz"]].to_numpy())
-        hb = ax.hexbin(x, y, gridsize=30, extent=(-1, 1, -1, 1), cmap="viridis", mincnt=1)
-        fig.colorbar(hb, ax=ax, shrink=0.8, label="poles per cell")
-    t = np.linspace(0, 2 * np.pi, 361)
-    ax.plot(np.sin(t), np.cos(t), "k", lw=1)
-    for label, (px, py) in {"N (+y)": (0, 1.06), "E (+x)": (1.1, 0), "S": (0, -1.1), "W": (-1.1, 0)}.items():
-        ax.text(px, py, label, ha="center", va="center", fontsize=8)
-    ax.set_aspect("equal")
-    ax.set_xlim(-1.2, 1.2)
-    ax.set_ylim(-1.2, 1.2)
-    ax.axis("off")
-    ax.set_title(title, fontsize=9)
-    finish(plt, fig, path)
+    fig = plt.figure(figsize=(6.4, 5.6))
+    ax = fig.add_axes([0.08, 0.08, 0.66, 0.76], projection="equal_area_stereonet")
+    if len(cracks) >= 3:
+        plunge, bearing = pole_plunge_bearing(cracks[["nx", "ny", "nz"]].to_numpy())
+        strike, dip = mplstereonet.plunge_bearing2pole(plunge, bearing)
+        cf = ax.density_contourf(strike, dip, measurement="poles", method="exponential_kamb", sigma=3, cmap="viridis")
+        cax = fig.add_axes([0.82, 0.18, 0.03, 0.56])
+        fig.colorbar(cf, cax=cax, label="pole density (Kamb, standard deviations; uniform about 3)")
+        ax.pole(strike, dip, "k.", ms=1.5, alpha=0.4)
+    ax.grid(True, lw=0.3)
+    ax.set_azimuth_ticks([])
+    for text, (x, y, ha, va) in {"N (+y)": (0.5, 1.02, "center", "bottom"), "E (+x)": (1.02, 0.5, "left", "center"),
+                                 "S": (0.5, -0.02, "center", "top"), "W": (-0.02, 0.5, "right", "center")}.items():
+        ax.text(x, y, text, transform=ax.transAxes, ha=ha, va=va, fontsize=8)
+    fig.suptitle(title, fontsize=9)
+    save_figure(fig, path)
+    plt.close(fig)
 
 
-def plot_apertures(by_state: dict[str, pd.DataFrame], cracks: pd.DataFrame, path: Path) -> None:
-    """Aperture histograms and CDFs per state, and the crack size (diameter) distribution."""
+def plot_apertures(by_state: dict[str, pd.DataFrame], cracks: pd.DataFrame, path: Path, run_name: str = "") -> None:
+    """Apertures of the open cracks per state on a log axis (histogram and cumulative fraction; the closed
+    ones, aperture <= 0, counted apart in the legend), and the crack size distribution."""
     plt = pyplot()
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
-    for state, ap in by_state.items():
-        a = ap["aperture_m"].to_numpy() * 1e6
-        if len(a) == 0:
-            continue
-        axes[0].hist(a, bins=40, histtype="step", label=f"{state} ({len(a)})")
-        s = np.sort(a)
-        axes[1].plot(s, np.arange(1, len(s) + 1) / len(s), label=state)
-    axes[0].set_xlabel("aperture: normal opening + tangential slip (um)")
-    axes[0].set_ylabel("cracks")
-    axes[1].set_xlabel("aperture (um)")
-    axes[1].set_ylabel("cumulative fraction")
-    for ax in axes[:2]:
-        if ax.get_legend_handles_labels()[0]:
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4))
+    opened = [ap["aperture_m"].to_numpy() * 1e6 for ap in by_state.values()]
+    positive = np.concatenate([a[a > 0] for a in opened]) if opened else np.empty(0)
+    if len(positive):
+        bins = np.logspace(np.log10(positive.min()), np.log10(positive.max()), 31)
+        for (state, _), a in zip(by_state.items(), opened):
+            pos = np.sort(a[a > 0])
+            if len(pos) == 0:
+                continue
+            label = f"{state}: {len(pos)} open, {len(a) - len(pos)} closed"
+            axes[0].hist(pos, bins=bins, histtype="step", label=label)
+            axes[1].plot(pos, np.arange(1, len(pos) + 1) / len(pos), label=label)
+        for ax in axes[:2]:
+            ax.set_xscale("log")
             ax.legend(fontsize=8)
+    axes[0].set_xlabel(f"aperture: normal opening + tangential slip ({MICRO})")
+    axes[0].set_ylabel("open cracks per bin (count)")
+    axes[1].set_xlabel(f"aperture ({MICRO})")
+    axes[1].set_ylabel("cumulative share of the open cracks (fraction)")
     if len(cracks):
         axes[2].hist(cracks["diameter_m"].to_numpy() * 1e3, bins=30, color="C2")
     axes[2].set_xlabel("crack diameter = 2 x bond radius (mm)")
-    axes[2].set_ylabel("cracks")
+    axes[2].set_ylabel("cracks per bin (count)")
+    fig.suptitle(f"{run_name}: crack apertures at {', '.join(by_state)} and crack sizes (all cracks)", fontsize=10)
     finish(plt, fig, path)
 
 
-def plot_cracks_vs_load(history: pd.DataFrame, cracks: pd.DataFrame, travel: str, load: str, path: Path) -> None:
-    """Load and the cumulative crack count (tension/shear where known) against the travel measure."""
+def plot_cracks_vs_load(history: pd.DataFrame, cracks: pd.DataFrame, travel: str, load: str, path: Path,
+                        run_name: str = "") -> None:
+    """Load and the cumulative crack count (by failure mode where known) against the travel measure."""
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(7.0, 4.4))
-    scale, unit = (1e-6, "MPa") if load == "stress_Pa" else (1e-3, "kN")
-    ax.plot(history[travel], history[load] * scale, color="C0", label=load.replace("_", " "))
-    ax.set_xlabel(travel.replace("_", " "))
-    ax.set_ylabel(f"{'stress' if load == 'stress_Pa' else 'force'} ({unit})")
+    fig, ax = plt.subplots(figsize=(7.2, 4.6))
+    xlabel, xs = axis(travel)
+    ylabel, ys = axis(load)
+    ax.plot(history[travel] * xs, history[load] * ys, color="C0", label=ylabel)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel, color="C0")
     ax2 = ax.twinx()
     if len(cracks) and travel in cracks:
         c = cracks.sort_values("step")
-        ax2.plot(c[travel], np.arange(1, len(c) + 1), color="C3", label="cracks (all)")
+        ax2.plot(c[travel] * xs, np.arange(1, len(c) + 1), color="k", label="cracks, all")
         if "mode" in c:
             for mode, colour in (("tension", "C1"), ("shear", "C2"), ("bending", "C4"), ("twisting", "C5")):
                 m = c[c["mode"] == mode]
                 if len(m):
-                    ax2.plot(m[travel], np.arange(1, len(m) + 1), color=colour, lw=1, label=f"cracks ({mode})")
-    ax2.set_ylabel("cracks (cumulative)")
+                    ax2.plot(m[travel] * xs, np.arange(1, len(m) + 1), color=colour, lw=1, label=f"cracks, {mode}")
+    ax2.set_ylabel("cracks (cumulative count)")
+    ax2.set_ylim(bottom=0)
+    ax.set_ylim(bottom=0)
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
     ax.legend(h1 + h2, l1 + l2, loc="upper left", fontsize=8)
+    ax.set_title(f"{run_name}: load and cracks", fontsize=10)
     finish(plt, fig, path)
 
 
 def crack_density(cracks: pd.DataFrame, lo: np.ndarray, hi: np.ndarray, cell: float) -> tuple[np.ndarray, list[np.ndarray]]:
-    """Cracks per m^3 on a regular grid of cubic cells of side ``cell`` (m) over the box lo..hi."""
-    edges = [np.arange(lo[k], hi[k] + cell, cell) for k in range(3)]
+    """Cracks per m^3 on a grid fitted to the box lo..hi: along each axis the whole number of cells closest to
+    ``cell`` (m) spans the box exactly (so cells are near-cubic and none runs past the specimen)."""
+    edges = [np.linspace(lo[k], hi[k], max(1, int(round((hi[k] - lo[k]) / cell))) + 1) for k in range(3)]
     xyz = cracks[["x", "y", "z"]].to_numpy() if len(cracks) else np.empty((0, 3))
     counts, _ = np.histogramdd(xyz, bins=edges)
-    return counts / cell**3, edges
+    return counts / cell_volumes(edges), edges
+
+
+def cell_volumes(edges: list[np.ndarray]) -> np.ndarray:
+    """m^3 of every cell of the grid ``edges``."""
+    return np.diff(edges[0])[:, None, None] * np.diff(edges[1])[None, :, None] * np.diff(edges[2])[None, None, :]
+
+
+def solid_fraction_cells(centres: np.ndarray, volumes: np.ndarray, edges: list[np.ndarray]) -> np.ndarray:
+    """Solid volume fraction of every cell (particle volumes by centre)."""
+    solid, _ = np.histogramdd(centres, bins=edges, weights=volumes)
+    return solid / cell_volumes(edges)
 
 
 def half_breaks_volume_share(breaks: np.ndarray, centres: np.ndarray, volumes: np.ndarray, lo: np.ndarray,
@@ -136,52 +187,82 @@ def half_breaks_volume_share(breaks: np.ndarray, centres: np.ndarray, volumes: n
     return float(solid[order][: k + 1].sum() / solid.sum())
 
 
-def plot_density_slices(density: np.ndarray, edges: list[np.ndarray], path: Path) -> None:
-    """Crack density averaged through y (x-z map) and through x (y-z map)."""
+def plot_density_slices(density: np.ndarray, edges: list[np.ndarray], path: Path, solid: np.ndarray | None = None,
+                        run_name: str = "", state: str = "end") -> None:
+    """Crack density averaged through y (x-z map) and through x (y-z map), on one colour scale (viridis);
+    cells whose solid fraction is below a quarter of the specimen's (outside a cylinder's round section)
+    are left blank."""
     plt = pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
-    for ax, axis, (a, b) in ((axes[0], 1, (0, 2)), (axes[1], 0, (1, 2))):
-        m = density.mean(axis=axis)
-        im = ax.pcolormesh(edges[a] * 1e3, edges[b] * 1e3, m.T, cmap="jet", shading="flat")
+    span = [float(e[-1] - e[0]) for e in edges]
+    width = 2.0 * 4.0 * max(span[0], span[1]) / span[2] + 2.2  # two maps 4 in high at the specimen's aspect, a colour bar
+    fig, axes = plt.subplots(1, 2, figsize=(min(max(width, 7.0), 14.0), 5.0))
+    keep = np.ones(density.shape, bool) if solid is None else solid >= 0.25 * float(np.median(solid[solid > 0]))
+    maps = []
+    for axis_k in (1, 0):
+        n = keep.sum(axis=axis_k)
+        m = np.where(n > 0, np.where(keep, density, 0.0).sum(axis=axis_k) / np.maximum(n, 1), np.nan)
+        maps.append(m)
+    vmax = max(float(np.nanmax(m)) if np.isfinite(m).any() else 0.0 for m in maps) or 1.0
+    sizes = [float(np.diff(e).mean()) * 1e3 for e in edges]
+    for ax, m, (a, b), across in ((axes[0], maps[0], (0, 2), "y"), (axes[1], maps[1], (1, 2), "x")):
+        im = ax.pcolormesh(edges[a] * 1e3, edges[b] * 1e3, np.ma.masked_invalid(m).T * 1e-6, cmap="viridis", vmin=0.0,
+                           vmax=vmax * 1e-6, shading="flat")
         ax.set_aspect("equal")
         ax.set_xlabel(f"{'xyz'[a]} (mm)")
         ax.set_ylabel(f"{'xyz'[b]} (mm)")
-        fig.colorbar(im, ax=ax, shrink=0.8, label="cracks per m^3")
-    axes[0].set_title("crack density, mean through y")
-    axes[1].set_title("crack density, mean through x")
-    finish(plt, fig, path)
+        ax.set_title(f"mean through {across} (solid cells)", fontsize=9)
+    fig.colorbar(im, ax=axes, shrink=0.85, label="crack density (cracks per cm³)")
+    fig.suptitle(f"{run_name}: crack density at {state}; cells {sizes[0]:.0f} x {sizes[1]:.0f} x {sizes[2]:.0f} mm",
+                 fontsize=10)
+    save_figure(fig, path)
+    plt.close(fig)
 
 
 def plot_sphere_series(series: pd.DataFrame, travel: str, path: Path, title: str) -> None:
-    """Stress and strain components of a measurement sphere over the test (Figure 58)."""
+    """Stress and strain components of a measurement sphere over the test (Figure 58), compression positive."""
     plt = pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.4))
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
+    xlabel, xs = axis(travel)
     for comp in ("xx", "yy", "zz", "xy", "xz", "yz"):
-        axes[0].plot(series[travel], series[f"stress_{comp}_Pa"] / 1e6, label=comp)
-        axes[1].plot(series[travel], series[f"strain_{comp}"], label=comp)
-    axes[0].set_ylabel("stress (MPa, compression negative)")
-    axes[1].set_ylabel("strain (extension positive)")
+        axes[0].plot(series[travel] * xs, -series[f"stress_{comp}_Pa"] / 1e6, label=comp)
+        axes[1].plot(series[travel] * xs, -series[f"strain_{comp}"] * 1e3, label=comp)
+    axes[0].set_ylabel("stress (MPa, compression positive)")
+    axes[1].set_ylabel("strain (per mille, compression positive)")
     for ax in axes:
-        ax.set_xlabel(travel.replace("_", " "))
-        ax.legend(fontsize=8, ncol=3)
+        ax.set_xlabel(xlabel)
+        ax.legend(fontsize=8, ncol=3, title="component", title_fontsize=8)
     fig.suptitle(title, fontsize=10)
     finish(plt, fig, path)
 
 
-def plot_structure_series(series: pd.DataFrame, travel: str, path: Path) -> None:
-    """Coordination numbers and fragments over the test."""
+def plot_structure_series(series: pd.DataFrame, travel: str, path: Path, run_name: str = "") -> None:
+    """Coordination numbers (left) and fragments (right: their count on the left axis, the largest one's
+    volume fraction on the right, each axis in its line's colour) over the test."""
     plt = pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
-    for col, label in (("Z_bonds", "Z bonds"), ("Z_contacts", "Z contacts"), ("Z_all", "Z all"), ("Zm_all", "Z_m all")):
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
+    xlabel, xs = axis(travel)
+    x = series[travel] * xs
+    for col, label in (("Z_bonds", "Z, bonds"), ("Z_contacts", "Z, contacts"), ("Z_all", "Z, bonds and contacts"),
+                       ("Zm_all", "Z_m, bonds and contacts (rattlers left out)")):
         if col in series:
-            axes[0].plot(series[travel], series[col], marker="o", ms=3, label=label)
-    axes[0].set_ylabel("coordination number")
+            axes[0].plot(x, series[col], marker="o", ms=3, label=label)
+    axes[0].set_ylabel("coordination number (per particle)")
+    axes[0].set_ylim(bottom=0)
     axes[0].legend(fontsize=8)
-    axes[1].plot(series[travel], series["n_fragments_multi_particle"], marker="o", ms=3, color="C3", label="fragments (>1 particle)")
-    axes[1].set_ylabel("fragments")
+    axes[0].set_title("coordination", fontsize=9)
+    axes[1].plot(x, series["n_fragments_multi_particle"], marker="o", ms=3, color="C3", label="fragments of > 1 particle")
+    axes[1].set_ylabel("fragments of more than one particle (count)", color="C3")
+    axes[1].tick_params(axis="y", colors="C3")
     ax2 = axes[1].twinx()
-    ax2.plot(series[travel], series["largest_fragment_volume_fraction"], marker="s", ms=3, color="C0", label="largest fragment")
-    ax2.set_ylabel("volume fraction of the largest fragment")
+    ax2.plot(x, series["largest_fragment_volume_fraction"], marker="s", ms=3, color="C0", label="largest fragment")
+    ax2.set_ylabel("largest fragment (fraction of the solid volume)", color="C0")
+    ax2.tick_params(axis="y", colors="C0")
+    ax2.set_ylim(0.0, 1.05)
+    h1, l1 = axes[1].get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    axes[1].legend(h1 + h2, l1 + l2, fontsize=8, loc="center left")
+    axes[1].set_title("fragments", fontsize=9)
     for ax in axes:
-        ax.set_xlabel(travel.replace("_", " "))
+        ax.set_xlabel(xlabel)
+    fig.suptitle(f"{run_name}: structure over the test", fontsize=10)
     finish(plt, fig, path)

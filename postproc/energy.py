@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .figures import finish, pyplot
+from .figures import axis, finish, pyplot
 
 STORED = ["bond_strain_J", "steel_elastic_J", "contact_normal_J", "contact_tangential_J", "kinetic_J"]
 DISSIPATED = ["local_damping_J", "contact_dashpot_J", "friction_J", "bond_dashpot_J", "bond_softening_J", "bond_breakage_J",
@@ -130,15 +130,11 @@ COLOUR_INDEX = {"bond_strain_J": 0, "steel_elastic_J": 1, "contact_normal_J": 4,
                 "bond_softening_J": 17, "bond_breakage_J": 6, "steel_plastic_J": 2, "steel_dashpot_J": 3}
 
 # x axis of the budget plot per travel column: label and the factor from the column's SI unit
-TRAVEL_AXES = {"jack_disp_m": ("jack displacement (mm)", 1e3), "deflection_m": ("mid-span deflection (mm)", 1e3),
-               "platen_strain": ("platen strain (-)", 1.0), "gauge_strain": ("gauge strain (-)", 1.0)}
-
-
-def plot_budget(budget: pd.DataFrame, travel: str, path) -> None:
+def plot_budget(budget: pd.DataFrame, travel: str, path, run_name: str = "") -> None:
     """Stacked partition of the input work against strain or jack travel, input work on top."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 4.8))
-    label, scale = TRAVEL_AXES.get(travel, (travel.replace("_", " "), 1.0)) if travel in budget else ("step", 1.0)
+    label, scale = axis(travel) if travel in budget else ("step", 1.0)
     x = budget[travel] * scale if travel in budget else budget["step"]
     cols = [c for c in (*STORED, *DISSIPATED) if budget[c].any()]  # terms a run does not have (all zero) left out
     ys = [np.maximum(budget[c].to_numpy(), 0.0) for c in cols]
@@ -149,4 +145,5 @@ def plot_budget(budget: pd.DataFrame, travel: str, path) -> None:
     ax.set_xlabel(label)
     ax.set_ylabel("energy since the start of loading (J)")
     ax.legend(fontsize=7, loc="upper left")
+    ax.set_title(f"{run_name}: energy budget (stored below, dissipated above)", fontsize=10)
     finish(plt, fig, path)

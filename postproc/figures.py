@@ -19,9 +19,16 @@ def pyplot():
     return plt
 
 
+# callables (figure, path) that see every figure before it is written: the tests read labels and units
+# through matplotlib's objects there
+FIGURE_OBSERVERS: list = []
+
+
 def save_figure(fig, path: Path) -> None:
     """Write a figure as PNG atomically (a temporary file renamed into place)."""
     path = Path(path)
+    for observe in FIGURE_OBSERVERS:
+        observe(fig, path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
     os.close(fd)
@@ -33,3 +40,29 @@ def finish(plt, fig, path: Path) -> None:
     fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)
+
+
+# how the history's columns are drawn: (axis label with its unit, factor from SI to the plotted unit); the
+# whole report plots compression positive, as concrete engineers do (the history's strains and stresses
+# already are, in the direction each test loads)
+AXES = {
+    "platen_strain": ("platen strain (per mille)", 1e3),
+    "gauge_strain": ("axial gauge strain (per mille)", 1e3),
+    "axial_strain": ("axial strain (per mille)", 1e3),
+    "bar_strain": ("bar strain (per mille)", 1e3),
+    "jack_disp_m": ("jack displacement (mm)", 1e3),
+    "deflection_m": ("mid-span deflection (mm)", 1e3),
+    "stress_Pa": ("stress (MPa)", 1e-6),
+    "bar_stress_Pa": ("bar stress (MPa)", 1e-6),
+    "shear_load_Pa": ("deviator stress q (MPa)", 1e-6),
+    "deviator_Pa": ("deviator stress q (MPa)", 1e-6),
+    "load_force_N": ("jack force (kN)", 1e-3),
+}
+
+
+def axis(key: str) -> tuple[str, float]:
+    """(label with unit, SI-to-plot factor) of a history column; unknown columns keep their name and SI."""
+    return AXES.get(key, (key.replace("_", " "), 1.0))
+
+
+MICRO = "\u00b5m"  # micrometres, as a figure writes them

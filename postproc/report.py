@@ -7,37 +7,41 @@ from pathlib import Path
 
 from .figures import finish as _finish
 from .figures import pyplot as _pyplot
+from .figures import save_figure
 from .report_common import (
-    against_reference,
     broken_bonds_axis,
+    curve_and_reference,
     fmt,
-    panels,
+    reference_bars,
     reference_markdown,
+    state_words,
 )
 
 
 def plot_stress_strain(df, summary: dict, path: Path, words: tuple[str, str, str]) -> None:
-    """Left: the run at its own scale with the broken-bond count; right: the run against the dissertation.
-    ``words``: the test's title, its sign convention and what its ends are ("platens", "grips")."""
+    """Left: the run with the broken-bond count; right, with a reference: the peak and the strain at the peak
+    beside the dissertation's. ``words``: the test's title, its sign convention and what its ends are
+    ("platens", "grips")."""
     title, sign, ends = words
     ref = summary.get("reference")
-    plt, fig, axes = panels(2 if ref and ref.get("strain_at_peak") else 1)
-    ncols = axes.shape[1]
-    ax = axes[0, 0]
-    ax.plot(df["platen_strain"], df["stress_Pa"] / 1e6, color="C0", label=f"vs {ends[:-1]} strain")
-    ax.plot(df["gauge_strain"], df["stress_Pa"] / 1e6, color="C0", ls="--", alpha=0.7, label="vs gauge strain")
-    ax.set_xlabel(f"axial strain ({sign})")
+    plt, fig, ax, bx = curve_and_reference(bool(ref and ref.get("strain_at_peak")))
+    ax.plot(df["platen_strain"] * 1e3, df["stress_Pa"] / 1e6, color="C0", label=f"vs {ends[:-1]} strain")
+    ax.plot(df["gauge_strain"] * 1e3, df["stress_Pa"] / 1e6, color="C0", ls="--", alpha=0.7, label="vs gauge strain")
+    ax.set_xlabel(f"axial strain (per mille, {sign})")
     ax.set_ylabel("axial stress (MPa)")
-    ax.set_title(f"{summary['case']}: {title}")
-    broken_bonds_axis(ax, df["platen_strain"], df["broken_bonds"], f"broken bonds (vs {ends[:-1]} strain)")
-    if ncols == 2:
-        cal = summary.get("calibration_check")
-        targets = ({"fc": cal["targets"]["fc"] / 1e6, "E": cal["targets"]["E"] / 1e6}
-                   if cal and {"fc", "E"} <= set(cal["targets"]) else None)
-        against_reference(axes[0, 1], df["platen_strain"], df["stress_Pa"] / 1e6, "this run (platen strain)",
-                           ref["strain_at_peak"], ref["peak_stress_Pa"] / 1e6, summary["peak_stress_Pa"] / 1e6,
-                           "axial strain (platens)", "axial stress (MPa)", targets)
-    _finish(plt, fig, path)
+    ax.set_xlim(left=0.0)
+    ax.set_ylim(bottom=0.0)
+    ax.set_title(f"{summary['case']}: {title}, {state_words(summary)}".rstrip(", "), fontsize=10)
+    broken_bonds_axis(ax, df["platen_strain"] * 1e3, df["broken_bonds"], f"broken bonds (vs {ends[:-1]} strain)")
+    if bx is not None:
+        cal = summary.get("calibration_check") or {}
+        fc_target = cal.get("targets", {}).get("fc")
+        reference_bars(bx, [("peak stress (MPa)", summary["peak_stress_Pa"] / 1e6, ref["peak_stress_Pa"] / 1e6,
+                             fc_target / 1e6 if fc_target else None),
+                            ("platen strain at the peak (per mille)", summary["strain_at_peak"] * 1e3,
+                             ref["strain_at_peak"] * 1e3, None)], ref.get("source", ""))
+    save_figure(fig, path)
+    plt.close(fig)
 
 
 # over 60 lines on purpose: one line per row of report.md's tables, in the order the report reads

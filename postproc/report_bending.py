@@ -5,13 +5,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .figures import finish as _finish
+from .figures import save_figure
 from .report_common import (
-    against_reference,
     broken_bonds_axis,
+    curve_and_reference,
     fmt,
-    panels,
+    reference_bars,
     reference_markdown,
+    state_words,
 )
 
 
@@ -25,22 +26,24 @@ def headline_bending(s: dict) -> str:
 
 
 def plot_force_displacement(df, summary: dict, path: Path) -> None:
-    """Left: force vs jack displacement and vs mid-span deflection, with broken bonds; right: against the dissertation."""
+    """Left: force against jack displacement and mid-span deflection, with broken bonds; right, with a
+    reference: the peak force and the jack displacement at the peak beside the dissertation's."""
     ref = summary.get("reference")
-    plt, fig, axes = panels(2 if ref and ref.get("displacement_at_peak_m") else 1)
-    ncols = axes.shape[1]
-    ax = axes[0, 0]
+    plt, fig, ax, bx = curve_and_reference(bool(ref and ref.get("displacement_at_peak_m")))
     ax.plot(df["jack_disp_m"] * 1e3, df["load_force_N"] / 1e3, color="C0", label="vs jack displacement")
     ax.plot(df["deflection_m"] * 1e3, df["load_force_N"] / 1e3, color="C2", ls="--", label="vs mid-span deflection")
     ax.set_xlabel("displacement (mm)")
-    ax.set_ylabel("load (kN)")
-    ax.set_title(f"{summary['case']}: {summary['test'].replace('_', ' ')}")
-    broken_bonds_axis(ax, df["jack_disp_m"] * 1e3, df["broken_bonds"], "broken bonds (jack)")
-    if ncols == 2:
-        against_reference(axes[0, 1], df["jack_disp_m"] * 1e3, df["load_force_N"] / 1e3, "this run (jack)",
-                           ref["displacement_at_peak_m"] * 1e3, ref["peak_force_N"] / 1e3, summary["peak_force_N"] / 1e3,
-                           "jack displacement (mm)", "load (kN)")
-    _finish(plt, fig, path)
+    ax.set_ylabel("jack force (kN)")
+    ax.set_ylim(bottom=0.0)
+    ax.set_title(f"{summary['case']}: {summary['test'].replace('_', ' ')}, {state_words(summary)}".rstrip(", "),
+                 fontsize=10)
+    broken_bonds_axis(ax, df["jack_disp_m"] * 1e3, df["broken_bonds"], "broken bonds (vs jack)")
+    if bx is not None:
+        reference_bars(bx, [("peak force (kN)", summary["peak_force_N"] / 1e3, ref["peak_force_N"] / 1e3, None),
+                            ("jack displacement at the peak (mm)", summary["displacement_at_peak_m"] * 1e3,
+                             ref["displacement_at_peak_m"] * 1e3, None)], ref.get("source", ""))
+    save_figure(fig, path)
+    plt.close(fig)
 
 
 def hand_calculation_markdown(s: dict) -> list[str]:

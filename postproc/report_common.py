@@ -19,33 +19,43 @@ def panels(ncols: int):
     return plt, fig, axes
 
 
+def curve_and_reference(with_reference: bool):
+    """(plt, fig, the curve's axes, the two comparison axes or None): the run's curve on the left and, with a
+    reference, its peak and the abscissa at the peak beside the dissertation's, each on its own scale."""
+    plt = _pyplot()
+    if not with_reference:
+        fig, ax = plt.subplots(figsize=(6.6, 4.6))
+        return plt, fig, ax, None
+    fig = plt.figure(figsize=(12.0, 4.6))
+    gs = fig.add_gridspec(1, 3, width_ratios=[2.4, 1.0, 1.0], wspace=0.45)
+    return plt, fig, fig.add_subplot(gs[0]), (fig.add_subplot(gs[1]), fig.add_subplot(gs[2]))
+
+
+def reference_bars(axes, items: list[tuple[str, float, float, float | None]], source: str) -> None:
+    """Each (quantity with unit, this run's value, the dissertation's, a calibration target or None) as two
+    bars on its own axes, the ratio run / dissertation above them."""
+    for ax, (label, run, ref, target) in zip(axes, items):
+        bars = ax.bar([0, 1], [run, ref], color=["C0", "0.35"], width=0.6)
+        ax.set_xticks([0, 1], ["this run", "dissertation"], fontsize=8)
+        ax.set_ylabel(label)
+        ax.bar_label(bars, fmt="%.3g", fontsize=8)
+        if target is not None:
+            ax.axhline(target, color="C2", ls="--", lw=1.0, label=f"calibration target {target:.3g}")
+            ax.legend(fontsize=7, loc="lower center")
+        ax.set_ylim(0.0, 1.25 * max(run, ref, target or 0.0))
+        ax.set_title(f"ratio {run / ref:.2f}" if ref else "", fontsize=9)
+    axes[0].figure.text(0.72, 0.01, f"dissertation: {source}" if source else "", fontsize=7, ha="center")
+
+
 def broken_bonds_axis(ax, x, broken, label: str) -> None:
     """The cumulative broken-bond count on a second y axis of ``ax``, one legend for both."""
     ax2 = ax.twinx()
     ax2.plot(x, broken, color="C3", lw=1.0, label=label)
     ax2.set_ylabel("broken bonds (cumulative)", color="C3")
+    ax2.tick_params(axis="y", colors="C3")
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
     ax.legend(h1 + h2, l1 + l2, loc="upper left", fontsize=8)
-
-
-def against_reference(bx, x, y, label: str, ref_x: float, ref_y: float, peak_y: float, xlabel: str, ylabel: str,
-                       targets: dict | None = None) -> None:
-    """The run's curve with the dissertation's peak as a star, axes spanning both; ``targets`` (fc, E in the
-    plot's units) drawn as the calibration's strength line and modulus slope."""
-    bx.plot(x, y, color="C0", label=label)
-    bx.plot([ref_x], [ref_y], "k*", ms=12, label="dissertation peak")
-    if targets:
-        bx.axhline(targets["fc"], color="C2", ls=":", lw=1.2, label=f"calibration target fc {targets['fc']:.3g} MPa")
-        e = targets["E"]
-        bx.plot([0.0, targets["fc"] / e], [0.0, targets["fc"]], color="C2", ls="--", lw=1.0,
-                label=f"calibration target E {e / 1e3:.3g} GPa (gauge secant)")
-    bx.set_xlim(0.0, 1.3 * max(ref_x, float(x.max())))
-    bx.set_ylim(0.0, 1.2 * max(ref_y, peak_y))
-    bx.set_xlabel(xlabel)
-    bx.set_ylabel(ylabel)
-    bx.set_title("against the dissertation")
-    bx.legend(loc="lower right", fontsize=8)  # the curves rise from the lower left
 
 
 def fmt(v, unit="", scale=1.0, digits=4):
@@ -94,3 +104,14 @@ def reference_markdown(s: dict, quantities: list[tuple[str, str, str, float]]) -
             ratio = ref[re.sub(r"_(Pa|N|m)$", "", key) + "_ratio"]
             lines.append(f"| {label} | {fmt(s[key], unit, scale)} | {fmt(ref[key], unit, scale)} | {fmt(ratio)} |")
     return lines + [""]
+
+
+STOP_WORDS = {"stop_fraction": "stopped after the peak", "max_strain": "stopped at the maximum strain",
+              "max_displacement": "stopped at the maximum jack travel", "interrupted": "interrupted",
+              "failed": "failed", "running": "still running"}
+
+
+def state_words(summary: dict) -> str:
+    """How the run ended, in words, for a figure's title."""
+    reason = summary.get("stop_reason") or ""
+    return STOP_WORDS.get(reason, reason.replace("_", " "))

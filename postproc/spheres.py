@@ -111,8 +111,9 @@ def sphere_strain(sphere: Sphere, reference: pd.DataFrame, current: pd.DataFrame
 
 def coordination(atoms: pd.DataFrame, sel: np.ndarray | None = None) -> dict[str, float]:
     """Coordination numbers of the selected particles (all by default): contacts and bonds counted per
-    particle by the engine. Z = 2 Nc / Np with Nc = half the sum of per-particle counts;
-    Z_m = 2 (Nc - Np1) / (Np - Np1 - Np0), Np1 and Np0 the particles with one and with no interaction."""
+    particle by the engine. Z = 2 Nc / Np with Nc = half the sum of per-particle counts; the mechanical
+    coordination number (Thornton 2000) Z_m = (2 Nc - Np1) / (Np - Np1 - Np0), Np1 and Np0 the particles with
+    one and with no interaction: rattlers, which carry no load, are taken out with their contacts."""
     if sel is None:
         sel = np.ones(len(atoms), dtype=bool)
     bonds = atoms["c_bonds_per_atom"].to_numpy()[sel] if "c_bonds_per_atom" in atoms else np.zeros(int(sel.sum()))
@@ -128,5 +129,5 @@ def coordination(atoms: pd.DataFrame, sel: np.ndarray | None = None) -> dict[str
         n0 = int(np.sum(per == 0))
         out[f"Z_{name}"] = 2.0 * n_c / n_p
         denom = n_p - n1 - n0
-        out[f"Zm_{name}"] = 2.0 * (n_c - n1) / denom if denom > 0 else float("nan")
+        out[f"Zm_{name}"] = (2.0 * n_c - n1) / denom if denom > 0 else float("nan")
     return out

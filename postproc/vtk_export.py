@@ -202,10 +202,11 @@ class VtkSeries:
         label_of[self.ids_ini] = labels_ini
         ids = frame["id"].to_numpy()
         frag = label_of[np.clip(ids, 0, len(label_of) - 1)]
-        polys = [("particles", lambda: particles_polydata(frame, run.initial, counts[ids], frag))]
-        if ref.label:  # bonds and cracks (large) at the labelled states only; all cracks are in cracks_all.vtp
-            polys += [("bonds", lambda: bonds_polydata(frame, intact)),
-                      ("cracks", lambda: cracks_polydata(run.cracks[run.cracks["step"] <= ref.step]))]
+        # every frame carries its intact bonds and the cracks so far (each with the step it broke), so that
+        # ParaView animates the crack growth over the particles' frames
+        polys = [("particles", lambda: particles_polydata(frame, run.initial, counts[ids], frag)),
+                 ("bonds", lambda: bonds_polydata(frame, intact)),
+                 ("cracks", lambda: cracks_polydata(run.cracks[run.cracks["step"] <= ref.step]))]
         for name, make in polys:
             fname = f"{name}_{ref.step}.vtp"
             _write(self.vtk, make(), self.out / fname)
@@ -293,14 +294,26 @@ def _particle_actor(vtk, parts):
     mapper.SetInputData(out)
     rng = parts.GetPointData().GetArray("broken_bonds").GetRange()
     mapper.SetScalarRange(0.0, max(1.0, rng[1]))
-    lut = vtk.vtkLookupTable()
-    lut.SetHueRange(0.66, 0.0)
-    lut.Build()
+    lut = viridis_table(vtk)
     mapper.SetLookupTable(lut)
     actor = vtk.vtkActor()
     actor.SetMapper(mapper)
     actor.GetProperty().SetOpacity(0.35)
     return actor, lut
+
+
+def viridis_table(vtk, n: int = 256):
+    """A VTK colour table of matplotlib's viridis (perceptually uniform, as every figure of the report)."""
+    from matplotlib import colormaps  # noqa: PLC0415  (matplotlib, only where a figure is drawn)
+
+    cmap = colormaps["viridis"]
+    lut = vtk.vtkLookupTable()
+    lut.SetNumberOfTableValues(n)
+    for i in range(n):
+        r, g, b, _ = cmap(i / (n - 1))
+        lut.SetTableValue(i, r, g, b, 1.0)
+    lut.Build()
+    return lut
 
 
 def _crack_actor(vtk, cracks):

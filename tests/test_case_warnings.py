@@ -7,7 +7,11 @@ from pathlib import Path
 import pytest
 
 from cdem.generator.case_file import with_changes
-from cdem.generator.case_warnings import INERTIAL_LIMIT, concrete_warnings, inertial_number
+from cdem.generator.case_warnings import (
+    INERTIAL_LIMIT,
+    concrete_warnings,
+    inertial_number,
+)
 from cdem.labtests import load_case
 from cdem.runner import case_warnings
 

@@ -106,6 +106,11 @@ def test_vtk_files_read_back_with_vtk(reported):
     bonds = read_vtp(out / "vtk" / f"bonds_{steps[-1]}.vtp")
     assert bonds.GetNumberOfLines() == summ["n_bonds"] - summ["n_broken_end"]
     assert read_vtp(out / "vtk" / "cracks_all.vtp").GetNumberOfCells() == summ["n_cracks"]
+    # bonds and cracks at every particle frame: ParaView animates the crack growth
+    frames = (out / "vtk" / "particles.pvd").read_text().count("<DataSet")
+    assert frames > 3
+    assert (out / "vtk" / "bonds.pvd").read_text().count("<DataSet") == frames
+    assert (out / "vtk" / "cracks.pvd").read_text().count("<DataSet") == frames
     walls = read_vtp(out / "vtk" / "walls.vtp")
     assert walls.GetNumberOfPoints() == 8  # the two platen planes
 
@@ -174,3 +179,24 @@ def test_energy_budget_closes(reported):
     for c in ("bond_breakage_J", "local_damping_J", "bond_dashpot_J"):
         assert part[c]["end"] > part[c]["peak"] > 0, c
     assert "energy_budget.png" in (out / "report.md").read_text()
+
+
+def test_every_figure_of_the_report_passes_a_reviewers_look(reported, tmp_path):
+    """Every figure `cdem report` draws for the tiny cylinder, read back through matplotlib's objects."""
+    import shutil
+
+    from figure_checks import captured_figures, figure_problems
+
+    from cdem.report import make_report
+
+    out, summ = reported
+    copy = tmp_path / "again"
+    shutil.copytree(out, copy)
+    with captured_figures() as seen:
+        make_report(copy)
+    names = {path.name for path, _ in seen}
+    assert {"stress_strain.png", "cracks_vs_load.png", "apertures.png", "crack_density.png", "structure.png",
+            "stereonet.png", "energy_budget.png"} <= names, names
+    assert any(n.startswith("rosette_") for n in names) and any(n.startswith("sphere_") for n in names)
+    problems = [p for path, fig in seen for p in figure_problems(path, fig, summ["case"])]
+    assert problems == []

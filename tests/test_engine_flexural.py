@@ -133,10 +133,15 @@ def test_three_point_beam_cracks_first_at_midspan_bottom(beam):
 
 
 def test_beam_report_writes_plot_and_tables(beam):
+    from figure_checks import captured_figures, figure_problems
+
     from cdem.report import make_report
 
     out, summ = beam
-    s = make_report(out)
+    with captured_figures() as seen:
+        s = make_report(out)
+    assert "force_displacement.png" in {path.name for path, _ in seen}
+    assert [p for path, fig in seen for p in figure_problems(path, fig, summ["case"])] == []
     assert (out / "force_displacement.png").stat().st_size > 10_000
     text = (out / "report.md").read_text()
     assert "modulus of rupture" in text and "force balance" in text

@@ -81,8 +81,13 @@ def test_coordination_numbers():
     atoms = pd.DataFrame({"c_bonds_per_atom": [2, 2, 1, 1, 0], "c_contacts": [0, 1, 1, 0, 0]})
     z = coordination(atoms)
     assert z["Z_bonds"] == pytest.approx(2 * 3 / 5)
-    # all interactions per particle: 2 3 2 1 0 -> Nc = 4, Np1 = 1, Np0 = 1: Z_m = 2 (4 - 1) / 3
-    assert z["Z_all"] == pytest.approx(8 / 5) and z["Zm_all"] == pytest.approx(2.0)
+    # all interactions per particle: 2 3 2 1 0 -> Nc = 4, Np1 = 1, Np0 = 1: Z_m = (2 x 4 - 1) / (5 - 1 - 1)
+    assert z["Z_all"] == pytest.approx(8 / 5) and z["Zm_all"] == pytest.approx(7 / 3)
+    # mostly single contacts (1 1 1 1 2: Nc = 3, Np1 = 4): Z_m = (6 - 4) / 1 = 2, the one particle held twice;
+    # subtracting 2 Np1 from 2 Nc (as before) gave -2
+    star = coordination(pd.DataFrame({"c_bonds_per_atom": [0] * 5, "c_contacts": [1, 1, 1, 1, 2]}))
+    assert star["Zm_contacts"] == pytest.approx(2.0)
+    assert all(v >= 0 for v in star.values() if np.isfinite(v))  # Z_m of no bonds at all is undefined (nan)
 
 
 def test_fragments_of_a_hand_built_bond_graph():

@@ -1,0 +1,69 @@
+"""What every figure of a report must show a reviewer, checked through matplotlib's objects: axes with a
+quantity and its unit, a legend wherever more than one line is labelled, a title naming the run, and
+perceptually uniform colour maps only."""
+
+from __future__ import annotations
+
+import re
+from contextlib import contextmanager
+from pathlib import Path
+
+from cdem.postproc import figures
+
+UNIFORM_MAPS = {"viridis", "cividis", "magma", "inferno", "plasma"}
+UNIT = re.compile(r"\([^()]+\)\s*$")  # "quantity (unit)": counts and fractions say so too
+BANNED = ("(-)", " um)", "(um", " Pa)", "_Pa", "_N", "_m ")  # SI column names and ASCII micrometres
+
+
+@contextmanager
+def captured_figures():
+    """Every figure written inside the block: (path, figure), before each is closed."""
+    seen: list[tuple[Path, object]] = []
+    figures.FIGURE_OBSERVERS.append(lambda fig, path: seen.append((Path(path), fig)))
+    try:
+        yield seen
+    finally:
+        figures.FIGURE_OBSERVERS.pop()
+
+
+def _labelled_lines(ax) -> list[str]:
+    return [line.get_label() for line in ax.get_lines() if not line.get_label().startswith("_")]
+
+
+def figure_problems(path: Path, fig, run_name: str) -> list[str]:
+    """What a reviewer would send back about one figure (empty: none)."""
+    problems = []
+    texts = [fig._suptitle.get_text() if fig._suptitle is not None else ""] + [ax.get_title() for ax in fig.axes]
+    if not any(run_name in t for t in texts):
+        problems.append(f"{path.name}: no title names the run {run_name!r} ({texts})")
+    for ax in fig.axes:
+        name = ax.name
+        labels = [ax.get_xlabel(), ax.get_ylabel()]
+        for text in labels + texts:
+            for bad in BANNED:
+                if bad in text:
+                    problems.append(f"{path.name}: {bad!r} in {text!r}")
+        is_colorbar = ax.get_label() == "<colorbar>" or getattr(ax, "_colorbar", None) is not None
+        if name in ("polar", "equal_area_stereonet") or not (ax.get_lines() or ax.patches or ax.collections):
+            continue
+        categorical = any(t.get_text() in ("this run", "dissertation") for t in ax.get_xticklabels())
+        shares_x = any(o is not ax and ax.get_shared_x_axes().joined(ax, o) and o.get_xlabel() for o in fig.axes)
+        for axis_name, label in zip("xy", labels):
+            if axis_name == "x" and (categorical or is_colorbar or (shares_x and not label)):  # a twin's x is its partner's
+                continue
+            if not label:
+                if is_colorbar:
+                    continue
+                problems.append(f"{path.name}: an axes has no {axis_name} label")
+            elif not UNIT.search(label):
+                problems.append(f"{path.name}: {axis_name} label {label!r} gives no unit")
+        lines = _labelled_lines(ax)
+        twins = [other for other in fig.axes if other is not ax and other.bbox.bounds == ax.bbox.bounds]
+        if len(lines) > 1 and ax.get_legend() is None and not any(o.get_legend() for o in twins):
+            problems.append(f"{path.name}: {len(lines)} labelled lines but no legend")
+    for ax in fig.axes:
+        for artist in ax.collections + ax.images:
+            cmap = getattr(artist, "cmap", None)
+            if cmap is not None and artist.get_array() is not None and cmap.name not in UNIFORM_MAPS:
+                problems.append(f"{path.name}: colour map {cmap.name} (not perceptually uniform)")
+    return problems
