@@ -194,8 +194,9 @@ def plot_density_slices(density: np.ndarray, edges: list[np.ndarray], path: Path
     are left blank."""
     plt = pyplot()
     span = [float(e[-1] - e[0]) for e in edges]
-    width = 2.0 * 4.0 * max(span[0], span[1]) / span[2] + 2.2  # two maps 4 in high at the specimen's aspect, a colour bar
-    fig, axes = plt.subplots(1, 2, figsize=(min(max(width, 7.0), 14.0), 5.0))
+    width = 3.6 * (span[0] + span[1]) / span[2] + 3.0  # two maps 3.6 in high at the specimen's aspect, a colour bar
+    fig, axes = plt.subplots(1, 2, figsize=(min(max(width, 7.0), 15.0), 4.8),
+                             gridspec_kw={"width_ratios": [span[0], span[1]], "wspace": 0.4})
     keep = np.ones(density.shape, bool) if solid is None else solid >= 0.25 * float(np.median(solid[solid > 0]))
     maps = []
     for axis_k in (1, 0):
@@ -209,7 +210,7 @@ def plot_density_slices(density: np.ndarray, edges: list[np.ndarray], path: Path
                            vmax=vmax * 1e-6, shading="flat")
         ax.set_aspect("equal")
         ax.set_xlabel(f"{'xyz'[a]} (mm)")
-        ax.set_ylabel(f"{'xyz'[b]} (mm)")
+        ax.set_ylabel("z (mm)")
         ax.set_title(f"mean through {across} (solid cells)", fontsize=9)
     fig.colorbar(im, ax=axes, shrink=0.85, label="crack density (cracks per cm³)")
     fig.suptitle(f"{run_name}: crack density at {state}; cells {sizes[0]:.0f} x {sizes[1]:.0f} x {sizes[2]:.0f} mm",

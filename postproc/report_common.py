@@ -26,8 +26,8 @@ def curve_and_reference(with_reference: bool):
     if not with_reference:
         fig, ax = plt.subplots(figsize=(6.6, 4.6))
         return plt, fig, ax, None
-    fig = plt.figure(figsize=(12.0, 4.6))
-    gs = fig.add_gridspec(1, 3, width_ratios=[2.4, 1.0, 1.0], wspace=0.45)
+    fig = plt.figure(figsize=(13.0, 4.8))
+    gs = fig.add_gridspec(1, 3, width_ratios=[2.4, 1.0, 1.0], wspace=0.75, left=0.06, right=0.98, bottom=0.14, top=0.9)
     return plt, fig, fig.add_subplot(gs[0]), (fig.add_subplot(gs[1]), fig.add_subplot(gs[2]))
 
 
@@ -43,8 +43,8 @@ def reference_bars(axes, items: list[tuple[str, float, float, float | None]], so
             ax.axhline(target, color="C2", ls="--", lw=1.0, label=f"calibration target {target:.3g}")
             ax.legend(fontsize=7, loc="lower center")
         ax.set_ylim(0.0, 1.25 * max(run, ref, target or 0.0))
-        ax.set_title(f"ratio {run / ref:.2f}" if ref else "", fontsize=9)
-    axes[0].figure.text(0.72, 0.01, f"dissertation: {source}" if source else "", fontsize=7, ha="center")
+        ax.set_title(f"run / dissertation {run / ref:.2f}" if ref else "", fontsize=9)
+    axes[0].figure.text(0.78, 0.015, f"source: {source}" if source else "", fontsize=7, ha="center")
 
 
 def broken_bonds_axis(ax, x, broken, label: str) -> None:

@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
+import pandas as pd
 
 from cdem.run.progress import RunEstimate
+
+DATA = Path(__file__).parent / "data"
 
 
 def hognestad_rows(fc=30e6, peak_step=20_000, chunk=500, stop_fraction=0.7, fall=0.6):
@@ -30,18 +35,24 @@ def estimates(rows, est):
     return out
 
 
-def test_the_estimate_tracks_the_stop_of_a_concrete_curve():
-    """A curve that falls to 70 % of its peak within half the peak strain (as the calibrated cylinder does)."""
+def test_the_estimate_tracks_the_stop_of_the_calibrated_cylinder():
+    """The history of `make demo` (cases/ucs_small_calibrated.toml, 2 ranks): peak 29.9 MPa at step 13,400,
+    stopped at 14,800; its ceiling (loading.max_strain) lies at 30,011 steps."""
+    h = pd.read_csv(DATA / "ucs_small_calibrated_history.csv").to_dict("records")
+    stop, peak = h[-1]["step"], max(r["stress_Pa"] for r in h)
+    totals = estimates(h, RunEstimate("stress_Pa", 30e6, 0.7, ceiling=30_011))
+    # once the load passes 30 % of the peak, every estimate lies within 15 % of the true stop
+    rising = [t for s, v, t in totals if v > 0.3 * peak]
+    assert all(abs(t / stop - 1.0) <= 0.15 for t in rising), (stop, rising)
+    assert all(s <= t <= 30_011 for s, v, t in totals)  # never past the ceiling, never behind the steps run
+
+
+def test_a_concrete_curve_is_followed_after_its_peak():
+    """A curve that falls to 70 % of its peak within half the peak strain: after the peak, within 10 %."""
     rows, stop = hognestad_rows()
-    est = RunEstimate("stress_Pa", 30e6, 0.7, ceiling=2_000_000)
-    totals = estimates(rows, est)
-    # once the load passes 30 % of the peak, every estimate lies within a factor 1.6 of the true stop
-    rising = [t for s, v, t in totals if v > 0.3 * 30e6 and s <= 20_000]
-    assert all(stop / 1.6 <= t <= 1.6 * stop for t in rising), (stop, rising)
-    # falling after the peak, the estimate is within 10 % of the stop
+    totals = estimates(rows, RunEstimate("stress_Pa", 30e6, 0.7, ceiling=2_000_000))
     falling = [t for s, v, t in totals if s > 1.2 * 20_000]
     assert falling and all(abs(t / stop - 1.0) <= 0.1 for t in falling), (stop, falling)
-    # never past the ceiling, never behind the steps already run
     assert all(s <= t <= 2_000_000 for s, v, t in totals)
 
 

@@ -3,17 +3,19 @@ after every chunk (the case's maximum strain or displacement is only the ceiling
 before it, once the load has fallen to ``stop_fraction`` of its peak).
 
 Before the peak: the peak comes after ``NONLINEAR`` x the steps the elastic slope (the steepest rise so far,
-load per step) needs to reach the expected peak load (a concrete's strain at its peak is about twice the
-elastic strain fc / E: EN 1992-1-1 Table 3.1 gives 2.2e-3 against fcm / Ecm = 1.15e-3 for C30/37), and the
-softening after it takes ``SOFTENING`` of that. Once the load has fallen below its peak: the steps until it
-reaches ``stop_fraction`` x peak at its current rate of fall. Every estimate lies between the steps already
-run and the ceiling.
+load per step) needs to reach the expected peak load (the case's target strength, or the measured peak once
+passed), and the softening to the stop takes ``SOFTENING`` of that. Both are measured on the calibrated
+cylinder (``cases/ucs_small_calibrated.toml``, history in tests/data): its peak came after 1.3 x the elastic
+estimate, its stop 0.10 x the steps to the peak after it. Once the load has fallen below its peak: the steps
+until it reaches ``stop_fraction`` x peak at its current rate of fall. Every estimate lies between the steps
+already run and the ceiling. A concrete far weaker than its targets (an uncalibrated case) is estimated long
+until its peak has passed.
 """
 
 from __future__ import annotations
 
-NONLINEAR = 2.0  # steps to the peak / steps to the expected peak at the elastic slope
-SOFTENING = 0.5  # steps from the peak to the stop / steps to the peak (before the fall is seen)
+NONLINEAR = 1.3  # steps to the peak / steps to the expected peak at the elastic slope
+SOFTENING = 0.15  # steps from the peak to the stop / steps to the peak (before the fall is seen)
 WINDOW = 5  # rows over which a rate is fitted
 
 
@@ -33,18 +35,15 @@ class RunEstimate:
         if len(rows) < WINDOW:
             return self.ceiling
         load, peak = rows[-1][self.key], rows[peak_idx][self.key]
-        if peak > 0 and load < 0.98 * peak and peak_idx < len(rows) - 1:  # past the peak: falling
-            rate = self._rate(rows[-WINDOW:])
-            if rate < 0:
-                remaining = (load - self.stop_fraction * peak) / -rate
-            else:
-                remaining = SOFTENING * (rows[peak_idx]["step"] - start)
-            return self._clip(done, done + remaining)
+        if peak_idx < len(rows) - 1:  # the highest load lies behind
+            rate = self._rate(rows[peak_idx:][-WINDOW:])  # over the rows since the peak only
+            if peak > 0 and load < 0.98 * peak and rate < 0:  # falling: at its rate of fall to the stop
+                return self._clip(done, done + (load - self.stop_fraction * peak) / -rate)
+            return self._clip(done, (1.0 + SOFTENING) * (rows[peak_idx]["step"] - start))
         elastic = max((self._rate(rows[i:i + WINDOW]) for i in range(0, peak_idx - WINDOW + 2)), default=0.0)
         if elastic <= 0:
             return self.ceiling
-        expected = max(self.expected_peak, 1.1 * peak)
-        to_peak = max(NONLINEAR * expected / elastic, float(rows[peak_idx]["step"] - start))
+        to_peak = max(NONLINEAR * max(self.expected_peak, peak) / elastic, float(done))
         return self._clip(done, (1.0 + SOFTENING) * to_peak)
 
     def _clip(self, done: int, total: float) -> int:
