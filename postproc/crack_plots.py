@@ -79,7 +79,7 @@ def plot_stereonet(cracks: pd.DataFrame, path: Path, title: str) -> None:
         strike, dip = mplstereonet.plunge_bearing2pole(plunge, bearing)
         cf = ax.density_contourf(strike, dip, measurement="poles", method="exponential_kamb", sigma=3, cmap="viridis")
         cax = fig.add_axes([0.82, 0.18, 0.03, 0.56])
-        fig.colorbar(cf, cax=cax, label="pole density (Kamb, standard deviations; uniform about 3)")
+        fig.colorbar(cf, cax=cax, label="pole density (Kamb, std. deviations; uniform 3)")
         ax.pole(strike, dip, "k.", ms=1.5, alpha=0.4)
     ax.grid(True, lw=0.3)
     ax.set_azimuth_ticks([])

@@ -200,3 +200,19 @@ def test_every_figure_of_the_report_passes_a_reviewers_look(reported, tmp_path):
     assert any(n.startswith("rosette_") for n in names) and any(n.startswith("sphere_") for n in names)
     problems = [p for path, fig in seen for p in figure_problems(path, fig, summ["case"])]
     assert problems == []
+
+
+def test_cdem_run_report_writes_the_report_in_one_go(tiny_run, tiny_case, tmp_path):
+    """`cdem run CASE --report` on a folder that holds the complete run of CASE: the run is not repeated
+    and the report (report.md and the figures) is written."""
+    import shutil
+
+    out = tmp_path / "run"
+    shutil.copytree(tiny_run.out, out)
+    for name in ("report.md", "report.html", "stress_strain.png"):
+        (out / name).unlink(missing_ok=True)
+    res = subprocess.run([sys.executable, "-m", "cdem.cli", "run", str(tiny_case), "--out", str(out), "--report",
+                          "--no-progress"], capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    assert "already complete" in res.stdout
+    assert (out / "report.md").exists() and (out / "stress_strain.png").stat().st_size > 10_000

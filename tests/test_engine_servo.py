@@ -13,9 +13,7 @@ import pytest
 DATA = Path(__file__).parent / "data"
 
 
-# long: on CI's tiny specimen the servo handed over at 38 % of the peak (a local fall at full speed);
-# the hand-over rule needs work before this runs in CI again (the unit tests cover the servo meanwhile)
-@pytest.mark.long
+@pytest.mark.engine
 def test_stress_rate_control_keeps_the_rate_then_softens(tmp_path, tiny_run):
     from cdem.runner import Runner
 
