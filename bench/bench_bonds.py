@@ -42,7 +42,7 @@ def prepare(case: Path, folder: Path, specimen_from: Path | None) -> Path:
 
 def time_bare(deck: Path, ranks: int, steps: int) -> tuple[float, float, int]:
     """Loop time (s), bond share of it and atom count of the deck's first ``steps`` steps under `lmp`."""
-    from cdem.run.engine import lmp_binary
+    from cdem.running.engine import lmp_binary
 
     folder = deck.parent.parent
     work = folder / f"bare_np{ranks}"

@@ -21,7 +21,7 @@ from cdem.generator.case import case_hash  # noqa: E402
 from cdem.generator.liggghts_packing import plan_liggghts_packing  # noqa: E402
 from cdem.io import write_text  # noqa: E402
 from cdem.labtests import load_case  # noqa: E402
-from cdem.run.liggghts import run_stage  # noqa: E402
+from cdem.running.liggghts import run_stage  # noqa: E402
 
 
 def main() -> int:

@@ -32,7 +32,7 @@ def run_cdem(case: Path, folder: Path, ranks: int) -> float:
 
 def run_bare(folder: Path, ranks: int, steps: int) -> float:
     """Loop time (s) of ``steps`` steps of the run's standalone loading deck under the bare lmp binary."""
-    from cdem.run.engine import lmp_binary
+    from cdem.running.engine import lmp_binary
 
     deck_path = next((folder / "decks").glob("*_standalone.lmp"))
     deck = re.sub(r"variable        nsteps index \d+", f"variable        nsteps index {steps}", deck_path.read_text())

@@ -1,10 +1,10 @@
 """The file format of the last recorded state of every concrete bond (``bond_states/rank<N>.npz``,
-written by ``cdem.run.bond_recorder``), kept so a crack's failure mode and the energy it
+written by ``cdem.running.bond_recorder``), kept so a crack's failure mode and the energy it
 released can be told afterwards.
 
 LAMMPS' bpm/rotational records a broken bond's ids, step and position, not which term of its
 criterion broke it. Every history chunk, each rank rebuilds the elastic state of the bonds it owns
-from positions and orientations (``cdem.run.bond_energy``: the engine's own force law, before its
+from positions and orientations (``cdem.running.bond_energy``: the engine's own force law, before its
 smoothing) and keeps, per bond, the latest ratios of the criterion's four terms, F_n / F_cr (tension
 positive), |F_s| / F_cs, |T_b| / T_cb and |T_t| / T_ct, with the step, the work done on the bond so
 far (the energy it takes away when it breaks) and, as an upper estimate, the energy it would hold at

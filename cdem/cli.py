@@ -164,8 +164,8 @@ def _report(args) -> int:
 
 
 def _doctor(args) -> int:
-    from cdem.run.engine import Lammps  # noqa: PLC0415
-    from cdem.run.plugin_build import plugin_path  # noqa: PLC0415
+    from cdem.running.engine import Lammps  # noqa: PLC0415
+    from cdem.running.plugin_build import plugin_path  # noqa: PLC0415
 
     lib = plugin_path()  # compiles the bond plugin if its sources changed
     with Lammps() as lmp:
@@ -177,7 +177,7 @@ def _doctor(args) -> int:
         missing += [f"{k} {s} (plugin)" for k, s in (("bond", "cdem"), ("fix", "cdem/bond/breaks"))
                     if not lmp._lmp.has_style(k, s)]
         print(f"bond plugin {lib.name} built and loaded")
-    from cdem.run import liggghts  # noqa: PLC0415
+    from cdem.running import liggghts  # noqa: PLC0415
 
     if liggghts.available():
         print(f"{liggghts.smoke_test()} runs from {liggghts.library_path()} (packing.engine = \"liggghts\")")

@@ -78,9 +78,9 @@ def _compare(args) -> int:
 
 def probe_timesteps(folder: Path, factors: list[float], steps: int = 4000, damped: bool = False) -> dict:
     """`cdem timestep`: probe a run folder's specimen at factors x the undamped bound, beside the step its
-    case's loading deck takes (cdem.run.stability.probe_folder)."""
+    case's loading deck takes (cdem.running.stability.probe_folder)."""
     from cdem.labtests import load_case, plan_loading  # noqa: PLC0415
-    from cdem.run.stability import folder_specimen, probe_folder  # noqa: PLC0415
+    from cdem.running.stability import folder_specimen, probe_folder  # noqa: PLC0415
 
     case = load_case(RunPaths(Path(folder)).case)
     chosen = plan_loading(case, folder_specimen(Path(folder), case), "case.toml", "-", "specimen/specimen.data").timestep
@@ -88,7 +88,7 @@ def probe_timesteps(folder: Path, factors: list[float], steps: int = 4000, dampe
 
 
 def _timestep(args) -> int:
-    from cdem.run.stability import GROWTH_LIMIT  # noqa: PLC0415
+    from cdem.running.stability import GROWTH_LIMIT  # noqa: PLC0415
 
     folder = Path(args.folder)
     if not RunPaths(folder).case.is_file() or not RunPaths(folder).specimen_report.is_file():

@@ -14,7 +14,7 @@ from typing import Any, Optional, TypedDict
 
 class HistoryRow(TypedDict):
     """The columns of history.csv that every lab test writes; each test's measure adds its own
-    (``cdem.run.measure``: stresses, strains, forces, displacements)."""
+    (``cdem.running.measure``: stresses, strains, forces, displacements)."""
 
     step: int
     time_s: float  # s of loading
@@ -96,7 +96,7 @@ class Provenance:
     toolkit_version: Optional[str] = None
     packing_wall_time_s: Optional[float] = None  # s, also when the specimen was reused
     loading_wall_time_s: Optional[float] = None  # s, the time before a checkpoint included
-    stress_rate_control: Optional[dict] = None  # what a stress-rate servo achieved (cdem.run.servo)
+    stress_rate_control: Optional[dict] = None  # what a stress-rate servo achieved (cdem.running.servo)
 
     def as_dict(self) -> dict[str, Any]:
         """The keys that are set."""

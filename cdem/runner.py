@@ -1,6 +1,6 @@
 """Run a case end to end: specimen (packing) -> bonded deck -> chunked loading -> history and summary.
 
-The engine is driven through ``cdem.run.engine.Lammps``; under ``mpiexec`` every rank makes the same
+The engine is driven through ``cdem.running.engine.Lammps``; under ``mpiexec`` every rank makes the same
 calls and only rank 0 writes files (the engine reads data and restart files on rank 0 only).
 
 Run folder layout::
@@ -47,16 +47,16 @@ from cdem.postproc.broken import read_broken_bonds
 from cdem.postproc.summary import prepeak_kinetic_ratio
 from cdem.records import LoadingHistory, Provenance, RunFacts
 from cdem.report import build_summary
-from cdem.run import checkpoint
-from cdem.run.engine import Lammps, mpi_any, preload_mpi
-from cdem.run.loading_loop import (
+from cdem.running import checkpoint
+from cdem.running.engine import Lammps, mpi_any, preload_mpi
+from cdem.running.loading_loop import (
     LoadingLoop,
     StopRequests,
     resume_point,
     standalone_tail,
 )
-from cdem.run.rank_io import RankIO
-from cdem.run.specimen_stage import SpecimenStage
+from cdem.running.rank_io import RankIO
+from cdem.running.specimen_stage import SpecimenStage
 
 
 @dataclass
@@ -239,7 +239,7 @@ class Runner:
                 self.io.say(f"warning: {warning}")
 
     def _load(self, spec, resume: bool) -> tuple[LoadingHistory, float]:
-        """The loading stage (``cdem.run.loading_loop``): its plan and decks, then the chunks."""
+        """The loading stage (``cdem.running.loading_loop``): its plan and decks, then the chunks."""
 
         case = self.case
         io = self.io

@@ -9,10 +9,12 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+from pathlib import Path
 from typing import Any, Generic, Optional, TypeVar
 
 from pydantic import (
     Field,
+    PrivateAttr,
     model_validator,
 )
 
@@ -55,10 +57,28 @@ class Case(Section, Generic[LoadingT]):
     spheres: list[MeasurementSphere] = Field(default_factory=list, max_length=64)
     reference: Reference = Reference()
 
+    _source: Optional[Path] = PrivateAttr(default=None)  # the case file it was read from, if any
+
     @model_validator(mode="after")
     def _cross(self) -> "Case":
         check_case(self)
         return self
+
+    @property
+    def source(self) -> Optional[Path]:
+        """The case file this case was read from (None for a case built in memory)."""
+        return self._source
+
+    def set_source(self, path: Path) -> None:
+        self._source = Path(path)
+
+    def with_changes(self, changes: dict[str, Any]) -> "Case":
+        """A copy with dotted keys replaced, e.g. ``{"bonds.tensile_strength": 4e6}``, validated again."""
+        from cdem.generator.case_file import with_changes  # noqa: PLC0415  (case_file imports this module)
+
+        changed = with_changes(self, changes, str(self._source) if self._source else "<case>")
+        changed._source = self._source
+        return changed
 
     @property
     def has_concrete(self) -> bool:

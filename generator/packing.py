@@ -15,7 +15,7 @@
    thesis grading and spoilt its sieve curve; a bpm/rotational bond carries moments, so one bond
    already fixes a particle, unlike PFC's contact bonds for which the rule was written.
 
-This module decides the plan and the rules (no engine); ``cdem.run.packing`` drives the engine through
+This module decides the plan and the rules (no engine); ``cdem.running.packing`` drives the engine through
 steps 1-3 and hands the packed assembly to ``bond_packed`` for steps 4 and 5.
 """
 

@@ -33,7 +33,7 @@ def tiny_run(tmp_path_factory, tiny_case):
 def liggghts_ready() -> None:
     """LIGGGHTS tests run the real engine: skipped where it is not installed, but never on CI
     (`make test` installs it there, so a missing LIGGGHTS is a failed install)."""
-    from cdem.run import liggghts
+    from cdem.running import liggghts
 
     if not liggghts.available():
         if os.environ.get("CI"):

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cdem.run.bond_energy import (
+from cdem.running.bond_energy import (
     BondStiffness,
     dashpot_power,
     elastic_state,
@@ -84,7 +84,7 @@ def test_state_does_not_change_under_a_rigid_rotation():
     s = state(r, q1, q2)
     axis = rng.normal(size=3)
     g = quat_about(axis, 0.7)[None, :]
-    from cdem.run.bond_energy import qmul
+    from cdem.running.bond_energy import qmul
 
     s_rot = state(qrot(g, r), qmul(g, q1), qmul(g, q2))
     assert s_rot.linear_energy[0] == pytest.approx(s.linear_energy[0], rel=1e-6)
@@ -108,7 +108,7 @@ def test_dashpot_power_of_relative_motion():
 def test_rebuilt_bond_force_matches_the_engine():
     """Two bonded particles stretched, slid, bent and twisted: the engine's force on particle 1
     (compute bond/local b5-b7, smoothed) equals the rebuilt elastic force x (1 - B^4)."""
-    from cdem.run.engine import Lammps
+    from cdem.running.engine import Lammps
 
     deck = f"""
 units si
@@ -185,8 +185,13 @@ def test_bond_reference_is_the_engines(name, tmp_path, monkeypatch):
     from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
 
     from cdem.bond_states import pair_keys
-    from cdem.run.energy_states import AtomArrays, BondReference, BondTable, bond_sample
-    from cdem.run.engine import Lammps
+    from cdem.running.energy_states import (
+        AtomArrays,
+        BondReference,
+        BondTable,
+        bond_sample,
+    )
+    from cdem.running.engine import Lammps
 
     spec, plan = _placed_beam_deck(name, tmp_path)
     monkeypatch.chdir(tmp_path)

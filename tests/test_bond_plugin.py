@@ -93,7 +93,7 @@ class Pair:
 def run_pair(tmp_path, monkeypatch):
     """Factory: (engine, Pair) for a model and coefficients; the caller closes the engine. The engine
     runs in ``tmp_path`` (decks name files by relative paths only)."""
-    from cdem.run.engine import Lammps
+    from cdem.running.engine import Lammps
 
     monkeypatch.chdir(tmp_path)
 

@@ -64,7 +64,7 @@ def test_steel_bond_energies_from_force_and_length():
     dashpot power gamma v^2, recovered from the force the engine reports for it."""
     from types import SimpleNamespace
 
-    from cdem.run.energy_states import (
+    from cdem.running.energy_states import (
         AtomIndex,
         BondReference,
         SteelTable,

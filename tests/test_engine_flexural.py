@@ -77,7 +77,7 @@ def test_beam_on_its_supports_carries_its_weight(tmp_path):
     from cdem.generator.case import case_hash
     from cdem.io import working_dir
     from cdem.labtests import plan_loading
-    from cdem.run.engine import Lammps
+    from cdem.running.engine import Lammps
 
     case = load_case(DATA / "beam_tiny.toml")
     spec = _lattice_beam(case)

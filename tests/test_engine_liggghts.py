@@ -12,7 +12,7 @@ from cdem.errors import EngineError
 from cdem.generator.handover import read_assembly
 from cdem.generator.liggghts_packing import plan_liggghts_packing
 from cdem.labtests import load_case
-from cdem.run import liggghts
+from cdem.running import liggghts
 
 DATA = Path(__file__).parent / "data"
 CASE = DATA / "ucs_tiny_liggghts.toml"
@@ -83,7 +83,7 @@ def test_both_ends_are_seated_on_their_platens(packed):
 
 
 def test_hand_over_keeps_count_radii_and_positions_exactly(packed, monkeypatch):
-    from cdem.run.engine import Lammps
+    from cdem.running.engine import Lammps
 
     monkeypatch.chdir(packed)  # decks name files by relative paths only
     a = read_assembly(packed / "liggghts" / "assembly.npz")

@@ -1,5 +1,5 @@
 """The time step rule against the empirical stability limit, on the tiny cylinder's packed specimen for
-each bond model: free, undamped, unbreakable, from random velocities (cdem.run.stability). The step the
+each bond model: free, undamped, unbreakable, from random velocities (cdem.running.stability). The step the
 case uses and the guaranteed bound itself must not gain energy; a step four times the bound must,
 so that the probe can tell the two apart."""
 
@@ -20,7 +20,7 @@ MODELS = {"bpm": "", "parallel_bond": '[bonds]\nmodel = "parallel_bond"\n',
 @pytest.mark.parametrize("model", sorted(MODELS))
 def test_chosen_step_and_bound_are_stable_four_times_the_bound_is_not(model, tiny_run, tmp_path):
     from cdem.cli_analysis import probe_timesteps
-    from cdem.run.stability import GROWTH_LIMIT
+    from cdem.running.stability import GROWTH_LIMIT
 
     folder = tmp_path / model
     folder.mkdir()

@@ -248,7 +248,7 @@ def test_ucs_small_on_two_ranks_peaks_within_3_percent(tmp_path):
 
 def test_engine_error_names_the_deck_line():
     from cdem.errors import EngineError
-    from cdem.run.engine import Lammps
+    from cdem.running.engine import Lammps
 
     with Lammps() as lmp:
         with pytest.raises(EngineError) as info:
@@ -377,7 +377,7 @@ def test_small_sphere_bonded_to_a_large_one_is_stable(rule):
         levers,
         stability_timestep,
     )
-    from cdem.run.engine import Lammps
+    from cdem.running.engine import Lammps
 
     ra, rb, rho = 0.00115, 0.0113, 2500.0
     b = bond_coeffs(ra, rb, 30e9, 2.4, 1.0, 5.4e6, 10.5e6, 0.5, rho)

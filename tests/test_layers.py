@@ -4,7 +4,7 @@
   report, summary facts), the bond-state file format;
 - model: the case, grading, specimen and deck rendering (``cdem.generator``, ``cdem.templates``): pure,
   no engine;
-- run (``cdem.run``): every loop that drives an engine, and what observes it between chunks;
+- run (``cdem.running``): every loop that drives an engine, and what observes it between chunks;
 - postproc (``cdem.postproc``): readers and analyses of run folders; run and postproc do not import
   each other;
 - lab tests (``cdem.labtests``): one entry per test, joining its model, run and postproc parts;
@@ -23,7 +23,7 @@ import pytest
 import cdem
 
 BASE = {"cdem", "cdem.errors", "cdem.io", "cdem.paths", "cdem.folder", "cdem.bond_states", "cdem.records"}
-APPLICATION = {"cdem.cli", "cdem.cli_args", "cdem.cli_analysis", "cdem.cli_studies", "cdem.runner", "cdem.report",
+APPLICATION = {"cdem.api", "cdem.cli", "cdem.cli_args", "cdem.cli_analysis", "cdem.cli_studies", "cdem.runner", "cdem.report",
                "cdem.sweep", "cdem.calibrate", "cdem.calibration_files", "cdem.calibration_record", "cdem.rate_study"}
 RANK = {"base": 0, "model": 1, "run": 2, "postproc": 2, "labtests": 3, "application": 4}
 
@@ -33,7 +33,7 @@ def layer_of(module: str) -> str:
         return "base"
     if module in APPLICATION:
         return "application"
-    for prefix, layer in (("cdem.generator", "model"), ("cdem.templates", "model"), ("cdem.run", "run"),
+    for prefix, layer in (("cdem.generator", "model"), ("cdem.templates", "model"), ("cdem.running", "run"),
                           ("cdem.postproc", "postproc"), ("cdem.labtests", "labtests")):
         if module == prefix or module.startswith(prefix + "."):
             return layer

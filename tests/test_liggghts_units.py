@@ -22,7 +22,7 @@ from cdem.generator.liggghts_packing import (
     template_radii,
 )
 from cdem.labtests import load_case
-from cdem.run.liggghts_worker import deck_commands
+from cdem.running.liggghts_worker import deck_commands
 
 DATA = Path(__file__).parent / "data"
 ROOT = Path(__file__).resolve().parent.parent

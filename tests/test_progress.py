@@ -1,4 +1,4 @@
-"""The progress bar's total: the expected stop of a run, from the rows so far (cdem.run.progress)."""
+"""The progress bar's total: the expected stop of a run, from the rows so far (cdem.running.progress)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from cdem.run.progress import RunEstimate
+from cdem.running.progress import RunEstimate
 
 DATA = Path(__file__).parent / "data"
 

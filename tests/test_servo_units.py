@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cdem.run.servo import StressRateServo, control_summary
+from cdem.running.servo import StressRateServo, control_summary
 
 
 def _specimen(strain: float, e_true: float, peak_strain: float) -> float:

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from cdem.postproc.summary import curve_metrics, quasi_static_checks
-from cdem.run.loading_loop import past_stop_fraction
 from cdem.runner import QuasiStaticMonitor
+from cdem.running.loading_loop import past_stop_fraction
 
 
 def _rows(stress, eps, nu=0.2, gauge_ratio=0.5, ke=1e-6):

@@ -127,11 +127,11 @@ def test_legacy_rule_is_the_first_rule():
 
 @pytest.mark.parametrize("name", ["beam_tiny_rc_cdem.toml", "beam_tiny_rc.toml", "beam_tiny.toml"])
 def test_unbreakable_variant_of_every_bond_kind_is_a_valid_case(name):
-    """`cdem timestep` probes an unbreakable copy of the case (cdem.run.stability.unbreakable): it must pass the
+    """`cdem timestep` probes an unbreakable copy of the case (cdem.running.stability.unbreakable): it must pass the
     case checks, the interface no stronger than its bar included, with every strength raised and, undamped,
     every dashpot removed."""
     from cdem.labtests import load_case
-    from cdem.run.stability import unbreakable
+    from cdem.running.stability import unbreakable
 
     case = load_case(Path(__file__).parent / "data" / name)
     for damped in (False, True):

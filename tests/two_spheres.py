@@ -8,7 +8,7 @@ R = 1e-3  # m
 def two_sphere_deck(x1: float, x2: float, coeffs: str, publish_every: int, extra_setup: str = "") -> str:
     """Two spheres at (x1, 0, 0) and (x2, 0, 0), bond style cdem with ``coeffs`` (bond_coeff values
     after the type), break records published every ``publish_every`` steps, no pair forces."""
-    from cdem.run.plugin_build import plugin_path
+    from cdem.running.plugin_build import plugin_path
 
     return f"""
 units si

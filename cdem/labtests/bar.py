@@ -20,7 +20,7 @@ from cdem.generator.render import num, render
 from cdem.postproc.bar_tension import summarize_bar_tension
 from cdem.postproc.report import headline_bar, plot_bar_tension, report_markdown_bar
 from cdem.records import RunFacts
-from cdem.run.measure import BarTensionMeasure
+from cdem.running.measure import BarTensionMeasure
 
 from .base import LabTest
 

@@ -17,7 +17,7 @@ from cdem.generator.loading import LoadingPlan
 from cdem.generator.loading_section import Loading
 from cdem.generator.specimen import Specimen
 from cdem.records import RunFacts
-from cdem.run.measure import Measure
+from cdem.running.measure import Measure
 
 # plan(case, specimen, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan
 PlanFunction = Callable[[Case, Specimen, str, str, str, Optional[int], Optional[str]], LoadingPlan]

@@ -37,7 +37,7 @@ from cdem.postproc.report_bending import (
     report_markdown_bending,
 )
 from cdem.records import RunFacts
-from cdem.run.measure import BendingMeasure
+from cdem.running.measure import BendingMeasure
 
 from .base import Curve, LabTest, Table, cell
 

@@ -22,7 +22,7 @@ from cdem.postproc.report import (
 )
 from cdem.postproc.summary import summarize_brazilian
 from cdem.records import RunFacts
-from cdem.run.measure import BrazilianMeasure
+from cdem.running.measure import BrazilianMeasure
 
 from .base import Calibration, LabTest
 

@@ -44,7 +44,7 @@ from cdem.postproc.figures import finish, pyplot
 from cdem.postproc.report_common import fmt
 from cdem.postproc.summary import interp_rising, quasi_static_checks, series
 from cdem.records import RunFacts
-from cdem.run.measure import Measure
+from cdem.running.measure import Measure
 
 from .base import LabTest, Table, cell
 from .uniaxial import cylinder_gauges

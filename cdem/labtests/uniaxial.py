@@ -27,7 +27,7 @@ from cdem.generator.specimen import Specimen
 from cdem.postproc.report import headline_uniaxial, plot_stress_strain, report_markdown
 from cdem.postproc.summary import calibration_check, folder_record, summarize_uniaxial
 from cdem.records import RunFacts
-from cdem.run.measure import TensionMeasure, UniaxialMeasure
+from cdem.running.measure import TensionMeasure, UniaxialMeasure
 
 from .base import Calibration, Curve, LabTest, Table, cell
 

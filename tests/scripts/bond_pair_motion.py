@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cdem.run.engine import Lammps
-from cdem.run.plugin_build import plugin_path
+from cdem.running.engine import Lammps
+from cdem.running.plugin_build import plugin_path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from two_spheres import R, two_sphere_deck  # noqa: E402

@@ -2,7 +2,7 @@
 
 Debian's ``libliggghts.so.3`` (3.8.0) has only the old C interface and no error interface: a bad
 command ends the whole process. So LIGGGHTS never runs in the toolkit's own process. ``run_stage``
-starts ``python -m cdem.run.liggghts_worker PLAN`` (under the system ``mpirun`` for several ranks; the
+starts ``python -m cdem.running.liggghts_worker PLAN`` (under the system ``mpirun`` for several ranks; the
 library links the system OpenMPI, never the wheel's MPICH), and when the child dies it reads the
 child's screen output for LIGGGHTS' ``ERROR`` line and the worker's progress file for the deck line
 being executed, and raises ``EngineError`` with both.
@@ -167,7 +167,7 @@ def run_stage(plan: dict, folder: str | Path, ranks: int = 1, on_status=None, po
     write_json(folder / "liggghts.plan.json", plan)
     for stale in (PROGRESS_FILE, "liggghts.status.json", "liggghts.json"):
         (folder / stale).unlink(missing_ok=True)
-    cmd = [*_launcher(ranks), sys.executable, "-m", "cdem.run.liggghts_worker", "liggghts.plan.json"]
+    cmd = [*_launcher(ranks), sys.executable, "-m", "cdem.running.liggghts_worker", "liggghts.plan.json"]
     with open(folder / SCREEN_FILE, "wb") as screen:
         child = subprocess.Popen(cmd, cwd=folder, stdout=screen, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                  env=_clean_env())

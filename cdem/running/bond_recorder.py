@@ -9,14 +9,14 @@ from pathlib import Path
 import numpy as np
 
 from cdem.bond_states import FIELDS, latest_per_key, merge_states, pair_keys
-from cdem.run.energy_states import BondTable, bond_sample
+from cdem.running.energy_states import BondTable, bond_sample
 
 
 class BondStateRecorder:
     """Per-rank table of the latest step, criterion ratios and work done of every concrete bond seen."""
 
     def __init__(self, bond_table: list[dict], reference, rank: int, folder: Path):
-        """``reference``: ``cdem.run.energy_states.BondReference`` of the specimen the loading started from."""
+        """``reference``: ``cdem.running.energy_states.BondReference`` of the specimen the loading started from."""
         self.table = BondTable(bond_table)
         self.reference = reference
         self.rank = rank
@@ -34,8 +34,8 @@ class BondStateRecorder:
                 "compute         cdem_bond_atoms all property/local batom1 batom2 btype"]
 
     def record(self, lmp, step: int, arrays) -> dict | None:
-        """Rebuild the local bonds' states (``arrays``: ``cdem.run.energy_states.AtomArrays``), keep them, and
-        return the per-bond sample (``cdem.run.energy_states.bond_sample``) with the work done on each bond
+        """Rebuild the local bonds' states (``arrays``: ``cdem.running.energy_states.AtomArrays``), keep them, and
+        return the per-bond sample (``cdem.running.energy_states.bond_sample``) with the work done on each bond
         (``work``, J), None where the rank has none."""
         from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY  # noqa: PLC0415  (the engine wheel, loaded only to run)
 

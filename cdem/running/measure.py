@@ -12,7 +12,7 @@ from cdem.generator.case import Case
 from cdem.generator.case_geometry import bending_geometry
 from cdem.generator.loading import LoadingPlan
 from cdem.generator.specimen import Specimen
-from cdem.run.servo import StressRateServo, control_summary
+from cdem.running.servo import StressRateServo, control_summary
 
 BOND_COLUMNS = ["intact_bonds", "broken_bonds", "kinetic_J", "boundary_work_J"]  # every row ends with these
 
@@ -126,7 +126,7 @@ class UniaxialMeasure(Measure):
     def __init__(self, case: Case, plan: LoadingPlan, spec: Specimen):
         super().__init__(case, plan, spec)
         L = case.loading
-        # under loading.control = "stress_rate" the platens' speed is set between chunks (cdem.run.servo)
+        # under loading.control = "stress_rate" the platens' speed is set between chunks (cdem.running.servo)
         self.servo = None
         if L.control == "stress_rate":
             self.servo = StressRateServo(L.stress_rate, L.platen_velocity, plan.height, case.material.young_modulus,

@@ -24,7 +24,7 @@ from cdem.generator.specimen import Specimen, steel_volume
 
 
 def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lambda s: None) -> tuple[Specimen, dict]:
-    """Run the packing procedure in ``engine`` (``cdem.run.engine.Lammps``); return the final specimen
+    """Run the packing procedure in ``engine`` (``cdem.running.engine.Lammps``); return the final specimen
     (true density, bonded) and its preparation report."""
     return Densification(case, plan, engine, log).run()
 

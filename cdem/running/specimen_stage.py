@@ -21,10 +21,10 @@ from cdem.generator.packing import bond_packed, plan_packing
 from cdem.generator.specimen import Specimen, bar_specimen, read_folder_specimen
 from cdem.io import working_dir, write_text
 from cdem.paths import RunPaths
-from cdem.run.engine import Lammps
-from cdem.run.liggghts import run_stage
-from cdem.run.packing import pack
-from cdem.run.rank_io import RankIO
+from cdem.running.engine import Lammps
+from cdem.running.liggghts import run_stage
+from cdem.running.packing import pack
+from cdem.running.rank_io import RankIO
 
 
 class SpecimenStage:

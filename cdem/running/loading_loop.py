@@ -25,9 +25,9 @@ from cdem.generator.specimen import Specimen
 from cdem.io import working_dir
 from cdem.paths import RunPaths
 from cdem.records import LoadingHistory
-from cdem.run import checkpoint
-from cdem.run.bond_recorder import BondStateRecorder
-from cdem.run.energy_states import (
+from cdem.running import checkpoint
+from cdem.running.bond_recorder import BondStateRecorder
+from cdem.running.energy_states import (
     ENGINE_COLUMNS,
     AtomArrays,
     BondReference,
@@ -35,11 +35,11 @@ from cdem.run.energy_states import (
     SteelTable,
     engine_powers,
 )
-from cdem.run.engine import Lammps, mpi_any
-from cdem.run.measure import Measure
-from cdem.run.plugin_build import copy_into
-from cdem.run.progress import RunEstimate
-from cdem.run.rank_io import RankIO
+from cdem.running.engine import Lammps, mpi_any
+from cdem.running.measure import Measure
+from cdem.running.plugin_build import copy_into
+from cdem.running.progress import RunEstimate
+from cdem.running.rank_io import RankIO
 
 
 def past_stop_fraction(rows: list[dict], peak_idx: int, fraction: float, min_peak: float, key: str = "stress_Pa") -> bool:
@@ -170,7 +170,7 @@ class LoadingLoop:
             rec = self._recorders(lmp)
             rows = self._first_rows(lmp, rec)
             if self.progress:
-                # the bar's total is the expected stop (cdem.run.progress), updated after every chunk; on resume
+                # the bar's total is the expected stop (cdem.running.progress), updated after every chunk; on resume
                 # it starts where the run is and rates only the steps run since
                 peak_idx = int(np.argmax([r[measure.load_key] for r in rows]))
                 self.bar = tqdm(total=self.estimate.total(rows, peak_idx), unit="step", desc=f"{case.meta.name} loading",

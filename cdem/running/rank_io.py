@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from cdem.io import write_json, write_text
-from cdem.run.engine import mpi_barrier
+from cdem.running.engine import mpi_barrier
 
 
 @dataclass

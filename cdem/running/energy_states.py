@@ -5,7 +5,7 @@ its local particle (the first atom of a local pair or bond entry, which the engi
 per-atom vectors, and ``compute reduce sum`` adds them up. Sampled (J, W):
 
 - bonds (bpm/rotational): the work done on each bond, from its elastic state rebuilt from positions
-  and orientations (``cdem.run.bond_energy``; integrated between samples by ``BondStateRecorder``), and
+  and orientations (``cdem.running.bond_energy``; integrated between samples by ``BondStateRecorder``), and
   the power of their normal and sliding dashpots;
 - contacts (pair granular, hooke + linear_history): normal spring kn delta^2 / 2 and tangential
   spring |F_t|^2 / (2 kt), the normal dashpot's power F_d^2 / (eta m_eff) with F_d the total normal
@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from cdem.bond_states import pair_keys
-from cdem.run.bond_energy import BondStiffness, dashpot_power, elastic_state
+from cdem.running.bond_energy import BondStiffness, dashpot_power, elastic_state
 
 SLIDING_TOLERANCE = 1e-6  # relative: a contact slides when |F_t| >= mu |F_n| (1 - this)
 COLUMNS = ["bond_energy_J", "contact_energy_normal_J", "contact_energy_tangential_J",

@@ -17,7 +17,7 @@ import numpy as np
 
 from cdem.errors import EngineError, EngineMissing
 from cdem.generator.deck_guard import check_command, deck_commands
-from cdem.run.plugin_build import plugin_path
+from cdem.running.plugin_build import plugin_path
 
 _MPI_PRELOADED = False
 

@@ -24,8 +24,8 @@ from cdem.generator.specimen import Specimen, read_folder_specimen
 from cdem.generator.timestep import frequency_bound, highest_frequency, verlet_limit
 from cdem.io import working_dir
 from cdem.paths import RunPaths
-from cdem.run.engine import Lammps
-from cdem.run.plugin_build import copy_into
+from cdem.running.engine import Lammps
+from cdem.running.plugin_build import copy_into
 
 GROWTH_LIMIT = 2.0
 CHECK_EVERY = 10  # steps between kinetic energy checks

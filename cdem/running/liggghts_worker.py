@@ -1,4 +1,4 @@
-"""The child process that runs a LIGGGHTS stage: ``python -m cdem.run.liggghts_worker PLAN.json``.
+"""The child process that runs a LIGGGHTS stage: ``python -m cdem.running.liggghts_worker PLAN.json``.
 
 It runs in the stage's folder. Before each deck command it records the line in
 ``liggghts.progress.json``, so that when LIGGGHTS aborts the parent can name it. After the deck it
@@ -24,7 +24,7 @@ from cdem.errors import CdemError
 from cdem.generator.deck_guard import check_command
 from cdem.generator.deck_guard import deck_commands as guarded_commands
 from cdem.io import write_bytes, write_json
-from cdem.run.liggghts import (
+from cdem.running.liggghts import (
     PROGRESS_FILE,
     Liggghts,
     mpi_finalize,
