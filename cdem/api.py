@@ -13,16 +13,18 @@ The command line is a thin layer over the same calls (``cdem run`` is ``Runner``
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 import tomli_w
 
+from cdem.errors import CdemError
 from cdem.generator.case import Case
 from cdem.labtests import lab_test
 from cdem.labtests import load_case as _load_case
@@ -53,8 +55,9 @@ def case_toml(case: Case) -> str:
 class Run:
     """A run folder, read lazily: ``summary``, ``history``, ``cracks``, ``frames()``, ``report()``."""
 
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path, rank: int = 0):
         self.path = Path(path)
+        self.rank = rank  # the MPI rank this process ran as (under mpiexec only rank 0 reports)
         self.folder = RunFolder(self.path)  # refuses a folder without case.toml
 
     def __repr__(self) -> str:
@@ -99,9 +102,16 @@ def open_run(path: str | Path) -> Run:
 
 
 def run(case: Case | str | Path, out: str | Path, ranks: int = 1, progress: bool = False, report: bool = False,
-        resume: bool = False) -> Run:
-    """Run a case (a ``Case`` or a case file) into the folder ``out``; on ``ranks`` MPI ranks through the
-    wheel's mpiexec when more than one. Returns the run folder (``report=True`` also writes the report)."""
+        resume: bool = False, force: bool = False, specimen_only: bool = False,
+        echo: Callable[[str], Any] | None = None) -> Run:
+    """Run a case (a ``Case`` or a case file) into the folder ``out`` and return the folder.
+
+    ``ranks`` > 1 starts the MPI jobs itself: a LIGGGHTS packing on that many ranks of the system MPI,
+    then the LAMMPS stage under the wheel's mpiexec. Under an ``mpiexec`` of one's own, leave ``ranks``
+    at 1: every rank runs the same calls and only rank 0 writes (``Run.rank`` says which this is).
+    ``resume`` continues from the folder's last checkpoint, ``force`` discards what the folder holds,
+    ``specimen_only`` packs (or reuses) the specimen and stops; ``report`` writes the report at the end.
+    ``echo`` is given each status message (``print`` for the command line)."""
     with tempfile.TemporaryDirectory(prefix="cdem-case-") as tmp:
         if isinstance(case, Case):
             case_file = Path(tmp) / f"{case.meta.name}.toml"
@@ -109,13 +119,33 @@ def run(case: Case | str | Path, out: str | Path, ranks: int = 1, progress: bool
         else:
             case_file = Path(case)
         if ranks > 1:
-            cmd = [str(Path(sys.executable).parent / "mpiexec"), "-n", str(ranks), sys.executable, "-m", "cdem.cli", "run",
-                   str(case_file), "--out", str(out), *(["--resume"] if resume else []),
-                   *([] if progress else ["--no-progress"])]
-            subprocess.run(cmd, check=True)
+            _run_on_ranks(case_file, Path(out), ranks, progress, resume, force, specimen_only, echo)
+            rank = 0
         else:
-            Runner(case_file, out, progress=progress, echo=print if progress else None).run(resume=resume)
-    result = Run(out)
-    if report:
+            runner = Runner(case_file, out, progress=progress, echo=echo)
+            runner.run(resume=resume, force=force, specimen_only=specimen_only)
+            rank = runner.rank
+    result = Run(out, rank=rank)
+    if report and not specimen_only and rank == 0:
         result.report()
     return result
+
+
+def _run_on_ranks(case_file: Path, out: Path, ranks: int, progress: bool, resume: bool, force: bool,
+                  specimen_only: bool, echo: Callable[[str], Any] | None) -> None:
+    """Each engine under its own MPI: a LIGGGHTS packing on ``ranks`` ranks of the system OpenMPI (in a
+    child, as always), then the LAMMPS stage as ``cdem run`` under the wheel's mpiexec."""
+    if any(k in os.environ for k in ("PMI_RANK", "PMI_SIZE", "OMPI_COMM_WORLD_SIZE")):
+        raise CdemError("ranks > 1 starts its own MPI jobs: call it without mpiexec (or leave ranks at 1 under mpiexec)")
+    flags = [f for f, on in (("--resume", resume), ("--no-progress", not progress), ("--specimen-only", specimen_only))
+             if on]
+    if _load_case(case_file).packing.engine == "liggghts":
+        Runner(case_file, out, progress=progress, echo=echo, liggghts_ranks=ranks).run(force=force, specimen_only=True)
+    elif force:
+        flags.append("--force")
+    mpiexec = Path(sys.executable).parent / "mpiexec"
+    cmd = [str(mpiexec), "-n", str(ranks), sys.executable, "-m", "cdem.cli", "run", str(case_file), "--out", str(out),
+           *flags]
+    rc = subprocess.call(cmd, stdout=None if echo else subprocess.DEVNULL)
+    if rc != 0:
+        raise CdemError(f"the run on {ranks} ranks ended with exit code {rc} (its messages are above; folder {out})")

@@ -262,6 +262,7 @@ class Calibration:
     strain_rate: float | None = None  # 1/s, 2 x platen velocity / height of the compression test (default: the case's)
     jobs: int | None = None  # virtual tests at once (default all of an iteration's)
     ranks: int = 1  # MPI ranks per virtual test
+    scheduler: str = "local"  # where the virtual tests run (cdem.executors)
 
     def run(self) -> dict:
         """Fit, write the calibrated case and the record (JSON and .md); returns the record."""
@@ -326,7 +327,7 @@ class Calibration:
         i = len(self.log)
         tests = self.tests
         records = run_variants(self._variants(i, x), jobs=self.jobs or len(tests), ranks=self.ranks,
-                               progress=self.progress,
+                               progress=self.progress, scheduler=self.scheduler,
                                desc=f"calibration iteration {i}", header=f"# virtual test of {self.case_file} (cdem calibrate)\n")
         self.runs.extend({**r, "changes": {"iteration": i, "test": test, **dict(zip(PARAMS, map(float, x)))}}
                          for test, r in zip(tests, records))

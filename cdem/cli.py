@@ -97,62 +97,43 @@ def _loading_lines(case) -> list[str]:
 
 
 def _run(args) -> int:
-    from cdem.labtests import lab_test  # noqa: PLC0415
-    from cdem.runner import Runner  # noqa: PLC0415
+    from cdem import api  # noqa: PLC0415
 
     out = args.out or str(Path("runs") / Path(args.case).stem)
-    if args.ranks > 1:
-        return _launch_on_ranks(args, out)
-    runner = Runner(args.case, out, progress=not args.no_progress)
-    result = runner.run(resume=args.resume, force=args.force, specimen_only=args.specimen_only)
-    if args.specimen_only:
-        if runner.rank == 0:
-            rep = result.summary["specimen"]
-            print(f"{result.out}: specimen of {rep['n_particles']} particles and {rep['n_bonds']} bonds")
+    run = api.run(args.case, out, ranks=args.ranks, progress=not args.no_progress, resume=args.resume,
+                  force=args.force, specimen_only=args.specimen_only, echo=print)
+    if run.rank != 0:
         return 0
-    if runner.rank == 0:
-        s = result.summary
-        print(f"{result.out}: {lab_test(s['test']).headline(s)}; {s['steps']} steps, {s['wall_time_s']:.1f} s on {s['ranks']} rank(s)")
-        if args.report:
-            return _report(argparse.Namespace(folder=str(result.out)))
-    return 0
+    if args.ranks > 1:  # the ranks' own `cdem run` printed the outcome
+        return _print_report(run) if args.report and not args.specimen_only else 0
+    if args.specimen_only:
+        rep = run.folder.specimen_report
+        print(f"{run.path}: specimen of {rep['n_particles']} particles and {rep['n_bonds']} bonds")
+        return 0
+    s = run.summary
+    print(f"{run.path}: {_headline(s)}; {s['steps']} steps, {s['wall_time_s']:.1f} s on {s['ranks']} rank(s)")
+    return _print_report(run) if args.report else 0
 
 
-def _launch_on_ranks(args, out: str) -> int:
-    """`cdem run --ranks N`: each engine under its own MPI. A LIGGGHTS packing runs on N ranks of the
-    system OpenMPI (in a child, as always); the LAMMPS stage then runs under the wheel's mpiexec."""
-    import os  # noqa: PLC0415
-    import subprocess  # noqa: PLC0415
+def _headline(summary: dict) -> str:
+    from cdem.labtests import lab_test  # noqa: PLC0415
 
-    from cdem.labtests import load_case  # noqa: PLC0415
-    from cdem.runner import Runner  # noqa: PLC0415
-
-    if any(k in os.environ for k in ("PMI_RANK", "PMI_SIZE", "OMPI_COMM_WORLD_SIZE")):
-        raise CdemError("--ranks starts its own MPI jobs: run `cdem run --ranks N` without mpiexec")
-    flags = [f for f, on in (("--resume", args.resume), ("--no-progress", args.no_progress),
-                             ("--specimen-only", args.specimen_only)) if on]
-    if load_case(args.case).packing.engine == "liggghts":
-        Runner(args.case, out, progress=not args.no_progress, liggghts_ranks=args.ranks).run(
-            force=args.force, specimen_only=True)
-    elif args.force:
-        flags.append("--force")
-    mpiexec = Path(sys.executable).parent / "mpiexec"
-    cmd = [str(mpiexec), "-n", str(args.ranks), sys.executable, "-m", "cdem.cli", "run", args.case, "--out", out, *flags]
-    rc = subprocess.call(cmd)
-    if rc == 0 and args.report and not args.specimen_only:  # the report reads the folder on one process
-        return _report(argparse.Namespace(folder=out))
-    return rc
+    return lab_test(summary["test"]).headline(summary)
 
 
 def _report(args) -> int:
-    from cdem.labtests import lab_test  # noqa: PLC0415
-    from cdem.report import make_report  # noqa: PLC0415
+    from cdem.api import open_run  # noqa: PLC0415
 
-    s = make_report(args.folder)
-    print(f"{args.folder}: summary.json, report.md and plots written")
+    return _print_report(open_run(args.folder))
+
+
+def _print_report(run) -> int:
+    """Write the report of ``run`` (a ``cdem.api.Run``) and say what it found."""
+    s = run.report()
+    print(f"{run.path}: summary.json, report.md and plots written")
     if not s.get("complete", True):
         print(f"  warning: the run is incomplete (status {s['run_status']}); the report covers the loading so far")
-    print(f"  {lab_test(s['test']).headline(s)}")
+    print(f"  {_headline(s)}")
     ref = s.get("reference")
     if ref and "peak_stress_ratio" in ref:
         print(f"  dissertation: {ref['peak_stress_Pa'] / 1e6:.1f} MPa at {ref['strain_at_peak']}; "

@@ -69,3 +69,20 @@ def add_ranks(p: argparse.ArgumentParser, per: str = "per run") -> None:
 
 def add_jobs(p: argparse.ArgumentParser, default: str = "the machine's cores / ranks") -> None:
     p.add_argument("--jobs", type=count, help=f"runs at once (default {default})")
+
+
+def scheduler(text: str) -> str:
+    """argparse type: where runs go (cdem.executors)."""
+    from cdem.executors import check_scheduler  # noqa: PLC0415  (keeps `cdem --help` light)
+
+    try:
+        return check_scheduler(text)
+    except CdemError as exc:
+        raise argparse.ArgumentTypeError(str(exc).split(": ", 1)[1]) from None
+
+
+def add_scheduler(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scheduler", type=scheduler, default="local",
+                   help="where the runs go: local (this machine's processes, default), dask (a local Dask cluster "
+                        "of --jobs workers), tcp://HOST:PORT (a running Dask scheduler; shared files), slurm or pbs "
+                        "(dask-jobqueue, --jobs batch jobs of --ranks cores, configured in ~/.config/dask/jobqueue.yaml)")

@@ -14,6 +14,7 @@ from cdem.cli_args import (
     add_out,
     add_progress,
     add_ranks,
+    add_scheduler,
     count,
     fraction,
     positive_list,
@@ -25,7 +26,7 @@ def _rate_study(args) -> int:
 
     factors = positive_list(args.factors, "factors")
     table = rate_study(args.case, args.out or str(Path("runs") / (Path(args.case).stem + "_rates")), factors,
-                       progress=not args.no_progress, jobs=args.jobs, ranks=args.ranks)
+                       progress=not args.no_progress, jobs=args.jobs, ranks=args.ranks, scheduler=args.scheduler)
     stress = table["peak_key"] == "peak_stress_Pa"
     unit, scale = ("MPa", 1e6) if stress else ("kN", 1e3)
     print(f"{'velocity m/s':>13} {'peak ' + unit:>9} {'vs base':>8} {'at peak':>10} {'KE/work (median)':>17} quasi-static")
@@ -42,7 +43,7 @@ def _sweep(args) -> int:
 
     out = args.out or str(Path("runs") / (Path(args.case).stem + "_sweep"))
     rows = sweep(args.case, args.set, out, jobs=args.jobs, ranks=args.ranks, progress=not args.no_progress,
-                 one_at_a_time=args.one_at_a_time)
+                 one_at_a_time=args.one_at_a_time, scheduler=args.scheduler, seeds=args.seeds)
     print((Path(out) / "sweep.md").read_text(), end="")
     failed = [r for r in rows if r["status"] != "complete"]
     print(f"{len(rows)} runs, {len(failed)} failed; table in {out}/sweep.csv")
@@ -58,7 +59,7 @@ def _calibrate(args) -> int:
     rec = Calibration(args.case, targets, out, rve=args.rve, fixed=args.set, tolerance=args.tolerance,
                       max_iterations=args.max_iterations, progress=not args.no_progress, case_out=args.case_out,
                       record_out=str(record), ft_test=args.ft_test, start_values=args.start,
-                      strain_rate=args.strain_rate, jobs=args.jobs, ranks=args.ranks).run()
+                      strain_rate=args.strain_rate, jobs=args.jobs, ranks=args.ranks, scheduler=args.scheduler).run()
     print(record.with_suffix(".md").read_text(), end="")
     print(f"calibrated case: {rec['calibrated_case']}; record: {record}")
     return 0 if rec["converged"] else 3
@@ -90,19 +91,24 @@ def add_commands(sub) -> None:
     add_out(rs, "parent folder of the runs", "runs/<case>_rates")
     add_jobs(rs)
     add_ranks(rs)
+    add_scheduler(rs)
     add_progress(rs)
     rs.set_defaults(func=_rate_study)
-    sw = sub.add_parser("sweep", help="run a grid of case variants in parallel and tabulate the summaries",
+    sw = sub.add_parser("sweep", help="run a grid of case variants, or one case on N seeds, and tabulate the summaries",
                         description="Run every combination of the --set values (or each alone) and tabulate the "
-                                    "summaries in sweep.csv and sweep.md.")
+                                    "summaries in sweep.csv and sweep.md; with --seeds N each on N specimens, with "
+                                    "the scatter (mean, std, CV) of the headline figures in scatter.csv/.md/.png.")
     sw.add_argument("case", help=CASE_HELP)
-    sw.add_argument("--set", action="append", required=True, metavar="KEY=V1,V2",
+    sw.add_argument("--set", action="append", default=[], metavar="KEY=V1,V2",
                     help="a dotted case key and its values, e.g. bonds.tensile_strength=2e6,4e6 (repeat for a grid)")
+    sw.add_argument("--seeds", type=count, metavar="N",
+                    help="run on N specimens (meta.seed = the case's seed + 0..N-1) and tabulate their scatter")
     sw.add_argument("--one-at-a-time", action="store_true",
                     help="the case itself, then each key's values alone (a sensitivity study) instead of the full grid")
     add_out(sw, "parent folder of the runs", "runs/<case>_sweep")
     add_jobs(sw)
     add_ranks(sw)
+    add_scheduler(sw)
     add_progress(sw)
     sw.set_defaults(func=_sweep)
     ca = sub.add_parser("calibrate", help="fit the bond and contact micro parameters to macro targets",
@@ -126,6 +132,7 @@ def add_commands(sub) -> None:
     ca.add_argument("--record", help="where to write the record (default calibration.json in --out); its report beside it (.md)")
     add_jobs(ca, "one per virtual test")
     add_ranks(ca, "per virtual test")
+    add_scheduler(ca)
     add_progress(ca)
     ca.set_defaults(func=_calibrate)
     rc = sub.add_parser("recheck", help="rerun the final compression test of calibration records; exit 1 when fc or E "

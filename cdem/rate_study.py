@@ -17,7 +17,7 @@ from cdem.sweep import Variant, run_variants
 
 
 def rate_study(case_file: str, out: str, factors: list[float], progress: bool = True, jobs: int | None = None,
-               ranks: int = 1) -> dict:
+               ranks: int = 1, scheduler: str = "local") -> dict:
     """Runs at ``factors`` x the case's loading velocity (and stress rate, under stress-rate control);
     writes rate_study.json in ``out``."""
     base = load_case(case_file)  # validates before anything runs
@@ -39,7 +39,7 @@ def rate_study(case_file: str, out: str, factors: list[float], progress: bool = 
         d["meta"]["name"] = f"{base.meta.name}_v{v:.4g}"
         variants.append(Variant(d["meta"]["name"], d, out_dir / f"v{v:.4g}", {f"loading.{key}": v}))
     records = run_variants(variants, jobs=jobs, ranks=ranks, progress=progress, desc=f"rate study of {len(variants)}",
-                           header=f"# {case_file} at another loading rate (cdem rate-study)\n")
+                           header=f"# {case_file} at another loading rate (cdem rate-study)\n", scheduler=scheduler)
     failed = [r for r in records if r["status"] != "complete"]
     if failed:
         raise CdemError("rate-study: " + "; ".join(f"{r['folder']}: {r['error']}" for r in failed))

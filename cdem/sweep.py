@@ -20,7 +20,7 @@ import subprocess
 import sys
 import time
 import tomllib
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,6 +29,7 @@ import tomli_w
 from tqdm import tqdm
 
 from cdem.errors import CdemError
+from cdem.executors import LOCAL, executor
 from cdem.generator.case import specimen_hash
 from cdem.generator.case_file import resolved_case_data
 from cdem.io import write_json, write_text
@@ -144,10 +145,11 @@ def _run_one(case_file: Path, out: Path, ranks: int, extra: list[str]) -> tuple[
 
 
 def run_variants(variants: list[Variant], jobs: int | None = None, ranks: int = 1, progress: bool = True,
-                 desc: str = "runs", header: str = "") -> list[dict[str, Any]]:
+                 desc: str = "runs", header: str = "", scheduler: str = LOCAL) -> list[dict[str, Any]]:
     """Run every variant (validated first); returns one record per variant, in order, with its
     ``status`` ("complete" or "failed"), ``summary`` (None when failed) and ``error`` (the tail of the
-    run's output). ``jobs`` runs go at once (default: cores // ranks)."""
+    run's output). ``jobs`` runs go at once (default: cores // ranks) on ``scheduler`` (see
+    ``cdem.executors``: local processes, a local Dask cluster, a Dask scheduler's address, Slurm, PBS)."""
     hashes = write_and_validate(variants, header)
     jobs = max(1, jobs or cores() // max(1, ranks))
     # one packing per specimen hash, in the first variant that has it
@@ -156,7 +158,7 @@ def run_variants(variants: list[Variant], jobs: int | None = None, ranks: int = 
         first.setdefault(hashes[v.name], v)
     bar = _bar(progress, len(variants) + len(first), desc)
     records: dict[str, dict[str, Any]] = {}
-    with ThreadPoolExecutor(max_workers=jobs) as pool:
+    with executor(scheduler, jobs, ranks) as pool:
         todo = {pool.submit(_run_one, v.case_file, v.folder, ranks, ["--specimen-only"]): v for v in first.values()
                 if not _complete(v.folder)}
         for fut in as_completed(todo):
@@ -258,24 +260,41 @@ def _fmt(v: Any) -> str:
 
 
 def sweep(case_file: str, sets: list[str], out: str, jobs: int | None = None, ranks: int = 1,
-          progress: bool = True, one_at_a_time: bool = False) -> list[dict[str, Any]]:
+          progress: bool = True, one_at_a_time: bool = False, scheduler: str = LOCAL,
+          seeds: int | None = None) -> list[dict[str, Any]]:
     """``cdem sweep``: the grid of ``--set`` values (or each alone), run in parallel; writes
-    sweep.json/.csv/.md in ``out``."""
+    sweep.json/.csv/.md in ``out``. ``seeds`` = N runs each grid point (or the case alone) on N
+    specimens (meta.seed = the case's seed + 0 .. N-1) and writes their scatter (``cdem.scatter``)."""
+    from cdem.scatter import SEED_KEY, seeds_of, write_scatter  # noqa: PLC0415  (scatter draws figures)
+
     t0 = time.time()
     base = load_case(case_file)  # the base case is valid before anything else
     grid = parse_sets(sets)
+    if seeds is not None:
+        if SEED_KEY in grid:
+            raise CdemError(f"--seeds {seeds} sets {SEED_KEY} itself: drop --set {SEED_KEY}=...")
+        if one_at_a_time:
+            raise CdemError("--seeds runs every grid point on each seed: it does not combine with --one-at-a-time")
+        grid[SEED_KEY] = seeds_of(base.meta.seed, seeds)
+    if not grid:
+        raise CdemError("nothing to sweep: give --set KEY=V1,V2 (repeatable) or --seeds N")
     out_dir = Path(out).resolve()
     variants = grid_variants(case_file, grid, out_dir, one_at_a_time)
     records = run_variants(variants, jobs, ranks, progress, desc=f"sweep of {len(variants)}",
-                           header=f"# variant of {case_file} written by cdem sweep\n")
+                           header=f"# variant of {case_file} written by cdem sweep\n", scheduler=scheduler)
     rows = table_rows(records)
     write_table(rows, out_dir)
+    extra: list[str] = []
     analysis = lab_test(base).sweep_report
     if analysis is not None:  # the test's own analysis across the sweep (a triaxial sweep: Mohr-Coulomb)
-        lines = analysis([r["summary"] for r in records if r["status"] == "complete"], out_dir)
-        write_text(out_dir / "sweep.md", (out_dir / "sweep.md").read_text() + "\n" + "\n".join(lines) + "\n")
+        extra += analysis([r["summary"] for r in records if r["status"] == "complete"], out_dir)
+    if seeds is not None:
+        write_scatter(records, out_dir)
+        extra.append((out_dir / "scatter.md").read_text())
+    if extra:
+        write_text(out_dir / "sweep.md", (out_dir / "sweep.md").read_text() + "\n" + "\n".join(extra) + "\n")
     write_json(out_dir / "sweep.json", {"case": str(case_file), "grid": grid, "runs": records,
-                                        "wall_time_s": time.time() - t0})
+                                        "scheduler": scheduler, "wall_time_s": time.time() - t0})
     return rows
 
 

@@ -8,7 +8,8 @@
 - postproc (``cdem.postproc``): readers and analyses of run folders; run and postproc do not import
   each other;
 - lab tests (``cdem.labtests``): one entry per test, joining its model, run and postproc parts;
-- application: the runner, the report, the CLI, sweeps, calibration, the rate study.
+- application: the runner, the report, the CLI, sweeps (and where their runs go), seed studies,
+  calibration, the rate study.
 
 Function-local imports count as much as module-level ones.
 """
@@ -24,7 +25,8 @@ import cdem
 
 BASE = {"cdem", "cdem.errors", "cdem.io", "cdem.paths", "cdem.folder", "cdem.bond_states", "cdem.records"}
 APPLICATION = {"cdem.api", "cdem.cli", "cdem.cli_args", "cdem.cli_analysis", "cdem.cli_studies", "cdem.runner", "cdem.report",
-               "cdem.sweep", "cdem.calibrate", "cdem.calibration_files", "cdem.calibration_record", "cdem.rate_study"}
+               "cdem.sweep", "cdem.executors", "cdem.scatter", "cdem.calibrate", "cdem.calibration_files",
+               "cdem.calibration_record", "cdem.rate_study"}
 RANK = {"base": 0, "model": 1, "run": 2, "postproc": 2, "labtests": 3, "application": 4}
 
 
