@@ -53,7 +53,7 @@ def case_toml(case: Case) -> str:
 
 
 class Run:
-    """A run folder, read lazily: ``summary``, ``history``, ``cracks``, ``frames()``, ``report()``."""
+    """A run folder, read lazily: ``summary``, ``history``, ``cracks``, ``frames()``, ``universe()``, ``report()``."""
 
     def __init__(self, path: str | Path, rank: int = 0):
         self.path = Path(path)
@@ -90,6 +90,14 @@ class Run:
         """The particle frames in step order, read one at a time (``frame.step``, ``frame.label``, ``frame.data``)."""
         for ref in self.folder.frames:
             yield ref.read()
+
+    def universe(self):
+        """The run as an MDAnalysis ``Universe`` (particles as atoms with radii and types, the specimen's
+        bonds as topology, the frames as trajectory; lengths in mm, time in ms): see
+        ``cdem.postproc.universe``."""
+        from cdem.postproc.universe import universe  # noqa: PLC0415  (MDAnalysis, only when asked for)
+
+        return universe(self.path)
 
     def report(self) -> dict[str, Any]:
         """Write the folder's report (figures, report.md, report.html); returns the summary."""

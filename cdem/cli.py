@@ -9,6 +9,7 @@ and a mistyped flag load neither the engine nor the plotting libraries.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -212,8 +213,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 def command_reference(width: int = 100) -> str:
     """README's "Command reference": every subcommand's --help at ``width`` columns."""
-    import os  # noqa: PLC0415
-
     old = os.environ.get("COLUMNS")
     os.environ["COLUMNS"] = str(width)  # argparse wraps to the terminal's width
     try:
@@ -238,7 +237,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: invalid case file\n{exc}", file=sys.stderr)
         return 2
     except RunInterrupted as exc:
-        print(str(exc), file=sys.stderr)
+        if os.environ.get("PMI_RANK", "0") == "0":  # under mpiexec every rank stops; one says so
+            print(str(exc), file=sys.stderr)
         return 130
     except CdemError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -52,12 +52,15 @@ def _sphere(args) -> int:
 
 
 def _vtk(args) -> int:
+    from cdem.postproc.paraview_state import STATE_SCRIPT  # noqa: PLC0415
     from cdem.postproc.vtk_export import export_vtk, render_picture  # noqa: PLC0415
 
     out = Path(args.out) if args.out else RunPaths(Path(args.folder)).analysis("vtk")
     files = export_vtk(args.folder, out)
     pic = render_picture(args.folder, None, out / "particles_end.png", vdir=out)
-    print(f"{out}: " + ", ".join(f.name for f in files) + f"; picture {pic.name}")
+    print(f"{out}: " + ", ".join(f.name for f in files if f.name != STATE_SCRIPT) + f"; picture {pic.name}")
+    print(f"ParaView state script: {out / STATE_SCRIPT}")
+    print(f"  open it: cd {out} && paraview --script={STATE_SCRIPT}  (or File > Load State in ParaView)")
     return 0
 
 
@@ -146,9 +149,12 @@ def add_commands(sub) -> None:
     sp.add_argument("--name", default="", help="name in the output files (default 'cli')")
     sp.add_argument("--out", help=_out_help("analysis/sphere_<name>/"))
     sp.set_defaults(func=_sphere)
-    vt = sub.add_parser("vtk", help="VTK series (.vtp + .pvd) of a run folder for ParaView, and a picture",
+    vt = sub.add_parser("vtk", help="VTK series (.vtp + .pvd) of a run folder, a ParaView state script to open "
+                                    "them, and a picture",
                         description="Particles, bonds and cracks of every frame as VTK PolyData with .pvd series "
-                                    "files for ParaView, the walls, and an offscreen picture of the last frame.")
+                                    "files for ParaView, the walls, a ParaView Python state script "
+                                    "(open_in_paraview.py: spheres coloured by displacement, cracks by failure "
+                                    "mode) that opens them, and an offscreen picture of the last frame.")
     vt.add_argument("folder", help=FOLDER_HELP)
     vt.add_argument("--out", help=_out_help("analysis/vtk/"))
     vt.set_defaults(func=_vtk)

@@ -1,4 +1,4 @@
-"""``cdem`` subcommands that run many cases: rate-study, sweep, calibrate, recheck.
+"""``cdem`` subcommands that run many cases or big ones: rate-study, sweep, calibrate, recheck, submit.
 
 Each subcommand imports what it runs inside its function (the function-local imports): `cdem --help`
 and a mistyped flag load neither the engine nor the plotting libraries.
@@ -81,6 +81,22 @@ def _recheck(args) -> int:
     return 1 if failed else 0
 
 
+def _submit(args) -> int:
+    from cdem.submit import BatchJob, parse_time, sbatch, write_script  # noqa: PLC0415
+
+    out = Path(args.out or str(Path("runs") / Path(args.case).stem)).resolve()
+    job = BatchJob(Path(args.case).resolve(), out, args.nodes, args.tasks_per_node, parse_time(args.time),
+                   args.partition, args.account)
+    path = write_script(job, Path(args.script) if args.script else None)
+    print(f"{path}: Slurm batch script, {job.ranks} MPI ranks ({job.nodes} node(s) x {job.tasks_per_node}); "
+          f"run folder {out}")
+    if args.now:
+        print(f"submitted: job {sbatch(path)} (output in {out}/slurm-<job id>.out)")
+    else:
+        print(f"submit it with: sbatch {path}")
+    return 0
+
+
 def add_commands(sub) -> None:
     """The study subcommands on ``sub`` (argparse subparsers)."""
     rs = sub.add_parser("rate-study", help="run a case at several loading rates and compare the peaks",
@@ -144,3 +160,18 @@ def add_commands(sub) -> None:
     add_ranks(rc, "per run (the calibration ran on 1)")
     add_progress(rc)
     rc.set_defaults(func=_recheck)
+    sb = sub.add_parser("submit", help="write (and with --now submit) a Slurm batch script of one big run",
+                        description="Write a Slurm batch script that runs the case on --nodes x --tasks-per-node MPI "
+                                    "ranks, checkpoints, stops at a checkpoint before the time limit and requeues "
+                                    "itself to resume (`cdem run --resume`).")
+    sb.add_argument("case", help=CASE_HELP)
+    sb.add_argument("--nodes", type=count, required=True, help="nodes (1 to 1024)")
+    sb.add_argument("--tasks-per-node", type=count, required=True, help="MPI ranks per node (one core each)")
+    sb.add_argument("--time", required=True, metavar="HH:MM",
+                    help="wall-time limit of one job: HH:MM (hours:minutes), HH:MM:SS, D-HH:MM or MM")
+    sb.add_argument("--partition", help="Slurm partition (default the cluster's)")
+    sb.add_argument("--account", help="Slurm account to charge (default the user's)")
+    add_out(sb, "run folder", "runs/<case file's name>")
+    sb.add_argument("--script", help="where to write the script (default RUN/submit.slurm)")
+    sb.add_argument("--now", action="store_true", help="submit it with sbatch as well")
+    sb.set_defaults(func=_submit)

@@ -5,7 +5,8 @@ platens as surfaces; ``.pvd`` files tie the frames into time series. Also an off
 Files go to ``<run>/vtk/``: particles_<step>.vtp for every frame; bonds_<step>.vtp and
 cracks_<step>.vtp for the labelled frames (initial, peak, final: a bond network of a million lines
 per frame would not fit on a disk); cracks_all.vtp (every crack with the step it broke); walls.vtp;
-particles.pvd, bonds.pvd, cracks.pvd. Lengths in m.
+particles.pvd, bonds.pvd, cracks.pvd; open_in_paraview.py, a ParaView Python state script that opens
+them (postproc/paraview_state.py). Lengths in m.
 """
 
 from __future__ import annotations
@@ -20,10 +21,12 @@ from cdem.bond_states import MODES
 from cdem.io import write_text
 
 from .fragments import bond_break_steps, fragment_labels, id_lookup, rows_of_pairs
+from .paraview_state import write_state_script
 from .run_folder import RunFolder
 
 DISK_SIDES = 8
 MAX_PICTURE_CRACKS = 20_000  # the picture draws at most this many cracks (an even sample)
+MODE_NAMES = (*MODES, "unknown")  # the failure mode code of a crack is its position here
 
 
 def _vtk():
@@ -128,8 +131,8 @@ def cracks_polydata(cracks):
     _add_array(ns, cd, "dip", cracks["dip_deg"].to_numpy() if m else np.empty(0))
     _add_array(ns, cd, "dip_direction", cracks["dip_direction_deg"].to_numpy() if m else np.empty(0))
     if "mode" in cracks:
-        # failure mode code: 0 tension, 1 shear, 2 bending, 3 twisting, 4 unknown (cdem.bond_states.MODES)
-        codes = pd.Categorical(cracks["mode"], categories=[*MODES, "unknown"]).codes.astype(np.int8)
+        # failure mode code: 0 tension, 1 shear, 2 bending, 3 twisting, 4 unknown (MODE_NAMES)
+        codes = pd.Categorical(cracks["mode"], categories=MODE_NAMES).codes.astype(np.int8)
         _add_array(ns, cd, "mode", codes if m else np.empty(0, dtype=np.int8))
     return poly
 
@@ -186,6 +189,7 @@ class VtkSeries:
         self.lookup = id_lookup(self.ids_ini)
         self.series: dict[str, list[tuple[float, str]]] = {"particles": [], "bonds": [], "cracks": []}
         self.seen: set[int] = set()
+        self.displacement_max = 0.0  # m, over every frame: the colour range of the state script
 
     def add(self, ref, frame, intact: np.ndarray) -> None:
         """One frame: particles, its intact bonds and the cracks so far."""
@@ -209,7 +213,11 @@ class VtkSeries:
                  ("cracks", lambda: cracks_polydata(run.cracks[run.cracks["step"] <= ref.step]))]
         for name, make in polys:
             fname = f"{name}_{ref.step}.vtp"
-            _write(self.vtk, make(), self.out / fname)
+            poly = make()
+            if name == "particles":
+                disp = poly.GetPointData().GetArray("displacement")
+                self.displacement_max = max(self.displacement_max, disp.GetMaxNorm() if disp.GetNumberOfTuples() else 0.0)
+            _write(self.vtk, poly, self.out / fname)
             self.series[name].append((t, fname))
 
     def finish(self) -> list[Path]:
@@ -224,7 +232,20 @@ class VtkSeries:
         if walls is not None:
             _write(self.vtk, walls, self.out / "walls.vtp")
             written.append(self.out / "walls.vtp")
+        written.append(self.state_script(walls is not None))
         return written
+
+    def state_script(self, walls: bool) -> Path:
+        """open_in_paraview.py: the particles, the cracks (where there are any), the walls."""
+        run, cracks = self.run, self.run.cracks
+        modes = None
+        if "mode" in cracks:
+            codes = np.unique(pd.Categorical(cracks["mode"], categories=MODE_NAMES).codes)
+            modes = {int(c): MODE_NAMES[c] for c in codes if c >= 0}  # the codes of cracks_polydata
+        return write_state_script(
+            self.out, title=run.case.meta.name, n_particles=len(self.ids_ini), displacement_max=self.displacement_max,
+            time_in_seconds="time_s" in run.history, bonds=bool(self.series["bonds"]), cracks=len(cracks) > 0,
+            crack_modes=modes, walls=("rollers" if run.case.rollers else "platens") if walls else None)
 
 
 def export_vtk(folder: str | Path, out: Path | None = None) -> list[Path]:

@@ -25,7 +25,7 @@ import cdem
 
 BASE = {"cdem", "cdem.errors", "cdem.io", "cdem.paths", "cdem.folder", "cdem.bond_states", "cdem.records"}
 APPLICATION = {"cdem.api", "cdem.cli", "cdem.cli_args", "cdem.cli_analysis", "cdem.cli_studies", "cdem.runner", "cdem.report",
-               "cdem.sweep", "cdem.executors", "cdem.scatter", "cdem.calibrate", "cdem.calibration_files",
+               "cdem.sweep", "cdem.executors", "cdem.scatter", "cdem.submit", "cdem.calibrate", "cdem.calibration_files",
                "cdem.calibration_record", "cdem.rate_study"}
 RANK = {"base": 0, "model": 1, "run": 2, "postproc": 2, "labtests": 3, "application": 4}
 
