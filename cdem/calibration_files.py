@@ -83,4 +83,33 @@ def calibration_report(rec: dict) -> str:
         lines += ["", "The initial secant is at 40 % of the peak (the E above); for C30/37 concrete EN 1992-1-1 Table 3.1 "
                   "gives a secant at the peak of about 0.52 of it (fcm 38 MPa / strain 2.2e-3 / Ecm 33 GPa) and a strain "
                   "at the peak of 2.2e-3."]
+    lines += scatter_lines(rec.get("scatter", {}), rec["rve"])
     return "\n".join(lines) + "\n"
+
+
+# the headline figures of a virtual test in the record's scatter table: (summary key, name, factor, unit)
+SCATTER_FIGURES = (("peak_stress_Pa", "strength", 1e-6, "MPa"), ("secant_modulus_Pa", "E", 1e-9, "GPa"),
+                   ("poisson_ratio", "nu", 1.0, ""), ("strain_at_peak", "strain at peak", 1e3, "per mille"),
+                   ("n_broken_end", "broken bonds at the end", 1.0, ""))
+
+
+def scatter_lines(scatter: dict, rve: dict) -> list[str]:
+    """The record's scatter between specimens (seed studies of its virtual tests), as markdown lines."""
+    if not scatter:
+        return []
+    lines = ["", f"Scatter between specimens of the calibrated concrete on the {rve['diameter_m'] * 1e3:.0f} x "
+             f"{rve['height_m'] * 1e3:.0f} mm calibration cylinder (`cdem sweep CASE --seeds N --record RECORD`; "
+             "one specimen per seed, sample standard deviation):", "",
+             "| test | seeds | figure | mean | std | CV | min | max |", "|---|---|---|---|---|---|---|---|"]
+    for test, entry in scatter.items():
+        seeds = f"{len(entry['seeds'])} ({entry['seeds'][0]}-{entry['seeds'][-1]})"
+        for key, name, factor, unit in SCATTER_FIGURES:
+            r = entry["figures"].get(key)
+            if r is None:
+                continue
+            if key == "peak_stress_Pa":
+                name = {"compression": "fc", "tension": "ft", "brazilian": "splitting ft"}.get(test, name)
+            u = f" {unit}" if unit else ""
+            lines.append(f"| {test} | {seeds} | {name} | {r['mean'] * factor:.4g}{u} | {r['std'] * factor:.3g}{u} | "
+                         f"{r['cv']:.1%} | {r['min'] * factor:.4g} | {r['max'] * factor:.4g} |")
+    return lines

@@ -9,6 +9,8 @@ the specimen fingerprint (a hash of the spheres and bonds actually built) and th
   seed is another specimen of the same concrete) and the micro parameters with the record's.
 - ``recheck``: rerun the record's final compression test and say how far fc and E (and the specimen
   fingerprint) moved; ``cdem recheck`` and a long test use it.
+- ``record_scatter``: the scatter between specimens of one of its virtual tests, from a seed study of
+  that test (``cdem sweep CASE --seeds N --record RECORD``), written into the record.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from cdem.calibrate import virtual_case_data
 from cdem.errors import CdemError
 from cdem.generator.case import specimen_hash
 from cdem.generator.case_file import resolved_case_data
+from cdem.io import write_json, write_text
 from cdem.labtests import parse_case
 from cdem.sweep import Variant, run_variants, set_dotted
 
@@ -133,3 +136,47 @@ def resolve_record_case(record_file: str | Path, rec: dict[str, Any]) -> Path:
         if (parent / given).is_file():
             return parent / given
     raise CdemError(f"{record_file}: its case {rec['case']!r} is not found from here or the record's folders")
+
+
+# the record's name of a virtual test, by the lab test that ran it
+RECORD_TESTS = {"uniaxial_compression": "compression", "uniaxial_tension": "tension", "brazilian": "brazilian"}
+
+
+def record_scatter(record_file: str | Path, sweep_dir: str | Path) -> dict[str, Any]:
+    """Write into the record (JSON and .md) the scatter of a seed study of one of its virtual tests:
+    ``sweep_dir`` is the folder of ``cdem sweep CASE --seeds N``. The study's run on the record's seed
+    must have built the record's specimen (same specimen hash), so the scatter is of the calibrated
+    concrete at the calibration size; returns the record's new ``scatter`` entry."""
+    from cdem.calibration_files import calibration_report  # noqa: PLC0415  (calibration_files imports sweep)
+    from cdem.scatter import SEED_KEY, scatter_rows  # noqa: PLC0415  (scatter draws figures)
+
+    record_file, sweep_dir = Path(record_file), Path(sweep_dir)
+    rec = read_record(record_file)
+    try:
+        study = json.loads((sweep_dir / "sweep.json").read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise CdemError(f"{sweep_dir}: no sweep.json (the folder of `cdem sweep CASE --seeds N`)") from None
+    runs = study["runs"]
+    if not runs or any(set(r["changes"]) != {SEED_KEY} for r in runs):
+        raise CdemError(f"{sweep_dir}: not a seed study of one case (`cdem sweep CASE --seeds N`, without --set)")
+    done = [r for r in runs if r["status"] == "complete"]
+    if not done:
+        raise CdemError(f"{sweep_dir}: no run of the seed study completed")
+    lab = done[0]["summary"]["test"]
+    name = RECORD_TESTS.get(lab)
+    virtual = rec.get("virtual_tests", {}).get(name or "")
+    if virtual is None:
+        raise CdemError(f"{sweep_dir}: a {lab} study, and {record_file} holds no such virtual test "
+                        f"(it holds {', '.join(rec.get('virtual_tests', {})) or 'none'})")
+    same = [r for r in done if r["changes"][SEED_KEY] == virtual["seed"]]
+    if not same or same[0]["summary"].get("specimen_hash") != virtual["specimen_hash"]:
+        got = same[0]["summary"].get("specimen_hash") if same else "no run on that seed"
+        raise CdemError(f"{sweep_dir}: the study's specimen on the record's seed {virtual['seed']} is {got}, the record "
+                        f"calibrated {virtual['specimen_hash']}: not the calibrated concrete on the calibration cylinder")
+    rows = {r["quantity"]: {k: r[k] for k in ("n", "mean", "std", "cv", "min", "max")} for r in scatter_rows(done)}
+    entry = {"seeds": sorted(r["changes"][SEED_KEY] for r in runs), "n_failed": len(runs) - len(done),
+             "case": str(study["case"]), "figures": rows, "toolkit_version": __version__}
+    rec.setdefault("scatter", {})[name] = entry
+    write_json(record_file, rec)
+    write_text(record_file.with_suffix(".md"), calibration_report(rec))
+    return entry

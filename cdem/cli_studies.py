@@ -39,12 +39,21 @@ def _rate_study(args) -> int:
 
 
 def _sweep(args) -> int:
+    from cdem.errors import CdemError  # noqa: PLC0415
     from cdem.sweep import sweep  # noqa: PLC0415
+
+    if args.record and not args.seeds:
+        raise CdemError("--record writes the scatter of a seed study into a calibration record: give --seeds N too")
 
     out = args.out or str(Path("runs") / (Path(args.case).stem + "_sweep"))
     rows = sweep(args.case, args.set, out, jobs=args.jobs, ranks=args.ranks, progress=not args.no_progress,
                  one_at_a_time=args.one_at_a_time, scheduler=args.scheduler, seeds=args.seeds)
     print((Path(out) / "sweep.md").read_text(), end="")
+    if args.record:
+        from cdem.calibration_record import record_scatter  # noqa: PLC0415
+
+        entry = record_scatter(args.record, out)
+        print(f"{args.record}: scatter over {len(entry['seeds'])} seeds written into the record (and its .md)")
     failed = [r for r in rows if r["status"] != "complete"]
     print(f"{len(rows)} runs, {len(failed)} failed; table in {out}/sweep.csv")
     return 1 if failed else 0
@@ -119,6 +128,9 @@ def add_commands(sub) -> None:
                     help="a dotted case key and its values, e.g. bonds.tensile_strength=2e6,4e6 (repeat for a grid)")
     sw.add_argument("--seeds", type=count, metavar="N",
                     help="run on N specimens (meta.seed = the case's seed + 0..N-1) and tabulate their scatter")
+    sw.add_argument("--record", metavar="RECORD",
+                    help="with --seeds: write the scatter into this calibration record (the case must be one of its "
+                         "virtual tests: the same specimen on the record's seed)")
     sw.add_argument("--one-at-a-time", action="store_true",
                     help="the case itself, then each key's values alone (a sensitivity study) instead of the full grid")
     add_out(sw, "parent folder of the runs", "runs/<case>_sweep")

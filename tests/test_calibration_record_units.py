@@ -120,3 +120,44 @@ def test_specimen_fingerprint_sees_one_moved_sphere():
     x2 = x.copy()
     x2[7, 0] += 1e-6
     assert spec(x2).fingerprint() != a.fingerprint()
+
+
+def _seed_study(folder: Path, test: str, hashes: dict[int, str], peaks: dict[int, float]) -> Path:
+    """A seed study's sweep.json as `cdem sweep CASE --seeds N` writes it (its summaries cut to what counts)."""
+    runs = [{"name": f"v{i}", "changes": {"meta.seed": seed}, "status": "complete", "error": None,
+             "summary": {"test": test, "specimen_hash": hashes[seed], "peak_stress_Pa": peaks[seed],
+                         "secant_modulus_Pa": 3e10 + 1e8 * i, "poisson_ratio": 0.2, "n_broken_end": 100 + i}}
+            for i, seed in enumerate(sorted(peaks))]
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "sweep.json").write_text(json.dumps({"case": "cases/calibration/ut_thesis_rve.toml", "runs": runs}))
+    return folder
+
+
+def test_a_seed_study_of_the_records_test_writes_its_scatter_into_the_record(tmp_path):
+    record = tmp_path / "ucs_thesis.calibration.json"
+    shutil.copy(CASES / "calibration" / "ucs_thesis.calibration.json", record)
+    rec = json.loads(record.read_text())
+    tension = rec["virtual_tests"]["tension"]
+    seeds = [tension["seed"] + i for i in range(3)]
+    peaks = dict(zip(seeds, [3.0e6, 2.7e6, 3.3e6]))
+    hashes = {s: (tension["specimen_hash"] if s == tension["seed"] else f"other{s}") for s in seeds}
+    entry = cr.record_scatter(record, _seed_study(tmp_path / "seeds", "uniaxial_tension", hashes, peaks))
+    ft = entry["figures"]["peak_stress_Pa"]
+    assert entry["seeds"] == seeds and ft["n"] == 3 and ft["mean"] == pytest.approx(3.0e6)
+    assert ft["std"] == pytest.approx(3e5) and ft["cv"] == pytest.approx(0.1)  # sample std of 2.7, 3.0, 3.3
+    assert json.loads(record.read_text())["scatter"]["tension"] == json.loads(json.dumps(entry))
+    md = record.with_suffix(".md").read_text()
+    assert "| tension | 3 (10001-10003) | ft | 3 MPa | 0.3 MPa | 10.0% | 2.7 | 3.3 |" in md
+
+
+def test_a_seed_study_of_another_specimen_or_test_is_refused(tmp_path):
+    record = tmp_path / "ucs_thesis.calibration.json"
+    shutil.copy(CASES / "calibration" / "ucs_thesis.calibration.json", record)
+    seed = json.loads(record.read_text())["virtual_tests"]["compression"]["seed"]
+    other = _seed_study(tmp_path / "a", "uniaxial_compression", {seed: "0123456789abcdef"}, {seed: 3e7})
+    with pytest.raises(cr.CdemError, match="not the calibrated concrete on the calibration cylinder"):
+        cr.record_scatter(record, other)
+    bending = _seed_study(tmp_path / "b", "three_point_bending", {seed: "x"}, {seed: 3e7})
+    with pytest.raises(cr.CdemError, match="holds no such virtual test"):
+        cr.record_scatter(record, bending)
+    assert "scatter" not in json.loads(record.read_text())  # nothing written

@@ -20,29 +20,81 @@ def _interval(folder):
     return datetime.fromisoformat(meta["started"]), datetime.fromisoformat(meta["finished"])
 
 
-def test_sweep_of_four_tiny_runs_runs_in_parallel_and_tabulates(tiny_run, tmp_path):
+GRID = ["bonds.tensile_strength=3e6,6e6", "bonds.cohesion=8e6,16e6"]
+
+
+def _sweep_of_four(tiny_run, out, scheduler):
     from cdem.sweep import sweep
 
-    out = tmp_path / "sweep"
     first = out / "ucs_tiny_000"
     first.mkdir(parents=True)
     shutil.copytree(tiny_run.out / "specimen", first / "specimen")  # the session's packing, as a rerun would find it
-    rows = sweep(str(DATA / "ucs_tiny.toml"), ["bonds.tensile_strength=3e6,6e6", "bonds.cohesion=8e6,16e6"], str(out),
-                 jobs=2, progress=False)
+    rows = sweep(str(DATA / "ucs_tiny.toml"), GRID, str(out), jobs=2, progress=False, scheduler=scheduler)
     assert len(rows) == 4 and all(r["status"] == "complete" for r in rows), rows
-    table = pd.read_csv(out / "sweep.csv")
+    return pd.read_csv(out / "sweep.csv")
+
+
+@pytest.fixture(scope="module")
+def local_sweep(tiny_run, tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep_local")
+    return out, _sweep_of_four(tiny_run, out, "local")
+
+
+def test_sweep_of_four_tiny_runs_runs_in_parallel_and_tabulates(local_sweep):
+    out, table = local_sweep
     assert len(table) == 4 and set(table["bonds.tensile_strength"]) == {3e6, 6e6}
     # physics: the strongest bonds carry the highest peak, the weakest the lowest
     by = table.set_index(["bonds.tensile_strength", "bonds.cohesion"])["peak_stress_Pa"]
     assert by[(6e6, 16e6)] > by[(3e6, 8e6)]
     assert by[(6e6, 16e6)] == by.max() and by[(3e6, 8e6)] == by.min()
     # one specimen for all four
-    ref = (first / "specimen" / "specimen.data").read_text()
+    ref = (out / "ucs_tiny_000" / "specimen" / "specimen.data").read_text()
     for name in table["name"]:
         assert (out / name / "specimen" / "specimen.data").read_text() == ref
     # two at a time: some runs overlap in time
     spans = sorted(_interval(out / name) for name in table["name"])
     assert any(b[0] < a[1] for a, b in zip(spans, spans[1:])), spans
+
+
+def test_a_local_dask_cluster_of_two_workers_gives_the_local_results(local_sweep, tiny_run, tmp_path):
+    """Each run is one process on one rank wherever it starts: the same curve to the last digit."""
+    out = tmp_path / "sweep_dask"
+    table = _sweep_of_four(tiny_run, out, "dask")
+    _, local = local_sweep
+    quantities = ["peak_stress_Pa", "secant_modulus_Pa", "poisson_ratio", "strain_at_peak", "broken_fraction_at_peak"]
+    pd.testing.assert_frame_equal(table[["name", *GRID_KEYS, *quantities]], local[["name", *GRID_KEYS, *quantities]],
+                                  check_exact=True)
+    assert json.loads((out / "sweep.json").read_text())["scheduler"] == "dask"
+    for name in table["name"]:  # the whole history, not just the headline figures
+        assert (out / name / "history.csv").read_text() == (local_sweep[0] / name / "history.csv").read_text()
+    # two workers: some runs overlap in time
+    spans = sorted(_interval(out / name) for name in table["name"])
+    assert any(b[0] < a[1] for a, b in zip(spans, spans[1:])), spans
+
+
+GRID_KEYS = [g.split("=")[0] for g in GRID]
+
+
+def test_a_seed_study_tabulates_and_plots_the_scatter_between_specimens(tiny_run, tmp_path):
+    from cdem.sweep import sweep
+
+    out = tmp_path / "seeds"
+    (out / "ucs_tiny_000").mkdir(parents=True)
+    shutil.copytree(tiny_run.out / "specimen", out / "ucs_tiny_000" / "specimen")  # seed 4242: the session's packing
+    rows = sweep(str(DATA / "ucs_tiny.toml"), [], str(out), jobs=2, progress=False, seeds=2)
+    assert [r["meta.seed"] for r in rows] == [4242, 4243] and all(r["status"] == "complete" for r in rows)
+    summaries = [json.loads((out / r["name"] / "summary.json").read_text()) for r in rows]
+    assert summaries[0]["specimen_fingerprint"] != summaries[1]["specimen_fingerprint"]  # two specimens
+    assert summaries[0]["peak_stress_Pa"] == tiny_run.summary["peak_stress_Pa"]  # seed 0 is the case itself
+    scatter = pd.read_csv(out / "scatter.csv").set_index("quantity")
+    assert {"peak_stress_Pa", "secant_modulus_Pa", "poisson_ratio", "strain_at_peak", "n_broken_end"} <= set(scatter.index)
+    peaks = [s["peak_stress_Pa"] for s in summaries]
+    row = scatter.loc["peak_stress_Pa"]
+    assert row["n"] == 2 and row["mean"] == pytest.approx(sum(peaks) / 2)
+    assert row["std"] == pytest.approx(abs(peaks[0] - peaks[1]) / 2 ** 0.5)  # sample std of two values
+    assert row["cv"] == pytest.approx(row["std"] / row["mean"]) and row["cv"] > 0
+    assert (out / "scatter.png").stat().st_size > 10_000
+    assert "## Scatter over 2 seeds (4242, 4243)" in (out / "sweep.md").read_text()
 
 
 def test_virtual_tests_return_their_quantities_with_sign_and_units(tiny_run, tmp_path):
