@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 NP     ?= 2
 
-.PHONY: demo test test-long install liggghts bench bench-speed bench-calibration clean-runs
+.PHONY: demo test test-long install liggghts bench bench-speed bench-scaling bench-calibration clean-runs
 
 install: liggghts $(STAMP)
 
@@ -53,6 +53,10 @@ bench: $(STAMP)
 # about an hour on 2 cores); writes bench/results/speed.md
 bench-speed: $(STAMP)
 	$(BIN)/python bench/bench_speed.py --ranks $(NP)
+
+# strong scaling of the loading stage: one packed specimen on 1 and NP ranks; writes bench/results/scaling.md
+bench-scaling: $(STAMP)
+	$(BIN)/python bench/bench_scaling.py cases/ucs_small_calibrated.toml --ranks 1,$(NP)
 
 # rerun the final compression test of every committed calibration record (fc, E and the specimen against
 # the record; exit 1 when one moved by more than 2 %)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import re
 import statistics
 from pathlib import Path
 from typing import Any
@@ -146,12 +147,20 @@ def plot_scatter(records: list[dict[str, Any]], path: Path) -> None:
         ax.set_title(title_cv if len(groups) == 1 else f"n = {len(values)} per point", fontsize=9)
         ax.set_xlabel("seed (meta.seed)")
         ax.set_ylabel(name)
-        ax.xaxis.get_major_locator().set_params(integer=True)
+        seeds_all = sorted({r["changes"].get(SEED_KEY) for r in done})
+        if len(seeds_all) <= 12:  # every seed named, not an offset axis
+            ax.set_xticks(seeds_all, [str(s) for s in seeds_all], rotation=45 if len(seeds_all) > 6 else 0)
+        else:
+            ax.ticklabel_format(axis="x", useOffset=False, style="plain")
+            ax.xaxis.get_major_locator().set_params(integer=True)
     for ax in list(axes.flat)[len(keys):]:
         ax.set_visible(False)
     if len(groups) > 1:
         axes.flat[0].legend(fontsize=7)
-    fig.suptitle("Scatter between specimens: each seed, the mean (line) and one standard deviation (band)", fontsize=10)
+    s0 = done[0]["summary"]
+    case = re.sub(r"_\d{3}$", "", str(s0.get("case", "")))  # the sweep names its variants CASE_000, ...
+    fig.suptitle(f"{case}, {s0['test'].replace('_', ' ')}: {len(done)} specimens; each seed, the mean "
+                 "(line) and one standard deviation (band)", fontsize=10)
     finish(plt, fig, path)
 
 

@@ -70,8 +70,8 @@ def analysis_markdown(s: dict, compare_figures: list[str] = (), findings: dict[s
                      f"porosity {sp['porosity']:.3f}")
     lines += energy_lines(s, findings)
     lines += ["", f"Frames analysed: {s.get('n_frames')} (dumps/). Tables: cracks.csv / cracks.parquet (one row per crack), "
-              "apertures.csv, sphere_<name>.csv, structure.csv, crack_density.npz; VTK series in vtk/ (open the .pvd "
-              "files in ParaView).", ""]
+              "apertures.csv, sphere_<name>.csv, structure.csv, crack_density.npz; VTK series in vtk/ (in ParaView: "
+              "`paraview --script=open_in_paraview.py` from vtk/).", ""]
     figs = [("cracks_vs_load.png", "load and cumulative cracks"),
             (f"rosette_{s.get('rosette_plane', 'xz')}.png", "rosettes (count)"),
             (f"rosette_{s.get('rosette_plane', 'xz')}_area.png", "rosettes (weighted by crack area)"),

@@ -153,11 +153,12 @@ def test_a_seed_study_of_the_records_test_writes_its_scatter_into_the_record(tmp
 def test_a_seed_study_of_another_specimen_or_test_is_refused(tmp_path):
     record = tmp_path / "ucs_thesis.calibration.json"
     shutil.copy(CASES / "calibration" / "ucs_thesis.calibration.json", record)
-    seed = json.loads(record.read_text())["virtual_tests"]["compression"]["seed"]
+    before = record.read_bytes()
+    seed = json.loads(before)["virtual_tests"]["compression"]["seed"]
     other = _seed_study(tmp_path / "a", "uniaxial_compression", {seed: "0123456789abcdef"}, {seed: 3e7})
     with pytest.raises(cr.CdemError, match="not the calibrated concrete on the calibration cylinder"):
         cr.record_scatter(record, other)
     bending = _seed_study(tmp_path / "b", "three_point_bending", {seed: "x"}, {seed: 3e7})
     with pytest.raises(cr.CdemError, match="holds no such virtual test"):
         cr.record_scatter(record, bending)
-    assert "scatter" not in json.loads(record.read_text())  # nothing written
+    assert record.read_bytes() == before  # nothing written
