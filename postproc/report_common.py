@@ -3,7 +3,6 @@ report.html."""
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +10,7 @@ import numpy as np
 from cdem.io import write_text
 
 from .figures import pyplot as _pyplot
+from .summary import ratio_key
 
 
 def panels(ncols: int):
@@ -101,7 +101,7 @@ def reference_markdown(s: dict, quantities: list[tuple[str, str, str, float]]) -
     lines = ["## Against the dissertation", "", "| | this run | dissertation | ratio |", "|---|---|---|---|"]
     for label, key, unit, scale in quantities:
         if ref.get(key):
-            ratio = ref[re.sub(r"_(Pa|N|m)$", "", key) + "_ratio"]
+            ratio = ref[ratio_key(key)]
             lines.append(f"| {label} | {fmt(s[key], unit, scale)} | {fmt(ref[key], unit, scale)} | {fmt(ratio)} |")
     return lines + [""]
 

@@ -24,13 +24,18 @@ def series(rows: list[dict], *keys: str) -> tuple[np.ndarray, ...]:
     return tuple(np.array([r[k] for r in rows]) for k in keys)
 
 
+def ratio_key(key: str) -> str:
+    """The key of the run's ratio to a reference figure: ``peak_stress_Pa`` -> ``peak_stress_ratio``."""
+    return re.sub(r"_(Pa|N|m)$", "", key) + "_ratio"
+
+
 def against_reference(source: str, measured: dict[str, Any], reference: dict[str, float | None]) -> dict[str, Any]:
     """The case's [reference] figures beside this run's: each reference value and the run's ratio to it
-    (key ``<name without its unit>_ratio``; None where the reference gives no value)."""
+    (key ``ratio_key(key)``; None where the reference gives no value)."""
     out: dict[str, Any] = {"source": source}
     for key, ref in reference.items():
         out[key] = ref
-        out[re.sub(r"_(Pa|N|m)$", "", key) + "_ratio"] = measured[key] / ref if ref else None
+        out[ratio_key(key)] = measured[key] / ref if ref else None
     return out
 
 

@@ -87,9 +87,9 @@ def slurm(tmp_path_factory):
         with single_node_slurm(tmp_path_factory.mktemp("slurm")) as env:
             yield env
     except SlurmUnavailable as exc:
-        if os.environ.get("CI"):
-            pytest.fail(f"CI runs as root with apt: Slurm should start here ({exc})")
-        pytest.skip(str(exc))
+        if os.environ.get("CI") and os.geteuid() == 0 and shutil.which("apt-get"):
+            pytest.fail(f"root with apt-get: the test's own Slurm should install and start here ({exc})")
+        pytest.skip(str(exc))  # no root or no apt: Slurm cannot be set up by a test
 
 
 def _wait(what, ready, timeout):

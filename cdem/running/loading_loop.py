@@ -169,13 +169,13 @@ class LoadingLoop:
             lmp.run_deck(plan.deck, self.deck_file)
             rec = self._recorders(lmp)
             rows = self._first_rows(lmp, rec)
+            peak_idx = int(np.argmax([r[measure.load_key] for r in rows]))
             if self.progress:
                 # the bar's total is the expected stop (cdem.running.progress), updated after every chunk; on resume
                 # it starts where the run is and rates only the steps run since
-                peak_idx = int(np.argmax([r[measure.load_key] for r in rows]))
                 self.bar = tqdm(total=self.estimate.total(rows, peak_idx), unit="step", desc=f"{case.meta.name} loading",
                                 dynamic_ncols=True, initial=rows[-1]["step"] - rows[0]["step"])
-            reason, steps_done, peak = self._chunks(lmp, rows, rec, t0)
+            reason, steps_done, peak = self._chunks(lmp, rows, rec, t0, peak_idx)
             if self.bar is not None:
                 self.bar.total = self.bar.n  # the run is over: 100 %
                 self.bar.close()
@@ -238,11 +238,11 @@ class LoadingLoop:
         measure.resume(lmp, rows[-1])
         return rows
 
-    def _chunks(self, lmp, rows: list[dict], rec: Recorders, t0: float) -> tuple[str, int, float]:
-        """Run chunks until the stop criterion or the travel limit: (stop reason, steps, peak load)."""
+    def _chunks(self, lmp, rows: list[dict], rec: Recorders, t0: float, peak_idx: int) -> tuple[str, int, float]:
+        """Run chunks from ``rows`` (the highest load at ``peak_idx``) until the stop criterion or the travel
+        limit: (stop reason, steps, peak load)."""
         case, plan, measure = self.case, self.plan, self.measure
         key, chunk = measure.load_key, plan.chunk
-        peak_idx = int(np.argmax([r[key] for r in rows]))
         peak = rows[peak_idx][key]
         steps_done = rows[-1]["step"] - rows[0]["step"]
         max_steps, min_peak = measure.max_steps(), measure.min_peak()

@@ -49,15 +49,11 @@ class RunEstimate:
     def _clip(self, done: int, total: float) -> int:
         return int(min(self.ceiling, max(done + 1, total)))
 
-    @staticmethod
-    def _rate_of(rows: list[dict], key: str) -> float:
+    def _rate(self, rows: list[dict]) -> float:
+        """Load per step over ``rows`` (least squares)."""
         steps = [r["step"] for r in rows]
-        loads = [r[key] for r in rows]
+        loads = [r[self.key] for r in rows]
         n = len(rows)
         ms, ml = sum(steps) / n, sum(loads) / n
         var = sum((s - ms) ** 2 for s in steps)
         return sum((s - ms) * (v - ml) for s, v in zip(steps, loads)) / var if var > 0 else 0.0
-
-    def _rate(self, rows: list[dict]) -> float:
-        """Load per step over ``rows`` (least squares)."""
-        return self._rate_of(rows, self.key)
