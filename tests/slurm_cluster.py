@@ -44,6 +44,11 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+def _memory_mb() -> int:
+    """Most of this machine's memory in MB (what a job may ask for with --mem)."""
+    return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**20 * 0.8)
+
+
 def _config(root: Path, host: str, cpus: int, munge_socket: Path) -> str:
     """slurm.conf of one node; credentials live 10 s (Slurm's default 120 s is also how long a requeued
     job waits before it may start again)."""
@@ -57,7 +62,7 @@ def _config(root: Path, host: str, cpus: int, munge_socket: Path) -> str:
         "ProctrackType=proctrack/linuxproc", "TaskPlugin=task/none", "JobAcctGatherType=jobacct_gather/none",
         "SchedulerType=sched/backfill", "SelectType=select/cons_tres", "SelectTypeParameters=CR_Core",
         "MpiDefault=none", "ReturnToService=2",
-        f"NodeName={host} CPUs={cpus} State=UNKNOWN",
+        f"NodeName={host} CPUs={cpus} RealMemory={_memory_mb()} State=UNKNOWN",
         f"PartitionName=debug Nodes={host} Default=YES MaxTime=INFINITE State=UP", ""])
 
 

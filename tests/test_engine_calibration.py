@@ -81,7 +81,13 @@ def test_a_seed_study_tabulates_and_plots_the_scatter_between_specimens(tiny_run
     out = tmp_path / "seeds"
     (out / "ucs_tiny_000").mkdir(parents=True)
     shutil.copytree(tiny_run.out / "specimen", out / "ucs_tiny_000" / "specimen")  # seed 4242: the session's packing
-    rows = sweep(str(DATA / "ucs_tiny.toml"), [], str(out), jobs=2, progress=False, seeds=2)
+    from distributed import LocalCluster
+
+    # the runs go to a running Dask scheduler, given by its address (--scheduler tcp://HOST:PORT)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        rows = sweep(str(DATA / "ucs_tiny.toml"), [], str(out), jobs=2, progress=False, seeds=2,
+                     scheduler=cluster.scheduler_address)
+    assert json.loads((out / "sweep.json").read_text())["scheduler"].startswith("tcp://")
     assert [r["meta.seed"] for r in rows] == [4242, 4243] and all(r["status"] == "complete" for r in rows)
     summaries = [json.loads((out / r["name"] / "summary.json").read_text()) for r in rows]
     assert summaries[0]["specimen_fingerprint"] != summaries[1]["specimen_fingerprint"]  # two specimens

@@ -128,3 +128,28 @@ def test_a_submitted_run_is_stopped_at_a_checkpoint_requeued_and_resumed(slurm, 
     steps = [int(line.split(",")[0]) for line in (out / "history.csv").read_text().splitlines()[1:]]
     resumed_at = int(log.split("resuming from the checkpoint at step ")[1].split()[0])
     assert steps == sorted(set(steps)) and steps[0] < resumed_at < steps[-1]  # one history across the restart
+
+
+@pytest.mark.engine
+def test_a_study_runs_on_dask_jobqueue_workers_in_slurm_jobs(slurm, tiny_run, tmp_path, monkeypatch):
+    """--scheduler slurm: dask-jobqueue submits the worker as a Slurm job; the run it gets is the case
+    itself, so it must give the session's tiny run to the last digit."""
+    import dask
+
+    from cdem.sweep import sweep
+
+    for key, value in slurm.items():
+        monkeypatch.setenv(key, value)  # sbatch and scancel of dask-jobqueue find the test's Slurm
+    out = tmp_path / "study"
+    (out / "ucs_tiny_000").mkdir(parents=True)
+    shutil.copytree(tiny_run.out / "specimen", out / "ucs_tiny_000" / "specimen")
+    config = {"jobqueue.slurm.memory": "1GB", "jobqueue.slurm.walltime": "00:10:00",
+              "jobqueue.slurm.log-directory": str(tmp_path / "worker-logs")}
+    with dask.config.set(config):
+        rows = sweep(str(DATA / "ucs_tiny.toml"), [], str(out), jobs=1, progress=False, seeds=1, scheduler="slurm")
+    assert rows[0]["status"] == "complete", rows
+    summary = json.loads((out / "ucs_tiny_000" / "summary.json").read_text())
+    assert summary["peak_stress_Pa"] == tiny_run.summary["peak_stress_Pa"]
+    assert summary["steps"] == tiny_run.summary["steps"]
+    jobs = subprocess.run(["scontrol", "show", "jobs"], env=slurm, capture_output=True, text=True).stdout
+    assert "JobName=dask-worker" in jobs, jobs  # the worker ran as a Slurm job
