@@ -27,7 +27,7 @@ from cdem.errors import CdemError
 from cdem.generator.case import specimen_hash
 from cdem.generator.case_file import resolved_case_data
 from cdem.io import write_json, write_text
-from cdem.labtests import parse_case
+from cdem.labtests import LAB_TESTS, parse_case
 from cdem.sweep import Variant, run_variants, set_dotted
 
 RECHECK_TOLERANCE = 0.02  # relative change of fc or E beyond which a record no longer holds
@@ -138,9 +138,6 @@ def resolve_record_case(record_file: str | Path, rec: dict[str, Any]) -> Path:
     raise CdemError(f"{record_file}: its case {rec['case']!r} is not found from here or the record's folders")
 
 
-# the record's name of a virtual test, by the lab test that ran it
-RECORD_TESTS = {"uniaxial_compression": "compression", "uniaxial_tension": "tension", "brazilian": "brazilian"}
-
 
 def record_scatter(record_file: str | Path, sweep_dir: str | Path) -> dict[str, Any]:
     """Write into the record (JSON and .md) the scatter of a seed study of one of its virtual tests:
@@ -163,7 +160,8 @@ def record_scatter(record_file: str | Path, sweep_dir: str | Path) -> dict[str, 
     if not done:
         raise CdemError(f"{sweep_dir}: no run of the seed study completed")
     lab = done[0]["summary"]["test"]
-    name = RECORD_TESTS.get(lab)
+    calibration = LAB_TESTS[lab].calibration if lab in LAB_TESTS else None
+    name = calibration.name if calibration is not None else None  # the record's name of the virtual test
     virtual = rec.get("virtual_tests", {}).get(name or "")
     if virtual is None:
         raise CdemError(f"{sweep_dir}: a {lab} study, and {record_file} holds no such virtual test "

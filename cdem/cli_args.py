@@ -86,3 +86,12 @@ def add_scheduler(p: argparse.ArgumentParser) -> None:
                    help="where the runs go: local (this machine's processes, default), dask (a local Dask cluster "
                         "of --jobs workers), tcp://HOST:PORT (a running Dask scheduler; shared files), slurm or pbs "
                         "(dask-jobqueue, --jobs batch jobs of --ranks cores, configured in ~/.config/dask/jobqueue.yaml)")
+
+
+def add_study_flags(p: argparse.ArgumentParser, jobs_default: str = "the machine's cores / ranks",
+                    ranks_per: str = "per run") -> None:
+    """The flags of every command that runs many cases: --jobs, --ranks, --scheduler, --no-progress."""
+    add_jobs(p, jobs_default)
+    add_ranks(p, ranks_per)
+    add_scheduler(p)
+    add_progress(p)

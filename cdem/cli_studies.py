@@ -10,11 +10,10 @@ from pathlib import Path
 
 from cdem.cli_args import (
     CASE_HELP,
-    add_jobs,
     add_out,
     add_progress,
     add_ranks,
-    add_scheduler,
+    add_study_flags,
     count,
     fraction,
     positive_list,
@@ -114,10 +113,7 @@ def add_commands(sub) -> None:
     rs.add_argument("case", help=CASE_HELP)
     rs.add_argument("--factors", default="0.5,1,2", help="velocity multipliers (default 0.5,1,2)")
     add_out(rs, "parent folder of the runs", "runs/<case>_rates")
-    add_jobs(rs)
-    add_ranks(rs)
-    add_scheduler(rs)
-    add_progress(rs)
+    add_study_flags(rs)
     rs.set_defaults(func=_rate_study)
     sw = sub.add_parser("sweep", help="run a grid of case variants, or one case on N seeds, and tabulate the summaries",
                         description="Run every combination of the --set values (or each alone) and tabulate the "
@@ -134,10 +130,7 @@ def add_commands(sub) -> None:
     sw.add_argument("--one-at-a-time", action="store_true",
                     help="the case itself, then each key's values alone (a sensitivity study) instead of the full grid")
     add_out(sw, "parent folder of the runs", "runs/<case>_sweep")
-    add_jobs(sw)
-    add_ranks(sw)
-    add_scheduler(sw)
-    add_progress(sw)
+    add_study_flags(sw)
     sw.set_defaults(func=_sweep)
     ca = sub.add_parser("calibrate", help="fit the bond and contact micro parameters to macro targets",
                         description="Fit the bond and contact micro parameters to E, nu, fc and ft with virtual tests on "
@@ -158,10 +151,7 @@ def add_commands(sub) -> None:
     add_out(ca, "calibration folder", "runs/<case>_calibration")
     ca.add_argument("--case-out", help="where to write the calibrated case (default in the calibration folder)")
     ca.add_argument("--record", help="where to write the record (default calibration.json in --out); its report beside it (.md)")
-    add_jobs(ca, "one per virtual test")
-    add_ranks(ca, "per virtual test")
-    add_scheduler(ca)
-    add_progress(ca)
+    add_study_flags(ca, "one per virtual test", "per virtual test")
     ca.set_defaults(func=_calibrate)
     rc = sub.add_parser("recheck", help="rerun the final compression test of calibration records; exit 1 when fc or E "
                                         "moved by more than 2 %%",

@@ -21,12 +21,13 @@ from concurrent.futures import Executor, ThreadPoolExecutor
 from cdem.errors import CdemError
 
 LOCAL = "local"
-SCHEDULERS = ("local", "dask", "slurm", "pbs", "tcp://HOST:PORT")
+NAMED = (LOCAL, "dask", "slurm", "pbs")  # besides these, any Dask address
+SCHEDULERS = (*NAMED, "tcp://HOST:PORT")
 
 
 def check_scheduler(scheduler: str) -> str:
     """``scheduler`` if it is one the toolkit knows (else CdemError listing the allowed ones)."""
-    if scheduler in ("local", "dask", "slurm", "pbs") or "://" in scheduler:
+    if scheduler in NAMED or "://" in scheduler:
         return scheduler
     raise CdemError(f"--scheduler {scheduler!r}: expected one of {', '.join(SCHEDULERS)}")
 

@@ -94,18 +94,19 @@ def scatter_rows(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return rows
 
 
-def write_scatter(records: list[dict[str, Any]], out: Path) -> list[dict[str, Any]]:
-    """scatter.csv, scatter.md and scatter.png in ``out``; returns the rows."""
+def write_scatter(records: list[dict[str, Any]], out: Path) -> str:
+    """scatter.csv, scatter.md and scatter.png in ``out``; returns scatter.md's text."""
     rows = scatter_rows(records)
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=["variant", "quantity", "n", "n_failed", "mean", "std", "cv", "min", "max"])
     w.writeheader()
     w.writerows(rows)
     write_text(out / "scatter.csv", buf.getvalue())
-    write_text(out / "scatter.md", scatter_markdown(rows, records))
+    markdown = scatter_markdown(rows, records)
+    write_text(out / "scatter.md", markdown)
     if rows:
-        plot_scatter(records, out / "scatter.png")
-    return rows
+        plot_scatter(records, rows, out / "scatter.png")
+    return markdown
 
 
 def scatter_markdown(rows: list[dict[str, Any]], records: list[dict[str, Any]]) -> str:
@@ -120,13 +121,15 @@ def scatter_markdown(rows: list[dict[str, Any]], records: list[dict[str, Any]]) 
     return "\n".join(lines) + "\n"
 
 
-def plot_scatter(records: list[dict[str, Any]], path: Path) -> None:
+def plot_scatter(records: list[dict[str, Any]], rows: list[dict[str, Any]], path: Path) -> None:
     """One panel per headline figure: each seed's value (one marker per grid point), the mean and the
-    band of one standard deviation, the CV in the panel's title."""
+    band of one standard deviation (``rows``: ``scatter_rows(records)``), the CV in the panel's title."""
     plt = pyplot()
     done = [r for r in records if r["status"] == "complete"]
+    stats = {(r["variant"], r["quantity"]): r for r in rows}
     keys = headline_keys(done[0]["summary"])
     groups = sorted({_group(r) for r in done})
+    seeds = sorted({r["changes"].get(SEED_KEY) for r in done})
     ncol = min(3, len(keys))
     nrow = math.ceil(len(keys) / ncol)
     fig, axes = plt.subplots(nrow, ncol, figsize=(4.0 * ncol, 3.2 * nrow), squeeze=False)
@@ -135,21 +138,25 @@ def plot_scatter(records: list[dict[str, Any]], path: Path) -> None:
         name, f = label(key)
         for gi, group in enumerate(groups):
             pts = [(r["changes"].get(SEED_KEY), _number(r["summary"].get(key))) for r in done if _group(r) == group]
-            pts = [(s, v * f) for s, v in pts if v is not None]
-            seeds, values = zip(*pts)
+            xs, values = zip(*[(x, v * f) for x, v in pts if v is not None])
             colour = colours(gi / max(1, len(groups) - 1) * 0.85)
-            mean = statistics.fmean(values)
-            std = statistics.stdev(values) if len(values) > 1 else 0.0
+            row = stats[(group, key)]
+            mean, std = row["mean"] * f, (row["std"] * f if math.isfinite(row["std"]) else 0.0)
             ax.axhspan(mean - std, mean + std, color=colour, alpha=0.15, lw=0)
             ax.axhline(mean, color=colour, lw=1.0)
-            ax.plot(seeds, values, "o", color=colour, label=group or None)
-            title_cv = f"CV {std / abs(mean):.1%} (n = {len(values)})" if mean else f"n = {len(values)}"
-        ax.set_title(title_cv if len(groups) == 1 else f"n = {len(values)} per point", fontsize=9)
+            ax.plot(xs, values, "o", color=colour, label=group or None)
+        counts = sorted({stats[(g, key)]["n"] for g in groups})
+        if len(groups) == 1:
+            row = stats[(groups[0], key)]
+            ax.set_title(f"CV {row['cv']:.1%} (n = {row['n']})" if math.isfinite(row["cv"]) else f"n = {row['n']}",
+                         fontsize=9)
+        else:
+            n_text = str(counts[0]) if len(counts) == 1 else f"{counts[0]} to {counts[-1]}"
+            ax.set_title(f"n = {n_text} per point", fontsize=9)
         ax.set_xlabel("seed (meta.seed)")
         ax.set_ylabel(name)
-        seeds_all = sorted({r["changes"].get(SEED_KEY) for r in done})
-        if len(seeds_all) <= 12:  # every seed named, not an offset axis
-            ax.set_xticks(seeds_all, [str(s) for s in seeds_all], rotation=45 if len(seeds_all) > 6 else 0)
+        if len(seeds) <= 12:  # every seed named, not an offset axis
+            ax.set_xticks(seeds, [str(x) for x in seeds], rotation=45 if len(seeds) > 6 else 0)
         else:
             ax.ticklabel_format(axis="x", useOffset=False, style="plain")
             ax.xaxis.get_major_locator().set_params(integer=True)

@@ -289,8 +289,7 @@ def sweep(case_file: str, sets: list[str], out: str, jobs: int | None = None, ra
     if analysis is not None:  # the test's own analysis across the sweep (a triaxial sweep: Mohr-Coulomb)
         extra += analysis([r["summary"] for r in records if r["status"] == "complete"], out_dir)
     if seeds is not None:
-        write_scatter(records, out_dir)
-        extra.append((out_dir / "scatter.md").read_text())
+        extra.append(write_scatter(records, out_dir))
     if extra:
         write_text(out_dir / "sweep.md", (out_dir / "sweep.md").read_text() + "\n" + "\n".join(extra) + "\n")
     write_json(out_dir / "sweep.json", {"case": str(case_file), "grid": grid, "runs": records,

@@ -113,7 +113,7 @@ class RunFolderReader(ReaderBase):
     @store_init_arguments
     def __init__(self, filename, convert_units: bool = False, **kwargs):
         super().__init__(filename, convert_units=convert_units, **kwargs)
-        run = RunFolder(filename)
+        run = self.run = RunFolder(filename)
         frames = distinct_frames(run.frames)
         if not frames:
             raise RunFolderError(f"{run.path / 'dumps'}: no atoms.*.dump frames")
@@ -219,7 +219,7 @@ def universe(folder: str | Path) -> mda.Universe:
     the run), naming the frame, and when a bond or atom of the data file does not match the frames.
     """
     reader = RunFolderReader(str(folder))
-    run = RunFolder(folder)
+    run = reader.run
     first, reader._first = reader._first, None
     ids = reader.ids
     n = reader.n_atoms

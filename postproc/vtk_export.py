@@ -29,6 +29,11 @@ MAX_PICTURE_CRACKS = 20_000  # the picture draws at most this many cracks (an ev
 MODE_NAMES = (*MODES, "unknown")  # the failure mode code of a crack is its position here
 
 
+def mode_codes(modes) -> np.ndarray:
+    """The failure-mode codes (positions in MODE_NAMES; -1 for a name not there) of a column of mode names."""
+    return pd.Categorical(modes, categories=MODE_NAMES).codes.astype(np.int8)
+
+
 def _vtk():
     import vtk  # noqa: PLC0415  (vtk, only where VTK is written)
     from vtk.util import numpy_support  # noqa: PLC0415  (vtk, only where VTK is written)
@@ -132,7 +137,7 @@ def cracks_polydata(cracks):
     _add_array(ns, cd, "dip_direction", cracks["dip_direction_deg"].to_numpy() if m else np.empty(0))
     if "mode" in cracks:
         # failure mode code: 0 tension, 1 shear, 2 bending, 3 twisting, 4 unknown (MODE_NAMES)
-        codes = pd.Categorical(cracks["mode"], categories=MODE_NAMES).codes.astype(np.int8)
+        codes = mode_codes(cracks["mode"])
         _add_array(ns, cd, "mode", codes if m else np.empty(0, dtype=np.int8))
     return poly
 
@@ -240,7 +245,7 @@ class VtkSeries:
         run, cracks = self.run, self.run.cracks
         modes = None
         if "mode" in cracks:
-            codes = np.unique(pd.Categorical(cracks["mode"], categories=MODE_NAMES).codes)
+            codes = np.unique(mode_codes(cracks["mode"]))
             modes = {int(c): MODE_NAMES[c] for c in codes if c >= 0}  # the codes of cracks_polydata
         return write_state_script(
             self.out, title=run.case.meta.name, n_particles=len(self.ids_ini), displacement_max=self.displacement_max,
