@@ -88,7 +88,8 @@ def calibration_report(rec: dict) -> str:
 
 
 # the headline figures of a virtual test in the record's scatter table: (summary key, name, factor, unit)
-SCATTER_FIGURES = (("peak_stress_Pa", "strength", 1e-6, "MPa"), ("secant_modulus_Pa", "E", 1e-9, "GPa"),
+SCATTER_FIGURES = (("peak_stress_Pa", "strength", 1e-6, "MPa"), ("splitting_strength_Pa", "splitting ft", 1e-6, "MPa"),
+                   ("secant_modulus_Pa", "E", 1e-9, "GPa"),
                    ("poisson_ratio", "nu", 1.0, ""), ("strain_at_peak", "strain at peak", 1e3, "per mille"),
                    ("n_broken_end", "broken bonds at the end", 1.0, ""))
 
@@ -108,7 +109,7 @@ def scatter_lines(scatter: dict, rve: dict) -> list[str]:
             if r is None:
                 continue
             if key == "peak_stress_Pa":
-                name = {"compression": "fc", "tension": "ft", "brazilian": "splitting ft"}.get(test, name)
+                name = {"compression": "fc", "tension": "ft"}.get(test, name)
             u = f" {unit}" if unit else ""
             lines.append(f"| {test} | {seeds} | {name} | {r['mean'] * factor:.4g}{u} | {r['std'] * factor:.3g}{u} | "
                          f"{r['cv']:.1%} | {r['min'] * factor:.4g} | {r['max'] * factor:.4g} |")

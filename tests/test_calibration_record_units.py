@@ -122,10 +122,11 @@ def test_specimen_fingerprint_sees_one_moved_sphere():
     assert spec(x2).fingerprint() != a.fingerprint()
 
 
-def _seed_study(folder: Path, test: str, hashes: dict[int, str], peaks: dict[int, float]) -> Path:
+def _seed_study(folder: Path, test: str, hashes: dict[int, str], peaks: dict[int, float],
+                strength: str = "peak_stress_Pa") -> Path:
     """A seed study's sweep.json as `cdem sweep CASE --seeds N` writes it (its summaries cut to what counts)."""
     runs = [{"name": f"v{i}", "changes": {"meta.seed": seed}, "status": "complete", "error": None,
-             "summary": {"test": test, "specimen_hash": hashes[seed], "peak_stress_Pa": peaks[seed],
+             "summary": {"test": test, "specimen_hash": hashes[seed], strength: peaks[seed],
                          "secant_modulus_Pa": 3e10 + 1e8 * i, "poisson_ratio": 0.2, "n_broken_end": 100 + i}}
             for i, seed in enumerate(sorted(peaks))]
     folder.mkdir(parents=True, exist_ok=True)
@@ -162,3 +163,19 @@ def test_a_seed_study_of_another_specimen_or_test_is_refused(tmp_path):
     with pytest.raises(cr.CdemError, match="holds no such virtual test"):
         cr.record_scatter(record, bending)
     assert record.read_bytes() == before  # nothing written
+
+
+def test_a_brazilian_study_goes_under_the_records_brazilian_test(tmp_path):
+    """The record names virtual tests by the lab test's calibration name ("brazilian" for brazilian_splitting)."""
+    record = tmp_path / "ucs_thesis.calibration.json"
+    rec = json.loads((CASES / "calibration" / "ucs_thesis.calibration.json").read_text())
+    rec["virtual_tests"]["brazilian"] = dict(rec["virtual_tests"]["tension"])
+    record.write_text(json.dumps(rec))
+    seed, spec = rec["virtual_tests"]["brazilian"]["seed"], rec["virtual_tests"]["brazilian"]["specimen_hash"]
+    entry = cr.record_scatter(record, _seed_study(tmp_path / "s", "brazilian_splitting", {seed: spec, seed + 1: "x"},
+                                                  {seed: 2.8e6, seed + 1: 3.0e6}, "splitting_strength_Pa"))
+    scatter = json.loads(record.read_text())["scatter"]
+    assert set(scatter) == {"brazilian", *rec.get("scatter", {})}  # added beside the record's other studies
+    assert all(scatter[k] == v for k, v in rec.get("scatter", {}).items())
+    assert entry["figures"]["splitting_strength_Pa"]["mean"] == pytest.approx(2.9e6)
+    assert "| brazilian | 2 (10001-10002) | splitting ft | 2.9 MPa |" in record.with_suffix(".md").read_text()
