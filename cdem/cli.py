@@ -48,6 +48,7 @@ def _concrete_lines(case) -> list[str]:
     """What `cdem validate` says of the grading, the contacts and the bonds."""
     from cdem.generator.case_geometry import specimen_volume  # noqa: PLC0415
     from cdem.generator.grading import particle_counts, size_bins  # noqa: PLC0415
+    from cdem.generator.micro import SOFTENING_K  # noqa: PLC0415
 
     g = case.grading
     bins = size_bins(g.sieve_sizes, g.passing, g.d_min)
@@ -58,12 +59,17 @@ def _concrete_lines(case) -> list[str]:
     lines.append(f"  contacts   : E* {case.contact_modulus:.3g} Pa, kn/ks {case.contact_ratio:.3g}, friction {case.contacts.friction}")
     b = case.bonds
     style = {"bpm": "bpm/rotational", "parallel_bond": "parallel bond (bond style cdem)",
-             "hentz": "Hentz cohesive law (bond style cdem)"}[b.model]
+             "hentz": "Hentz cohesive law (bond style cdem)",
+             "cohesive": "softening parallel bond (bond style cdem)"}[b.model]
     lines.append(f"  bonds      : {style}, gap {b.gap} m, lambda {b.radius_multiplier}, E_b {case.bond_modulus:.3g} Pa, "
                  f"kn/ks {case.bond_ratio:.3g}, sigma_t {b.tensile_strength:.3g} Pa, c {b.cohesion:.3g} Pa, "
                  f"phi {b.friction_angle} deg")
-    if b.model == "parallel_bond":
+    if b.model in ("parallel_bond", "cohesive"):
         lines.append(f"               moment-contribution factor beta {b.beta}")
+    if b.model == "cohesive":
+        w_c = SOFTENING_K[b.law] * b.fracture_energy / b.tensile_strength
+        lines.append(f"               {b.law} softening, G_b {b.fracture_energy:g} J/m^2 of bond area, critical opening "
+                     f"w_c {w_c * 1e6:.3g} um")
     if b.model == "hentz":
         lines.append(f"               softening factor {b.softening_factor}, interaction range {b.interaction_range or 'off'}")
     if b.strength_scatter:

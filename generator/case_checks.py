@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Optional
 
 from cdem.generator.case_geometry import specimen_volume
 from cdem.generator.grading import particle_counts, size_bins
+from cdem.generator.micro import SOFTENING_K
 
 # a loading whose estimated steps to its maximum strain or displacement exceed this is refused: at the
 # 1e5-1e6 particle-steps per second of two cores it would not end within weeks
@@ -36,6 +37,7 @@ def check_case(case: "Case") -> None:
         side = "diameter" if s.shape == "cylinder" else ("width" if s.width == smallest_side else "height")
         if largest >= smallest_side:
             raise ValueError(f"grading.sieve_sizes: largest particle ({largest} m) must be smaller than specimen.{side} ({smallest_side} m)")
+        _check_cohesive(case)
     if case.has_steel and case.steel is None:
         raise ValueError("steel: section required when [reinforcement] has bars or stirrups")
     if case.has_steel and case.has_concrete and case.interface is None:
@@ -73,6 +75,25 @@ def check_case(case: "Case") -> None:
             if abs(sp.centre[k]) >= half[k] and half[k] > 0:
                 raise ValueError(f"spheres[{i}].centre: {axis} = {sp.centre[k]:g} m lies outside the specimen "
                                  f"(|{axis}| must be < {half[k]:g} m)")
+
+
+def _check_cohesive(case: "Case") -> None:
+    """The cohesive bond's critical opening w_c = k G_b / sigma_t must exceed the elastic opening at its strength,
+    sigma_t L / E_b, of its longest bonds (two of the largest particles, L = the largest sieve size): a shorter
+    softening branch would dissipate less than the bond stores, a brittle break in disguise."""
+    b = case.bonds
+    if b.model != "cohesive":
+        return
+    k = SOFTENING_K[b.law]
+    longest = case.grading.sieve_sizes[-1]
+    opening = b.tensile_strength * longest / case.bond_modulus  # m
+    w_c = k * b.fracture_energy / b.tensile_strength
+    if w_c <= opening:
+        least = opening * b.tensile_strength / k
+        raise ValueError(f"bonds.fracture_energy: a critical opening w_c = {k:.3g} G_b / sigma_t = {w_c * 1e6:.3g} um "
+                         f"({b.law} law), not above the elastic opening at the strength of the longest bonds, sigma_t L / E_b "
+                         f"= {opening * 1e6:.3g} um (L = {longest:g} m); allowed: fracture_energy > {least:.3g} J/m^2, "
+                         f"got {b.fracture_energy:g}")
 
 
 def estimated_particles(case: "Case") -> int:

@@ -261,7 +261,7 @@ def _cdem_coeffs(case: Case, strength_factor: float) -> CdemBondCoeffs:
     b = case.bonds
     return CdemBondCoeffs(b.model, case.bond_modulus, case.bond_ratio, b.radius_multiplier, strength_factor * b.tensile_strength,
                           strength_factor * b.cohesion, b.friction_angle, b.beta, case.bond_damping, b.softening_factor,
-                          b.strength_scatter or 0.0, case.meta.seed)
+                          b.strength_scatter or 0.0, case.meta.seed, b.law)
 
 
 def _cdem_kind_coeffs(case: Case, kind: str) -> CdemBondCoeffs:
@@ -278,7 +278,7 @@ def _cdem_interface_coeffs(case: Case) -> CdemBondCoeffs:
     factor and softening) with the [interface] constants, unit radius multiplier."""
     b, f = case.bonds, case.interface
     return CdemBondCoeffs(b.model, f.young_modulus, f.stiffness_ratio, 1.0, f.tensile_strength, f.cohesion,
-                          f.friction_angle, b.beta, f.damping_ratio, b.softening_factor, 0.0, case.meta.seed)
+                          f.friction_angle, b.beta, f.damping_ratio, b.softening_factor, 0.0, case.meta.seed, b.law)
 
 
 def _cdem_steel_coeffs(case: Case) -> CdemBondCoeffs:

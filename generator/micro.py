@@ -182,8 +182,11 @@ def bond_coeffs(ra: float, rb: float, modulus: float, ratio: float, multiplier: 
 
 
 # bond state values the toolkit's bond style keeps per bond (BondCdem::NHIST in cdem/plugin/bond_cdem.h)
-CDEM_BOND_STATE_SIZE = 13
-CDEM_MODEL_CODES = {"parallel_bond": 1, "hentz": 2, "steel": 3}
+CDEM_BOND_STATE_SIZE = 15
+CDEM_MODEL_CODES = {"parallel_bond": 1, "hentz": 2, "steel": 3, "cohesive": 4}
+# the cohesive bond's softening laws (BondCdem::Law) and k of their critical opening w_c = k G_b / sigma_t
+CDEM_LAW_CODES = {None: 0, "linear": 1, "bilinear": 2, "exponential": 3}
+SOFTENING_K = {"linear": 2.0, "bilinear": 5.0, "exponential": math.log(100.0) / 0.99}
 
 
 @dataclass(frozen=True)
@@ -191,7 +194,7 @@ class CdemBondCoeffs:
     """The toolkit's bond style ``cdem`` (one bond type): material constants; the geometry (R, A, I,
     J, L) comes from each bond's own two radii in the engine."""
 
-    model: str  # "parallel_bond" | "hentz" | "steel" (tensile: yield stress, cohesion: shear yield, softening: fracture strain)
+    model: str  # "parallel_bond" | "hentz" | "cohesive" | "steel" (tensile: yield stress, cohesion: shear yield, softening: fracture strain)
     modulus: float  # Pa, E_b
     ratio: float  # kn/ks
     multiplier: float  # lambda
@@ -200,14 +203,16 @@ class CdemBondCoeffs:
     friction_angle: float  # degrees
     moment_factor: float  # beta (parallel bond)
     damping_ratio: float  # normal dashpot, fraction of critical
-    softening: float  # Hentz's softening factor
+    softening: float  # Hentz's softening factor; the cohesive bond's fracture energy G_b (J/m^2)
     scatter: float = 0.0  # coefficient of variation of each bond's strengths
     seed: int = 0  # of the strength draw
+    law: str | None = None  # the cohesive bond's softening law
 
     def args(self) -> list[float]:
-        """bond_coeff arguments: model E krat lambda sigma_t c phi beta zeta softening cv seed."""
+        """bond_coeff arguments: model E krat lambda sigma_t c phi beta zeta softening cv seed law."""
         return [CDEM_MODEL_CODES[self.model], self.modulus, self.ratio, self.multiplier, self.tensile, self.cohesion,
-                self.friction_angle, self.moment_factor, self.damping_ratio, self.softening, self.scatter, self.seed]
+                self.friction_angle, self.moment_factor, self.damping_ratio, self.softening, self.scatter, self.seed,
+                CDEM_LAW_CODES[self.law]]
 
 
 _M64 = (1 << 64) - 1

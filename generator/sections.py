@@ -144,15 +144,18 @@ class Contacts(Section):
                     "concrete contacts, the rolling torque limited to mu_r Fn r_eff; default none")
 
 
-BOND_MODELS = ("bpm", "parallel_bond", "hentz")
+BOND_MODELS = ("bpm", "parallel_bond", "hentz", "cohesive")
+SOFTENING_LAWS = ("linear", "bilinear", "exponential")
 
 
 class Bonds(Section):
     """Concrete bonds. ``model``: "bpm" maps the parallel-bond quantities onto LAMMPS bpm/rotational;
-    "parallel_bond" (PFC's linear parallel bond) and "hentz" (Hentz's cohesive law with softening) run
-    in the toolkit's own bond style (see README, "Bond models")."""
+    "parallel_bond" (PFC's linear parallel bond), "hentz" (Hentz's cohesive law with softening) and
+    "cohesive" (the parallel bond softening with one damage variable after its strength, dissipating
+    ``fracture_energy`` per unit bond area) run in the toolkit's own bond style (see README, "Bond models"
+    and "Fracture")."""
 
-    model: Literal["bpm", "parallel_bond", "hentz"] = "bpm"
+    model: Literal["bpm", "parallel_bond", "hentz", "cohesive"] = "bpm"
     gap: float = Field(ge=0.0, le=0.1, description="m, surface gap within which neighbours are bonded")
     radius_multiplier: float = Field(default=1.0, gt=0.0, le=2.0, description="lambda: R_bond = lambda min(Ra, Rb)")
     young_modulus: Optional[float] = Field(default=None, gt=1e6, le=1e12, description="Pa, bond modulus E_b")
@@ -163,7 +166,15 @@ class Bonds(Section):
                                   description="degrees (pb_fa; Hentz's phi_i); bpm/rotational has no friction term")
     damping_ratio: Optional[float] = Field(default=None, ge=0.0, lt=1.0, description="defaults to contacts.damping_ratio")
     moment_factor: Optional[float] = Field(default=None, ge=0.0, le=1.0,
-                                           description="beta (pb_mcf), parallel_bond only; default 1")
+                                           description="beta (pb_mcf), parallel_bond and cohesive; default 1")
+    fracture_energy: Optional[float] = Field(
+        default=None, gt=0.0, le=1e6,
+        description="J/m^2 of bond area, cohesive only (required there): G_b, the energy the softening branch "
+                    "dissipates in pure tension; the critical opening is w_c = k G_b / sigma_t (k 2 linear, 5 bilinear, "
+                    "4.65 exponential)")
+    softening_law: Optional[Literal["linear", "bilinear", "exponential"]] = Field(
+        default=None, description="cohesive only: the shape of the softening branch; default bilinear (fib Model Code "
+                                  "2010: the traction falls to 0.2 of the strength at w_c / 5, then to 0 at w_c)")
     softening: Optional[float] = Field(default=None, ge=0.0, le=100.0,
                                        description="Hentz's softening factor (D_max = D_eq + (softening + 1) F_max / K_n), hentz only; default 0")
     interaction_range: Optional[float] = Field(default=None, ge=1.0, le=2.0,
@@ -176,10 +187,14 @@ class Bonds(Section):
 
     @model_validator(mode="after")
     def _keys_of_model(self) -> "Bonds":
-        only = {"moment_factor": "parallel_bond", "softening": "hentz", "interaction_range": "hentz"}
-        for key, model in only.items():
-            if getattr(self, key) is not None and self.model != model:
-                raise ValueError(f"{key}: only bonds.model = {model!r} uses it, got model {self.model!r}")
+        only = {"moment_factor": ("parallel_bond", "cohesive"), "softening": ("hentz",), "interaction_range": ("hentz",),
+                "fracture_energy": ("cohesive",), "softening_law": ("cohesive",)}
+        for key, models in only.items():
+            if getattr(self, key) is not None and self.model not in models:
+                names = " or ".join(repr(m) for m in models)
+                raise ValueError(f"{key}: only bonds.model = {names} uses it, got model {self.model!r}")
+        if self.model == "cohesive" and self.fracture_energy is None:
+            raise ValueError("fracture_energy: required for bonds.model = 'cohesive' (J/m^2 of bond area, > 0)")
         if self.strength_scatter and self.model == "bpm":
             raise ValueError("strength_scatter: bpm/rotational has one strength per bond type; use bonds.model = "
                              "\"parallel_bond\" or \"hentz\" for a per-bond scatter")
@@ -191,7 +206,17 @@ class Bonds(Section):
 
     @property
     def softening_factor(self) -> float:
+        """The bond style's 'softening' coefficient: Hentz's factor, or the cohesive bond's G_b (J/m^2)."""
+        if self.model == "cohesive":
+            return float(self.fracture_energy)
         return 0.0 if self.softening is None else self.softening
+
+    @property
+    def law(self) -> str | None:
+        """The cohesive bond's softening law (None for the other models)."""
+        if self.model != "cohesive":
+            return None
+        return self.softening_law or "bilinear"
 
 
 class LiggghtsPacking(Section):

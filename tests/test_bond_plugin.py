@@ -28,8 +28,8 @@ SCRIPT = Path(__file__).parent / "scripts" / "bond_pair_motion.py"
 
 
 def deck(dump: Path, model: int = 1, beta: float = 1.0, softening: float = 0.0, cohesion: float = COHESION,
-         scatter: float = 0.0, seed: int = 0) -> str:
-    coeffs = f"{model} {E} {KRAT} 1.0 {SIGMA_T} {cohesion} {PHI} {beta} 0.0 {softening} {scatter} {seed}"
+         scatter: float = 0.0, seed: int = 0, law: int = 0) -> str:
+    coeffs = f"{model} {E} {KRAT} 1.0 {SIGMA_T} {cohesion} {PHI} {beta} 0.0 {softening} {scatter} {seed} {law}"
     return two_sphere_deck(0.0, 2 * R, coeffs, 1) + f"""
 dump broken all local 1 {dump} f_breaks[*]
 compute bond_local all bond/local engpot
@@ -67,7 +67,7 @@ class Pair:
         from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR
 
         return np.array([self.lmp._lmp.numpy.extract_fix("breaks", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, nrow=k)
-                         for k in range(9)])
+                         for k in range(10)])
 
     def broken_rows(self) -> np.ndarray:
         """Every row the fix published, as dump local wrote them."""
@@ -313,12 +313,12 @@ def _free_pair(model: int, ranks: int, extra: list[str] | None = None, cwd: Path
     return next(line for line in res.stdout.splitlines() if line.startswith("STATE"))
 
 
-@pytest.mark.parametrize("model", [1, 2, 3])
+@pytest.mark.parametrize("model", [1, 2, 3, 4])
 def test_bond_across_two_ranks_matches_one_rank_bit_for_bit(model):
     assert _free_pair(model, 2, ["1000"]) == _free_pair(model, 1, ["1000"])
 
 
-@pytest.mark.parametrize("model", [1, 2, 3])
+@pytest.mark.parametrize("model", [1, 2, 3, 4])
 def test_restart_gives_the_identical_next_1000_steps(tmp_path, model):
     """Run 500 steps and write a restart file; the next 1,000 steps read back from it equal the next
     1,000 steps of the run that carried on (two runs of 500 in the same engine)."""
@@ -391,3 +391,129 @@ def test_steel_breaks_at_its_fracture_strain_not_before(run_pair):
         totals = p.totals()
     assert totals[0] == 1 and totals[1] == 1 and rows[0, 9] == 1  # a tension break
     assert rows[0, 10] == pytest.approx(FY * AREA, rel=1e-5)  # the dump writes 6 digits
+
+
+# ---- cohesive (model 4): the parallel bond softening with one damage variable; softening = G_b (J/m^2) ----
+G_B = 2.0  # J/m^2: w_c = 2 um for the bilinear law, six times the elastic opening at the strength
+LAW_CODES = {"linear": 1, "bilinear": 2, "exponential": 3}
+LAW_K = {"linear": 2.0, "bilinear": 5.0, "exponential": math.log(100.0) / 0.99}
+
+
+def _shape(law: str, x: np.ndarray) -> np.ndarray:
+    """Traction over strength at x = (delta - delta_0) / w_c, the laws' closed forms."""
+    x = np.asarray(x, dtype=float)
+    if law == "linear":
+        return 1.0 - x
+    if law == "bilinear":
+        return np.where(x <= 0.2, 1.0 - 4.0 * x, 0.25 * (1.0 - x))
+    return 100.0 ** (-x)
+
+
+def _cohesive_drive(run_pair, law: str, direction: str, stop_at: float | None = None):
+    """Move sphere 2 along x (opening) or y (slip) 10 steps at a time until the bond breaks (or the
+    relative displacement reaches ``stop_at`` m), recording (displacement, force on 2 along it)."""
+    lmp, p = run_pair(model=4, softening=G_B, law=LAW_CODES[law], beta=0.0)
+    v = 0.05
+    axis = 0 if direction == "x" else 1
+    motion = f"linear {v} 0 0" if direction == "x" else f"linear 0 {v} 0"
+    lmp.command(f"fix pull two move {motion}")
+    curve = [(0.0, 0.0)]
+    u = 0.0
+    w_c = LAW_K[law] * G_B / SIGMA_T
+    while p.totals()[0] == 0 and u < 40 * w_c:
+        lmp.command("run 10")
+        u += 10 * v * DT
+        curve.append((u, -p.force(2)[axis]))
+        if stop_at is not None and u >= stop_at:
+            break
+    return np.array(curve), p, lmp
+
+
+@pytest.mark.parametrize("law", ["linear", "bilinear", "exponential"])
+def test_cohesive_tension_follows_the_law_and_dissipates_its_fracture_energy(run_pair, law):
+    """Pulled apart: elastic to sigma_t A at delta_0 = sigma_t / kn, then F = sigma_t A g((u - delta_0) / w_c)
+    with w_c = k G_b / sigma_t, broken at u = delta_0 + w_c; what it dissipates (softening, plus what is left at
+    the break) is the area under the curve, A (sigma_t delta_0 / 2 + G_b)."""
+    curve, p, lmp = _cohesive_drive(run_pair, law, "x")
+    with lmp:
+        totals = p.totals()
+        rows = p.broken_rows()
+    d0, w_c = SIGMA_T / KN, LAW_K[law] * G_B / SIGMA_T
+    u, f = curve[:, 0], curve[:, 1]
+    assert totals[0] == 1 and totals[1] == 1 and rows[0, 9] == 1  # one break, in tension
+    assert totals[9] == 1  # one bond began to soften
+    # the peak is sigma_t A, sampled every 10 steps: the steepest law falls by at most 5 record / w_c between two
+    assert SIGMA_T * AREA * (1.0 - 5.0 * 10 * 0.05 * DT / w_c) <= f.max() <= SIGMA_T * AREA * (1.0 + 1e-9)
+    soft = (u > d0 * 1.001) & (u < d0 + w_c * 0.999)
+    expected = SIGMA_T * AREA * _shape(law, (u[soft] - d0) / w_c)
+    assert np.abs(f[soft] - expected).max() < 5e-3 * SIGMA_T * AREA
+    elastic = u < d0 * 0.999
+    assert f[elastic] == pytest.approx(KN * AREA * u[elastic], rel=1e-6, abs=1e-9)
+    u_break = d0 + w_c
+    assert curve[-1, 0] == pytest.approx(u_break, abs=20 * 0.05 * DT)  # broke within two records of delta_0 + w_c
+    dissipated = totals[6] + totals[5]  # softening, and what the bond still held at the break
+    assert dissipated == pytest.approx(AREA * (0.5 * SIGMA_T * d0 + G_B), rel=5e-3)
+    if law == "exponential":  # it breaks at 1 % of its strength, releasing what it still holds there
+        assert totals[5] == pytest.approx(0.5 * 0.01 * SIGMA_T * AREA * u_break, rel=2e-2)
+    else:
+        assert totals[5] < 1e-3 * dissipated
+    assert dissipated == pytest.approx(np.trapezoid(f, u), rel=5e-3)
+
+
+def test_cohesive_shear_softens_over_the_same_critical_opening(run_pair):
+    """Slid sideways: elastic to c A at delta_0 = c / ks, then the shear force falls along the bilinear law over
+    the same w_c, and the bond breaks in shear having dissipated A (c delta_0 / 2 + c w_c / 5)."""
+    curve, p, lmp = _cohesive_drive(run_pair, "bilinear", "y")
+    with lmp:
+        totals = p.totals()
+        rows = p.broken_rows()
+    d0, w_c = COHESION / KS, 5.0 * G_B / SIGMA_T
+    u, f = curve[:, 0], curve[:, 1]
+    assert totals[0] == 1 and totals[2] == 1 and rows[0, 9] == 2  # one break, in shear
+    assert f.max() == pytest.approx(COHESION * AREA, rel=5e-3)
+    soft = (u > d0 * 1.002) & (u < d0 + w_c * 0.999)
+    expected = COHESION * AREA * _shape("bilinear", (u[soft] - d0) / w_c)
+    assert np.abs(f[soft] - expected).max() < 1e-2 * COHESION * AREA
+    assert curve[-1, 0] == pytest.approx(d0 + w_c, rel=5e-3)
+    dissipated = totals[6] + totals[5]
+    assert dissipated == pytest.approx(AREA * (0.5 * COHESION * d0 + COHESION * w_c / 5.0), rel=1e-2)
+    assert dissipated == pytest.approx(np.trapezoid(f, u), rel=1e-2)
+
+
+def test_cohesive_unloads_towards_the_origin_keeps_its_damage_and_closes_in_compression(run_pair):
+    """Half-way down the softening branch and pushed back: the force follows the secant to the origin
+    and nothing more is dissipated; pushed past the origin, the closed crack carries the full kn."""
+    d0, w_c = SIGMA_T / KN, 5.0 * G_B / SIGMA_T
+    curve, p, lmp = _cohesive_drive(run_pair, "bilinear", "x", stop_at=d0 + 0.5 * w_c)
+    with lmp:
+        umax, fmax_u = curve[-1]
+        assert 0.1 * SIGMA_T * AREA < fmax_u < 0.2 * SIGMA_T * AREA  # on the second branch
+        dissipated = p.totals()[6]
+        lmp.command("unfix pull")
+        lmp.command("fix push two move linear -0.05 0 0")
+        back = int(round(0.5 * umax / (0.05 * DT)))
+        lmp.command(f"run {back}")
+        u = umax - back * 0.05 * DT
+        assert -p.force(2)[0] == pytest.approx(fmax_u * u / umax, rel=1e-3)
+        assert p.totals()[6] == pytest.approx(dissipated, rel=1e-12)
+        lmp.command(f"run {back + int(round(d0 / (0.05 * DT)))}")  # to -d0: compression
+        u = umax - (2 * back + int(round(d0 / (0.05 * DT)))) * 0.05 * DT
+        assert u < 0 and -p.force(2)[0] == pytest.approx(KN * AREA * u, rel=1e-3)
+        assert p.totals()[0] == 0 and p.totals()[6] == pytest.approx(dissipated, rel=1e-12)
+
+
+def test_cohesive_damage_is_reported_per_bond(run_pair):
+    """compute bond/local b1: the bond's damage D = 1 - (delta_0 / delta) g, 0 before the strength."""
+    d0, w_c = SIGMA_T / KN, 5.0 * G_B / SIGMA_T
+    curve, p, lmp = _cohesive_drive(run_pair, "bilinear", "x", stop_at=0.5 * d0)
+    with lmp:
+        from lammps import LMP_STYLE_LOCAL, LMP_TYPE_VECTOR
+
+        lmp.command("compute damage all bond/local b1")
+        lmp.command("run 0")
+        assert float(np.asarray(lmp._lmp.numpy.extract_compute("damage", LMP_STYLE_LOCAL, LMP_TYPE_VECTOR))[0]) == 0.0
+        lmp.command(f"run {int(round((d0 + 0.1 * w_c - curve[-1, 0]) / (0.05 * DT)))}")
+        lmp.command("run 0")
+        u = d0 + 0.1 * w_c
+        d = float(np.asarray(lmp._lmp.numpy.extract_compute("damage", LMP_STYLE_LOCAL, LMP_TYPE_VECTOR))[0])
+        assert d == pytest.approx(1.0 - d0 / u * (1.0 - 4.0 * 0.1), rel=2e-3)

@@ -123,9 +123,12 @@ def test_bar_specimen_and_deck():
     assert plan.timestep > 0
 
 
-def _placed_tiny_beam_plan():
-    """The tiny beam placed (not packed), one bond, and its loading plan (100 steps a row)."""
+def _placed_tiny_beam_plan(changes: dict | None = None):
+    """The tiny beam placed (not packed), one bond, and its loading plan (100 steps a row); ``changes``:
+    dotted case keys to change first."""
     case = load_case(DATA / "beam_tiny.toml")
+    if changes:
+        case = case.with_changes(changes)
     spec, _, _ = initial_assembly(case)
     spec.bonds = np.array([[0, 1]])
     spec.bond_types = np.array([1])
@@ -145,6 +148,21 @@ def test_bending_deck_seats_rollers_and_measures_each(tmp_path):
     for r in plan.rollers:  # every roller touches the specimen after seating
         assert roller_gap(spec, r["x"], r["z"], r["radius"]) == pytest.approx(0.0, abs=1e-12)
     assert bending_geometry(case)["span_m"] == pytest.approx(0.12) and plan.weight > 0
+
+
+def test_support_rollers_turn_freely_unless_the_case_gives_them_friction():
+    """A laboratory's supports are rollers: no friction there (no horizontal thrust, no arching after the
+    section cracks); the loading roller keeps the contacts' friction; loading.support_friction restores it."""
+    def friction_of(deck: str, name: str) -> float:
+        line = next(ln for ln in deck.splitlines() if ln.startswith(f"fix             {name} all wall/gran/region"))
+        words = line.split()
+        return float(words[words.index("linear_history") + 3])
+
+    case, _, plan = _placed_tiny_beam_plan()
+    assert friction_of(plan.deck, "support1") == 0.0 and friction_of(plan.deck, "support2") == 0.0
+    assert friction_of(plan.deck, "load1") == pytest.approx(case.contacts.friction) and case.contacts.friction > 0
+    _, _, rough = _placed_tiny_beam_plan({"loading.support_friction": 0.4})
+    assert friction_of(rough.deck, "support1") == pytest.approx(0.4)
 
 
 def test_bearing_zones_retype_the_concrete_bonds_under_the_rollers(tmp_path):

@@ -28,7 +28,7 @@ set type 1 density 2500
 pair_style zero {4 * R}
 pair_coeff * *
 plugin load {plugin_path()}
-fix hist all property/atom d2_cdem_hist 26
+fix hist all property/atom d2_cdem_hist 30
 fix breaks all cdem/bond/breaks {publish_every}
 bond_style cdem cdem_hist
 bond_coeff 1 {coeffs}

@@ -12,6 +12,7 @@ from dataclasses import replace
 from typing import ClassVar, Literal
 
 import numpy as np
+from pydantic import Field
 
 from cdem.generator.case import Case
 from cdem.generator.case_geometry import bending_geometry, first_bending_period
@@ -47,6 +48,12 @@ class BendingLoading(Loading):
     shape = "prism"
     on_rollers = True
     loading_rollers: ClassVar[int] = 0  # how many rollers press on the beam
+
+    support_friction: float = Field(
+        default=0.0, ge=0.0, le=10.0,
+        description="friction coefficient between the beam and its support rollers; 0 (default): rollers free to "
+                    "turn, as a laboratory's are, so the supports carry no horizontal thrust (EN 12390-5, RILEM "
+                    "TC 50-FMC); the loading roller(s) keep contacts.friction")
 
     def check_case(self, case: Case) -> None:
         check_rollers(case, self.loading_rollers)
@@ -211,6 +218,7 @@ def plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fil
         settle=settle,
         rollers=rollers,
         wall=wall_ctx(w),
+        support_wall=wall_ctx(replace(w, friction=L.support_friction)),
         gravity=L.gravity,
         g=num(GRAVITY),
         lvdt=lvdt,

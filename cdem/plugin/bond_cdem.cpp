@@ -89,6 +89,26 @@ double hentz_normal(double u, double umax, double kn, double d_el, double d_max,
   return envelope * u / umax;    // secant unloading towards the bonded distance
 }
 
+// the cohesive law's envelope, traction over strength at x = (delta - delta_0) / w_c in [0, 1)
+double softening_shape(int law, double x)
+{
+  switch (law) {
+    case BondCdem::LINEAR: return 1.0 - x;
+    case BondCdem::BILINEAR: return (x <= 0.2) ? 1.0 - 4.0 * x : 0.25 * (1.0 - x);
+    default: return std::pow(100.0, -x);
+  }
+}
+
+// k of w_c = k G_b / sigma_t: the envelope's area over x in [0, 1] is 1 / k
+double softening_factor_k(int law)
+{
+  switch (law) {
+    case BondCdem::LINEAR: return 2.0;
+    case BondCdem::BILINEAR: return 5.0;
+    default: return std::log(100.0) / 0.99;
+  }
+}
+
 // energy (J) Hentz's normal law has dissipated once the opening reached umax
 double hentz_dissipated(double umax, double d_el, double d_max, double fmax)
 {
@@ -103,14 +123,17 @@ double hentz_dissipated(double umax, double d_el, double d_max, double fmax)
 BondCdem::BondCdem(LAMMPS *lmp) :
     Bond(lmp), hist_index(-1), breaks(nullptr), model(nullptr), emod(nullptr), krat(nullptr),
     lambda(nullptr), sigma_t(nullptr), cohesion(nullptr), tan_phi(nullptr), beta(nullptr), zeta(nullptr),
-    softening(nullptr), scatter(nullptr), seed(nullptr), slot_cache(nullptr), nmax_cache(0), cache_lastcall(-1)
+    softening(nullptr), scatter(nullptr), seed(nullptr), law(nullptr), slot_cache(nullptr), nmax_cache(0), cache_lastcall(-1)
 {
   partial_flag = 1;
   writedata = 0;
+  single_extra = 1;    // compute bond/local b1: the bond's damage
+  svector = new double[1];
 }
 
 BondCdem::~BondCdem()
 {
+  delete[] svector;
   memory->destroy(slot_cache);
   if (allocated) {
     memory->destroy(setflag);
@@ -122,6 +145,7 @@ BondCdem::~BondCdem()
     memory->destroy(cohesion);
     memory->destroy(scatter);
     memory->destroy(seed);
+    memory->destroy(law);
     memory->destroy(tan_phi);
     memory->destroy(beta);
     memory->destroy(zeta);
@@ -143,6 +167,7 @@ void BondCdem::allocate()
   memory->create(cohesion, np1, "bond:cohesion");
   memory->create(scatter, np1, "bond:scatter");
   memory->create(seed, np1, "bond:seed");
+  memory->create(law, np1, "bond:law");
   memory->create(tan_phi, np1, "bond:tan_phi");
   memory->create(beta, np1, "bond:beta");
   memory->create(zeta, np1, "bond:zeta");
@@ -157,8 +182,8 @@ void BondCdem::settings(int narg, char **arg)
 
 void BondCdem::coeff(int narg, char **arg)
 {
-  if (narg != 13)
-    error->all(FLERR, "bond_coeff cdem: need T model E krat lambda sigma_t c phi beta zeta softening cv seed, got {} values", narg);
+  if (narg != 14)
+    error->all(FLERR, "bond_coeff cdem: need T model E krat lambda sigma_t c phi beta zeta softening cv seed law, got {} values", narg);
   if (!allocated) allocate();
   int ilo, ihi;
   utils::bounds(FLERR, arg[0], 1, atom->nbondtypes, ilo, ihi, error);
@@ -166,8 +191,13 @@ void BondCdem::coeff(int narg, char **arg)
   int m_model = utils::inumeric(FLERR, arg[1], false, lmp);
   double v[11];
   for (int k = 0; k < 11; k++) v[k] = utils::numeric(FLERR, arg[2 + k], false, lmp);
-  if (m_model != PARALLEL && m_model != HENTZ && m_model != STEEL)
-    error->all(FLERR, "bond_coeff cdem: model must be 1 (parallel bond), 2 (Hentz) or 3 (steel), got {}", m_model);
+  if (m_model != PARALLEL && m_model != HENTZ && m_model != STEEL && m_model != COHESIVE)
+    error->all(FLERR, "bond_coeff cdem: model must be 1 (parallel bond), 2 (Hentz), 3 (steel) or 4 (cohesive), got {}", m_model);
+  const int m_law = utils::inumeric(FLERR, arg[13], false, lmp);
+  if (m_model == COHESIVE && (m_law < LINEAR || m_law > EXPONENTIAL))
+    error->all(FLERR, "bond_coeff cdem: the cohesive model's law must be 1 (linear), 2 (bilinear) or 3 (exponential), got {}", m_law);
+  if (m_model != COHESIVE && m_law != NO_LAW)
+    error->all(FLERR, "bond_coeff cdem: only the cohesive model (4) takes a softening law, got law {} for model {}", m_law, m_model);
   if (v[0] <= 0.0) error->all(FLERR, "bond_coeff cdem: E must be > 0, got {}", v[0]);
   if (v[1] <= 0.0) error->all(FLERR, "bond_coeff cdem: krat must be > 0, got {}", v[1]);
   if (v[2] <= 0.0) error->all(FLERR, "bond_coeff cdem: lambda must be > 0, got {}", v[2]);
@@ -176,6 +206,8 @@ void BondCdem::coeff(int narg, char **arg)
   if (v[6] < 0.0 || v[6] > 1.0) error->all(FLERR, "bond_coeff cdem: beta must be in [0, 1], got {}", v[6]);
   if (v[7] < 0.0 || v[7] >= 1.0) error->all(FLERR, "bond_coeff cdem: zeta must be in [0, 1), got {}", v[7]);
   if (v[8] < 0.0) error->all(FLERR, "bond_coeff cdem: softening must be >= 0, got {}", v[8]);
+  if (m_model == COHESIVE && !(v[8] > 0.0))
+    error->all(FLERR, "bond_coeff cdem: the cohesive model's fracture energy (softening, J/m^2) must be > 0, got {}", v[8]);
   if (m_model == STEEL && !(v[8] > v[3] / v[0]))
     error->all(FLERR, "bond_coeff cdem: steel's fracture strain ({}) must exceed its yield strain f_y / E ({})", v[8], v[3] / v[0]);
   if (v[9] < 0.0 || v[9] > 1.0) error->all(FLERR, "bond_coeff cdem: strength scatter cv must be in [0, 1], got {}", v[9]);
@@ -194,6 +226,7 @@ void BondCdem::coeff(int narg, char **arg)
     softening[i] = v[8];
     scatter[i] = v[9];
     seed[i] = v[10];
+    law[i] = m_law;
     setflag[i] = 1;
   }
 }
@@ -349,7 +382,7 @@ void BondCdem::increment(const BondGeometry &g, double *s) const
     for (int k = 0; k < 3; k++) mbv[k] -= g.kn * g.inertia * dt * (wrel[k] - wt * nrm[k]);
     s[MT] -= g.ks * g.polar * dt * wt;
   }
-  if (model[g.type] != STEEL && g.u > s[UMAX]) s[UMAX] = g.u;
+  if (model[g.type] != STEEL && model[g.type] != COHESIVE && g.u > s[UMAX]) s[UMAX] = g.u;
 }
 
 // force on b (a gets the opposite: N) and the torques about each centre (N m), tallied with the
@@ -364,11 +397,11 @@ void BondCdem::apply_forces(const BondGeometry &g, const double *s, const BondRe
 
   const double fn = -r.tn - s[GN] * g.vn;
   double fb[3], ta[3], tb[3];
-  for (int k = 0; k < 3; k++) fb[k] = fn * g.nrm[k] + fs[k];
+  for (int k = 0; k < 3; k++) fb[k] = fn * g.nrm[k] + r.keep * fs[k];
   cross(g.db, fb, tb);
   cross(g.da, fb, ta);    // torque on a is da x (-fb): subtracted below
   for (int k = 0; k < 3; k++) {
-    const double moment = mbv[k] + s[MT] * g.nrm[k];
+    const double moment = r.keep * (mbv[k] + s[MT] * g.nrm[k]);
     tb[k] += moment;
     ta[k] = -ta[k] - moment;
   }
@@ -546,6 +579,71 @@ BondCdem::BondResponse BondCdem::steel_law(const BondGeometry &g, double *s)
   return r;
 }
 
+// m: the cohesive bond's critical opening w_c = k G_b / (f sigma_t) for strength factor sf
+double BondCdem::critical_opening(int type, double sf) const
+{
+  return softening_factor_k(law[type]) * softening[type] / (sf * sigma_t[type]);
+}
+
+// the cohesive bond's forces and energy from its stored (undamaged) springs and damage, without
+// advancing it: the normal force (tension damaged, compression not), the shear force's and moments'
+// share keep = 1 - D, and the elastic energy it holds (J)
+BondCdem::BondResponse BondCdem::cohesive_state(const BondGeometry &g, const double *s) const
+{
+  BondResponse r;
+  const double d = s[DMG];
+  const double tn0 = g.kn * g.area * g.u;
+  r.keep = 1.0 - d;
+  r.tn = (tn0 > 0.0) ? r.keep * tn0 : tn0;
+  r.fs_mag = r.keep * std::sqrt(dot(&s[FS], &s[FS]));
+  r.mb_mag = r.keep * std::sqrt(dot(&s[MB], &s[MB]));
+  r.mt_mag = r.keep * std::fabs(s[MT]);
+  const double fs2 = dot(&s[FS], &s[FS]), mb2 = dot(&s[MB], &s[MB]), mt2 = s[MT] * s[MT];
+  const double tension = std::max(tn0, 0.0), compression = std::min(tn0, 0.0);
+  r.energy = r.keep * elastic_energy(g, tension, fs2, mb2, mt2) + elastic_energy(g, compression, 0.0, 0.0, 0.0);
+  r.mode = 0;
+  return r;
+}
+
+// cohesive bond: the parallel bond's check starts the softening; the damage follows the largest
+// effective separation along the law's envelope and the bond breaks at the critical opening. The
+// energy dissipated this step, psi_0 dD, is tallied as softening
+BondCdem::BondResponse BondCdem::cohesive_law(const BondGeometry &g, double *s)
+{
+  const int type = g.type;
+  if (g.advance) {
+    const double sf = strength(type, atom->tag[g.a], atom->tag[g.b]);
+    const double tn0 = g.kn * g.area * g.u;
+    const double fs = std::sqrt(dot(&s[FS], &s[FS])), mb = std::sqrt(dot(&s[MB], &s[MB])), mt = std::fabs(s[MT]);
+    const double s_axial = tn0 / g.area, s_bend = beta[type] * mb * g.rbond / g.inertia;
+    const double t_shear = fs / g.area, t_twist = beta[type] * mt * g.rbond / g.polar;
+    const double sigma = s_axial + s_bend, tau = t_shear + t_twist;
+    const double open = std::max(sigma, 0.0) / g.kn, slip = tau / g.ks;    // m
+    const double delta = std::sqrt(open * open + slip * slip);
+    if (s[DELTA0] == 0.0 && (sigma >= sf * sigma_t[type] || tau >= sf * cohesion[type] - s_axial * tan_phi[type])) {
+      s[DELTA0] = std::max(delta, 1e-300);
+      if (g.a < atom->nlocal) breaks->tally(FixCdemBreaks::N_DAMAGED, 1.0);
+    }
+    if (s[DELTA0] > 0.0) {
+      if (delta > s[UMAX]) s[UMAX] = delta;
+      const double x = (s[UMAX] - s[DELTA0]) / critical_opening(type, sf);
+      const double d_old = s[DMG];
+      s[DMG] = std::max(d_old, 1.0 - s[DELTA0] / s[UMAX] * softening_shape(law[type], std::min(x, 1.0)));
+      const double psi0 = elastic_energy(g, std::max(tn0, 0.0), fs * fs, mb * mb, mt * mt);
+      if (g.a < atom->nlocal) breaks->tally(FixCdemBreaks::E_SOFTENING, psi0 * (s[DMG] - d_old));
+      if (x >= 1.0) {
+        BondResponse r = cohesive_state(g, s);
+        if (open >= slip)
+          r.mode = (s_axial >= s_bend) ? TENSION : BENDING;
+        else
+          r.mode = (t_shear >= t_twist) ? SHEAR : TWISTING;
+        return r;
+      }
+    }
+  }
+  return cohesive_state(g, s);
+}
+
 void BondCdem::compute(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
@@ -575,6 +673,7 @@ void BondCdem::compute(int eflag, int vflag)
     switch (model[type]) {
       case PARALLEL: r = parallel_law(g, s); break;
       case HENTZ: r = hentz_law(g, s, umax_old); break;
+      case COHESIVE: r = cohesive_law(g, s); break;
       default: r = steel_law(g, s); break;
     }
 
@@ -607,7 +706,13 @@ double BondCdem::single(int type, double rsq, int i, int j, double &fforce)
   g.u = dist - h[R0];
   const double fs2 = dot(&h[FS], &h[FS]), mb2 = dot(&h[MB], &h[MB]), mt2 = h[MT] * h[MT];
   double tn, energy;
-  if (model[type] == HENTZ) {
+  svector[0] = 0.0;
+  if (model[type] == COHESIVE) {
+    const BondResponse r = cohesive_state(g, h);
+    tn = r.tn;
+    energy = r.energy;
+    svector[0] = h[DMG];
+  } else if (model[type] == HENTZ) {
     const HentzLimits hz = hentz_limits(g, strength(type, atom->tag[i], atom->tag[j]));
     tn = hentz_force(g, h[UMAX], hz);
     energy = hentz_energy(g, tn, fs2);
@@ -625,6 +730,7 @@ void BondCdem::write_restart(FILE *fp)
   write_restart_settings(fp);
   const int np1 = atom->nbondtypes + 1;
   fwrite(&model[1], sizeof(int), np1 - 1, fp);
+  fwrite(&law[1], sizeof(int), np1 - 1, fp);
   for (double *arr : {emod, krat, lambda, sigma_t, cohesion, tan_phi, beta, zeta, softening, scatter, seed})
     fwrite(&arr[1], sizeof(double), np1 - 1, fp);
 }
@@ -636,10 +742,12 @@ void BondCdem::read_restart(FILE *fp)
   const int nt = atom->nbondtypes;
   if (comm->me == 0) {
     utils::sfread(FLERR, &model[1], sizeof(int), nt, fp, nullptr, error);
+    utils::sfread(FLERR, &law[1], sizeof(int), nt, fp, nullptr, error);
     for (double *arr : {emod, krat, lambda, sigma_t, cohesion, tan_phi, beta, zeta, softening, scatter, seed})
       utils::sfread(FLERR, &arr[1], sizeof(double), nt, fp, nullptr, error);
   }
   MPI_Bcast(&model[1], nt, MPI_INT, 0, world);
+  MPI_Bcast(&law[1], nt, MPI_INT, 0, world);
   for (double *arr : {emod, krat, lambda, sigma_t, cohesion, tan_phi, beta, zeta, softening, scatter, seed})
     MPI_Bcast(&arr[1], nt, MPI_DOUBLE, 0, world);
   for (int i = 1; i <= nt; i++) setflag[i] = 1;

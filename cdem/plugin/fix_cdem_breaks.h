@@ -12,6 +12,7 @@
      1 bonds broken  2-5 broken in tension, shear, bending, twisting
      6 energy released at breakage (J)  7 energy dissipated by softening (J)
      8 energy dissipated by the bond dashpots (J)  9 plastic work of the steel bonds (J)
+     10 bonds that began to soften (cohesive model: micro-cracks, broken or not)
 */
 
 #ifndef CDEM_FIX_BREAKS_H
@@ -27,7 +28,7 @@ class FixCdemBreaks : public Fix {
  public:
   static constexpr int NCOLS = 15;
   enum Total { N_BROKEN = 0, N_TENSION, N_SHEAR, N_BENDING, N_TWISTING, E_RELEASED, E_SOFTENING,
-               E_DASHPOT, E_PLASTIC, NTOTALS };
+               E_DASHPOT, E_PLASTIC, N_DAMAGED, NTOTALS };
 
   FixCdemBreaks(class LAMMPS *, int, char **);
   ~FixCdemBreaks() override;

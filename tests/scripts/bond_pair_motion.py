@@ -23,7 +23,10 @@ MODEL, STEPS = int(sys.argv[1]), int(sys.argv[2])
 MODE = sys.argv[3] if len(sys.argv) > 3 else ""
 RESTART = sys.argv[4] if len(sys.argv) > 4 else ""
 
-SETUP = two_sphere_deck(-R, R, f"{MODEL} 30e9 2.4 1.0 5e6 10e6 20 1.0 0.1 1.0 0 0", 10, "processors * 1 1") + """
+# the cohesive bond (model 4) is given a low strength, so that it softens within the run (bilinear law, G_b 1 J/m^2)
+STRENGTH, LAW = ("1e6", 2) if MODEL == 4 else ("5e6", 0)
+SETUP = two_sphere_deck(-R, R, f"{MODEL} 30e9 2.4 1.0 {STRENGTH} 10e6 20 1.0 0.1 1.0 0 0 {LAW}", 10,
+                        "processors * 1 1") + """
 velocity all set 0.0 0.0 0.0
 set atom 1 vx 0.02 vy -0.01 vz 0.005
 set atom 2 vx -0.015 vy 0.02 vz -0.01
@@ -34,7 +37,7 @@ RESUME = f"""
 plugin load {plugin_path()}
 read_restart {RESTART}
 comm_modify vel yes
-fix hist all property/atom d2_cdem_hist 26
+fix hist all property/atom d2_cdem_hist 30
 fix breaks all cdem/bond/breaks 10
 """
 RUN = """
