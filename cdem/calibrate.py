@@ -49,17 +49,25 @@ from cdem.sweep import (
     write_table,
 )
 
-TARGETS = ("E", "nu", "fc", "ft")
-TARGET_RANGE = {"E": (1e8, 1e12), "nu": (0.0, 0.5), "fc": (1e5, 1e9), "ft": (1e4, 1e8)}  # Pa, -, Pa, Pa
-TARGET_UNITS = {"E": "Pa", "nu": "", "fc": "Pa", "ft": "Pa"}
-PARAMS = ("modulus", "stiffness_ratio", "cohesion", "tensile_strength")  # bond micro parameters, in J's column order
-# d log(response) / d log(parameter), rows E, nu, fc, ft (first guess; see the module docstring)
+TARGETS = ("E", "nu", "fc", "ft", "GF")
+TARGET_RANGE = {"E": (1e8, 1e12), "nu": (0.0, 0.5), "fc": (1e5, 1e9), "ft": (1e4, 1e8), "GF": (1.0, 1e4)}
+TARGET_UNITS = {"E": "Pa", "nu": "", "fc": "Pa", "ft": "Pa", "GF": "J/m^2"}
+# bond micro parameters, in J's column order; the fifth, the cohesive bond's fracture energy G_b, only for
+# bonds.model = "cohesive"
+PARAMS = ("modulus", "stiffness_ratio", "cohesion", "tensile_strength", "fracture_energy")
+# d log(response) / d log(parameter), rows E, nu, fc, ft, GF (first guess; see the module docstring): a
+# softening bond raises the strengths a little (measured on the tiny cylinder: ft 2.1 -> 3.4 MPa from G_b 0 to
+# 20 J/m^2) and the direct tension test's fracture energy nearly in proportion to G_b
 INITIAL_SENSITIVITY = np.array([
-    [1.0, -0.15, 0.0, 0.0],
-    [0.0, 0.6, 0.0, 0.0],
-    [0.0, 0.0, 0.7, 0.3],
-    [0.0, 0.0, 0.1, 0.9],
+    [1.0, -0.15, 0.0, 0.0, 0.0],
+    [0.0, 0.6, 0.0, 0.0, 0.0],
+    [0.0, 0.0, 0.7, 0.3, 0.05],
+    [0.0, 0.0, 0.1, 0.9, 0.15],
+    [0.0, 0.0, 0.0, 0.3, 0.8],
 ])
+# the direct tension test measures G_F to this fraction of its peak (the Model Code 2010 law leaves 2 % of G_F
+# below 0.05 ft), within this much grip strain
+GF_STOP_FRACTION, GF_MAX_STRAIN = 0.05, 0.004
 
 
 def parse_targets(text: str) -> dict[str, float]:
@@ -79,24 +87,29 @@ def parse_targets(text: str) -> dict[str, float]:
             raise CdemError(f"--targets: {key} must lie in ({lo:g}, {hi:g}) {TARGET_UNITS[key]}, got {v:g}")
         out[key] = v
     if not out:
-        raise CdemError("--targets: give at least one of E, nu, fc, ft")
+        raise CdemError("--targets: give at least one of E, nu, fc, ft, GF")
     return out
 
 
 # ---- the fitter (no engine) ---------------------------------------------------------------------
-def free_parameter_map(targets: dict[str, float]) -> np.ndarray:
-    """M (4 parameters x n free): log parameters = log start + M z. Each target frees its own group;
-    a lone strength target moves both strengths together."""
+def free_parameter_map(targets: dict[str, float], n_params: int = 4) -> np.ndarray:
+    """M (n_params parameters x n free): log parameters = log start + M z. Each target frees its own group;
+    a lone strength target moves both strengths together; GF frees the fifth parameter, G_b."""
+    if "GF" in targets and n_params < 5:
+        raise CdemError("--targets GF: the fracture energy needs bonds.model = 'cohesive' (its bonds.fracture_energy "
+                        "is what the fit moves)")
     cols = []
     if "E" in targets:
-        cols.append([1, 0, 0, 0])
+        cols.append([1, 0, 0, 0, 0])
     if "nu" in targets:
-        cols.append([0, 1, 0, 0])
+        cols.append([0, 1, 0, 0, 0])
     if "fc" in targets and "ft" in targets:
-        cols += [[0, 0, 1, 0], [0, 0, 0, 1]]
+        cols += [[0, 0, 1, 0, 0], [0, 0, 0, 1, 0]]
     elif "fc" in targets or "ft" in targets:
-        cols.append([0, 0, 1, 1])
-    return np.array(cols, dtype=float).T
+        cols.append([0, 0, 1, 1, 0])
+    if "GF" in targets:
+        cols.append([0, 0, 0, 0, 1])
+    return np.array(cols, dtype=float).T[:n_params]
 
 
 @dataclass
@@ -104,14 +117,15 @@ class SecantFitter:
     """Multivariate secant (Broyden) iteration in log space for responses of ``targets``."""
 
     targets: dict[str, float]
-    start: np.ndarray  # the 4 micro parameters (PARAMS order)
+    start: np.ndarray  # the 4 micro parameters (PARAMS order), or 5 with a cohesive bond's G_b
     max_step: float = 2.0  # largest factor per parameter per iteration
 
     def __post_init__(self):
         self.names = [t for t in TARGETS if t in self.targets]
         rows = [TARGETS.index(t) for t in self.names]
-        self.M = free_parameter_map(self.targets)
-        self.J = INITIAL_SENSITIVITY[rows] @ self.M  # d log y / d z
+        n = len(self.start)
+        self.M = free_parameter_map(self.targets, n)
+        self.J = INITIAL_SENSITIVITY[rows][:, :n] @ self.M  # d log y / d z
         self.log_target = np.log([self.targets[t] for t in self.names])
         self.log_x0 = np.log(self.start)
         self.z = np.zeros(self.M.shape[1])
@@ -228,8 +242,8 @@ def measured_quantities(test: str, summary: dict) -> dict[str, float]:
 
 
 def set_params(data: dict[str, Any], start: dict[str, float], base: dict[str, float], x: np.ndarray) -> None:
-    """Write the 4 micro parameters into a case's TOML: moduli and kn/ks of bonds and contacts scale together
-    (their ratios kept as in the case)."""
+    """Write the 4 micro parameters (5 with a cohesive bond's G_b) into a case's TOML: moduli and kn/ks of bonds
+    and contacts scale together (their ratios kept as in the case)."""
     p = dict(zip(PARAMS, map(float, x)))
     f_mod, f_rat = p["modulus"] / base["modulus"], p["stiffness_ratio"] / base["stiffness_ratio"]
     set_dotted(data, "bonds.young_modulus", _round(start["bond_modulus"] * f_mod))
@@ -238,6 +252,8 @@ def set_params(data: dict[str, Any], start: dict[str, float], base: dict[str, fl
     set_dotted(data, "contacts.stiffness_ratio", _round(start["contact_ratio"] * f_rat))
     set_dotted(data, "bonds.tensile_strength", _round(p["tensile_strength"]))
     set_dotted(data, "bonds.cohesion", _round(p["cohesion"]))
+    if "fracture_energy" in p:
+        set_dotted(data, "bonds.fracture_energy", _round(p["fracture_energy"]))
 
 
 def _round(v: float) -> float:
@@ -295,7 +311,9 @@ class Calibration:
         self.data, self.case = data, case
         self.start = {"bond_modulus": case.bond_modulus, "contact_modulus": case.contact_modulus,
                       "bond_ratio": case.bond_ratio, "contact_ratio": case.contact_ratio}
-        self.x0 = np.array([case.bond_modulus, case.bond_ratio, case.bonds.cohesion, case.bonds.tensile_strength])
+        self.x0 = np.array([case.bond_modulus, case.bond_ratio, case.bonds.cohesion, case.bonds.tensile_strength]
+                           + ([case.bonds.fracture_energy] if case.bonds.model == "cohesive" else []))
+        free_parameter_map(self.targets, len(self.x0))  # a GF target needs the cohesive bond
         self.base = dict(zip(PARAMS, self.x0))
         self.geometry = rve_geometry(case, self.rve)
         if self.strain_rate is not None and not 1e-4 <= self.strain_rate <= 10.0:
@@ -305,6 +323,8 @@ class Calibration:
         tests = ["compression"] if {"E", "nu", "fc"} & set(self.targets) else []
         if "ft" in self.targets or self.ft_test == "both":
             tests += {"direct": ["tension"], "brazilian": ["brazilian"], "both": ["tension", "brazilian"]}[self.ft_test]
+        if "GF" in self.targets and "tension" not in tests:
+            tests.append("tension")  # G_F from direct tension's stress-crack opening curve
         self.tests = tests
 
     def _variants(self, i: int, x: np.ndarray) -> list[Variant]:
@@ -314,6 +334,8 @@ class Calibration:
             d = virtual_case_data(self.data, test, self.geometry, f"{self.case.meta.name}_cal{i:02d}_{test}")
             if test == "compression" and self.strain_rate is not None:
                 d["loading"]["platen_velocity"] = _round(0.5 * self.strain_rate * self.geometry[1])
+            if test == "tension" and "GF" in self.targets:  # the softening curve nearly to its end
+                d["loading"].update(stop_fraction=GF_STOP_FRACTION, max_strain=GF_MAX_STRAIN)
             set_params(d, self.start, self.base, x)
             variants.append(Variant(d["meta"]["name"], d, self.out / f"iter{i:02d}" / test))
         for v in variants:  # every iteration loads the specimens packed in the first one
@@ -364,7 +386,7 @@ class Calibration:
         """The calibrated case and the record of the fit (calibration.json and .md)."""
         name, fixed = self.case.meta.name, self.fixed_values
         fitted = copy.deepcopy(self.data)
-        set_params(fitted, self.start, self.base, np.array([result["params"][p] for p in PARAMS]))
+        set_params(fitted, self.start, self.base, np.array([result["params"][p] for p in PARAMS if p in result["params"]]))
         case_path = Path(self.case_out) if self.case_out else self.out / f"{name}_calibrated.toml"
         record_path = Path(self.record_out) if self.record_out else self.out / "calibration.json"
         write_text(case_path, calibrated_case(self.case_file, case_path, record_path, fitted, fixed, name, self.targets, result))

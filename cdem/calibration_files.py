@@ -17,8 +17,8 @@ def micro_parameters(data: dict[str, Any]) -> dict[str, Any]:
     b, c = data["bonds"], data.get("contacts", {})
     return {"bonds.model": b.get("model", "bpm"), "bonds.young_modulus": b.get("young_modulus"),
             "bonds.stiffness_ratio": b.get("stiffness_ratio"), "bonds.tensile_strength": b["tensile_strength"],
-            "bonds.cohesion": b["cohesion"], "contacts.young_modulus": c.get("young_modulus"),
-            "contacts.stiffness_ratio": c.get("stiffness_ratio")}
+            "bonds.cohesion": b["cohesion"], "bonds.fracture_energy": b.get("fracture_energy"),
+            "contacts.young_modulus": c.get("young_modulus"), "contacts.stiffness_ratio": c.get("stiffness_ratio")}
 
 
 def calibrated_case(case_file: str, case_path: Path, record_path: Path, fitted: dict, fixed: dict, name: str,
@@ -51,17 +51,19 @@ def calibration_report(rec: dict) -> str:
              f"tests {', '.join(rec['rve']['tests'])}; wall time {rec['wall_time_s'] / 60:.1f} min.",
              f"Calibrated case: `{rec['calibrated_case']}`. Command: `{rec.get('command', '')}`.",
              "Every virtual test run: `sweep.csv` / `sweep.md` in this folder.", "",
-             "| iteration | E_b GPa | kn/ks | c MPa | sigma_t MPa | E GPa | nu | fc MPa | ft MPa | fc/ft | max error |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| iteration | E_b GPa | kn/ks | c MPa | sigma_t MPa | G_b J/m^2 | E GPa | nu | fc MPa | ft MPa | fc/ft | G_F N/m "
+             "| max error |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for it in rec["iterations"]:
         p, m = it["params"], it["measured"]
 
         def g(key, scale=1.0, fmt=".3g"):
             return format(m[key] / scale, fmt) if key in m else ""
 
+        gb = format(p["fracture_energy"], ".3g") if "fracture_energy" in p else ""
         lines.append(f"| {it['iteration']} | {p['modulus'] / 1e9:.3g} | {p['stiffness_ratio']:.3g} | {p['cohesion'] / 1e6:.3g} | "
-                     f"{p['tensile_strength'] / 1e6:.3g} | {g('E', 1e9)} | {g('nu')} | {g('fc', 1e6)} | {g('ft', 1e6)} | "
-                     f"{g('fc_over_ft')} | {it['max_abs_error']:.1%} |")
+                     f"{p['tensile_strength'] / 1e6:.3g} | {gb} | {g('E', 1e9)} | {g('nu')} | {g('fc', 1e6)} | {g('ft', 1e6)} | "
+                     f"{g('fc_over_ft')} | {g('GF')} | {it['max_abs_error']:.1%} |")
     lines += ["", "| target | wanted | achieved | error |", "|---|---|---|---|"]
     for k, v in t.items():
         lines.append(f"| {k} | {v:.4g} | {rec['achieved'][k]:.4g} | {rec['relative_errors'][k]:+.1%} |")

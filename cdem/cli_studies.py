@@ -136,7 +136,9 @@ def add_commands(sub) -> None:
                         description="Fit the bond and contact micro parameters to E, nu, fc and ft with virtual tests on "
                                     "a calibration cylinder; writes the calibrated case and its record.")
     ca.add_argument("case", help=CASE_HELP)
-    ca.add_argument("--targets", required=True, help="e.g. E=30e9,nu=0.2,fc=30e6,ft=3e6 (Pa)")
+    ca.add_argument("--targets", required=True,
+                    help="e.g. E=30e9,nu=0.2,fc=30e6,ft=3e6 (Pa); GF=135 (J/m^2, cohesive bonds: direct tension's "
+                         "fracture energy, fitted through bonds.fracture_energy)")
     ca.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="a case key fixed for the calibration, e.g. bonds.moment_factor=0 (repeatable; one value each)")
     ca.add_argument("--start", action="append", default=[], metavar="KEY=VALUE",

@@ -145,7 +145,9 @@ def stiffness_ratio_from_poisson(nu: float) -> float:
 
 # keys added after case hashes were first recorded: at their defaults they leave a case's hash (and
 # its cached specimens and run folders) as it was
-LATER_KEYS = {("loading", "control"): "displacement", ("loading", "stress_rate"): None}
+LATER_KEYS = {("loading", "control"): "displacement", ("loading", "stress_rate"): None,
+              ("bonds", "fracture_energy"): None, ("bonds", "softening_law"): None,
+              ("specimen", "notch_depth"): None, ("specimen", "notch_width"): None}
 
 
 def _hashed_dump(case: Case) -> dict[str, Any]:

@@ -127,6 +127,8 @@ def model_context(case: Case, spec: Specimen, bearing: bool = False) -> tuple[di
     degree = np.bincount(spec.bonds.ravel()).max() if len(spec.bonds) else 1
     ctx = {
         "own_style": own_style,
+        # softening bonds: their damage is dumped with every frame (the crack catalogue's micro-cracks)
+        "cohesive": case.bonds is not None and case.bonds.model == "cohesive",
         "bond_model": " and ".join(m for m in (case.bonds.model if case.bonds is not None else None,
                                                  "steel" if case.has_steel and case.steel_bond == "cdem" else None) if m),
         "plugin_file": PLUGIN_FILE if own_style else "",

@@ -116,10 +116,12 @@ def bond_packed(case: Case, x: np.ndarray, r: np.ndarray, types: np.ndarray, cla
     ``concrete_volume`` (m^3) is the volume the concrete fills, for the porosity. Returns the bonded
     specimen at true density and the part of the packing report that these steps decide.
     """
+    x, r, types = _cut_notch(case, x, r, types, tmap)
     conc = types <= tmap.n_concrete
     nconc = int(conc.sum())
     r, overlap_shrink, z_packed = _remove_overlaps(case, x, r, conc)
     pairs = _bond_pairs(case, x, r, conc, layout, nconc)
+    pairs = pairs[~across_notch(case, x, pairs)]
     # 5. floaters: concrete particles without any partner (the steel is always kept)
     keep = k_core(pairs, len(r), 1) | ~conc
     index = -np.ones(len(r), dtype=int)
@@ -133,6 +135,38 @@ def bond_packed(case: Case, x: np.ndarray, r: np.ndarray, types: np.ndarray, cla
                     steel_density=layout.density if layout is not None else np.empty(0))
     report = _bonding_report(case, spec, conc[keep], nconc, z_packed[keep & conc], overlap_shrink, concrete_volume)
     return spec, report
+
+
+def notch_tip_z(case: Case) -> float | None:
+    """z (m) of the notch's tip (the prism's bottom face + specimen.notch_depth), None without a notch."""
+    s = case.specimen
+    if s.notch_depth is None:
+        return None
+    return -s.height / 2.0 + s.notch_depth
+
+
+def _cut_notch(case: Case, x: np.ndarray, r: np.ndarray, types: np.ndarray, tmap):
+    """The packed assembly without the concrete particles whose centre lies inside the notch (|x| < width / 2,
+    z below the tip), as a saw cut of specimen.notch_width removes them before the bonds are made."""
+    tip = notch_tip_z(case)
+    width = case.specimen.notch_width or 0.0
+    if tip is None or width == 0.0:
+        return x, r, types
+    inside = (np.abs(x[:, 0]) < width / 2.0) & (x[:, 2] < tip) & (types <= tmap.n_concrete)
+    return x[~inside], r[~inside], types[~inside]
+
+
+def across_notch(case: Case, x: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+    """Mask of the pairs (k, 2) whose bond would cross the notch: centres on either side of its middle plane
+    x = 0 (none lies inside a notch of some width: ``_cut_notch``) where the bond passes it below the tip."""
+    tip = notch_tip_z(case)
+    if tip is None or not len(pairs):
+        return np.zeros(len(pairs), dtype=bool)
+    xa, xb = x[pairs[:, 0]], x[pairs[:, 1]]
+    crosses = (xa[:, 0] < 0.0) != (xb[:, 0] < 0.0)
+    dx = np.where(crosses, xb[:, 0] - xa[:, 0], 1.0)
+    z_mid = xa[:, 2] - xa[:, 0] / dx * (xb[:, 2] - xa[:, 2])  # where the bond meets x = 0
+    return crosses & (z_mid < tip)
 
 
 def _remove_overlaps(case: Case, x: np.ndarray, r: np.ndarray, conc: np.ndarray):

@@ -66,6 +66,35 @@ class Specimen(Section):
     length: Optional[float] = Field(default=None, gt=0.0, le=20.0, description="m, along x (prism, bar)")
     width: Optional[float] = Field(default=None, gt=0.0, le=5.0, description="m, along y (prism)")
     height: Optional[float] = Field(default=None, gt=0.0, le=10.0, description="m, along z (cylinder, prism)")
+    notch_depth: Optional[float] = Field(
+        default=None, gt=0.0, le=10.0,
+        description="m (prism): a notch at mid-span (x = 0) rising from the bottom face, cut before bonding (RILEM "
+                    "TC 50-FMC: half the depth); no bond crosses it and no particle centre lies in it")
+    notch_width: Optional[float] = Field(default=None, ge=0.0, le=1.0,
+                                         description="m (prism with a notch): the notch's width along x; default 0 (a saw "
+                                                     "cut: only the bonds across it are left out)")
+
+    @model_validator(mode="after")
+    def _notch(self) -> "Specimen":
+        if self.notch_width is not None and self.notch_depth is None:
+            raise ValueError("notch_width: only a notched prism (specimen.notch_depth) has a notch width")
+        if self.notch_depth is None:
+            return self
+        if self.shape != "prism":
+            raise ValueError(f"notch_depth: only prisms take a notch, got shape {self.shape!r}")
+        if self.height is not None and self.notch_depth >= self.height:
+            raise ValueError(f"notch_depth: must be < specimen.height = {self.height:g} m (a notch through the whole "
+                             f"depth leaves no ligament), got {self.notch_depth:g}")
+        if self.length is not None and self.notch_width is not None and self.notch_width >= self.length / 2.0:
+            raise ValueError(f"notch_width: must be < half the specimen length ({self.length / 2.0:g} m), got {self.notch_width:g}")
+        return self
+
+    @property
+    def ligament(self) -> Optional[float]:
+        """m: the depth above the notch (the height without a notch; None for a shape without height)."""
+        if self.height is None:
+            return None
+        return self.height - (self.notch_depth or 0.0)
 
     @model_validator(mode="after")
     def _keys_for_shape(self) -> "Specimen":

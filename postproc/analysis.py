@@ -37,7 +37,7 @@ def crack_analysis(run: RunFolder, states: list[str], plane: str = "xz", bin_deg
     """Catalogue (cracks.csv, cracks.parquet), rosettes and a stereonet at the given load states, written into
     ``out`` (default the run folder, where the report puts them)."""
     out = _out_folder(run, out)
-    write_catalogue(run.cracks, out)
+    write_catalogue(run.catalogue, out)
     by_state = {s: cracks_at(run, run.step_of(s)) for s in states}
     suffix = "_area" if weighted else ""
     hist = crack_plots.plot_rosettes(by_state, plane, bin_deg, out / f"rosette_{plane}{suffix}.png", weighted,
@@ -197,7 +197,7 @@ def _crack_outputs(run: RunFolder, states: list[str], plane: str) -> dict[str, A
     crack_plots.plot_rosettes({s: cracks_at(run, run.step_of(s)) for s in states}, plane, cr["bin_deg"],
                               run.path / f"rosette_{plane}_area.png", weighted=True, run_name=run.case.meta.name)
     c = run.cracks
-    out: dict[str, Any] = {"n_cracks": int(len(c))}
+    out: dict[str, Any] = {"n_cracks": int(len(c)), "n_microcracks": int(len(run.microcracks))}
     if "mode" in c:
         for mode in (*MODES, "unknown"):
             out[f"n_cracks_{mode}"] = int((c["mode"] == mode).sum())

@@ -1,4 +1,6 @@
-"""The crack catalogue: one row per broken bond (SPEC.md, post-processing).
+"""The crack catalogue: one row per broken bond and, for softening (cohesive) bonds, one per bond that has
+begun to soften without breaking, a micro-crack with its damage D in (0, 1) (the dissertation's
+post-processing; Potyondy and Cundall 2004 for the crack as a broken bond).
 
 A crack sits at the bond's centre when it broke (the engine's record), its unit normal is the branch
 vector between the two centres at bonding (from the initial frame; the particles barely rotate before
@@ -53,6 +55,44 @@ def trace_angle(normals: np.ndarray, plane: str = "xz") -> np.ndarray:
     return np.mod(ang, 180.0)
 
 
+def _pair_geometry(pairs: np.ndarray, initial: pd.DataFrame, radius_multiplier: float, what: str):
+    """For bonds given by atom ids (n, 2): the rows of both atoms in the initial frame, the upward unit
+    normal (the branch vector), dip and dip direction (deg), the bond radius (m) and the bond's point at
+    bonding (m: between the two surfaces, as the bond style places it)."""
+    rows, known = pair_rows(id_lookup(initial["id"].to_numpy()), pairs)
+    if not known.all():
+        missing = pairs[~known][0]
+        raise KeyError(f"{what} {tuple(int(v) for v in missing)}: atom not in the initial frame")
+    xyz = initial[["x", "y", "z"]].to_numpy()
+    rad = initial["radius"].to_numpy()
+    ia, ib = rows[:, 0], rows[:, 1]
+    branch = xyz[ia] - xyz[ib]
+    length = np.linalg.norm(branch, axis=1)
+    unit = branch / np.where(length == 0.0, 1.0, length)[:, None]
+    point = xyz[ib] + (rad[ib] + 0.5 * (length - rad[ia] - rad[ib]))[:, None] * unit
+    normal = unit.copy()
+    normal[normal[:, 2] < 0.0] *= -1.0  # one representative per plane: upward normal
+    dip, direction = dip_and_direction(normal)
+    radius = radius_multiplier * np.minimum(rad[ia], rad[ib])
+    return rows, normal, dip, direction, radius, point
+
+
+def microcrack_catalogue(damage: pd.DataFrame, initial: pd.DataFrame, step: int,
+                         radius_multiplier: float = 1.0) -> pd.DataFrame:
+    """The softening bonds of one damage frame (id1, id2, damage) as micro-cracks: the bonds with 0 < D < 1,
+    at their point at bonding, with the frame's ``step``, state 'damaged' and their damage."""
+    d = damage[(damage["damage"] > 0.0) & (damage["damage"] < 1.0)]
+    pairs = d[["id1", "id2"]].to_numpy(dtype=np.int64)
+    _, normal, dip, direction, radius, point = _pair_geometry(pairs, initial, radius_multiplier, "damaged bond")
+    return pd.DataFrame({
+        "id1": pairs[:, 0], "id2": pairs[:, 1], "step": np.full(len(d), int(step)),
+        "x": point[:, 0], "y": point[:, 1], "z": point[:, 2], "nx": normal[:, 0], "ny": normal[:, 1], "nz": normal[:, 2],
+        "dip_deg": dip, "dip_direction_deg": direction, "radius_m": radius, "diameter_m": 2.0 * radius,
+        "state": pd.Categorical(["damaged"] * len(d), categories=["broken", "damaged"]),
+        "damage": d["damage"].to_numpy(dtype=float),
+    })
+
+
 def crack_catalogue(broken: pd.DataFrame, initial: pd.DataFrame, history: pd.DataFrame,
                     radius_multiplier: float = 1.0, n_concrete_types: int | None = None) -> pd.DataFrame:
     """Catalogue from the broken-bond table, the initial atom frame (id, type, radius, x, y, z) and the history.
@@ -64,20 +104,10 @@ def crack_catalogue(broken: pd.DataFrame, initial: pd.DataFrame, history: pd.Dat
     if broken is None or len(broken) == 0:
         return pd.DataFrame(columns=cols + [c for c in LOAD_STATE_COLUMNS if c in history])
     # rows of both atoms by id (array lookups: no copy of the frame per crack)
-    rows, known = pair_rows(id_lookup(initial["id"].to_numpy()), broken[["id1", "id2"]].to_numpy())
-    if not known.all():
-        missing = broken.loc[~known, ["id1", "id2"]].to_numpy()[0]
-        raise KeyError(f"broken bond {tuple(int(v) for v in missing)}: atom not in the initial frame")
-    xyz = initial[["x", "y", "z"]].to_numpy()
-    rad = initial["radius"].to_numpy()
+    rows, normal, dip, direction, radius, _ = _pair_geometry(broken[["id1", "id2"]].to_numpy(), initial,
+                                                              radius_multiplier, "broken bond")
     typ = initial["type"].to_numpy()
     ia, ib = rows[:, 0], rows[:, 1]
-    branch = xyz[ia] - xyz[ib]
-    length = np.linalg.norm(branch, axis=1)
-    normal = branch / np.where(length == 0.0, 1.0, length)[:, None]
-    normal[normal[:, 2] < 0.0] *= -1.0  # one representative per plane: upward normal
-    dip, direction = dip_and_direction(normal)
-    radius = radius_multiplier * np.minimum(rad[ia], rad[ib])
     out = pd.DataFrame({
         "id1": broken["id1"].to_numpy(), "id2": broken["id2"].to_numpy(), "step": broken["step"].to_numpy(),
         "x": broken["x"].to_numpy(), "y": broken["y"].to_numpy(), "z": broken["z"].to_numpy(),

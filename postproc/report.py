@@ -5,6 +5,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
+from .design_codes import ec2_curve, mc2010_softening
 from .figures import finish as _finish
 from .figures import pyplot as _pyplot
 from .figures import save_figure
@@ -27,12 +30,20 @@ def plot_stress_strain(df, summary: dict, path: Path, words: tuple[str, str, str
     plt, fig, ax, bx = curve_and_reference(bool(ref and ref.get("strain_at_peak")))
     ax.plot(df["platen_strain"] * 1e3, df["stress_Pa"] / 1e6, color="C0", label=f"vs {ends[:-1]} strain")
     ax.plot(df["gauge_strain"] * 1e3, df["stress_Pa"] / 1e6, color="C0", ls="--", alpha=0.7, label="vs gauge strain")
+    code = summary.get("design_code")
+    if code:  # EN 1992-1-1 eq. (3.14) at this run's fc and E, against the gauge strain
+        eps = np.linspace(0.0, min(3.5e-3, max(1.6 * code["eps_c1"], float(df["gauge_strain"].max()))), 400)
+        ax.plot(eps * 1e3, ec2_curve(eps, code["fcm_Pa"], code["Ecm_Pa"]) / 1e6, color="0.3", ls=":", lw=1.5,
+                label="EN 1992-1-1 eq. (3.14), this run's fc and E")
+        ax.plot([code["eps_c1"] * 1e3], [code["fcm_Pa"] / 1e6], "o", color="0.3", ms=4,
+                label=f"eps_c1 = {code['eps_c1'] * 1e3:.2f} per mille (Table 3.1)")
     ax.set_xlabel(f"axial strain (per mille, {sign})")
     ax.set_ylabel("axial stress (MPa)")
     ax.set_xlim(left=0.0)
     ax.set_ylim(bottom=0.0)
     ax.set_title(f"{summary['case']}: {title}, {state_words(summary)}".rstrip(", "), fontsize=10)
-    broken_bonds_axis(ax, df["platen_strain"] * 1e3, df["broken_bonds"], f"broken bonds (vs {ends[:-1]} strain)")
+    broken_bonds_axis(ax, df["platen_strain"] * 1e3, df["broken_bonds"], f"broken bonds (vs {ends[:-1]} strain)",
+                      "lower right" if code else "upper left")
     if bx is not None:
         cal = summary.get("calibration_check") or {}
         fc_target = cal.get("targets", {}).get("fc")
@@ -42,6 +53,66 @@ def plot_stress_strain(df, summary: dict, path: Path, words: tuple[str, str, str
                              ref["strain_at_peak"] * 1e3, None)], ref.get("source", ""))
     save_figure(fig, path)
     plt.close(fig)
+
+
+def plot_softening(summary: dict, opening, stress, path: Path) -> None:
+    """Direct tension after the peak: stress against the crack opening of the gauge length, over fib Model Code
+    2010's bilinear law at the run's ft and the code's G_F."""
+    soft = summary["softening"]
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.6, 4.6))
+    ft = summary["peak_stress_Pa"]
+    w = np.linspace(0.0, max(5.0 * soft["fracture_energy_mc2010_J_per_m2"] / ft, float(np.max(opening))), 400)
+    ax.plot(np.asarray(opening) * 1e6, np.asarray(stress) / 1e6, color="C0",
+            label=f"this run: G_F {soft['fracture_energy_J_per_m2']:.3g} N/m to its end")
+    ax.plot(w * 1e6, mc2010_softening(w, ft, soft["fracture_energy_mc2010_J_per_m2"]) / 1e6, color="0.3", ls=":", lw=1.5,
+            label=f"fib Model Code 2010, G_F {soft['fracture_energy_mc2010_J_per_m2']:.0f} N/m at this run's ft")
+    ax.set_xlabel(f"crack opening of the {soft['gauge_length_m'] * 1e3:.0f} mm gauge length, w (um)")
+    ax.set_ylabel("tensile stress (MPa)")
+    ax.set_xlim(left=0.0)
+    ax.set_ylim(bottom=0.0)
+    ax.legend(fontsize=8, loc="upper right")
+    ax.set_title(f"{summary['case']}: direct tension, softening after the peak", fontsize=10)
+    save_figure(fig, path)
+    plt.close(fig)
+
+
+def design_code_markdown(s: dict) -> list[str]:
+    """The compression curve beside EN 1992-1-1 (Table 3.1 and eq. (3.14) at the run's fc and E)."""
+    c = s.get("design_code")
+    if not c:
+        return []
+    rows = [("strain at the peak (eps_c1, Table 3.1)", "strain_at_peak", "eps_c1", "strain_at_peak_ratio")]
+    rows += [(f"strain at {k} % of fc (eq. 3.14)", f"strain_at_{k}", f"strain_at_{k}_ec2", f"strain_at_{k}_ratio") for k in (40, 80, 90)]
+    lines = ["## Against EN 1992-1-1", "",
+             f"Eq. (3.14) drawn with this run's fc {fmt(c['fcm_Pa'], ' MPa', 1e6)} and E {fmt(c['Ecm_Pa'], ' GPa', 1e9)} "
+             "(gauge strains, per mille).", "",
+             "| quantity | this run | EN 1992-1-1 | ratio |", "|---|---|---|---|"]
+    for label, mine, code, ratio in rows:
+        lines.append(f"| {label} | {fmt(c[mine], '', 1e-3)} | {fmt(c[code], '', 1e-3)} | {fmt(c[ratio], '', 1, 3)} |")
+    lines += [f"| secant modulus at the peak / E | {fmt(c['peak_secant_ratio'], '', 1, 3)} | {fmt(c['peak_secant_ratio_ec2'], '', 1, 3)} | |", ""]
+    return lines
+
+
+def softening_markdown(s: dict) -> list[str]:
+    """Direct tension's softening after the peak beside fib Model Code 2010."""
+    c = s.get("softening")
+    if not c:
+        return []
+    share = c.get("breaks_after_peak_in_gauge_share")
+    return ["## Softening (crack opening of the gauge length)", "",
+            "![softening](softening.png)", "",
+            "| quantity | this run | fib Model Code 2010 |", "|---|---|---|",
+            f"| fracture energy, area under sigma-w to the end of the test | {fmt(c['fracture_energy_J_per_m2'], ' N/m')} "
+            f"(the test ended at {fmt(100 * c['end_stress_fraction'], ' %', 1, 3)} of ft) | {fmt(c['fracture_energy_mc2010_J_per_m2'], ' N/m')} "
+            f"(fcm {fmt(c['fcm_Pa'], ' MPa', 1e6)}) |",
+            f"| crack opening at ft / 2 | {fmt(c['opening_at_half_strength_m'], ' um', 1e-6)} | "
+            f"{fmt(c['opening_at_half_strength_mc2010_m'], ' um', 1e-6)} |",
+            f"| crack opening at the end | {fmt(c['opening_end_m'], ' um', 1e-6)} | |",
+            f"| breaks after the peak inside the gauge length | {fmt(None if share is None else 100 * share, ' %', 1, 3)} | |", "",
+            f"w = L_g (eps_g - sigma / E) with the gauge length L_g = {fmt(c['gauge_length_m'], ' mm', 1e-3)} and the run's E: "
+            "the gauge's elongation less its elastic part, which is the crack's opening where the specimen cracks "
+            "inside the gauge length.", ""]
 
 
 # over 60 lines on purpose: one line per row of report.md's tables, in the order the report reads
@@ -82,6 +153,7 @@ def report_markdown(summary: dict, specimen: dict, words: tuple[str, str, str]) 
             lines.append(f"| {label} | {fmt(t, unit, scale)} | {fmt(cal['calibration_cylinder'][k], unit, scale)} | "
                          f"{fmt(cal['this_run'][k], unit, scale)} | {cal['relative_error'][k]:+.1%} |")
         lines.append("")
+    lines += design_code_markdown(s) + softening_markdown(s)
     lines += reference_markdown(s, [("peak stress", "peak_stress_Pa", " MPa", 1e6), ("strain at peak", "strain_at_peak", "", 1.0)])
     ref = s.get("reference")
     if ref:

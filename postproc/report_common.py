@@ -47,15 +47,15 @@ def reference_bars(axes, items: list[tuple[str, float, float, float | None]], so
     axes[0].figure.text(0.78, 0.015, f"source: {source}" if source else "", fontsize=7, ha="center")
 
 
-def broken_bonds_axis(ax, x, broken, label: str) -> None:
-    """The cumulative broken-bond count on a second y axis of ``ax``, one legend for both."""
+def broken_bonds_axis(ax, x, broken, label: str, legend_loc: str = "upper left") -> None:
+    """The cumulative broken-bond count on a second y axis of ``ax``, one legend for both (at ``legend_loc``)."""
     ax2 = ax.twinx()
     ax2.plot(x, broken, color="C3", lw=1.0, label=label)
     ax2.set_ylabel("broken bonds (cumulative)", color="C3")
     ax2.tick_params(axis="y", colors="C3")
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
-    ax.legend(h1 + h2, l1 + l2, loc="upper left", fontsize=8)
+    ax.legend(h1 + h2, l1 + l2, loc=legend_loc, fontsize=8)
 
 
 def fmt(v, unit="", scale=1.0, digits=4):
@@ -107,7 +107,8 @@ def reference_markdown(s: dict, quantities: list[tuple[str, str, str, float]]) -
 
 
 STOP_WORDS = {"stop_fraction": "stopped after the peak", "max_strain": "stopped at the maximum strain",
-              "max_displacement": "stopped at the maximum jack travel", "interrupted": "interrupted",
+              "max_displacement": "stopped at the maximum jack travel", "cmod_limit": "stopped at the CMOD limit",
+              "interrupted": "interrupted",
               "failed": "failed", "running": "still running"}
 
 

@@ -18,7 +18,7 @@ from cdem.generator.case_file import load_case
 from cdem.paths import RunPaths
 
 from .broken import engine_modes, read_broken_bonds
-from .cracks import crack_catalogue
+from .cracks import crack_catalogue, microcrack_catalogue
 from .dumps import Frame, FrameRef, frame_index, read_frame, select_frames
 from .history import read_history
 
@@ -135,6 +135,32 @@ class RunFolder:
         for k, v in modes.items():
             cat[k] = pd.Categorical(v, categories=[*MODES, "unknown"]) if k == "mode" else v
         return cat
+
+    @cached_property
+    def microcracks(self) -> pd.DataFrame:
+        """Softening bonds not yet broken at the last frame (bonds.model = "cohesive": ``dumps/damage.*.dump``),
+        one row each with its damage; empty for the other bond models or a run without frames."""
+        lam = self.case.bonds.radius_multiplier if self.case.bonds is not None else 1.0
+        dumps = self.path / "dumps"
+        periodic = sorted(dumps.glob("damage.[0-9]*.dump"), key=lambda p: int(p.name.split(".")[1]))
+        last_file = dumps / "damage.final.dump" if (dumps / "damage.final.dump").exists() else (periodic or [None])[-1]
+        if last_file is None:
+            return microcrack_catalogue(pd.DataFrame({"id1": [], "id2": [], "damage": []}), self.initial, 0, lam)
+        last = read_frame(last_file)
+        damage = last.data
+        if len(self.broken):  # a frame between two breaks: what broke since is a crack, not a micro-crack
+            gone = set(map(tuple, np.sort(self.broken[["id1", "id2"]].to_numpy(dtype=np.int64), axis=1)))
+            pairs = np.sort(damage[["id1", "id2"]].to_numpy(dtype=np.int64), axis=1)
+            damage = damage[[tuple(p) not in gone for p in pairs]]
+        return microcrack_catalogue(damage, self.initial, last.step, lam)
+
+    @property
+    def catalogue(self) -> pd.DataFrame:
+        """The crack catalogue as written: the broken bonds (state 'broken', damage 1) and the micro-cracks."""
+        broken = self.cracks.assign(state=pd.Categorical(["broken"] * len(self.cracks), categories=["broken", "damaged"]),
+                                    damage=1.0)
+        micro = self.microcracks
+        return pd.concat([broken, micro], ignore_index=True) if len(micro) else broken
 
     def step_of(self, state: str) -> int:
         """Step of a named state: 'initial', 'peak', 'end'/'final', or a step number."""

@@ -63,7 +63,7 @@ def test_fitter_recovers_known_parameters_of_a_synthetic_material():
     start = np.array([30e9, 2.4, 10.5e6, 5.4e6])
     res = fit(TARGETS, start, respond, tolerance=0.005, max_iterations=12)
     assert res["converged"], res["iterations"][-1]
-    got = np.array([res["params"][p] for p in PARAMS])
+    got = np.array([res["params"][p] for p in PARAMS[:4]])
     # the response is invertible (B is well conditioned), so matching all four targets to 0.5 % pins the
     # parameters: |d log x| <= ||B^-1|| * 0.005
     bound = np.linalg.norm(np.linalg.inv(TRUE_B), 2) * 0.005 * 2
@@ -89,7 +89,7 @@ def test_fitter_with_only_fc_keeps_the_strength_ratio():
 
 
 def test_fitter_limits_each_step_to_the_step_factor():
-    respond, calls = _synthetic(np.array([300e9, 2.4, 100e6, 50e6]), INITIAL_SENSITIVITY, TARGETS)
+    respond, calls = _synthetic(np.array([300e9, 2.4, 100e6, 50e6]), INITIAL_SENSITIVITY[:4, :4], TARGETS)
     fit(TARGETS, np.array([30e9, 2.4, 10e6, 5e6]), respond, tolerance=0.01, max_iterations=4)
     for a, b in zip(calls, calls[1:]):
         assert np.all(np.abs(np.log(b / a)) <= np.log(2.0) + 1e-9)
@@ -188,3 +188,28 @@ def test_one_at_a_time_varies_each_key_alone_after_the_case_itself(tmp_path):
     assert [v.changes for v in variants] == [{}, {"bonds.tensile_strength": 2e6}, {"bonds.tensile_strength": 4e6},
                                              {"contacts.friction": 0.6}]
     assert variants[3].data["bonds"]["tensile_strength"] == load_case(CASES / "ucs_small.toml").bonds.tensile_strength
+
+
+def test_fitter_reaches_a_fracture_energy_target_through_the_fifth_parameter():
+    """A cohesive concrete: five targets, five parameters (G_b the fifth); sensitivities unlike the first guess."""
+    targets = {**TARGETS, "GF": 135.0}
+    names = ("E", "nu", "fc", "ft", "GF")
+    true_b = np.vstack([np.hstack([TRUE_B, [[0.0], [0.0], [0.1], [0.25], ]]), [0.0, 0.0, 0.05, 0.4, 0.6]])
+    true_x = np.append(TRUE_X, 55.0)
+    y_true = np.array([targets[k] for k in names])
+
+    def respond(x):
+        return dict(zip(names, map(float, np.exp(np.log(y_true) + true_b @ (np.log(x) - np.log(true_x))))))
+
+    res = fit(targets, np.array([30e9, 2.4, 10.5e6, 5.4e6, 20.0]), respond, tolerance=0.005, max_iterations=15)
+    assert res["converged"], res["iterations"][-1]
+    assert res["params"]["fracture_energy"] == pytest.approx(55.0, rel=0.05)
+
+
+def test_a_fracture_energy_target_needs_the_cohesive_bond():
+    respond, _ = _synthetic(TRUE_X, TRUE_B, TARGETS)
+    with pytest.raises(CdemError, match="cohesive"):
+        fit({**TARGETS, "GF": 135.0}, np.array([30e9, 2.4, 10.5e6, 5.4e6]), respond)
+    assert parse_targets("GF=135")["GF"] == 135.0
+    with pytest.raises(CdemError, match="GF must lie in"):
+        parse_targets("GF=0.5")

@@ -22,7 +22,9 @@ pytestmark = pytest.mark.engine
 DATA = Path(__file__).parent / "data"
 TINY = DATA / "ucs_tiny.toml"
 TENSION = '[loading]\ntest = "uniaxial_tension"\ngrip_velocity = 0.005\ngrip_depth = 0.01\nstop_fraction = 0.3\nmax_strain = 0.003\n'
-MODELS = {"parallel_bond": '[bonds]\nmodel = "parallel_bond"\n', "hentz": '[bonds]\nmodel = "hentz"\nsoftening = 2.0\n'}
+MODELS = {"parallel_bond": '[bonds]\nmodel = "parallel_bond"\n', "hentz": '[bonds]\nmodel = "hentz"\nsoftening = 2.0\n',
+          # w_c = 18.5 um, 13 times the elastic opening at the strength of the tiny cylinder's longest bond
+          "cohesive": '[bonds]\nmodel = "cohesive"\nfracture_energy = 20.0\nmoment_factor = 0.0\n'}
 
 
 def _case(folder: Path, name: str, extra: str) -> Path:
@@ -41,20 +43,21 @@ def _run(case: Path, out: Path, specimen_from: Path):
 
 @pytest.fixture(scope="module")
 def runs(tiny_run, tmp_path_factory):
-    """Compression with both models and direct tension with the parallel bond, on the tiny specimen
-    (1 rank), each reported (crack catalogue, energy budget)."""
+    """Compression with the three models and direct tension with the parallel and the cohesive bond, on the
+    tiny specimen (1 rank), each reported (crack catalogue, energy budget)."""
     from cdem.report import make_report
 
     folder = tmp_path_factory.mktemp("bond_models")
     out = {}
     for name, extra in [("ucs_parallel_bond", MODELS["parallel_bond"]), ("ucs_hentz", MODELS["hentz"]),
-                        ("ut_parallel_bond", MODELS["parallel_bond"] + "\n" + TENSION)]:
+                        ("ut_parallel_bond", MODELS["parallel_bond"] + "\n" + TENSION),
+                        ("ucs_cohesive", MODELS["cohesive"]), ("ut_cohesive", MODELS["cohesive"] + "\n" + TENSION)]:
         result = _run(_case(folder, name, extra), folder / name, tiny_run.out / "specimen")
         out[name] = (result.out, make_report(result.out))
     return out
 
 
-@pytest.mark.parametrize("name", ["ucs_parallel_bond", "ucs_hentz", "ut_parallel_bond"])
+@pytest.mark.parametrize("name", ["ucs_parallel_bond", "ucs_hentz", "ut_parallel_bond", "ucs_cohesive", "ut_cohesive"])
 def test_curve_peaks_then_softens_with_growing_damage(runs, name):
     folder, s = runs[name]
     h = pd.read_csv(folder / "history.csv")
@@ -130,14 +133,14 @@ def test_every_hentz_break_met_its_criterion(runs):
     assert runs["ucs_hentz"][1]["n_cracks_bending"] == 0 and runs["ucs_hentz"][1]["n_cracks_twisting"] == 0
 
 
-@pytest.mark.parametrize("name", ["ucs_parallel_bond", "ucs_hentz"])
+@pytest.mark.parametrize("name", ["ucs_parallel_bond", "ucs_hentz", "ucs_cohesive"])
 def test_energy_budget_closes_with_the_engine_tallies(runs, name):
     s = runs[name][1]
     assert s["energy_closure_error_at_peak"] < 0.05
     assert s["energy_closure_error"] < 0.10
     part = s["energy_budget_J"]
     assert part["bond_breakage_J"]["end"] > 0 and part["bond_strain_J"]["peak"] > 0
-    if name == "ucs_hentz":
+    if name in ("ucs_hentz", "ucs_cohesive"):
         assert part["bond_softening_J"]["end"] > 0  # the softening branch dissipates
     else:
         assert part["bond_softening_J"]["end"] == 0
@@ -145,10 +148,41 @@ def test_energy_budget_closes_with_the_engine_tallies(runs, name):
     assert n_modes == s["n_cracks"] and s["n_cracks_unknown"] == 0
 
 
-def test_killed_parallel_bond_run_resumes_from_its_checkpoint(runs, tiny_run, tmp_path):
-    """The bond states (per-atom array) and break totals come back from the restart file: killed after
-    its first checkpoint and resumed, the run is the uninterrupted one bit for bit (one rank)."""
-    case = _case(tmp_path, "ucs_parallel_bond", MODELS["parallel_bond"] + "\n[output]\ncheckpoint_every = 4000\n")
+def test_cohesive_tension_softens_gradually_and_dissipates_more_than_the_brittle_bond(runs):
+    """Direct tension, the same specimen: the cohesive bond's softening branch is longer than the parallel
+    bond's (gauge strain from the peak to the stop), and bonds soften on the way (micro-cracks at the end)."""
+    spans = {}
+    for name in ("ut_parallel_bond", "ut_cohesive"):
+        folder, s = runs[name]
+        h = pd.read_csv(folder / "history.csv")
+        ip = int(h["stress_Pa"].idxmax())
+        spans[name] = h["gauge_strain"].iloc[-1] - h["gauge_strain"].iloc[ip]
+    assert spans["ut_cohesive"] > 1.5 * spans["ut_parallel_bond"] > 0
+    assert runs["ut_cohesive"][1]["n_microcracks"] > 0 and runs["ut_parallel_bond"][1]["n_microcracks"] == 0
+
+
+def test_cohesive_catalogue_holds_the_micro_cracks_with_their_damage(runs):
+    """cracks.csv: the broken bonds (damage 1) and the softening bonds of the last frame (0 < D < 1); the history
+    counts every bond that began to soften, at least as many as are broken or damaged at the end."""
+    folder, s = runs["ucs_cohesive"]
+    cat = pd.read_csv(folder / "cracks.csv")
+    broken, damaged = cat[cat["state"] == "broken"], cat[cat["state"] == "damaged"]
+    assert len(broken) == s["n_cracks"] > 0 and np.all(broken["damage"] == 1.0)
+    assert len(damaged) == s["n_microcracks"] > 0
+    assert np.all((damaged["damage"] > 0.0) & (damaged["damage"] < 1.0))
+    h = pd.read_csv(folder / "history.csv")
+    softened = h["softened_bonds_total"].to_numpy()
+    assert np.all(np.diff(softened) >= 0) and softened[-1] >= len(broken) + len(damaged)
+    # a parallel bond never softens: its catalogue has broken bonds only
+    plain = pd.read_csv(runs["ucs_parallel_bond"][0] / "cracks.csv")
+    assert set(plain["state"]) == {"broken"} and runs["ucs_parallel_bond"][1]["n_microcracks"] == 0
+
+
+@pytest.mark.parametrize("model", ["parallel_bond", "cohesive"])
+def test_killed_run_resumes_from_its_checkpoint(runs, tiny_run, tmp_path, model):
+    """The bond states (per-atom array, damage included) and break totals come back from the restart file:
+    killed after its first checkpoint and resumed, the run is the uninterrupted one bit for bit (one rank)."""
+    case = _case(tmp_path, f"ucs_{model}", MODELS[model] + "\n[output]\ncheckpoint_every = 4000\n")
     out = tmp_path / "resumed"
     out.mkdir()
     shutil.copytree(tiny_run.out / "specimen", out / "specimen")
@@ -156,14 +190,14 @@ def test_killed_parallel_bond_run_resumes_from_its_checkpoint(runs, tiny_run, tm
     kill_after_first_checkpoint(cmd, out)
     res = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=900)
     assert res.returncode == 0, res.stdout + res.stderr
-    reference = runs["ucs_parallel_bond"][0]
+    reference = runs[f"ucs_{model}"][0]
     for name in ("history.csv", "broken_bonds.dump"):
         assert (out / name).read_bytes() == (reference / name).read_bytes(), name
     part = pd.read_csv(out / "history.csv")
     assert np.all(np.diff(part["bond_released_total_J"].to_numpy()) >= 0)  # carried on from the restart file
     summ = json.loads((out / "summary.json").read_text())
     # the reference was reported (its summary recomputed from the 10-digit history): equal to that precision
-    assert summ["peak_stress_Pa"] == pytest.approx(runs["ucs_parallel_bond"][1]["peak_stress_Pa"], rel=1e-9)
+    assert summ["peak_stress_Pa"] == pytest.approx(runs[f"ucs_{model}"][1]["peak_stress_Pa"], rel=1e-9)
 
 
 def test_elastic_modulus_matches_bpm_with_matched_stiffness(tmp_path):

@@ -21,6 +21,7 @@ from .bar import BAR_TENSION
 from .base import LabTest
 from .bending import FOUR_POINT_BENDING, THREE_POINT_BENDING
 from .brazilian import BRAZILIAN_SPLITTING
+from .notched import NOTCHED_THREE_POINT_BENDING
 from .triaxial import TRIAXIAL_COMPRESSION
 from .uniaxial import UNIAXIAL_COMPRESSION, UNIAXIAL_TENSION
 
@@ -29,6 +30,7 @@ LAB_TESTS: dict[str, LabTest] = {t.name: t for t in (
     UNIAXIAL_TENSION,
     BRAZILIAN_SPLITTING,
     THREE_POINT_BENDING,
+    NOTCHED_THREE_POINT_BENDING,
     FOUR_POINT_BENDING,
     BAR_TENSION,
     TRIAXIAL_COMPRESSION,

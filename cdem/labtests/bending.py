@@ -184,9 +184,10 @@ SETTLING_PERIODS = 2.0
 HOLD_PERIODS = 3.0  # holds shorter than this many first-mode periods leave the beam still sinking onto its supports
 
 
-def plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
+def plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_file, cmod: dict | None = None) -> LoadingPlan:
     """Rollers (cylinders along y) as granular walls, supports fixed and the loading roller(s) moving down
-    after a settling hold; an LVDT-like mid-span deflection relative to the supports."""
+    after a settling hold; an LVDT-like mid-span deflection relative to the supports; ``cmod``: a clip gauge
+    across a notch's mouth (``cdem.labtests.notched.cmod_gauge``), or None."""
     L = case.loading
     # seating: each roller is moved along z until it touches the nearest particle (a lab seats the
     # beam on its supports and brings the loading roller into contact before the test starts)
@@ -223,6 +224,7 @@ def plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fil
         g=num(GRAVITY),
         lvdt=lvdt,
         deflection0=num(deflection0),
+        cmod=cmod,
         n_steel=spec.n_steel,
         steel_types=f"{spec.type_map.n_concrete + 1}:{spec.type_map.n_types}" if spec.n_steel else "",
         steel_groups=groups,

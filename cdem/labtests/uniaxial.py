@@ -24,8 +24,11 @@ from cdem.generator.loading import (
 from cdem.generator.loading_section import Loading
 from cdem.generator.render import num, render
 from cdem.generator.specimen import Specimen
-from cdem.postproc.report import headline_uniaxial, plot_stress_strain, report_markdown
-from cdem.postproc.summary import calibration_check, folder_record, summarize_uniaxial
+from cdem.postproc.report import headline_uniaxial, plot_softening, plot_stress_strain, report_markdown
+from cdem.postproc.design_codes import ec2_peak_strain, ec2_strain_at, mc2010_fracture_energy
+from cdem.postproc.fracture import softening_curve
+from cdem.postproc.hand_calc import concrete_of_case
+from cdem.postproc.summary import calibration_check, folder_record, interp_rising, summarize_uniaxial
 from cdem.records import RunFacts
 from cdem.running.measure import TensionMeasure, UniaxialMeasure
 
@@ -128,8 +131,10 @@ def plan_tension(case, spec, case_file, case_hash, data_file, chunk, restart_fil
 
 
 def summarize_compression(case: Case, run: RunFacts) -> dict:
-    """The uniaxial summary, and this run against its concrete's calibration record when the folder has one."""
+    """The uniaxial summary, the curve against EN 1992-1-1 eq. (3.14) at the run's own fc and E, and this run
+    against its concrete's calibration record when the folder has one."""
     out = summarize_uniaxial(case, run)
+    out["design_code"] = compression_against_ec2(run.history.rows, out["peak_stress_Pa"], out["secant_modulus_Pa"])
     record = folder_record(run.folder)
     if record is not None:
         out["calibration_check"] = calibration_check(out, record)
@@ -137,7 +142,56 @@ def summarize_compression(case: Case, run: RunFacts) -> dict:
 
 
 def summarize_tension(case: Case, run: RunFacts) -> dict:
-    return summarize_uniaxial(case, run, tension=True)
+    """The uniaxial summary and the stress-crack opening curve after the peak against fib Model Code 2010."""
+    out = summarize_uniaxial(case, run, tension=True)
+    out["softening"] = tension_softening(case, run, out["peak_stress_Pa"], out["secant_modulus_Pa"])
+    return out
+
+
+def compression_against_ec2(rows: list[dict], fc: float, modulus: float) -> dict:
+    """The gauge strains at the peak and at 0.4, 0.8 and 0.9 fc on the rising branch beside EN 1992-1-1's:
+    eps_c1 of Table 3.1 and the strains of eq. (3.14), both at the run's own fc and E (Pa)."""
+    stress = np.array([r["stress_Pa"] for r in rows])
+    strain = np.array([r["gauge_strain"] for r in rows])
+    ip = int(np.argmax(stress))
+    out = {"fcm_Pa": fc, "Ecm_Pa": modulus, "eps_c1": ec2_peak_strain(fc), "strain_at_peak": float(strain[ip])}
+    out["strain_at_peak_ratio"] = out["strain_at_peak"] / out["eps_c1"]
+    for fraction in (0.4, 0.8, 0.9):
+        key = f"strain_at_{int(round(fraction * 100))}"
+        run_value = interp_rising(stress[: ip + 1], strain[: ip + 1], fraction * fc)
+        code = ec2_strain_at(fraction, fc, modulus)
+        out[key] = run_value
+        out[f"{key}_ec2"] = code
+        out[f"{key}_ratio"] = run_value / code
+    out["peak_secant_ratio"] = (fc / out["strain_at_peak"]) / modulus if out["strain_at_peak"] > 0 else float("nan")
+    out["peak_secant_ratio_ec2"] = fc / out["eps_c1"] / modulus
+    return out
+
+
+def tension_softening(case: Case, run: RunFacts, ft: float, modulus: float) -> dict:
+    """The stress-crack opening curve of the gauge length (w = L_g (eps_g - sigma / E), L_g = 2 gauge_fraction
+    x height) after the peak, its area (the fracture energy to the end of the test) beside fib Model Code
+    2010's G_F at the concrete's fcm, and the share of the breaks after the peak inside the gauge length (a
+    crack outside it opens nothing the gauge reads)."""
+    rows = run.history.rows
+    gauge = 2.0 * case.loading.gauge_fraction * case.specimen.height
+    curve = softening_curve([r["gauge_strain"] for r in rows], [r["stress_Pa"] for r in rows], gauge, modulus)
+    fcm = concrete_of_case(case, folder_record(run.folder)).fc
+    stress, opening = curve["stress_Pa"], curve["opening_m"]
+    half = np.nonzero(stress <= 0.5 * ft)[0]
+    out = {"gauge_length_m": gauge, "fracture_energy_J_per_m2": curve["fracture_energy_J_per_m2"],
+           "end_stress_fraction": curve["end_stress_fraction"], "opening_end_m": float(opening[-1]),
+           "opening_at_half_strength_m": float(opening[half[0]]) if len(half) else None,
+           "fracture_energy_mc2010_J_per_m2": mc2010_fracture_energy(fcm), "fcm_Pa": fcm}
+    mc_half = 0.625 * mc2010_fracture_energy(fcm) / ft  # the law's sigma = ft / 2 at w = 0.625 w1
+    out["opening_at_half_strength_mc2010_m"] = mc_half
+    broken = run.history.broken
+    if broken is not None and len(broken):
+        after = broken[broken["step"].to_numpy() > rows[int(np.argmax([r["stress_Pa"] for r in rows]))]["step"]]
+        if len(after):
+            inside = np.abs(after["z"].to_numpy()) <= gauge / 2.0
+            out["breaks_after_peak_in_gauge_share"] = float(inside.mean())
+    return out
 
 
 # the title, the sign convention and the ends of each uniaxial test, in the plot and report.md
@@ -148,6 +202,10 @@ WORDS = {"uniaxial_compression": ("uniaxial compression", "compression positive"
 def report_uniaxial(df, summary: dict, specimen: dict, folder) -> str:
     words = WORDS[summary["test"]]
     plot_stress_strain(df, summary, folder / "stress_strain.png", words)
+    if summary.get("softening"):
+        curve = softening_curve(df["gauge_strain"], df["stress_Pa"], summary["softening"]["gauge_length_m"],
+                                summary["secant_modulus_Pa"])
+        plot_softening(summary, curve["opening_m"], curve["stress_Pa"], folder / "softening.png")
     return report_markdown(summary, specimen, words)
 
 
@@ -223,5 +281,6 @@ UNIAXIAL_TENSION = LabTest(
     sweep_keys=UNIAXIAL_KEYS, peak_key="peak_stress_Pa", x_at_peak_key="strain_at_peak",
     calibration=Calibration("tension", tension_on_cylinder,
                             lambda s: {"ft": s["peak_stress_Pa"], "E_tension": s["secant_modulus_Pa"],
-                                       "nu_tension": s["poisson_ratio"]}), warnings=tension_warnings,
+                                       "nu_tension": s["poisson_ratio"],
+                                       "GF": s["softening"]["fracture_energy_J_per_m2"]}), warnings=tension_warnings,
 )

@@ -236,10 +236,11 @@ def contact_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, tabl
 
 # the toolkit's bond style tallies its own bonds (deck variables of _broken.lmp.j2): elastic energy of
 # the intact bonds, and since the start of loading, energy released at breakage, dissipated by
-# softening and by the bond dashpots (J)
+# softening and by the bond dashpots (J); and the count of bonds that have begun to soften (cohesive bonds:
+# the micro-cracks, broken or not)
 ENGINE_BOND_COLUMNS = {"bond_energy_J": "bond_energy", "bond_released_total_J": "bond_released",
                        "bond_softening_total_J": "bond_softening", "bond_dashpot_total_J": "bond_dashpot",
-                       "bond_plastic_total_J": "bond_plastic"}
+                       "bond_plastic_total_J": "bond_plastic", "softened_bonds_total": "bond_softened"}
 
 
 class EnergySampler:

@@ -279,6 +279,9 @@ class LoadingLoop:
             self._watch(rows, peak_idx, peak)
             if past_stop_fraction(rows, peak_idx, case.loading.stop_fraction, min_peak, key):
                 return "stop_fraction", steps_done, peak
+            own = measure.stop_reason(row)
+            if own is not None:
+                return own, steps_done, peak
             if due:
                 self._checkpoint(rows, time.time() - t0, rec)
             if stop:
@@ -322,10 +325,17 @@ class LoadingLoop:
                 os.close(fd)
 
     def _write_frame(self, lmp, label: str) -> None:
-        """dumps/atoms.<label>.dump, written by the engine's rank 0 under a temporary name, then renamed."""
-        lmp.command(f"write_dump all custom {RunPaths.DUMPS}/atoms.{label}.dump.tmp {FRAME_COLUMNS}")
-        if self.io.rank == 0:  # complete when the collective command returns
-            os.replace(f"{RunPaths.DUMPS}/atoms.{label}.dump.tmp", f"{RunPaths.DUMPS}/atoms.{label}.dump")
+        """dumps/atoms.<label>.dump (and with softening bonds dumps/damage.<label>.dump, their damage), written by
+        the engine's rank 0 under a temporary name, then renamed."""
+        names = [("atoms", f"custom {{}} {FRAME_COLUMNS}")]
+        if self.case.bonds is not None and self.case.bonds.model == "cohesive" and self.case.output.dump_every:
+            names.append(("damage", "local {} c_bond_pairs[1] c_bond_pairs[2] c_bond_damage "
+                                    "modify colname 1 id1 colname 2 id2 colname 3 damage"))
+        for name, style in names:
+            tmp = f"{RunPaths.DUMPS}/{name}.{label}.dump.tmp"
+            lmp.command(f"write_dump all {style.format(tmp)}")
+            if self.io.rank == 0:  # complete when the collective command returns
+                os.replace(tmp, f"{RunPaths.DUMPS}/{name}.{label}.dump")
 
     def _write_restart(self, lmp, step: int) -> None:
         """The engine's restart file of ``step`` into a fresh hidden checkpoint folder (collective)."""

@@ -96,6 +96,10 @@ class Measure:
         ``cdem.records.Provenance``); nothing without one."""
         return {}
 
+    def stop_reason(self, row: dict) -> str | None:
+        """A stop of the test's own besides the stop fraction and the travel limit (its reason), or None."""
+        return None
+
     def _bonds(self, lmp, row: dict) -> None:
         row["intact_bonds"] = int(round(lmp.scalar("intact_bonds")))
         row["broken_bonds"] = self.n0 - row["intact_bonds"]
@@ -299,6 +303,25 @@ class BendingMeasure(Measure):
         self._bonds(lmp, row)
         row["boundary_work_J"] = self._work(row, prev, "jack_disp_m", lambda r: r["load_force_N"])
         return row
+
+
+class NotchedMeasure(BendingMeasure):
+    """A notched beam's row: the bending row and the crack mouth opening (``cmod_m``, m); it also stops once
+    the opening passes ``loading.cmod_limit``."""
+
+    def __init__(self, case: Case, plan: LoadingPlan, spec: Specimen):
+        super().__init__(case, plan, spec)
+        at = self.columns.index("deflection_m") + 1
+        self.columns = self.columns[:at] + ["cmod_m"] + self.columns[at:]
+
+    def row(self, lmp, prev):
+        row = super().row(lmp, prev)
+        row["cmod_m"] = lmp.scalar("cmod")
+        return {c: row[c] for c in self.columns}
+
+    def stop_reason(self, row: dict) -> str | None:
+        limit = self.case.loading.cmod_limit
+        return "cmod_limit" if limit is not None and row["cmod_m"] >= limit else None
 
 
 class BarTensionMeasure(Measure):

@@ -1,0 +1,71 @@
+"""The tiny notched beam on the real engine (2 ranks, gravity, softening bonds): the crack grows from the
+notch's tip, the crack mouth opens steadily while the load falls after its peak, and the report gives the
+work of fracture with its figure."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from conftest import run_on_two_ranks
+
+pytestmark = pytest.mark.engine
+DATA = Path(__file__).parent / "data"
+
+
+@pytest.fixture(scope="module")
+def notched(tmp_path_factory):
+    """The tiny notched beam to half of its peak after the peak (CI length), reported."""
+    from cdem.report import make_report
+
+    folder = tmp_path_factory.mktemp("notched")
+    case = folder / "beam_tiny_notched.toml"
+    case.write_text(f'[meta]\nbase = "{DATA / "beam_tiny_notched.toml"}"\n\n[loading]\ntest = "notched_three_point_bending"\n'
+                    'roller_velocity = 0.01\nstop_fraction = 0.5\nlocal_damping = 0.7\ngravity = true\nhold_steps = 10000\n'
+                    'max_displacement = 0.0004\ncmod_limit = 0.00015\n')
+    out = folder / "run"
+    run_on_two_ranks(case, out, timeout=1500)
+    return out, make_report(out)
+
+
+def test_load_softens_while_the_crack_mouth_opens(notched):
+    out, s = notched
+    h = pd.read_csv(out / "history.csv")
+    loading = h[h["jack_disp_m"] > 0]
+    ip = int(loading["load_force_N"].to_numpy().argmax())
+    load, cmod = loading["load_force_N"].to_numpy(), loading["cmod_m"].to_numpy()
+    assert s["stop_reason"] in ("stop_fraction", "cmod_limit")
+    assert 0 < ip < len(loading) - 5
+    assert load[-1] < 0.6 * load[ip]  # it softened, not snapped: many rows past the peak
+    assert np.sum(load[ip:] < 0.9 * load[ip]) > 10
+    # the mouth opens through the softening branch: CMOD grows from the peak to the end, and by more than the
+    # elastic opening at the peak
+    assert cmod[-1] > 2.0 * cmod[ip] > 0
+    smooth = np.convolve(cmod[ip:], np.ones(5) / 5, mode="valid")
+    assert np.all(np.diff(smooth) > -1e-7)
+
+
+def test_damage_starts_at_the_notch_tip(notched):
+    """The softening bonds (micro-cracks and cracks) of the end lie mostly in the ligament above the notch,
+    within a few particles of mid-span."""
+    out, s = notched
+    cat = pd.read_csv(out / "cracks.csv")
+    assert s["n_microcracks"] > 0 and len(cat) == s["n_cracks"] + s["n_microcracks"]
+    near = (np.abs(cat["x"]) < 0.012) & (cat["z"] > -0.0205)  # notch 2 mm wide, tip at z = 0 (20 mm above the bottom)
+    assert near.mean() > 0.6
+
+
+def test_work_of_fracture_and_its_report(notched):
+    out, s = notched
+    for key in ("fracture_energy_J_per_m2", "work_of_load_J", "nominal_strength_Pa", "cmod_at_peak_m"):
+        assert np.isfinite(s[key]) and s[key] > 0, key
+    assert s["ligament_m"] == pytest.approx(0.02) and s["notch_depth_m"] == pytest.approx(0.02)
+    assert s["self_weight_work_J"] > 0 and s["weight_between_supports_N"] == pytest.approx(s["weight_N"] * 0.12 / 0.16)
+    assert s["end_load_fraction"] < 0.6
+    report = (out / "report.md").read_text()
+    assert "## Fracture (RILEM TC 50-FMC)" in report and "G_F = (W0 + m g delta0) / A_lig" in report
+    assert (out / "force_displacement.png").stat().st_size > 10_000
+    assert json.loads((out / "summary.json").read_text())["test"] == "notched_three_point_bending"
