@@ -147,7 +147,8 @@ def stiffness_ratio_from_poisson(nu: float) -> float:
 # its cached specimens and run folders) as it was
 LATER_KEYS = {("loading", "control"): "displacement", ("loading", "stress_rate"): None,
               ("bonds", "fracture_energy"): None, ("bonds", "softening_law"): None,
-              ("specimen", "notch_depth"): None, ("specimen", "notch_width"): None}
+              ("specimen", "notch_depth"): None, ("specimen", "notch_width"): None,
+              ("bonds", "itz_diameter"): None, ("bonds", "itz_strength_factor"): None}
 
 
 def _hashed_dump(case: Case) -> dict[str, Any]:

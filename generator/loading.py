@@ -8,7 +8,7 @@ Every number in a deck is decided here or there; the templates hold syntax only.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -184,6 +184,9 @@ def _bond_coefficients(case: Case, spec: Specimen, bearing: bool, reps: np.ndarr
         ra, rb = reps[i - 1], reps[j - 1]
         if own_style:
             b = _cdem_kind_coeffs(case, kind)
+            if kind in ("concrete", "bearing") and is_itz(case, ra, rb):
+                f = case.bonds.itz_strength_factor
+                b = replace(b, tensile=f * b.tensile, cohesion=f * b.cohesion)
             style = "cdem"
         elif kind in ("concrete", "bearing"):
             f = BEARING_STRENGTH_FACTOR if kind == "bearing" else 1.0
@@ -256,6 +259,13 @@ def _bond_stiffness(case: Case, spec: Specimen, table: list[dict], lengths: np.n
     return Stiffness(bonds=BondStiffness(pairs, kn + ckn, ks + ckt, kb, kt, la, lb),
                      legacy=BondStiffness(pairs, kn, ks, kb, kt, half, half),
                      damping_ratio=float(max(zeta, default=0.0)))
+
+
+def is_itz(case: Case, ra: float, rb: float) -> bool:
+    """True when a concrete bond type between classes of representative radii ra, rb (m) touches the coarse
+    aggregate of ``bonds.itz_diameter`` (its bonds stand for the interfacial transition zone)."""
+    d = case.bonds.itz_diameter if case.bonds is not None else None
+    return d is not None and 2.0 * max(ra, rb) >= d
 
 
 def _cdem_coeffs(case: Case, strength_factor: float) -> CdemBondCoeffs:

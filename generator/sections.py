@@ -209,6 +209,13 @@ class Bonds(Section):
     interaction_range: Optional[float] = Field(default=None, ge=1.0, le=2.0,
                                                description="gamma, hentz only: also bond pairs with D <= gamma (Ra + Rb)")
 
+    itz_diameter: Optional[float] = Field(
+        default=None, gt=0.0, le=1.0,
+        description="m: the coarse aggregate, whose bonds stand for the weaker interfacial transition zone (ITZ): "
+                    "concrete bonds touching a particle of a radius class (packing.n_types) whose representative "
+                    "diameter is at least this get their strengths x itz_strength_factor; parallel_bond and cohesive only")
+    itz_strength_factor: Optional[float] = Field(
+        default=None, gt=0.0, le=1.0, description="the ITZ bonds' share of sigma_t and c (with itz_diameter)")
     strength_scatter: Optional[float] = Field(
         default=None, ge=0.0, le=0.5,
         description="coefficient of variation of each bond's sigma_t and c (normal, truncated at 0.1 of the mean, "
@@ -222,6 +229,13 @@ class Bonds(Section):
             if getattr(self, key) is not None and self.model not in models:
                 names = " or ".join(repr(m) for m in models)
                 raise ValueError(f"{key}: only bonds.model = {names} uses it, got model {self.model!r}")
+        if (self.itz_diameter is None) != (self.itz_strength_factor is None):
+            given, missing = (("itz_diameter", "itz_strength_factor") if self.itz_strength_factor is None
+                              else ("itz_strength_factor", "itz_diameter"))
+            raise ValueError(f"{missing}: required with bonds.{given} (the coarse particles and their bonds' strength share)")
+        if self.itz_diameter is not None and self.model not in ("parallel_bond", "cohesive"):
+            raise ValueError(f"itz_diameter: only bonds.model = 'parallel_bond' or 'cohesive' takes weaker ITZ bonds, "
+                             f"got model {self.model!r}")
         if self.model == "cohesive" and self.fracture_energy is None:
             raise ValueError("fracture_energy: required for bonds.model = 'cohesive' (J/m^2 of bond area, > 0)")
         if self.strength_scatter and self.model == "bpm":

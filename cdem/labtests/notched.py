@@ -21,15 +21,19 @@ from pydantic import Field
 from cdem.generator.case import Case
 from cdem.generator.case_geometry import bending_geometry
 from cdem.generator.grading import size_bins
-from cdem.generator.loading import GRAVITY, LoadingPlan
+from cdem.generator.loading import LoadingPlan
 from cdem.generator.render import num
 from cdem.generator.specimen import Specimen
 from cdem.postproc.design_codes import characteristic_length, mc2010_fracture_energy
 from cdem.postproc.flexural import summarize_bending
 from cdem.postproc.fracture import work_of_fracture
 from cdem.postproc.hand_calc import concrete_of_case
+from cdem.postproc.report_notched import (
+    headline_notched,
+    plot_notched,
+    report_markdown_notched,
+)
 from cdem.postproc.summary import folder_record
-from cdem.postproc.report_notched import headline_notched, plot_notched, report_markdown_notched
 from cdem.records import RunFacts
 from cdem.running.measure import NotchedMeasure
 

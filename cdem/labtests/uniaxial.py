@@ -24,11 +24,25 @@ from cdem.generator.loading import (
 from cdem.generator.loading_section import Loading
 from cdem.generator.render import num, render
 from cdem.generator.specimen import Specimen
-from cdem.postproc.report import headline_uniaxial, plot_softening, plot_stress_strain, report_markdown
-from cdem.postproc.design_codes import ec2_peak_strain, ec2_strain_at, mc2010_fracture_energy
+from cdem.postproc.design_codes import (
+    ec2_peak_strain,
+    ec2_strain_at,
+    mc2010_fracture_energy,
+)
 from cdem.postproc.fracture import softening_curve
 from cdem.postproc.hand_calc import concrete_of_case
-from cdem.postproc.summary import calibration_check, folder_record, interp_rising, summarize_uniaxial
+from cdem.postproc.report import (
+    headline_uniaxial,
+    plot_softening,
+    plot_stress_strain,
+    report_markdown,
+)
+from cdem.postproc.summary import (
+    calibration_check,
+    folder_record,
+    interp_rising,
+    summarize_uniaxial,
+)
 from cdem.records import RunFacts
 from cdem.running.measure import TensionMeasure, UniaxialMeasure
 
