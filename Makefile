@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 NP     ?= 2
 
-.PHONY: demo test test-long install liggghts bench bench-speed bench-scaling bench-calibration clean-runs
+.PHONY: demo test test-long install liggghts bench bench-speed bench-scaling bench-calibration bench-fracture clean-runs
 
 install: liggghts $(STAMP)
 
@@ -62,6 +62,11 @@ bench-scaling: $(STAMP)
 # the record; exit 1 when one moved by more than 2 %)
 bench-calibration: $(STAMP)
 	$(BIN)/cdem recheck cases/calibration/*.calibration.json --out runs/recheck
+
+# the fracture bands of the calibrated concrete from the committed results under validation/; writes
+# bench/results/fracture.md
+bench-fracture: $(STAMP)
+	$(BIN)/python bench/bench_fracture.py
 
 clean-runs:
 	rm -rf runs/

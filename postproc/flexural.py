@@ -31,6 +31,13 @@ def _fit_slope(x: np.ndarray, y: np.ndarray) -> float:
     return float(np.polyfit(x, y, 1)[0]) if len(x) >= 2 and np.ptp(x) > 0 else float("nan")
 
 
+def _deflection_to_half(defl: np.ndarray, force: np.ndarray, ip: int) -> float | None:
+    """m: the mid-span deflection from the peak to where the load first falls below half of it (how brittle the
+    beam is after its peak); None where the run ended above half the peak."""
+    below = np.nonzero(force[ip:] < 0.5 * force[ip])[0]
+    return float(defl[ip + below[0]] - defl[ip]) if len(below) else None
+
+
 def bending_metrics(case: Case, rows: list[dict]) -> dict[str, Any]:
     force, jack, defl, broken, support, weight, ke, work = series(
         rows, "load_force_N", "jack_disp_m", "deflection_m", "broken_bonds", "support_force_N", "weight_N", "kinetic_J",
@@ -63,6 +70,7 @@ def bending_metrics(case: Case, rows: list[dict]) -> dict[str, Any]:
         "displacement_at_first_break_m": float(jack[first]) if first is not None else None,
         "final_force_fraction_of_peak": float(force[-1] / peak) if peak > 0 else float("nan"),
         "softened": bool(peak > 0 and force[ip:].min() < 0.95 * peak and ip < len(force) - 1),
+        "post_peak_half_deflection_m": _deflection_to_half(defl, force, ip),
         "force_balance_error": float(np.median(balance[loaded])) if loaded.any() else float("nan"),
         "force_balance_error_max": float(np.max(balance[loaded])) if loaded.any() else float("nan"),
         "force_balance_damping_share": float(np.median(damping[loaded])) if loaded.any() else float("nan"),
