@@ -102,7 +102,7 @@ def crack_catalogue(broken: pd.DataFrame, initial: pd.DataFrame, history: pd.Dat
     cols = ["id1", "id2", "step", "x", "y", "z", "nx", "ny", "nz", "dip_deg", "dip_direction_deg",
             "radius_m", "diameter_m", "kind"]
     if broken is None or len(broken) == 0:
-        return pd.DataFrame(columns=cols + [c for c in LOAD_STATE_COLUMNS if c in history])
+        return pd.DataFrame(columns=cols + [c for c in dict.fromkeys(LOAD_STATE_COLUMNS) if c in history])
     # rows of both atoms by id (array lookups: no copy of the frame per crack)
     rows, normal, dip, direction, radius, _ = _pair_geometry(broken[["id1", "id2"]].to_numpy(), initial,
                                                               radius_multiplier, "broken bond")

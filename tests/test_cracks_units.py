@@ -9,6 +9,7 @@ import pytest
 from cdem.postproc.cracks import (
     crack_catalogue,
     dip_and_direction,
+    microcrack_catalogue,
     rosette,
     rosette_peaks,
     trace_angle,
@@ -68,6 +69,26 @@ def test_catalogue_geometry_and_load_state():
     assert list(cat["kind"]) == ["concrete", "interface"]
     assert list(cat["load_force_N"]) == pytest.approx([75.0, 75.0])
     assert list(cat["jack_disp_m"]) == pytest.approx([7.5e-5, 1.5e-4])
+
+
+def test_a_run_without_breaks_has_an_empty_catalogue_with_each_column_once():
+    initial = pd.DataFrame({"id": [1, 2], "type": [1, 1], "radius": [0.002, 0.002], "x": [0.0, 0.004], "y": [0.0, 0.0],
+                            "z": [0.0, 0.0]})
+    history = pd.DataFrame({"step": [0, 100], "stress_Pa": [0.0, 1e6], "gauge_strain": [0.0, 1e-4]})
+    cat = crack_catalogue(pd.DataFrame(), initial, history)
+    assert len(cat) == 0 and len(set(cat.columns)) == len(cat.columns) and "stress_Pa" in cat
+
+
+def test_micro_cracks_are_the_softening_bonds_at_their_point_with_their_damage():
+    """Of three bonds, the intact one (D 0) and the separated one (D 1) are no micro-cracks; the softening one
+    sits between the two surfaces (radii 2 and 3 mm, 1 mm gap: 2.5 mm from the first centre)."""
+    initial = pd.DataFrame({"id": [1, 2, 3], "type": [1, 1, 1], "radius": [0.002, 0.003, 0.002],
+                            "x": [0.0, 0.006, 0.0], "y": [0.0, 0.0, 0.0], "z": [0.0, 0.0, 0.004]})
+    damage = pd.DataFrame({"id1": [1, 1, 2], "id2": [2, 3, 3], "damage": [0.4, 0.0, 1.0]})
+    micro = microcrack_catalogue(damage, initial, 5000)
+    assert len(micro) == 1 and micro["damage"].iloc[0] == 0.4 and micro["step"].iloc[0] == 5000
+    assert micro[["x", "y", "z"]].to_numpy()[0] == pytest.approx([0.0025, 0.0, 0.0])
+    assert list(micro["state"]) == ["damaged"] and micro["radius_m"].iloc[0] == 0.002
 
 
 def test_failure_mode_from_the_last_state_before_the_break(tmp_path):
