@@ -1,9 +1,9 @@
 """The fracture bands of the calibrated concrete, read from committed results: prints one table (band,
 value, verdict) and writes bench/results/fracture.md.
 
-    .venv/bin/python bench/bench_fracture.py [--validation validation] [--record RECORD] [--out bench/results/fracture.md]
+    .venv/bin/python bench/bench_fracture.py [--validation validation/fracture] [--record RECORD] [--out bench/results/fracture.md]
 
-Every value comes from a summary.json of a run (validation/<name>.summary.json) or a calibration record;
+Every value comes from a summary.json of a run (validation/fracture/<name>.summary.json) or a calibration record;
 a band whose run is not there reads "not measured". The references are EN 1992-1-1 (Table 3.1, eqs. 3.14
 and 3.23) and fib Model Code 2010 (eqs. 5.1-8 and 5.1-9), computed by cdem.postproc.design_codes.
 """
@@ -17,12 +17,12 @@ from pathlib import Path
 from cdem.postproc.design_codes import mc2010_flexural_ratio
 
 ROOT = Path(__file__).resolve().parent.parent
-# which committed result measures what (validation/<name>.summary.json)
+# which committed result measures what (validation/fracture/<name>.summary.json)
 COMPRESSION = "fracture_ucs_rve_cohesive"  # the calibration cylinder in compression, softening bonds
 BEAMS = {0.075: "fracture_3pb_75_cohesive", 0.1: "fracture_3pb_100_cohesive", 0.15: "fracture_3pb_150_cohesive"}
 NOTCHED = ("fracture_3pbn_75_cohesive", "fracture_3pbn_100_cohesive", "fracture_3pbn_150_cohesive")
 THESIS_BEAM = "fracture_3pb_150_cohesive"  # the thesis' plain beam (150 x 150 mm, span 400 mm)
-TRIAXIAL = "triaxial_small_sweep.mohr_coulomb.json"
+TRIAXIAL = ROOT / "validation" / "triaxial_small_sweep.mohr_coulomb.json"
 RECORD = ROOT / "cases" / "calibration" / "3pb_thesis_cohesive.calibration.json"
 
 
@@ -77,23 +77,26 @@ def bands(folder: Path, record_path: Path) -> list[tuple[str, str, str, str]]:
     peak = s["peak_force_N"] / 1e3 if s else None
     rows.append(("thesis plain beam peak (kN)", "21.25 to 28.75 (25 kN +- 15 %)", "n/a" if peak is None else f"{peak:.1f}",
                  _within(peak, 21.25, 28.75)))
-    half = s.get("post_peak_half_deflection_m") if s else None
-    rows.append(("150 mm beam: deflection from the peak to half of it (mm)", ">= 0.02", "n/a" if half is None else f"{half * 1e3:.3f}",
-                 _within(None if half is None else half * 1e3, 0.02, 1e9)))
+    for depth, name in BEAMS.items():  # the band is the 150 mm beam's; the smaller ones are shown beside it
+        s = _summary(folder, name)
+        half = s.get("post_peak_half_deflection_m") if s else None
+        rows.append((f"{depth * 1e3:.0f} mm beam: mid-span deflection from the peak to half of it (mm)",
+                     ">= 0.02 (150 mm)" if depth == 0.15 else "(no band)", "n/a" if half is None else f"{half * 1e3:.3f}",
+                     _within(None if half is None else half * 1e3, 0.02, 1e9) if depth == 0.15 or half is None else "shown"))
     for name in NOTCHED:
         s = _summary(folder, name)
         end = s.get("end_load_fraction") if s else None
         rows.append((f"notched beam softens stably below 10 % of its peak ({name})", "end load / peak < 0.10",
                      "n/a" if end is None else f"{end:.2f}", _within(end, 0.0, 0.10)))
-    tri = folder / TRIAXIAL
+    tri = TRIAXIAL
     phi = json.loads(tri.read_text()).get("friction_angle_deg") if tri.exists() else None
-    rows.append(("triaxial friction angle (deg)", "30 to 45", "n/a" if phi is None else f"{phi:.1f}", _within(phi, 30.0, 45.0)))
+    rows.append(("triaxial friction angle (deg; the parallel-bond concrete, validation/triaxial_small_sweep)", "30 to 45", "n/a" if phi is None else f"{phi:.1f}", _within(phi, 30.0, 45.0)))
     return rows
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--validation", type=Path, default=ROOT / "validation")
+    ap.add_argument("--validation", type=Path, default=ROOT / "validation" / "fracture")
     ap.add_argument("--record", type=Path, default=RECORD)
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "fracture.md")
     args = ap.parse_args(argv)

@@ -319,6 +319,17 @@ class NotchedMeasure(BendingMeasure):
         row["cmod_m"] = lmp.scalar("cmod")
         return {c: row[c] for c in self.columns}
 
+    def expected_peak(self) -> float:
+        """N: the net section's elastic estimate, b (h - a0)^2 sigma_t / (3 a) with a the shear span."""
+        g = bending_geometry(self.case)
+        ligament = self.case.specimen.ligament
+        return g["width_m"] * ligament**2 * self.case.bonds.tensile_strength / (3.0 * g["shear_span_m"])
+
+    def min_peak(self) -> float:
+        """A notched beam's seating under the loading roller can reach a tenth of its peak and fall back: peaks
+        below a quarter of the net-section estimate do not count."""
+        return 0.25 * self.expected_peak()
+
     def stop_reason(self, row: dict) -> str | None:
         limit = self.case.loading.cmod_limit
         return "cmod_limit" if limit is not None and row["cmod_m"] >= limit else None
