@@ -178,7 +178,9 @@ def test_cohesive_catalogue_holds_the_micro_cracks_with_their_damage(runs):
     assert set(plain["state"]) == {"broken"} and runs["ucs_parallel_bond"][1]["n_microcracks"] == 0
 
 
-@pytest.mark.parametrize("model", ["parallel_bond", "cohesive"])
+# the cohesive bond's state through a restart is checked bit for bit on two spheres in CI
+# (test_bond_plugin.py); its full run on the tiny cylinder is long
+@pytest.mark.parametrize("model", ["parallel_bond", pytest.param("cohesive", marks=pytest.mark.long)])
 def test_killed_run_resumes_from_its_checkpoint(runs, tiny_run, tmp_path, model):
     """The bond states (per-atom array, damage included) and break totals come back from the restart file:
     killed after its first checkpoint and resumed, the run is the uninterrupted one bit for bit (one rank)."""

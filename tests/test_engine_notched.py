@@ -18,13 +18,14 @@ DATA = Path(__file__).parent / "data"
 
 @pytest.fixture(scope="module")
 def notched(tmp_path_factory):
-    """The tiny notched beam to half of its peak after the peak (CI length), reported."""
+    """The tiny notched beam to half of its peak after the peak, reported: the CI length (rollers at 0.02 m/s and
+    a hold of 5,000 steps; the case file's own run, at 0.01 m/s to 20 % of the peak, took 18 min on one busy rank)."""
     from cdem.report import make_report
 
     folder = tmp_path_factory.mktemp("notched")
     case = folder / "beam_tiny_notched.toml"
     case.write_text(f'[meta]\nbase = "{DATA / "beam_tiny_notched.toml"}"\n\n[loading]\ntest = "notched_three_point_bending"\n'
-                    'roller_velocity = 0.01\nstop_fraction = 0.5\nlocal_damping = 0.7\ngravity = true\nhold_steps = 10000\n'
+                    'roller_velocity = 0.02\nstop_fraction = 0.5\nlocal_damping = 0.7\ngravity = true\nhold_steps = 5000\n'
                     'max_displacement = 0.0004\ncmod_limit = 0.00015\n')
     out = folder / "run"
     run_on_two_ranks(case, out, timeout=1500)

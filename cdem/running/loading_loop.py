@@ -328,7 +328,7 @@ class LoadingLoop:
         """dumps/atoms.<label>.dump (and with softening bonds dumps/damage.<label>.dump, their damage), written by
         the engine's rank 0 under a temporary name, then renamed."""
         names = [("atoms", f"custom {{}} {FRAME_COLUMNS}")]
-        if self.case.bonds is not None and self.case.bonds.model == "cohesive" and self.case.output.dump_every:
+        if self.case.bonds is not None and self.case.bonds.model == "cohesive":
             names.append(("damage", "local {} c_bond_pairs[1] c_bond_pairs[2] c_bond_damage "
                                     "modify colname 1 id1 colname 2 id2 colname 3 damage"))
         for name, style in names:
