@@ -123,10 +123,10 @@ def test_bar_specimen_and_deck():
     assert plan.timestep > 0
 
 
-def _placed_tiny_beam_plan(changes: dict | None = None):
-    """The tiny beam placed (not packed), one bond, and its loading plan (100 steps a row); ``changes``:
-    dotted case keys to change first."""
-    case = load_case(DATA / "beam_tiny.toml")
+def _placed_tiny_beam_plan(changes: dict | None = None, case_file: str = "beam_tiny.toml"):
+    """A tiny beam (``case_file`` in tests/data) placed (not packed), one bond, and its loading plan (100 steps a
+    row); ``changes``: dotted case keys to change first."""
+    case = load_case(DATA / case_file)
     if changes:
         case = case.with_changes(changes)
     spec, _, _ = initial_assembly(case)
@@ -158,7 +158,8 @@ def test_support_rollers_turn_freely_unless_the_case_gives_them_friction():
         words = line.split()
         return float(words[words.index("linear_history") + 3])
 
-    case, _, plan = _placed_tiny_beam_plan()
+    case, _, plan = _placed_tiny_beam_plan(case_file="beam_tiny_notched.toml")  # its [loading] sets no support friction
+    assert "support_friction" not in case.model_dump(exclude_unset=True)["loading"]
     assert friction_of(plan.deck, "support1") == 0.0 and friction_of(plan.deck, "support2") == 0.0
     assert friction_of(plan.deck, "load1") == pytest.approx(case.contacts.friction) and case.contacts.friction > 0
     _, _, rough = _placed_tiny_beam_plan({"loading.support_friction": 0.4})

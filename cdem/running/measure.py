@@ -326,9 +326,10 @@ class NotchedMeasure(BendingMeasure):
         return g["width_m"] * ligament**2 * self.case.bonds.tensile_strength / (3.0 * g["shear_span_m"])
 
     def min_peak(self) -> float:
-        """A notched beam's seating under the loading roller can reach a tenth of its peak and fall back: peaks
-        below a quarter of the net-section estimate do not count."""
-        return 0.25 * self.expected_peak()
+        """A notched beam's seating under the loading roller can reach a fifth of its peak and fall back (the tiny
+        notched beam at 0.02 m/s: 136 N before its 0.7 kN peak): peaks below half the net-section estimate do
+        not count."""
+        return 0.5 * self.expected_peak()
 
     def stop_reason(self, row: dict) -> str | None:
         limit = self.case.loading.cmod_limit
