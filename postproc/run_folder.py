@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from cdem.bond_states import MODES, failure_modes, merge_states
+from cdem.bond_states import MODES, failure_modes, merge_states, pair_keys
 from cdem.errors import RunFolderError
 from cdem.generator.case_file import load_case
 from cdem.paths import RunPaths
@@ -149,9 +149,8 @@ class RunFolder:
         last = read_frame(last_file)
         damage = last.data
         if len(self.broken):  # a frame between two breaks: what broke since is a crack, not a micro-crack
-            gone = set(map(tuple, np.sort(self.broken[["id1", "id2"]].to_numpy(dtype=np.int64), axis=1)))
-            pairs = np.sort(damage[["id1", "id2"]].to_numpy(dtype=np.int64), axis=1)
-            damage = damage[[tuple(p) not in gone for p in pairs]]
+            gone = pair_keys(self.broken["id1"].to_numpy(), self.broken["id2"].to_numpy())
+            damage = damage[~np.isin(pair_keys(damage["id1"].to_numpy(), damage["id2"].to_numpy()), gone)]
         return microcrack_catalogue(damage, self.initial, last.step, lam)
 
     @property
