@@ -40,8 +40,11 @@ demo: install
 	$(BIN)/mpiexec -n $(NP) $(BIN)/cdem run cases/ucs_small_calibrated.toml --out runs/ucs_small_calibrated
 	$(BIN)/cdem report runs/ucs_small_calibrated
 
+# the suite in two passes: the tests of one rank on NP workers at once (pytest-xdist, each file on one
+# worker), then those that use both cores themselves (marker two_ranks) one at a time
 test: install
-	$(BIN)/python -m pytest -q --durations=15
+	$(BIN)/python -m pytest -q -n $(NP) --dist loadfile -m 'not long and not two_ranks' --durations=15
+	$(BIN)/python -m pytest -q -m 'two_ranks and not long' --durations=15
 
 test-long: install
 	$(BIN)/python -m pytest -q -m long

@@ -313,6 +313,7 @@ def _free_pair(model: int, ranks: int, extra: list[str] | None = None, cwd: Path
     return next(line for line in res.stdout.splitlines() if line.startswith("STATE"))
 
 
+@pytest.mark.two_ranks
 @pytest.mark.parametrize("model", [1, 2, 3, 4])
 def test_bond_across_two_ranks_matches_one_rank_bit_for_bit(model):
     assert _free_pair(model, 2, ["1000"]) == _free_pair(model, 1, ["1000"])

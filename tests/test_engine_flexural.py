@@ -21,7 +21,7 @@ from cdem.generator.specimen import read_specimen
 from cdem.labtests import load_case
 from cdem.postproc.broken import read_broken_bonds
 
-pytestmark = pytest.mark.engine
+pytestmark = [pytest.mark.engine, pytest.mark.two_ranks]
 DATA = Path(__file__).parent / "data"
 
 

@@ -16,6 +16,7 @@ from cdem.running import liggghts
 
 DATA = Path(__file__).parent / "data"
 CASE = DATA / "ucs_tiny_liggghts.toml"
+pytestmark = pytest.mark.two_ranks  # LIGGGHTS packs on 2 ranks of the system OpenMPI
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 from conftest import run_on_two_ranks
 
-pytestmark = pytest.mark.engine
+pytestmark = [pytest.mark.engine, pytest.mark.two_ranks]
 DATA = Path(__file__).parent / "data"
 
 

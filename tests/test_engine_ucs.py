@@ -189,6 +189,7 @@ def test_packing_is_deterministic(tiny_case, tmp_path, copy_case):
     assert texts[0] == texts[1]
 
 
+@pytest.mark.two_ranks
 def test_two_ranks_give_the_same_material(tiny_run, tiny_case, tmp_path, copy_case):
     """The same case under mpiexec -n 2 (with checkpoints on the way: a run after write_restart must
     set up again once atoms have migrated between ranks): same elastic branch, a close peak."""

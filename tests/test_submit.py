@@ -100,6 +100,7 @@ def _wait(what, ready, timeout):
 
 
 @pytest.mark.engine
+@pytest.mark.two_ranks
 def test_a_submitted_run_is_stopped_at_a_checkpoint_requeued_and_resumed(slurm, tiny_run, copy_case, tmp_path,
                                                                           monkeypatch):
     case = copy_case(DATA / "ucs_tiny.toml", tmp_path, {"dump_every = 4000": "dump_every = 4000\ncheckpoint_every = 2000"})
@@ -131,6 +132,7 @@ def test_a_submitted_run_is_stopped_at_a_checkpoint_requeued_and_resumed(slurm, 
 
 
 @pytest.mark.engine
+@pytest.mark.two_ranks
 def test_a_study_runs_on_dask_jobqueue_workers_in_slurm_jobs(slurm, tiny_run, tmp_path, monkeypatch):
     """--scheduler slurm: dask-jobqueue submits the worker as a Slurm job; the run it gets is the case
     itself, so it must give the session's tiny run to the last digit."""
