@@ -1,4 +1,5 @@
-"""``cdem calibrate``: fit a case's micro parameters to macro targets (E, nu, fc, ft) with virtual tests.
+"""``cdem calibrate``: fit a case's micro parameters to macro targets (E, nu, fc, ft, G_F and the shape of the
+compression curve) with virtual tests.
 
 Method (documented in the README, "Calibration"):
 
@@ -19,6 +20,13 @@ Method (documented in the README, "Calibration"):
    the measured change, so the method is a multivariate secant iteration. Steps are limited to a factor
    ``max_step`` per parameter per iteration. It stops when every relative error is within ``tolerance``
    or after ``max_iterations``.
+4. Shape targets, the compression test's gauge strains at the peak (eps_c1) and at 0.8 and 0.9 fc on
+   the rising branch (EN 1992-1-1 Table 3.1 and eq. 3.14 give them for a concrete), free no parameter of
+   their own: they are moved by the moduli and strengths (as fc / E) and so weigh against E and fc.
+   Each target's residual is weighted (``WEIGHTS``, ``--weights``) in the least-squares step, and a
+   target counts as met when its relative error times its weight is within ``tolerance`` (a target of
+   weight 0.5 may miss by twice the tolerance); the best iterate is the one whose largest weighted error
+   is smallest.
 """
 
 from __future__ import annotations
@@ -49,9 +57,16 @@ from cdem.sweep import (
     write_table,
 )
 
-TARGETS = ("E", "nu", "fc", "ft", "GF")
-TARGET_RANGE = {"E": (1e8, 1e12), "nu": (0.0, 0.5), "fc": (1e5, 1e9), "ft": (1e4, 1e8), "GF": (1.0, 1e4)}
-TARGET_UNITS = {"E": "Pa", "nu": "", "fc": "Pa", "ft": "Pa", "GF": "J/m^2"}
+TARGETS = ("E", "nu", "fc", "ft", "GF", "eps_c1", "eps_c80", "eps_c90")
+SHAPE_TARGETS = ("eps_c1", "eps_c80", "eps_c90")  # compression gauge strains: at the peak, at 0.8 and 0.9 fc (rising)
+TARGET_RANGE = {"E": (1e8, 1e12), "nu": (0.0, 0.5), "fc": (1e5, 1e9), "ft": (1e4, 1e8), "GF": (1.0, 1e4),
+                **dict.fromkeys(SHAPE_TARGETS, (1e-5, 0.05))}
+TARGET_UNITS = {"E": "Pa", "nu": "", "fc": "Pa", "ft": "Pa", "GF": "J/m^2", **dict.fromkeys(SHAPE_TARGETS, "")}
+# the weight of each target's residual (module docstring, 4): the elastic constants, the strengths and G_F in
+# full; the curve's shape less, so that a concrete whose curve is too straight keeps its E and fc: with these
+# weights, a concrete whose strains are 0.6 x the targets' at every E and fc gives up about 4.5 % of E and of fc
+# for them (the weighted least squares' optimum; tests/test_calibration_units.py)
+WEIGHTS = {"E": 1.0, "nu": 1.0, "fc": 1.0, "ft": 1.0, "GF": 1.0, "eps_c1": 0.25, "eps_c80": 0.15, "eps_c90": 0.15}
 # bond micro parameters, in J's column order; the fifth, the cohesive bond's fracture energy G_b, only for
 # bonds.model = "cohesive"
 PARAMS = ("modulus", "stiffness_ratio", "cohesion", "tensile_strength", "fracture_energy")
@@ -64,6 +79,10 @@ INITIAL_SENSITIVITY = np.array([
     [0.0, 0.0, 0.7, 0.3, 0.05],
     [0.0, 0.0, 0.1, 0.9, 0.15],
     [0.0, 0.0, 0.0, 0.3, 0.8],
+    # the strains at the peak and at 0.8 and 0.9 fc as fc / E: the fc row less the E row
+    [-1.0, 0.15, 0.7, 0.3, 0.05],
+    [-1.0, 0.15, 0.7, 0.3, 0.05],
+    [-1.0, 0.15, 0.7, 0.3, 0.05],
 ])
 # the direct tension test measures G_F to this fraction of its peak (the Model Code 2010 law leaves 2 % of G_F
 # below 0.05 ft), within this much grip strain
@@ -87,7 +106,28 @@ def parse_targets(text: str) -> dict[str, float]:
             raise CdemError(f"--targets: {key} must lie in ({lo:g}, {hi:g}) {TARGET_UNITS[key]}, got {v:g}")
         out[key] = v
     if not out:
-        raise CdemError("--targets: give at least one of E, nu, fc, ft, GF")
+        raise CdemError(f"--targets: give at least one of {', '.join(TARGETS)}")
+    return out
+
+
+def parse_weights(text: str | None) -> dict[str, float]:
+    """``eps_c1=1,eps_c80=0.5`` -> {"eps_c1": 1.0, "eps_c80": 0.5}: the weights that replace WEIGHTS' (names and
+    range (0, 10] checked)."""
+    out: dict[str, float] = {}
+    for item in (text or "").split(","):
+        if not item.strip():
+            continue
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or key not in TARGETS:
+            raise CdemError(f"--weights {text!r}: each item is NAME=WEIGHT with NAME one of {', '.join(TARGETS)}")
+        try:
+            w = float(value)
+        except ValueError:
+            raise CdemError(f"--weights: {key}={value!r} is not a number") from None
+        if not 0.0 < w <= 10.0:
+            raise CdemError(f"--weights: {key} must lie in (0, 10], got {w:g}")
+        out[key] = w
     return out
 
 
@@ -109,6 +149,9 @@ def free_parameter_map(targets: dict[str, float], n_params: int = 4) -> np.ndarr
         cols.append([0, 0, 1, 1, 0])
     if "GF" in targets:
         cols.append([0, 0, 0, 0, 1])
+    if not cols:
+        raise CdemError(f"--targets: the shape targets ({', '.join(SHAPE_TARGETS)}) free no micro parameter of their own; "
+                        "give E or fc (or both) beside them")
     return np.array(cols, dtype=float).T[:n_params]
 
 
@@ -119,6 +162,7 @@ class SecantFitter:
     targets: dict[str, float]
     start: np.ndarray  # the 4 micro parameters (PARAMS order), or 5 with a cohesive bond's G_b
     max_step: float = 2.0  # largest factor per parameter per iteration
+    weights: dict[str, float] | None = None  # of each target's residual (default WEIGHTS)
 
     def __post_init__(self):
         self.names = [t for t in TARGETS if t in self.targets]
@@ -128,6 +172,8 @@ class SecantFitter:
         self.J = INITIAL_SENSITIVITY[rows][:, :n] @ self.M  # d log y / d z
         self.log_target = np.log([self.targets[t] for t in self.names])
         self.log_x0 = np.log(self.start)
+        w = {**WEIGHTS, **(self.weights or {})}
+        self.w = np.array([w[t] for t in self.names])
         self.z = np.zeros(self.M.shape[1])
         self.prev: tuple[np.ndarray, np.ndarray] | None = None
 
@@ -137,6 +183,10 @@ class SecantFitter:
     def errors(self, measured: dict[str, float]) -> dict[str, float]:
         return {t: measured[t] / self.targets[t] - 1.0 for t in self.names}
 
+    def weighted_max_error(self, errors: dict[str, float]) -> float:
+        """The largest relative error times its target's weight."""
+        return max(abs(errors[t]) * w for t, w in zip(self.names, self.w))
+
     def update(self, measured: dict[str, float]) -> np.ndarray:
         """Take the responses measured at ``params()`` and return the next parameters."""
         log_y = np.log([max(measured[t], 1e-12) for t in self.names])
@@ -145,7 +195,7 @@ class SecantFitter:
             if float(dz @ dz) > 1e-12:
                 self.J = self.J + np.outer(dy - self.J @ dz, dz) / float(dz @ dz)
         self.prev = (self.z.copy(), log_y)
-        step = np.linalg.lstsq(self.J, self.log_target - log_y, rcond=None)[0]
+        step = np.linalg.lstsq(self.w[:, None] * self.J, self.w * (self.log_target - log_y), rcond=None)[0]
         limit = math.log(self.max_step)
         biggest = float(np.max(np.abs(self.M @ step))) if step.size else 0.0
         if biggest > limit:
@@ -155,17 +205,19 @@ class SecantFitter:
 
 
 def fit(targets: dict[str, float], start: np.ndarray, respond: Callable[[np.ndarray], dict[str, float]],
-        tolerance: float = 0.05, max_iterations: int = 8, on_iteration: Callable[[dict], None] | None = None) -> dict:
-    """Iterate ``respond(params) -> measured`` until every relative error is within ``tolerance``.
-    Returns {"params", "measured", "relative_errors", "iterations", "converged"} of the best iterate."""
-    fitter = SecantFitter(targets, np.asarray(start, dtype=float))
+        tolerance: float = 0.05, max_iterations: int = 8, on_iteration: Callable[[dict], None] | None = None,
+        weights: dict[str, float] | None = None) -> dict:
+    """Iterate ``respond(params) -> measured`` until every relative error times its weight is within
+    ``tolerance``. Returns {"params", "measured", "relative_errors", "iterations", "converged"} of the best
+    iterate."""
+    fitter = SecantFitter(targets, np.asarray(start, dtype=float), weights=weights)
     x = fitter.params()
     iterations = []
     for i in range(max_iterations):
         measured = respond(x)
         err = fitter.errors(measured)
         rec = {"iteration": i, "params": dict(zip(PARAMS, map(float, x))), "measured": measured,
-               "relative_errors": err, "max_abs_error": max(abs(e) for e in err.values())}
+               "relative_errors": err, "max_abs_error": fitter.weighted_max_error(err)}
         iterations.append(rec)
         if on_iteration:
             on_iteration(rec)
@@ -279,6 +331,7 @@ class Calibration:
     jobs: int | None = None  # virtual tests at once (default all of an iteration's)
     ranks: int = 1  # MPI ranks per virtual test
     scheduler: str = "local"  # where the virtual tests run (cdem.executors)
+    weights: dict[str, float] | None = None  # of each target's residual (default WEIGHTS)
 
     def run(self) -> dict:
         """Fit, write the calibrated case and the record (JSON and .md); returns the record."""
@@ -289,7 +342,8 @@ class Calibration:
         self.runs: list[dict] = []  # every virtual test run, for the folder's sweep table
         self.tested: list[dict[str, dict]] = []  # per iteration, per test: test_record()
         self.log_records: list[dict] = []
-        result = fit(self.targets, self.x0, self._respond, self.tolerance, self.max_iterations, self._on_iteration)
+        result = fit(self.targets, self.x0, self._respond, self.tolerance, self.max_iterations, self._on_iteration,
+                     weights=self.weights)
         return self._write_record(result, t0)
 
     def _prepare(self) -> None:
@@ -320,7 +374,7 @@ class Calibration:
             raise CdemError(f"--strain-rate must lie in [1e-4, 10] 1/s, got {self.strain_rate:g}")
         if self.ft_test not in ("direct", "brazilian", "both"):
             raise CdemError(f"--ft-test: direct, brazilian or both, got {self.ft_test!r}")
-        tests = ["compression"] if {"E", "nu", "fc"} & set(self.targets) else []
+        tests = ["compression"] if {"E", "nu", "fc", *SHAPE_TARGETS} & set(self.targets) else []
         if "ft" in self.targets or self.ft_test == "both":
             tests += {"direct": ["tension"], "brazilian": ["brazilian"], "both": ["tension", "brazilian"]}[self.ft_test]
         if "GF" in self.targets and "tension" not in tests:
@@ -380,6 +434,7 @@ class Calibration:
                 + "".join(f" --set {k}={v}" for k, v in self.fixed_values.items()) + f" --rve {self.rve} --ft-test {self.ft_test}"
                 + "".join(f" --start {k}={v}" for k, v in self.starts.items())
                 + (f" --strain-rate {self.strain_rate:g}" if self.strain_rate is not None else "")
+                + (" --weights " + ",".join(f"{k}={v:g}" for k, v in self.weights.items()) if self.weights else "")
                 + f" --tolerance {self.tolerance} --max-iterations {self.max_iterations}")
 
     def _write_record(self, result: dict, t0: float) -> dict:
@@ -393,7 +448,8 @@ class Calibration:
         load_case(case_path)  # the written case is valid
         record = {
             "case": str(self.case_file), "command": self._command(), "calibrated_case": str(case_path),
-            "targets": self.targets, "achieved": {k: v for k, v in result["measured"].items() if not k.startswith("wall_time")},
+            "targets": self.targets, "weights": {k: {**WEIGHTS, **(self.weights or {})}[k] for k in self.targets},
+            "achieved": {k: v for k, v in result["measured"].items() if not k.startswith("wall_time")},
             "relative_errors": result["relative_errors"], "converged": result["converged"],
             "tolerance": self.tolerance, "best_iteration": result["best_iteration"],
             "parameters": micro_parameters(fitted), "fixed": fixed,

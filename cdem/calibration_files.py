@@ -64,9 +64,11 @@ def calibration_report(rec: dict) -> str:
         lines.append(f"| {it['iteration']} | {p['modulus'] / 1e9:.3g} | {p['stiffness_ratio']:.3g} | {p['cohesion'] / 1e6:.3g} | "
                      f"{p['tensile_strength'] / 1e6:.3g} | {gb} | {g('E', 1e9)} | {g('nu')} | {g('fc', 1e6)} | {g('ft', 1e6)} | "
                      f"{g('fc_over_ft')} | {g('GF')} | {it['max_abs_error']:.1%} |")
-    lines += ["", "| target | wanted | achieved | error |", "|---|---|---|---|"]
+    weights = rec.get("weights", {})  # records before the shape targets weighed every target 1
+    lines += ["", "| target | weight | wanted | achieved | error |", "|---|---|---|---|---|"]
     for k, v in t.items():
-        lines.append(f"| {k} | {v:.4g} | {rec['achieved'][k]:.4g} | {rec['relative_errors'][k]:+.1%} |")
+        lines.append(f"| {k} | {weights.get(k, 1.0):g} | {v:.4g} | {rec['achieved'][k]:.4g} | "
+                     f"{rec['relative_errors'][k]:+.1%} |")
     lines += ["", "Fitted micro parameters:", ""] + [f"- `{k}` = {v}" for k, v in rec["parameters"].items()]
     tests = rec.get("virtual_tests", {})
     if tests:

@@ -98,7 +98,9 @@ def _steel_lines(case) -> list[str]:
 
 def _loading_lines(case) -> list[str]:
     L = case.loading
-    return ([f"  loading    : {L.test}, {L.velocity} m/s, stop below {L.stop_fraction:.0%} of peak, "
+    speed = (f"crack mouth opening at {L.cmod_rate} m/s (roller at most {L.velocity} m/s)" if L.control == "cmod"
+             else f"{L.velocity} m/s")
+    return ([f"  loading    : {L.test}, {speed}, stop below {L.stop_fraction:.0%} of peak, "
              f"gravity {'on' if L.gravity else 'off'}"]
             + [f"               {r.role:7s} roller at x {r.x:+.4f} m, z {r.z:+.4f} m, radius {r.radius} m" for r in case.rollers])
 

@@ -59,15 +59,17 @@ def _sweep(args) -> int:
 
 
 def _calibrate(args) -> int:
-    from cdem.calibrate import Calibration, parse_targets  # noqa: PLC0415
+    from cdem.calibrate import Calibration, parse_targets, parse_weights  # noqa: PLC0415
 
     targets = parse_targets(args.targets)
+    weights = parse_weights(args.weights)
     out = Path(args.out or str(Path("runs") / (Path(args.case).stem + "_calibration")))
     record = Path(args.record) if args.record else out / "calibration.json"
     rec = Calibration(args.case, targets, out, rve=args.rve, fixed=args.set, tolerance=args.tolerance,
                       max_iterations=args.max_iterations, progress=not args.no_progress, case_out=args.case_out,
                       record_out=str(record), ft_test=args.ft_test, start_values=args.start,
-                      strain_rate=args.strain_rate, jobs=args.jobs, ranks=args.ranks, scheduler=args.scheduler).run()
+                      strain_rate=args.strain_rate, jobs=args.jobs, ranks=args.ranks, scheduler=args.scheduler,
+                      weights=weights or None).run()
     print(record.with_suffix(".md").read_text(), end="")
     print(f"calibrated case: {rec['calibrated_case']}; record: {record}")
     return 0 if rec["converged"] else 3
@@ -133,12 +135,18 @@ def add_commands(sub) -> None:
     add_study_flags(sw)
     sw.set_defaults(func=_sweep)
     ca = sub.add_parser("calibrate", help="fit the bond and contact micro parameters to macro targets",
-                        description="Fit the bond and contact micro parameters to E, nu, fc and ft with virtual tests on "
+                        description="Fit the bond and contact micro parameters to E, nu, fc, ft (and G_F, the compression curve's "
+                                    "strains) with virtual tests on "
                                     "a calibration cylinder; writes the calibrated case and its record.")
     ca.add_argument("case", help=CASE_HELP)
     ca.add_argument("--targets", required=True,
                     help="e.g. E=30e9,nu=0.2,fc=30e6,ft=3e6 (Pa); GF=135 (J/m^2, cohesive bonds: direct tension's "
-                         "fracture energy, fitted through bonds.fracture_energy)")
+                         "fracture energy, fitted through bonds.fracture_energy); eps_c1, eps_c80, eps_c90 (the "
+                         "compression gauge strains at the peak and at 0.8 and 0.9 fc, e.g. eps_c1=2.0e-3: weighed "
+                         "against E and fc, see --weights)")
+    ca.add_argument("--weights", metavar="NAME=W,...",
+                    help="weights of the targets' residuals (default 1 for E, nu, fc, ft and GF, 0.25 for eps_c1, 0.15 for "
+                         "eps_c80 and eps_c90); a target is met when its error times its weight is within --tolerance")
     ca.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="a case key fixed for the calibration, e.g. bonds.moment_factor=0 (repeatable; one value each)")
     ca.add_argument("--start", action="append", default=[], metavar="KEY=VALUE",

@@ -36,6 +36,8 @@ def rate_study(case_file: str, out: str, factors: list[float], progress: bool = 
         d["loading"][key] = v
         if base.loading.control == "stress_rate":  # the servo's rate and its speed ceiling scale together
             d["loading"]["stress_rate"] = base.loading.stress_rate * f
+        if base.loading.control == "cmod":  # the crack mouth's opening rate and the roller's ceiling too
+            d["loading"]["cmod_rate"] = base.loading.cmod_rate * f
         d["meta"]["name"] = f"{base.meta.name}_v{v:.4g}"
         variants.append(Variant(d["meta"]["name"], d, out_dir / f"v{v:.4g}", {f"loading.{key}": v}))
     records = run_variants(variants, jobs=jobs, ranks=ranks, progress=progress, desc=f"rate study of {len(variants)}",

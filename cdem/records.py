@@ -97,6 +97,7 @@ class Provenance:
     packing_wall_time_s: Optional[float] = None  # s, also when the specimen was reused
     loading_wall_time_s: Optional[float] = None  # s, the time before a checkpoint included
     stress_rate_control: Optional[dict] = None  # what a stress-rate servo achieved (cdem.running.servo)
+    cmod_control: Optional[dict] = None  # what a notched beam's CMOD servo achieved (cdem.running.servo)
 
     def as_dict(self) -> dict[str, Any]:
         """The keys that are set."""

@@ -148,7 +148,8 @@ def stiffness_ratio_from_poisson(nu: float) -> float:
 LATER_KEYS = {("loading", "control"): "displacement", ("loading", "stress_rate"): None,
               ("bonds", "fracture_energy"): None, ("bonds", "softening_law"): None,
               ("specimen", "notch_depth"): None, ("specimen", "notch_width"): None,
-              ("bonds", "itz_diameter"): None, ("bonds", "itz_strength_factor"): None}
+              ("bonds", "itz_diameter"): None, ("bonds", "itz_strength_factor"): None,
+              ("loading", "cmod_rate"): None}
 
 
 def _hashed_dump(case: Case) -> dict[str, Any]:

@@ -54,8 +54,13 @@ def check_case(case: "Case") -> None:
         raise ValueError("reinforcement: only prisms and bars take reinforcement")
     if L.control == "stress_rate" and L.stress_rate is None:
         raise ValueError("loading.stress_rate: required with control = 'stress_rate' (Pa/s)")
-    if L.control == "displacement" and L.stress_rate is not None:
+    if L.control != "stress_rate" and L.stress_rate is not None:
         raise ValueError("loading.stress_rate: only used with control = 'stress_rate'")
+    if L.control == "cmod" and L.cmod_rate is None:
+        raise ValueError("loading.cmod_rate: required with control = 'cmod' (m/s of crack mouth opening, above 0 and at "
+                         "most 1)")
+    if L.control != "cmod" and L.cmod_rate is not None:
+        raise ValueError("loading.cmod_rate: only used with control = 'cmod'")
     if case.packing.engine == "liggghts" and (case.has_steel or not case.has_concrete):
         raise ValueError("packing.engine: 'liggghts' packs plain concrete cylinders and prisms; "
                          "reinforced specimens and bars use 'lammps'")

@@ -35,15 +35,21 @@ class Loading(Section):
     on_rollers: ClassVar[bool] = False
     glued_grips: ClassVar[bool] = False
     stress_rate_servo: ClassVar[bool] = False
+    cmod_servo: ClassVar[bool] = False  # a clip gauge that can drive the loading roller (notched beams)
 
     test: str = Field(default=DEFAULT_TEST, max_length=64, description="the lab test (cdem.labtests lists them)")
     platen_velocity: Optional[float] = Field(default=None, gt=0.0, le=10.0,
                                              description="m/s, each platen (uniaxial compression, Brazilian splitting); "
                                                          "with control = stress_rate the ceiling and the post-peak speed")
-    control: Literal["displacement", "stress_rate"] = Field(
-        default="displacement", description="uniaxial compression: platens at constant speed, or a servo that keeps the "
-                                            "stress rising at stress_rate until the peak, then constant speed")
+    control: Literal["displacement", "stress_rate", "cmod"] = Field(
+        default="displacement", description="displacement: the boundary at constant speed; stress_rate (uniaxial "
+                                            "compression): a servo that keeps the stress rising at stress_rate until the "
+                                            "peak, then constant speed; cmod (notched bending): a servo on the roller's "
+                                            "speed that opens the crack mouth at cmod_rate")
     stress_rate: Optional[float] = Field(default=None, gt=0.0, le=1e14, description="Pa/s (control = stress_rate)")
+    cmod_rate: Optional[float] = Field(default=None, gt=0.0, le=1.0,
+                                       description="m/s of crack mouth opening (control = cmod); roller_velocity is "
+                                                   "the roller's ceiling")
     roller_velocity: Optional[float] = Field(default=None, gt=0.0, le=10.0, description="m/s, loading roller(s) down (bending)")
     grip_velocity: Optional[float] = Field(default=None, gt=0.0, le=10.0, description="m/s, each grip outwards (bar or direct tension)")
     grip_depth: Optional[float] = Field(default=None, gt=0.0, le=1.0,
@@ -105,10 +111,18 @@ class Loading(Section):
         if self.control == "stress_rate" and not self.stress_rate_servo:
             raise ValueError(f"control: test {self.test!r} has no stress-rate servo (only the platens of uniaxial "
                              f"compression have one)")
+        if self.control == "cmod" and not self.cmod_servo:
+            raise ValueError(f"control: 'cmod' drives the loading roller from a clip gauge across a notch's mouth; test "
+                             f"{self.test!r} has none (only 'notched_three_point_bending' has one; allowed here: "
+                             f"{' or '.join(repr(c) for c in self.allowed_controls())})")
         for key in VELOCITY_KEYS:
             if key != want and getattr(self, key) is not None:
                 raise ValueError(f"{key}: not used by test {self.test!r} (it uses {want})")
         return self
+
+    def allowed_controls(self) -> list[str]:
+        """The values of ``control`` this test takes."""
+        return ["displacement"] + (["stress_rate"] if self.stress_rate_servo else []) + (["cmod"] if self.cmod_servo else [])
 
     @property
     def velocity(self) -> float:

@@ -213,3 +213,63 @@ def test_a_fracture_energy_target_needs_the_cohesive_bond():
     assert parse_targets("GF=135")["GF"] == 135.0
     with pytest.raises(CdemError, match="GF must lie in"):
         parse_targets("GF=0.5")
+
+
+def _with_shape(true_b: np.ndarray, curve_factor: float):
+    """A synthetic concrete whose compression strains follow fc / E times ``curve_factor`` (the shape of its
+    curve, which no micro parameter moves): eps_c1 = 1.2 fc / E x curve_factor, the 0.8 and 0.9 fc strains
+    0.55 and 0.7 of it."""
+    names = ("E", "nu", "fc", "ft")
+    y_true = np.array([TARGETS[k] for k in names])
+
+    def respond(x):
+        y = dict(zip(names, map(float, np.exp(np.log(y_true) + true_b @ (np.log(x) - np.log(TRUE_X))))))
+        eps = 1.2 * y["fc"] / y["E"] * curve_factor
+        return {**y, "eps_c1": eps, "eps_c80": 0.55 * eps, "eps_c90": 0.7 * eps}
+
+    return respond
+
+
+def test_shape_targets_reached_when_the_concrete_can_reach_them():
+    """Targets consistent with E and fc (eps_c1 = 1.2 fc / E): all eight met, the fit as without them."""
+    eps = 1.2 * TARGETS["fc"] / TARGETS["E"]
+    targets = {**TARGETS, "eps_c1": eps, "eps_c80": 0.55 * eps, "eps_c90": 0.7 * eps}
+    res = fit(targets, np.array([30e9, 2.4, 10.5e6, 5.4e6]), _with_shape(TRUE_B, 1.0), tolerance=0.01, max_iterations=12)
+    assert res["converged"], res["iterations"][-1]
+    assert all(abs(e) < 0.02 for e in res["relative_errors"].values())
+
+
+def test_shape_targets_the_concrete_cannot_reach_weigh_less_than_E_and_fc():
+    """A concrete whose curve is too straight (its strains 0.6 x the targets' at any E and fc): the fit trades
+    E and fc against the strains by the weights, so E and fc stay within a few per cent while eps_c1 stays
+    short, and the fit says it did not converge; with the shape weights at 1 the trade moves E and fc more.
+    The weighted least squares' optimum with the default weights: E and fc each about 4.5 % off."""
+    eps = 1.2 * TARGETS["fc"] / TARGETS["E"]
+    targets = {**TARGETS, "eps_c1": eps, "eps_c80": 0.55 * eps, "eps_c90": 0.7 * eps}
+    start = np.array([30e9, 2.4, 10.5e6, 5.4e6])
+    light = fit(targets, start, _with_shape(TRUE_B, 0.6), tolerance=0.05, max_iterations=10)
+    heavy = fit(targets, start, _with_shape(TRUE_B, 0.6), tolerance=0.05, max_iterations=10,
+                weights={"eps_c1": 1.0, "eps_c80": 1.0, "eps_c90": 1.0})
+    assert not light["converged"]
+    assert light["relative_errors"]["eps_c1"] < -0.2  # short of the target: the curve cannot bend enough
+
+    def spent(res):
+        return abs(res["relative_errors"]["E"]) + abs(res["relative_errors"]["fc"])
+
+    assert spent(light) < spent(heavy)
+    assert abs(light["relative_errors"]["E"]) < 0.07 and abs(light["relative_errors"]["fc"]) < 0.07
+
+
+def test_shape_targets_alone_are_refused_and_weights_are_checked():
+    from cdem.calibrate import parse_weights
+
+    with pytest.raises(CdemError, match="free no micro parameter"):
+        fit({"eps_c1": 2e-3}, np.array([30e9, 2.4, 10.5e6, 5.4e6]), _with_shape(TRUE_B, 1.0))
+    assert parse_targets("fc=30e6,eps_c1=2.1e-3")["eps_c1"] == pytest.approx(2.1e-3)
+    assert parse_weights("eps_c1=1,eps_c80=0.5") == {"eps_c1": 1.0, "eps_c80": 0.5}
+    with pytest.raises(CdemError, match=r"eps_c1 must lie in \(0, 10\]"):
+        parse_weights("eps_c1=0")
+    with pytest.raises(CdemError, match="NAME=WEIGHT"):
+        parse_weights("strain=1")
+    with pytest.raises(CdemError, match="eps_c80 must lie in"):
+        parse_targets("eps_c80=0.2")

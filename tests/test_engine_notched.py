@@ -18,14 +18,17 @@ DATA = Path(__file__).parent / "data"
 
 @pytest.fixture(scope="module")
 def notched(tmp_path_factory):
-    """The tiny notched beam to half of its peak after the peak, reported: the CI length (rollers at 0.02 m/s and
-    a hold of 5,000 steps; the case file's own run, at 0.01 m/s to 20 % of the peak, took 18 min on one busy rank)."""
+    """The tiny notched beam, cut to 21 mm wide (3.5 x its largest grain), under CMOD control to half of its
+    peak after the peak, reported: the CI length (the crack mouth opening at 0.015 m/s, the roller at most
+    0.02 m/s, a hold of 5,000 steps; the case file's own run, at 0.01 m/s to 20 % of the peak and 40 mm
+    wide, took 18 min on one busy rank)."""
     from cdem.report import make_report
 
     folder = tmp_path_factory.mktemp("notched")
     case = folder / "beam_tiny_notched.toml"
-    case.write_text(f'[meta]\nbase = "{DATA / "beam_tiny_notched.toml"}"\n\n[loading]\ntest = "notched_three_point_bending"\n'
-                    'roller_velocity = 0.02\nstop_fraction = 0.5\nlocal_damping = 0.7\ngravity = true\nhold_steps = 5000\n'
+    case.write_text(f'[meta]\nbase = "{DATA / "beam_tiny_notched.toml"}"\n\n[specimen]\nwidth = 0.021\n\n[loading]\n'
+                    'test = "notched_three_point_bending"\ncontrol = "cmod"\ncmod_rate = 0.015\nroller_velocity = 0.02\n'
+                    'stop_fraction = 0.5\nlocal_damping = 0.7\ngravity = true\nhold_steps = 5000\n'
                     'max_displacement = 0.0004\ncmod_limit = 0.00015\n')
     out = folder / "run"
     run_on_two_ranks(case, out, timeout=1500)
@@ -70,3 +73,16 @@ def test_work_of_fracture_and_its_report(notched):
     assert "## Fracture (RILEM TC 50-FMC)" in report and "G_F = (W0 + m g delta0) / A_lig" in report
     assert (out / "force_displacement.png").stat().st_size > 10_000
     assert json.loads((out / "summary.json").read_text())["test"] == "notched_three_point_bending"
+
+
+def test_the_crack_mouth_opens_at_the_servos_rate_and_the_roller_slows_once_it_runs(notched):
+    """CMOD control: from the end of the hold on, the opening follows its target line (rate within 10 %, never
+    more than 15 um behind or ahead), and after the peak the roller moves slower than before it (the crack
+    opens more per unit of jack travel once it runs)."""
+    out, s = notched
+    c = s["cmod_control"]
+    assert c["target_m_s"] == pytest.approx(0.015)
+    assert abs(c["achieved_relative_error"]) < 0.10 and c["max_lag_m"] < 15e-6
+    assert c["speed_after_peak_m_s"] < 0.8 * c["speed_before_peak_m_s"]
+    h = pd.read_csv(out / "history.csv")
+    assert h["roller_speed_m_s"].max() <= 0.02 * (1 + 1e-12) and h["roller_speed_m_s"].min() >= 0.0

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cdem.running.servo import StressRateServo, control_summary
+from cdem.running.servo import CmodServo, StressRateServo, cmod_control_summary, control_summary
 
 
 def _specimen(strain: float, e_true: float, peak_strain: float) -> float:
@@ -59,3 +59,68 @@ def test_state_round_trips_for_a_resumed_run():
     again = StressRateServo.from_state(servo.state())
     assert again == servo
     assert again.next_velocity(1e-3, 1e6, 5e-5, 4e-6) == servo.next_velocity(1e-3, 1e6, 5e-5, 4e-6)
+
+
+# ---- the CMOD servo of a notched beam (loading.control = "cmod") ----------------------------------------
+def _notched_beam(travel: float) -> float:
+    """m of crack mouth opening at ``travel`` m of jack: 0.5 per unit travel up to 20 um of travel (the elastic
+    beam), then 4 per unit (the crack runs: the mouth opens much faster than the jack moves)."""
+    return 0.5 * travel if travel <= 20e-6 else 10e-6 + 4.0 * (travel - 20e-6)
+
+
+def _run_cmod(rate=0.01, v_max=0.05, hold=1e-3, ramp=2e-4, chunk=2e-5, chunks=600):
+    servo = CmodServo(rate, v_max, hold, ramp)
+    t, travel, rows = 0.0, 0.0, []
+    for _ in range(chunks):
+        cmod = _notched_beam(travel)
+        v = servo.next_velocity(t, travel, cmod, chunk)
+        rows.append({"time_s": t, "jack": travel, "cmod_m": cmod, "roller_speed_m_s": v,
+                     "load_force_N": min(travel, 20e-6) - max(travel - 20e-6, 0.0)})
+        travel += v * chunk
+        t += chunk
+    return servo, rows
+
+
+def test_cmod_servo_holds_during_the_hold_then_opens_the_mouth_at_the_rate():
+    servo, rows = _run_cmod()
+    hold = [r for r in rows if r["time_s"] < 1e-3]
+    assert all(r["roller_speed_m_s"] == 0.0 for r in hold)
+    speeds = np.array([r["roller_speed_m_s"] for r in rows])
+    assert speeds.max() <= 0.05 and speeds.min() >= 0.0
+    assert np.all(np.diff(speeds) <= 0.05 * 2e-5 / 2e-4 + 1e-15)  # it rises no faster than the ramp
+    # well past the start the opening follows rate x t: a small lag, and the slope is the rate
+    late = [r for r in rows if r["time_s"] > 2e-3]
+    t = np.array([r["time_s"] for r in late])
+    cmod = np.array([r["cmod_m"] for r in late])
+    assert np.polyfit(t, cmod, 1)[0] == pytest.approx(0.01, rel=0.03)
+    t0, c0 = servo.started
+    assert np.max(np.abs(0.01 * (t - t0) - (cmod - c0))) < 3e-6
+
+
+def test_cmod_servo_slows_the_roller_once_the_crack_runs():
+    """Before the crack (0.5 um of opening per um of travel) the roller runs at rate / 0.5; once the crack
+    runs (4 per unit) it slows to rate / 4: the softening branch is followed, not jumped."""
+    servo, rows = _run_cmod()
+    before = [r["roller_speed_m_s"] for r in rows if 12e-6 < r["jack"] < 18e-6]
+    after = [r["roller_speed_m_s"] for r in rows if r["jack"] > 25e-6]
+    assert np.mean(before) == pytest.approx(0.01 / 0.5, rel=0.1)
+    assert np.mean(after) == pytest.approx(0.01 / 4.0, rel=0.1)
+    summary = cmod_control_summary(servo.state(), rows)
+    assert summary["speed_after_peak_m_s"] < 0.5 * summary["speed_before_peak_m_s"]
+    assert summary["target_m_s"] == 0.01 and abs(summary["achieved_relative_error"]) < 0.1
+
+
+def test_cmod_servo_state_round_trips():
+    servo, _ = _run_cmod(chunks=120)
+    again = CmodServo.from_state(servo.state())
+    assert again.state() == servo.state()
+    assert again.next_velocity(2.4e-3, 3e-6, 1.5e-6, 2e-5) == servo.next_velocity(2.4e-3, 3e-6, 1.5e-6, 2e-5)
+
+
+def test_cmod_servo_waits_while_the_crack_runs_ahead():
+    """An opening ahead of its target (an unstable burst) stops the roller at once, until the target catches up."""
+    servo = CmodServo(0.01, 0.05, 0.0, 1e-4)
+    for k in range(10):
+        servo.next_velocity(k * 2e-5, k * 2e-5 * 0.02, k * 2e-5 * 0.01, 2e-5)
+    assert servo.velocity > 0.0
+    assert servo.next_velocity(10 * 2e-5, 10 * 2e-5 * 0.02, 50e-6, 2e-5) == 0.0

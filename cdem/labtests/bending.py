@@ -225,6 +225,7 @@ def plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fil
         lvdt=lvdt,
         deflection0=num(deflection0),
         cmod=cmod,
+        cmod_control=L.control == "cmod",
         n_steel=spec.n_steel,
         steel_types=f"{spec.type_map.n_concrete + 1}:{spec.type_map.n_types}" if spec.n_steel else "",
         steel_groups=groups,

@@ -13,7 +13,7 @@ sigma_N = P / (b h) that the size effect law takes.
 
 from __future__ import annotations
 
-from typing import Literal, Optional
+from typing import ClassVar, Literal, Optional
 
 import numpy as np
 from pydantic import Field
@@ -42,6 +42,8 @@ from .bending import BENDING_CURVE, ThreePointLoading, plan_bending
 
 
 class NotchedLoading(ThreePointLoading):
+    cmod_servo: ClassVar[bool] = True
+
     test: Literal["notched_three_point_bending"]  # type: ignore[assignment]
     cmod_limit: Optional[float] = Field(default=None, gt=0.0, le=0.1,
                                         description="m: stop once the crack mouth opening exceeds it (besides the stop "

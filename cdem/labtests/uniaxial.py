@@ -285,7 +285,10 @@ UNIAXIAL_COMPRESSION = LabTest(
                          "diameters 4.0-5.0 mm",
               "energy": "strain energy peaks of 21 J in the contact springs and 28 J in the bonds (Figure 51)"},
     calibration=Calibration("compression", compression_on_cylinder,
-                            lambda s: {"E": s["secant_modulus_Pa"], "nu": s["poisson_ratio"], "fc": s["peak_stress_Pa"]}),
+                            lambda s: {"E": s["secant_modulus_Pa"], "nu": s["poisson_ratio"], "fc": s["peak_stress_Pa"],
+                                       "eps_c1": s["design_code"]["strain_at_peak"],
+                                       "eps_c80": s["design_code"]["strain_at_80"],
+                                       "eps_c90": s["design_code"]["strain_at_90"]}),
     table=COMPRESSION_TABLE, warnings=compression_warnings,
 )
 

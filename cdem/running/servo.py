@@ -1,4 +1,6 @@
-"""Stress-rate control of the uniaxial platens through the library loop (``loading.control = "stress_rate"``).
+"""Servos through the library loop: stress-rate control of the uniaxial platens (``loading.control =
+"stress_rate"``) and crack-mouth-opening control of a notched beam's loading roller (``loading.control = "cmod"``,
+``CmodServo`` below).
 
 A lab press loads a cylinder at a constant stress rate (EN 12390-3: 0.6 +- 0.2 MPa/s) up to failure.
 Between chunks the runner asks ``StressRateServo`` for the platens' next speed: the rate itself plus
@@ -96,3 +98,88 @@ def control_summary(state: dict, rows: list[dict]) -> dict:
             "achieved_relative_error": achieved / state["rate"] - 1.0 if achieved is not None else None,
             "switched_at_stress_Pa": state["switched_at_stress"], "switched_at_time_s": state["switched_at_time"],
             "rows_fitted": int(use.sum())}
+
+
+# ---- CMOD control of a notched beam (loading.control = "cmod") ------------------------------------------
+@dataclass
+class CmodServo:
+    """The loading roller's speed set between chunks so that the crack mouth opens at a constant rate
+    (RILEM TC 50-FMC and EN 14651 drive the jack from the clip gauge so that the softening branch is stable).
+
+    After the settling hold the speed for the next chunk is the rate plus the gap to ``rate x t`` spread over
+    a few chunks, divided by the opening per jack travel fitted to the last few checks (``compliance_guess``
+    before that); it is kept between 0 and ``v_max`` (the case's ``roller_velocity``) and changes by at most
+    ``v_max`` per ``ramp_time`` (the beam's first bending period, as the displacement ramp). When the crack
+    runs ahead of the target the roller holds still until the opening has caught up. Units: m, m/s, s."""
+
+    rate: float  # m/s of crack mouth opening
+    v_max: float  # m/s, the roller's ceiling
+    hold_time: float  # s before the roller moves
+    ramp_time: float  # s over which the speed may rise from 0 to v_max
+    compliance_guess: float = 1.0  # CMOD per jack travel for the first chunks (-)
+    window: int = 5  # checks over which the opening per travel is fitted
+    closing_chunks: float = 5.0  # an opening error is closed over this many chunks
+    velocity: float = 0.0  # m/s, the speed of the chunk now running
+    disp0: float = 0.0  # m, the jack's travel when the chunk now running began
+    time0: float = 0.0  # s, when it began
+    started: list | None = None  # [time, cmod] when the hold ended
+    fitted: float | None = None  # the last CMOD per travel fitted (-)
+    recent: list = field(default_factory=list)  # [jack travel, cmod] of the last `window` checks
+
+    def compliance(self) -> float:
+        """CMOD per jack travel: the least-squares slope over the recent checks, at least 0.05 x the guess
+        (seating: the roller moves, the mouth hardly opens); while the roller has moved less than 0.1 um over
+        the window (it waits for the crack) the last slope fitted, the guess before any."""
+        if len(self.recent) >= 3:
+            travel = np.array([r[0] for r in self.recent])
+            opening = np.array([r[1] for r in self.recent])
+            if np.ptp(travel) > 1e-7:
+                self.fitted = max(float(np.polyfit(travel, opening, 1)[0]), 0.05 * self.compliance_guess)
+        return self.fitted if self.fitted is not None else self.compliance_guess
+
+    def next_velocity(self, time: float, jack_disp: float, cmod: float, chunk_time: float) -> float:
+        """Speed (m/s) for the chunk from ``time`` (s) on, given the jack's travel and the opening now (m)."""
+        self.disp0, self.time0 = jack_disp, time
+        if time < self.hold_time * (1.0 - 1e-9):
+            self.velocity = 0.0
+            return 0.0
+        if self.started is None:
+            self.started = [time, cmod]
+        self.recent = (self.recent + [[jack_disp, cmod]])[-self.window:]
+        t0, c0 = self.started
+        gap = self.rate * (time - t0) - (cmod - c0)  # m the opening lags its target by
+        wanted = (self.rate + gap / (self.closing_chunks * chunk_time)) / self.compliance()
+        rise = self.v_max * chunk_time / self.ramp_time if self.ramp_time > 0.0 else self.v_max
+        self.velocity = min(max(wanted, 0.0), self.v_max, self.velocity + rise)  # it may stop at once
+        return self.velocity
+
+    def state(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_state(cls, state: dict) -> "CmodServo":
+        return cls(**state)
+
+
+def cmod_control_summary(state: dict, rows: list[dict]) -> dict:
+    """What the CMOD servo achieved: the opening rate fitted (least squares, m/s) to the rows from the end of
+    the hold on, the largest departure of the opening from its target line (m), and the roller's mean speed
+    before and after the peak (m/s)."""
+    t = np.array([r["time_s"] for r in rows])
+    cmod = np.array([r["cmod_m"] for r in rows])
+    load = np.array([r["load_force_N"] for r in rows])
+    speed = np.array([r.get("roller_speed_m_s", np.nan) for r in rows])
+    out = {"target_m_s": state["rate"], "achieved_m_s": None, "achieved_relative_error": None,
+           "max_lag_m": None, "speed_before_peak_m_s": None, "speed_after_peak_m_s": None}
+    if state["started"] is None:
+        return out
+    t0, c0 = state["started"]
+    use = t >= t0
+    if use.sum() >= 3:
+        achieved = float(np.polyfit(t[use], cmod[use], 1)[0])
+        ip = int(np.argmax(np.where(use, load, -np.inf)))
+        out.update(achieved_m_s=achieved, achieved_relative_error=achieved / state["rate"] - 1.0,
+                   max_lag_m=float(np.max(np.abs(state["rate"] * (t[use] - t0) - (cmod[use] - c0)))),
+                   speed_before_peak_m_s=float(np.nanmean(speed[use & (t <= t[ip])])),
+                   speed_after_peak_m_s=float(np.nanmean(speed[use & (t > t[ip])])) if ip < len(t) - 1 else None)
+    return out
