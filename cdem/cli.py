@@ -256,5 +256,16 @@ def main(argv: list[str] | None = None) -> int:
         return 130
 
 
+def entry() -> int:
+    """The ``cdem`` command: ``main`` and then MPI_Finalize (``cdem.running.engine.mpi_finalize``), so that under
+    mpiexec every rank leaves the job cleanly (``main`` itself stays callable again in one process)."""
+    try:
+        return main()
+    finally:
+        engine = sys.modules.get("cdem.running.engine")  # not imported: no engine, no MPI to finalise
+        if engine is not None:
+            engine.mpi_finalize()
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(entry())

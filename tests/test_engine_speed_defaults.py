@@ -19,6 +19,9 @@ pytestmark = pytest.mark.engine
 DATA = Path(__file__).parent / "data"
 
 
+# long: the legacy rule's run holds 54,400 steps (51 s of the suite on one core); it guards a rule the
+# calibrations no longer use, as its beam counterpart in tests/test_engine_flexural.py; `make test-long`
+@pytest.mark.long
 def test_cylinder_result_unchanged_by_the_time_step_rule(tiny_run, tmp_path):
     from cdem.runner import Runner
 

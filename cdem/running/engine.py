@@ -60,6 +60,22 @@ def mpi_barrier() -> None:
         mpi.MPI_Barrier(ctypes.c_int(MPICH_COMM_WORLD))
 
 
+def mpi_finalize() -> None:
+    """MPI_Finalize once the process is done with the engine, where the engine's MPI was loaded and initialised.
+
+    The MPI standard asks every process to call it before it exits, and nothing else does: the wheel's
+    ``lammps`` module initialises MPI itself and leaves it open. Only for a process's last act (``cdem`` on
+    the command line): no engine can start after it."""
+    if not _MPI_PRELOADED:
+        return
+    mpi = ctypes.CDLL("libmpi.so.12")
+    initialised, finalised = ctypes.c_int(0), ctypes.c_int(0)
+    mpi.MPI_Initialized(ctypes.byref(initialised))
+    mpi.MPI_Finalized(ctypes.byref(finalised))
+    if initialised.value and not finalised.value:
+        mpi.MPI_Finalize()
+
+
 MPICH_INT = 0x4C000405  # MPI_INT in the MPICH ABI
 MPICH_MAX = 0x58000001  # MPI_MAX
 
