@@ -185,7 +185,7 @@ class SecantFitter:
 
     def weighted_max_error(self, errors: dict[str, float]) -> float:
         """The largest relative error times its target's weight."""
-        return max(abs(errors[t]) * w for t, w in zip(self.names, self.w))
+        return float(max(abs(errors[t]) * w for t, w in zip(self.names, self.w)))
 
     def update(self, measured: dict[str, float]) -> np.ndarray:
         """Take the responses measured at ``params()`` and return the next parameters."""

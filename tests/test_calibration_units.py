@@ -235,7 +235,7 @@ def test_shape_targets_reached_when_the_concrete_can_reach_them():
     eps = 1.2 * TARGETS["fc"] / TARGETS["E"]
     targets = {**TARGETS, "eps_c1": eps, "eps_c80": 0.55 * eps, "eps_c90": 0.7 * eps}
     res = fit(targets, np.array([30e9, 2.4, 10.5e6, 5.4e6]), _with_shape(TRUE_B, 1.0), tolerance=0.01, max_iterations=12)
-    assert res["converged"], res["iterations"][-1]
+    assert res["converged"] is True, res["iterations"][-1]  # a Python bool: the record is JSON
     assert all(abs(e) < 0.02 for e in res["relative_errors"].values())
 
 
