@@ -19,7 +19,7 @@ def headline_notched(s: dict) -> str:
 
 def plot_notched(df, summary: dict, path: Path) -> None:
     """Left: load against the mid-span deflection (the work of fracture's curve), the area W0 shaded; right:
-    load against the crack mouth opening displacement; broken bonds on a second axis of each."""
+    load against the crack mouth opening displacement; broken bonds on a second axis of the left one."""
     plt, fig, axes = panels(2)
     ax, bx = axes[0]
     loading = df[df["jack_disp_m"] > 0.0]
@@ -42,10 +42,28 @@ def plot_notched(df, summary: dict, path: Path) -> None:
     bx.legend(fontsize=8, loc="upper right")
     fig.suptitle(f"{summary['case']}: notched three-point bending, a0 / h = "
                  f"{summary['notch_depth_m'] / summary['depth_m']:.2f}, G_F {summary['fracture_energy_J_per_m2']:.0f} N/m, "
+                 f"{control_words(summary)}"
                  f"{state_words(summary)}".rstrip(", "), fontsize=10)
     fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)
+
+
+def control_words(summary: dict) -> str:
+    """How the roller was driven, for the title: "CMOD control at 15 mm/s, " or nothing (displacement)."""
+    c = summary.get("cmod_control")
+    return f"CMOD control at {c['target_m_s'] * 1e3:.3g} mm/s, " if c else ""
+
+
+def control_rows(s: dict) -> list[str]:
+    """The CMOD servo's rows of the fracture table (none under displacement control)."""
+    c = s.get("cmod_control")
+    if not c or c.get("achieved_m_s") is None:
+        return []
+    after = fmt(c["speed_after_peak_m_s"], " mm/s", 1e-3) if c.get("speed_after_peak_m_s") is not None else "-"
+    return [f"| CMOD control: rate wanted / achieved (largest lag) | {fmt(c['target_m_s'], ' mm/s', 1e-3)} / "
+            f"{fmt(c['achieved_m_s'], ' mm/s', 1e-3)} ({fmt(c['max_lag_m'], ' um', 1e-6)}) |",
+            f"| roller's mean speed before / after the peak | {fmt(c['speed_before_peak_m_s'], ' mm/s', 1e-3)} / {after} |"]
 
 
 def fracture_markdown(s: dict) -> list[str]:
@@ -67,6 +85,7 @@ def fracture_markdown(s: dict) -> list[str]:
         f"| characteristic length E G_F / ft^2 (with Model Code's G_F) | {fmt(s['characteristic_length_m'], ' mm', 1e-3)} "
         f"({fmt(s['characteristic_length_mc2010_m'], ' mm', 1e-3)}) |",
         f"| load at the end of the test / peak | {fmt(s['end_load_fraction'], '', 1, 3)} |",
+        *control_rows(s),
         "",
         f"The concrete's fcm, E and ft: {ref['source']}. The work of fracture counts the curve to the end of the "
         "test; what the load would still have done below the stop is missing from W0 (RILEM takes the test to "
