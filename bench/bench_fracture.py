@@ -20,7 +20,8 @@ ROOT = Path(__file__).resolve().parent.parent
 # which committed result measures what (validation/fracture/<name>.summary.json)
 COMPRESSION = "fracture_ucs_rve_cohesive"  # the calibration cylinder in compression, softening bonds
 BEAMS = {0.075: "fracture_3pb_75_cohesive", 0.1: "fracture_3pb_100_cohesive", 0.15: "fracture_3pb_150_cohesive"}
-NOTCHED = ("fracture_3pbn_75_cohesive", "fracture_3pbn_100_cohesive", "fracture_3pbn_150_cohesive")
+NOTCHED = ("fracture_3pbn_75_cohesive", "fracture_3pbn_75_cohesive_cmod",  # displacement, then CMOD control
+           "fracture_3pbn_100_cohesive", "fracture_3pbn_150_cohesive")
 THESIS_BEAM = "fracture_3pb_150_cohesive"  # the thesis' plain beam (150 x 150 mm, span 400 mm)
 TRIAXIAL = ROOT / "validation" / "triaxial_small_sweep.mohr_coulomb.json"
 RECORD = ROOT / "cases" / "calibration" / "3pb_thesis_cohesive.calibration.json"

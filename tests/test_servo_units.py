@@ -5,7 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cdem.running.servo import CmodServo, StressRateServo, cmod_control_summary, control_summary
+from cdem.running.servo import (
+    CmodServo,
+    StressRateServo,
+    cmod_control_summary,
+    control_summary,
+)
 
 
 def _specimen(strain: float, e_true: float, peak_strain: float) -> float:

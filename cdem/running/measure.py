@@ -12,7 +12,12 @@ from cdem.generator.case import Case
 from cdem.generator.case_geometry import bending_geometry
 from cdem.generator.loading import LoadingPlan
 from cdem.generator.specimen import Specimen
-from cdem.running.servo import CmodServo, StressRateServo, cmod_control_summary, control_summary
+from cdem.running.servo import (
+    CmodServo,
+    StressRateServo,
+    cmod_control_summary,
+    control_summary,
+)
 
 BOND_COLUMNS = ["intact_bonds", "broken_bonds", "kinetic_J", "boundary_work_J"]  # every row ends with these
 
