@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.ticker import MaxNLocator
 
 from cdem.io import write_text
 
@@ -53,6 +54,9 @@ def broken_bonds_axis(ax, x, broken, label: str, legend_loc: str = "upper left")
     ax2.plot(x, broken, color="C3", lw=1.0, label=label)
     ax2.set_ylabel("broken bonds (cumulative)", color="C3")
     ax2.tick_params(axis="y", colors="C3")
+    # a count: from zero, whole numbers (softening bonds may leave it at zero throughout)
+    ax2.set_ylim(bottom=0.0, top=max(1.0, 1.05 * float(max(broken, default=0))))
+    ax2.yaxis.set_major_locator(MaxNLocator(integer=True))
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
     ax.legend(h1 + h2, l1 + l2, loc=legend_loc, fontsize=8)
