@@ -89,22 +89,30 @@ INITIAL_SENSITIVITY = np.array([
 GF_STOP_FRACTION, GF_MAX_STRAIN = 0.05, 0.004
 
 
-def parse_targets(text: str) -> dict[str, float]:
-    """``E=30e9,nu=0.2,fc=30e6,ft=3e6`` -> {"E": 3e10, ...}; names and ranges checked."""
+def _named_numbers(text: str, option: str, what: str) -> dict[str, float]:
+    """``NAME=VALUE,...`` -> {name: float}, each NAME one of TARGETS (``option`` and ``what`` name them in errors)."""
     out: dict[str, float] = {}
     for item in text.split(","):
+        if not item.strip():
+            continue
         key, sep, value = item.partition("=")
         key = key.strip()
         if not sep or key not in TARGETS:
-            raise CdemError(f"--targets {text!r}: each item is NAME=VALUE with NAME one of {', '.join(TARGETS)}")
+            raise CdemError(f"{option} {text!r}: each item is NAME={what} with NAME one of {', '.join(TARGETS)}")
         try:
-            v = float(value)
+            out[key] = float(value)
         except ValueError:
-            raise CdemError(f"--targets: {key}={value!r} is not a number") from None
+            raise CdemError(f"{option}: {key}={value!r} is not a number") from None
+    return out
+
+
+def parse_targets(text: str) -> dict[str, float]:
+    """``E=30e9,nu=0.2,fc=30e6,ft=3e6`` -> {"E": 3e10, ...}; names and ranges checked."""
+    out = _named_numbers(text, "--targets", "VALUE")
+    for key, v in out.items():
         lo, hi = TARGET_RANGE[key]
         if not lo < v < hi:
             raise CdemError(f"--targets: {key} must lie in ({lo:g}, {hi:g}) {TARGET_UNITS[key]}, got {v:g}")
-        out[key] = v
     if not out:
         raise CdemError(f"--targets: give at least one of {', '.join(TARGETS)}")
     return out
@@ -113,21 +121,10 @@ def parse_targets(text: str) -> dict[str, float]:
 def parse_weights(text: str | None) -> dict[str, float]:
     """``eps_c1=1,eps_c80=0.5`` -> {"eps_c1": 1.0, "eps_c80": 0.5}: the weights that replace WEIGHTS' (names and
     range (0, 10] checked)."""
-    out: dict[str, float] = {}
-    for item in (text or "").split(","):
-        if not item.strip():
-            continue
-        key, sep, value = item.partition("=")
-        key = key.strip()
-        if not sep or key not in TARGETS:
-            raise CdemError(f"--weights {text!r}: each item is NAME=WEIGHT with NAME one of {', '.join(TARGETS)}")
-        try:
-            w = float(value)
-        except ValueError:
-            raise CdemError(f"--weights: {key}={value!r} is not a number") from None
+    out = _named_numbers(text or "", "--weights", "WEIGHT")
+    for key, w in out.items():
         if not 0.0 < w <= 10.0:
             raise CdemError(f"--weights: {key} must lie in (0, 10], got {w:g}")
-        out[key] = w
     return out
 
 
