@@ -1,4 +1,4 @@
-"""``cdem`` subcommands that analyse a run folder: cracks, sphere, vtk, compare, timestep.
+"""``cdem`` subcommands that analyse run folders: cracks, sphere, vtk, compare, size-effect, timestep.
 
 Each subcommand imports what it runs inside its function (the function-local imports): `cdem --help`
 and a mistyped flag load neither the engine nor the plotting libraries.
@@ -76,6 +76,22 @@ def _compare(args) -> int:
           f"{res['peak_ratio']:.3g}; at the peak, abscissa ratio {'n/a' if x_ratio is None else f'{x_ratio:.3g}'}")
     print(f"  rms gap over the experiment's whole range: {'n/a' if gap is None else f'{gap:.1%}'} of its peak (the run "
           f"covers {res['run_covers_fraction_of_range']:.0%} of that range; beyond its end it counts as zero load)")
+    return 0
+
+
+def _size_effect(args) -> int:
+    from cdem.postproc.size_effect import write_size_effect  # noqa: PLC0415
+
+    out = Path(args.out)
+    res = write_size_effect(args.runs, out)
+    fit, hinge = res["fit"], res["hinge_fit"]
+    print(f"{out}: size_effect.md, size_effect.png, size_effect.json")
+    for m in res["members"]:
+        print(f"  D {m['depth_m'] * 1e3:5.0f} mm: sigma_N {m['nominal_strength_Pa'] / 1e6:.3f} MPa "
+              f"(cohesive hinge {m['hinge_nominal_strength_Pa'] / 1e6:.3f} MPa)")
+    print(f"  fit: B ft {fit['B_ft_Pa'] / 1e6:.3f} MPa, D0 {fit['D0_m'] * 1e3:.0f} mm = {res['D0_over_l_ch']:.2f} l_ch "
+          f"(l_ch {res['l_ch_m'] * 1e3:.0f} mm; the hinge's D0 {hinge['D0_m'] * 1e3:.0f} mm); largest misfit "
+          f"{fit['max_error']:.1%}")
     return 0
 
 
@@ -166,6 +182,14 @@ def add_commands(sub) -> None:
                     help="CSV: strain,stress_MPa (uniaxial) or displacement_mm,force_kN (bending)")
     cp.add_argument("--out", help=_out_help("analysis/compare_<experiment>/"))
     cp.set_defaults(func=_compare)
+    se = sub.add_parser("size-effect", help="fit Bazant's size effect law to notched beams of three or more sizes",
+                        description="Nominal strengths P / (b D) of geometrically similar notched three-point beams, "
+                                    "Bazant's size effect law fitted to them, D0 beside l_ch = E G_F / ft^2, and the "
+                                    "cohesive hinge's strengths at the same sizes (fib Model Code 2010's G_F and "
+                                    "softening law on the runs' E and ft).")
+    se.add_argument("runs", nargs="+", help="run folders (or their summary.json) of notched three-point beams")
+    se.add_argument("--out", default="size_effect", help="folder for size_effect.md, .png and .json (default %(default)s)")
+    se.set_defaults(func=_size_effect)
     ts = sub.add_parser("timestep", help="measure the largest stable time step of a run folder's specimen "
                                          "against the time step rule's bound",
                         description="Run the packed specimen with unbreakable bonds at multiples of the undamped "
