@@ -14,14 +14,17 @@ import argparse
 import json
 from pathlib import Path
 
-from cdem.postproc.design_codes import mc2010_flexural_ratio
+from cdem.errors import CdemError
+from cdem.postproc.cohesive_hinge import flexural_ratio
+from cdem.postproc.design_codes import mc2010_flexural_ratio, mc2010_fracture_energy
+from cdem.postproc.size_effect import read_member, size_effect
 
 ROOT = Path(__file__).resolve().parent.parent
 # which committed result measures what (validation/fracture/<name>.summary.json)
 COMPRESSION = "fracture_ucs_rve_cohesive"  # the calibration cylinder in compression, softening bonds
 BEAMS = {0.075: "fracture_3pb_75_cohesive", 0.1: "fracture_3pb_100_cohesive", 0.15: "fracture_3pb_150_cohesive"}
-NOTCHED = ("fracture_3pbn_75_cohesive", "fracture_3pbn_75_cohesive_cmod",  # displacement, then CMOD control
-           "fracture_3pbn_100_cohesive", "fracture_3pbn_150_cohesive")
+NOTCHED = ("fracture_3pbn_75_cohesive", "fracture_3pbn_75_cohesive_cmod")  # run to 0.6 mm of CMOD: G_F, the tail
+SIZE_SERIES = ("fracture_3pbn_75_size", "fracture_3pbn_100_size", "fracture_3pbn_150_size")  # run past the peak only
 THESIS_BEAM = "fracture_3pb_150_cohesive"  # the thesis' plain beam (150 x 150 mm, span 400 mm)
 TRIAXIAL = ROOT / "validation" / "triaxial_small_sweep.mohr_coulomb.json"
 RECORD = ROOT / "cases" / "calibration" / "3pb_thesis_cohesive.calibration.json"
@@ -63,17 +66,23 @@ def bands(folder: Path, record_path: Path) -> list[tuple[str, str, str, str]]:
     if gf_rec is not None:
         rows.append(("G_F of direct tension on the calibration cylinder (N/m, to 5 % of ft)", "108 to 162 (0.8 to 1.2 x 135)",
                      f"{gf_rec:.0f}", _within(gf_rec, 108.0, 162.0)))
-    ft = (record or {}).get("achieved", {}).get("ft")
+    achieved = (record or {}).get("achieved", {})
+    ft = achieved.get("ft")
+    gf_code = mc2010_fracture_energy(achieved["fc"]) if achieved.get("fc") else None
     previous = None
     for depth, name in BEAMS.items():
         s = _summary(folder, name)
         mor = s["modulus_of_rupture_Pa"] / ft if s and ft else None
         ref = mc2010_flexural_ratio(depth)
+        hinge = flexural_ratio(depth, achieved["E"], ft, gf_code) if ft and gf_code and achieved.get("E") else None
         rel = None if mor is None else mor / ref
         falling = "" if mor is None or previous is None else (", falls with depth" if mor < previous else ", does NOT fall")
-        rows.append((f"MOR / ft at h = {depth * 1e3:.0f} mm (Model Code 2010: {ref:.2f})", "within 10 % of MC2010, falling",
+        hinge_words = "" if hinge is None else f"; cohesive hinge {hinge:.2f}"
+        rows.append((f"MOR / ft at h = {depth * 1e3:.0f} mm (Model Code 2010: {ref:.2f}{hinge_words})",
+                     "within 10 % of MC2010, falling",
                      "n/a" if mor is None else f"{mor:.2f} ({rel:.2f} x MC2010{falling})", _within(rel, 0.9, 1.1)))
         previous = mor if mor is not None else previous
+    rows += _size_effect_rows(folder)
     s = _summary(folder, THESIS_BEAM)
     peak = s["peak_force_N"] / 1e3 if s else None
     rows.append(("thesis plain beam peak (kN)", "21.25 to 28.75 (25 kN +- 15 %)", "n/a" if peak is None else f"{peak:.1f}",
@@ -93,6 +102,23 @@ def bands(folder: Path, record_path: Path) -> list[tuple[str, str, str, str]]:
     phi = json.loads(tri.read_text()).get("friction_angle_deg") if tri.exists() else None
     rows.append(("triaxial friction angle (deg; the parallel-bond concrete, validation/triaxial_small_sweep)", "30 to 45", "n/a" if phi is None else f"{phi:.1f}", _within(phi, 30.0, 45.0)))
     return rows
+
+
+def _size_effect_rows(folder: Path) -> list[tuple[str, str, str, str]]:
+    """Bazant's fit to the notched size series beside the cohesive hinge's at the same sizes (no band: the issue
+    asks for D0 beside l_ch)."""
+    paths = [folder / f"{name}.summary.json" for name in SIZE_SERIES]
+    label = "size effect law on the notched series (D0 / l_ch; the cohesive hinge at the same sizes)"
+    if not all(p.exists() for p in paths):
+        return [(label, "(shown)", "n/a", "not measured")]
+    try:
+        res = size_effect([read_member(p) for p in paths])
+    except CdemError as exc:
+        return [(label, "(shown)", f"no fit: {exc}", "shown")]
+    fit, hinge = res["fit"], res["hinge_fit"]
+    strengths = ", ".join(f"{m['nominal_strength_Pa'] / 1e6:.3f}" for m in res["members"])
+    return [(label, "(shown)", f"D0 {fit['D0_m'] * 1e3:.0f} mm = {res['D0_over_l_ch']:.2f} l_ch (hinge: "
+             f"{hinge['D0_m'] * 1e3:.0f} mm = {res['hinge_D0_over_l_ch']:.2f} l_ch); sigma_N {strengths} MPa", "shown")]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -57,7 +57,7 @@ def check_similar(members: list[dict]) -> None:
     if len(members) < 3:
         raise CdemError(f"the size effect fit needs three sizes at least, got {len(members)}")
     depths = [m["depth_m"] for m in members]
-    if len(set(round(d, 6) for d in depths)) != len(depths):
+    if len({round(d, 6) for d in depths}) != len(depths):
         raise CdemError(f"two members share a depth: {sorted(d * 1e3 for d in depths)} mm")
     for key, label in (("notch_depth_m", "a0 / D"), ("span_m", "S / D")):
         ratios = np.array([m[key] / m["depth_m"] for m in members])

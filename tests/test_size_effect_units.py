@@ -7,13 +7,12 @@ import json
 
 import numpy as np
 import pytest
+from figure_checks import captured_figures, figure_problems
 
 from cdem.errors import CdemError
 from cdem.postproc.cohesive_hinge import flexural_ratio, three_point_peak_load
 from cdem.postproc.design_codes import mc2010_flexural_ratio
 from cdem.postproc.size_effect import read_member, size_effect, write_size_effect
-
-from figure_checks import captured_figures, figure_problems
 
 E, FT, GF = 30e9, 3e6, 134.6  # C30: Ecm, fctm, fib Model Code 2010's G_F
 
