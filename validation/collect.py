@@ -1,6 +1,8 @@
 """Copy the results of thesis-size runs into validation/ and tabulate them against the dissertation.
 
-usage: .venv/bin/python validation/collect.py [NAME=]RUN_FOLDER ...   (NAME: the case file's stem; default the run's case name)
+usage: .venv/bin/python validation/collect.py [--into SUBFOLDER] [NAME=]RUN_FOLDER ...
+       (NAME: the case file's stem; default the run's case name; SUBFOLDER: e.g. fracture, whose results
+       the fracture bench reads and validation/README.md does not tabulate)
 
 For each run folder (after `cdem report`): ``<case>.summary.json``, ``<case>.report.md`` (its figure links
 renamed) and its figures as ``<case>.<figure>.png``. Then validation/README.md is written anew from every
@@ -26,21 +28,22 @@ from cdem.labtests.base import Table, cell  # noqa: E402
 from cdem.paths import RunPaths  # noqa: E402
 
 FIGURES = ("stress_strain.png", "force_displacement.png", "energy_budget.png", "cracks_vs_load.png", "rosettes.png",
-           "particles_end.png")
+           "particles_end.png", "softening.png")
 
 
-def collect(folder: Path, case: str | None = None) -> str:
-    """Copy one run folder's results in as ``case`` (default the run's case name)."""
+def collect(folder: Path, case: str | None = None, into: Path = HERE) -> str:
+    """Copy one run folder's results into ``into`` as ``case`` (default the run's case name)."""
     summary = json.loads(RunPaths(folder).summary.read_text())
     case = case or summary["case"]
-    shutil.copyfile(RunPaths(folder).summary, HERE / f"{case}.summary.json")
+    into.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(RunPaths(folder).summary, into / f"{case}.summary.json")
     report = RunPaths(folder).report.read_text()
     for fig in FIGURES:
         if (folder / fig).exists():
-            shutil.copyfile(folder / fig, HERE / f"{case}.{fig}")
+            shutil.copyfile(folder / fig, into / f"{case}.{fig}")
             report = report.replace(f"]({fig})", f"]({case}.{fig})")
     report = re.sub(r"\]\((?!" + re.escape(case) + r"\.)([\w.-]+\.png)\)", r"](missing: \1)", report)
-    write_text(HERE / f"{case}.report.md", report)
+    write_text(into / f"{case}.report.md", report)
     return case
 
 
@@ -86,9 +89,14 @@ def readme() -> str:
 
 
 def main(argv: list[str]) -> int:
+    into = HERE
+    if argv[:1] == ["--into"]:
+        into, argv = HERE / argv[1], argv[2:]
     for arg in argv:
         name, sep, folder = arg.rpartition("=")
-        print(f"{folder}: collected as {collect(Path(folder), name if sep else None)}")
+        print(f"{folder}: collected as {collect(Path(folder), name if sep else None, into)} in {into}")
+    if into != HERE:
+        return 0
     write_text(HERE / "README.md", readme())
     print(f"{HERE / 'README.md'} written")
     return 0
