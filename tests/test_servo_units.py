@@ -92,14 +92,16 @@ def test_cmod_servo_holds_during_the_hold_then_opens_the_mouth_at_the_rate():
     assert all(r["roller_speed_m_s"] == 0.0 for r in hold)
     speeds = np.array([r["roller_speed_m_s"] for r in rows])
     assert speeds.max() <= 0.05 and speeds.min() >= 0.0
-    assert np.all(np.diff(speeds) <= 0.05 * 2e-5 / 2e-4 + 1e-15)  # it rises no faster than the ramp
+    assert np.all(np.abs(np.diff(speeds)) <= 0.05 * 2e-5 / 2e-4 + 1e-15)  # it changes no faster than the ramp
     # well past the start the opening follows rate x t: a small lag, and the slope is the rate
     late = [r for r in rows if r["time_s"] > 2e-3]
     t = np.array([r["time_s"] for r in late])
     cmod = np.array([r["cmod_m"] for r in late])
     assert np.polyfit(t, cmod, 1)[0] == pytest.approx(0.01, rel=0.03)
     t0, c0 = servo.started
-    assert np.max(np.abs(0.01 * (t - t0) - (cmod - c0))) < 3e-6
+    # the largest lag comes where the opening per travel jumps 8-fold within a chunk: the roller then slows
+    # no faster than its ramp (from 0.02 to 0.0025 m/s in 70 us), during which the mouth runs 2-3 um ahead
+    assert np.max(np.abs(0.01 * (t - t0) - (cmod - c0))) < 4e-6
 
 
 def test_cmod_servo_slows_the_roller_once_the_crack_runs():
@@ -123,9 +125,58 @@ def test_cmod_servo_state_round_trips():
 
 
 def test_cmod_servo_waits_while_the_crack_runs_ahead():
-    """An opening ahead of its target (an unstable burst) stops the roller at once, until the target catches up."""
+    """An opening ahead of its target (an unstable burst) brings the roller to a stop within one ramp time,
+    never faster than the ramp, and it stays there until the target catches up."""
     servo = CmodServo(0.01, 0.05, 0.0, 1e-4)
-    for k in range(10):
+    for k in range(40):  # 0.5 um of opening per um of travel: the roller settles at 0.02 m/s
         servo.next_velocity(k * 2e-5, k * 2e-5 * 0.02, k * 2e-5 * 0.01, 2e-5)
-    assert servo.velocity > 0.0
-    assert servo.next_velocity(10 * 2e-5, 10 * 2e-5 * 0.02, 50e-6, 2e-5) == 0.0
+    assert servo.velocity == pytest.approx(0.02)
+    speeds = []
+    for j in range(8):  # the mouth jumps 50 um ahead and stays there
+        speeds.append(servo.next_velocity((40 + j) * 2e-5, 40 * 2e-5 * 0.02, 50e-6 + 40 * 2e-5 * 0.01, 2e-5))
+    step = 0.05 * 2e-5 / 1e-4
+    assert np.all(np.diff([0.02, *speeds]) >= -step - 1e-15)  # slowing no faster than the ramp
+    assert speeds[1] == 0.0 and speeds[-1] == 0.0  # stopped after 0.02 / 0.01 = 2 chunks, and waiting
+
+
+def _beam_with_inertia(servo: CmodServo, duration=24e-3, chunk=17e-6, dt=0.5e-6):
+    """A notched 75 mm beam as one oscillator: its first mode (modal mass 0.59 kg, 2 % damping) between the
+    roller's contact (135 MN/m) and the beam's stiffness (79 MN/m, softening linearly after 2.35 kN to zero
+    over 200 um); CMOD = 1.07 x the modal deflection. Its first period is 330 us. Returns rows per chunk."""
+    kc, kb, m, fp, ys = 135e6, 79e6, 0.59, 2.35e3, 200e-6
+    c = 2 * 0.02 * m * np.sqrt((kb + kc) / m)
+    y = v = travel = t = 0.0
+    rows = []
+    for _ in range(int(duration / chunk)):
+        speed = servo.next_velocity(t, travel, 1.07 * y, chunk)
+        for _ in range(int(round(chunk / dt))):
+            beam = kb * y if y <= fp / kb else max(0.0, fp * (1 - (y - fp / kb) / ys))
+            v += (max(0.0, kc * (travel - y)) - beam - c * v) / m * dt
+            y += v * dt
+            travel += speed * dt
+            t += dt
+        rows.append((t, max(0.0, kc * (travel - y))))
+    return np.array(rows)
+
+
+def _saw(rows: np.ndarray, period=330e-6) -> tuple[float, float]:
+    """Largest departure of the load from its running mean over two periods, before and after the peak, as a
+    fraction of the peak."""
+    t, f = rows[:, 0], rows[:, 1]
+    k = int(round(2 * period / (t[1] - t[0])))
+    mean = np.convolve(f, np.ones(k) / k, mode="same")
+    ip = int(np.argmax(mean))
+    idx = np.arange(len(f))
+    pre = (mean > 0.2 * mean[ip]) & (idx < ip) & (idx > k)
+    post = (idx > ip) & (idx < len(f) - k)
+    return (float(np.max(np.abs(f[pre] - mean[pre])) / mean[ip]), float(np.max(np.abs(f[post] - mean[post])) / mean[ip]))
+
+
+def test_cmod_servo_does_not_drive_the_beams_first_mode():
+    """With its defaults (closing time and fit window of one bending period) the servo keeps the load within a
+    few per cent of its running mean on both branches; answering over five chunks (85 us) instead, as it
+    first did, makes the load saw at the beam's period."""
+    calm = _saw(_beam_with_inertia(CmodServo(0.005, 0.01, 0.0, 330e-6)))
+    fast = _saw(_beam_with_inertia(CmodServo(0.005, 0.01, 0.0, 330e-6, closing_time=85e-6, window_time=85e-6)))
+    assert calm[0] < 0.05 and calm[1] < 0.08
+    assert calm[0] < 0.7 * fast[0] and calm[1] < 0.7 * fast[1]

@@ -107,32 +107,41 @@ class CmodServo:
     (RILEM TC 50-FMC and EN 14651 drive the jack from the clip gauge so that the softening branch is stable).
 
     After the settling hold the speed for the next chunk is the rate plus the gap to ``rate x t`` spread over
-    a few chunks, divided by the opening per jack travel fitted to the last few checks (``compliance_guess``
-    before that); it is kept between 0 and ``v_max`` (the case's ``roller_velocity``) and changes by at most
-    ``v_max`` per ``ramp_time`` (the beam's first bending period, as the displacement ramp). When the crack
-    runs ahead of the target the roller holds still until the opening has caught up. Units: m, m/s, s."""
+    ``closing_time``, divided by the opening per jack travel fitted over the last ``window_time``
+    (``compliance_guess`` before that). It is kept between 0 and ``v_max`` (the case's ``roller_velocity``)
+    and changes, up or down, by at most ``v_max`` per ``ramp_time`` (the beam's first bending period, as
+    the displacement ramp). Both times default to that period: a servo that answers faster than the beam
+    can respond drives the beam's first mode (the roller stops, the beam rebounds, the load saws by a
+    third), and a fit over one period averages the beam's own oscillation out. When the crack runs ahead of the target the roller slows to a stop and waits until
+    the opening has caught up. Units: m, m/s, s."""
 
     rate: float  # m/s of crack mouth opening
     v_max: float  # m/s, the roller's ceiling
     hold_time: float  # s before the roller moves
-    ramp_time: float  # s over which the speed may rise from 0 to v_max
+    ramp_time: float  # s over which the speed may change from 0 to v_max (either way)
     compliance_guess: float = 1.0  # CMOD per jack travel for the first chunks (-)
-    window: int = 5  # checks over which the opening per travel is fitted
-    closing_chunks: float = 5.0  # an opening error is closed over this many chunks
+    closing_time: float | None = None  # s over which an opening error is closed (default ramp_time)
+    window_time: float | None = None  # s of checks over which the opening per travel is fitted (default ramp_time)
     velocity: float = 0.0  # m/s, the speed of the chunk now running
     disp0: float = 0.0  # m, the jack's travel when the chunk now running began
     time0: float = 0.0  # s, when it began
     started: list | None = None  # [time, cmod] when the hold ended
     fitted: float | None = None  # the last CMOD per travel fitted (-)
-    recent: list = field(default_factory=list)  # [jack travel, cmod] of the last `window` checks
+    recent: list = field(default_factory=list)  # [time, jack travel, cmod] of the checks within window_time
+
+    def __post_init__(self):
+        if self.closing_time is None:
+            self.closing_time = self.ramp_time
+        if self.window_time is None:
+            self.window_time = self.ramp_time
 
     def compliance(self) -> float:
         """CMOD per jack travel: the least-squares slope over the recent checks, at least 0.05 x the guess
         (seating: the roller moves, the mouth hardly opens); while the roller has moved less than 0.1 um over
         the window (it waits for the crack) the last slope fitted, the guess before any."""
         if len(self.recent) >= 3:
-            travel = np.array([r[0] for r in self.recent])
-            opening = np.array([r[1] for r in self.recent])
+            travel = np.array([r[1] for r in self.recent])
+            opening = np.array([r[2] for r in self.recent])
             if np.ptp(travel) > 1e-7:
                 self.fitted = max(float(np.polyfit(travel, opening, 1)[0]), 0.05 * self.compliance_guess)
         return self.fitted if self.fitted is not None else self.compliance_guess
@@ -145,12 +154,15 @@ class CmodServo:
             return 0.0
         if self.started is None:
             self.started = [time, cmod]
-        self.recent = (self.recent + [[jack_disp, cmod]])[-self.window:]
+        keep = max(self.window_time, 3.0 * chunk_time)
+        self.recent = [r for r in self.recent if time - r[0] < keep * (1.0 - 1e-9)] + [[time, jack_disp, cmod]]
         t0, c0 = self.started
         gap = self.rate * (time - t0) - (cmod - c0)  # m the opening lags its target by
-        wanted = (self.rate + gap / (self.closing_chunks * chunk_time)) / self.compliance()
-        rise = self.v_max * chunk_time / self.ramp_time if self.ramp_time > 0.0 else self.v_max
-        self.velocity = min(max(wanted, 0.0), self.v_max, self.velocity + rise)  # it may stop at once
+        closing = max(self.closing_time, chunk_time)
+        wanted = (self.rate + gap / closing) / self.compliance()
+        step = self.v_max * chunk_time / self.ramp_time if self.ramp_time > 0.0 else self.v_max
+        wanted = min(max(wanted, 0.0), self.v_max)
+        self.velocity = min(max(wanted, self.velocity - step), self.velocity + step)
         return self.velocity
 
     def state(self) -> dict:
