@@ -27,7 +27,7 @@ NOTCHED = ("fracture_3pbn_75_cohesive", "fracture_3pbn_75_cohesive_cmod")  # run
 SIZE_SERIES = ("fracture_3pbn_75_size", "fracture_3pbn_100_size", "fracture_3pbn_150_size")  # run past the peak only
 THESIS_BEAM = "fracture_3pb_150_cohesive"  # the thesis' plain beam (150 x 150 mm, span 400 mm)
 TRIAXIAL = ROOT / "validation" / "triaxial_small_sweep.mohr_coulomb.json"
-RECORD = ROOT / "cases" / "calibration" / "3pb_thesis_cohesive.calibration.json"
+RECORD = ROOT / "cases" / "calibration" / "3pb_thesis.calibration.json"
 
 
 def _summary(folder: Path, name: str) -> dict | None:

@@ -31,7 +31,7 @@ def _variant(cases: Path, text: str) -> Path:
     return path
 
 
-@pytest.mark.parametrize("name", ["ucs_thesis_calibrated", "3pb_thesis_calibrated", "4pb_rc_thesis_calibrated", "3pb_thesis_cohesive",
+@pytest.mark.parametrize("name", ["ucs_thesis_calibrated", "3pb_thesis_calibrated", "4pb_rc_thesis_calibrated", "3pb_thesis_brittle_calibrated", "3pb_small_brittle_calibrated",
                                   "3pb_small_calibrated", "ucs_small_calibrated", "calibration/ucs_thesis_rve"])
 def test_every_calibrated_case_is_the_concrete_of_its_record(name):
     path = CASES / f"{name}.toml"
@@ -49,7 +49,7 @@ def test_another_packing_or_micro_parameter_is_not(cases):
     (w,) = cr.case_warnings(_variant(cases, "seed = 1\n[grading]\nporosity = 0.25\n"))
     assert "not the one calibrated" in w and "meta.calibration" in w
     (w,) = cr.case_warnings(_variant(cases, "seed = 1\n[bonds]\ncohesion = 2e7\n"))
-    assert "bonds.cohesion = 20000000.0, the record calibrated 19140000.0" in w
+    assert "bonds.cohesion = 20000000.0, the record calibrated 8744000.0" in w
 
 
 def test_a_record_of_another_toolkit_version_asks_for_a_recheck(cases, monkeypatch):
@@ -86,7 +86,7 @@ def test_virtual_tests_and_hashes_leave_the_record_out():
     assert case_hash(parse_case(data)) == case_hash(parse_case(plain))
 
 
-@pytest.mark.parametrize("name", ["ucs_thesis", "3pb_thesis", "4pb_rc_thesis", "3pb_thesis_cohesive"])
+@pytest.mark.parametrize("name", ["ucs_thesis", "3pb_thesis", "4pb_rc_thesis", "3pb_thesis_brittle"])
 def test_records_carry_their_specimen_and_the_state_at_the_peak(name):
     path = CASES / "calibration" / f"{name}.calibration.json"
     if not path.exists():
