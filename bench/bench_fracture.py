@@ -117,8 +117,10 @@ def _size_effect_rows(folder: Path) -> list[tuple[str, str, str, str]]:
         return [(label, "(shown)", f"no fit: {exc}", "shown")]
     fit, hinge = res["fit"], res["hinge_fit"]
     strengths = ", ".join(f"{m['nominal_strength_Pa'] / 1e6:.3f}" for m in res["members"])
+    ratios = ", ".join(f"{m['nominal_strength_Pa'] / m['hinge_nominal_strength_Pa']:.2f}" for m in res["members"])
     return [(label, "(shown)", f"D0 {fit['D0_m'] * 1e3:.0f} mm = {res['D0_over_l_ch']:.2f} l_ch (hinge: "
-             f"{hinge['D0_m'] * 1e3:.0f} mm = {res['hinge_D0_over_l_ch']:.2f} l_ch); sigma_N {strengths} MPa", "shown")]
+             f"{hinge['D0_m'] * 1e3:.0f} mm = {res['hinge_D0_over_l_ch']:.2f} l_ch); sigma_N {strengths} MPa at D "
+             + ", ".join(f"{m['depth_m'] * 1e3:.0f}" for m in res["members"]) + f" mm, {ratios} x the hinge's", "shown")]
 
 
 def main(argv: list[str] | None = None) -> int:
