@@ -32,7 +32,8 @@ def _variant(cases: Path, text: str) -> Path:
 
 
 @pytest.mark.parametrize("name", ["ucs_thesis_calibrated", "3pb_thesis_calibrated", "4pb_rc_thesis_calibrated", "3pb_thesis_brittle_calibrated", "3pb_small_brittle_calibrated",
-                                  "3pb_small_calibrated", "ucs_small_calibrated", "calibration/ucs_thesis_rve"])
+                                  "3pb_small_calibrated", "ucs_small_calibrated", "calibration/ucs_thesis_rve",
+                                  "ucs_thesis_brittle_calibrated", "ucs_small_brittle_calibrated"])
 def test_every_calibrated_case_is_the_concrete_of_its_record(name):
     path = CASES / f"{name}.toml"
     if not path.exists():
@@ -86,7 +87,7 @@ def test_virtual_tests_and_hashes_leave_the_record_out():
     assert case_hash(parse_case(data)) == case_hash(parse_case(plain))
 
 
-@pytest.mark.parametrize("name", ["ucs_thesis", "3pb_thesis", "4pb_rc_thesis", "3pb_thesis_brittle"])
+@pytest.mark.parametrize("name", ["ucs_thesis", "3pb_thesis", "4pb_rc_thesis", "3pb_thesis_brittle", "ucs_thesis_brittle"])
 def test_records_carry_their_specimen_and_the_state_at_the_peak(name):
     path = CASES / "calibration" / f"{name}.calibration.json"
     if not path.exists():
