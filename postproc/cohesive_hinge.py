@@ -63,8 +63,7 @@ def _moment(theta: float, ligament: float, width: float, modulus: float, ft: flo
 
 def peak_moment(ligament: float, width: float, modulus: float, ft: float, gf: float) -> float:
     """N m: the largest moment of the hinge over its rotation, for a ligament depth (m) and width (m)."""
-    s = ligament / 2.0
-    theta_el = ft * s / (modulus * ligament / 2.0)  # the bottom fibre at ft with the axis at mid-depth
+    theta_el = ft / modulus  # the bottom fibre at ft with the axis at mid-depth: theta (h/2) / s = ft / E, s = h/2
     thetas = theta_el * np.geomspace(0.5, 400.0, 100)
     moments = np.array([_moment(t, ligament, width, modulus, ft, gf) for t in thetas])
     i = int(np.argmax(moments))
