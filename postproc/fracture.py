@@ -30,19 +30,34 @@ def work_of_fracture(deflection: np.ndarray, load: np.ndarray, ligament_area: fl
             "final_deflection_m": delta0, "end_load_fraction": float(p[-1] / peak) if peak > 0 else float("nan")}
 
 
-def crack_opening(gauge_strain: np.ndarray, stress: np.ndarray, gauge_length: float, modulus: float) -> np.ndarray:
-    """m: the crack opening of a direct tension test, the gauge's elongation less its elastic part,
-    w = L_g (eps_g - sigma / E), for a specimen that cracks inside the gauge length (tension positive)."""
-    return gauge_length * (np.asarray(gauge_strain, dtype=float) - np.asarray(stress, dtype=float) / modulus)
+def elastic_compliance(elongation: np.ndarray, stress: np.ndarray, fraction: float = 0.4) -> float:
+    """m/Pa: the secant compliance of a tension specimen's rising branch at ``fraction`` of its peak stress,
+    elongation over stress, interpolated between the two records around it (the elastic part the crack
+    opening leaves out)."""
+    u, s = np.asarray(elongation, dtype=float), np.asarray(stress, dtype=float)
+    ip = int(np.argmax(s))
+    target = fraction * s[ip]
+    above = np.nonzero(s[: ip + 1] >= target)[0]
+    if s[ip] <= 0 or not len(above) or above[0] == 0:
+        raise ValueError(f"the rising branch has no record below {fraction:g} of its peak stress to read its compliance from")
+    i = int(above[0])
+    t = (target - s[i - 1]) / (s[i] - s[i - 1])
+    return float((u[i - 1] + t * (u[i] - u[i - 1])) / target)
 
 
-def softening_curve(gauge_strain: np.ndarray, stress: np.ndarray, gauge_length: float, modulus: float) -> dict:
+def crack_opening(elongation: np.ndarray, stress: np.ndarray, compliance: float) -> np.ndarray:
+    """m: the crack opening of a direct tension test, the elongation of the length that holds the crack
+    less its elastic part, w = u - sigma C (u in m, sigma in Pa, C in m/Pa; tension positive)."""
+    return np.asarray(elongation, dtype=float) - np.asarray(stress, dtype=float) * compliance
+
+
+def softening_curve(elongation: np.ndarray, stress: np.ndarray, compliance: float) -> dict:
     """The stress-crack opening curve after the peak of a direct tension test: openings (m, from the opening at
     the peak) and stresses (Pa), and the fracture energy it dissipates, the area under it to its end (J/m^2;
     what lies beyond the end is missing: ``end_stress_fraction`` says how far it came)."""
     s = np.asarray(stress, dtype=float)
     ip = int(np.argmax(s))
-    w = crack_opening(gauge_strain, s, gauge_length, modulus)[ip:]
+    w = crack_opening(elongation, s, compliance)[ip:]
     w = np.maximum.accumulate(w - w[0])  # the crack does not close while the stress falls
     sig = s[ip:]
     return {"opening_m": w, "stress_Pa": sig, "fracture_energy_J_per_m2": float(np.trapezoid(sig, w)),

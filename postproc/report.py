@@ -56,8 +56,8 @@ def plot_stress_strain(df, summary: dict, path: Path, words: tuple[str, str, str
 
 
 def plot_softening(summary: dict, opening, stress, path: Path) -> None:
-    """Direct tension after the peak: stress against the crack opening of the gauge length, over fib Model Code
-    2010's bilinear law at the run's ft and the code's G_F."""
+    """Direct tension after the peak: stress against the crack opening of the free length between the grips,
+    over fib Model Code 2010's bilinear law at the run's ft and the code's G_F."""
     soft = summary["softening"]
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.6, 4.6))
@@ -67,7 +67,7 @@ def plot_softening(summary: dict, opening, stress, path: Path) -> None:
             label=f"this run: G_F {soft['fracture_energy_J_per_m2']:.3g} N/m to its end")
     ax.plot(w * 1e6, mc2010_softening(w, ft, soft["fracture_energy_mc2010_J_per_m2"]) / 1e6, color="0.3", ls=":", lw=1.5,
             label=f"fib Model Code 2010, G_F {soft['fracture_energy_mc2010_J_per_m2']:.0f} N/m at this run's ft")
-    ax.set_xlabel(f"crack opening of the {soft['gauge_length_m'] * 1e3:.0f} mm gauge length, w (um)")
+    ax.set_xlabel(f"crack opening over the {soft['free_length_m'] * 1e3:.0f} mm free length, w (um)")
     ax.set_ylabel("tensile stress (MPa)")
     ax.set_xlim(left=0.0)
     ax.set_ylim(bottom=0.0)
@@ -99,8 +99,9 @@ def softening_markdown(s: dict) -> list[str]:
     c = s.get("softening")
     if not c:
         return []
-    share = c.get("breaks_after_peak_in_gauge_share")
-    return ["## Softening (crack opening of the gauge length)", "",
+    share = c.get("cracked_in_gauge_share")
+    height = c.get("crack_height_m")
+    return ["## Softening (crack opening between the grips)", "",
             "![softening](softening.png)", "",
             "| quantity | this run | fib Model Code 2010 |", "|---|---|---|",
             f"| fracture energy, area under sigma-w to the end of the test | {fmt(c['fracture_energy_J_per_m2'], ' N/m')} "
@@ -109,10 +110,15 @@ def softening_markdown(s: dict) -> list[str]:
             f"| crack opening at ft / 2 | {fmt(c['opening_at_half_strength_m'], ' um', 1e-6)} | "
             f"{fmt(c['opening_at_half_strength_mc2010_m'], ' um', 1e-6)} |",
             f"| crack opening at the end | {fmt(c['opening_end_m'], ' um', 1e-6)} | |",
-            f"| breaks after the peak inside the gauge length | {fmt(None if share is None else 100 * share, ' %', 1, 3)} | |", "",
-            f"w = L_g (eps_g - sigma / E) with the gauge length L_g = {fmt(c['gauge_length_m'], ' mm', 1e-3)} and the run's E: "
-            "the gauge's elongation less its elastic part, which is the crack's opening where the specimen cracks "
-            "inside the gauge length.", ""]
+            f"| height of the crack from mid-height (median of the {c.get('n_cracked_bonds', 0)} bonds broken or past half "
+            f"their softening at the end) | {fmt(height, ' mm', 1e-3, 3)} | |",
+            f"| those bonds inside the {fmt(c['gauge_length_m'], ' mm', 1e-3)} gauge length | "
+            f"{fmt(None if share is None else 100 * share, ' %', 1, 3)} | |",
+            f"| modulus of the free length (its secant at 0.4 ft) | {fmt(c['free_length_modulus_Pa'], ' GPa', 1e9, 3)} | |", "",
+            f"w = u - sigma C: u is the grips' separation, which is the elongation of the "
+            f"{fmt(c['free_length_m'], ' mm', 1e-3)} free length between them (the glued ends move as rigid "
+            "bodies), and C that length's own secant compliance at 0.4 ft on the rising branch. It reads the crack "
+            "wherever it forms between the grips.", ""]
 
 
 # over 60 lines on purpose: one line per row of report.md's tables, in the order the report reads

@@ -161,6 +161,21 @@ def test_cohesive_tension_softens_gradually_and_dissipates_more_than_the_brittle
     assert runs["ut_cohesive"][1]["n_microcracks"] > 0 and runs["ut_parallel_bond"][1]["n_microcracks"] == 0
 
 
+def test_cohesive_tension_reads_a_fracture_energy_of_the_bonds_order_wherever_it_cracks(runs):
+    """The stress-crack opening curve is read over the free length between the grips, so the crack counts
+    wherever it forms: its area, G_F to 30 % of the peak, is of the order of the bonds' own fracture energy
+    (the bond law's G_b is per bond area; a macro crack crosses bonds at angles and leaves a tail, so not
+    equal, but not the near zero a gauge misses a crack with), and the free length's modulus is the gauge's
+    within 20 %."""
+    s = runs["ut_cohesive"][1]
+    soft = s["softening"]
+    g_b = 20.0
+    assert 0.3 * g_b < soft["fracture_energy_J_per_m2"] < 3.0 * g_b
+    assert soft["opening_end_m"] > soft["opening_at_half_strength_m"] > 0
+    assert soft["free_length_modulus_Pa"] == pytest.approx(s["secant_modulus_Pa"], rel=0.2)
+    assert soft["n_cracked_bonds"] > 0 and abs(soft["crack_height_m"]) < soft["free_length_m"] / 2
+
+
 def test_cohesive_catalogue_holds_the_micro_cracks_with_their_damage(runs):
     """cracks.csv: the broken bonds (damage 1) and the softening bonds of the last frame (0 < D < 1); the history
     counts every bond that began to soften, at least as many as are broken or damaged at the end."""

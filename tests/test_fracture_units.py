@@ -20,7 +20,7 @@ from cdem.postproc.design_codes import (
     mc2010_softening,
     size_effect_fit,
 )
-from cdem.postproc.fracture import crack_opening, softening_curve, work_of_fracture
+from cdem.postproc.fracture import crack_opening, elastic_compliance, softening_curve, work_of_fracture
 
 
 def test_ec2_curve_at_c30_has_its_peak_at_eps_c1_and_the_tabulated_strains():
@@ -87,17 +87,25 @@ def test_work_of_fracture_is_the_area_under_the_curve_with_the_self_weight_term(
 
 
 def test_crack_opening_and_softening_curve_of_a_bilinear_tension_test():
-    """A gauge of 50 mm on a specimen of E 30 GPa: elastic to 3 MPa, then the Model Code 2010 law with
-    G_F 135 N/m; the crack opening is the gauge's elongation less its elastic part, and the area under
-    the stress-opening curve is G_F."""
-    e, lg, ft, gf = 30e9, 0.05, 3e6, 135.0
+    """A free length of 50 mm of E 30 GPa and 1e-2 m^2: elastic to 3 MPa, then the Model Code 2010 law with
+    G_F 135 N/m; the compliance read at 0.4 ft is the length's own, the crack opening is the elongation less
+    its elastic part, and the area under the stress-opening curve is G_F."""
+    e, length, ft, gf = 30e9, 0.05, 3e6, 135.0
     rising = np.linspace(0.0, ft, 50)
     w = np.linspace(0.0, 5 * gf / ft, 2000)
     falling = mc2010_softening(w, ft, gf)
     stress = np.concatenate([rising, falling[1:]])
-    strain = np.concatenate([rising / e, (falling[1:] / e * lg + w[1:]) / lg])
-    assert crack_opening(strain, stress, lg, e)[:50] == pytest.approx(np.zeros(50), abs=1e-15)
-    curve = softening_curve(strain, stress, lg, e)
+    elongation = np.concatenate([rising * length / e, falling[1:] * length / e + w[1:]])
+    compliance = elastic_compliance(elongation, stress)
+    assert compliance == pytest.approx(length / e, rel=1e-9)
+    assert crack_opening(elongation, stress, compliance)[:50] == pytest.approx(np.zeros(50), abs=1e-15)
+    curve = softening_curve(elongation, stress, compliance)
     assert curve["opening_m"][-1] == pytest.approx(5 * gf / ft, rel=1e-9)
     assert curve["fracture_energy_J_per_m2"] == pytest.approx(gf, rel=1e-3)
     assert curve["end_stress_fraction"] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_compliance_needs_a_rising_branch_below_its_fraction():
+    """A curve that starts above 0.4 of its peak has nothing to read the elastic part from: refused, not guessed."""
+    with pytest.raises(ValueError, match="rising branch"):
+        elastic_compliance(np.array([1e-6, 2e-6, 3e-6]), np.array([2e6, 3e6, 1e6]))

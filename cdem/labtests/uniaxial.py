@@ -29,8 +29,9 @@ from cdem.postproc.design_codes import (
     ec2_strain_at,
     mc2010_fracture_energy,
 )
-from cdem.postproc.fracture import softening_curve
+from cdem.postproc.fracture import elastic_compliance, softening_curve
 from cdem.postproc.hand_calc import concrete_of_case
+from cdem.postproc.run_folder import RunFolder, RunFolderError
 from cdem.postproc.report import (
     headline_uniaxial,
     plot_softening,
@@ -182,30 +183,62 @@ def compression_against_ec2(rows: list[dict], fc: float, modulus: float) -> dict
     return out
 
 
+def free_length(case: Case) -> float:
+    """m: the length between a tension cylinder's grips, where it can crack (its glued ends move rigidly)."""
+    L = case.loading
+    depth = L.grip_depth if L.grip_depth is not None else 0.1 * case.specimen.height
+    return case.specimen.height - 2.0 * depth
+
+
+def tension_curve(height: float, platen_strain, stress) -> dict:
+    """The stress-crack opening curve after the peak of a direct tension test, read over the free length
+    between the grips so that it holds the crack wherever it forms: w = u - sigma C, u the grips'
+    separation (platen strain x height) and C the free length's own secant compliance at 0.4 ft."""
+    elongation = np.asarray(platen_strain, dtype=float) * height
+    compliance = elastic_compliance(elongation, stress)
+    return {**softening_curve(elongation, stress, compliance), "compliance_m_per_Pa": compliance}
+
+
 def tension_softening(case: Case, run: RunFacts, ft: float, modulus: float) -> dict:
-    """The stress-crack opening curve of the gauge length (w = L_g (eps_g - sigma / E), L_g = 2 gauge_fraction
-    x height) after the peak, its area (the fracture energy to the end of the test) beside fib Model Code
-    2010's G_F at the concrete's fcm, and the share of the breaks after the peak inside the gauge length (a
-    crack outside it opens nothing the gauge reads)."""
+    """The stress-crack opening curve after the peak (``tension_curve``), its area (the fracture energy to the
+    end of the test) beside fib Model Code 2010's G_F at the concrete's fcm, and where the crack formed
+    (``crack_position``)."""
     rows = run.history.rows
-    gauge = 2.0 * case.loading.gauge_fraction * case.specimen.height
-    curve = softening_curve([r["gauge_strain"] for r in rows], [r["stress_Pa"] for r in rows], gauge, modulus)
+    stress_rows = [r["stress_Pa"] for r in rows]
+    curve = tension_curve(case.specimen.height, [r["platen_strain"] for r in rows], stress_rows)
     fcm = concrete_of_case(case, folder_record(run.folder)).fc
     stress, opening = curve["stress_Pa"], curve["opening_m"]
     half = np.nonzero(stress <= 0.5 * ft)[0]
-    out = {"gauge_length_m": gauge, "fracture_energy_J_per_m2": curve["fracture_energy_J_per_m2"],
+    length = free_length(case)
+    gauge = 2.0 * case.loading.gauge_fraction * case.specimen.height
+    out = {"free_length_m": length, "gauge_length_m": gauge, "specimen_height_m": case.specimen.height,
+           "free_length_modulus_Pa": length / curve["compliance_m_per_Pa"],
+           "fracture_energy_J_per_m2": curve["fracture_energy_J_per_m2"],
            "end_stress_fraction": curve["end_stress_fraction"], "opening_end_m": float(opening[-1]),
            "opening_at_half_strength_m": float(opening[half[0]]) if len(half) else None,
            "fracture_energy_mc2010_J_per_m2": mc2010_fracture_energy(fcm), "fcm_Pa": fcm}
     mc_half = 0.625 * mc2010_fracture_energy(fcm) / ft  # the law's sigma = ft / 2 at w = 0.625 w1
     out["opening_at_half_strength_mc2010_m"] = mc_half
-    broken = run.history.broken
-    if broken is not None and len(broken):
-        after = broken[broken["step"].to_numpy() > rows[int(np.argmax([r["stress_Pa"] for r in rows]))]["step"]]
-        if len(after):
-            inside = np.abs(after["z"].to_numpy()) <= gauge / 2.0
-            out["breaks_after_peak_in_gauge_share"] = float(inside.mean())
+    out.update(crack_position(run.folder, gauge))
     return out
+
+
+def crack_position(folder, gauge: float) -> dict:
+    """Where a tension cylinder cracked: the median height (m from mid-height) of its bonds broken or past
+    half their softening (damage >= 0.5) at the end of the test, and their share inside the gauge length;
+    {} for a run without frames."""
+    if folder is None:
+        return {}
+    try:
+        catalogue = RunFolder(folder).catalogue
+    except (OSError, RunFolderError):
+        return {}
+    cracked = catalogue[catalogue["damage"].to_numpy() >= 0.5] if len(catalogue) else catalogue
+    if not len(cracked):
+        return {}
+    z = cracked["z"].to_numpy(dtype=float)
+    return {"crack_height_m": float(np.median(z)), "cracked_in_gauge_share": float((np.abs(z) <= gauge / 2.0).mean()),
+            "n_cracked_bonds": int(len(z))}
 
 
 # the title, the sign convention and the ends of each uniaxial test, in the plot and report.md
@@ -217,8 +250,7 @@ def report_uniaxial(df, summary: dict, specimen: dict, folder) -> str:
     words = WORDS[summary["test"]]
     plot_stress_strain(df, summary, folder / "stress_strain.png", words)
     if summary.get("softening"):
-        curve = softening_curve(df["gauge_strain"], df["stress_Pa"], summary["softening"]["gauge_length_m"],
-                                summary["secant_modulus_Pa"])
+        curve = tension_curve(summary["softening"]["specimen_height_m"], df["platen_strain"], df["stress_Pa"])
         plot_softening(summary, curve["opening_m"], curve["stress_Pa"], folder / "softening.png")
     return report_markdown(summary, specimen, words)
 
