@@ -100,7 +100,7 @@ def bands(folder: Path, record_path: Path) -> list[tuple[str, str, str, str]]:
                      "n/a" if end is None else f"{end:.2f}", _within(end, 0.0, 0.10)))
     tri = TRIAXIAL
     phi = json.loads(tri.read_text()).get("friction_angle_deg") if tri.exists() else None
-    rows.append(("triaxial friction angle (deg; the parallel-bond concrete, validation/triaxial_small_sweep)", "30 to 45", "n/a" if phi is None else f"{phi:.1f}", _within(phi, 30.0, 45.0)))
+    rows.append(("triaxial friction angle (deg; the cohesive concrete, validation/triaxial_small_sweep)", "30 to 45", "n/a" if phi is None else f"{phi:.1f}", _within(phi, 30.0, 45.0)))
     return rows
 
 

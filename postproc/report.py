@@ -110,8 +110,8 @@ def softening_markdown(s: dict) -> list[str]:
             f"| crack opening at ft / 2 | {fmt(c['opening_at_half_strength_m'], ' um', 1e-6)} | "
             f"{fmt(c['opening_at_half_strength_mc2010_m'], ' um', 1e-6)} |",
             f"| crack opening at the end | {fmt(c['opening_end_m'], ' um', 1e-6)} | |",
-            f"| height of the crack from mid-height (median of the {c.get('n_cracked_bonds', 0)} bonds broken or past half "
-            f"their softening at the end) | {fmt(height, ' mm', 1e-3, 3)} | |",
+            f"| height of the crack from mid-height (median of the {c.get('n_cracked_bonds', 0)} bonds broken or past 90 % "
+            f"of their softening at the end) | {fmt(height, ' mm', 1e-3, 3)} | |",
             f"| those bonds inside the {fmt(c['gauge_length_m'], ' mm', 1e-3)} gauge length | "
             f"{fmt(None if share is None else 100 * share, ' %', 1, 3)} | |",
             f"| modulus of the free length (its secant at 0.4 ft) | {fmt(c['free_length_modulus_Pa'], ' GPa', 1e9, 3)} | |", "",

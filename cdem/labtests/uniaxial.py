@@ -223,17 +223,21 @@ def tension_softening(case: Case, run: RunFacts, ft: float, modulus: float) -> d
     return out
 
 
+CRACKED_DAMAGE = 0.9  # a bond past 90 % of its softening is part of the crack
+
+
 def crack_position(folder, gauge: float) -> dict:
-    """Where a tension cylinder cracked: the median height (m from mid-height) of its bonds broken or past
-    half their softening (damage >= 0.5) at the end of the test, and their share inside the gauge length;
-    {} for a run without frames."""
+    """Where a tension cylinder cracked: the median height (m from mid-height) of its bonds broken or near
+    the end of their softening (damage >= CRACKED_DAMAGE) at the end of the test, and their share inside the
+    gauge length; {} for a run without frames. Diffuse damage (most bonds of a tension cylinder soften a
+    little before its peak) does not mark the crack; a bond at the end of its softening does."""
     if folder is None:
         return {}
     try:
         catalogue = RunFolder(folder).catalogue
     except (OSError, RunFolderError):
         return {}
-    cracked = catalogue[catalogue["damage"].to_numpy() >= 0.5] if len(catalogue) else catalogue
+    cracked = catalogue[catalogue["damage"].to_numpy() >= CRACKED_DAMAGE] if len(catalogue) else catalogue
     if not len(cracked):
         return {}
     z = cracked["z"].to_numpy(dtype=float)
