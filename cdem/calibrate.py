@@ -50,7 +50,7 @@ from cdem.io import write_json, write_text
 from cdem.labtests import LAB_TESTS, load_case, parse_case
 from cdem.sweep import (
     Variant,
-    parse_sets,
+    parse_fixed,
     run_variants,
     set_dotted,
     table_rows,
@@ -349,8 +349,8 @@ class Calibration:
         if case.specimen.shape == "bar" or case.bonds is None:
             raise CdemError(f"{self.case_file}: calibration needs a concrete case (grading, contacts, bonds)")
         data = resolved_case_data(self.case_file)
-        self.fixed_values = {k: v[0] for k, v in parse_sets(self.fixed or []).items()}
-        self.starts = {k: v[0] for k, v in parse_sets(self.start_values or []).items()}
+        self.fixed_values = parse_fixed(self.fixed or [], "--set")
+        self.starts = parse_fixed(self.start_values or [], "--start")
         fitted_keys = set(micro_parameters(data)) - {"bonds.model"}
         for k in self.starts:
             if k not in fitted_keys:

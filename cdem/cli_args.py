@@ -30,6 +30,59 @@ def fraction(text: str) -> float:
     return value
 
 
+# a sweep's runs at most unless --max-runs says more: a larger grid is refused before it is built (1024: as
+# many as --seeds N alone may ask for)
+MAX_RUNS = 1024
+
+
+def whole_number(text: str) -> int:
+    """argparse type: a whole number >= 1 (a limit such as --max-runs)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {value}")
+    return value
+
+
+_QUOTES = ('"""', "'''", '"', "'")  # TOML's strings: multi-line first
+
+
+def _string_end(text: str, i: int, quote: str) -> int:
+    """The index after the TOML string that opens at ``i`` with ``quote`` (the text's end when it is not closed)."""
+    j = i + len(quote)
+    while j < len(text):
+        if quote[0] == '"' and text[j] == "\\":  # an escape in a basic string
+            j += 2
+        elif text.startswith(quote, j):
+            return j + len(quote)
+        else:
+            j += 1
+    return len(text)
+
+
+def outside_strings(text: str):
+    """(index, character, bracket depth) of every character of ``text`` outside its TOML strings; the depth
+    counts the brackets and braces open after the character."""
+    i, depth = 0, 0
+    while i < len(text):
+        quote = next((q for q in _QUOTES if text.startswith(q, i)), None)
+        if quote:
+            i = _string_end(text, i, quote)
+            continue
+        depth += (text[i] in "[{") - (text[i] in "]}")
+        yield i, text[i], depth
+        i += 1
+
+
+def split_list(text: str) -> list[str]:
+    """``text`` split at its top-level commas only: not inside brackets, braces or quotes
+    (``1,[2,3],"a,b"`` -> ``["1", "[2,3]", '"a,b"']``)."""
+    cuts = [i for i, ch, depth in outside_strings(text) if ch == "," and depth == 0]
+    return [text[a + 1:b] for a, b in zip([-1, *cuts], [*cuts, len(text)])]
+
+
 def floats(text: str, n: int, name: str) -> list[float]:
     try:
         vals = [float(v) for v in text.split(",")]

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from cdem.cli_args import (
     CASE_HELP,
+    MAX_RUNS,
     add_out,
     add_progress,
     add_ranks,
@@ -17,6 +18,7 @@ from cdem.cli_args import (
     count,
     fraction,
     positive_list,
+    whole_number,
 )
 
 
@@ -46,7 +48,8 @@ def _sweep(args) -> int:
 
     out = args.out or str(Path("runs") / (Path(args.case).stem + "_sweep"))
     rows = sweep(args.case, args.set, out, jobs=args.jobs, ranks=args.ranks, progress=not args.no_progress,
-                 one_at_a_time=args.one_at_a_time, scheduler=args.scheduler, seeds=args.seeds)
+                 one_at_a_time=args.one_at_a_time, scheduler=args.scheduler, seeds=args.seeds,
+                 max_runs=args.max_runs)
     print((Path(out) / "sweep.md").read_text(), end="")
     if args.record:
         from cdem.calibration_record import record_scatter  # noqa: PLC0415
@@ -131,6 +134,8 @@ def add_commands(sub) -> None:
                          "virtual tests: the same specimen on the record's seed)")
     sw.add_argument("--one-at-a-time", action="store_true",
                     help="the case itself, then each key's values alone (a sensitivity study) instead of the full grid")
+    sw.add_argument("--max-runs", type=whole_number, default=MAX_RUNS, metavar="N",
+                    help=f"refuse a sweep of more than N runs before building it (default {MAX_RUNS})")
     add_out(sw, "parent folder of the runs", "runs/<case>_sweep")
     add_study_flags(sw)
     sw.set_defaults(func=_sweep)
@@ -180,10 +185,12 @@ def add_commands(sub) -> None:
     sb.add_argument("--nodes", type=count, required=True, help="nodes (1 to 1024)")
     sb.add_argument("--tasks-per-node", type=count, required=True, help="MPI ranks per node (one core each)")
     sb.add_argument("--time", required=True, metavar="HH:MM",
-                    help="wall-time limit of one job: HH:MM (hours:minutes), HH:MM:SS, D-HH:MM or MM")
+                    help="wall-time limit of one job: MM, HH:MM (hours:minutes), HH:MM:SS, D-HH, D-HH:MM or "
+                         "D-HH:MM:SS")
     sb.add_argument("--partition", help="Slurm partition (default the cluster's)")
     sb.add_argument("--account", help="Slurm account to charge (default the user's)")
     add_out(sb, "run folder", "runs/<case file's name>")
-    sb.add_argument("--script", help="where to write the script (default RUN/submit.slurm)")
+    sb.add_argument("--script", help="where to write the script (default RUN/submit.slurm; an existing file only if "
+                                     "cdem submit wrote it)")
     sb.add_argument("--now", action="store_true", help="submit it with sbatch as well")
     sb.set_defaults(func=_submit)

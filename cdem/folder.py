@@ -1,11 +1,15 @@
 """Run folders: what cdem may write into, what ``--force`` may delete, and one lock per folder.
 
-A run folder is cdem's when it carries a marker cdem wrote: ``run.json`` naming the toolkit, or a
-shared packing's ``specimen/specimen.json`` (sweeps copy one into each variant's folder). cdem
+A run folder is cdem's when it carries a marker cdem wrote: ``run.json`` naming the toolkit, a
+shared packing's ``specimen/specimen.json`` (sweeps copy one into each variant's folder), or the
+``submit.json`` that ``cdem submit`` writes before the folder's first run (its ``submit.slurm`` and
+Slurm's ``slurm-<job id>.out`` logs are cdem's entries too, so the job's own ``cdem run --resume``
+accepts the folder). cdem
 
 * writes only into a new or empty folder or its own run folder, never into a folder of a user's files;
 * with ``--force`` deletes only the entries it writes (``owns``), only in its own run folder, and
   never the current folder, one of its parents, the home folder or a folder holding the case file;
+  the batch job's script, its record and Slurm's logs stay (``KEPT``): the job may still be running;
 * holds an exclusive lock (``.lock``, ``fcntl.flock``) on the folder while it runs: a second run into
   a folder in use stops with an error, and a folder whose ``run.json`` says ``running`` while nobody
   holds its lock belongs to a run whose process is gone (``interrupted``).
@@ -25,6 +29,9 @@ from cdem.paths import RunPaths
 
 TOOLKIT = "concrete-dem"
 LOCK_NAME = ".lock"
+SUBMIT_SCRIPT = "submit.slurm"  # cdem submit's batch script (its default place)
+SUBMIT_RECORD = "submit.json"  # cdem submit's marker: the folder is cdem's before its first run
+SLURM_LOGS = "slurm-*.out"  # what the batch script's ``#SBATCH --output`` names
 
 # top-level entries of a run folder that cdem writes (files and folders), exact names and patterns
 OWN_NAMES = frozenset({
@@ -33,9 +40,12 @@ OWN_NAMES = frozenset({
     "cracks.csv", "cracks.parquet", "apertures.csv", "apertures.png", "crack_density.npz", "crack_density.png",
     "cracks_vs_load.png", "energy.csv", "energy_budget.png", "stereonet.png", "structure.csv", "structure.png",
     "particles_end.png", "decks", "specimen", "dumps", "checkpoint", "bond_states", "vtk", "liggghts", "plugin",
+    SUBMIT_SCRIPT, SUBMIT_RECORD,
 })
 OWN_PATTERNS = ("log.*.lammps", "rosette_*.png", "sphere_*.csv", "sphere_*.png", "compare_*.png", "compare_*.json",
-                ".*.tmp", "*.tmp")
+                ".*.tmp", "*.tmp", SLURM_LOGS)
+# cdem's entries that ``--force`` leaves: the lock, and the batch job's script, record and logs
+KEPT = (LOCK_NAME, SUBMIT_SCRIPT, SUBMIT_RECORD, SLURM_LOGS)
 
 
 def owns(name: str) -> bool:
@@ -64,13 +74,25 @@ def _specimen_marker(folder: Path) -> bool:
         return False
 
 
+def _submit_marker(folder: Path) -> bool:
+    try:
+        return json.loads((folder / SUBMIT_RECORD).read_text(encoding="utf-8")).get("toolkit") == TOOLKIT
+    except (OSError, ValueError, UnicodeDecodeError, AttributeError):
+        return False
+
+
+def _shown(name: str) -> str:
+    """A file name for a one-line message (escaped when it holds a line break or another control character)."""
+    return name if name.isprintable() else repr(name)
+
+
 def foreign_entries(folder: Path) -> list[str]:
     """Top-level entries of ``folder`` that cdem does not write."""
     return sorted(p.name for p in folder.iterdir() if not owns(p.name))
 
 
 def is_cdem_folder(folder: Path) -> bool:
-    return folder.is_dir() and (RunPaths(folder).run.exists() or _specimen_marker(folder))
+    return folder.is_dir() and (RunPaths(folder).run.exists() or _specimen_marker(folder) or _submit_marker(folder))
 
 
 def check_writable(out: Path, case_file: Path) -> None:
@@ -82,7 +104,7 @@ def check_writable(out: Path, case_file: Path) -> None:
     if is_cdem_folder(out):
         read_marker(out)  # a run.json of another tool is refused
         return
-    some = ", ".join(sorted(p.name for p in out.iterdir())[:5])
+    some = ", ".join(_shown(name) for name in sorted(p.name for p in out.iterdir())[:5])
     raise RunFolderError(f"--out {out}: holds files cdem did not write ({some}); cdem writes only into a new or empty "
                          "folder or its own run folder: choose another --out")
 
@@ -114,14 +136,15 @@ def check_removable(out: Path, case_file: Path) -> None:
     read_marker(out)
     foreign = foreign_entries(out)
     if foreign:
-        raise RunFolderError(f"--force: {out} holds files cdem did not write ({', '.join(foreign[:5])}); nothing deleted: "
+        some = ", ".join(map(_shown, foreign[:5]))
+        raise RunFolderError(f"--force: {out} holds files cdem did not write ({some}); nothing deleted: "
                              "move them out or choose another --out")
 
 
 def clear(out: Path) -> None:
-    """Delete cdem's entries of a run folder checked by ``check_removable`` (the lock file stays)."""
+    """Delete cdem's entries of a run folder checked by ``check_removable`` (the ``KEPT`` ones stay)."""
     for entry in out.iterdir():
-        if entry.name == LOCK_NAME or not owns(entry.name):
+        if any(fnmatch.fnmatchcase(entry.name, p) for p in KEPT) or not owns(entry.name):
             continue
         if entry.is_dir() and not entry.is_symlink():
             shutil.rmtree(entry)

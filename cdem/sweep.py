@@ -14,7 +14,9 @@ import csv
 import io
 import itertools
 import json
+import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -28,6 +30,7 @@ from typing import Any
 import tomli_w
 from tqdm import tqdm
 
+from cdem.cli_args import MAX_RUNS, outside_strings, split_list
 from cdem.errors import CdemError
 from cdem.executors import LOCAL, executor
 from cdem.generator.case import specimen_hash
@@ -53,25 +56,79 @@ class Variant:
         return self.folder.parent / f"{self.name}.toml"
 
 
+# a value that is no TOML value but a bare word is read as a string (bonds.model=hentz)
+BARE_WORD = re.compile(r"[^\s\"'\[\]{}#=,]+")
+ONE_VALUE = 'one TOML value (2e6, true, "text", [1, 2]) or a bare word (hentz)'
+
+
 def parse_value(text: str) -> Any:
-    """A command-line value as TOML reads it (2e6 -> float, true -> bool, [1, 2] -> list); else a string."""
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
+    """A command-line value as TOML reads it (2e6 -> float, true -> bool, [1, 2] -> list, "a,b" -> str), or a
+    bare word (hentz) as a string; anything else (two values, a comment, a second key) is refused."""
+    text = text.strip()
+    # a comment, or a line break outside brackets (a second key), would hide the rest from the value
+    if not any(ch == "#" or (ch in "\n\r" and not depth) for _, ch, depth in outside_strings(text)):
+        try:
+            data = tomllib.loads(f"v = {text}")
+        except tomllib.TOMLDecodeError:
+            data = {}
+        if list(data) == ["v"]:
+            return data["v"]
+    if BARE_WORD.fullmatch(text):
         return text
+    raise CdemError(f"{text!r} is not {ONE_VALUE}" if text else "a value is empty")
 
 
-def parse_sets(sets: list[str]) -> dict[str, list[Any]]:
-    """``["bonds.tensile_strength=2e6,4e6", ...]`` -> {"bonds.tensile_strength": [2e6, 4e6]}."""
+def parse_sets(sets: list[str], option: str = "--set", form: str = "KEY=V1,V2,...") -> dict[str, list[Any]]:
+    """``["bonds.tensile_strength=2e6,4e6", ...]`` -> {"bonds.tensile_strength": [2e6, 4e6]}: the values split
+    at top-level commas (not in brackets, braces or quotes), each one TOML value, each key once."""
     grid: dict[str, list[Any]] = {}
     for item in sets:
         key, sep, values = item.partition("=")
-        if not sep or not key.strip() or not values.strip():
-            raise CdemError(f"--set {item!r}: expected KEY=V1,V2,... (a dotted case key, e.g. bonds.tensile_strength=2e6,4e6)")
+        key = key.strip()
+        if not sep or not key or not values.strip():
+            raise CdemError(f"{option} {item!r}: expected {form} (a dotted case key, e.g. bonds.tensile_strength=2e6)")
         if key.count(".") < 1:
-            raise CdemError(f"--set {item!r}: the key must name a table and a key, e.g. bonds.cohesion")
-        grid[key.strip()] = [parse_value(v.strip()) for v in values.split(",")]
+            raise CdemError(f"{option} {item!r}: the key must name a table and a key, e.g. bonds.cohesion")
+        if key in grid:
+            raise CdemError(f"{option} {key}: the key is given twice; give it once, as {option} {form}")
+        try:
+            grid[key] = [parse_value(v) for v in split_list(values)]
+        except CdemError as exc:
+            raise CdemError(f"{option} {item!r}: {exc}; expected {form}") from None
     return grid
+
+
+def parse_fixed(items: list[str], option: str) -> dict[str, Any]:
+    """``--set``/``--start`` of one value each (``bonds.moment_factor=0`` -> {"bonds.moment_factor": 0}); a
+    list of values (``KEY=a,b``) is refused."""
+    fixed = {}
+    for item in items:
+        (key, values), = parse_sets([item], option, "KEY=VALUE").items()
+        if key in fixed:
+            raise CdemError(f"{option} {key}: the key is given twice; give it once, as {option} KEY=VALUE")
+        if len(values) != 1:
+            raise CdemError(f"{option} {item!r}: {len(values)} values where one is meant: expected KEY=VALUE, "
+                            f"one value (cdem sweep runs a list of values)")
+        fixed[key] = values[0]
+    return fixed
+
+
+def grid_size(grid: dict[str, list[Any]], one_at_a_time: bool = False) -> int:
+    """How many runs the grid is: every combination, or (``one_at_a_time``) the case and each value alone."""
+    if one_at_a_time:
+        return 1 + sum(len(v) for v in grid.values())
+    return math.prod(len(v) for v in grid.values())
+
+
+def check_grid_size(grid: dict[str, list[Any]], one_at_a_time: bool = False, max_runs: int = MAX_RUNS) -> int:
+    """The grid's size, refused above ``max_runs`` (counted, never built)."""
+    n = grid_size(grid, one_at_a_time)
+    if n > max_runs:
+        sizes = [f"{len(v)} ({k})" for k, v in grid.items()]
+        shape = " + ".join(["1 (the case)", *sizes]) if one_at_a_time else " x ".join(sizes)
+        raise CdemError(f"--set/--seeds: the sweep is {shape} = {n} runs, above the limit of {max_runs} runs "
+                        f"(--max-runs): give fewer values, or --max-runs {n} to run them all")
+    return n
 
 
 def set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
@@ -84,11 +141,14 @@ def set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
     node[keys[-1]] = value
 
 
-def grid_variants(case_file: str | Path, grid: dict[str, list[Any]], out: Path, one_at_a_time: bool = False) -> list[Variant]:
+def grid_variants(case_file: str | Path, grid: dict[str, list[Any]], out: Path, one_at_a_time: bool = False,
+                  max_runs: int = MAX_RUNS) -> list[Variant]:
     """The full grid (every combination of the values), one variant each, named by its index; with
-    ``one_at_a_time`` the case itself first, then each key's values alone (the others as in the case)."""
+    ``one_at_a_time`` the case itself first, then each key's values alone (the others as in the case).
+    A grid of more than ``max_runs`` runs is refused before it is built."""
     from cdem.calibration_record import record_path  # noqa: PLC0415  (calibration_record imports sweep)
 
+    check_grid_size(grid, one_at_a_time, max_runs)
     base = resolved_case_data(case_file)
     record = record_path(case_file, base)
     if record is not None:  # the variants' case files lie elsewhere
@@ -261,10 +321,11 @@ def _fmt(v: Any) -> str:
 
 def sweep(case_file: str, sets: list[str], out: str, jobs: int | None = None, ranks: int = 1,
           progress: bool = True, one_at_a_time: bool = False, scheduler: str = LOCAL,
-          seeds: int | None = None) -> list[dict[str, Any]]:
+          seeds: int | None = None, max_runs: int = MAX_RUNS) -> list[dict[str, Any]]:
     """``cdem sweep``: the grid of ``--set`` values (or each alone), run in parallel; writes
     sweep.json/.csv/.md in ``out``. ``seeds`` = N runs each grid point (or the case alone) on N
-    specimens (meta.seed = the case's seed + 0 .. N-1) and writes their scatter (``cdem.scatter``)."""
+    specimens (meta.seed = the case's seed + 0 .. N-1) and writes their scatter (``cdem.scatter``).
+    A sweep of more than ``max_runs`` runs is refused before anything is built."""
     from cdem.scatter import SEED_KEY, seeds_of, write_scatter  # noqa: PLC0415  (scatter draws figures)
 
     t0 = time.time()
@@ -279,7 +340,7 @@ def sweep(case_file: str, sets: list[str], out: str, jobs: int | None = None, ra
     if not grid:
         raise CdemError("nothing to sweep: give --set KEY=V1,V2 (repeatable) or --seeds N")
     out_dir = Path(out).resolve()
-    variants = grid_variants(case_file, grid, out_dir, one_at_a_time)
+    variants = grid_variants(case_file, grid, out_dir, one_at_a_time, max_runs)
     records = run_variants(variants, jobs, ranks, progress, desc=f"sweep of {len(variants)}",
                            header=f"# variant of {case_file} written by cdem sweep\n", scheduler=scheduler)
     rows = table_rows(records)
@@ -297,5 +358,6 @@ def sweep(case_file: str, sets: list[str], out: str, jobs: int | None = None, ra
     return rows
 
 
-__all__ = ["Variant", "parse_sets", "parse_value", "grid_variants", "run_variants", "table_rows", "write_table",
+__all__ = ["Variant", "MAX_RUNS", "parse_sets", "parse_fixed", "parse_value", "grid_size", "check_grid_size",
+           "grid_variants", "run_variants", "table_rows", "write_table",
            "sweep", "cores"]

@@ -25,7 +25,7 @@ def test_time_limits_read_as_hours_and_minutes(text, minutes):
     assert parse_time(text) == minutes
 
 
-@pytest.mark.parametrize("text", ["", "0", "1:60", "ab", "1-2:3:4", "400-00"])
+@pytest.mark.parametrize("text", ["", "0", "1:60", "ab", "1-2:3:4:5", "400-00"])
 def test_bad_time_limits_are_refused_with_the_forms_allowed(text):
     with pytest.raises(CdemError, match="--time"):
         parse_time(text)
@@ -97,6 +97,22 @@ def _wait(what, ready, timeout):
     while not ready():
         assert time.time() - t0 < timeout, f"timed out waiting for {what}"
         time.sleep(0.5)
+
+
+def test_slurm_reads_the_quoted_directives_as_written(slurm, tmp_path):
+    """A run folder with a space, quotes, '$' and '#': Slurm's own parser of the #SBATCH lines gets the path
+    (the job is held, so nothing runs)."""
+    out = tmp_path / "a b'c\"d $HOME #e" / "run"
+    path = write_script(BatchJob(DATA / "ucs_tiny.toml", out, 1, 2, 90, partition="debug"))
+    res = subprocess.run(["sbatch", "--parsable", "--hold", str(path)], env=slurm, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    job = res.stdout.strip()
+    try:
+        show = subprocess.run(["scontrol", "show", "job", job], env=slurm, capture_output=True, text=True).stdout
+    finally:
+        subprocess.run(["scancel", job], env=slurm)
+    assert f"StdOut={out}/slurm-{job}.out\n" in show, show
+    assert job_field(slurm, job, "JobName") == "cdem-ucs_tiny" and job_field(slurm, job, "TimeLimit") == "01:30:00"
 
 
 @pytest.mark.engine
