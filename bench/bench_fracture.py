@@ -28,6 +28,9 @@ SIZE_SERIES = ("fracture_3pbn_75_size", "fracture_3pbn_100_size", "fracture_3pbn
 THESIS_BEAM = "fracture_3pb_150_cohesive"  # the thesis' plain beam (150 x 150 mm, span 400 mm)
 TRIAXIAL = ROOT / "validation" / "triaxial_small_sweep.mohr_coulomb.json"
 RECORD = ROOT / "cases" / "calibration" / "3pb_thesis.calibration.json"
+# the two other gradings' cohesive calibrations, shown beside the beam grading's (their own bands)
+OTHER_RECORDS = {"cylinder grading, ucs_thesis": ROOT / "cases" / "calibration" / "ucs_thesis.calibration.json",
+                 "reinforced beam grading, 4pb_rc_thesis": ROOT / "cases" / "calibration" / "4pb_rc_thesis.calibration.json"}
 
 
 def _summary(folder: Path, name: str) -> dict | None:
@@ -66,6 +69,7 @@ def bands(folder: Path, record_path: Path) -> list[tuple[str, str, str, str]]:
     if gf_rec is not None:
         rows.append(("G_F of direct tension on the calibration cylinder (N/m, to 5 % of ft)", "108 to 162 (0.8 to 1.2 x 135)",
                      f"{gf_rec:.0f}", _within(gf_rec, 108.0, 162.0)))
+    rows += _other_gradings()
     achieved = (record or {}).get("achieved", {})
     ft = achieved.get("ft")
     gf_code = mc2010_fracture_energy(achieved["fc"]) if achieved.get("fc") else None
@@ -101,6 +105,22 @@ def bands(folder: Path, record_path: Path) -> list[tuple[str, str, str, str]]:
     tri = TRIAXIAL
     phi = json.loads(tri.read_text()).get("friction_angle_deg") if tri.exists() else None
     rows.append(("triaxial friction angle (deg; the cohesive concrete, validation/triaxial_small_sweep)", "30 to 45", "n/a" if phi is None else f"{phi:.1f}", _within(phi, 30.0, 45.0)))
+    return rows
+
+
+def _other_gradings() -> list[tuple[str, str, str, str]]:
+    """E, nu, fc, ft and the direct tension G_F of the other gradings' calibration records."""
+    rows = []
+    for label, path in OTHER_RECORDS.items():
+        record = json.loads(path.read_text()) if path.exists() else {}
+        errors = record.get("relative_errors", {})
+        keys = [k for k in ("E", "nu", "fc", "ft") if k in errors]
+        worst = max((abs(errors[k]) for k in keys), default=None)
+        rows.append((f"E, nu, fc, ft against their targets ({label})", "each within 5 %",
+                     ", ".join(f"{k} {errors[k]:+.1%}" for k in keys) or "n/a", _within(worst, 0.0, 0.05)))
+        gf = record.get("achieved", {}).get("GF")
+        rows.append((f"G_F of direct tension on the calibration cylinder (N/m; {label})", "108 to 162 (0.8 to 1.2 x 135)",
+                     "n/a" if gf is None else f"{gf:.0f}", _within(gf, 108.0, 162.0)))
     return rows
 
 
