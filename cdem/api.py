@@ -12,7 +12,6 @@ The command line is a thin layer over the same calls (``cdem run`` is ``Runner``
 
 from __future__ import annotations
 
-import json
 import os
 import subprocess
 import sys
@@ -24,6 +23,8 @@ from typing import Any
 import pandas as pd
 import tomli_w
 
+from cdem.bounded import read_json
+from cdem.calibration_record import case_record
 from cdem.errors import CdemError
 from cdem.generator.case import Case
 from cdem.labtests import lab_test
@@ -64,8 +65,11 @@ class Run:
         paths = RunPaths(self.path)
         if not paths.summary.exists():
             return f"Run({str(self.path)!r}: no summary yet)"
-        s = self.summary
-        return f"Run({str(self.path)!r}: {s['test']}, {s.get('run_status', 'complete')}; {lab_test(s['test']).headline(s)})"
+        try:
+            s = self.summary
+            return f"Run({str(self.path)!r}: {s['test']}, {s.get('run_status', 'complete')}; {lab_test(s['test']).headline(s)})"
+        except (CdemError, KeyError, TypeError, ValueError) as exc:  # a repr never raises
+            return f"Run({str(self.path)!r}: unreadable summary: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__})"
 
     @property
     def case(self) -> Case:
@@ -73,8 +77,9 @@ class Run:
 
     @property
     def summary(self) -> dict[str, Any]:
-        """summary.json (every number of the report)."""
-        return json.loads(RunPaths(self.path).summary.read_text(encoding="utf-8"))
+        """summary.json (every number of the report), read through ``cdem.bounded`` (a regular file of the
+        folder's own, of at most ``LIMITS['json']`` bytes, standard JSON)."""
+        return read_json(RunPaths(self.path).summary, self.path)
 
     @property
     def history(self) -> pd.DataFrame:
@@ -88,8 +93,8 @@ class Run:
 
     def frames(self) -> Iterator[Frame]:
         """The particle frames in step order, read one at a time (``frame.step``, ``frame.label``, ``frame.data``)."""
-        for ref in self.folder.frames:
-            yield ref.read()
+        for _, frame in self.folder.iter_frames():
+            yield frame
 
     def universe(self):
         """The run as an MDAnalysis ``Universe`` (particles as atoms with radii and types, the specimen's
@@ -127,6 +132,7 @@ def run(case: Case | str | Path, out: str | Path, ranks: int = 1, progress: bool
         else:
             case_file = Path(case)
         if ranks > 1:
+            case_record(case_file)  # a bad record the case names: refused before any MPI job starts
             _run_on_ranks(case_file, Path(out), ranks, progress, resume, force, specimen_only, echo)
             rank = 0
         else:

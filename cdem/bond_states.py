@@ -20,6 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
+from cdem.bounded import load_npz
+from cdem.errors import RunFolderError
+
 KEY_BASE = 1 << 31  # pair key: min(id) * KEY_BASE + max(id)
 MODES = ("tension", "shear", "bending", "twisting")
 # per bond, besides keys and step: the four criterion ratios, the work done on the bond so far (J),
@@ -41,14 +44,16 @@ def pair_keys(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.minimum(a, b) * KEY_BASE + np.maximum(a, b)
 
 
-def merge_states(folder: str | Path) -> dict[str, np.ndarray] | None:
+def merge_states(folder: str | Path, root: str | Path | None = None) -> dict[str, np.ndarray] | None:
     """All ranks' tables joined, the latest state of each bond kept; None when nothing was recorded.
     Fields a table lacks (older runs: tension and shear only) read as zero (bending, twisting) or NaN
-    (energy at break)."""
+    (energy at break). Each file is read through ``cdem.bounded.load_npz`` (a link only inside ``root``)
+    and checked: whole-number keys and steps, one value per bond in every field; with ``root`` (a run
+    folder read for its analyses, which take the largest ratio as the failure mode) finite ratios too."""
     files = sorted(Path(folder).glob("rank*.npz"))
     if not files:
         return None
-    parts = [dict(np.load(f)) for f in files]
+    parts = [check_states(load_npz(f, root), f, finite=root is not None) for f in files]
     for p in parts:
         for f in FIELDS:
             if f not in p:
@@ -59,6 +64,26 @@ def merge_states(folder: str | Path) -> dict[str, np.ndarray] | None:
     out = {"keys": keys[pick], "step": step[pick]}
     out.update({f: np.concatenate([p[f] for p in parts])[pick] for f in FIELDS})
     return out
+
+
+def check_states(p: dict[str, np.ndarray], path: Path, finite: bool = True) -> dict[str, np.ndarray]:
+    """One rank's table as ``merge_states`` needs it, or a one-line ``RunFolderError`` naming the file."""
+    for key in ("keys", "step"):
+        if key not in p:
+            raise RunFolderError(f"{path}: no '{key}' array (not a bond-state record of cdem)")
+        if p[key].ndim != 1 or p[key].dtype.kind not in "iu":
+            raise RunFolderError(f"{path}: '{key}' must be one whole number per bond, got {p[key].dtype} of shape "
+                                 f"{p[key].shape}")
+    n = len(p["keys"])
+    for f in ("step", *FIELDS):
+        if f in p and (p[f].shape != (n,) or p[f].dtype.kind not in "iuf"):
+            raise RunFolderError(f"{path}: '{f}' must hold one number for each of the {n:,} bonds, got {p[f].dtype} "
+                                 f"of shape {p[f].shape}")
+    for f in MODES if finite else ():
+        if f in p and not np.isfinite(p[f]).all():
+            i = int(np.argmin(np.isfinite(p[f])))
+            raise RunFolderError(f"{path}: the {f} ratio of bond {i} is {p[f][i]} (the ratios must be finite)")
+    return p
 
 
 def failure_modes(id1: np.ndarray, id2: np.ndarray, break_step: np.ndarray, states: dict | None) -> dict[str, np.ndarray]:

@@ -46,6 +46,13 @@ from cdem import __version__
 from cdem.calibration_files import calibrated_case, calibration_report, micro_parameters
 from cdem.errors import CdemError
 from cdem.generator.case_file import resolved_case_data
+from cdem.generator.record_model import (
+    MAX_WEIGHT,
+    SHAPE_TARGETS,
+    TARGET_RANGE,
+    TARGET_UNITS,
+    TARGETS,
+)
 from cdem.io import write_json, write_text
 from cdem.labtests import LAB_TESTS, load_case, parse_case
 from cdem.sweep import (
@@ -57,11 +64,7 @@ from cdem.sweep import (
     write_table,
 )
 
-TARGETS = ("E", "nu", "fc", "ft", "GF", "eps_c1", "eps_c80", "eps_c90")
-SHAPE_TARGETS = ("eps_c1", "eps_c80", "eps_c90")  # compression gauge strains: at the peak, at 0.8 and 0.9 fc (rising)
-TARGET_RANGE = {"E": (1e8, 1e12), "nu": (0.0, 0.5), "fc": (1e5, 1e9), "ft": (1e4, 1e8), "GF": (1.0, 1e4),
-                **dict.fromkeys(SHAPE_TARGETS, (1e-5, 0.05))}
-TARGET_UNITS = {"E": "Pa", "nu": "", "fc": "Pa", "ft": "Pa", "GF": "J/m^2", **dict.fromkeys(SHAPE_TARGETS, "")}
+# the targets' names, ranges and units (and MAX_WEIGHT) live with the record's model, which checks records by them
 # the weight of each target's residual (module docstring, 4): the elastic constants, the strengths and G_F in
 # full; the curve's shape less, so that a concrete whose curve is too straight keeps its E and fc: with these
 # weights, a concrete whose strains are 0.6 x the targets' at every E and fc gives up about 4.5 % of E and of fc
@@ -123,8 +126,8 @@ def parse_weights(text: str | None) -> dict[str, float]:
     range (0, 10] checked)."""
     out = _named_numbers(text or "", "--weights", "WEIGHT")
     for key, w in out.items():
-        if not 0.0 < w <= 10.0:
-            raise CdemError(f"--weights: {key} must lie in (0, 10], got {w:g}")
+        if not 0.0 < w <= MAX_WEIGHT:
+            raise CdemError(f"--weights: {key} must lie in (0, {MAX_WEIGHT:g}], got {w:g}")
     return out
 
 

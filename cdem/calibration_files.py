@@ -63,7 +63,7 @@ def calibration_report(rec: dict) -> str:
         gb = format(p["fracture_energy"], ".3g") if "fracture_energy" in p else ""
         lines.append(f"| {it['iteration']} | {p['modulus'] / 1e9:.3g} | {p['stiffness_ratio']:.3g} | {p['cohesion'] / 1e6:.3g} | "
                      f"{p['tensile_strength'] / 1e6:.3g} | {gb} | {g('E', 1e9)} | {g('nu')} | {g('fc', 1e6)} | {g('ft', 1e6)} | "
-                     f"{g('fc_over_ft')} | {g('GF')} | {it['max_abs_error']:.1%} |")
+                     f"{g('fc_over_ft')} | {g('GF')} | {_pct(it['max_abs_error'])} |")
     weights = rec.get("weights", {})  # records before the shape targets weighed every target 1
     lines += ["", "| target | weight | wanted | achieved | error |", "|---|---|---|---|---|"]
     for k, v in t.items():
@@ -91,6 +91,10 @@ def calibration_report(rec: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _pct(value: float | None) -> str:
+    return "" if value is None else f"{value:.1%}"
+
+
 # the headline figures of a virtual test in the record's scatter table: (summary key, name, factor, unit)
 SCATTER_FIGURES = (("peak_stress_Pa", "strength", 1e-6, "MPa"), ("splitting_strength_Pa", "splitting ft", 1e-6, "MPa"),
                    ("secant_modulus_Pa", "E", 1e-9, "GPa"),
@@ -115,6 +119,7 @@ def scatter_lines(scatter: dict, rve: dict) -> list[str]:
             if key == "peak_stress_Pa":
                 name = {"compression": "fc", "tension": "ft"}.get(test, name)
             u = f" {unit}" if unit else ""
-            lines.append(f"| {test} | {seeds} | {name} | {r['mean'] * factor:.4g}{u} | {r['std'] * factor:.3g}{u} | "
-                         f"{r['cv']:.1%} | {r['min'] * factor:.4g} | {r['max'] * factor:.4g} |")
+            std = "" if r["std"] is None else f"{r['std'] * factor:.3g}{u}"  # null for a single specimen
+            lines.append(f"| {test} | {seeds} | {name} | {r['mean'] * factor:.4g}{u} | {std} | "
+                         f"{_pct(r['cv'])} | {r['min'] * factor:.4g} | {r['max'] * factor:.4g} |")
     return lines

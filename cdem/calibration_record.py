@@ -4,6 +4,10 @@ A calibrated case names its record with ``meta.calibration``. The record holds, 
 its best iteration, the specimen hash (what decides the specimen: grading, packing, gaps, seed, size),
 the specimen fingerprint (a hash of the spheres and bonds actually built) and the toolkit version.
 
+The record is read and validated by ``cdem.generator.record_model`` (a bounded read, then a pydantic model
+in the case's style); ``case_record`` gives the record a case names, or one line naming the case, its
+``meta.calibration`` and the record's file and key at fault.
+
 - ``case_warnings``: before a run, is this case still the concrete the record calibrated? It rebuilds
   the case's own compression virtual test (no engine) and compares its specimen hash (seed aside: another
   seed is another specimen of the same concrete) and the micro parameters with the record's.
@@ -23,9 +27,10 @@ from typing import Any
 
 from cdem import __version__
 from cdem.calibrate import virtual_case_data
-from cdem.errors import CdemError
+from cdem.errors import CaseError, CdemError, RecordError
 from cdem.generator.case import specimen_hash
 from cdem.generator.case_file import resolved_case_data
+from cdem.generator.record_model import read_record
 from cdem.io import write_json, write_text
 from cdem.labtests import LAB_TESTS, parse_case
 from cdem.sweep import Variant, run_variants, set_dotted
@@ -33,24 +38,25 @@ from cdem.sweep import Variant, run_variants, set_dotted
 RECHECK_TOLERANCE = 0.02  # relative change of fc or E beyond which a record no longer holds
 
 
-def read_record(path: str | Path) -> dict[str, Any]:
-    path = Path(path)
-    try:
-        rec = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise CdemError(f"{path}: no such calibration record") from None
-    except json.JSONDecodeError as exc:
-        raise CdemError(f"{path}: not a calibration record (JSON error: {exc})") from None
-    for key in ("case", "parameters", "rve", "targets"):
-        if key not in rec:
-            raise CdemError(f"{path}: not a calibration record (no {key!r})")
-    return rec
-
-
 def record_path(case_file: str | Path, data: dict[str, Any]) -> Path | None:
     """The record a case names (``meta.calibration``, relative to the case file), or None."""
     rel = data.get("meta", {}).get("calibration")
     return None if rel is None else (Path(case_file).parent / rel)
+
+
+def case_record(case_file: str | Path, data: dict[str, Any] | None = None) -> tuple[Path, dict[str, Any]] | None:
+    """The record a case names (``data``: its resolved TOML, read when not given), validated; None when it
+    names none. A record that is missing, unreadable or malformed raises RecordError in one line naming
+    the case file, ``meta.calibration`` and the record's file and key: `cdem run` refuses such a case
+    before any engine starts (`cdem validate` warns)."""
+    data = resolved_case_data(case_file) if data is None else data
+    path = record_path(case_file, data)
+    if path is None:
+        return None
+    try:
+        return path, read_record(path)
+    except RecordError as exc:
+        raise RecordError(f"{case_file}: meta.calibration = {data['meta']['calibration']!r}: {exc}") from None
 
 
 def virtual_compression_data(data: dict[str, Any], rec: dict[str, Any], seed: int | None = None) -> dict[str, Any]:
@@ -68,14 +74,14 @@ def case_warnings(case_file: str | Path) -> list[str]:
     toolkit version, calibrated another specimen, or holds other micro parameters. [] when all agree or
     the case names no record."""
     data = resolved_case_data(case_file)
-    path = record_path(case_file, data)
-    if path is None:
-        return []
-    where = f"{case_file}: meta.calibration = {data['meta']['calibration']!r}"
     try:
-        rec = read_record(path)
-    except CdemError as exc:
-        return [f"{where}: {exc}; the calibration cannot be checked"]
+        found = case_record(case_file, data)
+    except RecordError as exc:
+        return [f"{exc}; the calibration cannot be checked (`cdem run` refuses the case)"]
+    if found is None:
+        return []
+    path, rec = found
+    where = f"{case_file}: meta.calibration = {data['meta']['calibration']!r}"
     out = []
     test = rec.get("virtual_tests", {}).get("compression")
     if test is None:
@@ -83,9 +89,12 @@ def case_warnings(case_file: str | Path) -> list[str]:
     if test.get("toolkit_version") != __version__:
         out.append(f"{where}: calibrated with cdem {test.get('toolkit_version')}, this is cdem {__version__}; "
                    f"`cdem recheck {path}` reruns its final test")
-    virtual = virtual_compression_data(data, rec, seed=test.get("seed"))
-    mine = specimen_hash(parse_case(virtual, f"{case_file} (calibration cylinder)"))
-    if mine != test.get("specimen_hash"):
+    virtual = virtual_compression_data(data, rec, seed=test["seed"])
+    try:
+        mine = specimen_hash(parse_case(virtual, f"{case_file} (calibration cylinder)"))
+    except CaseError as exc:  # the record's cylinder (rve) with this case's concrete is no valid case
+        return out + [f"{where}: its calibration cylinder is not a valid case: {'; '.join(str(exc).splitlines())}"]
+    if mine != test["specimen_hash"]:
         out.append(f"{where}: this case's concrete (grading, packing, bond gap or density) is not the one calibrated: "
                    f"specimen hash {mine} of its calibration cylinder, the record's {test.get('specimen_hash')}")
     for dotted, want in rec["parameters"].items():
@@ -97,9 +106,9 @@ def case_warnings(case_file: str | Path) -> list[str]:
     return out
 
 
-def recheck(record_file: str | Path, out: Path, ranks: int = 1, progress: bool = True) -> dict[str, Any]:
-    """Rerun the record's final compression test in ``out``; returns the record's and the new fc, E,
-    fingerprint and the relative changes, with ``holds`` (both within RECHECK_TOLERANCE)."""
+def recheck_plan(record_file: str | Path) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
+    """The record, its final compression test and the virtual case that reruns it, all checked before
+    any engine starts (RecordError for a bad record, CaseError for a case it cannot rebuild)."""
     rec = read_record(record_file)
     test = rec.get("virtual_tests", {}).get("compression")
     if test is None:
@@ -107,10 +116,19 @@ def recheck(record_file: str | Path, out: Path, ranks: int = 1, progress: bool =
     case_file = resolve_record_case(record_file, rec)
     data = resolved_case_data(case_file)
     for dotted, value in {**rec.get("fixed", {}), **rec["parameters"]}.items():
-        set_dotted(data, dotted, value)
+        if value is not None:  # null: the case left it to its default
+            set_dotted(data, dotted, value)
     virtual = virtual_compression_data(data, rec)
     if test.get("platen_velocity_m_per_s"):  # the rate the calibration ran (cdem calibrate --strain-rate)
         virtual["loading"]["platen_velocity"] = test["platen_velocity_m_per_s"]
+    parse_case(virtual, f"{record_file} (its final compression test on {case_file})")
+    return rec, test, virtual
+
+
+def recheck(record_file: str | Path, out: Path, ranks: int = 1, progress: bool = True) -> dict[str, Any]:
+    """Rerun the record's final compression test in ``out``; returns the record's and the new fc, E,
+    fingerprint and the relative changes, with ``holds`` (both within RECHECK_TOLERANCE)."""
+    _, test, virtual = recheck_plan(record_file)
     variant = Variant(virtual["meta"]["name"], virtual, out / "compression")
     r = run_variants([variant], jobs=1, ranks=ranks, progress=progress, desc="calibration check")[0]
     if r["status"] != "complete":

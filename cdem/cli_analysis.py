@@ -10,19 +10,21 @@ from pathlib import Path
 
 from cdem.cli_args import floats, positive_list
 from cdem.errors import CdemError
-from cdem.paths import RunPaths
+from cdem.paths import RunPaths, safe_name
 
 
 def _cracks(args) -> int:
-    from cdem.postproc.analysis import crack_analysis  # noqa: PLC0415
+    from cdem.postproc.analysis import check_states, crack_analysis  # noqa: PLC0415
     from cdem.postproc.run_folder import RunFolder  # noqa: PLC0415
 
     if not 0.0 < args.bin <= 90.0 or abs(180.0 / args.bin - round(180.0 / args.bin)) > 1e-9:
         raise CdemError(f"--bin: the rosette bin width must divide 180 and lie in (0, 90] degrees, got {args.bin:g}")
     run = RunFolder(args.folder)
     states = [t.strip() for t in args.at.split(",") if t.strip()]
-    if not states:
-        raise CdemError("--at: name at least one state (initial, peak, end or a step number)")
+    try:
+        check_states(states)  # before a state names the output folder
+    except CdemError as exc:
+        raise CdemError(f"--at: {exc}") from None
     out = Path(args.out) if args.out else RunPaths(Path(args.folder)).analysis(
         f"cracks_{args.plane}_{'_'.join(states)}{'_area' if args.weighted else ''}")
     res = crack_analysis(run, states, args.plane, args.bin, args.weighted, out)
@@ -41,8 +43,8 @@ def _sphere(args) -> int:
     centre = floats(args.centre, 3, "centre")
     if not 0 < args.radius < 100:
         raise CdemError(f"--radius: must be > 0 and < 100 m, got {args.radius}")
+    name = safe_name(args.name or "cli", "--name")
     run = RunFolder(args.folder)
-    name = args.name or "cli"
     out = Path(args.out) if args.out else RunPaths(Path(args.folder)).analysis(f"sphere_{name}")
     res = sphere_analysis(run, [Sphere(tuple(centre), args.radius, name)], out)[name]
     print(f"{out}: sphere_{name}.csv and sphere_{name}.png")
@@ -52,12 +54,14 @@ def _sphere(args) -> int:
 
 
 def _vtk(args) -> int:
+    from cdem.io import output_root, root_for  # noqa: PLC0415
     from cdem.postproc.paraview_state import STATE_SCRIPT  # noqa: PLC0415
     from cdem.postproc.vtk_export import export_vtk, render_picture  # noqa: PLC0415
 
     out = Path(args.out) if args.out else RunPaths(Path(args.folder)).analysis("vtk")
     files = export_vtk(args.folder, out)
-    pic = render_picture(args.folder, None, out / "particles_end.png", vdir=out)
+    with output_root(root_for(args.folder, out)):
+        pic = render_picture(args.folder, None, out / "particles_end.png", vdir=out)
     print(f"{out}: " + ", ".join(f.name for f in files if f.name != STATE_SCRIPT) + f"; picture {pic.name}")
     print(f"ParaView state script: {out / STATE_SCRIPT}")
     print(f"  open it: cd {out} && paraview --script={STATE_SCRIPT}  (or File > Load State in ParaView)")
@@ -67,7 +71,7 @@ def _vtk(args) -> int:
 def _compare(args) -> int:
     from cdem.report import compare_run  # noqa: PLC0415
 
-    name = Path(args.experiment).stem
+    name = safe_name(Path(args.experiment).stem, "--experiment: the file's name without .csv")
     out = Path(args.out) if args.out else RunPaths(Path(args.folder)).analysis(f"compare_{name}")
     res = compare_run(args.folder, args.experiment, out)
     print(f"{out}: compare_{name}.png and compare_{name}.json")

@@ -79,8 +79,10 @@ def _calibrate(args) -> int:
 
 
 def _recheck(args) -> int:
-    from cdem.calibration_record import recheck  # noqa: PLC0415
+    from cdem.calibration_record import recheck, recheck_plan  # noqa: PLC0415
 
+    for record in args.records:  # every record and its case checked before any engine starts
+        recheck_plan(record)
     failed = 0
     for i, record in enumerate(args.records):
         out = Path(args.out or "runs/recheck") / Path(record).stem.replace(".calibration", "")

@@ -17,6 +17,11 @@ class CaseError(CdemError):
         super().__init__("\n".join(lines))
 
 
+class RecordError(CdemError):
+    """A calibration record (``meta.calibration``, ``cdem recheck RECORD``) is missing, unreadable or malformed;
+    the one-line message names the file and the key."""
+
+
 class EngineError(CdemError):
     """The engine rejected a command. ``deck_line`` is the command as sent, with its file and line."""
 

@@ -19,11 +19,11 @@ from __future__ import annotations
 
 import fcntl
 import fnmatch
-import json
 import os
 import shutil
 from pathlib import Path
 
+from cdem.bounded import read_json
 from cdem.errors import RunFolderError
 from cdem.paths import RunPaths
 
@@ -56,12 +56,12 @@ def owns(name: str) -> bool:
 def read_marker(folder: Path) -> dict | None:
     """``run.json`` of a cdem run folder (None when absent); a foreign or corrupt one is an error."""
     meta = RunPaths(folder).run
-    if not meta.exists():
+    if not meta.exists() and not meta.is_symlink():
         return None
     try:
-        info = json.loads(meta.read_text(encoding="utf-8"))
-    except (OSError, ValueError, UnicodeDecodeError) as exc:
-        raise RunFolderError(f"{meta}: not a run record of cdem ({exc})") from None
+        info = read_json(meta, folder)  # a regular file of the folder's own, of a few kB
+    except RunFolderError as exc:
+        raise RunFolderError(f"{meta}: not a run record of cdem ({str(exc).removeprefix(f'{meta}: ')})") from None
     if not isinstance(info, dict) or info.get("toolkit") != TOOLKIT:
         raise RunFolderError(f"{meta}: not written by cdem")
     return info
@@ -69,15 +69,15 @@ def read_marker(folder: Path) -> dict | None:
 
 def _specimen_marker(folder: Path) -> bool:
     try:
-        return "specimen_hash" in json.loads(RunPaths(folder).specimen_report.read_text(encoding="utf-8"))
-    except (OSError, ValueError, UnicodeDecodeError, TypeError):
+        return "specimen_hash" in read_json(RunPaths(folder).specimen_report, folder)
+    except RunFolderError:
         return False
 
 
 def _submit_marker(folder: Path) -> bool:
     try:
-        return json.loads((folder / SUBMIT_RECORD).read_text(encoding="utf-8")).get("toolkit") == TOOLKIT
-    except (OSError, ValueError, UnicodeDecodeError, AttributeError):
+        return read_json(folder / SUBMIT_RECORD, folder).get("toolkit") == TOOLKIT
+    except RunFolderError:
         return False
 
 

@@ -1,7 +1,16 @@
-"""Atomic file writes: nothing a user made is left half-written."""
+"""Atomic file writes: nothing a user made is left half-written, and nothing is written through a link.
+
+Every file cdem writes goes through ``atomic_path`` (``write_text``, ``write_bytes``, ``write_json`` and the
+figure, table and VTK writers): a temporary file beside the target, renamed over it when complete, so a
+link at the target's name is replaced, never followed. Inside an output root (``root=`` or the block of
+``output_root(folder)``, which the report and the analysis commands open on the run folder or their
+``--out``) the target must lie under the root and no folder between the root and the target may be a link:
+a link there would send the output out of the folder, and the write is refused (``RunFolderError``).
+"""
 
 from __future__ import annotations
 
+import contextvars
 import json
 import math
 import os
@@ -14,18 +23,73 @@ from typing import Any
 
 import numpy as np
 
+from cdem.errors import RunFolderError
 
-def write_text(path: str | os.PathLike, text: str) -> None:
-    write_bytes(path, text.encode("utf-8"))
+_ROOT: contextvars.ContextVar[Path | None] = contextvars.ContextVar("cdem_output_root", default=None)
 
 
 @contextmanager
-def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
+def output_root(root: str | os.PathLike) -> Iterator[Path]:
+    """Within the block, every atomic write must land under ``root`` without passing a link."""
+    token = _ROOT.set(Path(os.path.abspath(root)))
+    try:
+        yield Path(root)
+    finally:
+        _ROOT.reset(token)
+
+
+def root_for(folder: str | os.PathLike, out: str | os.PathLike | None) -> Path:
+    """The output root of a command that reads ``folder`` and writes into ``out``: the folder when ``out``
+    lies inside it (or is None), so that no link inside the folder can send the output elsewhere; else
+    ``out`` itself (a folder the user named)."""
+    if out is None:
+        return Path(folder)
+    top, target = Path(os.path.abspath(folder)), Path(os.path.normpath(os.path.abspath(out)))
+    return Path(folder) if target == top or top in target.parents else Path(out)
+
+
+def output_dir(folder: str | os.PathLike, root: str | os.PathLike | None = None) -> Path:
+    """``folder``, made if need be, once checked against the output root (``root``, else the block's of
+    ``output_root``): under it, and no link nor file on the way from it. Returns ``folder``."""
+    folder = Path(folder)
+    top = Path(os.path.abspath(root)) if root is not None else _ROOT.get()
+    if top is None:
+        folder.mkdir(parents=True, exist_ok=True)
+        return folder
+    target = Path(os.path.normpath(os.path.abspath(folder)))
+    if target != top and top not in target.parents:
+        raise RunFolderError(f"{folder}: outside the output folder {top}; cdem writes only inside it")
+    at = top
+    top.mkdir(parents=True, exist_ok=True)
+    for part in target.relative_to(top).parts:
+        at = at / part
+        try:
+            info = os.lstat(at)
+        except FileNotFoundError:
+            os.mkdir(at)
+            continue
+        if stat.S_ISLNK(info.st_mode):
+            raise RunFolderError(f"{at}: is a link; cdem follows no link out of the folder it writes into "
+                                 "(remove the link)")
+        if not stat.S_ISDIR(info.st_mode):
+            raise RunFolderError(f"{at}: is not a folder; cdem writes its output below it")
+    return folder
+
+
+def write_text(path: str | os.PathLike, text: str, root: str | os.PathLike | None = None) -> None:
+    write_bytes(path, text.encode("utf-8"), root)
+
+
+@contextmanager
+def atomic_path(path: str | os.PathLike, root: str | os.PathLike | None = None, suffix: str = ".tmp") -> Iterator[Path]:
     """A temporary file beside ``path`` to write to; it replaces ``path`` when the block succeeds
-    and is removed when it fails (for writers that stream to a file name)."""
+    and is removed when it fails (for writers that stream to a file name). Its folder is checked
+    with ``output_dir``; a link at ``path`` is replaced, not followed; a folder there is refused."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    output_dir(path.parent, root)
+    if path.is_dir() and not path.is_symlink():
+        raise RunFolderError(f"{path}: is a folder; cdem writes a file of that name there")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
     os.close(fd)
     try:
         yield Path(tmp)
@@ -36,15 +100,22 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
         raise
 
 
-def write_bytes(path: str | os.PathLike, data: bytes) -> None:
-    with atomic_path(path) as tmp:
+def write_bytes(path: str | os.PathLike, data: bytes, root: str | os.PathLike | None = None) -> None:
+    with atomic_path(path, root) as tmp:
         tmp.write_bytes(data)
 
 
-def write_json(path: str | os.PathLike, data: Any) -> None:
+def write_json(path: str | os.PathLike, data: Any, root: str | os.PathLike | None = None) -> None:
     """Standard JSON (no NaN or Infinity tokens, which other readers refuse): a non-finite number is
     written as null."""
-    write_text(path, json.dumps(finite(data), indent=2, sort_keys=False, default=_default, allow_nan=False) + "\n")
+    write_text(path, json.dumps(finite(data), indent=2, sort_keys=False, default=_default, allow_nan=False) + "\n",
+               root)
+
+
+def write_npz(path: str | os.PathLike, root: str | os.PathLike | None = None, **arrays: np.ndarray) -> None:
+    """A compressed .npz of ``arrays``, written atomically (no link at ``path`` is followed)."""
+    with atomic_path(path, root) as tmp, open(tmp, "wb") as fh:
+        np.savez_compressed(fh, **arrays)
 
 
 def finite(data: Any) -> Any:

@@ -4,12 +4,28 @@ Every deck refers to files by these relative names, so a run folder can be moved
 another machine and its decks still run there under the bare ``lmp`` binary.
 """
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
+
+from cdem.errors import CdemError
 
 # the run folder's copy of the bond-style plugin (bond style cdem, fix cdem/bond/breaks), loaded by
 # ``plugin load`` with this relative path: no machine's absolute path and no build hash in a deck
 PLUGIN_FILE = "plugin/cdem_bonds.so"
+
+# what a name that reaches a file name or a deck may be (meta.name, --name, sphere names, labels, the file
+# stem of a laboratory curve): used with fullmatch, so no trailing newline slips by, and no '/' nor a
+# leading '.' can climb out of a folder
+SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
+SAFE_NAME_RULE = "[A-Za-z0-9][A-Za-z0-9_.-]{0,63}"
+
+
+def safe_name(value: str, what: str) -> str:
+    """``value`` when it matches SAFE_NAME; a one-line ``CdemError`` naming ``what`` otherwise."""
+    if not isinstance(value, str) or not SAFE_NAME.fullmatch(value):
+        raise CdemError(f"{what}: {value!r} must match {SAFE_NAME_RULE} (it becomes part of a file name)")
+    return value
 
 
 @dataclass(frozen=True)

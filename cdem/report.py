@@ -8,17 +8,20 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from cdem.bounded import check_file
+from cdem.errors import RunFolderError
 from cdem.folder import run_status
 from cdem.generator.case import Case
-from cdem.io import write_json, write_text
+from cdem.io import output_root, root_for, write_json, write_text
 from cdem.labtests import lab_test, load_case
-from cdem.paths import RunPaths
+from cdem.paths import RunPaths, safe_name
 from cdem.postproc.analysis import analyse_run
 from cdem.postproc.analysis_report import analysis_markdown
-from cdem.postproc.broken import read_broken_bonds
+from cdem.postproc.checks import check_specimen_report, check_summary, require_columns
 from cdem.postproc.compare import compare_with_experiment
-from cdem.postproc.history import read_history, read_json
+from cdem.postproc.history import read_json
 from cdem.postproc.report_common import history_timestep, incomplete_banner, write_html
+from cdem.postproc.run_folder import RunFolder
 from cdem.postproc.vtk_export import render_picture
 from cdem.records import LoadingHistory, Provenance, RunFacts
 
@@ -28,31 +31,60 @@ def build_summary(case: Case, run: RunFacts, provenance: Provenance) -> dict[str
     return {**lab_test(case).summarize(case, run), **provenance.as_dict()}
 
 
-def folder_history(folder: Path, old: dict, status: str):
+def folder_history(folder: Path, old: dict, status: str, run: RunFolder | None = None):
     """(history table, the loading history as the summary reads it) of a run folder, also of one that ended early."""
-    df = read_history(folder)
+    run = run or RunFolder(folder)
+    df = run.history
+    require_columns(df, ("time_s",), RunPaths(folder).history, "the history")
     history = LoadingHistory(
         rows=df.to_dict("records"),
         stop_reason=(old.get("stop_reason") if old.get("stop_reason") not in (None, "unknown")
                      else status if status in ("interrupted", "failed", "running") else "unknown"),
         timestep_s=old.get("timestep_s") or history_timestep(df),
         steps=int(df["step"].iloc[-1] - df["step"].iloc[0]),
-        broken=read_broken_bonds(RunPaths(folder).broken_bonds),
+        broken=run.broken,
         n_bearing_bonds=old.get("n_bearing_bonds", 0),
     )
     return df, history
 
 
 def make_report(folder: str | Path) -> dict:
-    """Write the folder's summary.json, figure(s), report.md and report.html; returns the summary."""
+    """Write the folder's summary.json, figure(s), report.md and report.html; returns the summary. Every
+    file is read through ``RunFolder`` (bounded, checked) and written inside the folder (``output_root``)."""
     folder = Path(folder)
+    with output_root(folder):
+        return _make_report(folder)
+
+
+def _case(folder: Path) -> Case:
+    """The folder's case.toml with its lab test's rules (a regular file of the folder's own)."""
+    path = RunPaths(folder).case
+    check_file(path, "case", folder)
+    return load_case(path)
+
+
+def _read_records(folder: Path, rf: RunFolder) -> tuple[dict, dict, dict]:
+    """(specimen report, earlier summary, run record) of the folder, each checked."""
+    path = RunPaths(folder).specimen_report
+    specimen = check_specimen_report(check_summary(read_json(folder, RunPaths.SPECIMEN_REPORT), path), path)
+    if "n_bonds" not in specimen:
+        raise RunFolderError(f"{path}: no n_bonds (not a specimen report of cdem)")
+    summary = RunPaths(folder).summary
+    old = check_summary(read_json(folder, RunPaths.SUMMARY), summary) if summary.exists() or summary.is_symlink() else {}
+    run = check_summary(read_json(folder, RunPaths.RUN), RunPaths(folder).run)
+    rf.load_key, rf.travel_key  # noqa: B018  (refuse a run record naming columns the history lacks, now)
+    if not (isinstance(run.get("ranks", 1), int) and run.get("ranks", 1) >= 1):
+        raise RunFolderError(f"{RunPaths(folder).run}: ranks is {run.get('ranks')!r}, not a whole number >= 1")
+    return specimen, old, run
+
+
+def _make_report(folder: Path) -> dict:
+    rf = RunFolder(folder)
     status = run_status(folder)
-    case = load_case(RunPaths(folder).case)
+    case = _case(folder)
     lab = lab_test(case)
-    specimen = read_json(folder, RunPaths.SPECIMEN_REPORT)
-    old = read_json(folder, RunPaths.SUMMARY) if RunPaths(folder).summary.exists() else {}
-    run = read_json(folder, RunPaths.RUN)
-    df, history = folder_history(folder, old, status)
+    specimen, old, run = _read_records(folder, rf)
+    df, history = folder_history(folder, old, status, rf)
     provenance = Provenance.of_summary(old)
     provenance.packing_wall_time_s = provenance.packing_wall_time_s or specimen.get("wall_time_s")
     facts = RunFacts(history, specimen, n_bonds=specimen["n_bonds"], ranks=run.get("ranks", 1),
@@ -63,8 +95,9 @@ def make_report(folder: str | Path) -> dict:
     write_json(RunPaths(folder).summary, summary)
     text = incomplete_banner(status, int(df["step"].iloc[-1])) + lab.report(df, summary, specimen, folder)
     write_text(RunPaths(folder).report, text)
-    if lab.concrete_analyses and (folder / "dumps" / "atoms.initial.dump").exists():
-        summary.update(analyse_run(folder))  # writes the VTK series too
+    initial = RunPaths(folder).frame("initial")
+    if lab.concrete_analyses and (initial.exists() or initial.is_symlink()):
+        summary.update(analyse_run(folder, run=rf))  # writes the VTK series too
         render_picture(folder, None, folder / "particles_end.png")
         write_json(RunPaths(folder).summary, summary)
         compares = sorted(p.relative_to(folder).as_posix() for p in folder.glob(f"{RunPaths.ANALYSIS}/compare_*/compare_*.png"))
@@ -78,6 +111,8 @@ def compare_run(folder: str | Path, csv_path: str | Path, out: Path | None = Non
     (cdem.postproc.compare.compare_with_experiment); writes compare_<name>.png and .json into ``out``
     (default analysis/compare_<name>/ in the folder, where the next ``cdem report`` finds the figure)."""
     paths = RunPaths(Path(folder))
-    case = load_case(paths.case)
-    out = Path(out) if out is not None else paths.analysis(f"compare_{Path(csv_path).stem}")
-    return compare_with_experiment(folder, csv_path, lab_test(case).curve, out)
+    name = safe_name(Path(csv_path).stem, "the laboratory curve's file name (without .csv)")
+    case = _case(Path(folder))
+    out = Path(out) if out is not None else paths.analysis(f"compare_{name}")
+    with output_root(root_for(folder, out)):
+        return compare_with_experiment(folder, csv_path, lab_test(case).curve, out)

@@ -34,12 +34,13 @@ import tomli_w
 
 from cdem import __version__
 from cdem import folder as run_folder
+from cdem.calibration_record import case_record, record_path
 from cdem.calibration_record import case_warnings as record_warnings
-from cdem.calibration_record import record_path
 from cdem.errors import RunFolderError, RunInterrupted
 from cdem.generator.case import Case, case_hash, specimen_hash
 from cdem.generator.case_file import resolved_case_data
 from cdem.generator.case_warnings import concrete_warnings
+from cdem.generator.record_model import read_record_text
 from cdem.io import write_text
 from cdem.labtests import lab_test, load_case, plan_loading
 from cdem.paths import RunPaths
@@ -79,6 +80,7 @@ class Runner:
     def __init__(self, case_file: str | Path, out: str | Path, progress: bool = True, echo=print, liggghts_ranks: int = 1):
         self.case_file = Path(case_file)
         self.case: Case = load_case(case_file)
+        case_record(case_file)  # a record the case names that is missing or malformed: refused before any engine
         self.hash = case_hash(self.case)
         self.out = Path(out).resolve()
         self.paths = RunPaths(self.out)
@@ -282,12 +284,10 @@ def write_case_copy(case_file: Path, dst: Path) -> None:
     raw = tomllib.loads(Path(case_file).read_text(encoding="utf-8"))
     data = resolved_case_data(case_file)
     src = record_path(case_file, data)
-    if src is not None:  # the concrete's calibration record travels with the folder (the report's cross-check)
-        if src.is_file():
-            write_text(dst.parent / "calibration.json", src.read_text(encoding="utf-8"))
-            data["meta"]["calibration"] = "calibration.json"
-        else:
-            data["meta"].pop("calibration")
+    if src is not None:  # the concrete's calibration record travels with the folder (the report's cross-check):
+        text, _ = read_record_text(src)  # only a file that reads and validates as a record (else RecordError)
+        write_text(dst.parent / "calibration.json", text)
+        data["meta"]["calibration"] = "calibration.json"
     elif "base" not in raw.get("meta", {}):
         shutil.copyfile(case_file, dst)
         return

@@ -146,13 +146,13 @@ def grid_variants(case_file: str | Path, grid: dict[str, list[Any]], out: Path, 
     """The full grid (every combination of the values), one variant each, named by its index; with
     ``one_at_a_time`` the case itself first, then each key's values alone (the others as in the case).
     A grid of more than ``max_runs`` runs is refused before it is built."""
-    from cdem.calibration_record import record_path  # noqa: PLC0415  (calibration_record imports sweep)
+    from cdem.calibration_record import case_record  # noqa: PLC0415  (calibration_record imports sweep)
 
     check_grid_size(grid, one_at_a_time, max_runs)
     base = resolved_case_data(case_file)
-    record = record_path(case_file, base)
-    if record is not None:  # the variants' case files lie elsewhere
-        base["meta"]["calibration"] = str(record.resolve())
+    found = case_record(case_file, base)  # a bad record: refused (RecordError) before any variant is built
+    if found is not None:  # the variants' case files lie elsewhere
+        base["meta"]["calibration"] = str(found[0].resolve())
     name = base.get("meta", {}).get("name", Path(case_file).stem)
     keys = list(grid)
     if one_at_a_time:

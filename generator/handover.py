@@ -9,12 +9,13 @@ Lengths in m, density kg/m^3.
 
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from cdem.bounded import load_npz
+from cdem.errors import RunFolderError
 from cdem.generator.case import Case
 
 from .micro import radius_classes
@@ -38,11 +39,15 @@ class Assembly:
 
 
 def read_assembly(path: str | Path) -> Assembly:
-    with np.load(io.BytesIO(Path(path).read_bytes())) as data:
-        ids = np.asarray(data["id"], dtype=np.int64)
-        order = np.argsort(ids, kind="stable")
-        return Assembly(ids[order], np.asarray(data["x"])[order], np.asarray(data["radius"])[order],
-                        np.asarray(data["density"])[order])
+    """The worker's assembly.npz, read through ``cdem.bounded.load_npz`` (a regular file within its limit)."""
+    data = load_npz(path)
+    missing = [k for k in ("id", "x", "radius", "density") if k not in data]
+    if missing:
+        raise RunFolderError(f"{path}: no '{missing[0]}' array (not the LIGGGHTS worker's assembly)")
+    ids = np.asarray(data["id"], dtype=np.int64)
+    order = np.argsort(ids, kind="stable")
+    return Assembly(ids[order], np.asarray(data["x"])[order], np.asarray(data["radius"])[order],
+                    np.asarray(data["density"])[order])
 
 
 def packed_specimen(case: Case, assembly: Assembly) -> Specimen:

@@ -14,7 +14,9 @@ from pydantic import (
     model_validator,
 )
 
-SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")  # used with fullmatch: no trailing newline slips by
+# the rule of names in file names and decks (used with fullmatch)
+from cdem.paths import SAFE_NAME
+
 # free text (descriptions, sources): no control characters, no line or paragraph separators
 _UNSAFE_TEXT = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029]")
 
@@ -356,7 +358,8 @@ class Output(Section):
 class MeasurementSphere(Section):
     """A measurement sphere of the post-processing: stress, strain, porosity and coordination inside."""
 
-    name: str = Field(default="", pattern=r"^[A-Za-z0-9_.-]{0,32}$")
+    # a file name's part (sphere_<name>.csv): cdem.paths.SAFE_NAME's rule, at most 32 characters, or empty
+    name: str = Field(default="", pattern=r"^(?:[A-Za-z0-9][A-Za-z0-9_.-]{0,31})?$")
     centre: list[float] = Field(min_length=3, max_length=3, description="m, (x, y, z)")
     radius: float = Field(gt=0.0, le=1.0, description="m")
 

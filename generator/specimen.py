@@ -12,10 +12,11 @@ from pathlib import Path
 
 import numpy as np
 
-from cdem.errors import SpecimenError
+from cdem.errors import RunFolderError, SpecimenError
 from cdem.generator.case import Case
 from cdem.generator.case_geometry import specimen_volume
 from cdem.io import write_text
+from cdem.lammps_data import read_data
 
 from .grading import sample_radii, size_bins
 from .micro import RadiusClasses, TypeMap, radius_classes
@@ -159,36 +160,23 @@ def bar_specimen(case: Case) -> Specimen:
 
 
 def read_specimen(path: str | Path, classes: RadiusClasses | None, density: float, n_bond_types: int,
-                  type_map: TypeMap | None = None) -> Specimen:
-    """Read back a specimen data file written by ``Specimen.write_data``."""
-    lines = Path(path).read_text().splitlines()
-    atoms, bonds = [], []
-    section = None
-    for line in lines:
-        s = line.strip()
-        if not s:
-            continue
-        if s.startswith("Atoms"):
-            section = "atoms"
-            continue
-        if s == "Bonds":
-            section = "bonds"
-            continue
-        if section == "atoms":
-            atoms.append(s.split())
-        elif section == "bonds":
-            bonds.append(s.split())
-    a = np.array(atoms, dtype=float)
-    order = np.argsort(a[:, 0])
-    a = a[order]
+                  type_map: TypeMap | None = None, root: str | Path | None = None) -> Specimen:
+    """Read back a specimen data file written by ``Specimen.write_data`` (checked whole by
+    ``cdem.lammps_data.read_data``: a cut or corrupt file is a ``RunFolderError`` naming it)."""
+    data = read_data(path, root)
+    a = data.atoms
+    if a.shape[1] < 8:
+        raise RunFolderError(f"{path}: the Atoms rows hold {a.shape[1]} values, not the 8 of bpm/sphere")
+    a = a[np.argsort(a[:, 0], kind="stable")]
     types = a[:, 2].astype(int)
     tmap = type_map or TypeMap(classes.n if classes is not None else 0)
     steel = types > tmap.n_concrete
     spec = Specimen(x=a[:, 5:8].copy(), r=a[:, 3] / 2.0, types=types, classes=classes, density=density,
                     n_bond_types=n_bond_types, type_map=tmap, steel_density=a[steel, 4].copy())
-    if bonds:
-        b = np.array(bonds, dtype=int)
-        spec.bonds = b[:, 2:4] - 1
+    b = data.bonds
+    if len(b):
+        row = np.searchsorted(a[:, 0], b[:, 2:4])  # 0-based rows of the bonds' atoms (ids sorted above)
+        spec.bonds = row
         spec.bond_types = b[:, 1]
     return spec
 
@@ -201,4 +189,5 @@ def read_folder_specimen(specimen_dir: str | Path, case: Case, report: dict) -> 
     tm = report.get("type_map")
     tmap = TypeMap(tm["n_concrete"], tuple(tm["steel_radii"])) if tm else None
     density = case.material.density if case.has_concrete else case.steel.density
-    return read_specimen(Path(specimen_dir) / "specimen.data", classes, density, report["n_bond_types"], tmap)
+    folder = Path(specimen_dir).parent
+    return read_specimen(Path(specimen_dir) / "specimen.data", classes, density, report["n_bond_types"], tmap, root=folder)

@@ -13,7 +13,9 @@ import numpy as np
 import pandas as pd
 
 from cdem.bond_states import MODES
-from cdem.io import write_text
+from cdem.errors import CdemError
+from cdem.io import output_dir, output_root, root_for, write_npz, write_text
+from cdem.paths import safe_name
 
 from . import crack_plots
 from .apertures import ApertureTracker
@@ -32,11 +34,34 @@ def cracks_at(run: RunFolder, step: int) -> pd.DataFrame:
     return c[c["step"] <= step]
 
 
+STATE_WORDS = ("initial", "peak", "end", "final")
+PLANES = ("xz", "xy", "yz")
+
+
+def check_states(states: list[str]) -> list[str]:
+    """Load states as ``step_of`` takes them (initial, peak, end, final or a step number), checked before
+    any of them names an output folder."""
+    for s in states:
+        if s not in STATE_WORDS and not (s.isascii() and s.isdigit() and len(s) <= 12):
+            raise CdemError(f"unknown state {s!r} (use initial, peak, end or a step number)")
+    if not states:
+        raise CdemError("name at least one state (initial, peak, end or a step number)")
+    return states
+
+
 def crack_analysis(run: RunFolder, states: list[str], plane: str = "xz", bin_deg: float = 10.0,
                    weighted: bool = False, out: Path | None = None) -> dict[str, Any]:
     """Catalogue (cracks.csv, cracks.parquet), rosettes and a stereonet at the given load states, written into
     ``out`` (default the run folder, where the report puts them)."""
-    out = _out_folder(run, out)
+    check_states(states)
+    if plane not in PLANES:
+        raise CdemError(f"plane {plane!r}: use one of {', '.join(PLANES)}")
+    with output_root(root_for(run.path, out)):
+        return _crack_analysis(run, states, plane, bin_deg, weighted, _out_folder(run, out))
+
+
+def _crack_analysis(run: RunFolder, states: list[str], plane: str, bin_deg: float, weighted: bool,
+                    out: Path) -> dict[str, Any]:
     write_catalogue(run.catalogue, out)
     by_state = {s: cracks_at(run, run.step_of(s)) for s in states}
     suffix = "_area" if weighted else ""
@@ -82,19 +107,16 @@ def sphere_row(run: RunFolder, sphere: Sphere, step: int, label: str, frame: pd.
 
 def sphere_series(run: RunFolder, sphere: Sphere) -> pd.DataFrame:
     """The sphere's row at every frame (one frame in memory at a time)."""
-    return pd.DataFrame([sphere_row(run, sphere, ref.step, ref.label, ref.read().data) for ref in run.frames])
+    return pd.DataFrame([sphere_row(run, sphere, ref.step, ref.label, f.data) for ref, f in run.iter_frames()])
 
 
 def _out_folder(run: RunFolder, out: Path | None) -> Path:
-    """Where an analysis writes: ``out`` (made if need be), or the run folder itself."""
-    if out is None:
-        return run.path
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    return out
+    """Where an analysis writes: ``out`` (made if need be, checked by ``cdem.io.output_dir``), or the run folder."""
+    return run.path if out is None else output_dir(out)
 
 
 def _sphere_outputs(run: RunFolder, sphere: Sphere, series: pd.DataFrame, out: Path | None = None) -> dict[str, Any]:
+    safe_name(sphere.name, "sphere name")
     out = _out_folder(run, out)
     write_text(out / f"sphere_{sphere.name}.csv", series.to_csv(index=False))
     crack_plots.plot_sphere_series(series, run.travel_key, out / f"sphere_{sphere.name}.png",
@@ -110,7 +132,10 @@ def _sphere_outputs(run: RunFolder, sphere: Sphere, series: pd.DataFrame, out: P
 def sphere_analysis(run: RunFolder, spheres: list[Sphere], out: Path | None = None) -> dict[str, Any]:
     """Each measurement sphere's history (sphere_<name>.csv and .png, into ``out``, default the run folder)
     and its state at the peak."""
-    return {s.name: _sphere_outputs(run, s, sphere_series(run, s), out) for s in spheres}
+    for s in spheres:
+        safe_name(s.name, "sphere name")
+    with output_root(root_for(run.path, out)):
+        return {s.name: _sphere_outputs(run, s, sphere_series(run, s), out) for s in spheres}
 
 
 def structure_row(run: RunFolder, step: int, label: str, frame: pd.DataFrame, intact: np.ndarray,
@@ -137,8 +162,7 @@ def density_analysis(run: RunFolder, cell: float | None = None) -> dict[str, Any
     solid = crack_plots.solid_fraction_cells(ini[["x", "y", "z"]].to_numpy(), 4.0 / 3.0 * np.pi * ini["radius"].to_numpy() ** 3,
                                              edges)
     crack_plots.plot_density_slices(dens, edges, run.path / "crack_density.png", solid, run.case.meta.name)
-    np.savez_compressed(run.path / "crack_density.npz", density_per_m3=dens, x_edges=edges[0], y_edges=edges[1],
-                        z_edges=edges[2])
+    write_npz(run.path / "crack_density.npz", density_per_m3=dens, x_edges=edges[0], y_edges=edges[1], z_edges=edges[2])
     i = np.unravel_index(int(np.argmax(dens)), dens.shape)
     out = {"crack_density_cell_m": cell, "crack_density_max_per_m3": float(dens.max()),
            "crack_density_max_at_m": [float(0.5 * (edges[k][i[k]] + edges[k][i[k] + 1])) for k in range(3)]}
@@ -176,14 +200,21 @@ def energy_analysis(run: RunFolder) -> dict[str, Any]:
     return budget_summary(b, run.step_of("peak"))
 
 
-def analyse_run(folder: str | Path, plane: str = "xz", vtk: bool = True) -> dict[str, Any]:
-    """Every analysis of a run folder in one pass over its frames; returns the summary.json additions."""
-    run = RunFolder(folder)
+def analyse_run(folder: str | Path, plane: str = "xz", vtk: bool = True, run: RunFolder | None = None) -> dict[str, Any]:
+    """Every analysis of a run folder in one pass over its frames; returns the summary.json additions.
+    ``run``: the folder already open (what it has read is not read again)."""
+    run = run if run is not None else RunFolder(folder)
+    with output_root(run.path):
+        return _analyse_run(run, plane, vtk)
+
+
+def _analyse_run(run: RunFolder, plane: str, vtk: bool) -> dict[str, Any]:
     states = ["peak", "end"]
+    spheres = default_spheres(run)
+    # the frames first: each is read and checked before any figure is drawn
+    sphere_rows, structure, by_state = _frame_pass(run, states, spheres, vtk)
     out = _crack_outputs(run, states, plane)
     out.update(energy_analysis(run))
-    spheres = default_spheres(run)
-    sphere_rows, structure, by_state = _frame_pass(run, states, spheres, vtk)
     out.update(_aperture_outputs(run, by_state, states))
     out["sphere_stress_Pa"] = {s.name: _sphere_outputs(run, s, pd.DataFrame(sphere_rows[s.name])) for s in spheres}
     out.update(_structure_outputs(run, pd.DataFrame(structure)))
@@ -193,7 +224,7 @@ def analyse_run(folder: str | Path, plane: str = "xz", vtk: bool = True) -> dict
 
 def _crack_outputs(run: RunFolder, states: list[str], plane: str) -> dict[str, Any]:
     """The crack catalogue and its figures (rosettes, cracks against the load); the counts by failure mode."""
-    cr = crack_analysis(run, states, plane)
+    cr = _crack_analysis(run, states, plane, 10.0, False, run.path)
     crack_plots.plot_rosettes({s: cracks_at(run, run.step_of(s)) for s in states}, plane, cr["bin_deg"],
                               run.path / f"rosette_{plane}_area.png", weighted=True, run_name=run.case.meta.name)
     c = run.cracks
@@ -219,8 +250,8 @@ def _frame_pass(run: RunFolder, states: list[str], spheres, vtk: bool):
     series = VtkSeries(run) if vtk else None
     bonds, broke_at = bond_break_steps(run.bonds_at_start, run.broken)
     lookup = id_lookup(run.initial["id"].to_numpy())
-    for ref in run.frames:
-        f = ref.read().data
+    for ref, frame in run.iter_frames():
+        f = frame.data
         intact = bonds[broke_at > ref.step]
         for s in spheres:
             sphere_rows[s.name].append(sphere_row(run, s, ref.step, ref.label, f))

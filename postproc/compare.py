@@ -17,8 +17,10 @@ import numpy as np
 import pandas as pd
 
 from cdem.errors import CdemError
-from cdem.io import UnreadableFile, read_user_text, write_json
+from cdem.io import UnreadableFile, output_dir, read_user_text, write_json
+from cdem.paths import RunPaths, safe_name
 
+from .checks import require_columns
 from .figures import finish, pyplot
 from .run_folder import RunFolder
 
@@ -84,6 +86,7 @@ def compare_with_experiment(folder: str | Path, csv_path: str | Path, curve, out
     kind = curve.kind
     ex, ey = read_experiment(csv_path, kind)
     h = run.history
+    require_columns(h, (curve.x, curve.y), RunPaths(run.path).history, "the history")
     rx, ry = h[curve.x].to_numpy(), h[curve.y].to_numpy()
     xlabel, ylabel, xs, ys = curve.xlabel, curve.ylabel, curve.x_scale, curve.y_scale
     ref = (getattr(run.case.reference, curve.reference_x), getattr(run.case.reference, curve.reference_y))
@@ -92,9 +95,8 @@ def compare_with_experiment(folder: str | Path, csv_path: str | Path, curve, out
     rms = float(np.sqrt(np.mean((run_on_grid - np.interp(grid, ex, ey)) ** 2)) / ey.max()) if ey.max() > 0 else None
     covered = float(np.mean((grid >= rx.min()) & (grid <= rx.max())))
     run_x_peak, ex_x_peak = float(rx[int(np.argmax(ry))]), float(ex[int(np.argmax(ey))])
-    name = Path(csv_path).stem
-    out_dir = Path(out) if out is not None else run.path
-    out_dir.mkdir(parents=True, exist_ok=True)
+    name = safe_name(Path(csv_path).stem, "the laboratory curve's file name (without .csv)")
+    out_dir = output_dir(Path(out)) if out is not None else run.path
     out = {"experiment": str(csv_path), "kind": kind, "run_peak": float(ry.max()), "experiment_peak": float(ey.max()),
            "peak_ratio": float(ry.max() / ey.max()) if ey.max() > 0 else None,
            "run_x_at_peak": run_x_peak, "experiment_x_at_peak": ex_x_peak,

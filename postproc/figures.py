@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
+
+from cdem.io import atomic_path
 
 DPI = 200  # print quality
 
@@ -25,15 +25,13 @@ FIGURE_OBSERVERS: list = []
 
 
 def save_figure(fig, path: Path) -> None:
-    """Write a figure as PNG atomically (a temporary file renamed into place)."""
+    """Write a figure as PNG through ``cdem.io.atomic_path`` (a temporary file renamed into place; no link
+    followed out of the output folder)."""
     path = Path(path)
     for observe in FIGURE_OBSERVERS:
         observe(fig, path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
-    os.close(fd)
-    fig.savefig(tmp, dpi=DPI)
-    os.replace(tmp, path)
+    with atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp, dpi=DPI)
 
 
 def finish(plt, fig, path: Path) -> None:

@@ -1,41 +1,44 @@
-"""Reader of a run folder's history.csv and metadata."""
+"""Reader of a run folder's history.csv and metadata, through ``cdem.bounded`` (regular files within their
+limits, no link out of the folder) and ``cdem.postproc.checks`` (a finite, increasing history)."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import pandas as pd
 
+from cdem.bounded import Lines, first_line, open_text
+from cdem.bounded import read_json as bounded_json
 from cdem.errors import RunFolderError
 from cdem.paths import RunPaths
 
+from .checks import check_history
+
 
 def read_history(folder: str | Path) -> pd.DataFrame:
-    path = RunPaths(Path(folder)).history
-    if not path.exists():
+    folder = Path(folder)
+    path = RunPaths(folder).history
+    if not path.exists() and not path.is_symlink():
         raise RunFolderError(f"{path}: no history (has `cdem run` finished in this folder?)")
-    try:
-        df = pd.read_csv(path, on_bad_lines="error")
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, ValueError) as exc:
-        raise RunFolderError(f"{path}: corrupt history ({type(exc).__name__}: {str(exc).splitlines()[0]})") from None
-    if df.empty or "step" not in df:
-        raise RunFolderError(f"{path}: corrupt history (no rows or no step column)")
-    numeric = df.apply(pd.to_numeric, errors="coerce")
-    if numeric.isna().any().any() and not df.isna().equals(numeric.isna()):
-        bad = int(numeric.isna().any(axis=1).to_numpy().argmax()) + 2
-        raise RunFolderError(f"{path}: corrupt history (line {bad} holds a value that is not a number)")
-    return numeric
+    with open_text(path, "history", folder) as fh:
+        src = Lines(fh, path)
+        header = src.next()
+        if header is None or not header.strip():
+            raise RunFolderError(f"{path}: corrupt history (empty)")
+        cols = [c.strip() for c in header.rstrip("\r\n").split(",")]
+        if len(set(cols)) != len(cols) or not all(cols):
+            raise RunFolderError(f"{path}: line 1: corrupt history (a column name is empty or repeats)")
+        try:
+            raw = pd.read_csv(fh, header=None, names=cols, on_bad_lines="error", skip_blank_lines=False)
+        except pd.errors.EmptyDataError:
+            raw = pd.DataFrame(columns=cols)
+        except (pd.errors.ParserError, UnicodeDecodeError, ValueError, OverflowError) as exc:
+            raise RunFolderError(f"{path}: corrupt history ({first_line(exc)})") from None
+    return check_history(raw, path)
 
 
 def read_json(folder: str | Path, name: str) -> dict:
     path = Path(folder) / name
-    if not path.exists():
+    if not path.exists() and not path.is_symlink():
         raise RunFolderError(f"{path}: missing")
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (ValueError, UnicodeDecodeError) as exc:
-        raise RunFolderError(f"{path}: corrupt JSON ({type(exc).__name__}: {exc})") from None
-    if not isinstance(data, dict):
-        raise RunFolderError(f"{path}: corrupt JSON (not an object)")
-    return data
+    return bounded_json(path, folder)

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.ticker import MaxNLocator
 
+from cdem.bounded import read_text
 from cdem.io import write_text
 
 from .figures import pyplot as _pyplot
@@ -88,7 +89,7 @@ def write_html(md_path: Path, html_path: Path) -> None:
     """report.html from report.md (figures referenced by their file names in the same folder)."""
     import markdown  # noqa: PLC0415  (only for report.html)
 
-    body = markdown.markdown(md_path.read_text(), extensions=["tables"])
+    body = markdown.markdown(read_text(md_path, "text", md_path.parent), extensions=["tables"])
     page = ("<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>" + md_path.parent.name + "</title>"
             "<style>body{font-family:sans-serif;max-width:70em;margin:auto}img{max-width:100%}"
             "table{border-collapse:collapse}td,th{border:1px solid #999;padding:2px 6px}</style></head><body>\n"

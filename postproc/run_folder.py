@@ -5,7 +5,6 @@ Everything the analyses need comes from here, so each reads the folder the same 
 
 from __future__ import annotations
 
-import json
 from functools import cached_property
 from pathlib import Path
 
@@ -13,65 +12,77 @@ import numpy as np
 import pandas as pd
 
 from cdem.bond_states import MODES, failure_modes, merge_states, pair_keys
+from cdem.bounded import check_file, read_json
 from cdem.errors import RunFolderError
 from cdem.generator.case_file import load_case
+from cdem.lammps_data import read_data
 from cdem.paths import RunPaths
 
 from .broken import engine_modes, read_broken_bonds
+from .checks import (
+    check_atom_frame,
+    check_known_atoms,
+    check_specimen_report,
+    check_summary,
+    require_columns,
+)
 from .cracks import crack_catalogue, microcrack_catalogue
-from .dumps import Frame, FrameRef, frame_index, read_frame, select_frames
+from .dumps import Frame, FrameRef, frame_index, select_frames
+from .dumps import read_frame as read_dump
 from .history import read_history
 
 
-def read_data_bonds(path: str | Path) -> np.ndarray:
-    """(m, 2) atom ids of the bonds in a LAMMPS data file (the bonds at the start of loading)."""
-    text = Path(path).read_text()
-    start = text.find("\nBonds")
-    if start < 0:
-        return np.empty((0, 2), dtype=np.int64)
-    body = text[text.index("\n", start + 1):]
-    nxt = [i for i in (body.find("\nAngles"), body.find("\nVelocities"), body.find("\nAtoms")) if i >= 0]
-    body = body[: min(nxt)] if nxt else body
-    values = np.fromstring(body, sep=" ", dtype=np.int64) if body.strip() else np.empty(0, dtype=np.int64)
-    return values.reshape(-1, 4)[:, 2:4].copy()
+def read_data_bonds(path: str | Path, root: str | Path | None = None) -> np.ndarray:
+    """(m, 2) atom ids of the bonds in a LAMMPS data file (the bonds at the start of loading), once the
+    file is read and checked whole (``cdem.lammps_data``: counts against sections, ids, finite numbers)."""
+    return read_data(path, root).bonds[:, 2:4].copy()
 
 
 class RunFolder:
     def __init__(self, folder: str | Path):
         self.path = Path(folder)
-        if not RunPaths(self.path).case.exists():
+        case = RunPaths(self.path).case
+        if not case.exists() and not case.is_symlink():
             raise RunFolderError(f"{self.path}: not a run folder (no case.toml)")
 
     @cached_property
     def case(self):
         """The folder's copy of its case, read with the plain [loading] section (the lab test's own rules
         were applied when it ran)."""
-        return load_case(RunPaths(self.path).case, sections=None)
+        path = RunPaths(self.path).case
+        check_file(path, "case", self.path)  # a regular file of the folder's own (the loader bounds its size)
+        return load_case(path, sections=None)
 
     @cached_property
     def history(self) -> pd.DataFrame:
         return read_history(self.path)
 
+    def _json(self, path: Path) -> dict:
+        if not path.exists() and not path.is_symlink():
+            return {}
+        return check_summary(read_json(path, self.path), path)
+
     @cached_property
     def specimen_report(self) -> dict:
-        p = RunPaths(self.path).specimen_report
-        return json.loads(p.read_text()) if p.exists() else {}
+        return check_specimen_report(self._json(RunPaths(self.path).specimen_report), RunPaths(self.path).specimen_report)
 
     @cached_property
     def timestep(self) -> float:
         """s: the loading stage's time step (summary.json, else from the history's time and steps)."""
-        p = RunPaths(self.path).summary
-        if p.exists():
-            dt = json.loads(p.read_text()).get("timestep_s")
-            if dt:
-                return float(dt)
+        dt = self._json(RunPaths(self.path).summary).get("timestep_s")
+        if dt:
+            return float(dt)
         h = self.history
+        require_columns(h, ("time_s",), RunPaths(self.path).history, "the history")
         return float((h["time_s"].iloc[-1] - h["time_s"].iloc[0]) / (h["step"].iloc[-1] - h["step"].iloc[0]))
 
     @cached_property
     def _run_info(self) -> dict:
-        p = RunPaths(self.path).run
-        return json.loads(p.read_text()) if p.exists() else {}
+        info = self._json(RunPaths(self.path).run)
+        for key in ("load_key", "travel_key"):
+            if info.get(key) is not None and (not isinstance(info[key], str) or info[key] not in self.history):
+                raise RunFolderError(f"{RunPaths(self.path).run}: {key} {info[key]!r} is not a column of the history")
+        return info
 
     @property
     def load_key(self) -> str:
@@ -79,7 +90,9 @@ class RunFolder:
         written before run.json named it: stress if the history has it, else force)."""
         if self._run_info.get("load_key"):
             return self._run_info["load_key"]
-        return "stress_Pa" if "stress_Pa" in self.history else "load_force_N"
+        key = "stress_Pa" if "stress_Pa" in self.history else "load_force_N"
+        require_columns(self.history, (key,), RunPaths(self.path).history, "the history")
+        return key
 
     @property
     def travel_key(self) -> str:
@@ -94,28 +107,51 @@ class RunFolder:
 
     @cached_property
     def frames(self) -> list[FrameRef]:
+        """The atom frames by step (each checked as it is read: ``read_frame``)."""
         return frame_index(self.path)
 
     def frame(self, state: str) -> Frame:
-        return select_frames(self.frames, [state])[0].read()
+        return self.read_frame(select_frames(self.frames, [state])[0])
 
     @cached_property
     def initial(self) -> pd.DataFrame:
-        p = self.path / "dumps" / "atoms.initial.dump"
-        if not p.exists():
+        p = RunPaths(self.path).frame("initial")
+        if not p.exists() and not p.is_symlink():
             raise RunFolderError(f"{p}: missing (the frame at the start of loading)")
-        return read_frame(p, "initial").data
+        return check_atom_frame(read_dump(p, "initial", self.path).data, p)
+
+    def read_frame(self, ref: FrameRef) -> Frame:
+        """A frame of ``frames``, checked: the columns the analyses read, positive radii, every atom one of
+        the initial frame's."""
+        frame = ref.read()
+        check_atom_frame(frame.data, ref.path)
+        ids = frame.data["id"].to_numpy()
+        unknown = np.setdiff1d(ids, self.initial["id"].to_numpy())
+        if len(unknown):
+            raise RunFolderError(f"{ref.path}: atom {int(unknown[0])} is not in the initial frame")
+        return frame
+
+    def iter_frames(self):
+        """(ref, checked frame) of every frame in step order, one in memory at a time."""
+        for ref in self.frames:
+            yield ref, self.read_frame(ref)
 
     @cached_property
     def broken(self) -> pd.DataFrame:
-        return read_broken_bonds(RunPaths(self.path).broken_bonds)
+        path = RunPaths(self.path).broken_bonds
+        broken = read_broken_bonds(path, self.path)
+        initial = RunPaths(self.path).frame("initial")
+        if len(broken) and (initial.exists() or initial.is_symlink()):  # a run without frames: nothing to check against
+            check_known_atoms(broken[["id1", "id2"]].to_numpy(), self.initial["id"].to_numpy(), path, "broken bond",
+                              broken["step"].to_numpy())
+        return broken
 
     @cached_property
     def bonds_at_start(self) -> np.ndarray:
         for name in ("loading.data", "specimen.data"):
             p = self.path / "specimen" / name
-            if p.exists():
-                return read_data_bonds(p)
+            if p.exists() or p.is_symlink():
+                return read_data_bonds(p, self.path)
         raise RunFolderError(f"{self.path / 'specimen'}: no specimen data file")
 
     @property
@@ -131,7 +167,7 @@ class RunFolder:
             modes = engine_modes(self.broken)
         else:  # bpm: from the bond states recorded before each break
             modes = failure_modes(cat["id1"].to_numpy(), cat["id2"].to_numpy(), cat["step"].to_numpy(),
-                                  merge_states(self.path / "bond_states"))
+                                  merge_states(self.path / "bond_states", root=self.path))
         for k, v in modes.items():
             cat[k] = pd.Categorical(v, categories=[*MODES, "unknown"]) if k == "mode" else v
         return cat
@@ -146,8 +182,10 @@ class RunFolder:
         last_file = dumps / "damage.final.dump" if (dumps / "damage.final.dump").exists() else (periodic or [None])[-1]
         if last_file is None:
             return microcrack_catalogue(pd.DataFrame({"id1": [], "id2": [], "damage": []}), self.initial, 0, lam)
-        last = read_frame(last_file)
+        last = read_dump(last_file, root=self.path)
         damage = last.data
+        require_columns(damage, ("id1", "id2", "damage"), last_file, "the damage frame")
+        check_known_atoms(damage[["id1", "id2"]].to_numpy(), self.initial["id"].to_numpy(), last_file, "damaged bond")
         if len(self.broken):  # a frame between two breaks: what broke since is a crack, not a micro-crack
             gone = pair_keys(self.broken["id1"].to_numpy(), self.broken["id2"].to_numpy())
             damage = damage[~np.isin(pair_keys(damage["id1"].to_numpy(), damage["id2"].to_numpy()), gone)]

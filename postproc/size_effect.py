@@ -8,14 +8,14 @@ SI units in the data; the table and figure give mm and MPa.
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
 import numpy as np
 
+from cdem.bounded import read_json
 from cdem.errors import CdemError
-from cdem.io import read_user_text, write_json, write_text
+from cdem.io import output_root, write_json, write_text
 from cdem.paths import RunPaths
 
 from .cohesive_hinge import three_point_peak_load
@@ -23,7 +23,6 @@ from .design_codes import characteristic_length, mc2010_fracture_energy, size_ef
 from .figures import finish, pyplot
 
 SIMILARITY_TOLERANCE = 0.02  # relative spread allowed in a0/D and S/D across the members
-SUMMARY_LIMIT = 16 * 2**20  # bytes: a summary.json is a few kB
 
 
 def read_member(source: str | Path) -> dict:
@@ -31,10 +30,7 @@ def read_member(source: str | Path) -> dict:
     peak (N), nominal strength P / (b D) (Pa), particles across the ligament and the run's concrete."""
     p = Path(source)
     path = RunPaths(p).summary if p.is_dir() else p
-    try:
-        s = json.loads(read_user_text(path, SUMMARY_LIMIT))
-    except json.JSONDecodeError as exc:
-        raise CdemError(f"{path}: not a summary.json ({exc.msg} at line {exc.lineno})") from None
+    s = read_json(path, p if p.is_dir() else p.parent)  # cdem.bounded: a regular file of its folder's, standard JSON
     if s.get("test") != "notched_three_point_bending":
         raise CdemError(f"{path}: test is {s.get('test')!r}; the size effect law takes notched three-point beams")
     need = ("depth_m", "width_m", "span_m", "notch_depth_m", "peak_force_N", "reference_concrete")
@@ -45,6 +41,11 @@ def read_member(source: str | Path) -> dict:
     if not all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in values):
         raise CdemError(f"{path}: depth, width, span and peak must be finite and positive, got {values}")
     ref = s["reference_concrete"]
+    if not isinstance(ref, dict) or not all(isinstance(ref.get(k), (int, float)) and math.isfinite(ref[k]) and ref[k] > 0
+                                            for k in ("E_Pa", "ft_Pa", "fcm_Pa")):
+        raise CdemError(f"{path}: reference_concrete needs finite positive E_Pa, ft_Pa and fcm_Pa")
+    if not (isinstance(s["notch_depth_m"], (int, float)) and math.isfinite(s["notch_depth_m"]) and s["notch_depth_m"] >= 0):
+        raise CdemError(f"{path}: notch_depth_m must be a finite number >= 0, got {s['notch_depth_m']!r}")
     return {"name": s.get("case", path.parent.name), "source": str(path), "depth_m": s["depth_m"],
             "width_m": s["width_m"], "span_m": s["span_m"], "notch_depth_m": s["notch_depth_m"],
             "peak_force_N": s["peak_force_N"], "nominal_strength_Pa": s["peak_force_N"] / (s["width_m"] * s["depth_m"]),
@@ -164,8 +165,8 @@ def write_size_effect(sources: list[str | Path], out: Path) -> dict:
     """Read the members, fit, and write size_effect.json, size_effect.md and size_effect.png into ``out``."""
     result = size_effect([read_member(s) for s in sources])
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    plot(result, out / "size_effect.png")
-    write_text(out / "size_effect.md", markdown(result, "size_effect.png"))
-    write_json(out / "size_effect.json", result)
+    with output_root(out):
+        plot(result, out / "size_effect.png")
+        write_text(out / "size_effect.md", markdown(result, "size_effect.png"))
+        write_json(out / "size_effect.json", result)
     return result

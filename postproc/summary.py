@@ -8,7 +8,7 @@ between two particle slabs at +-gauge_fraction x height (what an extensometer re
 
 from __future__ import annotations
 
-import json
+import os
 import re
 from pathlib import Path
 from typing import Any
@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from cdem.generator.case import Case
+from cdem.generator.record_model import read_record
 from cdem.records import RunFacts
 
 
@@ -139,10 +140,11 @@ def quasi_static_checks(rows: list[dict], ke_limit: float) -> dict[str, Any]:
 
 
 def folder_record(folder) -> dict | None:
-    """The calibration record a run folder carries (calibration.json, copied by the runner), or None."""
-    if folder is None or not (Path(folder) / "calibration.json").is_file():
+    """The calibration record a run folder carries (calibration.json, copied by the runner), or None; read
+    and validated as any record (RecordError, one line, for a file there that is not one)."""
+    if folder is None or not os.path.lexists(Path(folder) / "calibration.json"):
         return None
-    return json.loads((Path(folder) / "calibration.json").read_text(encoding="utf-8"))
+    return read_record(Path(folder) / "calibration.json")
 
 
 def calibration_check(summary: dict, record: dict) -> dict[str, Any]:

@@ -31,8 +31,11 @@ from MDAnalysis.coordinates.base import ReaderBase
 from MDAnalysis.coordinates.timestep import Timestep
 from MDAnalysis.lib.util import store_init_arguments
 
+from cdem.bounded import Lines, open_text
 from cdem.errors import RunFolderError
+from cdem.lammps_data import read_data
 
+from .checks import check_atom_frame
 from .dumps import Frame, FrameRef
 from .run_folder import RunFolder
 
@@ -55,15 +58,26 @@ def distinct_frames(refs: list[FrameRef]) -> list[tuple[FrameRef, str]]:
     return [(ref, ",".join(labels)) for ref, labels in out]
 
 
-def _header_n_atoms(path: Path) -> int:
-    """The ``ITEM: NUMBER OF ATOMS`` of a dump file's first frame, read from its header only."""
-    with path.open(encoding="utf-8") as fh:
-        for line in fh:
+def _header_n_atoms(path: Path, root: Path | None = None) -> int:
+    """The ``ITEM: NUMBER OF ATOMS`` of a dump file's first frame, read from its header only (bounded)."""
+    with open_text(path, "dump", root) as fh:
+        src = Lines(fh, path)
+        while (line := src.next()) is not None and not line.startswith("ITEM: ATOMS"):
             if line.startswith("ITEM: NUMBER OF"):
-                return int(next(fh).split()[0])
-            if line.startswith("ITEM: ATOMS"):
+                try:
+                    return int((src.next() or "").split()[0])
+                except (ValueError, IndexError):
+                    raise src.error("the number of atoms is not a whole number") from None
+            if src.number > 20:
                 break
     raise RunFolderError(f"{path}: no ITEM: NUMBER OF ATOMS in its header")
+
+
+def _checked(ref: FrameRef) -> Frame:
+    """A frame, read and checked as every frame of a run folder (``cdem.postproc.checks.check_atom_frame``)."""
+    frame = ref.read()
+    check_atom_frame(frame.data, ref.path)
+    return frame
 
 
 def _sorted_by_id(frame: Frame) -> pd.DataFrame:
@@ -79,23 +93,15 @@ def _data_file(run: RunFolder) -> Path | None:
     return None
 
 
-def read_data_atoms(path: str | Path) -> pd.DataFrame:
+def read_data_atoms(path: str | Path, root: str | Path | None = None) -> pd.DataFrame:
     """id, type, diameter (m) and density (kg/m^3) of the atoms of a LAMMPS data file written for
-    atom_style bpm/sphere (``id mol type diameter density x y z``)."""
-    text = Path(path).read_text()
-    start = text.find("\nAtoms")
-    if start < 0:
-        raise RunFolderError(f"{path}: no Atoms section")
-    header = text[start + 1: text.index("\n", start + 1)]
-    if "#" in header and header.split("#", 1)[1].strip() not in ("bpm/sphere", "sphere/bpm"):
-        raise RunFolderError(f"{path}: Atoms are {header.split('#', 1)[1].strip()!r}, not bpm/sphere")
-    body = text[text.index("\n", start + 1):]
-    nxt = [i for i in (body.find("\nBonds"), body.find("\nVelocities"), body.find("\nAngles")) if i >= 0]
-    body = body[: min(nxt)] if nxt else body
-    rows = [s.split() for s in body.splitlines() if s.strip()]
-    if any(len(r) < 8 for r in rows):
+    atom_style bpm/sphere (``id mol type diameter density x y z``), read and checked by ``cdem.lammps_data``."""
+    data = read_data(path, root)
+    if data.atom_style not in ("", "bpm/sphere", "sphere/bpm"):
+        raise RunFolderError(f"{path}: Atoms are {data.atom_style!r}, not bpm/sphere")
+    a = data.atoms
+    if a.shape[1] < 8:
         raise RunFolderError(f"{path}: an Atoms row has fewer than the 8 columns of bpm/sphere")
-    a = np.array([r[:8] for r in rows], dtype=float).reshape(-1, 8)
     return pd.DataFrame({"id": a[:, 0].astype(np.int64), "type": a[:, 2].astype(np.int64),
                          "diameter": a[:, 3], "density": a[:, 4]})
 
@@ -120,14 +126,14 @@ class RunFolderReader(ReaderBase):
         self._refs = [r for r, _ in frames]
         self._labels = [label for _, label in frames]
         self.n_frames = len(self._refs)
-        counts = [_header_n_atoms(r.path) for r in self._refs]
+        counts = [_header_n_atoms(r.path, run.path) for r in self._refs]
         for ref, n in zip(self._refs, counts):
             if n != counts[0]:
                 raise RunFolderError(
                     f"{ref.path}: the frame at step {ref.step} holds {n} atoms, the first frame "
                     f"({self._refs[0].path.name}, step {self._refs[0].step}) {counts[0]}: atoms were lost or "
                     "added during the run, and a trajectory needs the same atoms in every frame")
-        first = _sorted_by_id(self._refs[0].read())
+        first = _sorted_by_id(_checked(self._refs[0]))
         self._first: pd.DataFrame | None = first  # the topology's source; universe() lets it go
         self.ids = first["id"].to_numpy()
         self.n_atoms = len(self.ids)
@@ -168,7 +174,7 @@ class RunFolderReader(ReaderBase):
 
     def _read_frame(self, i: int) -> Timestep:
         ref = self._refs[i]
-        frame = ref.read()
+        frame = _checked(ref)  # the ids against the first frame's: below
         df = _sorted_by_id(frame)
         ids = df["id"].to_numpy()
         if not np.array_equal(ids, self.ids):
@@ -234,7 +240,7 @@ def universe(folder: str | Path) -> mda.Universe:
     data_path = _data_file(run)
     atoms = None
     if data_path is not None:
-        atoms = read_data_atoms(data_path).set_index("id")
+        atoms = read_data_atoms(data_path, run.path).set_index("id")
         absent = np.setdiff1d(ids, atoms.index.to_numpy())
         if len(absent):
             raise RunFolderError(f"{data_path}: atoms {absent[:5].tolist()} of the frames are not in the file")

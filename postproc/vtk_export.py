@@ -11,14 +11,15 @@ them (postproc/paraview_state.py). Lengths in m.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from cdem.bond_states import MODES
-from cdem.io import write_text
+from cdem.bounded import check_file
+from cdem.errors import RunFolderError
+from cdem.io import atomic_path, output_dir, output_root, root_for, write_text
 
 from .fragments import bond_break_steps, fragment_labels, id_lookup, rows_of_pairs
 from .paraview_state import write_state_script
@@ -64,16 +65,15 @@ def _cells(vtk, ns, conn: np.ndarray, width: int):
 
 
 def _write(vtk, poly, path: Path) -> None:
-    w = vtk.vtkXMLPolyDataWriter()
-    tmp = path.with_name(f".{path.name}.tmp")
-    w.SetFileName(str(tmp))
-    w.SetInputData(poly)
-    w.SetDataModeToAppended()
-    w.SetCompressorTypeToLZ4()
-    w.EncodeAppendedDataOff()  # raw binary: no base64 copy of the data in memory
-    if not w.Write():
-        raise OSError(f"could not write {path}")
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        w = vtk.vtkXMLPolyDataWriter()
+        w.SetFileName(str(tmp))
+        w.SetInputData(poly)
+        w.SetDataModeToAppended()
+        w.SetCompressorTypeToLZ4()
+        w.EncodeAppendedDataOff()  # raw binary: no base64 copy of the data in memory
+        if not w.Write():
+            raise RunFolderError(f"{path}: VTK could not write it")
 
 
 def particles_polydata(frame, initial, broken_counts: np.ndarray, fragment: np.ndarray):
@@ -187,8 +187,7 @@ class VtkSeries:
     def __init__(self, run: RunFolder, out: Path | None = None):
         self.vtk, _ = _vtk()
         self.run = run
-        self.out = Path(out) if out is not None else run.path / "vtk"
-        self.out.mkdir(parents=True, exist_ok=True)
+        self.out = output_dir(Path(out) if out is not None else run.path / "vtk")
         ini = run.initial
         self.ids_ini = ini["id"].to_numpy()
         self.lookup = id_lookup(self.ids_ini)
@@ -257,15 +256,17 @@ def export_vtk(folder: str | Path, out: Path | None = None) -> list[Path]:
     """Write the VTK series of a run folder into ``out`` (default its vtk/; one frame in memory at a time);
     returns the files."""
     run = RunFolder(folder)
-    series = VtkSeries(run, out)
-    bonds, broke_at = bond_break_steps(run.bonds_at_start, run.broken)
-    for ref in run.frames:
-        series.add(ref, ref.read().data, bonds[broke_at > ref.step])
-    return series.finish()
+    with output_root(root_for(run.path, out)):
+        series = VtkSeries(run, out)
+        bonds, broke_at = bond_break_steps(run.bonds_at_start, run.broken)
+        for ref, frame in run.iter_frames():
+            series.add(ref, frame.data, bonds[broke_at > ref.step])
+        return series.finish()
 
 
-def read_vtp(path: str | Path):
-    """Read a .vtp back with VTK's XML reader (what ParaView uses)."""
+def read_vtp(path: str | Path, root: str | Path | None = None):
+    """Read a .vtp back with VTK's XML reader (what ParaView uses), once ``cdem.bounded`` has checked it."""
+    check_file(path, "vtk", root)
     vtk, _ = _vtk()
     r = vtk.vtkXMLPolyDataReader()
     r.SetFileName(str(path))
@@ -281,14 +282,14 @@ def render_picture(folder: str | Path, step: int | None, path: str | Path, size:
     vdir = Path(vdir) if vdir is not None else Path(folder) / "vtk"
     steps = sorted(int(p.stem.split("_")[1]) for p in vdir.glob("particles_*.vtp"))
     if not steps:
-        raise FileNotFoundError(f"{vdir}: no particles_*.vtp (run `cdem vtk` first)")
+        raise RunFolderError(f"{vdir}: no particles_*.vtp (run `cdem vtk` first)")
     step = steps[-1] if step is None else min(steps, key=lambda s: abs(s - step))
     ren = vtk.vtkRenderer()
     ren.SetBackground(1.0, 1.0, 1.0)
-    actor, lut = _particle_actor(vtk, read_vtp(vdir / f"particles_{step}.vtp"))
+    actor, lut = _particle_actor(vtk, read_vtp(vdir / f"particles_{step}.vtp", vdir))
     ren.AddActor(actor)
     crack_file = vdir / f"cracks_{step}.vtp"
-    cracks = read_vtp(crack_file) if crack_file.exists() else None
+    cracks = read_vtp(crack_file, vdir) if crack_file.exists() else None
     if cracks is not None and cracks.GetNumberOfCells():
         ren.AddActor(_crack_actor(vtk, cracks))
     ren.AddViewProp(_scalar_bar(vtk, lut, "broken bonds"))
@@ -381,10 +382,9 @@ def _write_png(vtk, ren, path: Path, size: tuple[int, int]) -> Path:
     grab = vtk.vtkWindowToImageFilter()
     grab.SetInput(win)
     grab.Update()
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    w = vtk.vtkPNGWriter()
-    w.SetFileName(str(tmp))
-    w.SetInputConnection(grab.GetOutputPort())
-    w.Write()
-    os.replace(tmp, path)
+    with atomic_path(path, suffix=".png") as tmp:
+        w = vtk.vtkPNGWriter()
+        w.SetFileName(str(tmp))
+        w.SetInputConnection(grab.GetOutputPort())
+        w.Write()
     return path

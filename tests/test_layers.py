@@ -1,6 +1,7 @@
 """The package's layers import one way: base <- model <- run, postproc <- lab tests <- application.
 
-- base: errors, atomic writes, run-folder names and rules, the records a run writes (history, specimen
+- base: errors, atomic writes, bounded reads of a run folder's files (``cdem.bounded``) and its LAMMPS data
+  file (``cdem.lammps_data``), run-folder names and rules, the records a run writes (history, specimen
   report, summary facts), the bond-state file format;
 - model: the case, grading, specimen and deck rendering (``cdem.generator``, ``cdem.templates``): pure,
   no engine;
@@ -23,7 +24,8 @@ import pytest
 
 import cdem
 
-BASE = {"cdem", "cdem.errors", "cdem.io", "cdem.paths", "cdem.folder", "cdem.bond_states", "cdem.records"}
+BASE = {"cdem", "cdem.errors", "cdem.io", "cdem.paths", "cdem.folder", "cdem.bond_states", "cdem.records", "cdem.bounded",
+        "cdem.lammps_data"}
 APPLICATION = {"cdem.api", "cdem.cli", "cdem.cli_args", "cdem.cli_analysis", "cdem.cli_studies", "cdem.runner", "cdem.report",
                "cdem.sweep", "cdem.executors", "cdem.scatter", "cdem.submit", "cdem.calibrate", "cdem.calibration_files",
                "cdem.calibration_record", "cdem.rate_study"}

@@ -11,6 +11,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from cdem import __version__
+from cdem.bounded import read_json
 from cdem.errors import SpecimenError
 from cdem.generator.case import Case, specimen_hash
 from cdem.generator.deck_guard import deck_commands
@@ -61,7 +62,7 @@ class SpecimenStage:
         """(specimen, report, 0.0) from the folder's specimen/ when it holds this case's specimen, else None."""
         if not self.paths.specimen_report.exists():
             return None
-        report = json.loads(self.paths.specimen_report.read_text())
+        report = read_json(self.paths.specimen_report, self.paths.root)  # bounded, of the folder's own
         if report.get("specimen_hash") != specimen_hash(self.case):
             return None
         return read_folder_specimen(self.paths.specimen_dir, self.case, report), report, 0.0

@@ -9,13 +9,13 @@ at most ``GROWTH_LIMIT`` times that of its first half.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from cdem.bounded import read_json
 from cdem.generator.case import Case
 from cdem.generator.case_file import with_changes
 from cdem.generator.loading import model_context
@@ -67,7 +67,7 @@ def unbreakable(case: Case, damped: bool = False) -> Case:
 
 def folder_specimen(folder: Path, case: Case) -> Specimen:
     """The packed specimen of a run folder (specimen/specimen.data and its report)."""
-    report = json.loads(RunPaths(folder).specimen_report.read_text())
+    report = read_json(RunPaths(folder).specimen_report, folder)  # bounded, of the folder's own
     return read_folder_specimen(folder / "specimen", case, report)
 
 
