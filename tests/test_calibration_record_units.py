@@ -31,7 +31,7 @@ def _variant(cases: Path, text: str) -> Path:
     return path
 
 
-@pytest.mark.parametrize("name", ["ucs_thesis_calibrated", "3pb_thesis_calibrated", "4pb_rc_thesis_calibrated", "4pb_rc_thesis_brittle_calibrated", "4pb_rc_flexural_calibrated", "3pb_thesis_brittle_calibrated", "3pb_small_brittle_calibrated",
+@pytest.mark.parametrize("name", ["ucs_thesis_calibrated", "3pb_thesis_calibrated", "4pb_rc_thesis_calibrated", "4pb_rc_thesis_brittle_calibrated", "4pb_rc_flexural_calibrated", "4pb_rc_flexural_brittle_calibrated", "3pb_thesis_brittle_calibrated", "3pb_small_brittle_calibrated",
                                   "3pb_small_calibrated", "ucs_small_calibrated", "calibration/ucs_thesis_rve",
                                   "ucs_thesis_brittle_calibrated", "ucs_small_brittle_calibrated"])
 def test_every_calibrated_case_is_the_concrete_of_its_record(name):
