@@ -15,10 +15,12 @@ from cdem.paths import RunPaths, safe_name
 
 def _cracks(args) -> int:
     from cdem.postproc.analysis import check_states, crack_analysis  # noqa: PLC0415
+    from cdem.postproc.cracks import MIN_BIN_DEG  # noqa: PLC0415
     from cdem.postproc.run_folder import RunFolder  # noqa: PLC0415
 
-    if not 0.0 < args.bin <= 90.0 or abs(180.0 / args.bin - round(180.0 / args.bin)) > 1e-9:
-        raise CdemError(f"--bin: the rosette bin width must divide 180 and lie in (0, 90] degrees, got {args.bin:g}")
+    if not MIN_BIN_DEG <= args.bin <= 90.0 or abs(180.0 / args.bin - round(180.0 / args.bin)) > 1e-9:
+        raise CdemError(f"--bin: the rosette bin width must divide 180 and lie in [{MIN_BIN_DEG:g}, 90] degrees, "
+                        f"got {args.bin:g}")
     run = RunFolder(args.folder)
     states = [t.strip() for t in args.at.split(",") if t.strip()]
     try:

@@ -148,13 +148,16 @@ def write_catalogue(table: pd.DataFrame, folder: str | Path) -> list[Path]:
     return [write_table(table, folder / "cracks.csv", "csv"), write_table(table, folder / "cracks.parquet", "parquet")]
 
 
+MIN_BIN_DEG = 0.5  # the finest rosette bin (720 bins over 360 deg): finer bins hold single cracks, not a pattern
+
+
 def rosette(angles_deg: np.ndarray, bin_deg: float = 10.0, weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Histogram of axial trace angles over [0, 360): every trace counts at theta and theta + 180.
 
     Bins are centred on multiples of ``bin_deg`` (0 deg: a horizontal trace in the x-z plane).
     Returns (bin centres in deg, counts or summed weights)."""
-    if not 0.0 < bin_deg <= 90.0 or abs(180.0 / bin_deg - round(180.0 / bin_deg)) > 1e-9:
-        raise ValueError(f"bin_deg must divide 180 and lie in (0, 90], got {bin_deg}")
+    if not MIN_BIN_DEG <= bin_deg <= 90.0 or abs(180.0 / bin_deg - round(180.0 / bin_deg)) > 1e-9:
+        raise ValueError(f"bin_deg must divide 180 and lie in [{MIN_BIN_DEG:g}, 90], got {bin_deg}")
     edges = np.arange(0.0, 360.0 + bin_deg / 2, bin_deg)
     theta = np.mod(np.asarray(angles_deg, dtype=float), 180.0)
     both = np.concatenate([theta, theta + 180.0])

@@ -134,3 +134,27 @@ def test_half_breaks_volume_share_of_a_single_cell_and_of_even_damage():
     band = even[even[:, 2] < 0.5]
     assert half_breaks_volume_share(np.repeat(band, 3, axis=0), centres, volumes, lo, hi, cell) == pytest.approx(16 / 64)
     assert np.isnan(half_breaks_volume_share(np.empty((0, 3)), centres, volumes, lo, hi, cell))
+
+
+@pytest.mark.parametrize("bin_deg", [1e-9, 0.25, 0.0, -10.0, 7.0, 120.0])
+def test_a_rosette_bin_too_fine_or_not_dividing_180_is_refused(bin_deg):
+    """A bin of 1e-9 deg divides 180 but would ask for 3.6e11 bins: refused like one that does not divide 180."""
+    with pytest.raises(ValueError, match="divide 180"):
+        rosette(np.array([10.0, 20.0]), bin_deg)
+
+
+def test_the_finest_allowed_bin_still_counts_every_trace_twice():
+    _, counts = rosette(np.array([10.0, 20.0, 95.0]), 0.5)
+    assert len(counts) == 720 and counts.sum() == 6
+
+
+def test_cdem_cracks_refuses_a_bin_of_1e_9_degrees_in_one_line(tmp_path):
+    """Before any run folder is read: exit 1 and one line naming --bin and the allowed range."""
+    import subprocess
+    import sys
+
+    res = subprocess.run([sys.executable, "-m", "cdem.cli", "cracks", str(tmp_path), "--bin", "1e-9"],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 1
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--bin" in lines[0] and "[0.5, 90]" in lines[0]
