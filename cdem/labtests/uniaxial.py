@@ -159,7 +159,7 @@ def summarize_compression(case: Case, run: RunFacts) -> dict:
 def summarize_tension(case: Case, run: RunFacts) -> dict:
     """The uniaxial summary and the stress-crack opening curve after the peak against fib Model Code 2010."""
     out = summarize_uniaxial(case, run, tension=True)
-    out["softening"] = tension_softening(case, run, out["peak_stress_Pa"], out["secant_modulus_Pa"])
+    out["softening"] = tension_softening(case, run, out["peak_stress_Pa"])
     return out
 
 
@@ -199,7 +199,7 @@ def tension_curve(height: float, platen_strain, stress) -> dict:
     return {**softening_curve(elongation, stress, compliance), "compliance_m_per_Pa": compliance}
 
 
-def tension_softening(case: Case, run: RunFacts, ft: float, modulus: float) -> dict:
+def tension_softening(case: Case, run: RunFacts, ft: float) -> dict:
     """The stress-crack opening curve after the peak (``tension_curve``), its area (the fracture energy to the
     end of the test) beside fib Model Code 2010's G_F at the concrete's fcm, and where the crack formed
     (``crack_position``)."""
