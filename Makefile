@@ -37,7 +37,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: install
-	$(BIN)/mpiexec -n $(NP) $(BIN)/cdem run cases/ucs_small_calibrated.toml --out runs/ucs_small_calibrated
+	$(BIN)/cdem run cases/ucs_small_calibrated.toml --out runs/ucs_small_calibrated --ranks $(NP)
 	$(BIN)/cdem report runs/ucs_small_calibrated
 
 # the suite in two passes: the tests of one rank on NP workers at once (pytest-xdist, each file on one

@@ -34,9 +34,8 @@ def prepare(case: Path, folder: Path, specimen_from: Path | None) -> Path:
         shutil.copytree(specimen_from, folder / "specimen")
     short = folder.parent / f"{folder.name}.toml"
     short.write_text(f'[meta]\nbase = "{case.resolve()}"\n\n[loading]\nmax_strain = 1e-5\n')
-    mpiexec = Path(sys.executable).parent / "mpiexec"
-    subprocess.run([str(mpiexec), "-n", "2", sys.executable, "-m", "cdem.cli", "run", str(short), "--out", str(folder),
-                    "--no-progress"], check=True, capture_output=True, text=True)
+    subprocess.run([sys.executable, "-m", "cdem.cli", "run", str(short), "--out", str(folder), "--no-progress",
+                    "--ranks", "2"], check=True, capture_output=True, text=True)
     return deck
 
 

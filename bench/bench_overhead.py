@@ -24,8 +24,7 @@ sys.path.insert(0, str(ROOT))
 
 def run_cdem(case: Path, folder: Path, ranks: int) -> float:
     """Wall time of the loading stage as the runner reports it (s)."""
-    cmd = [str(Path(sys.executable).parent / "mpiexec"), "-n", str(ranks), sys.executable, "-m", "cdem.cli", "run",
-           str(case), "--out", str(folder), "--no-progress"]
+    cmd = [sys.executable, "-m", "cdem.cli", "run", str(case), "--out", str(folder), "--no-progress", "--ranks", str(ranks)]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     return json.loads((folder / "summary.json").read_text())["loading_wall_time_s"], json.loads((folder / "summary.json").read_text())["steps"]
 

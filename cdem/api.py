@@ -119,9 +119,12 @@ def run(case: Case | str | Path, out: str | Path, ranks: int = 1, progress: bool
         echo: Callable[[str], Any] | None = None) -> Run:
     """Run a case (a ``Case`` or a case file) into the folder ``out`` and return the folder.
 
-    ``ranks`` > 1 starts the MPI jobs itself: a LIGGGHTS packing on that many ranks of the system MPI,
-    then the LAMMPS stage under the wheel's mpiexec. Under an ``mpiexec`` of one's own, leave ``ranks``
-    at 1: every rank runs the same calls and only rank 0 writes (``Run.rank`` says which this is).
+    The specimen is packed on the case's ``packing.ranks`` (default 1) whatever ``ranks`` is, so that one
+    case and seed give one specimen; ``ranks`` is the loading's. Where either is above 1 this starts the
+    MPI jobs itself: the packing first (LIGGGHTS in a child on its own MPI, LAMMPS under the wheel's
+    mpiexec), then the loading as ``cdem run`` under the wheel's mpiexec. Under an ``mpiexec`` of one's own,
+    leave ``ranks`` at 1: every rank runs the same calls and only rank 0 writes (``Run.rank`` says which
+    this is), and the folder must already hold the specimen unless the ranks are ``packing.ranks``.
     ``resume`` continues from the folder's last checkpoint, ``force`` discards what the folder holds,
     ``specimen_only`` packs (or reuses) the specimen and stops; ``report`` writes the report at the end.
     ``echo`` is given each status message (``print`` for the command line)."""
@@ -131,10 +134,10 @@ def run(case: Case | str | Path, out: str | Path, ranks: int = 1, progress: bool
             case_file.write_text(case_toml(case), encoding="utf-8")
         else:
             case_file = Path(case)
-        if ranks > 1:
+        pack_ranks = _load_case(case_file).packing.ranks
+        if ranks > 1 or (pack_ranks > 1 and not _under_mpiexec()):
             case_record(case_file)  # a bad record the case names: refused before any MPI job starts
-            _run_on_ranks(case_file, Path(out), ranks, progress, resume, force, specimen_only, echo)
-            rank = 0
+            rank = _run_staged(case_file, Path(out), ranks, pack_ranks, progress, resume, force, specimen_only, echo)
         else:
             runner = Runner(case_file, out, progress=progress, echo=echo)
             runner.run(resume=resume, force=force, specimen_only=specimen_only)
@@ -145,18 +148,35 @@ def run(case: Case | str | Path, out: str | Path, ranks: int = 1, progress: bool
     return result
 
 
-def _run_on_ranks(case_file: Path, out: Path, ranks: int, progress: bool, resume: bool, force: bool,
-                  specimen_only: bool, echo: Callable[[str], Any] | None) -> None:
-    """Each engine under its own MPI: a LIGGGHTS packing on ``ranks`` ranks of the system OpenMPI (in a
-    child, as always), then the LAMMPS stage as ``cdem run`` under the wheel's mpiexec."""
-    if any(k in os.environ for k in ("PMI_RANK", "PMI_SIZE", "OMPI_COMM_WORLD_SIZE")):
-        raise CdemError("ranks > 1 starts its own MPI jobs: call it without mpiexec (or leave ranks at 1 under mpiexec)")
-    flags = [f for f, on in (("--resume", resume), ("--no-progress", not progress), ("--specimen-only", specimen_only))
-             if on]
-    if _load_case(case_file).packing.engine == "liggghts":
-        Runner(case_file, out, progress=progress, echo=echo, liggghts_ranks=ranks).run(force=force, specimen_only=True)
-    elif force:
-        flags.append("--force")
+def _run_staged(case_file: Path, out: Path, ranks: int, pack_ranks: int, progress: bool, resume: bool, force: bool,
+                specimen_only: bool, echo: Callable[[str], Any] | None) -> int:
+    """The packing on ``pack_ranks`` (the case's packing.ranks), then the loading on ``ranks``, each as its
+    own stage: in this process where it has one rank, else as ``cdem run`` under the wheel's mpiexec (a
+    LIGGGHTS packing always starts here: its child runs on its own MPI). Returns this process's rank (0)."""
+    if _under_mpiexec():
+        raise CdemError("ranks > 1 starts its own MPI jobs: call it without mpiexec (or leave ranks at 1 under "
+                        "mpiexec, with the specimen packed first)")
+    flags = [f for f, on in (("--resume", resume), ("--no-progress", not progress)) if on]
+    if pack_ranks == 1 or _load_case(case_file).packing.engine == "liggghts":
+        Runner(case_file, out, progress=progress, echo=echo).run(resume=resume, force=force, specimen_only=True)
+    else:
+        _mpiexec(case_file, out, pack_ranks, [*flags, "--specimen-only", *(["--force"] if force else [])], echo)
+    if specimen_only:
+        return 0
+    if ranks == 1:
+        Runner(case_file, out, progress=progress, echo=echo).run(resume=resume)
+    else:
+        _mpiexec(case_file, out, ranks, flags, echo)
+    return 0
+
+
+def _under_mpiexec() -> bool:
+    """True in a process started by an MPI launcher (MPICH's or OpenMPI's)."""
+    return any(k in os.environ for k in ("PMI_RANK", "PMI_SIZE", "OMPI_COMM_WORLD_SIZE"))
+
+
+def _mpiexec(case_file: Path, out: Path, ranks: int, flags: list[str], echo: Callable[[str], Any] | None) -> None:
+    """``cdem run`` of the case under the wheel's mpiexec on ``ranks`` ranks (its ranks print the outcome)."""
     mpiexec = Path(sys.executable).parent / "mpiexec"
     cmd = [str(mpiexec), "-n", str(ranks), sys.executable, "-m", "cdem.cli", "run", str(case_file), "--out", str(out),
            *flags]

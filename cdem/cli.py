@@ -115,6 +115,8 @@ def _run(args) -> int:
         return 0
     if args.ranks > 1:  # the ranks' own `cdem run` printed the outcome
         return _print_report(run) if args.report and not args.specimen_only else 0
+    if args.specimen_only and run.case.packing.ranks > 1 and "PMI_RANK" not in os.environ:
+        return 0  # packed under mpiexec, whose rank 0 printed the outcome
     if args.specimen_only:
         rep = run.folder.specimen_report
         print(f"{run.path}: specimen of {rep['n_particles']} particles and {rep['n_bonds']} bonds")
@@ -202,8 +204,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_progress(r)
     r.add_argument("--specimen-only", action="store_true", help="pack (or reuse) the specimen and stop")
     r.add_argument("--ranks", type=count, default=1,
-                   help="MPI ranks (default 1); cdem starts the jobs itself (LIGGGHTS under the system mpirun, LAMMPS "
-                        "under the wheel's mpiexec)")
+                   help="MPI ranks of the loading (default 1); the specimen is packed on the case's packing.ranks "
+                        "(default 1), so one case and seed give one specimen; cdem starts the jobs itself "
+                        "(LIGGGHTS under the system mpirun, LAMMPS under the wheel's mpiexec)")
     r.set_defaults(func=_run)
     rp = sub.add_parser("report", help="summary.json, figures and report.md of a run folder",
                         description="Summary, the test's figure, report.md and report.html of a run folder, with the "

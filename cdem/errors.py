@@ -47,6 +47,21 @@ class RunFolderError(CdemError):
     """A run folder is missing files or belongs to another case."""
 
 
+class DiskFull(CdemError):
+    """No space (or no quota) left where a file was being written; the message names the file."""
+
+
+def is_disk_full(exc: BaseException) -> bool:
+    """True for a full disk or quota, raised by the toolkit's writer, by Python or by an engine."""
+    import errno  # noqa: PLC0415
+
+    if isinstance(exc, DiskFull):
+        return True
+    if isinstance(exc, OSError):
+        return exc.errno in (errno.ENOSPC, errno.EDQUOT)
+    return isinstance(exc, EngineError) and ("No space left on device" in str(exc) or "Disk quota exceeded" in str(exc))
+
+
 class DeckRefused(EngineError):
     """A deck line the toolkit could not have written: refused before the engine sees it."""
 

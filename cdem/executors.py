@@ -1,6 +1,6 @@
 """Where the runs of a sweep, rate study or calibration go: this machine's processes or a Dask cluster.
 
-Every run is one ``cdem run`` process (under ``mpiexec -n RANKS`` when a run has several ranks); the
+Every run is one ``cdem run`` process (``--ranks RANKS`` when a run has several ranks); the
 executor decides only where that process starts. The choices (``--scheduler``):
 
 - ``local`` (default): a pool of ``jobs`` threads on this machine, each waiting on its own process.

@@ -11,6 +11,7 @@ a link there would send the output out of the folder, and the write is refused (
 from __future__ import annotations
 
 import contextvars
+import errno
 import json
 import math
 import os
@@ -23,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from cdem.errors import RunFolderError
+from cdem.errors import DiskFull, RunFolderError
 
 _ROOT: contextvars.ContextVar[Path | None] = contextvars.ContextVar("cdem_output_root", default=None)
 
@@ -89,15 +90,49 @@ def atomic_path(path: str | os.PathLike, root: str | os.PathLike | None = None, 
     output_dir(path.parent, root)
     if path.is_dir() and not path.is_symlink():
         raise RunFolderError(f"{path}: is a folder; cdem writes a file of that name there")
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
-    os.close(fd)
+    tmp = None
     try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
+        os.close(fd)
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp's 0600 would hide results from the user's group
         yield Path(tmp)
         os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
+    except BaseException as exc:
+        if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT):
+            raise DiskFull(f"{path}: no space left on the device while writing it ({os.strerror(exc.errno)}); "
+                           f"the file is as it was") from None
         raise
+
+
+def _umask() -> int:
+    """The process's file-creation mask (read once, at import, by setting it and setting it back)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _umask()
+
+
+def overwrite_in_place(path: str | os.PathLike, data: bytes) -> bool:
+    """Rewrite an existing regular file (never a link) in place, for when the disk is too full for the
+    atomic writer's temporary file: a small file reuses its own blocks. True when it was written."""
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_NOFOLLOW)
+    except OSError:
+        return False
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            return False
+        os.write(fd, data)
+        os.ftruncate(fd, len(data))
+        return True
+    except OSError:
+        return False
+    finally:
+        os.close(fd)
 
 
 def write_bytes(path: str | os.PathLike, data: bytes, root: str | os.PathLike | None = None) -> None:

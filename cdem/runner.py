@@ -34,9 +34,10 @@ import tomli_w
 
 from cdem import __version__
 from cdem import folder as run_folder
+from cdem.bounded import read_json
 from cdem.calibration_record import case_record, record_path
 from cdem.calibration_record import case_warnings as record_warnings
-from cdem.errors import RunFolderError, RunInterrupted
+from cdem.errors import DiskFull, EngineError, RunFolderError, RunInterrupted, is_disk_full
 from cdem.generator.case import Case, case_hash, specimen_hash
 from cdem.generator.case_file import resolved_case_data
 from cdem.generator.case_warnings import concrete_warnings
@@ -77,7 +78,7 @@ def case_warnings(case_file: str | Path, case: Case) -> list[str]:
 class Runner:
     """One run of one case into one folder."""
 
-    def __init__(self, case_file: str | Path, out: str | Path, progress: bool = True, echo=print, liggghts_ranks: int = 1):
+    def __init__(self, case_file: str | Path, out: str | Path, progress: bool = True, echo=print):
         self.case_file = Path(case_file)
         self.case: Case = load_case(case_file)
         case_record(case_file)  # a record the case names that is missing or malformed: refused before any engine
@@ -86,9 +87,9 @@ class Runner:
         self.paths = RunPaths(self.out)
         self.progress = progress
         self.io = RankIO(self.out, echo=echo)  # rank and size once the engine is up (run)
-        self.liggghts_ranks = liggghts_ranks  # the LIGGGHTS child's ranks (system OpenMPI), see `cdem run --ranks`
         self.lock = None  # the folder's lock while the run holds it (rank 0)
         self.meta: dict = {}  # run.json
+        self.run_json_written = False  # whether run.json holds the last status (a full disk may stop it)
 
     @property
     def rank(self) -> int:
@@ -162,6 +163,14 @@ class Runner:
         probe = Lammps(log_file=None)
         self.io.rank, self.io.nprocs = probe.rank, probe.nprocs
         probe.close()
+        stage = SpecimenStage(self.case, self.case_file, self.hash, self.io, self.progress)
+        if not force and stage.ready():
+            if specimen_only and run_folder.read_marker(self.out) is not None:
+                # nothing to do: a resumed or requeued job packs first and finds its specimen here
+                self.io.say(f"specimen: {self.paths.specimen_data} already holds this case's specimen")
+                return RunResult(self.out, {"specimen": read_json(self.paths.specimen_report, self.out)})
+        else:
+            stage.check_ranks()  # before anything is written
         self._claim_folder(force)
         try:
             return self._run_claimed(resume, specimen_only, t_start)
@@ -186,7 +195,7 @@ class Runner:
         }
         self.io.json(RunPaths.RUN, self.meta)
         try:
-            stage = SpecimenStage(self.case, self.case_file, self.hash, self.io, self.progress, self.liggghts_ranks)
+            stage = SpecimenStage(self.case, self.case_file, self.hash, self.io, self.progress)
             spec, spec_report, t_pack = stage.obtain()
             if specimen_only:
                 self._finish("specimen")
@@ -197,6 +206,8 @@ class Runner:
             raise
         except BaseException as exc:
             self._finish("failed", t_start, error=str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
+            if is_disk_full(exc):
+                raise self._disk_full(exc) from None
             raise
         summary = self._summary(spec, spec_report, history, t_pack, t_load, t_start)
         self._finish("complete", t_start)
@@ -207,9 +218,28 @@ class Runner:
         self.meta.update(status=status, finished=time.strftime("%Y-%m-%dT%H:%M:%S"), **extra)
         if t_start is not None:
             self.meta["wall_time_s"] = time.time() - t_start
-        self.io.json(RunPaths.RUN, self.meta)
+        try:
+            self.io.json(RunPaths.RUN, self.meta)
+            self.run_json_written = True
+        except DiskFull:  # no room for the atomic writer's temporary file: run.json's own blocks may do
+            self.run_json_written = self.io.json_in_place(RunPaths.RUN, self.meta)
         if status in ("complete", "specimen"):
             self.io.barrier()
+
+    def _disk_full(self, exc: BaseException) -> RunFolderError:
+        """One line for a run that stopped on a full disk: the file, what run.json says, how to go on."""
+        if isinstance(exc, EngineError):
+            what = f"{exc.engine} could not write the output of `{exc.deck_line.split(': ', 1)[-1].strip()}`"
+        elif isinstance(exc, OSError) and exc.filename:
+            what = f"{exc.filename}: {exc.strerror}"
+        else:
+            what = str(exc).splitlines()[0]
+        marked = ("run.json marked failed" if self.run_json_written
+                  else "run.json could not be written either (it may still say 'running')")
+        found = checkpoint.find(self.out)
+        since = f"from its checkpoint at step {found[0].step}" if found else "from the start (no checkpoint was written)"
+        return RunFolderError(f"{self.out}: the disk is full: {what}; {marked}; free some space, then "
+                              f"`cdem run {self.case_file} --out {self.out} --resume` continues {since}")
 
     def _summary(self, spec, spec_report: dict, history: LoadingHistory, t_pack: float, t_load: float, t_start: float) -> dict:
         """summary.json of the finished run (``cdem.report.build_summary``, as ``cdem report`` writes it)."""

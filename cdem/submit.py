@@ -160,9 +160,9 @@ class BatchJob:
                  "export OMP_NUM_THREADS=1",
                  f"mkdir -p {q(out)}",
                  'echo "cdem submit: start $(date -Is) on $SLURM_JOB_NODELIST, restart ${SLURM_RESTART_COUNT:-0}"']
-        if case.packing.engine == "liggghts":  # LIGGGHTS packs on one node under the system MPI, once
-            lines += [f'"$PYTHON" -m cdem.cli run {q(case_file)} --out {q(out)} --specimen-only '
-                      f'--no-progress --ranks "$SLURM_NTASKS_PER_NODE" || exit $?']
+        # the specimen is packed on the case's packing.ranks (one specimen per case and seed), once: a
+        # requeued job finds it in the folder and goes on to the loading
+        lines += [f'"$PYTHON" -m cdem.cli run {q(case_file)} --out {q(out)} --specimen-only --no-progress || exit $?']
         lines += ["",
                   "stop_requested=0",
                   "on_usr1() {  # the time limit is near: checkpoint, stop, requeue",

@@ -189,10 +189,10 @@ def cores() -> int:
 
 
 def _command(case_file: Path, out: Path, ranks: int, extra: list[str]) -> list[str]:
-    cli = [sys.executable, "-m", "cdem.cli", "run", str(case_file), "--out", str(out), "--no-progress", *extra]
-    if ranks > 1:
-        return [str(Path(sys.executable).parent / "mpiexec"), "-n", str(ranks), *cli]
-    return cli
+    """``cdem run`` of one variant; with ``--ranks`` it packs on the case's packing.ranks and loads on
+    ``ranks`` (the wheel's mpiexec), as any run does."""
+    ranked = ["--ranks", str(ranks)] if ranks > 1 else []
+    return [sys.executable, "-m", "cdem.cli", "run", str(case_file), "--out", str(out), "--no-progress", *ranked, *extra]
 
 
 def _run_one(case_file: Path, out: Path, ranks: int, extra: list[str]) -> tuple[int, str]:

@@ -306,6 +306,10 @@ class Packing(Section):
         default="lammps", description="lammps: radius growth in a rigid mould; liggghts: insertion and servo compaction "
                                       "between STL mesh walls, then bonded in LAMMPS")
     liggghts: LiggghtsPacking = LiggghtsPacking()
+    ranks: int = Field(default=1, ge=1, le=64,
+                       description="MPI ranks the specimen is packed on (LAMMPS, or the LIGGGHTS child): part of the "
+                                   "specimen's identity, so one case and seed give one specimen whatever the "
+                                   "loading's --ranks (an engine's sums run in another order on another rank count)")
     n_types: int = Field(default=6, ge=1, le=16, description="radius classes for per-type stiffness")
     initial_fraction: float = Field(default=0.30, gt=0.05, le=0.5, description="solid fraction of the random placement")
     young_modulus: float = Field(default=1.0e9, gt=1e5, le=1e12, description="Pa, contact modulus during packing")

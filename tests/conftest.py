@@ -58,10 +58,10 @@ def copy_case():
 
 
 def run_on_two_ranks(case: Path, out: Path, timeout: int) -> dict:
-    """`cdem run` under the wheel's mpiexec on 2 ranks (the CI machine has 2 cores); returns the summary."""
-    mpiexec = Path(sys.executable).parent / "mpiexec"
-    res = subprocess.run([str(mpiexec), "-n", "2", sys.executable, "-m", "cdem.cli", "run", str(case), "--out",
-                          str(out), "--no-progress"], capture_output=True, text=True, timeout=timeout)
+    """`cdem run --ranks 2` (the CI machine has 2 cores): the specimen packed on the case's packing.ranks,
+    the loading under the wheel's mpiexec on 2 ranks; returns the summary."""
+    res = subprocess.run([sys.executable, "-m", "cdem.cli", "run", str(case), "--out", str(out), "--no-progress",
+                          "--ranks", "2"], capture_output=True, text=True, timeout=timeout)
     assert res.returncode == 0, res.stdout + res.stderr
     listing = sorted(p.name for p in out.iterdir()) if out.exists() else "no folder"
     assert (out / "summary.json").exists(), f"rc 0 but no summary.json in {out} ({listing}):\n{res.stdout}\n{res.stderr}"

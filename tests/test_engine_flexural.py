@@ -1,7 +1,7 @@
 """Bending and steel on the real LAMMPS engine: the tiny three-point beam (gravity, cracks, force balance),
 an elastic beam against Timoshenko beam theory, the tiny reinforced four-point beam, the bar tension test.
 
-The beams run under ``mpiexec -n 2`` (CI has two cores); the bar runs in-process.
+The beams load on 2 ranks (`cdem run --ranks 2`; CI has two cores); the bar runs in-process.
 """
 
 from __future__ import annotations

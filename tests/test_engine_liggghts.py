@@ -20,13 +20,16 @@ pytestmark = pytest.mark.two_ranks  # LIGGGHTS packs on 2 ranks of the system Op
 
 
 @pytest.fixture(scope="module")
-def packed(tmp_path_factory, liggghts_ready):
-    """The tiny cylinder packed by LIGGGHTS on 2 ranks of the system OpenMPI (what `cdem run --ranks 2`
-    does) and bonded (about 40 s)."""
+def packed(tmp_path_factory, liggghts_ready, copy_case):
+    """The tiny cylinder packed by LIGGGHTS on 2 ranks of the system OpenMPI (its packing.ranks = 2) and
+    bonded (about 40 s)."""
     from cdem.runner import Runner
 
-    out = tmp_path_factory.mktemp("liggghts") / "ucs_tiny_liggghts"
-    Runner(CASE, out, progress=False, echo=None, liggghts_ranks=2).run(specimen_only=True)
+    folder = tmp_path_factory.mktemp("liggghts")
+    case = copy_case(CASE, folder, {'engine = "liggghts"': 'engine = "liggghts"\nranks = 2'})
+    (folder / "ucs_tiny.toml").write_text((DATA / "ucs_tiny.toml").read_text())  # its base
+    out = folder / "ucs_tiny_liggghts"
+    Runner(case, out, progress=False, echo=None).run(specimen_only=True)
     assert json.loads((out / "liggghts" / "liggghts.json").read_text())["ranks"] == 2
     return out
 

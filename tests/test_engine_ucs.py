@@ -190,13 +190,15 @@ def test_packing_is_deterministic(tiny_case, tmp_path, copy_case):
 
 
 @pytest.mark.two_ranks
-def test_two_ranks_give_the_same_material(tiny_run, tiny_case, tmp_path, copy_case):
-    """The same case under mpiexec -n 2 (with checkpoints on the way: a run after write_restart must
-    set up again once atoms have migrated between ranks): same elastic branch, a close peak."""
+def test_two_ranks_give_the_same_specimen_and_material(tiny_run, tiny_case, tmp_path, copy_case):
+    """The same case with `cdem run --ranks 2` in a fresh folder (with checkpoints on the way: a run after
+    write_restart must set up again once atoms have migrated between ranks): the very specimen of the
+    one-rank run (packed on the case's packing.ranks = 1), the same elastic branch, a close peak."""
     out = tmp_path / "mpi"
-    _with_specimen(tiny_run, out)
     case = copy_case(tiny_case, tmp_path, {"[output]\n": "[output]\ncheckpoint_every = 4000\n"})
     summ = run_on_two_ranks(case, out, timeout=900)
+    assert summ["specimen_fingerprint"] == tiny_run.summary["specimen_fingerprint"]
+    assert (out / "specimen" / "specimen.data").read_bytes() == (tiny_run.out / "specimen" / "specimen.data").read_bytes()
     # the elastic branch is the same material on any number of ranks: the secant modulus at one stress
     # level for both (each run's own 40 % of its peak would also compare two different peaks)
     one_rows, two_rows = _history(tiny_run), pd.read_csv(out / "history.csv")
@@ -230,6 +232,35 @@ def test_two_ranks_give_the_same_material(tiny_run, tiny_case, tmp_path, copy_ca
     # after the peak the bursts of breaks make the chunk-end samples of the dashpot and friction
     # powers noisy (this run: 5.4 % at the end; the 5 % acceptance is held on one rank, above)
     assert budget["closure_error"].iloc[-1] < 0.10
+
+
+@pytest.mark.two_ranks
+def test_a_specimen_packed_on_two_ranks_is_the_same_from_one_run_to_the_next(tiny_case, tmp_path):
+    """packing.ranks = 2: packed under the wheel's mpiexec on 2 ranks whatever the loading's --ranks, the
+    same specimen both times (about 25 s each)."""
+    case = tmp_path / "ucs_tiny_packed_on_two.toml"
+    case.write_text(f'[meta]\nbase = "{tiny_case}"\nname = "ucs_tiny_packed_on_two"\n[packing]\nranks = 2\n')
+    texts = []
+    for name in ("a", "b"):
+        res = subprocess.run([sys.executable, "-m", "cdem.cli", "run", str(case), "--out", str(tmp_path / name),
+                              "--specimen-only", "--no-progress"], capture_output=True, text=True, timeout=600)
+        assert res.returncode == 0, res.stdout + res.stderr
+        assert res.stdout.count("specimen of") == 1  # said once, by the packing's rank 0
+        texts.append((tmp_path / name / "specimen" / "specimen.data").read_text())
+    assert texts[0] == texts[1]
+
+
+@pytest.mark.two_ranks
+def test_an_mpiexec_of_ones_own_on_a_fresh_folder_is_told_to_pack_first(tiny_case, tmp_path):
+    """Under `mpiexec -n 2` the tiny cylinder (packing.ranks = 1) is not packed on 2 ranks: a one-line
+    refusal that says how, before anything is written."""
+    out = tmp_path / "fresh"
+    mpiexec = Path(sys.executable).parent / "mpiexec"
+    res = subprocess.run([str(mpiexec), "-n", "2", sys.executable, "-m", "cdem.cli", "run", str(tiny_case), "--out",
+                          str(out), "--no-progress"], capture_output=True, text=True, timeout=300)
+    assert res.returncode != 0
+    assert "packing.ranks = 1" in res.stderr and "--specimen-only" in res.stderr and "--ranks 2" in res.stderr
+    assert "Traceback" not in res.stderr and not (out / "run.json").exists()
 
 
 @pytest.mark.long

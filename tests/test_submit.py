@@ -47,18 +47,22 @@ def test_the_script_asks_for_the_ranks_requeues_and_resumes(tmp_path):
                       "--partition=compute", "--account=proj-1", "--requeue", "--signal=B:USR1@600",
                       f"--output={out}/slurm-%j.out", "--open-mode=append"):
         assert f"#SBATCH {directive}\n" in text, directive
-    run_line = next(line for line in text.splitlines() if "cdem.cli run" in line)
+    run_line = next(line for line in text.splitlines() if "cdem.cli run" in line and "--resume" in line)
     assert '"$MPIEXEC" -n "$SLURM_NTASKS" "$PYTHON" -m cdem.cli run' in run_line
     assert run_line.rstrip().endswith("--resume --no-progress &") and f"--out {out}" in run_line
     assert f"PYTHON={sys.executable}" in text and "scontrol requeue" in text and "trap on_usr1 USR1" in text
-    assert "--specimen-only" not in text  # a LAMMPS packing runs on all ranks with the loading
+    # the specimen is packed first on the case's packing.ranks (not on the job's 256), then loaded on all
+    pack_line = next(line for line in text.splitlines() if "--specimen-only" in line)
+    assert pack_line.startswith('"$PYTHON" -m cdem.cli run') and pack_line.endswith("--no-progress || exit $?")
+    assert "--ranks" not in pack_line and text.index("--specimen-only") < text.index("--resume")
     assert subprocess.run(["bash", "-n", str(path)]).returncode == 0
 
 
-def test_a_liggghts_packing_runs_first_on_one_node(tmp_path):
-    job = BatchJob(DATA.parent.parent / "cases" / "ucs_small_liggghts.toml", tmp_path / "run", 2, 8, 60)
+@pytest.mark.parametrize("case", ["ucs_small_liggghts.toml", "ucs_small.toml"])
+def test_the_packing_runs_first_whatever_the_engine(tmp_path, case):
+    job = BatchJob(DATA.parent.parent / "cases" / case, tmp_path / "run", 2, 8, 60)
     text = job.script()
-    assert '--specimen-only --no-progress --ranks "$SLURM_NTASKS_PER_NODE" || exit $?' in text
+    assert "--specimen-only --no-progress || exit $?" in text
     assert text.index("--specimen-only") < text.index("--resume")
 
 

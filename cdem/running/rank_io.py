@@ -4,12 +4,13 @@ rank 0 only)."""
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from cdem.io import write_json, write_text
+from cdem.io import finite, overwrite_in_place, write_json, write_text
 from cdem.running.engine import mpi_barrier
 
 
@@ -29,6 +30,13 @@ class RankIO:
         """Write ``data`` as JSON to ``out/rel`` atomically (rank 0)."""
         if self.rank == 0:
             write_json(self.out / rel, data)
+
+    def json_in_place(self, rel: str, data: Any) -> bool:
+        """Rewrite the existing ``out/rel`` in place (rank 0), for a disk too full for the atomic writer;
+        True when it was written (on the other ranks: nothing to write)."""
+        if self.rank != 0:
+            return True
+        return overwrite_in_place(self.out / rel, (json.dumps(finite(data), indent=2, allow_nan=False) + "\n").encode())
 
     def say(self, msg: str) -> None:
         if self.rank == 0 and self.echo:

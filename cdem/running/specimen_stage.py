@@ -31,14 +31,39 @@ from cdem.running.rank_io import RankIO
 class SpecimenStage:
     """Builds or reuses one case's specimen in one run folder (``io.out``)."""
 
-    def __init__(self, case: Case, case_file: Path, case_hash: str, io: RankIO, progress: bool, liggghts_ranks: int = 1):
+    def __init__(self, case: Case, case_file: Path, case_hash: str, io: RankIO, progress: bool):
         self.case = case
         self.case_file = case_file
         self.hash = case_hash
         self.io = io
         self.paths = RunPaths(io.out)
         self.progress = progress
-        self.liggghts_ranks = liggghts_ranks  # the LIGGGHTS child's ranks (system OpenMPI)
+
+    def ready(self) -> bool:
+        """True when the folder already holds this case's specimen (specimen.json of its specimen hash and
+        specimen.data), which every stage then reuses."""
+        if not (self.paths.specimen_report.is_file() and self.paths.specimen_data.is_file()):
+            return False
+        report = read_json(self.paths.specimen_report, self.paths.root)  # bounded, of the folder's own
+        return report.get("specimen_hash") == specimen_hash(self.case)
+
+    def check_ranks(self) -> None:
+        """Refuse to pack on another rank count than the case's packing.ranks: an engine sums its forces in
+        another order on another rank count, and a packing of tens of thousands of steps ends in another
+        specimen. LAMMPS packs on packing.ranks ranks; LIGGGHTS packs in a child on packing.ranks ranks of its
+        own, started by a single process. A bar is laid out, not packed."""
+        if not self.case.has_concrete:
+            return
+        want = self.case.packing.ranks
+        need = want if self.case.packing.engine == "lammps" else 1
+        if self.io.nprocs == need:
+            return
+        raise SpecimenError(
+            f"{self.case_file}: packing.ranks = {want}: this case's specimen is packed on {want} rank(s) "
+            f"({self.case.packing.engine}), so that one case and seed give one specimen, but this process runs on "
+            f"{self.io.nprocs} rank(s) and {self.io.out} holds no specimen of it yet; pack it first with "
+            f"`cdem run {self.case_file} --out {self.io.out} --specimen-only`, or start the whole run with "
+            f"`cdem run {self.case_file} --out {self.io.out} --ranks {self.io.nprocs}`, which does both")
 
     def obtain(self) -> tuple[Specimen, dict, float]:
         """(specimen, preparation report, packing wall time in s). Either way the loading starts from the
@@ -130,7 +155,7 @@ class SpecimenStage:
         (stage / "failed").unlink(missing_ok=True)
         try:
             return run_stage(plan.worker_plan("pack.lig", "assembly.npz") | {"token": specimen_hash(self.case)}, stage,
-                             ranks=self.liggghts_ranks, on_status=self._liggghts_status())
+                             ranks=self.case.packing.ranks, on_status=self._liggghts_status())
         except BaseException as exc:
             write_text(stage / "failed", f"{exc}\n")  # lets the other ranks stop waiting
             raise
