@@ -279,7 +279,7 @@ def virtual_case_data(data: dict[str, Any], test: str, geometry: tuple[float, fl
 
 RECORDED = ("specimen_hash", "specimen_fingerprint", "toolkit_version", "n_particles", "n_bonds", "strain_at_peak",
             "gauge_strain_at_peak", "peak_to_initial_secant_ratio", "broken_fraction_at_peak", "peak_stress_Pa",
-            "secant_modulus_Pa", "poisson_ratio", "platen_velocity_m_per_s", "wall_time_s", "ranks")
+            "secant_modulus_Pa", "poisson_ratio", "platen_velocity_m_per_s", "wall_time_s", "ranks", "packing_ranks")
 
 
 def test_record(test: str, summary: dict, seed: int) -> dict[str, Any]:

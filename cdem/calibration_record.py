@@ -65,6 +65,9 @@ def virtual_compression_data(data: dict[str, Any], rec: dict[str, Any], seed: in
     d = copy.deepcopy(data)
     if seed is not None:
         d["meta"]["seed"] = seed
+    # packed on the rank count the record's own was packed on (records made before it was recorded: 1)
+    packing_ranks = (rec.get("virtual_tests", {}).get("compression") or {}).get("packing_ranks") or 1
+    d.setdefault("packing", {})["ranks"] = packing_ranks
     geometry = (rec["rve"]["diameter_m"], rec["rve"]["height_m"])
     return virtual_case_data(d, "compression", geometry, f"{d['meta'].get('name', 'case')}_check")
 

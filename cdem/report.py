@@ -28,7 +28,7 @@ from cdem.records import LoadingHistory, Provenance, RunFacts
 
 def build_summary(case: Case, run: RunFacts, provenance: Provenance) -> dict[str, Any]:
     """summary.json: the lab test's summary of the run, then the run's provenance (the keys it has)."""
-    return {**lab_test(case).summarize(case, run), **provenance.as_dict()}
+    return {**lab_test(case).summarize(case, run), "packing_ranks": case.packing.ranks, **provenance.as_dict()}
 
 
 def folder_history(folder: Path, old: dict, status: str, run: RunFolder | None = None):

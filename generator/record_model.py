@@ -61,6 +61,7 @@ class VirtualTest(Section):
     n_particles: Optional[int] = Field(default=None, ge=0)
     n_bonds: Optional[int] = Field(default=None, ge=0)
     ranks: Optional[int] = Field(default=None, ge=1)
+    packing_ranks: Optional[int] = Field(default=None, ge=1, le=64)  # none in records made before: 1
     strain_at_peak: Measured = None
     gauge_strain_at_peak: Measured = None
     peak_to_initial_secant_ratio: Measured = None

@@ -117,7 +117,7 @@ def test_run_folder_holds_every_output(tiny_run):
         assert (out / rel).exists(), rel
     summ = json.loads((out / "summary.json").read_text())
     for key in ("peak_stress_Pa", "strain_at_peak", "secant_modulus_Pa", "poisson_ratio", "n_particles", "n_bonds",
-                "n_broken_at_peak", "n_broken_end", "porosity", "grading_max_error", "steps", "wall_time_s", "ranks",
+                "n_broken_at_peak", "n_broken_end", "porosity", "grading_max_error", "steps", "wall_time_s", "ranks", "packing_ranks",
                 "quasi_static_ok"):
         assert key in summ, key
     assert json.loads((out / "run.json").read_text())["status"] == "complete"
