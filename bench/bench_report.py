@@ -116,7 +116,7 @@ def main() -> None:
     import vtk  # noqa: F401
 
     from cdem.postproc.analysis import analyse_run
-    from cdem.postproc.vtk_export import render_picture
+    from cdem.postproc.picture import render_picture
 
     rss_libs = rss_mb()
     t1 = time.time()

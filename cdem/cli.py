@@ -15,7 +15,9 @@ from pathlib import Path
 
 from cdem import __version__, cli_analysis, cli_studies
 from cdem.cli_args import CASE_HELP, add_out, add_progress, count
-from cdem.errors import CaseError, CdemError, RunInterrupted
+from cdem.errors import CaseError, CdemError, RunInterrupted, address_space_note, is_out_of_memory
+
+REPORT_ADDRESS_SPACE_GIB = 2.0  # measured: `cdem report` of ucs_small_calibrated ran under `ulimit -v 2100000` (kB), not 2000000
 
 
 def _validate(args) -> int:
@@ -135,7 +137,20 @@ def _headline(summary: dict) -> str:
 def _report(args) -> int:
     from cdem.api import open_run  # noqa: PLC0415
 
+    _warn_if_address_space_is_short("report")
     return _print_report(open_run(args.folder))
+
+
+def _warn_if_address_space_is_short(command: str) -> None:
+    """Say so before starting where `ulimit -v` is below what the report needed when measured: below it a
+    library may end the process with a segmentation fault, which no handler can report."""
+    import resource  # noqa: PLC0415
+
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    if soft != resource.RLIM_INFINITY and soft < REPORT_ADDRESS_SPACE_GIB * 2**30:
+        print(f"warning: cdem {command}: {address_space_note()[2:]}, below the {REPORT_ADDRESS_SPACE_GIB} GiB the report "
+              "of a 3,500-particle cylinder needed: its libraries may fail to load or crash; run it where the "
+              "limit is higher (a compute node) if it does", file=sys.stderr)
 
 
 def _print_report(run) -> int:
@@ -257,6 +272,13 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except (MemoryError, ImportError) as exc:
+        if not is_out_of_memory(exc):
+            raise
+        print(f"error: cdem {args.command} ran out of memory ({str(exc) or type(exc).__name__}){address_space_note()}; "
+              f"the report of a 3,500-particle cylinder needs about {REPORT_ADDRESS_SPACE_GIB} GiB of it: run it where "
+              "the limit is higher (a compute node), or raise it", file=sys.stderr)
+        return 1
 
 
 def entry() -> int:

@@ -56,15 +56,16 @@ def _sphere(args) -> int:
 
 
 def _vtk(args) -> int:
-    from cdem.io import output_root, root_for  # noqa: PLC0415
+    from cdem.io import root_for  # noqa: PLC0415
     from cdem.postproc.paraview_state import STATE_SCRIPT  # noqa: PLC0415
-    from cdem.postproc.vtk_export import export_vtk, render_picture  # noqa: PLC0415
+    from cdem.postproc.picture import draw_picture  # noqa: PLC0415
+    from cdem.postproc.vtk_export import export_vtk  # noqa: PLC0415
 
     out = Path(args.out) if args.out else RunPaths(Path(args.folder)).analysis("vtk")
     files = export_vtk(args.folder, out)
-    with output_root(root_for(args.folder, out)):
-        pic = render_picture(args.folder, None, out / "particles_end.png", vdir=out)
-    print(f"{out}: " + ", ".join(f.name for f in files if f.name != STATE_SCRIPT) + f"; picture {pic.name}")
+    pic = draw_picture(args.folder, out / "particles_end.png", vdir=out, root=root_for(args.folder, out))
+    print(f"{out}: " + ", ".join(f.name for f in files if f.name != STATE_SCRIPT)
+          + (f"; picture {pic.name}" if pic is not None else ""))
     print(f"ParaView state script: {out / STATE_SCRIPT}")
     print(f"  open it: cd {out} && paraview --script={STATE_SCRIPT}  (or File > Load State in ParaView)")
     return 0

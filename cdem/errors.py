@@ -71,3 +71,19 @@ class DeckRefused(EngineError):
 
 class RunInterrupted(CdemError):
     """A run stopped on SIGINT or SIGTERM after writing its checkpoint; the message says how to resume."""
+
+
+def address_space_note() -> str:
+    """"; this session may map at most N GiB ..." where an address-space limit (``ulimit -v``) is set, else ""."""
+    import resource  # noqa: PLC0415
+
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    if soft == resource.RLIM_INFINITY:
+        return ""
+    return f"; this session may map at most {soft / 2**30:.1f} GiB of address space (ulimit -v)"
+
+
+def is_out_of_memory(exc: BaseException) -> bool:
+    """True for Python's or a C++ library's out-of-memory, and for a shared library that could not be mapped."""
+    return isinstance(exc, MemoryError) or (isinstance(exc, ImportError) and "failed to map segment" in str(exc))
+

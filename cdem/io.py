@@ -39,6 +39,11 @@ def output_root(root: str | os.PathLike) -> Iterator[Path]:
         _ROOT.reset(token)
 
 
+def current_root() -> Path | None:
+    """The root of the enclosing ``output_root`` block (None outside one)."""
+    return _ROOT.get()
+
+
 def root_for(folder: str | os.PathLike, out: str | os.PathLike | None) -> Path:
     """The output root of a command that reads ``folder`` and writes into ``out``: the folder when ``out``
     lies inside it (or is None), so that no link inside the folder can send the output elsewhere; else

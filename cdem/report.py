@@ -22,7 +22,7 @@ from cdem.postproc.compare import compare_with_experiment
 from cdem.postproc.history import read_json
 from cdem.postproc.report_common import history_timestep, incomplete_banner, write_html
 from cdem.postproc.run_folder import RunFolder
-from cdem.postproc.vtk_export import render_picture
+from cdem.postproc.picture import draw_picture
 from cdem.records import LoadingHistory, Provenance, RunFacts
 
 
@@ -98,7 +98,8 @@ def _make_report(folder: Path) -> dict:
     initial = RunPaths(folder).frame("initial")
     if lab.concrete_analyses and (initial.exists() or initial.is_symlink()):
         summary.update(analyse_run(folder, run=rf))  # writes the VTK series too
-        render_picture(folder, None, folder / "particles_end.png")
+        picture = draw_picture(folder, folder / "particles_end.png")
+        summary["particles_picture"] = picture.name if picture is not None else None
         write_json(RunPaths(folder).summary, summary)
         compares = sorted(p.relative_to(folder).as_posix() for p in folder.glob(f"{RunPaths.ANALYSIS}/compare_*/compare_*.png"))
         write_text(RunPaths(folder).report, text + analysis_markdown(summary, compares, lab.findings))

@@ -78,7 +78,8 @@ def analysis_markdown(s: dict, compare_figures: list[str] = (), findings: dict[s
             ("stereonet.png", "crack-plane poles"), ("apertures.png", "apertures and crack sizes"),
             ("crack_density.png", "crack density"), ("structure.png", "coordination and fragments"),
             *([("energy_budget.png", "energy budget")] if "energy_budget_J" in s else []),
-            ("particles_end.png", "particles (colour: broken bonds) and cracks at the end, from the VTK files")]
+            *([("particles_end.png", "particles (colour: broken bonds) and cracks at the end, from the VTK files")]
+              if s.get("particles_picture", "particles_end.png") else [])]
     figs += [(f"sphere_{n}.png", f"measurement sphere '{n}'") for n in (s.get("sphere_stress_Pa") or {})]
     figs += [(name, f"against the laboratory curve {Path(name).stem[len('compare_'):]} (cdem compare)") for name in compare_figures]
     for f, title in figs:

@@ -26,7 +26,6 @@ from .paraview_state import write_state_script
 from .run_folder import RunFolder
 
 DISK_SIDES = 8
-MAX_PICTURE_CRACKS = 20_000  # the picture draws at most this many cracks (an even sample)
 MODE_NAMES = (*MODES, "unknown")  # the failure mode code of a crack is its position here
 
 
@@ -35,11 +34,24 @@ def mode_codes(modes) -> np.ndarray:
     return pd.Categorical(modes, categories=MODE_NAMES).codes.astype(np.int8)
 
 
-def _vtk():
-    import vtk  # noqa: PLC0415  (vtk, only where VTK is written)
-    from vtk.util import numpy_support  # noqa: PLC0415  (vtk, only where VTK is written)
+# the vtk modules the toolkit uses: importing these, not the whole `vtk` package (some 150 modules),
+# keeps a report's address space some 0.5 GiB smaller, which counts under a login node's `ulimit -v`
+VTK_MODULES = ("vtkCommonCore", "vtkCommonDataModel", "vtkFiltersCore", "vtkFiltersSources", "vtkIOXML", "vtkIOImage",
+               "vtkRenderingCore", "vtkRenderingAnnotation", "vtkRenderingFreeType", "vtkRenderingOpenGL2")
 
-    return vtk, numpy_support
+
+def _vtk():
+    """(a namespace of the vtk classes the toolkit uses, vtk's numpy_support); imported on first use."""
+    import importlib  # noqa: PLC0415
+    import types  # noqa: PLC0415
+
+    from vtkmodules.util import numpy_support  # noqa: PLC0415  (vtk, only where VTK is written)
+
+    space = types.SimpleNamespace()
+    for name in VTK_MODULES:  # the rendering backends register themselves on import
+        module = importlib.import_module(f"vtkmodules.{name}")
+        space.__dict__.update({k: v for k, v in vars(module).items() if k.startswith("vtk")})
+    return space, numpy_support
 
 
 def _points(vtk, ns, xyz: np.ndarray):
@@ -272,119 +284,3 @@ def read_vtp(path: str | Path, root: str | Path | None = None):
     r.SetFileName(str(path))
     r.Update()
     return r.GetOutput()
-
-
-def render_picture(folder: str | Path, step: int | None, path: str | Path, size: tuple[int, int] = (1200, 800),
-                   vdir: Path | None = None) -> Path:
-    """Offscreen picture of the particles (coloured by broken bonds) and cracks of one VTK frame of the
-    series in ``vdir`` (default the run folder's vtk/)."""
-    vtk, _ = _vtk()
-    vdir = Path(vdir) if vdir is not None else Path(folder) / "vtk"
-    steps = sorted(int(p.stem.split("_")[1]) for p in vdir.glob("particles_*.vtp"))
-    if not steps:
-        raise RunFolderError(f"{vdir}: no particles_*.vtp (run `cdem vtk` first)")
-    step = steps[-1] if step is None else min(steps, key=lambda s: abs(s - step))
-    ren = vtk.vtkRenderer()
-    ren.SetBackground(1.0, 1.0, 1.0)
-    actor, lut = _particle_actor(vtk, read_vtp(vdir / f"particles_{step}.vtp", vdir))
-    ren.AddActor(actor)
-    crack_file = vdir / f"cracks_{step}.vtp"
-    cracks = read_vtp(crack_file, vdir) if crack_file.exists() else None
-    if cracks is not None and cracks.GetNumberOfCells():
-        ren.AddActor(_crack_actor(vtk, cracks))
-    ren.AddViewProp(_scalar_bar(vtk, lut, "broken bonds"))
-    cam = ren.GetActiveCamera()
-    cam.SetPosition(0.0, -1.0, 0.25)
-    cam.SetFocalPoint(0.0, 0.0, 0.0)
-    cam.SetViewUp(0.0, 0.0, 1.0)
-    ren.ResetCamera()
-    return _write_png(vtk, ren, Path(path), size)
-
-
-def _particle_actor(vtk, parts):
-    """(spheres scaled by radius and coloured by broken bonds per particle, half transparent; their colour table)."""
-    parts.GetPointData().SetActiveScalars("radius")
-    coarse = parts.GetNumberOfPoints() > 20_000  # a picture: fewer facets per sphere for big assemblies
-    sphere = vtk.vtkSphereSource()
-    sphere.SetThetaResolution(6 if coarse else 10)
-    sphere.SetPhiResolution(4 if coarse else 8)
-    sphere.SetRadius(1.0)
-    glyph = vtk.vtkGlyph3D()
-    glyph.SetInputData(parts)
-    glyph.SetSourceConnection(sphere.GetOutputPort())
-    glyph.SetScaleModeToScaleByScalar()
-    glyph.SetColorModeToColorByScalar()
-    glyph.Update()
-    out = glyph.GetOutput()
-    out.GetPointData().SetActiveScalars("broken_bonds")
-    mapper = vtk.vtkPolyDataMapper()
-    mapper.SetInputData(out)
-    rng = parts.GetPointData().GetArray("broken_bonds").GetRange()
-    mapper.SetScalarRange(0.0, max(1.0, rng[1]))
-    lut = viridis_table(vtk)
-    mapper.SetLookupTable(lut)
-    actor = vtk.vtkActor()
-    actor.SetMapper(mapper)
-    actor.GetProperty().SetOpacity(0.35)
-    return actor, lut
-
-
-def viridis_table(vtk, n: int = 256):
-    """A VTK colour table of matplotlib's viridis (perceptually uniform, as every figure of the report)."""
-    from matplotlib import colormaps  # noqa: PLC0415  (matplotlib, only where a figure is drawn)
-
-    cmap = colormaps["viridis"]
-    lut = vtk.vtkLookupTable()
-    lut.SetNumberOfTableValues(n)
-    for i in range(n):
-        r, g, b, _ = cmap(i / (n - 1))
-        lut.SetTableValue(i, r, g, b, 1.0)
-    lut.Build()
-    return lut
-
-
-def _crack_actor(vtk, cracks):
-    """The crack disks in dark grey (an even sample of at most MAX_PICTURE_CRACKS: every k-th crack)."""
-    if cracks.GetNumberOfCells() > MAX_PICTURE_CRACKS:
-        thin = vtk.vtkMaskPolyData()
-        thin.SetInputData(cracks)
-        thin.SetOnRatio(int(np.ceil(cracks.GetNumberOfCells() / MAX_PICTURE_CRACKS)))
-        thin.Update()
-        cracks = thin.GetOutput()
-    mapper = vtk.vtkPolyDataMapper()
-    mapper.SetInputData(cracks)
-    mapper.ScalarVisibilityOff()
-    actor = vtk.vtkActor()
-    actor.SetMapper(mapper)
-    actor.GetProperty().SetColor(0.1, 0.1, 0.1)
-    return actor
-
-
-def _scalar_bar(vtk, lut, title: str):
-    bar = vtk.vtkScalarBarActor()
-    bar.SetLookupTable(lut)
-    bar.SetTitle(title)
-    bar.GetTitleTextProperty().SetColor(0, 0, 0)
-    bar.GetLabelTextProperty().SetColor(0, 0, 0)
-    bar.SetNumberOfLabels(4)
-    return bar
-
-
-def _write_png(vtk, ren, path: Path, size: tuple[int, int]) -> Path:
-    """Render ``ren`` offscreen at ``size`` pixels into ``path`` (atomically)."""
-    # the wheel tries an X display first and falls back to EGL offscreen: keep its warning off the terminal
-    vtk.vtkObject.GlobalWarningDisplayOff()
-    win = vtk.vtkRenderWindow()
-    win.SetOffScreenRendering(1)
-    win.AddRenderer(ren)
-    win.SetSize(*size)
-    win.Render()
-    grab = vtk.vtkWindowToImageFilter()
-    grab.SetInput(win)
-    grab.Update()
-    with atomic_path(path, suffix=".png") as tmp:
-        w = vtk.vtkPNGWriter()
-        w.SetFileName(str(tmp))
-        w.SetInputConnection(grab.GetOutputPort())
-        w.Write()
-    return path
