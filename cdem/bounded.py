@@ -42,7 +42,9 @@ LIMITS = {
     "parquet": 2 * GiB,  # cracks.parquet; at most TABLE_VALUES_LIMIT values
     "text": 64 * MiB,  # report.md read back for report.html
     "vtk": 4 * GiB,  # a .vtp of the VTK series, read back by VTK for the picture (as large as one frame's data)
+    "log": 1024 * GiB,  # an engine's screen output: only its last TAIL_BYTES are read
 }
+TAIL_BYTES = 1 * MiB  # what read_tail reads of a log
 LINE_LIMIT = 64 * KiB  # bytes of one line of a text file read line by line
 FRAME_VALUES_LIMIT = 50_000_000  # numbers in one dump frame (400 MB as float64; 70,000 particles are 1.5 M)
 TABLE_VALUES_LIMIT = 200_000_000  # numbers of a whole table read at once (broken bonds, a Parquet file)
@@ -201,6 +203,14 @@ def read_text(path: str | os.PathLike, kind: str, root: str | os.PathLike | None
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise RunFolderError(f"{path}: is not UTF-8 text (byte {exc.start} is 0x{data[exc.start]:02x})") from None
+
+
+def read_tail(path: str | os.PathLike, root: str | os.PathLike | None = None, nbytes: int = TAIL_BYTES) -> str:
+    """The last ``nbytes`` of a checked log (an engine's screen output), as text (bad bytes replaced)."""
+    with open_binary(path, "log", root) as fh:
+        size = fh.seek(0, os.SEEK_END)
+        fh.seek(max(0, size - nbytes))
+        return fh.read(nbytes).decode("utf-8", errors="replace")
 
 
 def _no_constant(token: str) -> float:

@@ -20,12 +20,12 @@ in the case's style); ``case_record`` gives the record a case names, or one line
 from __future__ import annotations
 
 import copy
-import json
 import math
 from pathlib import Path
 from typing import Any
 
 from cdem import __version__
+from cdem.bounded import read_json
 from cdem.calibrate import virtual_case_data
 from cdem.errors import CaseError, CdemError, RecordError
 from cdem.generator.case import specimen_hash
@@ -170,11 +170,13 @@ def record_scatter(record_file: str | Path, sweep_dir: str | Path) -> dict[str, 
 
     record_file, sweep_dir = Path(record_file), Path(sweep_dir)
     rec = read_record(record_file)
-    try:
-        study = json.loads((sweep_dir / "sweep.json").read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise CdemError(f"{sweep_dir}: no sweep.json (the folder of `cdem sweep CASE --seeds N`)") from None
-    runs = study["runs"]
+    if not (sweep_dir / "sweep.json").exists():
+        raise CdemError(f"{sweep_dir}: no sweep.json (the folder of `cdem sweep CASE --seeds N`)")
+    study = read_json(sweep_dir / "sweep.json", sweep_dir)  # bounded, of the study's own folder
+    runs = study.get("runs")
+    if not isinstance(runs, list) or not all(isinstance(r, dict) and isinstance(r.get("changes"), dict)
+                                             and r.get("status") in ("complete", "failed") for r in runs):
+        raise CdemError(f"{sweep_dir / 'sweep.json'}: not the table of a sweep (its runs, their changes and status)")
     if not runs or any(set(r["changes"]) != {SEED_KEY} for r in runs):
         raise CdemError(f"{sweep_dir}: not a seed study of one case (`cdem sweep CASE --seeds N`, without --set)")
     done = [r for r in runs if r["status"] == "complete"]

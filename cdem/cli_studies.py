@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from cdem.bounded import read_text
 from cdem.cli_args import (
     CASE_HELP,
     MAX_RUNS,
@@ -50,7 +51,7 @@ def _sweep(args) -> int:
     rows = sweep(args.case, args.set, out, jobs=args.jobs, ranks=args.ranks, progress=not args.no_progress,
                  one_at_a_time=args.one_at_a_time, scheduler=args.scheduler, seeds=args.seeds,
                  max_runs=args.max_runs)
-    print((Path(out) / "sweep.md").read_text(), end="")
+    print(read_text(Path(out) / "sweep.md", "text", out), end="")  # bounded: the sweep's own table
     if args.record:
         from cdem.calibration_record import record_scatter  # noqa: PLC0415
 
@@ -73,7 +74,7 @@ def _calibrate(args) -> int:
                       record_out=str(record), ft_test=args.ft_test, start_values=args.start,
                       strain_rate=args.strain_rate, jobs=args.jobs, ranks=args.ranks, scheduler=args.scheduler,
                       weights=weights or None).run()
-    print(record.with_suffix(".md").read_text(), end="")
+    print(read_text(record.with_suffix(".md"), "text", record.parent), end="")  # bounded: the record's own table
     print(f"calibrated case: {rec['calibrated_case']}; record: {record}")
     return 0 if rec["converged"] else 3
 

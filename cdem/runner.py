@@ -23,8 +23,6 @@ Run folder layout::
 
 from __future__ import annotations
 
-import json
-import shutil
 import time
 import tomllib
 from dataclasses import dataclass
@@ -37,12 +35,12 @@ from cdem import folder as run_folder
 from cdem.bounded import read_json
 from cdem.calibration_record import case_record, record_path
 from cdem.calibration_record import case_warnings as record_warnings
-from cdem.errors import DiskFull, EngineError, RunFolderError, RunInterrupted, is_disk_full
+from cdem.errors import CdemError, DiskFull, EngineError, RunFolderError, RunInterrupted, is_disk_full
 from cdem.generator.case import Case, case_hash, specimen_hash
-from cdem.generator.case_file import resolved_case_data
+from cdem.generator.case_file import CASE_FILE_LIMIT, resolved_case_data
 from cdem.generator.case_warnings import concrete_warnings
 from cdem.generator.record_model import read_record_text
-from cdem.io import write_text
+from cdem.io import read_user_text, write_text
 from cdem.labtests import lab_test, load_case, plan_loading
 from cdem.paths import RunPaths
 from cdem.postproc.broken import read_broken_bonds
@@ -117,8 +115,8 @@ class Runner:
         if info.get("status") != "specimen":
             return False
         try:
-            report = json.loads(self.paths.specimen_report.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
+            report = read_json(self.paths.specimen_report, self.out)  # bounded, of the folder's own
+        except CdemError:
             return False
         return report.get("specimen_hash") == specimen_hash(self.case)
 
@@ -181,7 +179,7 @@ class Runner:
         info = self._check_folder()
         if info and info.get("status") == "complete":
             self.io.say(f"{self.out}: already complete for this case (hash {self.hash}); use --force to rerun")
-            return RunResult(self.out, json.loads(self.paths.summary.read_text()))
+            return RunResult(self.out, read_json(self.paths.summary, self.out))
         self._warn_about_case()
         self._check_resume(info, resume)
         if self.rank == 0:
@@ -243,7 +241,7 @@ class Runner:
 
     def _summary(self, spec, spec_report: dict, history: LoadingHistory, t_pack: float, t_load: float, t_start: float) -> dict:
         """summary.json of the finished run (``cdem.report.build_summary``, as ``cdem report`` writes it)."""
-        history.broken = read_broken_bonds(self.paths.broken_bonds)
+        history.broken = read_broken_bonds(self.paths.broken_bonds, self.out)
         provenance = Provenance(
             specimen_hash=specimen_hash(self.case),
             specimen_fingerprint=spec.fingerprint(),  # of the specimen as read back, which the loading used
@@ -311,15 +309,16 @@ def write_case_copy(case_file: Path, dst: Path) -> None:
     resolved case (every key in one file, so the folder stands alone)."""
     if dst.exists() and dst.samefile(case_file):  # the run folder's own copy, run again
         return
-    raw = tomllib.loads(Path(case_file).read_text(encoding="utf-8"))
+    text = read_user_text(case_file, CASE_FILE_LIMIT)  # bounded (the case loader read it the same way)
+    raw = tomllib.loads(text)
     data = resolved_case_data(case_file)
     src = record_path(case_file, data)
     if src is not None:  # the concrete's calibration record travels with the folder (the report's cross-check):
-        text, _ = read_record_text(src)  # only a file that reads and validates as a record (else RecordError)
-        write_text(dst.parent / "calibration.json", text)
+        record, _ = read_record_text(src)  # only a file that reads and validates as a record (else RecordError)
+        write_text(dst.parent / "calibration.json", record)
         data["meta"]["calibration"] = "calibration.json"
     elif "base" not in raw.get("meta", {}):
-        shutil.copyfile(case_file, dst)
+        write_text(dst, text)  # the atomic writer: no link at case.toml is followed
         return
     write_text(dst, f"# {Path(case_file).name} with its base case(s) resolved\n" + tomli_w.dumps(data))
 

@@ -13,7 +13,6 @@ import copy
 import csv
 import io
 import itertools
-import json
 import math
 import os
 import re
@@ -30,6 +29,7 @@ from typing import Any
 import tomli_w
 from tqdm import tqdm
 
+from cdem.bounded import read_json, read_text
 from cdem.cli_args import MAX_RUNS, outside_strings, split_list
 from cdem.errors import CdemError
 from cdem.executors import LOCAL, executor
@@ -250,11 +250,17 @@ def run_variants(variants: list[Variant], jobs: int | None = None, ranks: int = 
 
 def _complete(folder: Path) -> bool:
     meta = RunPaths(folder).run
-    return meta.exists() and json.loads(meta.read_text()).get("status") in ("complete", "specimen")
+    try:
+        return meta.exists() and read_json(meta, folder).get("status") in ("complete", "specimen")
+    except CdemError:  # an unreadable run.json: the run is not complete (it runs again, or says why not)
+        return False
 
 
 def _record(v: Variant) -> dict[str, Any]:
-    summary = json.loads(RunPaths(v.folder).summary.read_text())
+    try:
+        summary = read_json(RunPaths(v.folder).summary, v.folder)  # bounded, of the run's own folder
+    except CdemError as exc:
+        return _failed(v, str(exc), "summary")
     return {"name": v.name, "folder": str(v.folder), "changes": v.changes, "status": "complete", "summary": summary,
             "error": None}
 
@@ -352,7 +358,7 @@ def sweep(case_file: str, sets: list[str], out: str, jobs: int | None = None, ra
     if seeds is not None:
         extra.append(write_scatter(records, out_dir))
     if extra:
-        write_text(out_dir / "sweep.md", (out_dir / "sweep.md").read_text() + "\n" + "\n".join(extra) + "\n")
+        write_text(out_dir / "sweep.md", read_text(out_dir / "sweep.md", "text", out_dir) + "\n" + "\n".join(extra) + "\n")
     write_json(out_dir / "sweep.json", {"case": str(case_file), "grid": grid, "runs": records,
                                         "scheduler": scheduler, "wall_time_s": time.time() - t0})
     return rows

@@ -244,3 +244,59 @@ def test_a_specimen_only_folder_serves_any_case_of_its_specimen_and_force_keeps_
     assert case_hash(packed) != marker["case_hash"]
     (out / "calibration.json").write_text("{}")
     run_folder.check_removable(out, base)
+
+
+def _checkpoint(out: Path, step: int, restart: bytes = b"restart") -> Path:
+    import hashlib
+
+    path = out / "checkpoint" / f"step{step:010d}"
+    path.mkdir(parents=True)
+    (path / "load.restart").write_bytes(restart)
+    write_json(path / "state.json", {"history": [{"step": step}], "restart_bytes": len(restart),
+                                     "restart_sha256": hashlib.sha256(restart).hexdigest()})
+    return path
+
+
+def test_a_checkpoint_whose_files_are_links_to_devices_is_passed_over_at_once(tmp_path):
+    """--resume reads state.json through the bounded reader and hashes only a regular restart file of the
+    checkpoint's own: a link to /dev/zero neither fills the memory nor runs forever."""
+    from cdem.running import checkpoint
+
+    good = _checkpoint(tmp_path, 100)
+    bad_state = _checkpoint(tmp_path, 200)
+    (bad_state / "state.json").unlink()
+    (bad_state / "state.json").symlink_to("/dev/zero")
+    bad_restart = _checkpoint(tmp_path, 300)
+    (bad_restart / "load.restart").unlink()
+    (bad_restart / "load.restart").symlink_to("/dev/zero")
+    said = []
+    found = checkpoint.find(tmp_path, echo=said.append)
+    assert [c.path for c in found] == [good]
+    assert len(said) == 2 and all("is not usable" in s for s in said)
+    assert any("not a regular file" in s for s in said)
+
+
+def test_a_sweep_reads_its_runs_files_bounded(tmp_path):
+    """A run of a sweep whose run.json is a link to /dev/zero is not complete; one whose summary is not
+    JSON is a failed run with the file named."""
+    from cdem.sweep import Variant, _complete, _record
+
+    folder = tmp_path / "v"
+    folder.mkdir()
+    (folder / "run.json").symlink_to("/dev/zero")
+    assert not _complete(folder)
+    (folder / "summary.json").write_text("{not json")
+    rec = _record(Variant("v", {}, folder))
+    assert rec["status"] == "failed" and "summary.json: corrupt JSON" in rec["error"]
+
+
+def test_only_the_tail_of_an_engine_log_is_read(tmp_path):
+    from cdem.bounded import read_tail
+
+    log = tmp_path / "screen.txt"
+    log.write_bytes(b"x" * 3_000_000 + b"\nERROR: the last line\n")
+    tail = read_tail(log, tmp_path)
+    assert tail.endswith("ERROR: the last line\n") and len(tail) <= 1024 * 1024
+    (tmp_path / "fifo").symlink_to("/dev/zero")
+    with pytest.raises(RunFolderError, match="outside the run folder|not a regular file"):
+        read_tail(tmp_path / "fifo", tmp_path)

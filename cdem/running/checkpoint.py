@@ -20,6 +20,8 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
+from cdem.bounded import read_json
+from cdem.errors import CdemError
 from cdem.io import write_text
 
 KEEP = 2
@@ -54,14 +56,16 @@ def _sha256(path: Path) -> str:
 def _validate(path: Path) -> dict:
     """The checkpoint's state, or ValueError saying what is wrong with it."""
     try:
-        state = json.loads((path / STATE).read_text(encoding="utf-8"))
-    except (OSError, ValueError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{path / STATE} is unreadable ({type(exc).__name__})") from None
+        state = read_json(path / STATE, path)  # bounded: a regular file of this checkpoint's own
+    except CdemError as exc:
+        raise ValueError(f"{path / STATE} is unreadable ({str(exc).splitlines()[0]})") from None
     if not isinstance(state, dict) or not isinstance(state.get("history"), list) or not state["history"]:
         raise ValueError(f"{path / STATE} has no history rows")
     restart = path / RESTART
     if not restart.exists():
         raise ValueError(f"{restart} is missing")
+    if restart.is_symlink() or not restart.is_file():
+        raise ValueError(f"{restart} is not a regular file of the checkpoint's own")
     if restart.stat().st_size != state.get("restart_bytes") or _sha256(restart) != state.get("restart_sha256"):
         raise ValueError(f"{restart} does not match its record (truncated or changed)")
     return state

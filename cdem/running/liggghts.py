@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
-import json
 import os
 import shutil
 import subprocess
@@ -23,7 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cdem.errors import EngineError, EngineMissing
+from cdem.bounded import read_json, read_tail
+from cdem.errors import CdemError, EngineError, EngineMissing
 from cdem.io import write_json, write_text
 
 LIBRARY = "libliggghts.so.3"
@@ -196,20 +196,20 @@ def smoke_test() -> str:
     with tempfile.TemporaryDirectory(prefix="cdem-liggghts-") as tmp:
         write_text(Path(tmp) / "smoke.lig", SMOKE_DECK)
         run_stage({"deck": "smoke.lig", "out": "smoke.npz"}, tmp, poll_s=0.1)
-        screen = (Path(tmp) / SCREEN_FILE).read_text(errors="replace")
+        screen = read_tail(Path(tmp) / SCREEN_FILE, tmp)
     return next((line.strip() for line in screen.splitlines() if line.startswith("LIGGGHTS")), "LIGGGHTS (version unknown)")
 
 
 def _read_json(path: Path) -> dict | None:
     try:
-        return json.loads(path.read_text())
-    except (OSError, ValueError):
+        return read_json(path, path.parent)  # bounded: the stage folder's own file
+    except CdemError:
         return None
 
 
 def _stage_error(folder: Path, deck: str, rc: int) -> EngineError:
     """The LIGGGHTS (or worker) message and the deck line it stopped at."""
-    screen = (folder / SCREEN_FILE).read_text(errors="replace") if (folder / SCREEN_FILE).exists() else ""
+    screen = read_tail(folder / SCREEN_FILE, folder) if (folder / SCREEN_FILE).exists() else ""
     errors = [line.strip().removeprefix("CDEM-ERROR: ").removeprefix("ERROR: ")
               for line in screen.splitlines() if line.strip().startswith(("ERROR", "CDEM-ERROR"))]
     message = " / ".join(errors) if errors else (

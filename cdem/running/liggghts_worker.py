@@ -12,7 +12,6 @@ Only this module touches LIGGGHTS; it never loads the toolkit's LAMMPS (another 
 from __future__ import annotations
 
 import io
-import json
 import os
 import sys
 import time
@@ -20,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cdem.bounded import read_json, read_text
 from cdem.errors import CdemError
 from cdem.generator.deck_guard import check_command
 from cdem.generator.deck_guard import deck_commands as guarded_commands
@@ -50,7 +50,7 @@ def run(plan: dict) -> dict:
     t0 = time.time()
     lmp = Liggghts(["-log", plan.get("log", "log.liggghts"), "-echo", "none"])
     deck_file = plan["deck"]
-    for number, command in deck_commands(Path(deck_file).read_text(encoding="ascii", errors="replace"), deck_file):
+    for number, command in deck_commands(read_text(deck_file, "text"), deck_file):
         if rank == 0:
             write_json(PROGRESS_FILE, {"deck": deck_file, "line": number, "command": command})
         lmp.command(command)
@@ -121,7 +121,7 @@ def _write_assembly(lmp, out: str, rank: int) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    plan = json.loads(Path(argv[0]).read_text())
+    plan = read_json(Path(argv[0]))  # bounded: the plan the toolkit wrote
     unbuffered_stdout()
     code = 0
     try:

@@ -11,7 +11,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from cdem import __version__
-from cdem.bounded import read_json
+from cdem.bounded import read_json, read_tail
 from cdem.errors import SpecimenError
 from cdem.generator.case import Case, specimen_hash
 from cdem.generator.deck_guard import deck_commands
@@ -167,9 +167,9 @@ class SpecimenStage:
         result: dict = {}
         while result.get("token") != specimen_hash(self.case):
             if (stage / "failed").exists():
-                raise SpecimenError(f"the LIGGGHTS stage failed on rank 0: {(stage / 'failed').read_text().strip()}")
+                raise SpecimenError(f"the LIGGGHTS stage failed on rank 0: {read_tail(stage / 'failed', stage, 4096).strip()}")
             time.sleep(0.5)
-            result = json.loads(result_file.read_text()) if result_file.exists() else {}
+            result = read_json(result_file, stage) if result_file.exists() else {}
         return result
 
     def _check_compaction(self, result: dict) -> None:
