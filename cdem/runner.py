@@ -46,7 +46,7 @@ from cdem.paths import RunPaths
 from cdem.postproc.broken import read_broken_bonds
 from cdem.postproc.summary import prepeak_kinetic_ratio
 from cdem.records import LoadingHistory, Provenance, RunFacts
-from cdem.report import build_summary
+from cdem.report import build_summary, make_report
 from cdem.running import checkpoint
 from cdem.running.engine import Lammps, mpi_any, preload_mpi
 from cdem.running.loading_loop import (
@@ -209,7 +209,21 @@ class Runner:
             raise
         summary = self._summary(spec, spec_report, history, t_pack, t_load, t_start)
         self._finish("complete", t_start)
+        self._refresh_report()
         return RunResult(self.out, summary)
+
+    def _refresh_report(self) -> None:
+        """A report that `cdem report` wrote while the run went on described it up to that step: rewrite
+        it for the finished run (rank 0; a report that cannot be made is a warning, the run stands)."""
+        if self.rank != 0 or not self.paths.report.exists():
+            return
+        try:
+            make_report(self.out)
+        except CdemError as exc:
+            self.io.say(f"warning: {self.paths.report} was written while the run went on and could not be rewritten "
+                        f"({str(exc).splitlines()[0]}); run `cdem report {self.out}`")
+            return
+        self.io.say(f"report: {self.paths.report} (written while the run went on) rewritten for the finished run")
 
     def _finish(self, status: str, t_start: float | None = None, **extra) -> None:
         """run.json with the run's final status (and its wall time in s); every rank waits for it."""

@@ -73,7 +73,11 @@ def incomplete_banner(status: str, last_step: int) -> str:
     """The line at the top of report.md of a run that did not finish ('' for a complete run)."""
     if status == "complete":
         return ""
-    what = {"interrupted": "was interrupted", "running": "is still running", "failed": "failed"}.get(status, f"has status '{status}'")
+    if status == "running":  # true when written, and still true once the run has ended
+        return (f"> **Incomplete run**: this run was still running when this report was written, at step {last_step}; "
+                "every number below describes the loading up to that step only. Run `cdem report` again once "
+                "it has ended (a run that completes rewrites this report itself).\n\n")
+    what = {"interrupted": "was interrupted", "failed": "failed"}.get(status, f"has status '{status}'")
     return (f"> **Incomplete run**: this run {what} at step {last_step}; every number below describes the loading "
             "up to that step only. `cdem run ... --resume` continues it.\n\n")
 

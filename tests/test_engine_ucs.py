@@ -462,3 +462,33 @@ run 0
         lmp.command("run 20000")
         assert lmp.scalar("bonds") == 1.0
         assert lmp.scalar("energy") <= 1.5 * e0  # elastic exchange only; growth means instability
+
+
+def test_a_report_written_during_the_run_is_rewritten_when_it_ends(tiny_run, tiny_case, tmp_path, copy_case):
+    """`cdem report` while the run goes on says so (and stays true); the run, once complete, rewrites it."""
+    import time
+
+    case = copy_case(tiny_case, tmp_path, {"platen_velocity = 0.01": "platen_velocity = 0.005"})
+    out = tmp_path / "live"
+    _with_specimen(tiny_run, out)
+    run = subprocess.Popen([sys.executable, "-m", "cdem.cli", "run", str(case), "--out", str(out), "--no-progress"],
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        t0 = time.time()
+        while not ((out / "history.csv").exists() and len((out / "history.csv").read_text().splitlines()) > 20):
+            assert run.poll() is None and time.time() - t0 < 300, "the run ended before 20 history rows"
+            time.sleep(0.2)
+        mid = subprocess.run([sys.executable, "-m", "cdem.cli", "report", str(out)], capture_output=True, text=True,
+                             timeout=300)
+        assert mid.returncode == 0, mid.stdout + mid.stderr
+        written_while_running = json.loads((out / "summary.json").read_text())["run_status"] == "running"
+        text = (out / "report.md").read_text()
+        stdout, _ = run.communicate(timeout=600)
+    finally:
+        run.kill()
+    assert run.returncode == 0, stdout
+    assert written_while_running, "the run ended before the report was written: nothing was tested"
+    assert "was still running when this report was written" in text
+    assert "rewritten for the finished run" in stdout
+    final = (out / "report.md").read_text()
+    assert "Incomplete run" not in final and json.loads((out / "summary.json").read_text())["run_status"] == "complete"
