@@ -98,7 +98,7 @@ def _recheck(args) -> int:
 
 
 def _submit(args) -> int:
-    from cdem.submit import BatchJob, parse_time, sbatch, write_script  # noqa: PLC0415
+    from cdem.submit import BatchJob, parse_time, record_job, sbatch, write_script  # noqa: PLC0415
 
     out = Path(args.out or str(Path("runs") / Path(args.case).stem)).resolve()
     job = BatchJob(Path(args.case).resolve(), out, args.nodes, args.tasks_per_node, parse_time(args.time),
@@ -107,7 +107,9 @@ def _submit(args) -> int:
     print(f"{path}: Slurm batch script, {job.ranks} MPI ranks ({job.nodes} node(s) x {job.tasks_per_node}); "
           f"run folder {out}")
     if args.now:
-        print(f"submitted: job {sbatch(path)} (output in {out}/slurm-<job id>.out)")
+        job_id = sbatch(path)
+        record_job(out, job_id)
+        print(f"submitted: job {job_id} (output in {out}/slurm-{job_id}.out)")
     else:
         print(f"submit it with: sbatch {path}")
     return 0
@@ -185,8 +187,8 @@ def add_commands(sub) -> None:
                                     "ranks, checkpoints, stops at a checkpoint before the time limit and requeues "
                                     "itself to resume (`cdem run --resume`).")
     sb.add_argument("case", help=CASE_HELP)
-    sb.add_argument("--nodes", type=count, required=True, help="nodes (1 to 1024)")
-    sb.add_argument("--tasks-per-node", type=count, required=True, help="MPI ranks per node (one core each)")
+    sb.add_argument("--nodes", type=count, required=True, help="nodes (1 to 4096)")
+    sb.add_argument("--tasks-per-node", type=count, required=True, help="MPI ranks per node, one core each (1 to 1024)")
     sb.add_argument("--time", required=True, metavar="HH:MM",
                     help="wall-time limit of one job: MM, HH:MM (hours:minutes), HH:MM:SS, D-HH, D-HH:MM or "
                          "D-HH:MM:SS")

@@ -35,6 +35,7 @@ from pathlib import Path
 
 from cdem import __version__
 from cdem import folder as run_folder
+from cdem.bounded import read_json
 from cdem.errors import CdemError
 from cdem.io import write_json, write_text
 from cdem.labtests import load_case
@@ -47,6 +48,7 @@ _NAME = re.compile(r"[A-Za-z0-9._-]{1,64}")
 _TIME = re.compile(r"(?:([0-9]{1,3})-)?([0-9]{1,6})(?::([0-9]{1,2}))?(?::([0-9]{1,2}))?")
 _CONTROL = re.compile(r"[\x00-\x1f\x7f]")
 _JOB_ID = re.compile(r"([0-9]+)(?:;[^\s;]+)?")  # sbatch --parsable: JOBID[;CLUSTER]
+MAX_NODES, MAX_TASKS_PER_NODE = 4096, 1024  # --nodes, --tasks-per-node
 
 
 def parse_time(text: str) -> int:
@@ -118,8 +120,9 @@ class BatchJob:
         for flag, value in (("--partition", self.partition), ("--account", self.account)):
             if value is not None and not _NAME.fullmatch(value):
                 raise CdemError(f"{flag} {value!r}: expected 1 to 64 letters, digits, '.', '_' or '-'")
-        if not 1 <= self.nodes <= 4096 or not 1 <= self.tasks_per_node <= 1024:
-            raise CdemError("--nodes must lie in 1..4096 and --tasks-per-node in 1..1024")
+        if not 1 <= self.nodes <= MAX_NODES or not 1 <= self.tasks_per_node <= MAX_TASKS_PER_NODE:
+            raise CdemError(f"--nodes must lie in 1..{MAX_NODES} and --tasks-per-node in 1..{MAX_TASKS_PER_NODE}, got "
+                            f"{self.nodes} and {self.tasks_per_node}")
         check_printable("case file", str(self.case_file))
         check_printable("--out", str(self.out))
         check_printable("the Python interpreter (sys.executable)", sys.executable)
@@ -209,12 +212,52 @@ def check_folder(out: Path, case_file: Path) -> None:
     if run_folder.in_use(out):
         raise CdemError(f"--out {out}: a cdem run is going on in this folder (a process holds its "
                         f"{run_folder.LOCK_NAME}); submit once it has ended, or choose another --out")
+    queued = queued_job(out)
+    if queued is not None:
+        job_id, state = queued
+        raise CdemError(f"--out {out}: job {job_id}, which cdem submit sent for this folder, is {state} in Slurm's "
+                        f"queue; submit again once it has ended, or cancel it first (`scancel {job_id}`)")
     info = run_folder.read_marker(out)
     if info and info.get("status") == "running":
         raise CdemError(f"--out {out}: its run.json says a run is going on (status 'running' since "
                         f"{info.get('started', '?')}, maybe on another node); submit once it has ended, or choose "
                         "another --out")
     run_folder.check_writable(out, case_file)
+
+
+# the states of a job that is still queued, running or about to run again (squeue's %T)
+ACTIVE_STATES = {"PENDING", "RUNNING", "CONFIGURING", "COMPLETING", "REQUEUED", "REQUEUE_HOLD", "REQUEUE_FED",
+                 "RESIZING", "SUSPENDED", "SIGNALING", "STAGE_OUT"}
+SQUEUE_TIMEOUT_S = 30
+
+
+def queued_job(out: Path) -> tuple[str, str] | None:
+    """(job id, state) of the job ``cdem submit --now`` last sent for ``out`` while Slurm still holds it
+    (``squeue``); None when there is none, it has ended, or this machine has no ``squeue`` to ask."""
+    record = out / run_folder.SUBMIT_RECORD
+    exe = shutil.which("squeue")
+    if exe is None or not record.is_file():
+        return None
+    try:
+        job_id = read_json(record, out).get("job_id")
+    except CdemError:
+        return None
+    if not isinstance(job_id, str) or not _JOB_ID.fullmatch(job_id):
+        return None
+    try:
+        res = subprocess.run([exe, "-h", "-j", job_id, "-o", "%T"], capture_output=True, text=True,
+                             timeout=SQUEUE_TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        raise CdemError(f"--out {out}: squeue gave no answer within {SQUEUE_TIMEOUT_S} s about job {job_id}, which "
+                        "cdem submit sent for this folder; check `squeue --me` before submitting again") from None
+    state = res.stdout.strip().split()[0] if res.returncode == 0 and res.stdout.strip() else ""
+    return (job_id, state) if state in ACTIVE_STATES else None
+
+
+def record_job(out: Path, job_id: str) -> None:
+    """Add the job id ``sbatch`` gave to ``RUN/submit.json`` (a later submit asks Slurm about it)."""
+    record = out / run_folder.SUBMIT_RECORD
+    write_json(record, read_json(record, out) | {"job_id": job_id, "submitted": time.strftime("%Y-%m-%dT%H:%M:%S")})
 
 
 def is_own_script(path: Path) -> bool:
@@ -292,4 +335,4 @@ def sbatch(path: Path) -> str:
 
 
 __all__ = ["BatchJob", "MARKER", "parse_time", "slurm_time", "margin_seconds", "check_printable", "check_folder",
-           "script_path", "write_script", "is_own_script", "sbatch"]
+           "script_path", "write_script", "is_own_script", "sbatch", "queued_job", "record_job"]

@@ -119,6 +119,32 @@ def test_slurm_reads_the_quoted_directives_as_written(slurm, tmp_path):
     assert job_field(slurm, job, "JobName") == "cdem-ucs_tiny" and job_field(slurm, job, "TimeLimit") == "01:30:00"
 
 
+def test_a_folder_whose_job_is_still_queued_is_not_submitted_again(slurm, tmp_path, monkeypatch):
+    """The job id `cdem submit --now` records is asked of Slurm before the folder is written again: a held
+    (pending) job refuses a second submit; once cancelled, the folder takes a new script."""
+    from cdem.submit import record_job
+
+    for key, value in slurm.items():
+        monkeypatch.setenv(key, value)
+    out = tmp_path / "run"
+    path = write_script(BatchJob(DATA / "ucs_tiny.toml", out, 1, 2, 10))
+    res = subprocess.run(["sbatch", "--parsable", "--hold", str(path)], env=slurm, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    job = res.stdout.strip()
+    record_job(out, job)
+    again = ["submit", str(DATA / "ucs_tiny.toml"), "--nodes", "1", "--tasks-per-node", "2", "--time", "10",
+             "--out", str(out)]
+    try:
+        with pytest.raises(CdemError, match=f"job {job}, which cdem submit sent for this folder, is PENDING"):
+            write_script(BatchJob(DATA / "ucs_tiny.toml", out, 1, 2, 10))
+        assert main(again) == 1
+    finally:
+        subprocess.run(["scancel", job], env=slurm)
+    _wait("the job to leave the queue", lambda: subprocess.run(["squeue", "-h", "-j", job], env=slurm, capture_output=True,
+                                                                 text=True).stdout.strip() == "", 60)
+    assert main(again) == 0
+
+
 @pytest.mark.engine
 @pytest.mark.two_ranks
 def test_a_submitted_run_is_stopped_at_a_checkpoint_requeued_and_resumed(slurm, tiny_run, copy_case, tmp_path,
