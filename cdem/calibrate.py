@@ -41,6 +41,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
+import tomli_w
 
 from cdem import __version__
 from cdem.calibration_files import calibrated_case, calibration_report, micro_parameters
@@ -313,6 +314,14 @@ def _round(v: float) -> float:
     return float(f"{v:.4g}")
 
 
+def _shell_item(key: str, value: Any) -> str:
+    """``KEY=VALUE`` as ``--set`` reads it back: the value as one TOML value, the item quoted for the shell."""
+    import shlex  # noqa: PLC0415
+
+    toml_value = tomli_w.dumps({"v": value}).split("=", 1)[1].strip()
+    return shlex.quote(f"{key}={toml_value}")
+
+
 @dataclass
 class Calibration:
     case_file: str
@@ -358,6 +367,9 @@ class Calibration:
         for k in self.starts:
             if k not in fitted_keys:
                 raise CdemError(f"--start {k}: only fitted parameters start elsewhere ({', '.join(sorted(fitted_keys))})")
+            if k in self.fixed_values:
+                raise CdemError(f"--start {k} and --set {k}: a key is either fixed (--set) or fitted from a start "
+                                "value (--start), not both")
         for k, v in {**self.starts, **self.fixed_values}.items():
             set_dotted(data, k, v)
         fixed = self.fixed_values
@@ -431,8 +443,9 @@ class Calibration:
     def _command(self) -> str:
         """The command line that repeats this calibration."""
         return (f"cdem calibrate {self.case_file} --targets " + ",".join(f"{k}={v:g}" for k, v in self.targets.items())
-                + "".join(f" --set {k}={v}" for k, v in self.fixed_values.items()) + f" --rve {self.rve} --ft-test {self.ft_test}"
-                + "".join(f" --start {k}={v}" for k, v in self.starts.items())
+                + "".join(f" --set {_shell_item(k, v)}" for k, v in self.fixed_values.items())
+                + f" --rve {self.rve} --ft-test {self.ft_test}"
+                + "".join(f" --start {_shell_item(k, v)}" for k, v in self.starts.items())
                 + (f" --strain-rate {self.strain_rate:g}" if self.strain_rate is not None else "")
                 + (" --weights " + ",".join(f"{k}={v:g}" for k, v in self.weights.items()) if self.weights else "")
                 + f" --tolerance {self.tolerance} --max-iterations {self.max_iterations}")

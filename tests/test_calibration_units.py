@@ -273,3 +273,32 @@ def test_shape_targets_alone_are_refused_and_weights_are_checked():
         parse_weights("strain=1")
     with pytest.raises(CdemError, match="eps_c80 must lie in"):
         parse_targets("eps_c80=0.2")
+
+
+def test_the_recorded_command_reads_back_the_same_set_and_start_values():
+    """A record's `command` quotes each --set/--start as one TOML value for the shell: run again, it gives
+    the same fixed and start values (a string with a space or a bare word included)."""
+    import shlex
+
+    from cdem.calibrate import Calibration
+    from cdem.sweep import parse_fixed
+
+    cal = object.__new__(Calibration)
+    cal.case_file, cal.targets, cal.rve, cal.ft_test = "c.toml", {"E": 3e10}, "auto", "direct"
+    cal.fixed_values = {"bonds.moment_factor": 0, "bonds.model": "hentz", "meta.name": "a b,c"}
+    cal.starts = {"bonds.cohesion": 2.5e7}
+    cal.strain_rate, cal.weights, cal.tolerance, cal.max_iterations = None, {}, 0.02, 8
+    argv = shlex.split(cal._command())
+    sets = [argv[i + 1] for i, a in enumerate(argv) if a == "--set"]
+    starts = [argv[i + 1] for i, a in enumerate(argv) if a == "--start"]
+    assert parse_fixed(sets, "--set") == cal.fixed_values
+    assert parse_fixed(starts, "--start") == cal.starts
+
+
+def test_a_key_both_fixed_and_started_is_refused_before_anything_runs(tmp_path, capsys):
+    from cdem.cli import main
+
+    out = tmp_path / "cal"
+    assert main(["calibrate", str(CASES / "ucs_small.toml"), "--targets", "E=30e9,nu=0.2,fc=30e6,ft=3e6",
+                 "--set", "bonds.cohesion=1e7", "--start", "bonds.cohesion=2e7", "--out", str(out)]) == 1
+    assert "--start bonds.cohesion and --set bonds.cohesion" in capsys.readouterr().err and not out.exists()
