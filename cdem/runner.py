@@ -23,6 +23,9 @@ Run folder layout::
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 import time
 import tomllib
 from dataclasses import dataclass
@@ -46,7 +49,7 @@ from cdem.paths import RunPaths
 from cdem.postproc.broken import read_broken_bonds
 from cdem.postproc.summary import prepeak_kinetic_ratio
 from cdem.records import LoadingHistory, Provenance, RunFacts
-from cdem.report import build_summary, make_report
+from cdem.report import build_summary
 from cdem.running import checkpoint
 from cdem.running.engine import Lammps, mpi_any, preload_mpi
 from cdem.running.loading_loop import (
@@ -57,6 +60,9 @@ from cdem.running.loading_loop import (
 )
 from cdem.running.rank_io import RankIO
 from cdem.running.specimen_stage import SpecimenStage
+
+
+REPORT_REFRESH_TIMEOUT_S = 3600  # s: a stale report's rewrite at the end of a run (the thesis beam's takes minutes)
 
 
 @dataclass
@@ -217,11 +223,17 @@ class Runner:
         it for the finished run (rank 0; a report that cannot be made is a warning, the run stands)."""
         if self.rank != 0 or not self.paths.report.exists():
             return
+        # in a child: the report's libraries (VTK, matplotlib) stay out of the engine's process
+        env = {k: v for k, v in os.environ.items() if not k.startswith(("PMI_", "HYDRA_", "MPIR_", "OMPI_"))}
         try:
-            make_report(self.out)
-        except CdemError as exc:
+            res = subprocess.run([sys.executable, "-m", "cdem.cli", "report", str(self.out)], capture_output=True,
+                                 text=True, timeout=REPORT_REFRESH_TIMEOUT_S, env=env)
+            ok, why = res.returncode == 0, (res.stderr.strip().splitlines() or [f"exit code {res.returncode}"])[-1]
+        except subprocess.TimeoutExpired:
+            ok, why = False, f"it took more than {REPORT_REFRESH_TIMEOUT_S} s"
+        if not ok:
             self.io.say(f"warning: {self.paths.report} was written while the run went on and could not be rewritten "
-                        f"({str(exc).splitlines()[0]}); run `cdem report {self.out}`")
+                        f"({why}); run `cdem report {self.out}`")
             return
         self.io.say(f"report: {self.paths.report} (written while the run went on) rewritten for the finished run")
 
@@ -254,7 +266,9 @@ class Runner:
                               f"`cdem run {self.case_file} --out {self.out} --resume` continues {since}")
 
     def _summary(self, spec, spec_report: dict, history: LoadingHistory, t_pack: float, t_load: float, t_start: float) -> dict:
-        """summary.json of the finished run (``cdem.report.build_summary``, as ``cdem report`` writes it)."""
+        """summary.json of the finished run (``cdem.report.build_summary``, as ``cdem report`` writes it: from the
+        history's rows as history.csv holds them, so that a report made later gives the same numbers)."""
+        history.rows = [LoadingLoop.as_written(row) for row in history.rows]
         history.broken = read_broken_bonds(self.paths.broken_bonds, self.out)
         provenance = Provenance(
             specimen_hash=specimen_hash(self.case),

@@ -294,15 +294,15 @@ TIMING_KEYS = ("wall_time_s", "packing_wall_time_s", "loading_wall_time_s")
 
 def _same_run(folder: Path, reference) -> None:
     """``folder`` holds the same run as ``reference`` (a RunResult): history and break records byte for
-    byte, the run's summary equal but for wall times (the reference's summary as the run returned it:
-    `cdem report` rewrites its summary.json from the 10-digit history)."""
+    byte, the run's summary equal but for wall times (the reference's summary as the run returned it; where a
+    report was written into ``folder`` its summary.json also holds the analyses' keys, beside the same numbers)."""
     for name in ("history.csv", "broken_bonds.dump"):
         assert (folder / name).read_bytes() == (reference.out / name).read_bytes(), name
     a = json.loads((folder / "summary.json").read_text())
     write_json(folder / "reference_summary.tmp", reference.summary)  # as the run wrote it
     b = json.loads((folder / "reference_summary.tmp").read_text())
     (folder / "reference_summary.tmp").unlink()
-    assert {k: v for k, v in a.items() if k not in TIMING_KEYS} == {k: v for k, v in b.items() if k not in TIMING_KEYS}
+    assert {k: v for k, v in a.items() if k in b and k not in TIMING_KEYS} == {k: v for k, v in b.items() if k not in TIMING_KEYS}
 
 
 def _wait_for(predicate, proc, what: str, limit: float = 300.0) -> None:

@@ -308,6 +308,11 @@ class LoadingLoop:
             self.bar.set_postfix_str(self.measure.postfix(rows[-1], peak))
 
     # ---- files --------------------------------------------------------------------------------
+    @staticmethod
+    def as_written(row: dict) -> dict:
+        """The row as history.csv holds it (floats to 10 significant digits), as the report reads it back."""
+        return {k: float(f"{v:.10g}") if isinstance(v, float) else v for k, v in row.items()}
+
     def _history_line(self, row: dict) -> str:
         return ",".join(f"{row[c]:.10g}" if isinstance(row[c], float) else str(row[c]) for c in self.columns) + "\n"
 
