@@ -30,6 +30,7 @@ from cdem.generator.case import Case
 from cdem.labtests import lab_test
 from cdem.labtests import load_case as _load_case
 from cdem.paths import RunPaths
+from cdem.postproc.checks import check_summary
 from cdem.postproc.dumps import Frame
 from cdem.postproc.run_folder import RunFolder
 from cdem.report import make_report
@@ -79,7 +80,8 @@ class Run:
     def summary(self) -> dict[str, Any]:
         """summary.json (every number of the report), read through ``cdem.bounded`` (a regular file of the
         folder's own, of at most ``LIMITS['json']`` bytes, standard JSON)."""
-        return read_json(RunPaths(self.path).summary, self.path)
+        path = RunPaths(self.path).summary
+        return check_summary(read_json(path, self.path), path)
 
     @property
     def history(self) -> pd.DataFrame:

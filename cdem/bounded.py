@@ -213,6 +213,13 @@ def read_tail(path: str | os.PathLike, root: str | os.PathLike | None = None, nb
         return fh.read(nbytes).decode("utf-8", errors="replace")
 
 
+def _finite_float(token: str) -> float:
+    value = float(token)
+    if not math.isfinite(value):
+        raise ValueError(f"{token[:40]} overflows a float")
+    return value
+
+
 def _no_constant(token: str) -> float:
     raise ValueError(f"{token} is not a JSON number (cdem writes a non-finite value as null)")
 
@@ -222,7 +229,7 @@ def read_json(path: str | os.PathLike, root: str | os.PathLike | None = None, ki
     """A JSON file (an object when ``obj``); NaN and Infinity, which standard JSON lacks, are refused."""
     text = read_text(path, kind, root)
     try:
-        data = json.loads(text, parse_constant=_no_constant)
+        data = json.loads(text, parse_constant=_no_constant, parse_float=_finite_float)
     except json.JSONDecodeError as exc:
         raise RunFolderError(f"{path}: corrupt JSON ({exc.msg}; line {exc.lineno}, column {exc.colno})") from None
     except ValueError as exc:

@@ -364,6 +364,15 @@ class Calibration:
         self.fixed_values = parse_fixed(self.fixed or [], "--set")
         self.starts = parse_fixed(self.start_values or [], "--start")
         fitted_keys = set(micro_parameters(data)) - {"bonds.model"}
+        # what the fit moves: the bond's modulus, kn/ks, cohesion and strength (the contacts' scale with them,
+        # their ratios as set), and G_b where G_F is a target
+        moved = {"bonds.young_modulus", "bonds.stiffness_ratio", "bonds.cohesion", "bonds.tensile_strength",
+                 *(["bonds.fracture_energy"] if "GF" in self.targets else [])}
+        for k in self.fixed_values:
+            if k in moved:
+                raise CdemError(f"--set {k}: the calibration fits this parameter, so it cannot be held fixed "
+                                f"(fitted: {', '.join(sorted(moved))}); give --start {k}=VALUE to start it "
+                                "there instead")
         for k in self.starts:
             if k not in fitted_keys:
                 raise CdemError(f"--start {k}: only fitted parameters start elsewhere ({', '.join(sorted(fitted_keys))})")

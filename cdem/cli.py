@@ -275,9 +275,10 @@ def main(argv: list[str] | None = None) -> int:
     except (MemoryError, ImportError) as exc:
         if not is_out_of_memory(exc):
             raise
-        print(f"error: cdem {args.command} ran out of memory ({str(exc) or type(exc).__name__}){address_space_note()}; "
-              f"the report of a 3,500-particle cylinder needs about {REPORT_ADDRESS_SPACE_GIB} GiB of it: run it where "
-              "the limit is higher (a compute node), or raise it", file=sys.stderr)
+        hint = (f"; the report of a 3,500-particle cylinder needs about {REPORT_ADDRESS_SPACE_GIB} GiB of it: run it "
+                "where the limit is higher (a compute node), or raise it" if args.command in ("report", "vtk") else "")
+        print(f"error: cdem {args.command} ran out of memory ({str(exc) or type(exc).__name__}){address_space_note()}"
+              f"{hint}", file=sys.stderr)
         return 1
 
 

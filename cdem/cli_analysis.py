@@ -45,7 +45,9 @@ def _sphere(args) -> int:
     centre = floats(args.centre, 3, "centre")
     if not 0 < args.radius < 100:
         raise CdemError(f"--radius: must be > 0 and < 100 m, got {args.radius}")
-    name = safe_name(args.name or "cli", "--name")
+    name = safe_name("cli" if args.name is None else args.name, "--name")
+    if len(name) > 32:  # a case's sphere names follow the same rule (generator.sections.MeasurementSphere)
+        raise CdemError(f"--name: {name!r} is {len(name)} characters; a sphere's name may have 32 at most")
     run = RunFolder(args.folder)
     out = Path(args.out) if args.out else RunPaths(Path(args.folder)).analysis(f"sphere_{name}")
     res = sphere_analysis(run, [Sphere(tuple(centre), args.radius, name)], out)[name]
@@ -169,7 +171,7 @@ def add_commands(sub) -> None:
     sp.add_argument("folder", help=FOLDER_HELP)
     sp.add_argument("--centre", "--center", dest="centre", required=True, help="x,y,z in m (the case file's `centre`)")
     sp.add_argument("--radius", type=float, required=True, help="m")
-    sp.add_argument("--name", default="", help="name in the output files (default 'cli')")
+    sp.add_argument("--name", default=None, help="name in the output files, at most 32 characters (default 'cli')")
     sp.add_argument("--out", help=_out_help("analysis/sphere_<name>/"))
     sp.set_defaults(func=_sphere)
     vt = sub.add_parser("vtk", help="VTK series (.vtp + .pvd) of a run folder, a ParaView state script to open "

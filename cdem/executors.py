@@ -17,15 +17,18 @@ executor decides only where that process starts. The choices (``--scheduler``):
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import ipaddress
 import re
 import shlex
 import shutil
+import threading
 import time
 from collections.abc import Iterator
 from concurrent.futures import Executor, ThreadPoolExecutor
 
+from cdem.bounded import first_line
 from cdem.errors import CdemError
 
 LOCAL = "local"
@@ -34,6 +37,8 @@ SCHEDULERS = (*NAMED, "tcp://HOST:PORT")
 ADDRESS_FORM = ("SCHEME://HOST:PORT (SCHEME tcp, tls, ws, wss or ucx; HOST a name, an IPv4 or an [IPv6] address; "
                 "PORT 1 to 65535)")
 WORKER_WAIT_S = 600  # --scheduler slurm/pbs: how long to wait for the first worker before giving up
+SUBMIT_TIMEOUT_S = 120  # --scheduler slurm/pbs: how long one batch submission (sbatch, qsub) may take
+CONNECT_TIMEOUT_S = 30  # --scheduler ADDRESS: how long connecting to a Dask scheduler may take (+15 s)
 _ADDRESS = re.compile(r"(?:tcp|tls|ws|wss|ucx)://"  # SCHEME://, then HOST: [IPv6] or a name / IPv4
                       r"(\[[0-9A-Fa-f:.]{2,45}\]|[A-Za-z0-9](?:[A-Za-z0-9.-]{0,252}[A-Za-z0-9])?):([0-9]{1,5})")
 
@@ -85,11 +90,28 @@ def executor(scheduler: str, jobs: int, ranks: int = 1) -> Iterator[Executor]:
             client = stack.enter_context(Client(cluster))
             _wait_for_a_worker(scheduler, client, jobs, failures)
         else:
-            try:
-                client = stack.enter_context(Client(scheduler, timeout="30s"))
-            except (OSError, ValueError, TypeError, ImportError) as exc:
-                raise CdemError(f"--scheduler {scheduler}: no Dask scheduler answers there ({exc})") from None
+            client = stack.enter_context(_connect(Client, scheduler))
         yield client.get_executor(pure=False)
+
+
+def _connect(client_cls, address: str):
+    """A client of the Dask scheduler at ``address``, given up after CONNECT_TIMEOUT_S: the connection is
+    made in a daemon thread, because a listener that is not Dask's may accept and then never answer."""
+    result: dict = {}
+
+    def connect() -> None:
+        try:
+            result["client"] = client_cls(address, timeout=f"{CONNECT_TIMEOUT_S}s")
+        except BaseException as exc:  # noqa: BLE001  (any failure is the same answer: no Dask scheduler there)
+            result["error"] = exc
+
+    thread = threading.Thread(target=connect, daemon=True)
+    thread.start()
+    thread.join(CONNECT_TIMEOUT_S + 15)
+    if "client" in result:
+        return result["client"]
+    why = (first_line(result["error"]) if "error" in result else f"no answer within {CONNECT_TIMEOUT_S + 15} s")
+    raise CdemError(f"--scheduler {address}: no Dask scheduler answers there ({why})")
 
 
 def _wait_for_a_worker(kind: str, client, jobs: int, failures: list[str]) -> None:
@@ -135,8 +157,12 @@ def _jobqueue_cluster(kind: str, ranks: int, failures: list[str]):
             async def submit():
                 async with self.lock:
                     if self.status == Status.created:
-                        try:
-                            await self.start()  # the batch submission (sbatch / qsub)
+                        try:  # the batch submission (sbatch / qsub), bounded
+                            await asyncio.wait_for(self.start(), SUBMIT_TIMEOUT_S)
+                        except asyncio.TimeoutError:
+                            failures.append(f"{command[0] if command else 'the submission'} gave no answer within "
+                                            f"SUBMIT_TIMEOUT_S = {SUBMIT_TIMEOUT_S} s")
+                            self.status = Status.failed
                         except Exception as exc:  # reported by the executor, which stops the study
                             failures.append(_reason(exc))
                             self.status = Status.failed  # what the cluster's close expects of it
@@ -147,7 +173,8 @@ def _jobqueue_cluster(kind: str, ranks: int, failures: list[str]):
     try:
         return cls(cores=ranks, processes=1, job_cls=RecordedJob)
     except ValueError as exc:  # e.g. no memory given in the configuration
-        raise CdemError(f"--scheduler {kind}: {exc} (set it in ~/.config/dask/jobqueue.yaml, section "
+        reason = " ".join(str(exc).split())
+        raise CdemError(f"--scheduler {kind}: {reason} (set it in ~/.config/dask/jobqueue.yaml, section "
                         f"jobqueue.{kind})") from None
 
 

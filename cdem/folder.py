@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import fcntl
 import fnmatch
+import stat
 import os
 import shutil
 from pathlib import Path
@@ -160,9 +161,10 @@ class FolderLock:
         self._fh = None
 
     def acquire(self) -> bool:
-        """Take the lock; False when another process holds it."""
+        """Take the lock; False when another process holds it. A ``.lock`` that is a link, a folder, a pipe
+        or another non-file is refused (``RunFolderError``): it is never opened, so never written through."""
         self.folder.mkdir(parents=True, exist_ok=True)
-        fh = open(self.folder / LOCK_NAME, "a+")
+        fh = _open_lock(self.folder / LOCK_NAME)
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
@@ -182,12 +184,28 @@ class FolderLock:
             self._fh = None
 
 
+def _open_lock(path: Path):
+    """The lock file opened for appending: created where missing, never followed through a link, refused
+    unless it is a regular file."""
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_APPEND | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC, 0o644)
+    except OSError as exc:
+        what = "a link" if path.is_symlink() else "a folder" if path.is_dir() else exc.strerror
+        raise RunFolderError(f"{path}: is {what}; cdem's lock must be a regular file of the run folder's own "
+                             "(remove it)") from None
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise RunFolderError(f"{path}: is not a regular file (a pipe or device); cdem's lock must be a regular "
+                             "file of the run folder's own (remove it)")
+    return os.fdopen(fd, "a+")
+
+
 def in_use(folder: Path) -> bool:
     """True while a process holds the folder's lock (a run is going on in it)."""
     path = folder / LOCK_NAME
-    if not path.exists():
+    if not path.exists() and not path.is_symlink():
         return False
-    with open(path, "a+") as fh:
+    with _open_lock(path) as fh:
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:

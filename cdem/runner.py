@@ -137,7 +137,13 @@ class Runner:
         if mpi_any(problem is not None):
             raise problem or RunFolderError(f"{self.out}: refused on another rank")
         self.lock = run_folder.FolderLock(self.out)
-        locked = self.lock.acquire() if self.rank == 0 else True
+        bad_lock = None
+        try:
+            locked = self.lock.acquire() if self.rank == 0 else True
+        except RunFolderError as exc:  # a .lock that is not a plain file: every rank stops with it
+            bad_lock, locked = exc, True
+        if mpi_any(bad_lock is not None):
+            raise bad_lock or RunFolderError(f"{self.out}: its {run_folder.LOCK_NAME} is refused on rank 0")
         if mpi_any(not locked):
             raise RunFolderError(f"{self.out}: another cdem run is using this folder (it holds {self.out / run_folder.LOCK_NAME}); "
                                  "wait for it to end or choose another --out")

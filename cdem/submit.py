@@ -27,6 +27,7 @@ import os
 import re
 import shlex
 import shutil
+import stat
 import subprocess
 import sys
 import time
@@ -46,14 +47,15 @@ TIME_FORMS = ("MM, HH:MM (hours:minutes here), HH:MM:SS, D-HH, D-HH:MM or D-HH:M
 SBATCH_TIMEOUT_S = 120  # how long `sbatch` may take to answer before the submission counts as failed
 _NAME = re.compile(r"[A-Za-z0-9._-]{1,64}")
 _TIME = re.compile(r"(?:([0-9]{1,3})-)?([0-9]{1,6})(?::([0-9]{1,2}))?(?::([0-9]{1,2}))?")
-_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
+_CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029]")  # C0, DEL, C1 (CSI, NEL ...), line/paragraph separators
+MIN_MINUTES = 5  # --time: the run is asked to stop margin_seconds() (at least 60 s) before the limit
 _JOB_ID = re.compile(r"([0-9]+)(?:;[^\s;]+)?")  # sbatch --parsable: JOBID[;CLUSTER]
 MAX_NODES, MAX_TASKS_PER_NODE = 4096, 1024  # --nodes, --tasks-per-node
 
 
 def parse_time(text: str) -> int:
     """A wall-time limit in minutes from ``MM``, ``HH:MM`` (hours, minutes: not Slurm's MM:SS),
-    ``HH:MM:SS``, ``D-HH``, ``D-HH:MM`` or ``D-HH:MM:SS``; seconds round up to a minute; 1 minute to
+    ``HH:MM:SS``, ``D-HH``, ``D-HH:MM`` or ``D-HH:MM:SS``; seconds round up to a minute; MIN_MINUTES to
     365 days."""
     m = _TIME.fullmatch(text)
     if not m:
@@ -65,8 +67,9 @@ def parse_time(text: str) -> int:
         minutes = a
     else:  # [D-]HH[:MM[:SS]]
         minutes = (days or 0) * 1440 + a * 60 + (b or 0) + (1 if c else 0)
-    if not 1 <= minutes <= 365 * 1440:
-        raise CdemError(f"--time {text!r}: expected 1 minute to 365 days")
+    if not MIN_MINUTES <= minutes <= 365 * 1440:
+        raise CdemError(f"--time {text!r}: expected {MIN_MINUTES} minutes to 365 days (the run is asked to stop at a "
+                        "checkpoint at least 60 s before the limit, which a shorter job would not leave room for)")
     return minutes
 
 
@@ -88,7 +91,7 @@ def check_printable(flag: str, text: str) -> str:
     bad = _CONTROL.search(text)
     if bad:
         raise CdemError(f"{flag} {text!r}: holds the control character U+{ord(bad.group()):04X}; paths and names "
-                        "in the batch script may hold none (U+0000 to U+001F, U+007F)")
+                        "in the batch script may hold none (U+0000 to U+001F, U+007F to U+009F, U+2028, U+2029)")
     try:
         text.encode("utf-8")
     except UnicodeEncodeError:
@@ -262,11 +265,18 @@ def record_job(out: Path, job_id: str) -> None:
 
 def is_own_script(path: Path) -> bool:
     """True for a file that ``cdem submit`` wrote (``MARKER`` among its first lines)."""
-    try:
-        with open(path, "rb") as fh:
-            head = fh.read(4096).decode("utf-8", errors="replace")
+    try:  # a regular file only: a pipe opened here would block
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
     except OSError:
         return False
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            return False
+        head = os.read(fd, 4096).decode("utf-8", errors="replace")
+    except OSError:
+        return False
+    finally:
+        os.close(fd)
     return MARKER in head.splitlines()[:5]
 
 
@@ -285,6 +295,8 @@ def script_path(job: BatchJob, path: str | Path | None = None) -> Path:
     if real != default.resolve() and out in real.parents:
         raise CdemError(f"--script {path}: inside the run folder the script must be {default} (cdem run counts "
                         "no other file there as its own); leave --script out or choose a path outside the folder")
+    if path.is_dir():
+        raise CdemError(f"--script {path}: is a folder; give the path of the script file to write")
     if (path.exists() or path.is_symlink()) and not is_own_script(path):  # a dangling link is not cdem's either
         raise CdemError(f"--script {path}: exists and was not written by cdem submit (no {MARKER[:20]!r}... line); "
                         "cdem overwrites only its own scripts: choose another --script or move the file")

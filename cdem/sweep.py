@@ -149,6 +149,9 @@ def grid_variants(case_file: str | Path, grid: dict[str, list[Any]], out: Path, 
     from cdem.calibration_record import case_record  # noqa: PLC0415  (calibration_record imports sweep)
 
     check_grid_size(grid, one_at_a_time, max_runs)
+    if "meta.name" in grid:
+        raise CdemError("--set meta.name: a sweep names its variants itself (the case's name and a number, "
+                        "NAME_000, NAME_001, ...); set the case's meta.name in the case file")
     base = resolved_case_data(case_file)
     found = case_record(case_file, base)  # a bad record: refused (RecordError) before any variant is built
     if found is not None:  # the variants' case files lie elsewhere
@@ -171,14 +174,32 @@ def grid_variants(case_file: str | Path, grid: dict[str, list[Any]], out: Path, 
 
 
 def write_and_validate(variants: list[Variant], header: str = "") -> dict[str, str]:
-    """Write every variant's case file and validate it (CaseError names the file and key); returns
-    the specimen hash of each variant."""
-    hashes = {}
+    """Validate every variant (CaseError names its file and key), then write their case files; returns the
+    specimen hash of each variant. Nothing is written unless all are valid, and a file of a variant's
+    name that a cdem study did not write (no ``(cdem `` or ``cdem sweep`` in its first line) is never
+    overwritten."""
+    from cdem.labtests import parse_case  # noqa: PLC0415
+
+    hashes = {v.name: specimen_hash(parse_case(copy.deepcopy(v.data), str(v.case_file))) for v in variants}
+    for v in variants:
+        if (v.case_file.exists() or v.case_file.is_symlink()) and not _study_file(v.case_file):
+            raise CdemError(f"{v.case_file}: exists and was not written by a cdem study; cdem overwrites only its "
+                            "own variant files: choose another --out or move the file")
     for v in variants:
         v.folder.parent.mkdir(parents=True, exist_ok=True)
         write_text(v.case_file, header + tomli_w.dumps(v.data))
-        hashes[v.name] = specimen_hash(load_case(v.case_file))
     return hashes
+
+
+def _study_file(path: Path) -> bool:
+    """True for a variant file a cdem study wrote (its first line says so), read without following a link."""
+    if path.is_symlink() or not path.is_file():
+        return False
+    try:
+        first = read_text(path, "case").split("\n", 1)[0]
+    except CdemError:
+        return False
+    return first.startswith("# ") and ("(cdem " in first or "cdem sweep" in first)
 
 
 def cores() -> int:
@@ -205,7 +226,8 @@ def _run_one(case_file: Path, out: Path, ranks: int, extra: list[str]) -> tuple[
 
 
 def run_variants(variants: list[Variant], jobs: int | None = None, ranks: int = 1, progress: bool = True,
-                 desc: str = "runs", header: str = "", scheduler: str = LOCAL) -> list[dict[str, Any]]:
+                 desc: str = "runs", header: str = "# a case of a study (cdem study)\n",
+                 scheduler: str = LOCAL) -> list[dict[str, Any]]:
     """Run every variant (validated first); returns one record per variant, in order, with its
     ``status`` ("complete" or "failed"), ``summary`` (None when failed) and ``error`` (the tail of the
     run's output). ``jobs`` runs go at once (default: cores // ranks) on ``scheduler`` (see

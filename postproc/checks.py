@@ -19,6 +19,8 @@ from cdem.errors import RunFolderError
 ATOM_COLUMNS = ("id", "type", "radius", "x", "y", "z")  # what every analysis of a frame reads
 STRESS_COLUMNS = tuple(f"c_stress[{k}]" for k in range(1, 7))  # the measurement spheres' too
 MIN_HISTORY_ROWS = 2
+MAX_STRAIN = 1.0  # |strain| of a history column: a concrete test ends three orders of magnitude below it
+MAX_COORDINATE_M = 1000.0  # |x|, |y|, |z| of a particle: a specimen is at most a few metres
 
 
 def check_history(raw: pd.DataFrame, path: Path) -> pd.DataFrame:
@@ -50,6 +52,12 @@ def check_history(raw: pd.DataFrame, path: Path) -> pd.DataFrame:
     frac = np.flatnonzero((step != np.round(step)) | (step < 0))
     if len(frac):
         raise RunFolderError(f"{path}: line {int(frac[0]) + 2}: step {step[frac[0]]:g} is not a whole number >= 0")
+    for col in [c for c in numeric.columns if c.endswith("strain")]:  # platen, gauge, lateral: dimensionless
+        v = numeric[col].to_numpy(dtype=float)
+        big = np.flatnonzero(np.abs(v) > MAX_STRAIN)
+        if len(big):
+            raise RunFolderError(f"{path}: line {int(big[0]) + 2}, column {col}: {v[big[0]]:g} is no strain (|strain| "
+                                 f"<= {MAX_STRAIN:g}); are the columns swapped or the header another file's?")
     return numeric
 
 
@@ -63,11 +71,27 @@ def require_columns(df: pd.DataFrame, cols, path: Path, what: str) -> None:
 def check_atom_frame(df: pd.DataFrame, path: Path) -> pd.DataFrame:
     """An atom frame of a run folder: the columns every analysis reads, radii positive."""
     require_columns(df, ATOM_COLUMNS, path, "the frame")
+    xyz = df[["x", "y", "z"]].to_numpy(dtype=float)
+    far = np.flatnonzero((np.abs(xyz) > MAX_COORDINATE_M).any(axis=1))
+    if len(far):
+        i = int(far[0])
+        raise RunFolderError(f"{path}: atom {int(df['id'].iat[i])} lies at ({', '.join(f'{v:g}' for v in xyz[i])}) m, "
+                             f"beyond {MAX_COORDINATE_M:g} m of the origin: no specimen's particle")
     bad = np.flatnonzero(df["radius"].to_numpy() <= 0)
     if len(bad):
         raise RunFolderError(f"{path}: atom {int(df['id'].iat[int(bad[0])])} has radius {df['radius'].iat[int(bad[0])]:g}; "
                              "radii must be positive")
     return df
+
+
+def check_steps(steps: np.ndarray, last: int, path: Path, what: str) -> None:
+    """Every step of ``steps`` lies within the loading, 0 to ``last`` (the history's last step and one
+    chunk more: a run killed in a chunk has written its breaks and frames, not yet its row)."""
+    steps = np.asarray(steps)
+    bad = np.flatnonzero((steps < 0) | (steps > last))
+    if len(bad):
+        raise RunFolderError(f"{path}: the {what} at step {steps[bad[0]]:g} lies outside the loading (steps 0 to "
+                             f"{last}, history.csv)")
 
 
 def check_known_atoms(pairs: np.ndarray, ids: np.ndarray, path: Path, what: str, steps: np.ndarray | None = None) -> None:
@@ -93,7 +117,12 @@ def check_known_atoms(pairs: np.ndarray, ids: np.ndarray, path: Path, what: str,
 SUMMARY_TYPES = {"timestep_s": "positive", "wall_time_s": "nonnegative", "n_bearing_bonds": "count",
                  "packing_wall_time_s": "nonnegative", "loading_wall_time_s": "nonnegative",
                  "stop_reason": str, "specimen_hash": str, "specimen_fingerprint": str, "toolkit_version": str,
-                 "stress_rate_control": dict, "cmod_control": dict}
+                 "stress_rate_control": dict, "cmod_control": dict,
+                 # the headline figures the Python API hands out (``cdem.open_run(...).summary``)
+                 **dict.fromkeys(("peak_stress_Pa", "strain_at_peak", "secant_modulus_Pa", "poisson_ratio",
+                                  "peak_force_N", "displacement_at_peak_m"), "finite"),
+                 **dict.fromkeys(("n_particles", "n_bonds", "n_broken_at_peak", "n_broken_end", "steps", "ranks"),
+                                 "count")}
 
 
 def check_summary(data: dict, path: Path) -> dict:
@@ -106,6 +135,8 @@ def check_summary(data: dict, path: Path) -> dict:
             ok = isinstance(v, kind)
         elif kind == "count":
             ok = isinstance(v, int) and not isinstance(v, bool) and v >= 0
+        elif kind == "finite":
+            ok = finite_number(v)
         else:
             ok = finite_number(v) and (v > 0 if kind == "positive" else v >= 0)
         if not ok:

@@ -21,6 +21,7 @@ from cdem.paths import RunPaths
 from .broken import engine_modes, read_broken_bonds
 from .checks import (
     check_atom_frame,
+    check_steps,
     check_known_atoms,
     check_specimen_report,
     check_summary,
@@ -106,6 +107,13 @@ class RunFolder:
         return "step"
 
     @cached_property
+    def last_step(self) -> int:
+        """The last step a frame or a break may have: the history's last, and one chunk more (a run killed in
+        the middle of a chunk wrote its breaks and frames, not yet the chunk's row)."""
+        step = self.history["step"].to_numpy()
+        return int(step[-1] + (np.diff(step).max() if len(step) > 1 else 0))
+
+    @cached_property
     def frames(self) -> list[FrameRef]:
         """The atom frames by step (each checked as it is read: ``read_frame``)."""
         return frame_index(self.path)
@@ -125,6 +133,7 @@ class RunFolder:
         the initial frame's."""
         frame = ref.read()
         check_atom_frame(frame.data, ref.path)
+        check_steps(np.array([frame.step]), self.last_step, ref.path, "frame")
         ids = frame.data["id"].to_numpy()
         unknown = np.setdiff1d(ids, self.initial["id"].to_numpy())
         if len(unknown):
@@ -141,6 +150,8 @@ class RunFolder:
         path = RunPaths(self.path).broken_bonds
         broken = read_broken_bonds(path, self.path)
         initial = RunPaths(self.path).frame("initial")
+        if len(broken):
+            check_steps(broken["step"].to_numpy(), self.last_step, path, "bond break")
         if len(broken) and (initial.exists() or initial.is_symlink()):  # a run without frames: nothing to check against
             check_known_atoms(broken[["id1", "id2"]].to_numpy(), self.initial["id"].to_numpy(), path, "broken bond",
                               broken["step"].to_numpy())

@@ -300,5 +300,8 @@ def test_a_key_both_fixed_and_started_is_refused_before_anything_runs(tmp_path, 
 
     out = tmp_path / "cal"
     assert main(["calibrate", str(CASES / "ucs_small.toml"), "--targets", "E=30e9,nu=0.2,fc=30e6,ft=3e6",
-                 "--set", "bonds.cohesion=1e7", "--start", "bonds.cohesion=2e7", "--out", str(out)]) == 1
-    assert "--start bonds.cohesion and --set bonds.cohesion" in capsys.readouterr().err and not out.exists()
+                 "--set", "contacts.young_modulus=1e10", "--start", "contacts.young_modulus=2e10", "--out", str(out)]) == 1
+    assert "--start contacts.young_modulus and --set contacts.young_modulus" in capsys.readouterr().err
+    assert main(["calibrate", str(CASES / "ucs_small.toml"), "--targets", "E=30e9,nu=0.2,fc=30e6,ft=3e6",
+                 "--set", "bonds.cohesion=3e7", "--out", str(out)]) == 1  # a fitted parameter cannot be fixed
+    assert "--set bonds.cohesion: the calibration fits this parameter" in capsys.readouterr().err and not out.exists()

@@ -108,10 +108,15 @@ def test_cli_report_cracks_and_vtk_refuse_in_one_line(run, capsys, quick):
     (run / "dumps" / "atoms.final.dump").unlink()
     (run / "dumps" / "atoms.final.dump").symlink_to("/dev/zero")
     for argv, name in ((["report", str(run)], "history.csv"), (["cracks", str(run)], "history.csv"),
-                       (["vtk", str(run)], "atoms.final.dump")):
+                       (["vtk", str(run)], "history.csv")):  # a frame's steps are checked against the history
         assert main(argv) == 1
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith(f"error: {run}") and name in err[0], err
+    (run / "history.csv").unlink()
+    (run / "history.csv").write_bytes((SMALL_RUN / "history.csv").read_bytes())
+    assert main(["vtk", str(run)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "atoms.final.dump" in err[0], err
 
 
 def test_json_without_nan_tokens_nesting_or_a_list(run):
@@ -331,3 +336,60 @@ def test_a_case_sphere_name_follows_the_safe_name_rule():
 
 def test_every_refusal_is_a_cdem_error():
     assert issubclass(RunFolderError, CdemError)
+
+
+def _rewrite(path: Path, edit) -> None:
+    path.write_text(edit(path.read_text()))
+
+
+def test_swapped_history_columns_are_refused_by_their_strains(run):
+    """The stress and strain columns swapped (header only): a 'strain' of megapascals is no strain."""
+    def swap(text):
+        head, rest = text.split("\n", 1)
+        cols = head.split(",")
+        i, j = cols.index("stress_Pa"), cols.index("platen_strain")
+        cols[i], cols[j] = cols[j], cols[i]
+        return ",".join(cols) + "\n" + rest
+    _rewrite(run / "history.csv", swap)
+    with pytest.raises(RunFolderError, match="column platen_strain: .* is no strain"):
+        cdem.open_run(run).history
+
+
+def test_frames_and_breaks_outside_the_loading_are_refused(run):
+    peak = run / "dumps" / "atoms.peak.dump"
+    lines = peak.read_text().split("\n")
+    lines[lines.index("ITEM: TIMESTEP") + 1] = "999999"
+    peak.write_text("\n".join(lines))
+    with pytest.raises(RunFolderError, match="frame at step 999999 lies outside the loading"):
+        list(cdem.open_run(run).frames())
+    shutil.copy(SMALL_RUN / "dumps" / "atoms.peak.dump", peak)
+    dump = run / "broken_bonds.dump"
+    lines = dump.read_text().split("\n")
+    at = lines.index("ITEM: TIMESTEP") + 1
+    lines[at] = "-5"
+    dump.write_text("\n".join(lines))
+    with pytest.raises(RunFolderError, match="step -5"):
+        cdem.open_run(run).cracks
+
+
+def test_a_particle_a_long_way_off_is_refused(run):
+    final = run / "dumps" / "atoms.final.dump"
+    lines = final.read_text().split("\n")
+    at = lines.index(next(line for line in lines if line.startswith("ITEM: ATOMS"))) + 1
+    cols = lines[at].split()
+    cols[3] = "1e200"  # x (id type radius x ...)
+    lines[at] = " ".join(cols)
+    final.write_text("\n".join(lines))
+    with pytest.raises(RunFolderError, match="beyond 1000 m of the origin"):
+        list(cdem.open_run(run).frames())
+
+
+@pytest.mark.parametrize("value", ['"abc"', "true", "[1]", "1e400"])
+def test_the_api_summary_refuses_a_headline_of_the_wrong_type(run, value):
+    text = (run / "summary.json").read_text()
+    key = '"peak_stress_Pa": '
+    start = text.index(key) + len(key)
+    end = min(text.index(",", start), text.index("\n", start))
+    (run / "summary.json").write_text(text[:start] + value + text[end:])
+    with pytest.raises(RunFolderError, match="peak_stress_Pa|overflows"):
+        cdem.open_run(run).summary

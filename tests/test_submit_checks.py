@@ -120,14 +120,15 @@ def test_a_backslash_in_the_run_folder_is_refused(tmp_path, capsys):
     assert rc == 1 and "--out" in err and "backslash" in err
 
 
-@pytest.mark.parametrize("text, minutes", [("1-2:3:4", 1564), ("1-23:59:59", 2880), ("0-00:00:30", 1), ("90", 90),
-                                           ("00:59:59", 60), ("3-00", 4320)])
+@pytest.mark.parametrize("text, minutes", [("1-2:3:4", 1564), ("1-23:59:59", 2880), ("0-00:04:30", 5), ("90", 90),
+                                           ("00:59:59", 60), ("3-00", 4320), ("5", 5)])
 def test_every_slurm_form_with_a_day_part_reads(text, minutes):
     assert parse_time(text) == minutes
 
 
 @pytest.mark.parametrize("text", ["1-99", "1-24", "1-24:00", "1-2:60", "1-2:3:60", "1:2:3:4", "1-2:3:4:5", "10\n",
-                                  " 10", "10 ", "\uff11\uff10", "-5", "1-", ":30", "5:", "1:075"])
+                                  " 10", "10 ", "\uff11\uff10", "-5", "1-", ":30", "5:", "1:075",
+                                  "1", "4", "00:00:30", "0-00:00:59"])  # too short for the stop before the limit
 def test_times_slurm_would_misread_are_refused(text):
     with pytest.raises(CdemError, match="--time") as err:
         parse_time(text)
@@ -205,3 +206,12 @@ def test_sbatch_job_id_and_its_refusal(tmp_path, monkeypatch, capsys):
     _fake_sbatch(tmp_path, monkeypatch, "echo 'sbatch: error: invalid partition' >&2\necho 'second line' >&2\nexit 1")
     rc, err = _submit(capsys, "--out", str(tmp_path / "run"), "--now")
     assert rc == 1 and "sbatch: error: invalid partition; second line" in err
+
+
+@pytest.mark.parametrize("char", ["\x9b", "\x85", "\u2028", "\x7f"])
+def test_c1_controls_and_line_separators_are_refused_in_paths(tmp_path, capsys, char):
+    """A terminal reads U+009B as CSI and U+0085 as a line break; Python's splitlines breaks at U+2028."""
+    out = tmp_path / f"run{char}x"
+    rc, err = _submit(capsys, "--out", str(out))
+    assert rc == 1 and f"U+{ord(char):04X}" in err and not out.exists()
+
