@@ -300,3 +300,46 @@ def test_only_the_tail_of_an_engine_log_is_read(tmp_path):
     (tmp_path / "fifo").symlink_to("/dev/zero")
     with pytest.raises(RunFolderError, match="outside the run folder|not a regular file"):
         read_tail(tmp_path / "fifo", tmp_path)
+
+
+@pytest.mark.parametrize("kind", ["link", "folder", "fifo"])
+def test_a_lock_that_is_not_a_plain_file_is_refused_and_never_written_through(tmp_path, kind):
+    folder = tmp_path / "run"
+    folder.mkdir()
+    target = tmp_path / "precious.txt"
+    target.write_text("keep\n")
+    lock = folder / run_folder.LOCK_NAME
+    {"link": lambda: lock.symlink_to(target), "folder": lock.mkdir, "fifo": lambda: os.mkfifo(lock)}[kind]()
+    with pytest.raises(RunFolderError, match="lock must be a regular file"):
+        run_folder.FolderLock(folder).acquire()
+    with pytest.raises(RunFolderError, match="lock must be a regular file"):
+        run_folder.in_use(folder)
+    assert target.read_text() == "keep\n"
+
+
+def test_a_script_path_that_is_a_pipe_is_refused_without_blocking(tmp_path, capsys):
+    from cdem.cli import main
+
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    out = tmp_path / "run"
+    assert main(["submit", str(DATA / "ucs_tiny.toml"), "--nodes", "1", "--tasks-per-node", "2", "--time", "10",
+                 "--out", str(out), "--script", str(fifo)]) == 1
+    assert "was not written by cdem submit" in capsys.readouterr().err and not out.exists()
+
+
+def test_a_sweep_overwrites_only_the_variant_files_a_study_wrote(tmp_path, capsys):
+    from cdem.cli import main
+
+    out = tmp_path / "sweep"
+    out.mkdir()
+    mine = out / "ucs_tiny_000.toml"
+    mine.write_text("user file\n")
+    assert main(["sweep", str(DATA / "ucs_tiny.toml"), "--set", "bonds.gap=1e-4", "--out", str(out)]) == 1
+    assert "was not written by a cdem study" in capsys.readouterr().err and mine.read_text() == "user file\n"
+    # a bad value anywhere in the grid: nothing is written at all
+    fresh = tmp_path / "fresh"
+    assert main(["sweep", str(DATA / "ucs_tiny.toml"), "--set", "bonds.cohesion=1e7,2e7,abc", "--out", str(fresh)]) != 0
+    assert not fresh.exists() or not any(fresh.iterdir())
+    assert main(["sweep", str(DATA / "ucs_tiny.toml"), "--set", 'meta.name="x"', "--out", str(fresh)]) == 1
+    assert "a sweep names its variants itself" in capsys.readouterr().err

@@ -101,3 +101,47 @@ def test_slurm_gives_up_when_no_worker_comes(tmp_path, monkeypatch, capfd, jobqu
 def test_the_wait_is_stated_where_it_is_defined():
     assert executors.WORKER_WAIT_S > 0 and "WORKER_WAIT_S" in executors.__doc__
     assert "WORKER_WAIT_S" in executors.executor.__doc__
+
+
+def test_slurm_stops_when_sbatch_never_answers(tmp_path, monkeypatch, capfd, jobqueue_config):
+    _stand_ins(tmp_path, monkeypatch, "sleep 30")
+    monkeypatch.setattr(executors, "SUBMIT_TIMEOUT_S", 2)
+    message, took = _slurm_error()
+    assert "sbatch gave no answer within SUBMIT_TIMEOUT_S = 2 s" in message and took < 60 and "\n" not in message
+
+
+@pytest.mark.parametrize("reply", [b"", b"HTTP/1.0 200 OK\r\nContent-Length: 99999999999\r\n\r\n" + b"x" * 64])
+def test_a_listener_that_is_no_dask_scheduler_is_an_error_in_bounded_time(monkeypatch, reply):
+    """A port that accepts and then says nothing, or answers as a web server: one line, within the bound
+    (not a hang, and not the out-of-memory of decoding a web page as Dask's frames)."""
+    import socket
+    import threading
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(4)
+    port = server.getsockname()[1]
+    held = []
+
+    def serve():
+        while True:
+            try:
+                conn, _ = server.accept()
+            except OSError:
+                return
+            held.append(conn)
+            if reply:
+                conn.sendall(reply)
+
+    threading.Thread(target=serve, daemon=True).start()
+    monkeypatch.setattr(executors, "CONNECT_TIMEOUT_S", 1)
+    t0 = time.monotonic()
+    try:
+        with pytest.raises(CdemError) as err, executors.executor(f"tcp://127.0.0.1:{port}", 1):
+            pass
+    finally:
+        server.close()
+        for conn in held:
+            conn.close()
+    assert f"--scheduler tcp://127.0.0.1:{port}: no Dask scheduler answers there" in str(err.value)
+    assert "\n" not in str(err.value) and time.monotonic() - t0 < 30
