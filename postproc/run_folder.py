@@ -107,16 +107,24 @@ class RunFolder:
         return "step"
 
     @cached_property
-    def last_step(self) -> int:
+    def last_step(self) -> int | float:
         """The last step a frame or a break may have: the history's last, and one chunk more (a run killed in
-        the middle of a chunk wrote its breaks and frames, not yet the chunk's row)."""
+        the middle of a chunk wrote its breaks and frames, not yet the chunk's row); no bound while run.json
+        says the run is going on (it writes on while it is read)."""
+        if self._run_info.get("status") == "running":
+            return np.inf
         step = self.history["step"].to_numpy()
         return int(step[-1] + (np.diff(step).max() if len(step) > 1 else 0))
 
     @cached_property
     def frames(self) -> list[FrameRef]:
-        """The atom frames by step (each checked as it is read: ``read_frame``)."""
-        return frame_index(self.path)
+        """The atom frames by step (each checked as it is read: ``read_frame``); of a run that is going on,
+        those up to its history's last row (a frame written since belongs to rows not read)."""
+        refs = frame_index(self.path)
+        if self._run_info.get("status") == "running":
+            last = int(self.history["step"].iloc[-1])
+            refs = [r for r in refs if r.step <= last] or refs[:1]
+        return refs
 
     def frame(self, state: str) -> Frame:
         return self.read_frame(select_frames(self.frames, [state])[0])
