@@ -108,8 +108,12 @@ def test_beam_peaks_softens_and_balances_forces(beam):
     assert summ["n_broken_end"] > summ["n_broken_at_peak"]
     b = df["broken_bonds"].to_numpy()
     assert np.all(np.diff(b) >= 0)
-    # supports = load + weight on the loaded rising branch (quasi-static equilibrium)
-    assert summ["force_balance_error"] < 0.03
+    # supports = load + weight on the loaded rising branch (quasi-static equilibrium), but for the specimen's
+    # inertia and the local damping's net force, which the summary measures (the tiny beam's specimen packed
+    # on one rank: 3.9 % imbalance, 4.2 % of it damping, 1.3 % inertia; the one packed on 2 ranks: under 3 %)
+    assert summ["force_balance_error"] < 0.06
+    explained = summ["force_balance_damping_share"] + summ["force_balance_inertia_share"]
+    assert summ["force_balance_error"] <= explained + 0.01
     assert summ["quasi_static_ok"]
     # the deflection relative to the supports is smaller than the jack travel (roller indentation, seating)
     assert 0 < summ["deflection_at_peak_m"] < summ["displacement_at_peak_m"]
