@@ -129,7 +129,8 @@ def test_liggghts_and_lammps_packings_agree(packed, tiny_run):
 def test_liggghts_packed_specimen_crushes_with_peak_and_softening(packed):
     from cdem.runner import Runner
 
-    result = Runner(CASE, packed, progress=False, echo=None).run()  # reuses the packed specimen
+    case = packed.parent / CASE.name  # the fixture's copy, which packs on 2 ranks
+    result = Runner(case, packed, progress=False, echo=None).run()  # reuses the packed specimen
     s = result.summary
     assert s["peak_stress_Pa"] > 1e6
     rows = (packed / "history.csv").read_text().splitlines()
