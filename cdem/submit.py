@@ -221,6 +221,9 @@ def check_folder(out: Path, case_file: Path) -> None:
         raise CdemError(f"--out {out}: job {job_id}, which cdem submit sent for this folder, is {state} in Slurm's "
                         f"queue; submit again once it has ended, or cancel it first (`scancel {job_id}`)")
     info = run_folder.read_marker(out)
+    if info and not isinstance(info.get("status"), str):
+        raise CdemError(f"--out {out}: its run.json holds no status that cdem wrote ({info.get('status')!r}); "
+                        "choose another --out")
     if info and info.get("status") == "running":
         raise CdemError(f"--out {out}: its run.json says a run is going on (status 'running' since "
                         f"{info.get('started', '?')}, maybe on another node); submit once it has ended, or choose "
@@ -292,6 +295,8 @@ def script_path(job: BatchJob, path: str | Path | None = None) -> Path:
     case = job.case_file
     if real == case.resolve() or (path.exists() and case.exists() and os.path.samefile(path, case)):
         raise CdemError(f"--script {path}: is the case file; choose another path for the script")
+    if real == out or real in out.parents:
+        raise CdemError(f"--script {path}: is the run folder or a folder above it; give the path of the script file")
     if real != default.resolve() and out in real.parents:
         raise CdemError(f"--script {path}: inside the run folder the script must be {default} (cdem run counts "
                         "no other file there as its own); leave --script out or choose a path outside the folder")

@@ -109,21 +109,19 @@ class RunFolder:
     @cached_property
     def last_step(self) -> int | float:
         """The last step a frame or a break may have: the history's last, and one chunk more (a run killed in
-        the middle of a chunk wrote its breaks and frames, not yet the chunk's row); no bound while run.json
-        says the run is going on (it writes on while it is read)."""
-        if self._run_info.get("status") == "running":
-            return np.inf
+        the middle of a chunk wrote its breaks and frames, not yet the chunk's row)."""
         step = self.history["step"].to_numpy()
         return int(step[-1] + (np.diff(step).max() if len(step) > 1 else 0))
 
     @cached_property
     def frames(self) -> list[FrameRef]:
         """The atom frames by step (each checked as it is read: ``read_frame``); of a run that is going on,
-        those up to its history's last row (a frame written since belongs to rows not read)."""
+        the periodic frames up to its history's last row (one written since belongs to rows not read)."""
         refs = frame_index(self.path)
         if self._run_info.get("status") == "running":
             last = int(self.history["step"].iloc[-1])
-            refs = [r for r in refs if r.step <= last] or refs[:1]
+            # only the periodic frames: a labelled one (initial, peak, final) is checked as always
+            refs = [r for r in refs if r.label in ("initial", "peak", "final") or r.step <= last]
         return refs
 
     def frame(self, state: str) -> Frame:
@@ -158,6 +156,8 @@ class RunFolder:
         path = RunPaths(self.path).broken_bonds
         broken = read_broken_bonds(path, self.path)
         initial = RunPaths(self.path).frame("initial")
+        if len(broken) and self._run_info.get("status") == "running":  # breaks since the rows read: not yet theirs
+            broken = broken[broken["step"] <= int(self.history["step"].iloc[-1])].reset_index(drop=True)
         if len(broken):
             check_steps(broken["step"].to_numpy(), self.last_step, path, "bond break")
         if len(broken) and (initial.exists() or initial.is_symlink()):  # a run without frames: nothing to check against
