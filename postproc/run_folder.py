@@ -109,7 +109,10 @@ class RunFolder:
     @cached_property
     def last_step(self) -> int | float:
         """The last step a frame or a break may have: the history's last, and one chunk more (a run killed in
-        the middle of a chunk wrote its breaks and frames, not yet the chunk's row)."""
+        the middle of a chunk wrote its breaks and frames, not yet the chunk's row). No bound while run.json
+        says the run is going on: it writes its peak frame while the report reads rows written before."""
+        if self._run_info.get("status") == "running":
+            return np.inf
         step = self.history["step"].to_numpy()
         return int(step[-1] + (np.diff(step).max() if len(step) > 1 else 0))
 
