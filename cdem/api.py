@@ -136,10 +136,10 @@ def run(case: Case | str | Path, out: str | Path, ranks: int = 1, progress: bool
             case_file.write_text(case_toml(case), encoding="utf-8")
         else:
             case_file = Path(case)
-        pack_ranks = _load_case(case_file).packing.ranks
-        if ranks > 1 or (pack_ranks > 1 and not _under_mpiexec()):
+        packing = _load_case(case_file).packing
+        if ranks > 1 or (packing.ranks > 1 and not _under_mpiexec()):
             case_record(case_file)  # a bad record the case names: refused before any MPI job starts
-            rank = _run_staged(case_file, Path(out), ranks, pack_ranks, progress, resume, force, specimen_only, echo)
+            rank = _run_staged(case_file, Path(out), ranks, packing, progress, resume, force, specimen_only, echo)
         else:
             runner = Runner(case_file, out, progress=progress, echo=echo)
             runner.run(resume=resume, force=force, specimen_only=specimen_only)
@@ -150,19 +150,19 @@ def run(case: Case | str | Path, out: str | Path, ranks: int = 1, progress: bool
     return result
 
 
-def _run_staged(case_file: Path, out: Path, ranks: int, pack_ranks: int, progress: bool, resume: bool, force: bool,
+def _run_staged(case_file: Path, out: Path, ranks: int, packing, progress: bool, resume: bool, force: bool,
                 specimen_only: bool, echo: Callable[[str], Any] | None) -> int:
-    """The packing on ``pack_ranks`` (the case's packing.ranks), then the loading on ``ranks``, each as its
+    """The packing on the case's ``packing.ranks``, then the loading on ``ranks``, each as its
     own stage: in this process where it has one rank, else as ``cdem run`` under the wheel's mpiexec (a
     LIGGGHTS packing always starts here: its child runs on its own MPI). Returns this process's rank (0)."""
     if _under_mpiexec():
         raise CdemError("ranks > 1 starts its own MPI jobs: call it without mpiexec (or leave ranks at 1 under "
                         "mpiexec, with the specimen packed first)")
     flags = [f for f, on in (("--resume", resume), ("--no-progress", not progress)) if on]
-    if pack_ranks == 1 or _load_case(case_file).packing.engine == "liggghts":
+    if packing.ranks == 1 or packing.engine == "liggghts":
         Runner(case_file, out, progress=progress, echo=echo).run(resume=resume, force=force, specimen_only=True)
     else:
-        _mpiexec(case_file, out, pack_ranks, [*flags, "--specimen-only", *(["--force"] if force else [])], echo)
+        _mpiexec(case_file, out, packing.ranks, [*flags, "--specimen-only", *(["--force"] if force else [])], echo)
     if specimen_only:
         return 0
     if ranks == 1:
