@@ -131,7 +131,8 @@ def model_context(case: Case, spec: Specimen, bearing: bool = False) -> tuple[di
         "cohesive": case.bonds is not None and case.bonds.model == "cohesive",
         "bond_model": " and ".join(m for m in (case.bonds.model if case.bonds is not None else None,
                                                  "steel" if case.has_steel and case.steel_bond == "cdem" else None) if m),
-        "plugin_file": PLUGIN_FILE if own_style else "",
+        # the toolkit's plugin: its bond style, and the energy budget's powers (compute cdem/power)
+        "plugin_file": PLUGIN_FILE,
         # per-atom bond state: every bond of the most bonded particle (newton_bond off keeps both ends)
         "state_columns": int(degree) * CDEM_BOND_STATE_SIZE,
         "hybrid": hybrid,
@@ -375,7 +376,7 @@ def energy_sampling(case: Case, chunk: int) -> dict:
     """fix ave/time arguments of the energy budget's powers: every ``output.energy_every`` steps,
     averaged over the chunk."""
     every = case.output.energy_every if chunk % case.output.energy_every == 0 else 1
-    return {"every": every, "samples": chunk // every}
+    return {"every": every, "samples": chunk // every, "powers": case.output.energy_powers}
 
 
 def steel_groups(spec: Specimen) -> list[dict]:

@@ -339,6 +339,10 @@ class Output(Section):
     # steps, averaged over each history chunk. 1 = every step (exact), which costs the engine 65 %
     # more time per step on the 4,300-particle cylinder; every 10 steps costs 8 % (measured)
     energy_every: int = Field(default=10, ge=1, le=10_000, description="steps; must divide history_every")
+    # how the engine sums those powers: "plugin", the toolkit's compute cdem/power (compiled, evaluated only
+    # on the sampled steps); "formulas", the same sums written as per-atom variable formulas in the deck
+    # (readable, about 20 % of a beam's step time): the reference the plugin is tested against
+    energy_powers: Literal["plugin", "formulas"] = Field(default="plugin", description="plugin or formulas")
 
     @model_validator(mode="after")
     def _energy_every_divides_chunk(self):

@@ -1,7 +1,8 @@
-/* Registers bond style cdem and fix cdem/bond/breaks with LAMMPS' plugin loader (`plugin load`).
+/* Registers bond style cdem, fix cdem/bond/breaks and compute cdem/power with LAMMPS' plugin loader (`plugin load`).
    The registration record follows the documented plugin interface of LAMMPS' PLUGIN package. */
 
 #include "bond_cdem.h"
+#include "compute_cdem_power.h"
 #include "fix_cdem_breaks.h"
 #include "lammps.h"
 
@@ -30,6 +31,11 @@ static Bond *bond_creator(LAMMPS *lmp)
   return new BondCdem(lmp);
 }
 
+static Compute *compute_creator(LAMMPS *lmp, int narg, char **arg)
+{
+  return new ComputeCdemPower(lmp, narg, arg);
+}
+
 static Fix *fix_creator(LAMMPS *lmp, int narg, char **arg)
 {
   return new FixCdemBreaks(lmp, narg, arg);
@@ -53,5 +59,11 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "cdem/bond/breaks";
   plugin.info = "break records and energy totals of bond style cdem";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_creator;
+  (*reg)(&plugin, lmp);
+
+  plugin.style = "compute";
+  plugin.name = "cdem/power";
+  plugin.info = "the energy budget's wall, local damping and gravity powers";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &compute_creator;
   (*reg)(&plugin, lmp);
 }

@@ -21,7 +21,8 @@ per-atom vectors, and ``compute reduce sum`` adds them up. Sampled (J, W):
 
 The powers are instantaneous values at the end of each chunk; integrated over time (trapezoid rule)
 they are the dissipated energies (``cdem.postproc.energy``). The walls' work, local damping and gravity
-are summed in the engine every ``output.energy_every`` steps (``_energy.lmp.j2``).
+are summed in the engine every ``output.energy_every`` steps by the plugin's compute cdem/power
+(``_energy.lmp.j2``).
 """
 
 from __future__ import annotations

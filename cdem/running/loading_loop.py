@@ -160,10 +160,9 @@ class LoadingLoop:
         case, plan, measure = self.case, self.plan, self.measure
         earlier = float(self.resumed.state.get("loading_wall_time_s", 0.0)) if self.resumed else 0.0
         t0 = time.time() - earlier
-        if case.own_bond_style:
-            if self.io.rank == 0:
-                copy_into(self.io.out)  # compiled once per source version; the deck loads the folder's copy
-            self.io.barrier()
+        if self.io.rank == 0:
+            copy_into(self.io.out)  # compiled once per source version; the deck loads the folder's copy
+        self.io.barrier()
         log = "log.load.lammps" if self.resumed is None else "log.load.resumed.lammps"
         with working_dir(self.io.out), Lammps(log_file=log) as lmp:
             lmp.run_deck(plan.deck, self.deck_file)

@@ -128,8 +128,7 @@ def probe_folder(folder: str | Path, own: Case, chosen: float, factors: list[flo
     case = unbreakable(own, damped)
     spec = folder_specimen(folder, case)
     bound = undamped_bound(case, spec)
-    if case.bonds is not None and case.bonds.model != "bpm":
-        copy_into(folder)
+    copy_into(folder)
     with working_dir(folder):
         probes = [run_probe(case, spec, f, bound, steps) for f in sorted(factors)]
     stable = [p.factor for p in probes if p.stable]
