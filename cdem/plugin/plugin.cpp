@@ -1,9 +1,10 @@
-/* Registers bond style cdem, fix cdem/bond/breaks and compute cdem/power with LAMMPS' plugin loader (`plugin load`).
+/* Registers bond style cdem, fixes cdem/bond/breaks and cdem/mean, and compute cdem/power with LAMMPS' plugin loader (`plugin load`).
    The registration record follows the documented plugin interface of LAMMPS' PLUGIN package. */
 
 #include "bond_cdem.h"
 #include "compute_cdem_power.h"
 #include "fix_cdem_breaks.h"
+#include "fix_cdem_mean.h"
 #include "lammps.h"
 
 using namespace LAMMPS_NS;
@@ -29,6 +30,11 @@ typedef void (*lammpsplugin_regfunc)(lammpsplugin_t *, void *);
 static Bond *bond_creator(LAMMPS *lmp)
 {
   return new BondCdem(lmp);
+}
+
+static Fix *mean_creator(LAMMPS *lmp, int narg, char **arg)
+{
+  return new FixCdemMean(lmp, narg, arg);
 }
 
 static Compute *compute_creator(LAMMPS *lmp, int narg, char **arg)
@@ -59,6 +65,11 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "cdem/bond/breaks";
   plugin.info = "break records and energy totals of bond style cdem";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_creator;
+  (*reg)(&plugin, lmp);
+
+  plugin.name = "cdem/mean";
+  plugin.info = "means over time of variables, without the energy and virial on the sampled steps";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &mean_creator;
   (*reg)(&plugin, lmp);
 
   plugin.style = "compute";
