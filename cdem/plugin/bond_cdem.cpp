@@ -272,10 +272,9 @@ void BondCdem::rebuild_slot_cache()
   tagint *tag = atom->tag;
   const int nlocal = atom->nlocal;
   for (int n = 0; n < nbondlist; n++) {
-    int a = bondlist[n][0], b = bondlist[n][1];
-    if (tag[a] > tag[b]) std::swap(a, b);
-    slot_cache[2 * n] = (a < nlocal) ? find_slot(a, tag[b]) : -1;
-    slot_cache[2 * n + 1] = (b < nlocal) ? find_slot(b, tag[a]) : -1;
+    const int i = bondlist[n][0], j = bondlist[n][1];
+    slot_cache[2 * n] = (i < nlocal) ? find_slot(i, tag[j]) : -1;
+    slot_cache[2 * n + 1] = (j < nlocal) ? find_slot(j, tag[i]) : -1;
   }
   cache_lastcall = neighbor->lastcall;
 }
@@ -308,8 +307,15 @@ void BondCdem::bond_state(int n, int a, int b, bool cached, double *&ha, double 
   tagint *tag = atom->tag;
   const int nlocal = atom->nlocal;
   double **state = history();
-  const int ma = cached ? slot_cache[2 * n] : ((a < nlocal) ? find_slot(a, tag[b]) : -1);
-  const int mb = cached ? slot_cache[2 * n + 1] : ((b < nlocal) ? find_slot(b, tag[a]) : -1);
+  int ma, mb;
+  if (cached) {    // the cache follows the bond list's order of the two particles
+    const bool listed = neighbor->bondlist[n][0] == a;
+    ma = slot_cache[2 * n + (listed ? 0 : 1)];
+    mb = slot_cache[2 * n + (listed ? 1 : 0)];
+  } else {
+    ma = (a < nlocal) ? find_slot(a, tag[b]) : -1;
+    mb = (b < nlocal) ? find_slot(b, tag[a]) : -1;
+  }
   ha = (ma >= 0) ? &state[a][ma * NHIST] : nullptr;
   hb = (mb >= 0) ? &state[b][mb * NHIST] : nullptr;
   if (!ha && !hb) error->one(FLERR, "bond style cdem: no state stored for bond {}-{}", tag[a], tag[b]);
@@ -472,7 +478,6 @@ BondCdem::BondResponse BondCdem::parallel_law(const BondGeometry &g, const doubl
   r.fs_mag = std::sqrt(dot(&s[FS], &s[FS]));
   r.mb_mag = std::sqrt(dot(&s[MB], &s[MB]));
   r.mt_mag = std::fabs(s[MT]);
-  r.energy = elastic_energy(g, r.tn, r.fs_mag * r.fs_mag, r.mb_mag * r.mb_mag, r.mt_mag * r.mt_mag);
   r.mode = 0;
   if (g.advance) {
     const double s_axial = r.tn / g.area, s_bend = beta[type] * r.mb_mag * g.rbond / g.inertia;
@@ -482,6 +487,8 @@ BondCdem::BondResponse BondCdem::parallel_law(const BondGeometry &g, const doubl
     else if (t_shear + t_twist >= sf * cohesion[type] - s_axial * tan_phi[type])
       r.mode = (t_shear >= t_twist) ? SHEAR : TWISTING;
   }
+  if (r.mode || eflag_either)
+    r.energy = elastic_energy(g, r.tn, r.fs_mag * r.fs_mag, r.mb_mag * r.mb_mag, r.mt_mag * r.mt_mag);
   return r;
 }
 
@@ -524,8 +531,8 @@ BondCdem::BondResponse BondCdem::hentz_law(const BondGeometry &g, const double *
   // elastic energy without (softening 0, D_max = the elastic limit)
   if (g.advance && s[UMAX] >= hz.d_max) r.mode = TENSION;
   r.tn = hentz_force(g, s[UMAX], hz);
-  r.energy = hentz_energy(g, r.tn, r.fs_mag * r.fs_mag);
   if (g.advance && !r.mode && r.fs_mag >= sf * cohesion[type] * g.area - r.tn * tan_phi[type]) r.mode = SHEAR;
+  if (r.mode || eflag_either) r.energy = hentz_energy(g, r.tn, r.fs_mag * r.fs_mag);
   if (g.advance && g.a < atom->nlocal && s[UMAX] > umax_old)
     breaks->tally(FixCdemBreaks::E_SOFTENING,
                   hentz_dissipated(std::min(s[UMAX], hz.d_max), hz.d_el, hz.d_max, hz.fmax) -
@@ -574,8 +581,9 @@ BondCdem::BondResponse BondCdem::steel_law(const BondGeometry &g, double *s)
   r.fs_mag = std::sqrt(dot(fs, fs));
   r.mb_mag = std::sqrt(dot(mbv, mbv));
   r.mt_mag = std::fabs(s[MT]);
-  r.energy = elastic_energy(g, r.tn, r.fs_mag * r.fs_mag, r.mb_mag * r.mb_mag, r.mt_mag * r.mt_mag);
   r.mode = (g.advance && g.u >= softening[type] * s[R0]) ? TENSION : 0;    // ductile fracture
+  if (r.mode || eflag_either)
+    r.energy = elastic_energy(g, r.tn, r.fs_mag * r.fs_mag, r.mb_mag * r.mb_mag, r.mt_mag * r.mt_mag);
   return r;
 }
 
@@ -587,21 +595,23 @@ double BondCdem::critical_opening(int type, double sf) const
 
 // the cohesive bond's forces and energy from its stored (undamaged) springs and damage, without
 // advancing it: the normal force (tension damaged, compression not), the shear force's and moments'
-// share keep = 1 - D, and the elastic energy it holds (J)
-BondCdem::BondResponse BondCdem::cohesive_state(const BondGeometry &g, const double *s) const
+// share keep = 1 - D, and (detail: what a break record or the energy tally needs) the magnitudes it
+// transmits and the elastic energy it holds (J)
+BondCdem::BondResponse BondCdem::cohesive_state(const BondGeometry &g, const double *s, bool detail) const
 {
   BondResponse r;
   const double d = s[DMG];
   const double tn0 = g.kn * g.area * g.u;
   r.keep = 1.0 - d;
   r.tn = (tn0 > 0.0) ? r.keep * tn0 : tn0;
+  r.mode = 0;
+  if (!detail) return r;
   r.fs_mag = r.keep * std::sqrt(dot(&s[FS], &s[FS]));
   r.mb_mag = r.keep * std::sqrt(dot(&s[MB], &s[MB]));
   r.mt_mag = r.keep * std::fabs(s[MT]);
   const double fs2 = dot(&s[FS], &s[FS]), mb2 = dot(&s[MB], &s[MB]), mt2 = s[MT] * s[MT];
   const double tension = std::max(tn0, 0.0), compression = std::min(tn0, 0.0);
   r.energy = r.keep * elastic_energy(g, tension, fs2, mb2, mt2) + elastic_energy(g, compression, 0.0, 0.0, 0.0);
-  r.mode = 0;
   return r;
 }
 
@@ -632,7 +642,7 @@ BondCdem::BondResponse BondCdem::cohesive_law(const BondGeometry &g, double *s)
       const double psi0 = elastic_energy(g, std::max(tn0, 0.0), fs * fs, mb * mb, mt * mt);
       if (g.a < atom->nlocal) breaks->tally(FixCdemBreaks::E_SOFTENING, psi0 * (s[DMG] - d_old));
       if (x >= 1.0) {
-        BondResponse r = cohesive_state(g, s);
+        BondResponse r = cohesive_state(g, s, true);
         if (open >= slip)
           r.mode = (s_axial >= s_bend) ? TENSION : BENDING;
         else
@@ -641,7 +651,32 @@ BondCdem::BondResponse BondCdem::cohesive_law(const BondGeometry &g, double *s)
       }
     }
   }
-  return cohesive_state(g, s);
+  return cohesive_state(g, s, eflag_either);
+}
+
+// ask the memory for what bond list entry n will need: its partner's motion and forces, and both copies
+// of its state (the loop is bound by these loads, which fall on scattered particles)
+void BondCdem::prefetch(int n) const
+{
+  const int i = neighbor->bondlist[n][0], j = neighbor->bondlist[n][1];
+  __builtin_prefetch(atom->x[j]);
+  __builtin_prefetch(atom->v[j]);
+  __builtin_prefetch(atom->omega[j]);
+  __builtin_prefetch(atom->f[j], 1);
+  __builtin_prefetch(atom->torque[j], 1);
+  __builtin_prefetch(&atom->tag[j]);
+  __builtin_prefetch(&atom->radius[j]);
+  __builtin_prefetch(&atom->rmass[j]);
+  double **state = history();
+  const int mi = slot_cache[2 * n], mj = slot_cache[2 * n + 1];
+  if (mi >= 0) {
+    __builtin_prefetch(&state[i][mi * NHIST], 1);
+    __builtin_prefetch(&state[i][mi * NHIST + NHIST - 1], 1);
+  }
+  if (mj >= 0) {
+    __builtin_prefetch(&state[j][mj * NHIST], 1);
+    __builtin_prefetch(&state[j][mj * NHIST + NHIST - 1], 1);
+  }
 }
 
 void BondCdem::compute(int eflag, int vflag)
@@ -659,10 +694,14 @@ void BondCdem::compute(int eflag, int vflag)
     // the lower id is particle a: both ranks of a bond across a boundary do the same arithmetic
     int a = bondlist[n][0], b = bondlist[n][1];
     if (tag[a] > tag[b]) std::swap(a, b);
+    if (cached && n + PREFETCH_AHEAD < nbondlist) prefetch(n + PREFETCH_AHEAD);
     double *ha, *hb;
     bond_state(n, a, b, cached, ha, hb);
+    // read the copy on the particle the bond list came from: the list walks its particles in memory
+    // order, so that copy is the one the cache already holds
+    const double *src = (bondlist[n][0] == a) ? (ha ? ha : hb) : (hb ? hb : ha);
     double s[NHIST];
-    for (int k = 0; k < NHIST; k++) s[k] = ha ? ha[k] : hb[k];
+    for (int k = 0; k < NHIST; k++) s[k] = src[k];
 
     BondGeometry g;
     bond_geometry(a, b, type, s, g);
@@ -708,7 +747,7 @@ double BondCdem::single(int type, double rsq, int i, int j, double &fforce)
   double tn, energy;
   svector[0] = 0.0;
   if (model[type] == COHESIVE) {
-    const BondResponse r = cohesive_state(g, h);
+    const BondResponse r = cohesive_state(g, h, true);
     tn = r.tn;
     energy = r.energy;
     svector[0] = h[DMG];

@@ -106,9 +106,9 @@ class BondCdem : public Bond {
   // (0: holds), and the shear force (N), bending and twisting moments (N m) it carries
   // keep: the share (1 - D) of the stored shear force and moments the bond transmits (1 but for cohesive)
   struct BondResponse {
-    double tn, energy;
+    double tn, energy = 0.0;
     int mode;
-    double fs_mag, mb_mag, mt_mag;
+    double fs_mag = 0.0, mb_mag = 0.0, mt_mag = 0.0;
     double keep = 1.0;
   };
   // Hentz's normal law for one bond: K_n A (N/m), F_max (N), the openings (m) at F_max and at breakage
@@ -121,6 +121,8 @@ class BondCdem : public Bond {
   double *slot(int i, tagint partner, int &m) const;
   int find_slot(int i, tagint partner) const;
   void rebuild_slot_cache();
+  static constexpr int PREFETCH_AHEAD = 8;    // bond list entries
+  void prefetch(int n) const;
   void remove_bond(int i, tagint partner);
 
   // shared geometry, kinematics and bookkeeping
@@ -142,7 +144,7 @@ class BondCdem : public Bond {
   double steel_axial(const BondGeometry &g, const double *s, double &du) const;
   BondResponse steel_law(const BondGeometry &g, double *s);
   double critical_opening(int type, double sf) const;
-  BondResponse cohesive_state(const BondGeometry &g, const double *s) const;
+  BondResponse cohesive_state(const BondGeometry &g, const double *s, bool detail) const;
   BondResponse cohesive_law(const BondGeometry &g, double *s);
 };
 
