@@ -149,7 +149,8 @@ LATER_KEYS = {("loading", "control"): "displacement", ("loading", "stress_rate")
               ("bonds", "fracture_energy"): None, ("bonds", "softening_law"): None,
               ("specimen", "notch_depth"): None, ("specimen", "notch_width"): None,
               ("bonds", "itz_diameter"): None, ("bonds", "itz_strength_factor"): None,
-              ("loading", "cmod_rate"): None, ("packing", "ranks"): 1, ("output", "energy_powers"): "plugin"}
+              ("loading", "cmod_rate"): None, ("packing", "ranks"): 1, ("output", "energy_powers"): "plugin",
+              ("loading", "ductility_stop"): None, ("loading", "adaptive_rate"): None}
 
 
 def _hashed_dump(case: Case) -> dict[str, Any]:

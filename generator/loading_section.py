@@ -36,6 +36,7 @@ class Loading(Section):
     glued_grips: ClassVar[bool] = False
     stress_rate_servo: ClassVar[bool] = False
     cmod_servo: ClassVar[bool] = False  # a clip gauge that can drive the loading roller (notched beams)
+    adaptive_rate_supported: ClassVar[bool] = False  # the runner can set the boundary's speed between chunks
 
     test: str = Field(default=DEFAULT_TEST, max_length=64, description="the lab test (cdem.labtests lists them)")
     platen_velocity: Optional[float] = Field(default=None, gt=0.0, le=10.0,
@@ -76,6 +77,11 @@ class Loading(Section):
                                              description="fraction of the rule's step; default 0.8 (stability), 0.2 (legacy)")
     gauge_fraction: float = Field(default=0.25, gt=0.0, lt=0.5, description="gauge slabs at z = +-fraction x height")
     quasi_static_ke_ratio: float = Field(default=0.01, gt=0.0, lt=1.0, description="max kinetic / boundary work before peak")
+    adaptive_rate: Optional[float] = Field(
+        default=None, gt=1.0, le=20.0,
+        description="up to this multiple of the loading speed while no bond is damaged and the kinetic energy is low, "
+                    "back to the case's speed when bonds break or soften (uniaxial compression and bending under "
+                    "displacement control; README, \"Adaptive loading rate\")")
 
     @property
     def safety(self) -> float:
@@ -96,6 +102,11 @@ class Loading(Section):
         want = self.velocity_key
         if want is None:  # a run folder's copy: no test's rules
             return self
+        if self.adaptive_rate is not None and not self.adaptive_rate_supported:
+            raise ValueError(f"adaptive_rate: only uniaxial compression and three- and four-point bending take it, "
+                             f"got test {self.test!r}")
+        if self.adaptive_rate is not None and getattr(self, "control", "displacement") != "displacement":
+            raise ValueError(f"adaptive_rate: only under displacement control, got control = {self.control!r}")
         if getattr(self, want) is None:
             raise ValueError(f"{want}: required for test {self.test!r}")
         if not self.on_rollers:

@@ -225,7 +225,7 @@ def test_hold_time_and_row_interval_follow_the_time_step(tmp_path):
         assert plan.hold_steps % plan.chunk == 0
         assert 0.002 <= plan.hold_time < 0.002 + plan.chunk * plan.timestep
         assert f"thermo          {plan.chunk}\n" in plan.deck
-        assert f"ave/time 5 {plan.chunk // 5} {plan.chunk} " in plan.deck
+        assert f"cdem/mean 5 {plan.chunk // 5} {plan.chunk} " in plan.deck
     new, old = plans["stability"], plans["legacy"]
     assert new.timestep > 2.0 * old.timestep  # the two rules differ, the physical times do not
     assert new.chunk < old.chunk and new.hold_steps < old.hold_steps
@@ -300,3 +300,50 @@ def test_a_short_settling_hold_under_gravity_is_warned_about(tmp_path):
     assert "loading.hold_time" in warning and f"{period:.3g} s" in warning
     assert start_warnings(with_changes(short, {"loading.gravity": False})) == []
     assert "no settling hold" in start_warnings(with_changes(case, {"loading.hold_time": None}))[0]
+
+
+def _ductility_measure(tmp_path, multiple: float | None):
+    """A four-point beam measure of the tiny reinforced case with loading.ductility_stop (no engine: the stop
+    reads only the rows)."""
+    from cdem.running.measure import BendingMeasure, SteelStrain
+
+    extra = f"\n[loading]\nductility_stop = {multiple}\n" if multiple is not None else ""
+    case_file = tmp_path / "rc.toml"
+    case_file.write_text(f'[meta]\nbase = "{DATA / "beam_tiny_rc_cdem.toml"}"\n{extra}')
+    measure = BendingMeasure.__new__(BendingMeasure)
+    measure.case = load_case(case_file)
+    measure.steel = SteelStrain.__new__(SteelStrain)
+    measure.yield_deflection = None
+    return measure
+
+
+def _rows(deflections, yielded_from: int, strain=0.001):
+    return [{"deflection_m": d, "steel_bonds_yielded": int(k >= yielded_from), "steel_strain_max": strain}
+            for k, d in enumerate(deflections)]
+
+
+def test_ductility_stop_at_a_multiple_of_the_first_yield_deflection(tmp_path):
+    m = _ductility_measure(tmp_path, 2.0)
+    rows = _rows([0.0, 1e-4, 2e-4, 3e-4, 3.9e-4, 4.1e-4], yielded_from=2)  # first yield at 0.2 mm
+    reasons = [m.stop_reason(rows[k], rows[: k + 1]) for k in range(len(rows))]
+    assert reasons == [None, None, None, None, None, "ductility"]
+    # a resumed run finds the first yield in the rows it restored
+    fresh = _ductility_measure(tmp_path, 2.0)
+    assert fresh.stop_reason(rows[-1], rows) == "ductility" and fresh.yield_deflection == 2e-4
+    # without the key, or before any bar yields, nothing stops
+    assert _ductility_measure(tmp_path, None).stop_reason(rows[-1], rows) is None
+    assert _ductility_measure(tmp_path, 2.0).stop_reason(rows[1], rows[:2]) is None
+
+
+def test_ductility_stop_at_bar_fracture(tmp_path):
+    m = _ductility_measure(tmp_path, 5.0)
+    fracture = m.case.steel.fracture_strain
+    rows = _rows([0.0, 1e-4], yielded_from=1, strain=fracture)
+    assert m.stop_reason(rows[-1], rows) == "bar_fracture"
+
+
+def test_ductility_stop_needs_reinforcement(tmp_path):
+    case_file = tmp_path / "plain.toml"
+    case_file.write_text(f'[meta]\nbase = "{DATA / "beam_tiny.toml"}"\n\n[loading]\nductility_stop = 2.0\n')
+    with pytest.raises(Exception, match="ductility_stop: needs reinforcement"):
+        load_case(case_file)

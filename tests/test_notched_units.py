@@ -58,7 +58,7 @@ def test_notched_deck_reads_the_crack_mouth_opening_and_the_row_records_it():
     assert lo == pytest.approx(0.001) and hi > lo
     measure = NotchedMeasure(case, plan, spec)
     assert measure.columns[measure.columns.index("deflection_m") + 1] == "cmod_m"
-    assert measure.stop_reason({"cmod_m": 0.00021}) == "cmod_limit" and measure.stop_reason({"cmod_m": 1e-5}) is None
+    assert measure.stop_reason({"cmod_m": 0.00021}, []) == "cmod_limit" and measure.stop_reason({"cmod_m": 1e-5}, []) is None
     # the net section's estimate, b (h - a0)^2 sigma_t / (3 a): 0.04 x 0.02^2 x 5 MPa / (3 x 0.06 m) = 444 N; the
     # seating under the loading roller below half of it is no peak
     assert measure.expected_peak() == pytest.approx(0.04 * 0.02**2 * 5e6 / 0.18)

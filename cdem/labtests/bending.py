@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from typing import ClassVar, Literal
+from typing import ClassVar, Literal, Optional
 
 import numpy as np
 from pydantic import Field
@@ -48,15 +48,24 @@ class BendingLoading(Loading):
     shape = "prism"
     on_rollers = True
     loading_rollers: ClassVar[int] = 0  # how many rollers press on the beam
+    adaptive_rate_supported = True
 
     support_friction: float = Field(
         default=0.0, ge=0.0, le=10.0,
         description="friction coefficient between the beam and its support rollers; 0 (default): rollers free to "
                     "turn, as a laboratory's are, so the supports carry no horizontal thrust (EN 12390-5, RILEM "
                     "TC 50-FMC); the loading roller(s) keep contacts.friction")
+    ductility_stop: Optional[float] = Field(
+        default=None, gt=1.0, le=100.0,
+        description="reinforced beams: stop once the mid-span deflection reaches this multiple of its value at the "
+                    "first yield of a bar, or when a bar reaches steel.fracture_strain (max_displacement still bounds "
+                    "the travel)")
 
     def check_case(self, case: Case) -> None:
         check_rollers(case, self.loading_rollers)
+        if self.ductility_stop is not None and not case.has_steel:
+            raise ValueError(f"loading.ductility_stop: needs reinforcement (the multiple of the bars' first-yield "
+                             f"deflection), got {self.ductility_stop:g} for a beam without steel")
 
     def travel(self, case: Case) -> float:
         return self.max_displacement
@@ -226,6 +235,7 @@ def plan_bending(case, spec, case_file, case_hash, data_file, chunk, restart_fil
         deflection0=num(deflection0),
         cmod=cmod,
         cmod_control=L.control == "cmod",
+        adaptive=num(L.adaptive_rate) if L.adaptive_rate is not None else None,
         n_steel=spec.n_steel,
         steel_types=f"{spec.type_map.n_concrete + 1}:{spec.type_map.n_types}" if spec.n_steel else "",
         steel_groups=groups,

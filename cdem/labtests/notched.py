@@ -43,6 +43,7 @@ from .bending import BENDING_CURVE, ThreePointLoading, plan_bending
 
 class NotchedLoading(ThreePointLoading):
     cmod_servo: ClassVar[bool] = True
+    adaptive_rate_supported: ClassVar[bool] = False  # its roller speed is the CMOD servo's
 
     test: Literal["notched_three_point_bending"]  # type: ignore[assignment]
     cmod_limit: Optional[float] = Field(default=None, gt=0.0, le=0.1,

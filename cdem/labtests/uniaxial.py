@@ -54,6 +54,7 @@ class CompressionLoading(Loading):
     velocity_key = "platen_velocity"
     shape = "cylinder"
     stress_rate_servo = True
+    adaptive_rate_supported = True
 
     test: Literal["uniaxial_compression"] = "uniaxial_compression"
 
@@ -108,10 +109,12 @@ def plan_compression(case, spec, case_file, case_hash, data_file, chunk, restart
     ctx = base_ctx(case, "uniaxial loading", case_file, case_hash, data_file, restart_file, chunk, model, dt)
     ctx.update(g)
     servo = L.control == "stress_rate"
+    variable_speed = servo or L.adaptive_rate is not None
     ctx.update(
         velocity=num(L.platen_velocity),
         time0="0",
         servo={"rate": num(L.stress_rate)} if servo else None,
+        adaptive=num(L.adaptive_rate) if L.adaptive_rate is not None else None,
         ztop=num(g["ztop"]),
         zbottom=num(g["zbottom"]),
         wall=wall_ctx(w),
@@ -119,7 +122,7 @@ def plan_compression(case, spec, case_file, case_hash, data_file, chunk, restart
         height=num(height),
         energy={**energy_sampling(case, chunk), "walls": ["top", "bottom"], "gamma": num(L.local_damping), "gravity": None,
                 "gravity_after_damping": None,
-                "boundary": f"{'v_platen_vel' if servo else num(L.platen_velocity)}*(v_top_force+v_bottom_force)"},
+                "boundary": f"{'v_platen_vel' if variable_speed else num(L.platen_velocity)}*(v_top_force+v_bottom_force)"},
     )
     deck = render("lammps", "load_ucs.lmp.j2", ctx)
     return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test, height=height, contact_table=model["contacts"],

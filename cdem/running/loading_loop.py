@@ -278,7 +278,7 @@ class LoadingLoop:
             self._watch(rows, peak_idx, peak)
             if past_stop_fraction(rows, peak_idx, case.loading.stop_fraction, min_peak, key):
                 return "stop_fraction", steps_done, peak
-            own = measure.stop_reason(row)
+            own = measure.stop_reason(row, rows)
             if own is not None:
                 return own, steps_done, peak
             if due:

@@ -13,10 +13,12 @@ from cdem.generator.case_geometry import bending_geometry
 from cdem.generator.loading import LoadingPlan
 from cdem.generator.specimen import Specimen
 from cdem.running.servo import (
+    AdaptiveRate,
     CmodServo,
     StressRateServo,
     cmod_control_summary,
     control_summary,
+    damaged_bonds,
 )
 
 BOND_COLUMNS = ["intact_bonds", "broken_bonds", "kinetic_J", "boundary_work_J"]  # every row ends with these
@@ -101,8 +103,9 @@ class Measure:
         ``cdem.records.Provenance``); nothing without one."""
         return {}
 
-    def stop_reason(self, row: dict) -> str | None:
-        """A stop of the test's own besides the stop fraction and the travel limit (its reason), or None."""
+    def stop_reason(self, row: dict, rows: list[dict]) -> str | None:
+        """A stop of the test's own besides the stop fraction and the travel limit (its reason), or None;
+        ``rows`` holds every row so far (``row`` the last)."""
         return None
 
     def _bonds(self, lmp, row: dict) -> None:
@@ -141,16 +144,29 @@ class UniaxialMeasure(Measure):
             self.servo = StressRateServo(L.stress_rate, L.platen_velocity, plan.height, case.material.young_modulus,
                                          floor=self.min_peak())
             self.columns = self.columns + ["platen_speed_m_s"]
+        self.adaptive = None
+        if L.adaptive_rate is not None:
+            self.adaptive = AdaptiveRate(L.platen_velocity, L.adaptive_rate, L.quasi_static_ke_ratio)
+            self.columns = self.columns + ["platen_speed_m_s"]
         self.first_row = False  # True from start() until the first row's control
 
     def start(self, lmp) -> None:
         if self.servo is not None:
             self.servo.start()
-            self._set_platen_speed(lmp, 0.0, 0.0)
+            self._set_platen_speed(lmp, 0.0, 0.0, self.servo.velocity)
             self.first_row = True
 
     def control(self, lmp, row: dict) -> str | None:
-        """Stress-rate control: the speed of the chunk just run into the row, the next chunk's speed to the deck."""
+        """Stress-rate control or the adaptive rate: the speed of the chunk just run into the row, the next
+        chunk's speed to the deck."""
+        if self.adaptive is not None:
+            a = self.adaptive
+            row["platen_speed_m_s"] = a.velocity
+            a.next_velocity(row["time_s"], row["platen_disp_m"], damaged_bonds(row), self.n0, row["kinetic_J"],
+                            row["boundary_work_J"], row[self.load_key] > self.monitor_floor(),
+                            self.plan.chunk * self.plan.timestep)
+            self._set_platen_speed(lmp, row["platen_disp_m"], row["time_s"], a.velocity)
+            return None
         servo = self.servo
         if servo is None:
             return None
@@ -160,30 +176,36 @@ class UniaxialMeasure(Measure):
             return None
         before = servo.mode
         servo.next_velocity(row["time_s"], row["stress_Pa"], row["platen_strain"], self.plan.chunk * self.plan.timestep)
-        self._set_platen_speed(lmp, row["platen_disp_m"], row["time_s"])
+        self._set_platen_speed(lmp, row["platen_disp_m"], row["time_s"], servo.velocity)
         if servo.mode != before:
             return (f"stress-rate control ends at {row['stress_Pa'] / 1e6:.4g} MPa (step {row['step']}): the platens "
                     f"need more than {servo.v_max} m/s; constant speed from here")
         return None
 
     def resume(self, lmp, row: dict) -> None:
-        if self.servo is not None:
-            self._set_platen_speed(lmp, row["platen_disp_m"], row["time_s"])
+        speed = self.servo or self.adaptive
+        if speed is not None:
+            self._set_platen_speed(lmp, row["platen_disp_m"], row["time_s"], speed.velocity)
 
     def state(self) -> dict | None:
+        if self.adaptive is not None:
+            return {"adaptive": self.adaptive.state()}
         return {"servo": self.servo.state()} if self.servo is not None else None
 
     def restore(self, state: dict) -> None:
+        if self.adaptive is not None:
+            self.adaptive = AdaptiveRate.from_state(state["adaptive"])
         if self.servo is not None:
             self.servo = StressRateServo.from_state(state["servo"])
 
     def provenance(self, rows: list[dict]) -> dict:
         return {"stress_rate_control": control_summary(self.servo.state(), rows)} if self.servo is not None else {}
 
-    def _set_platen_speed(self, lmp, disp: float, time_s: float) -> None:
-        """The platens go on from ``disp`` (m) at ``time_s`` (s) at the servo's speed (m/s each)."""
+    def _set_platen_speed(self, lmp, disp: float, time_s: float, velocity: float) -> None:
+        """The platens go on from ``disp`` (m) at ``time_s`` (s) at ``velocity`` (m/s each)."""
         lmp.commands([f"variable disp0 equal {disp:.17g}", f"variable t0 equal {time_s:.17g}",
-                      f"variable platen_vel equal {self.servo.velocity:.17g}"], "stress-rate servo")
+                      f"variable platen_vel equal {velocity:.17g}"],
+                     "stress-rate servo" if self.servo is not None else "adaptive rate")
 
     def max_steps(self) -> int:
         """Steps to loading.max_strain at the platen speed; under stress-rate control plus 1.5 x the time
@@ -198,7 +220,8 @@ class UniaxialMeasure(Measure):
         return self.case.material.compressive_strength
 
     def time_s(self, lmp) -> float:
-        if self.case.loading.control == "stress_rate":  # the platens' speed changes: time from the engine
+        L = self.case.loading
+        if L.control == "stress_rate" or L.adaptive_rate is not None:  # the platens' speed changes: the engine's time
             return lmp.step_time()
         return lmp.scalar("platen_disp") / self.case.loading.platen_velocity
 
@@ -264,6 +287,14 @@ class BendingMeasure(Measure):
         self.roller_names = [r["name"] for r in plan.rollers]
         self.steel_names = [s["name"] for s in plan.steel_types]
         self.steel = SteelStrain(case, spec) if spec.n_steel else None
+        self.yield_deflection: float | None = None  # m, at the first yield of a bar (ductility_stop)
+        L = case.loading
+        self.adaptive = None
+        if getattr(L, "adaptive_rate", None) is not None:
+            self.adaptive = AdaptiveRate(L.roller_velocity, L.adaptive_rate, L.quasi_static_ke_ratio,
+                                         hold_time=plan.hold_time, ramp_time=plan.ramp_time)
+            at = self.columns.index("jack_disp_m") + 1
+            self.columns = self.columns[:at] + ["roller_speed_m_s"] + self.columns[at:]
         self.columns = (["step", "time_s", "jack_disp_m", "deflection_m", "load_force_N", "support_force_N", "weight_N",
                          "net_force_N", "damping_force_N"]
                         + [f"{n}_force_N" for n in self.roller_names]
@@ -308,6 +339,54 @@ class BendingMeasure(Measure):
         self._bonds(lmp, row)
         row["boundary_work_J"] = self._work(row, prev, "jack_disp_m", lambda r: r["load_force_N"])
         return row
+
+    # the adaptive rate (NotchedMeasure has its own control: its loading takes no adaptive rate)
+    def control(self, lmp, row: dict) -> str | None:
+        """The adaptive rate: the speed of the chunk just run into the row, the next chunk's to the deck."""
+        a = self.adaptive
+        if a is None:
+            return None
+        row["roller_speed_m_s"] = a.velocity
+        a.next_velocity(row["time_s"], row["jack_disp_m"], damaged_bonds(row), self.n0, row["kinetic_J"],
+                        row["boundary_work_J"], row[self.load_key] > self.monitor_floor(),
+                        self.plan.chunk * self.plan.timestep)
+        self._set_jack(lmp, a.disp0, a.time0, a.velocity)
+        return None
+
+    def resume(self, lmp, row: dict) -> None:
+        if self.adaptive is not None:
+            self._set_jack(lmp, row["jack_disp_m"], row["time_s"], self.adaptive.velocity)
+
+    def state(self) -> dict | None:
+        return {"adaptive": self.adaptive.state()} if self.adaptive is not None else None
+
+    def restore(self, state: dict) -> None:
+        if self.adaptive is not None:
+            self.adaptive = AdaptiveRate.from_state(state["adaptive"])
+
+    @staticmethod
+    def _set_jack(lmp, disp0: float, time0: float, velocity: float) -> None:
+        """The jack goes on from ``disp0`` (m) at ``time0`` (s) at ``velocity`` (m/s)."""
+        lmp.commands([f"variable jack_disp0 equal {disp0:.17g}", f"variable jack_t0 equal {time0:.17g}",
+                      f"variable jack_vel equal {velocity:.17g}"], "adaptive rate")
+
+    def stop_reason(self, row: dict, rows: list[dict]) -> str | None:
+        """With ``loading.ductility_stop``: "bar_fracture" once a bar bond reaches the steel's fracture strain,
+        "ductility" once the mid-span deflection reaches that multiple of its value at the first row with a
+        bar past its yield strain (the summary's ``steel_yield_deflection_m``)."""
+        multiple = getattr(self.case.loading, "ductility_stop", None)
+        if multiple is None or self.steel is None:
+            return None
+        if row["steel_strain_max"] >= self.case.steel.fracture_strain:
+            return "bar_fracture"
+        if self.yield_deflection is None:  # found once (a resumed run finds it in the rows it restored)
+            first = next((r for r in rows if r["steel_bonds_yielded"] > 0), None)
+            if first is None:
+                return None
+            self.yield_deflection = first["deflection_m"]
+        if self.yield_deflection > 0.0 and row["deflection_m"] >= multiple * self.yield_deflection:
+            return "ductility"
+        return None
 
 
 class NotchedMeasure(BendingMeasure):
@@ -383,7 +462,7 @@ class NotchedMeasure(BendingMeasure):
         not count."""
         return 0.5 * self.expected_peak()
 
-    def stop_reason(self, row: dict) -> str | None:
+    def stop_reason(self, row: dict, rows: list[dict]) -> str | None:
         L = self.case.loading
         if L.cmod_limit is not None and row["cmod_m"] >= L.cmod_limit:
             return "cmod_limit"

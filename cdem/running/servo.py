@@ -1,6 +1,6 @@
 """Servos through the library loop: stress-rate control of the uniaxial platens (``loading.control =
-"stress_rate"``) and crack-mouth-opening control of a notched beam's loading roller (``loading.control = "cmod"``,
-``CmodServo`` below).
+"stress_rate"``), crack-mouth-opening control of a notched beam's loading roller (``loading.control = "cmod"``,
+``CmodServo`` below) and the adaptive loading rate (``loading.adaptive_rate``, ``AdaptiveRate`` below).
 
 A lab press loads a cylinder at a constant stress rate (EN 12390-3: 0.6 +- 0.2 MPa/s) up to failure.
 Between chunks the runner asks ``StressRateServo`` for the platens' next speed: the rate itself plus
@@ -195,3 +195,68 @@ def cmod_control_summary(state: dict, rows: list[dict]) -> dict:
                    speed_before_peak_m_s=float(np.nanmean(speed[use & (t <= t[ip])])),
                    speed_after_peak_m_s=float(np.nanmean(speed[use & (t > t[ip])])) if ip < len(t) - 1 else None)
     return out
+
+
+@dataclass
+class AdaptiveRate:
+    """The loading speed set between chunks (``loading.adaptive_rate``): up to ``factor_max`` times the case's
+    speed while the response is elastic, the case's own speed when bonds break or the kinetic energy rises.
+
+    After each chunk the factor (1 at the start) grows by ``GROWTH`` when no bond has yet begun to soften or
+    broken and the kinetic energy is below ``CALM`` x the quasi-static limit of the boundary work; it falls back
+    to 1 when more than ``BUSY`` of the bonds were damaged in a chunk or the kinetic energy passes ``BUSY_KE`` x
+    that limit, and once bonds are damaged it stays 1 for the rest of the run: the tiny cylinder's peak moves
+    by 2-4 % under a 10 % change of a constant speed, so speeding up between bursts of breaks before the peak
+    would move it. The kinetic energy counts only once the load has passed the
+    quasi-static monitor's floor (before, the boundary work is too small to compare with). Under the
+    displacement ramp of a beam (``ramp_time`` after ``hold_time``) the speed follows the ramp and the factor
+    stays 1. Units: m, m/s, s."""
+
+    GROWTH = 1.25
+    CALM = 0.1
+    BUSY = 1e-4
+    BUSY_KE = 0.3
+
+    base: float  # m/s, the case's speed (each platen, or the loading rollers)
+    factor_max: float
+    ke_limit: float  # loading.quasi_static_ke_ratio
+    hold_time: float = 0.0  # s before the boundary moves
+    ramp_time: float = 0.0  # s over which the speed rises from 0 to base after the hold
+    factor: float = 1.0
+    velocity: float = 0.0  # m/s, the speed of the chunk now running
+    disp0: float = 0.0  # m, the travel when the chunk now running began
+    time0: float = 0.0  # s, when it began
+    damaged: int = 0  # bonds damaged (softened or broken) at the last check
+
+    def next_velocity(self, time: float, disp: float, damaged: int, n_bonds: int, kinetic: float, work: float,
+                      loaded: bool, chunk_time: float) -> float:
+        """Speed (m/s) for the chunk from ``time`` (s) on, the travel then ``disp`` (m), given the bonds damaged
+        so far, the kinetic energy and the boundary work (J) now, and whether the load is past the floor."""
+        self.disp0, self.time0 = disp, time
+        new, self.damaged = damaged - self.damaged, damaged
+        if time < self.hold_time * (1.0 - 1e-9):
+            self.velocity = 0.0
+            return 0.0
+        ramp = 1.0
+        if self.ramp_time > 0.0:
+            ramp = min(1.0, max(0.0, (time + 0.5 * chunk_time - self.hold_time) / self.ramp_time))
+        if ramp >= 1.0:
+            ke = kinetic / work if (loaded and work > 0.0) else 0.0
+            if new > self.BUSY * n_bonds or ke > self.BUSY_KE * self.ke_limit:
+                self.factor = 1.0
+            elif self.damaged == 0 and ke < self.CALM * self.ke_limit:
+                self.factor = min(self.factor_max, self.factor * self.GROWTH)
+        self.velocity = self.base * ramp * self.factor
+        return self.velocity
+
+    def state(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_state(cls, state: dict) -> "AdaptiveRate":
+        return cls(**state)
+
+
+def damaged_bonds(row: dict) -> int:
+    """Bonds broken or (cohesive bonds) begun to soften, from a history row."""
+    return max(int(row["broken_bonds"]), int(row.get("softened_bonds_total", 0) or 0))
