@@ -102,8 +102,12 @@ def _loading_lines(case) -> list[str]:
     L = case.loading
     speed = (f"crack mouth opening at {L.cmod_rate} m/s (roller at most {L.velocity} m/s)" if L.control == "cmod"
              else f"{L.velocity} m/s")
-    return ([f"  loading    : {L.test}, {speed}, stop below {L.stop_fraction:.0%} of peak, "
-             f"gravity {'on' if L.gravity else 'off'}"]
+    if L.adaptive_rate is not None:
+        speed += f" (up to {L.adaptive_rate:g}x until the first damaged bond)"
+    stops = f"stop below {L.stop_fraction:.0%} of peak"
+    if getattr(L, "ductility_stop", None) is not None:
+        stops += f" or at {L.ductility_stop:g}x the first-yield deflection or a bar fracture"
+    return ([f"  loading    : {L.test}, {speed}, {stops}, gravity {'on' if L.gravity else 'off'}"]
             + [f"               {r.role:7s} roller at x {r.x:+.4f} m, z {r.z:+.4f} m, radius {r.radius} m" for r in case.rollers])
 
 
