@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 NP     ?= 2
 
-.PHONY: demo test test-long install liggghts bench bench-speed bench-scaling bench-calibration bench-fracture clean-runs
+.PHONY: demo test test-long install liggghts bench bench-speed bench-commits bench-scaling bench-calibration bench-fracture clean-runs
 
 install: liggghts $(STAMP)
 
@@ -56,6 +56,12 @@ bench: $(STAMP)
 # about an hour on 2 cores); writes bench/results/speed.md
 bench-speed: $(STAMP)
 	$(BIN)/python bench/bench_speed.py --ranks $(NP)
+
+# the speed-up of the current code over an older commit, run back to back on the same specimens (ucs_tiny and
+# beam_tiny_rc_cdem, 2 rounds, NP ranks; e.g. `make bench-commits REV=610fc77`); writes bench/results/commits.md
+bench-commits: $(STAMP)
+	@test -n "$(REV)" || { echo "give the older commit: make bench-commits REV=<commit>"; exit 2; }
+	$(BIN)/python bench/bench_commits.py --against $(REV) --ranks $(NP)
 
 # strong scaling of the loading stage: one packed specimen on 1 and NP ranks; writes bench/results/scaling.md
 bench-scaling: $(STAMP)
