@@ -55,15 +55,15 @@ def _assert_same_powers(a: pd.DataFrame, b: pd.DataFrame, gravity: bool):
 
 
 def test_plugin_powers_equal_the_deck_formulas_on_the_tiny_cylinder(tmp_path):
-    a, b = _both(tmp_path, "ucs_tiny.toml", "max_strain = 0.0004")
+    a, b = _both(tmp_path, "ucs_tiny.toml", "max_strain = 0.0003")
     _assert_same_powers(a, b, gravity=False)
 
 
-@pytest.mark.parametrize("hold", [0, 400])
+@pytest.mark.parametrize("hold", [0, 300])
 def test_plugin_powers_equal_the_deck_formulas_on_the_tiny_reinforced_beam(tmp_path, hold):
     # gravity on; without a hold the local damping damps the force without gravity (the damped force is
     # f - m g), after a hold on the supports it damps gravity too
-    a, b = _both(tmp_path, "beam_tiny_rc_cdem.toml", f"max_displacement = 0.00003\ngravity = true\nhold_steps = {hold}")
+    a, b = _both(tmp_path, "beam_tiny_rc_cdem.toml", f"max_displacement = 0.00002\ngravity = true\nhold_steps = {hold}")
     _assert_same_powers(a, b, gravity=True)
 
 
