@@ -69,12 +69,13 @@ def test_what_counts_as_a_full_disk():
 
 @pytest.fixture
 def small_disk(tmp_path):
-    """A 1.2 MB tmpfs (root and mount needed), unmounted after the test."""
+    """A 1.34 MB tmpfs (root and mount needed; the run folder's copy of the plugin takes 0.13 MB of it), unmounted
+    after the test."""
     if os.geteuid() != 0 or shutil.which("mount") is None:
         pytest.skip("mounting a small tmpfs needs root")
     mnt = tmp_path / "small"
     mnt.mkdir()
-    res = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1200k", "tmpfs", str(mnt)], capture_output=True, text=True)
+    res = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1340k", "tmpfs", str(mnt)], capture_output=True, text=True)
     if res.returncode != 0:
         if os.environ.get("CI"):
             pytest.fail(f"root could not mount a tmpfs: {res.stderr}")

@@ -15,26 +15,35 @@ from conftest import DATA
 POWERS = ["power_in_W", "power_local_damping_W", "power_gravity_W", "power_boundary_W"]
 
 
-def _run(case_text: str, folder, specimen_from=None):
+def _run(case_text: str, folder, specimen_from):
     from cdem.runner import Runner
 
     folder.mkdir(parents=True)
     case = folder.parent / f"{folder.name}.toml"
     case.write_text(case_text)
     out = folder / "run"
-    if specimen_from is not None:
-        out.mkdir()
-        shutil.copytree(specimen_from / "specimen", out / "specimen")
+    out.mkdir()
+    shutil.copytree(specimen_from / "specimen", out / "specimen")
     Runner(case, out, progress=False, echo=None).run()
     return out
 
 
-def _both(tmp_path, base: str, loading: str) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """The case ``base`` with these [loading] lines, run with each way of summing the powers."""
+@pytest.fixture(scope="module")
+def rc_specimen(tmp_path_factory):
+    """The tiny reinforced beam's specimen, packed once for this module (a folder holding specimen/)."""
+    from cdem.runner import Runner
+
+    out = tmp_path_factory.mktemp("rc") / "pack"
+    Runner(DATA / "beam_tiny_rc_cdem.toml", out, progress=False, echo=None).run(specimen_only=True)
+    return out
+
+
+def _both(tmp_path, base: str, loading: str, specimen_from) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The case ``base`` with these [loading] lines, run with each way of summing the powers on one specimen."""
     text = {v: f'[meta]\nbase = "{DATA / base}"\n\n[loading]\n{loading}\n\n[output]\nenergy_powers = "{v}"\n'
             for v in ("plugin", "formulas")}
-    plugin = _run(text["plugin"], tmp_path / "plugin")
-    formulas = _run(text["formulas"], tmp_path / "formulas", specimen_from=plugin)
+    plugin = _run(text["plugin"], tmp_path / "plugin", specimen_from)
+    formulas = _run(text["formulas"], tmp_path / "formulas", specimen_from)
     return pd.read_csv(plugin / "history.csv"), pd.read_csv(formulas / "history.csv")
 
 
@@ -54,16 +63,17 @@ def _assert_same_powers(a: pd.DataFrame, b: pd.DataFrame, gravity: bool):
     assert ((a["power_gravity_W"] != 0).sum() > len(a) // 2) == gravity
 
 
-def test_plugin_powers_equal_the_deck_formulas_on_the_tiny_cylinder(tmp_path):
-    a, b = _both(tmp_path, "ucs_tiny.toml", "max_strain = 0.0003")
+def test_plugin_powers_equal_the_deck_formulas_on_the_tiny_cylinder(tmp_path, tiny_run):
+    a, b = _both(tmp_path, "ucs_tiny.toml", "max_strain = 0.0003", tiny_run.out)
     _assert_same_powers(a, b, gravity=False)
 
 
 @pytest.mark.parametrize("hold", [0, 300])
-def test_plugin_powers_equal_the_deck_formulas_on_the_tiny_reinforced_beam(tmp_path, hold):
+def test_plugin_powers_equal_the_deck_formulas_on_the_tiny_reinforced_beam(tmp_path, hold, rc_specimen):
     # gravity on; without a hold the local damping damps the force without gravity (the damped force is
     # f - m g), after a hold on the supports it damps gravity too
-    a, b = _both(tmp_path, "beam_tiny_rc_cdem.toml", f"max_displacement = 0.00002\ngravity = true\nhold_steps = {hold}")
+    a, b = _both(tmp_path, "beam_tiny_rc_cdem.toml", f"max_displacement = 0.00002\ngravity = true\nhold_steps = {hold}",
+                 rc_specimen)
     _assert_same_powers(a, b, gravity=True)
 
 

@@ -79,8 +79,8 @@ def test_the_triaxial_deck_has_the_confining_wall_in_the_energy_budget(tiny_run)
     spec = read_folder_specimen(tiny_run.out / "specimen", case, report)
     plan = plan_loading(case, spec, "triaxial_tiny.toml", case_hash(case), "specimen/specimen.data")
     assert "region          side cylinder z 0.0 0.0 v_r_side INF INF side in units box" in plan.deck
-    energy_line = next(line for line in plan.deck.splitlines() if line.startswith("variable        cdem_p_in atom"))
-    assert "f_side[2]*vx" in energy_line and "f_top[2]*vx" in energy_line
+    energy_line = next(line for line in plan.deck.splitlines() if line.startswith("compute         cdem_powers all cdem/power"))
+    assert energy_line.split()[7:] == ["top", "bottom", "side"]  # the walls whose power the plugin sums
 
 
 @pytest.mark.engine
