@@ -193,7 +193,10 @@ def test_bond_reference_is_the_engines(name, tmp_path, monkeypatch):
     )
     from cdem.running.engine import Lammps
 
+    from cdem.running.plugin_build import copy_into
+
     spec, plan = _placed_beam_deck(name, tmp_path)
+    copy_into(tmp_path)  # the deck loads the folder's copy of the plugin (load cell and energy powers)
     monkeypatch.chdir(tmp_path)
     with Lammps() as lmp:
         lmp.run_deck(plan.deck, "loading deck")

@@ -78,9 +78,11 @@ def test_beam_on_its_supports_carries_its_weight(tmp_path):
     from cdem.io import working_dir
     from cdem.labtests import plan_loading
     from cdem.running.engine import Lammps
+    from cdem.running.plugin_build import copy_into
 
     case = load_case(DATA / "beam_tiny.toml")
     spec = _lattice_beam(case)
+    copy_into(tmp_path)  # the deck loads the folder's copy of the plugin (load cell and energy powers)
     (tmp_path / "specimen").mkdir()
     spec.write_data(tmp_path / "specimen" / "lattice.data", "lattice beam", 0.02)
     plan = plan_loading(case, spec, "beam_tiny.toml", case_hash(case), "specimen/lattice.data", 100)
