@@ -40,6 +40,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
 from bench_overhead import run_bare  # noqa: E402  (the bare-engine timing, shared)
+from bench_speed import cpu_name  # noqa: E402  (the machine line, shared)
 
 from cdem.io import write_text  # noqa: E402
 
@@ -235,14 +236,7 @@ def bond_cost(folder: Path, steps: int) -> dict:
 
 
 def machine() -> str:
-    cpu = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    cpu = cpu_name()
     osname = f"{platform.system()} {platform.release()}"
     try:
         pretty = re.search(r'^PRETTY_NAME="?([^"\n]*)', Path("/etc/os-release").read_text(), flags=re.MULTILINE)

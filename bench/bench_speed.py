@@ -96,16 +96,20 @@ def figures(r: dict, ranks: int, bare_steps: int) -> dict:
     }
 
 
-def machine() -> str:
-    cpu = "unknown CPU"
+def cpu_name() -> str:
+    """The CPU's model name from /proc/cpuinfo ("unknown CPU" where it has none)."""
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
             if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
+                return line.split(":", 1)[1].strip()
     except OSError:
         pass
-    return f"{cpu}, {os.cpu_count()} logical cores, {platform.system()} {platform.machine()}, Python {platform.python_version()}"
+    return "unknown CPU"
+
+
+def machine() -> str:
+    return (f"{cpu_name()}, {os.cpu_count()} logical cores, {platform.system()} {platform.machine()}, "
+            f"Python {platform.python_version()}")
 
 
 def _closure(value) -> str:
