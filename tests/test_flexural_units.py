@@ -347,3 +347,22 @@ def test_ductility_stop_needs_reinforcement(tmp_path):
     case_file.write_text(f'[meta]\nbase = "{DATA / "beam_tiny.toml"}"\n\n[loading]\nductility_stop = 2.0\n')
     with pytest.raises(Exception, match="ductility_stop: needs reinforcement"):
         load_case(case_file)
+
+
+def test_an_adaptive_beam_deck_takes_its_jack_speed_from_the_runner(tmp_path):
+    """loading.adaptive_rate on a beam: the deck's jack moves at jack_vel from jack_disp0 at jack_t0 (set between
+    chunks), the boundary power uses that speed, and the history gains the roller's speed after the travel."""
+    from cdem.running.measure import BendingMeasure
+
+    text = (DATA / "beam_tiny.toml").read_text().replace("[loading]", "[loading]\nadaptive_rate = 3", 1)
+    (tmp_path / "adaptive.toml").write_text(text)
+    case = load_case(tmp_path / "adaptive.toml")
+    spec, _, _ = initial_assembly(case)
+    spec.bonds = np.array([[0, 1]])
+    spec.bond_types = np.array([1])
+    spec.n_bond_types = 3
+    plan = plan_loading(case, spec, "adaptive.toml", case_hash(case), "specimen.data")
+    assert "variable        jack_disp equal v_jack_disp0+v_jack_vel*(time-v_jack_t0)" in plan.deck
+    assert "variable        cdem_p_boundary equal v_jack_speed*v_load_force" in plan.deck
+    columns = BendingMeasure(case, plan, spec).columns
+    assert columns[columns.index("jack_disp_m") + 1] == "roller_speed_m_s"

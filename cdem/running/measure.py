@@ -288,6 +288,12 @@ class BendingMeasure(Measure):
         self.steel_names = [s["name"] for s in plan.steel_types]
         self.steel = SteelStrain(case, spec) if spec.n_steel else None
         self.yield_deflection: float | None = None  # m, at the first yield of a bar (ductility_stop)
+        self.columns = (["step", "time_s", "jack_disp_m", "deflection_m", "load_force_N", "support_force_N", "weight_N",
+                         "net_force_N", "damping_force_N"]
+                        + [f"{n}_force_N" for n in self.roller_names]
+                        + [c for n in self.steel_names for c in (f"{n}_stress_max_Pa", f"{n}_stress_min_Pa")]
+                        + (SteelStrain.columns if self.steel else [])
+                        + ["intact_bonds", "broken_bonds", "kinetic_J", "boundary_work_J"])
         L = case.loading
         self.adaptive = None
         if getattr(L, "adaptive_rate", None) is not None:
@@ -295,12 +301,6 @@ class BendingMeasure(Measure):
                                          hold_time=plan.hold_time, ramp_time=plan.ramp_time)
             at = self.columns.index("jack_disp_m") + 1
             self.columns = self.columns[:at] + ["roller_speed_m_s"] + self.columns[at:]
-        self.columns = (["step", "time_s", "jack_disp_m", "deflection_m", "load_force_N", "support_force_N", "weight_N",
-                         "net_force_N", "damping_force_N"]
-                        + [f"{n}_force_N" for n in self.roller_names]
-                        + [c for n in self.steel_names for c in (f"{n}_stress_max_Pa", f"{n}_stress_min_Pa")]
-                        + (SteelStrain.columns if self.steel else [])
-                        + ["intact_bonds", "broken_bonds", "kinetic_J", "boundary_work_J"])
 
     def max_steps(self) -> int:
         L = self.case.loading
