@@ -366,3 +366,12 @@ def test_an_adaptive_beam_deck_takes_its_jack_speed_from_the_runner(tmp_path):
     assert "variable        cdem_p_boundary equal v_jack_speed*v_load_force" in plan.deck
     columns = BendingMeasure(case, plan, spec).columns
     assert columns[columns.index("jack_disp_m") + 1] == "roller_speed_m_s"
+
+
+def test_with_a_ductility_stop_the_stop_fraction_waits_for_the_first_yield(tmp_path):
+    m = _ductility_measure(tmp_path, 2.0)
+    before = _rows([0.0, 1e-5, 2e-5], yielded_from=10)
+    assert not m.stop_fraction_applies(before)  # a drop while the beam seats does not end the run
+    after = _rows([0.0, 1e-5, 2e-5, 3e-5], yielded_from=3)
+    assert m.stop_fraction_applies(after)
+    assert _ductility_measure(tmp_path, None).stop_fraction_applies(before)  # without the key: as always

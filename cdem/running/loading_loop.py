@@ -276,7 +276,8 @@ class LoadingLoop:
                 peak, peak_idx = row[key], len(rows) - 1
                 self._write_frame(lmp, "peak")  # the highest load so far (replaced until the peak is passed)
             self._watch(rows, peak_idx, peak)
-            if past_stop_fraction(rows, peak_idx, case.loading.stop_fraction, min_peak, key):
+            if measure.stop_fraction_applies(rows) and past_stop_fraction(rows, peak_idx, case.loading.stop_fraction,
+                                                                          min_peak, key):
                 return "stop_fraction", steps_done, peak
             own = measure.stop_reason(row, rows)
             if own is not None:

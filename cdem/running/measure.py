@@ -108,6 +108,10 @@ class Measure:
         ``rows`` holds every row so far (``row`` the last)."""
         return None
 
+    def stop_fraction_applies(self, rows: list[dict]) -> bool:
+        """Whether the stop fraction may end the run now (``rows``: every row so far)."""
+        return True
+
     def _bonds(self, lmp, row: dict) -> None:
         row["intact_bonds"] = int(round(lmp.scalar("intact_bonds")))
         row["broken_bonds"] = self.n0 - row["intact_bonds"]
@@ -369,6 +373,16 @@ class BendingMeasure(Measure):
         """The jack goes on from ``disp0`` (m) at ``time0`` (s) at ``velocity`` (m/s)."""
         lmp.commands([f"variable jack_disp0 equal {disp0:.17g}", f"variable jack_t0 equal {time0:.17g}",
                       f"variable jack_vel equal {velocity:.17g}"], "adaptive rate")
+
+    def stop_fraction_applies(self, rows: list[dict]) -> bool:
+        """With ``loading.ductility_stop`` the stop fraction counts only from the first yield of a bar on: the
+        run is meant to end at the ductility or at bar fracture, and before yield a drop of the load is the
+        seating of a long beam on its rollers (the thesis beam's load rose to 0.65 kN and fell below a tenth
+        of it while the rollers began to move)."""
+        if getattr(self.case.loading, "ductility_stop", None) is None or self.steel is None:
+            return True
+        self.stop_reason(rows[-1], rows)  # finds the first yield
+        return self.yield_deflection is not None
 
     def stop_reason(self, row: dict, rows: list[dict]) -> str | None:
         """With ``loading.ductility_stop``: "bar_fracture" once a bar bond reaches the steel's fracture strain,
