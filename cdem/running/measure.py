@@ -381,8 +381,7 @@ class BendingMeasure(Measure):
         of it while the rollers began to move)."""
         if getattr(self.case.loading, "ductility_stop", None) is None or self.steel is None:
             return True
-        self.stop_reason(rows[-1], rows)  # finds the first yield
-        return self.yield_deflection is not None
+        return self._yield_deflection(rows) is not None
 
     def stop_reason(self, row: dict, rows: list[dict]) -> str | None:
         """With ``loading.ductility_stop``: "bar_fracture" once a bar bond reaches the steel's fracture strain,
@@ -393,14 +392,19 @@ class BendingMeasure(Measure):
             return None
         if row["steel_strain_max"] >= self.case.steel.fracture_strain:
             return "bar_fracture"
-        if self.yield_deflection is None:  # found once (a resumed run finds it in the rows it restored)
-            first = next((r for r in rows if r["steel_bonds_yielded"] > 0), None)
-            if first is None:
-                return None
-            self.yield_deflection = first["deflection_m"]
-        if self.yield_deflection > 0.0 and row["deflection_m"] >= multiple * self.yield_deflection:
+        first = self._yield_deflection(rows)
+        if first is not None and first > 0.0 and row["deflection_m"] >= multiple * first:
             return "ductility"
         return None
+
+    def _yield_deflection(self, rows: list[dict]) -> float | None:
+        """m: the mid-span deflection at the first row with a bar past its yield strain, None before; found
+        once (a resumed run finds it in the rows it restored)."""
+        if self.yield_deflection is None:
+            first = next((r for r in rows if r["steel_bonds_yielded"] > 0), None)
+            if first is not None:
+                self.yield_deflection = first["deflection_m"]
+        return self.yield_deflection
 
 
 class NotchedMeasure(BendingMeasure):
