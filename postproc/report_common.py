@@ -117,7 +117,7 @@ def reference_markdown(s: dict, quantities: list[tuple[str, str, str, float]]) -
 
 STOP_WORDS = {"stop_fraction": "stopped after the peak", "max_strain": "stopped at the maximum strain",
               "max_displacement": "stopped at the maximum jack travel", "cmod_limit": "stopped at the CMOD limit",
-              "ductility": "stopped at the stated multiple of the first-yield deflection",
+              "ductility": "stopped at the ductility stop",
               "bar_fracture": "stopped when a bar fractured", "interrupted": "interrupted",
               "failed": "failed", "running": "still running"}
 
