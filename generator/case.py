@@ -150,7 +150,11 @@ LATER_KEYS = {("loading", "control"): "displacement", ("loading", "stress_rate")
               ("specimen", "notch_depth"): None, ("specimen", "notch_width"): None,
               ("bonds", "itz_diameter"): None, ("bonds", "itz_strength_factor"): None,
               ("loading", "cmod_rate"): None, ("packing", "ranks"): 1, ("output", "energy_powers"): "plugin",
-              ("loading", "ductility_stop"): None, ("loading", "adaptive_rate"): None}
+              ("loading", "ductility_stop"): None, ("loading", "adaptive_rate"): None,
+              # the packing before its converged relaxations: a case that names these keeps its hash
+              ("packing", "relax_until"): "force_ratio", ("packing", "shrink_rule"): "halving",
+              ("packing", "plateau_tolerance"): 0.01, ("packing", "plateau_check_every"): 1000,
+              ("packing", "stress_target"): 0.9}
 
 
 def _hashed_dump(case: Case) -> dict[str, Any]:

@@ -195,7 +195,7 @@ def test_two_ranks_give_the_same_specimen_and_material(tiny_run, tiny_case, tmp_
     write_restart must set up again once atoms have migrated between ranks): the very specimen of the
     one-rank run (packed on the case's packing.ranks = 1), the same elastic branch, a close peak."""
     out = tmp_path / "mpi"
-    case = copy_case(tiny_case, tmp_path, {"[output]\n": "[output]\ncheckpoint_every = 4000\n"})
+    case = copy_case(tiny_case, tmp_path, {"[output]\n": "[output]\ncheckpoint_every = 2000\n"})
     summ = run_on_two_ranks(case, out, timeout=900)
     assert summ["specimen_fingerprint"] == tiny_run.summary["specimen_fingerprint"]
     assert (out / "specimen" / "specimen.data").read_bytes() == (tiny_run.out / "specimen" / "specimen.data").read_bytes()
@@ -326,16 +326,17 @@ def _history_steps(out: Path) -> int:
 def test_interrupted_runs_resume_bit_for_bit(tiny_run, tiny_case, tmp_path, copy_case):
     """SIGTERM, then SIGKILL in the middle of a chunk, then a corrupt newest checkpoint: each resume
     continues from a checkpoint, and the finished run is the uninterrupted one, bit for bit. The run
-    checkpoints every 4,000 steps, the reference every 20,000 (the default): through the breaks and the
+    checkpoints every 2,000 steps, the reference every 20,000 (the default): through the breaks and the
     sliding contacts of the whole run, the checkpoints change nothing either."""
     import signal
 
-    case = copy_case(tiny_case, tmp_path, {"[output]\n": "[output]\ncheckpoint_every = 4000\n"})
+    case = copy_case(tiny_case, tmp_path, {"[output]\n": "[output]\ncheckpoint_every = 2000\n"})
     out = tmp_path / "resumed"
     _with_specimen(tiny_run, out)
     cmd = [sys.executable, "-m", "cdem.cli", "run", str(case), "--out", str(out), "--no-progress"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    _wait_for(lambda: _history_steps(out) >= 6100, proc, "step 6,100")
+    # early: the uninterrupted run stops at its stop fraction after about 9,000 steps
+    _wait_for(lambda: _history_steps(out) >= 2100, proc, "step 2,100")
     # a second run into the folder in use is refused
     res = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=120)
     assert res.returncode == 1 and "another cdem run is using this folder" in res.stderr
@@ -351,7 +352,8 @@ def test_interrupted_runs_resume_bit_for_bit(tiny_run, tiny_case, tmp_path, copy
     assert tiny_run.out.joinpath("history.csv").read_text().startswith((out / "history.csv").read_text())
     # resumed, then killed in the middle of a chunk after the next checkpoint
     proc = subprocess.Popen(cmd + ["--resume"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    _wait_for(lambda: _history_steps(out) >= 12_250, proc, "step 12,250")
+    after = (stopped // 2000 + 1) * 2000 + 250  # mid-chunk, past the next checkpoint
+    _wait_for(lambda: _history_steps(out) >= after, proc, f"step {after:,}")
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert json.loads((out / "run.json").read_text())["status"] == "running"

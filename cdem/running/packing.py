@@ -44,6 +44,10 @@ class Densification:
         self.steps = 0
         self.shrink_total = 1.0
         self.ratio = 0.0
+        self.relaxations = 0
+        # relaxed stress drop per shrink of one mean overlap: the secant rule's first guess (0.7 on the
+        # tiny beam's first halving step), then what each step measured
+        self.drop_per_shrink = 0.7
 
     # ---- engine ---------------------------------------------------------------------------------
     def set_radii(self, r: np.ndarray) -> None:
@@ -52,14 +56,28 @@ class Densification:
         self.engine.scatter("rmass", packing_masses(r, self.plan.density, self.plan.r_ref))
 
     def relax(self, max_steps: int) -> float:
-        """Run in blocks until the force ratio falls below the rule or ``max_steps`` pass; the ratio."""
-        block, done = self.p.steps_per_increment, 0
+        """Run in blocks until the force ratio falls below the rule, the locked-in stress reaches its plateau
+        (``relax_until = "stress_plateau"``) or ``max_steps`` pass; the ratio. The state is measured on return."""
+        p = self.p
+        block, done = p.steps_per_increment, 0
+        plateau = p.relax_until == "stress_plateau"
         ratio = self.engine.scalar("force_ratio")
-        while done < max_steps and not ratio < self.p.force_ratio:
+        last, measured = None, False
+        while done < max_steps and not ratio < p.force_ratio:
             self.engine.command(f"run {block}")
             done += block
             ratio = self.engine.scalar("force_ratio")
+            measured = False
+            if plateau and done % p.plateau_check_every < block:
+                self.measure()
+                measured = True
+                if last is not None and abs(self.stress - last) <= p.plateau_tolerance * last:
+                    break
+                last = self.stress
         self.steps += done
+        self.relaxations += 1
+        if not measured:
+            self.measure()
         return ratio
 
     def measure(self) -> None:
@@ -87,7 +105,6 @@ class Densification:
             self.engine.command(f"run {p.steps_per_increment}")
             self.steps += p.steps_per_increment
         self.ratio = self.relax(p.max_relax_steps)
-        self.measure()
         self.log(f"grown to full size in {self.steps} steps: stress {self.stress:.3g} Pa, force ratio {self.ratio:.2g}, "
                  f"solid fraction {solid_fraction(self.r[self.conc], self.volume - self.v_steel):.3f}")
 
@@ -98,15 +115,24 @@ class Densification:
         return float(np.mean(-gaps[touching] / (r[pairs[touching, 0]] + r[pairs[touching, 1]]))) if touching.any() else 0.0
 
     def reduce_stress(self) -> None:
-        """2. locked-in stress above the limit: shrink the concrete radii in halving steps (the assembly stays jammed)."""
+        """2. locked-in stress above the limit: shrink the concrete radii step by step (the assembly stays
+        jammed), by the case's ``shrink_rule``."""
+        p = self.p
         for _ in range(40):
             if self.stress <= self.limit:
                 return
-            eps = max(0.5 * self.mean_overlap() * (1.0 - self.limit / self.stress), 1e-6)
+            mo, before = self.mean_overlap(), self.stress
+            if p.shrink_rule == "halving":
+                eps = max(0.5 * mo * (1.0 - self.limit / before), 1e-6)
+            else:
+                wanted = min(1.0 - p.stress_target * self.limit / before, 0.5)  # at most a factor 2 at once
+                eps = max(min(wanted / self.drop_per_shrink, 0.9) * mo, 1e-6)
             self.shrink_total *= 1.0 - eps
             self.set_radii(np.where(self.conc, self.r * (1.0 - eps), self.r))
-            self.ratio = self.relax(self.p.max_relax_steps)
-            self.measure()
+            self.ratio = self.relax(p.max_relax_steps)
+            drop = 1.0 - self.stress / before
+            if drop > 0.0:  # the relaxed stress drop per unit of shrink (in mean overlaps), for the next step
+                self.drop_per_shrink = float(np.clip(drop / (eps / mo), 0.1, 2.0))
 
     def grow_for_contacts(self) -> tuple[np.ndarray, int]:
         """3. grow under-coordinated concrete particles in four steps, never by more than the allowance;
@@ -125,7 +151,6 @@ class Densification:
             r[under] *= step
             self.set_radii(r)
             self.ratio = self.relax(max(p.steps_per_increment * 5, p.max_relax_steps // 10))
-            self.measure()
         return grown, n_under_before
 
     def run(self) -> tuple[Specimen, dict]:
@@ -135,6 +160,10 @@ class Densification:
                  f"force ratio {self.ratio:.2g}")
         grown, n_under_before = self.grow_for_contacts()
         n_grown = int(np.sum(grown > 1.0))
+        if self.p.relax_until == "stress_plateau" and n_grown:
+            # the growth steps' short relaxations leave the grown contacts unbalanced: settle them (the
+            # halving rule's further shrink steps did so before)
+            self.ratio = self.relax(self.p.max_relax_steps)
         self.reduce_stress()  # growth adds overlap: bring the stress back under the limit
         self.log(f"coordination: {n_grown} particles grown; locked-in stress {self.stress:.3g} Pa, force ratio {self.ratio:.2g}")
         spec = self.plan.specimen
@@ -159,5 +188,8 @@ class Densification:
             "force_ratio": float(self.ratio),
             "force_ratio_target": p.force_ratio,
             "packing_steps": int(self.steps),
+            "packing_relaxations": self.relaxations,
+            "relax_until": p.relax_until,
+            "shrink_rule": p.shrink_rule,
             "packing_timestep_s": self.plan.timestep,
         }
