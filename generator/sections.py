@@ -319,22 +319,23 @@ class Packing(Section):
     steps_per_increment: int = Field(default=200, ge=10, le=1_000_000)
     force_ratio: float = Field(default=1e-4, gt=0.0, lt=1.0, description="mean unbalanced / mean contact force")
     max_relax_steps: int = Field(default=20_000, ge=100, le=100_000_000)
-    # how a relaxation ends. "force_ratio": at force_ratio or after max_relax_steps, as the dissertation's
-    # `solve aratio`; with local damping the ratio settles near 1e-3 and never reaches 1e-4, so every
-    # relaxation ran its max_relax_steps. "stress_plateau": also once the locked-in stress changes by less
-    # than plateau_tolerance between two checks plateau_check_every steps apart (measured on the tiny
-    # beam: the stress is within 1.5 % of its 4,000-step value after 1,000 steps)
+    # how a relaxation ends. "force_ratio" (the default, with which the calibrations were made): at
+    # force_ratio or after max_relax_steps, as the dissertation's `solve aratio`; with local damping the
+    # ratio mostly settles near 1e-3 and does not reach 1e-4, so most relaxations run max_relax_steps.
+    # "stress_plateau" (opt-in): also once the locked-in stress changes by less than plateau_tolerance
+    # between two checks plateau_check_every steps apart (the tiny beam's stress is within 1.5 % of its
+    # 4,000-step value after 1,000 steps); the state that is bonded still settles to the force ratio
     relax_until: Literal["stress_plateau", "force_ratio"] = Field(
-        default="stress_plateau", description="stress_plateau or force_ratio: what ends a relaxation besides max_relax_steps")
+        default="force_ratio", description="force_ratio or stress_plateau: what ends a relaxation besides max_relax_steps")
     plateau_tolerance: float = Field(default=0.01, gt=0.0, le=0.2,
                                      description="relative change of the locked-in stress between two checks that ends a relaxation")
     plateau_check_every: int = Field(default=1000, ge=10, le=1_000_000, description="steps between the plateau checks")
-    # how the radii shrink while the locked-in stress is above its limit. "halving": each step removes half
-    # the excess over the limit as predicted from the mean overlap, so the stress creeps towards the limit
-    # from above (22-25 relaxations on the calibration cylinder). "secant": each step aims at stress_target
+    # how the radii shrink while the locked-in stress is above its limit. "halving" (the default): each step
+    # removes half the excess over the limit as predicted from the mean overlap, so the stress creeps towards
+    # the limit from above (22-25 relaxations on the calibration cylinder). "secant" (opt-in): each step aims at stress_target
     # x the limit, scaled by the stress drop per shrink that the last step measured, and never halves the
     # stress at once (a factor 4 at once, aimed at 0.7, left 9 % fewer contacts and a 5 % weaker cylinder)
-    shrink_rule: Literal["secant", "halving"] = Field(default="secant", description="secant or halving")
+    shrink_rule: Literal["halving", "secant"] = Field(default="halving", description="halving or secant")
     stress_target: float = Field(default=0.9, gt=0.1, lt=1.0,
                                  description="fraction of the locked-in stress limit the secant rule aims at")
     min_contacts: int = Field(default=4, ge=0, le=12)

@@ -1,6 +1,6 @@
-"""The packing's relaxation rules: the converged rules (a relaxation ends on the locked-in stress's plateau,
-the shrink aims below the limit) against the rules the calibrations were made with (each relaxation to the
-force ratio or its step limit, the stress halved towards its limit)."""
+"""The packing's relaxation rules: the opt-in converged rules (a relaxation ends on the locked-in stress's
+plateau, the shrink aims below the limit) against the default ones, with which the calibrations were made
+(each relaxation to the force ratio or its step limit, the stress halved towards its limit)."""
 
 from __future__ import annotations
 
@@ -18,6 +18,7 @@ from cdem.labtests import load_case
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).parent / "data"
 OLD_RULES = 'relax_until = "force_ratio"\nshrink_rule = "halving"\n'
+NEW_RULES = 'relax_until = "stress_plateau"\nshrink_rule = "secant"\n'
 CALIBRATED = sorted(p for p in (ROOT / "cases").glob("*_calibrated.toml") if "calibration = " in p.read_text())
 
 
@@ -28,19 +29,22 @@ def _with_packing(tmp_path: Path, name: str, lines: str) -> Path:
     return path
 
 
-def test_a_case_that_names_the_old_rules_keeps_its_hash_and_the_new_default_changes_it(tmp_path):
-    """Specimens, run folders and calibration records made before the converged rules stay valid for a
-    case that names the old rules; a case at the new default hashes apart, as its specimen is another."""
+def test_the_default_rules_leave_the_hash_and_the_converged_rules_change_it(tmp_path):
+    """Specimens, run folders and calibration records made before the rules existed stay valid, whether a
+    case names the default rules or not; a case on the converged rules hashes apart, as its specimen is another."""
+    plain = load_case(DATA / "ucs_tiny.toml")
     old = load_case(_with_packing(tmp_path, "old", OLD_RULES))
-    new = load_case(DATA / "ucs_tiny.toml")
-    assert new.packing.relax_until == "stress_plateau" and new.packing.shrink_rule == "secant"
+    new = load_case(_with_packing(tmp_path, "new", NEW_RULES))
+    assert (plain.packing.relax_until, plain.packing.shrink_rule) == ("force_ratio", "halving")
     hashed = _hashed_dump(old)["packing"]
     assert not {"relax_until", "shrink_rule", "plateau_tolerance", "plateau_check_every", "stress_target"} & set(hashed)
-    assert specimen_hash(old) != specimen_hash(new) and case_hash(old) != case_hash(new)
+    assert specimen_hash(old) == specimen_hash(plain) and case_hash(old) == case_hash(plain)
+    assert specimen_hash(new) != specimen_hash(plain)
 
 
 @pytest.mark.parametrize("case_file", CALIBRATED, ids=lambda p: p.stem)
 def test_calibrated_cases_pack_by_the_rules_they_were_calibrated_with(case_file):
+    """The calibrated cases are on the default rules, and their records' specimen hashes still hold."""
     case = load_case(case_file)
     assert (case.packing.relax_until, case.packing.shrink_rule) == ("force_ratio", "halving")
     assert not [w for w in case_warnings(case_file) if "not the one calibrated" in w]
@@ -63,8 +67,8 @@ def test_converged_rules_pack_in_fewer_steps_to_the_same_assembly(tmp_path):
     per particle here."""
     case = load_case(DATA / "ucs_tiny.toml")
     limit = case.packing.locked_in_stress_fraction * case.material.compressive_strength
-    new = _pack(DATA / "ucs_tiny.toml", tmp_path / "new")
-    old = _pack(_with_packing(tmp_path, "old", OLD_RULES), tmp_path / "old")
+    new = _pack(_with_packing(tmp_path, "new", NEW_RULES), tmp_path / "new")
+    old = _pack(DATA / "ucs_tiny.toml", tmp_path / "old")
     assert (new["relax_until"], old["relax_until"]) == ("stress_plateau", "force_ratio")
     assert new["packing_steps"] < 0.5 * old["packing_steps"], (new["packing_steps"], old["packing_steps"])
     for rep in (new, old):

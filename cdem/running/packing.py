@@ -55,12 +55,13 @@ class Densification:
         self.engine.scatter("radius", r)
         self.engine.scatter("rmass", packing_masses(r, self.plan.density, self.plan.r_ref))
 
-    def relax(self, max_steps: int) -> float:
+    def relax(self, max_steps: int, plateau: bool | None = None) -> float:
         """Run in blocks until the force ratio falls below the rule, the locked-in stress reaches its plateau
-        (``relax_until = "stress_plateau"``) or ``max_steps`` pass; the ratio. The state is measured on return."""
+        (``plateau``, by default ``relax_until = "stress_plateau"``) or ``max_steps`` pass; the ratio. The
+        state is measured on return."""
         p = self.p
         block, done = p.steps_per_increment, 0
-        plateau = p.relax_until == "stress_plateau"
+        plateau = p.relax_until == "stress_plateau" if plateau is None else plateau
         ratio = self.engine.scalar("force_ratio")
         last, measured = None, False
         while done < max_steps and not ratio < p.force_ratio:
@@ -160,11 +161,12 @@ class Densification:
                  f"force ratio {self.ratio:.2g}")
         grown, n_under_before = self.grow_for_contacts()
         n_grown = int(np.sum(grown > 1.0))
-        if self.p.relax_until == "stress_plateau" and n_grown:
-            # the growth steps' short relaxations leave the grown contacts unbalanced: settle them (the
-            # halving rule's further shrink steps did so before)
-            self.ratio = self.relax(self.p.max_relax_steps)
         self.reduce_stress()  # growth adds overlap: bring the stress back under the limit
+        if self.p.relax_until == "stress_plateau":
+            # the plateau only ends the relaxations that measure the stress for the next step: the state
+            # that is bonded settles to the force ratio (or max_relax_steps), as every state did before
+            self.ratio = self.relax(self.p.max_relax_steps, plateau=False)
+            self.reduce_stress()  # should the settled stress lie above the limit
         self.log(f"coordination: {n_grown} particles grown; locked-in stress {self.stress:.3g} Pa, force ratio {self.ratio:.2g}")
         spec = self.plan.specimen
         bonded, report = bond_packed(self.case, self.x, self.r, spec.types, spec.classes, spec.type_map, self.layout,
