@@ -84,6 +84,24 @@ def address_space_note() -> str:
 
 
 def is_out_of_memory(exc: BaseException) -> bool:
-    """True for Python's or a C++ library's out-of-memory, and for a shared library that could not be mapped."""
-    return isinstance(exc, MemoryError) or (isinstance(exc, ImportError) and "failed to map segment" in str(exc))
+    """True for Python's or a C++ library's out-of-memory, and for a shared library that could not be mapped:
+    the loader says "failed to map segment", or (VTK's module loader) "No module named X" for an X that is
+    installed, under an address-space limit."""
+    if isinstance(exc, MemoryError):
+        return True
+    if not isinstance(exc, ImportError):
+        return False
+    text = str(exc)
+    if "failed to map segment" in text:
+        return True
+    import importlib.util  # noqa: PLC0415
+    import re  # noqa: PLC0415
+
+    missing = re.search(r"No module named '?([\w.]+)", text)
+    if missing is None or not address_space_note():
+        return False
+    try:
+        return importlib.util.find_spec(missing.group(1)) is not None
+    except (ImportError, ValueError):
+        return False
 
