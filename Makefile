@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 NP     ?= 2
 
-.PHONY: demo test test-long install liggghts bench bench-speed bench-commits bench-scaling bench-calibration bench-fracture clean-runs
+.PHONY: demo test test-long install liggghts bench bench-speed bench-commits bench-time-to-result bench-scaling bench-calibration bench-fracture clean-runs
 
 install: liggghts $(STAMP)
 
@@ -62,6 +62,12 @@ bench-speed: $(STAMP)
 bench-commits: $(STAMP)
 	@test -n "$(REV)" || { echo "give the older commit: make bench-commits REV=<commit>"; exit 2; }
 	$(BIN)/python bench/bench_commits.py --against $(REV) --ranks $(NP)
+
+# time to result (packing, loading, report) of the calibration cylinder from an empty folder, an older commit
+# against the current code, 2 rounds, NP ranks; e.g. `make bench-time-to-result REV=b39a713`
+bench-time-to-result: $(STAMP)
+	@test -n "$(REV)" || { echo "give the older commit: make bench-time-to-result REV=<commit>"; exit 2; }
+	$(BIN)/python bench/bench_time_to_result.py --against $(REV) --ranks $(NP)
 
 # strong scaling of the loading stage: one packed specimen on 1 and NP ranks; writes bench/results/scaling.md
 bench-scaling: $(STAMP)

@@ -52,7 +52,7 @@ BASE = ROOT / "bench" / "runs" / "commits"
 PROBE = """
 import json, importlib
 out = {}
-for name in ("cdem", "cdem.generator", "cdem.postproc", "cdem.templates"):
+for name in ("cdem", "cdem.generator", "cdem.postproc", "cdem.templates", "generator", "postproc"):
     try:
         out[name] = importlib.import_module(name).__file__
     except ImportError as e:
@@ -115,12 +115,17 @@ class Code:
             raise BenchError(f"{self.label}: the import probe printed nothing:\n{tail(res)}")
         found = json.loads(line[len("PROBE "):])
         tree = self.tree.resolve()
-        for name in ("cdem", "cdem.generator", "cdem.postproc", "cdem.templates", "plugin_dir"):
+        mapped = package_dirs(self.tree)
+        for name in ("cdem", "cdem.generator", "cdem.postproc", "cdem.templates", "plugin_dir", "generator", "postproc"):
             where = found.get(name)
             if where is None:
                 if name == "cdem":
                     raise BenchError(f"{self.label}: `import cdem` failed in {self.tree}")
                 continue  # an old layout without that part
+            if name.startswith("cdem.") and name not in mapped and not (self.tree / "cdem" / name[5:]).is_dir():
+                continue  # a layout without cdem.<part> (older commits import top-level generator/, postproc/)
+            if "." not in name and name != "cdem" and not (self.tree / name / "__init__.py").exists():
+                continue  # no top-level package of that name in this tree: its code cannot import one
             parents = Path(where).resolve().parents
             if tree not in parents or (not self.isolated and BASE.resolve() in parents):
                 raise BenchError(f"{self.label}: {name} resolves to {where}, not into {self.tree}: the comparison "
@@ -132,16 +137,20 @@ def tail(res: subprocess.CompletedProcess, n: int = 25) -> str:
     return "\n".join((res.stdout + "\n" + res.stderr).strip().splitlines()[-n:])
 
 
+def package_dirs(tree: Path) -> dict[str, str]:
+    """pyproject's [tool.setuptools.package-dir] of ``tree`` (package name -> folder), empty when it has none."""
+    pyproject = tree / "pyproject.toml"
+    if not pyproject.exists():
+        return {}
+    return tomllib.loads(pyproject.read_text()).get("tool", {}).get("setuptools", {}).get("package-dir", {})
+
+
 def map_package_dirs(tree: Path) -> None:
     """The build maps top-level folders into the package (pyproject's [tool.setuptools.package-dir]:
     cdem.generator = generator/ ...). The main venv's editable finder maps those names to the MAIN tree
     whatever the path says, so the old tree gets links cdem/generator -> ../generator etc., which the
     path finder meets first."""
-    pyproject = tree / "pyproject.toml"
-    if not pyproject.exists():
-        return
-    dirs = tomllib.loads(pyproject.read_text()).get("tool", {}).get("setuptools", {}).get("package-dir", {})
-    for pkg, folder in dirs.items():
+    for pkg, folder in package_dirs(tree).items():
         parts = pkg.split(".")
         if len(parts) != 2 or parts[0] != "cdem":
             continue
