@@ -26,7 +26,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
-from bench_commits import BASE, Code, checkout, commit_line, fresh, machine, remove_tree, resolve_case  # noqa: E402
+from bench_commits import (BASE, BenchError, Code, checkout, commit_line, figures, fresh, machine,  # noqa: E402
+                           remove_tree, resolve_case)
 
 from cdem.io import write_text  # noqa: E402
 
@@ -47,12 +48,13 @@ def one_run(code: Code, case: Path, folder: Path, ranks: int) -> dict:
                     log=folder.parent / f"{folder.name}.log", check=False)
     wall = time.perf_counter() - t0
     if res.returncode != 0:
-        raise RuntimeError(f"{code.label}: cdem run ended with exit code {res.returncode} (log {folder}.log)")
-    s = json.loads((folder / "summary.json").read_text())
-    peak_key = "peak_stress_Pa" if "peak_stress_Pa" in s else "peak_force_N"
-    return {"wall_s": wall, "packing_s": s.get("packing_wall_time_s"), "loading_s": s.get("loading_wall_time_s"),
-            "steps": s.get("steps"), "n_particles": s.get("n_particles"), "peak": s.get(peak_key),
-            "unit": "Pa" if peak_key == "peak_stress_Pa" else "N"}
+        raise BenchError(f"{code.label}: cdem run ended with exit code {res.returncode} (log {folder}.log)")
+    f = figures(folder)  # the loading's figures, as bench_commits reads them
+    if f["status"] != "complete":
+        raise BenchError(f"{folder}: run status {f['status']!r}, not complete")
+    packing = json.loads((folder / "summary.json").read_text()).get("packing_wall_time_s")
+    return {"wall_s": wall, "packing_s": packing, "loading_s": f["wall_s"], "steps": f["steps"],
+            "n_particles": f["n_particles"], "peak": f["peak"], "unit": f["peak_unit"]}
 
 
 def markdown(rows: list[tuple[int, str, dict]], args, old_c, new_c, case: Path) -> str:
@@ -105,4 +107,8 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except BenchError as e:
+        print(f"bench_time_to_result: {e}", file=sys.stderr)
+        sys.exit(1)
