@@ -34,10 +34,10 @@ def _specimen(out: Path):
 
 
 @pytest.fixture(scope="module")
-def beam(tmp_path_factory):
+def beam(tmp_path_factory, packed_specimens):
     """The tiny three-point beam to its stop criterion on 2 ranks (gravity on, a long hold on the supports)."""
     out = tmp_path_factory.mktemp("beams") / "beam_tiny"
-    summ = run_on_two_ranks(DATA / "beam_tiny.toml", out, timeout=1200)
+    summ = run_on_two_ranks(DATA / "beam_tiny.toml", out, timeout=1200, specimen=packed_specimens["beam_tiny.toml"])
     return out, summ
 
 
@@ -45,9 +45,9 @@ def beam(tmp_path_factory):
 # cdem steel and interface) in CI; bpm concrete with bpm/spring/plastic steel under bond_style hybrid in the
 # long suite (about 5 min on 2 cores)
 @pytest.fixture(scope="module", params=[pytest.param("beam_tiny_rc.toml", marks=pytest.mark.long), "beam_tiny_rc_cdem.toml"])
-def rc_beam(tmp_path_factory, request):
+def rc_beam(tmp_path_factory, request, packed_specimens):
     out = tmp_path_factory.mktemp("beams") / Path(request.param).stem
-    summ = run_on_two_ranks(DATA / request.param, out, timeout=1200)
+    summ = run_on_two_ranks(DATA / request.param, out, timeout=1200, specimen=packed_specimens.get(request.param))
     return out, summ
 
 
@@ -161,7 +161,7 @@ def _timoshenko_stiffness(E: float, nu: float, span: float, b: float, d: float) 
     return 1.0 / (span**3 / (48.0 * E * I) + span / (4.0 * (5.0 / 6.0) * G * A))
 
 
-def test_elastic_beam_stiffness_matches_timoshenko(beam, tmp_path, copy_case):
+def test_elastic_beam_stiffness_matches_timoshenko(beam, tmp_path, copy_case, packed_specimens):
     """Bonds unbreakable: the mid-span stiffness (load vs LVDT deflection) is within 25 % of Timoshenko beam
     theory with the E and nu measured on a cylinder of the same material (same grading and micro parameters)."""
     out, _ = beam
@@ -176,12 +176,8 @@ def test_elastic_beam_stiffness_matches_timoshenko(beam, tmp_path, copy_case):
     assert summ["n_broken_end"] == 0
     k_beam = summ["initial_stiffness_N_per_m"]
 
-    cyl = copy_case(DATA / "ucs_tiny.toml", tmp_path, {
-        "sieve_sizes = [0.005, 0.0065, 0.008]": "sieve_sizes = [0.005, 0.006]", "passing = [0.2, 0.6, 1.0]": "passing = [0.5, 1.0]",
-        "stiffness_ratio = 2.4\nfriction = 0.3\ndamping_ratio = 0.5": "stiffness_ratio = 5.0\nfriction = 0.753\ndamping_ratio = 0.1",
-        "stiffness_ratio = 2.4\ntensile_strength = 5.4e6\ncohesion = 10.5e6": "stiffness_ratio = 5.0\ntensile_strength = 1e10\ncohesion = 1.5e12",
-        "n_types = 3": "n_types = 2", "max_strain = 0.02": "max_strain = 0.0006"})
-    csumm = run_on_two_ranks(cyl, tmp_path / "elastic_cylinder", timeout=900)
+    cyl = DATA / "ucs_tiny_beam_material.toml"  # the beam's grading, contacts and bonds, unbreakable
+    csumm = run_on_two_ranks(cyl, tmp_path / "elastic_cylinder", timeout=900, specimen=packed_specimens[cyl.name])
     E, nu = csumm["secant_modulus_Pa"], csumm["poisson_ratio"]
     assert 5e9 < E < 60e9 and 0.0 < nu < 0.45
     k_theory = _timoshenko_stiffness(E, nu, 0.12, 0.04, 0.04)

@@ -17,21 +17,14 @@ DATA = Path(__file__).parent / "data"
 
 
 @pytest.fixture(scope="module")
-def notched(tmp_path_factory):
+def notched(tmp_path_factory, packed_specimens):
     """The tiny notched beam, cut to 21 mm wide (3.5 x its largest grain), under CMOD control to 40 % of its
-    peak after the peak, reported: the CI length (the crack mouth opening at 0.015 m/s, the roller at most
-    0.02 m/s, a hold of 5,000 steps; the case file's own run, at 0.01 m/s to 20 % of the peak and 40 mm
-    wide, took 18 min on one busy rank)."""
+    peak after the peak, reported: the CI length (beam_tiny_notched_ci.toml)."""
     from cdem.report import make_report
 
-    folder = tmp_path_factory.mktemp("notched")
-    case = folder / "beam_tiny_notched.toml"
-    case.write_text(f'[meta]\nbase = "{DATA / "beam_tiny_notched.toml"}"\n\n[specimen]\nwidth = 0.021\n\n[loading]\n'
-                    'test = "notched_three_point_bending"\ncontrol = "cmod"\ncmod_rate = 0.015\nroller_velocity = 0.02\n'
-                    'stop_fraction = 0.4\nlocal_damping = 0.7\ngravity = true\nhold_steps = 5000\n'
-                    'max_displacement = 0.0004\ncmod_limit = 0.00015\n')
-    out = folder / "run"
-    run_on_two_ranks(case, out, timeout=1500)
+    out = tmp_path_factory.mktemp("notched") / "run"
+    run_on_two_ranks(DATA / "beam_tiny_notched_ci.toml", out, timeout=1500,
+                     specimen=packed_specimens["beam_tiny_notched_ci.toml"])
     return out, make_report(out)
 
 
