@@ -50,15 +50,15 @@ def test_the_readme_example_runs_on_the_tiny_cylinder(tiny_run, tmp_path, monkey
     base = tiny_run.summary
     s = run.summary
     assert f"fc {s['peak_stress_Pa'] / 1e6:.2f} MPa" in text
-    # weaker bonds (0.8 x sigma_t), the same specimen: a lower peak
-    assert run.case.bonds.tensile_strength == pytest.approx(0.8 * tiny_run_case_strength())
+    # weaker bonds (0.8 x their cohesion), the same specimen: a lower peak
+    assert run.case.bonds.cohesion == pytest.approx(0.8 * tiny_run_case_cohesion())
     assert s["peak_stress_Pa"] < base["peak_stress_Pa"]
     assert len(run.history) > 10 and len(run.cracks) == s["n_broken_end"]
     assert f"{len(run.cracks)} cracks; {len(run.folder.frames)} frames" in text
 
 
-def tiny_run_case_strength() -> float:
-    return cdem.load_case(DATA / "ucs_tiny.toml").bonds.tensile_strength
+def tiny_run_case_cohesion() -> float:
+    return cdem.load_case(DATA / "ucs_tiny.toml").bonds.cohesion
 
 
 def test_the_api_is_listed_and_a_foreign_specimen_is_refused(tmp_path):
