@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 NP     ?= 2
 
-.PHONY: demo test test-long test-paraview docs install liggghts paraview bench bench-speed bench-commits bench-time-to-result bench-scaling bench-calibration bench-fracture clean-runs
+.PHONY: demo test lint format test-long test-paraview docs install liggghts paraview bench bench-speed bench-commits bench-time-to-result bench-scaling bench-calibration bench-fracture clean-runs
 
 install: liggghts $(STAMP)
 
@@ -57,9 +57,19 @@ demo: install
 
 # the suite in two passes: the tests of one rank on NP workers at once (pytest-xdist, each file on one
 # worker), then those that use both cores themselves (marker two_ranks) one at a time
-test: install
+test: install lint
 	$(BIN)/python -m pytest -q -n $(NP) --dist loadfile -m 'not long and not two_ranks' --durations=15
 	$(BIN)/python -m pytest -q -m 'two_ranks and not long' --durations=15
+
+# ruff's lint and format check and mypy over the typed core (pyproject.toml: [tool.ruff], [tool.mypy])
+lint: install
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/mypy
+
+format: install
+	$(BIN)/ruff check --fix .
+	$(BIN)/ruff format .
 
 test-paraview: install paraview
 	$(BIN)/python -m pytest -q tests/test_paraview_state.py

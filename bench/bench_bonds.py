@@ -34,8 +34,12 @@ def prepare(case: Path, folder: Path, specimen_from: Path | None) -> Path:
         shutil.copytree(specimen_from, folder / "specimen")
     short = folder.parent / f"{folder.name}.toml"
     short.write_text(f'[meta]\nbase = "{case.resolve()}"\n\n[loading]\nmax_strain = 1e-5\n')
-    subprocess.run([sys.executable, "-m", "cdem.cli", "run", str(short), "--out", str(folder), "--no-progress",
-                    "--ranks", "2"], check=True, capture_output=True, text=True)
+    subprocess.run(
+        [sys.executable, "-m", "cdem.cli", "run", str(short), "--out", str(folder), "--no-progress", "--ranks", "2"],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
     return deck
 
 
@@ -52,8 +56,12 @@ def time_bare(deck: Path, ranks: int, steps: int) -> tuple[float, float, int]:
     (work / "in.lmp").write_text(text)
     env = dict(os.environ, LD_LIBRARY_PATH=str(Path(sys.prefix) / "lib"))
     mpiexec = Path(sys.executable).parent / "mpiexec"
-    subprocess.run([str(mpiexec), "-n", str(ranks), str(lmp_binary()), "-in", "in.lmp", "-log", "log.lammps", "-screen", "none"],
-                   cwd=work, env=env, check=True)
+    subprocess.run(
+        [str(mpiexec), "-n", str(ranks), str(lmp_binary()), "-in", "in.lmp", "-log", "log.lammps", "-screen", "none"],
+        cwd=work,
+        env=env,
+        check=True,
+    )
     log = (work / "log.lammps").read_text()
     loop = re.findall(r"Loop time of ([0-9.eE+-]+) on \d+ procs for (\d+) steps with (\d+) atoms", log)[-1]
     bond = re.findall(r"^Bond\s*\|[^|]*\|[^|]*\|[^|]*\|[^|]*\|\s*([0-9.]+)", log, flags=re.M)
@@ -77,8 +85,11 @@ def main() -> int:
             loop, bond_share, natoms = time_bare(deck, ranks, args.steps)
             rate = natoms * args.steps / loop
             rows.append((case.stem, model, ranks, rate))
-            print(f"{case.stem:28s} bond_style {model:15s} ranks {ranks}: {natoms} atoms x {args.steps} steps in "
-                  f"{loop:.2f} s -> {rate:.3e} atom-steps/s (bonds {bond_share:.0%} of the time)", flush=True)
+            print(
+                f"{case.stem:28s} bond_style {model:15s} ranks {ranks}: {natoms} atoms x {args.steps} steps in "
+                f"{loop:.2f} s -> {rate:.3e} atom-steps/s (bonds {bond_share:.0%} of the time)",
+                flush=True,
+            )
     return 0
 
 

@@ -94,13 +94,19 @@ class Code:
         return env
 
     def python(self, args: list[str], log: Path | None = None, check: bool = True) -> subprocess.CompletedProcess:
-        res = subprocess.run([sys.executable, *args], check=False, cwd=self.tree, env=self.env(), capture_output=True, text=True)
+        res = subprocess.run(
+            [sys.executable, *args], check=False, cwd=self.tree, env=self.env(), capture_output=True, text=True
+        )
         if log is not None:
-            log.write_text(f"$ {shlex.join([sys.executable, *args])}\n(cwd {self.tree})\n\n--- stdout\n{res.stdout}\n"
-                           f"--- stderr\n{res.stderr}")
+            log.write_text(
+                f"$ {shlex.join([sys.executable, *args])}\n(cwd {self.tree})\n\n--- stdout\n{res.stdout}\n"
+                f"--- stderr\n{res.stderr}"
+            )
         if check and res.returncode != 0:
-            raise BenchError(f"{self.label}: {shlex.join(args)} ended with exit code {res.returncode}"
-                             f"{f' (log {log})' if log else ''}:\n{tail(res)}")
+            raise BenchError(
+                f"{self.label}: {shlex.join(args)} ended with exit code {res.returncode}"
+                f"{f' (log {log})' if log else ''}:\n{tail(res)}"
+            )
         return res
 
     def cdem(self, args: list[str], log: Path | None = None, check: bool = True) -> subprocess.CompletedProcess:
@@ -113,10 +119,18 @@ class Code:
         line = next((ln for ln in res.stdout.splitlines() if ln.startswith("PROBE ")), None)
         if line is None:
             raise BenchError(f"{self.label}: the import probe printed nothing:\n{tail(res)}")
-        found = json.loads(line[len("PROBE "):])
+        found = json.loads(line[len("PROBE ") :])
         tree = self.tree.resolve()
         mapped = package_dirs(self.tree)
-        for name in ("cdem", "cdem.generator", "cdem.postproc", "cdem.templates", "plugin_dir", "generator", "postproc"):
+        for name in (
+            "cdem",
+            "cdem.generator",
+            "cdem.postproc",
+            "cdem.templates",
+            "plugin_dir",
+            "generator",
+            "postproc",
+        ):
             where = found.get(name)
             if where is None:
                 if name == "cdem":
@@ -128,8 +142,10 @@ class Code:
                 continue  # no top-level package of that name in this tree: its code cannot import one
             parents = Path(where).resolve().parents
             if tree not in parents or (not self.isolated and BASE.resolve() in parents):
-                raise BenchError(f"{self.label}: {name} resolves to {where}, not into {self.tree}: the comparison "
-                                 f"would mix the two codes")
+                raise BenchError(
+                    f"{self.label}: {name} resolves to {where}, not into {self.tree}: the comparison "
+                    f"would mix the two codes"
+                )
         return found
 
 
@@ -171,8 +187,9 @@ def checkout(rev: str, keep: bool) -> tuple[Path, bool]:
         except BenchError:
             at = None
         if at != full:
-            raise BenchError(f"{tree}: exists but is not a worktree at {short}; remove it "
-                             f"(git worktree remove --force {tree})")
+            raise BenchError(
+                f"{tree}: exists but is not a worktree at {short}; remove it (git worktree remove --force {tree})"
+            )
         print(f"reusing the worktree {tree}", flush=True)
     else:
         BASE.mkdir(parents=True, exist_ok=True)
@@ -211,18 +228,29 @@ def fresh(folder: Path, specimen: Path | None) -> Path:
 
 
 def load(code: Code, case: Path, folder: Path, ranks: int) -> subprocess.CompletedProcess:
-    return code.cdem(["run", str(case), "--out", str(folder), "--no-progress", "--ranks", str(ranks)],
-                     log=folder.parent / f"{folder.name}.log", check=False)
+    return code.cdem(
+        ["run", str(case), "--out", str(folder), "--no-progress", "--ranks", str(ranks)],
+        log=folder.parent / f"{folder.name}.log",
+        check=False,
+    )
 
 
 def figures(folder: Path) -> dict:
     s = json.loads((folder / "summary.json").read_text())
     status = json.loads((folder / "run.json").read_text()).get("status")
     peak_key = "peak_stress_Pa" if "peak_stress_Pa" in s else "peak_force_N"
-    return {"wall_s": s["loading_wall_time_s"], "steps": s["steps"], "n_particles": s["n_particles"],
-            "n_bonds": s.get("n_bonds"), "peak": s.get(peak_key), "peak_unit": "Pa" if peak_key == "peak_stress_Pa" else "N",
-            "stop": s.get("stop_reason"), "status": status, "fingerprint": s.get("specimen_fingerprint"),
-            "specimen_sha": sha(folder / "specimen" / "specimen.data")}
+    return {
+        "wall_s": s["loading_wall_time_s"],
+        "steps": s["steps"],
+        "n_particles": s["n_particles"],
+        "n_bonds": s.get("n_bonds"),
+        "peak": s.get(peak_key),
+        "peak_unit": "Pa" if peak_key == "peak_stress_Pa" else "N",
+        "stop": s.get("stop_reason"),
+        "status": status,
+        "fingerprint": s.get("specimen_fingerprint"),
+        "specimen_sha": sha(folder / "specimen" / "specimen.data"),
+    }
 
 
 def bond_cost(folder: Path, steps: int) -> dict:
@@ -239,9 +267,14 @@ def bond_cost(folder: Path, steps: int) -> dict:
     bond_s = float(bond_rows[-1]) if bond_rows else float("nan")
     deck = next((folder / "decks").glob("*_standalone.lmp")).read_text()
     style = re.search(r"^bond_style\s+(\S+)", deck, flags=re.MULTILINE)
-    return {"loop_s": loop, "bond_s": bond_s, "bonds": n_bonds, "bare_steps": n_steps,
-            "style": style.group(1) if style else "?",
-            "ns_per_bond_step": bond_s / (n_steps * n_bonds) * 1e9 if n_bonds else float("nan")}
+    return {
+        "loop_s": loop,
+        "bond_s": bond_s,
+        "bonds": n_bonds,
+        "bare_steps": n_steps,
+        "style": style.group(1) if style else "?",
+        "ns_per_bond_step": bond_s / (n_steps * n_bonds) * 1e9 if n_bonds else float("nan"),
+    }
 
 
 def machine() -> str:
@@ -283,27 +316,37 @@ def run_case(case: Path, old: Code, new: Code, ranks: int, repeat: int, bare_ste
             folder = fresh(base / f"{code.label}_{k}", source)
             res = load(code, case, folder, ranks)
             if code is old and res.returncode != 0 and old_specimen is specimen:
-                print(f"{case.stem}: the old commit REFUSED the current code's specimen (exit {res.returncode}):\n"
-                      f"{tail(res, 12)}\n-> falling back: the old commit packs its own specimen; the specimens DIFFER",
-                      flush=True)
-                notes.append(f"the old commit refused the current code's specimen (exit {res.returncode}: "
-                             f"{tail(res, 1)}); it packed its own, so the specimens differ")
+                print(
+                    f"{case.stem}: the old commit REFUSED the current code's specimen (exit {res.returncode}):\n"
+                    f"{tail(res, 12)}\n-> falling back: the old commit packs its own specimen; the specimens DIFFER",
+                    flush=True,
+                )
+                notes.append(
+                    f"the old commit refused the current code's specimen (exit {res.returncode}: "
+                    f"{tail(res, 1)}); it packed its own, so the specimens differ"
+                )
                 own = fresh(base / "pack_old", None)
-                old.cdem(["run", str(case), "--specimen-only", "--out", str(own), "--no-progress"], log=base / "pack_old.log")
+                old.cdem(
+                    ["run", str(case), "--specimen-only", "--out", str(own), "--no-progress"], log=base / "pack_old.log"
+                )
                 old_specimen = own / "specimen"
                 source = old_specimen
                 folder = fresh(folder, source)
                 res = load(code, case, folder, ranks)
             if res.returncode != 0:
-                raise BenchError(f"{case.stem}: the {code.label} code's run ended with exit code {res.returncode} "
-                                 f"(log {folder.parent / (folder.name + '.log')}):\n{tail(res)}")
+                raise BenchError(
+                    f"{case.stem}: the {code.label} code's run ended with exit code {res.returncode} "
+                    f"(log {folder.parent / (folder.name + '.log')}):\n{tail(res)}"
+                )
             f = figures(folder)
             if f["status"] != "complete":
                 raise BenchError(f"{folder}: run status {f['status']!r}, not complete")
             if f["specimen_sha"] != sha(source / "specimen.data"):
                 # the code did not take the copied specimen (another specimen hash): it packed its own
-                msg = (f"the {code.label} code did not reuse the copied specimen (its specimen hash differs) and packed "
-                       f"its own, so the specimens differ")
+                msg = (
+                    f"the {code.label} code did not reuse the copied specimen (its specimen hash differs) and packed "
+                    f"its own, so the specimens differ"
+                )
                 print(f"{case.stem}: {msg}", flush=True)
                 notes.append(msg)
                 if code is old:
@@ -314,19 +357,28 @@ def run_case(case: Path, old: Code, new: Code, ranks: int, repeat: int, bare_ste
                     old_specimen = kept
             f["same_specimen"] = f["specimen_sha"] == shared
             row[code.label] = f
-            print(f"{case.stem} round {k} {code.label}: loading {f['wall_s']:.2f} s, {f['steps']:,} steps, "
-                  f"{f['n_particles']:,} particles, peak {f['peak']:.6g} {f['peak_unit']} ({f['stop']})", flush=True)
+            print(
+                f"{case.stem} round {k} {code.label}: loading {f['wall_s']:.2f} s, {f['steps']:,} steps, "
+                f"{f['n_particles']:,} particles, peak {f['peak']:.6g} {f['peak_unit']} ({f['stop']})",
+                flush=True,
+            )
         for code in (old, new):
             c = bond_cost(base / f"{code.label}_{k}", bare_steps)
             row[code.label]["bare"] = c
-            print(f"{case.stem} round {k} {code.label}: bare lmp 1 rank {c['bare_steps']:,} steps, loop {c['loop_s']:.2f} s, "
-                  f"Bond {c['bond_s']:.3f} s, {c['bonds']:,} bonds (bond_style {c['style']}) -> "
-                  f"{c['ns_per_bond_step']:.2f} ns per bond-step", flush=True)
+            print(
+                f"{case.stem} round {k} {code.label}: bare lmp 1 rank {c['bare_steps']:,} steps, loop "
+                f"{c['loop_s']:.2f} s, "
+                f"Bond {c['bond_s']:.3f} s, {c['bonds']:,} bonds (bond_style {c['style']}) -> "
+                f"{c['ns_per_bond_step']:.2f} ns per bond-step",
+                flush=True,
+            )
         rounds.append(row)
         styles = [row[label]["bare"]["style"] for label in ("old", "current")]
         if any(style != "cdem" for style in styles):
-            notes.append(f"the decks use bond_style {' / '.join(dict.fromkeys(styles))} (old / current), not cdem: "
-                         f"the ns per bond-step are that style's")
+            notes.append(
+                f"the decks use bond_style {' / '.join(dict.fromkeys(styles))} (old / current), not cdem: "
+                f"the ns per bond-step are that style's"
+            )
     return {"case": case, "rounds": rounds, "notes": list(dict.fromkeys(notes))}
 
 
@@ -336,29 +388,48 @@ def med(rounds: list[dict], label: str, key: str, sub: str | None = None) -> flo
 
 
 def markdown(results: list[dict], args: argparse.Namespace, old_c: tuple, new_c: tuple, host: str, load: str) -> str:
-    out = ["# Speed-up against an older commit, back to back on one machine", "",
-           f"Command: `{shlex.join(['bench/bench_commits.py', *sys.argv[1:]])}`", "",
-           f"- machine: {host}; load average at the start {load}",
-           f"- date: {time.strftime('%Y-%m-%d %H:%M %Z')}",
-           f"- old: `{old_c[0]}` {old_c[1]}",
-           f"- current: `{new_c[0]}` {new_c[1]}{' (the working tree: HEAD and uncommitted changes)' if '+dirty' in new_c[0] else ''}",
-           (f"- loading on {args.ranks} rank(s), {args.repeat} round(s) old/current alternating, each from a copy of one "
-            f"specimen packed by the current code; bare `lmp`: the run folder's standalone deck, {args.bare_steps:,} steps "
-            f"on 1 rank, ns per bond-step = Bond seconds / (steps x bonds)"), "",
-           ("| case | round | code | loading wall (s) | steps | particles | peak | stop | same specimen "
-            "| bare loop (s) | Bond (s) | bonds | ns/bond-step |"),
-           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    out = [
+        "# Speed-up against an older commit, back to back on one machine",
+        "",
+        f"Command: `{shlex.join(['bench/bench_commits.py', *sys.argv[1:]])}`",
+        "",
+        f"- machine: {host}; load average at the start {load}",
+        f"- date: {time.strftime('%Y-%m-%d %H:%M %Z')}",
+        f"- old: `{old_c[0]}` {old_c[1]}",
+        f"- current: `{new_c[0]}` "
+        f"{new_c[1]}{' (the working tree: HEAD and uncommitted changes)' if '+dirty' in new_c[0] else ''}",
+        (
+            f"- loading on {args.ranks} rank(s), {args.repeat} round(s) old/current alternating, each from a copy "
+            "of one "
+            "specimen packed by the current code; bare `lmp`: the run folder's standalone deck, "
+            f"{args.bare_steps:,} steps "
+            f"on 1 rank, ns per bond-step = Bond seconds / (steps x bonds)"
+        ),
+        "",
+        (
+            "| case | round | code | loading wall (s) | steps | particles | peak | stop | same specimen "
+            "| bare loop (s) | Bond (s) | bonds | ns/bond-step |"
+        ),
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in results:
         for k, row in enumerate(r["rounds"], 1):
             for label in ("old", "current"):
                 f, c = row[label], row[label]["bare"]
-                out.append(f"| {r['case'].stem} | {k} | {label} | {f['wall_s']:.2f} | {f['steps']:,} | {f['n_particles']:,} "
-                           f"| {f['peak']:.6g} {f['peak_unit']} | {f['stop']} | {'yes' if f['same_specimen'] else 'NO'} "
-                           f"| {c['loop_s']:.2f} | {c['bond_s']:.3f} | {c['bonds']:,} | {c['ns_per_bond_step']:.2f} |")
-    out += ["", ("| case | old median (s) | current median (s) | speed-up (old / current) | peak change "
-                 "| steps old / current | bond style | ns/bond-step old | ns/bond-step current "
-                 "| bond cost ratio (old / current) |"),
-            "|---|---|---|---|---|---|---|---|---|---|"]
+                out.append(
+                    f"| {r['case'].stem} | {k} | {label} | {f['wall_s']:.2f} | {f['steps']:,} | {f['n_particles']:,} "
+                    f"| {f['peak']:.6g} {f['peak_unit']} | {f['stop']} | {'yes' if f['same_specimen'] else 'NO'} "
+                    f"| {c['loop_s']:.2f} | {c['bond_s']:.3f} | {c['bonds']:,} | {c['ns_per_bond_step']:.2f} |"
+                )
+    out += [
+        "",
+        (
+            "| case | old median (s) | current median (s) | speed-up (old / current) | peak change "
+            "| steps old / current | bond style | ns/bond-step old | ns/bond-step current "
+            "| bond cost ratio (old / current) |"
+        ),
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in results:
         rs = r["rounds"]
         t_old, t_new = med(rs, "old", "wall_s"), med(rs, "current", "wall_s")
@@ -366,8 +437,10 @@ def markdown(results: list[dict], args: argparse.Namespace, old_c: tuple, new_c:
         b_old, b_new = med(rs, "old", "ns_per_bond_step", "bare"), med(rs, "current", "ns_per_bond_step", "bare")
         steps = f"{int(med(rs, 'old', 'steps')):,} / {int(med(rs, 'current', 'steps')):,}"
         styles = " / ".join(dict.fromkeys(row[label]["bare"]["style"] for row in rs for label in ("old", "current")))
-        out.append(f"| {r['case'].stem} | {t_old:.2f} | {t_new:.2f} | x{t_old / t_new:.3f} | {p_new / p_old - 1:+.3%} "
-                   f"| {steps} | {styles} | {b_old:.2f} | {b_new:.2f} | x{b_old / b_new:.3f} |")
+        out.append(
+            f"| {r['case'].stem} | {t_old:.2f} | {t_new:.2f} | x{t_old / t_new:.3f} | {p_new / p_old - 1:+.3%} "
+            f"| {steps} | {styles} | {b_old:.2f} | {b_new:.2f} | x{b_old / b_new:.3f} |"
+        )
     notes = [f"- {r['case'].stem}: {n}" for r in results for n in r["notes"]]
     if notes:
         out += ["", "Notes:", *notes]

@@ -47,10 +47,16 @@ def one(summary: dict, case_file: Path, label: str, packing_steps: int | None) -
     steps = int(summary["steps"])
     t_pack, t_load = summary.get("packing_wall_time_s"), summary.get("loading_wall_time_s")
     stop = loading.stop_steps or loading.limit_steps
-    row = {"run": label, "ranks": ranks, "particles": n, "expected particles": f"{before.particles:,}",
-           "time step": f"{summary['timestep_s']:.3g} s{_within(summary['timestep_s'], *before.timestep_s)}",
-           "expected step": f"{before.timestep_s[0]:.2g}-{before.timestep_s[1]:.2g} s",
-           "steps": f"{steps:,}{_within(steps, *stop)}", "expected steps": steps_text(stop)}
+    row = {
+        "run": label,
+        "ranks": ranks,
+        "particles": n,
+        "expected particles": f"{before.particles:,}",
+        "time step": f"{summary['timestep_s']:.3g} s{_within(summary['timestep_s'], *before.timestep_s)}",
+        "expected step": f"{before.timestep_s[0]:.2g}-{before.timestep_s[1]:.2g} s",
+        "steps": f"{steps:,}{_within(steps, *stop)}",
+        "expected steps": steps_text(stop),
+    }
     if t_pack:
         p = before.packing_s
         row["packing"] = f"{t_pack / 60:.1f} min{_within(t_pack, *p) if p else ''}"
@@ -87,24 +93,50 @@ def from_validation() -> list[dict]:
             continue
         n, steps, ranks = int(s["n_particles"]) + int(s.get("n_steel") or 0), int(s["steps"]), int(s["ranks"])
         low, high = n * steps / (LOADING_RATE[1] * ranks), n * steps / (LOADING_RATE[0] * ranks)
-        rows.append({"run": f"validation/{path.name.removesuffix('.summary.json')}", "ranks": ranks, "particles": n,
-                     "steps": f"{steps:,}", "loading": f"{t_load / 60:.1f} min{_within(t_load, low, high)}",
-                     "expected loading": span((low, high)),
-                     "loading atom-steps/s/rank": f"{n * steps / t_load / ranks:.3g}"})
+        rows.append(
+            {
+                "run": f"validation/{path.name.removesuffix('.summary.json')}",
+                "ranks": ranks,
+                "particles": n,
+                "steps": f"{steps:,}",
+                "loading": f"{t_load / 60:.1f} min{_within(t_load, low, high)}",
+                "expected loading": span((low, high)),
+                "loading atom-steps/s/rank": f"{n * steps / t_load / ranks:.3g}",
+            }
+        )
     return rows
 
 
-COLUMNS = ["run", "ranks", "particles", "expected particles", "time step", "expected step", "packing",
-           "expected packing", "steps", "expected steps", "loading", "expected loading", "packing + loading",
-           "expected before packing", "packing atom-steps/s/rank", "loading atom-steps/s/rank"]
+COLUMNS = [
+    "run",
+    "ranks",
+    "particles",
+    "expected particles",
+    "time step",
+    "expected step",
+    "packing",
+    "expected packing",
+    "steps",
+    "expected steps",
+    "loading",
+    "expected loading",
+    "packing + loading",
+    "expected before packing",
+    "packing atom-steps/s/rank",
+    "loading atom-steps/s/rank",
+]
 
 
 def markdown(rows: list[dict]) -> str:
-    head = ["# The cost before a run against the measured runs", "",
-            f"Command: `.venv/bin/python bench/bench_estimate.py {' '.join(sys.argv[1:])}`. Machine: "
-            f"{platform.processor() or platform.machine()}, {platform.system()}, {time.strftime('%Y-%m-%d')}. "
-            "'expected' is the range `cdem validate` (before packing) or `cdem run` (before loading, with the "
-            "specimen's count and step) prints; a measured figure outside it is marked (below) or (above).", ""]
+    head = [
+        "# The cost before a run against the measured runs",
+        "",
+        f"Command: `.venv/bin/python bench/bench_estimate.py {' '.join(sys.argv[1:])}`. Machine: "
+        f"{platform.processor() or platform.machine()}, {platform.system()}, {time.strftime('%Y-%m-%d')}. "
+        "'expected' is the range `cdem validate` (before packing) or `cdem run` (before loading, with the "
+        "specimen's count and step) prints; a measured figure outside it is marked (below) or (above).",
+        "",
+    ]
     table = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
     table += ["| " + " | ".join(str(r.get(c, "")) for c in COLUMNS) + " |" for r in rows]
     return "\n".join(head + table) + "\n"
@@ -113,7 +145,11 @@ def markdown(rows: list[dict]) -> str:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="*", type=Path, help="finished run folders")
-    ap.add_argument("--validation", action="store_true", help="also every validation/*.summary.json: its loading time at its own steps against the throughput range")
+    ap.add_argument(
+        "--validation",
+        action="store_true",
+        help="also every validation/*.summary.json: its loading time at its own steps against the throughput range",
+    )
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "estimate.md")
     args = ap.parse_args()
     rows = [from_folder(f) for f in args.runs] + (from_validation() if args.validation else [])

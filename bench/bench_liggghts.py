@@ -31,7 +31,10 @@ def main() -> int:
     args = ap.parse_args()
     case = load_case(args.case)
     plan = plan_liggghts_packing(case, args.case, case_hash(case))
-    print(f"{Path(args.case).name}: {plan.n_particles} particles, {len(plan.templates)} templates, dt {plan.timestep:.3g} s")
+    print(
+        f"{Path(args.case).name}: {plan.n_particles} particles, {len(plan.templates)} templates, dt "
+        f"{plan.timestep:.3g} s"
+    )
     print("ranks | hold steps | deck s | hold s | atom-steps/s (hold) | converged | final force ratio")
     for ranks in (int(r) for r in args.ranks.split(",")):
         with tempfile.TemporaryDirectory(prefix="cdem-bench-liggghts-") as tmp:
@@ -40,9 +43,12 @@ def main() -> int:
             write_text(Path(tmp) / "pack.lig", plan.deck)
             t0 = time.time()
             r = run_stage(plan.worker_plan("pack.lig", "assembly.npz"), tmp, ranks=ranks)
-            print(f"{ranks} | {r['hold_steps']} | {r['deck_wall_time_s']:.1f} | {r['hold_wall_time_s']:.1f} | "
-                  f"{r['atom_steps_per_s']:.3g} | {r['converged']} | {r['final_ratio']:.4f}  ({time.time() - t0:.0f} s in all)",
-                  flush=True)
+            print(
+                f"{ranks} | {r['hold_steps']} | {r['deck_wall_time_s']:.1f} | {r['hold_wall_time_s']:.1f} | "
+                f"{r['atom_steps_per_s']:.3g} | {r['converged']} | {r['final_ratio']:.4f}  ({time.time() - t0:.0f} "
+                "s in all)",
+                flush=True,
+            )
     return 0
 
 

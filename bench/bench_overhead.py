@@ -24,9 +24,22 @@ sys.path.insert(0, str(ROOT))
 
 def run_cdem(case: Path, folder: Path, ranks: int) -> float:
     """Wall time of the loading stage as the runner reports it (s)."""
-    cmd = [sys.executable, "-m", "cdem.cli", "run", str(case), "--out", str(folder), "--no-progress", "--ranks", str(ranks)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "cdem.cli",
+        "run",
+        str(case),
+        "--out",
+        str(folder),
+        "--no-progress",
+        "--ranks",
+        str(ranks),
+    ]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
-    return json.loads((folder / "summary.json").read_text())["loading_wall_time_s"], json.loads((folder / "summary.json").read_text())["steps"]
+    return json.loads((folder / "summary.json").read_text())["loading_wall_time_s"], json.loads(
+        (folder / "summary.json").read_text()
+    )["steps"]
 
 
 def run_bare(folder: Path, ranks: int, steps: int) -> float:
@@ -45,8 +58,12 @@ def run_bare(folder: Path, ranks: int, steps: int) -> float:
     env = dict(os.environ, LD_LIBRARY_PATH=str(Path(sys.prefix) / "lib"))
     mpiexec = Path(sys.executable).parent / "mpiexec"
     t0 = time.time()
-    subprocess.run([str(mpiexec), "-n", str(ranks), str(lmp_binary()), "-in", "in.lmp", "-log", "log.lammps", "-screen", "none"],
-                   cwd=bare, env=env, check=True)
+    subprocess.run(
+        [str(mpiexec), "-n", str(ranks), str(lmp_binary()), "-in", "in.lmp", "-log", "log.lammps", "-screen", "none"],
+        cwd=bare,
+        env=env,
+        check=True,
+    )
     wall = time.time() - t0
     loop = re.search(r"Loop time of ([0-9.eE+-]+)", (bare / "log.lammps").read_text())
     return float(loop.group(1)) if loop else wall
@@ -70,10 +87,14 @@ def main() -> int:
         a = natoms * steps / t_cdem
         b = natoms * n / t_bare
         results.append((ranks, natoms, steps, a, b))
-        print(f"ranks {ranks}: {natoms} atoms; cdem {steps} steps {t_cdem:.2f} s -> {a:.3e} atom-steps/s; "
-              f"bare lmp {n} steps {t_bare:.2f} s -> {b:.3e} atom-steps/s; overhead {b / a - 1:+.1%}")
+        print(
+            f"ranks {ranks}: {natoms} atoms; cdem {steps} steps {t_cdem:.2f} s -> {a:.3e} atom-steps/s; "
+            f"bare lmp {n} steps {t_bare:.2f} s -> {b:.3e} atom-steps/s; overhead {b / a - 1:+.1%}"
+        )
     if len(results) == 2:
-        print(f"speed-up on 2 ranks: cdem x{results[1][3] / results[0][3]:.2f}, bare x{results[1][4] / results[0][4]:.2f}")
+        print(
+            f"speed-up on 2 ranks: cdem x{results[1][3] / results[0][3]:.2f}, bare x{results[1][4] / results[0][4]:.2f}"
+        )
     return 0
 
 

@@ -43,8 +43,11 @@ def _frame_text(step: int, ids, x, r, rng) -> str:
     import pandas as pd  # noqa: PLC0415
 
     body = pd.DataFrame(data).to_csv(sep=" ", header=False, index=False, float_format="%.7g")
-    head = (f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS mm mm mm\n"
-            "-0.08 0.08\n-0.08 0.08\n-0.16 0.16\n" f"ITEM: ATOMS {FRAME_COLUMNS}\n")
+    head = (
+        f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS mm mm mm\n"
+        "-0.08 0.08\n-0.08 0.08\n-0.16 0.16\n"
+        f"ITEM: ATOMS {FRAME_COLUMNS}\n"
+    )
     return head + body
 
 
@@ -62,10 +65,15 @@ def build(folder: Path, n_particles: int, n_frames: int, n_cracks: int, seed: in
     a = rng.integers(1, n_particles + 1, n_bonds)
     b = (a + rng.integers(1, 50, n_bonds) - 1) % n_particles + 1
     with (folder / "specimen" / "specimen.data").open("w") as fh:
-        fh.write(f"synthetic\n\n{n_particles} atoms\n1 atom types\n{n_bonds} bonds\n1 bond types\n\n"
-                 "-0.08 0.08 xlo xhi\n-0.08 0.08 ylo yhi\n-0.16 0.16 zlo zhi\n\nAtoms # bpm/sphere\n\n")
-        fh.write("\n".join(f"{i} 0 1 {2 * r[i - 1]:.6g} 2500 {x0[i - 1, 0]:.7g} {x0[i - 1, 1]:.7g} {x0[i - 1, 2]:.7g}"
-                           for i in ids))
+        fh.write(
+            f"synthetic\n\n{n_particles} atoms\n1 atom types\n{n_bonds} bonds\n1 bond types\n\n"
+            "-0.08 0.08 xlo xhi\n-0.08 0.08 ylo yhi\n-0.16 0.16 zlo zhi\n\nAtoms # bpm/sphere\n\n"
+        )
+        fh.write(
+            "\n".join(
+                f"{i} 0 1 {2 * r[i - 1]:.6g} 2500 {x0[i - 1, 0]:.7g} {x0[i - 1, 1]:.7g} {x0[i - 1, 2]:.7g}" for i in ids
+            )
+        )
         fh.write("\n\nBonds\n\n")
         fh.write("\n".join(f"{k + 1} 1 {a[k]} {b[k]}" for k in range(n_bonds)))
         fh.write("\n")
@@ -75,8 +83,14 @@ def build(folder: Path, n_particles: int, n_frames: int, n_cracks: int, seed: in
     strain = steps / 50_000 * 0.004
     stress = 30e6 * np.sin(np.pi * np.clip(steps / 50_000, 0, 1)) + 1.0
     hist = np.c_[steps, steps * 1e-7, strain, strain * 0.8, stress]
-    np.savetxt(folder / "history.csv", hist, delimiter=",", header="step,time_s,platen_strain,gauge_strain,stress_Pa",
-               comments="", fmt="%.8g")
+    np.savetxt(
+        folder / "history.csv",
+        hist,
+        delimiter=",",
+        header="step,time_s,platen_strain,gauge_strain,stress_Pa",
+        comments="",
+        fmt="%.8g",
+    )
     for k, step in enumerate(steps):
         xk = x0 * (1.0 + np.array([0.5, 0.5, -1.0]) * strain[k])
         name = "atoms.initial.dump" if k == 0 else f"atoms.{step}.dump"
@@ -91,8 +105,10 @@ def build(folder: Path, n_particles: int, n_frames: int, n_cracks: int, seed: in
         edges = np.linspace(0, 50_000, 101).astype(int)
         for lo, hi in zip(edges[:-1], edges[1:]):
             sel = (brk > lo) & (brk <= hi)
-            fh.write(f"ITEM: TIMESTEP\n{hi}\nITEM: NUMBER OF ENTRIES\n{int(sel.sum())}\nITEM: BOX BOUNDS mm mm mm\n"
-                     "-0.08 0.08\n-0.08 0.08\n-0.16 0.16\nITEM: ENTRIES id1 id2 step x y z xref yref zref\n")
+            fh.write(
+                f"ITEM: TIMESTEP\n{hi}\nITEM: NUMBER OF ENTRIES\n{int(sel.sum())}\nITEM: BOX BOUNDS mm mm mm\n"
+                "-0.08 0.08\n-0.08 0.08\n-0.16 0.16\nITEM: ENTRIES id1 id2 step x y z xref yref zref\n"
+            )
             rows = np.c_[a[pick][sel], b[pick][sel], brk[sel], mid[sel], mid[sel]]
             fh.write("\n".join(" ".join(f"{v:.7g}" for v in row) for row in rows))
             fh.write("\n" if sel.any() else "")
@@ -109,6 +125,7 @@ def main() -> None:
     t0 = time.time()
     build(folder, args.particles, args.frames, args.cracks)
     t_build = time.time() - t0
+
     def rss_mb() -> float:
         return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # peak so far (Linux: kB)
 
@@ -128,13 +145,17 @@ def main() -> None:
     t_picture = time.time() - t2
     rss_picture = rss_mb()
     frame_mb = args.particles * len(FRAME_COLUMNS.split()) * 8 / 1e6
-    print(f"synthetic run: {args.particles} particles x {args.frames} frames, {args.cracks} broken bonds "
-          f"(built in {t_build:.0f} s at {folder})")
+    print(
+        f"synthetic run: {args.particles} particles x {args.frames} frames, {args.cracks} broken bonds "
+        f"(built in {t_build:.0f} s at {folder})"
+    )
     print(f"analyses (catalogue, rosettes, apertures, spheres, structure, density, VTK): {t_analyse:.1f} s")
     print(f"offscreen picture: {t_picture:.1f} s; total {t_analyse + t_picture:.1f} s (target 60 s)")
-    print(f"peak resident memory: {rss_libs:.0f} MB with the libraries loaded, {rss_analyses:.0f} MB after the "
-          f"analyses (+{rss_analyses - rss_libs:.0f} MB), {rss_picture:.0f} MB after the offscreen picture (EGL/Mesa); "
-          f"one frame is {frame_mb:.0f} MB of numbers; cracks {extras['n_cracks']}, frames {extras['n_frames']}")
+    print(
+        f"peak resident memory: {rss_libs:.0f} MB with the libraries loaded, {rss_analyses:.0f} MB after the "
+        f"analyses (+{rss_analyses - rss_libs:.0f} MB), {rss_picture:.0f} MB after the offscreen picture (EGL/Mesa); "
+        f"one frame is {frame_mb:.0f} MB of numbers; cracks {extras['n_cracks']}, frames {extras['n_frames']}"
+    )
     if not args.keep:
         shutil.rmtree(folder.parent)
 

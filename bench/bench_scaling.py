@@ -56,18 +56,26 @@ def main() -> int:
             rows.append((n, s["loading_wall_time_s"], s["steps"], rate, s["n_particles"], s["peak_stress_Pa"]))
             base = rows[0]
             speedup = base[1] / s["loading_wall_time_s"] * (s["steps"] / base[2])  # per step
-            print(f"{n} | {s['loading_wall_time_s']:.1f} | {s['steps']} | {rate:.3g} | {speedup:.2f} | "
-                  f"{speedup / (n / base[0]):.0%} | {s['peak_stress_Pa'] / 1e6:.3f} MPa")
-    lines = ["# Strong scaling of the loading stage", "",
-             f"Command: `.venv/bin/python bench/bench_scaling.py {shown(args.case)} --ranks {args.ranks}`; "
-             f"{machine()}, {time.strftime('%Y-%m-%d')}. One specimen ({rows[0][4]:,} particles), loaded to its stop "
-             "criterion on each rank count; speed-up per step over the first row.", "",
-             "| ranks | loading wall time (s) | steps | atom-steps/s | speed-up | efficiency | peak (MPa) |",
-             "|---|---|---|---|---|---|---|"]
+            print(
+                f"{n} | {s['loading_wall_time_s']:.1f} | {s['steps']} | {rate:.3g} | {speedup:.2f} | "
+                f"{speedup / (n / base[0]):.0%} | {s['peak_stress_Pa'] / 1e6:.3f} MPa"
+            )
+    lines = [
+        "# Strong scaling of the loading stage",
+        "",
+        f"Command: `.venv/bin/python bench/bench_scaling.py {shown(args.case)} --ranks {args.ranks}`; "
+        f"{machine()}, {time.strftime('%Y-%m-%d')}. One specimen ({rows[0][4]:,} particles), loaded to its stop "
+        "criterion on each rank count; speed-up per step over the first row.",
+        "",
+        "| ranks | loading wall time (s) | steps | atom-steps/s | speed-up | efficiency | peak (MPa) |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for n, wall, steps, rate, _, peak in rows:
         speedup = rows[0][1] / wall * (steps / rows[0][2])
-        lines.append(f"| {n} | {wall:.1f} | {steps:,} | {rate:.3g} | {speedup:.2f} | {speedup / (n / rows[0][0]):.0%} | "
-                     f"{peak / 1e6:.3f} |")
+        lines.append(
+            f"| {n} | {wall:.1f} | {steps:,} | {rate:.3g} | {speedup:.2f} | {speedup / (n / rows[0][0]):.0%} | "
+            f"{peak / 1e6:.3f} |"
+        )
     write_text(Path(args.out), "\n".join(lines) + "\n")
     print(f"written: {args.out}")
     return 0

@@ -67,8 +67,12 @@ def run_variant(case: Path, base: Path, name: str, changes: dict, ranks: int, re
     folder = base / name
     variant = variant_file(case, base, f"{name}_case", changes)
     done = folder / "summary.json"
-    if not (reuse and done.exists() and json.loads((folder / "run.json").read_text()).get("status") == "complete"
-            and (folder / "case.toml").exists()):
+    if not (
+        reuse
+        and done.exists()
+        and json.loads((folder / "run.json").read_text()).get("status") == "complete"
+        and (folder / "case.toml").exists()
+    ):
         if folder.exists():
             shutil.rmtree(folder)
         folder.mkdir(parents=True)
@@ -86,13 +90,20 @@ def figures(r: dict, ranks: int, bare_steps: int) -> dict:
     flexural = "peak_force_N" in s and "peak_stress_Pa" not in s
     t_bare = run_bare(r["folder"], ranks, bare_steps)
     return {
-        "variant": r["name"], "time_to_result_s": t_load, "steps": s["steps"], "timestep_s": s["timestep_s"],
-        "atom_steps_per_s": n * s["steps"] / t_load, "bare_atom_steps_per_s": n * bare_steps / t_bare,
+        "variant": r["name"],
+        "time_to_result_s": t_load,
+        "steps": s["steps"],
+        "timestep_s": s["timestep_s"],
+        "atom_steps_per_s": n * s["steps"] / t_load,
+        "bare_atom_steps_per_s": n * bare_steps / t_bare,
         "peak": s["peak_force_N"] if flexural else s["peak_stress_Pa"],
         "stiffness": s["initial_stiffness_N_per_m"] if flexural else s["secant_modulus_Pa"],
-        "peak_unit": "N" if flexural else "Pa", "stiffness_unit": "N/m" if flexural else "Pa",
-        "quasi_static_ok": s.get("quasi_static_ok"), "energy_closure_error": s.get("energy_closure_error"),
-        "stop_reason": s["stop_reason"], "n_particles": n,
+        "peak_unit": "N" if flexural else "Pa",
+        "stiffness_unit": "N/m" if flexural else "Pa",
+        "quasi_static_ok": s.get("quasi_static_ok"),
+        "energy_closure_error": s.get("energy_closure_error"),
+        "stop_reason": s["stop_reason"],
+        "n_particles": n,
     }
 
 
@@ -108,8 +119,10 @@ def cpu_name() -> str:
 
 
 def machine() -> str:
-    return (f"{cpu_name()}, {os.cpu_count()} logical cores, {platform.system()} {platform.machine()}, "
-            f"Python {platform.python_version()}")
+    return (
+        f"{cpu_name()}, {os.cpu_count()} logical cores, {platform.system()} {platform.machine()}, "
+        f"Python {platform.python_version()}"
+    )
 
 
 def _closure(value) -> str:
@@ -118,27 +131,38 @@ def _closure(value) -> str:
 
 def markdown(rows: dict[str, list[dict]]) -> str:
     """The table of every case in ``rows`` (case -> [before, after]), with where and when each ran."""
-    out = ["# Speed: before and after, same specimen", "",
-           "Command: `make bench-speed` (or `bench/bench_speed.py --only CASE ...`, which replaces those cases' rows). "
-           "before = `loading.timestep_rule = \"legacy\"`, `output.energy_every = 10`; after = the defaults; both with "
-           "the case's own hold and history spacing. Bare engine: the run's standalone deck under `lmp`.", "",
-           "| case | ran on | ranks | bare steps |", "|---|---|---|---|"]
+    out = [
+        "# Speed: before and after, same specimen",
+        "",
+        "Command: `make bench-speed` (or `bench/bench_speed.py --only CASE ...`, which replaces those cases' rows). "
+        'before = `loading.timestep_rule = "legacy"`, `output.energy_every = 10`; after = the defaults; both with '
+        "the case's own hold and history spacing. Bare engine: the run's standalone deck under `lmp`.",
+        "",
+        "| case | ran on | ranks | bare steps |",
+        "|---|---|---|---|",
+    ]
     for case, (before, _) in rows.items():
         out.append(f"| {case} | {before['machine']}, {before['date']} | {before['ranks']} | {before['bare_steps']:,} |")
-    out += ["",
-           "| case | variant | time to result (s) | steps | time step (s) | atom-steps/s | bare atom-steps/s "
-           "| peak | initial stiffness | quasi-static | energy closure | stop |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    out += [
+        "",
+        "| case | variant | time to result (s) | steps | time step (s) | atom-steps/s | bare atom-steps/s "
+        "| peak | initial stiffness | quasi-static | energy closure | stop |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for case, (before, after) in rows.items():
         for r in (before, after):
-            out.append(f"| {case} | {r['variant']} | {r['time_to_result_s']:.1f} | {r['steps']:,} | {r['timestep_s']:.3g} "
-                       f"| {r['atom_steps_per_s']:.3g} | {r['bare_atom_steps_per_s']:.3g} | {r['peak']:.4g} {r['peak_unit']} "
-                       f"| {r['stiffness']:.4g} {r['stiffness_unit']} | {r['quasi_static_ok']} "
-                       f"| {_closure(r['energy_closure_error'])} | {r['stop_reason']} |")
+            out.append(
+                f"| {case} | {r['variant']} | {r['time_to_result_s']:.1f} | {r['steps']:,} | {r['timestep_s']:.3g} "
+                f"| {r['atom_steps_per_s']:.3g} | {r['bare_atom_steps_per_s']:.3g} | {r['peak']:.4g} {r['peak_unit']} "
+                f"| {r['stiffness']:.4g} {r['stiffness_unit']} | {r['quasi_static_ok']} "
+                f"| {_closure(r['energy_closure_error'])} | {r['stop_reason']} |"
+            )
     out += ["", "| case | speed-up (time to result) | peak change | stiffness change |", "|---|---|---|---|"]
     for case, (before, after) in rows.items():
-        out.append(f"| {case} | x{before['time_to_result_s'] / after['time_to_result_s']:.2f} "
-                   f"| {after['peak'] / before['peak'] - 1:+.2%} | {after['stiffness'] / before['stiffness'] - 1:+.2%} |")
+        out.append(
+            f"| {case} | x{before['time_to_result_s'] / after['time_to_result_s']:.2f} "
+            f"| {after['peak'] / before['peak'] - 1:+.2%} | {after['stiffness'] / before['stiffness'] - 1:+.2%} |"
+        )
     return "\n".join(out) + "\n"
 
 
@@ -161,10 +185,13 @@ def main() -> int:
         for variant, changes in (("before", BEFORE), ("after", AFTER)):
             r = figures(run_variant(case, base, variant, changes, args.ranks, args.reuse), args.ranks, args.bare_steps)
             r.update(machine=machine(), date=time.strftime("%Y-%m-%d"), ranks=args.ranks, bare_steps=args.bare_steps)
-            print(f"{name} {variant}: {r['time_to_result_s']:.1f} s, {r['steps']:,} steps of {r['timestep_s']:.3g} s, "
-                  f"{r['atom_steps_per_s']:.3g} atom-steps/s (bare {r['bare_atom_steps_per_s']:.3g}), "
-                  f"peak {r['peak']:.4g} {r['peak_unit']}, stiffness {r['stiffness']:.4g} {r['stiffness_unit']}, "
-                  f"quasi-static {r['quasi_static_ok']}, energy closure {_closure(r['energy_closure_error'])}", flush=True)
+            print(
+                f"{name} {variant}: {r['time_to_result_s']:.1f} s, {r['steps']:,} steps of {r['timestep_s']:.3g} s, "
+                f"{r['atom_steps_per_s']:.3g} atom-steps/s (bare {r['bare_atom_steps_per_s']:.3g}), "
+                f"peak {r['peak']:.4g} {r['peak_unit']}, stiffness {r['stiffness']:.4g} {r['stiffness_unit']}, "
+                f"quasi-static {r['quasi_static_ok']}, energy closure {_closure(r['energy_closure_error'])}",
+                flush=True,
+            )
             pair.append(r)
         rows[name] = pair
     store = Path(args.out).with_suffix(".json")

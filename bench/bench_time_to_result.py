@@ -17,7 +17,6 @@ import argparse
 import json
 import shlex
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -26,8 +25,18 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
-from bench_commits import (BASE, BenchError, Code, checkout, commit_line, figures, fresh, machine,  # noqa: E402
-                           remove_tree, resolve_case)
+from bench_commits import (  # noqa: E402  (after the path set-up)
+    BASE,
+    BenchError,
+    Code,
+    checkout,
+    commit_line,
+    figures,
+    fresh,
+    machine,
+    remove_tree,
+    resolve_case,
+)
 
 from cdem.io import write_text  # noqa: E402
 
@@ -44,8 +53,11 @@ def own_case(code: Code, case: Path) -> Path:
 def one_run(code: Code, case: Path, folder: Path, ranks: int) -> dict:
     """`cdem run` of ``case`` into the empty ``folder``: wall time (s) of the process and the summary's figures."""
     t0 = time.perf_counter()
-    res = code.cdem(["run", str(case), "--out", str(folder), "--no-progress", "--ranks", str(ranks)],
-                    log=folder.parent / f"{folder.name}.log", check=False)
+    res = code.cdem(
+        ["run", str(case), "--out", str(folder), "--no-progress", "--ranks", str(ranks)],
+        log=folder.parent / f"{folder.name}.log",
+        check=False,
+    )
     wall = time.perf_counter() - t0
     if res.returncode != 0:
         raise BenchError(f"{code.label}: cdem run ended with exit code {res.returncode} (log {folder}.log)")
@@ -53,25 +65,44 @@ def one_run(code: Code, case: Path, folder: Path, ranks: int) -> dict:
     if f["status"] != "complete":
         raise BenchError(f"{folder}: run status {f['status']!r}, not complete")
     packing = json.loads((folder / "summary.json").read_text()).get("packing_wall_time_s")
-    return {"wall_s": wall, "packing_s": packing, "loading_s": f["wall_s"], "steps": f["steps"],
-            "n_particles": f["n_particles"], "peak": f["peak"], "unit": f["peak_unit"]}
+    return {
+        "wall_s": wall,
+        "packing_s": packing,
+        "loading_s": f["wall_s"],
+        "steps": f["steps"],
+        "n_particles": f["n_particles"],
+        "peak": f["peak"],
+        "unit": f["peak_unit"],
+    }
 
 
 def markdown(rows: list[tuple[int, str, dict]], args, old_c, new_c, case: Path) -> str:
-    out = ["# Time to result against an older commit, back to back on one machine", "",
-           f"Command: `{shlex.join(['bench/bench_time_to_result.py', *sys.argv[1:]])}`", "",
-           f"- machine: {machine()}", f"- date: {time.strftime('%Y-%m-%d %H:%M %Z')}",
-           f"- old: `{old_c[0]}` {old_c[1]}", f"- current: `{new_c[0]}` {new_c[1]}",
-           f"- case `{case.name}` (each code's own version of it), each run from an empty folder on {args.ranks} rank(s), "
-           f"old and current alternating", "",
-           "| round | code | time to result (s) | packing (s) | loading (s) | steps | particles | peak |",
-           "|---|---|---|---|---|---|---|---|"]
+    out = [
+        "# Time to result against an older commit, back to back on one machine",
+        "",
+        f"Command: `{shlex.join(['bench/bench_time_to_result.py', *sys.argv[1:]])}`",
+        "",
+        f"- machine: {machine()}",
+        f"- date: {time.strftime('%Y-%m-%d %H:%M %Z')}",
+        f"- old: `{old_c[0]}` {old_c[1]}",
+        f"- current: `{new_c[0]}` {new_c[1]}",
+        f"- case `{case.name}` (each code's own version of it), each run from an empty folder on {args.ranks} rank(s), "
+        f"old and current alternating",
+        "",
+        "| round | code | time to result (s) | packing (s) | loading (s) | steps | particles | peak |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for k, label, f in rows:
-        out.append(f"| {k} | {label} | {f['wall_s']:.1f} | {f['packing_s']:.1f} | {f['loading_s']:.1f} | {f['steps']:,} "
-                   f"| {f['n_particles']:,} | {f['peak']:.5g} {f['unit']} |")
+        out.append(
+            f"| {k} | {label} | {f['wall_s']:.1f} | {f['packing_s']:.1f} | {f['loading_s']:.1f} | {f['steps']:,} "
+            f"| {f['n_particles']:,} | {f['peak']:.5g} {f['unit']} |"
+        )
     med = {label: statistics.median(f["wall_s"] for _, lab, f in rows if lab == label) for label in ("old", "current")}
-    out += ["", f"Median time to result: old {med['old']:.1f} s, current {med['current']:.1f} s, "
-                f"speed-up x{med['old'] / med['current']:.2f}."]
+    out += [
+        "",
+        f"Median time to result: old {med['old']:.1f} s, current {med['current']:.1f} s, "
+        f"speed-up x{med['old'] / med['current']:.2f}.",
+    ]
     return "\n".join(out) + "\n"
 
 
@@ -93,10 +124,15 @@ def main() -> int:
         rows = []
         for k in range(1, args.repeat + 1):
             for code in (old, new):
-                f = one_run(code, own_case(code, case), fresh(BASE / "ttr" / case.stem / f"{code.label}_{k}", None), args.ranks)
+                f = one_run(
+                    code, own_case(code, case), fresh(BASE / "ttr" / case.stem / f"{code.label}_{k}", None), args.ranks
+                )
                 rows.append((k, code.label, f))
-                print(f"round {k} {code.label}: {f['wall_s']:.1f} s (packing {f['packing_s']:.1f} s, loading "
-                      f"{f['loading_s']:.1f} s, {f['steps']:,} steps), peak {f['peak']:.5g} {f['unit']}", flush=True)
+                print(
+                    f"round {k} {code.label}: {f['wall_s']:.1f} s (packing {f['packing_s']:.1f} s, loading "
+                    f"{f['loading_s']:.1f} s, {f['steps']:,} steps), peak {f['peak']:.5g} {f['unit']}",
+                    flush=True,
+                )
         text = markdown(rows, args, commit_line(tree, False), commit_line(ROOT, True), case)
         write_text(Path(args.out), text)
         print(text)

@@ -1,8 +1,10 @@
 """concrete-dem: a discrete-element laboratory for concrete (command ``cdem``).
 
-``cdem.load_case``, ``cdem.run``, ``cdem.open_run`` and ``cdem.Run`` are the Python API (``cdem.api``); they are
-looked up when first used, so that ``import cdem`` stays light (the engine and the plots load only when asked
-for). Units are SI throughout (m, Pa, s, N), except ``Run.universe()``, which speaks MDAnalysis' mm and ms.
+``cdem.load_case``, ``cdem.run``, ``cdem.open_run`` and ``cdem.Run`` are the Python API (``cdem.api``). ``import
+cdem`` itself imports nothing else; the first use of one of them imports ``cdem.api`` with pandas and
+matplotlib (about 2 s), and the engine, VTK and MDAnalysis load only when a run, a picture or a Universe
+needs them. Units are SI throughout (m, Pa, s, N), except ``Run.universe()``, which speaks MDAnalysis' mm and
+ms.
 """
 
 __version__ = "0.1.0"

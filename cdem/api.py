@@ -27,8 +27,7 @@ from cdem.bounded import read_json
 from cdem.calibration_record import case_record
 from cdem.errors import CdemError, RunInterrupted
 from cdem.generator.case import Case
-from cdem.labtests import lab_test
-from cdem.labtests import load_case as _load_case
+from cdem.labtests import lab_test, load_case
 from cdem.paths import RunPaths
 from cdem.postproc.checks import check_summary
 from cdem.postproc.dumps import Frame
@@ -37,15 +36,7 @@ from cdem.report import make_report
 from cdem.runner import Runner
 from cdem.running.stopping import INTERRUPTED_EXIT, run_job, started_by_cdem
 
-
 CASE_TMP_PREFIX = "cdem-case-"  # the temporary folder of a Case given to ``run`` as an object
-
-
-def load_case(path: str | Path) -> Case:
-    """The validated case of a case file (with its ``meta.base`` chain); ``CaseError`` names every bad key."""
-    case = _load_case(path)
-    case.set_source(Path(path))
-    return case
 
 
 def case_toml(case: Case) -> str:
@@ -72,9 +63,11 @@ class Run:
             return f"Run({str(self.path)!r}: no summary yet)"
         try:
             s = self.summary
-            return f"Run({str(self.path)!r}: {s['test']}, {s.get('run_status', 'complete')}; {lab_test(s['test']).headline(s)})"
+            status = s.get("run_status", "complete")
+            return f"Run({str(self.path)!r}: {s['test']}, {status}; {lab_test(s['test']).headline(s)})"
         except (CdemError, KeyError, TypeError, ValueError) as exc:  # a repr never raises
-            return f"Run({str(self.path)!r}: unreadable summary: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__})"
+            why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            return f"Run({str(self.path)!r}: unreadable summary: {why})"
 
     @property
     def case(self) -> Case:
@@ -121,9 +114,18 @@ def open_run(path: str | Path) -> Run:
     return Run(path)
 
 
-def run(case: Case | str | Path, out: str | Path, ranks: int = 1, progress: bool = True, report: bool = False,
-        resume: bool = False, force: bool = False, specimen_only: bool = False,
-        echo: Callable[[str], Any] | None = print, reuse_specimen: str | Path | None = None) -> Run:
+def run(
+    case: Case | str | Path,
+    out: str | Path,
+    ranks: int = 1,
+    progress: bool = True,
+    report: bool = False,
+    resume: bool = False,
+    force: bool = False,
+    specimen_only: bool = False,
+    echo: Callable[[str], Any] | None = print,
+    reuse_specimen: str | Path | None = None,
+) -> Run:
     """Run a case (a ``Case`` or a case file) into the folder ``out`` and return the folder.
 
     The specimen is packed on the case's ``packing.ranks`` (default 1) whatever ``ranks`` is, so that one
@@ -144,15 +146,22 @@ def run(case: Case | str | Path, out: str | Path, ranks: int = 1, progress: bool
             case_file.write_text(case_toml(case), encoding="utf-8")
         else:
             case_file = Path(case)
-        loaded = _load_case(case_file)
+        loaded = load_case(case_file)
         packing = loaded.packing
         if reuse_specimen is not None and not resume:
             if _under_mpiexec() and os.environ.get("PMI_SIZE", "1") != "1":
-                raise CdemError("reuse_specimen under an mpiexec of one's own: copy the specimen first (one process), "
-                                "or give ranks= and let cdem start the MPI job")
+                raise CdemError(
+                    "reuse_specimen under an mpiexec of one's own: copy the specimen first (one process), "
+                    "or give ranks= and let cdem start the MPI job"
+                )
             _copy_specimen(Path(reuse_specimen), Path(out), loaded, echo)
-        if echo is not None and not resume and not specimen_only and os.environ.get("PMI_RANK", "0") == "0" \
-                and not started_by_cdem():  # the ranks of a job cdem started: their starter said it
+        if (
+            echo is not None
+            and not resume
+            and not specimen_only
+            and os.environ.get("PMI_RANK", "0") == "0"
+            and not started_by_cdem()
+        ):  # the ranks of a job cdem started: their starter said it
             _say_cost(loaded, Path(out), ranks, echo)
         if ranks > 1 or (packing.ranks > 1 and not _under_mpiexec()):
             case_record(case_file)  # a bad record the case names: refused before any MPI job starts
@@ -181,8 +190,10 @@ def _copy_specimen(source: Path, out: Path, case: Case, echo: Callable[[str], An
     theirs = read_json(report_file, source).get("specimen_hash")
     mine = specimen_hash(case)
     if theirs != mine:
-        raise CdemError(f"reuse_specimen={str(source)!r}: that specimen is another case's (specimen hash {theirs}, this "
-                        f"case's is {mine}: the grading, seed or packing differ); pack this case's own")
+        raise CdemError(
+            f"reuse_specimen={str(source)!r}: that specimen is another case's (specimen hash {theirs}, this "
+            f"case's is {mine}: the grading, seed or packing differ); pack this case's own"
+        )
     dst = out / RunPaths.SPECIMEN_DIR
     held = out / RunPaths.SPECIMEN_REPORT
     if held.is_file():
@@ -205,14 +216,25 @@ def _say_cost(case: Case, out: Path, ranks: int, echo: Callable[[str], Any]) -> 
         echo(line)
 
 
-def _run_staged(case_file: Path, out: Path, ranks: int, packing, progress: bool, resume: bool, force: bool,
-                specimen_only: bool, echo: Callable[[str], Any] | None) -> int:
+def _run_staged(
+    case_file: Path,
+    out: Path,
+    ranks: int,
+    packing,
+    progress: bool,
+    resume: bool,
+    force: bool,
+    specimen_only: bool,
+    echo: Callable[[str], Any] | None,
+) -> int:
     """The packing on the case's ``packing.ranks``, then the loading on ``ranks``, each as its
     own stage: in this process where it has one rank, else as ``cdem run`` under the wheel's mpiexec (a
     LIGGGHTS packing always starts here: its child runs on its own MPI). Returns this process's rank (0)."""
     if _under_mpiexec():
-        raise CdemError("ranks > 1 starts its own MPI jobs: call it without mpiexec (or leave ranks at 1 under "
-                        "mpiexec, with the specimen packed first)")
+        raise CdemError(
+            "ranks > 1 starts its own MPI jobs: call it without mpiexec (or leave ranks at 1 under "
+            "mpiexec, with the specimen packed first)"
+        )
     flags = [f for f, on in (("--resume", resume), ("--no-progress", not progress)) if on]
     if packing.ranks == 1 or packing.engine == "liggghts":
         Runner(case_file, out, progress=progress, echo=echo).run(resume=resume, force=force, specimen_only=True)
@@ -238,8 +260,19 @@ def _mpiexec(case_file: Path, out: Path, ranks: int, flags: list[str], echo: Cal
     (``cdem.running.stopping``): they finish their chunk, checkpoint and stop, and RunInterrupted says how
     to go on."""
     mpiexec = Path(sys.executable).parent / "mpiexec"
-    cmd = [str(mpiexec), "-n", str(ranks), sys.executable, "-m", "cdem.cli", "run", str(case_file), "--out", str(out),
-           *flags]
+    cmd = [
+        str(mpiexec),
+        "-n",
+        str(ranks),
+        sys.executable,
+        "-m",
+        "cdem.cli",
+        "run",
+        str(case_file),
+        "--out",
+        str(out),
+        *flags,
+    ]
     rc, signals = run_job(cmd, stdout=None if echo else subprocess.DEVNULL)
     if signals or rc == INTERRUPTED_EXIT:
         raise _interrupted(case_file, out, ranks, "--specimen-only" in flags)
@@ -258,10 +291,15 @@ def _interrupted(case_file: Path, out: Path, ranks: int, packing: bool) -> RunIn
         info = {}
     again = f"`cdem run {case_file} --out {out} --ranks {ranks} --resume`"
     if info.get("status") == "interrupted" and "checkpoint_step" in info:
-        return RunInterrupted(f"interrupted at step {info['checkpoint_step']} on {ranks} ranks: checkpoint and history "
-                              f"written; continue with {again}", step=info["checkpoint_step"])
+        return RunInterrupted(
+            f"interrupted at step {info['checkpoint_step']} on {ranks} ranks: checkpoint and history "
+            f"written; continue with {again}",
+            step=info["checkpoint_step"],
+        )
     if info.get("status") == "interrupted":
         return RunInterrupted(f"{info.get('error', 'interrupted')}; go on with {again}")
     what = "packing" if packing else "run"
-    return RunInterrupted(f"the {what} on {ranks} ranks was stopped before it could mark {out / RunPaths.RUN} "
-                          f"(status {info.get('status', 'unknown')}); {again} goes on from the last checkpoint, if any")
+    return RunInterrupted(
+        f"the {what} on {ranks} ranks was stopped before it could mark {out / RunPaths.RUN} "
+        f"(status {info.get('status', 'unknown')}); {again} goes on from the last checkpoint, if any"
+    )

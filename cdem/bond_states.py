@@ -72,13 +72,16 @@ def check_states(p: dict[str, np.ndarray], path: Path, finite: bool = True) -> d
         if key not in p:
             raise RunFolderError(f"{path}: no '{key}' array (not a bond-state record of cdem)")
         if p[key].ndim != 1 or p[key].dtype.kind not in "iu":
-            raise RunFolderError(f"{path}: '{key}' must be one whole number per bond, got {p[key].dtype} of shape "
-                                 f"{p[key].shape}")
+            raise RunFolderError(
+                f"{path}: '{key}' must be one whole number per bond, got {p[key].dtype} of shape {p[key].shape}"
+            )
     n = len(p["keys"])
     for f in ("step", *FIELDS):
         if f in p and (p[f].shape != (n,) or p[f].dtype.kind not in "iuf"):
-            raise RunFolderError(f"{path}: '{f}' must hold one number for each of the {n:,} bonds, got {p[f].dtype} "
-                                 f"of shape {p[f].shape}")
+            raise RunFolderError(
+                f"{path}: '{f}' must hold one number for each of the {n:,} bonds, got {p[f].dtype} "
+                f"of shape {p[f].shape}"
+            )
     for f in MODES if finite else ():
         if f in p and not np.isfinite(p[f]).all():
             i = int(np.argmin(np.isfinite(p[f])))
@@ -86,7 +89,9 @@ def check_states(p: dict[str, np.ndarray], path: Path, finite: bool = True) -> d
     return p
 
 
-def failure_modes(id1: np.ndarray, id2: np.ndarray, break_step: np.ndarray, states: dict | None) -> dict[str, np.ndarray]:
+def failure_modes(
+    id1: np.ndarray, id2: np.ndarray, break_step: np.ndarray, states: dict | None
+) -> dict[str, np.ndarray]:
     """Mode (the largest criterion term: 'tension', 'shear', 'bending', 'twisting'; 'unknown' where no
     state before the break was recorded), the four ratios, the energy at break (J) and the step of the
     state used, for broken bonds given by atom ids and break step."""
@@ -96,8 +101,13 @@ def failure_modes(id1: np.ndarray, id2: np.ndarray, break_step: np.ndarray, stat
     energy = np.full(n, np.nan)
     at = np.full(n, -1, dtype=np.int64)
     before = np.full(n, np.nan)
-    out = {"mode": mode, **{f"{m}_ratio": ratios[m] for m in MODES}, "energy_before_J": before,
-           "energy_at_break_upper_J": energy, "state_step": at}
+    out = {
+        "mode": mode,
+        **{f"{m}_ratio": ratios[m] for m in MODES},
+        "energy_before_J": before,
+        "energy_at_break_upper_J": energy,
+        "state_step": at,
+    }
     if states is None or n == 0:
         return out
     keys = pair_keys(id1, id2)

@@ -63,7 +63,9 @@ def check_file(path: str | os.PathLike, kind: str, root: str | os.PathLike | Non
     if root is not None:
         real, top = os.path.realpath(p), os.path.realpath(root)
         if not _real_inside(real, top):
-            raise RunFolderError(f"{p}: links to {real}, outside the run folder {root}; cdem reads only the folder's own files")
+            raise RunFolderError(
+                f"{p}: links to {real}, outside the run folder {root}; cdem reads only the folder's own files"
+            )
     try:
         info = os.stat(p)
     except OSError as exc:
@@ -111,7 +113,9 @@ class _Capped(io.RawIOBase):
 
 
 @contextmanager
-def open_binary(path: str | os.PathLike, kind: str, root: str | os.PathLike | None = None) -> Iterator[io.BufferedReader]:
+def open_binary(
+    path: str | os.PathLike, kind: str, root: str | os.PathLike | None = None
+) -> Iterator[io.BufferedReader]:
     """The checked file opened for reading (buffered, capped at its kind's limit)."""
     p = Path(path)
     check_file(p, kind, root)
@@ -224,8 +228,9 @@ def _no_constant(token: str) -> float:
     raise ValueError(f"{token} is not a JSON number (cdem writes a non-finite value as null)")
 
 
-def read_json(path: str | os.PathLike, root: str | os.PathLike | None = None, kind: str = "json",
-              obj: bool = True) -> Any:
+def read_json(
+    path: str | os.PathLike, root: str | os.PathLike | None = None, kind: str = "json", obj: bool = True
+) -> Any:
     """A JSON file (an object when ``obj``); NaN and Infinity, which standard JSON lacks, are refused."""
     text = read_text(path, kind, root)
     try:
@@ -268,8 +273,10 @@ def read_parquet(path: str | os.PathLike, root: str | os.PathLike | None = None)
             pf = pq.ParquetFile(fh)
             meta = pf.metadata
             if meta.num_rows * max(meta.num_columns, 1) > TABLE_VALUES_LIMIT:
-                raise RunFolderError(f"{path}: holds {meta.num_rows:,} rows of {meta.num_columns} columns, more than "
-                                     f"the {TABLE_VALUES_LIMIT:,} values a table may hold")
+                raise RunFolderError(
+                    f"{path}: holds {meta.num_rows:,} rows of {meta.num_columns} columns, more than "
+                    f"the {TABLE_VALUES_LIMIT:,} values a table may hold"
+                )
             return pf.read().to_pandas()
         except (pa.ArrowException, OSError, ValueError) as exc:
             raise RunFolderError(f"{path}: corrupt Parquet file ({first_line(exc)})") from None
@@ -283,8 +290,9 @@ def load_npz(path: str | os.PathLike, root: str | os.PathLike | None = None) -> 
         with zipfile.ZipFile(io.BytesIO(data)) as z:
             unpacked = sum(i.file_size for i in z.infolist())
             if unpacked > NPZ_UNPACKED_LIMIT:
-                raise RunFolderError(f"{path}: would unpack to {unpacked:,} bytes, more than the {NPZ_UNPACKED_LIMIT:,} "
-                                     "allowed")
+                raise RunFolderError(
+                    f"{path}: would unpack to {unpacked:,} bytes, more than the {NPZ_UNPACKED_LIMIT:,} allowed"
+                )
             bad = [i.filename for i in z.infolist() if not i.filename.endswith(".npy")]
             if bad:
                 raise RunFolderError(f"{path}: holds {bad[0]!r}, not an array (.npy)")

@@ -36,9 +36,10 @@ import math
 import os
 import shutil
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import tomli_w
@@ -46,7 +47,7 @@ import tomli_w
 from cdem import __version__
 from cdem.calibration_files import calibrated_case, calibration_report, micro_parameters
 from cdem.errors import CdemError
-from cdem.generator.case_file import resolved_case_data
+from cdem.generator.case_file import resolved_case_data, set_dotted
 from cdem.generator.record_model import (
     MAX_WEIGHT,
     SHAPE_TARGETS,
@@ -55,15 +56,15 @@ from cdem.generator.record_model import (
     TARGETS,
 )
 from cdem.io import write_json, write_text
-from cdem.labtests import LAB_TESTS, load_case, parse_case
+from cdem.labtests import load_case, parse_case
 from cdem.sweep import (
     Variant,
     parse_fixed,
     run_variants,
-    set_dotted,
     table_rows,
     write_table,
 )
+from cdem.virtual_tests import VIRTUAL_TESTS, virtual_case_data
 
 # the targets' names, ranges and units (and MAX_WEIGHT) live with the record's model, which checks records by them
 # the weight of each target's residual (module docstring, 4): the elastic constants, the strengths and G_F in
@@ -77,17 +78,19 @@ PARAMS = ("modulus", "stiffness_ratio", "cohesion", "tensile_strength", "fractur
 # d log(response) / d log(parameter), rows E, nu, fc, ft, GF (first guess; see the module docstring): a
 # softening bond raises the strengths a little (measured on the tiny cylinder: ft 2.1 -> 3.4 MPa from G_b 0 to
 # 20 J/m^2) and the direct tension test's fracture energy nearly in proportion to G_b
-INITIAL_SENSITIVITY = np.array([
-    [1.0, -0.15, 0.0, 0.0, 0.0],
-    [0.0, 0.6, 0.0, 0.0, 0.0],
-    [0.0, 0.0, 0.7, 0.3, 0.05],
-    [0.0, 0.0, 0.1, 0.9, 0.15],
-    [0.0, 0.0, 0.0, 0.3, 0.8],
-    # the strains at the peak and at 0.8 and 0.9 fc as fc / E: the fc row less the E row
-    [-1.0, 0.15, 0.7, 0.3, 0.05],
-    [-1.0, 0.15, 0.7, 0.3, 0.05],
-    [-1.0, 0.15, 0.7, 0.3, 0.05],
-])
+INITIAL_SENSITIVITY = np.array(
+    [
+        [1.0, -0.15, 0.0, 0.0, 0.0],
+        [0.0, 0.6, 0.0, 0.0, 0.0],
+        [0.0, 0.0, 0.7, 0.3, 0.05],
+        [0.0, 0.0, 0.1, 0.9, 0.15],
+        [0.0, 0.0, 0.0, 0.3, 0.8],
+        # the strains at the peak and at 0.8 and 0.9 fc as fc / E: the fc row less the E row
+        [-1.0, 0.15, 0.7, 0.3, 0.05],
+        [-1.0, 0.15, 0.7, 0.3, 0.05],
+        [-1.0, 0.15, 0.7, 0.3, 0.05],
+    ]
+)
 # the direct tension test measures G_F to this fraction of its peak (the Model Code 2010 law leaves 2 % of G_F
 # below 0.05 ft), within this much grip strain
 GF_STOP_FRACTION, GF_MAX_STRAIN = 0.05, 0.004
@@ -137,8 +140,10 @@ def free_parameter_map(targets: dict[str, float], n_params: int = 4) -> np.ndarr
     """M (n_params parameters x n free): log parameters = log start + M z. Each target frees its own group;
     a lone strength target moves both strengths together; GF frees the fifth parameter, G_b."""
     if "GF" in targets and n_params < 5:
-        raise CdemError("--targets GF: the fracture energy needs bonds.model = 'cohesive' (its bonds.fracture_energy "
-                        "is what the fit moves)")
+        raise CdemError(
+            "--targets GF: the fracture energy needs bonds.model = 'cohesive' (its bonds.fracture_energy "
+            "is what the fit moves)"
+        )
     cols = []
     if "E" in targets:
         cols.append([1, 0, 0, 0, 0])
@@ -151,8 +156,10 @@ def free_parameter_map(targets: dict[str, float], n_params: int = 4) -> np.ndarr
     if "GF" in targets:
         cols.append([0, 0, 0, 0, 1])
     if not cols:
-        raise CdemError(f"--targets: the shape targets ({', '.join(SHAPE_TARGETS)}) free no micro parameter of their own; "
-                        "give E or fc (or both) beside them")
+        raise CdemError(
+            f"--targets: the shape targets ({', '.join(SHAPE_TARGETS)}) free no micro parameter of their own; "
+            "give E or fc (or both) beside them"
+        )
     return np.array(cols, dtype=float).T[:n_params]
 
 
@@ -205,9 +212,15 @@ class SecantFitter:
         return self.params()
 
 
-def fit(targets: dict[str, float], start: np.ndarray, respond: Callable[[np.ndarray], dict[str, float]],
-        tolerance: float = 0.05, max_iterations: int = 8, on_iteration: Callable[[dict], None] | None = None,
-        weights: dict[str, float] | None = None) -> dict:
+def fit(
+    targets: dict[str, float],
+    start: np.ndarray,
+    respond: Callable[[np.ndarray], dict[str, float]],
+    tolerance: float = 0.05,
+    max_iterations: int = 8,
+    on_iteration: Callable[[dict], None] | None = None,
+    weights: dict[str, float] | None = None,
+) -> dict:
     """Iterate ``respond(params) -> measured`` until every relative error times its weight is within
     ``tolerance``. Returns {"params", "measured", "relative_errors", "iterations", "converged"} of the best
     iterate."""
@@ -217,8 +230,13 @@ def fit(targets: dict[str, float], start: np.ndarray, respond: Callable[[np.ndar
     for i in range(max_iterations):
         measured = respond(x)
         err = fitter.errors(measured)
-        rec = {"iteration": i, "params": dict(zip(PARAMS, map(float, x))), "measured": measured,
-               "relative_errors": err, "max_abs_error": fitter.weighted_max_error(err)}
+        rec = {
+            "iteration": i,
+            "params": dict(zip(PARAMS, map(float, x))),
+            "measured": measured,
+            "relative_errors": err,
+            "max_abs_error": fitter.weighted_max_error(err),
+        }
         iterations.append(rec)
         if on_iteration:
             on_iteration(rec)
@@ -226,8 +244,14 @@ def fit(targets: dict[str, float], start: np.ndarray, respond: Callable[[np.ndar
             break
         x = fitter.update(measured)
     best = min(iterations, key=lambda r: r["max_abs_error"])
-    return {"params": best["params"], "measured": best["measured"], "relative_errors": best["relative_errors"],
-            "best_iteration": best["iteration"], "iterations": iterations, "converged": best["max_abs_error"] <= tolerance}
+    return {
+        "params": best["params"],
+        "measured": best["measured"],
+        "relative_errors": best["relative_errors"],
+        "best_iteration": best["iteration"],
+        "iterations": iterations,
+        "converged": best["max_abs_error"] <= tolerance,
+    }
 
 
 # ---- virtual tests ------------------------------------------------------------------------------
@@ -257,30 +281,24 @@ def rve_geometry(case, spec: str = "auto") -> tuple[float, float]:
 
 
 # the lab tests that serve as virtual tests, by their name in the calibration ("compression", "tension", "brazilian")
-VIRTUAL_TESTS = {t.calibration.name: t for t in LAB_TESTS.values() if t.calibration is not None}
-
-
-def virtual_case_data(data: dict[str, Any], test: str, geometry: tuple[float, float], name: str) -> dict[str, Any]:
-    """Resolved TOML of one virtual test on the calibration cylinder: the case's meta (seed), grading,
-    material, contacts, bonds and packing; the test's own loading; no rollers, steel, reference, spheres."""
-    keep = ("meta", "grading", "material", "contacts", "bonds", "packing")
-    d = {k: copy.deepcopy(data[k]) for k in keep if k in data}
-    d["meta"]["name"] = name
-    d["meta"].pop("calibration", None)  # a virtual test is what a record is made of, not a calibrated case
-    d["meta"]["description"] = f"{test} calibration test of {data['meta'].get('name', '')}"
-    d["specimen"] = {"shape": "cylinder", "diameter": geometry[0], "height": geometry[1]}
-    if test not in VIRTUAL_TESTS:
-        raise CdemError(f"unknown virtual test {test!r}; the calibration's tests are {', '.join(VIRTUAL_TESTS)}")
-    specimen, d["loading"] = VIRTUAL_TESTS[test].calibration.loading(data.get("loading", {}), geometry)
-    d["specimen"].update(specimen)
-    spacing = {k: v for k, v in data.get("output", {}).items() if k in ("history_every", "history_interval")}
-    d["output"] = {**(spacing or {"history_every": 200}), "dump_every": 0, "checkpoint_every": 0}
-    return d
-
-
-RECORDED = ("specimen_hash", "specimen_fingerprint", "toolkit_version", "n_particles", "n_bonds", "strain_at_peak",
-            "gauge_strain_at_peak", "peak_to_initial_secant_ratio", "broken_fraction_at_peak", "peak_stress_Pa",
-            "secant_modulus_Pa", "poisson_ratio", "platen_velocity_m_per_s", "wall_time_s", "ranks", "packing_ranks")
+RECORDED = (
+    "specimen_hash",
+    "specimen_fingerprint",
+    "toolkit_version",
+    "n_particles",
+    "n_bonds",
+    "strain_at_peak",
+    "gauge_strain_at_peak",
+    "peak_to_initial_secant_ratio",
+    "broken_fraction_at_peak",
+    "peak_stress_Pa",
+    "secant_modulus_Pa",
+    "poisson_ratio",
+    "platen_velocity_m_per_s",
+    "wall_time_s",
+    "ranks",
+    "packing_ranks",
+)
 
 
 def test_record(test: str, summary: dict, seed: int) -> dict[str, Any]:
@@ -351,8 +369,15 @@ class Calibration:
         self.runs: list[dict] = []  # every virtual test run, for the folder's sweep table
         self.tested: list[dict[str, dict]] = []  # per iteration, per test: test_record()
         self.log_records: list[dict] = []
-        result = fit(self.targets, self.x0, self._respond, self.tolerance, self.max_iterations, self._on_iteration,
-                     weights=self.weights)
+        result = fit(
+            self.targets,
+            self.x0,
+            self._respond,
+            self.tolerance,
+            self.max_iterations,
+            self._on_iteration,
+            weights=self.weights,
+        )
         return self._write_record(result, t0)
 
     def _prepare(self) -> None:
@@ -366,28 +391,45 @@ class Calibration:
         fitted_keys = set(micro_parameters(data)) - {"bonds.model"}
         # what the fit moves: the bond's modulus, kn/ks, cohesion and strength (the contacts' scale with them,
         # their ratios as set), and G_b where G_F is a target
-        moved = {"bonds.young_modulus", "bonds.stiffness_ratio", "bonds.cohesion", "bonds.tensile_strength",
-                 *(["bonds.fracture_energy"] if "GF" in self.targets else [])}
+        moved = {
+            "bonds.young_modulus",
+            "bonds.stiffness_ratio",
+            "bonds.cohesion",
+            "bonds.tensile_strength",
+            *(["bonds.fracture_energy"] if "GF" in self.targets else []),
+        }
         for k in self.fixed_values:
             if k in moved:
-                raise CdemError(f"--set {k}: the calibration fits this parameter, so it cannot be held fixed "
-                                f"(fitted: {', '.join(sorted(moved))}); give --start {k}=VALUE to start it "
-                                "there instead")
+                raise CdemError(
+                    f"--set {k}: the calibration fits this parameter, so it cannot be held fixed "
+                    f"(fitted: {', '.join(sorted(moved))}); give --start {k}=VALUE to start it "
+                    "there instead"
+                )
         for k in self.starts:
             if k not in fitted_keys:
-                raise CdemError(f"--start {k}: only fitted parameters start elsewhere ({', '.join(sorted(fitted_keys))})")
+                raise CdemError(
+                    f"--start {k}: only fitted parameters start elsewhere ({', '.join(sorted(fitted_keys))})"
+                )
             if k in self.fixed_values:
-                raise CdemError(f"--start {k} and --set {k}: a key is either fixed (--set) or fitted from a start "
-                                "value (--start), not both")
+                raise CdemError(
+                    f"--start {k} and --set {k}: a key is either fixed (--set) or fitted from a start "
+                    "value (--start), not both"
+                )
         for k, v in {**self.starts, **self.fixed_values}.items():
             set_dotted(data, k, v)
         fixed = self.fixed_values
         case = parse_case(copy.deepcopy(data), f"{self.case_file} with {fixed}" if fixed else self.case_file)
         self.data, self.case = data, case
-        self.start = {"bond_modulus": case.bond_modulus, "contact_modulus": case.contact_modulus,
-                      "bond_ratio": case.bond_ratio, "contact_ratio": case.contact_ratio}
-        self.x0 = np.array([case.bond_modulus, case.bond_ratio, case.bonds.cohesion, case.bonds.tensile_strength]
-                           + ([case.bonds.fracture_energy] if case.bonds.model == "cohesive" else []))
+        self.start = {
+            "bond_modulus": case.bond_modulus,
+            "contact_modulus": case.contact_modulus,
+            "bond_ratio": case.bond_ratio,
+            "contact_ratio": case.contact_ratio,
+        }
+        self.x0 = np.array(
+            [case.bond_modulus, case.bond_ratio, case.bonds.cohesion, case.bonds.tensile_strength]
+            + ([case.bonds.fracture_energy] if case.bonds.model == "cohesive" else [])
+        )
         free_parameter_map(self.targets, len(self.x0))  # a GF target needs the cohesive bond
         self.base = dict(zip(PARAMS, self.x0))
         self.geometry = rve_geometry(case, self.rve)
@@ -423,11 +465,19 @@ class Calibration:
         """Run one iteration's virtual tests at ``x``; the macro quantities they measured."""
         i = len(self.log)
         tests = self.tests
-        records = run_variants(self._variants(i, x), jobs=self.jobs or len(tests), ranks=self.ranks,
-                               progress=self.progress, scheduler=self.scheduler,
-                               desc=f"calibration iteration {i}", header=f"# virtual test of {self.case_file} (cdem calibrate)\n")
-        self.runs.extend({**r, "changes": {"iteration": i, "test": test, **dict(zip(PARAMS, map(float, x)))}}
-                         for test, r in zip(tests, records))
+        records = run_variants(
+            self._variants(i, x),
+            jobs=self.jobs or len(tests),
+            ranks=self.ranks,
+            progress=self.progress,
+            scheduler=self.scheduler,
+            desc=f"calibration iteration {i}",
+            header=f"# virtual test of {self.case_file} (cdem calibrate)\n",
+        )
+        self.runs.extend(
+            {**r, "changes": {"iteration": i, "test": test, **dict(zip(PARAMS, map(float, x)))}}
+            for test, r in zip(tests, records)
+        )
         write_table(table_rows(self.runs), self.out)
         measured: dict[str, float] = {}
         self.tested.append({})
@@ -446,39 +496,58 @@ class Calibration:
         return measured
 
     def _on_iteration(self, rec: dict) -> None:
-        write_json(self.out / "calibration.partial.json", {"targets": self.targets, "iterations": self.log_records + [rec]})
+        write_json(
+            self.out / "calibration.partial.json", {"targets": self.targets, "iterations": self.log_records + [rec]}
+        )
         self.log_records.append(rec)
 
     def _command(self) -> str:
         """The command line that repeats this calibration."""
-        return (f"cdem calibrate {self.case_file} --targets " + ",".join(f"{k}={v:g}" for k, v in self.targets.items())
-                + "".join(f" --set {_shell_item(k, v)}" for k, v in self.fixed_values.items())
-                + f" --rve {self.rve} --ft-test {self.ft_test}"
-                + "".join(f" --start {_shell_item(k, v)}" for k, v in self.starts.items())
-                + (f" --strain-rate {self.strain_rate:g}" if self.strain_rate is not None else "")
-                + (" --weights " + ",".join(f"{k}={v:g}" for k, v in self.weights.items()) if self.weights else "")
-                + f" --tolerance {self.tolerance} --max-iterations {self.max_iterations}")
+        return (
+            f"cdem calibrate {self.case_file} --targets "
+            + ",".join(f"{k}={v:g}" for k, v in self.targets.items())
+            + "".join(f" --set {_shell_item(k, v)}" for k, v in self.fixed_values.items())
+            + f" --rve {self.rve} --ft-test {self.ft_test}"
+            + "".join(f" --start {_shell_item(k, v)}" for k, v in self.starts.items())
+            + (f" --strain-rate {self.strain_rate:g}" if self.strain_rate is not None else "")
+            + (" --weights " + ",".join(f"{k}={v:g}" for k, v in self.weights.items()) if self.weights else "")
+            + f" --tolerance {self.tolerance} --max-iterations {self.max_iterations}"
+        )
 
     def _write_record(self, result: dict, t0: float) -> dict:
         """The calibrated case and the record of the fit (calibration.json and .md)."""
         name, fixed = self.case.meta.name, self.fixed_values
         fitted = copy.deepcopy(self.data)
-        set_params(fitted, self.start, self.base, np.array([result["params"][p] for p in PARAMS if p in result["params"]]))
+        set_params(
+            fitted, self.start, self.base, np.array([result["params"][p] for p in PARAMS if p in result["params"]])
+        )
         case_path = Path(self.case_out) if self.case_out else self.out / f"{name}_calibrated.toml"
         record_path = Path(self.record_out) if self.record_out else self.out / "calibration.json"
-        write_text(case_path, calibrated_case(self.case_file, case_path, record_path, fitted, fixed, name, self.targets, result))
+        write_text(
+            case_path,
+            calibrated_case(self.case_file, case_path, record_path, fitted, fixed, name, self.targets, result),
+        )
         load_case(case_path)  # the written case is valid
         record = {
-            "case": str(self.case_file), "command": self._command(), "calibrated_case": str(case_path),
-            "targets": self.targets, "weights": {k: {**WEIGHTS, **(self.weights or {})}[k] for k in self.targets},
+            "case": str(self.case_file),
+            "command": self._command(),
+            "calibrated_case": str(case_path),
+            "targets": self.targets,
+            "weights": {k: {**WEIGHTS, **(self.weights or {})}[k] for k in self.targets},
             "achieved": {k: v for k, v in result["measured"].items() if not k.startswith("wall_time")},
-            "relative_errors": result["relative_errors"], "converged": result["converged"],
-            "tolerance": self.tolerance, "best_iteration": result["best_iteration"],
-            "parameters": micro_parameters(fitted), "fixed": fixed,
+            "relative_errors": result["relative_errors"],
+            "converged": result["converged"],
+            "tolerance": self.tolerance,
+            "best_iteration": result["best_iteration"],
+            "parameters": micro_parameters(fitted),
+            "fixed": fixed,
             "rve": {"diameter_m": self.geometry[0], "height_m": self.geometry[1], "tests": self.tests},
             "method": "multivariate secant (Broyden) iteration in log space, started from micro-macro sensitivities",
-            "virtual_tests": self.tested[result["best_iteration"]], "toolkit_version": __version__,
-            "iterations": result["iterations"], "wall_time_s": time.time() - t0, "cores": os.cpu_count(),
+            "virtual_tests": self.tested[result["best_iteration"]],
+            "toolkit_version": __version__,
+            "iterations": result["iterations"],
+            "wall_time_s": time.time() - t0,
+            "cores": os.cpu_count(),
         }
         write_json(record_path, record)
         write_text(record_path.with_suffix(".md"), calibration_report(record))

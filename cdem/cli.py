@@ -1,4 +1,5 @@
-"""The ``cdem`` command: validate, run, report, cracks, sphere, vtk, compare, rate-study, sweep, calibrate, recheck, doctor.
+"""The ``cdem`` command: validate, run, report, doctor, cracks, sphere, vtk, compare, size-effect, timestep,
+rate-study, sweep, calibrate, recheck, submit.
 
 Library code raises ``cdem.errors`` exceptions; only ``main`` turns them into messages and exit codes.
 
@@ -18,18 +19,20 @@ from cdem.cli_args import CASE_HELP, add_out, add_progress, count
 from cdem.errors import CaseError, CdemError, RunInterrupted, address_space_note, is_out_of_memory
 from cdem.running.stopping import INTERRUPTED_EXIT, started_by_cdem, stop_signals_interrupt
 
-REPORT_ADDRESS_SPACE_GIB = 2.0  # measured: `cdem report` of ucs_small_calibrated ran under `ulimit -v 2100000` (kB), not 2000000
+REPORT_ADDRESS_SPACE_GIB = (
+    2.0  # measured: `cdem report` of ucs_small_calibrated ran under `ulimit -v 2100000` (kB), not 2000000
+)
 
 
 def _validate(args) -> int:
     from cdem.generator.case import case_hash  # noqa: PLC0415
     from cdem.labtests import lab_test, load_case  # noqa: PLC0415
     from cdem.labtests.cost import run_cost  # noqa: PLC0415
-    from cdem.runner import case_warnings  # noqa: PLC0415
+    from cdem.runner import pre_run_warnings  # noqa: PLC0415
 
     case = load_case(args.case)
     print(f"{args.case}: valid (case hash {case_hash(case)})")
-    for warning in case_warnings(args.case, case):
+    for warning in pre_run_warnings(args.case, case):
         print(f"  warning: {warning}")
     lines = _specimen_lines(case) + (_concrete_lines(case) if case.has_concrete else [])
     lines += (_steel_lines(case) if case.has_steel else []) + _loading_lines(case)
@@ -59,32 +62,50 @@ def _concrete_lines(case) -> list[str]:
     bins = size_bins(g.sieve_sizes, g.passing, g.d_min)
     counts = particle_counts(bins, specimen_volume(case) * (1.0 - g.porosity))
     lines = [f"  grading    : {len(bins)} bins, about {sum(counts)} particles, porosity target {g.porosity}"]
-    lines += [f"               d {b.d_lo * 1e3:6.2f}-{b.d_hi * 1e3:6.2f} mm  volume fraction {b.fraction:.3f}  ~{n} particles"
-              for b, n in zip(bins, counts)]
-    lines.append(f"  contacts   : E* {case.contact_modulus:.3g} Pa, kn/ks {case.contact_ratio:.3g}, friction {case.contacts.friction}")
+    lines += [
+        f"               d {b.d_lo * 1e3:6.2f}-{b.d_hi * 1e3:6.2f} mm  volume fraction {b.fraction:.3f}  ~{n} particles"
+        for b, n in zip(bins, counts)
+    ]
+    lines.append(
+        f"  contacts   : E* {case.contact_modulus:.3g} Pa, kn/ks {case.contact_ratio:.3g}, friction "
+        f"{case.contacts.friction}"
+    )
     b = case.bonds
-    style = {"bpm": "bpm/rotational", "parallel_bond": "parallel bond (bond style cdem)",
-             "hentz": "Hentz cohesive law (bond style cdem)",
-             "cohesive": "softening parallel bond (bond style cdem)"}[b.model]
-    lines.append(f"  bonds      : {style}, gap {b.gap} m, lambda {b.radius_multiplier}, E_b {case.bond_modulus:.3g} Pa, "
-                 f"kn/ks {case.bond_ratio:.3g}, sigma_t {b.tensile_strength:.3g} Pa, c {b.cohesion:.3g} Pa, "
-                 f"phi {b.friction_angle} deg")
+    style = {
+        "bpm": "bpm/rotational",
+        "parallel_bond": "parallel bond (bond style cdem)",
+        "hentz": "Hentz cohesive law (bond style cdem)",
+        "cohesive": "softening parallel bond (bond style cdem)",
+    }[b.model]
+    lines.append(
+        f"  bonds      : {style}, gap {b.gap} m, lambda {b.radius_multiplier}, E_b {case.bond_modulus:.3g} Pa, "
+        f"kn/ks {case.bond_ratio:.3g}, sigma_t {b.tensile_strength:.3g} Pa, c {b.cohesion:.3g} Pa, "
+        f"phi {b.friction_angle} deg"
+    )
     if b.model in ("parallel_bond", "cohesive"):
         lines.append(f"               moment-contribution factor beta {b.beta}")
     if b.model == "cohesive":
         w_c = SOFTENING_K[b.law] * b.fracture_energy / b.tensile_strength
-        lines.append(f"               {b.law} softening, G_b {b.fracture_energy:g} J/m^2 of bond area, critical opening "
-                     f"w_c {w_c * 1e6:.3g} um")
+        lines.append(
+            f"               {b.law} softening, G_b {b.fracture_energy:g} J/m^2 of bond area, critical opening "
+            f"w_c {w_c * 1e6:.3g} um"
+        )
     if b.model == "hentz":
-        lines.append(f"               softening factor {b.softening_factor}, interaction range {b.interaction_range or 'off'}")
+        lines.append(
+            f"               softening factor {b.softening_factor}, interaction range {b.interaction_range or 'off'}"
+        )
     if b.strength_scatter:
-        lines.append(f"               strength scatter: coefficient of variation {b.strength_scatter} per bond "
-                     f"(seed {case.meta.seed})")
+        lines.append(
+            f"               strength scatter: coefficient of variation {b.strength_scatter} per bond "
+            f"(seed {case.meta.seed})"
+        )
     if case.contacts.rolling_friction:
         lines.append(f"               contact rolling and twisting resistance mu_r {case.contacts.rolling_friction}")
     if b.model == "bpm" and b.friction_angle:
-        lines.append(f"               note: bonds.friction_angle = {b.friction_angle} deg is recorded but bpm/rotational "
-                     "has no friction term in its breakage criterion")
+        lines.append(
+            f"               note: bonds.friction_angle = {b.friction_angle} deg is recorded but bpm/rotational "
+            "has no friction term in its breakage criterion"
+        )
     return lines
 
 
@@ -93,33 +114,51 @@ def _steel_lines(case) -> list[str]:
 
     lay = steel_layout(case)
     st = case.steel
-    kind = ("elastic-perfectly plastic bond (bond style cdem; shear yield "
-            f"{case.steel_shear_yield:.3g} Pa, fracture strain {st.fracture_strain:g})" if case.steel_bond == "cdem"
-            else "bpm/spring/plastic")
-    return [f"  steel      : {kind}, E {st.young_modulus:.3g} Pa, yield {st.yield_strength:.3g} Pa, "
-            f"{lay.n} spheres ({int(lay.is_bar.sum())} in {len(case.reinforcement.bars)} bars, "
-            f"{int((~lay.is_bar).sum())} in stirrups)"]
+    kind = (
+        "elastic-perfectly plastic bond (bond style cdem; shear yield "
+        f"{case.steel_shear_yield:.3g} Pa, fracture strain {st.fracture_strain:g})"
+        if case.steel_bond == "cdem"
+        else "bpm/spring/plastic"
+    )
+    return [
+        f"  steel      : {kind}, E {st.young_modulus:.3g} Pa, yield {st.yield_strength:.3g} Pa, "
+        f"{lay.n} spheres ({int(lay.is_bar.sum())} in {len(case.reinforcement.bars)} bars, "
+        f"{int((~lay.is_bar).sum())} in stirrups)"
+    ]
 
 
 def _loading_lines(case) -> list[str]:
     L = case.loading
-    speed = (f"crack mouth opening at {L.cmod_rate} m/s (roller at most {L.velocity} m/s)" if L.control == "cmod"
-             else f"{L.velocity} m/s")
+    speed = (
+        f"crack mouth opening at {L.cmod_rate} m/s (roller at most {L.velocity} m/s)"
+        if L.control == "cmod"
+        else f"{L.velocity} m/s"
+    )
     if L.adaptive_rate is not None:
         speed += f" (up to {L.adaptive_rate:g}x until the first damaged bond)"
     stops = f"stop below {L.stop_fraction:.0%} of peak"
     if getattr(L, "ductility_stop", None) is not None:
         stops += f" or at {L.ductility_stop:g}x the first-yield deflection or a bar fracture"
-    return ([f"  loading    : {L.test}, {speed}, {stops}, gravity {'on' if L.gravity else 'off'}"]
-            + [f"               {r.role:7s} roller at x {r.x:+.4f} m, z {r.z:+.4f} m, radius {r.radius} m" for r in case.rollers])
+    return [f"  loading    : {L.test}, {speed}, {stops}, gravity {'on' if L.gravity else 'off'}"] + [
+        f"               {r.role:7s} roller at x {r.x:+.4f} m, z {r.z:+.4f} m, radius {r.radius} m"
+        for r in case.rollers
+    ]
 
 
 def _run(args) -> int:
     from cdem import api  # noqa: PLC0415
 
     out = args.out or str(Path("runs") / Path(args.case).stem)
-    run = api.run(args.case, out, ranks=args.ranks, progress=not args.no_progress, resume=args.resume,
-                  force=args.force, specimen_only=args.specimen_only, echo=print)
+    run = api.run(
+        args.case,
+        out,
+        ranks=args.ranks,
+        progress=not args.no_progress,
+        resume=args.resume,
+        force=args.force,
+        specimen_only=args.specimen_only,
+        echo=print,
+    )
     if run.rank != 0:
         return 0
     if args.ranks > 1:  # the ranks' own `cdem run` printed the outcome
@@ -155,9 +194,12 @@ def _warn_if_address_space_is_short(command: str) -> None:
 
     soft, _ = resource.getrlimit(resource.RLIMIT_AS)
     if soft != resource.RLIM_INFINITY and soft < REPORT_ADDRESS_SPACE_GIB * 2**30:
-        print(f"warning: cdem {command}: {address_space_note()[2:]}, below the {REPORT_ADDRESS_SPACE_GIB} GiB the report "
-              "of a 3,500-particle cylinder needed: its libraries may fail to load or crash; run it where the "
-              "limit is higher (a compute node) if it does", file=sys.stderr)
+        print(
+            f"warning: cdem {command}: {address_space_note()[2:]}, below the {REPORT_ADDRESS_SPACE_GIB} GiB the report "
+            "of a 3,500-particle cylinder needed: its libraries may fail to load or crash; run it where the "
+            "limit is higher (a compute node) if it does",
+            file=sys.stderr,
+        )
 
 
 def _print_report(run) -> int:
@@ -169,11 +211,15 @@ def _print_report(run) -> int:
     print(f"  {_headline(s)}")
     ref = s.get("reference")
     if ref and "peak_stress_ratio" in ref:
-        print(f"  dissertation: {ref['peak_stress_Pa'] / 1e6:.1f} MPa at {ref['strain_at_peak']}; "
-              f"this run reaches {ref['peak_stress_ratio'] * 100:.1f} % of that peak")
+        print(
+            f"  dissertation: {ref['peak_stress_Pa'] / 1e6:.1f} MPa at {ref['strain_at_peak']}; "
+            f"this run reaches {ref['peak_stress_ratio'] * 100:.1f} % of that peak"
+        )
     if ref and "peak_force_ratio" in ref:
-        print(f"  dissertation: {ref['peak_force_N'] / 1e3:.1f} kN at {ref['displacement_at_peak_m'] * 1e3:.2f} mm; "
-              f"this run reaches {ref['peak_force_ratio'] * 100:.1f} % of that peak")
+        print(
+            f"  dissertation: {ref['peak_force_N'] / 1e3:.1f} kN at {ref['displacement_at_peak_m'] * 1e3:.2f} mm; "
+            f"this run reaches {ref['peak_force_ratio'] * 100:.1f} % of that peak"
+        )
     return 0
 
 
@@ -183,18 +229,23 @@ def _doctor(args) -> int:
 
     lib = plugin_path()  # compiles the bond plugin if its sources changed
     with Lammps() as lmp:
-        need = {"bond": ["bpm/rotational"], "pair": ["granular"], "fix": ["nve/bpm/sphere", "wall/gran/region", "damping/cundall"]}
-        missing = [f"{k} {s}" for k, styles in need.items() for s in styles if s not in lmp._lmp.available_styles(k)]
-        print(f"LAMMPS {lmp._lmp.version()} loaded, {lmp.nprocs} rank(s)")
+        need = {
+            "bond": ["bpm/rotational"],
+            "pair": ["granular"],
+            "fix": ["nve/bpm/sphere", "wall/gran/region", "damping/cundall"],
+        }
+        missing = [f"{k} {s}" for k, styles in need.items() for s in styles if s not in lmp.available_styles(k)]
+        print(f"LAMMPS {lmp.version()} loaded, {lmp.nprocs} rank(s)")
         lmp.command(f"plugin load {lib}")
         # has_style, not available_styles: the wheel caches the style lists at their first call
-        missing += [f"{k} {s} (plugin)" for k, s in (("bond", "cdem"), ("fix", "cdem/bond/breaks"))
-                    if not lmp._lmp.has_style(k, s)]
+        missing += [
+            f"{k} {s} (plugin)" for k, s in (("bond", "cdem"), ("fix", "cdem/bond/breaks")) if not lmp.has_style(k, s)
+        ]
         print(f"bond plugin {lib.name} built and loaded")
     from cdem.running import liggghts  # noqa: PLC0415
 
     if liggghts.available():
-        print(f"{liggghts.smoke_test()} runs from {liggghts.library_path()} (packing.engine = \"liggghts\")")
+        print(f'{liggghts.smoke_test()} runs from {liggghts.library_path()} (packing.engine = "liggghts")')
     else:
         print(f"optional: {liggghts.INSTALL_HINT}")
     if missing:
@@ -205,20 +256,29 @@ def _doctor(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="cdem", description="Concrete discrete-element laboratory: lab tests of concrete "
-                                "(uniaxial, Brazilian, bending, triaxial, steel bars) on LAMMPS and LIGGGHTS.")
+    p = argparse.ArgumentParser(
+        prog="cdem",
+        description="Concrete discrete-element laboratory: lab tests of concrete "
+        "(uniaxial, Brazilian, bending, triaxial, steel bars) on LAMMPS and LIGGGHTS.",
+    )
     p.add_argument("--version", action="version", version=f"concrete-dem {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
-    v = sub.add_parser("validate", help="check a case file and print what it will build",
-                       description="Check a case file (every problem named by file, key and allowed range) and print "
-                                   "the specimen, grading, contacts, bonds, steel and loading it describes, with the "
-                                   "warnings a concrete test deserves; no engine starts.")
+    v = sub.add_parser(
+        "validate",
+        help="check a case file and print what it will build",
+        description="Check a case file (every problem named by file, key and allowed range) and print "
+        "the specimen, grading, contacts, bonds, steel and loading it describes, with the "
+        "warnings a concrete test deserves; no engine starts.",
+    )
     v.add_argument("case", help=CASE_HELP)
     v.add_argument("--ranks", type=count, default=1, help="MPI ranks of the loading the cost is given for (default 1)")
     v.set_defaults(func=_validate)
-    r = sub.add_parser("run", help="generate the specimen and run the test",
-                       description="Pack (or reuse) the specimen, run the loading and write summary.json; with "
-                                   "--report also the figures and report.md (else `cdem report RUN`).")
+    r = sub.add_parser(
+        "run",
+        help="generate the specimen and run the test",
+        description="Pack (or reuse) the specimen, run the loading and write summary.json; with "
+        "--report also the figures and report.md (else `cdem report RUN`).",
+    )
     r.add_argument("case", help=CASE_HELP)
     add_out(r, "run folder", "runs/<case file's name>")
     r.add_argument("--report", action="store_true", help="write the report (figures, report.md) when the run ends")
@@ -226,27 +286,38 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--force", action="store_true", help="discard what the folder holds and rerun")
     add_progress(r)
     r.add_argument("--specimen-only", action="store_true", help="pack (or reuse) the specimen and stop")
-    r.add_argument("--ranks", type=count, default=1,
-                   help="MPI ranks of the loading (default 1); the specimen is packed on the case's packing.ranks "
-                        "(default 1), so one case and seed give one specimen; cdem starts the jobs itself "
-                        "(LIGGGHTS under the system mpirun, LAMMPS under the wheel's mpiexec)")
+    r.add_argument(
+        "--ranks",
+        type=count,
+        default=1,
+        help="MPI ranks of the loading (default 1); the specimen is packed on the case's packing.ranks "
+        "(default 1), so one case and seed give one specimen; cdem starts the jobs itself "
+        "(LIGGGHTS under the system mpirun, LAMMPS under the wheel's mpiexec)",
+    )
     r.set_defaults(func=_run)
-    rp = sub.add_parser("report", help="summary.json, figures and report.md of a run folder",
-                        description="Summary, the test's figure, report.md and report.html of a run folder, with the "
-                                    "crack, energy and structure analyses of a concrete specimen; also of a run that "
-                                    "ended early.")
+    rp = sub.add_parser(
+        "report",
+        help="summary.json, figures and report.md of a run folder",
+        description="Summary, the test's figure, report.md and report.html of a run folder, with the "
+        "crack, energy and structure analyses of a concrete specimen; also of a run that "
+        "ended early.",
+    )
     rp.add_argument("folder", help="a run folder (what `cdem run` made)")
     rp.set_defaults(func=_report)
     cli_analysis.add_commands(sub)
     cli_studies.add_commands(sub)
-    d = sub.add_parser("doctor", help="check that the engines load",
-                       description="Load LAMMPS, build and load the bond plugin, look for LIGGGHTS; list missing styles.")
+    d = sub.add_parser(
+        "doctor",
+        help="check that the engines load",
+        description="Load LAMMPS, build and load the bond plugin, look for LIGGGHTS; list missing styles.",
+    )
     d.set_defaults(func=_doctor)
     return p
 
 
 def command_reference(width: int = 100) -> str:
-    """The documentation's command reference (docs/reference/commands.md): every subcommand's --help at ``width`` columns."""
+    """The documentation's command reference (docs/reference/commands.md): every subcommand's --help at
+    ``width`` columns."""
     old = os.environ.get("COLUMNS")
     os.environ["COLUMNS"] = str(width)  # argparse wraps to the terminal's width
     try:
@@ -284,10 +355,17 @@ def main(argv: list[str] | None = None) -> int:
     except (MemoryError, ImportError) as exc:
         if not is_out_of_memory(exc):
             raise
-        hint = (f"; the report of a 3,500-particle cylinder needs about {REPORT_ADDRESS_SPACE_GIB} GiB of it: run it "
-                "where the limit is higher (a compute node), or raise it" if args.command in ("report", "vtk") else "")
-        print(f"error: cdem {args.command} ran out of memory ({str(exc) or type(exc).__name__}){address_space_note()}"
-              f"{hint}", file=sys.stderr)
+        hint = (
+            f"; the report of a 3,500-particle cylinder needs about {REPORT_ADDRESS_SPACE_GIB} GiB of it: run it "
+            "where the limit is higher (a compute node), or raise it"
+            if args.command in ("report", "vtk")
+            else ""
+        )
+        print(
+            f"error: cdem {args.command} ran out of memory ({str(exc) or type(exc).__name__}){address_space_note()}"
+            f"{hint}",
+            file=sys.stderr,
+        )
         return 1
 
 
@@ -298,8 +376,9 @@ def says_the_outcome() -> bool:
 
 
 def entry() -> int:
-    """The ``cdem`` command (SIGTERM and SIGHUP stop it as Ctrl-C does): ``main`` and then MPI_Finalize (``cdem.running.engine.mpi_finalize``), so that under
-    mpiexec every rank leaves the job cleanly (``main`` itself stays callable again in one process)."""
+    """The ``cdem`` command (SIGTERM and SIGHUP stop it as Ctrl-C does): ``main`` and then MPI_Finalize
+    (``cdem.running.engine.mpi_finalize``), so that under mpiexec every rank leaves the job cleanly (``main``
+    itself stays callable again in one process)."""
     stop_signals_interrupt()
     try:
         return main()

@@ -80,7 +80,7 @@ def split_list(text: str) -> list[str]:
     """``text`` split at its top-level commas only: not inside brackets, braces or quotes
     (``1,[2,3],"a,b"`` -> ``["1", "[2,3]", '"a,b"']``)."""
     cuts = [i for i, ch, depth in outside_strings(text) if ch == "," and depth == 0]
-    return [text[a + 1:b] for a, b in zip([-1, *cuts], [*cuts, len(text)])]
+    return [text[a + 1 : b] for a, b in zip([-1, *cuts], [*cuts, len(text)])]
 
 
 def floats(text: str, n: int, name: str) -> list[float]:
@@ -135,14 +135,19 @@ def scheduler(text: str) -> str:
 
 
 def add_scheduler(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--scheduler", type=scheduler, default="local",
-                   help="where the runs go: local (this machine's processes, default), dask (a local Dask cluster "
-                        "of --jobs workers), tcp://HOST:PORT (a running Dask scheduler; shared files), slurm or pbs "
-                        "(dask-jobqueue, --jobs batch jobs of --ranks cores, configured in ~/.config/dask/jobqueue.yaml)")
+    p.add_argument(
+        "--scheduler",
+        type=scheduler,
+        default="local",
+        help="where the runs go: local (this machine's processes, default), dask (a local Dask cluster "
+        "of --jobs workers), tcp://HOST:PORT (a running Dask scheduler; shared files), slurm or pbs "
+        "(dask-jobqueue, --jobs batch jobs of --ranks cores, configured in ~/.config/dask/jobqueue.yaml)",
+    )
 
 
-def add_study_flags(p: argparse.ArgumentParser, jobs_default: str = "the machine's cores / ranks",
-                    ranks_per: str = "per run") -> None:
+def add_study_flags(
+    p: argparse.ArgumentParser, jobs_default: str = "the machine's cores / ranks", ranks_per: str = "per run"
+) -> None:
     """The flags of every command that runs many cases: --jobs, --ranks, --scheduler, --no-progress."""
     add_jobs(p, jobs_default)
     add_ranks(p, ranks_per)

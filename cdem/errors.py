@@ -79,7 +79,7 @@ class RunInterrupted(CdemError):
 
 
 def address_space_note() -> str:
-    """"; this session may map at most N GiB ..." where an address-space limit (``ulimit -v``) is set, else ""."""
+    """ "; this session may map at most N GiB ..." where an address-space limit (``ulimit -v``) is set, else ""."""
     import resource  # noqa: PLC0415
 
     soft, _ = resource.getrlimit(resource.RLIMIT_AS)
@@ -109,4 +109,3 @@ def is_out_of_memory(exc: BaseException) -> bool:
         return importlib.util.find_spec(missing.group(1)) is not None
     except (ImportError, ValueError):
         return False
-

@@ -34,13 +34,16 @@ from cdem.errors import CdemError
 LOCAL = "local"
 NAMED = (LOCAL, "dask", "slurm", "pbs")  # besides these, any Dask address
 SCHEDULERS = (*NAMED, "tcp://HOST:PORT")
-ADDRESS_FORM = ("SCHEME://HOST:PORT (SCHEME tcp, tls, ws, wss or ucx; HOST a name, an IPv4 or an [IPv6] address; "
-                "PORT 1 to 65535)")
+ADDRESS_FORM = (
+    "SCHEME://HOST:PORT (SCHEME tcp, tls, ws, wss or ucx; HOST a name, an IPv4 or an [IPv6] address; PORT 1 to 65535)"
+)
 WORKER_WAIT_S = 600  # --scheduler slurm/pbs: how long to wait for the first worker before giving up
 SUBMIT_TIMEOUT_S = 120  # --scheduler slurm/pbs: how long one batch submission (sbatch, qsub) may take
 CONNECT_TIMEOUT_S = 30  # --scheduler ADDRESS: how long connecting to a Dask scheduler may take (+15 s)
-_ADDRESS = re.compile(r"(?:tcp|tls|ws|wss|ucx)://"  # SCHEME://, then HOST: [IPv6] or a name / IPv4
-                      r"(\[[0-9A-Fa-f:.]{2,45}\]|[A-Za-z0-9](?:[A-Za-z0-9.-]{0,252}[A-Za-z0-9])?):([0-9]{1,5})")
+_ADDRESS = re.compile(
+    r"(?:tcp|tls|ws|wss|ucx)://"  # SCHEME://, then HOST: [IPv6] or a name / IPv4
+    r"(\[[0-9A-Fa-f:.]{2,45}\]|[A-Za-z0-9](?:[A-Za-z0-9.-]{0,252}[A-Za-z0-9])?):([0-9]{1,5})"
+)
 
 
 def _is_address(text: str) -> bool:
@@ -80,8 +83,9 @@ def executor(scheduler: str, jobs: int, ranks: int = 1) -> Iterator[Executor]:
     with contextlib.ExitStack() as stack:
         if scheduler == "dask":
             # processes, not threads: each worker is its own interpreter, as on a cluster
-            cluster = stack.enter_context(LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
-                                                       dashboard_address=None))
+            cluster = stack.enter_context(
+                LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None)
+            )
             client = stack.enter_context(Client(cluster))
         elif scheduler in ("slurm", "pbs"):
             failures: list[str] = []
@@ -110,7 +114,7 @@ def _connect(client_cls, address: str):
     thread.join(CONNECT_TIMEOUT_S + 15)
     if "client" in result:
         return result["client"]
-    why = (first_line(result["error"]) if "error" in result else f"no answer within {CONNECT_TIMEOUT_S + 15} s")
+    why = first_line(result["error"]) if "error" in result else f"no answer within {CONNECT_TIMEOUT_S + 15} s"
     raise CdemError(f"--scheduler {address}: no Dask scheduler answers there ({why})")
 
 
@@ -120,12 +124,16 @@ def _wait_for_a_worker(kind: str, client, jobs: int, failures: list[str]) -> Non
     t0 = time.monotonic()
     while not client.nthreads():
         if len(failures) >= jobs:
-            raise CdemError(f"--scheduler {kind}: the batch job of no worker could be submitted "
-                            f"({failures[-1]}); check dask-jobqueue's jobqueue.{kind} settings")
+            raise CdemError(
+                f"--scheduler {kind}: the batch job of no worker could be submitted "
+                f"({failures[-1]}); check dask-jobqueue's jobqueue.{kind} settings"
+            )
         if time.monotonic() - t0 > WORKER_WAIT_S:
-            raise CdemError(f"--scheduler {kind}: no worker joined within WORKER_WAIT_S = {WORKER_WAIT_S} s of "
-                            f"submitting {jobs} batch job(s) (still queued, or they failed to start: see their logs); "
-                            "gave up and cancelled them")
+            raise CdemError(
+                f"--scheduler {kind}: no worker joined within WORKER_WAIT_S = {WORKER_WAIT_S} s of "
+                f"submitting {jobs} batch job(s) (still queued, or they failed to start: see their logs); "
+                "gave up and cancelled them"
+            )
         time.sleep(0.5)
 
 
@@ -149,8 +157,10 @@ def _jobqueue_cluster(kind: str, ranks: int, failures: list[str]):
     cls = {"slurm": dask_jobqueue.SLURMCluster, "pbs": dask_jobqueue.PBSCluster}[kind]
     command = shlex.split(cls.job_cls.submit_command or "")[:1]
     if command and shutil.which(command[0]) is None:
-        raise CdemError(f"--scheduler {kind}: {command[0]} not found on this machine: run the study where {kind} "
-                        "jobs can be submitted")
+        raise CdemError(
+            f"--scheduler {kind}: {command[0]} not found on this machine: run the study where {kind} "
+            "jobs can be submitted"
+        )
 
     class RecordedJob(cls.job_cls):
         def __await__(self):  # distributed's ProcessInterface.__await__, less the exception it would log
@@ -159,9 +169,11 @@ def _jobqueue_cluster(kind: str, ranks: int, failures: list[str]):
                     if self.status == Status.created:
                         try:  # the batch submission (sbatch / qsub), bounded
                             await asyncio.wait_for(self.start(), SUBMIT_TIMEOUT_S)
-                        except asyncio.TimeoutError:
-                            failures.append(f"{command[0] if command else 'the submission'} gave no answer within "
-                                            f"SUBMIT_TIMEOUT_S = {SUBMIT_TIMEOUT_S} s")
+                        except TimeoutError:
+                            failures.append(
+                                f"{command[0] if command else 'the submission'} gave no answer within "
+                                f"SUBMIT_TIMEOUT_S = {SUBMIT_TIMEOUT_S} s"
+                            )
                             self.status = Status.failed
                         except Exception as exc:  # reported by the executor, which stops the study
                             failures.append(_reason(exc))
@@ -174,8 +186,9 @@ def _jobqueue_cluster(kind: str, ranks: int, failures: list[str]):
         return cls(cores=ranks, processes=1, job_cls=RecordedJob)
     except ValueError as exc:  # e.g. no memory given in the configuration
         reason = " ".join(str(exc).split())
-        raise CdemError(f"--scheduler {kind}: {reason} (set it in ~/.config/dask/jobqueue.yaml, section "
-                        f"jobqueue.{kind})") from None
+        raise CdemError(
+            f"--scheduler {kind}: {reason} (set it in ~/.config/dask/jobqueue.yaml, section jobqueue.{kind})"
+        ) from None
 
 
 __all__ = ["executor", "check_scheduler", "SCHEDULERS", "LOCAL", "WORKER_WAIT_S", "ADDRESS_FORM"]

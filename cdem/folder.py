@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import fcntl
 import fnmatch
-import stat
 import os
 import shutil
+import stat
 from pathlib import Path
 
 from cdem.bounded import read_json
@@ -35,16 +35,57 @@ SUBMIT_RECORD = "submit.json"  # cdem submit's marker: the folder is cdem's befo
 SLURM_LOGS = "slurm-*.out"  # what the batch script's ``#SBATCH --output`` names
 
 # top-level entries of a run folder that cdem writes (files and folders), exact names and patterns
-OWN_NAMES = frozenset({
-    "case.toml", "calibration.json", "run.json", LOCK_NAME, "run.out", "history.csv", "summary.json", "report.md", "report.html",
-    "stress_strain.png", "force_displacement.png", "broken_bonds.dump", "broken_steel_bonds.dump",
-    "cracks.csv", "cracks.parquet", "apertures.csv", "apertures.png", "crack_density.npz", "crack_density.png",
-    "cracks_vs_load.png", "energy.csv", "energy_budget.png", "stereonet.png", "structure.csv", "structure.png",
-    "particles_end.png", "decks", "specimen", "dumps", "checkpoint", "bond_states", "vtk", "liggghts", "plugin",
-    SUBMIT_SCRIPT, SUBMIT_RECORD,
-})
-OWN_PATTERNS = ("log.*.lammps", "rosette_*.png", "sphere_*.csv", "sphere_*.png", "compare_*.png", "compare_*.json",
-                ".*.tmp", "*.tmp", SLURM_LOGS)
+OWN_NAMES = frozenset(
+    {
+        "case.toml",
+        "calibration.json",
+        "run.json",
+        LOCK_NAME,
+        "run.out",
+        "history.csv",
+        "summary.json",
+        "report.md",
+        "report.html",
+        "stress_strain.png",
+        "force_displacement.png",
+        "broken_bonds.dump",
+        "broken_steel_bonds.dump",
+        "cracks.csv",
+        "cracks.parquet",
+        "apertures.csv",
+        "apertures.png",
+        "crack_density.npz",
+        "crack_density.png",
+        "cracks_vs_load.png",
+        "energy.csv",
+        "energy_budget.png",
+        "stereonet.png",
+        "structure.csv",
+        "structure.png",
+        "particles_end.png",
+        "decks",
+        "specimen",
+        "dumps",
+        "checkpoint",
+        "bond_states",
+        "vtk",
+        "liggghts",
+        "plugin",
+        SUBMIT_SCRIPT,
+        SUBMIT_RECORD,
+    }
+)
+OWN_PATTERNS = (
+    "log.*.lammps",
+    "rosette_*.png",
+    "sphere_*.csv",
+    "sphere_*.png",
+    "compare_*.png",
+    "compare_*.json",
+    ".*.tmp",
+    "*.tmp",
+    SLURM_LOGS,
+)
 # cdem's entries that ``--force`` leaves: the lock, and the batch job's script, record and logs
 KEPT = (LOCK_NAME, SUBMIT_SCRIPT, SUBMIT_RECORD, SLURM_LOGS)
 
@@ -106,8 +147,10 @@ def check_writable(out: Path, case_file: Path) -> None:
         read_marker(out)  # a run.json of another tool is refused
         return
     some = ", ".join(_shown(name) for name in sorted(p.name for p in out.iterdir())[:5])
-    raise RunFolderError(f"--out {out}: holds files cdem did not write ({some}); cdem writes only into a new or empty "
-                         "folder or its own run folder: choose another --out")
+    raise RunFolderError(
+        f"--out {out}: holds files cdem did not write ({some}); cdem writes only into a new or empty "
+        "folder or its own run folder: choose another --out"
+    )
 
 
 def _is_within(path: Path, folder: Path) -> bool:
@@ -121,7 +164,9 @@ def check_removable(out: Path, case_file: Path) -> None:
     home = Path.home().resolve()
     case_dir = case_file.resolve().parent
     if out == Path(out.anchor) or _is_within(cwd, out):
-        raise RunFolderError(f"--force: {out} is the current folder or one of its parents; cdem deletes only run folders")
+        raise RunFolderError(
+            f"--force: {out} is the current folder or one of its parents; cdem deletes only run folders"
+        )
     if _is_within(home, out):
         raise RunFolderError(f"--force: {out} is the home folder or one of its parents; cdem deletes only run folders")
     if _is_within(case_dir, out):
@@ -138,8 +183,10 @@ def check_removable(out: Path, case_file: Path) -> None:
     foreign = foreign_entries(out)
     if foreign:
         some = ", ".join(map(_shown, foreign[:5]))
-        raise RunFolderError(f"--force: {out} holds files cdem did not write ({some}); nothing deleted: "
-                             "move them out or choose another --out")
+        raise RunFolderError(
+            f"--force: {out} holds files cdem did not write ({some}); nothing deleted: "
+            "move them out or choose another --out"
+        )
 
 
 def clear(out: Path) -> None:
@@ -191,12 +238,15 @@ def _open_lock(path: Path):
         fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_APPEND | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC, 0o644)
     except OSError as exc:
         what = "a link" if path.is_symlink() else "a folder" if path.is_dir() else exc.strerror
-        raise RunFolderError(f"{path}: is {what}; cdem's lock must be a regular file of the run folder's own "
-                             "(remove it)") from None
+        raise RunFolderError(
+            f"{path}: is {what}; cdem's lock must be a regular file of the run folder's own (remove it)"
+        ) from None
     if not stat.S_ISREG(os.fstat(fd).st_mode):
         os.close(fd)
-        raise RunFolderError(f"{path}: is not a regular file (a pipe or device); cdem's lock must be a regular "
-                             "file of the run folder's own (remove it)")
+        raise RunFolderError(
+            f"{path}: is not a regular file (a pipe or device); cdem's lock must be a regular "
+            "file of the run folder's own (remove it)"
+        )
     return os.fdopen(fd, "a+")
 
 

@@ -75,8 +75,9 @@ def output_dir(folder: str | os.PathLike, root: str | os.PathLike | None = None)
             os.mkdir(at)
             continue
         if stat.S_ISLNK(info.st_mode):
-            raise RunFolderError(f"{at}: is a link; cdem follows no link out of the folder it writes into "
-                                 "(remove the link)")
+            raise RunFolderError(
+                f"{at}: is a link; cdem follows no link out of the folder it writes into (remove the link)"
+            )
         if not stat.S_ISDIR(info.st_mode):
             raise RunFolderError(f"{at}: is not a folder; cdem writes its output below it")
     return folder
@@ -106,8 +107,10 @@ def atomic_path(path: str | os.PathLike, root: str | os.PathLike | None = None, 
         if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
         if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT):
-            raise DiskFull(f"{path}: no space left on the device while writing it ({os.strerror(exc.errno)}); "
-                           f"the file is as it was") from None
+            raise DiskFull(
+                f"{path}: no space left on the device while writing it ({os.strerror(exc.errno)}); "
+                f"the file is as it was"
+            ) from None
         raise
 
 
@@ -148,8 +151,9 @@ def write_bytes(path: str | os.PathLike, data: bytes, root: str | os.PathLike | 
 def write_json(path: str | os.PathLike, data: Any, root: str | os.PathLike | None = None) -> None:
     """Standard JSON (no NaN or Infinity tokens, which other readers refuse): a non-finite number is
     written as null."""
-    write_text(path, json.dumps(finite(data), indent=2, sort_keys=False, default=_default, allow_nan=False) + "\n",
-               root)
+    write_text(
+        path, json.dumps(finite(data), indent=2, sort_keys=False, default=_default, allow_nan=False) + "\n", root
+    )
 
 
 def write_npz(path: str | os.PathLike, root: str | os.PathLike | None = None, **arrays: np.ndarray) -> None:

@@ -22,12 +22,29 @@ from cdem.bounded import ATOM_ID_LIMIT, Lines, open_text
 from cdem.errors import RunFolderError
 
 # sections a data file may hold (LAMMPS' read_data), and the header count their rows must match (None: not checked)
-SECTIONS = {"Atoms": "atoms", "Velocities": "atoms", "Bonds": "bonds", "Masses": "atom types",
-            "Bond Coeffs": "bond types", "Pair Coeffs": "atom types", "Angles": "angles", "Dihedrals": "dihedrals",
-            "Impropers": "impropers", "PairIJ Coeffs": None, "Angle Coeffs": None, "Dihedral Coeffs": None,
-            "Improper Coeffs": None, "Ellipsoids": None, "Lines": None, "Triangles": None, "Bodies": None}
-_COUNT = re.compile(r"^\s*(\d+)\s+(atoms|bonds|angles|dihedrals|impropers|atom types|bond types|angle types|"
-                    r"dihedral types|improper types|extra bond per atom|extra special per atom|extra angle per atom)\s*$")
+SECTIONS = {
+    "Atoms": "atoms",
+    "Velocities": "atoms",
+    "Bonds": "bonds",
+    "Masses": "atom types",
+    "Bond Coeffs": "bond types",
+    "Pair Coeffs": "atom types",
+    "Angles": "angles",
+    "Dihedrals": "dihedrals",
+    "Impropers": "impropers",
+    "PairIJ Coeffs": None,
+    "Angle Coeffs": None,
+    "Dihedral Coeffs": None,
+    "Improper Coeffs": None,
+    "Ellipsoids": None,
+    "Lines": None,
+    "Triangles": None,
+    "Bodies": None,
+}
+_COUNT = re.compile(
+    r"^\s*(\d+)\s+(atoms|bonds|angles|dihedrals|impropers|atom types|bond types|angle types|"
+    r"dihedral types|improper types|extra bond per atom|extra special per atom|extra angle per atom)\s*$"
+)
 _BOX = re.compile(r"^\s*(\S+)\s+(\S+)\s+(xlo xhi|ylo yhi|zlo zhi)\s*$")
 BLOCK = 65536  # lines parsed at once
 
@@ -60,8 +77,10 @@ def _parse_block(lines: list[str], first: int, src: Lines, what: str) -> np.ndar
     widths = [len(line.split()) for line in lines]
     if len(set(widths)) > 1:
         i = next(k for k, w in enumerate(widths) if w != widths[0])
-        raise src.error(f"{what} row with {widths[i]} values where the rows above have {widths[0]} (a cut or "
-                        "corrupt file?)", first + i)
+        raise src.error(
+            f"{what} row with {widths[i]} values where the rows above have {widths[0]} (a cut or corrupt file?)",
+            first + i,
+        )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # numpy warns of text it cannot read: the size check says it
         values = np.fromstring("".join(lines), sep=" ")
@@ -70,7 +89,9 @@ def _parse_block(lines: list[str], first: int, src: Lines, what: str) -> np.ndar
             try:
                 [float(v) for v in line.split()]
             except ValueError:
-                raise src.error(f"{what} row holds something that is not a number: {line.strip()[:60]!r}", first + k) from None
+                raise src.error(
+                    f"{what} row holds something that is not a number: {line.strip()[:60]!r}", first + k
+                ) from None
         raise src.error(f"{what} rows could not be read as numbers", first)
     arr = values.reshape(len(lines), widths[0])
     bad = ~np.isfinite(arr)
@@ -157,8 +178,10 @@ def read_data(path: str | os.PathLike, root: str | os.PathLike | None = None) ->
 def _check_counts(d: DataFile) -> None:
     p = d.path
     if "atoms" not in d.counts or "Atoms" not in d.sections:
-        raise RunFolderError(f"{p}: no {'atoms count in its header' if 'atoms' not in d.counts else 'Atoms section'} "
-                             "(a cut or corrupt data file?)")
+        raise RunFolderError(
+            f"{p}: no {'atoms count in its header' if 'atoms' not in d.counts else 'Atoms section'} "
+            "(a cut or corrupt data file?)"
+        )
     for name, rows in d.sections.items():
         key = SECTIONS[name]
         if key is None:
@@ -166,11 +189,15 @@ def _check_counts(d: DataFile) -> None:
         if key not in d.counts:
             raise RunFolderError(f"{p}: a {name} section without a '{key}' count in the header")
         if len(rows) != d.counts[key]:
-            raise RunFolderError(f"{p}: the header says {d.counts[key]:,} {key}, the {name} section holds {len(rows):,} "
-                                 "rows (a cut or corrupt data file?)")
+            raise RunFolderError(
+                f"{p}: the header says {d.counts[key]:,} {key}, the {name} section holds {len(rows):,} "
+                "rows (a cut or corrupt data file?)"
+            )
     if d.counts.get("bonds", 0) and "Bonds" not in d.sections:
-        raise RunFolderError(f"{p}: the header says {d.counts['bonds']:,} bonds and there is no Bonds section "
-                             "(a cut or corrupt data file?)")
+        raise RunFolderError(
+            f"{p}: the header says {d.counts['bonds']:,} bonds and there is no Bonds section "
+            "(a cut or corrupt data file?)"
+        )
 
 
 def _whole(a: np.ndarray) -> bool:
@@ -183,13 +210,17 @@ def check_data(d: DataFile) -> None:
     p, atoms = d.path, d.atoms
     if len(atoms):
         if atoms.shape[1] < 8 and d.atom_style in ("", "bpm/sphere", "sphere/bpm"):
-            raise RunFolderError(f"{p}: line {d.first_line['Atoms']}: an Atoms row has {atoms.shape[1]} values, fewer "
-                                 "than the 8 of bpm/sphere (id mol type diameter density x y z)")
+            raise RunFolderError(
+                f"{p}: line {d.first_line['Atoms']}: an Atoms row has {atoms.shape[1]} values, fewer "
+                "than the 8 of bpm/sphere (id mol type diameter density x y z)"
+            )
         ids = atoms[:, 0]
         bad = np.flatnonzero((ids != np.round(ids)) | (ids < 1) | (ids > ATOM_ID_LIMIT))
         if len(bad):
-            raise RunFolderError(f"{p}: line {d.first_line['Atoms'] + int(bad[0])}: atom id {ids[bad[0]]:g}; ids are "
-                                 f"whole numbers from 1 to {ATOM_ID_LIMIT:,}")
+            raise RunFolderError(
+                f"{p}: line {d.first_line['Atoms'] + int(bad[0])}: atom id {ids[bad[0]]:g}; ids are "
+                f"whole numbers from 1 to {ATOM_ID_LIMIT:,}"
+            )
         uniq, first = np.unique(ids, return_index=True)
         if len(uniq) != len(ids):
             dup = np.setdiff1d(np.arange(len(ids)), first)[0]
@@ -201,8 +232,9 @@ def check_data(d: DataFile) -> None:
                 raise RunFolderError(f"{p}: atom types must be whole numbers from 1 to the header's {n_types}")
             bad = np.flatnonzero((atoms[:, 3] <= 0) | (atoms[:, 4] <= 0))
             if len(bad):
-                raise RunFolderError(f"{p}: line {d.first_line['Atoms'] + int(bad[0])}: diameter and density must be "
-                                     "positive")
+                raise RunFolderError(
+                    f"{p}: line {d.first_line['Atoms'] + int(bad[0])}: diameter and density must be positive"
+                )
     _check_bonds(d)
 
 

@@ -16,8 +16,15 @@ from cdem.labtests import lab_test, load_case
 from cdem.sweep import Variant, run_variants
 
 
-def rate_study(case_file: str, out: str, factors: list[float], progress: bool = True, jobs: int | None = None,
-               ranks: int = 1, scheduler: str = "local") -> dict:
+def rate_study(
+    case_file: str,
+    out: str,
+    factors: list[float],
+    progress: bool = True,
+    jobs: int | None = None,
+    ranks: int = 1,
+    scheduler: str = "local",
+) -> dict:
     """Runs at ``factors`` x the case's loading velocity (and stress rate, under stress-rate control);
     writes rate_study.json in ``out``."""
     base = load_case(case_file)  # validates before anything runs
@@ -40,26 +47,49 @@ def rate_study(case_file: str, out: str, factors: list[float], progress: bool = 
             d["loading"]["cmod_rate"] = base.loading.cmod_rate * f
         d["meta"]["name"] = f"{base.meta.name}_v{v:.4g}"
         variants.append(Variant(d["meta"]["name"], d, out_dir / f"v{v:.4g}", {f"loading.{key}": v}))
-    records = run_variants(variants, jobs=jobs, ranks=ranks, progress=progress, desc=f"rate study of {len(variants)}",
-                           header=f"# {case_file} at another loading rate (cdem rate-study)\n", scheduler=scheduler)
+    records = run_variants(
+        variants,
+        jobs=jobs,
+        ranks=ranks,
+        progress=progress,
+        desc=f"rate study of {len(variants)}",
+        header=f"# {case_file} at another loading rate (cdem rate-study)\n",
+        scheduler=scheduler,
+    )
     failed = [r for r in records if r["status"] != "complete"]
     if failed:
         raise CdemError("rate-study: " + "; ".join(f"{r['folder']}: {r['error']}" for r in failed))
     peak_key = lab.peak_key
     rows = []
-    for f, v, r in zip(sorted(factors), variants, records):
+    for f, r in zip(sorted(factors), records):
         s = r["summary"]
-        rows.append({"velocity_m_per_s": v0 * f, "factor": f, "peak": s[peak_key], peak_key: s[peak_key],
-                     "strain_at_peak": s.get(lab.x_at_peak_key),
-                     "quasi_static_ok": s.get("quasi_static_ok"),
-                     "kinetic_to_work_median_prepeak": s.get("kinetic_to_work_median_prepeak"),
-                     "kinetic_to_work_max_prepeak": s.get("kinetic_to_work_max_prepeak"), "steps": s["steps"],
-                     "wall_time_s": s["wall_time_s"], "folder": r["folder"]})
+        rows.append(
+            {
+                "velocity_m_per_s": v0 * f,
+                "factor": f,
+                "peak": s[peak_key],
+                peak_key: s[peak_key],
+                "strain_at_peak": s.get(lab.x_at_peak_key),
+                "quasi_static_ok": s.get("quasi_static_ok"),
+                "kinetic_to_work_median_prepeak": s.get("kinetic_to_work_median_prepeak"),
+                "kinetic_to_work_max_prepeak": s.get("kinetic_to_work_max_prepeak"),
+                "steps": s["steps"],
+                "wall_time_s": s["wall_time_s"],
+                "folder": r["folder"],
+            }
+        )
     ref = min(rows, key=lambda r: abs(r["factor"] - 1.0))
     for r in rows:
         r["peak_relative_to_base"] = r["peak"] / ref["peak"]
     peaks = [r["peak"] for r in rows]
-    table = {"case": base.meta.name, "test": test, "velocity_key": f"loading.{key}", "base_velocity_m_per_s": v0,
-             "peak_key": peak_key, "runs": rows, "peak_spread_relative": (max(peaks) - min(peaks)) / ref["peak"]}
+    table = {
+        "case": base.meta.name,
+        "test": test,
+        "velocity_key": f"loading.{key}",
+        "base_velocity_m_per_s": v0,
+        "peak_key": peak_key,
+        "runs": rows,
+        "peak_spread_relative": (max(peaks) - min(peaks)) / ref["peak"],
+    }
     write_json(out_dir / "rate_study.json", table)
     return table

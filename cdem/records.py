@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
-from typing import Any, Optional, TypedDict
+from typing import Any, Optional, TypedDict, cast
 
 
 class HistoryRow(TypedDict):
@@ -77,14 +77,23 @@ class RunFacts:
     def common(self, case_name: str, test: str) -> dict[str, Any]:
         """The summary keys every lab test records of its run."""
         h = self.history
-        return {"case": case_name, "test": test, "n_particles": self.specimen.get("n_particles", 0),
-                "n_steel": self.specimen.get("n_steel", 0), "n_bonds": self.n_bonds, "steps": h.steps,
-                "timestep_s": h.timestep_s, "stop_reason": h.stop_reason, "wall_time_s": self.wall_time_s,
-                "ranks": self.ranks}
+        return {
+            "case": case_name,
+            "test": test,
+            "n_particles": self.specimen.get("n_particles", 0),
+            "n_steel": self.specimen.get("n_steel", 0),
+            "n_bonds": self.n_bonds,
+            "steps": h.steps,
+            "timestep_s": h.timestep_s,
+            "stop_reason": h.stop_reason,
+            "wall_time_s": self.wall_time_s,
+            "ranks": self.ranks,
+        }
 
     def specimen_keys(self, *keys: str) -> dict[str, Any]:
         """The specimen report's ``keys`` (a packed concrete specimen has them all)."""
-        return {k: self.specimen[k] for k in keys}
+        report = cast(dict[str, Any], self.specimen)
+        return {k: report[k] for k in keys}
 
 
 @dataclass
@@ -105,6 +114,6 @@ class Provenance:
         return {k: v for k, v in asdict(self).items() if v is not None}
 
     @classmethod
-    def of_summary(cls, summary: dict[str, Any]) -> "Provenance":
+    def of_summary(cls, summary: dict[str, Any]) -> Provenance:
         """The provenance an earlier summary.json recorded."""
         return cls(**{f.name: summary.get(f.name) for f in fields(cls)})

@@ -74,17 +74,25 @@ def section_table(model: type[BaseModel], prefix: str, skip: tuple[str, ...] = (
         if name in skip or _section_type(field.annotation) is not None:
             continue
         key = f"{prefix}.{name}"
-        rows.append(f"| `{key}` | {unit_of(key) or ''} | {_cell(_default(field))} | {_cell(_range(field))} | "
-                    f"{_cell(field.description or '')} |")
+        rows.append(
+            f"| `{key}` | {unit_of(key) or ''} | {_cell(_default(field))} | {_cell(_range(field))} | "
+            f"{_cell(field.description or '')} |"
+        )
     return rows
 
 
 def case_key_reference() -> str:
     """The case-file reference page: every section of the case model and its keys."""
-    lines = ["# Case-file keys", "", GENERATED, "",
-             f"Every key a case file may hold, as `cdem validate` checks it. Units: {SI_NOTE}. The [loading] "
-             "section's keys depend on the lab test (`loading.test`): the keys every test shares are below, each "
-             "test's own on its page under Lab tests.", ""]
+    lines = [
+        "# Case-file keys",
+        "",
+        GENERATED,
+        "",
+        f"Every key a case file may hold, as `cdem validate` checks it. Units: {SI_NOTE}. The [loading] "
+        "section's keys depend on the lab test (`loading.test`): the keys every test shares are below, each "
+        "test's own on its page under Lab tests.",
+        "",
+    ]
     for name, field in Case.model_fields.items():
         model = Loading if name == "loading" else _section_type(field.annotation)  # [loading]: a type variable
         if model is None:
@@ -117,9 +125,13 @@ def write_references(docs: str | Path) -> list[Path]:
     from cdem.cli import command_reference  # noqa: PLC0415  (the application's parser)
 
     docs = Path(docs)
-    pages = {docs / "reference" / "case-keys.md": case_key_reference(),
-             docs / "reference" / "commands.md": "# Commands\n\n" + GENERATED + "\n\n"
-             + command_reference().split("\n", 1)[1].lstrip()}
+    pages = {
+        docs / "reference" / "case-keys.md": case_key_reference(),
+        docs / "reference" / "commands.md": "# Commands\n\n"
+        + GENERATED
+        + "\n\n"
+        + command_reference().split("\n", 1)[1].lstrip(),
+    }
     for name in LAB_TESTS:
         pages[docs / "lab-tests" / "keys" / f"{name}.md"] = loading_keys(name) + "\n"
     for path, text in pages.items():

@@ -23,8 +23,8 @@ from cdem.postproc.compare import compare_with_experiment
 from cdem.postproc.history import read_json
 from cdem.postproc.report_common import history_timestep, incomplete_banner, write_html
 from cdem.postproc.run_folder import RunFolder
-from cdem.postproc.stop_checks import curve_warnings, stop_checks, warnings_banner
 from cdem.postproc.section import draw_section
+from cdem.postproc.stop_checks import curve_warnings, stop_checks, warnings_banner
 from cdem.records import LoadingHistory, Provenance, RunFacts
 
 
@@ -32,14 +32,22 @@ def build_summary(case: Case, run: RunFacts, provenance: Provenance) -> dict[str
     """summary.json: the lab test's summary of the run, then the run's provenance (the keys it has)."""
     measure = lab_test(case).measure
     summary = lab_test(case).summarize(case, run)
-    checks = stop_checks(run.history.rows, measure.load_key, run.history.expected_peak, measure.unit, measure.scale,
-                         case.loading.stop_fraction, run.history.stop_reason)
+    checks = stop_checks(
+        run.history.rows,
+        measure.load_key,
+        run.history.expected_peak,
+        measure.unit,
+        measure.scale,
+        case.loading.stop_fraction,
+        run.history.stop_reason,
+    )
     checks["warnings"] += curve_warnings(summary) + [f"specimen: {w}" for w in specimen_warnings(run.specimen)]
     return {**summary, "packing_ranks": case.packing.ranks, "stop_checks": checks, **provenance.as_dict()}
 
 
-def folder_history(folder: Path, old: dict, status: str, run: RunFolder | None = None,
-                   expected_peak: float | None = None):
+def folder_history(
+    folder: Path, old: dict, status: str, run: RunFolder | None = None, expected_peak: float | None = None
+):
     """(history table, the loading history as the summary reads it) of a run folder, also of one that ended early;
     ``expected_peak`` as run.json records it (None in a folder from before it did)."""
     run = run or RunFolder(folder)
@@ -47,8 +55,13 @@ def folder_history(folder: Path, old: dict, status: str, run: RunFolder | None =
     require_columns(df, ("time_s",), RunPaths(folder).history, "the history")
     history = LoadingHistory(
         rows=df.to_dict("records"),
-        stop_reason=(old.get("stop_reason") if old.get("stop_reason") not in (None, "unknown")
-                     else status if status in ("interrupted", "failed", "running") else "unknown"),
+        stop_reason=(
+            old.get("stop_reason")
+            if old.get("stop_reason") not in (None, "unknown")
+            else status
+            if status in ("interrupted", "failed", "running")
+            else "unknown"
+        ),
         timestep_s=old.get("timestep_s") or history_timestep(df),
         steps=int(df["step"].iloc[-1] - df["step"].iloc[0]),
         broken=run.broken,
@@ -80,7 +93,9 @@ def _read_records(folder: Path, rf: RunFolder) -> tuple[dict, dict, dict]:
     if "n_bonds" not in specimen:
         raise RunFolderError(f"{path}: no n_bonds (not a specimen report of cdem)")
     summary = RunPaths(folder).summary
-    old = check_summary(read_json(folder, RunPaths.SUMMARY), summary) if summary.exists() or summary.is_symlink() else {}
+    old = (
+        check_summary(read_json(folder, RunPaths.SUMMARY), summary) if summary.exists() or summary.is_symlink() else {}
+    )
     run = check_summary(read_json(folder, RunPaths.RUN), RunPaths(folder).run)
     rf.load_key, rf.travel_key  # noqa: B018  (refuse a run record naming columns the history lacks, now)
     if not (isinstance(run.get("ranks", 1), int) and run.get("ranks", 1) >= 1):
@@ -95,18 +110,32 @@ def _make_report(folder: Path) -> dict:
     lab = lab_test(case)
     specimen, old, run = _read_records(folder, rf)
     expected = run.get("expected_peak")
-    df, history = folder_history(folder, old, status, rf,
-                                 expected if isinstance(expected, (int, float)) and not isinstance(expected, bool) else None)
+    df, history = folder_history(
+        folder,
+        old,
+        status,
+        rf,
+        expected if isinstance(expected, (int, float)) and not isinstance(expected, bool) else None,
+    )
     provenance = Provenance.of_summary(old)
     provenance.packing_wall_time_s = provenance.packing_wall_time_s or specimen.get("wall_time_s")
-    facts = RunFacts(history, specimen, n_bonds=specimen["n_bonds"], ranks=run.get("ranks", 1),
-                     wall_time_s=old.get("wall_time_s") or run.get("wall_time_s"), folder=folder)
+    facts = RunFacts(
+        history,
+        specimen,
+        n_bonds=specimen["n_bonds"],
+        ranks=run.get("ranks", 1),
+        wall_time_s=old.get("wall_time_s") or run.get("wall_time_s"),
+        folder=folder,
+    )
     summary = build_summary(case, facts, provenance)
     summary["run_status"] = status
     summary["complete"] = status == "complete"
     write_json(RunPaths(folder).summary, summary)
-    text = (incomplete_banner(status, int(df["step"].iloc[-1])) + warnings_banner(summary)
-            + lab.report(df, summary, specimen, folder))
+    text = (
+        incomplete_banner(status, int(df["step"].iloc[-1]))
+        + warnings_banner(summary)
+        + lab.report(df, summary, specimen, folder)
+    )
     write_text(RunPaths(folder).report, text)
     initial = RunPaths(folder).frame("initial")
     if lab.concrete_analyses and (initial.exists() or initial.is_symlink()):
@@ -114,7 +143,9 @@ def _make_report(folder: Path) -> dict:
         picture = draw_section(folder, folder / "particles_end.png", rf)
         summary["particles_picture"] = picture.name if picture is not None else None
         write_json(RunPaths(folder).summary, summary)
-        compares = sorted(p.relative_to(folder).as_posix() for p in folder.glob(f"{RunPaths.ANALYSIS}/compare_*/compare_*.png"))
+        compares = sorted(
+            p.relative_to(folder).as_posix() for p in folder.glob(f"{RunPaths.ANALYSIS}/compare_*/compare_*.png")
+        )
         write_text(RunPaths(folder).report, text + analysis_markdown(summary, compares, lab.findings))
     write_html(RunPaths(folder).report, RunPaths(folder).report_html)
     return summary

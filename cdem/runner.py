@@ -36,8 +36,7 @@ import tomli_w
 from cdem import __version__
 from cdem import folder as run_folder
 from cdem.bounded import read_json
-from cdem.calibration_record import case_record, record_path
-from cdem.calibration_record import case_warnings as record_warnings
+from cdem.calibration_record import case_record, record_path, record_warnings
 from cdem.errors import CdemError, DiskFull, EngineError, RunFolderError, RunInterrupted, is_disk_full
 from cdem.generator.case import Case, case_hash, specimen_hash
 from cdem.generator.case_file import CASE_FILE_LIMIT, resolved_case_data
@@ -60,9 +59,8 @@ from cdem.running.loading_loop import (
     standalone_tail,
 )
 from cdem.running.rank_io import RankIO
-from cdem.running.stopping import DeferredStop
 from cdem.running.specimen_stage import SpecimenStage
-
+from cdem.running.stopping import DeferredStop
 
 REPORT_REFRESH_TIMEOUT_S = 3600  # s: a stale report's rewrite at the end of a run (the thesis beam's takes minutes)
 
@@ -73,7 +71,7 @@ class RunResult:
     summary: dict
 
 
-def case_warnings(case_file: str | Path, case: Case) -> list[str]:
+def pre_run_warnings(case_file: str | Path, case: Case) -> list[str]:
     """Everything `cdem validate` and `cdem run` warn about before an engine starts: a calibration record
     that does not vouch for the case, what a concrete test may get wrong (specimen size, sieve bins, loading
     rate: cdem.generator.case_warnings), and what the lab test warns of (a settling hold too short for the
@@ -147,8 +145,10 @@ class Runner:
         if mpi_any(bad_lock is not None):
             raise bad_lock or RunFolderError(f"{self.out}: its {run_folder.LOCK_NAME} is refused on rank 0")
         if mpi_any(not locked):
-            raise RunFolderError(f"{self.out}: another cdem run is using this folder (it holds {self.out / run_folder.LOCK_NAME}); "
-                                 "wait for it to end or choose another --out")
+            raise RunFolderError(
+                f"{self.out}: another cdem run is using this folder (it holds {self.out / run_folder.LOCK_NAME}); "
+                "wait for it to end or choose another --out"
+            )
         if force and self.rank == 0:
             run_folder.clear(self.out)
         self.io.barrier()
@@ -157,8 +157,11 @@ class Runner:
         """Refuse to start over a checkpointed run without --resume; say when --resume has nothing to resume."""
         has_checkpoint = bool(checkpoint.find(self.out))
         if info and not resume and has_checkpoint:
-            how = ("its process is gone (run.json still says 'running')" if info.get("status") == "running"
-                   else f"status '{info.get('status')}'")
+            how = (
+                "its process is gone (run.json still says 'running')"
+                if info.get("status") == "running"
+                else f"status '{info.get('status')}'"
+            )
             raise RunFolderError(
                 f"{self.out} holds an interrupted run of this case with a checkpoint ({how}); "
                 "pass --resume to continue it or --force to discard it"
@@ -201,9 +204,15 @@ class Runner:
                 (self.out / sub).mkdir(parents=True, exist_ok=True)
             write_case_copy(self.case_file, self.paths.case)
         self.meta = {
-            "toolkit": "concrete-dem", "version": __version__, "case_file": str(self.case_file),
-            "case_name": self.case.meta.name, "case_hash": self.hash, "seed": self.case.meta.seed,
-            "ranks": self.nprocs, "status": "running", "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
+            "toolkit": "concrete-dem",
+            "version": __version__,
+            "case_file": str(self.case_file),
+            "case_name": self.case.meta.name,
+            "case_hash": self.hash,
+            "seed": self.case.meta.seed,
+            "ranks": self.nprocs,
+            "status": "running",
+            "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
         }
         self.io.json(RunPaths.RUN, self.meta)
         packed = False
@@ -216,13 +225,20 @@ class Runner:
                 return RunResult(self.out, {"specimen": spec_report})
             history, t_load = self._load(spec, resume)
         except RunInterrupted as exc:
-            self._finish("interrupted", t_start, error=str(exc),
-                         **({"checkpoint_step": exc.step} if exc.step is not None else {}))
+            self._finish(
+                "interrupted",
+                t_start,
+                error=str(exc),
+                **({"checkpoint_step": exc.step} if exc.step is not None else {}),
+            )
             raise
         except KeyboardInterrupt:
-            why = ("a second signal stopped the loading at once, without a checkpoint; --resume continues from the "
-                   "last one written, if any" if packed else
-                   "interrupted while packing the specimen: the next run packs it again")
+            why = (
+                "a second signal stopped the loading at once, without a checkpoint; --resume continues from the "
+                "last one written, if any"
+                if packed
+                else "interrupted while packing the specimen: the next run packs it again"
+            )
             self._finish("interrupted", t_start, error=why)
             raise RunInterrupted(f"{self.out}: {why}") from None
         except BaseException as exc:
@@ -234,8 +250,10 @@ class Runner:
             summary = self._summary(spec, spec_report, history, t_pack, t_load, t_start)
             self._finish("complete", t_start)
         if stop.held:
-            raise RunInterrupted(f"{self.out}: the run is complete (summary.json written) and stopped on a signal "
-                                 f"before its report: `cdem report {self.out}` writes it")
+            raise RunInterrupted(
+                f"{self.out}: the run is complete (summary.json written) and stopped on a signal "
+                f"before its report: `cdem report {self.out}` writes it"
+            )
         self._refresh_report()
         return RunResult(self.out, summary)
 
@@ -245,19 +263,30 @@ class Runner:
         if self.rank != 0 or not self.paths.report.exists():
             return
         # in a child: the report's libraries (VTK, matplotlib) stay out of the engine's process
-        env = {k: v for k, v in os.environ.items() if not k.startswith(("PMI_", "HYDRA_", "MPIR_", "OMPI_", "CDEM_JOB"))}
+        env = {
+            k: v for k, v in os.environ.items() if not k.startswith(("PMI_", "HYDRA_", "MPIR_", "OMPI_", "CDEM_JOB"))
+        }
         try:
-            res = subprocess.run([sys.executable, "-m", "cdem.cli", "report", str(self.out)], capture_output=True,
-                                 text=True, timeout=REPORT_REFRESH_TIMEOUT_S, env=env)
+            res = subprocess.run(
+                [sys.executable, "-m", "cdem.cli", "report", str(self.out)],
+                capture_output=True,
+                text=True,
+                timeout=REPORT_REFRESH_TIMEOUT_S,
+                env=env,
+            )
             ok, why = res.returncode == 0, (res.stderr.strip().splitlines() or [f"exit code {res.returncode}"])[-1]
         except subprocess.TimeoutExpired:
             ok, why = False, f"it took more than {REPORT_REFRESH_TIMEOUT_S} s"
         except KeyboardInterrupt:  # the run stands; only the rewrite of its report was cut short
-            raise RunInterrupted(f"{self.out}: the run is complete; interrupted while its report was rewritten: "
-                                 f"`cdem report {self.out}` writes it") from None
+            raise RunInterrupted(
+                f"{self.out}: the run is complete; interrupted while its report was rewritten: "
+                f"`cdem report {self.out}` writes it"
+            ) from None
         if not ok:
-            self.io.say(f"warning: {self.paths.report} was written while the run went on and could not be rewritten "
-                        f"({why}); run `cdem report {self.out}`")
+            self.io.say(
+                f"warning: {self.paths.report} was written while the run went on and could not be rewritten "
+                f"({why}); run `cdem report {self.out}`"
+            )
             return
         self.io.say(f"report: {self.paths.report} (written while the run went on) rewritten for the finished run")
 
@@ -282,14 +311,23 @@ class Runner:
             what = f"{exc.filename}: {exc.strerror}"
         else:
             what = str(exc).splitlines()[0]
-        marked = ("run.json marked failed" if self.run_json_written
-                  else "run.json could not be written either (it may still say 'running')")
+        marked = (
+            "run.json marked failed"
+            if self.run_json_written
+            else "run.json could not be written either (it may still say 'running')"
+        )
         found = checkpoint.find(self.out)
-        since = f"from its checkpoint at step {found[0].step}" if found else "from the start (no checkpoint was written)"
-        return RunFolderError(f"{self.out}: the disk is full: {what}; {marked}; free some space, then "
-                              f"`cdem run {self.case_file} --out {self.out} --resume` continues {since}")
+        since = (
+            f"from its checkpoint at step {found[0].step}" if found else "from the start (no checkpoint was written)"
+        )
+        return RunFolderError(
+            f"{self.out}: the disk is full: {what}; {marked}; free some space, then "
+            f"`cdem run {self.case_file} --out {self.out} --resume` continues {since}"
+        )
 
-    def _summary(self, spec, spec_report: dict, history: LoadingHistory, t_pack: float, t_load: float, t_start: float) -> dict:
+    def _summary(
+        self, spec, spec_report: dict, history: LoadingHistory, t_pack: float, t_load: float, t_start: float
+    ) -> dict:
         """summary.json of the finished run (``cdem.report.build_summary``, as ``cdem report`` writes it: from the
         history's rows as history.csv holds them, so that a report made later gives the same numbers)."""
         history.rows = [LoadingLoop.as_written(row) for row in history.rows]
@@ -302,13 +340,21 @@ class Runner:
             loading_wall_time_s=t_load,  # includes the time before a checkpoint when resumed
             **self.measure.provenance(history.rows),
         )
-        facts = RunFacts(history, spec_report, n_bonds=len(spec.bonds), ranks=self.nprocs,
-                         wall_time_s=time.time() - t_start, folder=self.out)
+        facts = RunFacts(
+            history,
+            spec_report,
+            n_bonds=len(spec.bonds),
+            ranks=self.nprocs,
+            wall_time_s=time.time() - t_start,
+            folder=self.out,
+        )
         summary = build_summary(self.case, facts, provenance)
         ratio, limit = summary.get("kinetic_to_work_median_prepeak"), summary.get("kinetic_to_work_limit")
         if ratio is not None and limit is not None:
-            self.io.say(f"quasi-static check (median kinetic energy / boundary work on the rising branch above 20 % of "
-                        f"the peak): {ratio:.2%}, limit {limit:.1%}: {'passed' if summary.get('quasi_static_ok') else 'FAILED'}")
+            self.io.say(
+                f"quasi-static check (median kinetic energy / boundary work on the rising branch above 20 % of "
+                f"the peak): {ratio:.2%}, limit {limit:.1%}: {'passed' if summary.get('quasi_static_ok') else 'FAILED'}"
+            )
         for warning in summary["stop_checks"]["warnings"]:
             self.io.say(f"warning: {warning}")
         self.io.json(RunPaths.SUMMARY, summary)
@@ -319,7 +365,7 @@ class Runner:
         and what its lab test warns of (a beam under gravity that settles too briefly, a reinforced beam's jack
         that stops before its bars can yield: cdem.labtests.bending)."""
         if self.rank == 0:
-            for warning in case_warnings(self.case_file, self.case):
+            for warning in pre_run_warnings(self.case_file, self.case):
                 self.io.say(f"warning: {warning}")
 
     def _load(self, spec, resume: bool) -> tuple[LoadingHistory, float]:
@@ -331,8 +377,15 @@ class Runner:
         state = resumed.state if resumed is not None else {}
         # steps per history row: the plan's, or on resume the run's own (checkpoints before history_interval)
         chunk = int(state.get("chunk_steps", case.output.history_every)) if resumed is not None else None
-        plan = plan_loading(case, spec, str(self.case_file), self.hash, RunPaths.SPECIMEN_DATA, chunk,
-                            resumed.restart if resumed is not None else None)
+        plan = plan_loading(
+            case,
+            spec,
+            str(self.case_file),
+            self.hash,
+            RunPaths.SPECIMEN_DATA,
+            chunk,
+            resumed.restart if resumed is not None else None,
+        )
         if plan.data_specimen is not None and io.rank == 0:
             plan.data_specimen.write_data(self.out / plan.data_file, f"{case.meta.name} loading stage", 0.02)
         lab = lab_test(case)
@@ -340,25 +393,42 @@ class Runner:
         io.write(deck_file, plan.deck)
         measure = lab.measure(case, plan, spec)
         self.measure = measure
-        self.meta.update(load_key=measure.load_key, travel_key=measure.travel_key, expected_peak=measure.expected_peak())
+        self.meta.update(
+            load_key=measure.load_key, travel_key=measure.travel_key, expected_peak=measure.expected_peak()
+        )
         io.json(RunPaths.RUN, self.meta)
         if resumed is None:
             io.write(f"decks/{lab.deck_name}_standalone.lmp", plan.deck + standalone_tail(measure.max_steps()))
             cost = run_cost(case, lab, self.nprocs, particles=spec.n, timestep=plan.timestep, packed=True)
-            io.say("the loading's cost, with the packed specimen's time step and particle count:\n"
-                   + "\n".join(cost.lines()))
+            io.say(
+                "the loading's cost, with the packed specimen's time step and particle count:\n"
+                + "\n".join(cost.lines())
+            )
         # the run's time step as first planned (a resumed plan reads the specimen back from its data file)
         timestep = state.get("timestep_s", plan.timestep)
         watch = QuasiStaticMonitor(case.loading.quasi_static_ke_ratio, measure.monitor_floor(), measure.load_key)
         with StopRequests(self.nprocs) as stops:
-            loop = LoadingLoop(io, case, spec, plan, measure, deck_file=deck_file, resumed=resumed, timestep=timestep,
-                               progress=self.progress, watch=watch, stops=stops,
-                               interrupted_message=self._interrupted_message)
+            loop = LoadingLoop(
+                io,
+                case,
+                spec,
+                plan,
+                measure,
+                deck_file=deck_file,
+                resumed=resumed,
+                timestep=timestep,
+                progress=self.progress,
+                watch=watch,
+                stops=stops,
+                interrupted_message=self._interrupted_message,
+            )
             return loop.run()
 
     def _interrupted_message(self, step: int) -> str:
-        return (f"interrupted at step {step}: checkpoint and history written; continue with "
-                f"`cdem run {self.case_file} --out {self.out} --resume`")
+        return (
+            f"interrupted at step {step}: checkpoint and history written; continue with "
+            f"`cdem run {self.case_file} --out {self.out} --resume`"
+        )
 
 
 def write_case_copy(case_file: Path, dst: Path) -> None:
@@ -405,6 +475,8 @@ class QuasiStaticMonitor:
         if not ratio > self.limit:
             return None
         self.warned = True
-        return (f"warning: so far the median kinetic energy is {ratio:.2%} of the boundary work on the rising branch "
-                f"(limit {self.limit:.1%}, step {rows[-1]['step']}): loading may not be quasi-static; the summary "
-                "applies the same rule to the whole rising branch")
+        return (
+            f"warning: so far the median kinetic energy is {ratio:.2%} of the boundary work on the rising branch "
+            f"(limit {self.limit:.1%}, step {rows[-1]['step']}): loading may not be quasi-static; the summary "
+            "applies the same rule to the whole rising branch"
+        )

@@ -88,9 +88,19 @@ def scatter_rows(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
             values = [v for v in (_number(s.get(key)) for s in done) if v is not None]
             mean = statistics.fmean(values)
             std = statistics.stdev(values) if len(values) > 1 else float("nan")
-            rows.append({"variant": group, "quantity": key, "n": len(values), "n_failed": len(members) - len(done),
-                         "mean": mean, "std": std, "cv": std / abs(mean) if mean else float("nan"),
-                         "min": min(values), "max": max(values)})
+            rows.append(
+                {
+                    "variant": group,
+                    "quantity": key,
+                    "n": len(values),
+                    "n_failed": len(members) - len(done),
+                    "mean": mean,
+                    "std": std,
+                    "cv": std / abs(mean) if mean else float("nan"),
+                    "min": min(values),
+                    "max": max(values),
+                }
+            )
     return rows
 
 
@@ -111,13 +121,20 @@ def write_scatter(records: list[dict[str, Any]], out: Path) -> str:
 
 def scatter_markdown(rows: list[dict[str, Any]], records: list[dict[str, Any]]) -> str:
     seeds = sorted({r["changes"].get(SEED_KEY) for r in records})
-    lines = [f"## Scatter over {len(seeds)} seeds ({', '.join(str(s) for s in seeds)})", "",
-             "Sample standard deviation (n - 1); CV = std / |mean|.", "",
-             "| variant | quantity | n | mean | std | CV | min | max |", "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"## Scatter over {len(seeds)} seeds ({', '.join(str(s) for s in seeds)})",
+        "",
+        "Sample standard deviation (n - 1); CV = std / |mean|.",
+        "",
+        "| variant | quantity | n | mean | std | CV | min | max |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         name, f = label(r["quantity"])
-        lines.append(f"| {r['variant'] or 'case'} | {name} | {r['n']} | {r['mean'] * f:.4g} | {r['std'] * f:.3g} | "
-                     f"{r['cv']:.1%} | {r['min'] * f:.4g} | {r['max'] * f:.4g} |")
+        lines.append(
+            f"| {r['variant'] or 'case'} | {name} | {r['n']} | {r['mean'] * f:.4g} | {r['std'] * f:.3g} | "
+            f"{r['cv']:.1%} | {r['min'] * f:.4g} | {r['max'] * f:.4g} |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -148,8 +165,9 @@ def plot_scatter(records: list[dict[str, Any]], rows: list[dict[str, Any]], path
         counts = sorted({stats[(g, key)]["n"] for g in groups})
         if len(groups) == 1:
             row = stats[(groups[0], key)]
-            ax.set_title(f"CV {row['cv']:.1%} (n = {row['n']})" if math.isfinite(row["cv"]) else f"n = {row['n']}",
-                         fontsize=9)
+            ax.set_title(
+                f"CV {row['cv']:.1%} (n = {row['n']})" if math.isfinite(row["cv"]) else f"n = {row['n']}", fontsize=9
+            )
         else:
             n_text = str(counts[0]) if len(counts) == 1 else f"{counts[0]} to {counts[-1]}"
             ax.set_title(f"n = {n_text} per point", fontsize=9)
@@ -160,14 +178,17 @@ def plot_scatter(records: list[dict[str, Any]], rows: list[dict[str, Any]], path
         else:
             ax.ticklabel_format(axis="x", useOffset=False, style="plain")
             ax.xaxis.get_major_locator().set_params(integer=True)
-    for ax in list(axes.flat)[len(keys):]:
+    for ax in list(axes.flat)[len(keys) :]:
         ax.set_visible(False)
     if len(groups) > 1:
         axes.flat[0].legend(fontsize=7)
     s0 = done[0]["summary"]
     case = re.sub(r"_\d{3}$", "", str(s0.get("case", "")))  # the sweep names its variants CASE_000, ...
-    fig.suptitle(f"{case}, {s0['test'].replace('_', ' ')}: {len(done)} specimens; each seed, the mean "
-                 "(line) and one standard deviation (band)", fontsize=10)
+    fig.suptitle(
+        f"{case}, {s0['test'].replace('_', ' ')}: {len(done)} specimens; each seed, the mean "
+        "(line) and one standard deviation (band)",
+        fontsize=10,
+    )
     finish(plt, fig, path)
 
 

@@ -42,8 +42,10 @@ from cdem.io import write_json, write_text
 from cdem.labtests import load_case
 
 MARKER = "# cdem-submit-script: written by cdem submit, which overwrites only files that carry this line"
-TIME_FORMS = ("MM, HH:MM (hours:minutes here), HH:MM:SS, D-HH, D-HH:MM or D-HH:MM:SS, with minutes and seconds "
-              "00 to 59 and hours 00 to 23 after a day part")
+TIME_FORMS = (
+    "MM, HH:MM (hours:minutes here), HH:MM:SS, D-HH, D-HH:MM or D-HH:MM:SS, with minutes and seconds "
+    "00 to 59 and hours 00 to 23 after a day part"
+)
 SBATCH_TIMEOUT_S = 120  # how long `sbatch` may take to answer before the submission counts as failed
 _NAME = re.compile(r"[A-Za-z0-9._-]{1,64}")
 _TIME = re.compile(r"(?:([0-9]{1,3})-)?([0-9]{1,6})(?::([0-9]{1,2}))?(?::([0-9]{1,2}))?")
@@ -68,8 +70,10 @@ def parse_time(text: str) -> int:
     else:  # [D-]HH[:MM[:SS]]
         minutes = (days or 0) * 1440 + a * 60 + (b or 0) + (1 if c else 0)
     if not MIN_MINUTES <= minutes <= 365 * 1440:
-        raise CdemError(f"--time {text!r}: expected {MIN_MINUTES} minutes to 365 days (the run is asked to stop at a "
-                        "checkpoint at least 60 s before the limit, which a shorter job would not leave room for)")
+        raise CdemError(
+            f"--time {text!r}: expected {MIN_MINUTES} minutes to 365 days (the run is asked to stop at a "
+            "checkpoint at least 60 s before the limit, which a shorter job would not leave room for)"
+        )
     return minutes
 
 
@@ -90,8 +94,10 @@ def check_printable(flag: str, text: str) -> str:
     is valid UTF-8; else a CdemError naming ``flag``."""
     bad = _CONTROL.search(text)
     if bad:
-        raise CdemError(f"{flag} {text!r}: holds the control character U+{ord(bad.group()):04X}; paths and names "
-                        "in the batch script may hold none (U+0000 to U+001F, U+007F to U+009F, U+2028, U+2029)")
+        raise CdemError(
+            f"{flag} {text!r}: holds the control character U+{ord(bad.group()):04X}; paths and names "
+            "in the batch script may hold none (U+0000 to U+001F, U+007F to U+009F, U+2028, U+2029)"
+        )
     try:
         text.encode("utf-8")
     except UnicodeEncodeError:
@@ -124,14 +130,18 @@ class BatchJob:
             if value is not None and not _NAME.fullmatch(value):
                 raise CdemError(f"{flag} {value!r}: expected 1 to 64 letters, digits, '.', '_' or '-'")
         if not 1 <= self.nodes <= MAX_NODES or not 1 <= self.tasks_per_node <= MAX_TASKS_PER_NODE:
-            raise CdemError(f"--nodes must lie in 1..{MAX_NODES} and --tasks-per-node in 1..{MAX_TASKS_PER_NODE}, got "
-                            f"{self.nodes} and {self.tasks_per_node}")
+            raise CdemError(
+                f"--nodes must lie in 1..{MAX_NODES} and --tasks-per-node in 1..{MAX_TASKS_PER_NODE}, got "
+                f"{self.nodes} and {self.tasks_per_node}"
+            )
         check_printable("case file", str(self.case_file))
         check_printable("--out", str(self.out))
         check_printable("the Python interpreter (sys.executable)", sys.executable)
         if "\\" in str(self.out):  # Slurm's --output reads a backslash as "no %j": the log would not be slurm-<id>.out
-            raise CdemError(f"--out {str(self.out)!r}: holds a backslash, which Slurm's --output file pattern "
-                            "does not keep; choose a folder without one")
+            raise CdemError(
+                f"--out {str(self.out)!r}: holds a backslash, which Slurm's --output file pattern "
+                "does not keep; choose a folder without one"
+            )
 
     def script(self) -> str:
         """The batch script (bash): every path and name in it shell-quoted."""
@@ -139,54 +149,69 @@ class BatchJob:
         q = shlex.quote
         out, case_file = str(self.out), str(self.case_file)
         margin = margin_seconds(self.minutes)
-        directives = [f"--job-name=cdem-{case.meta.name}"[:75], f"--nodes={self.nodes}",
-                      f"--ntasks-per-node={self.tasks_per_node}", "--cpus-per-task=1",
-                      f"--time={slurm_time(self.minutes)}"]
+        directives = [
+            f"--job-name=cdem-{case.meta.name}"[:75],
+            f"--nodes={self.nodes}",
+            f"--ntasks-per-node={self.tasks_per_node}",
+            "--cpus-per-task=1",
+            f"--time={slurm_time(self.minutes)}",
+        ]
         directives += [f"--partition={self.partition}"] if self.partition else []
         directives += [f"--account={self.account}"] if self.account else []
         # '%' is Slurm's replacement symbol in --output: a folder's own '%' is written '%%'
-        directives += [f"--output={out.replace('%', '%%')}/slurm-%j.out", "--open-mode=append", "--requeue",
-                       f"--signal=B:USR1@{margin}"]
-        run = (f'"$MPIEXEC" -n "$SLURM_NTASKS" "$PYTHON" -m cdem.cli run {q(case_file)} '
-               f'--out {q(out)} --resume --no-progress')
-        lines = ["#!/bin/bash", MARKER,
-                 f"# cdem submit: {q(self.case_file.name)} on {self.nodes} node(s) x {self.tasks_per_node} task(s) "
-                 f"= {self.ranks} MPI ranks, {slurm_time(self.minutes)}",
-                 f"# run folder {q(out)}; checkpoints in its checkpoint/; {margin} s before the limit the run is "
-                 "stopped at a checkpoint and the job requeued, and the next start resumes from it",
-                 "# absolute paths: the case file, the run folder, Python and mpiexec are named as they were when "
-                 "cdem submit wrote this script;",
-                 "# after moving any of them, write it again with cdem submit (Slurm runs a copy of the script, so "
-                 "paths relative to it would not hold)",
-                 *[f"#SBATCH {q(d)}" for d in directives],
-                 "",
-                 "set -u",
-                 f"PYTHON={q(sys.executable)}",
-                 f"MPIEXEC={q(str(Path(sys.executable).parent / 'mpiexec'))}",
-                 "export OMP_NUM_THREADS=1",
-                 f"mkdir -p {q(out)}",
-                 'echo "cdem submit: start $(date -Is) on $SLURM_JOB_NODELIST, restart ${SLURM_RESTART_COUNT:-0}"']
+        directives += [
+            f"--output={out.replace('%', '%%')}/slurm-%j.out",
+            "--open-mode=append",
+            "--requeue",
+            f"--signal=B:USR1@{margin}",
+        ]
+        run = (
+            f'"$MPIEXEC" -n "$SLURM_NTASKS" "$PYTHON" -m cdem.cli run {q(case_file)} '
+            f"--out {q(out)} --resume --no-progress"
+        )
+        lines = [
+            "#!/bin/bash",
+            MARKER,
+            f"# cdem submit: {q(self.case_file.name)} on {self.nodes} node(s) x {self.tasks_per_node} task(s) "
+            f"= {self.ranks} MPI ranks, {slurm_time(self.minutes)}",
+            f"# run folder {q(out)}; checkpoints in its checkpoint/; {margin} s before the limit the run is "
+            "stopped at a checkpoint and the job requeued, and the next start resumes from it",
+            "# absolute paths: the case file, the run folder, Python and mpiexec are named as they were when "
+            "cdem submit wrote this script;",
+            "# after moving any of them, write it again with cdem submit (Slurm runs a copy of the script, so "
+            "paths relative to it would not hold)",
+            *[f"#SBATCH {q(d)}" for d in directives],
+            "",
+            "set -u",
+            f"PYTHON={q(sys.executable)}",
+            f"MPIEXEC={q(str(Path(sys.executable).parent / 'mpiexec'))}",
+            "export OMP_NUM_THREADS=1",
+            f"mkdir -p {q(out)}",
+            'echo "cdem submit: start $(date -Is) on $SLURM_JOB_NODELIST, restart ${SLURM_RESTART_COUNT:-0}"',
+        ]
         # the specimen is packed on the case's packing.ranks (one specimen per case and seed), once: a
         # requeued job finds it in the folder and goes on to the loading
         lines += [f'"$PYTHON" -m cdem.cli run {q(case_file)} --out {q(out)} --specimen-only --no-progress || exit $?']
-        lines += ["",
-                  "stop_requested=0",
-                  "on_usr1() {  # the time limit is near: checkpoint, stop, requeue",
-                  '  stop_requested=1; echo "cdem submit: time limit near, stopping at a checkpoint"',
-                  '  kill -TERM "$run_pid" 2>/dev/null',
-                  "}",
-                  "trap on_usr1 USR1",
-                  f"{run} &",
-                  "run_pid=$!",
-                  'while kill -0 "$run_pid" 2>/dev/null; do wait "$run_pid"; rc=$?; done',
-                  'wait "$run_pid" 2>/dev/null; rc=${rc:-$?}',
-                  'if [ "$stop_requested" = 1 ]; then',
-                  '  echo "cdem submit: requeued at $(date -Is) (exit code $rc)"',
-                  '  scontrol requeue "$SLURM_JOB_ID"',
-                  "  exit 0",
-                  "fi",
-                  'echo "cdem submit: the run ended with exit code $rc at $(date -Is)"',
-                  'exit "$rc"']
+        lines += [
+            "",
+            "stop_requested=0",
+            "on_usr1() {  # the time limit is near: checkpoint, stop, requeue",
+            '  stop_requested=1; echo "cdem submit: time limit near, stopping at a checkpoint"',
+            '  kill -TERM "$run_pid" 2>/dev/null',
+            "}",
+            "trap on_usr1 USR1",
+            f"{run} &",
+            "run_pid=$!",
+            'while kill -0 "$run_pid" 2>/dev/null; do wait "$run_pid"; rc=$?; done',
+            'wait "$run_pid" 2>/dev/null; rc=${rc:-$?}',
+            'if [ "$stop_requested" = 1 ]; then',
+            '  echo "cdem submit: requeued at $(date -Is) (exit code $rc)"',
+            '  scontrol requeue "$SLURM_JOB_ID"',
+            "  exit 0",
+            "fi",
+            'echo "cdem submit: the run ended with exit code $rc at $(date -Is)"',
+            'exit "$rc"',
+        ]
         return "\n".join(lines) + "\n"
 
 
@@ -213,27 +238,45 @@ def check_folder(out: Path, case_file: Path) -> None:
     if not out.is_dir():
         return
     if run_folder.in_use(out):
-        raise CdemError(f"--out {out}: a cdem run is going on in this folder (a process holds its "
-                        f"{run_folder.LOCK_NAME}); submit once it has ended, or choose another --out")
+        raise CdemError(
+            f"--out {out}: a cdem run is going on in this folder (a process holds its "
+            f"{run_folder.LOCK_NAME}); submit once it has ended, or choose another --out"
+        )
     queued = queued_job(out)
     if queued is not None:
         job_id, state = queued
-        raise CdemError(f"--out {out}: job {job_id}, which cdem submit sent for this folder, is {state} in Slurm's "
-                        f"queue; submit again once it has ended, or cancel it first (`scancel {job_id}`)")
+        raise CdemError(
+            f"--out {out}: job {job_id}, which cdem submit sent for this folder, is {state} in Slurm's "
+            f"queue; submit again once it has ended, or cancel it first (`scancel {job_id}`)"
+        )
     info = run_folder.read_marker(out)
     if info and not isinstance(info.get("status"), str):
-        raise CdemError(f"--out {out}: its run.json holds no status that cdem wrote ({info.get('status')!r}); "
-                        "choose another --out")
+        raise CdemError(
+            f"--out {out}: its run.json holds no status that cdem wrote ({info.get('status')!r}); choose another --out"
+        )
     if info and info.get("status") == "running":
-        raise CdemError(f"--out {out}: its run.json says a run is going on (status 'running' since "
-                        f"{info.get('started', '?')}, maybe on another node); submit once it has ended, or choose "
-                        "another --out")
+        raise CdemError(
+            f"--out {out}: its run.json says a run is going on (status 'running' since "
+            f"{info.get('started', '?')}, maybe on another node); submit once it has ended, or choose "
+            "another --out"
+        )
     run_folder.check_writable(out, case_file)
 
 
 # the states of a job that is still queued, running or about to run again (squeue's %T)
-ACTIVE_STATES = {"PENDING", "RUNNING", "CONFIGURING", "COMPLETING", "REQUEUED", "REQUEUE_HOLD", "REQUEUE_FED",
-                 "RESIZING", "SUSPENDED", "SIGNALING", "STAGE_OUT"}
+ACTIVE_STATES = {
+    "PENDING",
+    "RUNNING",
+    "CONFIGURING",
+    "COMPLETING",
+    "REQUEUED",
+    "REQUEUE_HOLD",
+    "REQUEUE_FED",
+    "RESIZING",
+    "SUSPENDED",
+    "SIGNALING",
+    "STAGE_OUT",
+}
 SQUEUE_TIMEOUT_S = 30
 
 
@@ -251,11 +294,14 @@ def queued_job(out: Path) -> tuple[str, str] | None:
     if not isinstance(job_id, str) or not _JOB_ID.fullmatch(job_id):
         return None
     try:
-        res = subprocess.run([exe, "-h", "-j", job_id, "-o", "%T"], capture_output=True, text=True,
-                             timeout=SQUEUE_TIMEOUT_S)
+        res = subprocess.run(
+            [exe, "-h", "-j", job_id, "-o", "%T"], capture_output=True, text=True, timeout=SQUEUE_TIMEOUT_S
+        )
     except subprocess.TimeoutExpired:
-        raise CdemError(f"--out {out}: squeue gave no answer within {SQUEUE_TIMEOUT_S} s about job {job_id}, which "
-                        "cdem submit sent for this folder; check `squeue --me` before submitting again") from None
+        raise CdemError(
+            f"--out {out}: squeue gave no answer within {SQUEUE_TIMEOUT_S} s about job {job_id}, which "
+            "cdem submit sent for this folder; check `squeue --me` before submitting again"
+        ) from None
     state = res.stdout.strip().split()[0] if res.returncode == 0 and res.stdout.strip() else ""
     return (job_id, state) if state in ACTIVE_STATES else None
 
@@ -298,13 +344,17 @@ def script_path(job: BatchJob, path: str | Path | None = None) -> Path:
     if real == out or real in out.parents:
         raise CdemError(f"--script {path}: is the run folder or a folder above it; give the path of the script file")
     if real != default.resolve() and out in real.parents:
-        raise CdemError(f"--script {path}: inside the run folder the script must be {default} (cdem run counts "
-                        "no other file there as its own); leave --script out or choose a path outside the folder")
+        raise CdemError(
+            f"--script {path}: inside the run folder the script must be {default} (cdem run counts "
+            "no other file there as its own); leave --script out or choose a path outside the folder"
+        )
     if path.is_dir():
         raise CdemError(f"--script {path}: is a folder; give the path of the script file to write")
     if (path.exists() or path.is_symlink()) and not is_own_script(path):  # a dangling link is not cdem's either
-        raise CdemError(f"--script {path}: exists and was not written by cdem submit (no {MARKER[:20]!r}... line); "
-                        "cdem overwrites only its own scripts: choose another --script or move the file")
+        raise CdemError(
+            f"--script {path}: exists and was not written by cdem submit (no {MARKER[:20]!r}... line); "
+            "cdem overwrites only its own scripts: choose another --script or move the file"
+        )
     return path
 
 
@@ -317,9 +367,17 @@ def write_script(job: BatchJob, path: str | Path | None = None) -> Path:
     path = script_path(job, path)
     try:
         job.out.mkdir(parents=True, exist_ok=True)  # Slurm writes slurm-<id>.out there from the start
-        write_json(job.out / run_folder.SUBMIT_RECORD,
-                   {"toolkit": run_folder.TOOLKIT, "written_by": "cdem submit", "version": __version__,
-                    "case": str(job.case_file), "script": str(path), "written": time.strftime("%Y-%m-%dT%H:%M:%S")})
+        write_json(
+            job.out / run_folder.SUBMIT_RECORD,
+            {
+                "toolkit": run_folder.TOOLKIT,
+                "written_by": "cdem submit",
+                "version": __version__,
+                "case": str(job.case_file),
+                "script": str(path),
+                "written": time.strftime("%Y-%m-%dT%H:%M:%S"),
+            },
+        )
         write_text(path, text)
         path.chmod(0o755)
     except OSError as exc:
@@ -340,16 +398,33 @@ def sbatch(path: Path) -> str:
     try:
         res = subprocess.run([exe, "--parsable", str(path)], capture_output=True, text=True, timeout=SBATCH_TIMEOUT_S)
     except subprocess.TimeoutExpired:
-        raise CdemError(f"sbatch {path}: no answer within {SBATCH_TIMEOUT_S} s; the job may or may not be queued: "
-                        "check `squeue --me` before submitting again") from None
+        raise CdemError(
+            f"sbatch {path}: no answer within {SBATCH_TIMEOUT_S} s; the job may or may not be queued: "
+            "check `squeue --me` before submitting again"
+        ) from None
     if res.returncode != 0:
         raise CdemError(f"sbatch {path} failed: {_one_line(res.stderr) or _one_line(res.stdout)}")
     m = _JOB_ID.fullmatch(res.stdout.strip())
     if not m:
-        raise CdemError(f"sbatch {path}: exit code 0 but no job id in its output ({res.stdout.strip()[:200]!r}); "
-                        "the job may or may not be queued: check `squeue --me` before submitting again")
+        raise CdemError(
+            f"sbatch {path}: exit code 0 but no job id in its output ({res.stdout.strip()[:200]!r}); "
+            "the job may or may not be queued: check `squeue --me` before submitting again"
+        )
     return m.group(1)
 
 
-__all__ = ["BatchJob", "MARKER", "parse_time", "slurm_time", "margin_seconds", "check_printable", "check_folder",
-           "script_path", "write_script", "is_own_script", "sbatch", "queued_job", "record_job"]
+__all__ = [
+    "BatchJob",
+    "MARKER",
+    "parse_time",
+    "slurm_time",
+    "margin_seconds",
+    "check_printable",
+    "check_folder",
+    "script_path",
+    "write_script",
+    "is_own_script",
+    "sbatch",
+    "queued_job",
+    "record_job",
+]

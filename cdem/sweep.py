@@ -30,11 +30,12 @@ import tomli_w
 from tqdm import tqdm
 
 from cdem.bounded import read_json, read_text
+from cdem.calibration_record import case_record
 from cdem.cli_args import MAX_RUNS, outside_strings, split_list
 from cdem.errors import CdemError
 from cdem.executors import LOCAL, executor
 from cdem.generator.case import specimen_hash
-from cdem.generator.case_file import resolved_case_data
+from cdem.generator.case_file import resolved_case_data, set_dotted
 from cdem.io import write_json, write_text
 
 # summary keys tabulated per test (when present)
@@ -103,12 +104,14 @@ def parse_fixed(items: list[str], option: str) -> dict[str, Any]:
     list of values (``KEY=a,b``) is refused."""
     fixed = {}
     for item in items:
-        (key, values), = parse_sets([item], option, "KEY=VALUE").items()
+        ((key, values),) = parse_sets([item], option, "KEY=VALUE").items()
         if key in fixed:
             raise CdemError(f"{option} {key}: the key is given twice; give it once, as {option} KEY=VALUE")
         if len(values) != 1:
-            raise CdemError(f"{option} {item!r}: {len(values)} values where one is meant: expected KEY=VALUE, "
-                            f"one value (cdem sweep runs a list of values)")
+            raise CdemError(
+                f"{option} {item!r}: {len(values)} values where one is meant: expected KEY=VALUE, "
+                f"one value (cdem sweep runs a list of values)"
+            )
         fixed[key] = values[0]
     return fixed
 
@@ -126,32 +129,26 @@ def check_grid_size(grid: dict[str, list[Any]], one_at_a_time: bool = False, max
     if n > max_runs:
         sizes = [f"{len(v)} ({k})" for k, v in grid.items()]
         shape = " + ".join(["1 (the case)", *sizes]) if one_at_a_time else " x ".join(sizes)
-        raise CdemError(f"--set/--seeds: the sweep is {shape} = {n} runs, above the limit of {max_runs} runs "
-                        f"(--max-runs): give fewer values, or --max-runs {n} to run them all")
+        raise CdemError(
+            f"--set/--seeds: the sweep is {shape} = {n} runs, above the limit of {max_runs} runs "
+            f"(--max-runs): give fewer values, or --max-runs {n} to run them all"
+        )
     return n
 
 
-def set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
-    node = data
-    keys = dotted.split(".")
-    for key in keys[:-1]:
-        node = node.setdefault(key, {})
-        if not isinstance(node, dict):
-            raise CdemError(f"{dotted}: {key} is not a table of the case")
-    node[keys[-1]] = value
-
-
-def grid_variants(case_file: str | Path, grid: dict[str, list[Any]], out: Path, one_at_a_time: bool = False,
-                  max_runs: int = MAX_RUNS) -> list[Variant]:
+def grid_variants(
+    case_file: str | Path, grid: dict[str, list[Any]], out: Path, one_at_a_time: bool = False, max_runs: int = MAX_RUNS
+) -> list[Variant]:
     """The full grid (every combination of the values), one variant each, named by its index; with
     ``one_at_a_time`` the case itself first, then each key's values alone (the others as in the case).
     A grid of more than ``max_runs`` runs is refused before it is built."""
-    from cdem.calibration_record import case_record  # noqa: PLC0415  (calibration_record imports sweep)
 
     check_grid_size(grid, one_at_a_time, max_runs)
     if "meta.name" in grid:
-        raise CdemError("--set meta.name: a sweep names its variants itself (the case's name and a number, "
-                        "NAME_000, NAME_001, ...); set the case's meta.name in the case file")
+        raise CdemError(
+            "--set meta.name: a sweep names its variants itself (the case's name and a number, "
+            "NAME_000, NAME_001, ...); set the case's meta.name in the case file"
+        )
     base = resolved_case_data(case_file)
     found = case_record(case_file, base)  # a bad record: refused (RecordError) before any variant is built
     if found is not None:  # the variants' case files lie elsewhere
@@ -183,8 +180,10 @@ def write_and_validate(variants: list[Variant], header: str = "") -> dict[str, s
     hashes = {v.name: specimen_hash(parse_case(copy.deepcopy(v.data), str(v.case_file))) for v in variants}
     for v in variants:
         if (v.case_file.exists() or v.case_file.is_symlink()) and not _study_file(v.case_file):
-            raise CdemError(f"{v.case_file}: exists and was not written by a cdem study; cdem overwrites only its "
-                            "own variant files: choose another --out or move the file")
+            raise CdemError(
+                f"{v.case_file}: exists and was not written by a cdem study; cdem overwrites only its "
+                "own variant files: choose another --out or move the file"
+            )
     for v in variants:
         v.folder.parent.mkdir(parents=True, exist_ok=True)
         write_text(v.case_file, header + tomli_w.dumps(v.data))
@@ -213,7 +212,18 @@ def _command(case_file: Path, out: Path, ranks: int, extra: list[str]) -> list[s
     """``cdem run`` of one variant; with ``--ranks`` it packs on the case's packing.ranks and loads on
     ``ranks`` (the wheel's mpiexec), as any run does."""
     ranked = ["--ranks", str(ranks)] if ranks > 1 else []
-    return [sys.executable, "-m", "cdem.cli", "run", str(case_file), "--out", str(out), "--no-progress", *ranked, *extra]
+    return [
+        sys.executable,
+        "-m",
+        "cdem.cli",
+        "run",
+        str(case_file),
+        "--out",
+        str(out),
+        "--no-progress",
+        *ranked,
+        *extra,
+    ]
 
 
 def _run_one(case_file: Path, out: Path, ranks: int, extra: list[str]) -> tuple[int, str]:
@@ -225,9 +235,15 @@ def _run_one(case_file: Path, out: Path, ranks: int, extra: list[str]) -> tuple[
     return res.returncode, text
 
 
-def run_variants(variants: list[Variant], jobs: int | None = None, ranks: int = 1, progress: bool = True,
-                 desc: str = "runs", header: str = "# a case of a study (cdem study)\n",
-                 scheduler: str = LOCAL) -> list[dict[str, Any]]:
+def run_variants(
+    variants: list[Variant],
+    jobs: int | None = None,
+    ranks: int = 1,
+    progress: bool = True,
+    desc: str = "runs",
+    header: str = "# a case of a study (cdem study)\n",
+    scheduler: str = LOCAL,
+) -> list[dict[str, Any]]:
     """Run every variant (validated first); returns one record per variant, in order, with its
     ``status`` ("complete" or "failed"), ``summary`` (None when failed) and ``error`` (the tail of the
     run's output). ``jobs`` runs go at once (default: cores // ranks) on ``scheduler`` (see
@@ -241,8 +257,11 @@ def run_variants(variants: list[Variant], jobs: int | None = None, ranks: int = 
     bar = _bar(progress, len(variants) + len(first), desc)
     records: dict[str, dict[str, Any]] = {}
     with executor(scheduler, jobs, ranks) as pool:
-        todo = {pool.submit(_run_one, v.case_file, v.folder, ranks, ["--specimen-only"]): v for v in first.values()
-                if not _complete(v.folder)}
+        todo = {
+            pool.submit(_run_one, v.case_file, v.folder, ranks, ["--specimen-only"]): v
+            for v in first.values()
+            if not _complete(v.folder)
+        }
         for fut in as_completed(todo):
             v = todo[fut]
             rc, text = fut.result()
@@ -283,14 +302,26 @@ def _record(v: Variant) -> dict[str, Any]:
         summary = read_json(RunPaths(v.folder).summary, v.folder)  # bounded, of the run's own folder
     except CdemError as exc:
         return _failed(v, str(exc), "summary")
-    return {"name": v.name, "folder": str(v.folder), "changes": v.changes, "status": "complete", "summary": summary,
-            "error": None}
+    return {
+        "name": v.name,
+        "folder": str(v.folder),
+        "changes": v.changes,
+        "status": "complete",
+        "summary": summary,
+        "error": None,
+    }
 
 
 def _failed(v: Variant, text: str, stage: str) -> dict[str, Any]:
     tail = "\n".join(text.strip().splitlines()[-12:])
-    return {"name": v.name, "folder": str(v.folder), "changes": v.changes, "status": "failed", "summary": None,
-            "error": f"{stage} failed: {tail}"}
+    return {
+        "name": v.name,
+        "folder": str(v.folder),
+        "changes": v.changes,
+        "status": "failed",
+        "summary": None,
+        "error": f"{stage} failed: {tail}",
+    }
 
 
 class _NoBar:
@@ -347,9 +378,18 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
-def sweep(case_file: str, sets: list[str], out: str, jobs: int | None = None, ranks: int = 1,
-          progress: bool = True, one_at_a_time: bool = False, scheduler: str = LOCAL,
-          seeds: int | None = None, max_runs: int = MAX_RUNS) -> list[dict[str, Any]]:
+def sweep(
+    case_file: str,
+    sets: list[str],
+    out: str,
+    jobs: int | None = None,
+    ranks: int = 1,
+    progress: bool = True,
+    one_at_a_time: bool = False,
+    scheduler: str = LOCAL,
+    seeds: int | None = None,
+    max_runs: int = MAX_RUNS,
+) -> list[dict[str, Any]]:
     """``cdem sweep``: the grid of ``--set`` values (or each alone), run in parallel; writes
     sweep.json/.csv/.md in ``out``. ``seeds`` = N runs each grid point (or the case alone) on N
     specimens (meta.seed = the case's seed + 0 .. N-1) and writes their scatter (``cdem.scatter``).
@@ -369,8 +409,15 @@ def sweep(case_file: str, sets: list[str], out: str, jobs: int | None = None, ra
         raise CdemError("nothing to sweep: give --set KEY=V1,V2 (repeatable) or --seeds N")
     out_dir = Path(out).resolve()
     variants = grid_variants(case_file, grid, out_dir, one_at_a_time, max_runs)
-    records = run_variants(variants, jobs, ranks, progress, desc=f"sweep of {len(variants)}",
-                           header=f"# variant of {case_file} written by cdem sweep\n", scheduler=scheduler)
+    records = run_variants(
+        variants,
+        jobs,
+        ranks,
+        progress,
+        desc=f"sweep of {len(variants)}",
+        header=f"# variant of {case_file} written by cdem sweep\n",
+        scheduler=scheduler,
+    )
     rows = table_rows(records)
     write_table(rows, out_dir)
     extra: list[str] = []
@@ -380,12 +427,34 @@ def sweep(case_file: str, sets: list[str], out: str, jobs: int | None = None, ra
     if seeds is not None:
         extra.append(write_scatter(records, out_dir))
     if extra:
-        write_text(out_dir / "sweep.md", read_text(out_dir / "sweep.md", "text", out_dir) + "\n" + "\n".join(extra) + "\n")
-    write_json(out_dir / "sweep.json", {"case": str(case_file), "grid": grid, "runs": records,
-                                        "scheduler": scheduler, "wall_time_s": time.time() - t0})
+        write_text(
+            out_dir / "sweep.md", read_text(out_dir / "sweep.md", "text", out_dir) + "\n" + "\n".join(extra) + "\n"
+        )
+    write_json(
+        out_dir / "sweep.json",
+        {
+            "case": str(case_file),
+            "grid": grid,
+            "runs": records,
+            "scheduler": scheduler,
+            "wall_time_s": time.time() - t0,
+        },
+    )
     return rows
 
 
-__all__ = ["Variant", "MAX_RUNS", "parse_sets", "parse_fixed", "parse_value", "grid_size", "check_grid_size",
-           "grid_variants", "run_variants", "table_rows", "write_table",
-           "sweep", "cores"]
+__all__ = [
+    "Variant",
+    "MAX_RUNS",
+    "parse_sets",
+    "parse_fixed",
+    "parse_value",
+    "grid_size",
+    "check_grid_size",
+    "grid_variants",
+    "run_variants",
+    "table_rows",
+    "write_table",
+    "sweep",
+    "cores",
+]

@@ -63,8 +63,16 @@ def mould_overlaps(x: np.ndarray, r: np.ndarray, shape: str, half: tuple[float, 
     return box_wall_overlaps(x, r, half)
 
 
-def isotropic_stress(x: np.ndarray, r: np.ndarray, pairs: np.ndarray, gaps: np.ndarray, kn_pair: np.ndarray,
-                     wall_overlaps: tuple[np.ndarray, ...], kn_wall: float, volume: float) -> float:
+def isotropic_stress(
+    x: np.ndarray,
+    r: np.ndarray,
+    pairs: np.ndarray,
+    gaps: np.ndarray,
+    kn_pair: np.ndarray,
+    wall_overlaps: tuple[np.ndarray, ...],
+    kn_wall: float,
+    volume: float,
+) -> float:
     """Mean compressive stress p = sum_c |f_c| |l_c| / (3 V) over particle and wall contacts (Pa, > 0 compressive).
 
     Normal forces only (frictionless packing): f = kn * overlap; l is the centre-to-centre distance for

@@ -1,7 +1,6 @@
-"""Typed, validated case files (TOML). Units are SI throughout: m, s, kg, Pa, N.
-
-``load_case(path)`` returns a ``Case`` or raises ``CaseError`` listing every problem as
-``file: dotted.key: message``. Nothing here imports an engine.
+"""The case model: ``Case``, its sections and the quantities derived from them, and the case and
+specimen hashes. Units are SI throughout: m, s, kg, Pa, N. Reading and validating a case file is
+``cdem.generator.case_file`` (``load_case``). Nothing here imports an engine.
 """
 
 from __future__ import annotations
@@ -19,6 +18,7 @@ from pydantic import (
 )
 
 from cdem.generator.case_checks import check_case
+from cdem.generator.case_validation import loading_section, validate_case_model
 from cdem.generator.loading_section import Loading, Roller
 from cdem.generator.sections import (
     Bonds,
@@ -36,6 +36,14 @@ from cdem.generator.sections import (
 from cdem.generator.steel_sections import Interface, Reinforcement, Steel
 
 LoadingT = TypeVar("LoadingT", bound=Loading)
+SectionT = TypeVar("SectionT")
+
+
+def _given(section: SectionT | None, name: str) -> SectionT:
+    """A section that a derived quantity needs; a case without it has none of these quantities."""
+    if section is None:
+        raise ValueError(f"the case has no [{name}] section")
+    return section
 
 
 class Case(Section, Generic[LoadingT]):
@@ -60,7 +68,7 @@ class Case(Section, Generic[LoadingT]):
     _source: Optional[Path] = PrivateAttr(default=None)  # the case file it was read from, if any
 
     @model_validator(mode="after")
-    def _cross(self) -> "Case":
+    def _cross(self) -> Case:
         check_case(self)
         return self
 
@@ -72,11 +80,20 @@ class Case(Section, Generic[LoadingT]):
     def set_source(self, path: Path) -> None:
         self._source = Path(path)
 
-    def with_changes(self, changes: dict[str, Any]) -> "Case":
-        """A copy with dotted keys replaced, e.g. ``{"bonds.tensile_strength": 4e6}``, validated again."""
-        from cdem.generator.case_file import with_changes  # noqa: PLC0415  (case_file imports this module)
-
-        changed = with_changes(self, changes, str(self._source) if self._source else "<case>")
+    def with_changes(self, changes: dict[str, Any]) -> Case:
+        """A copy with dotted keys replaced, e.g. ``{"bonds.tensile_strength": 4e6}``, validated again
+        (``CaseError`` names a bad key). Only the keys the case set are carried over, so defaults that
+        exclude one another (history_every beside history_interval) stay unset."""
+        data = self.model_dump(mode="python", exclude_unset=True)
+        for dotted, value in changes.items():
+            node = data
+            keys = dotted.split(".")
+            for key in keys[:-1]:
+                node = node.setdefault(key, {})
+            node[keys[-1]] = value
+        path = str(self._source) if self._source else "<case>"
+        section = loading_section(data, path, {self.loading.test: type(self.loading)})
+        changed = validate_case_model(Case[section], data, path)  # type: ignore[valid-type]
         changed._source = self._source
         return changed
 
@@ -106,29 +123,32 @@ class Case(Section, Generic[LoadingT]):
     @property
     def steel_shear_yield(self) -> float:
         """Pa: the steel's shear yield stress (von Mises f_y / sqrt(3) unless given)."""
-        st = self.steel
+        st = _given(self.steel, "steel")
         return st.shear_yield_strength if st.shear_yield_strength is not None else st.yield_strength / math.sqrt(3.0)
 
     # ---- derived, documented choices ---------------------------------------------------
     @property
     def contact_modulus(self) -> float:
-        return self.contacts.young_modulus or self.material.young_modulus
+        return _given(self.contacts, "contacts").young_modulus or _given(self.material, "material").young_modulus
 
     @property
     def contact_ratio(self) -> float:
-        return self.contacts.stiffness_ratio or stiffness_ratio_from_poisson(self.material.poisson_ratio)
+        ratio = _given(self.contacts, "contacts").stiffness_ratio
+        return ratio or stiffness_ratio_from_poisson(_given(self.material, "material").poisson_ratio)
 
     @property
     def bond_modulus(self) -> float:
-        return self.bonds.young_modulus or self.material.young_modulus
+        return _given(self.bonds, "bonds").young_modulus or _given(self.material, "material").young_modulus
 
     @property
     def bond_ratio(self) -> float:
-        return self.bonds.stiffness_ratio or stiffness_ratio_from_poisson(self.material.poisson_ratio)
+        ratio = _given(self.bonds, "bonds").stiffness_ratio
+        return ratio or stiffness_ratio_from_poisson(_given(self.material, "material").poisson_ratio)
 
     @property
     def bond_damping(self) -> float:
-        return self.contacts.damping_ratio if self.bonds.damping_ratio is None else self.bonds.damping_ratio
+        bonds = _given(self.bonds, "bonds")
+        return _given(self.contacts, "contacts").damping_ratio if bonds.damping_ratio is None else bonds.damping_ratio
 
 
 # micro-macro constants (thesis 2.5.2 after Liao 1997 / Rousseau 2009), a first guess only
@@ -145,18 +165,29 @@ def stiffness_ratio_from_poisson(nu: float) -> float:
 
 # keys added after case hashes were first recorded: at their defaults they leave a case's hash (and
 # its cached specimens and run folders) as it was
-LATER_KEYS = {("loading", "control"): "displacement", ("loading", "stress_rate"): None,
-              ("bonds", "fracture_energy"): None, ("bonds", "softening_law"): None,
-              ("specimen", "notch_depth"): None, ("specimen", "notch_width"): None,
-              ("bonds", "itz_diameter"): None, ("bonds", "itz_strength_factor"): None,
-              ("loading", "cmod_rate"): None, ("packing", "ranks"): 1, ("output", "energy_powers"): "plugin",
-              ("loading", "ductility_stop"): None, ("loading", "adaptive_rate"): None,
-              # the packing before its converged relaxations: a case that names these keeps its hash
-              ("packing", "relax_until"): "force_ratio", ("packing", "shrink_rule"): "halving",
-              ("packing", "plateau_tolerance"): 0.01, ("packing", "plateau_check_every"): 1000,
-              ("packing", "stress_target"): 0.9,
-              # the stop fraction before its confirmation over a stretch of travel
-              ("loading", "stop_confirm_travel"): 0.25}
+LATER_KEYS = {
+    ("loading", "control"): "displacement",
+    ("loading", "stress_rate"): None,
+    ("bonds", "fracture_energy"): None,
+    ("bonds", "softening_law"): None,
+    ("specimen", "notch_depth"): None,
+    ("specimen", "notch_width"): None,
+    ("bonds", "itz_diameter"): None,
+    ("bonds", "itz_strength_factor"): None,
+    ("loading", "cmod_rate"): None,
+    ("packing", "ranks"): 1,
+    ("output", "energy_powers"): "plugin",
+    ("loading", "ductility_stop"): None,
+    ("loading", "adaptive_rate"): None,
+    # the packing before its converged relaxations: a case that names these keeps its hash
+    ("packing", "relax_until"): "force_ratio",
+    ("packing", "shrink_rule"): "halving",
+    ("packing", "plateau_tolerance"): 0.01,
+    ("packing", "plateau_check_every"): 1000,
+    ("packing", "stress_target"): 0.9,
+    # the stop fraction before its confirmation over a stretch of travel
+    ("loading", "stop_confirm_travel"): 0.25,
+}
 # keys that change no result (markers that silence a warning): never hashed
 UNHASHED_KEYS = {("grading", "point_bin")}
 
@@ -185,12 +216,18 @@ def case_hash(case: Case) -> str:
 def specimen_hash(case: Case) -> str:
     """Hash of what decides the specimen (seed, geometry, grading, packing, bonding gaps, density, steel layout)."""
     d = _hashed_dump(case)
-    keep = {"seed": d["meta"]["seed"], "specimen": d["specimen"], "grading": d["grading"], "packing": d["packing"],
-            "gap": (d["bonds"] or {}).get("gap"), "density": (d["material"] or {}).get("density"),
-            "strength": (d["material"] or {}).get("compressive_strength"),
-            "reinforcement": d["reinforcement"], "interface_gap": (d["interface"] or {}).get("gap"),
-            "steel_density": (d["steel"] or {}).get("density")}
+    keep = {
+        "seed": d["meta"]["seed"],
+        "specimen": d["specimen"],
+        "grading": d["grading"],
+        "packing": d["packing"],
+        "gap": (d["bonds"] or {}).get("gap"),
+        "density": (d["material"] or {}).get("density"),
+        "strength": (d["material"] or {}).get("compressive_strength"),
+        "reinforcement": d["reinforcement"],
+        "interface_gap": (d["interface"] or {}).get("gap"),
+        "steel_density": (d["steel"] or {}).get("density"),
+    }
     if (d["bonds"] or {}).get("interaction_range") is not None:
         keep["interaction_range"] = d["bonds"]["interaction_range"]
     return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()[:16]
-

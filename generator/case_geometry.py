@@ -16,7 +16,12 @@ def bending_geometry(case: Case) -> dict[str, float]:
     sup = sorted(r.x for r in case.rollers if r.role == "support")
     loads = [r.x for r in case.rollers if r.role == "load"]
     a = min(min(x - sup[0], sup[1] - x) for x in loads)
-    return {"span_m": sup[1] - sup[0], "shear_span_m": a, "width_m": case.specimen.width, "depth_m": case.specimen.height}
+    return {
+        "span_m": sup[1] - sup[0],
+        "shear_span_m": a,
+        "width_m": case.specimen.width,
+        "depth_m": case.specimen.height,
+    }
 
 
 def first_bending_period(case: Case) -> float:

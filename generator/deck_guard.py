@@ -23,28 +23,118 @@ from cdem.paths import PLUGIN_FILE
 
 # first words of every command the rendered decks and the runner send, per engine
 ALLOWED = {
-    "LAMMPS": frozenset({
-        "atom_modify", "atom_style", "bond_coeff", "bond_style", "boundary", "cdem_ghosts", "comm_modify", "compute",
-        "create_atoms", "create_bonds", "create_box", "delete_atoms", "delete_bonds", "displace_atoms", "dump", "dump_modify", "fix",
-        "fix_modify", "group", "mass", "neigh_modify", "neighbor", "newton", "pair_coeff", "pair_style",
-        "plugin", "processors", "read_data", "read_restart", "region", "reset_timestep", "run", "set",
-        "special_bonds", "thermo", "thermo_modify", "thermo_style", "timestep", "uncompute", "undump",
-        "unfix", "units", "variable", "velocity", "write_data", "write_dump", "write_restart",
-    }),
-    "LIGGGHTS": frozenset({
-        "atom_modify", "atom_style", "boundary", "comm_modify", "communicate", "compute", "create_box",
-        "dump", "dump_modify", "fix", "fix_modify", "group", "hard_particles", "neigh_modify", "neighbor",
-        "newton", "pair_coeff", "pair_style", "processors", "region", "run", "set", "thermo",
-        "thermo_modify", "thermo_style", "timestep", "uncompute", "undump", "unfix", "units", "variable",
-    }),
+    "LAMMPS": frozenset(
+        {
+            "atom_modify",
+            "atom_style",
+            "bond_coeff",
+            "bond_style",
+            "boundary",
+            "cdem_ghosts",
+            "comm_modify",
+            "compute",
+            "create_atoms",
+            "create_bonds",
+            "create_box",
+            "delete_atoms",
+            "delete_bonds",
+            "displace_atoms",
+            "dump",
+            "dump_modify",
+            "fix",
+            "fix_modify",
+            "group",
+            "mass",
+            "neigh_modify",
+            "neighbor",
+            "newton",
+            "pair_coeff",
+            "pair_style",
+            "plugin",
+            "processors",
+            "read_data",
+            "read_restart",
+            "region",
+            "reset_timestep",
+            "run",
+            "set",
+            "special_bonds",
+            "thermo",
+            "thermo_modify",
+            "thermo_style",
+            "timestep",
+            "uncompute",
+            "undump",
+            "unfix",
+            "units",
+            "variable",
+            "velocity",
+            "write_data",
+            "write_dump",
+            "write_restart",
+        }
+    ),
+    "LIGGGHTS": frozenset(
+        {
+            "atom_modify",
+            "atom_style",
+            "boundary",
+            "comm_modify",
+            "communicate",
+            "compute",
+            "create_box",
+            "dump",
+            "dump_modify",
+            "fix",
+            "fix_modify",
+            "group",
+            "hard_particles",
+            "neigh_modify",
+            "neighbor",
+            "newton",
+            "pair_coeff",
+            "pair_style",
+            "processors",
+            "region",
+            "run",
+            "set",
+            "thermo",
+            "thermo_modify",
+            "thermo_style",
+            "timestep",
+            "uncompute",
+            "undump",
+            "unfix",
+            "units",
+            "variable",
+        }
+    ),
 }
 
 # words no deck of the toolkit needs, anywhere on a line: they run programs, read or write other
 # files, or change the flow of the input
-FORBIDDEN = frozenset({
-    "shell", "include", "python", "getenv", "jump", "label", "next", "print", "log", "echo", "quit",
-    "clear", "timer", "mdi", "message", "partition", "write_coeff", "atomfile",
-})
+FORBIDDEN = frozenset(
+    {
+        "shell",
+        "include",
+        "python",
+        "getenv",
+        "jump",
+        "label",
+        "next",
+        "print",
+        "log",
+        "echo",
+        "quit",
+        "clear",
+        "timer",
+        "mdi",
+        "message",
+        "partition",
+        "write_coeff",
+        "atomfile",
+    }
+)
 # the variable styles the decks use: formulas and numbers, nothing read from files or the environment
 VARIABLE_STYLES = frozenset({"equal", "atom", "vector", "index", "internal", "delete"})
 # run N [upto] [pre yes|no] [post yes|no]: no 'every ... command' (it would run further commands)
@@ -77,8 +167,12 @@ def check_text(text: str, engine: str, name: str) -> None:
         for number, line in enumerate(text.split("\n"), start=1):
             bad = next((c for c in line if not ("\x20" <= c <= "\x7e")), None)
             if bad is not None:
-                raise DeckRefused(engine, f"character {_describe(bad)} (only printable ASCII may appear in a deck)",
-                                  where=f"{name}:{number}", deck_line=line.encode("unicode_escape").decode("ascii"))
+                raise DeckRefused(
+                    engine,
+                    f"character {_describe(bad)} (only printable ASCII may appear in a deck)",
+                    where=f"{name}:{number}",
+                    deck_line=line.encode("unicode_escape").decode("ascii"),
+                )
 
 
 def check_command(line: str, engine: str, where: str = "", trusted_plugin: str | None = None) -> None:
@@ -89,39 +183,63 @@ def check_command(line: str, engine: str, where: str = "", trusted_plugin: str |
     (``cdem doctor`` and the plugin's tests load the build in place)."""
     if not _SAFE_TEXT.fullmatch(line) or "\n" in line:
         bad = next(c for c in line if not ("\x20" <= c <= "\x7e"))
-        raise DeckRefused(engine, f"character {_describe(bad)} (only printable ASCII may appear in a deck)",
-                          where=where, deck_line=line.encode("unicode_escape").decode("ascii"))
+        raise DeckRefused(
+            engine,
+            f"character {_describe(bad)} (only printable ASCII may appear in a deck)",
+            where=where,
+            deck_line=line.encode("unicode_escape").decode("ascii"),
+        )
     code = line.split("#", 1)[0]
     words = _WORD.findall(code)
     if not words:
         return
     allowed = ALLOWED[engine]
     if words[0] not in allowed:
-        raise DeckRefused(engine, f"command {words[0]!r} is not one the toolkit's decks use", where=where, deck_line=line)
+        raise DeckRefused(
+            engine, f"command {words[0]!r} is not one the toolkit's decks use", where=where, deck_line=line
+        )
     for word in words:
         low = word.lower().strip("'\"")
         if low in FORBIDDEN or low.startswith(("python", "shell")):
             raise DeckRefused(engine, f"word {word!r} is not allowed in a deck", where=where, deck_line=line)
-        if (low.startswith("/") or low.startswith("~") or "../" in low or low == "..") and not _own_plugin(words, trusted_plugin):
-            raise DeckRefused(engine, f"path {word!r} leaves the run folder (decks use relative paths only)",
-                              where=where, deck_line=line)
+        if (low.startswith("/") or low.startswith("~") or "../" in low or low == "..") and not _own_plugin(
+            words, trusted_plugin
+        ):
+            raise DeckRefused(
+                engine,
+                f"path {word!r} leaves the run folder (decks use relative paths only)",
+                where=where,
+                deck_line=line,
+            )
     if words[0] == "variable":
         if len(words) < 3 or words[2] not in VARIABLE_STYLES:
-            raise DeckRefused(engine, f"variable style {words[2] if len(words) > 2 else ''!r} is not one the toolkit's "
-                              f"decks use ({', '.join(sorted(VARIABLE_STYLES))})", where=where, deck_line=line)
+            raise DeckRefused(
+                engine,
+                f"variable style {words[2] if len(words) > 2 else ''!r} is not one the toolkit's "
+                f"decks use ({', '.join(sorted(VARIABLE_STYLES))})",
+                where=where,
+                deck_line=line,
+            )
         if words[2] == "index" and not all(_NUMBER.fullmatch(w) for w in words[3:]):
             raise DeckRefused(engine, "variable index: numbers only", where=where, deck_line=line)
     if words[0] == "run" and not _RUN.fullmatch(" ".join(words)):
         raise DeckRefused(engine, "run: only 'run N [upto] [pre yes|no] [post yes|no]'", where=where, deck_line=line)
-    if words[0] == "plugin" and not (len(words) == 3 and words[1] == "load"
-                                     and (words[2] == PLUGIN_FILE or _own_plugin(words, trusted_plugin))):
-        raise DeckRefused(engine, "plugin: only 'plugin load <file>.so' of the toolkit's bond plugin", where=where,
-                          deck_line=line)
+    if words[0] == "plugin" and not (
+        len(words) == 3 and words[1] == "load" and (words[2] == PLUGIN_FILE or _own_plugin(words, trusted_plugin))
+    ):
+        raise DeckRefused(
+            engine, "plugin: only 'plugin load <file>.so' of the toolkit's bond plugin", where=where, deck_line=line
+        )
 
 
 def _own_plugin(words: list[str], trusted_plugin: str | None) -> bool:
     """``plugin load <trusted_plugin>``: the toolkit's own built library, loaded in place."""
-    return trusted_plugin is not None and words[:2] == ["plugin", "load"] and len(words) == 3 and words[2] == trusted_plugin
+    return (
+        trusted_plugin is not None
+        and words[:2] == ["plugin", "load"]
+        and len(words) == 3
+        and words[2] == trusted_plugin
+    )
 
 
 def deck_commands(text: str, engine: str, name: str, trusted_plugin: str | None = None) -> list[tuple[int, str]]:
@@ -144,5 +262,7 @@ def deck_commands(text: str, engine: str, name: str, trusted_plugin: str | None 
             check_command(command, engine, f"{name}:{start}", trusted_plugin)
             out.append((start, command))
     if pending.strip():
-        raise DeckRefused(engine, "the deck ends inside a continued line ('&')", where=f"{name}:{start}", deck_line=pending)
+        raise DeckRefused(
+            engine, "the deck ends inside a continued line ('&')", where=f"{name}:{start}", deck_line=pending
+        )
     return out

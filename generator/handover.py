@@ -46,15 +46,21 @@ def read_assembly(path: str | Path) -> Assembly:
         raise RunFolderError(f"{path}: no '{missing[0]}' array (not the LIGGGHTS worker's assembly)")
     ids = np.asarray(data["id"], dtype=np.int64)
     order = np.argsort(ids, kind="stable")
-    return Assembly(ids[order], np.asarray(data["x"])[order], np.asarray(data["radius"])[order],
-                    np.asarray(data["density"])[order])
+    return Assembly(
+        ids[order], np.asarray(data["x"])[order], np.asarray(data["radius"])[order], np.asarray(data["density"])[order]
+    )
 
 
 def packed_specimen(case: Case, assembly: Assembly) -> Specimen:
     """The packed assembly as an unbonded specimen at the concrete's true density."""
     classes = radius_classes(assembly.r, case.packing.n_types)
-    return Specimen(x=assembly.x.copy(), r=assembly.r.copy(), types=classes.classify(assembly.r), classes=classes,
-                    density=case.material.density)
+    return Specimen(
+        x=assembly.x.copy(),
+        r=assembly.r.copy(),
+        types=classes.classify(assembly.r),
+        classes=classes,
+        density=case.material.density,
+    )
 
 
 def concrete_volume(case: Case, assembly: Assembly) -> float:

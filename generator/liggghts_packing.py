@@ -97,7 +97,14 @@ class LiggghtsPlan:
     hold: dict = field(default_factory=dict)  # what the worker's hold loop needs
 
     def worker_plan(self, deck_file: str, out_file: str) -> dict:
-        return {"deck": deck_file, "out": out_file, "servo_fix": "top", "force_fix": "force_avg", "target_force": self.target_force, **self.hold}
+        return {
+            "deck": deck_file,
+            "out": out_file,
+            "servo_fix": "top",
+            "force_fix": "force_avg",
+            "target_force": self.target_force,
+            **self.hold,
+        }
 
 
 def hertz_timestep(r_min: float, density: float, modulus: float, poisson: float, safety: float) -> float:
@@ -127,8 +134,11 @@ def plan_liggghts_packing(case: Case, case_file: str, case_hash: str) -> Liggght
     z_mould = z_top0 + plate + 2.0 * r_max
     wall = plate
     meshes = _meshes(s.shape, hx, hy, z_bottom, z_top0, z_mould, plate, wall, edge)
-    stress = lg.servo_stress if lg.servo_stress is not None else (
-        0.5 * p.locked_in_stress_fraction * case.material.compressive_strength)
+    stress = (
+        lg.servo_stress
+        if lg.servo_stress is not None
+        else (0.5 * p.locked_in_stress_fraction * case.material.compressive_strength)
+    )
     force = stress * area
     margin = 2.0 * r_max + wall
     rows = _template_rows(case, templates, scale)
@@ -139,26 +149,57 @@ def plan_liggghts_packing(case: Case, case_file: str, case_hash: str) -> Liggght
         fill_region = f"block {num(-hx)} {num(hx)} {num(-hy)} {num(hy)} {num(z_bottom)} {num(z_fill)}"
     ctx = header_context("packing", case_file, case.meta.name, case_hash, case.meta.seed)
     ctx.update(
-        box={"xlo": num(-hx - margin), "xhi": num(hx + margin), "ylo": num(-hy - margin), "yhi": num(hy + margin),
-             "zlo": num(z_bottom - plate - margin), "zhi": num(z_mould + margin)},
-        skin=num(0.3 * r_min), modulus=num(lg.young_modulus), poisson=num(poisson), restitution=num(lg.restitution),
-        friction=num(lg.friction), timestep=num(dt), density=num(rho), templates=rows, fill_region=fill_region,
-        top_centre=num(z_top0 + plate / 2.0), target_force=num(force), servo_velocity=num(lg.servo_velocity),
-        contact_velocity=num(lg.servo_contact_velocity), servo_ratio=num(lg.servo_contact_velocity * dt / r_min),
-        thermo_every=lg.check_every, n_particles=n_particles, settle_steps=settle_steps,
-        average_every=max(1, lg.check_every // 100), average_count=min(100, lg.check_every),
-        compaction=lg.compaction, scale=num(scale), growth_increments=p.growth_increments,
-        steps_per_increment=p.steps_per_increment, growth_factor=repr((1.0 / scale) ** (1.0 / p.growth_increments)),
+        box={
+            "xlo": num(-hx - margin),
+            "xhi": num(hx + margin),
+            "ylo": num(-hy - margin),
+            "yhi": num(hy + margin),
+            "zlo": num(z_bottom - plate - margin),
+            "zhi": num(z_mould + margin),
+        },
+        skin=num(0.3 * r_min),
+        modulus=num(lg.young_modulus),
+        poisson=num(poisson),
+        restitution=num(lg.restitution),
+        friction=num(lg.friction),
+        timestep=num(dt),
+        density=num(rho),
+        templates=rows,
+        fill_region=fill_region,
+        top_centre=num(z_top0 + plate / 2.0),
+        target_force=num(force),
+        servo_velocity=num(lg.servo_velocity),
+        contact_velocity=num(lg.servo_contact_velocity),
+        servo_ratio=num(lg.servo_contact_velocity * dt / r_min),
+        thermo_every=lg.check_every,
+        n_particles=n_particles,
+        settle_steps=settle_steps,
+        average_every=max(1, lg.check_every // 100),
+        average_count=min(100, lg.check_every),
+        compaction=lg.compaction,
+        scale=num(scale),
+        growth_increments=p.growth_increments,
+        steps_per_increment=p.steps_per_increment,
+        growth_factor=repr((1.0 / scale) ** (1.0 / p.growth_increments)),
         growth_timestep=num(dt * scale),  # the Rayleigh step is proportional to the radius
-        fill_text=(f"the closed mould ({num(fill_height)} m) at {num(scale)} x their radii (solid fraction "
-                   f"{num(lg.insertion_fraction)})" if grow else
-                   f"{num(fill_height)} m of bore above the bottom platen at solid fraction {num(lg.insertion_fraction)}"),
-        stress=num(stress), mesh_edge=num(edge),
+        fill_text=(
+            f"the closed mould ({num(fill_height)} m) at {num(scale)} x their radii (solid fraction "
+            f"{num(lg.insertion_fraction)})"
+            if grow
+            else f"{num(fill_height)} m of bore above the bottom platen at solid fraction {num(lg.insertion_fraction)}"
+        ),
+        stress=num(stress),
+        mesh_edge=num(edge),
     )
     ctx["fixed_meshes"] = [name[:-4] for name in meshes if name != "top.stl"]
     deck = render("liggghts", "pack.lig.j2", ctx)
-    hold = {"tolerance": lg.servo_tolerance, "window": lg.hold_window, "check_every": lg.check_every,
-            "max_steps": lg.max_steps, "n_particles": n_particles}
+    hold = {
+        "tolerance": lg.servo_tolerance,
+        "window": lg.hold_window,
+        "check_every": lg.check_every,
+        "max_steps": lg.max_steps,
+        "n_particles": n_particles,
+    }
     return LiggghtsPlan(deck, meshes, templates, n_particles, area, z_bottom, force, stress, dt, plate, hold)
 
 
@@ -190,13 +231,31 @@ def _template_rows(case: Case, templates, scale: float) -> list[dict]:
     """The deck's particle templates: radius (m, at insertion), count, running total and three seeds each."""
     seeds = primes(case.meta.seed, 3 * len(templates))
     cum = np.cumsum([t.count for t in templates])
-    return [{"i": k + 1, "radius": repr(scale * t.radius), "count": t.count, "total": int(cum[k]),
-             "seed_template": seeds[3 * k], "seed_distribution": seeds[3 * k + 1], "seed_insert": seeds[3 * k + 2]}
-            for k, t in enumerate(templates)]
+    return [
+        {
+            "i": k + 1,
+            "radius": repr(scale * t.radius),
+            "count": t.count,
+            "total": int(cum[k]),
+            "seed_template": seeds[3 * k],
+            "seed_distribution": seeds[3 * k + 1],
+            "seed_insert": seeds[3 * k + 2],
+        }
+        for k, t in enumerate(templates)
+    ]
 
 
-def _meshes(shape: str, hx: float, hy: float, z_bottom: float, z_top0: float, z_mould: float, plate: float,
-            wall: float, edge: float) -> dict[str, str]:
+def _meshes(
+    shape: str,
+    hx: float,
+    hy: float,
+    z_bottom: float,
+    z_top0: float,
+    z_mould: float,
+    plate: float,
+    wall: float,
+    edge: float,
+) -> dict[str, str]:
     """ASCII STL of the mould, bottom platen and top platen (closed solids, outward normals)."""
     if shape == "cylinder":
         bodies = {
@@ -207,14 +266,22 @@ def _meshes(shape: str, hx: float, hy: float, z_bottom: float, z_top0: float, z_
         }
     else:
         # four walls, each its own closed box (and file); the y walls overlap the x walls' ends
-        sides = {"mould_xlo": ((-hx - wall, -hy - wall), (-hx, hy + wall)), "mould_xhi": ((hx, -hy - wall), (hx + wall, hy + wall)),
-                 "mould_ylo": ((-hx - 2 * wall, -hy - wall), (hx + 2 * wall, -hy)),
-                 "mould_yhi": ((-hx - 2 * wall, hy), (hx + 2 * wall, hy + wall))}
-        bodies = {name: stl.box((a[0], a[1], z_bottom - plate), (b[0], b[1], z_mould), edge) for name, (a, b) in sides.items()}
+        sides = {
+            "mould_xlo": ((-hx - wall, -hy - wall), (-hx, hy + wall)),
+            "mould_xhi": ((hx, -hy - wall), (hx + wall, hy + wall)),
+            "mould_ylo": ((-hx - 2 * wall, -hy - wall), (hx + 2 * wall, -hy)),
+            "mould_yhi": ((-hx - 2 * wall, hy), (hx + 2 * wall, hy + wall)),
+        }
+        bodies = {
+            name: stl.box((a[0], a[1], z_bottom - plate), (b[0], b[1], z_mould), edge) for name, (a, b) in sides.items()
+        }
         bodies |= {
             "bottom": stl.box((-hx, -hy, z_bottom - plate), (hx, hy, z_bottom), edge),
-            "top": stl.box((-hx + 0.25 * edge, -hy + 0.25 * edge, z_top0), (hx - 0.25 * edge, hy - 0.25 * edge, z_top0 + plate),
-                           edge),
+            "top": stl.box(
+                (-hx + 0.25 * edge, -hy + 0.25 * edge, z_top0),
+                (hx - 0.25 * edge, hy - 0.25 * edge, z_top0 + plate),
+                edge,
+            ),
         }
     out = {}
     for name, mesh in bodies.items():

@@ -65,7 +65,9 @@ class LoadingPlan:
     # pair coefficients per type pair (i, j, kn N/m, eta 1/s, kt N/m, friction), for the energy budget
     contact_table: list[dict] = field(default_factory=list)
     has_energy_budget: bool = False  # the deck sums the walls' work, local damping and gravity (_energy.lmp.j2)
-    wall_stiffness: float = 0.0  # N/m, normal stiffness of one particle-wall contact (a test whose walls are servo-controlled)
+    wall_stiffness: float = (
+        0.0  # N/m, normal stiffness of one particle-wall contact (a test whose walls are servo-controlled)
+    )
 
 
 def _type_radius_density(spec: Specimen) -> tuple[np.ndarray, np.ndarray]:
@@ -83,8 +85,9 @@ def _type_radius_density(spec: Specimen) -> tuple[np.ndarray, np.ndarray]:
 
 
 # per-atom columns of every frame (periodic dumps, and the initial, peak and final frames the runner writes)
-FRAME_COLUMNS = ("id type radius x y z vx vy vz fx fy fz omegax omegay omegaz c_bonds_per_atom c_contacts "
-                 + " ".join(f"c_stress[{k}]" for k in range(1, 7)))
+FRAME_COLUMNS = "id type radius x y z vx vy vz fx fy fz omegax omegay omegaz c_bonds_per_atom c_contacts " + " ".join(
+    f"c_stress[{k}]" for k in range(1, 7)
+)
 
 # strength factor of the unbreakable bearing bonds (their stiffness is that of the concrete bonds)
 BEARING_STRENGTH_FACTOR = 1e6
@@ -111,7 +114,9 @@ def model_context(case: Case, spec: Specimen, bearing: bool = False) -> tuple[di
     reps, rho = _type_radius_density(spec)
     steel_t = set(range(tm.n_concrete + 1, tm.n_types + 1))
     contacts, contact_by_pair = _contact_coefficients(case, tm, reps, rho, steel_t)
-    lengths = np.linalg.norm(spec.x[spec.bonds[:, 0]] - spec.x[spec.bonds[:, 1]], axis=1) if len(spec.bonds) else np.empty(0)
+    lengths = (
+        np.linalg.norm(spec.x[spec.bonds[:, 0]] - spec.x[spec.bonds[:, 1]], axis=1) if len(spec.bonds) else np.empty(0)
+    )
     own_style = case.own_bond_style
     bonds, table = _bond_coefficients(case, spec, bearing, reps, rho, lengths)
     # in bond style cdem bonded pairs keep their contact; steel spheres of a bar overlap (pitch < diameter),
@@ -129,8 +134,14 @@ def model_context(case: Case, spec: Specimen, bearing: bool = False) -> tuple[di
         "own_style": own_style,
         # softening bonds: their damage is dumped with every frame (the crack catalogue's micro-cracks)
         "cohesive": case.bonds is not None and case.bonds.model == "cohesive",
-        "bond_model": " and ".join(m for m in (case.bonds.model if case.bonds is not None else None,
-                                                 "steel" if case.has_steel and case.steel_bond == "cdem" else None) if m),
+        "bond_model": " and ".join(
+            m
+            for m in (
+                case.bonds.model if case.bonds is not None else None,
+                "steel" if case.has_steel and case.steel_bond == "cdem" else None,
+            )
+            if m
+        ),
         # the toolkit's plugin: its bond style, and the energy budget's powers (compute cdem/power)
         "plugin_file": PLUGIN_FILE,
         # per-atom bond state: every bond of the most bonded particle (newton_bond off keeps both ends)
@@ -156,27 +167,47 @@ def _contact_coefficients(case: Case, tm, reps: np.ndarray, rho: np.ndarray, ste
         ra, rb = reps[i - 1], reps[j - 1]
         si, sj = i in steel_t, j in steel_t
         if not si and not sj:
-            c = contact_coeffs(ra, rb, case.contact_modulus, case.contact_ratio, case.contacts.friction,
-                               case.contacts.damping_ratio, rho[i - 1], rho[j - 1])
+            c = contact_coeffs(
+                ra,
+                rb,
+                case.contact_modulus,
+                case.contact_ratio,
+                case.contacts.friction,
+                case.contacts.damping_ratio,
+                rho[i - 1],
+                rho[j - 1],
+            )
         elif si and sj:
             st = case.steel
-            c = contact_coeffs(ra, rb, st.young_modulus, 2.0 * (1.0 + st.poisson_ratio), 0.0, st.damping_ratio,
-                               rho[i - 1], rho[j - 1])
+            c = contact_coeffs(
+                ra, rb, st.young_modulus, 2.0 * (1.0 + st.poisson_ratio), 0.0, st.damping_ratio, rho[i - 1], rho[j - 1]
+            )
         else:
             f = case.interface
-            c = contact_coeffs(ra, rb, f.young_modulus, f.stiffness_ratio, f.friction, f.damping_ratio,
-                               rho[i - 1], rho[j - 1])
+            c = contact_coeffs(
+                ra, rb, f.young_modulus, f.stiffness_ratio, f.friction, f.damping_ratio, rho[i - 1], rho[j - 1]
+            )
         mu_r = case.contacts.rolling_friction if not si and not sj else None
         # rolling resistance (sds: k_roll N/m, gamma_roll, mu_r) and twisting from the tangential model (marshall)
         extra = f" rolling sds {num(c.kt)} 0.0 {num(mu_r)} twisting marshall" if mu_r else ""
-        contacts.append({"i": i, "j": j, "kn": num(c.kn), "eta": num(c.eta), "kt": num(c.kt), "friction": num(c.friction),
-                         "extra": extra})
+        contacts.append(
+            {
+                "i": i,
+                "j": j,
+                "kn": num(c.kn),
+                "eta": num(c.eta),
+                "kt": num(c.kt),
+                "friction": num(c.friction),
+                "extra": extra,
+            }
+        )
         contact_by_pair[(i, j)] = c
     return contacts, contact_by_pair
 
 
-def _bond_coefficients(case: Case, spec: Specimen, bearing: bool, reps: np.ndarray, rho: np.ndarray,
-                       lengths: np.ndarray) -> tuple[list[dict], list[dict]]:
+def _bond_coefficients(
+    case: Case, spec: Specimen, bearing: bool, reps: np.ndarray, rho: np.ndarray, lengths: np.ndarray
+) -> tuple[list[dict], list[dict]]:
     """(the deck's bond coefficient rows, the bond table) per bond type: the toolkit's bond style cdem, or
     bpm/rotational for concrete, bearing and interface bonds and bpm/spring/plastic for steel."""
     bonds, table = [], []
@@ -191,14 +222,33 @@ def _bond_coefficients(case: Case, spec: Specimen, bearing: bool, reps: np.ndarr
             style = "cdem"
         elif kind in ("concrete", "bearing"):
             f = BEARING_STRENGTH_FACTOR if kind == "bearing" else 1.0
-            b = bond_coeffs(ra, rb, case.bond_modulus, case.bond_ratio, case.bonds.radius_multiplier,
-                            f * case.bonds.tensile_strength, f * case.bonds.cohesion, case.bond_damping,
-                            rho[i - 1], rho[j - 1])
+            b = bond_coeffs(
+                ra,
+                rb,
+                case.bond_modulus,
+                case.bond_ratio,
+                case.bonds.radius_multiplier,
+                f * case.bonds.tensile_strength,
+                f * case.bonds.cohesion,
+                case.bond_damping,
+                rho[i - 1],
+                rho[j - 1],
+            )
             style = "bpm/rotational"
         elif kind == "interface":
             f = case.interface
-            b = bond_coeffs(ra, rb, f.young_modulus, f.stiffness_ratio, 1.0, f.tensile_strength, f.cohesion,
-                            f.damping_ratio, rho[i - 1], rho[j - 1])
+            b = bond_coeffs(
+                ra,
+                rb,
+                f.young_modulus,
+                f.stiffness_ratio,
+                1.0,
+                f.tensile_strength,
+                f.cohesion,
+                f.damping_ratio,
+                rho[i - 1],
+                rho[j - 1],
+            )
             style = "bpm/rotational"
         else:
             st = case.steel
@@ -206,17 +256,33 @@ def _bond_coefficients(case: Case, spec: Specimen, bearing: bool, reps: np.ndarr
             pitch = float(np.median(lengths[sel])) if sel.any() else ra + rb
             ma = 4.0 / 3.0 * math.pi * ra**3 * rho[i - 1]
             mb = 4.0 / 3.0 * math.pi * rb**3 * rho[j - 1]
-            b = steel_bond_coeffs(ra, rb, pitch, st.young_modulus, st.yield_strength, st.fracture_strain,
-                                  st.damping_ratio, ma, mb)
+            b = steel_bond_coeffs(
+                ra, rb, pitch, st.young_modulus, st.yield_strength, st.fracture_strain, st.damping_ratio, ma, mb
+            )
             style = "bpm/spring/plastic"
         bonds.append({"type": k, "style": style, "args": " ".join(num(v) for v in b.args())})
-        table.append({"bond_type": k, "kind": kind, "types": [i, j], "radius_a_m": float(ra), "radius_b_m": float(rb),
-                      "style": style, **b.__dict__})
+        table.append(
+            {
+                "bond_type": k,
+                "kind": kind,
+                "types": [i, j],
+                "radius_a_m": float(ra),
+                "radius_b_m": float(rb),
+                "style": style,
+                **b.__dict__,
+            }
+        )
     return bonds, table
 
 
-def _bond_stiffness(case: Case, spec: Specimen, table: list[dict], lengths: np.ndarray, contact_by_pair: dict,
-                    exclude: list[tuple[int, int]]) -> Stiffness:
+def _bond_stiffness(
+    case: Case,
+    spec: Specimen,
+    table: list[dict],
+    lengths: np.ndarray,
+    contact_by_pair: dict,
+    exclude: list[tuple[int, int]],
+) -> Stiffness:
     """Per bond: normal, shear, bending and twisting springs and the lever arms of its style
     (generator/timestep.py). In bond style cdem a bonded pair keeps its contact (PFC's parallel bond):
     its contact springs act in parallel at the same point."""
@@ -257,9 +323,11 @@ def _bond_stiffness(case: Case, spec: Specimen, table: list[dict], lengths: np.n
         zeta.append(case.interface.damping_ratio)
     pairs = spec.bonds if nb else np.empty((0, 2), dtype=int)
     half = 0.5 * lengths if nb else np.empty(0)
-    return Stiffness(bonds=BondStiffness(pairs, kn + ckn, ks + ckt, kb, kt, la, lb),
-                     legacy=BondStiffness(pairs, kn, ks, kb, kt, half, half),
-                     damping_ratio=float(max(zeta, default=0.0)))
+    return Stiffness(
+        bonds=BondStiffness(pairs, kn + ckn, ks + ckt, kb, kt, la, lb),
+        legacy=BondStiffness(pairs, kn, ks, kb, kt, half, half),
+        damping_ratio=float(max(zeta, default=0.0)),
+    )
 
 
 def is_itz(case: Case, ra: float, rb: float) -> bool:
@@ -272,9 +340,21 @@ def is_itz(case: Case, ra: float, rb: float) -> bool:
 def _cdem_coeffs(case: Case, strength_factor: float) -> CdemBondCoeffs:
     """Bond style cdem coefficients of the concrete bonds (strengths x ``strength_factor``: bearing bonds)."""
     b = case.bonds
-    return CdemBondCoeffs(b.model, case.bond_modulus, case.bond_ratio, b.radius_multiplier, strength_factor * b.tensile_strength,
-                          strength_factor * b.cohesion, b.friction_angle, b.beta, case.bond_damping, b.softening_factor,
-                          b.strength_scatter or 0.0, case.meta.seed, b.law)
+    return CdemBondCoeffs(
+        b.model,
+        case.bond_modulus,
+        case.bond_ratio,
+        b.radius_multiplier,
+        strength_factor * b.tensile_strength,
+        strength_factor * b.cohesion,
+        b.friction_angle,
+        b.beta,
+        case.bond_damping,
+        b.softening_factor,
+        b.strength_scatter or 0.0,
+        case.meta.seed,
+        b.law,
+    )
 
 
 def _cdem_kind_coeffs(case: Case, kind: str) -> CdemBondCoeffs:
@@ -290,16 +370,41 @@ def _cdem_interface_coeffs(case: Case) -> CdemBondCoeffs:
     """Bond style cdem coefficients of the steel-concrete bonds: the concrete's bond model (and its moment
     factor and softening) with the [interface] constants, unit radius multiplier."""
     b, f = case.bonds, case.interface
-    return CdemBondCoeffs(b.model, f.young_modulus, f.stiffness_ratio, 1.0, f.tensile_strength, f.cohesion,
-                          f.friction_angle, b.beta, f.damping_ratio, b.softening_factor, 0.0, case.meta.seed, b.law)
+    return CdemBondCoeffs(
+        b.model,
+        f.young_modulus,
+        f.stiffness_ratio,
+        1.0,
+        f.tensile_strength,
+        f.cohesion,
+        f.friction_angle,
+        b.beta,
+        f.damping_ratio,
+        b.softening_factor,
+        0.0,
+        case.meta.seed,
+        b.law,
+    )
 
 
 def _cdem_steel_coeffs(case: Case) -> CdemBondCoeffs:
     """Bond style cdem coefficients of the steel bonds (model 3): E, kn/ks = E / G = 2 (1 + nu), the member's
     radius (multiplier 1: the smaller sphere's, the bar's), yield and shear yield stress, fracture strain."""
     st = case.steel
-    return CdemBondCoeffs("steel", st.young_modulus, 2.0 * (1.0 + st.poisson_ratio), 1.0, st.yield_strength,
-                          case.steel_shear_yield, 0.0, 1.0, st.damping_ratio, st.fracture_strain, 0.0, case.meta.seed)
+    return CdemBondCoeffs(
+        "steel",
+        st.young_modulus,
+        2.0 * (1.0 + st.poisson_ratio),
+        1.0,
+        st.yield_strength,
+        case.steel_shear_yield,
+        0.0,
+        1.0,
+        st.damping_ratio,
+        st.fracture_strain,
+        0.0,
+        case.meta.seed,
+    )
 
 
 def timestep_of(case: Case, spec: Specimen, stiffness: Stiffness, wall=None) -> float:
@@ -310,12 +415,23 @@ def timestep_of(case: Case, spec: Specimen, stiffness: Stiffness, wall=None) -> 
     if rule == "legacy":
         return safety * legacy_timestep(spec.r, masses, stiffness.legacy, extra_k=wall.kn if wall is not None else 0.0)
     if rule == "eigen":
-        return safety * eigen_timestep(spec.x, spec.r, masses, stiffness.bonds, stiffness.damping_ratio,
-                                       wall_kn=wall.kn if wall is not None else 0.0,
-                                       wall_kt=wall.kt if wall is not None else 0.0)
-    return safety * stability_timestep(spec.r, masses, stiffness.bonds, stiffness.damping_ratio,
-                                       wall_kn=wall.kn if wall is not None else 0.0,
-                                       wall_kt=wall.kt if wall is not None else 0.0)
+        return safety * eigen_timestep(
+            spec.x,
+            spec.r,
+            masses,
+            stiffness.bonds,
+            stiffness.damping_ratio,
+            wall_kn=wall.kn if wall is not None else 0.0,
+            wall_kt=wall.kt if wall is not None else 0.0,
+        )
+    return safety * stability_timestep(
+        spec.r,
+        masses,
+        stiffness.bonds,
+        stiffness.damping_ratio,
+        wall_kn=wall.kn if wall is not None else 0.0,
+        wall_kt=wall.kt if wall is not None else 0.0,
+    )
 
 
 @dataclass
@@ -343,8 +459,14 @@ def concrete_wall(case: Case, spec: Specimen):
     conc = ~spec.is_steel
     r = spec.r[conc]
     r_wall = float(np.average(r, weights=r**3))
-    return wall_coeffs(r_wall, case.contact_modulus, case.contact_ratio, case.contacts.friction,
-                       case.contacts.damping_ratio, case.material.density)
+    return wall_coeffs(
+        r_wall,
+        case.contact_modulus,
+        case.contact_ratio,
+        case.contacts.friction,
+        case.contacts.damping_ratio,
+        case.material.density,
+    )
 
 
 def wall_ctx(w) -> dict:
@@ -362,13 +484,29 @@ def slab_mass_centre(spec: Specimen, centre: float, half: float) -> float:
     return mass_centre_z(spec, np.abs(spec.x[:, 2] - centre) <= half)
 
 
-def base_ctx(case: Case, stage: str, case_file: str, case_hash: str, data_file: str, restart_file: str | None,
-              chunk: int, model: dict, dt: float) -> dict:
+def base_ctx(
+    case: Case,
+    stage: str,
+    case_file: str,
+    case_hash: str,
+    data_file: str,
+    restart_file: str | None,
+    chunk: int,
+    model: dict,
+    dt: float,
+) -> dict:
     ctx = header_context(stage, case_file, case.meta.name, case_hash, case.meta.seed)
     ctx.update(model)
-    ctx.update(data_file=data_file, restart_file=restart_file, dump_every=case.output.dump_every,
-               local_damping=num(case.loading.local_damping), timestep=num(dt), thermo_every=chunk,
-               broken_every=chunk, frame_columns=FRAME_COLUMNS)
+    ctx.update(
+        data_file=data_file,
+        restart_file=restart_file,
+        dump_every=case.output.dump_every,
+        local_damping=num(case.loading.local_damping),
+        timestep=num(dt),
+        thermo_every=chunk,
+        broken_every=chunk,
+        frame_columns=FRAME_COLUMNS,
+    )
     return ctx
 
 
@@ -385,5 +523,13 @@ def steel_groups(spec: Specimen) -> list[dict]:
     out = []
     for k, r in enumerate(tm.steel_radii):
         t = tm.n_concrete + 1 + k
-        out.append({"type": t, "name": f"steel_t{t}", "radius": float(r), "area": math.pi * r**2, "area_text": num(math.pi * r**2)})
+        out.append(
+            {
+                "type": t,
+                "name": f"steel_t{t}",
+                "radius": float(r),
+                "area": math.pi * r**2,
+                "area_text": num(math.pi * r**2),
+            }
+        )
     return out

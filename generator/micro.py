@@ -35,7 +35,9 @@ def radius_classes(radii: np.ndarray, n_types: int) -> RadiusClasses:
         return RadiusClasses(np.array([lo, hi]), np.array([radii.mean()]))
     edges = np.geomspace(lo, hi * (1 + 1e-12), n_types + 1)
     t = np.searchsorted(edges[1:-1], radii, side="right")
-    rep = np.array([radii[t == k].mean() if np.any(t == k) else math.sqrt(edges[k] * edges[k + 1]) for k in range(n_types)])
+    rep = np.array(
+        [radii[t == k].mean() if np.any(t == k) else math.sqrt(edges[k] * edges[k + 1]) for k in range(n_types)]
+    )
     return RadiusClasses(edges, rep)
 
 
@@ -112,8 +114,16 @@ class ContactCoeffs:
     friction: float
 
 
-def contact_coeffs(ra: float, rb: float, modulus: float, ratio: float, friction: float,
-                   damping_ratio: float, density: float, density_b: float | None = None) -> ContactCoeffs:
+def contact_coeffs(
+    ra: float,
+    rb: float,
+    modulus: float,
+    ratio: float,
+    friction: float,
+    damping_ratio: float,
+    density: float,
+    density_b: float | None = None,
+) -> ContactCoeffs:
     kn = modulus * math.pi * min(ra, rb) ** 2 / (ra + rb)
     ma, mb = sphere_mass(ra, density), sphere_mass(rb, density if density_b is None else density_b)
     m_eff = ma * mb / (ma + mb)
@@ -121,8 +131,9 @@ def contact_coeffs(ra: float, rb: float, modulus: float, ratio: float, friction:
     return ContactCoeffs(kn, eta, kn / ratio, friction)
 
 
-def wall_coeffs(r: float, modulus: float, ratio: float, friction: float, damping_ratio: float,
-                density: float) -> ContactCoeffs:
+def wall_coeffs(
+    r: float, modulus: float, ratio: float, friction: float, damping_ratio: float, density: float
+) -> ContactCoeffs:
     """Ball-wall contact: kn = E* pi r^2 / r (the wall counts as an infinitely large ball, L = r)."""
     kn = modulus * math.pi * r
     m = sphere_mass(r, density)
@@ -151,9 +162,18 @@ class BondCoeffs:
         return [self.kr, self.ks, self.kt, self.kb, self.fcr, self.fcs, self.tct, self.tcb, self.gn, self.gs, 0.0, 0.0]
 
 
-def bond_coeffs(ra: float, rb: float, modulus: float, ratio: float, multiplier: float,
-                tensile: float, cohesion: float, damping_ratio: float, density: float,
-                density_b: float | None = None) -> BondCoeffs:
+def bond_coeffs(
+    ra: float,
+    rb: float,
+    modulus: float,
+    ratio: float,
+    multiplier: float,
+    tensile: float,
+    cohesion: float,
+    damping_ratio: float,
+    density: float,
+    density_b: float | None = None,
+) -> BondCoeffs:
     rbond = multiplier * min(ra, rb)
     area = math.pi * rbond**2
     inertia = math.pi * rbond**4 / 4.0
@@ -194,7 +214,9 @@ class CdemBondCoeffs:
     """The toolkit's bond style ``cdem`` (one bond type): material constants; the geometry (R, A, I,
     J, L) comes from each bond's own two radii in the engine."""
 
-    model: str  # "parallel_bond" | "hentz" | "cohesive" | "steel" (tensile: yield stress, cohesion: shear yield, softening: fracture strain)
+    # "parallel_bond" | "hentz" | "cohesive" | "steel" (tensile: yield stress, cohesion: shear yield, softening:
+    # fracture strain)
+    model: str
     modulus: float  # Pa, E_b
     ratio: float  # kn/ks
     multiplier: float  # lambda
@@ -210,9 +232,21 @@ class CdemBondCoeffs:
 
     def args(self) -> list[float]:
         """bond_coeff arguments: model E krat lambda sigma_t c phi beta zeta softening cv seed law."""
-        return [CDEM_MODEL_CODES[self.model], self.modulus, self.ratio, self.multiplier, self.tensile, self.cohesion,
-                self.friction_angle, self.moment_factor, self.damping_ratio, self.softening, self.scatter, self.seed,
-                CDEM_LAW_CODES[self.law]]
+        return [
+            CDEM_MODEL_CODES[self.model],
+            self.modulus,
+            self.ratio,
+            self.multiplier,
+            self.tensile,
+            self.cohesion,
+            self.friction_angle,
+            self.moment_factor,
+            self.damping_ratio,
+            self.softening,
+            self.scatter,
+            self.seed,
+            CDEM_LAW_CODES[self.law],
+        ]
 
 
 _M64 = (1 << 64) - 1
@@ -244,8 +278,9 @@ def bond_strength_factors(pairs: np.ndarray, cv: float, seed: int) -> np.ndarray
     return np.maximum(0.1, 1.0 + cv * z)
 
 
-def cdem_bond_stiffness(ra: np.ndarray, rb: np.ndarray, c: CdemBondCoeffs,
-                        rest_length: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def cdem_bond_stiffness(
+    ra: np.ndarray, rb: np.ndarray, c: CdemBondCoeffs, rest_length: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per bond: normal kn (N/m), shear ks (N/m) and bending kb (N m/rad) stiffness, as the engine
     builds them: kn = E A / L, ks = kn / krat, kb = E I / L (PFC's parallel-bond stiffness), with
     L = Ra + Rb, or for steel the bond's ``rest_length`` (m, the centre distance at bonding)."""
@@ -273,12 +308,25 @@ class SteelBondCoeffs:
         return [self.k, self.eps_c, self.gamma, self.eps_p]
 
 
-def steel_bond_coeffs(ra: float, rb: float, pitch: float, modulus: float, yield_strength: float,
-                      fracture_strain: float, damping_ratio: float, mass_a: float, mass_b: float) -> SteelBondCoeffs:
+def steel_bond_coeffs(
+    ra: float,
+    rb: float,
+    pitch: float,
+    modulus: float,
+    yield_strength: float,
+    fracture_strain: float,
+    damping_ratio: float,
+    mass_a: float,
+    mass_b: float,
+) -> SteelBondCoeffs:
     """A member of radius min(ra, rb) between centres ``pitch`` apart: E A per unit strain, yield at fy / E."""
     r = min(ra, rb)
     k = modulus * math.pi * r**2
     m_eff = mass_a * mass_b / (mass_a + mass_b)
-    return SteelBondCoeffs(radius=r, k=k, eps_c=fracture_strain,
-                           gamma=2.0 * damping_ratio * math.sqrt(m_eff * k / pitch),
-                           eps_p=yield_strength / modulus)
+    return SteelBondCoeffs(
+        radius=r,
+        k=k,
+        eps_c=fracture_strain,
+        gamma=2.0 * damping_ratio * math.sqrt(m_eff * k / pitch),
+        eps_p=yield_strength / modulus,
+    )

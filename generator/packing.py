@@ -108,8 +108,9 @@ def packing_masses(r: np.ndarray, density: float, r_ref: float) -> np.ndarray:
     return density * 4.0 / 3.0 * np.pi * r_ref**2 * r
 
 
-def bond_packed(case: Case, x: np.ndarray, r: np.ndarray, types: np.ndarray, classes, tmap, layout,
-                concrete_volume: float) -> tuple[Specimen, dict]:
+def bond_packed(
+    case: Case, x: np.ndarray, r: np.ndarray, types: np.ndarray, classes, tmap, layout, concrete_volume: float
+) -> tuple[Specimen, dict]:
     """Steps 4 and 5 on a packed assembly (either engine's): overlap removal, bonds, floaters.
 
     ``x`` (n, 3) m and ``r`` (n,) m hold the concrete first and the steel (``layout``, or None) last;
@@ -129,10 +130,18 @@ def bond_packed(case: Case, x: np.ndarray, r: np.ndarray, types: np.ndarray, cla
     live = keep[pairs[:, 0]] & keep[pairs[:, 1]]
     bonds = index[pairs[live]]
     x_k, r_k, t_k = x[keep], r[keep], types[keep]
-    spec = Specimen(x=x_k, r=r_k, types=t_k, classes=classes, density=case.material.density,
-                    bonds=bonds, bond_types=tmap.bond_type_of(t_k[bonds[:, 0]], t_k[bonds[:, 1]]),
-                    n_bond_types=len(tmap.bond_kinds()), type_map=tmap,
-                    steel_density=layout.density if layout is not None else np.empty(0))
+    spec = Specimen(
+        x=x_k,
+        r=r_k,
+        types=t_k,
+        classes=classes,
+        density=case.material.density,
+        bonds=bonds,
+        bond_types=tmap.bond_type_of(t_k[bonds[:, 0]], t_k[bonds[:, 1]]),
+        n_bond_types=len(tmap.bond_kinds()),
+        type_map=tmap,
+        steel_density=layout.density if layout is not None else np.empty(0),
+    )
     report = _bonding_report(case, spec, conc[keep], nconc, z_packed[keep & conc], overlap_shrink, concrete_volume)
     return spec, report
 
@@ -217,8 +226,15 @@ def _bond_pairs(case: Case, x: np.ndarray, r: np.ndarray, conc: np.ndarray, layo
     return pairs
 
 
-def _bonding_report(case: Case, spec: Specimen, conc_k: np.ndarray, nconc: int, z_touch: np.ndarray,
-                    overlap_shrink: np.ndarray, concrete_volume: float) -> dict:
+def _bonding_report(
+    case: Case,
+    spec: Specimen,
+    conc_k: np.ndarray,
+    nconc: int,
+    z_touch: np.ndarray,
+    overlap_shrink: np.ndarray,
+    concrete_volume: float,
+) -> dict:
     """The packing report's part that bonding decides: counts, coordination, porosity, grading, overlaps."""
     p, g, tmap, bonds = case.packing, case.grading, spec.type_map, spec.bonds
     z_k = coordination(bonds, len(spec.r))[conc_k]

@@ -7,7 +7,7 @@ candidate only needs the cells of its own box: two overlapping spheres always sh
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -37,9 +37,15 @@ def box_sampler(half: tuple[float, float, float]) -> Sampler:
     return sample
 
 
-def place_spheres(radii: np.ndarray, half: tuple[float, float, float], sample: Sampler, rng: np.random.Generator,
-                  fixed_x: np.ndarray | None = None, fixed_r: np.ndarray | None = None,
-                  max_tries: int = 2000) -> np.ndarray:
+def place_spheres(
+    radii: np.ndarray,
+    half: tuple[float, float, float],
+    sample: Sampler,
+    rng: np.random.Generator,
+    fixed_x: np.ndarray | None = None,
+    fixed_r: np.ndarray | None = None,
+    max_tries: int = 2000,
+) -> np.ndarray:
     """Centres (n, 3) for spheres of the given radii inside the domain, overlapping neither each other
     nor the fixed spheres. ``half`` bounds the domain (half sizes along x, y, z)."""
     n = len(radii)
@@ -57,7 +63,9 @@ def place_spheres(radii: np.ndarray, half: tuple[float, float, float], sample: S
     def cells(p: np.ndarray, r: float):
         c0 = np.clip(((p - r - lo) // cell).astype(int), 0, dims - 1)
         c1 = np.clip(((p + r - lo) // cell).astype(int), 0, dims - 1)
-        return [(i, j, k) for i in range(c0[0], c1[0] + 1) for j in range(c0[1], c1[1] + 1) for k in range(c0[2], c1[2] + 1)]
+        return [
+            (i, j, k) for i in range(c0[0], c1[0] + 1) for j in range(c0[1], c1[1] + 1) for k in range(c0[2], c1[2] + 1)
+        ]
 
     for f in range(n, n + nf):
         for c in cells(pos[f], all_r[f]):
@@ -88,8 +96,10 @@ def place_spheres(radii: np.ndarray, half: tuple[float, float, float], sample: S
     return pos[:n]
 
 
-def place_in_cylinder(radii: np.ndarray, radius: float, height: float, rng: np.random.Generator,
-                      max_tries: int = 2000) -> np.ndarray:
+def place_in_cylinder(
+    radii: np.ndarray, radius: float, height: float, rng: np.random.Generator, max_tries: int = 2000
+) -> np.ndarray:
     """Centres (n, 3) for spheres of the given radii, each fully inside the cylinder."""
-    return place_spheres(radii, (radius, radius, height / 2.0), cylinder_sampler(radius, height), rng,
-                         max_tries=max_tries)
+    return place_spheres(
+        radii, (radius, radius, height / 2.0), cylinder_sampler(radius, height), rng, max_tries=max_tries
+    )

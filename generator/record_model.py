@@ -26,7 +26,7 @@ from pydantic import (
 )
 
 from cdem.errors import RecordError
-from cdem.generator.case_file import _dotted, _message
+from cdem.generator.case_validation import dotted_location, error_message
 from cdem.generator.sections import Bonds, Section, free_text
 from cdem.io import UnreadableFile, read_user_text
 
@@ -35,8 +35,14 @@ RECORD_FILE_LIMIT = 4 * 1024 * 1024  # bytes: a record is some 10 kB, its scatte
 # the macro targets of a calibration (cdem calibrate --targets), their open ranges and units
 TARGETS = ("E", "nu", "fc", "ft", "GF", "eps_c1", "eps_c80", "eps_c90")
 SHAPE_TARGETS = ("eps_c1", "eps_c80", "eps_c90")  # compression gauge strains: at the peak, at 0.8 and 0.9 fc (rising)
-TARGET_RANGE = {"E": (1e8, 1e12), "nu": (0.0, 0.5), "fc": (1e5, 1e9), "ft": (1e4, 1e8), "GF": (1.0, 1e4),
-                **dict.fromkeys(SHAPE_TARGETS, (1e-5, 0.05))}
+TARGET_RANGE = {
+    "E": (1e8, 1e12),
+    "nu": (0.0, 0.5),
+    "fc": (1e5, 1e9),
+    "ft": (1e4, 1e8),
+    "GF": (1.0, 1e4),
+    **dict.fromkeys(SHAPE_TARGETS, (1e-5, 0.05)),
+}
 TARGET_UNITS = {"E": "Pa", "nu": "", "fc": "Pa", "ft": "Pa", "GF": "J/m^2", **dict.fromkeys(SHAPE_TARGETS, "")}
 MAX_WEIGHT = 10.0  # cdem calibrate --weights: each in (0, MAX_WEIGHT]
 
@@ -171,7 +177,9 @@ class CalibrationRecord(Section):
                 raise ValueError(f"{key}: not a calibration target (they are {', '.join(TARGETS)})")
             lo, hi = TARGET_RANGE[key]
             if not lo < value < hi:
-                raise ValueError(f"{key}: must lie in ({lo:g}, {hi:g}) {TARGET_UNITS[key]}, got {value:g}".replace(" ,", ","))
+                raise ValueError(
+                    f"{key}: must lie in ({lo:g}, {hi:g}) {TARGET_UNITS[key]}, got {value:g}".replace(" ,", ",")
+                )
         return v
 
     @field_validator("fixed")
@@ -185,7 +193,7 @@ class CalibrationRecord(Section):
         return v
 
     @model_validator(mode="after")
-    def _cross(self) -> "CalibrationRecord":
+    def _cross(self) -> CalibrationRecord:
         for key, w in self.weights.items():
             if key not in self.targets:
                 raise ValueError(f"weights.{key}: not one of the record's targets ({', '.join(self.targets)})")
@@ -201,7 +209,9 @@ class CalibrationRecord(Section):
         for key in ("E", "fc") if test is not None else ():
             value = (test.model_extra or {}).get(key)
             if value is None or value <= 0.0:
-                raise ValueError(f"virtual_tests.compression.{key}: required (what cdem recheck compares), a number > 0")
+                raise ValueError(
+                    f"virtual_tests.compression.{key}: required (what cdem recheck compares), a number > 0"
+                )
         return self
 
 
@@ -225,7 +235,7 @@ def _problem(err: dict[str, Any]) -> str:
     kind = {"model_type": "a JSON object", "dict_type": "a JSON object", "list_type": "a JSON array"}.get(err["type"])
     if kind is not None:
         return f"must be {kind}, got {_Shown(err.get('input'))!r}"
-    return _message({**err, "input": _Shown(err.get("input"))})
+    return error_message({**err, "input": _Shown(err.get("input"))})
 
 
 def validate_record(data: Any, path: str | Path) -> CalibrationRecord:
@@ -240,11 +250,11 @@ def validate_record(data: Any, path: str | Path) -> CalibrationRecord:
             loc, msg = tuple(e["loc"]), _problem(e)
             if loc and loc[-1] == "[key]":  # a bad name of a mapping's entry
                 loc, msg = loc[:-1], f"not an allowed name: {msg}"
-            key = _dotted(loc)
+            key = dotted_location(loc)
             m = _KEY_PREFIX.match(msg)
             if m:  # a check that names its key: "virtual_tests.compression.fc: ..."
                 key = f"{key}.{m.group(1)}" if key else m.group(1)
-                msg = msg[m.end():]
+                msg = msg[m.end() :]
             if f"{key}: {msg}" not in problems:
                 problems.append(f"{key}: {msg}" if key else msg)
         more = len(problems) - SHOWN_PROBLEMS

@@ -83,10 +83,17 @@ def steel_layout(case: Case) -> SteelLayout:
             is_bar.append(np.zeros(len(pts), dtype=bool))
             pitch.append(np.full(len(pts), st.spacing))
     if not xs:
-        return SteelLayout(np.empty((0, 3)), np.empty(0), np.empty(0), np.empty(0, dtype=int), np.empty(0, dtype=bool),
-                           np.empty(0))
-    return SteelLayout(np.vstack(xs), np.concatenate(rs), np.concatenate(dens), np.concatenate(member),
-                       np.concatenate(is_bar), np.concatenate(pitch))
+        return SteelLayout(
+            np.empty((0, 3)), np.empty(0), np.empty(0), np.empty(0, dtype=int), np.empty(0, dtype=bool), np.empty(0)
+        )
+    return SteelLayout(
+        np.vstack(xs),
+        np.concatenate(rs),
+        np.concatenate(dens),
+        np.concatenate(member),
+        np.concatenate(is_bar),
+        np.concatenate(pitch),
+    )
 
 
 def steel_pairs(layout: SteelLayout, tolerance: float = 1e-9) -> np.ndarray:

@@ -1,4 +1,6 @@
-"""Pure deck rendering: ``render_*(...) -> {filename: text}``. Templates hold syntax, Python decisions.
+"""Pure deck rendering: ``render(engine, template, context) -> text``, the Jinja2 environment of each
+engine's templates (``templates/lammps``, ``templates/liggghts``) and the header every deck starts with.
+Templates hold syntax, Python the decisions (the plans in ``cdem.generator.loading`` and the lab tests).
 
 Numbers are formatted here (``num``) so that a rendered deck is byte-stable for golden tests.
 """

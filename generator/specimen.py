@@ -63,9 +63,14 @@ class Specimen:
         """Hash of what was built: centres (to 1 nm), radii, types and bonds. Two runs that pack the same
         specimen give the same fingerprint; a change of the generator that moves one sphere changes it."""
         h = hashlib.sha256()
-        for part in (np.round(self.x * 1e9).astype(np.int64), np.round(self.r * 1e9).astype(np.int64),
-                     self.types.astype(np.int64), np.sort(np.sort(self.bonds, axis=1), axis=0).astype(np.int64)
-                     if len(self.bonds) else np.empty(0, dtype=np.int64)):
+        for part in (
+            np.round(self.x * 1e9).astype(np.int64),
+            np.round(self.r * 1e9).astype(np.int64),
+            self.types.astype(np.int64),
+            np.sort(np.sort(self.bonds, axis=1), axis=0).astype(np.int64)
+            if len(self.bonds)
+            else np.empty(0, dtype=np.int64),
+        ):
             h.update(np.ascontiguousarray(part).tobytes())
         return h.hexdigest()[:16]
 
@@ -85,13 +90,23 @@ class Specimen:
         out = [f"{title}", "", f"{self.n} atoms", f"{self.type_map.n_types} atom types"]
         if len(self.bonds):
             out += [f"{len(self.bonds)} bonds", f"{self.n_bond_types} bond types"]
-        out += ["", f"{lo[0]:.10g} {hi[0]:.10g} xlo xhi", f"{lo[1]:.10g} {hi[1]:.10g} ylo yhi",
-                f"{lo[2]:.10g} {hi[2]:.10g} zlo zhi", "", "Atoms # bpm/sphere", ""]
+        out += [
+            "",
+            f"{lo[0]:.10g} {hi[0]:.10g} xlo xhi",
+            f"{lo[1]:.10g} {hi[1]:.10g} ylo yhi",
+            f"{lo[2]:.10g} {hi[2]:.10g} zlo zhi",
+            "",
+            "Atoms # bpm/sphere",
+            "",
+        ]
         d = 2.0 * self.r
         rho = self.densities()
         p, q = (17, 17) if exact else (12, 10)
-        out += [f"{i + 1} 0 {self.types[i]} {d[i]:.{p}g} {rho[i]:.{q}g} {self.x[i, 0]:.{p}g} {self.x[i, 1]:.{p}g} {self.x[i, 2]:.{p}g}"
-                for i in range(self.n)]
+        out += [
+            f"{i + 1} 0 {self.types[i]} {d[i]:.{p}g} {rho[i]:.{q}g} {self.x[i, 0]:.{p}g} {self.x[i, 1]:.{p}g} "
+            f"{self.x[i, 2]:.{p}g}"
+            for i in range(self.n)
+        ]
         if len(self.bonds):
             out += ["", "Bonds", ""]
             out += [f"{k + 1} {self.bond_types[k]} {a + 1} {b + 1}" for k, (a, b) in enumerate(self.bonds)]
@@ -127,7 +142,9 @@ def initial_assembly(case: Case) -> tuple[Specimen, np.ndarray, float]:
     bins = size_bins(g.sieve_sizes, g.passing, g.d_min)
     radii = sample_radii(bins, volume * (1.0 - g.porosity), rng)
     if len(radii) > g.max_particles:
-        raise SpecimenError(f"the case needs {len(radii)} particles, more than grading.max_particles = {g.max_particles}")
+        raise SpecimenError(
+            f"the case needs {len(radii)} particles, more than grading.max_particles = {g.max_particles}"
+        )
     scale = (case.packing.initial_fraction / (1.0 - g.porosity)) ** (1.0 / 3.0)
     s = case.specimen
     half = s.half_extents()
@@ -141,9 +158,15 @@ def initial_assembly(case: Case) -> tuple[Specimen, np.ndarray, float]:
         spec = Specimen(x=x, r=radii * scale, types=types, classes=classes, density=case.material.density)
         return spec, radii, scale
     tmap = type_map_for(case, classes, layout)
-    spec = Specimen(x=np.vstack([x, layout.x]), r=np.concatenate([radii * scale, layout.r]),
-                    types=np.concatenate([types, tmap.steel_types(layout.r)]), classes=classes,
-                    density=case.material.density, type_map=tmap, steel_density=layout.density)
+    spec = Specimen(
+        x=np.vstack([x, layout.x]),
+        r=np.concatenate([radii * scale, layout.r]),
+        types=np.concatenate([types, tmap.steel_types(layout.r)]),
+        classes=classes,
+        density=case.material.density,
+        type_map=tmap,
+        steel_density=layout.density,
+    )
     return spec, radii, scale
 
 
@@ -153,14 +176,28 @@ def bar_specimen(case: Case) -> Specimen:
     tmap = type_map_for(case, None, layout)
     types = tmap.steel_types(layout.r)
     pairs = steel_pairs(layout)
-    return Specimen(x=layout.x, r=layout.r, types=types, classes=None, density=case.steel.density,
-                    bonds=pairs, bond_types=tmap.bond_type_of(types[pairs[:, 0]], types[pairs[:, 1]]),
-                    n_bond_types=len(tmap.bond_kinds()), type_map=tmap, steel_density=layout.density)
+    return Specimen(
+        x=layout.x,
+        r=layout.r,
+        types=types,
+        classes=None,
+        density=case.steel.density,
+        bonds=pairs,
+        bond_types=tmap.bond_type_of(types[pairs[:, 0]], types[pairs[:, 1]]),
+        n_bond_types=len(tmap.bond_kinds()),
+        type_map=tmap,
+        steel_density=layout.density,
+    )
 
 
-
-def read_specimen(path: str | Path, classes: RadiusClasses | None, density: float, n_bond_types: int,
-                  type_map: TypeMap | None = None, root: str | Path | None = None) -> Specimen:
+def read_specimen(
+    path: str | Path,
+    classes: RadiusClasses | None,
+    density: float,
+    n_bond_types: int,
+    type_map: TypeMap | None = None,
+    root: str | Path | None = None,
+) -> Specimen:
     """Read back a specimen data file written by ``Specimen.write_data`` (checked whole by
     ``cdem.lammps_data.read_data``: a cut or corrupt file is a ``RunFolderError`` naming it)."""
     data = read_data(path, root)
@@ -171,8 +208,16 @@ def read_specimen(path: str | Path, classes: RadiusClasses | None, density: floa
     types = a[:, 2].astype(int)
     tmap = type_map or TypeMap(classes.n if classes is not None else 0)
     steel = types > tmap.n_concrete
-    spec = Specimen(x=a[:, 5:8].copy(), r=a[:, 3] / 2.0, types=types, classes=classes, density=density,
-                    n_bond_types=n_bond_types, type_map=tmap, steel_density=a[steel, 4].copy())
+    spec = Specimen(
+        x=a[:, 5:8].copy(),
+        r=a[:, 3] / 2.0,
+        types=types,
+        classes=classes,
+        density=density,
+        n_bond_types=n_bond_types,
+        type_map=tmap,
+        steel_density=a[steel, 4].copy(),
+    )
     b = data.bonds
     if len(b):
         row = np.searchsorted(a[:, 0], b[:, 2:4])  # 0-based rows of the bonds' atoms (ids sorted above)
@@ -190,4 +235,6 @@ def read_folder_specimen(specimen_dir: str | Path, case: Case, report: dict) -> 
     tmap = TypeMap(tm["n_concrete"], tuple(tm["steel_radii"])) if tm else None
     density = case.material.density if case.has_concrete else case.steel.density
     folder = Path(specimen_dir).parent
-    return read_specimen(Path(specimen_dir) / "specimen.data", classes, density, report["n_bond_types"], tmap, root=folder)
+    return read_specimen(
+        Path(specimen_dir) / "specimen.data", classes, density, report["n_bond_types"], tmap, root=folder
+    )

@@ -91,8 +91,9 @@ def _wall_rows(radii: np.ndarray, masses: np.ndarray, wall_kn: float, wall_kt: f
     return np.array(row_u, dtype=float) * np.ones(len(radii)), np.array(row_t, dtype=float) * np.ones(len(radii))
 
 
-def frequency_bound(radii: np.ndarray, masses: np.ndarray, bonds: BondStiffness,
-                    wall_kn: float = 0.0, wall_kt: float = 0.0) -> float:
+def frequency_bound(
+    radii: np.ndarray, masses: np.ndarray, bonds: BondStiffness, wall_kn: float = 0.0, wall_kt: float = 0.0
+) -> float:
     """Upper bound (rad/s) on the highest natural frequency of the linearised assembly (block Gershgorin).
 
     ``wall_kn``, ``wall_kt`` (N/m): one wall contact on every particle, its tangential spring acting
@@ -107,10 +108,13 @@ def frequency_bound(radii: np.ndarray, masses: np.ndarray, bonds: BondStiffness,
         la, lb = bonds.lever_a, bonds.lever_b
         k_tr = np.maximum(bonds.kn, bonds.ks)
         for i, j, li, lj in ((a, b, la, lb), (b, a, lb, la)):
-            u = (k_tr / m[i] + k_tr / (sm[i] * sm[j]) + bonds.ks * li / (sm[i] * si[i]) + bonds.ks * lj / (sm[i] * si[j]))
-            t = (np.maximum(bonds.ks * li**2 + bonds.kb, bonds.kt) / inertia[i]
-                 + np.maximum(np.abs(bonds.ks * li * lj - bonds.kb), bonds.kt) / (si[i] * si[j])
-                 + bonds.ks * li / (si[i] * sm[i]) + bonds.ks * li / (si[i] * sm[j]))
+            u = k_tr / m[i] + k_tr / (sm[i] * sm[j]) + bonds.ks * li / (sm[i] * si[i]) + bonds.ks * lj / (sm[i] * si[j])
+            t = (
+                np.maximum(bonds.ks * li**2 + bonds.kb, bonds.kt) / inertia[i]
+                + np.maximum(np.abs(bonds.ks * li * lj - bonds.kb), bonds.kt) / (si[i] * si[j])
+                + bonds.ks * li / (si[i] * sm[i])
+                + bonds.ks * li / (si[i] * sm[j])
+            )
             np.add.at(row_u, i, u)
             np.add.at(row_t, i, t)
     g = float(max(row_u.max(initial=0.0), row_t.max(initial=0.0)))
@@ -159,11 +163,19 @@ def bond_modes_operator(positions: np.ndarray, radii: np.ndarray, masses: np.nda
                 rows.append(q * nb + base)
                 cols.append(col)
                 vals.append(root * block[:, j] * scale[col])
-    return sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(6 * nb, 6 * n))
+    return sparse.csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(6 * nb, 6 * n)
+    )
 
 
-def highest_frequency(positions: np.ndarray, radii: np.ndarray, masses: np.ndarray, bonds: BondStiffness,
-                      wall_kn: float = 0.0, wall_kt: float = 0.0) -> float:
+def highest_frequency(
+    positions: np.ndarray,
+    radii: np.ndarray,
+    masses: np.ndarray,
+    bonds: BondStiffness,
+    wall_kn: float = 0.0,
+    wall_kt: float = 0.0,
+) -> float:
     """rad/s: the highest natural frequency of the linearised bonded assembly (Lanczos), with one wall
     contact on every particle added by Weyl's inequality; never above ``frequency_bound``."""
     from scipy.sparse.linalg import LinearOperator, eigsh  # noqa: PLC0415  (scipy, only for the eigen rule)
@@ -188,14 +200,27 @@ def verlet_limit(omega_max: float, damping_ratio: float = 0.0) -> float:
     return 2.0 * (math.sqrt(1.0 + z * z) - z) / omega_max
 
 
-def stability_timestep(radii: np.ndarray, masses: np.ndarray, bonds: BondStiffness, damping_ratio: float,
-                       wall_kn: float = 0.0, wall_kt: float = 0.0) -> float:
+def stability_timestep(
+    radii: np.ndarray,
+    masses: np.ndarray,
+    bonds: BondStiffness,
+    damping_ratio: float,
+    wall_kn: float = 0.0,
+    wall_kt: float = 0.0,
+) -> float:
     """s: the guaranteed-stable step of the linearised assembly (before any safety fraction)."""
     return verlet_limit(frequency_bound(radii, masses, bonds, wall_kn, wall_kt), damping_ratio)
 
 
-def eigen_timestep(positions: np.ndarray, radii: np.ndarray, masses: np.ndarray, bonds: BondStiffness,
-                   damping_ratio: float, wall_kn: float = 0.0, wall_kt: float = 0.0) -> float:
+def eigen_timestep(
+    positions: np.ndarray,
+    radii: np.ndarray,
+    masses: np.ndarray,
+    bonds: BondStiffness,
+    damping_ratio: float,
+    wall_kn: float = 0.0,
+    wall_kt: float = 0.0,
+) -> float:
     """s: the stable step for the exact highest frequency of the linearised assembly (before any safety fraction)."""
     return verlet_limit(highest_frequency(positions, radii, masses, bonds, wall_kn, wall_kt), damping_ratio)
 

@@ -10,13 +10,53 @@ SI_NOTE = "case files are SI: m, Pa, m/s, kg/m^3, s"
 
 _BY_NAME = {
     # lengths, m
-    **dict.fromkeys(("diameter", "height", "length", "width", "gap", "radius", "d_min", "sieve_sizes", "x", "y", "z",
-                     "max_displacement", "notch_depth", "notch_width", "grip_depth", "bearing_zone", "itz_diameter",
-                     "sphere_radius", "pitch", "x_first", "x_start", "x_end", "y_min", "y_max", "z_min", "z_max",
-                     "span", "cover"), "m"),
+    **dict.fromkeys(
+        (
+            "diameter",
+            "height",
+            "length",
+            "width",
+            "gap",
+            "radius",
+            "d_min",
+            "sieve_sizes",
+            "x",
+            "y",
+            "z",
+            "max_displacement",
+            "notch_depth",
+            "notch_width",
+            "grip_depth",
+            "bearing_zone",
+            "itz_diameter",
+            "sphere_radius",
+            "pitch",
+            "x_first",
+            "x_start",
+            "x_end",
+            "y_min",
+            "y_max",
+            "z_min",
+            "z_max",
+            "span",
+            "cover",
+        ),
+        "m",
+    ),
     # stresses and moduli, Pa
-    **dict.fromkeys(("young_modulus", "tensile_strength", "compressive_strength", "cohesion", "yield_strength",
-                     "confining_pressure", "shear_yield", "stress"), "Pa"),
+    **dict.fromkeys(
+        (
+            "young_modulus",
+            "tensile_strength",
+            "compressive_strength",
+            "cohesion",
+            "yield_strength",
+            "confining_pressure",
+            "shear_yield",
+            "stress",
+        ),
+        "Pa",
+    ),
     # speeds, m/s
     **dict.fromkeys(("platen_velocity", "roller_velocity", "grip_velocity", "cmod_rate", "velocity"), "m/s"),
     "stress_rate": "Pa/s",
@@ -56,4 +96,4 @@ def slip_warning(key: str, value: float) -> str | None:
     """A warning for a stress or modulus below 1 kPa (a value in MPa written as Pa), None otherwise."""
     if unit_of(key) != "Pa" or not isinstance(value, (int, float)) or not 0.0 < value < 1e3:
         return None
-    return (f"{key} = {value:g} Pa is below 1 kPa: if it was MPa given as Pa, write {value * 1e6:g} ({SI_NOTE})")
+    return f"{key} = {value:g} Pa is below 1 kPa: if it was MPa given as Pa, write {value * 1e6:g} ({SI_NOTE})"

@@ -49,8 +49,14 @@ def check_states(states: list[str]) -> list[str]:
     return states
 
 
-def crack_analysis(run: RunFolder, states: list[str], plane: str = "xz", bin_deg: float = 10.0,
-                   weighted: bool = False, out: Path | None = None) -> dict[str, Any]:
+def crack_analysis(
+    run: RunFolder,
+    states: list[str],
+    plane: str = "xz",
+    bin_deg: float = 10.0,
+    weighted: bool = False,
+    out: Path | None = None,
+) -> dict[str, Any]:
     """Catalogue (cracks.csv, cracks.parquet), rosettes and a stereonet at the given load states, written into
     ``out`` (default the run folder, where the report puts them)."""
     check_states(states)
@@ -60,20 +66,30 @@ def crack_analysis(run: RunFolder, states: list[str], plane: str = "xz", bin_deg
         return _crack_analysis(run, states, plane, bin_deg, weighted, _out_folder(run, out))
 
 
-def _crack_analysis(run: RunFolder, states: list[str], plane: str, bin_deg: float, weighted: bool,
-                    out: Path) -> dict[str, Any]:
+def _crack_analysis(
+    run: RunFolder, states: list[str], plane: str, bin_deg: float, weighted: bool, out: Path
+) -> dict[str, Any]:
     write_catalogue(run.catalogue, out)
     by_state = {s: cracks_at(run, run.step_of(s)) for s in states}
     suffix = "_area" if weighted else ""
-    hist = crack_plots.plot_rosettes(by_state, plane, bin_deg, out / f"rosette_{plane}{suffix}.png", weighted,
-                                     run.case.meta.name)
+    hist = crack_plots.plot_rosettes(
+        by_state, plane, bin_deg, out / f"rosette_{plane}{suffix}.png", weighted, run.case.meta.name
+    )
     last = states[-1]
-    crack_plots.plot_stereonet(by_state[last], out / "stereonet.png",
-                               f"{run.case.meta.name}: poles of {len(by_state[last])} crack planes at {last}\n"
-                               "(lower hemisphere, equal area)")
+    crack_plots.plot_stereonet(
+        by_state[last],
+        out / "stereonet.png",
+        f"{run.case.meta.name}: poles of {len(by_state[last])} crack planes at {last}\n(lower hemisphere, equal area)",
+    )
     peaks = {s: rosette_peaks(*hist[s], n=4) for s in states}
-    return {"plane": plane, "bin_deg": bin_deg, "weighted": weighted, "states": states,
-            "n_cracks": {s: int(len(by_state[s])) for s in states}, "rosette_peaks_deg": peaks}
+    return {
+        "plane": plane,
+        "bin_deg": bin_deg,
+        "weighted": weighted,
+        "states": states,
+        "n_cracks": {s: int(len(by_state[s])) for s in states},
+        "rosette_peaks_deg": peaks,
+    }
 
 
 def default_spheres(run: RunFolder) -> list[Sphere]:
@@ -119,14 +135,24 @@ def _sphere_outputs(run: RunFolder, sphere: Sphere, series: pd.DataFrame, out: P
     safe_name(sphere.name, "sphere name")
     out = _out_folder(run, out)
     write_text(out / f"sphere_{sphere.name}.csv", series.to_csv(index=False))
-    crack_plots.plot_sphere_series(series, run.travel_key, out / f"sphere_{sphere.name}.png",
-                                   f"{run.case.meta.name}: measurement sphere '{sphere.name}': centre {tuple(round(c, 4) for c in sphere.centre)} m, "
-                                   f"radius {sphere.radius:g} m", specimen_porosity=run.specimen_report.get("porosity"))
+    crack_plots.plot_sphere_series(
+        series,
+        run.travel_key,
+        out / f"sphere_{sphere.name}.png",
+        f"{run.case.meta.name}: measurement sphere '{sphere.name}': centre "
+        f"{tuple(round(c, 4) for c in sphere.centre)} m, "
+        f"radius {sphere.radius:g} m",
+        specimen_porosity=run.specimen_report.get("porosity"),
+    )
     peak = series[series["label"] == "peak"]
     at = peak.iloc[0] if len(peak) else series.iloc[int(np.argmax(series[run.load_key].to_numpy()))]
-    return {"centre_m": list(sphere.centre), "radius_m": sphere.radius, "step": int(at["step"]),
-            **{f"stress_{n}_Pa": float(at[f"stress_{n}_Pa"]) for n, _, _ in COMPONENTS},
-            "porosity": float(at["porosity"])}
+    return {
+        "centre_m": list(sphere.centre),
+        "radius_m": sphere.radius,
+        "step": int(at["step"]),
+        **{f"stress_{n}_Pa": float(at[f"stress_{n}_Pa"]) for n, _, _ in COMPONENTS},
+        "porosity": float(at["porosity"]),
+    }
 
 
 def sphere_analysis(run: RunFolder, spheres: list[Sphere], out: Path | None = None) -> dict[str, Any]:
@@ -138,8 +164,15 @@ def sphere_analysis(run: RunFolder, spheres: list[Sphere], out: Path | None = No
         return {s.name: _sphere_outputs(run, s, sphere_series(run, s), out) for s in spheres}
 
 
-def structure_row(run: RunFolder, step: int, label: str, frame: pd.DataFrame, intact: np.ndarray,
-                  volumes: np.ndarray, lookup: np.ndarray) -> dict[str, Any]:
+def structure_row(
+    run: RunFolder,
+    step: int,
+    label: str,
+    frame: pd.DataFrame,
+    intact: np.ndarray,
+    volumes: np.ndarray,
+    lookup: np.ndarray,
+) -> dict[str, Any]:
     row: dict[str, Any] = {"step": step, "label": label, run.travel_key: _interp(run, step, run.travel_key)}
     row.update(coordination(frame))
     row.update(fragment_stats(run.initial["id"].to_numpy(), volumes, intact, lookup))
@@ -159,13 +192,17 @@ def density_analysis(run: RunFolder, cell: float | None = None) -> dict[str, Any
     hi = (ini[["x", "y", "z"]].to_numpy() + ini["radius"].to_numpy()[:, None]).max(axis=0)
     cell = cell or 2.0 * 2.0 * float(ini["radius"].max())
     dens, edges = crack_plots.crack_density(run.cracks, lo, hi, cell)
-    solid = crack_plots.solid_fraction_cells(ini[["x", "y", "z"]].to_numpy(), 4.0 / 3.0 * np.pi * ini["radius"].to_numpy() ** 3,
-                                             edges)
+    solid = crack_plots.solid_fraction_cells(
+        ini[["x", "y", "z"]].to_numpy(), 4.0 / 3.0 * np.pi * ini["radius"].to_numpy() ** 3, edges
+    )
     crack_plots.plot_density_slices(dens, edges, run.path / "crack_density.png", solid, run.case.meta.name)
     write_npz(run.path / "crack_density.npz", density_per_m3=dens, x_edges=edges[0], y_edges=edges[1], z_edges=edges[2])
     i = np.unravel_index(int(np.argmax(dens)), dens.shape)
-    out = {"crack_density_cell_m": cell, "crack_density_max_per_m3": float(dens.max()),
-           "crack_density_max_at_m": [float(0.5 * (edges[k][i[k]] + edges[k][i[k] + 1])) for k in range(3)]}
+    out = {
+        "crack_density_cell_m": cell,
+        "crack_density_max_per_m3": float(dens.max()),
+        "crack_density_max_at_m": [float(0.5 * (edges[k][i[k]] + edges[k][i[k] + 1])) for k in range(3)],
+    }
     out.update(localization_analysis(run, lo, hi))
     return out
 
@@ -185,8 +222,12 @@ def localization_analysis(run: RunFolder, lo: np.ndarray, hi: np.ndarray) -> dic
         sel = cracks["step"].to_numpy() <= run.step_of(state)
         breaks = cracks.loc[sel, ["x", "y", "z"]].to_numpy()
         even = centres[rng.choice(len(centres), size=len(breaks), p=volumes / volumes.sum())]
-        out[f"half_breaks_volume_share_{state}"] = crack_plots.half_breaks_volume_share(breaks, centres, volumes, lo, hi, cell)
-        out[f"half_breaks_volume_share_even_{state}"] = crack_plots.half_breaks_volume_share(even, centres, volumes, lo, hi, cell)
+        out[f"half_breaks_volume_share_{state}"] = crack_plots.half_breaks_volume_share(
+            breaks, centres, volumes, lo, hi, cell
+        )
+        out[f"half_breaks_volume_share_even_{state}"] = crack_plots.half_breaks_volume_share(
+            even, centres, volumes, lo, hi, cell
+        )
     return out
 
 
@@ -200,7 +241,9 @@ def energy_analysis(run: RunFolder) -> dict[str, Any]:
     return budget_summary(b, run.step_of("peak"))
 
 
-def analyse_run(folder: str | Path, plane: str = "xz", vtk: bool = True, run: RunFolder | None = None) -> dict[str, Any]:
+def analyse_run(
+    folder: str | Path, plane: str = "xz", vtk: bool = True, run: RunFolder | None = None
+) -> dict[str, Any]:
     """Every analysis of a run folder in one pass over its frames; returns the summary.json additions.
     ``run``: the folder already open (what it has read is not read again)."""
     run = run if run is not None else RunFolder(folder)
@@ -234,9 +277,17 @@ def _crack_outputs(run: RunFolder, states: list[str], plane: str) -> dict[str, A
     """The crack catalogue and its figures (rosettes, cracks against the load); the counts by failure mode."""
     cr = _crack_analysis(run, states, plane, 10.0, False, run.path)
     by_state = {s: cracks_at(run, run.step_of(s)) for s in states}
-    area_peaks = {s: rosette_peaks(*rosette(trace_angle(c[["nx", "ny", "nz"]].to_numpy(), plane) if len(c) else np.empty(0),
-                                            cr["bin_deg"], np.pi * c["radius_m"].to_numpy() ** 2), n=4)
-                  for s, c in by_state.items()}
+    area_peaks = {
+        s: rosette_peaks(
+            *rosette(
+                trace_angle(c[["nx", "ny", "nz"]].to_numpy(), plane) if len(c) else np.empty(0),
+                cr["bin_deg"],
+                np.pi * c["radius_m"].to_numpy() ** 2,
+            ),
+            n=4,
+        )
+        for s, c in by_state.items()
+    }
     # the area-weighted rosette is drawn only where it says something the count's does not: a largest bin
     # more than one bin away from the count's at some state
     same = all(_same_direction(cr["rosette_peaks_deg"][s], area_peaks[s], cr["bin_deg"]) for s in states)
@@ -254,8 +305,9 @@ def _crack_outputs(run: RunFolder, states: list[str], plane: str) -> dict[str, A
     out["rosette_peaks_deg"] = cr["rosette_peaks_deg"]
     out["rosette_area_peaks_deg"] = area_peaks
     out["rosette_area_drawn"] = not same
-    crack_plots.plot_cracks_vs_load(run.history, c, run.travel_key, run.load_key, run.path / "cracks_vs_load.png",
-                                    run.case.meta.name)
+    crack_plots.plot_cracks_vs_load(
+        run.history, c, run.travel_key, run.load_key, run.path / "cracks_vs_load.png", run.case.meta.name
+    )
     return out
 
 
@@ -293,17 +345,22 @@ def _aperture_outputs(run: RunFolder, by_state: dict, states: list[str]) -> dict
     table = pd.concat([a.assign(state=s) for s, a in by_state.items()], ignore_index=True)
     write_table(table, run.path / "apertures.csv", "csv")
     last = by_state[states[-1]]["aperture_m"]
-    return {"aperture_median_m": float(last.median()) if len(last) else None,
-            "aperture_p90_m": float(last.quantile(0.9)) if len(last) else None}
+    return {
+        "aperture_median_m": float(last.median()) if len(last) else None,
+        "aperture_p90_m": float(last.quantile(0.9)) if len(last) else None,
+    }
 
 
 def _structure_outputs(run: RunFolder, st: pd.DataFrame) -> dict[str, Any]:
     """structure.csv and structure.png; coordination and fragments at the start and the end."""
     write_text(run.path / "structure.csv", st.to_csv(index=False))
     crack_plots.plot_structure_series(st, run.travel_key, run.path / "structure.png", run.case.meta.name)
-    return {"coordination_initial": float(st["Z_all"].iloc[0]), "coordination_end": float(st["Z_all"].iloc[-1]),
-            "coordination_bonds_initial": float(st["Z_bonds"].iloc[0]),
-            "coordination_bonds_end": float(st["Z_bonds"].iloc[-1]),
-            "n_fragments": int(st["n_fragments_multi_particle"].iloc[-1]),
-            "largest_fragment_volume_fraction": float(st["largest_fragment_volume_fraction"].iloc[-1]),
-            "n_frames": int(len(st))}
+    return {
+        "coordination_initial": float(st["Z_all"].iloc[0]),
+        "coordination_end": float(st["Z_all"].iloc[-1]),
+        "coordination_bonds_initial": float(st["Z_bonds"].iloc[0]),
+        "coordination_bonds_end": float(st["Z_bonds"].iloc[-1]),
+        "n_fragments": int(st["n_fragments_multi_particle"].iloc[-1]),
+        "largest_fragment_volume_fraction": float(st["largest_fragment_volume_fraction"].iloc[-1]),
+        "n_frames": int(len(st)),
+    }

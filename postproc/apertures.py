@@ -1,7 +1,7 @@
-"""Crack apertures (SPEC.md): for each bond broken by a frame, its normal opening (centre distance now
+"""Crack apertures (docs/method/cracks.md): for each bond broken by a frame, its normal opening (centre distance now
 minus at bonding) and its tangential slip since it broke (relative displacement of the two centres
 from the last frame before the break to now, less its part along the bond), in m.
-The aperture is their sum, as SPEC.md defines it.
+The aperture is their sum.
 
 ``ApertureTracker`` streams the frames in step order and keeps, per crack, only the relative position
 of its two particles in the latest frame before its break, so the frames never sit in memory together.
@@ -46,6 +46,13 @@ class ApertureTracker:
         if update:
             later = ok & (self.step >= frame_step)
             self.ref[later] = rel[later]
-        return pd.DataFrame({"id1": self.id1[sel], "id2": self.id2[sel], "step": self.step[sel],
-                             "normal_opening_m": opening, "tangential_slip_m": slip, "aperture_m": opening + slip})
-
+        return pd.DataFrame(
+            {
+                "id1": self.id1[sel],
+                "id2": self.id2[sel],
+                "step": self.step[sel],
+                "normal_opening_m": opening,
+                "tangential_slip_m": slip,
+                "aperture_m": opening + slip,
+            }
+        )

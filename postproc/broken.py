@@ -17,8 +17,23 @@ from cdem.errors import RunFolderError
 
 from .dumps import iter_frames
 
-COLUMNS = ["id1", "id2", "step", "x", "y", "z", "xref", "yref", "zref", "mode_code", "normal_force_N", "shear_force_N",
-           "bending_moment_Nm", "twisting_moment_Nm", "energy_J"]
+COLUMNS = [
+    "id1",
+    "id2",
+    "step",
+    "x",
+    "y",
+    "z",
+    "xref",
+    "yref",
+    "zref",
+    "mode_code",
+    "normal_force_N",
+    "shear_force_N",
+    "bending_moment_Nm",
+    "twisting_moment_Nm",
+    "energy_J",
+]
 MODE_NAMES = ("tension", "shear", "bending", "twisting")  # mode_code 1-4
 
 
@@ -32,8 +47,10 @@ def read_broken_bonds(path: str | Path, root: str | Path | None = None) -> pd.Da
         if not len(f.data):
             continue
         if list(f.data.columns[:6]) != COLUMNS[:6] or f.data.shape[1] > len(COLUMNS):
-            raise RunFolderError(f"{path}: the frame at step {f.step} has the columns {' '.join(f.data.columns)}"[:300]
-                                 + f"; a broken-bond record has {' '.join(COLUMNS[:6])} first")
+            raise RunFolderError(
+                f"{path}: the frame at step {f.step} has the columns {' '.join(f.data.columns)}"[:300]
+                + f"; a broken-bond record has {' '.join(COLUMNS[:6])} first"
+            )
         values += f.data.size
         if values > TABLE_VALUES_LIMIT:
             raise RunFolderError(f"{path}: more than the {TABLE_VALUES_LIMIT:,} values a table may hold")
@@ -54,5 +71,8 @@ def engine_modes(broken: pd.DataFrame) -> dict[str, np.ndarray]:
     """Failure mode names and the energy at breakage (J) recorded by the bond style, row by row."""
     code = broken["mode_code"].to_numpy().astype(int)
     names = np.array(["unknown", *MODE_NAMES], dtype=object)
-    return {"mode": names[np.clip(code, 0, len(MODE_NAMES))], "energy_before_J": broken["energy_J"].to_numpy(dtype=float),
-            **{c: broken[c].to_numpy(dtype=float) for c in COLUMNS[10:14]}}
+    return {
+        "mode": names[np.clip(code, 0, len(MODE_NAMES))],
+        "energy_before_J": broken["energy_J"].to_numpy(dtype=float),
+        **{c: broken[c].to_numpy(dtype=float) for c in COLUMNS[10:14]},
+    }

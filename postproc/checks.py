@@ -34,11 +34,13 @@ def check_history(raw: pd.DataFrame, path: Path) -> pd.DataFrame:
     if bad.any():
         i, j = np.argwhere(bad)[0]
         cell = raw.iat[int(i), int(j)]
-        raise RunFolderError(f"{path}: line {int(i) + 2}, column {raw.columns[j]}: empty or not a finite number "
-                             f"({str(cell)[:40]!r})")
+        raise RunFolderError(
+            f"{path}: line {int(i) + 2}, column {raw.columns[j]}: empty or not a finite number ({str(cell)[:40]!r})"
+        )
     if len(numeric) < MIN_HISTORY_ROWS:
-        raise RunFolderError(f"{path}: holds {len(numeric)} row; an analysis needs {MIN_HISTORY_ROWS} at least "
-                             "(has the loading begun?)")
+        raise RunFolderError(
+            f"{path}: holds {len(numeric)} row; an analysis needs {MIN_HISTORY_ROWS} at least (has the loading begun?)"
+        )
     for col in ("step", "time_s"):
         if col not in numeric:
             continue
@@ -46,8 +48,10 @@ def check_history(raw: pd.DataFrame, path: Path) -> pd.DataFrame:
         back = np.flatnonzero(np.diff(v) <= 0)
         if len(back):
             i = int(back[0]) + 1
-            raise RunFolderError(f"{path}: line {i + 2}: {col} {v[i]:g} after {v[i - 1]:g}; the history's {col} must "
-                                 "increase row by row (a reversed, repeated or merged history?)")
+            raise RunFolderError(
+                f"{path}: line {i + 2}: {col} {v[i]:g} after {v[i - 1]:g}; the history's {col} must "
+                "increase row by row (a reversed, repeated or merged history?)"
+            )
     step = numeric["step"].to_numpy(dtype=float)
     frac = np.flatnonzero((step != np.round(step)) | (step < 0))
     if len(frac):
@@ -56,8 +60,10 @@ def check_history(raw: pd.DataFrame, path: Path) -> pd.DataFrame:
         v = numeric[col].to_numpy(dtype=float)
         big = np.flatnonzero(np.abs(v) > MAX_STRAIN)
         if len(big):
-            raise RunFolderError(f"{path}: line {int(big[0]) + 2}, column {col}: {v[big[0]]:g} is no strain (|strain| "
-                                 f"<= {MAX_STRAIN:g}); are the columns swapped or the header another file's?")
+            raise RunFolderError(
+                f"{path}: line {int(big[0]) + 2}, column {col}: {v[big[0]]:g} is no strain (|strain| "
+                f"<= {MAX_STRAIN:g}); are the columns swapped or the header another file's?"
+            )
     return numeric
 
 
@@ -65,7 +71,9 @@ def require_columns(df: pd.DataFrame, cols, path: Path, what: str) -> None:
     """Refuse a table that lacks any of ``cols``, naming the first missing."""
     missing = [c for c in cols if c not in df]
     if missing:
-        raise RunFolderError(f"{path}: {what} lacks the column {missing[0]!r} (has {', '.join(map(str, df.columns))})"[:400])
+        raise RunFolderError(
+            f"{path}: {what} lacks the column {missing[0]!r} (has {', '.join(map(str, df.columns))})"[:400]
+        )
 
 
 def check_atom_frame(df: pd.DataFrame, path: Path) -> pd.DataFrame:
@@ -75,12 +83,16 @@ def check_atom_frame(df: pd.DataFrame, path: Path) -> pd.DataFrame:
     far = np.flatnonzero((np.abs(xyz) > MAX_COORDINATE_M).any(axis=1))
     if len(far):
         i = int(far[0])
-        raise RunFolderError(f"{path}: atom {int(df['id'].iat[i])} lies at ({', '.join(f'{v:g}' for v in xyz[i])}) m, "
-                             f"beyond {MAX_COORDINATE_M:g} m of the origin: no specimen's particle")
+        raise RunFolderError(
+            f"{path}: atom {int(df['id'].iat[i])} lies at ({', '.join(f'{v:g}' for v in xyz[i])}) m, "
+            f"beyond {MAX_COORDINATE_M:g} m of the origin: no specimen's particle"
+        )
     bad = np.flatnonzero(df["radius"].to_numpy() <= 0)
     if len(bad):
-        raise RunFolderError(f"{path}: atom {int(df['id'].iat[int(bad[0])])} has radius {df['radius'].iat[int(bad[0])]:g}; "
-                             "radii must be positive")
+        raise RunFolderError(
+            f"{path}: atom {int(df['id'].iat[int(bad[0])])} has radius {df['radius'].iat[int(bad[0])]:g}; "
+            "radii must be positive"
+        )
     return df
 
 
@@ -90,11 +102,14 @@ def check_steps(steps: np.ndarray, last: int, path: Path, what: str) -> None:
     steps = np.asarray(steps)
     bad = np.flatnonzero((steps < 0) | (steps > last))
     if len(bad):
-        raise RunFolderError(f"{path}: the {what} at step {steps[bad[0]]:g} lies outside the loading (steps 0 to "
-                             f"{last}, history.csv)")
+        raise RunFolderError(
+            f"{path}: the {what} at step {steps[bad[0]]:g} lies outside the loading (steps 0 to {last}, history.csv)"
+        )
 
 
-def check_known_atoms(pairs: np.ndarray, ids: np.ndarray, path: Path, what: str, steps: np.ndarray | None = None) -> None:
+def check_known_atoms(
+    pairs: np.ndarray, ids: np.ndarray, path: Path, what: str, steps: np.ndarray | None = None
+) -> None:
     """Every atom of ``pairs`` (n, 2) is one of ``ids`` (the initial frame's) and no pair joins an atom to
     itself: else the first pair that fails (with its step, where ``steps`` gives them)."""
     pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
@@ -114,15 +129,32 @@ def check_known_atoms(pairs: np.ndarray, ids: np.ndarray, path: Path, what: str,
 
 
 # summary.json keys that `cdem report` carries over, with what each must be (None is always allowed)
-SUMMARY_TYPES = {"timestep_s": "positive", "wall_time_s": "nonnegative", "n_bearing_bonds": "count",
-                 "packing_wall_time_s": "nonnegative", "loading_wall_time_s": "nonnegative",
-                 "stop_reason": str, "specimen_hash": str, "specimen_fingerprint": str, "toolkit_version": str,
-                 "stress_rate_control": dict, "cmod_control": dict,
-                 # the headline figures the Python API hands out (``cdem.open_run(...).summary``)
-                 **dict.fromkeys(("peak_stress_Pa", "strain_at_peak", "secant_modulus_Pa", "poisson_ratio",
-                                  "peak_force_N", "displacement_at_peak_m"), "finite"),
-                 **dict.fromkeys(("n_particles", "n_bonds", "n_broken_at_peak", "n_broken_end", "steps", "ranks"),
-                                 "count")}
+SUMMARY_TYPES = {
+    "timestep_s": "positive",
+    "wall_time_s": "nonnegative",
+    "n_bearing_bonds": "count",
+    "packing_wall_time_s": "nonnegative",
+    "loading_wall_time_s": "nonnegative",
+    "stop_reason": str,
+    "specimen_hash": str,
+    "specimen_fingerprint": str,
+    "toolkit_version": str,
+    "stress_rate_control": dict,
+    "cmod_control": dict,
+    # the headline figures the Python API hands out (``cdem.open_run(...).summary``)
+    **dict.fromkeys(
+        (
+            "peak_stress_Pa",
+            "strain_at_peak",
+            "secant_modulus_Pa",
+            "poisson_ratio",
+            "peak_force_N",
+            "displacement_at_peak_m",
+        ),
+        "finite",
+    ),
+    **dict.fromkeys(("n_particles", "n_bonds", "n_broken_at_peak", "n_broken_end", "steps", "ranks"), "count"),
+}
 
 
 def check_summary(data: dict, path: Path) -> dict:
@@ -146,11 +178,28 @@ def check_summary(data: dict, path: Path) -> dict:
 
 
 # specimen/specimen.json: the numbers the reports read (counts are whole numbers >= 0), and its two tables
-SPECIMEN_NUMBERS = ("porosity", "porosity_target", "grading_max_error", "locked_in_stress_Pa", "locked_in_stress_limit_Pa",
-                    "bonds_per_particle", "fraction_under_coordinated", "max_growth_applied", "contact_coordination_Z",
-                    "wall_time_s")
-SPECIMEN_COUNTS = ("n_particles", "n_steel", "n_bonds", "n_removed_floaters", "n_under_coordinated", "min_partners",
-                   "min_partners_rule", "n_bond_types")
+SPECIMEN_NUMBERS = (
+    "porosity",
+    "porosity_target",
+    "grading_max_error",
+    "locked_in_stress_Pa",
+    "locked_in_stress_limit_Pa",
+    "bonds_per_particle",
+    "fraction_under_coordinated",
+    "max_growth_applied",
+    "contact_coordination_Z",
+    "wall_time_s",
+)
+SPECIMEN_COUNTS = (
+    "n_particles",
+    "n_steel",
+    "n_bonds",
+    "n_removed_floaters",
+    "n_under_coordinated",
+    "min_partners",
+    "min_partners_rule",
+    "n_bond_types",
+)
 
 
 def check_specimen_report(data: dict, path: Path) -> dict:
@@ -161,11 +210,14 @@ def check_specimen_report(data: dict, path: Path) -> dict:
         if v is not None and not (finite_number(v) and (not count or (isinstance(v, int) and v >= 0))):
             raise RunFolderError(f"{path}: {key} is {v!r}, not {'a count' if count else 'a finite number'}"[:300])
     tm, rc = data.get("type_map"), data.get("radius_classes")
-    if tm is not None and not (isinstance(tm, dict) and isinstance(tm.get("n_concrete"), int)
-                               and isinstance(tm.get("steel_radii", []), list)):
+    if tm is not None and not (
+        isinstance(tm, dict) and isinstance(tm.get("n_concrete"), int) and isinstance(tm.get("steel_radii", []), list)
+    ):
         raise RunFolderError(f"{path}: type_map must hold n_concrete (a whole number) and steel_radii (a list)")
-    if rc is not None and not (isinstance(rc, dict) and all(isinstance(rc.get(k), list) and all(map(finite_number, rc[k]))
-                                                              for k in ("edges", "representative"))):
+    if rc is not None and not (
+        isinstance(rc, dict)
+        and all(isinstance(rc.get(k), list) and all(map(finite_number, rc[k])) for k in ("edges", "representative"))
+    ):
         raise RunFolderError(f"{path}: radius_classes must hold the lists edges and representative, of numbers")
     if not isinstance(data.get("n_bonds_by_kind", {}), dict):
         raise RunFolderError(f"{path}: n_bonds_by_kind must be an object")

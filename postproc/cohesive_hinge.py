@@ -72,8 +72,9 @@ def peak_moment(ligament: float, width: float, modulus: float, ft: float, gf: fl
     return max(_moment(t, ligament, width, modulus, ft, gf) for t in fine)
 
 
-def three_point_peak_load(depth: float, width: float, span: float, notch_depth: float,
-                          modulus: float, ft: float, gf: float) -> float:
+def three_point_peak_load(
+    depth: float, width: float, span: float, notch_depth: float, modulus: float, ft: float, gf: float
+) -> float:
     """N: the peak load of a beam in three-point bending (M = P S / 4 at mid-span), notched to ``notch_depth``
     (0 for none)."""
     if not 0.0 <= notch_depth < depth:

@@ -48,8 +48,10 @@ def read_experiment(path: str | Path, kind: str) -> tuple[np.ndarray, np.ndarray
     xcol = next((c for c in xs if c in df), None)
     ycol = next((c for c in ys if c in df), None)
     if xcol is None or ycol is None:
-        raise CdemError(f"{path}: needs a column {' or '.join(xs)} and a column {' or '.join(ys)} "
-                        f"for a {kind} run, found {', '.join(df.columns)}")
+        raise CdemError(
+            f"{path}: needs a column {' or '.join(xs)} and a column {' or '.join(ys)} "
+            f"for a {kind} run, found {', '.join(df.columns)}"
+        )
     x = pd.to_numeric(df[xcol], errors="coerce").to_numpy() * xs[xcol]
     y = pd.to_numeric(df[ycol], errors="coerce").to_numpy() * ys[ycol]
     bad = ~np.isfinite(x) | ~np.isfinite(y)
@@ -64,8 +66,9 @@ def read_experiment(path: str | Path, kind: str) -> tuple[np.ndarray, np.ndarray
     if not np.ptp(x) > 0:
         raise CdemError(f"{path}: {xcol} does not vary (all rows at {x[0]:g})")
     if not y.max() > 0:
-        raise CdemError(f"{path}: {ycol} never exceeds 0; the curve needs a positive peak (compression and loads "
-                        "are positive)")
+        raise CdemError(
+            f"{path}: {ycol} never exceeds 0; the curve needs a positive peak (compression and loads are positive)"
+        )
     order = np.argsort(x, kind="stable")
     return x[order], y[order]
 
@@ -81,8 +84,10 @@ def compare_with_experiment(folder: str | Path, csv_path: str | Path, curve, out
     the peaks and the share of the experiment's range the run covers."""
     run = RunFolder(folder)
     if curve is None:
-        raise CdemError(f"compare: {run.case.loading.test} runs have no laboratory curve format; use a uniaxial "
-                        "compression or bending run")
+        raise CdemError(
+            f"compare: {run.case.loading.test} runs have no laboratory curve format; use a uniaxial "
+            "compression or bending run"
+        )
     kind = curve.kind
     ex, ey = read_experiment(csv_path, kind)
     h = run.history
@@ -97,13 +102,20 @@ def compare_with_experiment(folder: str | Path, csv_path: str | Path, curve, out
     run_x_peak, ex_x_peak = float(rx[int(np.argmax(ry))]), float(ex[int(np.argmax(ey))])
     name = safe_name(Path(csv_path).stem, "the laboratory curve's file name (without .csv)")
     out_dir = output_dir(Path(out)) if out is not None else run.path
-    out = {"experiment": str(csv_path), "kind": kind, "run_peak": float(ry.max()), "experiment_peak": float(ey.max()),
-           "peak_ratio": float(ry.max() / ey.max()) if ey.max() > 0 else None,
-           "run_x_at_peak": run_x_peak, "experiment_x_at_peak": ex_x_peak,
-           "x_at_peak_ratio": run_x_peak / ex_x_peak if ex_x_peak > 0 else None,
-           "experiment_range": [float(ex.min()), float(ex.max())], "run_covers_fraction_of_range": covered,
-           "rms_gap_relative_to_experiment_peak": rms,
-           "units": "Pa and strain" if kind == "uniaxial" else "N and m"}
+    out = {
+        "experiment": str(csv_path),
+        "kind": kind,
+        "run_peak": float(ry.max()),
+        "experiment_peak": float(ey.max()),
+        "peak_ratio": float(ry.max() / ey.max()) if ey.max() > 0 else None,
+        "run_x_at_peak": run_x_peak,
+        "experiment_x_at_peak": ex_x_peak,
+        "x_at_peak_ratio": run_x_peak / ex_x_peak if ex_x_peak > 0 else None,
+        "experiment_range": [float(ex.min()), float(ex.max())],
+        "run_covers_fraction_of_range": covered,
+        "rms_gap_relative_to_experiment_peak": rms,
+        "units": "Pa and strain" if kind == "uniaxial" else "N and m",
+    }
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.0, 4.6))
     ax.plot(rx * xs, ry * ys, color="C0", label=f"this run ({run.case.meta.name})")
@@ -115,8 +127,11 @@ def compare_with_experiment(folder: str | Path, csv_path: str | Path, curve, out
     ax.legend(fontsize=8)
     ax.set_xlim(left=0.0)
     ax.set_ylim(bottom=0.0)
-    ax.set_title(f"{run.case.meta.name} against {name}: peak ratio {out['peak_ratio']:.3g}, rms gap "
-                 f"{rms:.1%} of the experiment's peak over its whole range", fontsize=9)
+    ax.set_title(
+        f"{run.case.meta.name} against {name}: peak ratio {out['peak_ratio']:.3g}, rms gap "
+        f"{rms:.1%} of the experiment's peak over its whole range",
+        fontsize=9,
+    )
     finish(plt, fig, out_dir / f"compare_{name}.png")
     write_json(out_dir / f"compare_{name}.json", out)
     return out

@@ -4,7 +4,6 @@ crack density slices, measurement spheres, coordination and fragments. Every fun
 from __future__ import annotations
 
 import textwrap
-
 from pathlib import Path
 
 import numpy as np
@@ -14,8 +13,14 @@ from .cracks import rosette, trace_angle
 from .figures import MICRO, axis, finish, pyplot, save_figure
 
 
-def plot_rosettes(cracks_by_state: dict[str, pd.DataFrame], plane: str, bin_deg: float, path: Path,
-                  weighted: bool = False, run_name: str = "") -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def plot_rosettes(
+    cracks_by_state: dict[str, pd.DataFrame],
+    plane: str,
+    bin_deg: float,
+    path: Path,
+    weighted: bool = False,
+    run_name: str = "",
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """One polar rosette per load state (axial histogram of trace angles in ``plane``), one radial scale."""
     from matplotlib.ticker import MaxNLocator  # noqa: PLC0415  (matplotlib, only where a figure is drawn)
 
@@ -41,8 +46,11 @@ def plot_rosettes(cracks_by_state: dict[str, pd.DataFrame], plane: str, bin_deg:
         ax.set_theta_zero_location("E")
         ax.set_theta_direction(1)
         ax.set_title(f"{state}: {len(c)} cracks", fontsize=9)
-    fig.suptitle(f"{run_name}: rosette of crack traces in the {plane[0]}-{plane[1]} plane (0° = +{plane[0]}, "
-                 f"90° = +{plane[1]}); radius: {unit}", fontsize=9)
+    fig.suptitle(
+        f"{run_name}: rosette of crack traces in the {plane[0]}-{plane[1]} plane (0° = +{plane[0]}, "
+        f"90° = +{plane[1]}); radius: {unit}",
+        fontsize=9,
+    )
     finish(plt, fig, path)
     return out
 
@@ -85,8 +93,12 @@ def plot_stereonet(cracks: pd.DataFrame, path: Path, title: str) -> None:
         ax.pole(strike, dip, "k.", ms=1.5, alpha=0.4)
     ax.grid(True, lw=0.3)
     ax.set_azimuth_ticks([])
-    for text, (x, y, ha, va) in {"N (+y)": (0.5, 1.02, "center", "bottom"), "E (+x)": (1.02, 0.5, "left", "center"),
-                                 "S": (0.5, -0.02, "center", "top"), "W": (-0.02, 0.5, "right", "center")}.items():
+    for text, (x, y, ha, va) in {
+        "N (+y)": (0.5, 1.02, "center", "bottom"),
+        "E (+x)": (1.02, 0.5, "left", "center"),
+        "S": (0.5, -0.02, "center", "top"),
+        "W": (-0.02, 0.5, "right", "center"),
+    }.items():
         ax.text(x, y, text, transform=ax.transAxes, ha=ha, va=va, fontsize=8)
     fig.suptitle(title, fontsize=9)
     save_figure(fig, path)
@@ -124,8 +136,9 @@ def plot_apertures(by_state: dict[str, pd.DataFrame], cracks: pd.DataFrame, path
     finish(plt, fig, path)
 
 
-def plot_cracks_vs_load(history: pd.DataFrame, cracks: pd.DataFrame, travel: str, load: str, path: Path,
-                        run_name: str = "") -> None:
+def plot_cracks_vs_load(
+    history: pd.DataFrame, cracks: pd.DataFrame, travel: str, load: str, path: Path, run_name: str = ""
+) -> None:
     """Load and the cumulative crack count (by failure mode where known) against the travel measure."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.2, 4.6))
@@ -153,7 +166,9 @@ def plot_cracks_vs_load(history: pd.DataFrame, cracks: pd.DataFrame, travel: str
     finish(plt, fig, path)
 
 
-def crack_density(cracks: pd.DataFrame, lo: np.ndarray, hi: np.ndarray, cell: float) -> tuple[np.ndarray, list[np.ndarray]]:
+def crack_density(
+    cracks: pd.DataFrame, lo: np.ndarray, hi: np.ndarray, cell: float
+) -> tuple[np.ndarray, list[np.ndarray]]:
     """Cracks per m^3 on a grid fitted to the box lo..hi: along each axis the whole number of cells closest to
     ``cell`` (m) spans the box exactly (so cells are near-cubic and none runs past the specimen)."""
     edges = [np.linspace(lo[k], hi[k], max(1, int(round((hi[k] - lo[k]) / cell))) + 1) for k in range(3)]
@@ -173,8 +188,9 @@ def solid_fraction_cells(centres: np.ndarray, volumes: np.ndarray, edges: list[n
     return solid / cell_volumes(edges)
 
 
-def half_breaks_volume_share(breaks: np.ndarray, centres: np.ndarray, volumes: np.ndarray, lo: np.ndarray,
-                             hi: np.ndarray, cell: float) -> float:
+def half_breaks_volume_share(
+    breaks: np.ndarray, centres: np.ndarray, volumes: np.ndarray, lo: np.ndarray, hi: np.ndarray, cell: float
+) -> float:
     """Smallest share of the solid volume that holds half of the breaks: cubic cells of side ``cell``
     (m) over lo..hi, ranked by breaks per solid volume (particle volumes by centre); nan without breaks.
     Breaks spread evenly give about 0.5; a localized crack band much less."""
@@ -189,16 +205,23 @@ def half_breaks_volume_share(breaks: np.ndarray, centres: np.ndarray, volumes: n
     return float(solid[order][: k + 1].sum() / solid.sum())
 
 
-def plot_density_slices(density: np.ndarray, edges: list[np.ndarray], path: Path, solid: np.ndarray | None = None,
-                        run_name: str = "", state: str = "end") -> None:
+def plot_density_slices(
+    density: np.ndarray,
+    edges: list[np.ndarray],
+    path: Path,
+    solid: np.ndarray | None = None,
+    run_name: str = "",
+    state: str = "end",
+) -> None:
     """Crack density averaged through y (x-z map) and through x (y-z map), on one colour scale (viridis);
     cells whose solid fraction is below a quarter of the specimen's (outside a cylinder's round section)
     are left blank."""
     plt = pyplot()
     span = [float(e[-1] - e[0]) for e in edges]
     width = 3.6 * (span[0] + span[1]) / span[2] + 3.0  # two maps 3.6 in high at the specimen's aspect, a colour bar
-    fig, axes = plt.subplots(1, 2, figsize=(min(max(width, 7.0), 15.0), 4.8),
-                             gridspec_kw={"width_ratios": [span[0], span[1]], "wspace": 0.4})
+    fig, axes = plt.subplots(
+        1, 2, figsize=(min(max(width, 7.0), 15.0), 4.8), gridspec_kw={"width_ratios": [span[0], span[1]], "wspace": 0.4}
+    )
     keep = np.ones(density.shape, bool) if solid is None else solid >= 0.25 * float(np.median(solid[solid > 0]))
     maps = []
     for axis_k in (1, 0):
@@ -208,15 +231,23 @@ def plot_density_slices(density: np.ndarray, edges: list[np.ndarray], path: Path
     vmax = max(float(np.nanmax(m)) if np.isfinite(m).any() else 0.0 for m in maps) or 1.0
     sizes = [float(np.diff(e).mean()) * 1e3 for e in edges]
     for ax, m, (a, b), across in ((axes[0], maps[0], (0, 2), "y"), (axes[1], maps[1], (1, 2), "x")):
-        im = ax.pcolormesh(edges[a] * 1e3, edges[b] * 1e3, np.ma.masked_invalid(m).T * 1e-6, cmap="viridis", vmin=0.0,
-                           vmax=vmax * 1e-6, shading="flat")
+        im = ax.pcolormesh(
+            edges[a] * 1e3,
+            edges[b] * 1e3,
+            np.ma.masked_invalid(m).T * 1e-6,
+            cmap="viridis",
+            vmin=0.0,
+            vmax=vmax * 1e-6,
+            shading="flat",
+        )
         ax.set_aspect("equal")
         ax.set_xlabel(f"{'xyz'[a]} (mm)")
         ax.set_ylabel("z (mm)")
         ax.set_title(f"mean through {across} (solid cells)", fontsize=9)
     fig.colorbar(im, ax=axes, shrink=0.85, label="crack density (cracks per cm³)")
-    fig.suptitle(f"{run_name}: crack density at {state}; cells {sizes[0]:.0f} x {sizes[1]:.0f} x {sizes[2]:.0f} mm",
-                 fontsize=10)
+    fig.suptitle(
+        f"{run_name}: crack density at {state}; cells {sizes[0]:.0f} x {sizes[1]:.0f} x {sizes[2]:.0f} mm", fontsize=10
+    )
     save_figure(fig, path)
     plt.close(fig)
 
@@ -229,17 +260,22 @@ def sphere_against_platens(series: pd.DataFrame, specimen_porosity: float | None
         return None
     at = series.iloc[int(np.argmax(series["stress_Pa"].to_numpy()))]
     ratio = -at["stress_zz_Pa"] / at["stress_Pa"]
-    text = (f"at the platens' peak the sphere's zz stress is {ratio:.2f} x the platen stress, the mean over the "
-            f"whole section: the sphere samples the core")
+    text = (
+        f"at the platens' peak the sphere's zz stress is {ratio:.2f} x the platen stress, the mean over the "
+        f"whole section: the sphere samples the core"
+    )
     if specimen_porosity is not None and "porosity" in at:
         denser = "denser and stiffer" if at["porosity"] < specimen_porosity else "no denser"
-        text += (f", {denser} than the rim along the mould (porosity {at['porosity']:.3f} in the sphere, "
-                 f"{specimen_porosity:.3f} over the specimen), which carries less of the load")
+        text += (
+            f", {denser} than the rim along the mould (porosity {at['porosity']:.3f} in the sphere, "
+            f"{specimen_porosity:.3f} over the specimen), which carries less of the load"
+        )
     return text
 
 
-def plot_sphere_series(series: pd.DataFrame, travel: str, path: Path, title: str,
-                       specimen_porosity: float | None = None) -> None:
+def plot_sphere_series(
+    series: pd.DataFrame, travel: str, path: Path, title: str, specimen_porosity: float | None = None
+) -> None:
     """Stress and strain components of a measurement sphere over the test (Figure 58), compression positive;
     on a cylinder also the platen stress, with a line on why the two differ (``sphere_against_platens``)."""
     plt = pyplot()
@@ -250,8 +286,9 @@ def plot_sphere_series(series: pd.DataFrame, travel: str, path: Path, title: str
         axes[1].plot(series[travel] * xs, -series[f"strain_{comp}"] * 1e3, label=comp)
     why = sphere_against_platens(series, specimen_porosity)
     if why is not None:
-        axes[0].plot(series[travel] * xs, series["stress_Pa"] / 1e6, color="k", ls="--", lw=1.2,
-                     label="platens (section mean)")
+        axes[0].plot(
+            series[travel] * xs, series["stress_Pa"] / 1e6, color="k", ls="--", lw=1.2, label="platens (section mean)"
+        )
         fig.text(0.5, 0.01, textwrap.fill(why[0].upper() + why[1:] + ".", 150), ha="center", va="bottom", fontsize=8)
     axes[0].set_ylabel("stress (MPa, compression positive)")
     axes[1].set_ylabel("strain (per mille, compression positive)")
@@ -271,15 +308,21 @@ def plot_structure_series(series: pd.DataFrame, travel: str, path: Path, run_nam
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
     xlabel, xs = axis(travel)
     x = series[travel] * xs
-    for col, label in (("Z_bonds", "Z, bonds"), ("Z_contacts", "Z, contacts"), ("Z_all", "Z, bonds and contacts"),
-                       ("Zm_all", "Z_m, bonds and contacts (rattlers left out)")):
+    for col, label in (
+        ("Z_bonds", "Z, bonds"),
+        ("Z_contacts", "Z, contacts"),
+        ("Z_all", "Z, bonds and contacts"),
+        ("Zm_all", "Z_m, bonds and contacts (rattlers left out)"),
+    ):
         if col in series:
             axes[0].plot(x, series[col], marker="o", ms=3, label=label)
     axes[0].set_ylabel("coordination number (per particle)")
     axes[0].set_ylim(bottom=0)
     axes[0].legend(fontsize=8)
     axes[0].set_title("coordination", fontsize=9)
-    axes[1].plot(x, series["n_fragments_multi_particle"], marker="o", ms=3, color="C3", label="fragments of > 1 particle")
+    axes[1].plot(
+        x, series["n_fragments_multi_particle"], marker="o", ms=3, color="C3", label="fragments of > 1 particle"
+    )
     axes[1].set_ylabel("fragments of more than one particle (count)", color="C3")
     axes[1].tick_params(axis="y", colors="C3")
     ax2 = axes[1].twinx()

@@ -22,8 +22,18 @@ from cdem.io import atomic_path
 from .fragments import id_lookup, pair_rows
 
 # history columns that describe the load state, per test (all that exist are interpolated)
-LOAD_STATE_COLUMNS = ["time_s", "platen_strain", "gauge_strain", "stress_Pa", "jack_disp_m", "deflection_m",
-                      "load_force_N", "grip_disp_m", "strain", "stress_Pa"]
+LOAD_STATE_COLUMNS = [
+    "time_s",
+    "platen_strain",
+    "gauge_strain",
+    "stress_Pa",
+    "jack_disp_m",
+    "deflection_m",
+    "load_force_N",
+    "grip_disp_m",
+    "strain",
+    "stress_Pa",
+]
 
 
 def dip_and_direction(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -77,43 +87,87 @@ def _pair_geometry(pairs: np.ndarray, initial: pd.DataFrame, radius_multiplier: 
     return rows, normal, dip, direction, radius, point
 
 
-def microcrack_catalogue(damage: pd.DataFrame, initial: pd.DataFrame, step: int,
-                         radius_multiplier: float = 1.0) -> pd.DataFrame:
+def microcrack_catalogue(
+    damage: pd.DataFrame, initial: pd.DataFrame, step: int, radius_multiplier: float = 1.0
+) -> pd.DataFrame:
     """The softening bonds of one damage frame (id1, id2, damage) as micro-cracks: the bonds with 0 < D < 1,
     at their point at bonding, with the frame's ``step``, state 'damaged' and their damage."""
     d = damage[(damage["damage"] > 0.0) & (damage["damage"] < 1.0)]
     pairs = d[["id1", "id2"]].to_numpy(dtype=np.int64)
     _, normal, dip, direction, radius, point = _pair_geometry(pairs, initial, radius_multiplier, "damaged bond")
-    return pd.DataFrame({
-        "id1": pairs[:, 0], "id2": pairs[:, 1], "step": np.full(len(d), int(step)),
-        "x": point[:, 0], "y": point[:, 1], "z": point[:, 2], "nx": normal[:, 0], "ny": normal[:, 1], "nz": normal[:, 2],
-        "dip_deg": dip, "dip_direction_deg": direction, "radius_m": radius, "diameter_m": 2.0 * radius,
-        "state": pd.Categorical(["damaged"] * len(d), categories=["broken", "damaged"]),
-        "damage": d["damage"].to_numpy(dtype=float),
-    })
+    return pd.DataFrame(
+        {
+            "id1": pairs[:, 0],
+            "id2": pairs[:, 1],
+            "step": np.full(len(d), int(step)),
+            "x": point[:, 0],
+            "y": point[:, 1],
+            "z": point[:, 2],
+            "nx": normal[:, 0],
+            "ny": normal[:, 1],
+            "nz": normal[:, 2],
+            "dip_deg": dip,
+            "dip_direction_deg": direction,
+            "radius_m": radius,
+            "diameter_m": 2.0 * radius,
+            "state": pd.Categorical(["damaged"] * len(d), categories=["broken", "damaged"]),
+            "damage": d["damage"].to_numpy(dtype=float),
+        }
+    )
 
 
-def crack_catalogue(broken: pd.DataFrame, initial: pd.DataFrame, history: pd.DataFrame,
-                    radius_multiplier: float = 1.0, n_concrete_types: int | None = None) -> pd.DataFrame:
+def crack_catalogue(
+    broken: pd.DataFrame,
+    initial: pd.DataFrame,
+    history: pd.DataFrame,
+    radius_multiplier: float = 1.0,
+    n_concrete_types: int | None = None,
+) -> pd.DataFrame:
     """Catalogue from the broken-bond table, the initial atom frame (id, type, radius, x, y, z) and the history.
 
     ``n_concrete_types``: atom types above it are steel (the crack is then a steel-concrete interface crack).
     """
-    cols = ["id1", "id2", "step", "x", "y", "z", "nx", "ny", "nz", "dip_deg", "dip_direction_deg",
-            "radius_m", "diameter_m", "kind"]
+    cols = [
+        "id1",
+        "id2",
+        "step",
+        "x",
+        "y",
+        "z",
+        "nx",
+        "ny",
+        "nz",
+        "dip_deg",
+        "dip_direction_deg",
+        "radius_m",
+        "diameter_m",
+        "kind",
+    ]
     if broken is None or len(broken) == 0:
         return pd.DataFrame(columns=cols + [c for c in dict.fromkeys(LOAD_STATE_COLUMNS) if c in history])
     # rows of both atoms by id (array lookups: no copy of the frame per crack)
-    rows, normal, dip, direction, radius, _ = _pair_geometry(broken[["id1", "id2"]].to_numpy(), initial,
-                                                              radius_multiplier, "broken bond")
+    rows, normal, dip, direction, radius, _ = _pair_geometry(
+        broken[["id1", "id2"]].to_numpy(), initial, radius_multiplier, "broken bond"
+    )
     typ = initial["type"].to_numpy()
     ia, ib = rows[:, 0], rows[:, 1]
-    out = pd.DataFrame({
-        "id1": broken["id1"].to_numpy(), "id2": broken["id2"].to_numpy(), "step": broken["step"].to_numpy(),
-        "x": broken["x"].to_numpy(), "y": broken["y"].to_numpy(), "z": broken["z"].to_numpy(),
-        "nx": normal[:, 0], "ny": normal[:, 1], "nz": normal[:, 2],
-        "dip_deg": dip, "dip_direction_deg": direction, "radius_m": radius, "diameter_m": 2.0 * radius,
-    })
+    out = pd.DataFrame(
+        {
+            "id1": broken["id1"].to_numpy(),
+            "id2": broken["id2"].to_numpy(),
+            "step": broken["step"].to_numpy(),
+            "x": broken["x"].to_numpy(),
+            "y": broken["y"].to_numpy(),
+            "z": broken["z"].to_numpy(),
+            "nx": normal[:, 0],
+            "ny": normal[:, 1],
+            "nz": normal[:, 2],
+            "dip_deg": dip,
+            "dip_direction_deg": direction,
+            "radius_m": radius,
+            "diameter_m": 2.0 * radius,
+        }
+    )
     if n_concrete_types is not None:
         steel = (typ[ia] > n_concrete_types) | (typ[ib] > n_concrete_types)
         out["kind"] = pd.Categorical(np.where(steel, "interface", "concrete"), categories=["concrete", "interface"])
@@ -151,7 +205,9 @@ def write_catalogue(table: pd.DataFrame, folder: str | Path) -> list[Path]:
 MIN_BIN_DEG = 0.5  # the finest rosette bin (720 bins over 360 deg): finer bins hold single cracks, not a pattern
 
 
-def rosette(angles_deg: np.ndarray, bin_deg: float = 10.0, weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def rosette(
+    angles_deg: np.ndarray, bin_deg: float = 10.0, weights: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Histogram of axial trace angles over [0, 360): every trace counts at theta and theta + 180.
 
     Bins are centred on multiples of ``bin_deg`` (0 deg: a horizontal trace in the x-z plane).

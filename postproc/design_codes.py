@@ -40,9 +40,25 @@ def ec2_curve(strain: np.ndarray, fcm: float, ecm: float) -> np.ndarray:
 EC2_FCM_RANGE = (20e6, 98e6)  # Pa: Table 3.1's classes C12/15-C90/105 (fcm = fck + 8 MPa)
 
 # fib Model Code 2010 Table 5.1-8, normal weight concrete: fck (MPa), Ec1 = fcm / eps_c1 (GPa), eps_c,lim (per mille)
-MC2010_TABLE = ((12, 11.1, 3.5), (16, 12.2, 3.5), (20, 13.3, 3.5), (25, 14.9, 3.5), (30, 16.5, 3.5), (35, 18.2, 3.5),
-                (40, 20.0, 3.5), (45, 21.6, 3.5), (50, 23.2, 3.4), (55, 24.7, 3.4), (60, 26.2, 3.3), (70, 28.9, 3.2),
-                (80, 31.4, 3.1), (90, 33.8, 3.0), (100, 36.0, 3.0), (110, 39.3, 3.0), (120, 43.2, 3.0))
+MC2010_TABLE = (
+    (12, 11.1, 3.5),
+    (16, 12.2, 3.5),
+    (20, 13.3, 3.5),
+    (25, 14.9, 3.5),
+    (30, 16.5, 3.5),
+    (35, 18.2, 3.5),
+    (40, 20.0, 3.5),
+    (45, 21.6, 3.5),
+    (50, 23.2, 3.4),
+    (55, 24.7, 3.4),
+    (60, 26.2, 3.3),
+    (70, 28.9, 3.2),
+    (80, 31.4, 3.1),
+    (90, 33.8, 3.0),
+    (100, 36.0, 3.0),
+    (110, 39.3, 3.0),
+    (120, 43.2, 3.0),
+)
 MC2010_FCM_RANGE = (20e6, 128e6)  # Pa: C12-C120
 
 
@@ -128,7 +144,9 @@ def size_effect_fit(depths: np.ndarray, sigma_n: np.ndarray) -> dict[str, float]
     y = 1.0 / s**2
     slope, intercept = np.polyfit(d, y, 1)
     if intercept <= 0.0:  # strengths falling faster than the law allows: LEFM-like, B ft from the slope alone
-        raise ValueError("nominal strengths fall faster than the size effect law allows (its intercept is not positive)")
+        raise ValueError(
+            "nominal strengths fall faster than the size effect law allows (its intercept is not positive)"
+        )
     bft = 1.0 / math.sqrt(intercept)
     d0 = intercept / slope if slope > 0.0 else math.inf
     fitted = bft / np.sqrt(1.0 + d / d0) if math.isfinite(d0) else np.full_like(d, bft)

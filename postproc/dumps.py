@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import re
 import warnings
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 import pandas as pd
@@ -49,8 +49,11 @@ def _rows(src: Lines, n: int, cols: list[str]) -> np.ndarray:
         item = next((k for k, line in enumerate(block) if line.startswith("ITEM:")), None)
         if item is not None or ended:
             got = done + (item if item is not None else len(block))
-            raise src.error(f"the frame ends after {got:,} of the {n:,} rows its NUMBER OF item gives "
-                            "(a cut or corrupt dump file?)", first + (item if item is not None else len(block)) - 1)
+            raise src.error(
+                f"the frame ends after {got:,} of the {n:,} rows its NUMBER OF item gives "
+                "(a cut or corrupt dump file?)",
+                first + (item if item is not None else len(block)) - 1,
+            )
         widths = [len(line.split()) for line in block]
         bad = next((k for k, w in enumerate(widths) if w != len(cols)), None)
         if bad is not None:
@@ -66,7 +69,7 @@ def _rows(src: Lines, n: int, cols: list[str]) -> np.ndarray:
         if nonfinite.any():
             i, j = np.argwhere(nonfinite)[0]
             raise src.error(f"{cols[j]} is {arr[i, j]} (every value of a frame must be finite)", first + int(i))
-        out[done: done + len(block)] = arr
+        out[done : done + len(block)] = arr
         done += len(block)
     return out
 
@@ -135,8 +138,10 @@ def _frames(src: Lines, path: Path, label: str, size: int) -> Iterator[Frame]:
     step, n, box = None, None, np.zeros((3, 2))
     while (line := src.next_content()) is not None:
         if not line.startswith("ITEM:"):
-            raise src.error(f"{line.strip()[:40]!r} where an ITEM: line was expected (more rows than the frame's "
-                            "NUMBER OF item gives?)")
+            raise src.error(
+                f"{line.strip()[:40]!r} where an ITEM: line was expected (more rows than the frame's "
+                "NUMBER OF item gives?)"
+            )
         item = line[5:].strip()
         if item.startswith("TIMESTEP"):
             if step is not None:
@@ -155,8 +160,10 @@ def _frames(src: Lines, path: Path, label: str, size: int) -> Iterator[Frame]:
             if len(set(cols)) != len(cols) or not cols:
                 raise src.error("the frame's columns are empty or repeat a name")
             if n * len(cols) > FRAME_VALUES_LIMIT or n * len(cols) * 2 > size:
-                raise src.error(f"{n:,} rows of {len(cols)} columns: more than the file holds or the "
-                                f"{FRAME_VALUES_LIMIT:,} values a frame may hold")
+                raise src.error(
+                    f"{n:,} rows of {len(cols)} columns: more than the file holds or the "
+                    f"{FRAME_VALUES_LIMIT:,} values a frame may hold"
+                )
             first = src.number + 1
             df = _table(_rows(src, n, cols), cols, src, first, item.startswith("ATOMS"))
             after = src.next_content()  # more rows than the header says?

@@ -28,14 +28,31 @@ import pandas as pd
 from .figures import axis, finish, pyplot
 
 STORED = ["bond_strain_J", "steel_elastic_J", "contact_normal_J", "contact_tangential_J", "kinetic_J"]
-DISSIPATED = ["local_damping_J", "contact_dashpot_J", "friction_J", "bond_dashpot_J", "bond_softening_J", "bond_breakage_J",
-              "steel_plastic_J", "steel_dashpot_J"]
-LABELS = {"bond_strain_J": "bond strain", "steel_elastic_J": "steel, elastic", "steel_plastic_J": "steel, plastic work",
-          "steel_dashpot_J": "steel dashpots", "contact_normal_J": "contact springs, normal",
-          "contact_tangential_J": "contact springs, tangential", "kinetic_J": "kinetic",
-          "local_damping_J": "local damping", "contact_dashpot_J": "contact dashpots", "friction_J": "friction slip",
-          "bond_dashpot_J": "bond dashpots", "bond_softening_J": "bond softening",
-          "bond_breakage_J": "released by bond breakage"}
+DISSIPATED = [
+    "local_damping_J",
+    "contact_dashpot_J",
+    "friction_J",
+    "bond_dashpot_J",
+    "bond_softening_J",
+    "bond_breakage_J",
+    "steel_plastic_J",
+    "steel_dashpot_J",
+]
+LABELS = {
+    "bond_strain_J": "bond strain",
+    "steel_elastic_J": "steel, elastic",
+    "steel_plastic_J": "steel, plastic work",
+    "steel_dashpot_J": "steel dashpots",
+    "contact_normal_J": "contact springs, normal",
+    "contact_tangential_J": "contact springs, tangential",
+    "kinetic_J": "kinetic",
+    "local_damping_J": "local damping",
+    "contact_dashpot_J": "contact dashpots",
+    "friction_J": "friction slip",
+    "bond_dashpot_J": "bond dashpots",
+    "bond_softening_J": "bond softening",
+    "bond_breakage_J": "released by bond breakage",
+}
 
 
 def has_budget(history: pd.DataFrame) -> bool:
@@ -74,7 +91,7 @@ def released_energy(steps: np.ndarray, break_step: np.ndarray, energy: np.ndarra
 def energy_budget(history: pd.DataFrame, cracks: pd.DataFrame, timestep: float) -> pd.DataFrame:
     """One row per history row from the budget start: input, stored (change since the start) and
     dissipated energies (J), and the closure error."""
-    h = history.iloc[budget_start(history):].reset_index(drop=True)
+    h = history.iloc[budget_start(history) :].reset_index(drop=True)
     out = pd.DataFrame({"step": h["step"]})
     for c in ("platen_strain", "gauge_strain", "jack_disp_m", "deflection_m"):
         if c in h:
@@ -90,8 +107,11 @@ def energy_budget(history: pd.DataFrame, cracks: pd.DataFrame, timestep: float) 
     out["contact_dashpot_J"] = _trapezoid(h["power_contact_dashpot_W"], h["time_s"])
     out["friction_J"] = _trapezoid(h["power_friction_W"], h["time_s"])
     if "bond_released_total_J" in h:  # the bond style's own totals (bond models parallel_bond, hentz)
-        for col, total in (("bond_dashpot_J", "bond_dashpot_total_J"), ("bond_softening_J", "bond_softening_total_J"),
-                           ("bond_breakage_J", "bond_released_total_J")):
+        for col, total in (
+            ("bond_dashpot_J", "bond_dashpot_total_J"),
+            ("bond_softening_J", "bond_softening_total_J"),
+            ("bond_breakage_J", "bond_released_total_J"),
+        ):
             out[col] = h[total] - h[total].iloc[0]
     else:  # bpm: rebuilt bond states
         out["bond_dashpot_J"] = _trapezoid(h["power_bond_dashpot_W"], h["time_s"])
@@ -119,15 +139,34 @@ def budget_summary(budget: pd.DataFrame, peak_step: int) -> dict[str, Any]:
     """summary.json entries: closure error at the end and at the peak, and the partition at both (J)."""
     end = budget.iloc[-1]
     at_peak = budget.iloc[int(np.argmin(np.abs(budget["step"].to_numpy() - peak_step)))]
-    part = {c: {"peak": float(at_peak[c]), "end": float(end[c])} for c in ["work_in_J", "work_boundary_J", *STORED, *DISSIPATED]}
-    return {"energy_closure_error": float(end["closure_error"]), "energy_closure_error_at_peak": float(at_peak["closure_error"]),
-            "energy_budget_J": part}
+    part = {
+        c: {"peak": float(at_peak[c]), "end": float(end[c])}
+        for c in ["work_in_J", "work_boundary_J", *STORED, *DISSIPATED]
+    }
+    return {
+        "energy_closure_error": float(end["closure_error"]),
+        "energy_closure_error_at_peak": float(at_peak["closure_error"]),
+        "energy_budget_J": part,
+    }
 
 
 # one tab20 colour per term, the same in every run (stored: blues, greens, purple; dissipated: the rest)
-COLOUR_INDEX = {"bond_strain_J": 0, "steel_elastic_J": 1, "contact_normal_J": 4, "contact_tangential_J": 5, "kinetic_J": 8,
-                "local_damping_J": 10, "contact_dashpot_J": 12, "friction_J": 14, "bond_dashpot_J": 16,
-                "bond_softening_J": 17, "bond_breakage_J": 6, "steel_plastic_J": 2, "steel_dashpot_J": 3}
+COLOUR_INDEX = {
+    "bond_strain_J": 0,
+    "steel_elastic_J": 1,
+    "contact_normal_J": 4,
+    "contact_tangential_J": 5,
+    "kinetic_J": 8,
+    "local_damping_J": 10,
+    "contact_dashpot_J": 12,
+    "friction_J": 14,
+    "bond_dashpot_J": 16,
+    "bond_softening_J": 17,
+    "bond_breakage_J": 6,
+    "steel_plastic_J": 2,
+    "steel_dashpot_J": 3,
+}
+
 
 # x axis of the budget plot per travel column: label and the factor from the column's SI unit
 def plot_budget(budget: pd.DataFrame, travel: str, path, run_name: str = "") -> None:

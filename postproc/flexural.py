@@ -40,8 +40,16 @@ def _deflection_to_half(defl: np.ndarray, force: np.ndarray, ip: int) -> float |
 
 def bending_metrics(case: Case, rows: list[dict]) -> dict[str, Any]:
     force, jack, defl, broken, support, weight, ke, work = series(
-        rows, "load_force_N", "jack_disp_m", "deflection_m", "broken_bonds", "support_force_N", "weight_N", "kinetic_J",
-        "boundary_work_J")
+        rows,
+        "load_force_N",
+        "jack_disp_m",
+        "deflection_m",
+        "broken_bonds",
+        "support_force_N",
+        "weight_N",
+        "kinetic_J",
+        "boundary_work_J",
+    )
     ip = int(np.argmax(force))
     peak = float(force[ip])
     rising = np.arange(len(rows)) <= ip
@@ -76,8 +84,11 @@ def bending_metrics(case: Case, rows: list[dict]) -> dict[str, Any]:
         "force_balance_damping_share": float(np.median(damping[loaded])) if loaded.any() else float("nan"),
         "force_balance_inertia_share": float(np.median(inertia[loaded])) if loaded.any() else float("nan"),
         "weight_N": float(weight[0]),
-        "weight_balance_error_at_hold_end": (float(abs(support[held][-1] - weight[held][-1]) / weight[held][-1])
-                                             if held.any() and weight[0] > 0 else None),
+        "weight_balance_error_at_hold_end": (
+            float(abs(support[held][-1] - weight[held][-1]) / weight[held][-1])
+            if held.any() and weight[0] > 0
+            else None
+        ),
         "kinetic_to_work_median_prepeak": prepeak_kinetic_ratio(rows, "load_force_N"),
         "kinetic_to_work_max_prepeak": float(np.max(ratio[loaded])) if loaded.any() else float("nan"),
         "peak_index": ip,
@@ -141,8 +152,14 @@ def roller_contact_zone(case: Case, x: np.ndarray, z: np.ndarray) -> np.ndarray:
 def crack_metrics(case: Case, rows: list[dict], broken, ip: int, n_first: int = 10) -> dict[str, Any]:
     """Where the cracks start: the first ``n_first`` broken bonds outside the rollers' contact zones."""
     if broken is None or len(broken) == 0:
-        return {"n_broken_bearing_at_peak": 0, "n_broken_bearing_end": 0, "first_cracks_x_m": None,
-                "first_cracks_abs_x_m": None, "first_cracks_z_m": None, "first_cracks_step": None}
+        return {
+            "n_broken_bearing_at_peak": 0,
+            "n_broken_bearing_end": 0,
+            "first_cracks_x_m": None,
+            "first_cracks_abs_x_m": None,
+            "first_cracks_z_m": None,
+            "first_cracks_step": None,
+        }
     bearing = roller_contact_zone(case, broken["x"].to_numpy(), broken["z"].to_numpy())
     at_peak = broken["step"].to_numpy() <= rows[ip]["step"]
     away = broken[~bearing].head(n_first)
@@ -172,8 +189,12 @@ def cracking_metrics(case: Case, rows: list[dict], broken, n_concrete: int) -> d
     step = int(broken["step"].iloc[k])
     steps = np.array([r["step"] for r in rows], dtype=float)
     force = np.array([r["load_force_N"] for r in rows])
-    return {"cracking_force_N": float(np.interp(step, steps, force)), "cracking_step": step,
-            "cracking_x_m": float(x[k]), "cracking_z_m": float(z[k])}
+    return {
+        "cracking_force_N": float(np.interp(step, steps, force)),
+        "cracking_step": step,
+        "cracking_x_m": float(x[k]),
+        "cracking_z_m": float(z[k]),
+    }
 
 
 def summarize_bending(case: Case, run: RunFacts) -> dict[str, Any]:
@@ -198,6 +219,7 @@ def summarize_bending(case: Case, run: RunFacts) -> dict[str, Any]:
     }
     ref = case.reference
     if ref.peak_force:
-        out["reference"] = against_reference(ref.source, m, {"peak_force_N": ref.peak_force,
-                                                             "displacement_at_peak_m": ref.displacement_at_peak})
+        out["reference"] = against_reference(
+            ref.source, m, {"peak_force_N": ref.peak_force, "displacement_at_peak_m": ref.displacement_at_peak}
+        )
     return out

@@ -1,4 +1,4 @@
-"""Fragments: connected components of the graph of intact bonds (SPEC.md, post-processing).
+"""Fragments: connected components of the graph of intact bonds (docs/method/cracks.md).
 
 The bonds of the specimen at the start of loading, less those broken up to a step, form the intact
 graph; every particle belongs to one component (a particle that lost all its bonds is a fragment of its own).
@@ -66,13 +66,16 @@ def bond_break_steps(bonds_ids: np.ndarray, broken: pd.DataFrame) -> tuple[np.nd
     return bonds_ids, at
 
 
-def fragment_stats(ids: np.ndarray, volumes: np.ndarray, bonds_ids: np.ndarray,
-                   lookup: np.ndarray | None = None) -> dict[str, float]:
+def fragment_stats(
+    ids: np.ndarray, volumes: np.ndarray, bonds_ids: np.ndarray, lookup: np.ndarray | None = None
+) -> dict[str, float]:
     """Number of fragments and the volume fraction of the largest (particles given by id, with volumes m^3)."""
     ids = np.asarray(ids, dtype=np.int64)
     pairs = rows_of_pairs(id_lookup(ids) if lookup is None else lookup, bonds_ids)
     labels = fragment_labels(len(ids), pairs)
     vol = np.bincount(labels, weights=np.asarray(volumes, dtype=float))
-    return {"n_fragments": int(labels.max() + 1) if len(labels) else 0,
-            "largest_fragment_volume_fraction": float(vol.max() / vol.sum()) if vol.sum() > 0 else float("nan"),
-            "n_fragments_multi_particle": int(np.sum(np.bincount(labels) > 1))}
+    return {
+        "n_fragments": int(labels.max() + 1) if len(labels) else 0,
+        "largest_fragment_volume_fraction": float(vol.max() / vol.sum()) if vol.sum() > 0 else float("nan"),
+        "n_fragments_multi_particle": int(np.sum(np.bincount(labels) > 1)),
+    }

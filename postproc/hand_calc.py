@@ -89,7 +89,11 @@ def uncracked_section(beam: Beam, Ec: float) -> tuple[float, float]:
     parts = [(b * h, h / 2.0)] + [((n - 1.0) * ly.area, ly.depth) for ly in beam.layers]
     area = sum(a for a, _ in parts)
     yc = sum(a * y for a, y in parts) / area
-    inertia = b * h**3 / 12.0 + b * h * (h / 2.0 - yc) ** 2 + sum((n - 1.0) * ly.area * (ly.depth - yc) ** 2 for ly in beam.layers)
+    inertia = (
+        b * h**3 / 12.0
+        + b * h * (h / 2.0 - yc) ** 2
+        + sum((n - 1.0) * ly.area * (ly.depth - yc) ** 2 for ly in beam.layers)
+    )
     return yc, inertia
 
 
@@ -109,7 +113,9 @@ def cracked_section(beam: Beam, Ec: float) -> tuple[float, float]:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if first_moment(mid) < 0.0 else (lo, mid)
     x = 0.5 * (lo + hi)
-    inertia = b * x**3 / 3.0 + sum(((n - 1.0) if ly.depth < x else n) * ly.area * (ly.depth - x) ** 2 for ly in beam.layers)
+    inertia = b * x**3 / 3.0 + sum(
+        ((n - 1.0) if ly.depth < x else n) * ly.area * (ly.depth - x) ** 2 for ly in beam.layers
+    )
     return x, inertia
 
 
@@ -141,8 +147,12 @@ def ultimate_section(beam: Beam, fc: float) -> dict[str, float | bool]:
     # tensions (negative sigma) times their depths less the compressions times theirs, i.e. -m_top
     bottom = max(beam.layers, key=lambda ly: ly.depth)
     eps_s = EPS_CU * (bottom.depth - x) / x
-    return {"neutral_axis_m": x, "moment_Nm": -m_top, "bottom_steel_strain": eps_s,
-            "bottom_steel_yields": bool(eps_s >= fy / Es)}
+    return {
+        "neutral_axis_m": x,
+        "moment_Nm": -m_top,
+        "bottom_steel_strain": eps_s,
+        "bottom_steel_yields": bool(eps_s >= fy / Es),
+    }
 
 
 def hand_calculation(beam: Beam, concrete: Concrete) -> dict:
@@ -155,10 +165,12 @@ def hand_calculation(beam: Beam, concrete: Concrete) -> dict:
     m_cr = ft * i_g / (beam.height - yc)
     out = {
         "concrete": {"E_Pa": Ec, "nu": nu, "fc_Pa": fc, "ft_Pa": ft, "source": concrete.source},
-        "method": ("Timoshenko beam (shear coefficient 5/6) on the uncracked transformed section; cracking at ft; "
-                   "flexural size effect EN 1992-1-1 eq. (3.23); reinforced: cracked elastic section (first yield), "
-                   "EN 1992-1-1 rectangular stress block with strain compatibility (ultimate), Branson's effective "
-                   "inertia (deflection at yield)"),
+        "method": (
+            "Timoshenko beam (shear coefficient 5/6) on the uncracked transformed section; cracking at ft; "
+            "flexural size effect EN 1992-1-1 eq. (3.23); reinforced: cracked elastic section (first yield), "
+            "EN 1992-1-1 rectangular stress block with strain compatibility (ultimate), Branson's effective "
+            "inertia (deflection at yield)"
+        ),
         "stiffness_N_per_m": 1.0 / beam.midspan_compliance(Ec * i_g, G * area),
         "stiffness_bending_only_N_per_m": 1.0 / beam.midspan_compliance(Ec * i_g, None),
         "cracking_moment_Nm": m_cr,
@@ -177,32 +189,36 @@ def hand_calculation(beam: Beam, concrete: Concrete) -> dict:
     ratio = min(1.0, (m_cr / m_y) ** 3) if m_y > 0 else 1.0
     i_e = ratio * i_g + (1.0 - ratio) * i_cr
     p_y = beam.load_of_moment(m_y)
-    out.update({
-        "cracked_neutral_axis_m": x,
-        "cracked_inertia_m4": i_cr,
-        "uncracked_inertia_m4": i_g,
-        "yield_moment_Nm": m_y,
-        "yield_force_N": p_y,
-        "concrete_stress_at_yield_Pa": m_y * x / i_cr,
-        "yield_deflection_m": p_y * beam.midspan_compliance(Ec * i_e, None),
-        "ultimate_moment_Nm": ult["moment_Nm"],
-        "ultimate_force_N": beam.load_of_moment(ult["moment_Nm"]),
-        "ultimate_neutral_axis_m": ult["neutral_axis_m"],
-        "ultimate_bottom_steel_strain": ult["bottom_steel_strain"],
-        "under_reinforced": ult["bottom_steel_yields"],
-    })
+    out.update(
+        {
+            "cracked_neutral_axis_m": x,
+            "cracked_inertia_m4": i_cr,
+            "uncracked_inertia_m4": i_g,
+            "yield_moment_Nm": m_y,
+            "yield_force_N": p_y,
+            "concrete_stress_at_yield_Pa": m_y * x / i_cr,
+            "yield_deflection_m": p_y * beam.midspan_compliance(Ec * i_e, None),
+            "ultimate_moment_Nm": ult["moment_Nm"],
+            "ultimate_force_N": beam.load_of_moment(ult["moment_Nm"]),
+            "ultimate_neutral_axis_m": ult["neutral_axis_m"],
+            "ultimate_bottom_steel_strain": ult["bottom_steel_strain"],
+            "under_reinforced": ult["bottom_steel_yields"],
+        }
+    )
     return out
 
 
 def dem_ratios(summary: dict, hand: dict) -> dict[str, float | None]:
     """DEM / hand calculation for each quantity both have (None where the DEM run has no value)."""
-    pairs = {"stiffness": ("initial_stiffness_N_per_m", "stiffness_N_per_m"),
-             "cracking_force": ("cracking_force_N", "cracking_force_N"),
-             "cracking_force_size_effect": ("cracking_force_N", "cracking_force_size_effect_N"),
-             "yield_force": ("steel_yield_force_N", "yield_force_N"),
-             "yield_deflection": ("steel_yield_deflection_m", "yield_deflection_m"),
-             "peak_force_over_ultimate": ("peak_force_N", "ultimate_force_N"),
-             "peak_force_over_cracking": ("peak_force_N", "cracking_force_N")}
+    pairs = {
+        "stiffness": ("initial_stiffness_N_per_m", "stiffness_N_per_m"),
+        "cracking_force": ("cracking_force_N", "cracking_force_N"),
+        "cracking_force_size_effect": ("cracking_force_N", "cracking_force_size_effect_N"),
+        "yield_force": ("steel_yield_force_N", "yield_force_N"),
+        "yield_deflection": ("steel_yield_deflection_m", "yield_deflection_m"),
+        "peak_force_over_ultimate": ("peak_force_N", "ultimate_force_N"),
+        "peak_force_over_cracking": ("peak_force_N", "cracking_force_N"),
+    }
     out = {}
     for name, (dem_key, hand_key) in pairs.items():
         if hand_key not in hand:
@@ -224,9 +240,15 @@ def beam_of_case(case) -> Beam:
         depth = round(h / 2.0 - bar.z, 9)
         rows[depth] = rows.get(depth, 0.0) + math.pi * bar.radius**2
     st = case.steel
-    return Beam(g["span_m"], g["shear_span_m"], g["width_m"], h,
-                tuple(Layer(a, d) for d, a in sorted(rows.items())),
-                st.young_modulus if st is not None and rows else 0.0, st.yield_strength if st is not None and rows else 0.0)
+    return Beam(
+        g["span_m"],
+        g["shear_span_m"],
+        g["width_m"],
+        h,
+        tuple(Layer(a, d) for d, a in sorted(rows.items())),
+        st.young_modulus if st is not None and rows else 0.0,
+        st.yield_strength if st is not None and rows else 0.0,
+    )
 
 
 def concrete_of_case(case, record: dict | None = None) -> Concrete:
@@ -234,11 +256,22 @@ def concrete_of_case(case, record: dict | None = None) -> Concrete:
     calibration cylinder) when there is one, else the case's [material] inputs."""
     if record is not None and all(k in record.get("achieved", {}) for k in ("E", "nu", "fc", "ft")):
         a = record["achieved"]
-        return Concrete(a["E"], a["nu"], a["fc"], a["ft"], f"measured by cdem calibrate on its calibration cylinder "
-                                                             f"({record['rve']['diameter_m'] * 1e3:.0f} x {record['rve']['height_m'] * 1e3:.0f} mm)")
+        return Concrete(
+            a["E"],
+            a["nu"],
+            a["fc"],
+            a["ft"],
+            f"measured by cdem calibrate on its calibration cylinder "
+            f"({record['rve']['diameter_m'] * 1e3:.0f} x {record['rve']['height_m'] * 1e3:.0f} mm)",
+        )
     m = case.material
-    return Concrete(m.young_modulus, m.poisson_ratio, m.compressive_strength, m.tensile_strength,
-                    "the case's [material] inputs; no calibration record")
+    return Concrete(
+        m.young_modulus,
+        m.poisson_ratio,
+        m.compressive_strength,
+        m.tensile_strength,
+        "the case's [material] inputs; no calibration record",
+    )
 
 
 def cross_check(case, summary: dict, folder=None) -> dict:
@@ -257,7 +290,7 @@ def load_point_deflection_at_yield(beam: Beam, hand: dict) -> float:
     return hand["yield_deflection_m"] * 4.0 * a * (3.0 * L - 4.0 * a) / (3.0 * L**2 - 4.0 * a**2)
 
 
-def case_warnings(case) -> list[str]:
+def yield_travel_warnings(case) -> list[str]:
     """Warnings for a reinforced beam whose jack stops before its bars can yield (from the case's [material])."""
     if not case.reinforcement.bars:
         return []
@@ -266,7 +299,10 @@ def case_warnings(case) -> list[str]:
     travel = load_point_deflection_at_yield(beam, hand)
     if case.loading.max_displacement >= travel:
         return []
-    return [f"loading.max_displacement = {case.loading.max_displacement:g} m stops the jack before the bottom bars yield: "
-            f"hand calculation from [material] puts the loading rollers {travel:.3g} m down at first yield "
-            f"({hand['yield_force_N'] / 1e3:.3g} kN; cracked section, Branson's effective inertia); give at least twice that "
-            f"to see the yield plateau"]
+    return [
+        f"loading.max_displacement = {case.loading.max_displacement:g} m stops the jack before the bottom bars yield: "
+        f"hand calculation from [material] puts the loading rollers {travel:.3g} m down at first yield "
+        f"({hand['yield_force_N'] / 1e3:.3g} kN; cracked section, Branson's effective inertia); give at least twice "
+        "that "
+        f"to see the yield plateau"
+    ]

@@ -30,8 +30,9 @@ def read_history(folder: str | Path) -> pd.DataFrame:
             raise RunFolderError(f"{path}: line 1: corrupt history (a column name is empty or repeats)")
         try:
             # round_trip: each number as Python's float() reads it, so the report's summary is the run's own
-            raw = pd.read_csv(fh, header=None, names=cols, on_bad_lines="error", skip_blank_lines=False,
-                              float_precision="round_trip")
+            raw = pd.read_csv(
+                fh, header=None, names=cols, on_bad_lines="error", skip_blank_lines=False, float_precision="round_trip"
+            )
         except pd.errors.EmptyDataError:
             raw = pd.DataFrame(columns=cols)
         except (pd.errors.ParserError, UnicodeDecodeError, ValueError, OverflowError) as exc:

@@ -17,8 +17,13 @@ from cdem.io import write_text
 STATE_SCRIPT = "open_in_paraview.py"
 # colours of the failure-mode codes of cracks_*.vtp (tab10: tension red, shear blue, bending green,
 # twisting orange, unknown grey)
-MODE_COLOURS = {"tension": (0.84, 0.15, 0.16), "shear": (0.12, 0.47, 0.71), "bending": (0.17, 0.63, 0.17),
-                "twisting": (1.0, 0.5, 0.05), "unknown": (0.5, 0.5, 0.5)}
+MODE_COLOURS = {
+    "tension": (0.84, 0.15, 0.16),
+    "shear": (0.12, 0.47, 0.71),
+    "bending": (0.17, 0.63, 0.17),
+    "twisting": (1.0, 0.5, 0.05),
+    "unknown": (0.5, 0.5, 0.5),
+}
 COARSE_ABOVE = 100_000  # particles: coarser spheres beyond this many
 
 HEAD = '''"""Open the VTK series of {title} in ParaView.
@@ -85,18 +90,18 @@ bar.ComponentTitle = ""
 bar.WindowLocation = "Upper Right Corner"
 '''
 
-BONDS = '''
+BONDS = """
 # intact bonds (lines), hidden: show them with the eye in the Pipeline Browser
 bonds = PVDReader(registrationName="bonds.pvd", FileName=here("bonds.pvd"))
-'''
+"""
 
-CRACKS_HEAD = '''
+CRACKS_HEAD = """
 # cracks: a disk for each broken bond, at every frame those broken so far
 cracks = PVDReader(registrationName="cracks.pvd", FileName=here("cracks.pvd"))
 shown = Show(cracks, view)
-'''
+"""
 
-CRACKS_BY_MODE = '''ColorBy(shown, ("CELLS", "mode"))
+CRACKS_BY_MODE = """ColorBy(shown, ("CELLS", "mode"))
 modes = GetColorTransferFunction("mode")
 modes.InterpretValuesAsCategories = 1
 modes.AnnotationsInitialized = 1
@@ -106,25 +111,25 @@ shown.SetScalarBarVisibility(view, True)
 bar = GetScalarBar(modes, view)
 bar.Title = "failure mode"
 bar.WindowLocation = "Lower Right Corner"  # clear of the displacement bar's
-'''
+"""
 
-CRACKS_BY_STEP = '''ColorBy(shown, ("CELLS", "step"))
+CRACKS_BY_STEP = """ColorBy(shown, ("CELLS", "step"))
 shown.SetScalarBarVisibility(view, True)
 bar = GetScalarBar(GetColorTransferFunction("step"), view)
 bar.Title = "broken at step"
 bar.WindowLocation = "Lower Right Corner"  # clear of the displacement bar's
-'''
+"""
 
-WALLS = '''
+WALLS = """
 # {walls}, at the start, half transparent
 walls = XMLPolyDataReader(registrationName="walls.vtp", FileName=[here("walls.vtp")])
 shown = Show(walls, view)
 shown.ColorArrayName = ["POINTS", ""]  # one colour (ColorBy(shown, None) is refused by ParaView 5.11)
 shown.DiffuseColor = [0.75, 0.75, 0.8]
 shown.Opacity = 0.3
-'''
+"""
 
-TAIL = '''
+TAIL = """
 clock = AnnotateTimeFilter(registrationName="time", Input=particles)
 clock.Format = "{time_format}"
 Show(clock, view)
@@ -139,11 +144,19 @@ Render(view)
 pictures = [a for a in getattr(sys, "argv", [])[1:] if a.lower().endswith(".png")]
 if pictures:
     SaveScreenshot(pictures[0], view, ImageResolution=[1600, 1000])
-'''
+"""
 
 
-def state_script(title: str, n_particles: int, displacement_range: tuple[float, float], time_in_seconds: bool,
-                 bonds: bool, cracks: bool, crack_modes: dict[int, str] | None, walls: str | None) -> str:
+def state_script(
+    title: str,
+    n_particles: int,
+    displacement_range: tuple[float, float],
+    time_in_seconds: bool,
+    bonds: bool,
+    cracks: bool,
+    crack_modes: dict[int, str] | None,
+    walls: str | None,
+) -> str:
     """The script's text. ``displacement_range``: the colour map's ends (m); ``cracks``: whether there is a
     crack series; ``crack_modes``: the failure-mode codes of its 'mode' cell array and their names (None: no
     such array, the cracks are coloured by step); ``walls``: 'rollers', 'platens' or None (no walls.vtp)."""
@@ -152,12 +165,21 @@ def state_script(title: str, n_particles: int, displacement_range: tuple[float, 
     shown = ["the particles as spheres of their radius coloured by their displacement (half transparent)"]
     shown += [f"the cracks as disks coloured by {by}"] if cracks else []
     shown += [f"the {walls} (half transparent)"] if walls else []
-    summary = "Shown: " + "; ".join([*shown, "the time"]) + "." + (
-        " Hidden: the intact bonds (the eye in the Pipeline Browser shows them)." if bonds else "")
-    text = HEAD.format(title=title.replace("\\", "/").replace('"', "'"), script=STATE_SCRIPT,
-                       summary=textwrap.fill(summary, 100), theta=6 if coarse else 12, phi=4 if coarse else 8,
-                       disp_lo=float(displacement_range[0]),
-                       disp_hi=max(float(displacement_range[1]), float(displacement_range[0]) + 1e-12))
+    summary = (
+        "Shown: "
+        + "; ".join([*shown, "the time"])
+        + "."
+        + (" Hidden: the intact bonds (the eye in the Pipeline Browser shows them)." if bonds else "")
+    )
+    text = HEAD.format(
+        title=title.replace("\\", "/").replace('"', "'"),
+        script=STATE_SCRIPT,
+        summary=textwrap.fill(summary, 100),
+        theta=6 if coarse else 12,
+        phi=4 if coarse else 8,
+        disp_lo=float(displacement_range[0]),
+        disp_hi=max(float(displacement_range[1]), float(displacement_range[0]) + 1e-12),
+    )
     if bonds:
         text += BONDS
     if cracks:

@@ -22,12 +22,15 @@ from cdem.io import atomic_path, current_root, output_root
 from .vtk_export import _vtk, read_vtp
 
 MAX_PICTURE_CRACKS = 20_000  # the picture draws at most this many cracks (an even sample)
-PICTURE_ADDRESS_SPACE_GIB = 1.7  # measured: the child drew ucs_small_calibrated's picture under `ulimit -v 1800000` (kB), not 1500000
+PICTURE_ADDRESS_SPACE_GIB = (
+    1.7  # measured: the child drew ucs_small_calibrated's picture under `ulimit -v 1800000` (kB), not 1500000
+)
 PICTURE_TIMEOUT_S = 600  # the child's limit: a picture of the thesis beam takes about a minute
 
 
-def draw_picture(folder: str | Path, path: str | Path, vdir: str | Path | None = None, root: str | Path | None = None,
-                 echo=print) -> Path | None:
+def draw_picture(
+    folder: str | Path, path: str | Path, vdir: str | Path | None = None, root: str | Path | None = None, echo=print
+) -> Path | None:
     """``render_picture`` of the last frame in a child process; the picture's path, or None after saying
     through ``echo`` why it could not be drawn. ``root`` is the folder the output must stay in."""
     path = Path(path)
@@ -41,8 +44,10 @@ def draw_picture(folder: str | Path, path: str | Path, vdir: str | Path | None =
         if res.returncode == 0:
             return path
         reason = _why(res.returncode, res.stderr)
-    echo(f"warning: {path.name} not drawn: the offscreen renderer {reason}{_limit_note()}; the VTK files are "
-         "written (open them in ParaView)")
+    echo(
+        f"warning: {path.name} not drawn: the offscreen renderer {reason}{_limit_note()}; the VTK files are "
+        "written (open them in ParaView)"
+    )
     return None
 
 
@@ -63,8 +68,13 @@ def _limit_note() -> str:
     return note + f" and the renderer needs about {PICTURE_ADDRESS_SPACE_GIB} GiB" if note else ""
 
 
-def render_picture(folder: str | Path, step: int | None, path: str | Path, size: tuple[int, int] = (1200, 800),
-                   vdir: Path | None = None) -> Path:
+def render_picture(
+    folder: str | Path,
+    step: int | None,
+    path: str | Path,
+    size: tuple[int, int] = (1200, 800),
+    vdir: Path | None = None,
+) -> Path:
     """Offscreen picture of the particles (coloured by broken bonds) and cracks of one VTK frame of the
     series in ``vdir`` (default the run folder's vtk/)."""
     vtk, _ = _vtk()

@@ -61,8 +61,15 @@ def broken_bonds_axis(ax, x, broken, label: str, legend_loc: str = "upper left",
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
     if legend_loc == "below":  # under the axes, clear of the curves (the figure leaves room for it)
-        ax.legend(h1 + h2, l1 + l2, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize=legend_size,
-                  frameon=False)
+        ax.legend(
+            h1 + h2,
+            l1 + l2,
+            loc="upper center",
+            bbox_to_anchor=(0.5, -0.13),
+            ncol=2,
+            fontsize=legend_size,
+            frameon=False,
+        )
     else:
         ax.legend(h1 + h2, l1 + l2, loc=legend_loc, fontsize=legend_size)
 
@@ -78,12 +85,16 @@ def incomplete_banner(status: str, last_step: int) -> str:
     if status == "complete":
         return ""
     if status == "running":  # true when written, and still true once the run has ended
-        return (f"> **Incomplete run**: this run was still running when this report was written, at step {last_step}; "
-                "every number below describes the loading up to that step only. Run `cdem report` again once "
-                "it has ended (a run that completes rewrites this report itself).\n\n")
+        return (
+            f"> **Incomplete run**: this run was still running when this report was written, at step {last_step}; "
+            "every number below describes the loading up to that step only. Run `cdem report` again once "
+            "it has ended (a run that completes rewrites this report itself).\n\n"
+        )
     what = {"interrupted": "was interrupted", "failed": "failed"}.get(status, f"has status '{status}'")
-    return (f"> **Incomplete run**: this run {what} at step {last_step}; every number below describes the loading "
-            "up to that step only. `cdem run ... --resume` continues it.\n\n")
+    return (
+        f"> **Incomplete run**: this run {what} at step {last_step}; every number below describes the loading "
+        "up to that step only. `cdem run ... --resume` continues it.\n\n"
+    )
 
 
 def history_timestep(df) -> float | None:
@@ -98,10 +109,13 @@ def write_html(md_path: Path, html_path: Path) -> None:
     import markdown  # noqa: PLC0415  (only for report.html)
 
     body = markdown.markdown(read_text(md_path, "text", md_path.parent), extensions=["tables"])
-    page = ("<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>" + md_path.parent.name + "</title>"
-            "<style>body{font-family:sans-serif;max-width:70em;margin:auto}img{max-width:100%}"
-            "table{border-collapse:collapse}td,th{border:1px solid #999;padding:2px 6px}</style></head><body>\n"
-            + body + "\n</body></html>\n")
+    page = (
+        "<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>" + md_path.parent.name + "</title>"
+        "<style>body{font-family:sans-serif;max-width:70em;margin:auto}img{max-width:100%}"
+        "table{border-collapse:collapse}td,th{border:1px solid #999;padding:2px 6px}</style></head><body>\n"
+        + body
+        + "\n</body></html>\n"
+    )
     write_text(html_path, page)
 
 
@@ -119,11 +133,17 @@ def reference_markdown(s: dict, quantities: list[tuple[str, str, str, float]]) -
     return lines + [""]
 
 
-STOP_WORDS = {"stop_fraction": "stopped after the peak", "max_strain": "stopped at the maximum strain",
-              "max_displacement": "stopped at the maximum jack travel", "cmod_limit": "stopped at the CMOD limit",
-              "ductility": "stopped at the ductility stop",
-              "bar_fracture": "stopped when a bar fractured", "interrupted": "interrupted",
-              "failed": "failed", "running": "still running"}
+STOP_WORDS = {
+    "stop_fraction": "stopped after the peak",
+    "max_strain": "stopped at the maximum strain",
+    "max_displacement": "stopped at the maximum jack travel",
+    "cmod_limit": "stopped at the CMOD limit",
+    "ductility": "stopped at the ductility stop",
+    "bar_fracture": "stopped when a bar fractured",
+    "interrupted": "interrupted",
+    "failed": "failed",
+    "running": "still running",
+}
 
 
 def state_words(summary: dict) -> str:

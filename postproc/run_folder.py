@@ -14,16 +14,16 @@ import pandas as pd
 from cdem.bond_states import MODES, failure_modes, merge_states, pair_keys
 from cdem.bounded import check_file, read_json
 from cdem.errors import RunFolderError
-from cdem.generator.case_file import load_case
+from cdem.generator.case_file import read_case
 from cdem.lammps_data import read_data
 from cdem.paths import RunPaths
 
 from .broken import engine_modes, read_broken_bonds
 from .checks import (
     check_atom_frame,
-    check_steps,
     check_known_atoms,
     check_specimen_report,
+    check_steps,
     check_summary,
     require_columns,
 )
@@ -52,7 +52,7 @@ class RunFolder:
         were applied when it ran)."""
         path = RunPaths(self.path).case
         check_file(path, "case", self.path)  # a regular file of the folder's own (the loader bounds its size)
-        return load_case(path, sections=None)
+        return read_case(path, sections=None)
 
     @cached_property
     def history(self) -> pd.DataFrame:
@@ -65,7 +65,9 @@ class RunFolder:
 
     @cached_property
     def specimen_report(self) -> dict:
-        return check_specimen_report(self._json(RunPaths(self.path).specimen_report), RunPaths(self.path).specimen_report)
+        return check_specimen_report(
+            self._json(RunPaths(self.path).specimen_report), RunPaths(self.path).specimen_report
+        )
 
     @cached_property
     def timestep(self) -> float:
@@ -164,8 +166,13 @@ class RunFolder:
         if len(broken):
             check_steps(broken["step"].to_numpy(), self.last_step, path, "bond break")
         if len(broken) and (initial.exists() or initial.is_symlink()):  # a run without frames: nothing to check against
-            check_known_atoms(broken[["id1", "id2"]].to_numpy(), self.initial["id"].to_numpy(), path, "broken bond",
-                              broken["step"].to_numpy())
+            check_known_atoms(
+                broken[["id1", "id2"]].to_numpy(),
+                self.initial["id"].to_numpy(),
+                path,
+                "broken bond",
+                broken["step"].to_numpy(),
+            )
         return broken
 
     @cached_property
@@ -188,8 +195,12 @@ class RunFolder:
         if "mode_code" in self.broken:  # recorded by the bond style at breakage (same row order)
             modes = engine_modes(self.broken)
         else:  # bpm: from the bond states recorded before each break
-            modes = failure_modes(cat["id1"].to_numpy(), cat["id2"].to_numpy(), cat["step"].to_numpy(),
-                                  merge_states(self.path / "bond_states", root=self.path))
+            modes = failure_modes(
+                cat["id1"].to_numpy(),
+                cat["id2"].to_numpy(),
+                cat["step"].to_numpy(),
+                merge_states(self.path / "bond_states", root=self.path),
+            )
         for k, v in modes.items():
             cat[k] = pd.Categorical(v, categories=[*MODES, "unknown"]) if k == "mode" else v
         return cat
@@ -216,8 +227,9 @@ class RunFolder:
     @property
     def catalogue(self) -> pd.DataFrame:
         """The crack catalogue as written: the broken bonds (state 'broken', damage 1) and the micro-cracks."""
-        broken = self.cracks.assign(state=pd.Categorical(["broken"] * len(self.cracks), categories=["broken", "damaged"]),
-                                    damage=1.0)
+        broken = self.cracks.assign(
+            state=pd.Categorical(["broken"] * len(self.cracks), categories=["broken", "damaged"]), damage=1.0
+        )
         micro = self.microcracks
         return pd.concat([broken, micro], ignore_index=True) if len(micro) else broken
 

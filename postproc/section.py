@@ -16,8 +16,13 @@ import numpy as np
 from .figures import pyplot, save_figure
 from .run_folder import RunFolder
 
-MODE_COLOURS = {"tension": "#d62728", "shear": "#1f77b4", "bending": "#2ca02c", "twisting": "#ff7f0e",
-                "unknown": "#7f7f7f"}
+MODE_COLOURS = {
+    "tension": "#d62728",
+    "shear": "#1f77b4",
+    "bending": "#2ca02c",
+    "twisting": "#ff7f0e",
+    "unknown": "#7f7f7f",
+}
 MAX_SECTION_CRACKS = 20_000  # traces drawn at most (an even sample beyond)
 
 
@@ -43,8 +48,9 @@ def crack_traces(cracks, plane_y: float, slab: float) -> tuple[np.ndarray, np.nd
     tz = np.where(length > 1e-9, nx / np.where(length > 1e-9, length, 1.0), 0.0)
     half = 0.5 * near["diameter_m"].to_numpy()
     cx, cz = near["x"].to_numpy(), near["z"].to_numpy()
-    ends = np.stack([np.stack([cx - half * tx, cz - half * tz], axis=1),
-                     np.stack([cx + half * tx, cz + half * tz], axis=1)], axis=1)
+    ends = np.stack(
+        [np.stack([cx - half * tx, cz - half * tz], axis=1), np.stack([cx + half * tx, cz + half * tz], axis=1)], axis=1
+    )
     modes = near["mode"].astype(str).tolist() if "mode" in near else ["unknown"] * len(near)
     return ends, np.asarray(half), modes
 
@@ -58,7 +64,7 @@ def draw_section(folder: str | Path, path: str | Path, run: RunFolder | None = N
     if not run.frames:
         return None
     ref, frame = None, None
-    for ref, frame in run.iter_frames():  # the last one
+    for ref, frame in run.iter_frames():  # noqa: B007  (the loop leaves the last frame in ref, frame)
         pass
     data = frame.data
     x, y, z, r = (data[c].to_numpy() for c in ("x", "y", "z", "radius"))
@@ -76,8 +82,12 @@ def draw_section(folder: str | Path, path: str | Path, run: RunFolder | None = N
             np.add.at(broken, order[where], 1)
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.6, 6.4))
-    circles = PatchCollection([Circle((a * 1e3, b * 1e3), c * 1e3) for a, b, c in zip(x[cut], z[cut], cut_r)],
-                              cmap="viridis", edgecolor="0.35", linewidth=0.2)
+    circles = PatchCollection(
+        [Circle((a * 1e3, b * 1e3), c * 1e3) for a, b, c in zip(x[cut], z[cut], cut_r)],
+        cmap="viridis",
+        edgecolor="0.35",
+        linewidth=0.2,
+    )
     circles.set_array(broken[cut])
     circles.set_clim(0, max(1.0, float(broken[cut].max()) if cut.any() else 1.0))
     ax.add_collection(circles)
@@ -88,20 +98,35 @@ def draw_section(folder: str | Path, path: str | Path, run: RunFolder | None = N
         ends, _, modes = crack_traces(cracks, plane_y, slab)
         for mode in sorted(set(modes)):
             pick = [i for i, m in enumerate(modes) if m == mode]
-            ax.add_collection(LineCollection(ends[pick] * 1e3, colors=MODE_COLOURS.get(mode, MODE_COLOURS["unknown"]),
-                                             linewidths=1.6, label=f"crack, {mode} ({len(pick)})"))
+            ax.add_collection(
+                LineCollection(
+                    ends[pick] * 1e3,
+                    colors=MODE_COLOURS.get(mode, MODE_COLOURS["unknown"]),
+                    linewidths=1.6,
+                    label=f"crack, {mode} ({len(pick)})",
+                )
+            )
         if modes:
-            ax.legend(loc="upper left", bbox_to_anchor=(1.25, 1.0), fontsize=8, title="cracks within the mean radius",
-                      title_fontsize=8, frameon=False)
+            ax.legend(
+                loc="upper left",
+                bbox_to_anchor=(1.25, 1.0),
+                fontsize=8,
+                title="cracks within the mean radius",
+                title_fontsize=8,
+                frameon=False,
+            )
     ax.set_aspect("equal")
     pad = 0.02 * max(float(np.ptp(x)), float(np.ptp(z)))
     ax.set_xlim((x.min() - r.max() - pad) * 1e3, (x.max() + r.max() + pad) * 1e3)
     ax.set_ylim((z.min() - r.max() - pad) * 1e3, (z.max() + r.max() + pad) * 1e3)
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("z (mm)")
-    ax.set_title(f"{run.case.meta.name}: section at y = {plane_y * 1e3:.1f} mm, step {ref.step:,} "
-                 f"({ref.label or 'last frame'})\n{int(cut.sum())} particles cut by the plane, "
-                 f"{len(cracks):,} cracks in all", fontsize=9)
+    ax.set_title(
+        f"{run.case.meta.name}: section at y = {plane_y * 1e3:.1f} mm, step {ref.step:,} "
+        f"({ref.label or 'last frame'})\n{int(cut.sum())} particles cut by the plane, "
+        f"{len(cracks):,} cracks in all",
+        fontsize=9,
+    )
     fig.subplots_adjust(right=0.72 if len(cracks) else 0.9)
     save_figure(fig, Path(path))
     plt.close(fig)

@@ -1,4 +1,4 @@
-"""Measurement spheres (SPEC.md, post-processing): stress, strain, porosity and coordination inside a sphere.
+"""Measurement spheres (docs/method/cracks.md): stress, strain, porosity and coordination inside a sphere.
 
 Stress is the Love-Weber average over the particles whose centre lies inside the sphere:
 sigma_ij = -(1 - n) / sum(V_p) * sum_p sum_c (x_c - x_p)_i F_c,j, compressive negative. The engine
@@ -53,8 +53,12 @@ def solid_volume_inside(sphere: Sphere, x: np.ndarray, r: np.ndarray) -> float:
     vol[engulf] = 4.0 / 3.0 * np.pi * big**3
     lens = ~whole & ~engulf & (d < big + r)
     dl, rl = d[lens], r[lens]
-    vol[lens] = (np.pi * (big + rl - dl) ** 2
-                 * (dl**2 + 2 * dl * rl - 3 * rl**2 + 2 * dl * big + 6 * rl * big - 3 * big**2) / (12.0 * dl))
+    vol[lens] = (
+        np.pi
+        * (big + rl - dl) ** 2
+        * (dl**2 + 2 * dl * rl - 3 * rl**2 + 2 * dl * big + 6 * rl * big - 3 * big**2)
+        / (12.0 * dl)
+    )
     return float(vol.sum())
 
 

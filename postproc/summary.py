@@ -54,7 +54,8 @@ def curve_metrics(rows: list[dict], secant_fraction: float = 0.4, tension: bool 
     """Peak, strains at peak, secant moduli, Poisson's ratio (lateral over axial gauge strain; in
     ``tension`` the lateral strain is a contraction) and broken-bond counts of a uniaxial history."""
     stress, eps_p, eps_g, eps_l, broken = series(
-        rows, "stress_Pa", "platen_strain", "gauge_strain", "lateral_strain", "broken_bonds")
+        rows, "stress_Pa", "platen_strain", "gauge_strain", "lateral_strain", "broken_bonds"
+    )
     ip = int(np.argmax(stress))
     peak = float(stress[ip])
     level = secant_fraction * peak
@@ -77,7 +78,8 @@ def curve_metrics(rows: list[dict], secant_fraction: float = 0.4, tension: bool 
         "gauge_strain_at_peak": float(eps_g[ip]),
         "secant_modulus_Pa": e_sec,
         "peak_secant_modulus_Pa": e_peak,  # peak stress / gauge strain at the peak
-        "peak_to_initial_secant_ratio": e_peak / e_sec,  # 1: linear up to the peak; C30/37 about 0.52 (EN 1992-1-1 Table 3.1: fcm / eps_c1 / Ecm)
+        "peak_to_initial_secant_ratio": e_peak
+        / e_sec,  # 1: linear up to the peak; C30/37 about 0.52 (EN 1992-1-1 Table 3.1: fcm / eps_c1 / Ecm)
         "secant_modulus_platen_Pa": float(level / e_p) if e_p > 0 else float("nan"),
         "poisson_ratio": nu,
         "n_broken_at_peak": int(broken[ip]),
@@ -89,8 +91,10 @@ def curve_metrics(rows: list[dict], secant_fraction: float = 0.4, tension: bool 
     }
 
 
-QUASI_STATIC_RULE = ("quasi-static when the median, over the rows of the rising branch whose load exceeds 20 % of the peak, "
-                     "of kinetic energy / boundary work is below loading.quasi_static_ke_ratio")
+QUASI_STATIC_RULE = (
+    "quasi-static when the median, over the rows of the rising branch whose load exceeds 20 % of the peak, "
+    "of kinetic energy / boundary work is below loading.quasi_static_ke_ratio"
+)
 
 
 def prepeak_kinetic_ratio(rows: list[dict], key: str = "stress_Pa") -> float:
@@ -119,12 +123,25 @@ def quasi_static_checks(rows: list[dict], ke_limit: float) -> dict[str, Any]:
     sel = np.arange(len(rows)) <= ip
     sel &= stress > 0.2 * peak
     ratio = ke[sel] / np.maximum(work[sel], 1e-30) if sel.any() else np.array([np.nan])
-    imbalance = np.abs(top[sel] - bot[sel]) / np.maximum(0.5 * (top[sel] + bot[sel]), 1e-30) if sel.any() else np.array([np.nan])
-    love_err = np.abs(love[sel] - stress[sel]) / np.maximum(stress[sel], 1e-30) if sel.any() and np.isfinite(love).any() else None
+    imbalance = (
+        np.abs(top[sel] - bot[sel]) / np.maximum(0.5 * (top[sel] + bot[sel]), 1e-30)
+        if sel.any()
+        else np.array([np.nan])
+    )
+    love_err = (
+        np.abs(love[sel] - stress[sel]) / np.maximum(stress[sel], 1e-30)
+        if sel.any() and np.isfinite(love).any()
+        else None
+    )
     median_ratio = prepeak_kinetic_ratio(rows, "stress_Pa")
-    love_keys = {} if love_err is None else {
-        "love_vs_platen_stress_error_median_prepeak": float(np.nanmedian(love_err)),
-        "love_vs_platen_stress_error_max_prepeak": float(np.nanmax(love_err))}
+    love_keys = (
+        {}
+        if love_err is None
+        else {
+            "love_vs_platen_stress_error_median_prepeak": float(np.nanmedian(love_err)),
+            "love_vs_platen_stress_error_max_prepeak": float(np.nanmax(love_err)),
+        }
+    )
     return {
         "kinetic_to_work_median_prepeak": median_ratio,
         "kinetic_to_work_max_prepeak": float(np.nanmax(ratio)),
@@ -152,11 +169,15 @@ def calibration_check(summary: dict, record: dict) -> dict[str, Any]:
     gave): E (secant at 40 %), nu, fc; relative errors of this run."""
     mine = {"E": summary["secant_modulus_Pa"], "nu": summary["poisson_ratio"], "fc": summary["peak_stress_Pa"]}
     targets = {k: v for k, v in record["targets"].items() if k in mine}
-    return {"targets": targets, "calibration_cylinder": {k: record["achieved"].get(k) for k in targets},
-            "this_run": {k: mine[k] for k in targets},
-            "relative_error": {k: mine[k] / v - 1.0 for k, v in targets.items()},
-            "calibration_cylinder_m": [record["rve"]["diameter_m"], record["rve"]["height_m"]],
-            "calibrated_ft_Pa": record["achieved"].get("ft"), "target_ft_Pa": record["targets"].get("ft")}
+    return {
+        "targets": targets,
+        "calibration_cylinder": {k: record["achieved"].get(k) for k in targets},
+        "this_run": {k: mine[k] for k in targets},
+        "relative_error": {k: mine[k] / v - 1.0 for k, v in targets.items()},
+        "calibration_cylinder_m": [record["rve"]["diameter_m"], record["rve"]["height_m"]],
+        "calibrated_ft_Pa": record["achieved"].get("ft"),
+        "target_ft_Pa": record["targets"].get("ft"),
+    }
 
 
 def summarize_uniaxial(case: Case, run: RunFacts, tension: bool = False) -> dict[str, Any]:
@@ -175,8 +196,9 @@ def summarize_uniaxial(case: Case, run: RunFacts, tension: bool = False) -> dict
     }
     ref = case.reference
     if ref.peak_stress:
-        out["reference"] = against_reference(ref.source, m, {"peak_stress_Pa": ref.peak_stress,
-                                                             "strain_at_peak": ref.strain_at_peak})
+        out["reference"] = against_reference(
+            ref.source, m, {"peak_stress_Pa": ref.peak_stress, "strain_at_peak": ref.strain_at_peak}
+        )
     return out
 
 
@@ -189,8 +211,10 @@ def summarize_brazilian(case: Case, run: RunFacts) -> dict[str, Any]:
     peak = float(stress[ip])
     force = 0.5 * (rows[ip]["right_force_N"] + rows[ip]["left_force_N"])
     # the platen checks read the two platens as "top" and "bottom"
-    q = quasi_static_checks([{**r, "top_force_N": r["right_force_N"], "bottom_force_N": r["left_force_N"]} for r in rows],
-                            case.loading.quasi_static_ke_ratio)
+    q = quasi_static_checks(
+        [{**r, "top_force_N": r["right_force_N"], "bottom_force_N": r["left_force_N"]} for r in rows],
+        case.loading.quasi_static_ke_ratio,
+    )
     after = stress[ip:]
     return {
         **run.common(case.meta.name, case.loading.test),

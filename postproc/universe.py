@@ -102,8 +102,9 @@ def read_data_atoms(path: str | Path, root: str | Path | None = None) -> pd.Data
     a = data.atoms
     if a.shape[1] < 8:
         raise RunFolderError(f"{path}: an Atoms row has fewer than the 8 columns of bpm/sphere")
-    return pd.DataFrame({"id": a[:, 0].astype(np.int64), "type": a[:, 2].astype(np.int64),
-                         "diameter": a[:, 3], "density": a[:, 4]})
+    return pd.DataFrame(
+        {"id": a[:, 0].astype(np.int64), "type": a[:, 2].astype(np.int64), "diameter": a[:, 3], "density": a[:, 4]}
+    )
 
 
 class RunFolderReader(ReaderBase):
@@ -132,7 +133,8 @@ class RunFolderReader(ReaderBase):
                 raise RunFolderError(
                     f"{ref.path}: the frame at step {ref.step} holds {n} atoms, the first frame "
                     f"({self._refs[0].path.name}, step {self._refs[0].step}) {counts[0]}: atoms were lost or "
-                    "added during the run, and a trajectory needs the same atoms in every frame")
+                    "added during the run, and a trajectory needs the same atoms in every frame"
+                )
         first = _sorted_by_id(_checked(self._refs[0]))
         self._first: pd.DataFrame | None = first  # the topology's source; universe() lets it go
         self.ids = first["id"].to_numpy()
@@ -149,8 +151,9 @@ class RunFolderReader(ReaderBase):
             dt_ms = None  # no summary.json nor history: time is the step number
         self.timestep_ms = dt_ms
         self.times = np.array([r.step * (dt_ms if dt_ms else 1.0) for r in self._refs])
-        self.ts = Timestep(self.n_atoms, velocities=self._has_vel, forces=self._has_force, reader=self,
-                           **self._ts_kwargs)
+        self.ts = Timestep(
+            self.n_atoms, velocities=self._has_vel, forces=self._has_force, reader=self, **self._ts_kwargs
+        )
         self._read_frame(0)
 
     @property
@@ -180,8 +183,10 @@ class RunFolderReader(ReaderBase):
         if not np.array_equal(ids, self.ids):
             missing = np.setdiff1d(self.ids, ids)[:5].tolist()
             extra = np.setdiff1d(ids, self.ids)[:5].tolist()
-            raise RunFolderError(f"{ref.path}: the frame at step {ref.step} holds other atoms than the first "
-                                 f"frame (ids missing: {missing}, new: {extra})")
+            raise RunFolderError(
+                f"{ref.path}: the frame at step {ref.step} holds other atoms than the first "
+                f"frame (ids missing: {missing}, new: {extra})"
+            )
         ts = self.ts
         ts.frame = i
         ts.positions = df[_POS].to_numpy() * MM_PER_M
@@ -263,8 +268,9 @@ def universe(folder: str | Path) -> mda.Universe:
         idx = np.clip(idx, 0, n - 1)
         bad = ids[idx] != bonds
         if bad.any():
-            raise RunFolderError(f"{run.path / 'specimen'}: the bonds name atoms {bonds[bad][:5].tolist()} "
-                                 "that the frames do not hold")
+            raise RunFolderError(
+                f"{run.path / 'specimen'}: the bonds name atoms {bonds[bad][:5].tolist()} that the frames do not hold"
+            )
         u.add_TopologyAttr("bonds", [tuple(p) for p in idx.tolist()])
     u.trajectory = reader
     return u

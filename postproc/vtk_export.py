@@ -36,8 +36,18 @@ def mode_codes(modes) -> np.ndarray:
 
 # the vtk modules the toolkit uses: importing these, not the whole `vtk` package (some 150 modules),
 # keeps a report's address space some 0.5 GiB smaller, which counts under a login node's `ulimit -v`
-VTK_MODULES = ("vtkCommonCore", "vtkCommonDataModel", "vtkFiltersCore", "vtkFiltersSources", "vtkIOXML", "vtkIOImage",
-               "vtkRenderingCore", "vtkRenderingAnnotation", "vtkRenderingFreeType", "vtkRenderingOpenGL2")
+VTK_MODULES = (
+    "vtkCommonCore",
+    "vtkCommonDataModel",
+    "vtkFiltersCore",
+    "vtkFiltersSources",
+    "vtkIOXML",
+    "vtkIOImage",
+    "vtkRenderingCore",
+    "vtkRenderingAnnotation",
+    "vtkRenderingFreeType",
+    "vtkRenderingOpenGL2",
+)
 
 
 def _vtk():
@@ -71,8 +81,10 @@ def _cells(vtk, ns, conn: np.ndarray, width: int):
     cells = vtk.vtkCellArray()
     n = len(conn)
     offsets = np.arange(0, (n + 1) * width, width, dtype=np.int64)
-    cells.SetData(ns.numpy_to_vtkIdTypeArray(offsets, deep=True),
-                  ns.numpy_to_vtkIdTypeArray(np.ascontiguousarray(conn, dtype=np.int64).ravel(), deep=True))
+    cells.SetData(
+        ns.numpy_to_vtkIdTypeArray(offsets, deep=True),
+        ns.numpy_to_vtkIdTypeArray(np.ascontiguousarray(conn, dtype=np.int64).ravel(), deep=True),
+    )
     return cells
 
 
@@ -138,8 +150,13 @@ def cracks_polydata(cracks):
     vtk, ns = _vtk()
     poly = vtk.vtkPolyData()
     m = len(cracks)
-    verts = disk_vertices(cracks[["x", "y", "z"]].to_numpy(), cracks[["nx", "ny", "nz"]].to_numpy(),
-                          cracks["radius_m"].to_numpy()) if m else np.empty((0, 3))
+    verts = (
+        disk_vertices(
+            cracks[["x", "y", "z"]].to_numpy(), cracks[["nx", "ny", "nz"]].to_numpy(), cracks["radius_m"].to_numpy()
+        )
+        if m
+        else np.empty((0, 3))
+    )
     poly.SetPoints(_points(vtk, ns, verts))
     poly.SetPolys(_cells(vtk, ns, np.arange(m * DISK_SIDES).reshape(m, DISK_SIDES), DISK_SIDES))
     cd = poly.GetCellData()
@@ -187,7 +204,11 @@ def walls_polydata(run: RunFolder):
 
 
 def _pvd(entries: list[tuple[float, str]]) -> str:
-    lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">', "  <Collection>"]
+    lines = [
+        '<?xml version="1.0"?>',
+        '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
+        "  <Collection>",
+    ]
     lines += [f'    <DataSet timestep="{t:.9g}" group="" part="0" file="{name}"/>' for t, name in entries]
     lines += ["  </Collection>", "</VTKFile>"]
     return "\n".join(lines) + "\n"
@@ -215,8 +236,10 @@ class VtkSeries:
         run, hist = self.run, self.run.history
         t = float(np.interp(ref.step, hist["step"], hist["time_s"])) if "time_s" in hist else float(ref.step)
         gone = run.broken[run.broken["step"] <= ref.step]
-        counts = np.bincount(np.concatenate([gone["id1"].to_numpy(), gone["id2"].to_numpy()]).astype(np.int64),
-                             minlength=int(self.ids_ini.max()) + 1)
+        counts = np.bincount(
+            np.concatenate([gone["id1"].to_numpy(), gone["id2"].to_numpy()]).astype(np.int64),
+            minlength=int(self.ids_ini.max()) + 1,
+        )
         labels_ini = fragment_labels(len(self.ids_ini), rows_of_pairs(self.lookup, intact))
         label_of = np.full(int(self.ids_ini.max()) + 1, -1, dtype=np.int64)
         label_of[self.ids_ini] = labels_ini
@@ -224,15 +247,21 @@ class VtkSeries:
         frag = label_of[np.clip(ids, 0, len(label_of) - 1)]
         # every frame carries its intact bonds and the cracks so far (each with the step it broke), so that
         # ParaView animates the crack growth over the particles' frames
-        polys = [("particles", lambda: particles_polydata(frame, run.initial, counts[ids], frag)),
-                 ("bonds", lambda: bonds_polydata(frame, intact)),
-                 ("cracks", lambda: cracks_polydata(run.cracks[run.cracks["step"] <= ref.step]))]
+        polys = [
+            ("particles", lambda: particles_polydata(frame, run.initial, counts[ids], frag)),
+            ("bonds", lambda: bonds_polydata(frame, intact)),
+            ("cracks", lambda: cracks_polydata(run.cracks[run.cracks["step"] <= ref.step])),
+        ]
         for name, make in polys:
             fname = f"{name}_{ref.step}.vtp"
             poly = make()
             if name == "particles":  # the colour map's range: the last frame's (the script opens the last frame)
                 disp = poly.GetPointData().GetArray("displacement")
-                self.last_displacements = np.linalg.norm(self.ns.vtk_to_numpy(disp).reshape(-1, 3), axis=1) if disp.GetNumberOfTuples() else None
+                self.last_displacements = (
+                    np.linalg.norm(self.ns.vtk_to_numpy(disp).reshape(-1, 3), axis=1)
+                    if disp.GetNumberOfTuples()
+                    else None
+                )
             _write(self.vtk, poly, self.out / fname)
             self.series[name].append((t, fname))
 
@@ -259,10 +288,16 @@ class VtkSeries:
             codes = np.unique(mode_codes(cracks["mode"]))
             modes = {int(c): MODE_NAMES[c] for c in codes if c >= 0}  # the codes of cracks_polydata
         return write_state_script(
-            self.out, title=run.case.meta.name, n_particles=len(self.ids_ini),
+            self.out,
+            title=run.case.meta.name,
+            n_particles=len(self.ids_ini),
             displacement_range=displacement_range(self.last_displacements),
-            time_in_seconds="time_s" in run.history, bonds=bool(self.series["bonds"]), cracks=len(cracks) > 0,
-            crack_modes=modes, walls=("rollers" if run.case.rollers else "platens") if walls else None)
+            time_in_seconds="time_s" in run.history,
+            bonds=bool(self.series["bonds"]),
+            cracks=len(cracks) > 0,
+            crack_modes=modes,
+            walls=("rollers" if run.case.rollers else "platens") if walls else None,
+        )
 
 
 DISPLACEMENT_PERCENTILES = (2.0, 98.0)  # the state script's colour range over the last frame's displacements

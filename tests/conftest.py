@@ -66,11 +66,17 @@ def run_on_two_ranks(case: Path, out: Path, timeout: int, specimen: Path | None 
     if specimen is not None:
         out.mkdir(parents=True, exist_ok=True)
         shutil.copytree(specimen / "specimen", out / "specimen")
-    res = subprocess.run([sys.executable, "-m", "cdem.cli", "run", str(case), "--out", str(out), "--no-progress",
-                          "--ranks", "2"], capture_output=True, text=True, timeout=timeout)
+    res = subprocess.run(
+        [sys.executable, "-m", "cdem.cli", "run", str(case), "--out", str(out), "--no-progress", "--ranks", "2"],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
     assert res.returncode == 0, res.stdout + res.stderr
     listing = sorted(p.name for p in out.iterdir()) if out.exists() else "no folder"
-    assert (out / "summary.json").exists(), f"rc 0 but no summary.json in {out} ({listing}):\n{res.stdout}\n{res.stderr}"
+    assert (out / "summary.json").exists(), (
+        f"rc 0 but no summary.json in {out} ({listing}):\n{res.stdout}\n{res.stderr}"
+    )
     summ = json.loads((out / "summary.json").read_text())
     assert summ["ranks"] == 2
     return summ
@@ -100,11 +106,14 @@ def kill_after_first_checkpoint(cmd: list[str], out: Path) -> int:
 # before the first of them loads: the two-rank pass runs one test at a time, and a packing on one rank
 # would leave the second core idle. Each is the specimen the run would pack itself (the same case, seed
 # and rank count; a run reuses a specimen of its specimen hash), so the tests are unchanged.
-# (case file, the test file that loads it), the longest packing first (measured on one rank: 107, 76,
-# 63 and 24 s)
-PREPACKED = [("beam_tiny.toml", "test_engine_flexural.py"), ("beam_tiny_notched_ci.toml", "test_engine_notched.py"),
-             ("ucs_tiny_beam_material.toml", "test_engine_flexural.py"),
-             ("beam_tiny_rc_cdem.toml", "test_engine_flexural.py")]
+# (case file, the test file that loads it), the longest packing first (measured on one rank: 40, 24,
+# 19 and 17 s)
+PREPACKED = [
+    ("beam_tiny.toml", "test_engine_flexural.py"),
+    ("beam_tiny_rc_cdem.toml", "test_engine_flexural.py"),
+    ("beam_tiny_notched_ci.toml", "test_engine_notched.py"),
+    ("ucs_tiny_beam_material.toml", "test_engine_flexural.py"),
+]
 
 
 @pytest.fixture(scope="session")
@@ -120,8 +129,17 @@ def packed_specimens(request, tmp_path_factory) -> dict[str, Path]:
         while pending and len(running) < 2:
             name = pending.pop(0)
             with open(root / f"{Path(name).stem}.log", "w") as log:
-                cmd = [sys.executable, "-m", "cdem.cli", "run", str(DATA / name), "--out", str(root / Path(name).stem),
-                       "--specimen-only", "--no-progress"]
+                cmd = [
+                    sys.executable,
+                    "-m",
+                    "cdem.cli",
+                    "run",
+                    str(DATA / name),
+                    "--out",
+                    str(root / Path(name).stem),
+                    "--specimen-only",
+                    "--no-progress",
+                ]
                 running.append((name, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)))
         for name, proc in list(running):
             if proc.poll() is not None:

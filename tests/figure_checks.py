@@ -50,7 +50,9 @@ def figure_problems(path: Path, fig, run_name: str) -> list[str]:
         shares_x = any(o is not ax and ax.get_shared_x_axes().joined(ax, o) and o.get_xlabel() for o in fig.axes)
         shares_y = any(o is not ax and ax.get_shared_y_axes().joined(ax, o) and o.get_ylabel() for o in fig.axes)
         for axis_name, label in zip("xy", labels):
-            if axis_name == "x" and (categorical or is_colorbar or (shares_x and not label)):  # a twin's x is its partner's
+            if axis_name == "x" and (
+                categorical or is_colorbar or (shares_x and not label)
+            ):  # a twin's x is its partner's
                 continue
             if axis_name == "y" and shares_y and not label:  # panels side by side on one y scale, labelled once
                 continue

@@ -27,8 +27,10 @@ def ensure_installed() -> None:
     if shutil.which("sbatch") and shutil.which("slurmctld") and shutil.which("munged"):
         return
     if os.geteuid() != 0 or not shutil.which("apt-get"):
-        raise SlurmUnavailable("slurm-wlm is not installed and this is not root with apt-get "
-                               "(apt-get install -y --no-install-recommends slurm-wlm munge)")
+        raise SlurmUnavailable(
+            "slurm-wlm is not installed and this is not root with apt-get "
+            "(apt-get install -y --no-install-recommends slurm-wlm munge)"
+        )
     cmd = ["apt-get", "install", "-y", "-qq", "--no-install-recommends", *PACKAGES]
     env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
     if subprocess.run(cmd, capture_output=True, env=env).returncode != 0:
@@ -52,18 +54,36 @@ def _memory_mb() -> int:
 def _config(root: Path, host: str, cpus: int, munge_socket: Path) -> str:
     """slurm.conf of one node; credentials live 10 s (Slurm's default 120 s is also how long a requeued
     job waits before it may start again)."""
-    return "\n".join([
-        "ClusterName=cdemtest", f"SlurmctldHost={host}", "SlurmUser=root", "SlurmdUser=root",
-        "AuthType=auth/munge", "CredType=cred/munge", f"AuthInfo=socket={munge_socket},cred_expire=10",
-        f"StateSaveLocation={root}/state", f"SlurmdSpoolDir={root}/spool",
-        f"SlurmctldPidFile={root}/slurmctld.pid", f"SlurmdPidFile={root}/slurmd.pid",
-        f"SlurmctldLogFile={root}/slurmctld.log", f"SlurmdLogFile={root}/slurmd.log",
-        f"SlurmctldPort={_free_port()}", f"SlurmdPort={_free_port()}",
-        "ProctrackType=proctrack/linuxproc", "TaskPlugin=task/none", "JobAcctGatherType=jobacct_gather/none",
-        "SchedulerType=sched/backfill", "SelectType=select/cons_tres", "SelectTypeParameters=CR_Core",
-        "MpiDefault=none", "ReturnToService=2",
-        f"NodeName={host} CPUs={cpus} RealMemory={_memory_mb()} State=UNKNOWN",
-        f"PartitionName=debug Nodes={host} Default=YES MaxTime=INFINITE State=UP", ""])
+    return "\n".join(
+        [
+            "ClusterName=cdemtest",
+            f"SlurmctldHost={host}",
+            "SlurmUser=root",
+            "SlurmdUser=root",
+            "AuthType=auth/munge",
+            "CredType=cred/munge",
+            f"AuthInfo=socket={munge_socket},cred_expire=10",
+            f"StateSaveLocation={root}/state",
+            f"SlurmdSpoolDir={root}/spool",
+            f"SlurmctldPidFile={root}/slurmctld.pid",
+            f"SlurmdPidFile={root}/slurmd.pid",
+            f"SlurmctldLogFile={root}/slurmctld.log",
+            f"SlurmdLogFile={root}/slurmd.log",
+            f"SlurmctldPort={_free_port()}",
+            f"SlurmdPort={_free_port()}",
+            "ProctrackType=proctrack/linuxproc",
+            "TaskPlugin=task/none",
+            "JobAcctGatherType=jobacct_gather/none",
+            "SchedulerType=sched/backfill",
+            "SelectType=select/cons_tres",
+            "SelectTypeParameters=CR_Core",
+            "MpiDefault=none",
+            "ReturnToService=2",
+            f"NodeName={host} CPUs={cpus} RealMemory={_memory_mb()} State=UNKNOWN",
+            f"PartitionName=debug Nodes={host} Default=YES MaxTime=INFINITE State=UP",
+            "",
+        ]
+    )
 
 
 @contextlib.contextmanager
@@ -83,14 +103,29 @@ def single_node_slurm(root: Path) -> Iterator[dict[str, str]]:
     env = dict(os.environ, SLURM_CONF=str(conf))
     procs: list[subprocess.Popen] = []
     try:
-        procs.append(subprocess.Popen(["munged", "--foreground", "--force", f"--socket={munge_socket}",
-                                       f"--key-file={key}", f"--pid-file={root}/munge/munged.pid",
-                                       f"--log-file={root}/munge/munged.log", f"--seed-file={root}/munge/seed"],
-                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        procs.append(
+            subprocess.Popen(
+                [
+                    "munged",
+                    "--foreground",
+                    "--force",
+                    f"--socket={munge_socket}",
+                    f"--key-file={key}",
+                    f"--pid-file={root}/munge/munged.pid",
+                    f"--log-file={root}/munge/munged.log",
+                    f"--seed-file={root}/munge/seed",
+                ],
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
+        )
         _wait_for(lambda: munge_socket.exists(), 10, "munged", root / "munge" / "munged.log")
         for daemon in ("slurmctld", "slurmd"):
-            procs.append(subprocess.Popen([daemon, "-D", "-f", str(conf)], env=env, stdout=subprocess.DEVNULL,
-                                          stderr=subprocess.DEVNULL))
+            procs.append(
+                subprocess.Popen(
+                    [daemon, "-D", "-f", str(conf)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+                )
+            )
 
         def idle() -> bool:
             res = subprocess.run(["sinfo", "-h", "-o", "%t"], env=env, capture_output=True, text=True)

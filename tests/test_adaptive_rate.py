@@ -10,7 +10,6 @@ import shutil
 import numpy as np
 import pandas as pd
 import pytest
-
 from conftest import DATA
 
 
@@ -37,8 +36,10 @@ def test_the_factor_grows_while_calm_and_falls_back_at_damage():
 def test_adaptive_rate_is_refused_where_the_runner_cannot_set_the_speed(tmp_path):
     from cdem.labtests import load_case
 
-    for base, extra, match in (("bz_tiny.toml", "", "only uniaxial compression and three- and four-point bending"),
-                               ("ucs_tiny.toml", 'control = "stress_rate"\nstress_rate = 1e9\n', "only under displacement control")):
+    for base, extra, match in (
+        ("bz_tiny.toml", "", "only uniaxial compression and three- and four-point bending"),
+        ("ucs_tiny.toml", 'control = "stress_rate"\nstress_rate = 1e9\n', "only under displacement control"),
+    ):
         f = tmp_path / f"x_{base}"
         f.write_text(f'[meta]\nbase = "{DATA / base}"\n\n[loading]\nadaptive_rate = 3\n{extra}')
         with pytest.raises(Exception, match=match):

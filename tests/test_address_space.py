@@ -62,7 +62,10 @@ def test_a_report_below_what_its_libraries_need_says_so_before_and_after(run_cop
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 2, res.stderr
     assert lines[0].startswith("warning: cdem report: this session may map at most 0.9 GiB of address space")
-    assert lines[1].startswith("error: cdem report ran out of memory") and "0.9 GiB of address space (ulimit -v)" in lines[1]
+    assert (
+        lines[1].startswith("error: cdem report ran out of memory")
+        and "0.9 GiB of address space (ulimit -v)" in lines[1]
+    )
 
 
 def test_the_picture_without_a_limit_is_drawn_in_its_child(run_copy, tmp_path):

@@ -5,7 +5,6 @@ from __future__ import annotations
 import contextlib
 import io
 import re
-import shutil
 from pathlib import Path
 
 import pytest
@@ -37,8 +36,11 @@ def test_the_readme_example_runs_on_the_tiny_cylinder(tiny_run, tmp_path, monkey
     out = tmp_path / "runs" / "ucs_weaker"
     monkeypatch.chdir(tmp_path)
     # the tiny cylinder's case and its packed specimen (the same specimen hash: only the loading runs)
-    code = (readme_example().replace("cases/ucs_small_calibrated.toml", str(DATA / "ucs_tiny.toml"))
-            .replace("runs/ucs_small_calibrated", str(tiny_run.out)))
+    code = (
+        readme_example()
+        .replace("cases/ucs_small_calibrated.toml", str(DATA / "ucs_tiny.toml"))
+        .replace("runs/ucs_small_calibrated", str(tiny_run.out))
+    )
     printed = io.StringIO()
     with contextlib.redirect_stdout(printed):
         exec(compile(code, "README.md", "exec"), {})

@@ -73,7 +73,9 @@ def test_sliding_without_rotation_is_shear_only():
     gamma = np.arctan2(d, R0)
     # the engine takes gamma from an arccos (as here): about 1e-8 relative near zero
     assert s.shear[0] == pytest.approx(KS / R0 * rm * gamma, rel=1e-6)
-    assert s.linear_energy[0] == pytest.approx(0.5 * KR / R0 * (rm - R0) ** 2 + 0.5 * KS / R0 * (rm * gamma) ** 2, rel=1e-6)
+    assert s.linear_energy[0] == pytest.approx(
+        0.5 * KR / R0 * (rm - R0) ** 2 + 0.5 * KS / R0 * (rm * gamma) ** 2, rel=1e-6
+    )
 
 
 def test_state_does_not_change_under_a_rigid_rotation():
@@ -96,7 +98,9 @@ def test_dashpot_power_of_relative_motion():
     zero = np.zeros((1, 3))
     gn, gs = np.array([3.0]), np.array([2.0])
     # particles moving apart along the bond at 0.1 m/s: gn v^2
-    assert dashpot_power(r, np.array([[-0.05, 0, 0]]), np.array([[0.05, 0, 0]]), zero, zero, gn, gs)[0] == pytest.approx(3.0 * 0.01)
+    assert dashpot_power(r, np.array([[-0.05, 0, 0]]), np.array([[0.05, 0, 0]]), zero, zero, gn, gs)[
+        0
+    ] == pytest.approx(3.0 * 0.01)
     # a rigid rotation of the pair (v = w x x about the midpoint) dissipates nothing
     w = np.array([[0.0, 0.0, 5.0]])
     v1 = np.cross(w, np.array([[-R0 / 2, 0, 0]]))
@@ -141,7 +145,11 @@ run 0
 
     with Lammps() as lmp:
         lmp.run_deck(deck, "two-particle bond")
-        row = np.asarray(lmp._lmp.numpy.extract_compute("bl", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY), dtype=float).reshape(-1, 10)[0].copy()
+        row = (
+            np.asarray(lmp._lmp.numpy.extract_compute("bl", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY), dtype=float)
+            .reshape(-1, 10)[0]
+            .copy()
+        )
         ids = np.asarray(lmp._lmp.numpy.extract_compute("ba", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)).reshape(-1, 2)[0].copy()
         quat = np.asarray(lmp._lmp.numpy.extract_atom("quat"), dtype=float)[:2].copy()
         tags = np.asarray(lmp._lmp.numpy.extract_atom("id"))[:2].copy()
@@ -192,7 +200,6 @@ def test_bond_reference_is_the_engines(name, tmp_path, monkeypatch):
         bond_sample,
     )
     from cdem.running.engine import Lammps
-
     from cdem.running.plugin_build import copy_into
 
     spec, plan = _placed_beam_deck(name, tmp_path)
@@ -204,7 +211,9 @@ def test_bond_reference_is_the_engines(name, tmp_path, monkeypatch):
         lmp.command("compute ba all property/local batom1 batom2 btype")
         lmp.command("run 0")
         rows = np.array(lmp._lmp.numpy.extract_compute("bb", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY), copy=True).reshape(-1, 7)
-        atoms = np.array(lmp._lmp.numpy.extract_compute("ba", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY), copy=True).reshape(-1, 3)
+        atoms = np.array(lmp._lmp.numpy.extract_compute("ba", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY), copy=True).reshape(
+            -1, 3
+        )
         arrays = AtomArrays(lmp)
     table = BondTable(plan.bond_table)
     rotational = table.valid[atoms[:, 2].astype(int)]

@@ -27,10 +27,20 @@ KS = KN / KRAT
 SCRIPT = Path(__file__).parent / "scripts" / "bond_pair_motion.py"
 
 
-def deck(dump: Path, model: int = 1, beta: float = 1.0, softening: float = 0.0, cohesion: float = COHESION,
-         scatter: float = 0.0, seed: int = 0, law: int = 0) -> str:
+def deck(
+    dump: Path,
+    model: int = 1,
+    beta: float = 1.0,
+    softening: float = 0.0,
+    cohesion: float = COHESION,
+    scatter: float = 0.0,
+    seed: int = 0,
+    law: int = 0,
+) -> str:
     coeffs = f"{model} {E} {KRAT} 1.0 {SIGMA_T} {cohesion} {PHI} {beta} 0.0 {softening} {scatter} {seed} {law}"
-    return two_sphere_deck(0.0, 2 * R, coeffs, 1) + f"""
+    return (
+        two_sphere_deck(0.0, 2 * R, coeffs, 1)
+        + f"""
 dump broken all local 1 {dump} f_breaks[*]
 compute bond_local all bond/local engpot
 group one id 1
@@ -40,6 +50,7 @@ fix hold one move linear 0 0 0
 thermo_style custom step ebond f_breaks[1]
 thermo_modify lost ignore
 """
+    )
 
 
 class Pair:
@@ -66,8 +77,9 @@ class Pair:
     def totals(self) -> np.ndarray:
         from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR
 
-        return np.array([self.lmp._lmp.numpy.extract_fix("breaks", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, nrow=k)
-                         for k in range(10)])
+        return np.array(
+            [self.lmp._lmp.numpy.extract_fix("breaks", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, nrow=k) for k in range(10)]
+        )
 
     def broken_rows(self) -> np.ndarray:
         """Every row the fix published, as dump local wrote them."""

@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 import cdem.calibration_record as cr
+import cdem.record_studies as studies
 from cdem.calibrate import VIRTUAL_TESTS
 from cdem.calibration_files import calibration_report
 from cdem.cli import main
@@ -52,11 +53,12 @@ def _record(folder: Path, change) -> Path:
 @pytest.fixture
 def no_engine(monkeypatch):
     """Fail a test that would start an engine (a run, or a recheck's virtual test)."""
+
     def refuse(*args, **kwargs):
         raise AssertionError("an engine was about to start")
 
     monkeypatch.setattr(Runner, "run", refuse)
-    monkeypatch.setattr(cr, "run_variants", refuse)
+    monkeypatch.setattr(studies, "run_variants", refuse)
 
 
 # ---- every real record is one ----------------------------------------------------------------
@@ -77,7 +79,7 @@ def test_every_committed_record_validates(path):
 @pytest.mark.parametrize("path", RECORDS, ids=[p.name.split(".")[0] for p in RECORDS])
 def test_every_committed_record_plans_its_recheck(path, monkeypatch):
     monkeypatch.chdir(ROOT)  # records name their case from the project root
-    rec, test, virtual = cr.recheck_plan(path)
+    rec, test, virtual = studies.recheck_plan(path)
     assert test["specimen_hash"] == rec["virtual_tests"]["compression"]["specimen_hash"] and virtual["loading"]
 
 
@@ -91,12 +93,20 @@ def test_the_records_virtual_test_names_are_the_calibrations():
 def _validate_in_child(case: Path) -> subprocess.CompletedProcess:
     """`cdem validate CASE` in a child limited to 3 GB of address space and 60 s (a read of /dev/zero
     or of a FIFO would otherwise take the machine's memory or hang the test)."""
+
     def limit():
         resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))
 
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-    return subprocess.run([sys.executable, "-m", "cdem.cli", "validate", str(case)], capture_output=True, text=True,
-                          timeout=60, preexec_fn=limit, env=env, cwd=ROOT)
+    return subprocess.run(
+        [sys.executable, "-m", "cdem.cli", "validate", str(case)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        preexec_fn=limit,
+        env=env,
+        cwd=ROOT,
+    )
 
 
 @pytest.mark.parametrize("kind", ["/dev/zero", "fifo"])
@@ -122,7 +132,7 @@ def test_a_file_over_the_limit_is_refused_unread(tmp_path):
         fh.truncate(RECORD_FILE_LIMIT + 1)  # sparse: no disk used
     with pytest.raises(RecordError, match=f"{big}: not a calibration record .it is {RECORD_FILE_LIMIT + 1:,} bytes"):
         read_record(big)
-    (w,) = cr.case_warnings(_case(tmp_path, big))
+    (w,) = cr.record_warnings(_case(tmp_path, big))
     assert "meta.calibration" in w and f"more than the {RECORD_FILE_LIMIT:,} allowed" in w and "\n" not in w
 
 
@@ -138,6 +148,7 @@ def _drop(keys):
         for k in keys[:-1]:
             node = node[k]
         del node[keys[-1]]
+
     return change
 
 
@@ -147,6 +158,7 @@ def _set(keys, value):
         for k in keys[:-1]:
             node = node[k]
         node[keys[-1]] = value
+
     return change
 
 
@@ -158,19 +170,31 @@ MALFORMED = {
     "a string for a table": (_set(["rve"], "big"), "rve: must be a JSON object, got 'big'"),
     "a string for a number": (_set(["rve", "diameter_m"], "x"), "rve.diameter_m: Input should be a valid number"),
     "a non-finite number": (_set(["targets", "E"], float("nan")), "targets.E: Input should be a finite number"),
-    "an infinite measurement": (_set(["virtual_tests", "tension", "ft"], float("inf")),
-                                "virtual_tests.tension.ft: Input should be a finite number"),
+    "an infinite measurement": (
+        _set(["virtual_tests", "tension", "ft"], float("inf")),
+        "virtual_tests.tension.ft: Input should be a finite number",
+    ),
     "a target out of range": (_set(["targets", "nu"], 7.0), "targets.nu: must lie in (0, 0.5), got 7"),
     "an unknown target": (_set(["targets", "fy"], 5e8), "targets.fy: not a calibration target"),
     "iterations not a list": (_set(["iterations"], 5), "iterations: must be a JSON array, got 5"),
-    "a virtual test without its hash": (_drop(["virtual_tests", "compression", "specimen_hash"]),
-                                        "virtual_tests.compression.specimen_hash: required key is missing"),
-    "a compression test without fc": (_drop(["virtual_tests", "compression", "fc"]), "virtual_tests.compression.fc: required"),
+    "a virtual test without its hash": (
+        _drop(["virtual_tests", "compression", "specimen_hash"]),
+        "virtual_tests.compression.specimen_hash: required key is missing",
+    ),
+    "a compression test without fc": (
+        _drop(["virtual_tests", "compression", "fc"]),
+        "virtual_tests.compression.fc: required",
+    ),
     "virtual tests not a table": (_set(["virtual_tests"], [1]), "virtual_tests: must be a JSON object"),
     "an unknown virtual test": (_set(["virtual_tests", "shear"], {}), "virtual_tests.shear: not an allowed name"),
-    "a bool for a seed": (_set(["virtual_tests", "compression", "seed"], True),
-                          "virtual_tests.compression.seed: Input should be a valid integer"),
-    "a best iteration that is none": (_set(["best_iteration"], 99), "best_iteration: 99 is none of the record's iterations"),
+    "a bool for a seed": (
+        _set(["virtual_tests", "compression", "seed"], True),
+        "virtual_tests.compression.seed: Input should be a valid integer",
+    ),
+    "a best iteration that is none": (
+        _set(["best_iteration"], 99),
+        "best_iteration: 99 is none of the record's iterations",
+    ),
     "a target not achieved": (_drop(["achieved", "fc"]), "achieved.fc: required for the target fc"),
     "a control character": (_set(["case"], "cases/a\u2028b.toml"), "case: control or line-separator character U+2028"),
 }
@@ -187,19 +211,28 @@ def test_a_malformed_record_is_one_line_naming_the_file_and_the_key(tmp_path, ki
     assert text.startswith(f"{path}: ") and expected in text and "\n" not in text
 
 
-@pytest.mark.parametrize("kind", ["a JSON array", "a string for a table", "a non-finite number", "iterations not a list",
-                                  "a virtual test without its hash", "an unknown key"])
+@pytest.mark.parametrize(
+    "kind",
+    [
+        "a JSON array",
+        "a string for a table",
+        "a non-finite number",
+        "iterations not a list",
+        "a virtual test without its hash",
+        "an unknown key",
+    ],
+)
 def test_a_case_naming_a_malformed_record_gets_a_warning_and_run_and_recheck_refuse_it(tmp_path, kind, no_engine):
     change, expected = MALFORMED[kind]
     path = _record(tmp_path, change)
     case = _case(tmp_path, path)
-    (w,) = cr.case_warnings(case)
+    (w,) = cr.record_warnings(case)
     assert w.startswith(f"{case}: meta.calibration = '{path}': {path}: ") and expected in w and "\n" not in w
     with pytest.raises(RecordError, match="meta.calibration") as info:
         Runner(case, tmp_path / "run", progress=False, echo=None)
     assert expected in str(info.value) and not (tmp_path / "run").exists()
     with pytest.raises(RecordError) as info:
-        cr.recheck(path, tmp_path / "recheck", progress=False)
+        studies.recheck(path, tmp_path / "recheck", progress=False)
     assert expected in str(info.value) and not (tmp_path / "recheck").exists()
 
 
@@ -221,7 +254,7 @@ def test_the_commands_on_a_bad_record(tmp_path, capsys, no_engine):
 
 def test_a_missing_record_is_refused_by_run(tmp_path, no_engine):
     case = _case(tmp_path, tmp_path / "nowhere.json")
-    (w,) = cr.case_warnings(case)
+    (w,) = cr.record_warnings(case)
     assert "no such calibration record" in w
     with pytest.raises(RecordError, match="meta.calibration = .*no such calibration record"):
         Runner(case, tmp_path / "run", progress=False, echo=None)
@@ -272,5 +305,5 @@ def test_a_single_specimen_scatter_and_an_old_record_validate_and_report(tmp_pat
     path.write_text(json.dumps(rec))
     text = calibration_report(read_record(path))
     assert "| tension |" in text
-    (w,) = cr.case_warnings(_case(tmp_path, path))
+    (w,) = cr.record_warnings(_case(tmp_path, path))
     assert "holds no specimen hash" in w

@@ -11,8 +11,10 @@ import numpy as np
 import pytest
 
 import cdem.calibration_record as cr
-from cdem.calibrate import virtual_case_data
+import cdem.record_studies as studies
+from cdem.errors import CdemError
 from cdem.generator.case_file import resolved_case_data
+from cdem.virtual_tests import virtual_case_data
 
 CASES = Path(__file__).resolve().parent.parent / "cases"
 
@@ -31,37 +33,52 @@ def _variant(cases: Path, text: str) -> Path:
     return path
 
 
-@pytest.mark.parametrize("name", ["ucs_thesis_calibrated", "3pb_thesis_calibrated", "4pb_rc_thesis_calibrated", "4pb_rc_thesis_brittle_calibrated", "4pb_rc_flexural_calibrated", "4pb_rc_flexural_brittle_calibrated", "3pb_thesis_brittle_calibrated", "3pb_small_brittle_calibrated",
-                                  "3pb_small_calibrated", "ucs_small_calibrated", "calibration/ucs_thesis_rve",
-                                  "ucs_thesis_brittle_calibrated", "ucs_small_brittle_calibrated"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "ucs_thesis_calibrated",
+        "3pb_thesis_calibrated",
+        "4pb_rc_thesis_calibrated",
+        "4pb_rc_thesis_brittle_calibrated",
+        "4pb_rc_flexural_calibrated",
+        "4pb_rc_flexural_brittle_calibrated",
+        "3pb_thesis_brittle_calibrated",
+        "3pb_small_brittle_calibrated",
+        "3pb_small_calibrated",
+        "ucs_small_calibrated",
+        "calibration/ucs_thesis_rve",
+        "ucs_thesis_brittle_calibrated",
+        "ucs_small_brittle_calibrated",
+    ],
+)
 def test_every_calibrated_case_is_the_concrete_of_its_record(name):
     path = CASES / f"{name}.toml"
     if not path.exists():
         pytest.skip(f"{name}.toml is not there")
     assert resolved_case_data(path)["meta"]["calibration"]
-    assert cr.case_warnings(path) == []
+    assert cr.record_warnings(path) == []
 
 
 def test_another_seed_is_the_same_concrete(cases):
-    assert cr.case_warnings(_variant(cases, "seed = 4242\n")) == []
+    assert cr.record_warnings(_variant(cases, "seed = 4242\n")) == []
 
 
 def test_another_packing_or_micro_parameter_is_not(cases):
-    (w,) = cr.case_warnings(_variant(cases, "seed = 1\n[grading]\nporosity = 0.25\n"))
+    (w,) = cr.record_warnings(_variant(cases, "seed = 1\n[grading]\nporosity = 0.25\n"))
     assert "not the one calibrated" in w and "meta.calibration" in w
-    (w,) = cr.case_warnings(_variant(cases, "seed = 1\n[bonds]\ncohesion = 2e7\n"))
+    (w,) = cr.record_warnings(_variant(cases, "seed = 1\n[bonds]\ncohesion = 2e7\n"))
     assert "bonds.cohesion = 20000000.0, the record calibrated 8744000.0" in w
 
 
 def test_a_record_of_another_toolkit_version_asks_for_a_recheck(cases, monkeypatch):
     monkeypatch.setattr(cr, "__version__", "9.9.9")
-    (w,) = cr.case_warnings(CASES / "3pb_thesis_calibrated.toml")
+    (w,) = cr.record_warnings(CASES / "3pb_thesis_calibrated.toml")
     assert "this is cdem 9.9.9" in w and "cdem calibrate --check" not in w and "recheck" in w
 
 
 def test_a_missing_record_is_said(cases):
     (cases / "calibration" / "3pb_thesis.calibration.json").unlink()
-    (w,) = cr.case_warnings(cases / "3pb_thesis_calibrated.toml")
+    (w,) = cr.record_warnings(cases / "3pb_thesis_calibrated.toml")
     assert "no such calibration record" in w
 
 
@@ -72,7 +89,7 @@ def test_the_record_path_follows_the_file_that_names_it(cases):
     path = sub / "x.toml"
     path.write_text('[meta]\nbase = "../3pb_small_calibrated.toml"\nname = "x"\n')
     assert resolved_case_data(path)["meta"]["calibration"] == "../calibration/3pb_thesis.calibration.json"
-    assert cr.case_warnings(path) == []
+    assert cr.record_warnings(path) == []
 
 
 def test_virtual_tests_and_hashes_leave_the_record_out():
@@ -87,7 +104,9 @@ def test_virtual_tests_and_hashes_leave_the_record_out():
     assert case_hash(parse_case(data)) == case_hash(parse_case(plain))
 
 
-@pytest.mark.parametrize("name", ["ucs_thesis", "3pb_thesis", "4pb_rc_thesis", "3pb_thesis_brittle", "ucs_thesis_brittle"])
+@pytest.mark.parametrize(
+    "name", ["ucs_thesis", "3pb_thesis", "4pb_rc_thesis", "3pb_thesis_brittle", "ucs_thesis_brittle"]
+)
 def test_records_carry_their_specimen_and_the_state_at_the_peak(name):
     path = CASES / "calibration" / f"{name}.calibration.json"
     if not path.exists():
@@ -100,7 +119,10 @@ def test_records_carry_their_specimen_and_the_state_at_the_peak(name):
         assert 0.0 < t["strain_at_peak"] < 0.01 and 0.0 < t["peak_to_initial_secant_ratio"] <= 1.2
         assert 0.0 <= t["broken_fraction_at_peak"] < 1.0
     text = path.with_suffix(".md").read_text()
-    assert "secant at peak / initial secant" in text and rec["virtual_tests"]["compression"]["specimen_fingerprint"] in text
+    assert (
+        "secant at peak / initial secant" in text
+        and rec["virtual_tests"]["compression"]["specimen_fingerprint"] in text
+    )
 
 
 def test_specimen_fingerprint_sees_one_moved_sphere():
@@ -113,8 +135,9 @@ def test_specimen_fingerprint_sees_one_moved_sphere():
     bonds = np.array([[0, 1], [2, 3]])
 
     def spec(x):
-        return Specimen(x=x, r=r, types=cl.classify(r), classes=cl, density=2500.0, bonds=bonds,
-                        bond_types=np.ones(2, dtype=int))
+        return Specimen(
+            x=x, r=r, types=cl.classify(r), classes=cl, density=2500.0, bonds=bonds, bond_types=np.ones(2, dtype=int)
+        )
 
     a, b = spec(x.copy()), spec(x.copy())
     assert a.fingerprint() == b.fingerprint()
@@ -123,13 +146,27 @@ def test_specimen_fingerprint_sees_one_moved_sphere():
     assert spec(x2).fingerprint() != a.fingerprint()
 
 
-def _seed_study(folder: Path, test: str, hashes: dict[int, str], peaks: dict[int, float],
-                strength: str = "peak_stress_Pa") -> Path:
+def _seed_study(
+    folder: Path, test: str, hashes: dict[int, str], peaks: dict[int, float], strength: str = "peak_stress_Pa"
+) -> Path:
     """A seed study's sweep.json as `cdem sweep CASE --seeds N` writes it (its summaries cut to what counts)."""
-    runs = [{"name": f"v{i}", "changes": {"meta.seed": seed}, "status": "complete", "error": None,
-             "summary": {"test": test, "specimen_hash": hashes[seed], strength: peaks[seed],
-                         "secant_modulus_Pa": 3e10 + 1e8 * i, "poisson_ratio": 0.2, "n_broken_end": 100 + i}}
-            for i, seed in enumerate(sorted(peaks))]
+    runs = [
+        {
+            "name": f"v{i}",
+            "changes": {"meta.seed": seed},
+            "status": "complete",
+            "error": None,
+            "summary": {
+                "test": test,
+                "specimen_hash": hashes[seed],
+                strength: peaks[seed],
+                "secant_modulus_Pa": 3e10 + 1e8 * i,
+                "poisson_ratio": 0.2,
+                "n_broken_end": 100 + i,
+            },
+        }
+        for i, seed in enumerate(sorted(peaks))
+    ]
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "sweep.json").write_text(json.dumps({"case": "cases/calibration/ut_thesis_rve.toml", "runs": runs}))
     return folder
@@ -143,7 +180,7 @@ def test_a_seed_study_of_the_records_test_writes_its_scatter_into_the_record(tmp
     seeds = [tension["seed"] + i for i in range(3)]
     peaks = dict(zip(seeds, [3.0e6, 2.7e6, 3.3e6]))
     hashes = {s: (tension["specimen_hash"] if s == tension["seed"] else f"other{s}") for s in seeds}
-    entry = cr.record_scatter(record, _seed_study(tmp_path / "seeds", "uniaxial_tension", hashes, peaks))
+    entry = studies.record_scatter(record, _seed_study(tmp_path / "seeds", "uniaxial_tension", hashes, peaks))
     ft = entry["figures"]["peak_stress_Pa"]
     assert entry["seeds"] == seeds and ft["n"] == 3 and ft["mean"] == pytest.approx(3.0e6)
     assert ft["std"] == pytest.approx(3e5) and ft["cv"] == pytest.approx(0.1)  # sample std of 2.7, 3.0, 3.3
@@ -158,11 +195,11 @@ def test_a_seed_study_of_another_specimen_or_test_is_refused(tmp_path):
     before = record.read_bytes()
     seed = json.loads(before)["virtual_tests"]["compression"]["seed"]
     other = _seed_study(tmp_path / "a", "uniaxial_compression", {seed: "0123456789abcdef"}, {seed: 3e7})
-    with pytest.raises(cr.CdemError, match="not the calibrated concrete on the calibration cylinder"):
-        cr.record_scatter(record, other)
+    with pytest.raises(CdemError, match="not the calibrated concrete on the calibration cylinder"):
+        studies.record_scatter(record, other)
     bending = _seed_study(tmp_path / "b", "three_point_bending", {seed: "x"}, {seed: 3e7})
-    with pytest.raises(cr.CdemError, match="holds no such virtual test"):
-        cr.record_scatter(record, bending)
+    with pytest.raises(CdemError, match="holds no such virtual test"):
+        studies.record_scatter(record, bending)
     assert record.read_bytes() == before  # nothing written
 
 
@@ -173,8 +210,16 @@ def test_a_brazilian_study_goes_under_the_records_brazilian_test(tmp_path):
     rec["virtual_tests"]["brazilian"] = dict(rec["virtual_tests"]["tension"])
     record.write_text(json.dumps(rec))
     seed, spec = rec["virtual_tests"]["brazilian"]["seed"], rec["virtual_tests"]["brazilian"]["specimen_hash"]
-    entry = cr.record_scatter(record, _seed_study(tmp_path / "s", "brazilian_splitting", {seed: spec, seed + 1: "x"},
-                                                  {seed: 2.8e6, seed + 1: 3.0e6}, "splitting_strength_Pa"))
+    entry = studies.record_scatter(
+        record,
+        _seed_study(
+            tmp_path / "s",
+            "brazilian_splitting",
+            {seed: spec, seed + 1: "x"},
+            {seed: 2.8e6, seed + 1: 3.0e6},
+            "splitting_strength_Pa",
+        ),
+    )
     scatter = json.loads(record.read_text())["scatter"]
     assert set(scatter) == {"brazilian", *rec.get("scatter", {})}  # added beside the record's other studies
     assert all(scatter[k] == v for k, v in rec.get("scatter", {}).items())

@@ -14,7 +14,6 @@ from cdem.calibrate import (
     parse_targets,
     rve_geometry,
     set_params,
-    virtual_case_data,
 )
 from cdem.errors import CdemError
 from cdem.generator.case_file import resolved_case_data
@@ -27,6 +26,7 @@ from cdem.sweep import (
     write_and_validate,
     write_table,
 )
+from cdem.virtual_tests import virtual_case_data
 
 CASES = ROOT / "cases"
 
@@ -49,12 +49,14 @@ def _synthetic(true_x: np.ndarray, B: np.ndarray, targets: dict[str, float], noi
 
 TARGETS = {"E": 30e9, "nu": 0.2, "fc": 30e6, "ft": 3e6}
 # sensitivities unlike the fitter's first guess: cross terms of both signs, a weaker fc-cohesion link
-TRUE_B = np.array([
-    [0.85, -0.3, 0.05, 0.0],
-    [0.05, 0.35, 0.0, 0.0],
-    [0.1, 0.0, 0.45, 0.55],
-    [0.05, 0.05, 0.3, 0.7],
-])
+TRUE_B = np.array(
+    [
+        [0.85, -0.3, 0.05, 0.0],
+        [0.05, 0.35, 0.0, 0.0],
+        [0.1, 0.0, 0.45, 0.55],
+        [0.05, 0.05, 0.3, 0.7],
+    ]
+)
 TRUE_X = np.array([52e9, 3.1, 24e6, 4.2e6])  # E_b, kn/ks, c, sigma_t
 
 
@@ -95,9 +97,15 @@ def test_fitter_limits_each_step_to_the_step_factor():
         assert np.all(np.abs(np.log(b / a)) <= np.log(2.0) + 1e-9)
 
 
-@pytest.mark.parametrize("text, msg", [
-    ("E=30e9,G=3", "NAME one of"), ("E=abc", "not a number"), ("nu=0.7", "nu must lie in"), ("fc=-3e6", "fc must lie in"),
-])
+@pytest.mark.parametrize(
+    "text, msg",
+    [
+        ("E=30e9,G=3", "NAME one of"),
+        ("E=abc", "not a number"),
+        ("nu=0.7", "nu must lie in"),
+        ("fc=-3e6", "fc must lie in"),
+    ],
+)
 def test_bad_targets_are_refused_with_the_allowed_range(text, msg):
     with pytest.raises(CdemError, match=msg):
         parse_targets(text)
@@ -110,7 +118,9 @@ def test_targets_parse_to_pascals():
 def test_set_values_are_read_as_toml():
     assert parse_value("2e6") == 2e6 and parse_value("true") is True and parse_value("hentz") == "hentz"
     assert parse_sets(["bonds.tensile_strength=2e6,4e6", "bonds.model=hentz"]) == {
-        "bonds.tensile_strength": [2e6, 4e6], "bonds.model": ["hentz"]}
+        "bonds.tensile_strength": [2e6, 4e6],
+        "bonds.model": ["hentz"],
+    }
     for bad in ("bonds.tensile_strength", "tensile_strength=2e6", "=3"):
         with pytest.raises(CdemError, match="--set"):
             parse_sets([bad])
@@ -160,7 +170,8 @@ def test_sweep_grid_is_every_combination_and_bad_values_name_the_key(tmp_path):
     variants = grid_variants(CASES / "ucs_small.toml", grid, tmp_path)
     assert len(variants) == 6
     assert {(v.changes["bonds.tensile_strength"], v.changes["loading.platen_velocity"]) for v in variants} == {
-        (a, b) for a in grid["bonds.tensile_strength"] for b in grid["loading.platen_velocity"]}
+        (a, b) for a in grid["bonds.tensile_strength"] for b in grid["loading.platen_velocity"]
+    }
     hashes = write_and_validate(variants)
     assert len(set(hashes.values())) == 1  # strengths and rates do not change the specimen
     assert load_case(variants[5].case_file).bonds.tensile_strength == 6e6
@@ -170,11 +181,28 @@ def test_sweep_grid_is_every_combination_and_bad_values_name_the_key(tmp_path):
 
 
 def test_sweep_table_has_one_row_per_run(tmp_path):
-    recs = [{"name": "a", "changes": {"bonds.cohesion": 1e6}, "status": "complete", "error": None,
-             "summary": {"test": "uniaxial_compression", "peak_stress_Pa": 5e6, "secant_modulus_Pa": 2e10,
-                         "n_particles": 10, "wall_time_s": 3.0}},
-            {"name": "b", "changes": {"bonds.cohesion": 2e6}, "status": "failed", "error": "run failed: boom",
-             "summary": None}]
+    recs = [
+        {
+            "name": "a",
+            "changes": {"bonds.cohesion": 1e6},
+            "status": "complete",
+            "error": None,
+            "summary": {
+                "test": "uniaxial_compression",
+                "peak_stress_Pa": 5e6,
+                "secant_modulus_Pa": 2e10,
+                "n_particles": 10,
+                "wall_time_s": 3.0,
+            },
+        },
+        {
+            "name": "b",
+            "changes": {"bonds.cohesion": 2e6},
+            "status": "failed",
+            "error": "run failed: boom",
+            "summary": None,
+        },
+    ]
     rows = table_rows(recs)
     write_table(rows, tmp_path)
     csv = (tmp_path / "sweep.csv").read_text().splitlines()
@@ -185,8 +213,12 @@ def test_sweep_table_has_one_row_per_run(tmp_path):
 def test_one_at_a_time_varies_each_key_alone_after_the_case_itself(tmp_path):
     grid = {"bonds.tensile_strength": [2e6, 4e6], "contacts.friction": [0.6]}
     variants = grid_variants(CASES / "ucs_small.toml", grid, tmp_path, one_at_a_time=True)
-    assert [v.changes for v in variants] == [{}, {"bonds.tensile_strength": 2e6}, {"bonds.tensile_strength": 4e6},
-                                             {"contacts.friction": 0.6}]
+    assert [v.changes for v in variants] == [
+        {},
+        {"bonds.tensile_strength": 2e6},
+        {"bonds.tensile_strength": 4e6},
+        {"contacts.friction": 0.6},
+    ]
     assert variants[3].data["bonds"]["tensile_strength"] == load_case(CASES / "ucs_small.toml").bonds.tensile_strength
 
 
@@ -194,7 +226,22 @@ def test_fitter_reaches_a_fracture_energy_target_through_the_fifth_parameter():
     """A cohesive concrete: five targets, five parameters (G_b the fifth); sensitivities unlike the first guess."""
     targets = {**TARGETS, "GF": 135.0}
     names = ("E", "nu", "fc", "ft", "GF")
-    true_b = np.vstack([np.hstack([TRUE_B, [[0.0], [0.0], [0.1], [0.25], ]]), [0.0, 0.0, 0.05, 0.4, 0.6]])
+    true_b = np.vstack(
+        [
+            np.hstack(
+                [
+                    TRUE_B,
+                    [
+                        [0.0],
+                        [0.0],
+                        [0.1],
+                        [0.25],
+                    ],
+                ]
+            ),
+            [0.0, 0.0, 0.05, 0.4, 0.6],
+        ]
+    )
     true_x = np.append(TRUE_X, 55.0)
     y_true = np.array([targets[k] for k in names])
 
@@ -234,7 +281,9 @@ def test_shape_targets_reached_when_the_concrete_can_reach_them():
     """Targets consistent with E and fc (eps_c1 = 1.2 fc / E): all eight met, the fit as without them."""
     eps = 1.2 * TARGETS["fc"] / TARGETS["E"]
     targets = {**TARGETS, "eps_c1": eps, "eps_c80": 0.55 * eps, "eps_c90": 0.7 * eps}
-    res = fit(targets, np.array([30e9, 2.4, 10.5e6, 5.4e6]), _with_shape(TRUE_B, 1.0), tolerance=0.01, max_iterations=12)
+    res = fit(
+        targets, np.array([30e9, 2.4, 10.5e6, 5.4e6]), _with_shape(TRUE_B, 1.0), tolerance=0.01, max_iterations=12
+    )
     assert res["converged"] is True, res["iterations"][-1]  # a Python bool: the record is JSON
     assert all(abs(e) < 0.02 for e in res["relative_errors"].values())
 
@@ -248,8 +297,14 @@ def test_shape_targets_the_concrete_cannot_reach_weigh_less_than_E_and_fc():
     targets = {**TARGETS, "eps_c1": eps, "eps_c80": 0.55 * eps, "eps_c90": 0.7 * eps}
     start = np.array([30e9, 2.4, 10.5e6, 5.4e6])
     light = fit(targets, start, _with_shape(TRUE_B, 0.6), tolerance=0.05, max_iterations=10)
-    heavy = fit(targets, start, _with_shape(TRUE_B, 0.6), tolerance=0.05, max_iterations=10,
-                weights={"eps_c1": 1.0, "eps_c80": 1.0, "eps_c90": 1.0})
+    heavy = fit(
+        targets,
+        start,
+        _with_shape(TRUE_B, 0.6),
+        tolerance=0.05,
+        max_iterations=10,
+        weights={"eps_c1": 1.0, "eps_c80": 1.0, "eps_c90": 1.0},
+    )
     assert not light["converged"]
     assert light["relative_errors"]["eps_c1"] < -0.2  # short of the target: the curve cannot bend enough
 
@@ -299,9 +354,37 @@ def test_a_key_both_fixed_and_started_is_refused_before_anything_runs(tmp_path, 
     from cdem.cli import main
 
     out = tmp_path / "cal"
-    assert main(["calibrate", str(CASES / "ucs_small.toml"), "--targets", "E=30e9,nu=0.2,fc=30e6,ft=3e6",
-                 "--set", "contacts.young_modulus=1e10", "--start", "contacts.young_modulus=2e10", "--out", str(out)]) == 1
+    assert (
+        main(
+            [
+                "calibrate",
+                str(CASES / "ucs_small.toml"),
+                "--targets",
+                "E=30e9,nu=0.2,fc=30e6,ft=3e6",
+                "--set",
+                "contacts.young_modulus=1e10",
+                "--start",
+                "contacts.young_modulus=2e10",
+                "--out",
+                str(out),
+            ]
+        )
+        == 1
+    )
     assert "--start contacts.young_modulus and --set contacts.young_modulus" in capsys.readouterr().err
-    assert main(["calibrate", str(CASES / "ucs_small.toml"), "--targets", "E=30e9,nu=0.2,fc=30e6,ft=3e6",
-                 "--set", "bonds.cohesion=3e7", "--out", str(out)]) == 1  # a fitted parameter cannot be fixed
+    assert (
+        main(
+            [
+                "calibrate",
+                str(CASES / "ucs_small.toml"),
+                "--targets",
+                "E=30e9,nu=0.2,fc=30e6,ft=3e6",
+                "--set",
+                "bonds.cohesion=3e7",
+                "--out",
+                str(out),
+            ]
+        )
+        == 1
+    )  # a fitted parameter cannot be fixed
     assert "--set bonds.cohesion: the calibration fits this parameter" in capsys.readouterr().err and not out.exists()

@@ -27,11 +27,37 @@ BASES = [resolved_case_data(p) for p in CASE_FILES]
 # the separators and control characters that would break a line in Python or in an engine
 SEPARATORS = ["\n", "\r", "\v", "\f", "\x1c", "\x1d", "\x1e", "\x85", "\u2028", "\u2029", "\x00", "\t"]
 EVIL_STRINGS = [f"ucs{sep}shell touch PWNED" for sep in SEPARATORS] + [
-    "", "a" * 5000, "../../etc/passwd", "/abs/path", "x; shell rm -rf /", "${nsteps}", "$(1+1)", "ucs_tiny\n",
-    "\u00e9t\u00e9", "NaN", "inf",
+    "",
+    "a" * 5000,
+    "../../etc/passwd",
+    "/abs/path",
+    "x; shell rm -rf /",
+    "${nsteps}",
+    "$(1+1)",
+    "ucs_tiny\n",
+    "\u00e9t\u00e9",
+    "NaN",
+    "inf",
 ]
-WEIRD_NUMBERS = [math.nan, math.inf, -math.inf, 1e300, -1e300, 1e-300, -1e-300, 0.0, -0.0, -1.0, 1e19, 2**63, -(2**63),
-                 10**30, 0, -1, 1]
+WEIRD_NUMBERS = [
+    math.nan,
+    math.inf,
+    -math.inf,
+    1e300,
+    -1e300,
+    1e-300,
+    -1e-300,
+    0.0,
+    -0.0,
+    -1.0,
+    1e19,
+    2**63,
+    -(2**63),
+    10**30,
+    0,
+    -1,
+    1,
+]
 VALUES = st.one_of(
     st.sampled_from(WEIRD_NUMBERS),
     st.sampled_from(EVIL_STRINGS),
@@ -129,9 +155,13 @@ def test_fuzz_never_imports_an_engine():
     """Validation of the mutants above needs no engine: the case model never imports lammps."""
     import subprocess
 
-    code = ("import sys; from cdem.labtests import load_case; load_case(sys.argv[1]); "
-            "print('lammps' in sys.modules)")
-    res = subprocess.run([sys.executable, "-c", code, str(ROOT / "tests" / "data" / "ucs_tiny.toml")],
-                         capture_output=True, text=True, timeout=60, cwd=ROOT)
+    code = "import sys; from cdem.labtests import load_case; load_case(sys.argv[1]); print('lammps' in sys.modules)"
+    res = subprocess.run(
+        [sys.executable, "-c", code, str(ROOT / "tests" / "data" / "ucs_tiny.toml")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=ROOT,
+    )
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip() == "False"

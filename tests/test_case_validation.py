@@ -10,7 +10,6 @@ import pytest
 
 from cdem.errors import CaseError
 from cdem.generator.case import stiffness_ratio_from_poisson
-from cdem.generator.case_file import with_changes
 from cdem.labtests import load_case, parse_case
 
 BAD = Path(__file__).parent / "data" / "bad"
@@ -59,7 +58,9 @@ def test_cli_rejects_bad_cases_without_loading_the_engine(tmp_path):
         "print('lammps loaded', 'lammps' in sys.modules)\n"
     )
     files = [str(BAD / name) for name, _, _ in EXPECTED]
-    res = subprocess.run([sys.executable, "-c", script, str(tmp_path), *files], capture_output=True, text=True, timeout=120)
+    res = subprocess.run(
+        [sys.executable, "-c", script, str(tmp_path), *files], capture_output=True, text=True, timeout=120
+    )
     assert res.returncode == 0, res.stderr
     assert f"codes {[2] * len(files)}" in res.stdout
     assert "lammps loaded False" in res.stdout
@@ -78,7 +79,7 @@ def test_integers_accepted_for_floats_but_not_strings(tiny_case):
     case = load_case(tiny_case)
     assert isinstance(case.material.density, float)  # written as 2500 in the file
     with pytest.raises(CaseError):
-        with_changes(case, {"specimen.height": "0.08"})
+        case.with_changes({"specimen.height": "0.08"})
 
 
 def test_several_problems_are_all_reported(tiny_case):
@@ -106,7 +107,9 @@ def test_base_case_keys_are_overridden_table_by_table(tmp_path):
     """A case naming a base takes every key of the base and overrides only what it sets."""
     base = load_case(DATA / "ucs_tiny.toml")
     child = tmp_path / "child.toml"
-    child.write_text(f'[meta]\nbase = "{DATA / "ucs_tiny.toml"}"\nname = "child"\n\n[bonds]\nmodel = "hentz"\nsoftening = 3.0\n')
+    child.write_text(
+        f'[meta]\nbase = "{DATA / "ucs_tiny.toml"}"\nname = "child"\n\n[bonds]\nmodel = "hentz"\nsoftening = 3.0\n'
+    )
     case = load_case(child)
     assert case.meta.name == "child" and case.meta.seed == base.meta.seed
     assert case.bonds.model == "hentz" and case.bonds.softening_factor == 3.0
@@ -116,8 +119,10 @@ def test_base_case_keys_are_overridden_table_by_table(tmp_path):
 
 def test_base_case_with_another_test_replaces_loading_and_drops_the_reference(tmp_path):
     child = tmp_path / "tension.toml"
-    child.write_text(f'[meta]\nbase = "{ROOT / "cases" / "ucs_small.toml"}"\nname = "t"\n\n'
-                     '[loading]\ntest = "uniaxial_tension"\ngrip_velocity = 0.01\n')
+    child.write_text(
+        f'[meta]\nbase = "{ROOT / "cases" / "ucs_small.toml"}"\nname = "t"\n\n'
+        '[loading]\ntest = "uniaxial_tension"\ngrip_velocity = 0.01\n'
+    )
     case = load_case(child)
     assert case.loading.test == "uniaxial_tension" and case.loading.platen_velocity is None
     assert case.reference.peak_stress is None

@@ -11,7 +11,11 @@ def test_every_argument_of_every_subcommand_has_help():
 
     parser = build_parser()
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-    missing = [f"{name} {a.dest}" for name, p in sub.choices.items() for a in p._actions
-               if not isinstance(a, argparse._HelpAction) and not a.help]
+    missing = [
+        f"{name} {a.dest}"
+        for name, p in sub.choices.items()
+        for a in p._actions
+        if not isinstance(a, argparse._HelpAction) and not a.help
+    ]
     assert missing == []
     assert all(p.description for p in sub.choices.values()), [n for n, p in sub.choices.items() if not p.description]

@@ -18,7 +18,7 @@ CASES = Path(__file__).resolve().parent.parent / "cases"
 def test_validate_prints_the_time_step_the_steps_and_a_wall_time_range(capsys):
     assert main(["validate", str(CASES / "4pb_rc_thesis_calibrated.toml"), "--ranks", "2"]) == 0
     out = capsys.readouterr().out
-    cost = out[out.index("  cost       :"):]
+    cost = out[out.index("  cost       :") :]
     assert "time step" in cost and "particles (expected)" in cost and "2 ranks" in cost
     for what in ("packing", "settling hold", "expected stop", "travel limit", "in all about"):
         assert what in cost, what

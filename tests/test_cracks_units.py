@@ -18,14 +18,17 @@ from cdem.postproc.cracks import (
 S45 = np.sqrt(0.5)
 
 
-@pytest.mark.parametrize("normal, dip, direction", [
-    ((0.0, 0.0, 1.0), 0.0, 0.0),          # horizontal plane
-    ((1.0, 0.0, 0.0), 90.0, 90.0),        # vertical plane facing +x (dip direction east = +x)
-    ((0.0, 1.0, 0.0), 90.0, 0.0),         # vertical plane facing +y (north)
-    ((S45, 0.0, S45), 45.0, 90.0),
-    ((-0.5, 0.0, np.sqrt(0.75)), 30.0, 270.0),
-    ((0.0, -S45, -S45), 45.0, 0.0),       # a downward normal describes the same plane as its opposite
-])
+@pytest.mark.parametrize(
+    "normal, dip, direction",
+    [
+        ((0.0, 0.0, 1.0), 0.0, 0.0),  # horizontal plane
+        ((1.0, 0.0, 0.0), 90.0, 90.0),  # vertical plane facing +x (dip direction east = +x)
+        ((0.0, 1.0, 0.0), 90.0, 0.0),  # vertical plane facing +y (north)
+        ((S45, 0.0, S45), 45.0, 90.0),
+        ((-0.5, 0.0, np.sqrt(0.75)), 30.0, 270.0),
+        ((0.0, -S45, -S45), 45.0, 0.0),  # a downward normal describes the same plane as its opposite
+    ],
+)
 def test_dip_and_dip_direction_of_hand_made_normals(normal, dip, direction):
     d, a = dip_and_direction(np.array([normal]))
     assert d[0] == pytest.approx(dip, abs=1e-9)
@@ -57,11 +60,22 @@ def test_rosette_puts_cracks_of_known_orientation_in_their_bins():
 
 
 def test_catalogue_geometry_and_load_state():
-    initial = pd.DataFrame({"id": [1, 2, 3], "type": [1, 1, 4], "radius": [0.002, 0.003, 0.004],
-                            "x": [0.0, 0.0, 0.005], "y": [0.0, 0.0, 0.0], "z": [0.0, 0.005, 0.0]})
-    broken = pd.DataFrame({"id1": [1, 1], "id2": [2, 3], "step": [150, 300],
-                           "x": [0.0, 0.0025], "y": [0.0, 0.0], "z": [0.0025, 0.0]})
-    history = pd.DataFrame({"step": [0, 200, 400], "load_force_N": [0.0, 100.0, 50.0], "jack_disp_m": [0.0, 1e-4, 2e-4]})
+    initial = pd.DataFrame(
+        {
+            "id": [1, 2, 3],
+            "type": [1, 1, 4],
+            "radius": [0.002, 0.003, 0.004],
+            "x": [0.0, 0.0, 0.005],
+            "y": [0.0, 0.0, 0.0],
+            "z": [0.0, 0.005, 0.0],
+        }
+    )
+    broken = pd.DataFrame(
+        {"id1": [1, 1], "id2": [2, 3], "step": [150, 300], "x": [0.0, 0.0025], "y": [0.0, 0.0], "z": [0.0025, 0.0]}
+    )
+    history = pd.DataFrame(
+        {"step": [0, 200, 400], "load_force_N": [0.0, 100.0, 50.0], "jack_disp_m": [0.0, 1e-4, 2e-4]}
+    )
     cat = crack_catalogue(broken, initial, history, radius_multiplier=1.0, n_concrete_types=3)
     assert cat[["nx", "ny", "nz"]].to_numpy() == pytest.approx(np.array([[0, 0, 1.0], [-1.0, 0, 0]]))
     assert list(cat["dip_deg"]) == pytest.approx([0.0, 90.0])
@@ -72,8 +86,9 @@ def test_catalogue_geometry_and_load_state():
 
 
 def test_a_run_without_breaks_has_an_empty_catalogue_with_each_column_once():
-    initial = pd.DataFrame({"id": [1, 2], "type": [1, 1], "radius": [0.002, 0.002], "x": [0.0, 0.004], "y": [0.0, 0.0],
-                            "z": [0.0, 0.0]})
+    initial = pd.DataFrame(
+        {"id": [1, 2], "type": [1, 1], "radius": [0.002, 0.002], "x": [0.0, 0.004], "y": [0.0, 0.0], "z": [0.0, 0.0]}
+    )
     history = pd.DataFrame({"step": [0, 100], "stress_Pa": [0.0, 1e6], "gauge_strain": [0.0, 1e-4]})
     cat = crack_catalogue(pd.DataFrame(), initial, history)
     assert len(cat) == 0 and len(set(cat.columns)) == len(cat.columns) and "stress_Pa" in cat
@@ -82,8 +97,16 @@ def test_a_run_without_breaks_has_an_empty_catalogue_with_each_column_once():
 def test_micro_cracks_are_the_softening_bonds_at_their_point_with_their_damage():
     """Of three bonds, the intact one (D 0) and the separated one (D 1) are no micro-cracks; the softening one
     sits between the two surfaces (radii 2 and 3 mm, 1 mm gap: 2.5 mm from the first centre)."""
-    initial = pd.DataFrame({"id": [1, 2, 3], "type": [1, 1, 1], "radius": [0.002, 0.003, 0.002],
-                            "x": [0.0, 0.006, 0.0], "y": [0.0, 0.0, 0.0], "z": [0.0, 0.0, 0.004]})
+    initial = pd.DataFrame(
+        {
+            "id": [1, 2, 3],
+            "type": [1, 1, 1],
+            "radius": [0.002, 0.003, 0.002],
+            "x": [0.0, 0.006, 0.0],
+            "y": [0.0, 0.0, 0.0],
+            "z": [0.0, 0.0, 0.004],
+        }
+    )
     damage = pd.DataFrame({"id1": [1, 1, 2], "id2": [2, 3, 3], "damage": [0.4, 0.0, 1.0]})
     micro = microcrack_catalogue(damage, initial, 5000)
     assert len(micro) == 1 and micro["damage"].iloc[0] == 0.4 and micro["step"].iloc[0] == 5000
@@ -97,8 +120,13 @@ def test_failure_mode_from_the_last_state_before_the_break(tmp_path):
     from cdem.bond_states import failure_modes, merge_states, pair_keys
 
     k = pair_keys(np.array([1, 3, 5]), np.array([2, 4, 6]))
-    np.savez(tmp_path / "rank0.npz", keys=k, step=np.array([100, 100, 100]), tension=np.array([0.1, 0.0, 0.2]),
-             shear=np.array([0.05, 0.3, 0.1]))
+    np.savez(
+        tmp_path / "rank0.npz",
+        keys=k,
+        step=np.array([100, 100, 100]),
+        tension=np.array([0.1, 0.0, 0.2]),
+        shear=np.array([0.05, 0.3, 0.1]),
+    )
     # rank 1 saw bond 1-2 later (it migrated), now shear-dominated
     np.savez(tmp_path / "rank1.npz", keys=k[:1], step=np.array([200]), tension=np.array([0.02]), shear=np.array([0.4]))
     states = merge_states(tmp_path)
@@ -132,7 +160,9 @@ def test_half_breaks_volume_share_of_a_single_cell_and_of_even_damage():
     assert half_breaks_volume_share(even, centres, volumes, lo, hi, cell) == pytest.approx(0.5)
     # a band of two cell layers holding all breaks: half of them in a quarter of the band (2/64 of 32/64)
     band = even[even[:, 2] < 0.5]
-    assert half_breaks_volume_share(np.repeat(band, 3, axis=0), centres, volumes, lo, hi, cell) == pytest.approx(16 / 64)
+    assert half_breaks_volume_share(np.repeat(band, 3, axis=0), centres, volumes, lo, hi, cell) == pytest.approx(
+        16 / 64
+    )
     assert np.isnan(half_breaks_volume_share(np.empty((0, 3)), centres, volumes, lo, hi, cell))
 
 
@@ -153,8 +183,12 @@ def test_cdem_cracks_refuses_a_bin_of_1e_9_degrees_in_one_line(tmp_path):
     import subprocess
     import sys
 
-    res = subprocess.run([sys.executable, "-m", "cdem.cli", "cracks", str(tmp_path), "--bin", "1e-9"],
-                         capture_output=True, text=True, timeout=120)
+    res = subprocess.run(
+        [sys.executable, "-m", "cdem.cli", "cracks", str(tmp_path), "--bin", "1e-9"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert res.returncode == 1
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "--bin" in lines[0] and "[0.5, 90]" in lines[0]

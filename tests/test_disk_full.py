@@ -62,7 +62,9 @@ def test_in_place_rewrite_for_a_disk_too_full_for_a_temporary_file(tmp_path):
 def test_what_counts_as_a_full_disk():
     assert is_disk_full(OSError(errno.ENOSPC, "No space left on device"))
     assert is_disk_full(OSError(errno.EDQUOT, "Disk quota exceeded"))
-    assert is_disk_full(EngineError("LAMMPS", "ERROR on proc 0: Error writing dump WRITE_DUMP: No space left on device"))
+    assert is_disk_full(
+        EngineError("LAMMPS", "ERROR on proc 0: Error writing dump WRITE_DUMP: No space left on device")
+    )
     assert not is_disk_full(OSError(errno.EACCES, "Permission denied"))
     assert not is_disk_full(EngineError("LAMMPS", "Lost atoms"))
 
@@ -75,7 +77,9 @@ def small_disk(tmp_path):
         pytest.skip("mounting a small tmpfs needs root")
     mnt = tmp_path / "small"
     mnt.mkdir()
-    res = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1340k", "tmpfs", str(mnt)], capture_output=True, text=True)
+    res = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=1340k", "tmpfs", str(mnt)], capture_output=True, text=True
+    )
     if res.returncode != 0:
         if os.environ.get("CI"):
             pytest.fail(f"root could not mount a tmpfs: {res.stderr}")
@@ -87,10 +91,12 @@ def small_disk(tmp_path):
 
 
 @pytest.mark.engine
-def test_a_run_on_a_full_disk_says_so_in_one_line_and_resumes_once_there_is_room(small_disk, tmp_path):
+def test_a_run_on_a_full_disk_says_so_in_one_line_and_resumes_once_there_is_room(small_disk, tmp_path, tiny_run):
     case = tmp_path / "ucs_tiny.toml"
     shutil.copy(DATA / "ucs_tiny.toml", case)
     out = small_disk / "run"
+    # the session's tiny specimen (the same case), so that only the loading runs: its frames fill the disk
+    shutil.copytree(tiny_run.out / "specimen", out / "specimen")
     cmd = [sys.executable, "-m", "cdem.cli", "run", str(case), "--out", str(out), "--no-progress"]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert res.returncode == 1, res.stdout + res.stderr
@@ -114,12 +120,19 @@ def test_outputs_follow_the_users_umask(tmp_path):
     import subprocess
     import sys
 
-    code = ("import os, sys\n"
-            "from cdem.io import write_json, write_text\n"
-            "out = sys.argv[1]\n"
-            "write_text(os.path.join(out, 'a.md'), 'x')\n"
-            "write_json(os.path.join(out, 'b.json'), {'a': 1})\n")
-    res = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True,
-                         preexec_fn=lambda: __import__("os").umask(0o027), timeout=120)
+    code = (
+        "import os, sys\n"
+        "from cdem.io import write_json, write_text\n"
+        "out = sys.argv[1]\n"
+        "write_text(os.path.join(out, 'a.md'), 'x')\n"
+        "write_json(os.path.join(out, 'b.json'), {'a': 1})\n"
+    )
+    res = subprocess.run(
+        [sys.executable, "-c", code, str(tmp_path)],
+        capture_output=True,
+        text=True,
+        preexec_fn=lambda: __import__("os").umask(0o027),
+        timeout=120,
+    )
     assert res.returncode == 0, res.stderr
     assert {p.name: p.stat().st_mode & 0o777 for p in tmp_path.iterdir()} == {"a.md": 0o640, "b.json": 0o640}

@@ -24,7 +24,9 @@ def test_the_generated_pages_are_current(tmp_path):
 
     fresh = tmp_path / "docs"
     written = write_references(fresh)
-    stale = [str(p.relative_to(fresh)) for p in written if not filecmp.cmp(p, DOCS / p.relative_to(fresh), shallow=False)]
+    stale = [
+        str(p.relative_to(fresh)) for p in written if not filecmp.cmp(p, DOCS / p.relative_to(fresh), shallow=False)
+    ]
     assert stale == [], f"stale generated pages (run `make docs`): {stale}"
 
 
@@ -38,12 +40,20 @@ def test_every_case_key_has_its_unit_default_and_range():
     assert "`0.7`" in row["loading.stop_fraction"]
 
 
-@pytest.mark.skipif(shutil.which("mkdocs", path=str(Path(sys.executable).parent)) is None,
-                    reason="mkdocs is not installed (pip install -e '.[test]')")
+@pytest.mark.skipif(
+    shutil.which("mkdocs", path=str(Path(sys.executable).parent)) is None,
+    reason="mkdocs is not installed (pip install -e '.[test]')",
+)
 def test_the_site_builds_with_warnings_as_errors(tmp_path):
     exe = shutil.which("mkdocs", path=str(Path(sys.executable).parent))
-    res = subprocess.run([exe, "build", "--strict", "--site-dir", str(tmp_path / "site")], cwd=ROOT,
-                         capture_output=True, text=True, timeout=300, env={**os.environ, "NO_MKDOCS_2_WARNING": "1"})
+    res = subprocess.run(
+        [exe, "build", "--strict", "--site-dir", str(tmp_path / "site")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "NO_MKDOCS_2_WARNING": "1"},
+    )
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     assert (tmp_path / "site" / "reference" / "api" / "index.html").read_text().count("reuse_specimen") >= 1
 

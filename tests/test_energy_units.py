@@ -17,15 +17,24 @@ def history(n: int = 11, chunk: int = 100, power: float = 2.0) -> pd.DataFrame:
     step = np.arange(n) * chunk
     t = step * DT
     w = power * t
-    return pd.DataFrame({
-        "step": step, "time_s": t, "platen_strain": step * 1e-6, "kinetic_J": np.full(n, 1e-9),
-        "power_in_W": np.r_[0.0, np.full(n - 1, power)], "power_gravity_W": 0.0,
-        "power_boundary_W": np.r_[0.0, np.full(n - 1, 1.1 * power)],
-        "power_local_damping_W": np.r_[0.0, np.full(n - 1, 0.2 * power)],
-        "power_contact_dashpot_W": np.full(n, 0.1 * power), "power_friction_W": 0.0, "power_bond_dashpot_W": 0.0,
-        "bond_energy_J": 0.6 * w + 0.001,
-        "contact_energy_normal_J": 0.0, "contact_energy_tangential_J": 0.0,
-    })
+    return pd.DataFrame(
+        {
+            "step": step,
+            "time_s": t,
+            "platen_strain": step * 1e-6,
+            "kinetic_J": np.full(n, 1e-9),
+            "power_in_W": np.r_[0.0, np.full(n - 1, power)],
+            "power_gravity_W": 0.0,
+            "power_boundary_W": np.r_[0.0, np.full(n - 1, 1.1 * power)],
+            "power_local_damping_W": np.r_[0.0, np.full(n - 1, 0.2 * power)],
+            "power_contact_dashpot_W": np.full(n, 0.1 * power),
+            "power_friction_W": 0.0,
+            "power_bond_dashpot_W": 0.0,
+            "bond_energy_J": 0.6 * w + 0.001,
+            "contact_energy_normal_J": 0.0,
+            "contact_energy_tangential_J": 0.0,
+        }
+    )
 
 
 def test_budget_of_a_consistent_history_closes():
@@ -72,8 +81,9 @@ def test_steel_bond_energies_from_force_and_length():
     )
 
     k, eps_y, eps_c, gamma, r0 = 3.0e7, 2.5e-3, 0.1, 50.0, 0.004
-    table = SteelTable([{"bond_type": 1, "style": "bpm/spring/plastic", "k": k, "eps_p": eps_y, "eps_c": eps_c,
-                         "gamma": gamma}])
+    table = SteelTable(
+        [{"bond_type": 1, "style": "bpm/spring/plastic", "k": k, "eps_p": eps_y, "eps_c": eps_c, "gamma": gamma}]
+    )
     spec = SimpleNamespace(bonds=np.array([[0, 1]]), x=np.array([[0.0, 0.0, 0.0], [r0, 0.0, 0.0]]))  # at bonding
     e, v = 3.0 * eps_y, 1e-3
     r = r0 * (1.0 + e)

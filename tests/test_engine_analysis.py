@@ -24,14 +24,34 @@ def test_report_writes_every_analysis(reported):
     out, summ = reported
     # the area-weighted rosette only where its largest bin differs from the count's
     assert (out / "rosette_xz_area.png").exists() == summ["rosette_area_drawn"]
-    for name in ("cracks.csv", "cracks.parquet", "rosette_xz.png", "stereonet.png",
-                 "apertures.png", "apertures.csv", "cracks_vs_load.png", "crack_density.png", "structure.png",
-                 "sphere_centre.png", "sphere_centre.csv", "particles_end.png", "report.md", "report.html"):
+    for name in (
+        "cracks.csv",
+        "cracks.parquet",
+        "rosette_xz.png",
+        "stereonet.png",
+        "apertures.png",
+        "apertures.csv",
+        "cracks_vs_load.png",
+        "crack_density.png",
+        "structure.png",
+        "sphere_centre.png",
+        "sphere_centre.csv",
+        "particles_end.png",
+        "report.md",
+        "report.html",
+    ):
         assert (out / name).exists(), name
     for png in out.glob("*.png"):
         assert png.stat().st_size > 10_000, png.name
-    for key in ("n_cracks", "rosette_peaks_deg", "aperture_median_m", "n_fragments", "coordination_initial",
-                "coordination_end", "sphere_stress_Pa"):
+    for key in (
+        "n_cracks",
+        "rosette_peaks_deg",
+        "aperture_median_m",
+        "n_fragments",
+        "coordination_initial",
+        "coordination_end",
+        "sphere_stress_Pa",
+    ):
         assert key in summ, key
     assert json.loads((out / "summary.json").read_text())["n_cracks"] == summ["n_broken_end"]
     md = (out / "report.md").read_text()
@@ -120,20 +140,34 @@ def test_vtk_files_read_back_with_vtk(reported):
 def test_cli_cracks_and_sphere(reported):
     """The analysis commands write into analysis/<name>/ and leave the report's files as they were."""
     out, _ = reported
-    report_files = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file() and p.suffix in (".png", ".csv", ".md")}
-    res = subprocess.run([sys.executable, "-m", "cdem.cli", "cracks", str(out), "--plane", "xy", "--at", "peak"],
-                         capture_output=True, text=True, timeout=300)
+    report_files = {
+        p.name: p.read_bytes() for p in out.iterdir() if p.is_file() and p.suffix in (".png", ".csv", ".md")
+    }
+    res = subprocess.run(
+        [sys.executable, "-m", "cdem.cli", "cracks", str(out), "--plane", "xy", "--at", "peak"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert res.returncode == 0, res.stderr
     assert "largest rosette bins" in res.stdout
     made = out / "analysis" / "cracks_xy_peak"
     assert (made / "stereonet.png").stat().st_size > 10_000 and (made / "rosette_xy.png").exists()
     assert (made / "cracks.csv").exists()
-    res = subprocess.run([sys.executable, "-m", "cdem.cli", "sphere", str(out), "--centre", "0,0,0", "--radius", "0.012"],
-                         capture_output=True, text=True, timeout=300)
+    res = subprocess.run(
+        [sys.executable, "-m", "cdem.cli", "sphere", str(out), "--centre", "0,0,0", "--radius", "0.012"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert res.returncode == 0, res.stderr
     assert (out / "analysis" / "sphere_cli" / "sphere_cli.csv").exists()
-    bad = subprocess.run([sys.executable, "-m", "cdem.cli", "sphere", str(out), "--center", "0,0", "--radius", "0.01"],
-                         capture_output=True, text=True, timeout=300)
+    bad = subprocess.run(
+        [sys.executable, "-m", "cdem.cli", "sphere", str(out), "--center", "0,0", "--radius", "0.01"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert bad.returncode == 1 and "--centre" in bad.stderr
     assert {p.name: p.read_bytes() for p in out.iterdir() if p.name in report_files} == report_files
 
@@ -197,8 +231,16 @@ def test_every_figure_of_the_report_passes_a_reviewers_look(reported, tmp_path):
     with captured_figures() as seen:
         make_report(copy)
     names = {path.name for path, _ in seen}
-    assert {"stress_strain.png", "cracks_vs_load.png", "apertures.png", "crack_density.png", "structure.png",
-            "stereonet.png", "energy_budget.png", "particles_end.png"} <= names, names  # the section figure too
+    assert {
+        "stress_strain.png",
+        "cracks_vs_load.png",
+        "apertures.png",
+        "crack_density.png",
+        "structure.png",
+        "stereonet.png",
+        "energy_budget.png",
+        "particles_end.png",
+    } <= names, names  # the section figure too
     assert any(n.startswith("rosette_") for n in names) and any(n.startswith("sphere_") for n in names)
     problems = [p for path, fig in seen for p in figure_problems(path, fig, summ["case"])]
     assert problems == []
@@ -213,8 +255,12 @@ def test_cdem_run_report_writes_the_report_in_one_go(tiny_run, tiny_case, tmp_pa
     shutil.copytree(tiny_run.out, out)
     for name in ("report.md", "report.html", "stress_strain.png"):
         (out / name).unlink(missing_ok=True)
-    res = subprocess.run([sys.executable, "-m", "cdem.cli", "run", str(tiny_case), "--out", str(out), "--report",
-                          "--no-progress"], capture_output=True, text=True, timeout=600)
+    res = subprocess.run(
+        [sys.executable, "-m", "cdem.cli", "run", str(tiny_case), "--out", str(out), "--report", "--no-progress"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert res.returncode == 0, res.stderr
     assert "already complete" in res.stdout
     assert (out / "report.md").exists() and (out / "stress_strain.png").stat().st_size > 10_000

@@ -21,10 +21,16 @@ pytestmark = pytest.mark.engine
 
 DATA = Path(__file__).parent / "data"
 TINY = DATA / "ucs_tiny.toml"
-TENSION = '[loading]\ntest = "uniaxial_tension"\ngrip_velocity = 0.005\ngrip_depth = 0.01\nstop_fraction = 0.3\nmax_strain = 0.003\n'
-MODELS = {"parallel_bond": '[bonds]\nmodel = "parallel_bond"\n', "hentz": '[bonds]\nmodel = "hentz"\nsoftening = 2.0\n',
-          # w_c = 18.5 um, 13 times the elastic opening at the strength of the tiny cylinder's longest bond
-          "cohesive": '[bonds]\nmodel = "cohesive"\nfracture_energy = 20.0\nmoment_factor = 0.0\n'}
+TENSION = (
+    '[loading]\ntest = "uniaxial_tension"\ngrip_velocity = 0.005\ngrip_depth = 0.01\nstop_fraction = 0.3\n'
+    "max_strain = 0.003\n"
+)
+MODELS = {
+    "parallel_bond": '[bonds]\nmodel = "parallel_bond"\n',
+    "hentz": '[bonds]\nmodel = "hentz"\nsoftening = 2.0\n',
+    # w_c = 18.5 um, 13 times the elastic opening at the strength of the tiny cylinder's longest bond
+    "cohesive": '[bonds]\nmodel = "cohesive"\nfracture_energy = 20.0\nmoment_factor = 0.0\n',
+}
 
 
 def _case(folder: Path, name: str, extra: str) -> Path:
@@ -49,9 +55,13 @@ def runs(tiny_run, tmp_path_factory):
 
     folder = tmp_path_factory.mktemp("bond_models")
     out = {}
-    for name, extra in [("ucs_parallel_bond", MODELS["parallel_bond"]), ("ucs_hentz", MODELS["hentz"]),
-                        ("ut_parallel_bond", MODELS["parallel_bond"] + "\n" + TENSION),
-                        ("ucs_cohesive", MODELS["cohesive"]), ("ut_cohesive", MODELS["cohesive"] + "\n" + TENSION)]:
+    for name, extra in [
+        ("ucs_parallel_bond", MODELS["parallel_bond"]),
+        ("ucs_hentz", MODELS["hentz"]),
+        ("ut_parallel_bond", MODELS["parallel_bond"] + "\n" + TENSION),
+        ("ucs_cohesive", MODELS["cohesive"]),
+        ("ut_cohesive", MODELS["cohesive"] + "\n" + TENSION),
+    ]:
         result = _run(_case(folder, name, extra), folder / name, tiny_run.out / "specimen")
         out[name] = (result.out, make_report(result.out))
     return out
@@ -221,10 +231,12 @@ def test_elastic_modulus_matches_bpm_with_matched_stiffness(tmp_path):
     """One-size spheres bonded across gaps of at most 10 um (bond length = Ra + Rb within 0.2 %), so
     that bpm/rotational's stiffness per bond length and the parallel bond's per Ra + Rb agree; contacts
     nearly stiffness-free and bonds too strong to break: the gauge moduli agree within 2 %."""
-    common = ('[grading]\nsieve_sizes = [0.006, 0.00601]\npassing = [0.0, 1.0]\nd_min = 0.006\nporosity = 0.4\n\n'
-              '[contacts]\nyoung_modulus = 2e6\n\n[packing]\nn_types = 1\ninitial_fraction = 0.2\n\n'
-              '[loading]\nmax_strain = 0.0002\n\n[output]\nhistory_every = 100\n')
-    strong = 'tensile_strength = 5.4e9\ncohesion = 10.5e9\ngap = 1e-5\n'
+    common = (
+        "[grading]\nsieve_sizes = [0.006, 0.00601]\npassing = [0.0, 1.0]\nd_min = 0.006\nporosity = 0.4\n\n"
+        "[contacts]\nyoung_modulus = 2e6\n\n[packing]\nn_types = 1\ninitial_fraction = 0.2\n\n"
+        "[loading]\nmax_strain = 0.0002\n\n[output]\nhistory_every = 100\n"
+    )
+    strong = "tensile_strength = 5.4e9\ncohesion = 10.5e9\ngap = 1e-5\n"
     bpm = _case(tmp_path, "elastic_bpm", common + "\n[bonds]\n" + strong)
     pb = _case(tmp_path, "elastic_pb", common + '\n[bonds]\nmodel = "parallel_bond"\n' + strong)
     from cdem.runner import Runner

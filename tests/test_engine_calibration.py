@@ -62,8 +62,9 @@ def test_a_local_dask_cluster_of_two_workers_gives_the_local_results(local_sweep
     table = _sweep_of_four(tiny_run, out, "dask")
     _, local = local_sweep
     quantities = ["peak_stress_Pa", "secant_modulus_Pa", "poisson_ratio", "strain_at_peak", "broken_fraction_at_peak"]
-    pd.testing.assert_frame_equal(table[["name", *GRID_KEYS, *quantities]], local[["name", *GRID_KEYS, *quantities]],
-                                  check_exact=True)
+    pd.testing.assert_frame_equal(
+        table[["name", *GRID_KEYS, *quantities]], local[["name", *GRID_KEYS, *quantities]], check_exact=True
+    )
     assert json.loads((out / "sweep.json").read_text())["scheduler"] == "dask"
     for name in table["name"]:  # the whole history, not just the headline figures
         assert (out / name / "history.csv").read_text() == (local_sweep[0] / name / "history.csv").read_text()
@@ -85,19 +86,28 @@ def test_a_seed_study_tabulates_and_plots_the_scatter_between_specimens(tiny_run
 
     # the runs go to a running Dask scheduler, given by its address (--scheduler tcp://HOST:PORT)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        rows = sweep(str(DATA / "ucs_tiny.toml"), [], str(out), jobs=2, progress=False, seeds=2,
-                     scheduler=cluster.scheduler_address)
+        rows = sweep(
+            str(DATA / "ucs_tiny.toml"),
+            [],
+            str(out),
+            jobs=2,
+            progress=False,
+            seeds=2,
+            scheduler=cluster.scheduler_address,
+        )
     assert json.loads((out / "sweep.json").read_text())["scheduler"].startswith("tcp://")
     assert [r["meta.seed"] for r in rows] == [4242, 4243] and all(r["status"] == "complete" for r in rows)
     summaries = [json.loads((out / r["name"] / "summary.json").read_text()) for r in rows]
     assert summaries[0]["specimen_fingerprint"] != summaries[1]["specimen_fingerprint"]  # two specimens
     assert summaries[0]["peak_stress_Pa"] == tiny_run.summary["peak_stress_Pa"]  # seed 0 is the case itself
     scatter = pd.read_csv(out / "scatter.csv").set_index("quantity")
-    assert {"peak_stress_Pa", "secant_modulus_Pa", "poisson_ratio", "strain_at_peak", "n_broken_end"} <= set(scatter.index)
+    assert {"peak_stress_Pa", "secant_modulus_Pa", "poisson_ratio", "strain_at_peak", "n_broken_end"} <= set(
+        scatter.index
+    )
     peaks = [s["peak_stress_Pa"] for s in summaries]
     row = scatter.loc["peak_stress_Pa"]
     assert row["n"] == 2 and row["mean"] == pytest.approx(sum(peaks) / 2)
-    assert row["std"] == pytest.approx(abs(peaks[0] - peaks[1]) / 2 ** 0.5)  # sample std of two values
+    assert row["std"] == pytest.approx(abs(peaks[0] - peaks[1]) / 2**0.5)  # sample std of two values
     assert row["cv"] == pytest.approx(row["std"] / row["mean"]) and row["cv"] > 0
     assert (out / "scatter.png").stat().st_size > 10_000
     assert "## Scatter over 2 seeds (4242, 4243)" in (out / "sweep.md").read_text()
@@ -110,9 +120,27 @@ def test_virtual_tests_return_their_quantities_with_sign_and_units(tiny_run, tmp
     packed = out / "iter00" / "compression"
     packed.mkdir(parents=True)
     shutil.copytree(tiny_run.out / "specimen", packed / "specimen")
-    res = subprocess.run([sys.executable, "-m", "cdem.cli", "calibrate", str(DATA / "ucs_tiny.toml"), "--targets",
-                          "E=25e9,nu=0.2,fc=5e6,ft=1e6", "--rve", "case", "--max-iterations", "1", "--out", str(out),
-                          "--no-progress"], capture_output=True, text=True, timeout=600)
+    res = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "cdem.cli",
+            "calibrate",
+            str(DATA / "ucs_tiny.toml"),
+            "--targets",
+            "E=25e9,nu=0.2,fc=5e6,ft=1e6",
+            "--rve",
+            "case",
+            "--max-iterations",
+            "1",
+            "--out",
+            str(out),
+            "--no-progress",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert res.returncode == 3, res.stdout + res.stderr  # one iteration does not meet a 5 % tolerance
     rec = json.loads((out / "calibration.json").read_text())
     for key in ("targets", "achieved", "relative_errors", "iterations", "wall_time_s"):

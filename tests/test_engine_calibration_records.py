@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from cdem.calibration_record import RECHECK_TOLERANCE, recheck
+from cdem.record_studies import RECHECK_TOLERANCE, recheck
 
 RECORDS = sorted((Path(__file__).resolve().parent.parent / "cases" / "calibration").glob("*.calibration.json"))
 
@@ -19,5 +19,7 @@ RECORDS = sorted((Path(__file__).resolve().parent.parent / "cases" / "calibratio
 def test_record_reruns_to_within_two_percent(record, tmp_path, monkeypatch):
     monkeypatch.chdir(Path(__file__).resolve().parent.parent)  # records name their case from the project root
     r = recheck(record, tmp_path, progress=False)
-    assert r["fingerprint_now"] == r["fingerprint_recorded"], "the specimen generator no longer builds the record's specimen"
+    assert r["fingerprint_now"] == r["fingerprint_recorded"], (
+        "the specimen generator no longer builds the record's specimen"
+    )
     assert abs(r["relative_change"]["fc"]) <= RECHECK_TOLERANCE and abs(r["relative_change"]["E"]) <= RECHECK_TOLERANCE

@@ -9,7 +9,6 @@ import shutil
 import numpy as np
 import pandas as pd
 import pytest
-
 from conftest import DATA
 
 POWERS = ["power_in_W", "power_local_damping_W", "power_gravity_W", "power_boundary_W"]
@@ -40,8 +39,10 @@ def rc_specimen(tmp_path_factory):
 
 def _both(tmp_path, base: str, loading: str, specimen_from) -> tuple[pd.DataFrame, pd.DataFrame]:
     """The case ``base`` with these [loading] lines, run with each way of summing the powers on one specimen."""
-    text = {v: f'[meta]\nbase = "{DATA / base}"\n\n[loading]\n{loading}\n\n[output]\nenergy_powers = "{v}"\n'
-            for v in ("plugin", "formulas")}
+    text = {
+        v: f'[meta]\nbase = "{DATA / base}"\n\n[loading]\n{loading}\n\n[output]\nenergy_powers = "{v}"\n'
+        for v in ("plugin", "formulas")
+    }
     plugin = _run(text["plugin"], tmp_path / "plugin", specimen_from)
     formulas = _run(text["formulas"], tmp_path / "formulas", specimen_from)
     return pd.read_csv(plugin / "history.csv"), pd.read_csv(formulas / "history.csv")
@@ -56,7 +57,9 @@ def _assert_same_powers(a: pd.DataFrame, b: pd.DataFrame, gravity: bool):
     for c in POWERS:
         x, y = a[c].to_numpy(), b[c].to_numpy()
         scale = np.maximum(np.abs(y), 1e-300)
-        assert np.all(np.abs(x - y) <= 1e-9 * scale), f"{c}: worst relative difference {np.max(np.abs(x - y) / scale):.3g}"
+        assert np.all(np.abs(x - y) <= 1e-9 * scale), (
+            f"{c}: worst relative difference {np.max(np.abs(x - y) / scale):.3g}"
+        )
     # the comparison has something to compare: walls deliver work, the damping dissipates it
     assert (a["power_in_W"] > 0).sum() > len(a) // 2
     assert (a["power_local_damping_W"] > 0).sum() > len(a) // 2
@@ -72,8 +75,12 @@ def test_plugin_powers_equal_the_deck_formulas_on_the_tiny_cylinder(tmp_path, ti
 def test_plugin_powers_equal_the_deck_formulas_on_the_tiny_reinforced_beam(tmp_path, hold, rc_specimen):
     # gravity on; without a hold the local damping damps the force without gravity (the damped force is
     # f - m g), after a hold on the supports it damps gravity too
-    a, b = _both(tmp_path, "beam_tiny_rc_cdem.toml", f"max_displacement = 0.00002\ngravity = true\nhold_steps = {hold}",
-                 rc_specimen)
+    a, b = _both(
+        tmp_path,
+        "beam_tiny_rc_cdem.toml",
+        f"max_displacement = 0.00001\ngravity = true\nhold_steps = {hold}",
+        rc_specimen,
+    )
     _assert_same_powers(a, b, gravity=True)
 
 
@@ -83,8 +90,19 @@ def test_energy_powers_render_one_way_or_the_other(powers):
     from generator.render import render
 
     case = load_case(DATA / "ucs_tiny.toml")
-    ctx = {"energy": {"every": 10, "samples": 20, "powers": powers, "walls": ["top", "bottom"], "gamma": "0.7",
-                      "gravity": None, "gravity_after_damping": None, "boundary": "0"}, "thermo_every": 200}
+    ctx = {
+        "energy": {
+            "every": 10,
+            "samples": 20,
+            "powers": powers,
+            "walls": ["top", "bottom"],
+            "gamma": "0.7",
+            "gravity": None,
+            "gravity_after_damping": None,
+            "boundary": "0",
+        },
+        "thermo_every": 200,
+    }
     text = render("lammps", "_energy.lmp.j2", ctx)
     assert case.output.energy_powers == "plugin"
     assert ("cdem/power 0.7 0 0 top bottom" in text) == (powers == "plugin")

@@ -28,8 +28,13 @@ DATA = Path(__file__).parent / "data"
 def _specimen(out: Path):
     rep = json.loads((out / "specimen" / "specimen.json").read_text())
     rc, tm = rep["radius_classes"], rep["type_map"]
-    spec = read_specimen(out / "specimen" / "specimen.data", RadiusClasses(np.array(rc["edges"]), np.array(rc["representative"])),
-                         2500.0, rep["n_bond_types"], TypeMap(tm["n_concrete"], tuple(tm["steel_radii"])))
+    spec = read_specimen(
+        out / "specimen" / "specimen.data",
+        RadiusClasses(np.array(rc["edges"]), np.array(rc["representative"])),
+        2500.0,
+        rep["n_bond_types"],
+        TypeMap(tm["n_concrete"], tuple(tm["steel_radii"])),
+    )
     return spec, rep
 
 
@@ -44,7 +49,9 @@ def beam(tmp_path_factory, packed_specimens):
 # the tiny reinforced beam in both steel bonds: the toolkit's own (bond style cdem: parallel-bond concrete,
 # cdem steel and interface) in CI; bpm concrete with bpm/spring/plastic steel under bond_style hybrid in the
 # long suite (about 5 min on 2 cores)
-@pytest.fixture(scope="module", params=[pytest.param("beam_tiny_rc.toml", marks=pytest.mark.long), "beam_tiny_rc_cdem.toml"])
+@pytest.fixture(
+    scope="module", params=[pytest.param("beam_tiny_rc.toml", marks=pytest.mark.long), "beam_tiny_rc_cdem.toml"]
+)
 def rc_beam(tmp_path_factory, request, packed_specimens):
     out = tmp_path_factory.mktemp("beams") / Path(request.param).stem
     summ = run_on_two_ranks(DATA / request.param, out, timeout=1200, specimen=packed_specimens.get(request.param))
@@ -63,11 +70,23 @@ def _lattice_beam(case):
     radii = np.full(len(x), r)
     classes = radius_classes(radii, 1)
     lookup = {tuple(t): n for n, t in enumerate(idx)}
-    bonds = [(lookup[tuple(t)], lookup[(t[0] + dx, t[1] + dy, t[2] + dz)]) for t in idx
-             for dx, dy, dz in ((1, 0, 0), (0, 1, 0), (0, 0, 1)) if (t[0] + dx, t[1] + dy, t[2] + dz) in lookup]
+    bonds = [
+        (lookup[tuple(t)], lookup[(t[0] + dx, t[1] + dy, t[2] + dz)])
+        for t in idx
+        for dx, dy, dz in ((1, 0, 0), (0, 1, 0), (0, 0, 1))
+        if (t[0] + dx, t[1] + dy, t[2] + dz) in lookup
+    ]
     bonds = np.array(bonds)
-    return Specimen(x=x, r=radii, types=classes.classify(radii), classes=classes, density=2500.0,
-                    bonds=bonds, bond_types=np.ones(len(bonds), dtype=int), n_bond_types=1)
+    return Specimen(
+        x=x,
+        r=radii,
+        types=classes.classify(radii),
+        classes=classes,
+        density=2500.0,
+        bonds=bonds,
+        bond_types=np.ones(len(bonds), dtype=int),
+        n_bond_types=1,
+    )
 
 
 def test_beam_on_its_supports_carries_its_weight(tmp_path):
@@ -121,8 +140,18 @@ def test_beam_peaks_softens_and_balances_forces(beam):
     assert 0 < summ["deflection_at_peak_m"] < summ["displacement_at_peak_m"]
     # modulus of rupture by 3FL/(2bd^2)
     assert summ["modulus_of_rupture_Pa"] == pytest.approx(3 * summ["peak_force_N"] * 0.12 / (2 * 0.04 * 0.04**2))
-    for key in ("peak_force_N", "displacement_at_peak_m", "deflection_at_peak_m", "modulus_of_rupture_Pa",
-                "initial_stiffness_N_per_m", "n_broken_at_peak", "n_broken_end", "force_balance_error", "steps", "wall_time_s"):
+    for key in (
+        "peak_force_N",
+        "displacement_at_peak_m",
+        "deflection_at_peak_m",
+        "modulus_of_rupture_Pa",
+        "initial_stiffness_N_per_m",
+        "n_broken_at_peak",
+        "n_broken_end",
+        "force_balance_error",
+        "steps",
+        "wall_time_s",
+    ):
         assert key in summ
 
 
@@ -165,9 +194,13 @@ def test_elastic_beam_stiffness_matches_timoshenko(beam, tmp_path, copy_case, pa
     """Bonds unbreakable: the mid-span stiffness (load vs LVDT deflection) is within 25 % of Timoshenko beam
     theory with the E and nu measured on a cylinder of the same material (same grading and micro parameters)."""
     out, _ = beam
-    elastic = {"tensile_strength = 5e6": "tensile_strength = 1e10", "gravity = true": "gravity = false",
-               "hold_steps = 10000": "hold_steps = 0", "max_displacement = 0.0003": "max_displacement = 0.00003",
-               "roller_velocity = 0.01": "roller_velocity = 0.02"}
+    elastic = {
+        "tensile_strength = 5e6": "tensile_strength = 1e10",
+        "gravity = true": "gravity = false",
+        "hold_steps = 10000": "hold_steps = 0",
+        "max_displacement = 0.0003": "max_displacement = 0.00003",
+        "roller_velocity = 0.01": "roller_velocity = 0.02",
+    }
     case = copy_case(DATA / "beam_tiny.toml", tmp_path, elastic)
     folder = tmp_path / "elastic_beam"
     folder.mkdir()
@@ -286,7 +319,9 @@ def test_beam_result_unchanged_by_the_time_step_rule(beam, tmp_path):
     case.write_text(text)
     spec, _ = _specimen(out)
     old_case = load_case(case)
-    dt_old = plan_loading(old_case, spec, case.name, "-", "specimen/specimen.data", old_case.output.history_every).timestep
+    dt_old = plan_loading(
+        old_case, spec, case.name, "-", "specimen/specimen.data", old_case.output.history_every
+    ).timestep
     hold = round(old_case.loading.hold_steps * summ["timestep_s"] / dt_old)
     case.write_text(text + f"hold_steps = {hold}\n")
     old = run_on_two_ranks(case, legacy, timeout=1800)
@@ -309,7 +344,9 @@ def test_flexural_reinforced_beam_yields_and_keeps_its_plateau(tmp_path):
     assert summ["steel_yielded"]
     assert summ["steel_yield_force_N"] == pytest.approx(summ["hand_calculation"]["yield_force_N"], rel=0.25)
     assert summ["steel_plateau_min_force_N"] >= 0.9 * summ["steel_yield_force_N"]
-    plateau_end = summ["steel_fracture_displacement_m"] or float(pd.read_csv(out / "history.csv")["jack_disp_m"].iloc[-1])
+    plateau_end = summ["steel_fracture_displacement_m"] or float(
+        pd.read_csv(out / "history.csv")["jack_disp_m"].iloc[-1]
+    )
     assert plateau_end - summ["steel_yield_displacement_m"] >= 0.5 * summ["steel_yield_displacement_m"]
     assert summ["stop_reason"] == "max_displacement"
     assert summ["quasi_static_ok"] and summ["energy_closure_error"] < 0.05

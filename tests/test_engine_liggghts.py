@@ -94,8 +94,15 @@ def test_hand_over_keeps_count_radii_and_positions_exactly(packed, monkeypatch):
     result = json.loads((packed / "liggghts" / "liggghts.json").read_text())
     assert a.n == result["n_particles"] == plan_liggghts_packing(load_case(CASE), str(CASE), "t").n_particles
     with Lammps() as lmp:
-        lmp.commands(["units si", "atom_style bpm/sphere", "boundary f f f", "atom_modify map array",
-                      "read_data specimen/packed.data"])
+        lmp.commands(
+            [
+                "units si",
+                "atom_style bpm/sphere",
+                "boundary f f f",
+                "atom_modify map array",
+                "read_data specimen/packed.data",
+            ]
+        )
         x = lmp.gather("x", 3)
         r = lmp.gather("radius", 1)
     assert len(r) == a.n

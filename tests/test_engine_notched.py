@@ -23,8 +23,9 @@ def notched(tmp_path_factory, packed_specimens):
     from cdem.report import make_report
 
     out = tmp_path_factory.mktemp("notched") / "run"
-    run_on_two_ranks(DATA / "beam_tiny_notched_ci.toml", out, timeout=1500,
-                     specimen=packed_specimens["beam_tiny_notched_ci.toml"])
+    run_on_two_ranks(
+        DATA / "beam_tiny_notched_ci.toml", out, timeout=1500, specimen=packed_specimens["beam_tiny_notched_ci.toml"]
+    )
     return out, make_report(out)
 
 

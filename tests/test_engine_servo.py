@@ -18,8 +18,10 @@ def test_stress_rate_control_keeps_the_rate_then_softens(tmp_path, tiny_run):
     from cdem.runner import Runner
 
     case = tmp_path / "ucs_tiny_servo.toml"
-    case.write_text(f'[meta]\nbase = "{(DATA / "ucs_tiny.toml").as_posix()}"\nname = "ucs_tiny_servo"\n\n'
-                    '[loading]\nplaten_velocity = 0.02\ncontrol = "stress_rate"\nstress_rate = 5e8\n')
+    case.write_text(
+        f'[meta]\nbase = "{(DATA / "ucs_tiny.toml").as_posix()}"\nname = "ucs_tiny_servo"\n\n'
+        '[loading]\nplaten_velocity = 0.02\ncontrol = "stress_rate"\nstress_rate = 5e8\n'
+    )
     out = tmp_path / "run"
     out.mkdir()
     shutil.copytree(tiny_run.out / "specimen", out / "specimen")  # same specimen hash: only the loading runs

@@ -106,25 +106,54 @@ def test_specimen_follows_the_preparation_rules(tiny_run, tiny_case):
     # no overlap left when the bonds take their reference state
     _, gaps = neighbour_pairs(spec.x, spec.r, 0.0)
     assert len(gaps) == 0 or gaps.min() >= -1e-12
-    assert grading_error(spec.r, case.grading.sieve_sizes, case.grading.passing) == pytest.approx(rep["grading_max_error"])
+    assert grading_error(spec.r, case.grading.sieve_sizes, case.grading.passing) == pytest.approx(
+        rep["grading_max_error"]
+    )
 
 
 def test_run_folder_holds_every_output(tiny_run):
     out = tiny_run.out
-    for rel in ("case.toml", "run.json", "decks/pack.lmp", "decks/load_ucs.lmp", "decks/load_ucs_standalone.lmp",
-                "specimen/specimen.data", "specimen/specimen.json", "log.pack.lammps", "log.load.lammps",
-                "history.csv", "broken_bonds.dump", "dumps/atoms.initial.dump", "dumps/atoms.final.dump", "summary.json"):
+    for rel in (
+        "case.toml",
+        "run.json",
+        "decks/pack.lmp",
+        "decks/load_ucs.lmp",
+        "decks/load_ucs_standalone.lmp",
+        "specimen/specimen.data",
+        "specimen/specimen.json",
+        "log.pack.lammps",
+        "log.load.lammps",
+        "history.csv",
+        "broken_bonds.dump",
+        "dumps/atoms.initial.dump",
+        "dumps/atoms.final.dump",
+        "summary.json",
+    ):
         assert (out / rel).exists(), rel
     summ = json.loads((out / "summary.json").read_text())
-    for key in ("peak_stress_Pa", "strain_at_peak", "secant_modulus_Pa", "poisson_ratio", "n_particles", "n_bonds",
-                "n_broken_at_peak", "n_broken_end", "porosity", "grading_max_error", "steps", "wall_time_s", "ranks", "packing_ranks",
-                "quasi_static_ok"):
+    for key in (
+        "peak_stress_Pa",
+        "strain_at_peak",
+        "secant_modulus_Pa",
+        "poisson_ratio",
+        "n_particles",
+        "n_bonds",
+        "n_broken_at_peak",
+        "n_broken_end",
+        "porosity",
+        "grading_max_error",
+        "steps",
+        "wall_time_s",
+        "ranks",
+        "packing_ranks",
+        "quasi_static_ok",
+    ):
         assert key in summ, key
     assert json.loads((out / "run.json").read_text())["status"] == "complete"
     deck = (out / "decks" / "load_ucs.lmp").read_text()
     assert "case hash" in deck and "units           si" in deck
     # broken-bond dump: one row per broken bond
-    rows = [ln for ln in (out / "broken_bonds.dump").read_text().splitlines() if ln and not ln.startswith("ITEM") ]
+    rows = [ln for ln in (out / "broken_bonds.dump").read_text().splitlines() if ln and not ln.startswith("ITEM")]
     n_items = sum(int(n) for n in _counts(out / "broken_bonds.dump"))
     assert n_items == summ["n_broken_end"]
     assert len(rows) >= n_items
@@ -167,8 +196,11 @@ def test_one_rank_curve_is_deterministic(tiny_run, tiny_case, tmp_path, copy_cas
     curves = []
     for name, every in (("a", 0), ("b", 500)):  # no checkpoint, and one every 500 steps: the same curve
         (tmp_path / name).mkdir()
-        case = copy_case(tiny_case, tmp_path / name,
-                         {"max_strain = 0.02": "max_strain = 0.00012", "[output]\n": f"[output]\ncheckpoint_every = {every}\n"})
+        case = copy_case(
+            tiny_case,
+            tmp_path / name,
+            {"max_strain = 0.02": "max_strain = 0.00012", "[output]\n": f"[output]\ncheckpoint_every = {every}\n"},
+        )
         _with_specimen(tiny_run, tmp_path / f"{name}_run")
         Runner(case, tmp_path / f"{name}_run", progress=False, echo=None).run()
         curves.append((tmp_path / f"{name}_run" / "history.csv").read_text())
@@ -179,9 +211,16 @@ def test_packing_is_deterministic(tiny_case, tmp_path, copy_case):
     """Same seed, same specimen: two packings of a smaller cylinder give identical data files."""
     from cdem.runner import Runner
 
-    case = copy_case(tiny_case, tmp_path, {"diameter = 0.04": "diameter = 0.03", "height = 0.08": "height = 0.05",
-                                           "max_strain = 0.02": "max_strain = 0.00002",
-                                           "history_every = 100": "history_every = 20"})
+    case = copy_case(
+        tiny_case,
+        tmp_path,
+        {
+            "diameter = 0.04": "diameter = 0.03",
+            "height = 0.08": "height = 0.05",
+            "max_strain = 0.02": "max_strain = 0.00002",
+            "history_every = 100": "history_every = 20",
+        },
+    )
     texts = []
     for name in ("a", "b"):
         Runner(case, tmp_path / name, progress=False, echo=None).run()
@@ -206,7 +245,9 @@ def test_two_ranks_give_the_same_specimen_and_material(tiny_run, two_rank_run):
     one-rank run (packed on the case's packing.ranks = 1), the same elastic branch, a close peak."""
     _, out, summ = two_rank_run
     assert summ["specimen_fingerprint"] == tiny_run.summary["specimen_fingerprint"]
-    assert (out / "specimen" / "specimen.data").read_bytes() == (tiny_run.out / "specimen" / "specimen.data").read_bytes()
+    assert (out / "specimen" / "specimen.data").read_bytes() == (
+        tiny_run.out / "specimen" / "specimen.data"
+    ).read_bytes()
     # the elastic branch is the same material on any number of ranks: the secant modulus at one stress
     # level for both (each run's own 40 % of its peak would also compare two different peaks)
     one_rows, two_rows = _history(tiny_run), pd.read_csv(out / "history.csv")
@@ -233,7 +274,9 @@ def test_two_ranks_give_the_same_specimen_and_material(tiny_run, two_rank_run):
 
     one, two = _history(tiny_run), pd.read_csv(out / "history.csv")
     early = one.index[(one["broken_bonds"] == 0) & (one["bond_energy_J"] > 0.1 * one["bond_energy_J"].max())][:5]
-    assert two.loc[early, "bond_energy_J"].to_numpy() == pytest.approx(one.loc[early, "bond_energy_J"].to_numpy(), rel=0.01)
+    assert two.loc[early, "bond_energy_J"].to_numpy() == pytest.approx(
+        one.loc[early, "bond_energy_J"].to_numpy(), rel=0.01
+    )
     budget = energy_budget(two, cracks, summ["timestep_s"])
     at_peak = budget.loc[(budget["step"] - two.loc[two["stress_Pa"].idxmax(), "step"]).abs().idxmin(), "closure_error"]
     assert at_peak < 0.05
@@ -276,7 +319,9 @@ def _interrupt_two_ranks(cmd: list[str], out: Path, after: int, send) -> str:
     assert (out / "checkpoint" / f"step{stopped:010d}").is_dir()
     assert not list((out / "checkpoint").glob(".*")), "a half-written checkpoint was left"
     said = [line for line in text.splitlines() if "--resume" in line]
-    assert len(said) == 1 and f"interrupted at step {stopped} on 2 ranks" in said[0] and "--ranks 2 --resume" in said[0], text
+    assert (
+        len(said) == 1 and f"interrupted at step {stopped} on 2 ranks" in said[0] and "--ranks 2 --resume" in said[0]
+    ), text
     return text
 
 
@@ -311,8 +356,22 @@ def test_a_specimen_packed_on_two_ranks_is_the_same_from_one_run_to_the_next(tin
     case.write_text(f'[meta]\nbase = "{tiny_case}"\nname = "ucs_tiny_packed_on_two"\n[packing]\nranks = 2\n')
     texts = []
     for name in ("a", "b"):
-        res = subprocess.run([sys.executable, "-m", "cdem.cli", "run", str(case), "--out", str(tmp_path / name),
-                              "--specimen-only", "--no-progress"], capture_output=True, text=True, timeout=600)
+        res = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "cdem.cli",
+                "run",
+                str(case),
+                "--out",
+                str(tmp_path / name),
+                "--specimen-only",
+                "--no-progress",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
         assert res.returncode == 0, res.stdout + res.stderr
         assert res.stdout.count("specimen of") == 1  # said once, by the packing's rank 0
         texts.append((tmp_path / name / "specimen" / "specimen.data").read_text())
@@ -325,8 +384,24 @@ def test_an_mpiexec_of_ones_own_on_a_fresh_folder_is_told_to_pack_first(tiny_cas
     refusal that says how, before anything is written."""
     out = tmp_path / "fresh"
     mpiexec = Path(sys.executable).parent / "mpiexec"
-    res = subprocess.run([str(mpiexec), "-n", "2", sys.executable, "-m", "cdem.cli", "run", str(tiny_case), "--out",
-                          str(out), "--no-progress"], capture_output=True, text=True, timeout=300)
+    res = subprocess.run(
+        [
+            str(mpiexec),
+            "-n",
+            "2",
+            sys.executable,
+            "-m",
+            "cdem.cli",
+            "run",
+            str(tiny_case),
+            "--out",
+            str(out),
+            "--no-progress",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert res.returncode != 0
     assert "packing.ranks = 1" in res.stderr and "--specimen-only" in res.stderr and "--ranks 2" in res.stderr
     assert "Traceback" not in res.stderr and not (out / "run.json").exists()
@@ -371,7 +446,9 @@ def _same_run(folder: Path, reference) -> None:
     write_json(folder / "reference_summary.tmp", reference.summary)  # as the run wrote it
     b = json.loads((folder / "reference_summary.tmp").read_text())
     (folder / "reference_summary.tmp").unlink()
-    assert {k: v for k, v in a.items() if k in b and k not in TIMING_KEYS} == {k: v for k, v in b.items() if k not in TIMING_KEYS}
+    assert {k: v for k, v in a.items() if k in b and k not in TIMING_KEYS} == {
+        k: v for k, v in b.items() if k not in TIMING_KEYS
+    }
 
 
 def _wait_for(predicate, proc, what: str, limit: float = 300.0) -> None:
@@ -426,8 +503,9 @@ def test_interrupted_runs_resume_bit_for_bit(tiny_run, tiny_case, tmp_path, copy
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert json.loads((out / "run.json").read_text())["status"] == "running"
-    res = subprocess.run([sys.executable, "-m", "cdem.cli", "report", str(out)], capture_output=True, text=True,
-                         timeout=600)
+    res = subprocess.run(
+        [sys.executable, "-m", "cdem.cli", "report", str(out)], capture_output=True, text=True, timeout=600
+    )
     assert res.returncode == 0, res.stderr
     assert "incomplete (status interrupted)" in res.stdout
     assert (out / "report.md").read_text().startswith("> **Incomplete run**")
@@ -461,7 +539,9 @@ def test_rate_study_reuses_the_specimen_and_tabulates_peaks(tiny_run, tiny_case,
     b = (out / "v0.02" / "specimen" / "specimen.data").read_text()
     assert a == b
     assert (out / "rate_study.json").exists()
-    assert table["peak_spread_relative"] == pytest.approx(abs(runs[1]["peak_stress_Pa"] - runs[0]["peak_stress_Pa"]) / runs[0]["peak_stress_Pa"])
+    assert table["peak_spread_relative"] == pytest.approx(
+        abs(runs[1]["peak_stress_Pa"] - runs[0]["peak_stress_Pa"]) / runs[0]["peak_stress_Pa"]
+    )
 
 
 @pytest.mark.parametrize("rule", ["stability", "legacy"])
@@ -488,8 +568,9 @@ def test_small_sphere_bonded_to_a_large_one_is_stable(rule):
     radii = np.array([ra, rb])
     masses = 4.0 / 3.0 * math.pi * radii**3 * rho
     la, lb = levers(MIDPOINT, radii[:1], radii[1:], np.array([L]))
-    springs = BondStiffness(np.array([[0, 1]]), np.array([b.kr / L]), np.array([b.ks / L]), np.array([b.kb]),
-                            np.array([b.kt]), la, lb)
+    springs = BondStiffness(
+        np.array([[0, 1]]), np.array([b.kr / L]), np.array([b.ks / L]), np.array([b.kb]), np.array([b.kt]), la, lb
+    )
     if rule == "legacy":
         dt = DEFAULT_SAFETY[rule] * legacy_timestep(radii, masses, springs)
     else:
@@ -511,7 +592,7 @@ set group all density {num(rho)}
 pair_style granular
 pair_coeff * * hooke 1e6 0 tangential linear_nohistory 0 0
 bond_style bpm/rotational normalize yes
-bond_coeff 1 {' '.join(num(v) for v in b.args())}
+bond_coeff 1 {" ".join(num(v) for v in b.args())}
 create_bonds single/bond 1 1 2
 fix integrate all nve/bpm/sphere
 compute nb all nbond/atom
@@ -542,15 +623,20 @@ def test_a_report_written_during_the_run_is_rewritten_when_it_ends(tiny_run, tin
     case = copy_case(tiny_case, tmp_path, {"platen_velocity = 0.01": "platen_velocity = 0.005"})
     out = tmp_path / "live"
     _with_specimen(tiny_run, out)
-    run = subprocess.Popen([sys.executable, "-m", "cdem.cli", "run", str(case), "--out", str(out), "--no-progress"],
-                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    run = subprocess.Popen(
+        [sys.executable, "-m", "cdem.cli", "run", str(case), "--out", str(out), "--no-progress"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     try:
         t0 = time.time()
         while not ((out / "history.csv").exists() and len((out / "history.csv").read_text().splitlines()) > 20):
             assert run.poll() is None and time.time() - t0 < 300, "the run ended before 20 history rows"
             time.sleep(0.2)
-        mid = subprocess.run([sys.executable, "-m", "cdem.cli", "report", str(out)], capture_output=True, text=True,
-                             timeout=300)
+        mid = subprocess.run(
+            [sys.executable, "-m", "cdem.cli", "report", str(out)], capture_output=True, text=True, timeout=300
+        )
         assert mid.returncode == 0, mid.stdout + mid.stderr
         written_while_running = json.loads((out / "summary.json").read_text())["run_status"] == "running"
         text = (out / "report.md").read_text()

@@ -153,6 +153,7 @@ def test_bending_deck_seats_rollers_and_measures_each(tmp_path):
 def test_support_rollers_turn_freely_unless_the_case_gives_them_friction():
     """A laboratory's supports are rollers: no friction there (no horizontal thrust, no arching after the
     section cracks); the loading roller keeps the contacts' friction; loading.support_friction restores it."""
+
     def friction_of(deck: str, name: str) -> float:
         line = next(ln for ln in deck.splitlines() if ln.startswith(f"fix             {name} all wall/gran/region"))
         words = line.split()
@@ -212,7 +213,7 @@ def test_hold_time_and_row_interval_follow_the_time_step(tmp_path):
     plans = {}
     spec = None
     for rule in ("stability", "legacy"):
-        (tmp_path / f"{rule}.toml").write_text(text.replace("[loading]", f"[loading]\ntimestep_rule = \"{rule}\"", 1))
+        (tmp_path / f"{rule}.toml").write_text(text.replace("[loading]", f'[loading]\ntimestep_rule = "{rule}"', 1))
         case = load_case(tmp_path / f"{rule}.toml")
         if spec is None:  # one placed beam for both rules
             spec, _, _ = initial_assembly(case)
@@ -258,7 +259,11 @@ def test_first_bending_period_is_euler_bernoulli_for_a_slender_beam_and_longer_f
     assert first_bending_period(slender) == pytest.approx(euler, rel=1e-3)
     deep = _period_case(tmp_path, 0.25, 0.1, 0.2)
     euler_deep = 2.0 * math.pi / ((math.pi / 0.2) ** 2 * math.sqrt(m.young_modulus * 0.1**2 / (12.0 * rho)))
-    shear = (math.pi * 0.1 / 0.2) ** 2 * m.young_modulus / (12.0 * 5.0 / 6.0 * m.young_modulus / (2.0 * (1.0 + m.poisson_ratio)))
+    shear = (
+        (math.pi * 0.1 / 0.2) ** 2
+        * m.young_modulus
+        / (12.0 * 5.0 / 6.0 * m.young_modulus / (2.0 * (1.0 + m.poisson_ratio)))
+    )
     assert first_bending_period(deep) == pytest.approx(euler_deep * math.sqrt(1.0 + shear), rel=1e-9)
     assert first_bending_period(deep) > 1.2 * euler_deep
 
@@ -276,8 +281,11 @@ def test_rollers_ramp_up_over_one_period_and_the_drag_damps_the_settling(tmp_pat
     h, v = plan.hold_time, case.loading.roller_velocity
     line = next(ln for ln in plan.deck.splitlines() if ln.startswith("variable        jack_disp equal"))
     expr = line.split("equal", 1)[1]
-    for t, want in ((h - 1e-9, 0.0), (h + 0.5 * period, v * (0.5 * period) ** 2 / (2 * period)),
-                    (h + 3.0 * period, v * (3.0 * period - 0.5 * period))):
+    for t, want in (
+        (h - 1e-9, 0.0),
+        (h + 0.5 * period, v * (0.5 * period) ** 2 / (2 * period)),
+        (h + 3.0 * period, v * (3.0 * period - 0.5 * period)),
+    ):
         got = eval(expr.replace("^", "**").replace("time", repr(t)))  # the deck's own formula, in Python
         assert got == pytest.approx(want, rel=1e-6, abs=1e-15)
     tau = float(plan.deck.split("gamma = m / ", 1)[1].split(" s", 1)[0])
@@ -288,18 +296,17 @@ def test_rollers_ramp_up_over_one_period_and_the_drag_damps_the_settling(tmp_pat
 def test_a_short_settling_hold_under_gravity_is_warned_about(tmp_path):
     """start_warnings names loading.hold_time and the period when a beam under gravity holds for less than
     HOLD_PERIODS first-mode periods; enough hold, no gravity, or a hold in steps: no warning."""
-    from cdem.generator.case_file import with_changes
     from cdem.generator.case_geometry import first_bending_period
     from cdem.labtests.bending import HOLD_PERIODS, start_warnings
 
     case = load_case(ROOT / "cases" / "3pb_thesis.toml")
     period = first_bending_period(case)
     assert start_warnings(case) == []  # the shipped case holds long enough
-    short = with_changes(case, {"loading.hold_time": 0.5 * HOLD_PERIODS * period})
+    short = case.with_changes({"loading.hold_time": 0.5 * HOLD_PERIODS * period})
     [warning] = start_warnings(short)
     assert "loading.hold_time" in warning and f"{period:.3g} s" in warning
-    assert start_warnings(with_changes(short, {"loading.gravity": False})) == []
-    assert "no settling hold" in start_warnings(with_changes(case, {"loading.hold_time": None}))[0]
+    assert start_warnings(short.with_changes({"loading.gravity": False})) == []
+    assert "no settling hold" in start_warnings(case.with_changes({"loading.hold_time": None}))[0]
 
 
 def _ductility_measure(tmp_path, multiple: float | None):
@@ -318,8 +325,10 @@ def _ductility_measure(tmp_path, multiple: float | None):
 
 
 def _rows(deflections, yielded_from: int, strain=0.001):
-    return [{"deflection_m": d, "steel_bonds_yielded": int(k >= yielded_from), "steel_strain_max": strain}
-            for k, d in enumerate(deflections)]
+    return [
+        {"deflection_m": d, "steel_bonds_yielded": int(k >= yielded_from), "steel_strain_max": strain}
+        for k, d in enumerate(deflections)
+    ]
 
 
 def test_ductility_stop_at_a_multiple_of_the_first_yield_deflection(tmp_path):

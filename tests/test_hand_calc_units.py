@@ -13,12 +13,12 @@ from cdem.postproc.hand_calc import (
     Concrete,
     Layer,
     beam_of_case,
-    case_warnings,
     cracked_section,
     dem_ratios,
     flexural_tensile_strength,
     hand_calculation,
     ultimate_section,
+    yield_travel_warnings,
 )
 
 CASES = Path(__file__).resolve().parent.parent / "cases"
@@ -34,7 +34,9 @@ def test_plain_three_point_beam_stiffness_and_cracking_load():
     shear = 0.4 / (4.0 * 5.0 / 6.0 * 12.5e9 * 0.15 * 0.15)
     assert h["stiffness_bending_only_N_per_m"] == pytest.approx(1.0 / bend, rel=1e-12)
     assert h["stiffness_N_per_m"] == pytest.approx(1.0 / (bend + shear), rel=1e-12)
-    assert h["cracking_force_N"] == pytest.approx(2.0 * 3e6 * 0.15 * 0.15**2 / (3.0 * 0.4), rel=1e-12)  # M = FL/4 = ft b h^2 / 6
+    assert h["cracking_force_N"] == pytest.approx(
+        2.0 * 3e6 * 0.15 * 0.15**2 / (3.0 * 0.4), rel=1e-12
+    )  # M = FL/4 = ft b h^2 / 6
     assert h["cracking_force_size_effect_N"] == pytest.approx(1.45 * h["cracking_force_N"], rel=1e-12)
     assert "yield_force_N" not in h
 
@@ -43,7 +45,9 @@ def test_four_point_deflection_formula():
     """P/2 at a from each support: mid-span bending deflection (P/2) a (3 L^2 - 4 a^2) / (24 E I)."""
     b = Beam(1.2, 0.4, 0.1, 0.2)
     ei = 30e9 * 0.1 * 0.2**3 / 12.0
-    assert 1.0 / b.midspan_compliance(ei, None) == pytest.approx(24.0 * ei / (0.5 * 0.4 * (3 * 1.2**2 - 4 * 0.4**2)), rel=1e-12)
+    assert 1.0 / b.midspan_compliance(ei, None) == pytest.approx(
+        24.0 * ei / (0.5 * 0.4 * (3 * 1.2**2 - 4 * 0.4**2)), rel=1e-12
+    )
     assert b.load_of_moment(1000.0) == pytest.approx(2.0 * 1000.0 / 0.4)
 
 
@@ -84,10 +88,10 @@ def test_the_thesis_beam_section_from_its_case():
 
 
 def test_jack_limit_below_the_yield_estimate_is_named():
-    warnings = case_warnings(load_case(DATA / "beam_tiny_rc.toml"))
+    warnings = yield_travel_warnings(load_case(DATA / "beam_tiny_rc.toml"))
     assert len(warnings) == 1 and warnings[0].startswith("loading.max_displacement")
-    assert case_warnings(load_case(CASES / "4pb_rc_thesis.toml")) == []
-    assert case_warnings(load_case(CASES / "3pb_small.toml")) == []  # plain beams have no bars to yield
+    assert yield_travel_warnings(load_case(CASES / "4pb_rc_thesis.toml")) == []
+    assert yield_travel_warnings(load_case(CASES / "3pb_small.toml")) == []  # plain beams have no bars to yield
 
 
 def test_ratios_skip_what_the_run_lacks():

@@ -39,24 +39,46 @@ def test_a_separator_anywhere_in_a_deck_is_refused(sep, engine):
     assert f"U+{ord(sep):04X}" in str(info.value)
 
 
-@pytest.mark.parametrize("line", [
-    "shell touch PWNED", "include other.lmp", "python f input 1 v_x format f file x.py", "variable a getenv HOME",
-    "variable a python f", "variable a string hello", "variable a file values.txt", "jump SELF loop", "label loop",
-    "print hello file out.txt", f"log {os.path.abspath('x.log')}", "run 100 every 10 \"shell touch X\"",
-    "fix 1 all python/invoke 1 end_of_step f", f"read_data {os.path.abspath('other.data')}",
-    "dump d all custom 1 ../../outside.dump id", f"plugin load {os.path.abspath('evil.so')}", "clear", "quit",
-    "variable nsteps index shell", "next a",
-])
+@pytest.mark.parametrize(
+    "line",
+    [
+        "shell touch PWNED",
+        "include other.lmp",
+        "python f input 1 v_x format f file x.py",
+        "variable a getenv HOME",
+        "variable a python f",
+        "variable a string hello",
+        "variable a file values.txt",
+        "jump SELF loop",
+        "label loop",
+        "print hello file out.txt",
+        f"log {os.path.abspath('x.log')}",
+        'run 100 every 10 "shell touch X"',
+        "fix 1 all python/invoke 1 end_of_step f",
+        f"read_data {os.path.abspath('other.data')}",
+        "dump d all custom 1 ../../outside.dump id",
+        f"plugin load {os.path.abspath('evil.so')}",
+        "clear",
+        "quit",
+        "variable nsteps index shell",
+        "next a",
+    ],
+)
 def test_commands_the_decks_never_use_are_refused(line):
     with pytest.raises(DeckRefused):
         check_command(line, "LAMMPS", "test")
 
 
 def test_the_decks_own_commands_pass():
-    for line in ["variable stress equal 0.5*(v_top_force+v_bottom_force)/0.0012", "run 200 pre yes post no",
-                 "write_restart checkpoint/.step0000002000.tmp/load.restart", "variable nsteps index 4000",
-                 "run ${nsteps}", "plugin load plugin/cdem_bonds.so",
-                 "write_dump all custom dumps/atoms.peak.dump.tmp id type radius x y z"]:
+    for line in [
+        "variable stress equal 0.5*(v_top_force+v_bottom_force)/0.0012",
+        "run 200 pre yes post no",
+        "write_restart checkpoint/.step0000002000.tmp/load.restart",
+        "variable nsteps index 4000",
+        "run ${nsteps}",
+        "plugin load plugin/cdem_bonds.so",
+        "write_dump all custom dumps/atoms.peak.dump.tmp id type radius x y z",
+    ]:
         check_command(line, "LAMMPS", "test")
 
 
@@ -90,8 +112,13 @@ def test_cli_path_with_a_separator_runs_no_engine_command(tmp_path):
     case_dir.mkdir()
     path = case_dir / "a\nshell touch PWNED\n#.toml"
     path.write_text(src)
-    res = subprocess.run([sys.executable, "-m", "cdem.cli", "validate", str(path)], capture_output=True, text=True,
-                         cwd=tmp_path, timeout=60)
+    res = subprocess.run(
+        [sys.executable, "-m", "cdem.cli", "validate", str(path)],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=60,
+    )
     assert res.returncode == 0, res.stderr
     assert not (tmp_path / "PWNED").exists()
 
@@ -164,8 +191,10 @@ def test_without_force_cdem_writes_only_into_new_empty_or_its_own_folders(tmp_pa
 def test_the_lock_is_exclusive_and_released_with_its_process(tmp_path):
     lock = run_folder.FolderLock(tmp_path)
     assert lock.acquire()
-    code = ("import sys; from pathlib import Path; from cdem.folder import FolderLock, in_use; "
-            "print(FolderLock(Path(sys.argv[1])).acquire(), in_use(Path(sys.argv[1])))")
+    code = (
+        "import sys; from pathlib import Path; from cdem.folder import FolderLock, in_use; "
+        "print(FolderLock(Path(sys.argv[1])).acquire(), in_use(Path(sys.argv[1])))"
+    )
     res = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, timeout=60)
     assert res.stdout.split() == ["False", "True"], res.stderr
     lock.release()
@@ -179,7 +208,10 @@ def test_a_running_record_without_a_process_reads_as_interrupted(tmp_path):
     lock = run_folder.FolderLock(tmp_path)
     assert lock.acquire()
     try:
-        code = "import sys; from pathlib import Path; from cdem.folder import run_status; print(run_status(Path(sys.argv[1])))"
+        code = (
+            "import sys; from pathlib import Path; from cdem.folder import run_status; "
+            "print(run_status(Path(sys.argv[1])))"
+        )
         res = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, timeout=60)
         assert res.stdout.strip() == "running", res.stderr
     finally:
@@ -187,13 +219,16 @@ def test_a_running_record_without_a_process_reads_as_interrupted(tmp_path):
 
 
 # ---- command-line values ----------------------------------------------------------------------
-@pytest.mark.parametrize("argv,text", [
-    (["rate-study", "CASE", "--factors", "x"], "--factors"),
-    (["rate-study", "CASE", "--factors", "1,nan"], "--factors"),
-    (["rate-study", "CASE", "--factors", "0,1"], "--factors"),
-    (["sweep", "CASE", "--set", "a=1", "--jobs", "0"], "--jobs"),
-    (["run", "CASE", "--ranks", "-3"], "--ranks"),
-])
+@pytest.mark.parametrize(
+    "argv,text",
+    [
+        (["rate-study", "CASE", "--factors", "x"], "--factors"),
+        (["rate-study", "CASE", "--factors", "1,nan"], "--factors"),
+        (["rate-study", "CASE", "--factors", "0,1"], "--factors"),
+        (["sweep", "CASE", "--set", "a=1", "--jobs", "0"], "--jobs"),
+        (["run", "CASE", "--ranks", "-3"], "--ranks"),
+    ],
+)
 def test_bad_command_line_values_are_one_line_errors(argv, text):
     argv = [str(DATA / "ucs_tiny.toml") if a == "CASE" else a for a in argv]
     res = subprocess.run([sys.executable, "-m", "cdem.cli", *argv], capture_output=True, text=True, timeout=60)
@@ -207,8 +242,12 @@ def test_unreadable_user_files_are_refused_before_reading(tmp_path):
 
     big = tmp_path / "big.csv"
     big.write_bytes(b"x" * 2000)
-    for path, text in ((Path("/dev/zero"), "not a regular file"), (tmp_path, "a folder"), (big, "more than"),
-                       (tmp_path / "missing", "cannot read")):
+    for path, text in (
+        (Path("/dev/zero"), "not a regular file"),
+        (tmp_path, "a folder"),
+        (big, "more than"),
+        (tmp_path / "missing", "cannot read"),
+    ):
         with pytest.raises(UnreadableFile, match=text):
             read_user_text(path, 1000)
     fifo = tmp_path / "fifo"
@@ -252,8 +291,14 @@ def _checkpoint(out: Path, step: int, restart: bytes = b"restart") -> Path:
     path = out / "checkpoint" / f"step{step:010d}"
     path.mkdir(parents=True)
     (path / "load.restart").write_bytes(restart)
-    write_json(path / "state.json", {"history": [{"step": step}], "restart_bytes": len(restart),
-                                     "restart_sha256": hashlib.sha256(restart).hexdigest()})
+    write_json(
+        path / "state.json",
+        {
+            "history": [{"step": step}],
+            "restart_bytes": len(restart),
+            "restart_sha256": hashlib.sha256(restart).hexdigest(),
+        },
+    )
     return path
 
 
@@ -323,8 +368,25 @@ def test_a_script_path_that_is_a_pipe_is_refused_without_blocking(tmp_path, caps
     fifo = tmp_path / "pipe"
     os.mkfifo(fifo)
     out = tmp_path / "run"
-    assert main(["submit", str(DATA / "ucs_tiny.toml"), "--nodes", "1", "--tasks-per-node", "2", "--time", "10",
-                 "--out", str(out), "--script", str(fifo)]) == 1
+    assert (
+        main(
+            [
+                "submit",
+                str(DATA / "ucs_tiny.toml"),
+                "--nodes",
+                "1",
+                "--tasks-per-node",
+                "2",
+                "--time",
+                "10",
+                "--out",
+                str(out),
+                "--script",
+                str(fifo),
+            ]
+        )
+        == 1
+    )
     assert "was not written by cdem submit" in capsys.readouterr().err and not out.exists()
 
 

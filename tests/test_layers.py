@@ -12,7 +12,8 @@
 - application: the runner, the report, the CLI, sweeps (and where their runs go), seed studies,
   calibration, the rate study.
 
-Function-local imports count as much as module-level ones.
+Function-local imports count as much as module-level ones. Within the application layer the imports
+form no circle (the runner does not import the study stack through a calibration record).
 """
 
 from __future__ import annotations
@@ -24,11 +25,37 @@ import pytest
 
 import cdem
 
-BASE = {"cdem", "cdem.errors", "cdem.io", "cdem.paths", "cdem.folder", "cdem.bond_states", "cdem.records", "cdem.bounded",
-        "cdem.lammps_data"}
-APPLICATION = {"cdem.api", "cdem.cli", "cdem.cli_args", "cdem.cli_analysis", "cdem.cli_studies", "cdem.runner", "cdem.report",
-               "cdem.sweep", "cdem.executors", "cdem.scatter", "cdem.submit", "cdem.calibrate", "cdem.calibration_files",
-               "cdem.calibration_record", "cdem.rate_study", "cdem.reference"}
+BASE = {
+    "cdem",
+    "cdem.errors",
+    "cdem.io",
+    "cdem.paths",
+    "cdem.folder",
+    "cdem.bond_states",
+    "cdem.records",
+    "cdem.bounded",
+    "cdem.lammps_data",
+}
+APPLICATION = {
+    "cdem.api",
+    "cdem.cli",
+    "cdem.cli_args",
+    "cdem.cli_analysis",
+    "cdem.cli_studies",
+    "cdem.runner",
+    "cdem.report",
+    "cdem.sweep",
+    "cdem.executors",
+    "cdem.scatter",
+    "cdem.submit",
+    "cdem.calibrate",
+    "cdem.calibration_files",
+    "cdem.calibration_record",
+    "cdem.record_studies",
+    "cdem.virtual_tests",
+    "cdem.rate_study",
+    "cdem.reference",
+}
 RANK = {"base": 0, "model": 1, "run": 2, "postproc": 2, "labtests": 3, "application": 4}
 
 
@@ -37,8 +64,13 @@ def layer_of(module: str) -> str:
         return "base"
     if module in APPLICATION:
         return "application"
-    for prefix, layer in (("cdem.generator", "model"), ("cdem.templates", "model"), ("cdem.running", "run"),
-                          ("cdem.postproc", "postproc"), ("cdem.labtests", "labtests")):
+    for prefix, layer in (
+        ("cdem.generator", "model"),
+        ("cdem.templates", "model"),
+        ("cdem.running", "run"),
+        ("cdem.postproc", "postproc"),
+        ("cdem.labtests", "labtests"),
+    ):
         if module == prefix or module.startswith(prefix + "."):
             return layer
     raise AssertionError(f"{module}: no layer; add it to tests/test_layers.py")
@@ -61,12 +93,26 @@ def package_modules() -> dict[str, Path]:
     return found
 
 
-def imported(module: str, path: Path) -> set[str]:
-    """Dotted names of the cdem modules ``module`` imports (absolute and relative, at any depth)."""
+def _type_checking_only(tree: ast.AST) -> set[int]:
+    """The ids of the nodes under ``if TYPE_CHECKING:`` (imports for annotations only, never run)."""
+    inside: set[int] = set()
+    for node in ast.walk(tree):
+        test = node.test if isinstance(node, ast.If) else None
+        if test is not None and (getattr(test, "id", None) or getattr(test, "attr", None)) == "TYPE_CHECKING":
+            inside.update(id(n) for child in node.body for n in ast.walk(child))
+    return inside
+
+
+def imported(module: str, path: Path, runtime: bool = False) -> set[str]:
+    """Dotted names of the cdem modules ``module`` imports (absolute and relative, at any depth);
+    ``runtime``: only those imported when it runs (not under ``if TYPE_CHECKING:``)."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
     package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    skip = _type_checking_only(tree) if runtime else set()
     names = set()
     for node in ast.walk(tree):
+        if id(node) in skip:
+            continue
         if isinstance(node, ast.Import):
             names.update(a.name for a in node.names)
         elif isinstance(node, ast.ImportFrom):
@@ -99,3 +145,40 @@ def test_imports_go_one_way(module):
         if RANK[theirs] > RANK[mine] or sideways:
             wrong.append(f"{target} ({theirs})")
     assert not wrong, f"{module} ({mine}) imports {', '.join(wrong)}"
+
+
+def test_no_module_imports_itself_through_others():
+    """The import graph of the package's modules has no cycle (function-local imports included; those
+    under ``if TYPE_CHECKING:``, for annotations, are never run)."""
+    graph = {m: {t for t in imported(m, MODULES[m], runtime=True) if t in MODULES and t != m} for m in MODULES}
+    # a package imports its own submodules (``from .base import LabTest``): a package and its children
+    # are one node
+    done: set[str] = set()
+    cycles = []
+
+    def visit(node: str, stack: list[str]) -> None:
+        if node in stack:
+            cycles.append(stack[stack.index(node) :] + [node])
+            return
+        if node in done:
+            return
+        for nxt in sorted(graph[node]):
+            if not (nxt.startswith(node + ".") or node.startswith(nxt + ".")):
+                visit(nxt, stack + [node])
+        done.add(node)
+
+    for m in sorted(graph):
+        visit(m, [])
+    assert not cycles, "import cycles: " + "; ".join(" -> ".join(c) for c in cycles[:5])
+
+
+def test_the_runner_does_not_import_the_studies():
+    studies = {"cdem.sweep", "cdem.calibrate", "cdem.calibration_files", "cdem.record_studies", "cdem.rate_study"}
+    seen, todo = set(), ["cdem.runner"]
+    while todo:
+        m = todo.pop()
+        if m in seen:
+            continue
+        seen.add(m)
+        todo += [t for t in imported(m, MODULES[m]) if t in MODULES]
+    assert not seen & studies, f"cdem.runner imports {sorted(seen & studies)}"

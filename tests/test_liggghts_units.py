@@ -7,7 +7,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cdem.generator.case_file import with_changes
 from cdem.generator.grading import (
     grading_error,
     particle_counts,
@@ -53,7 +52,7 @@ def test_more_templates_per_bin_follow_the_curve_more_closely(small):
     volume = 1e-3
     errs = []
     for per_bin in (1, 4):
-        case = with_changes(small, {"packing.liggghts.templates_per_bin": per_bin})
+        case = small.with_changes({"packing.liggghts.templates_per_bin": per_bin})
         radii = template_radii(grading_templates(case, volume))
         fine = np.linspace(g.d_min, g.sieve_sizes[-1], 40)  # between the sieves too
         target = np.interp(fine, [g.d_min, *g.sieve_sizes], [0.0, *g.passing])
@@ -76,15 +75,17 @@ def test_deck_is_deterministic_and_complete(small):
     plan = plan_liggghts_packing(small, "c.toml", "h")
     commands = [c for _, c in deck_commands(plan.deck)]
     assert sum(c.startswith("fix ins") for c in commands) == len(plan.templates)
-    assert any(c.startswith("fix top all mesh/surface/stress/servo") and f"target_val -{plan.target_force:.10g}" in c
-               for c in commands)
+    assert any(
+        c.startswith("fix top all mesh/surface/stress/servo") and f"target_val -{plan.target_force:.10g}" in c
+        for c in commands
+    )
     assert plan.target_force == pytest.approx(0.5 * 0.01 * 30e6 * np.pi * 0.0375**2)
     # the last insertion counts every particle
     assert f"particles_in_region {plan.n_particles}" in [c for c in commands if c.startswith("fix ins")][-1]
 
 
 def test_servo_stress_from_the_case(small):
-    plan = plan_liggghts_packing(with_changes(small, {"packing.liggghts.servo_stress": 2e5}), "c.toml", "h")
+    plan = plan_liggghts_packing(small.with_changes({"packing.liggghts.servo_stress": 2e5}), "c.toml", "h")
     assert plan.servo_stress == 2e5 and plan.target_force == pytest.approx(2e5 * plan.area)
 
 
@@ -112,7 +113,9 @@ def test_grow_deck_inserts_small_and_grows_to_the_template_radii(small):
     solid = np.sum(4 / 3 * np.pi * template_radii(plan.templates) ** 3)
     top = next(c for c in commands if c.startswith("fix top all mesh/surface/stress/servo"))
     z_centre = float(top.split(" com ")[1].split()[2])
-    assert z_centre - plan.plate_thickness / 2 - plan.z_bottom == pytest.approx(solid / (lg.growth_fraction * plan.area))
+    assert z_centre - plan.plate_thickness / 2 - plan.z_bottom == pytest.approx(
+        solid / (lg.growth_fraction * plan.area)
+    )
     # the chunks of the hold end on multiples of check_every: insertion, growth and relaxation steps add up
     steps = [int(c.split()[1]) for c in commands if c.startswith("run ")]
     assert sum(steps) % lg.check_every == 0
@@ -122,7 +125,7 @@ def test_grow_deck_inserts_small_and_grows_to_the_template_radii(small):
 
 
 def test_pour_deck_settles_under_gravity(small):
-    plan = plan_liggghts_packing(with_changes(small, {"packing.liggghts.compaction": "pour"}), "c.toml", "h")
+    plan = plan_liggghts_packing(small.with_changes({"packing.liggghts.compaction": "pour"}), "c.toml", "h")
     commands = [c for _, c in deck_commands(plan.deck)]
     assert any(c.startswith("fix settle all gravity 9.81") for c in commands)
     assert not any(c.startswith("set group all diameter") for c in commands)

@@ -31,8 +31,14 @@ def test_no_bond_crosses_the_notch_below_its_tip_and_all_do_above():
     assert tip == pytest.approx(0.0)
     x = _lattice(0.005, (0.08, 0.02, 0.02)) + np.array([0.0025, 0.0, 0.0])  # a lattice plane straddles x = 0
     n = len(x)
-    pairs = np.array([(i, j) for i in range(n) for j in range(i + 1, n)
-                      if np.linalg.norm(x[i] - x[j]) < 0.0051 and abs(x[i, 0] - x[j, 0]) > 1e-9])
+    pairs = np.array(
+        [
+            (i, j)
+            for i in range(n)
+            for j in range(i + 1, n)
+            if np.linalg.norm(x[i] - x[j]) < 0.0051 and abs(x[i, 0] - x[j, 0]) > 1e-9
+        ]
+    )
     cut = across_notch(case, x, pairs)
     straddle = (x[pairs[:, 0], 0] < 0) != (x[pairs[:, 1], 0] < 0)
     below = x[pairs[:, 0], 2] < tip
@@ -58,7 +64,10 @@ def test_notched_deck_reads_the_crack_mouth_opening_and_the_row_records_it():
     assert lo == pytest.approx(0.001) and hi > lo
     measure = NotchedMeasure(case, plan, spec)
     assert measure.columns[measure.columns.index("deflection_m") + 1] == "cmod_m"
-    assert measure.stop_reason({"cmod_m": 0.00021}, []) == "cmod_limit" and measure.stop_reason({"cmod_m": 1e-5}, []) is None
+    assert (
+        measure.stop_reason({"cmod_m": 0.00021}, []) == "cmod_limit"
+        and measure.stop_reason({"cmod_m": 1e-5}, []) is None
+    )
     # the net section's estimate, b (h - a0)^2 sigma_t / (3 a): 0.04 x 0.02^2 x 5 MPa / (3 x 0.06 m) = 444 N; the
     # seating under the loading roller below half of it is no peak
     assert measure.expected_peak() == pytest.approx(0.04 * 0.02**2 * 5e6 / 0.18)
@@ -73,8 +82,10 @@ def test_fracture_metrics_of_a_synthetic_history():
     defl = np.concatenate([[0.0], np.linspace(0.0, 20e-6, 11), np.linspace(20e-6, 200e-6, 91)[1:]])
     load = np.concatenate([[0.0], np.linspace(0.0, 2e3, 11), np.linspace(2e3, 0.2e3, 91)[1:]])
     jack = np.concatenate([[0.0], defl[1:] + 1e-6])  # the first row: still on hold
-    rows = [{"jack_disp_m": j, "deflection_m": d, "load_force_N": p, "cmod_m": 2 * d, "weight_N": 4.0}
-            for j, d, p in zip(jack, defl, load)]
+    rows = [
+        {"jack_disp_m": j, "deflection_m": d, "load_force_N": p, "cmod_m": 2 * d, "weight_N": 4.0}
+        for j, d, p in zip(jack, defl, load)
+    ]
     m = fracture_metrics(case, rows)
     w0 = np.trapezoid(load[1:], defl[1:])
     assert m["work_of_load_J"] == pytest.approx(w0, rel=1e-12)

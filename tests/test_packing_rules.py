@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from cdem.calibration_record import case_warnings
+from cdem.calibration_record import record_warnings
 from cdem.generator.case import _hashed_dump, case_hash, specimen_hash
 from cdem.labtests import load_case
 
@@ -47,12 +47,16 @@ def test_calibrated_cases_pack_by_the_rules_they_were_calibrated_with(case_file)
     """The calibrated cases are on the default rules, and their records' specimen hashes still hold."""
     case = load_case(case_file)
     assert (case.packing.relax_until, case.packing.shrink_rule) == ("force_ratio", "halving")
-    assert not [w for w in case_warnings(case_file) if "not the one calibrated" in w]
+    assert not [w for w in record_warnings(case_file) if "not the one calibrated" in w]
 
 
 def _pack(case: Path, out: Path) -> dict:
-    res = subprocess.run([sys.executable, "-m", "cdem.cli", "run", str(case), "--out", str(out), "--specimen-only",
-                          "--no-progress"], capture_output=True, text=True, timeout=900)
+    res = subprocess.run(
+        [sys.executable, "-m", "cdem.cli", "run", str(case), "--out", str(out), "--specimen-only", "--no-progress"],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert res.returncode == 0, res.stdout + res.stderr
     return json.loads((out / "specimen" / "specimen.json").read_text())
 

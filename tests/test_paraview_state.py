@@ -6,12 +6,8 @@ from __future__ import annotations
 import contextlib
 import io
 import re
-import runpy
 import shutil
 import subprocess
-import sys
-import types
-import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
@@ -48,15 +44,26 @@ def test_cdem_vtk_writes_and_announces_the_state_script(vtk_run):
     _no_absolute_path(text, out)
     # every .pvd written (the tiny run has cracks) and the walls, and only those, by their names beside the script
     named = set(re.findall(r'here\("([\w.]+)"\)', text))
-    assert named == {p.name for p in out.glob("*.pvd")} | {"walls.vtp"} == {
-        "particles.pvd", "bonds.pvd", "cracks.pvd", "walls.vtp"}
+    assert (
+        named
+        == {p.name for p in out.glob("*.pvd")} | {"walls.vtp"}
+        == {"particles.pvd", "bonds.pvd", "cracks.pvd", "walls.vtp"}
+    )
     assert all((script.parent / n).is_file() for n in named)
 
 
 def test_state_script_of_a_run_without_cracks_or_walls():
     """Only the series a run has: no cracks and no walls, times in steps."""
-    text = state_script(title="plain", n_particles=10, displacement_range=(0.0, 0.0), time_in_seconds=False, bonds=True,
-                        cracks=False, crack_modes=None, walls=None)
+    text = state_script(
+        title="plain",
+        n_particles=10,
+        displacement_range=(0.0, 0.0),
+        time_in_seconds=False,
+        bonds=True,
+        cracks=False,
+        crack_modes=None,
+        walls=None,
+    )
     compile(text, STATE_SCRIPT, "exec")
     assert "cracks.pvd" not in text and '"mode"' not in text and "walls.vtp" not in text
     assert set(re.findall(r'here\("([\w.]+)"\)', text)) == {"particles.pvd", "bonds.pvd"}
@@ -64,8 +71,16 @@ def test_state_script_of_a_run_without_cracks_or_walls():
 
 
 def test_cracks_without_a_mode_array_are_coloured_by_step():
-    text = state_script(title="old", n_particles=200_000, displacement_range=(0.0, 1e-3), time_in_seconds=True, bonds=False,
-                        cracks=True, crack_modes=None, walls="rollers")
+    text = state_script(
+        title="old",
+        n_particles=200_000,
+        displacement_range=(0.0, 1e-3),
+        time_in_seconds=True,
+        bonds=False,
+        cracks=True,
+        crack_modes=None,
+        walls="rollers",
+    )
     compile(text, STATE_SCRIPT, "exec")
     assert '("CELLS", "step")' in text and '"mode"' not in text and "rollers" in text
     assert "ThetaResolution = 6" in text  # coarser spheres for a big assembly
@@ -79,8 +94,16 @@ def _in_paraview(folder: Path, picture: Path, report: Path, *flags: str) -> dict
     """What tests/scripts/paraview_check.py found when ParaView loaded the folder's state script."""
     import json
 
-    cmd = [XVFB, "-a", PVPYTHON, str(Path(__file__).parent / "scripts" / "paraview_check.py"), str(folder), str(picture),
-           str(report), *flags]
+    cmd = [
+        XVFB,
+        "-a",
+        PVPYTHON,
+        str(Path(__file__).parent / "scripts" / "paraview_check.py"),
+        str(folder),
+        str(picture),
+        str(report),
+        *flags,
+    ]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     if res.returncode != 0 and "Signal: SIGABRT" in res.stderr and not report.exists():
         # Debian's pvpython aborted once (of many runs) while starting under a loaded machine's Xvfb: one retry
@@ -89,8 +112,10 @@ def _in_paraview(folder: Path, picture: Path, report: Path, *flags: str) -> dict
     return json.loads(report.read_text())
 
 
-NO_PARAVIEW = ("ParaView is not installed (Debian: apt-get install paraview python3-paraview xvfb xauth, or "
-               "`make test-paraview`, which installs it where it may and runs these tests)")
+NO_PARAVIEW = (
+    "ParaView is not installed (Debian: apt-get install paraview python3-paraview xvfb xauth, or "
+    "`make test-paraview`, which installs it where it may and runs these tests)"
+)
 
 
 @pytest.mark.engine

@@ -114,8 +114,10 @@ def test_a_bar_for_the_ranks_of_a_job_fits_the_starters_terminal(monkeypatch):
 
 def test_a_load_that_rises_again_after_its_peak_keeps_the_bar_below_its_end():
     """After a drop, the load climbs back without a new peak: the estimate stays ahead of the steps run."""
-    rows = [{"step": 500 * k, "stress_Pa": v} for k, v in enumerate(
-        [0, 5, 10, 15, 20, 25, 30, 24, 20, 21, 22, 23, 24, 25, 26, 27, 28, 28.5, 29, 29.5])]
+    rows = [
+        {"step": 500 * k, "stress_Pa": v}
+        for k, v in enumerate([0, 5, 10, 15, 20, 25, 30, 24, 20, 21, 22, 23, 24, 25, 26, 27, 28, 28.5, 29, 29.5])
+    ]
     est = RunEstimate("stress_Pa", 30.0, 0.7, ceiling=2_000_000)
     for n in range(12, len(rows) + 1):  # from where the fit over the rows since the peak rises
         part = rows[:n]

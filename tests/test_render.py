@@ -40,8 +40,16 @@ def _lattice_specimen(case) -> Specimen:
     classes = radius_classes(r, 2)
     types = classes.classify(r)
     bonds = np.array([[i, i + 1] for i in range(11)])
-    return Specimen(x=x, r=r, types=types, classes=classes, density=2500.0, bonds=bonds,
-                    bond_types=bond_type_of(types[bonds[:, 0]], types[bonds[:, 1]], 2), n_bond_types=3)
+    return Specimen(
+        x=x,
+        r=r,
+        types=types,
+        classes=classes,
+        density=2500.0,
+        bonds=bonds,
+        bond_types=bond_type_of(types[bonds[:, 0]], types[bonds[:, 1]], 2),
+        n_bond_types=3,
+    )
 
 
 def test_pack_deck_golden(tiny_case):
@@ -57,17 +65,18 @@ def test_load_deck_golden(tiny_case):
 
 
 def test_rolling_resistance_renders_on_concrete_contacts_only(tiny_case):
-    from cdem.generator.case_file import with_changes
 
-    case = with_changes(load_case(tiny_case), {"contacts.rolling_friction": 0.05})
-    deck = plan_loading(case, _lattice_specimen(case), "ucs_tiny.toml", case_hash(case), "specimen/specimen.data", 100).deck
+    case = load_case(tiny_case).with_changes({"contacts.rolling_friction": 0.05})
+    deck = plan_loading(
+        case, _lattice_specimen(case), "ucs_tiny.toml", case_hash(case), "specimen/specimen.data", 100
+    ).deck
     lines = [ln.split() for ln in deck.splitlines() if ln.startswith("pair_coeff")]
     assert lines
     for w in lines:
         kt = w[w.index("linear_history") + 1]
         k = w.index("rolling")
         # k_roll = the contact's tangential stiffness, no rolling dashpot, mu_r; twisting from the tangential model
-        assert w[k:k + 7] == ["rolling", "sds", kt, "0.0", "0.05", "twisting", "marshall"], w
+        assert w[k : k + 7] == ["rolling", "sds", kt, "0.0", "0.05", "twisting", "marshall"], w
     plain = plan_loading(load_case(tiny_case), _lattice_specimen(case), "x", "h", "d.data", 100).deck
     assert "rolling" not in plain
 
@@ -96,7 +105,9 @@ def test_deck_header_names_case_units_and_hash(tiny_case):
 
 def test_restart_deck_reads_restart_instead_of_data(tiny_case):
     case = load_case(tiny_case)
-    plan = plan_loading(case, _lattice_specimen(case), "x.toml", "h", "d.data", 100, restart_file="checkpoint/load.restart")
+    plan = plan_loading(
+        case, _lattice_specimen(case), "x.toml", "h", "d.data", 100, restart_file="checkpoint/load.restart"
+    )
     assert "read_restart    checkpoint/load.restart" in plan.deck
     assert "read_data" not in plan.deck and "append yes" in plan.deck
 
@@ -112,7 +123,7 @@ def test_unknown_engine_lists_known_ones():
 
 
 def test_bond_coefficients_map_parallel_bond_strengths():
-    """Limits are the parallel-bond stresses times A, I/R, J/R (SPEC: sigma = F/A + M R / I)."""
+    """Limits are the parallel-bond stresses times A, I/R, J/R (sigma = F/A + M R / I)."""
     ra, rb, lam = 0.003, 0.002, 0.8
     b = bond_coeffs(ra, rb, 30e9, 2.4, lam, 5.4e6, 10.5e6, 0.0, 2500.0)
     R = lam * min(ra, rb)
@@ -136,7 +147,7 @@ def test_bond_types_cover_every_class_pair():
     tj = np.array([b for _, b in pairs] + [a for a, _ in pairs])
     bt = bond_type_of(ti, tj, n)
     assert sorted(set(bt.tolist())) == list(range(1, len(pairs) + 1))
-    assert np.array_equal(bt[: len(pairs)], bt[len(pairs):])
+    assert np.array_equal(bt[: len(pairs)], bt[len(pairs) :])
 
 
 def test_data_file_round_trip(tiny_case, tmp_path):

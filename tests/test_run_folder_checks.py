@@ -34,8 +34,10 @@ def run(tmp_path) -> Path:
 @pytest.fixture
 def quick():
     """The block must end within 20 s (a FIFO or /dev/zero read would not)."""
+
     def alarm(signum, frame):
         raise TimeoutError("took more than 20 s: a hang")
+
     old = signal.signal(signal.SIGALRM, alarm)
     signal.alarm(20)
     yield
@@ -55,15 +57,19 @@ def _edit(path: Path, change) -> None:
 
 # ---- 1. bounded reads: regular files of the folder's own, within their limits --------------------------
 
-@pytest.mark.parametrize("rel, reader", [
-    ("summary.json", lambda f: cdem.open_run(f).summary),
-    ("history.csv", lambda f: cdem.open_run(f).history),
-    ("dumps/atoms.peak.dump", lambda f: list(cdem.open_run(f).frames())),
-    ("specimen/specimen.data", lambda f: RunFolder(f).bonds_at_start),
-    ("broken_bonds.dump", lambda f: cdem.open_run(f).cracks),
-    ("bond_states/rank0.npz", lambda f: cdem.open_run(f).cracks),
-    ("specimen/specimen.json", lambda f: RunFolder(f).specimen_report),
-])
+
+@pytest.mark.parametrize(
+    "rel, reader",
+    [
+        ("summary.json", lambda f: cdem.open_run(f).summary),
+        ("history.csv", lambda f: cdem.open_run(f).history),
+        ("dumps/atoms.peak.dump", lambda f: list(cdem.open_run(f).frames())),
+        ("specimen/specimen.data", lambda f: RunFolder(f).bonds_at_start),
+        ("broken_bonds.dump", lambda f: cdem.open_run(f).cracks),
+        ("bond_states/rank0.npz", lambda f: cdem.open_run(f).cracks),
+        ("specimen/specimen.json", lambda f: RunFolder(f).specimen_report),
+    ],
+)
 @pytest.mark.parametrize("kind", ["dev_zero", "fifo", "outside"])
 def test_a_device_a_pipe_or_a_link_out_of_the_folder_is_refused_at_once(run, rel, reader, kind, quick, tmp_path):
     p = run / rel
@@ -79,12 +85,15 @@ def test_a_device_a_pipe_or_a_link_out_of_the_folder_is_refused_at_once(run, rel
         reader(run)
 
 
-@pytest.mark.parametrize("rel, reader, want", [
-    ("summary.json", lambda f: cdem.open_run(f).summary, "more than the 8,388,608 a json file may hold"),
-    ("history.csv", lambda f: cdem.open_run(f).history, "more than the 268,435,456 a history file may hold"),
-    ("specimen/specimen.data", lambda f: RunFolder(f).bonds_at_start, "longer than the 65,536 characters"),
-    ("dumps/atoms.final.dump", lambda f: list(cdem.open_run(f).frames()), "longer than the 65,536 characters"),
-])
+@pytest.mark.parametrize(
+    "rel, reader, want",
+    [
+        ("summary.json", lambda f: cdem.open_run(f).summary, "more than the 8,388,608 a json file may hold"),
+        ("history.csv", lambda f: cdem.open_run(f).history, "more than the 268,435,456 a history file may hold"),
+        ("specimen/specimen.data", lambda f: RunFolder(f).bonds_at_start, "longer than the 65,536 characters"),
+        ("dumps/atoms.final.dump", lambda f: list(cdem.open_run(f).frames()), "longer than the 65,536 characters"),
+    ],
+)
 def test_a_2_gb_file_is_refused_without_reading_it(run, rel, reader, want, quick):
     with open(run / rel, "r+b") as fh:
         fh.truncate(2 * 2**30)  # sparse: the data and then 2 GB of zero bytes
@@ -107,8 +116,11 @@ def test_cli_report_cracks_and_vtk_refuse_in_one_line(run, capsys, quick):
     os.mkfifo(run / "history.csv")
     (run / "dumps" / "atoms.final.dump").unlink()
     (run / "dumps" / "atoms.final.dump").symlink_to("/dev/zero")
-    for argv, name in ((["report", str(run)], "history.csv"), (["cracks", str(run)], "history.csv"),
-                       (["vtk", str(run)], "history.csv")):  # a frame's steps are checked against the history
+    for argv, name in (
+        (["report", str(run)], "history.csv"),
+        (["cracks", str(run)], "history.csv"),
+        (["vtk", str(run)], "history.csv"),
+    ):  # a frame's steps are checked against the history
         assert main(argv) == 1
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith(f"error: {run}") and name in err[0], err
@@ -123,8 +135,11 @@ def test_json_without_nan_tokens_nesting_or_a_list(run):
     from cdem.bounded import read_json
 
     p = run / "summary.json"
-    for text, want in (('{"a": NaN}', "NaN is not a JSON number"), ("[" * 100_000 + "]" * 100_000, "nested too deeply"),
-                       ("[1, 2]", "an object was expected")):
+    for text, want in (
+        ('{"a": NaN}', "NaN is not a JSON number"),
+        ("[" * 100_000 + "]" * 100_000, "nested too deeply"),
+        ("[1, 2]", "an object was expected"),
+    ):
         p.write_text(text)
         with pytest.raises(RunFolderError, match=want):
             read_json(p, run)
@@ -150,6 +165,7 @@ def test_npz_and_parquet_readers_refuse_what_would_not_fit(run, tmp_path, monkey
 
 # ---- 2. consistency: what used to give numbers with exit 0 -------------------------------------------------
 
+
 def test_a_frame_with_more_rows_than_its_count_is_refused(run):
     p = run / "dumps" / "atoms.peak.dump"
     _edit(p, lambda lines: lines.__setitem__(3, "600\n"))  # ITEM: NUMBER OF ATOMS 648 -> 600
@@ -167,7 +183,9 @@ def test_a_frame_with_fewer_rows_than_its_count_is_refused(run):
 @pytest.mark.parametrize("value", ["nan", "inf", "-inf"])
 def test_non_finite_positions_and_stresses_are_refused(run, value):
     p = run / "dumps" / "atoms.final.dump"
-    _edit(p, lambda lines: lines.__setitem__(20, " ".join(lines[20].split()[:3] + [value] + lines[20].split()[4:]) + "\n"))
+    _edit(
+        p, lambda lines: lines.__setitem__(20, " ".join(lines[20].split()[:3] + [value] + lines[20].split()[4:]) + "\n")
+    )
     with pytest.raises(RunFolderError, match=rf"atoms\.final\.dump: line 21: x is {value}"):
         list(cdem.open_run(run).frames())
     assert main(["sphere", str(run), "--centre", "0,0,0", "--radius", "0.01"]) == 1
@@ -178,17 +196,27 @@ def test_an_infinite_stress_in_the_history_is_refused(run):
 
     p = run / "history.csv"
     col = _lines(p)[0].split(",").index("stress_Pa")
-    _edit(p, lambda lines: lines.__setitem__(2, ",".join(v if i != col else "inf" for i, v in enumerate(lines[2].split(",")))))
-    with pytest.raises(RunFolderError, match=r"history\.csv: line 3, column stress_Pa: empty or not a finite number \('inf'\)"):
+    _edit(
+        p,
+        lambda lines: lines.__setitem__(
+            2, ",".join(v if i != col else "inf" for i, v in enumerate(lines[2].split(",")))
+        ),
+    )
+    with pytest.raises(
+        RunFolderError, match=r"history\.csv: line 3, column stress_Pa: empty or not a finite number \('inf'\)"
+    ):
         make_report(run)  # before: "peak inf MPa", exit 0
     assert (run / "summary.json").read_bytes() == (SMALL_RUN / "summary.json").read_bytes()  # refused before writing
 
 
-@pytest.mark.parametrize("how, want", [
-    ("reverse", r"line 3: step \d+ after 15800; the history's step must increase"),
-    ("constant", r"line 3: step 100 after 100"),
-    ("one_row", r"holds 1 row; an analysis needs 2"),
-])
+@pytest.mark.parametrize(
+    "how, want",
+    [
+        ("reverse", r"line 3: step \d+ after 15800; the history's step must increase"),
+        ("constant", r"line 3: step 100 after 100"),
+        ("one_row", r"holds 1 row; an analysis needs 2"),
+    ],
+)
 def test_a_reversed_constant_or_single_row_history_is_refused(run, how, want):
     p = run / "history.csv"
     head, *rows = _lines(p)
@@ -221,10 +249,13 @@ def test_duplicate_or_fractional_atom_ids_are_refused(run):
         RunFolder(run).initial
 
 
-@pytest.mark.parametrize("cut, want", [
-    (200, r"the header says 1,936 bonds, the Bonds section holds 1,736 rows"),  # whole lines cut off
-    (-1, r"line \d+: Bonds row with \d values where the rows above have 4"),  # cut in the middle of a line
-])
+@pytest.mark.parametrize(
+    "cut, want",
+    [
+        (200, r"the header says 1,936 bonds, the Bonds section holds 1,736 rows"),  # whole lines cut off
+        (-1, r"line \d+: Bonds row with \d values where the rows above have 4"),  # cut in the middle of a line
+    ],
+)
 def test_a_truncated_specimen_data_file_is_refused(run, cut, want):
     p = run / "specimen" / "specimen.data"
     lines = _lines(p)
@@ -237,7 +268,9 @@ def test_a_truncated_specimen_data_file_is_refused(run, cut, want):
 def test_a_data_file_bond_to_a_missing_atom_is_refused(run):
     p = run / "specimen" / "specimen.data"
     _edit(p, lambda lines: lines.__setitem__(-1, " ".join(lines[-1].split()[:3] + ["99999"]) + "\n"))
-    with pytest.raises(RunFolderError, match=r"specimen\.data: line \d+: bond 1936 names an atom that the Atoms section lacks"):
+    with pytest.raises(
+        RunFolderError, match=r"specimen\.data: line \d+: bond 1936 names an atom that the Atoms section lacks"
+    ):
         RunFolder(run).bonds_at_start
 
 
@@ -245,8 +278,10 @@ def test_a_broken_bond_of_an_unknown_atom_is_an_error_not_a_key_error(run):
     p = run / "broken_bonds.dump"
     text = p.read_text()
     m = re.search(r"^(\d+) (\d+) ", text, flags=re.M)
-    p.write_text(text[: m.start()] + f"{m.group(1)} 99999 " + text[m.end():])
-    with pytest.raises(RunFolderError, match=r"broken_bonds\.dump: the broken bond \(\d+, 99999\) at step \d+ names an atom"):
+    p.write_text(text[: m.start()] + f"{m.group(1)} 99999 " + text[m.end() :])
+    with pytest.raises(
+        RunFolderError, match=r"broken_bonds\.dump: the broken bond \(\d+, 99999\) at step \d+ names an atom"
+    ):
         cdem.open_run(run).cracks
 
 
@@ -258,6 +293,7 @@ def test_a_run_record_naming_a_missing_history_column_is_refused(run):
 
 
 # ---- 3. writes: never through a link, never above the folder -------------------------------------------------
+
 
 def test_crack_density_npz_replaces_a_link_instead_of_writing_through_it(run, tmp_path):
     from cdem.postproc.analysis import density_analysis
@@ -288,7 +324,11 @@ def test_a_linked_analysis_folder_is_refused(run, tmp_path, capsys):
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     (run / "analysis").symlink_to(elsewhere)
-    for argv in (["cracks", str(run)], ["vtk", str(run)], ["sphere", str(run), "--centre", "0,0,0", "--radius", "0.01"]):
+    for argv in (
+        ["cracks", str(run)],
+        ["vtk", str(run)],
+        ["sphere", str(run), "--centre", "0,0,0", "--radius", "0.01"],
+    ):
         assert main(argv) == 1
         assert f"{run / 'analysis'}: is a link" in capsys.readouterr().err
     assert list(elsewhere.iterdir()) == []
@@ -344,12 +384,14 @@ def _rewrite(path: Path, edit) -> None:
 
 def test_swapped_history_columns_are_refused_by_their_strains(run):
     """The stress and strain columns swapped (header only): a 'strain' of megapascals is no strain."""
+
     def swap(text):
         head, rest = text.split("\n", 1)
         cols = head.split(",")
         i, j = cols.index("stress_Pa"), cols.index("platen_strain")
         cols[i], cols[j] = cols[j], cols[i]
         return ",".join(cols) + "\n" + rest
+
     _rewrite(run / "history.csv", swap)
     with pytest.raises(RunFolderError, match="column platen_strain: .* is no strain"):
         cdem.open_run(run).history

@@ -30,9 +30,17 @@ from cdem.errors import CaseError, CdemError
 SMALL_RUN = Path(__file__).parent / "data" / "small_run"
 FILES = sorted(p.relative_to(SMALL_RUN).as_posix() for p in SMALL_RUN.rglob("*") if p.is_file())
 MUTATIONS = ("truncate", "dev_zero", "swap_columns", "non_finite")
-EXTRA = [("history.csv", "fifo"), ("summary.json", "fifo"), ("dumps/atoms.initial.dump", "fifo"),
-         ("specimen/specimen.data", "sparse_2g"), ("dumps/atoms.final.dump", "sparse_2g"), ("history.csv", "sparse_2g"),
-         ("run.json", "link_outside"), ("broken_bonds.dump", "link_outside"), ("dumps/atoms.peak.dump", "link_inside")]
+EXTRA = [
+    ("history.csv", "fifo"),
+    ("summary.json", "fifo"),
+    ("dumps/atoms.initial.dump", "fifo"),
+    ("specimen/specimen.data", "sparse_2g"),
+    ("dumps/atoms.final.dump", "sparse_2g"),
+    ("history.csv", "sparse_2g"),
+    ("run.json", "link_outside"),
+    ("broken_bonds.dump", "link_outside"),
+    ("dumps/atoms.peak.dump", "link_inside"),
+]
 CASES = [(f, m) for f in FILES for m in MUTATIONS] + EXTRA
 MEMORY_BOUND = 256 * 2**20  # bytes of resident memory one call may add at its peak
 CASE_SECONDS = 60  # a call that takes longer hangs
@@ -53,7 +61,7 @@ def _non_finite_text(text: str, pattern: str, value: str) -> str:
     """The middle match of ``pattern`` (a number in a data row) replaced by ``value``."""
     hits = list(re.finditer(pattern, text, flags=re.M))
     m = hits[len(hits) // 2]
-    return text[: m.start(1)] + value + text[m.end(1):]
+    return text[: m.start(1)] + value + text[m.end(1) :]
 
 
 def _npz(path: Path, change) -> None:
@@ -200,6 +208,8 @@ def test_a_broken_file_is_read_or_refused_in_one_line(rel, how, tmp_path):
             finally:
                 signal.alarm(0)
             added = _kb("VmHWM") * 1024 - base
-            assert added < MEMORY_BOUND, f"{name}: {added / 2**20:.0f} MB more at the peak, the bound is {MEMORY_BOUND / 2**20:.0f}"
+            assert added < MEMORY_BOUND, (
+                f"{name}: {added / 2**20:.0f} MB more at the peak, the bound is {MEMORY_BOUND / 2**20:.0f}"
+            )
     finally:
         signal.signal(signal.SIGALRM, old)

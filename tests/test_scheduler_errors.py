@@ -15,8 +15,21 @@ from cdem import executors
 from cdem.cli import main
 from cdem.errors import CdemError
 
-BAD = ["tcp://", "tcp://host", "tcp://host:abc", "tcp://host:0", "tcp://host:65536", "foo://host:1", "://host:1",
-       "tcp://[::1:8786", "tcp://[zz::1]:8786", "tcp://a..b:1", "tcp://host:1\n", "tcp://ho st:1", "tcp://host:1/x"]
+BAD = [
+    "tcp://",
+    "tcp://host",
+    "tcp://host:abc",
+    "tcp://host:0",
+    "tcp://host:65536",
+    "foo://host:1",
+    "://host:1",
+    "tcp://[::1:8786",
+    "tcp://[zz::1]:8786",
+    "tcp://a..b:1",
+    "tcp://host:1\n",
+    "tcp://ho st:1",
+    "tcp://host:1/x",
+]
 
 
 @pytest.mark.parametrize("address", BAD)
@@ -26,8 +39,9 @@ def test_a_malformed_address_is_refused_in_one_line(address):
     assert "\n" not in str(err.value)
 
 
-@pytest.mark.parametrize("address", ["tcp://127.0.0.1:8786", "tcp://node-1.cluster:8786", "tls://sched:1",
-                                     "tcp://[::1]:8786", "ws://h:80"])
+@pytest.mark.parametrize(
+    "address", ["tcp://127.0.0.1:8786", "tcp://node-1.cluster:8786", "tls://sched:1", "tcp://[::1]:8786", "ws://h:80"]
+)
 def test_dask_addresses_pass(address):
     assert executors.check_scheduler(address) == address
 
@@ -35,8 +49,18 @@ def test_dask_addresses_pass(address):
 @pytest.mark.parametrize("address", ["tcp://host:abc", "foo://host:1", "tcp://"])
 def test_the_cli_refuses_a_malformed_address_before_anything_runs(tmp_path, capsys, address):
     with pytest.raises(SystemExit) as code:
-        main(["sweep", "tests/data/ucs_tiny.toml", "--set", "bonds.cohesion=1e6", "--scheduler", address,
-              "--out", str(tmp_path / "study")])
+        main(
+            [
+                "sweep",
+                "tests/data/ucs_tiny.toml",
+                "--set",
+                "bonds.cohesion=1e6",
+                "--scheduler",
+                address,
+                "--out",
+                str(tmp_path / "study"),
+            ]
+        )
     err = capsys.readouterr().err
     assert code.value.code == 2 and "argument --scheduler" in err and "Traceback" not in err
     assert not (tmp_path / "study").exists()

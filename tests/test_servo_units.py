@@ -79,8 +79,15 @@ def _run_cmod(rate=0.01, v_max=0.05, hold=1e-3, ramp=2e-4, chunk=2e-5, chunks=60
     for _ in range(chunks):
         cmod = _notched_beam(travel)
         v = servo.next_velocity(t, travel, cmod, chunk)
-        rows.append({"time_s": t, "jack": travel, "cmod_m": cmod, "roller_speed_m_s": v,
-                     "load_force_N": min(travel, 20e-6) - max(travel - 20e-6, 0.0)})
+        rows.append(
+            {
+                "time_s": t,
+                "jack": travel,
+                "cmod_m": cmod,
+                "roller_speed_m_s": v,
+                "load_force_N": min(travel, 20e-6) - max(travel - 20e-6, 0.0),
+            }
+        )
         travel += v * chunk
         t += chunk
     return servo, rows
@@ -169,7 +176,10 @@ def _saw(rows: np.ndarray, period=330e-6) -> tuple[float, float]:
     idx = np.arange(len(f))
     pre = (mean > 0.2 * mean[ip]) & (idx < ip) & (idx > k)
     post = (idx > ip) & (idx < len(f) - k)
-    return (float(np.max(np.abs(f[pre] - mean[pre])) / mean[ip]), float(np.max(np.abs(f[post] - mean[post])) / mean[ip]))
+    return (
+        float(np.max(np.abs(f[pre] - mean[pre])) / mean[ip]),
+        float(np.max(np.abs(f[post] - mean[post])) / mean[ip]),
+    )
 
 
 def test_cmod_servo_does_not_drive_the_beams_first_mode():

@@ -28,6 +28,7 @@ CASE = DATA / "ucs_tiny.toml"
 @pytest.fixture
 def nothing_runs(monkeypatch):
     """Any run or fit that starts fails the test: refusals come before anything starts."""
+
     def started(*args, **kwargs):
         raise AssertionError("a run started on an input that should have been refused")
 
@@ -44,8 +45,9 @@ def _one_line_error(capsys, argv: list[str]) -> str:
 
 
 # ---- 1: one TOML value per item ------------------------------------------------------------------
-@pytest.mark.parametrize("text", ["1 2", '"x" junk', "1 # 2", "1\nw = 2", '"x"\nbonds.cohesion = 1', "[1]\nw = 2",
-                                  '"x"y', "[1, 2", ""])
+@pytest.mark.parametrize(
+    "text", ["1 2", '"x" junk', "1 # 2", "1\nw = 2", '"x"\nbonds.cohesion = 1', "[1]\nw = 2", '"x"y', "[1, 2", ""]
+)
 def test_a_value_is_exactly_one_toml_value(text):
     with pytest.raises(CdemError, match="not one TOML value|empty"):
         parse_value(text)
@@ -53,12 +55,22 @@ def test_a_value_is_exactly_one_toml_value(text):
 
 def test_one_value_is_read_as_toml_or_a_bare_word():
     assert parse_value(" 2e6 ") == 2e6 and parse_value("true") is True and parse_value("hentz") == "hentz"
-    assert parse_value('"a # b"') == "a # b" and parse_value("[1,\n 2]") == [1, 2] and parse_value("{a = 1}") == {"a": 1}
+    assert (
+        parse_value('"a # b"') == "a # b" and parse_value("[1,\n 2]") == [1, 2] and parse_value("{a = 1}") == {"a": 1}
+    )
     assert parse_value("data/grading.csv") == "data/grading.csv"
 
 
-@pytest.mark.parametrize("item", ["contacts.friction=0.3 0.5", 'meta.name="x" junk', "contacts.friction=0.3,0.4 0.5",
-                                  "contacts.friction=0.3\nbonds.cohesion = 2", "contacts.friction=0.3,,0.5"])
+@pytest.mark.parametrize(
+    "item",
+    [
+        "contacts.friction=0.3 0.5",
+        'meta.name="x" junk',
+        "contacts.friction=0.3,0.4 0.5",
+        "contacts.friction=0.3\nbonds.cohesion = 2",
+        "contacts.friction=0.3,,0.5",
+    ],
+)
 def test_an_item_with_more_than_one_value_per_slot_is_refused_naming_it(item):
     with pytest.raises(CdemError, match=r"^--set '.*': .*expected KEY=V1,V2") as exc:
         parse_sets([item])
@@ -74,15 +86,29 @@ def test_the_cli_refuses_a_value_with_junk_before_anything_runs(capsys, nothing_
 def test_a_repeated_key_is_refused_naming_it(capsys, nothing_runs, tmp_path):
     with pytest.raises(CdemError, match=r"^--set contacts\.friction: the key is given twice"):
         parse_sets(["contacts.friction=0.3", " contacts.friction =0.5"])
-    err = _one_line_error(capsys, ["sweep", str(CASE), "--set", "contacts.friction=0.3", "--set",
-                                   "contacts.friction=0.5", "--out", str(tmp_path)])
+    err = _one_line_error(
+        capsys,
+        [
+            "sweep",
+            str(CASE),
+            "--set",
+            "contacts.friction=0.3",
+            "--set",
+            "contacts.friction=0.5",
+            "--out",
+            str(tmp_path),
+        ],
+    )
     assert "contacts.friction" in err and "twice" in err
 
 
 # ---- 3: one value where one is meant ------------------------------------------------------------
 def test_calibrate_set_and_start_take_one_value_each():
     assert parse_fixed(["bonds.moment_factor=0", "meta.tags=[1, 2]", 'meta.name="a,b"'], "--set") == {
-        "bonds.moment_factor": 0, "meta.tags": [1, 2], "meta.name": "a,b"}
+        "bonds.moment_factor": 0,
+        "meta.tags": [1, 2],
+        "meta.name": "a,b",
+    }
     for option in ("--set", "--start"):
         with pytest.raises(CdemError, match=rf"^{option} 'bonds.cohesion=20e6,30e6': 2 values where one is meant"):
             parse_fixed(["bonds.cohesion=20e6,30e6"], option)
@@ -92,18 +118,32 @@ def test_calibrate_set_and_start_take_one_value_each():
 
 @pytest.mark.parametrize("option", ["--set", "--start"])
 def test_the_cli_refuses_a_list_for_calibrate_before_anything_runs(capsys, nothing_runs, tmp_path, option):
-    err = _one_line_error(capsys, ["calibrate", str(CASE), "--targets", "E=30e9", option, "bonds.cohesion=20e6,30e6",
-                                   "--out", str(tmp_path / "cal")])
+    err = _one_line_error(
+        capsys,
+        [
+            "calibrate",
+            str(CASE),
+            "--targets",
+            "E=30e9",
+            option,
+            "bonds.cohesion=20e6,30e6",
+            "--out",
+            str(tmp_path / "cal"),
+        ],
+    )
     assert f"{option} 'bonds.cohesion=20e6,30e6'" in err and "KEY=VALUE" in err
     assert not (tmp_path / "cal").exists()
 
 
 # ---- 4: split at top-level commas only ----------------------------------------------------------
 def test_lists_split_at_top_level_commas_only():
-    assert split_list('1,[2,3],"a,b",\'c,d\',{x = [1,2]}') == ["1", "[2,3]", '"a,b"', "'c,d'", "{x = [1,2]}"]
+    assert split_list("1,[2,3],\"a,b\",'c,d',{x = [1,2]}") == ["1", "[2,3]", '"a,b"', "'c,d'", "{x = [1,2]}"]
     assert split_list('"a\\",b",2') == ['"a\\",b"', "2"]  # an escaped quote does not close the string
     assert parse_sets(["meta.tags=[1,2],[3]", 'meta.name="a,b",c', "bonds.tensile_strength=2e6,4e6"]) == {
-        "meta.tags": [[1, 2], [3]], "meta.name": ["a,b", "c"], "bonds.tensile_strength": [2e6, 4e6]}
+        "meta.tags": [[1, 2], [3]],
+        "meta.name": ["a,b", "c"],
+        "bonds.tensile_strength": [2e6, 4e6],
+    }
 
 
 # ---- 5: the grid is counted before it is built ---------------------------------------------------
@@ -124,8 +164,20 @@ def test_sweep_refuses_a_grid_above_the_limit_before_anything_runs(capsys, nothi
     sets = [f"contacts.friction={many}", "bonds.cohesion=" + ",".join(str(1e6 + i) for i in range(30))]
     with pytest.raises(CdemError, match=r"40 \(contacts.friction\) x 30 \(bonds.cohesion\) = 1200 runs"):
         sweep(str(CASE), sets, str(tmp_path))
-    err = _one_line_error(capsys, ["sweep", str(CASE), *(f"--set={s}" for s in sets[:1]), "--set",
-                                   "bonds.cohesion=1e6,2e6", "--max-runs", "79", "--out", str(tmp_path)])
+    err = _one_line_error(
+        capsys,
+        [
+            "sweep",
+            str(CASE),
+            *(f"--set={s}" for s in sets[:1]),
+            "--set",
+            "bonds.cohesion=1e6,2e6",
+            "--max-runs",
+            "79",
+            "--out",
+            str(tmp_path),
+        ],
+    )
     assert "= 80 runs, above the limit of 79 runs" in err and "--max-runs 80" in err
     built = []
     monkeypatch.setattr(cdem.sweep, "run_variants", lambda variants, *a, **k: built.append(len(variants)) or [])

@@ -43,10 +43,18 @@ def test_hinge_notched_beam_is_weaker_than_the_unnotched_and_three_point_load_is
 
 
 def _member(depth: float, sigma_n: float, notch_ratio: float = 0.5, name: str | None = None) -> dict:
-    return {"case": name or f"n{depth * 1e3:.0f}", "test": "notched_three_point_bending", "depth_m": depth,
-            "width_m": 0.05, "span_m": 8 / 3 * depth, "notch_depth_m": notch_ratio * depth,
-            "peak_force_N": sigma_n * 0.05 * depth, "ligament_particles": 4.2 * depth / 0.075, "quasi_static_ok": True,
-            "reference_concrete": {"E_Pa": E, "ft_Pa": FT, "fcm_Pa": 30e6}}
+    return {
+        "case": name or f"n{depth * 1e3:.0f}",
+        "test": "notched_three_point_bending",
+        "depth_m": depth,
+        "width_m": 0.05,
+        "span_m": 8 / 3 * depth,
+        "notch_depth_m": notch_ratio * depth,
+        "peak_force_N": sigma_n * 0.05 * depth,
+        "ligament_particles": 4.2 * depth / 0.075,
+        "quasi_static_ok": True,
+        "reference_concrete": {"E_Pa": E, "ft_Pa": FT, "fcm_Pa": 30e6},
+    }
 
 
 def _write(tmp_path, members) -> list:
@@ -71,7 +79,7 @@ def test_size_effect_recovers_the_law_and_sets_d0_beside_l_ch(tmp_path):
     md = (tmp_path / "out" / "size_effect.md").read_text()
     assert "| D0 (mm) | 300 |" in md and "1 : 2.0" in md
     assert json.loads((tmp_path / "out" / "size_effect.json").read_text())["fit"]["D0_m"] == pytest.approx(0.3)
-    (path, fig), = seen
+    ((path, fig),) = seen
     assert path.name == "size_effect.png" and not figure_problems(path, fig, "Notched three-point beams")
 
 

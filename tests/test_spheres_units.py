@@ -35,7 +35,9 @@ def test_sphere_strain_matches_particles_by_id():
     x0 = rng.uniform(-0.05, 0.05, (300, 3))
     ref = pd.DataFrame({"id": np.arange(1, 301), "x": x0[:, 0], "y": x0[:, 1], "z": x0[:, 2]})
     x1 = x0 * np.array([1.0, 1.0, 0.998])  # uniaxial shortening along z
-    cur = pd.DataFrame({"id": np.arange(1, 301), "x": x1[:, 0], "y": x1[:, 1], "z": x1[:, 2]}).sample(frac=1, random_state=1)
+    cur = pd.DataFrame({"id": np.arange(1, 301), "x": x1[:, 0], "y": x1[:, 1], "z": x1[:, 2]}).sample(
+        frac=1, random_state=1
+    )
     eps = sphere_strain(Sphere((0.0, 0.0, 0.0), 0.04), ref, cur)
     assert eps[2, 2] == pytest.approx(-0.002, rel=1e-9) and abs(eps[0, 0]) < 1e-12
 
@@ -107,7 +109,9 @@ def test_fragments_of_a_hand_built_bond_graph():
 def test_aperture_of_a_pair_moved_apart_by_a_known_distance():
     from cdem.postproc.apertures import ApertureTracker
 
-    initial = pd.DataFrame({"id": [1, 2, 3, 4], "x": [0.0, 0.01, 0.0, 0.0], "y": [0.0] * 4, "z": [0.0, 0.0, 0.05, 0.06]})
+    initial = pd.DataFrame(
+        {"id": [1, 2, 3, 4], "x": [0.0, 0.01, 0.0, 0.0], "y": [0.0] * 4, "z": [0.0, 0.0, 0.05, 0.06]}
+    )
     # bond 1-2 (along x) opens by 30 um; bond 3-4 (along z) breaks at step 200 and then slides 50 um along x
     mid = initial.copy()
     mid.loc[mid.id == 2, "x"] += 1e-5

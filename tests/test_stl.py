@@ -49,9 +49,13 @@ def test_convex_bodies_have_normals_pointing_away_from_their_centre():
     box = BODIES["box"]()
     assert _outward(box, lambda c: box.bounds.mean(axis=0)) > 0.0
     roller = BODIES["roller"]()
+
     # roller axis along y through (0.05, ., 0.2): the side faces point away from the axis, the caps along +-y
-    axis_point = lambda c: np.column_stack([np.full(len(c), 0.05), np.where(np.abs(c[:, 1]) > 0.0599, 0.0, c[:, 1]),  # noqa: E731
-                                            np.full(len(c), 0.2)])
+    def axis_point(c):
+        return np.column_stack(
+            [np.full(len(c), 0.05), np.where(np.abs(c[:, 1]) > 0.0599, 0.0, c[:, 1]), np.full(len(c), 0.2)]
+        )
+
     assert _outward(roller, axis_point) > 0.0
 
 
@@ -79,13 +83,14 @@ def test_area_radius_gives_the_circle_area():
 
 @pytest.mark.parametrize("case_file", ["ucs_tiny_liggghts.toml", "beam_tiny.toml"])
 def test_planned_meshes_read_back_from_their_stl_text_as_closed_solids(case_file):
-    from cdem.generator.case_file import with_changes
 
     case = load_case(DATA / case_file)
     if case.packing.engine != "liggghts":
-        case = with_changes(case, {"packing.engine": "liggghts"})
+        case = case.with_changes({"packing.engine": "liggghts"})
     plan = plan_liggghts_packing(case, case_file, "test")
-    walls = {"mould.stl"} if case.specimen.shape == "cylinder" else {f"mould_{s}.stl" for s in ("xlo", "xhi", "ylo", "yhi")}
+    walls = (
+        {"mould.stl"} if case.specimen.shape == "cylinder" else {f"mould_{s}.stl" for s in ("xlo", "xhi", "ylo", "yhi")}
+    )
     assert set(plan.meshes) == walls | {"bottom.stl", "top.stl"}
     for name in plan.meshes:
         assert f"meshes/{name}" in plan.deck

@@ -19,8 +19,10 @@ from cdem.errors import CdemError
 from cdem.submit import BatchJob, margin_seconds, parse_time, slurm_time, write_script
 
 
-@pytest.mark.parametrize("text, minutes", [("00:05", 5), ("12:00", 720), ("1:30", 90), ("45", 45),
-                                           ("02:00:30", 121), ("1-00", 1440), ("2-12:30", 3630)])
+@pytest.mark.parametrize(
+    "text, minutes",
+    [("00:05", 5), ("12:00", 720), ("1:30", 90), ("45", 45), ("02:00:30", 121), ("1-00", 1440), ("2-12:30", 3630)],
+)
 def test_time_limits_read_as_hours_and_minutes(text, minutes):
     assert parse_time(text) == minutes
 
@@ -38,14 +40,24 @@ def test_slurm_time_and_margin():
 
 def test_the_script_asks_for_the_ranks_requeues_and_resumes(tmp_path):
     out = tmp_path / "run"
-    job = BatchJob(DATA / "ucs_tiny.toml", out, nodes=4, tasks_per_node=64, minutes=12 * 60, partition="compute",
-                   account="proj-1")
+    job = BatchJob(
+        DATA / "ucs_tiny.toml", out, nodes=4, tasks_per_node=64, minutes=12 * 60, partition="compute", account="proj-1"
+    )
     path = write_script(job)
     text = path.read_text()
     assert path == out / "submit.slurm" and os.access(path, os.X_OK)
-    for directive in ("--nodes=4", "--ntasks-per-node=64", "--cpus-per-task=1", "--time=0-12:00:00",
-                      "--partition=compute", "--account=proj-1", "--requeue", "--signal=B:USR1@600",
-                      f"--output={out}/slurm-%j.out", "--open-mode=append"):
+    for directive in (
+        "--nodes=4",
+        "--ntasks-per-node=64",
+        "--cpus-per-task=1",
+        "--time=0-12:00:00",
+        "--partition=compute",
+        "--account=proj-1",
+        "--requeue",
+        "--signal=B:USR1@600",
+        f"--output={out}/slurm-%j.out",
+        "--open-mode=append",
+    ):
         assert f"#SBATCH {directive}\n" in text, directive
     run_line = next(line for line in text.splitlines() if "cdem.cli run" in line and "--resume" in line)
     assert '"$MPIEXEC" -n "$SLURM_NTASKS" "$PYTHON" -m cdem.cli run' in run_line
@@ -68,19 +80,67 @@ def test_the_packing_runs_first_whatever_the_engine(tmp_path, case):
 
 def test_bad_submit_arguments_are_refused_before_anything_is_written(tmp_path, capsys):
     out = tmp_path / "run"
-    assert main(["submit", str(DATA / "ucs_tiny.toml"), "--nodes", "1", "--tasks-per-node", "2", "--time", "7:75",
-                 "--out", str(out)]) == 1
+    assert (
+        main(
+            [
+                "submit",
+                str(DATA / "ucs_tiny.toml"),
+                "--nodes",
+                "1",
+                "--tasks-per-node",
+                "2",
+                "--time",
+                "7:75",
+                "--out",
+                str(out),
+            ]
+        )
+        == 1
+    )
     assert "--time '7:75'" in capsys.readouterr().err and not out.exists()
-    assert main(["submit", str(DATA / "ucs_tiny.toml"), "--nodes", "1", "--tasks-per-node", "2", "--time", "10",
-                 "--partition", "a;rm -rf", "--out", str(out)]) == 1
+    assert (
+        main(
+            [
+                "submit",
+                str(DATA / "ucs_tiny.toml"),
+                "--nodes",
+                "1",
+                "--tasks-per-node",
+                "2",
+                "--time",
+                "10",
+                "--partition",
+                "a;rm -rf",
+                "--out",
+                str(out),
+            ]
+        )
+        == 1
+    )
     assert "--partition" in capsys.readouterr().err and not out.exists()
 
 
 def test_now_without_slurm_says_where_the_script_is(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("PATH", str(tmp_path))  # no sbatch on the PATH
     out = tmp_path / "run"
-    assert main(["submit", str(DATA / "ucs_tiny.toml"), "--nodes", "1", "--tasks-per-node", "2", "--time", "10",
-                 "--out", str(out), "--now"]) == 1
+    assert (
+        main(
+            [
+                "submit",
+                str(DATA / "ucs_tiny.toml"),
+                "--nodes",
+                "1",
+                "--tasks-per-node",
+                "2",
+                "--time",
+                "10",
+                "--out",
+                str(out),
+                "--now",
+            ]
+        )
+        == 1
+    )
     assert f"sbatch not found on this machine: submit {out}/submit.slurm" in capsys.readouterr().err
     assert (out / "submit.slurm").exists()
 
@@ -132,31 +192,68 @@ def test_a_folder_whose_job_is_still_queued_is_not_submitted_again(slurm, tmp_pa
     assert res.returncode == 0, res.stderr
     job = res.stdout.strip()
     record_job(out, job)
-    again = ["submit", str(DATA / "ucs_tiny.toml"), "--nodes", "1", "--tasks-per-node", "2", "--time", "10",
-             "--out", str(out)]
+    again = [
+        "submit",
+        str(DATA / "ucs_tiny.toml"),
+        "--nodes",
+        "1",
+        "--tasks-per-node",
+        "2",
+        "--time",
+        "10",
+        "--out",
+        str(out),
+    ]
     try:
         with pytest.raises(CdemError, match=f"job {job}, which cdem submit sent for this folder, is PENDING"):
             write_script(BatchJob(DATA / "ucs_tiny.toml", out, 1, 2, 10))
         assert main(again) == 1
     finally:
         subprocess.run(["scancel", job], env=slurm)
-    _wait("the job to leave the queue", lambda: subprocess.run(["squeue", "-h", "-j", job], env=slurm, capture_output=True,
-                                                                 text=True).stdout.strip() == "", 60)
+    _wait(
+        "the job to leave the queue",
+        lambda: (
+            subprocess.run(["squeue", "-h", "-j", job], env=slurm, capture_output=True, text=True).stdout.strip() == ""
+        ),
+        60,
+    )
     assert main(again) == 0
 
 
 @pytest.mark.engine
 @pytest.mark.two_ranks
-def test_a_submitted_run_is_stopped_at_a_checkpoint_requeued_and_resumed(slurm, tiny_run, copy_case, tmp_path,
-                                                                          monkeypatch):
-    case = copy_case(DATA / "ucs_tiny.toml", tmp_path, {"dump_every = 4000": "dump_every = 4000\ncheckpoint_every = 2000"})
+def test_a_submitted_run_is_stopped_at_a_checkpoint_requeued_and_resumed(
+    slurm, tiny_run, copy_case, tmp_path, monkeypatch
+):
+    case = copy_case(
+        DATA / "ucs_tiny.toml", tmp_path, {"dump_every = 4000": "dump_every = 4000\ncheckpoint_every = 2000"}
+    )
     out = tmp_path / "run"
     out.mkdir()
     shutil.copytree(tiny_run.out / "specimen", out / "specimen")  # same specimen hash: only the loading runs
     for key, value in slurm.items():
         monkeypatch.setenv(key, value)
-    res = subprocess.run([sys.executable, "-m", "cdem.cli", "submit", str(case), "--nodes", "1", "--tasks-per-node", "2",
-                          "--time", "00:10", "--out", str(out), "--now"], capture_output=True, text=True, env=slurm)
+    res = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "cdem.cli",
+            "submit",
+            str(case),
+            "--nodes",
+            "1",
+            "--tasks-per-node",
+            "2",
+            "--time",
+            "00:10",
+            "--out",
+            str(out),
+            "--now",
+        ],
+        capture_output=True,
+        text=True,
+        env=slurm,
+    )
     assert res.returncode == 0, res.stderr
     job = res.stdout.split("submitted: job ")[1].split()[0]
     _wait("the first checkpoint", lambda: any((out / "checkpoint").glob("step*/state.json")), 240)
@@ -164,8 +261,7 @@ def test_a_submitted_run_is_stopped_at_a_checkpoint_requeued_and_resumed(slurm, 
     subprocess.run(["scancel", "--signal=USR1", "--batch", job], env=slurm, check=True)
     _wait("the requeue", lambda: job_field(slurm, job, "Restarts") == "1", 120)
     # the requeued job starts again once its old credential has expired (10 s here, see slurm_cluster)
-    _wait("the end of the job", lambda: job_field(slurm, job, "JobState") in ("COMPLETED", "FAILED", "CANCELLED"),
-          300)
+    _wait("the end of the job", lambda: job_field(slurm, job, "JobState") in ("COMPLETED", "FAILED", "CANCELLED"), 300)
     log = (out / f"slurm-{job}.out").read_text()
     assert job_field(slurm, job, "JobState") == "COMPLETED", log
     assert "time limit near, stopping at a checkpoint" in log and "requeued at" in log and "restart 1" in log
@@ -191,8 +287,11 @@ def test_a_study_runs_on_dask_jobqueue_workers_in_slurm_jobs(slurm, tiny_run, tm
     out = tmp_path / "study"
     (out / "ucs_tiny_000").mkdir(parents=True)
     shutil.copytree(tiny_run.out / "specimen", out / "ucs_tiny_000" / "specimen")
-    config = {"jobqueue.slurm.memory": "1GB", "jobqueue.slurm.walltime": "00:10:00",
-              "jobqueue.slurm.log-directory": str(tmp_path / "worker-logs")}
+    config = {
+        "jobqueue.slurm.memory": "1GB",
+        "jobqueue.slurm.walltime": "00:10:00",
+        "jobqueue.slurm.log-directory": str(tmp_path / "worker-logs"),
+    }
     with dask.config.set(config):
         rows = sweep(str(DATA / "ucs_tiny.toml"), [], str(out), jobs=1, progress=False, seeds=1, scheduler="slurm")
     assert rows[0]["status"] == "complete", rows

@@ -13,10 +13,9 @@ from pathlib import Path
 import pytest
 from conftest import DATA
 
-from cdem import folder
+from cdem import folder, submit
 from cdem.cli import main
 from cdem.errors import CdemError
-from cdem import submit
 from cdem.submit import BatchJob, parse_time, sbatch, write_script
 
 CASE = DATA / "ucs_tiny.toml"
@@ -32,6 +31,7 @@ def _submit(capsys, *extra: str, case: Path | str = CASE) -> tuple[int, str]:
 
 
 # ---- 1. the folder is cdem's: the job's own `cdem run --resume` accepts it ----------------------------
+
 
 def test_a_submitted_folder_is_cdems_with_its_script_and_slurm_logs(tmp_path):
     out = tmp_path / "run"
@@ -60,8 +60,11 @@ def test_a_folder_whose_run_is_going_on_is_refused(tmp_path, capsys):
     lock = folder.FolderLock(out)
     assert lock.acquire()
     try:  # another process holds the lock: a run is going on here
-        res = subprocess.run([sys.executable, "-m", "cdem.cli", "submit", str(CASE), *ARGS, "--out", str(out)],
-                             capture_output=True, text=True)
+        res = subprocess.run(
+            [sys.executable, "-m", "cdem.cli", "submit", str(CASE), *ARGS, "--out", str(out)],
+            capture_output=True,
+            text=True,
+        )
     finally:
         lock.release()
     assert res.returncode == 1 and "a cdem run is going on in this folder" in res.stderr, res.stderr
@@ -73,6 +76,7 @@ def test_a_folder_whose_run_is_going_on_is_refused(tmp_path, capsys):
 
 
 # ---- 2. nothing from the command line becomes a line of the script ----------------------------------
+
 
 @pytest.mark.parametrize("option", ["--out", "case"])
 @pytest.mark.parametrize("char", ["\n", "\r", "\x1b", "\x7f", "\t"])
@@ -111,8 +115,9 @@ def test_the_script_is_built_from_quoted_values(tmp_path):
     # '%' is Slurm's replacement symbol: the folder's own '%' is written '%%'
     assert f"--output={str(out).replace('%', '%%')}/slurm-%j.out" in directives
     comments = [line for line in text.splitlines() if line.startswith("#")]
-    assert all(not line.startswith("#SBATCH") or line == f"#SBATCH {shlex.quote(shlex.split(line)[1])}"
-               for line in comments)
+    assert all(
+        not line.startswith("#SBATCH") or line == f"#SBATCH {shlex.quote(shlex.split(line)[1])}" for line in comments
+    )
 
 
 def test_a_backslash_in_the_run_folder_is_refused(tmp_path, capsys):
@@ -120,15 +125,47 @@ def test_a_backslash_in_the_run_folder_is_refused(tmp_path, capsys):
     assert rc == 1 and "--out" in err and "backslash" in err
 
 
-@pytest.mark.parametrize("text, minutes", [("1-2:3:4", 1564), ("1-23:59:59", 2880), ("0-00:04:30", 5), ("90", 90),
-                                           ("00:59:59", 60), ("3-00", 4320), ("5", 5)])
+@pytest.mark.parametrize(
+    "text, minutes",
+    [
+        ("1-2:3:4", 1564),
+        ("1-23:59:59", 2880),
+        ("0-00:04:30", 5),
+        ("90", 90),
+        ("00:59:59", 60),
+        ("3-00", 4320),
+        ("5", 5),
+    ],
+)
 def test_every_slurm_form_with_a_day_part_reads(text, minutes):
     assert parse_time(text) == minutes
 
 
-@pytest.mark.parametrize("text", ["1-99", "1-24", "1-24:00", "1-2:60", "1-2:3:60", "1:2:3:4", "1-2:3:4:5", "10\n",
-                                  " 10", "10 ", "\uff11\uff10", "-5", "1-", ":30", "5:", "1:075",
-                                  "1", "4", "00:00:30", "0-00:00:59"])  # too short for the stop before the limit
+@pytest.mark.parametrize(
+    "text",
+    [
+        "1-99",
+        "1-24",
+        "1-24:00",
+        "1-2:60",
+        "1-2:3:60",
+        "1:2:3:4",
+        "1-2:3:4:5",
+        "10\n",
+        " 10",
+        "10 ",
+        "\uff11\uff10",
+        "-5",
+        "1-",
+        ":30",
+        "5:",
+        "1:075",
+        "1",
+        "4",
+        "00:00:30",
+        "0-00:00:59",
+    ],
+)  # too short for the stop before the limit
 def test_times_slurm_would_misread_are_refused(text):
     with pytest.raises(CdemError, match="--time") as err:
         parse_time(text)
@@ -144,6 +181,7 @@ def test_the_header_states_that_the_paths_are_absolute(tmp_path, monkeypatch):
 
 
 # ---- 3. no file that cdem did not write is overwritten ----------------------------------------------
+
 
 def test_the_case_file_is_never_the_script(tmp_path, capsys):
     case = tmp_path / "case.toml"
@@ -170,18 +208,20 @@ def test_only_cdems_own_script_is_overwritten(tmp_path, capsys):
 def test_files_and_folders_in_each_others_place_give_one_line(tmp_path, capsys):
     a_file = tmp_path / "notes.txt"
     a_file.write_text("mine")
-    for extra, words in ((["--out", str(a_file)], "exists and is not a folder"),
-                         (["--out", str(a_file / "run")], "is a file, not a folder"),
-                         (["--out", str(tmp_path / "run"), "--script", str(tmp_path)], "is a folder"),
-                         (["--out", str(tmp_path / "run"), "--script", str(a_file / "x.slurm")], "is a file, not a folder"),
-                         (["--out", str(tmp_path / "run"), "--script", str(tmp_path / "run" / "job.sh")],
-                          "inside the run folder")):
+    for extra, words in (
+        (["--out", str(a_file)], "exists and is not a folder"),
+        (["--out", str(a_file / "run")], "is a file, not a folder"),
+        (["--out", str(tmp_path / "run"), "--script", str(tmp_path)], "is a folder"),
+        (["--out", str(tmp_path / "run"), "--script", str(a_file / "x.slurm")], "is a file, not a folder"),
+        (["--out", str(tmp_path / "run"), "--script", str(tmp_path / "run" / "job.sh")], "inside the run folder"),
+    ):
         rc, err = _submit(capsys, *extra)
         assert rc == 1 and words in err, (extra, err)
     assert a_file.read_text() == "mine" and not (tmp_path / "run").exists()
 
 
 # ---- 4. sbatch's answer ----------------------------------------------------------------------------
+
 
 def _fake_sbatch(tmp_path: Path, monkeypatch, body: str) -> None:
     bin_dir = tmp_path / "bin"
@@ -214,4 +254,3 @@ def test_c1_controls_and_line_separators_are_refused_in_paths(tmp_path, capsys, 
     out = tmp_path / f"run{char}x"
     rc, err = _submit(capsys, "--out", str(out))
     assert rc == 1 and f"U+{ord(char):04X}" in err and not out.exists()
-

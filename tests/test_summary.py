@@ -15,10 +15,21 @@ def _rows(stress, eps, nu=0.2, gauge_ratio=0.5, ke=1e-6):
     work = 0.0
     for k, (s, e) in enumerate(zip(stress, eps)):
         work += s * 1e-4
-        rows.append({"step": 100 * k, "stress_Pa": s, "platen_strain": e, "gauge_strain": gauge_ratio * e,
-                     "lateral_strain": nu * gauge_ratio * e, "broken_bonds": int(1000 * max(e - 0.002, 0)),
-                     "kinetic_J": ke, "boundary_work_J": work, "top_force_N": s, "bottom_force_N": s,
-                     "love_stress_Pa": s})
+        rows.append(
+            {
+                "step": 100 * k,
+                "stress_Pa": s,
+                "platen_strain": e,
+                "gauge_strain": gauge_ratio * e,
+                "lateral_strain": nu * gauge_ratio * e,
+                "broken_bonds": int(1000 * max(e - 0.002, 0)),
+                "kinetic_J": ke,
+                "boundary_work_J": work,
+                "top_force_N": s,
+                "bottom_force_N": s,
+                "love_stress_Pa": s,
+            }
+        )
     return rows
 
 
@@ -47,9 +58,41 @@ def test_stop_fraction_needs_two_rows_below_after_the_peak():
 # a small cylinder's precursor (measured: the tiny cylinder at 0.8 x its bond strength): a local peak of
 # 0.86 MPa at a platen strain of 1.84e-4, two rows below 70 % of it, then the climb to the real peak of
 # 2.32 MPa at 5.9e-4 and the failure (MPa, per 500 steps of 2.04e-5 strain)
-PRECURSOR = [0.0, 0.046, 0.118, 0.217, 0.325, 0.449, 0.593, 0.746, 0.864, 0.865, 0.737, 0.705, 0.600, 0.598,
-             0.767, 0.850, 0.971, 0.909, 0.963, 0.950, 1.014, 1.189, 1.398, 1.622, 1.823, 2.065, 2.151, 2.014,
-             2.167, 2.316, 1.388, 0.002, 0.001]
+PRECURSOR = [
+    0.0,
+    0.046,
+    0.118,
+    0.217,
+    0.325,
+    0.449,
+    0.593,
+    0.746,
+    0.864,
+    0.865,
+    0.737,
+    0.705,
+    0.600,
+    0.598,
+    0.767,
+    0.850,
+    0.971,
+    0.909,
+    0.963,
+    0.950,
+    1.014,
+    1.189,
+    1.398,
+    1.622,
+    1.823,
+    2.065,
+    2.151,
+    2.014,
+    2.167,
+    2.316,
+    1.388,
+    0.002,
+    0.001,
+]
 
 
 def _stops_at(stress_mpa, confirm):
@@ -105,8 +148,25 @@ def test_a_residual_load_above_the_stop_fraction_is_reported():
     stop never came; the summary says so and what to do (measured on the small calibrated beam)."""
     from cdem.postproc.stop_checks import stop_checks
 
-    force = [0, 3e3, 6e3, 9e3, 10.2e3, 1.7e3, 1.27e3, 1.1e3, 0.99e3, 0.92e3, 0.87e3, 0.82e3, 0.8e3, 0.78e3, 0.78e3,
-             0.78e3, 0.79e3]
+    force = [
+        0,
+        3e3,
+        6e3,
+        9e3,
+        10.2e3,
+        1.7e3,
+        1.27e3,
+        1.1e3,
+        0.99e3,
+        0.92e3,
+        0.87e3,
+        0.82e3,
+        0.8e3,
+        0.78e3,
+        0.78e3,
+        0.78e3,
+        0.79e3,
+    ]
     rows = [{"step": 7080 * k, "load_force_N": f, "broken_bonds": 0} for k, f in enumerate(force)]
     checks = stop_checks(rows, "load_force_N", None, "kN", 1e3, 0.05, "max_displacement")
     assert checks["residual_fraction_of_peak"] == pytest.approx(0.78 / 10.2, rel=0.02)

@@ -58,13 +58,19 @@ def _exact_omega_max(r, x, mass, b: BondStiffness) -> float:
         t1 = np.cross(nrm, [1.0, 0.0, 0.0] if abs(nrm[0]) < 0.9 else [0.0, 1.0, 0.0])
         t1 /= np.linalg.norm(t1)
         t2 = np.cross(nrm, t1)
-        ua, ta, ub, tb = slice(6 * a, 6 * a + 3), slice(6 * a + 3, 6 * a + 6), slice(6 * c, 6 * c + 3), slice(6 * c + 3, 6 * c + 6)
+        ua, ta, ub, tb = (
+            slice(6 * a, 6 * a + 3),
+            slice(6 * a + 3, 6 * a + 6),
+            slice(6 * c, 6 * c + 3),
+            slice(6 * c + 3, 6 * c + 6),
+        )
         modes = []
         g = np.zeros(6 * n)
         g[ub], g[ua] = nrm, -nrm
         modes.append((kn, g))
         for t in (t1, t2):
-            # shear at the bond point: t . (u_b - u_a - la theta_a x n - lb theta_b x n); t . (theta x n) = theta . (n x t)
+            # shear at the bond point: t . (u_b - u_a - la theta_a x n - lb theta_b x n);
+            # t . (theta x n) = theta . (n x t)
             g = np.zeros(6 * n)
             g[ub], g[ua] = t, -t
             g[ta], g[tb] = -la * np.cross(nrm, t), -lb * np.cross(nrm, t)
@@ -121,7 +127,9 @@ def test_legacy_rule_is_the_first_rule():
     x = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.006]])
     mass = 4.0 / 3.0 * np.pi * r**3 * 2500.0
     b = _springs(r, x, np.array([[0, 1]]), MIDPOINT)
-    expected = min(np.sqrt(mass[0] / (b.kn[0] + b.ks[0])), np.sqrt(0.4 * mass[0] * r[0] ** 2 / (b.kb[0] + b.ks[0] * 0.003**2)))
+    expected = min(
+        np.sqrt(mass[0] / (b.kn[0] + b.ks[0])), np.sqrt(0.4 * mass[0] * r[0] ** 2 / (b.kb[0] + b.ks[0] * 0.003**2))
+    )
     assert legacy_timestep(r, mass, b) == pytest.approx(expected)
 
 

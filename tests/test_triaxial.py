@@ -31,8 +31,11 @@ def test_an_unknown_test_lists_the_known_ones():
     with pytest.raises(CdemError) as err:
         lab_test("shear_box")
     assert "triaxial_compression" in str(err.value) and "uniaxial_compression" in str(err.value)
-    data = {"meta": {"name": "x", "seed": 1}, "specimen": {"shape": "cylinder", "diameter": 0.04, "height": 0.08},
-            "loading": {"test": "shear_box"}}
+    data = {
+        "meta": {"name": "x", "seed": 1},
+        "specimen": {"shape": "cylinder", "diameter": 0.04, "height": 0.08},
+        "loading": {"test": "shear_box"},
+    }
     with pytest.raises(CaseError) as err:
         parse_case(data, "x.toml")
     assert "loading.test" in str(err.value) and "four_point_bending" in str(err.value)
@@ -41,7 +44,11 @@ def test_an_unknown_test_lists_the_known_ones():
 def test_the_confining_stress_belongs_to_the_triaxial_section_only():
     case = load_case(DATA / "triaxial_tiny.toml")
     assert case.loading.confining_stress == 2e6 and case.loading.velocity == 0.05
-    ucs = (DATA / "ucs_tiny.toml").read_text().replace("platen_velocity = 0.01", "platen_velocity = 0.01\nconfining_stress = 1e6")
+    ucs = (
+        (DATA / "ucs_tiny.toml")
+        .read_text()
+        .replace("platen_velocity = 0.01", "platen_velocity = 0.01\nconfining_stress = 1e6")
+    )
     import tomllib
 
     with pytest.raises(CaseError) as err:
@@ -50,7 +57,11 @@ def test_the_confining_stress_belongs_to_the_triaxial_section_only():
 
 
 def test_a_negative_confining_stress_names_its_key(tmp_path):
-    bad = (DATA / "triaxial_tiny.toml").read_text().replace('base = "ucs_tiny.toml"', f'base = "{DATA / "ucs_tiny.toml"}"')
+    bad = (
+        (DATA / "triaxial_tiny.toml")
+        .read_text()
+        .replace('base = "ucs_tiny.toml"', f'base = "{DATA / "ucs_tiny.toml"}"')
+    )
     path = tmp_path / "triaxial_bad.toml"
     path.write_text(bad.replace("confining_stress = 2e6", "confining_stress = -1.0"))
     with pytest.raises(CaseError) as err:
@@ -79,7 +90,9 @@ def test_the_triaxial_deck_has_the_confining_wall_in_the_energy_budget(tiny_run)
     spec = read_folder_specimen(tiny_run.out / "specimen", case, report)
     plan = plan_loading(case, spec, "triaxial_tiny.toml", case_hash(case), "specimen/specimen.data")
     assert "region          side cylinder z 0.0 0.0 v_r_side INF INF side in units box" in plan.deck
-    energy_line = next(line for line in plan.deck.splitlines() if line.startswith("compute         cdem_powers all cdem/power"))
+    energy_line = next(
+        line for line in plan.deck.splitlines() if line.startswith("compute         cdem_powers all cdem/power")
+    )
     assert energy_line.split()[7:] == ["top", "bottom", "side"]  # the walls whose power the plugin sums
 
 
@@ -98,7 +111,9 @@ def test_confinement_holds_and_raises_the_strength(tiny_run, tmp_path):
     s = make_report(out)
     rows = [r for r in _rows(out) if r["stage"] == 2]  # the axial loading (stage "shearing")
     lateral = np.array([r["lateral_stress_Pa"] for r in rows])
-    assert np.median(np.abs(lateral / 2e6 - 1.0)) < 0.05, f"lateral stress strays from p: {lateral.min():.3g}-{lateral.max():.3g} Pa"
+    assert np.median(np.abs(lateral / 2e6 - 1.0)) < 0.05, (
+        f"lateral stress strays from p: {lateral.min():.3g}-{lateral.max():.3g} Pa"
+    )
     fc = tiny_run.summary["peak_stress_Pa"]
     assert s["peak_axial_stress_Pa"] > fc + s["lateral_stress_at_peak_Pa"], (s["peak_axial_stress_Pa"], fc)
     assert s["softened"] and s["stop_reason"] == "stop_fraction"

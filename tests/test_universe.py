@@ -34,11 +34,18 @@ def by_id(frame):
 
 
 def test_peak_and_final_at_one_step_are_one_frame_with_both_labels():
-    refs = [FrameRef(0, "initial", Path("a")), FrameRef(4000, "", Path("b")), FrameRef(5000, "peak", Path("c")),
-            FrameRef(5000, "final", Path("d"))]
+    refs = [
+        FrameRef(0, "initial", Path("a")),
+        FrameRef(4000, "", Path("b")),
+        FrameRef(5000, "peak", Path("c")),
+        FrameRef(5000, "final", Path("d")),
+    ]
     frames = distinct_frames(refs)
     assert [(r.step, r.path.name, label) for r, label in frames] == [
-        (0, "a", "initial"), (4000, "b", ""), (5000, "c", "peak,final")]
+        (0, "a", "initial"),
+        (4000, "b", ""),
+        (5000, "c", "peak,final"),
+    ]
 
 
 @pytest.mark.engine
@@ -52,8 +59,9 @@ def test_atoms_are_the_specimen_in_id_order_with_types_radii_and_masses(u, run):
     data = read_data_atoms(run.path / "specimen" / "specimen.data").set_index("id").loc[first["id"]]
     np.testing.assert_allclose(data["diameter"].to_numpy() / 2, first["radius"].to_numpy(), rtol=1e-5)
     rho = run.case.material.density
-    np.testing.assert_allclose(u.atoms.masses, rho * 4 / 3 * np.pi * (data["diameter"].to_numpy() / 2) ** 3,
-                               rtol=1e-12)  # kg
+    np.testing.assert_allclose(
+        u.atoms.masses, rho * 4 / 3 * np.pi * (data["diameter"].to_numpy() / 2) ** 3, rtol=1e-12
+    )  # kg
     assert run.specimen_report["n_steel"] == 0 and set(u.atoms.names) == {"C"}
 
 

@@ -27,8 +27,15 @@ from cdem.labtests import LAB_TESTS  # noqa: E402
 from cdem.labtests.base import Table, cell  # noqa: E402
 from cdem.paths import RunPaths  # noqa: E402
 
-FIGURES = ("stress_strain.png", "force_displacement.png", "energy_budget.png", "cracks_vs_load.png", "rosettes.png",
-           "particles_end.png", "softening.png")
+FIGURES = (
+    "stress_strain.png",
+    "force_displacement.png",
+    "energy_budget.png",
+    "cracks_vs_load.png",
+    "rosettes.png",
+    "particles_end.png",
+    "softening.png",
+)
 
 
 def collect(folder: Path, case: str | None = None, into: Path = HERE) -> str:
@@ -75,13 +82,17 @@ def tables() -> list[str]:
 
 
 def readme() -> str:
-    lines = ["# Validation: thesis-size runs", "",
-             "Results of full-size runs of the dissertation's tests on the calibrated concretes, kept here because run",
-             "folders do not outlive a session. Each `<case>.report.md` is the run's own report (`cdem report`); this",
-             "table is written by `validation/collect.py` from the `<case>.summary.json` files. In brackets: the",
-             "dissertation's figure where it gives one, and the ratio DEM / hand calculation (Timoshenko stiffness,",
-             "cracking load at ft and with the EN 1992-1-1 flexural size effect, cracked-section first yield) from the",
-             "same concrete's measured E, nu, fc and ft.", ""]
+    lines = [
+        "# Validation: thesis-size runs",
+        "",
+        "Results of full-size runs of the dissertation's tests on the calibrated concretes, kept here because run",
+        "folders do not outlive a session. Each `<case>.report.md` is the run's own report (`cdem report`); this",
+        "table is written by `validation/collect.py` from the `<case>.summary.json` files. In brackets: the",
+        "dissertation's figure where it gives one, and the ratio DEM / hand calculation (Timoshenko stiffness,",
+        "cracking load at ft and with the EN 1992-1-1 flexural size effect, cracked-section first yield) from the",
+        "same concrete's measured E, nu, fc and ft.",
+        "",
+    ]
     lines += tables()
     for notes in sorted(HERE.glob("*.notes.md")):
         lines += [notes.read_text().rstrip(), ""]

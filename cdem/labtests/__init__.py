@@ -25,16 +25,19 @@ from .notched import NOTCHED_THREE_POINT_BENDING
 from .triaxial import TRIAXIAL_COMPRESSION
 from .uniaxial import UNIAXIAL_COMPRESSION, UNIAXIAL_TENSION
 
-LAB_TESTS: dict[str, LabTest] = {t.name: t for t in (
-    UNIAXIAL_COMPRESSION,
-    UNIAXIAL_TENSION,
-    BRAZILIAN_SPLITTING,
-    THREE_POINT_BENDING,
-    NOTCHED_THREE_POINT_BENDING,
-    FOUR_POINT_BENDING,
-    BAR_TENSION,
-    TRIAXIAL_COMPRESSION,
-)}
+LAB_TESTS: dict[str, LabTest] = {
+    t.name: t
+    for t in (
+        UNIAXIAL_COMPRESSION,
+        UNIAXIAL_TENSION,
+        BRAZILIAN_SPLITTING,
+        THREE_POINT_BENDING,
+        NOTCHED_THREE_POINT_BENDING,
+        FOUR_POINT_BENDING,
+        BAR_TENSION,
+        TRIAXIAL_COMPRESSION,
+    )
+}
 
 # the [loading] section of each test, which validates a case naming it
 SECTIONS = {name: t.section for name, t in LAB_TESTS.items()}
@@ -54,12 +57,20 @@ def parse_case(data: dict[str, Any], path: str = "<case>") -> Case:
 
 
 def load_case(path: str | Path) -> Case:
-    """Read and validate a case file (its ``meta.base`` chain applied) with its test's [loading] section."""
-    return case_file.load_case(path, sections=SECTIONS)
+    """The validated case of a case file (its ``meta.base`` chain applied, its test's [loading] section);
+    ``CaseError`` names every bad key. The case knows its file (``Case.source``)."""
+    return case_file.read_case(path, sections=SECTIONS)
 
 
-def plan_loading(case: Case, spec: Specimen, case_file: str, case_hash: str, data_file: str,
-                 chunk: Optional[int] = None, restart_file: Optional[str] = None) -> LoadingPlan:
+def plan_loading(
+    case: Case,
+    spec: Specimen,
+    case_file: str,
+    case_hash: str,
+    data_file: str,
+    chunk: Optional[int] = None,
+    restart_file: Optional[str] = None,
+) -> LoadingPlan:
     """The loading deck of the case's test and what the runner drives it with. ``chunk``: steps per
     history row; None takes the case's (``output.chunk_steps`` at the plan's time step); a resumed run
     passes the chunk of the run it continues."""

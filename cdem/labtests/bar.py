@@ -66,10 +66,9 @@ def plan_bar_tension(case, spec, case_file, case_hash, data_file, chunk, restart
         area=num(math.pi * bar.radius**2),
     )
     deck = render("lammps", "load_bar.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test, steel_types=steel_groups(spec),
-                       contact_table=model["contacts"])
-
-
+    return LoadingPlan(
+        deck, dt, chunk, len(spec.bonds), table, L.test, steel_types=steel_groups(spec), contact_table=model["contacts"]
+    )
 
 
 def summarize(case: Case, run: RunFacts) -> dict:
@@ -82,7 +81,17 @@ def report(df, summary: dict, specimen: dict, folder) -> str:
 
 
 BAR_TENSION = LabTest(
-    name="bar_tension", title="bar tension", section=BarLoading, template="load_bar", plan=plan_bar_tension,
-    measure=BarTensionMeasure, summarize=summarize, report=report, headline=headline_bar, sweep_keys=("yield_stress_Pa",),
-    peak_key="peak_stress_Pa", x_at_peak_key="strain_at_peak", concrete_analyses=False,
+    name="bar_tension",
+    title="bar tension",
+    section=BarLoading,
+    template="load_bar",
+    plan=plan_bar_tension,
+    measure=BarTensionMeasure,
+    summarize=summarize,
+    report=report,
+    headline=headline_bar,
+    sweep_keys=("yield_stress_Pa",),
+    peak_key="peak_stress_Pa",
+    x_at_peak_key="strain_at_peak",
+    concrete_analyses=False,
 )

@@ -8,9 +8,10 @@ summary. ``cdem.labtests.LAB_TESTS`` holds one per test.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Optional
+from typing import Any, Optional
 
 from cdem.generator.case import Case
 from cdem.generator.loading import LoadingPlan
@@ -47,7 +48,8 @@ class Calibration:
     """The test as a virtual test of ``cdem calibrate`` on the calibration cylinder."""
 
     name: str  # its name in the calibration's options (--ft-test) and records
-    loading: Callable[[dict, tuple[float, float]], tuple[dict, dict]]  # (old [loading], (D, H) m) -> (specimen changes, [loading])
+    # (old [loading], (D, H) m) -> (specimen changes, [loading])
+    loading: Callable[[dict, tuple[float, float]], tuple[dict, dict]]
     quantities: Callable[[dict], dict[str, float]]  # summary -> the quantities it measures (Pa, -)
 
 
@@ -93,7 +95,6 @@ class LabTest:
     # folder; returns the lines it adds to sweep.md
     sweep_report: Optional[Callable[[list[dict], Path], list[str]]] = None
     table: Optional[Table] = None  # its columns in a table of many runs (None: not tabulated)
-
 
     @property
     def deck_name(self) -> str:

@@ -45,17 +45,34 @@ def plan_brazilian(case, spec, case_file, case_hash, data_file, chunk, restart_f
     model, table, w, dt, chunk = start.model, start.table, start.wall, start.timestep, start.chunk
     ctx = base_ctx(case, "Brazilian splitting", case_file, case_hash, data_file, restart_file, chunk, model, dt)
     ctx.update(
-        velocity=num(L.platen_velocity), time0="0", wall=wall_ctx(w),
-        xright=num(float((spec.x[:, 0] + spec.r).max())), xleft=num(float((spec.x[:, 0] - spec.r).min())),
-        diameter=num(case.specimen.diameter), thickness=num(case.specimen.height),
-        energy={**energy_sampling(case, chunk), "walls": ["right", "left"], "gamma": num(L.local_damping), "gravity": None,
-                "gravity_after_damping": None, "boundary": f"{num(L.platen_velocity)}*(v_right_force+v_left_force)"},
+        velocity=num(L.platen_velocity),
+        time0="0",
+        wall=wall_ctx(w),
+        xright=num(float((spec.x[:, 0] + spec.r).max())),
+        xleft=num(float((spec.x[:, 0] - spec.r).min())),
+        diameter=num(case.specimen.diameter),
+        thickness=num(case.specimen.height),
+        energy={
+            **energy_sampling(case, chunk),
+            "walls": ["right", "left"],
+            "gamma": num(L.local_damping),
+            "gravity": None,
+            "gravity_after_damping": None,
+            "boundary": f"{num(L.platen_velocity)}*(v_right_force+v_left_force)",
+        },
     )
     deck = render("lammps", "load_brazilian.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test, height=case.specimen.height,
-                       contact_table=model["contacts"], has_energy_budget=True)
-
-
+    return LoadingPlan(
+        deck,
+        dt,
+        chunk,
+        len(spec.bonds),
+        table,
+        L.test,
+        height=case.specimen.height,
+        contact_table=model["contacts"],
+        has_energy_budget=True,
+    )
 
 
 def summarize(case: Case, run: RunFacts) -> dict:
@@ -70,14 +87,32 @@ def report(df, summary: dict, specimen: dict, folder) -> str:
 def on_cylinder(old: dict, geometry: tuple[float, float]) -> tuple[dict, dict]:
     """A disc of the calibration diameter, half as thick, squeezed across a diameter."""
     return {"height": round(0.5 * geometry[0], 4)}, {
-        "test": "brazilian_splitting", "platen_velocity": 0.01, "stop_fraction": 0.5,
-        "local_damping": old.get("local_damping", 0.1), "max_strain": 0.01}
+        "test": "brazilian_splitting",
+        "platen_velocity": 0.01,
+        "stop_fraction": 0.5,
+        "local_damping": old.get("local_damping", 0.1),
+        "max_strain": 0.01,
+    }
 
 
 BRAZILIAN_SPLITTING = LabTest(
-    name="brazilian_splitting", title="Brazilian splitting", section=BrazilianLoading, template="load_brazilian",
-    plan=plan_brazilian, measure=BrazilianMeasure, summarize=summarize, report=report, headline=headline_brazilian,
-    sweep_keys=("splitting_strength_Pa", "peak_force_N", "strain_at_peak", "broken_fraction_at_peak", "quasi_static_ok"),
-    peak_key="peak_stress_Pa", x_at_peak_key="strain_at_peak",
+    name="brazilian_splitting",
+    title="Brazilian splitting",
+    section=BrazilianLoading,
+    template="load_brazilian",
+    plan=plan_brazilian,
+    measure=BrazilianMeasure,
+    summarize=summarize,
+    report=report,
+    headline=headline_brazilian,
+    sweep_keys=(
+        "splitting_strength_Pa",
+        "peak_force_N",
+        "strain_at_peak",
+        "broken_fraction_at_peak",
+        "quasi_static_ok",
+    ),
+    peak_key="peak_stress_Pa",
+    x_at_peak_key="strain_at_peak",
     calibration=Calibration("brazilian", on_cylinder, lambda s: {"ft_sp": s["splitting_strength_Pa"]}),
 )

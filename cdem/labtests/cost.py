@@ -53,8 +53,10 @@ class RunCost:
 
     def loading_s(self, steps: tuple[int, int]) -> tuple[float, float]:
         """s of loading for ``steps`` on ``ranks`` ranks (low: fast machine and fewer steps)."""
-        return (steps[0] * self.particles / (LOADING_RATE[1] * self.ranks),
-                steps[1] * self.particles / (LOADING_RATE[0] * self.ranks))
+        return (
+            steps[0] * self.particles / (LOADING_RATE[1] * self.ranks),
+            steps[1] * self.particles / (LOADING_RATE[0] * self.ranks),
+        )
 
     def wall_s(self) -> tuple[float, float]:
         """s from now to the expected stop (the travel limit where there is no estimate of the stop)."""
@@ -66,28 +68,46 @@ class RunCost:
 
     def lines(self) -> list[str]:
         """What `cdem validate` and `cdem run` print, one aligned block."""
-        dt = (f"{self.timestep_s[0]:.3g} s" if self.timestep_s[0] == self.timestep_s[1]
-              else f"{self.timestep_s[0]:.2g}-{self.timestep_s[1]:.2g} s (the specimen's rule fixes it)")
+        dt = (
+            f"{self.timestep_s[0]:.3g} s"
+            if self.timestep_s[0] == self.timestep_s[1]
+            else f"{self.timestep_s[0]:.2g}-{self.timestep_s[1]:.2g} s (the specimen's rule fixes it)"
+        )
         n = f"{self.particles:,} particles" + ("" if self.particles_known else " (expected)")
         out = [f"  cost       : time step {dt}, {n}, {self.ranks} rank{'s' if self.ranks > 1 else ''}"]
         if self.packing_s is not None:
-            out.append(f"               packing        {span(self.packing_s)} on {self.packing_ranks} "
-                       f"rank{'s' if self.packing_ranks > 1 else ''}")
+            out.append(
+                f"               packing        {span(self.packing_s)} on {self.packing_ranks} "
+                f"rank{'s' if self.packing_ranks > 1 else ''}"
+            )
         if self.hold_steps[1]:
             out.append(f"               settling hold  {steps_text(self.hold_steps)} steps")
         if self.stop_steps is not None:
-            out.append(f"               expected stop  {steps_text(self.stop_steps)} steps, loading "
-                       f"{span(self.loading_s(self.stop_steps))}")
+            out.append(
+                f"               expected stop  {steps_text(self.stop_steps)} steps, loading "
+                f"{span(self.loading_s(self.stop_steps))}"
+            )
         if self.limit_steps is not None:
-            out.append(f"               travel limit   {steps_text(self.limit_steps)} steps, loading "
-                       f"{span(self.loading_s(self.limit_steps))}")
-        out.append(f"               in all about {span(self.wall_s())} on a 2-core x86-64 machine of 2026 "
-                   "(bench/results/estimate.md)")
+            out.append(
+                f"               travel limit   {steps_text(self.limit_steps)} steps, loading "
+                f"{span(self.loading_s(self.limit_steps))}"
+            )
+        out.append(
+            f"               in all about {span(self.wall_s())} on a 2-core x86-64 machine of 2026 "
+            "(bench/results/estimate.md)"
+        )
         return out
 
 
-def run_cost(case: Case, test: LabTest, ranks: int, *, particles: int | None = None,
-             timestep: float | None = None, packed: bool = False) -> RunCost:
+def run_cost(
+    case: Case,
+    test: LabTest,
+    ranks: int,
+    *,
+    particles: int | None = None,
+    timestep: float | None = None,
+    packed: bool = False,
+) -> RunCost:
     """The cost of ``case`` on ``ranks`` ranks; ``particles`` and ``timestep`` (s) from the packed specimen
     and its loading plan where known (``packed``: no packing left to do)."""
     n = particles if particles is not None else _expected_particles(case)
@@ -109,10 +129,17 @@ def run_cost(case: Case, test: LabTest, ranks: int, *, particles: int | None = N
     stop = test.stop_travel(case)
     if stop is not None and limit is not None:
         stop = min(stop, limit)
-    return RunCost(ranks=ranks, particles=n, particles_known=particles is not None, timestep_s=dts,
-                   hold_steps=hold, stop_steps=steps(stop), limit_steps=steps(limit),
-                   packing_s=None if packed or not case.has_concrete else _packing_s(case, n),
-                   packing_ranks=case.packing.ranks)
+    return RunCost(
+        ranks=ranks,
+        particles=n,
+        particles_known=particles is not None,
+        timestep_s=dts,
+        hold_steps=hold,
+        stop_steps=steps(stop),
+        limit_steps=steps(limit),
+        packing_s=None if packed or not case.has_concrete else _packing_s(case, n),
+        packing_ranks=case.packing.ranks,
+    )
 
 
 def _expected_particles(case: Case) -> int:

@@ -46,21 +46,28 @@ class NotchedLoading(ThreePointLoading):
     adaptive_rate_supported: ClassVar[bool] = False  # its roller speed is the CMOD servo's
 
     test: Literal["notched_three_point_bending"]  # type: ignore[assignment]
-    cmod_limit: Optional[float] = Field(default=None, gt=0.0, le=0.1,
-                                        description="m: stop once the crack mouth opening exceeds it (besides the stop "
-                                                    "fraction and max_displacement)")
+    cmod_limit: Optional[float] = Field(
+        default=None,
+        gt=0.0,
+        le=0.1,
+        description="m: stop once the crack mouth opening exceeds it (besides the stop fraction and max_displacement)",
+    )
 
     def check_case(self, case: Case) -> None:
         super().check_case(case)
         s = case.specimen
         if s.notch_depth is None:
-            raise ValueError("specimen.notch_depth: required for test 'notched_three_point_bending' (RILEM TC 50-FMC: "
-                             f"half the depth, {s.height / 2.0:g} m here)")
+            raise ValueError(
+                "specimen.notch_depth: required for test 'notched_three_point_bending' (RILEM TC 50-FMC: "
+                f"half the depth, {s.height / 2.0:g} m here)"
+            )
         load = next(r for r in case.rollers if r.role == "load")
         mouth = max(s.notch_width or 0.0, 2.0 * case.grading.d_min)
         if abs(load.x) > mouth / 2.0:
-            raise ValueError(f"rollers: the loading roller must stand above the notch (x = 0, within {mouth / 2.0:g} m), "
-                             f"got x = {load.x:g}")
+            raise ValueError(
+                f"rollers: the loading roller must stand above the notch (x = 0, within {mouth / 2.0:g} m), "
+                f"got x = {load.x:g}"
+            )
 
 
 def cmod_gauge(case: Case, spec: Specimen) -> dict:
@@ -77,11 +84,17 @@ def cmod_gauge(case: Case, spec: Specimen) -> dict:
     for side, (lo, hi) in boxes.items():
         sel = conc & (spec.x[:, 0] >= lo) & (spec.x[:, 0] <= hi) & (spec.x[:, 2] <= z[1])
         if not sel.any():
-            raise ValueError(f"specimen: no bottom-face particle beside the notch's mouth on the {side} (x {lo:g} to {hi:g} m)")
+            raise ValueError(
+                f"specimen: no bottom-face particle beside the notch's mouth on the {side} (x {lo:g} to {hi:g} m)"
+            )
         m = spec.r[sel] ** 3
         centres[side] = float(np.sum(spec.x[sel, 0] * m) / np.sum(m))
-    return {"left": [num(v) for v in boxes["left"]], "right": [num(v) for v in boxes["right"]],
-            "z": [num(v) for v in z], "x0": num(centres["right"] - centres["left"])}
+    return {
+        "left": [num(v) for v in boxes["left"]],
+        "right": [num(v) for v in boxes["right"]],
+        "z": [num(v) for v in z],
+        "x0": num(centres["right"] - centres["left"]),
+    }
 
 
 def plan_notched(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
@@ -114,18 +127,26 @@ def fracture_metrics(case: Case, rows: list[dict], record: dict | None = None) -
     gf_code = mc2010_fracture_energy(concrete.fc)
     peak = float(load[ip])
     return {
-        "notch_depth_m": a0, "notch_width_m": s.notch_width or 0.0, "ligament_m": h - a0,
+        "notch_depth_m": a0,
+        "notch_width_m": s.notch_width or 0.0,
+        "ligament_m": h - a0,
         "ligament_particles": (h - a0) / mean_diameter(case),
         "nominal_strength_Pa": peak / (b * h),
         "net_section_strength_Pa": 1.5 * peak * span / (b * (h - a0) ** 2),
-        "cmod_at_peak_m": float(cmod[ip]), "cmod_end_m": float(cmod[-1]),
+        "cmod_at_peak_m": float(cmod[ip]),
+        "cmod_end_m": float(cmod[-1]),
         "weight_between_supports_N": weight,
         **wof,
         "fracture_energy_mc2010_J_per_m2": gf_code,
         "fracture_energy_ratio_to_mc2010": wof["fracture_energy_J_per_m2"] / gf_code,
         "characteristic_length_m": characteristic_length(concrete.E, wof["fracture_energy_J_per_m2"], concrete.ft),
         "characteristic_length_mc2010_m": characteristic_length(concrete.E, gf_code, concrete.ft),
-        "reference_concrete": {"fcm_Pa": concrete.fc, "E_Pa": concrete.E, "ft_Pa": concrete.ft, "source": concrete.source},
+        "reference_concrete": {
+            "fcm_Pa": concrete.fc,
+            "E_Pa": concrete.E,
+            "ft_Pa": concrete.ft,
+            "source": concrete.source,
+        },
     }
 
 
@@ -143,19 +164,37 @@ def report(df, summary: dict, specimen: dict, folder) -> str:
 
 NOTCHED_KEYS = ("peak_force_N", "fracture_energy_J_per_m2", "nominal_strength_Pa", "cmod_at_peak_m")
 
-NOTCHED_TABLE = Table("Notched bending (RILEM TC 50-FMC)", (
-    ("particles (across the ligament)", lambda s: f"{s['n_particles']} ({s['ligament_particles']:.1f})"),
-    ("depth, notch", lambda s: f"{cell(s['depth_m'], 1e-3, 3, ' mm')}, {cell(s['notch_depth_m'], 1e-3, 3, ' mm')}"),
-    ("peak force", lambda s: cell(s["peak_force_N"], 1e3, 4, " kN")),
-    ("nominal strength P / (b h)", lambda s: cell(s["nominal_strength_Pa"], 1e6, 4, " MPa")),
-    ("G_F work of fracture (MC2010)", lambda s: f"{cell(s['fracture_energy_J_per_m2'], 1, 4, ' N/m')} "
-                                                f"({cell(s['fracture_energy_mc2010_J_per_m2'], 1, 4, ' N/m')})"),
-    ("end load / peak", lambda s: cell(s["end_load_fraction"], 1, 2)),
-))
+NOTCHED_TABLE = Table(
+    "Notched bending (RILEM TC 50-FMC)",
+    (
+        ("particles (across the ligament)", lambda s: f"{s['n_particles']} ({s['ligament_particles']:.1f})"),
+        ("depth, notch", lambda s: f"{cell(s['depth_m'], 1e-3, 3, ' mm')}, {cell(s['notch_depth_m'], 1e-3, 3, ' mm')}"),
+        ("peak force", lambda s: cell(s["peak_force_N"], 1e3, 4, " kN")),
+        ("nominal strength P / (b h)", lambda s: cell(s["nominal_strength_Pa"], 1e6, 4, " MPa")),
+        (
+            "G_F work of fracture (MC2010)",
+            lambda s: (
+                f"{cell(s['fracture_energy_J_per_m2'], 1, 4, ' N/m')} "
+                f"({cell(s['fracture_energy_mc2010_J_per_m2'], 1, 4, ' N/m')})"
+            ),
+        ),
+        ("end load / peak", lambda s: cell(s["end_load_fraction"], 1, 2)),
+    ),
+)
 
 NOTCHED_THREE_POINT_BENDING = LabTest(
-    name="notched_three_point_bending", title="notched three-point bending", section=NotchedLoading,
-    template="load_bending", plan=plan_notched, measure=NotchedMeasure, summarize=summarize, report=report,
-    headline=headline_notched, sweep_keys=NOTCHED_KEYS, peak_key="peak_force_N", x_at_peak_key="displacement_at_peak_m",
-    curve=BENDING_CURVE, table=NOTCHED_TABLE,
+    name="notched_three_point_bending",
+    title="notched three-point bending",
+    section=NotchedLoading,
+    template="load_bending",
+    plan=plan_notched,
+    measure=NotchedMeasure,
+    summarize=summarize,
+    report=report,
+    headline=headline_notched,
+    sweep_keys=NOTCHED_KEYS,
+    peak_key="peak_force_N",
+    x_at_peak_key="displacement_at_peak_m",
+    curve=BENDING_CURVE,
+    table=NOTCHED_TABLE,
 )

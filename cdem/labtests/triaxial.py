@@ -62,7 +62,7 @@ WALL_SPEED_FACTOR = 4.0
 SERVO_CHUNKS = 2.0  # each servo closes its stress gap over this many chunks
 WALL_GAIN = 0.5  # the fraction of its stress gap the lateral wall's servo closes each chunk (its proportional part)
 WALL_INTEGRAL = 0.1  # ... and the fraction it adds to its lasting speed each chunk (its integral part: the specimen
-                     # swells steadily as the axial load rises, which a proportional servo follows only with a lag)
+# swells steadily as the axial load rises, which a proportional servo follows only with a lag)
 
 
 class TriaxialLoading(Loading):
@@ -70,11 +70,19 @@ class TriaxialLoading(Loading):
     shape = "cylinder"
 
     test: Literal["triaxial_compression"]
-    confining_stress: float = Field(ge=0.0, le=2e8, description="Pa, the confining pressure p on the lateral surface "
-                                                                "(the wall's servo; and the platens' while it rises)")
-    confining_time: Optional[float] = Field(default=None, gt=0.0, le=1.0,
-                                            description="s over which the pressure rises to p; default RAMP_FACTOR x the "
-                                                        "time the platens take at platen_velocity to strain the specimen by p / E")
+    confining_stress: float = Field(
+        ge=0.0,
+        le=2e8,
+        description="Pa, the confining pressure p on the lateral surface "
+        "(the wall's servo; and the platens' while it rises)",
+    )
+    confining_time: Optional[float] = Field(
+        default=None,
+        gt=0.0,
+        le=1.0,
+        description="s over which the pressure rises to p; default RAMP_FACTOR x the "
+        "time the platens take at platen_velocity to strain the specimen by p / E",
+    )
 
     def travel(self, case: Case) -> float:
         return self.max_strain * case.specimen.height / 2.0
@@ -97,22 +105,61 @@ def plan_triaxial(case, spec, case_file, case_hash, data_file, chunk, restart_fi
     ctx = base_ctx(case, "triaxial compression", case_file, case_hash, data_file, restart_file, chunk, model, dt)
     ctx.update(g)
     ctx.update(
-        ztop=num(g["ztop"]), zbottom=num(g["zbottom"]), wall=wall_ctx(w), area=num(g["area"]), height=num(g["height"]),
+        ztop=num(g["ztop"]),
+        zbottom=num(g["zbottom"]),
+        wall=wall_ctx(w),
+        area=num(g["area"]),
+        height=num(g["height"]),
         r_wall=num(float(np.max(np.hypot(spec.x[:, 0], spec.x[:, 1]) + spec.r))),  # touching the outermost particle
-        energy={**energy_sampling(case, chunk), "walls": ["top", "bottom", "side"], "gamma": num(L.local_damping),
-                "gravity": None, "gravity_after_damping": None,
-                "boundary": "v_platen_vel*(v_top_force+v_bottom_force)-v_r_rate*v_side_force"},
+        energy={
+            **energy_sampling(case, chunk),
+            "walls": ["top", "bottom", "side"],
+            "gamma": num(L.local_damping),
+            "gravity": None,
+            "gravity_after_damping": None,
+            "boundary": "v_platen_vel*(v_top_force+v_bottom_force)-v_r_rate*v_side_force",
+        },
     )
     deck = render("lammps", "load_triaxial.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test, height=g["height"], contact_table=model["contacts"],
-                       has_energy_budget=True, wall_stiffness=w.kn)
+    return LoadingPlan(
+        deck,
+        dt,
+        chunk,
+        len(spec.bonds),
+        table,
+        L.test,
+        height=g["height"],
+        contact_table=model["contacts"],
+        has_energy_budget=True,
+        wall_stiffness=w.kn,
+    )
 
 
 class TriaxialMeasure(Measure):
-    columns = ["step", "time_s", "stage", "platen_disp_m", "platen_strain", "axial_strain", "radial_strain",
-               "volumetric_strain", "axial_stress_Pa", "lateral_stress_Pa", "target_pressure_Pa", "deviator_Pa", "shear_load_Pa",
-               "wall_radius_m", "top_force_N", "bottom_force_N", "side_force_N", "side_contacts", "intact_bonds", "broken_bonds",
-               "kinetic_J", "boundary_work_J"]
+    columns = [
+        "step",
+        "time_s",
+        "stage",
+        "platen_disp_m",
+        "platen_strain",
+        "axial_strain",
+        "radial_strain",
+        "volumetric_strain",
+        "axial_stress_Pa",
+        "lateral_stress_Pa",
+        "target_pressure_Pa",
+        "deviator_Pa",
+        "shear_load_Pa",
+        "wall_radius_m",
+        "top_force_N",
+        "bottom_force_N",
+        "side_force_N",
+        "side_contacts",
+        "intact_bonds",
+        "broken_bonds",
+        "kinetic_J",
+        "boundary_work_J",
+    ]
     load_key = "shear_load_Pa"  # the deviator once the axial loading runs, 0 before (the stop criterion's load)
     travel_key = "axial_strain"
     unit = "MPa"
@@ -153,17 +200,29 @@ class TriaxialMeasure(Measure):
         lateral = side / (2.0 * math.pi * radius * height)
         r0 = self.origin["radius"] or radius
         row = {
-            "step": lmp.step(), "time_s": lmp.step_time(), "stage": STAGES.index(self.stage),
-            "platen_disp_m": lmp.scalar("platen_disp"), "platen_strain": eps,
-            "axial_strain": eps - self.origin["platen_strain"], "radial_strain": (radius - r0) / r0,
-            "axial_stress_Pa": axial, "lateral_stress_Pa": lateral, "target_pressure_Pa": self.target(lmp.step_time()),
-            "deviator_Pa": axial - lateral, "shear_load_Pa": axial - lateral if self.stage == "shearing" else 0.0,
-            "wall_radius_m": radius, "top_force_N": top, "bottom_force_N": bottom,
-            "side_force_N": side, "side_contacts": lmp.scalar("side_contacts"),
+            "step": lmp.step(),
+            "time_s": lmp.step_time(),
+            "stage": STAGES.index(self.stage),
+            "platen_disp_m": lmp.scalar("platen_disp"),
+            "platen_strain": eps,
+            "axial_strain": eps - self.origin["platen_strain"],
+            "radial_strain": (radius - r0) / r0,
+            "axial_stress_Pa": axial,
+            "lateral_stress_Pa": lateral,
+            "target_pressure_Pa": self.target(lmp.step_time()),
+            "deviator_Pa": axial - lateral,
+            "shear_load_Pa": axial - lateral if self.stage == "shearing" else 0.0,
+            "wall_radius_m": radius,
+            "top_force_N": top,
+            "bottom_force_N": bottom,
+            "side_force_N": side,
+            "side_contacts": lmp.scalar("side_contacts"),
         }
         row["volumetric_strain"] = row["axial_strain"] - 2.0 * row["radial_strain"]
         self._bonds(lmp, row)
-        row["boundary_work_J"] = self._work(row, prev, "platen_disp_m", lambda r: r["top_force_N"] + r["bottom_force_N"])
+        row["boundary_work_J"] = self._work(
+            row, prev, "platen_disp_m", lambda r: r["top_force_N"] + r["bottom_force_N"]
+        )
         return row
 
     def control(self, lmp, row: dict) -> None:
@@ -188,8 +247,11 @@ class TriaxialMeasure(Measure):
             self.stage = "holding"
         elif self.stage == "holding":
             self.held += 1
-            settled = all(abs(row[k] / self.p - 1.0) < HOLD_TOLERANCE for k in ("axial_stress_Pa", "lateral_stress_Pa")) \
-                if self.p > 0 else True
+            settled = (
+                all(abs(row[k] / self.p - 1.0) < HOLD_TOLERANCE for k in ("axial_stress_Pa", "lateral_stress_Pa"))
+                if self.p > 0
+                else True
+            )
             if (self.held >= HOLD_CHUNKS and settled) or self.held >= HOLD_MAX_CHUNKS:
                 self.stage = "shearing"
                 self.origin = {"platen_strain": row["platen_strain"], "radius": row["wall_radius_m"]}
@@ -211,26 +273,43 @@ class TriaxialMeasure(Measure):
         if self.stage == "shearing":
             self.velocity = v_max
         else:  # the platens follow the pressure
-            rate = (rise + (end - row["axial_stress_Pa"]) / (SERVO_CHUNKS * dt_chunk)) / self.case.material.young_modulus
+            rate = (
+                rise + (end - row["axial_stress_Pa"]) / (SERVO_CHUNKS * dt_chunk)
+            ) / self.case.material.young_modulus
             self.velocity = float(np.clip(rate * self.plan.height / 2.0, -v_max, v_max))
 
     def apply(self, lmp, row: dict) -> None:
         """The walls go on from where ``row`` found them at the speeds of the next chunk."""
-        lmp.commands([f"variable disp0 equal {row['platen_disp_m']:.17g}", f"variable t0 equal {row['time_s']:.17g}",
-                      f"variable platen_vel equal {self.velocity:.17g}", f"variable r0 equal {row['wall_radius_m']:.17g}",
-                      f"variable r_rate equal {self.r_rate:.17g}"], "triaxial control")
+        lmp.commands(
+            [
+                f"variable disp0 equal {row['platen_disp_m']:.17g}",
+                f"variable t0 equal {row['time_s']:.17g}",
+                f"variable platen_vel equal {self.velocity:.17g}",
+                f"variable r0 equal {row['wall_radius_m']:.17g}",
+                f"variable r_rate equal {self.r_rate:.17g}",
+            ],
+            "triaxial control",
+        )
 
     def state(self) -> dict:
-        return {"stage": self.stage, "velocity": self.velocity, "r_rate": self.r_rate, "held": self.held,
-                "origin": self.origin, "wall_integral": self.wall_integral}
+        return {
+            "stage": self.stage,
+            "velocity": self.velocity,
+            "r_rate": self.r_rate,
+            "held": self.held,
+            "origin": self.origin,
+            "wall_integral": self.wall_integral,
+        }
 
     def restore(self, state: dict) -> None:
         self.stage, self.velocity, self.r_rate = state["stage"], state["velocity"], state["r_rate"]
         self.held, self.origin, self.wall_integral = state["held"], state["origin"], state["wall_integral"]
 
     def postfix(self, row: dict, peak: float) -> str:
-        return (f"{self.stage}, q {row['deviator_Pa'] / 1e6:.3g} MPa at sigma_3 {row['lateral_stress_Pa'] / 1e6:.3g}, "
-                f"peak {peak / 1e6:.3g}, broken {row['broken_bonds']}")
+        return (
+            f"{self.stage}, q {row['deviator_Pa'] / 1e6:.3g} MPa at sigma_3 {row['lateral_stress_Pa'] / 1e6:.3g}, "
+            f"peak {peak / 1e6:.3g}, broken {row['broken_bonds']}"
+        )
 
 
 def summarize(case: Case, run: RunFacts) -> dict:
@@ -246,19 +325,28 @@ def summarize(case: Case, run: RunFacts) -> dict:
     secant = float(level / strain) if strain > 0 else float("nan")
     iv = int(np.argmax(ev[rising]))
     p = case.loading.confining_stress
-    q_checks = quasi_static_checks([{**r, "stress_Pa": r["deviator_Pa"]} for r in rows], case.loading.quasi_static_ke_ratio)
+    q_checks = quasi_static_checks(
+        [{**r, "stress_Pa": r["deviator_Pa"]} for r in rows], case.loading.quasi_static_ke_ratio
+    )
     return {
-        **run.common(case.meta.name, case.loading.test), "confining_stress_Pa": p,
-        "peak_deviator_Pa": peak, "peak_axial_stress_Pa": float(rows[ip]["axial_stress_Pa"]),
+        **run.common(case.meta.name, case.loading.test),
+        "confining_stress_Pa": p,
+        "peak_deviator_Pa": peak,
+        "peak_axial_stress_Pa": float(rows[ip]["axial_stress_Pa"]),
         "lateral_stress_at_peak_Pa": float(rows[ip]["lateral_stress_Pa"]),
-        "axial_strain_at_peak": float(ea[ip]), "volumetric_strain_at_peak": float(ev[ip]),
+        "axial_strain_at_peak": float(ea[ip]),
+        "volumetric_strain_at_peak": float(ev[ip]),
         "radial_strain_at_peak": float(rows[ip]["radial_strain"]),
         "secant_modulus_Pa": secant,
-        "dilatancy_onset_axial_strain": float(ea[iv]), "dilatancy_onset_deviator_Pa": float(q[iv]),
+        "dilatancy_onset_axial_strain": float(ea[iv]),
+        "dilatancy_onset_deviator_Pa": float(q[iv]),
         "final_deviator_fraction_of_peak": float(q[-1] / peak) if peak > 0 else float("nan"),
         "softened": bool(peak > 0 and q[ip:].min() < 0.95 * peak and ip < len(q) - 1),
-        "n_broken_at_peak": int(rows[ip]["broken_bonds"]), "n_broken_end": int(rows[-1]["broken_bonds"]),
-        **run.specimen_keys("porosity"), "platen_velocity_m_per_s": case.loading.velocity, **q_checks,
+        "n_broken_at_peak": int(rows[ip]["broken_bonds"]),
+        "n_broken_end": int(rows[-1]["broken_bonds"]),
+        **run.specimen_keys("porosity"),
+        "platen_velocity_m_per_s": case.loading.velocity,
+        **q_checks,
     }
 
 
@@ -275,37 +363,52 @@ def report(df, summary: dict, specimen: dict, folder) -> str:
     bx.axhline(0.0, color="0.6", lw=0.8)
     bx.set_xlabel("axial strain (per mille)")
     bx.set_ylabel("volumetric strain (per mille, contraction positive)")
-    bx.plot([s["dilatancy_onset_axial_strain"] * 1e3], [shearing["volumetric_strain"].max() * 1e3], "kv", ms=6,
-            label="onset of dilatancy (largest contraction)")
+    bx.plot(
+        [s["dilatancy_onset_axial_strain"] * 1e3],
+        [shearing["volumetric_strain"].max() * 1e3],
+        "kv",
+        ms=6,
+        label="onset of dilatancy (largest contraction)",
+    )
     bx.axvline(s["axial_strain_at_peak"] * 1e3, color="C0", ls=":", lw=1.0, label="peak of q")
     bx.legend(fontsize=8, loc="lower center")
     bx.set_title("volumetric strain")
     finish(plt, fig, folder / "stress_strain.png")
     lines = [
-        f"# {s['case']}: triaxial compression", "", "![stress-strain](stress_strain.png)", "",
-        "| quantity | value |", "|---|---|",
+        f"# {s['case']}: triaxial compression",
+        "",
+        "![stress-strain](stress_strain.png)",
+        "",
+        "| quantity | value |",
+        "|---|---|",
         f"| confining pressure p (the lateral stress at the peak) | {fmt(s['confining_stress_Pa'], ' MPa', 1e6)} "
         f"({fmt(s['lateral_stress_at_peak_Pa'], ' MPa', 1e6)}) |",
-        f"| peak deviator q | {fmt(s['peak_deviator_Pa'], ' MPa', 1e6)} (sigma_1 = {fmt(s['peak_axial_stress_Pa'], ' MPa', 1e6)}) |",
+        f"| peak deviator q | {fmt(s['peak_deviator_Pa'], ' MPa', 1e6)} (sigma_1 = "
+        f"{fmt(s['peak_axial_stress_Pa'], ' MPa', 1e6)}) |",
         f"| axial strain at peak | {fmt(s['axial_strain_at_peak'])} |",
         f"| volumetric strain at peak | {fmt(s['volumetric_strain_at_peak'])} |",
         f"| onset of dilatancy (volumetric strain's maximum) | axial strain {fmt(s['dilatancy_onset_axial_strain'])}, "
         f"q {fmt(s['dilatancy_onset_deviator_Pa'], ' MPa', 1e6)} |",
         f"| secant modulus 0-40 % of q (platens) | {fmt(s['secant_modulus_Pa'], ' GPa', 1e9)} |",
         f"| broken bonds at peak / end | {s['n_broken_at_peak']} / {s['n_broken_end']} of {s['n_bonds']} |",
-        f"| stop | {s['stop_reason']} (final q {fmt(100 * s['final_deviator_fraction_of_peak'], ' %', 1, 3)} of peak) |",
+        f"| stop | {s['stop_reason']} "
+        f"(final q {fmt(100 * s['final_deviator_fraction_of_peak'], ' %', 1, 3)} of peak) |",
         f"| kinetic energy / boundary work (median, limit {s['kinetic_to_work_limit']}) | "
         f"{fmt(s['kinetic_to_work_median_prepeak'])} |",
-        "", f"{s['steps']} steps of {fmt(s['timestep_s'], ' s')}, platens at {s['platen_velocity_m_per_s']} m/s each, "
-        f"{s['ranks']} rank(s), {fmt(s['wall_time_s'], ' s', 1, 3)} wall time.", "",
+        "",
+        f"{s['steps']} steps of {fmt(s['timestep_s'], ' s')}, platens at {s['platen_velocity_m_per_s']} m/s each, "
+        f"{s['ranks']} rank(s), {fmt(s['wall_time_s'], ' s', 1, 3)} wall time.",
+        "",
     ]
     return "\n".join(lines)
 
 
 def headline(s: dict) -> str:
-    return (f"p {s['confining_stress_Pa'] / 1e6:.3g} MPa: peak q {s['peak_deviator_Pa'] / 1e6:.3f} MPa "
-            f"(sigma_1 {s['peak_axial_stress_Pa'] / 1e6:.3f} MPa) at axial strain {s['axial_strain_at_peak']:.5f}, "
-            f"{s['n_broken_end']} broken bonds")
+    return (
+        f"p {s['confining_stress_Pa'] / 1e6:.3g} MPa: peak q {s['peak_deviator_Pa'] / 1e6:.3f} MPa "
+        f"(sigma_1 {s['peak_axial_stress_Pa'] / 1e6:.3f} MPa) at axial strain {s['axial_strain_at_peak']:.5f}, "
+        f"{s['n_broken_end']} broken bonds"
+    )
 
 
 def mohr_coulomb(rows: list[dict]) -> dict:
@@ -318,10 +421,14 @@ def mohr_coulomb(rows: list[dict]) -> dict:
     sin_phi = (k - 1.0) / (k + 1.0)
     phi = math.asin(min(max(sin_phi, -1.0), 1.0))
     fit = sigma_c + k * s3
-    return {"points": [{"sigma_3_Pa": a, "sigma_1_Pa": b} for a, b in zip(s3.tolist(), s1.tolist())],
-            "slope_k": float(k), "intercept_sigma_c_Pa": float(sigma_c),
-            "friction_angle_deg": math.degrees(phi), "cohesion_Pa": float(sigma_c * (1.0 - sin_phi) / (2.0 * math.cos(phi))),
-            "rms_residual_Pa": float(np.sqrt(np.mean((s1 - fit) ** 2)))}
+    return {
+        "points": [{"sigma_3_Pa": a, "sigma_1_Pa": b} for a, b in zip(s3.tolist(), s1.tolist())],
+        "slope_k": float(k),
+        "intercept_sigma_c_Pa": float(sigma_c),
+        "friction_angle_deg": math.degrees(phi),
+        "cohesion_Pa": float(sigma_c * (1.0 - sin_phi) / (2.0 * math.cos(phi))),
+        "rms_residual_Pa": float(np.sqrt(np.mean((s1 - fit) ** 2))),
+    }
 
 
 def sweep_report(summaries: list[dict], out) -> list[str]:
@@ -338,8 +445,13 @@ def sweep_report(summaries: list[dict], out) -> list[str]:
     s1 = np.array([p["sigma_1_Pa"] for p in mc["points"]]) / 1e6
     grid = np.linspace(0.0, s3.max() * 1.1 + 1e-9, 50)
     ax.plot(s3, s1, "o", color="C0", label="peaks of the runs")
-    ax.plot(grid, mc["intercept_sigma_c_Pa"] / 1e6 + mc["slope_k"] * grid, color="k", ls="--",
-            label=rf"fit: $\sigma_1$ = {mc['intercept_sigma_c_Pa'] / 1e6:.3g} MPa + {mc['slope_k']:.3g} $\sigma_3$")
+    ax.plot(
+        grid,
+        mc["intercept_sigma_c_Pa"] / 1e6 + mc["slope_k"] * grid,
+        color="k",
+        ls="--",
+        label=rf"fit: $\sigma_1$ = {mc['intercept_sigma_c_Pa'] / 1e6:.3g} MPa + {mc['slope_k']:.3g} $\sigma_3$",
+    )
     ax.set_xlabel(r"lateral stress at the peak $\sigma_3$ (MPa)")
     ax.set_ylabel(r"peak axial stress $\sigma_1$ (MPa)")
     ax.set_xlim(0.0, None)
@@ -350,9 +462,14 @@ def sweep_report(summaries: list[dict], out) -> list[str]:
         bx.plot(0.5 * (a + b) + 0.5 * (b - a) * np.cos(t), 0.5 * (b - a) * np.sin(t), color="C0", lw=1.0)
     sig = np.linspace(0.0, s1.max(), 50)
     phi = math.radians(mc["friction_angle_deg"])
-    bx.plot(sig, mc["cohesion_Pa"] / 1e6 + sig * math.tan(phi), color="k", ls="--",
-            label=rf"$\tau = c + \sigma \tan\varphi$: c = {mc['cohesion_Pa'] / 1e6:.3g} MPa, "
-                  rf"$\varphi$ = {mc['friction_angle_deg']:.1f}$^\circ$")
+    bx.plot(
+        sig,
+        mc["cohesion_Pa"] / 1e6 + sig * math.tan(phi),
+        color="k",
+        ls="--",
+        label=rf"$\tau = c + \sigma \tan\varphi$: c = {mc['cohesion_Pa'] / 1e6:.3g} MPa, "
+        rf"$\varphi$ = {mc['friction_angle_deg']:.1f}$^\circ$",
+    )
     bx.set_xlabel(r"normal stress $\sigma$ (MPa, compression positive)")
     bx.set_ylabel(r"shear stress $\tau$ (MPa)")
     bx.set_aspect("equal")
@@ -361,29 +478,56 @@ def sweep_report(summaries: list[dict], out) -> list[str]:
     bx.set_title("Mohr circles at the peaks and the envelope")
     bx.legend(fontsize=8, loc="upper left")
     finish(plt, fig, out / "mohr_coulomb.png")
-    return ["## Mohr-Coulomb envelope of the peaks", "", "![Mohr-Coulomb](mohr_coulomb.png)", "",
-            "| sigma_3 (MPa) | sigma_1 at the peak (MPa) |", "|---|---|",
-            *[f"| {p['sigma_3_Pa'] / 1e6:.3g} | {p['sigma_1_Pa'] / 1e6:.4g} |" for p in mc["points"]], "",
-            f"Fit sigma_1 = {mc['intercept_sigma_c_Pa'] / 1e6:.4g} MPa + {mc['slope_k']:.4g} sigma_3 (rms residual "
-            f"{mc['rms_residual_Pa'] / 1e6:.3g} MPa): friction angle {mc['friction_angle_deg']:.1f} deg, cohesion "
-            f"{mc['cohesion_Pa'] / 1e6:.3g} MPa.", ""]
+    return [
+        "## Mohr-Coulomb envelope of the peaks",
+        "",
+        "![Mohr-Coulomb](mohr_coulomb.png)",
+        "",
+        "| sigma_3 (MPa) | sigma_1 at the peak (MPa) |",
+        "|---|---|",
+        *[f"| {p['sigma_3_Pa'] / 1e6:.3g} | {p['sigma_1_Pa'] / 1e6:.4g} |" for p in mc["points"]],
+        "",
+        f"Fit sigma_1 = {mc['intercept_sigma_c_Pa'] / 1e6:.4g} MPa + {mc['slope_k']:.4g} sigma_3 (rms residual "
+        f"{mc['rms_residual_Pa'] / 1e6:.3g} MPa): friction angle {mc['friction_angle_deg']:.1f} deg, cohesion "
+        f"{mc['cohesion_Pa'] / 1e6:.3g} MPa.",
+        "",
+    ]
 
 
-TRIAXIAL_TABLE = Table("Triaxial compression", (
-    ("particles", lambda s: str(s["n_particles"])),
-    ("p", lambda s: cell(s["confining_stress_Pa"], 1e6, 3, " MPa")),
-    ("sigma_3 at peak", lambda s: cell(s["lateral_stress_at_peak_Pa"], 1e6, 4, " MPa")),
-    ("peak q", lambda s: cell(s["peak_deviator_Pa"], 1e6, 4, " MPa")),
-    ("sigma_1 at peak", lambda s: cell(s["peak_axial_stress_Pa"], 1e6, 4, " MPa")),
-    ("axial strain at peak, 1e-3", lambda s: cell(s["axial_strain_at_peak"], 1e-3, 3)),
-    ("secant modulus", lambda s: cell(s["secant_modulus_Pa"], 1e9, 4, " GPa")),
-))
+TRIAXIAL_TABLE = Table(
+    "Triaxial compression",
+    (
+        ("particles", lambda s: str(s["n_particles"])),
+        ("p", lambda s: cell(s["confining_stress_Pa"], 1e6, 3, " MPa")),
+        ("sigma_3 at peak", lambda s: cell(s["lateral_stress_at_peak_Pa"], 1e6, 4, " MPa")),
+        ("peak q", lambda s: cell(s["peak_deviator_Pa"], 1e6, 4, " MPa")),
+        ("sigma_1 at peak", lambda s: cell(s["peak_axial_stress_Pa"], 1e6, 4, " MPa")),
+        ("axial strain at peak, 1e-3", lambda s: cell(s["axial_strain_at_peak"], 1e-3, 3)),
+        ("secant modulus", lambda s: cell(s["secant_modulus_Pa"], 1e9, 4, " GPa")),
+    ),
+)
 
 TRIAXIAL_COMPRESSION = LabTest(
-    name="triaxial_compression", title="triaxial compression", section=TriaxialLoading, template="load_triaxial",
-    plan=plan_triaxial, measure=TriaxialMeasure, summarize=summarize, report=report, headline=headline,
-    sweep_keys=("confining_stress_Pa", "peak_deviator_Pa", "peak_axial_stress_Pa", "axial_strain_at_peak",
-                "volumetric_strain_at_peak", "quasi_static_ok"),
-    peak_key="peak_deviator_Pa", x_at_peak_key="axial_strain_at_peak",
-    curve=None, sweep_report=sweep_report, table=TRIAXIAL_TABLE,
+    name="triaxial_compression",
+    title="triaxial compression",
+    section=TriaxialLoading,
+    template="load_triaxial",
+    plan=plan_triaxial,
+    measure=TriaxialMeasure,
+    summarize=summarize,
+    report=report,
+    headline=headline,
+    sweep_keys=(
+        "confining_stress_Pa",
+        "peak_deviator_Pa",
+        "peak_axial_stress_Pa",
+        "axial_strain_at_peak",
+        "volumetric_strain_at_peak",
+        "quasi_static_ok",
+    ),
+    peak_key="peak_deviator_Pa",
+    x_at_peak_key="axial_strain_at_peak",
+    curve=None,
+    sweep_report=sweep_report,
+    table=TRIAXIAL_TABLE,
 )

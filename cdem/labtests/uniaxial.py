@@ -35,13 +35,13 @@ from cdem.postproc.design_codes import (
 )
 from cdem.postproc.fracture import elastic_compliance, softening_curve
 from cdem.postproc.hand_calc import concrete_of_case
-from cdem.postproc.run_folder import RunFolder, RunFolderError
 from cdem.postproc.report import (
     headline_uniaxial,
     plot_softening,
     plot_stress_strain,
     report_markdown,
 )
+from cdem.postproc.run_folder import RunFolder, RunFolderError
 from cdem.postproc.summary import (
     calibration_check,
     folder_record,
@@ -77,7 +77,9 @@ class TensionLoading(Loading):
     def check_case(self, case: Case) -> None:
         h = case.specimen.height
         if self.grip_depth is not None and self.grip_depth >= 0.4 * h:
-            raise ValueError(f"loading.grip_depth: must be below 0.4 x specimen.height ({0.4 * h:g} m), got {self.grip_depth}")
+            raise ValueError(
+                f"loading.grip_depth: must be below 0.4 x specimen.height ({0.4 * h:g} m), got {self.grip_depth}"
+            )
 
     def travel(self, case: Case) -> float:
         return self.max_strain * case.specimen.height / 2.0
@@ -97,10 +99,17 @@ def cylinder_gauges(case: Case, spec: Specimen) -> dict:
     zh = slab_mass_centre(spec, z_hi, half)
     mid = np.abs(spec.x[:, 2] - zc) <= half
     rho_mid0 = float(np.mean(np.hypot(spec.x[mid, 0], spec.x[mid, 1])))
-    return {"ztop": ztop, "zbottom": zbottom, "height": height, "area": math.pi * (case.specimen.diameter / 2.0) ** 2,
-            "gauge_low": [num(z_lo - half), num(z_lo + half)], "gauge_high": [num(z_hi - half), num(z_hi + half)],
-            "gauge_mid": [num(zc - half), num(zc + half)], "gauge_length": num(zh - zl), "rho_mid0": num(rho_mid0)}
-
+    return {
+        "ztop": ztop,
+        "zbottom": zbottom,
+        "height": height,
+        "area": math.pi * (case.specimen.diameter / 2.0) ** 2,
+        "gauge_low": [num(z_lo - half), num(z_lo + half)],
+        "gauge_high": [num(z_hi - half), num(z_hi + half)],
+        "gauge_mid": [num(zc - half), num(zc + half)],
+        "gauge_length": num(zh - zl),
+        "rho_mid0": num(rho_mid0),
+    }
 
 
 def plan_compression(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
@@ -125,14 +134,27 @@ def plan_compression(case, spec, case_file, case_hash, data_file, chunk, restart
         wall=wall_ctx(w),
         area=num(g["area"]),
         height=num(height),
-        energy={**energy_sampling(case, chunk), "walls": ["top", "bottom"], "gamma": num(L.local_damping), "gravity": None,
-                "gravity_after_damping": None,
-                "boundary": f"{'v_platen_vel' if variable_speed else num(L.platen_velocity)}*(v_top_force+v_bottom_force)"},
+        energy={
+            **energy_sampling(case, chunk),
+            "walls": ["top", "bottom"],
+            "gamma": num(L.local_damping),
+            "gravity": None,
+            "gravity_after_damping": None,
+            "boundary": f"{'v_platen_vel' if variable_speed else num(L.platen_velocity)}*(v_top_force+v_bottom_force)",
+        },
     )
     deck = render("lammps", "load_ucs.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test, height=height, contact_table=model["contacts"],
-                       has_energy_budget=True)
-
+    return LoadingPlan(
+        deck,
+        dt,
+        chunk,
+        len(spec.bonds),
+        table,
+        L.test,
+        height=height,
+        contact_table=model["contacts"],
+        has_energy_budget=True,
+    )
 
 
 def plan_tension(case, spec, case_file, case_hash, data_file, chunk, restart_file) -> LoadingPlan:
@@ -145,12 +167,19 @@ def plan_tension(case, spec, case_file, case_hash, data_file, chunk, restart_fil
     depth = L.grip_depth if L.grip_depth is not None else 0.1 * case.specimen.height
     ctx = base_ctx(case, "direct tension", case_file, case_hash, data_file, restart_file, chunk, model, dt)
     ctx.update(g)
-    ctx.update(velocity=num(L.grip_velocity), time0="0", area=num(g["area"]), height=num(g["height"]),
-               grip_depth=num(depth), z_grip_top=num(g["ztop"] - depth), z_grip_bottom=num(g["zbottom"] + depth))
+    ctx.update(
+        velocity=num(L.grip_velocity),
+        time0="0",
+        area=num(g["area"]),
+        height=num(g["height"]),
+        grip_depth=num(depth),
+        z_grip_top=num(g["ztop"] - depth),
+        z_grip_bottom=num(g["zbottom"] + depth),
+    )
     deck = render("lammps", "load_tension.lmp.j2", ctx)
-    return LoadingPlan(deck, dt, chunk, len(spec.bonds), table, L.test, height=g["height"], contact_table=model["contacts"])
-
-
+    return LoadingPlan(
+        deck, dt, chunk, len(spec.bonds), table, L.test, height=g["height"], contact_table=model["contacts"]
+    )
 
 
 def summarize_compression(case: Case, run: RunFacts) -> dict:
@@ -223,12 +252,18 @@ def tension_softening(case: Case, run: RunFacts, ft: float) -> dict:
     half = np.nonzero(stress <= 0.5 * ft)[0]
     length = free_length(case)
     gauge = 2.0 * case.loading.gauge_fraction * case.specimen.height
-    out = {"free_length_m": length, "gauge_length_m": gauge, "specimen_height_m": case.specimen.height,
-           "free_length_modulus_Pa": length / curve["compliance_m_per_Pa"],
-           "fracture_energy_J_per_m2": curve["fracture_energy_J_per_m2"],
-           "end_stress_fraction": curve["end_stress_fraction"], "opening_end_m": float(opening[-1]),
-           "opening_at_half_strength_m": float(opening[half[0]]) if len(half) else None,
-           "fracture_energy_mc2010_J_per_m2": mc2010_fracture_energy(fcm), "fcm_Pa": fcm}
+    out = {
+        "free_length_m": length,
+        "gauge_length_m": gauge,
+        "specimen_height_m": case.specimen.height,
+        "free_length_modulus_Pa": length / curve["compliance_m_per_Pa"],
+        "fracture_energy_J_per_m2": curve["fracture_energy_J_per_m2"],
+        "end_stress_fraction": curve["end_stress_fraction"],
+        "opening_end_m": float(opening[-1]),
+        "opening_at_half_strength_m": float(opening[half[0]]) if len(half) else None,
+        "fracture_energy_mc2010_J_per_m2": mc2010_fracture_energy(fcm),
+        "fcm_Pa": fcm,
+    }
     mc_half = 0.625 * mc2010_fracture_energy(fcm) / ft  # the law's sigma = ft / 2 at w = 0.625 w1
     out["opening_at_half_strength_mc2010_m"] = mc_half
     out.update(crack_position(run.folder, gauge))
@@ -253,13 +288,18 @@ def crack_position(folder, gauge: float) -> dict:
     if not len(cracked):
         return {}
     z = cracked["z"].to_numpy(dtype=float)
-    return {"crack_height_m": float(np.median(z)), "cracked_in_gauge_share": float((np.abs(z) <= gauge / 2.0).mean()),
-            "n_cracked_bonds": int(len(z))}
+    return {
+        "crack_height_m": float(np.median(z)),
+        "cracked_in_gauge_share": float((np.abs(z) <= gauge / 2.0).mean()),
+        "n_cracked_bonds": int(len(z)),
+    }
 
 
 # the title, the sign convention and the ends of each uniaxial test, in the plot and report.md
-WORDS = {"uniaxial_compression": ("uniaxial compression", "compression positive", "platens"),
-         "uniaxial_tension": ("direct tension", "tension positive", "grips")}
+WORDS = {
+    "uniaxial_compression": ("uniaxial compression", "compression positive", "platens"),
+    "uniaxial_tension": ("direct tension", "tension positive", "grips"),
+}
 
 
 def report_uniaxial(df, summary: dict, specimen: dict, folder) -> str:
@@ -275,19 +315,36 @@ def compression_on_cylinder(old: dict, geometry: tuple[float, float]) -> tuple[d
     """A compression case keeps its own rate and stop criterion (a small specimen's first local drop must
     not end the test before its peak); any other case is compressed at 0.02 m/s."""
     same = old.get("test", "uniaxial_compression") == "uniaxial_compression"
-    return {}, {"test": "uniaxial_compression", "platen_velocity": old.get("platen_velocity", 0.02) if same else 0.02,
-                "stop_fraction": old.get("stop_fraction", 0.7) if same else 0.7,
-                "local_damping": old.get("local_damping", 0.1), "max_strain": 0.01}
+    return {}, {
+        "test": "uniaxial_compression",
+        "platen_velocity": old.get("platen_velocity", 0.02) if same else 0.02,
+        "stop_fraction": old.get("stop_fraction", 0.7) if same else 0.7,
+        "local_damping": old.get("local_damping", 0.1),
+        "max_strain": 0.01,
+    }
 
 
 def tension_on_cylinder(old: dict, geometry: tuple[float, float]) -> tuple[dict, dict]:
     v = old.get("grip_velocity", 0.005) if old.get("test") == "uniaxial_tension" else 0.005
-    return {}, {"test": "uniaxial_tension", "grip_velocity": v, "grip_depth": round(0.1 * geometry[1], 4),
-                "stop_fraction": 0.5, "local_damping": old.get("local_damping", 0.1), "max_strain": 0.003}
+    return {}, {
+        "test": "uniaxial_tension",
+        "grip_velocity": v,
+        "grip_depth": round(0.1 * geometry[1], 4),
+        "stop_fraction": 0.5,
+        "local_damping": old.get("local_damping", 0.1),
+        "max_strain": 0.003,
+    }
 
 
-UNIAXIAL_KEYS = ("peak_stress_Pa", "secant_modulus_Pa", "poisson_ratio", "strain_at_peak", "broken_fraction_at_peak",
-                 "quasi_static_ok")
+UNIAXIAL_KEYS = (
+    "peak_stress_Pa",
+    "secant_modulus_Pa",
+    "poisson_ratio",
+    "strain_at_peak",
+    "broken_fraction_at_peak",
+    "quasi_static_ok",
+)
+
 
 def travel_warnings(case: Case, strength: float, key: str) -> list[str]:
     """The loading stops at loading.max_strain: warn when that is less than twice the elastic strain at the
@@ -295,8 +352,10 @@ def travel_warnings(case: Case, strength: float, key: str) -> list[str]:
     elastic = strength / case.material.young_modulus
     if case.loading.max_strain >= 2.0 * elastic:
         return []
-    return [f"loading.max_strain: {case.loading.max_strain:g} is less than twice the elastic strain at the peak "
-            f"(material.{key} / young_modulus = {elastic:.3g}): the run may stop before the peak; raise it"]
+    return [
+        f"loading.max_strain: {case.loading.max_strain:g} is less than twice the elastic strain at the peak "
+        f"(material.{key} / young_modulus = {elastic:.3g}): the run may stop before the peak; raise it"
+    ]
 
 
 def compression_warnings(case: Case) -> list[str]:
@@ -322,43 +381,100 @@ def _reference(s: dict, key: str) -> float | None:
     return (s.get("reference") or {}).get(key)
 
 
-COMPRESSION_TABLE = Table("Uniaxial compression", (
-    ("particles", lambda s: str(s["n_particles"])),
-    ("fc (dissertation)",
-     lambda s: f"{cell(s['peak_stress_Pa'], 1e6, 4, ' MPa')} ({cell(_reference(s, 'peak_stress_Pa'), 1e6, 3, ' MPa')})"),
-    ("E", lambda s: cell(s["secant_modulus_Pa"], 1e9, 4, " GPa")),
-    ("nu", lambda s: cell(s["poisson_ratio"], 1, 3)),
-    ("platen strain at peak, 1e-3 (dissertation)",
-     lambda s: f"{cell(s['strain_at_peak'], 1e-3, 3)} ({cell(_reference(s, 'strain_at_peak'), 1e-3, 3)})"),
-    ("vs the calibration targets",
-     lambda s: ", ".join(f"{k} {v:+.1%}" for k, v in s.get("calibration_check", {}).get("relative_error", {}).items())),
-))
+COMPRESSION_TABLE = Table(
+    "Uniaxial compression",
+    (
+        ("particles", lambda s: str(s["n_particles"])),
+        (
+            "fc (dissertation)",
+            lambda s: (
+                f"{cell(s['peak_stress_Pa'], 1e6, 4, ' MPa')} ({cell(_reference(s, 'peak_stress_Pa'), 1e6, 3, ' MPa')})"
+            ),
+        ),
+        ("E", lambda s: cell(s["secant_modulus_Pa"], 1e9, 4, " GPa")),
+        ("nu", lambda s: cell(s["poisson_ratio"], 1, 3)),
+        (
+            "platen strain at peak, 1e-3 (dissertation)",
+            lambda s: f"{cell(s['strain_at_peak'], 1e-3, 3)} ({cell(_reference(s, 'strain_at_peak'), 1e-3, 3)})",
+        ),
+        (
+            "vs the calibration targets",
+            lambda s: ", ".join(
+                f"{k} {v:+.1%}" for k, v in s.get("calibration_check", {}).get("relative_error", {}).items()
+            ),
+        ),
+    ),
+)
 
 UNIAXIAL_COMPRESSION = LabTest(
-    name="uniaxial_compression", title="uniaxial compression", section=CompressionLoading, template="load_ucs",
-    plan=plan_compression, measure=UniaxialMeasure, summarize=summarize_compression, report=report_uniaxial, headline=headline_uniaxial,
-    sweep_keys=UNIAXIAL_KEYS, peak_key="peak_stress_Pa", x_at_peak_key="strain_at_peak",
-    curve=Curve("uniaxial", "platen_strain", "stress_Pa", "axial strain", "stress (MPa)", 1.0, 1e-6,
-                "strain_at_peak", "peak_stress"),
-    findings={"rosette": "rosette maxima at 0, 20, 60 and 340 deg in the x-z plane (Figure 50); crack opening "
-                         "diameters 4.0-5.0 mm",
-              "energy": "strain energy peaks of 21 J in the contact springs and 28 J in the bonds (Figure 51)"},
-    calibration=Calibration("compression", compression_on_cylinder,
-                            lambda s: {"E": s["secant_modulus_Pa"], "nu": s["poisson_ratio"], "fc": s["peak_stress_Pa"],
-                                       "eps_c1": s["design_code"]["strain_at_peak"],
-                                       "eps_c80": s["design_code"]["strain_at_80"],
-                                       "eps_c90": s["design_code"]["strain_at_90"]}),
-    table=COMPRESSION_TABLE, warnings=compression_warnings,
+    name="uniaxial_compression",
+    title="uniaxial compression",
+    section=CompressionLoading,
+    template="load_ucs",
+    plan=plan_compression,
+    measure=UniaxialMeasure,
+    summarize=summarize_compression,
+    report=report_uniaxial,
+    headline=headline_uniaxial,
+    sweep_keys=UNIAXIAL_KEYS,
+    peak_key="peak_stress_Pa",
+    x_at_peak_key="strain_at_peak",
+    curve=Curve(
+        "uniaxial",
+        "platen_strain",
+        "stress_Pa",
+        "axial strain",
+        "stress (MPa)",
+        1.0,
+        1e-6,
+        "strain_at_peak",
+        "peak_stress",
+    ),
+    findings={
+        "rosette": "rosette maxima at 0, 20, 60 and 340 deg in the x-z plane (Figure 50); crack opening "
+        "diameters 4.0-5.0 mm",
+        "energy": "strain energy peaks of 21 J in the contact springs and 28 J in the bonds (Figure 51)",
+    },
+    calibration=Calibration(
+        "compression",
+        compression_on_cylinder,
+        lambda s: {
+            "E": s["secant_modulus_Pa"],
+            "nu": s["poisson_ratio"],
+            "fc": s["peak_stress_Pa"],
+            "eps_c1": s["design_code"]["strain_at_peak"],
+            "eps_c80": s["design_code"]["strain_at_80"],
+            "eps_c90": s["design_code"]["strain_at_90"],
+        },
+    ),
+    table=COMPRESSION_TABLE,
+    warnings=compression_warnings,
     stop_travel=lambda case: _uniaxial_stop_travel(case, case.material.compressive_strength),
 )
 
 UNIAXIAL_TENSION = LabTest(
-    name="uniaxial_tension", title="direct tension", section=TensionLoading, template="load_tension",
-    plan=plan_tension, measure=TensionMeasure, summarize=summarize_tension, report=report_uniaxial, headline=headline_uniaxial,
-    sweep_keys=UNIAXIAL_KEYS, peak_key="peak_stress_Pa", x_at_peak_key="strain_at_peak",
-    calibration=Calibration("tension", tension_on_cylinder,
-                            lambda s: {"ft": s["peak_stress_Pa"], "E_tension": s["secant_modulus_Pa"],
-                                       "nu_tension": s["poisson_ratio"],
-                                       "GF": s["softening"]["fracture_energy_J_per_m2"]}), warnings=tension_warnings,
+    name="uniaxial_tension",
+    title="direct tension",
+    section=TensionLoading,
+    template="load_tension",
+    plan=plan_tension,
+    measure=TensionMeasure,
+    summarize=summarize_tension,
+    report=report_uniaxial,
+    headline=headline_uniaxial,
+    sweep_keys=UNIAXIAL_KEYS,
+    peak_key="peak_stress_Pa",
+    x_at_peak_key="strain_at_peak",
+    calibration=Calibration(
+        "tension",
+        tension_on_cylinder,
+        lambda s: {
+            "ft": s["peak_stress_Pa"],
+            "E_tension": s["secant_modulus_Pa"],
+            "nu_tension": s["poisson_ratio"],
+            "GF": s["softening"]["fracture_energy_J_per_m2"],
+        },
+    ),
+    warnings=tension_warnings,
     stop_travel=lambda case: _uniaxial_stop_travel(case, case.material.tensile_strength),
 )

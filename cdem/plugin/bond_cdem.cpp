@@ -16,11 +16,12 @@
 #include <cstdint>
 #include <cstring>
 #include <mpi.h>
+#include <numbers>
 
 using namespace LAMMPS_NS;
 
 namespace {
-constexpr double PI = 3.14159265358979323846;
+constexpr double PI = std::numbers::pi;
 
 inline double dot(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 inline void cross(const double *a, const double *b, double *c)

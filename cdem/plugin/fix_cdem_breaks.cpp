@@ -13,7 +13,7 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 
 FixCdemBreaks::FixCdemBreaks(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), nmax_published(0)
+    Fix(lmp, narg, arg), nmax_published(0), summed_valid(false)
 {
   if (narg != 4) error->all(FLERR, "Illegal fix cdem/bond/breaks command: fix ID group cdem/bond/breaks N");
   nevery = utils::inumeric(FLERR, arg[3], false, lmp);
@@ -32,6 +32,7 @@ FixCdemBreaks::FixCdemBreaks(LAMMPS *lmp, int narg, char **arg) :
   restart_global = 1;
 
   for (double &t : totals) t = 0.0;
+  for (double &t : summed) t = 0.0;
 }
 
 FixCdemBreaks::~FixCdemBreaks()
@@ -41,7 +42,19 @@ FixCdemBreaks::~FixCdemBreaks()
 
 int FixCdemBreaks::setmask()
 {
-  return END_OF_STEP;
+  return POST_FORCE | END_OF_STEP;
+}
+
+// the totals change only where the bond style computes forces: after that, on every rank at once, the
+// sums are stale (setup computes forces too)
+void FixCdemBreaks::setup(int)
+{
+  summed_valid = false;
+}
+
+void FixCdemBreaks::post_force(int)
+{
+  summed_valid = false;
 }
 
 void FixCdemBreaks::add_break(const double *row)
@@ -66,9 +79,13 @@ void FixCdemBreaks::end_of_step()
 
 double FixCdemBreaks::compute_vector(int i)
 {
-  double all = 0.0;
-  MPI_Allreduce(&totals[i], &all, 1, MPI_DOUBLE, MPI_SUM, world);
-  return all;
+  // every rank asks for the same elements in the same order (thermo, variables), so every rank
+  // reduces here together
+  if (!summed_valid) {
+    MPI_Allreduce(totals, summed, NTOTALS, MPI_DOUBLE, MPI_SUM, world);
+    summed_valid = true;
+  }
+  return summed[i];
 }
 
 void FixCdemBreaks::write_restart(FILE *fp)
@@ -87,6 +104,7 @@ void FixCdemBreaks::restart(char *buf)
   // the whole sum goes to rank 0, the other ranks start from zero: the global sums carry on
   auto *list = reinterpret_cast<double *>(buf);
   for (int k = 0; k < NTOTALS; k++) totals[k] = (comm->me == 0) ? list[k] : 0.0;
+  summed_valid = false;
 }
 
 double FixCdemBreaks::memory_usage()

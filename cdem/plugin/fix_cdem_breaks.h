@@ -8,7 +8,8 @@
      10 mode (1 tension, 2 shear, 3 bending, 4 twisting)  11 normal force (N, tension positive)
      12 |shear force| (N)  13 |bending moment| (N m)  14 |twisting moment| (N m)
      15 elastic energy the bond held when it broke (J)
-   Global vector (sums over all ranks, cumulative since the fix was defined, kept in restart files):
+   Global vector (sums over all ranks, cumulative since the fix was defined, kept in restart files; summed
+   in one reduction at the first request after a force computation, when bonds may have broken):
      1 bonds broken  2-5 broken in tension, shear, bending, twisting
      6 energy released at breakage (J)  7 energy dissipated by softening (J)
      8 energy dissipated by the bond dashpots (J)  9 plastic work of the steel bonds (J)
@@ -33,6 +34,8 @@ class FixCdemBreaks : public Fix {
   FixCdemBreaks(class LAMMPS *, int, char **);
   ~FixCdemBreaks() override;
   int setmask() override;
+  void setup(int) override;
+  void post_force(int) override;
   void end_of_step() override;
   double compute_vector(int) override;
   void write_restart(FILE *) override;
@@ -47,6 +50,8 @@ class FixCdemBreaks : public Fix {
   std::vector<double> pending;    // rows broken since the last publication, NCOLS each
   int nmax_published;
   double totals[NTOTALS];         // this rank's share
+  double summed[NTOTALS];         // the sums over the ranks, one reduction for the whole vector
+  bool summed_valid;              // false once forces were computed again (on every rank alike)
 };
 
 }    // namespace LAMMPS_NS

@@ -1,5 +1,8 @@
 /* Registers bond style cdem, fixes cdem/bond/breaks, cdem/mean and cdem/occasional, compute cdem/power and command cdem_ghosts with LAMMPS' plugin loader (`plugin load`).
-   The registration record follows the documented plugin interface of LAMMPS' PLUGIN package. */
+   The registration record follows the documented plugin interface of LAMMPS' PLUGIN package. The lammps
+   wheel ships the headers of the library interface and the base classes, not the PLUGIN package's
+   lammpsplugin.h, so its record type (lammpsplugin_t) is declared here
+   as that header declares it. */
 
 #include "bond_cdem.h"
 #include "command_cdem_ghosts.h"

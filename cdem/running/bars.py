@@ -94,8 +94,10 @@ class PlainProgress:
         if done > 0 and self.total > self.n:
             left = f", about {_clock(elapsed * (self.total - self.n) / done)} left"
         tail = f"; {self.postfix}" if self.postfix else ""
-        return (f"{self.desc}: {100 * share:.0f} % ({self.n:,} of about {self.total:,} {self.unit}s), "
-                f"{_clock(elapsed)} elapsed{left}{tail}")
+        return (
+            f"{self.desc}: {100 * share:.0f} % ({self.n:,} of about {self.total:,} {self.unit}s), "
+            f"{_clock(elapsed)} elapsed{left}{tail}"
+        )
 
     def _say(self) -> None:
         self.last_said = time.time()

@@ -36,10 +36,15 @@ def qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product a b of quaternion arrays (n, 4)."""
     aw, ax, ay, az = a.T
     bw, bx, by, bz = b.T
-    return np.stack([aw * bw - ax * bx - ay * by - az * bz,
-                     aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw], axis=1)
+    return np.stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ],
+        axis=1,
+    )
 
 
 def qrot(q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -104,10 +109,19 @@ class BondState:
         with the smoothing the work done on the bond is 2/3 of the linear energy at B = 1."""
         tension = self.normal > 0
         neg = np.where(tension, 0.0, self.normal / self.limits[0])
-        pos = np.where(tension, self.normal / self.limits[0], 0.0) + self.shear / self.limits[1] \
-            + self.bending / self.limits[3] + self.twisting / self.limits[2]
+        pos = (
+            np.where(tension, self.normal / self.limits[0], 0.0)
+            + self.shear / self.limits[1]
+            + self.bending / self.limits[3]
+            + self.twisting / self.limits[2]
+        )
         grow = np.divide(1.0 - neg, pos, out=np.ones_like(pos), where=pos > 0)
-        e_pos = self.term_energy[1] + self.term_energy[2] + self.term_energy[3] + np.where(tension, self.term_energy[0], 0.0)
+        e_pos = (
+            self.term_energy[1]
+            + self.term_energy[2]
+            + self.term_energy[3]
+            + np.where(tension, self.term_energy[0], 0.0)
+        )
         e_neg = np.where(tension, 0.0, self.term_energy[0])
         at_break = e_neg + grow**2 * e_pos
         return at_break * (2.0 / 3.0) if smooth else at_break
@@ -131,8 +145,9 @@ def elastic_state(r: np.ndarray, r0: np.ndarray, q1: np.ndarray, q2: np.ndarray,
     mq = np.zeros((len(r), 4))
     mq[:, 0] = SQRT_HALF * np.sqrt(np.maximum(r_mag + rb[:, 2], 0.0) / r_mag)
     t = np.hypot(rb[:, 0], rb[:, 1])
-    m1 = np.divide(-SQRT_HALF * np.sqrt(np.maximum(r_mag - rb[:, 2], 0.0) / r_mag), t,
-                   out=np.zeros_like(t), where=t > 0)
+    m1 = np.divide(
+        -SQRT_HALF * np.sqrt(np.maximum(r_mag - rb[:, 2], 0.0) / r_mag), t, out=np.zeros_like(t), where=t > 0
+    )
     mq[:, 1] = m1 * rb[:, 1]
     mq[:, 2] = -m1 * rb[:, 0]
 
@@ -157,8 +172,9 @@ def elastic_state(r: np.ndarray, r0: np.ndarray, q1: np.ndarray, q2: np.ndarray,
         sin_phi[only_in] = -x[only_in] / s_in
     tb = k.kb * theta * np.hypot(cos_phi, sin_phi)
     tt = np.abs(k.kt * psi)
-    fsp = np.stack([-0.5 * k.ks * r_mag * theta * cos_phi, -0.5 * k.ks * r_mag * theta * sin_phi,
-                    np.zeros(len(r))], axis=1)
+    fsp = np.stack(
+        [-0.5 * k.ks * r_mag * theta * cos_phi, -0.5 * k.ks * r_mag * theta * sin_phi, np.zeros(len(r))], axis=1
+    )
     fs = fs + qrot(mq, fsp)
     fs_mag = np.linalg.norm(fs, axis=1)
 
@@ -168,12 +184,22 @@ def elastic_state(r: np.ndarray, r0: np.ndarray, q1: np.ndarray, q2: np.ndarray,
 
     crit = np.maximum(fr / k.fcr + fs_mag / k.fcs + tb / k.tcb + tt / k.tct, 0.0)
     terms = (0.5 * fr**2 / k.kr, 0.5 * fs_mag**2 / k.ks, 0.5 * tb**2 / k.kb, 0.5 * tt**2 / k.kt)
-    return BondState(fr, fs_mag, tb, tt, crit, terms[0] + terms[1] + terms[2] + terms[3], force_on_1, terms,
-                     (k.fcr, k.fcs, k.tct, k.tcb))
+    return BondState(
+        fr,
+        fs_mag,
+        tb,
+        tt,
+        crit,
+        terms[0] + terms[1] + terms[2] + terms[3],
+        force_on_1,
+        terms,
+        (k.fcr, k.fcs, k.tct, k.tcb),
+    )
 
 
-def dashpot_power(r: np.ndarray, v1: np.ndarray, v2: np.ndarray, w1: np.ndarray, w2: np.ndarray,
-                  gn: np.ndarray, gs: np.ndarray) -> np.ndarray:
+def dashpot_power(
+    r: np.ndarray, v1: np.ndarray, v2: np.ndarray, w1: np.ndarray, w2: np.ndarray, gn: np.ndarray, gs: np.ndarray
+) -> np.ndarray:
     """W: power dissipated by the engine's bond dashpots (normal gn and sliding gs, N s/m) at
     velocities v (m/s) and angular velocities w (rad/s); r = x_1 - x_2. Before smoothing."""
     rhat = _unit(r)

@@ -30,30 +30,42 @@ class BondStateRecorder:
         # every bond: the bpm/rotational ones (concrete and steel-concrete interface) are kept, the
         # steel's (bpm/spring/plastic) left to the energy sampler; the reference of each bond comes
         # from the specimen (``BondReference``), not from the engine's extras
-        return ["compute         cdem_bond_force all bond/local dx dy dz",
-                "compute         cdem_bond_atoms all property/local batom1 batom2 btype"]
+        return [
+            "compute         cdem_bond_force all bond/local dx dy dz",
+            "compute         cdem_bond_atoms all property/local batom1 batom2 btype",
+        ]
 
     def record(self, lmp, step: int, arrays) -> dict | None:
         """Rebuild the local bonds' states (``arrays``: ``cdem.running.energy_states.AtomArrays``), keep them, and
         return the per-bond sample (``cdem.running.energy_states.bond_sample``) with the work done on each bond
         (``work``, J), None where the rank has none."""
-        from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY  # noqa: PLC0415  (the engine wheel, loaded only to run)
-
-        rows = lmp._lmp.numpy.extract_compute("cdem_bond_force", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
-        atoms = lmp._lmp.numpy.extract_compute("cdem_bond_atoms", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
+        rows = lmp.local_array("cdem_bond_force")
+        atoms = lmp.local_array("cdem_bond_atoms")
         if rows is None or atoms is None or len(rows) == 0:
             return None
         rows = np.asarray(rows, dtype=float).reshape(-1, 3)
         atoms = np.asarray(atoms, dtype=float).reshape(-1, 3)
         if len(rows) != len(atoms):
-            raise RuntimeError(f"bond/local ({len(rows)}) and property/local ({len(atoms)}) disagree on rank {self.rank}")
+            raise RuntimeError(
+                f"bond/local ({len(rows)}) and property/local ({len(atoms)}) disagree on rank {self.rank}"
+            )
         b = bond_sample(rows, atoms, arrays, self.table, self.reference)
         keys = pair_keys(b["id1"], b["id2"])
         b["work"] = self._work_done(keys, b["state"])
-        self._merge(keys, np.full(len(keys), step, dtype=np.int64),
-                    {"tension": b["tension_ratio"], "shear": b["shear_ratio"], "bending": b["bending_ratio"],
-                     "twisting": b["twisting_ratio"], "energy": b["work"], "linear_energy": b["state"].linear_energy,
-                     "criterion": b["state"].criterion, "break_energy": b["at_break"]})
+        self._merge(
+            keys,
+            np.full(len(keys), step, dtype=np.int64),
+            {
+                "tension": b["tension_ratio"],
+                "shear": b["shear_ratio"],
+                "bending": b["bending_ratio"],
+                "twisting": b["twisting_ratio"],
+                "energy": b["work"],
+                "linear_energy": b["state"].linear_energy,
+                "criterion": b["state"].criterion,
+                "break_energy": b["at_break"],
+            },
+        )
         return b
 
     def _work_done(self, keys: np.ndarray, state) -> np.ndarray:

@@ -102,8 +102,13 @@ def finish(out: Path, tmp: Path, step: int, state: dict, bond_states: Path | Non
     """Complete a checkpoint begun with ``begin`` (rank 0, after the engine wrote the restart file):
     record the sizes of the appended files, copy the bond states, write the state, rename, prune."""
     restart = tmp / RESTART
-    state = dict(state, step=step, restart_bytes=restart.stat().st_size, restart_sha256=_sha256(restart),
-                 appended_bytes={name: (out / name).stat().st_size for name in APPENDED if (out / name).exists()})
+    state = dict(
+        state,
+        step=step,
+        restart_bytes=restart.stat().st_size,
+        restart_sha256=_sha256(restart),
+        appended_bytes={name: (out / name).stat().st_size for name in APPENDED if (out / name).exists()},
+    )
     if bond_states is not None and bond_states.is_dir():
         for f in bond_states.glob("rank*.npz"):
             shutil.copyfile(f, tmp / f.name)

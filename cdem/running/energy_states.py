@@ -33,12 +33,23 @@ from cdem.bond_states import pair_keys
 from cdem.running.bond_energy import BondStiffness, dashpot_power, elastic_state
 
 SLIDING_TOLERANCE = 1e-6  # relative: a contact slides when |F_t| >= mu |F_n| (1 - this)
-COLUMNS = ["bond_energy_J", "contact_energy_normal_J", "contact_energy_tangential_J",
-           "power_contact_dashpot_W", "power_friction_W", "power_bond_dashpot_W", "sliding_contacts"]
+COLUMNS = [
+    "bond_energy_J",
+    "contact_energy_normal_J",
+    "contact_energy_tangential_J",
+    "power_contact_dashpot_W",
+    "power_friction_W",
+    "power_bond_dashpot_W",
+    "sliding_contacts",
+]
 STEEL_COLUMNS = ["steel_elastic_J", "steel_plastic_J", "power_steel_dashpot_W"]
 _STEEL_VECTORS = ["cdem_esteel", "cdem_psteel", "cdem_pdsteel"]
-ENGINE_COLUMNS = {"power_in_W": "power_in", "power_local_damping_W": "power_local_damping",
-                  "power_gravity_W": "power_gravity", "power_boundary_W": "power_boundary"}
+ENGINE_COLUMNS = {
+    "power_in_W": "power_in",
+    "power_local_damping_W": "power_local_damping",
+    "power_gravity_W": "power_gravity",
+    "power_boundary_W": "power_boundary",
+}
 _VECTORS = ["cdem_ebond", "cdem_ecn", "cdem_ect", "cdem_pdash", "cdem_pfric", "cdem_pbdash", "cdem_nslide"]
 
 
@@ -63,12 +74,11 @@ class AtomArrays:
     """Views of the per-atom arrays this rank knows (owned then ghost atoms), copied."""
 
     def __init__(self, lmp):
-        L = lmp._lmp
-        self.nlocal = int(L.extract_setting("nlocal"))
-        n = self.nlocal + int(L.extract_setting("nghost"))
+        self.nlocal = lmp.setting("nlocal")
+        n = self.nlocal + lmp.setting("nghost")
 
         def get(name):
-            return np.array(L.numpy.extract_atom(name, nelem=n), copy=True)
+            return lmp.atom_array(name, n)
 
         self.tags = get("id").astype(np.int64)
         self.x = get("x").reshape(n, 3)
@@ -146,8 +156,14 @@ def _of_types(rows: np.ndarray, atoms: np.ndarray, valid: np.ndarray) -> tuple[n
     return rows[ok], btype[ok], atoms[ok, 0].astype(np.int64), atoms[ok, 1].astype(np.int64)
 
 
-def bond_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, table: BondTable, reference: BondReference,
-                smooth: bool = True) -> dict:
+def bond_sample(
+    rows: np.ndarray,
+    atoms: np.ndarray,
+    arrays: AtomArrays,
+    table: BondTable,
+    reference: BondReference,
+    smooth: bool = True,
+) -> dict:
     """Per local bond entry (``compute bond/local dx dy dz`` and ``property/local batom1 batom2 btype``
     rows): ids, elastic state, the four criterion ratios, energy at break (J, upper estimate), dashpot
     power (W) and the local index of its first atom."""
@@ -163,11 +179,27 @@ def bond_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, table: 
     k = table.stiffness(btype, np.linalg.norm(r0, axis=1))
     st = elastic_state(r, r0, arrays.quat[i_small], arrays.quat[i_large], k)
     smooth_factor = 1.0 - st.criterion**4 if smooth else 1.0
-    power = smooth_factor * dashpot_power(r, arrays.v[i_small], arrays.v[i_large], arrays.omega[i_small],
-                                          arrays.omega[i_large], table.gn[btype], table.gs[btype])
-    return {"id1": id1, "id2": id2, "state": st, "at_break": st.energy_at_break(smooth), "power": power,
-            "owner": i_entry, "tension_ratio": np.maximum(st.normal, 0.0) / k.fcr, "shear_ratio": st.shear / k.fcs,
-            "bending_ratio": st.bending / k.tcb, "twisting_ratio": st.twisting / k.tct}
+    power = smooth_factor * dashpot_power(
+        r,
+        arrays.v[i_small],
+        arrays.v[i_large],
+        arrays.omega[i_small],
+        arrays.omega[i_large],
+        table.gn[btype],
+        table.gs[btype],
+    )
+    return {
+        "id1": id1,
+        "id2": id2,
+        "state": st,
+        "at_break": st.energy_at_break(smooth),
+        "power": power,
+        "owner": i_entry,
+        "tension_ratio": np.maximum(st.normal, 0.0) / k.fcr,
+        "shear_ratio": st.shear / k.fcs,
+        "bending_ratio": st.bending / k.tcb,
+        "twisting_ratio": st.twisting / k.tct,
+    }
 
 
 class SteelTable:
@@ -182,11 +214,14 @@ class SteelTable:
                 continue
             k = t["bond_type"]
             self.valid[k] = True
-            self.k[k], self.eps_p[k], self.eps_c[k], self.gamma[k] = (float(t[c]) for c in ("k", "eps_p", "eps_c", "gamma"))
+            self.k[k], self.eps_p[k], self.eps_c[k], self.gamma[k] = (
+                float(t[c]) for c in ("k", "eps_p", "eps_c", "gamma")
+            )
 
 
-def steel_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, table: SteelTable,
-                 reference: BondReference) -> dict:
+def steel_sample(
+    rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, table: SteelTable, reference: BondReference
+) -> dict:
     """Per local steel bond (``compute bond/local dist force`` and ``property/local batom1 batom2 btype``
     rows): elastic energy and plastic work (J), dashpot power (W), the local index of its first atom."""
     rows, btype, id1, id2 = _of_types(rows, atoms, table.valid)
@@ -201,8 +236,12 @@ def steel_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, table:
     tension = np.divide(-rows[:, 1], smooth, out=np.zeros_like(r), where=smooth > 0)  # k (e - e_p) + gamma v_r
     elastic = (tension - g * v_r) / k
     plastic_strain = strain - elastic
-    return {"owner": i, "elastic": 0.5 * k * r0 * elastic**2, "plastic": k * table.eps_p[btype] * r0 * np.abs(plastic_strain),
-            "power": smooth * g * v_r**2}
+    return {
+        "owner": i,
+        "elastic": 0.5 * k * r0 * elastic**2,
+        "plastic": k * table.eps_p[btype] * r0 * np.abs(plastic_strain),
+        "power": smooth * g * v_r**2,
+    }
 
 
 def contact_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, table: ContactTable) -> dict:
@@ -227,8 +266,11 @@ def contact_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, tabl
     f_damp = fn - kn * delta
     p_dash = np.divide(f_damp**2, eta * m_eff, out=np.zeros_like(fn), where=eta > 0)
     n = (arrays.x[i] - arrays.x[j]) / dist[touch][:, None]
-    rel = arrays.v[i] - arrays.v[j] - np.cross(arrays.radius[i][:, None] * arrays.omega[i]
-                                              + arrays.radius[j][:, None] * arrays.omega[j], n)
+    rel = (
+        arrays.v[i]
+        - arrays.v[j]
+        - np.cross(arrays.radius[i][:, None] * arrays.omega[i] + arrays.radius[j][:, None] * arrays.omega[j], n)
+    )
     vt = rel - np.sum(rel * n, axis=1)[:, None] * n
     sliding = (ft > 0) & (ft >= mu * np.abs(fn) * (1.0 - SLIDING_TOLERANCE))
     p_fric = np.where(sliding, ft * np.linalg.norm(vt, axis=1), 0.0)
@@ -239,9 +281,14 @@ def contact_sample(rows: np.ndarray, atoms: np.ndarray, arrays: AtomArrays, tabl
 # the intact bonds, and since the start of loading, energy released at breakage, dissipated by
 # softening and by the bond dashpots (J); and the count of bonds that have begun to soften (cohesive bonds:
 # the micro-cracks, broken or not)
-ENGINE_BOND_COLUMNS = {"bond_energy_J": "bond_energy", "bond_released_total_J": "bond_released",
-                       "bond_softening_total_J": "bond_softening", "bond_dashpot_total_J": "bond_dashpot",
-                       "bond_plastic_total_J": "bond_plastic", "softened_bonds_total": "bond_softened"}
+ENGINE_BOND_COLUMNS = {
+    "bond_energy_J": "bond_energy",
+    "bond_released_total_J": "bond_released",
+    "bond_softening_total_J": "bond_softening",
+    "bond_dashpot_total_J": "bond_dashpot",
+    "bond_plastic_total_J": "bond_plastic",
+    "softened_bonds_total": "bond_softened",
+}
 
 
 class EnergySampler:
@@ -249,8 +296,13 @@ class EnergySampler:
     come from ``BondStateRecorder.record``, which integrates the work done on each one; with
     ``engine_bonds`` (bond style cdem) the bond columns are the engine's own totals."""
 
-    def __init__(self, contacts: list[dict], engine_bonds: bool = False, steel: SteelTable | None = None,
-                 reference: BondReference | None = None):
+    def __init__(
+        self,
+        contacts: list[dict],
+        engine_bonds: bool = False,
+        steel: SteelTable | None = None,
+        reference: BondReference | None = None,
+    ):
         self.contacts = ContactTable(contacts)
         self.engine_bonds = engine_bonds
         self.steel = steel
@@ -264,37 +316,37 @@ class EnergySampler:
 
     def commands(self) -> list[str]:
         names = " ".join("d_" + v for v in self.vectors)
-        out = ["compute         cdem_pair all pair/local dist force p1 p2 p3",
-               "compute         cdem_pair_atoms all property/local patom1 patom2 ptype1 ptype2",
-               f"fix             cdem_energy_atoms all property/atom {names}",
-               f"compute         cdem_energy_atoms all property/atom {names}",
-               "compute         cdem_energy_sum all reduce sum "
-               + " ".join(f"c_cdem_energy_atoms[{k}]" for k in range(1, len(self.vectors) + 1))]
+        out = [
+            "compute         cdem_pair all pair/local dist force p1 p2 p3",
+            "compute         cdem_pair_atoms all property/local patom1 patom2 ptype1 ptype2",
+            f"fix             cdem_energy_atoms all property/atom {names}",
+            f"compute         cdem_energy_atoms all property/atom {names}",
+            "compute         cdem_energy_sum all reduce sum "
+            + " ".join(f"c_cdem_energy_atoms[{k}]" for k in range(1, len(self.vectors) + 1)),
+        ]
         if self.steel is not None:
-            out += ["compute         cdem_steel_force all bond/local dist force",
-                    "compute         cdem_steel_atoms all property/local batom1 batom2 btype"]
+            out += [
+                "compute         cdem_steel_force all bond/local dist force",
+                "compute         cdem_steel_atoms all property/local batom1 batom2 btype",
+            ]
         return out
 
     def sample(self, lmp, arrays: AtomArrays, bonds: dict | None) -> dict:
-        from lammps import (  # noqa: PLC0415  (the engine wheel, loaded only to run)
-            LMP_STYLE_GLOBAL,
-            LMP_STYLE_LOCAL,
-            LMP_TYPE_ARRAY,
-            LMP_TYPE_VECTOR,
-        )
-
-        L = lmp._lmp
         nl = arrays.nlocal
         vec = {v: np.zeros(nl) for v in self.vectors}
         if bonds is not None and len(bonds["owner"]):
             o = bonds["owner"]
             np.add.at(vec["cdem_ebond"], o, bonds["work"])
             np.add.at(vec["cdem_pbdash"], o, bonds["power"])
-        rows = L.numpy.extract_compute("cdem_pair", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
-        atoms = L.numpy.extract_compute("cdem_pair_atoms", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
+        rows = lmp.local_array("cdem_pair")
+        atoms = lmp.local_array("cdem_pair_atoms")
         if rows is not None and atoms is not None and len(rows):
-            c = contact_sample(np.asarray(rows, dtype=float).reshape(-1, 5), np.asarray(atoms, dtype=float).reshape(-1, 4),
-                               arrays, self.contacts)
+            c = contact_sample(
+                np.asarray(rows, dtype=float).reshape(-1, 5),
+                np.asarray(atoms, dtype=float).reshape(-1, 4),
+                arrays,
+                self.contacts,
+            )
             o = c["owner"]
             np.add.at(vec["cdem_ecn"], o, c["e_n"])
             np.add.at(vec["cdem_ect"], o, c["e_t"])
@@ -302,19 +354,24 @@ class EnergySampler:
             np.add.at(vec["cdem_pfric"], o, c["p_fric"])
             np.add.at(vec["cdem_nslide"], o, c["sliding"].astype(float))
         if self.steel is not None:
-            rows = L.numpy.extract_compute("cdem_steel_force", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
-            atoms = L.numpy.extract_compute("cdem_steel_atoms", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
+            rows = lmp.local_array("cdem_steel_force")
+            atoms = lmp.local_array("cdem_steel_atoms")
             if rows is not None and atoms is not None and len(rows):
-                st = steel_sample(np.asarray(rows, dtype=float).reshape(-1, 2), np.asarray(atoms, dtype=float).reshape(-1, 3),
-                                  arrays, self.steel, self.reference)
+                st = steel_sample(
+                    np.asarray(rows, dtype=float).reshape(-1, 2),
+                    np.asarray(atoms, dtype=float).reshape(-1, 3),
+                    arrays,
+                    self.steel,
+                    self.reference,
+                )
                 o = st["owner"]
                 np.add.at(vec["cdem_esteel"], o, st["elastic"])
                 np.add.at(vec["cdem_psteel"], o, st["plastic"])
                 np.add.at(vec["cdem_pdsteel"], o, st["power"])
         for v in self.vectors:
             if nl:
-                L.numpy.extract_atom(f"d_{v}", nelem=nl)[:] = vec[v]
-        sums = np.array(L.numpy.extract_compute("cdem_energy_sum", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR), copy=True)
+                lmp.set_atom_vector(f"d_{v}", vec[v])
+        sums = lmp.global_vector("cdem_energy_sum")
         out = dict(zip(self.columns, (float(s) for s in sums)))
         out["sliding_contacts"] = int(round(out["sliding_contacts"]))
         if self.engine_bonds:

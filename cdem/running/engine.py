@@ -10,8 +10,8 @@ from __future__ import annotations
 import ctypes
 import os
 import sys
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable
 
 import numpy as np
 
@@ -92,8 +92,14 @@ def mpi_any(flag: bool) -> bool:
     if not initialised.value:
         return bool(flag)
     send, recv = ctypes.c_int(int(bool(flag))), ctypes.c_int(0)
-    mpi.MPI_Allreduce(ctypes.byref(send), ctypes.byref(recv), ctypes.c_int(1), ctypes.c_int(MPICH_INT),
-                      ctypes.c_int(MPICH_MAX), ctypes.c_int(MPICH_COMM_WORLD))
+    mpi.MPI_Allreduce(
+        ctypes.byref(send),
+        ctypes.byref(recv),
+        ctypes.c_int(1),
+        ctypes.c_int(MPICH_INT),
+        ctypes.c_int(MPICH_MAX),
+        ctypes.c_int(MPICH_COMM_WORLD),
+    )
     return bool(recv.value)
 
 
@@ -126,7 +132,7 @@ class Lammps:
         self.executed: list[str] = []
 
     # -- lifecycle -------------------------------------------------------------------------
-    def __enter__(self) -> "Lammps":
+    def __enter__(self) -> Lammps:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -180,6 +186,42 @@ class Lammps:
     def step_time(self) -> float:
         """Simulated time (s) since the start of loading."""
         return float(self._lmp.get_thermo("time"))
+
+    def setting(self, name: str) -> int:
+        """An integer setting of this rank (``nlocal``, ``nghost``, ...)."""
+        return int(self._lmp.extract_setting(name))
+
+    def atom_array(self, name: str, n: int) -> np.ndarray:
+        """A copy of this rank's per-atom array ``name`` over its first ``n`` atoms (owned, then ghost)."""
+        return np.array(self._lmp.numpy.extract_atom(name, nelem=n), copy=True)
+
+    def set_atom_vector(self, name: str, values: np.ndarray) -> None:
+        """Write this rank's owned atoms' values of the per-atom vector ``name`` (a fix property/atom's d_...)."""
+        self._lmp.numpy.extract_atom(name, nelem=len(values))[:] = values
+
+    def local_array(self, compute: str):
+        """This rank's rows of the local compute's array (a numpy view), None where it has none."""
+        from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY  # noqa: PLC0415  (the engine wheel, loaded only to run)
+
+        return self._lmp.numpy.extract_compute(compute, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
+
+    def global_vector(self, compute: str) -> np.ndarray:
+        """A copy of the global compute's vector."""
+        from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR  # noqa: PLC0415
+
+        return np.array(self._lmp.numpy.extract_compute(compute, LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR), copy=True)
+
+    def version(self) -> int:
+        """The LAMMPS version as a date number (e.g. 20250722)."""
+        return int(self._lmp.version())
+
+    def available_styles(self, kind: str) -> list[str]:
+        """The styles of ``kind`` (pair, bond, fix, ...) built into the library (cached by the wheel at its
+        first call: a style a plugin adds later is found by ``has_style``)."""
+        return list(self._lmp.available_styles(kind))
+
+    def has_style(self, kind: str, name: str) -> bool:
+        return bool(self._lmp.has_style(kind, name))
 
     def gather(self, name: str, count: int, integer: bool = False):
         """Per-atom property ordered by atom ID (collective over ranks), as a numpy array."""

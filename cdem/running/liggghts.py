@@ -27,8 +27,10 @@ from cdem.errors import CdemError, EngineError, EngineMissing
 from cdem.io import write_json, write_text
 
 LIBRARY = "libliggghts.so.3"
-INSTALL_HINT = ("LIGGGHTS is not installed: run `make install` (it runs `apt-get install -y --no-install-recommends "
-                "liggghts` as root), or install the Debian package liggghts yourself")
+INSTALL_HINT = (
+    "LIGGGHTS is not installed: run `make install` (it runs `apt-get install -y --no-install-recommends "
+    "liggghts` as root), or install the Debian package liggghts yourself"
+)
 PROGRESS_FILE = "liggghts.progress.json"
 SCREEN_FILE = "log.liggghts.screen"
 
@@ -138,8 +140,11 @@ def worker_rank() -> int:
 def _clean_env() -> dict[str, str]:
     """The environment for the child: nothing of the wheel's MPICH (a parent under mpiexec carries
     PMI and Hydra variables that OpenMPI must not see) and no preload of its libmpi."""
-    env = {k: v for k, v in os.environ.items()
-           if not k.startswith(("PMI_", "PMIX_", "HYDRA_", "MPIR_", "MPICH_", "I_MPI_", "OMPI_", "MPI_LOCAL"))}
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if not k.startswith(("PMI_", "PMIX_", "HYDRA_", "MPIR_", "MPICH_", "I_MPI_", "OMPI_", "MPI_LOCAL"))
+    }
     env.pop("LD_PRELOAD", None)
     env["PYTHONUNBUFFERED"] = "1"
     return env
@@ -169,8 +174,9 @@ def run_stage(plan: dict, folder: str | Path, ranks: int = 1, on_status=None, po
         (folder / stale).unlink(missing_ok=True)
     cmd = [*_launcher(ranks), sys.executable, "-m", "cdem.running.liggghts_worker", "liggghts.plan.json"]
     with open(folder / SCREEN_FILE, "wb") as screen:
-        child = subprocess.Popen(cmd, cwd=folder, stdout=screen, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                 env=_clean_env())
+        child = subprocess.Popen(
+            cmd, cwd=folder, stdout=screen, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=_clean_env()
+        )
         try:
             while child.poll() is None:
                 time.sleep(poll_s)
@@ -213,7 +219,9 @@ def smoke_test() -> str:
         write_text(Path(tmp) / "smoke.lig", SMOKE_DECK)
         run_stage({"deck": "smoke.lig", "out": "smoke.npz"}, tmp, poll_s=0.1)
         screen = read_tail(Path(tmp) / SCREEN_FILE, tmp)
-    return next((line.strip() for line in screen.splitlines() if line.startswith("LIGGGHTS")), "LIGGGHTS (version unknown)")
+    return next(
+        (line.strip() for line in screen.splitlines() if line.startswith("LIGGGHTS")), "LIGGGHTS (version unknown)"
+    )
 
 
 def _read_json(path: Path) -> dict | None:
@@ -226,10 +234,16 @@ def _read_json(path: Path) -> dict | None:
 def _stage_error(folder: Path, deck: str, rc: int) -> EngineError:
     """The LIGGGHTS (or worker) message and the deck line it stopped at."""
     screen = read_tail(folder / SCREEN_FILE, folder) if (folder / SCREEN_FILE).exists() else ""
-    errors = [line.strip().removeprefix("CDEM-ERROR: ").removeprefix("ERROR: ")
-              for line in screen.splitlines() if line.strip().startswith(("ERROR", "CDEM-ERROR"))]
-    message = " / ".join(errors) if errors else (
-        f"the LIGGGHTS child process ended with exit code {rc} and no error message; see {folder / SCREEN_FILE}")
+    errors = [
+        line.strip().removeprefix("CDEM-ERROR: ").removeprefix("ERROR: ")
+        for line in screen.splitlines()
+        if line.strip().startswith(("ERROR", "CDEM-ERROR"))
+    ]
+    message = (
+        " / ".join(errors)
+        if errors
+        else (f"the LIGGGHTS child process ended with exit code {rc} and no error message; see {folder / SCREEN_FILE}")
+    )
     progress = _read_json(folder / PROGRESS_FILE) or {}
     line = progress.get("command", "")
     where = f"{deck} line {progress['line']}" if "line" in progress else deck

@@ -60,19 +60,26 @@ def run(plan: dict) -> dict:
     n_want = plan.get("n_particles")
     n = lmp.natoms()
     if n_want is not None and n != n_want:
-        raise StageFailed(f"inserted {n} of {n_want} particles: the insertion volume is too full "
-                          "(lower packing.liggghts.insertion_fraction)")
+        raise StageFailed(
+            f"inserted {n} of {n_want} particles: the insertion volume is too full "
+            "(lower packing.liggghts.insertion_fraction)"
+        )
     hold = plan.get("target_force") is not None
     t1 = time.time()
     history, steps, converged = _hold(lmp, plan, rank) if hold else ([], 0, True)
     t_hold = time.time() - t1
     result = {
-        "n_particles": int(n), "converged": bool(converged), "hold_steps": steps,
+        "n_particles": int(n),
+        "converged": bool(converged),
+        "hold_steps": steps,
         "platen_z_m": lmp.fix_vector(plan["servo_fix"], 8) if hold else None,
         "final_force_N": history[-1]["force_N"] if history else None,
         "final_ratio": history[-1]["ratio"] if history else None,
-        "target_force_N": plan.get("target_force"), "tolerance": plan.get("tolerance"),
-        "deck_wall_time_s": t_deck, "hold_wall_time_s": t_hold, "wall_time_s": time.time() - t0,
+        "target_force_N": plan.get("target_force"),
+        "tolerance": plan.get("tolerance"),
+        "deck_wall_time_s": t_deck,
+        "hold_wall_time_s": t_hold,
+        "wall_time_s": time.time() - t0,
         "ranks": int(os.environ.get("OMPI_COMM_WORLD_SIZE", "1")),
         "atom_steps_per_s": n * steps / t_hold if t_hold > 0 and steps else None,
         "history": history,

@@ -11,15 +11,14 @@ from __future__ import annotations
 import os
 import signal
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Protocol
+from typing import Protocol
 
 import numpy as np
 
 from cdem.errors import RunInterrupted
-from cdem.running.bars import progress_bar
-from cdem.running.stopping import RANK_STOP_SIGNAL, STOP_SIGNALS
 from cdem.generator.case import Case
 from cdem.generator.loading import FRAME_COLUMNS, LoadingPlan
 from cdem.generator.specimen import Specimen
@@ -27,6 +26,7 @@ from cdem.io import working_dir
 from cdem.paths import RunPaths
 from cdem.records import LoadingHistory
 from cdem.running import checkpoint
+from cdem.running.bars import progress_bar
 from cdem.running.bond_recorder import BondStateRecorder
 from cdem.running.energy_states import (
     ENGINE_COLUMNS,
@@ -41,10 +41,18 @@ from cdem.running.measure import Measure
 from cdem.running.plugin_build import copy_into
 from cdem.running.progress import RunEstimate
 from cdem.running.rank_io import RankIO
+from cdem.running.stopping import RANK_STOP_SIGNAL, STOP_SIGNALS
 
 
-def past_stop_fraction(rows: list[dict], peak_idx: int, fraction: float, min_peak: float, key: str = "stress_Pa",
-                       travel_key: str | None = None, confirm: float = 0.0) -> bool:
+def past_stop_fraction(
+    rows: list[dict],
+    peak_idx: int,
+    fraction: float,
+    min_peak: float,
+    key: str = "stress_Pa",
+    travel_key: str | None = None,
+    confirm: float = 0.0,
+) -> bool:
     """True once ``key`` (stress or force) has fallen below ``fraction`` x peak on the last two rows after the
     peak, and stayed there while ``travel_key`` advanced by ``confirm`` x its travel to the peak (or fell below
     half of that fraction: a specimen that has failed). A local drop that recovers does not end the run.
@@ -70,9 +78,9 @@ def standalone_tail(steps: int) -> str:
     """Run commands that make the loading deck runnable by the bare ``lmp`` binary (fixed length)."""
     return (
         "\n# standalone: a fixed number of steps (the runner instead stops at the case's fraction of peak)\n"
-        "variable        nsteps index {steps}\n"
-        "run             ${{nsteps}}\n"
-    ).format(steps=steps)
+        f"variable        nsteps index {steps}\n"
+        "run             ${nsteps}\n"
+    )
 
 
 def uses_bond_recorder(case: Case) -> bool:
@@ -104,11 +112,12 @@ class StopRequests:
         self.signals = 0
         self.old: dict = {}
 
-    def __enter__(self) -> "StopRequests":
+    def __enter__(self) -> StopRequests:
         def handler(signum, frame):
             self.signals += 1
             if self.signals > 1:
                 raise KeyboardInterrupt
+
         self.old = {sig: signal.signal(sig, handler) for sig in (*STOP_SIGNALS, RANK_STOP_SIGNAL)}
         return self
 
@@ -153,9 +162,22 @@ class Recorders:
 class LoadingLoop:
     """One loading of one specimen in one run folder (``io.out``), fresh or from ``resumed``."""
 
-    def __init__(self, io: RankIO, case: Case, spec: Specimen, plan: LoadingPlan, measure: Measure, *, deck_file: str,
-                 resumed: checkpoint.Checkpoint | None, timestep: float, progress: bool, watch: Watch,
-                 stops: StopRequests, interrupted_message: Callable[[int], str]):
+    def __init__(
+        self,
+        io: RankIO,
+        case: Case,
+        spec: Specimen,
+        plan: LoadingPlan,
+        measure: Measure,
+        *,
+        deck_file: str,
+        resumed: checkpoint.Checkpoint | None,
+        timestep: float,
+        progress: bool,
+        watch: Watch,
+        stops: StopRequests,
+        interrupted_message: Callable[[int], str],
+    ):
         self.io, self.case, self.spec, self.plan, self.measure = io, case, spec, plan, measure
         self.paths = RunPaths(io.out)
         self.deck_file = deck_file
@@ -168,8 +190,9 @@ class LoadingLoop:
         self.columns = list(measure.columns)
         self.bar = None
         self.occasional_fix = False  # cdem/occasional defined for a resumed run's first chunk
-        self.estimate = RunEstimate(measure.load_key, measure.expected_peak(), case.loading.stop_fraction,
-                                    measure.max_steps())
+        self.estimate = RunEstimate(
+            measure.load_key, measure.expected_peak(), case.loading.stop_fraction, measure.max_steps()
+        )
 
     # ---- the run ------------------------------------------------------------------------------
     def run(self) -> tuple[LoadingHistory, float]:
@@ -189,8 +212,11 @@ class LoadingLoop:
             if self.progress:
                 # the bar's total is the expected stop (cdem.running.progress), updated after every chunk; on resume
                 # it starts where the run is and rates only the steps run since
-                self.bar = progress_bar(self.estimate.total(rows, peak_idx), f"{case.meta.name} loading",
-                                        initial=rows[-1]["step"] - rows[0]["step"])
+                self.bar = progress_bar(
+                    self.estimate.total(rows, peak_idx),
+                    f"{case.meta.name} loading",
+                    initial=rows[-1]["step"] - rows[0]["step"],
+                )
             reason, steps_done, peak = self._chunks(lmp, rows, rec, t0, peak_idx)
             if self.bar is not None:
                 self.bar.total = self.bar.n  # the run is over: 100 %
@@ -200,9 +226,17 @@ class LoadingLoop:
                 rec.states.save()
             self._write_frame(lmp, "final")
         self._write_history(rows)
-        self.io.say(f"loading stopped ({reason}) after {steps_done} steps; peak {peak / measure.scale:.4g} {measure.unit}")
-        history = LoadingHistory(rows=rows, stop_reason=reason, timestep_s=self.timestep, steps=steps_done,
-                                 n_bearing_bonds=plan.n_bearing_bonds, expected_peak=measure.expected_peak())
+        self.io.say(
+            f"loading stopped ({reason}) after {steps_done} steps; peak {peak / measure.scale:.4g} {measure.unit}"
+        )
+        history = LoadingHistory(
+            rows=rows,
+            stop_reason=reason,
+            timestep_s=self.timestep,
+            steps=steps_done,
+            n_bearing_bonds=plan.n_bearing_bonds,
+            expected_peak=measure.expected_peak(),
+        )
         return history, time.time() - t0
 
     def _recorders(self, lmp) -> Recorders:
@@ -221,7 +255,9 @@ class LoadingLoop:
         if plan.has_energy_budget:
             # bpm/spring/plastic steel is sampled here; bond style cdem tallies its steel itself
             steel = SteelTable(plan.bond_table) if spec.n_steel and case.steel_bond == "bpm" else None
-            rec.energy = EnergySampler(plan.contact_table, engine_bonds=case.own_bond_style, steel=steel, reference=reference)
+            rec.energy = EnergySampler(
+                plan.contact_table, engine_bonds=case.own_bond_style, steel=steel, reference=reference
+            )
             lmp.commands(rec.energy.commands(), "energy sampler")
             self.columns = self.columns + rec.energy.all_columns
         return rec
@@ -276,8 +312,10 @@ class LoadingLoop:
             steps_done += chunk
             stop = self.stops.requested()
             if stop and steps_done < plan.hold_steps:
-                raise RunInterrupted(f"interrupted during the settling hold at step {lmp.step()}, before loading: no "
-                                     f"checkpoint (a resumed deck starts after the hold); run the case again")
+                raise RunInterrupted(
+                    f"interrupted during the settling hold at step {lmp.step()}, before loading: no "
+                    f"checkpoint (a resumed deck starts after the hold); run the case again"
+                )
             every = case.output.checkpoint_every
             # checkpoints from the end of the hold on (the resumed deck has the loading's damping, not the hold's)
             due = stop or (bool(every) and lmp.step() % every < chunk and steps_done >= plan.hold_steps)
@@ -303,8 +341,14 @@ class LoadingLoop:
                 self._write_frame(lmp, "peak")  # the highest load so far (replaced until the peak is passed)
             self._watch(rows, peak_idx, peak)
             if measure.stop_fraction_applies(rows) and past_stop_fraction(
-                    rows, peak_idx, case.loading.stop_fraction, min_peak, key, measure.travel_key,
-                    case.loading.stop_confirm_travel):
+                rows,
+                peak_idx,
+                case.loading.stop_fraction,
+                min_peak,
+                key,
+                measure.travel_key,
+                case.loading.stop_confirm_travel,
+            ):
                 return "stop_fraction", steps_done, peak
             own = measure.stop_reason(row, rows)
             if own is not None:
@@ -361,8 +405,13 @@ class LoadingLoop:
         the engine's rank 0 under a temporary name, then renamed."""
         names = [("atoms", f"custom {{}} {FRAME_COLUMNS}")]
         if self.case.bonds is not None and self.case.bonds.model == "cohesive":
-            names.append(("damage", "local {} c_bond_pairs[1] c_bond_pairs[2] c_bond_damage "
-                                    "modify colname 1 id1 colname 2 id2 colname 3 damage"))
+            names.append(
+                (
+                    "damage",
+                    "local {} c_bond_pairs[1] c_bond_pairs[2] c_bond_damage "
+                    "modify colname 1 id1 colname 2 id2 colname 3 damage",
+                )
+            )
         for name, style in names:
             tmp = f"{RunPaths.DUMPS}/{name}.{label}.dump.tmp"
             lmp.command(f"write_dump all {style.format(tmp)}")
@@ -384,8 +433,13 @@ class LoadingLoop:
         self.io.barrier()
         if self.io.rank == 0:
             step = rows[-1]["step"]
-            state = {"history": rows, "loading_wall_time_s": elapsed, "timestep_s": self.timestep,
-                     "chunk_steps": self.plan.chunk, "measure": self.measure.state()}
+            state = {
+                "history": rows,
+                "loading_wall_time_s": elapsed,
+                "timestep_s": self.timestep,
+                "chunk_steps": self.plan.chunk,
+                "measure": self.measure.state(),
+            }
             tmp = self.io.out / checkpoint.FOLDER / f".step{step:010d}.tmp"
             checkpoint.finish(self.io.out, tmp, step, state, self.paths.bond_states if rec.states is not None else None)
         self.io.barrier()

@@ -126,14 +126,23 @@ class Measure:
         return prev["boundary_work_J"] + 0.5 * (row[disp_key] - prev[disp_key]) * (force(row) + force(prev))
 
     def postfix(self, row: dict, peak: float) -> str:
-        return (f"{self.load_key.split('_')[0]} {row[self.load_key] / self.scale:.3g} {self.unit}, "
-                f"peak {peak / self.scale:.3g}, broken {row['broken_bonds']}")
+        return (
+            f"{self.load_key.split('_')[0]} {row[self.load_key] / self.scale:.3g} {self.unit}, "
+            f"peak {peak / self.scale:.3g}, broken {row['broken_bonds']}"
+        )
 
 
 class UniaxialMeasure(Measure):
-    scalars = {"platen_disp_m": "platen_disp", "platen_strain": "platen_strain", "gauge_strain": "gauge_strain",
-               "lateral_strain": "lateral_strain", "stress_Pa": "stress", "love_stress_Pa": "love_stress",
-               "top_force_N": "top_force", "bottom_force_N": "bottom_force"}
+    scalars = {
+        "platen_disp_m": "platen_disp",
+        "platen_strain": "platen_strain",
+        "gauge_strain": "gauge_strain",
+        "lateral_strain": "lateral_strain",
+        "stress_Pa": "stress",
+        "love_stress_Pa": "love_stress",
+        "top_force_N": "top_force",
+        "bottom_force_N": "bottom_force",
+    }
     work_disp = "platen_disp_m"
     load_key = "stress_Pa"
     unit = "MPa"
@@ -145,8 +154,9 @@ class UniaxialMeasure(Measure):
         # under loading.control = "stress_rate" the platens' speed is set between chunks (cdem.running.servo)
         self.servo = None
         if L.control == "stress_rate":
-            self.servo = StressRateServo(L.stress_rate, L.platen_velocity, plan.height, case.material.young_modulus,
-                                         floor=self.min_peak())
+            self.servo = StressRateServo(
+                L.stress_rate, L.platen_velocity, plan.height, case.material.young_modulus, floor=self.min_peak()
+            )
             self.columns = self.columns + ["platen_speed_m_s"]
         self.adaptive = None
         if L.adaptive_rate is not None:
@@ -166,9 +176,16 @@ class UniaxialMeasure(Measure):
         if self.adaptive is not None:
             a = self.adaptive
             row["platen_speed_m_s"] = a.velocity
-            a.next_velocity(row["time_s"], row["platen_disp_m"], damaged_bonds(row), self.n0, row["kinetic_J"],
-                            row["boundary_work_J"], row[self.load_key] > self.monitor_floor(),
-                            self.plan.chunk * self.plan.timestep)
+            a.next_velocity(
+                row["time_s"],
+                row["platen_disp_m"],
+                damaged_bonds(row),
+                self.n0,
+                row["kinetic_J"],
+                row["boundary_work_J"],
+                row[self.load_key] > self.monitor_floor(),
+                self.plan.chunk * self.plan.timestep,
+            )
             self._set_platen_speed(lmp, row["platen_disp_m"], row["time_s"], a.velocity)
             return None
         servo = self.servo
@@ -182,8 +199,10 @@ class UniaxialMeasure(Measure):
         servo.next_velocity(row["time_s"], row["stress_Pa"], row["platen_strain"], self.plan.chunk * self.plan.timestep)
         self._set_platen_speed(lmp, row["platen_disp_m"], row["time_s"], servo.velocity)
         if servo.mode != before:
-            return (f"stress-rate control ends at {row['stress_Pa'] / 1e6:.4g} MPa (step {row['step']}): the platens "
-                    f"need more than {servo.v_max} m/s; constant speed from here")
+            return (
+                f"stress-rate control ends at {row['stress_Pa'] / 1e6:.4g} MPa (step {row['step']}): the platens "
+                f"need more than {servo.v_max} m/s; constant speed from here"
+            )
         return None
 
     def resume(self, lmp, row: dict) -> None:
@@ -207,9 +226,14 @@ class UniaxialMeasure(Measure):
 
     def _set_platen_speed(self, lmp, disp: float, time_s: float, velocity: float) -> None:
         """The platens go on from ``disp`` (m) at ``time_s`` (s) at ``velocity`` (m/s each)."""
-        lmp.commands([f"variable disp0 equal {disp:.17g}", f"variable t0 equal {time_s:.17g}",
-                      f"variable platen_vel equal {velocity:.17g}"],
-                     "stress-rate servo" if self.servo is not None else "adaptive rate")
+        lmp.commands(
+            [
+                f"variable disp0 equal {disp:.17g}",
+                f"variable t0 equal {time_s:.17g}",
+                f"variable platen_vel equal {velocity:.17g}",
+            ],
+            "stress-rate servo" if self.servo is not None else "adaptive rate",
+        )
 
     def max_steps(self) -> int:
         """Steps to loading.max_strain at the platen speed; under stress-rate control plus 1.5 x the time
@@ -253,8 +277,13 @@ class BrazilianMeasure(Measure):
     """Brazilian splitting: ``stress_Pa`` is the splitting tensile stress 2P/(pi l D), P the mean of the two
     platen forces (N); ``platen_strain`` the diametral shortening 2 x platen displacement / D."""
 
-    scalars = {"platen_disp_m": "platen_disp", "platen_strain": "platen_strain", "stress_Pa": "stress",
-               "right_force_N": "right_force", "left_force_N": "left_force"}
+    scalars = {
+        "platen_disp_m": "platen_disp",
+        "platen_strain": "platen_strain",
+        "stress_Pa": "stress",
+        "right_force_N": "right_force",
+        "left_force_N": "left_force",
+    }
     work_disp = "platen_disp_m"
     load_key = "stress_Pa"
     unit = "MPa"
@@ -292,24 +321,44 @@ class BendingMeasure(Measure):
         self.steel_names = [s["name"] for s in plan.steel_types]
         self.steel = SteelStrain(case, spec) if spec.n_steel else None
         self.yield_deflection: float | None = None  # m, at the first yield of a bar (ductility_stop)
-        self.columns = (["step", "time_s", "jack_disp_m", "deflection_m", "load_force_N", "support_force_N", "weight_N",
-                         "net_force_N", "damping_force_N"]
-                        + [f"{n}_force_N" for n in self.roller_names]
-                        + [c for n in self.steel_names for c in (f"{n}_stress_max_Pa", f"{n}_stress_min_Pa")]
-                        + (SteelStrain.columns if self.steel else [])
-                        + ["intact_bonds", "broken_bonds", "kinetic_J", "boundary_work_J"])
+        self.columns = (
+            [
+                "step",
+                "time_s",
+                "jack_disp_m",
+                "deflection_m",
+                "load_force_N",
+                "support_force_N",
+                "weight_N",
+                "net_force_N",
+                "damping_force_N",
+            ]
+            + [f"{n}_force_N" for n in self.roller_names]
+            + [c for n in self.steel_names for c in (f"{n}_stress_max_Pa", f"{n}_stress_min_Pa")]
+            + (SteelStrain.columns if self.steel else [])
+            + ["intact_bonds", "broken_bonds", "kinetic_J", "boundary_work_J"]
+        )
         L = case.loading
         self.adaptive = None
         if getattr(L, "adaptive_rate", None) is not None:
-            self.adaptive = AdaptiveRate(L.roller_velocity, L.adaptive_rate, L.quasi_static_ke_ratio,
-                                         hold_time=plan.hold_time, ramp_time=plan.ramp_time)
+            self.adaptive = AdaptiveRate(
+                L.roller_velocity,
+                L.adaptive_rate,
+                L.quasi_static_ke_ratio,
+                hold_time=plan.hold_time,
+                ramp_time=plan.ramp_time,
+            )
             at = self.columns.index("jack_disp_m") + 1
             self.columns = self.columns[:at] + ["roller_speed_m_s"] + self.columns[at:]
 
     def max_steps(self) -> int:
         L = self.case.loading
-        return int(np.ceil((self.plan.hold_time + 0.5 * self.plan.ramp_time + L.max_displacement / L.roller_velocity)
-                           / self.plan.timestep))
+        return int(
+            np.ceil(
+                (self.plan.hold_time + 0.5 * self.plan.ramp_time + L.max_displacement / L.roller_velocity)
+                / self.plan.timestep
+            )
+        )
 
     def expected_peak(self) -> float:
         return estimated_bending_peak(self.case)
@@ -351,9 +400,16 @@ class BendingMeasure(Measure):
         if a is None:
             return None
         row["roller_speed_m_s"] = a.velocity
-        a.next_velocity(row["time_s"], row["jack_disp_m"], damaged_bonds(row), self.n0, row["kinetic_J"],
-                        row["boundary_work_J"], row[self.load_key] > self.monitor_floor(),
-                        self.plan.chunk * self.plan.timestep)
+        a.next_velocity(
+            row["time_s"],
+            row["jack_disp_m"],
+            damaged_bonds(row),
+            self.n0,
+            row["kinetic_J"],
+            row["boundary_work_J"],
+            row[self.load_key] > self.monitor_floor(),
+            self.plan.chunk * self.plan.timestep,
+        )
         self._set_jack(lmp, a.disp0, a.time0, a.velocity)
         return None
 
@@ -371,8 +427,14 @@ class BendingMeasure(Measure):
     @staticmethod
     def _set_jack(lmp, disp0: float, time0: float, velocity: float) -> None:
         """The jack goes on from ``disp0`` (m) at ``time0`` (s) at ``velocity`` (m/s)."""
-        lmp.commands([f"variable jack_disp0 equal {disp0:.17g}", f"variable jack_t0 equal {time0:.17g}",
-                      f"variable jack_vel equal {velocity:.17g}"], "adaptive rate")
+        lmp.commands(
+            [
+                f"variable jack_disp0 equal {disp0:.17g}",
+                f"variable jack_t0 equal {time0:.17g}",
+                f"variable jack_vel equal {velocity:.17g}",
+            ],
+            "adaptive rate",
+        )
 
     def stop_fraction_applies(self, rows: list[dict]) -> bool:
         """With ``loading.ductility_stop`` the stop fraction counts only from the first yield of a bar on: the
@@ -455,8 +517,14 @@ class NotchedMeasure(BendingMeasure):
 
     def _set_roller_speed(self, lmp) -> None:
         s = self.servo
-        lmp.commands([f"variable jack_disp0 equal {s.disp0:.17g}", f"variable jack_t0 equal {s.time0:.17g}",
-                      f"variable jack_vel equal {s.velocity:.17g}"], "CMOD servo")
+        lmp.commands(
+            [
+                f"variable jack_disp0 equal {s.disp0:.17g}",
+                f"variable jack_t0 equal {s.time0:.17g}",
+                f"variable jack_vel equal {s.velocity:.17g}",
+            ],
+            "CMOD servo",
+        )
 
     def max_steps(self) -> int:
         """Under CMOD control: the hold and the ramp, the jack's whole travel at its ceiling speed and the time
@@ -490,8 +558,12 @@ class NotchedMeasure(BendingMeasure):
 
 
 class BarTensionMeasure(Measure):
-    scalars = {"grip_disp_m": "grip_disp", "bar_strain": "bar_strain", "bar_stress_Pa": "bar_stress",
-               "grip_force_N": "grip_force"}
+    scalars = {
+        "grip_disp_m": "grip_disp",
+        "bar_strain": "bar_strain",
+        "bar_stress_Pa": "bar_stress",
+        "grip_force_N": "grip_force",
+    }
     work_disp = "grip_disp_m"
     load_key = "bar_stress_Pa"
     travel_key = "bar_strain"
@@ -534,8 +606,11 @@ class SteelStrain:
         a, b = self.pairs[:, 0], self.pairs[:, 1]
         eps = np.linalg.norm(x[b] - x[a], axis=1) / self.l0 - 1.0
         k = int(np.argmax(eps))
-        return {"steel_strain_max": float(eps[k]), "steel_strain_max_x_m": float(0.5 * (x[a[k], 0] + x[b[k], 0])),
-                "steel_bonds_yielded": int(np.sum(eps >= self.eps_y))}
+        return {
+            "steel_strain_max": float(eps[k]),
+            "steel_strain_max_x_m": float(0.5 * (x[a[k], 0] + x[b[k], 0])),
+            "steel_bonds_yielded": int(np.sum(eps >= self.eps_y)),
+        }
 
 
 __all__ = ["Measure", "UniaxialMeasure", "TensionMeasure", "BrazilianMeasure", "BendingMeasure", "BarTensionMeasure"]

@@ -4,7 +4,7 @@ packed assembly there (steps 4-5). Units SI."""
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -22,11 +22,14 @@ from cdem.generator.packing import PackingPlan, bond_packed, packing_masses
 from cdem.generator.reinforcement import steel_layout
 from cdem.generator.specimen import Specimen, steel_volume
 
+EXPECTED_RELAXATIONS = (
+    20  # relaxations of max_relax_steps a packing usually takes (10-43 measured): a bar's first total
+)
 
-EXPECTED_RELAXATIONS = 20  # relaxations of max_relax_steps a packing usually takes (10-43 measured): a bar's first total
 
-
-def pack(case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lambda s: None, bar=None) -> tuple[Specimen, dict]:
+def pack(
+    case: Case, plan: PackingPlan, engine, log: Callable[[str], None] = lambda s: None, bar=None
+) -> tuple[Specimen, dict]:
     """Run the packing procedure in ``engine`` (``cdem.running.engine.Lammps``); return the final specimen
     (true density, bonded) and its preparation report. ``bar`` (``cdem.running.bars``) counts the steps."""
     return Densification(case, plan, engine, log, bar).run()
@@ -118,14 +121,18 @@ class Densification:
             self.set_radii(np.concatenate([plan.radii * size, self.steel_r]))
             self.run_steps(p.steps_per_increment)
         self.ratio = self.relax(p.max_relax_steps)
-        self.log(f"grown to full size in {self.steps} steps: stress {self.stress:.3g} Pa, force ratio {self.ratio:.2g}, "
-                 f"solid fraction {solid_fraction(self.r[self.conc], self.volume - self.v_steel):.3f}")
+        self.log(
+            f"grown to full size in {self.steps} steps: stress {self.stress:.3g} Pa, force ratio {self.ratio:.2g}, "
+            f"solid fraction {solid_fraction(self.r[self.conc], self.volume - self.v_steel):.3f}"
+        )
 
     def mean_overlap(self) -> float:
         """Mean overlap of the touching pairs over their radius sum."""
         r, pairs, gaps = self.r, self.pairs, self.gaps
         touching = gaps < 0.0
-        return float(np.mean(-gaps[touching] / (r[pairs[touching, 0]] + r[pairs[touching, 1]]))) if touching.any() else 0.0
+        return (
+            float(np.mean(-gaps[touching] / (r[pairs[touching, 0]] + r[pairs[touching, 1]]))) if touching.any() else 0.0
+        )
 
     def reduce_stress(self) -> None:
         """2. locked-in stress above the limit: shrink the concrete radii step by step (the assembly stays
@@ -169,8 +176,10 @@ class Densification:
     def run(self) -> tuple[Specimen, dict]:
         self.grow()
         self.reduce_stress()
-        self.log(f"locked-in stress {self.stress:.3g} Pa (limit {self.limit:.3g} Pa), radii x{self.shrink_total:.5f}, "
-                 f"force ratio {self.ratio:.2g}")
+        self.log(
+            f"locked-in stress {self.stress:.3g} Pa (limit {self.limit:.3g} Pa), radii x{self.shrink_total:.5f}, "
+            f"force ratio {self.ratio:.2g}"
+        )
         grown, n_under_before = self.grow_for_contacts()
         n_grown = int(np.sum(grown > 1.0))
         self.reduce_stress()  # growth adds overlap: bring the stress back under the limit
@@ -179,10 +188,14 @@ class Densification:
             # that is bonded settles to the force ratio (or max_relax_steps), as every state did before
             self.ratio = self.relax(self.p.max_relax_steps, plateau=False)
             self.reduce_stress()  # should the settled stress lie above the limit
-        self.log(f"coordination: {n_grown} particles grown; locked-in stress {self.stress:.3g} Pa, force ratio {self.ratio:.2g}")
+        self.log(
+            f"coordination: {n_grown} particles grown; locked-in stress {self.stress:.3g} Pa, force ratio "
+            f"{self.ratio:.2g}"
+        )
         spec = self.plan.specimen
-        bonded, report = bond_packed(self.case, self.x, self.r, spec.types, spec.classes, spec.type_map, self.layout,
-                                     self.volume - self.v_steel)
+        bonded, report = bond_packed(
+            self.case, self.x, self.r, spec.types, spec.classes, spec.type_map, self.layout, self.volume - self.v_steel
+        )
         report.update(self.report(grown, n_under_before))
         return bonded, report
 

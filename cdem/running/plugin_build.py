@@ -25,7 +25,8 @@ from cdem.paths import PLUGIN_FILE
 
 SOURCE_DIR = Path(__file__).resolve().parent.parent / "plugin"
 BUILD_DIR = Path(__file__).resolve().parent.parent.parent / "build" / "plugin"
-FLAGS = ["-O3", "-shared", "-fPIC", "-std=c++17", "-DLAMMPS_SMALLBIG", "-Wall"]
+# warnings are errors: the plugin compiles clean on the wheel's headers (C++20 for std::numbers)
+FLAGS = ["-O3", "-shared", "-fPIC", "-std=c++20", "-DLAMMPS_SMALLBIG", "-Wall", "-Wextra", "-Werror"]
 
 
 class PluginBuildError(CdemError):
@@ -69,9 +70,18 @@ def plugin_path(build: bool = True) -> Path:
             return lib
         compiler = Path(sys.executable).parent / "mpicxx"
         if not compiler.exists():
-            raise PluginBuildError(f"{compiler}: missing (the mpich wheel's compiler wrapper; pip install 'lammps[mpi]')")
+            raise PluginBuildError(
+                f"{compiler}: missing (the mpich wheel's compiler wrapper; pip install 'lammps[mpi]')"
+            )
         tmp = lib.with_suffix(f".{os.getpid()}.tmp")
-        cmd = [str(compiler), *FLAGS, f"-I{include}", *[str(p) for p in _sources() if p.suffix == ".cpp"], "-o", str(tmp)]
+        cmd = [
+            str(compiler),
+            *FLAGS,
+            f"-I{include}",
+            *[str(p) for p in _sources() if p.suffix == ".cpp"],
+            "-o",
+            str(tmp),
+        ]
         res = subprocess.run(cmd, capture_output=True, text=True)
         if res.returncode != 0:
             tmp.unlink(missing_ok=True)

@@ -45,7 +45,7 @@ class RunEstimate:
             # not falling (a plateau, or a load that rose again): SOFTENING past the peak, or past the steps run
             # once those are beyond it, so that the bar does not sit at 100 % while the run goes on
             return self._clip(done, (1.0 + SOFTENING) * max(rows[peak_idx]["step"] - start, done))
-        elastic = max((self._rate(rows[i:i + WINDOW]) for i in range(0, peak_idx - WINDOW + 2)), default=0.0)
+        elastic = max((self._rate(rows[i : i + WINDOW]) for i in range(0, peak_idx - WINDOW + 2)), default=0.0)
         if elastic <= 0:
             return self.ceiling
         to_peak = max(NONLINEAR * max(self.expected_peak, peak) / elastic, float(done))

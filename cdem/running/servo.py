@@ -64,7 +64,7 @@ class StressRateServo:
         if self.mode == "displacement":
             return self.velocity
         falling = bool(self.recent) and self.floor < stress < self.recent[-1][1]
-        self.recent = (self.recent + [[time, stress, strain]])[-self.window:]
+        self.recent = (self.recent + [[time, stress, strain]])[-self.window :]
         modulus = self.tangent_modulus()
         strain_rate = (self.rate + (self.rate * time - stress) / (self.closing_chunks * chunk_time)) / modulus
         v = min(self.v_max, max(0.0, strain_rate * self.height / 2.0))
@@ -81,7 +81,7 @@ class StressRateServo:
         return asdict(self)
 
     @classmethod
-    def from_state(cls, state: dict) -> "StressRateServo":
+    def from_state(cls, state: dict) -> StressRateServo:
         return cls(**state)
 
 
@@ -94,10 +94,14 @@ def control_summary(state: dict, rows: list[dict]) -> dict:
     top = float(np.interp(end, t, sig))
     use = (t <= end) & (sig >= 0.1 * top) & (sig <= 0.9 * top)
     achieved = float(np.polyfit(t[use], sig[use], 1)[0]) if use.sum() >= 3 else None
-    return {"target_Pa_s": state["rate"], "achieved_Pa_s": achieved,
-            "achieved_relative_error": achieved / state["rate"] - 1.0 if achieved is not None else None,
-            "switched_at_stress_Pa": state["switched_at_stress"], "switched_at_time_s": state["switched_at_time"],
-            "rows_fitted": int(use.sum())}
+    return {
+        "target_Pa_s": state["rate"],
+        "achieved_Pa_s": achieved,
+        "achieved_relative_error": achieved / state["rate"] - 1.0 if achieved is not None else None,
+        "switched_at_stress_Pa": state["switched_at_stress"],
+        "switched_at_time_s": state["switched_at_time"],
+        "rows_fitted": int(use.sum()),
+    }
 
 
 # ---- CMOD control of a notched beam (loading.control = "cmod") ------------------------------------------
@@ -112,8 +116,8 @@ class CmodServo:
     and changes, up or down, by at most ``v_max`` per ``ramp_time`` (the beam's first bending period, as
     the displacement ramp). Both times default to that period: a servo that answers faster than the beam
     can respond drives the beam's first mode (the roller stops, the beam rebounds, the load saws by a
-    third), and a fit over one period averages the beam's own oscillation out. When the crack runs ahead of the target the roller slows to a stop and waits until
-    the opening has caught up. Units: m, m/s, s."""
+    third), and a fit over one period averages the beam's own oscillation out. When the crack runs ahead of
+    the target the roller slows to a stop and waits until the opening has caught up. Units: m, m/s, s."""
 
     rate: float  # m/s of crack mouth opening
     v_max: float  # m/s, the roller's ceiling
@@ -169,7 +173,7 @@ class CmodServo:
         return asdict(self)
 
     @classmethod
-    def from_state(cls, state: dict) -> "CmodServo":
+    def from_state(cls, state: dict) -> CmodServo:
         return cls(**state)
 
 
@@ -181,8 +185,14 @@ def cmod_control_summary(state: dict, rows: list[dict]) -> dict:
     cmod = np.array([r["cmod_m"] for r in rows])
     load = np.array([r["load_force_N"] for r in rows])
     speed = np.array([r.get("roller_speed_m_s", np.nan) for r in rows])
-    out = {"target_m_s": state["rate"], "achieved_m_s": None, "achieved_relative_error": None,
-           "max_lag_m": None, "speed_before_peak_m_s": None, "speed_after_peak_m_s": None}
+    out = {
+        "target_m_s": state["rate"],
+        "achieved_m_s": None,
+        "achieved_relative_error": None,
+        "max_lag_m": None,
+        "speed_before_peak_m_s": None,
+        "speed_after_peak_m_s": None,
+    }
     if state["started"] is None:
         return out
     t0, c0 = state["started"]
@@ -190,10 +200,13 @@ def cmod_control_summary(state: dict, rows: list[dict]) -> dict:
     if use.sum() >= 3:
         achieved = float(np.polyfit(t[use], cmod[use], 1)[0])
         ip = int(np.argmax(np.where(use, load, -np.inf)))
-        out.update(achieved_m_s=achieved, achieved_relative_error=achieved / state["rate"] - 1.0,
-                   max_lag_m=float(np.max(np.abs(state["rate"] * (t[use] - t0) - (cmod[use] - c0)))),
-                   speed_before_peak_m_s=float(np.nanmean(speed[use & (t <= t[ip])])),
-                   speed_after_peak_m_s=float(np.nanmean(speed[use & (t > t[ip])])) if ip < len(t) - 1 else None)
+        out.update(
+            achieved_m_s=achieved,
+            achieved_relative_error=achieved / state["rate"] - 1.0,
+            max_lag_m=float(np.max(np.abs(state["rate"] * (t[use] - t0) - (cmod[use] - c0)))),
+            speed_before_peak_m_s=float(np.nanmean(speed[use & (t <= t[ip])])),
+            speed_after_peak_m_s=float(np.nanmean(speed[use & (t > t[ip])])) if ip < len(t) - 1 else None,
+        )
     return out
 
 
@@ -228,8 +241,17 @@ class AdaptiveRate:
     time0: float = 0.0  # s, when it began
     damaged: int = 0  # bonds damaged (softened or broken) at the last check
 
-    def next_velocity(self, time: float, disp: float, damaged: int, n_bonds: int, kinetic: float, work: float,
-                      loaded: bool, chunk_time: float) -> float:
+    def next_velocity(
+        self,
+        time: float,
+        disp: float,
+        damaged: int,
+        n_bonds: int,
+        kinetic: float,
+        work: float,
+        loaded: bool,
+        chunk_time: float,
+    ) -> float:
         """Speed (m/s) for the chunk from ``time`` (s) on, the travel then ``disp`` (m), given the bonds damaged
         so far, the kinetic energy and the boundary work (J) now, and whether the load is past the floor."""
         self.disp0, self.time0 = disp, time
@@ -253,7 +275,7 @@ class AdaptiveRate:
         return asdict(self)
 
     @classmethod
-    def from_state(cls, state: dict) -> "AdaptiveRate":
+    def from_state(cls, state: dict) -> AdaptiveRate:
         return cls(**state)
 
 

@@ -4,10 +4,8 @@ preparation report, specimen/specimen.json."""
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
-
 
 from cdem import __version__
 from cdem.bounded import read_json, read_tail
@@ -22,11 +20,10 @@ from cdem.generator.packing import bond_packed, plan_packing
 from cdem.generator.specimen import Specimen, bar_specimen, read_folder_specimen
 from cdem.io import working_dir, write_text
 from cdem.paths import RunPaths
+from cdem.running.bars import progress_bar
 from cdem.running.engine import Lammps
 from cdem.running.liggghts import run_stage
-from cdem.running.packing import pack
-from cdem.running.bars import progress_bar
-from cdem.running.packing import EXPECTED_RELAXATIONS
+from cdem.running.packing import EXPECTED_RELAXATIONS, pack
 from cdem.running.rank_io import RankIO
 
 
@@ -65,7 +62,8 @@ class SpecimenStage:
             f"({self.case.packing.engine}), so that one case and seed give one specimen, but this process runs on "
             f"{self.io.nprocs} rank(s) and {self.io.out} holds no specimen of it yet; pack it first with "
             f"`cdem run {self.case_file} --out {self.io.out} --specimen-only`, or start the whole run with "
-            f"`cdem run {self.case_file} --out {self.io.out} --ranks {self.io.nprocs}`, which does both")
+            f"`cdem run {self.case_file} --out {self.io.out} --ranks {self.io.nprocs}`, which does both"
+        )
 
     def obtain(self) -> tuple[Specimen, dict, float]:
         """(specimen, preparation report, packing wall time in s). Either way the loading starts from the
@@ -127,15 +125,20 @@ class SpecimenStage:
         report["specimen_hash"] = specimen_hash(self.case)
         report["toolkit_version"] = __version__
         report["wall_time_s"] = time.time() - t0
-        report["radius_classes"] = {"edges": spec.classes.edges.tolist(), "representative": spec.classes.representative.tolist()}
+        report["radius_classes"] = {
+            "edges": spec.classes.edges.tolist(),
+            "representative": spec.classes.representative.tolist(),
+        }
         report["type_map"] = {"n_concrete": spec.type_map.n_concrete, "steel_radii": list(spec.type_map.steel_radii)}
         report["n_bond_types"] = spec.n_bond_types
         if self.io.rank == 0:
             spec.write_data(self.paths.specimen_data, f"{self.case.meta.name} bonded specimen", 0.02)
         self.io.json(RunPaths.SPECIMEN_REPORT, report)
         self.io.say(
-            f"specimen: {report['n_particles']} particles, {report['n_bonds']} bonds, porosity {report['porosity']:.3f} "
-            f"(target {report['porosity_target']}), grading error {report['grading_max_error']:.4f}, {detail}")
+            f"specimen: {report['n_particles']} particles, {report['n_bonds']} bonds, porosity "
+            f"{report['porosity']:.3f} "
+            f"(target {report['porosity_target']}), grading error {report['grading_max_error']:.4f}, {detail}"
+        )
         for warning in specimen_warnings(report):
             self.io.say(f"warning: specimen: {warning}")
 
@@ -152,14 +155,28 @@ class SpecimenStage:
         assembly = read_assembly(stage / "assembly.npz")
         packed = packed_specimen(case, assembly)
         if self.io.rank == 0:
-            packed.write_data(self.paths.specimen_dir / "packed.data", f"{case.meta.name} LIGGGHTS-packed assembly", 0.02,
-                              exact=True)
-        spec, report = bond_packed(case, packed.x, packed.r, packed.types, packed.classes, packed.type_map, None,
-                                   concrete_volume(case, assembly))
+            packed.write_data(
+                self.paths.specimen_dir / "packed.data", f"{case.meta.name} LIGGGHTS-packed assembly", 0.02, exact=True
+            )
+        spec, report = bond_packed(
+            case,
+            packed.x,
+            packed.r,
+            packed.types,
+            packed.classes,
+            packed.type_map,
+            None,
+            concrete_volume(case, assembly),
+        )
         stress = result["final_force_N"] / plan.area
         report.update(self._liggghts_report(plan, result, assembly, stress))
-        self._save(spec, report, t0, f"servo stress {stress / 1e6:.3f} MPa after {result['hold_steps']} steps "
-                                     f"({result['wall_time_s']:.0f} s in LIGGGHTS)")
+        self._save(
+            spec,
+            report,
+            t0,
+            f"servo stress {stress / 1e6:.3f} MPa after {result['hold_steps']} steps "
+            f"({result['wall_time_s']:.0f} s in LIGGGHTS)",
+        )
         return time.time() - t0
 
     def _liggghts_child(self, plan, stage: Path) -> dict:
@@ -168,12 +185,18 @@ class SpecimenStage:
             write_text(stage / "meshes" / name, text)
         write_text(stage / "pack.lig", plan.deck)
         self.io.write("decks/pack.lig", plan.deck)
-        self.io.say(f"specimen: LIGGGHTS packs {plan.n_particles} particles in {len(plan.templates)} templates "
-                    f"(deck liggghts/pack.lig, meshes liggghts/meshes/)")
+        self.io.say(
+            f"specimen: LIGGGHTS packs {plan.n_particles} particles in {len(plan.templates)} templates "
+            f"(deck liggghts/pack.lig, meshes liggghts/meshes/)"
+        )
         (stage / "failed").unlink(missing_ok=True)
         try:
-            return run_stage(plan.worker_plan("pack.lig", "assembly.npz") | {"token": specimen_hash(self.case)}, stage,
-                             ranks=self.case.packing.ranks, on_status=self._liggghts_status())
+            return run_stage(
+                plan.worker_plan("pack.lig", "assembly.npz") | {"token": specimen_hash(self.case)},
+                stage,
+                ranks=self.case.packing.ranks,
+                on_status=self._liggghts_status(),
+            )
         except BaseException as exc:
             write_text(stage / "failed", f"{exc}\n")  # lets the other ranks stop waiting
             raise
@@ -185,7 +208,9 @@ class SpecimenStage:
         result: dict = {}
         while result.get("token") != specimen_hash(self.case):
             if (stage / "failed").exists():
-                raise SpecimenError(f"the LIGGGHTS stage failed on rank 0: {read_tail(stage / 'failed', stage, 4096).strip()}")
+                raise SpecimenError(
+                    f"the LIGGGHTS stage failed on rank 0: {read_tail(stage / 'failed', stage, 4096).strip()}"
+                )
             time.sleep(0.5)
             result = read_json(result_file, stage) if result_file.exists() else {}
         return result
@@ -198,8 +223,13 @@ class SpecimenStage:
                 f"LIGGGHTS servo compaction did not settle within packing.liggghts.max_steps = {lg.max_steps} steps: "
                 f"the platen force is {result['final_ratio']:.3f} x the target (tolerance {lg.servo_tolerance}); raise "
                 f"max_steps or servo_tolerance"
-                + ("; a force that stays above the target means the grown assembly was already jammed: lower "
-                   "packing.liggghts.growth_fraction" if lg.compaction == "grow" else ""))
+                + (
+                    "; a force that stays above the target means the grown assembly was already jammed: lower "
+                    "packing.liggghts.growth_fraction"
+                    if lg.compaction == "grow"
+                    else ""
+                )
+            )
 
     def _liggghts_report(self, plan, result: dict, assembly, stress: float) -> dict:
         """What the preparation report adds for a LIGGGHTS packing (stress in Pa)."""
@@ -214,9 +244,12 @@ class SpecimenStage:
             "locked_in_stress_ok": bool(stress <= limit),
             "packing_steps": int(result["hold_steps"]),
             "packing_timestep_s": plan.timestep,
-            "liggghts": {k: v for k, v in result.items() if k != "history"} | {
-                "servo_stress_Pa": plan.servo_stress, "n_templates": len(plan.templates),
-                "templates": [{"radius_m": t.radius, "count": t.count} for t in plan.templates]},
+            "liggghts": {k: v for k, v in result.items() if k != "history"}
+            | {
+                "servo_stress_Pa": plan.servo_stress,
+                "n_templates": len(plan.templates),
+                "templates": [{"radius_m": t.radius, "count": t.count} for t in plan.templates],
+            },
         }
 
     def _liggghts_status(self):
@@ -235,10 +268,17 @@ class SpecimenStage:
     def _bar(self) -> float:
         """A steel bar needs no packing: its spheres and bonds come from the layout."""
         spec = bar_specimen(self.case)
-        report = {"n_particles": 0, "n_steel": spec.n_steel, "n_bonds": int(len(spec.bonds)),
-                  "case_hash": self.hash, "specimen_hash": specimen_hash(self.case), "wall_time_s": 0.0,
-                  "radius_classes": None, "n_bond_types": spec.n_bond_types,
-                  "type_map": {"n_concrete": 0, "steel_radii": list(spec.type_map.steel_radii)}}
+        report = {
+            "n_particles": 0,
+            "n_steel": spec.n_steel,
+            "n_bonds": int(len(spec.bonds)),
+            "case_hash": self.hash,
+            "specimen_hash": specimen_hash(self.case),
+            "wall_time_s": 0.0,
+            "radius_classes": None,
+            "n_bond_types": spec.n_bond_types,
+            "type_map": {"n_concrete": 0, "steel_radii": list(spec.type_map.steel_radii)},
+        }
         if self.io.rank == 0:
             spec.write_data(self.paths.specimen_data, f"{self.case.meta.name} steel bar", 0.02)
         self.io.json(RunPaths.SPECIMEN_REPORT, report)

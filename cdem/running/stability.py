@@ -17,7 +17,6 @@ import numpy as np
 
 from cdem.bounded import read_json
 from cdem.generator.case import Case
-from cdem.generator.case_file import with_changes
 from cdem.generator.loading import model_context
 from cdem.generator.render import header_context, num, render
 from cdem.generator.specimen import Specimen, read_folder_specimen
@@ -62,7 +61,7 @@ def unbreakable(case: Case, damped: bool = False) -> Case:
         for section in ("bonds", "steel", "interface"):
             if getattr(case, section) is not None:
                 changes[f"{section}.damping_ratio"] = 0.0
-    return with_changes(case, changes)
+    return case.with_changes(changes)
 
 
 def folder_specimen(folder: Path, case: Case) -> Specimen:
@@ -89,8 +88,16 @@ def probe_deck(case: Case, spec: Specimen, timestep: float, steps: int, seed: in
     ctx = header_context("time step probe", "case.toml", case.meta.name, "-", seed)
     ctx.update(model)
     temperature = float(np.mean(spec.masses())) * PROBE_SPEED**2 / BOLTZMANN
-    ctx.update(data_file="specimen/specimen.data", restart_file=None, timestep=num(timestep), thermo_every=chunk, broken_every=chunk,
-               speed=num(PROBE_SPEED), temperature=num(temperature), seed=seed)
+    ctx.update(
+        data_file="specimen/specimen.data",
+        restart_file=None,
+        timestep=num(timestep),
+        thermo_every=chunk,
+        broken_every=chunk,
+        speed=num(PROBE_SPEED),
+        temperature=num(temperature),
+        seed=seed,
+    )
     return render("lammps", "stability.lmp.j2", ctx)
 
 
@@ -118,8 +125,9 @@ def run_probe(case: Case, spec: Specimen, factor: float, bound: float, steps: in
     return Probe(factor, factor * bound, growth, bonds, stable=growth <= GROWTH_LIMIT and bonds == len(spec.bonds))
 
 
-def probe_folder(folder: str | Path, own: Case, chosen: float, factors: list[float], steps: int = 4000,
-                 damped: bool = False) -> dict:
+def probe_folder(
+    folder: str | Path, own: Case, chosen: float, factors: list[float], steps: int = 4000, damped: bool = False
+) -> dict:
     """Probe a run folder's specimen (of the case ``own``, whose loading deck takes the step ``chosen``, s)
     at each factor x the undamped bound; the first unstable factor bounds the empirical limit from above.
     ``damped``: keep the case's dashpots (the bound stays the undamped one, so that the two measurements
@@ -133,8 +141,13 @@ def probe_folder(folder: str | Path, own: Case, chosen: float, factors: list[flo
         probes = [run_probe(case, spec, f, bound, steps) for f in sorted(factors)]
     stable = [p.factor for p in probes if p.stable]
     unstable = [p.factor for p in probes if not p.stable]
-    return {"bound_s": bound, "exact_s": undamped_exact(case, spec), "case_timestep_s": chosen,
-            "case_factor": chosen / bound, "damped": damped,
-            "probes": [p.__dict__ for p in probes],
-            "largest_stable_factor": max(stable) if stable else None,
-            "smallest_unstable_factor": min(unstable) if unstable else None}
+    return {
+        "bound_s": bound,
+        "exact_s": undamped_exact(case, spec),
+        "case_timestep_s": chosen,
+        "case_factor": chosen / bound,
+        "damped": damped,
+        "probes": [p.__dict__ for p in probes],
+        "largest_stable_factor": max(stable) if stable else None,
+        "smallest_unstable_factor": min(unstable) if unstable else None,
+    }

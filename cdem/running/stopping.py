@@ -43,8 +43,7 @@ class Job:
         columns = terminal_columns()
         if columns is not None:  # the ranks write through mpiexec's pipes: tell them the terminal's width
             env[COLUMNS_ENV] = str(columns)
-        self.proc = subprocess.Popen(cmd, stdout=stdout, env=env, start_new_session=True,
-                                     preexec_fn=_stop_with_parent)
+        self.proc = subprocess.Popen(cmd, stdout=stdout, env=env, start_new_session=True, preexec_fn=_stop_with_parent)
         self.signals = 0
 
     def pass_on(self, signum: int, frame=None) -> None:
@@ -109,10 +108,12 @@ class DeferredStop:
         self.held: list[int] = []
         self.old: dict = {}
 
-    def __enter__(self) -> "DeferredStop":
+    def __enter__(self) -> DeferredStop:
         if threading.current_thread() is threading.main_thread():
-            self.old = {sig: signal.signal(sig, lambda signum, frame: self.held.append(signum))
-                        for sig in (*STOP_SIGNALS, RANK_STOP_SIGNAL)}
+            self.old = {
+                sig: signal.signal(sig, lambda signum, frame: self.held.append(signum))
+                for sig in (*STOP_SIGNALS, RANK_STOP_SIGNAL)
+            }
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:

@@ -25,14 +25,16 @@ RESTART = sys.argv[4] if len(sys.argv) > 4 else ""
 
 # the cohesive bond (model 4) is given a low strength, so that it softens within the run (bilinear law, G_b 1 J/m^2)
 STRENGTH, LAW = ("1e6", 2) if MODEL == 4 else ("5e6", 0)
-SETUP = two_sphere_deck(-R, R, f"{MODEL} 30e9 2.4 1.0 {STRENGTH} 10e6 20 1.0 0.1 1.0 0 0 {LAW}", 10,
-                        "processors * 1 1") + """
+SETUP = (
+    two_sphere_deck(-R, R, f"{MODEL} 30e9 2.4 1.0 {STRENGTH} 10e6 20 1.0 0.1 1.0 0 0 {LAW}", 10, "processors * 1 1")
+    + """
 velocity all set 0.0 0.0 0.0
 set atom 1 vx 0.02 vy -0.01 vz 0.005
 set atom 2 vx -0.015 vy 0.02 vz -0.01
 set atom 1 omega 3.0 -2.0 1.5
 set atom 2 omega -1.0 4.0 -2.5
 """
+)
 RESUME = f"""
 plugin load {plugin_path()}
 read_restart {RESTART}

@@ -19,8 +19,18 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 DEST = ROOT / "tests" / "data" / "small_run"
-KEEP = ("case.toml", "run.json", "summary.json", "history.csv", "broken_bonds.dump", "specimen/specimen.json",
-        "specimen/specimen.data", "dumps/atoms.initial.dump", "dumps/atoms.peak.dump", "dumps/atoms.final.dump")
+KEEP = (
+    "case.toml",
+    "run.json",
+    "summary.json",
+    "history.csv",
+    "broken_bonds.dump",
+    "specimen/specimen.json",
+    "specimen/specimen.data",
+    "dumps/atoms.initial.dump",
+    "dumps/atoms.peak.dump",
+    "dumps/atoms.final.dump",
+)
 
 
 def copy_run(src: Path, dest: Path = DEST) -> None:

@@ -40,8 +40,14 @@ for rep in view.Representations:  # the colour maps of what is shown, and their 
     bar = GetScalarBar(lut, view)
     if bar.Visibility:
         points = list(lut.RGBPoints)
-        bars.append({"array": str(rep.ColorArrayName[1]), "title": str(bar.Title), "location": str(bar.WindowLocation).strip("'"),
-                     "range": [points[0], points[-4]] if points else None})
+        bars.append(
+            {
+                "array": str(rep.ColorArrayName[1]),
+                "title": str(bar.Title),
+                "location": str(bar.WindowLocation).strip("'"),
+                "range": [points[0], points[-4]] if points else None,
+            }
+        )
 found["scalar_bars"] = bars
 with open(report, "w") as fh:
     json.dump(found, fh)
