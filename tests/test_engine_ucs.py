@@ -351,9 +351,12 @@ def test_an_interrupted_two_rank_run_checkpoints_and_resumes_to_the_same_history
 @pytest.mark.two_ranks
 def test_a_specimen_packed_on_two_ranks_is_the_same_from_one_run_to_the_next(tiny_case, tmp_path):
     """packing.ranks = 2: packed under the wheel's mpiexec on 2 ranks whatever the loading's --ranks, the
-    same specimen both times (about 25 s each)."""
+    same specimen both times (about 13 s each, by the converged relaxation rules: 26 s by the default ones)."""
     case = tmp_path / "ucs_tiny_packed_on_two.toml"
-    case.write_text(f'[meta]\nbase = "{tiny_case}"\nname = "ucs_tiny_packed_on_two"\n[packing]\nranks = 2\n')
+    case.write_text(
+        f'[meta]\nbase = "{tiny_case}"\nname = "ucs_tiny_packed_on_two"\n[packing]\nranks = 2\n'
+        'relax_until = "stress_plateau"\nshrink_rule = "secant"\n'
+    )
     texts = []
     for name in ("a", "b"):
         res = subprocess.run(
