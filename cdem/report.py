@@ -21,8 +21,8 @@ from cdem.postproc.analysis_report import analysis_markdown
 from cdem.postproc.checks import check_specimen_report, check_summary, require_columns
 from cdem.postproc.compare import compare_with_experiment
 from cdem.postproc.history import read_json
-from cdem.postproc.report_common import history_timestep, incomplete_banner, write_html
-from cdem.postproc.run_folder import RunFolder
+from cdem.postproc.report_common import incomplete_banner, write_html
+from cdem.postproc.run_folder import RunFolder, history_timestep
 from cdem.postproc.section import draw_section
 from cdem.postproc.stop_checks import curve_warnings, stop_checks, warnings_banner
 from cdem.records import LoadingHistory, Provenance, RunFacts

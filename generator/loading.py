@@ -47,6 +47,8 @@ class LoadingPlan:
     n_bonds: int
     bond_table: list[dict]  # per bond type, for the report
     test: str
+    speed: float = 0.0  # m/s of the moving boundary (each platen, grip or loading roller: Loading.velocity)
+    travel: float = 0.0  # m it goes to the loading's maximum strain or displacement (Loading.travel)
     # uniaxial
     height: float = 0.0  # m, initial specimen height between platens
     # bending

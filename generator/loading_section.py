@@ -204,8 +204,11 @@ class Loading(Section):
     def check_case(self, case: Case) -> None:
         """The lab test's own rules across sections (raise ValueError("dotted.key: ...")); none here."""
 
-    def travel(self, case: Case) -> Optional[float]:
-        """m: how far the moving boundary goes to the loading's maximum strain or displacement (None: unknown)."""
+    def travel(self, case: Case, height: Optional[float] = None) -> Optional[float]:
+        """m: how far the moving boundary goes to the loading's maximum strain or displacement (None: unknown);
+        ``height``: the packed specimen's height between the ends (m), where the test's strain is taken over
+        it (default: the case's nominal height). The one formula of the travel: the cost before a run and
+        the loading plan (``LoadingPlan.travel``) both ask it."""
         return None
 
     def hold_steps_at(self, timestep: float) -> int:

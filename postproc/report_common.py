@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 from matplotlib.ticker import MaxNLocator
 
 from cdem.bounded import read_text
@@ -95,13 +94,6 @@ def incomplete_banner(status: str, last_step: int) -> str:
         f"> **Incomplete run**: this run {what} at step {last_step}; every number below describes the loading "
         "up to that step only. `cdem run ... --resume` continues it.\n\n"
     )
-
-
-def history_timestep(df) -> float | None:
-    """s: the time step the history's rows were written at (a run that ended before its summary)."""
-    steps, times = df["step"].diff().to_numpy()[1:], df["time_s"].diff().to_numpy()[1:]
-    ok = steps > 0
-    return float(np.median(times[ok] / steps[ok])) if ok.any() else None
 
 
 def write_html(md_path: Path, html_path: Path) -> None:

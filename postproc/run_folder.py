@@ -39,6 +39,14 @@ def read_data_bonds(path: str | Path, root: str | Path | None = None) -> np.ndar
     return read_data(path, root).bonds[:, 2:4].copy()
 
 
+def history_timestep(df: pd.DataFrame) -> float | None:
+    """s: the time step the history's rows were written at, the median over its rows (a run that ended
+    before its summary); None with fewer than two rows. The one rule wherever summary.json has none."""
+    steps, times = df["step"].diff().to_numpy()[1:], df["time_s"].diff().to_numpy()[1:]
+    ok = steps > 0
+    return float(np.median(times[ok] / steps[ok])) if ok.any() else None
+
+
 class RunFolder:
     def __init__(self, folder: str | Path):
         self.path = Path(folder)
@@ -71,13 +79,16 @@ class RunFolder:
 
     @cached_property
     def timestep(self) -> float:
-        """s: the loading stage's time step (summary.json, else from the history's time and steps)."""
+        """s: the loading stage's time step (summary.json, else ``history_timestep`` of the history)."""
         dt = self._json(RunPaths(self.path).summary).get("timestep_s")
         if dt:
             return float(dt)
         h = self.history
         require_columns(h, ("time_s",), RunPaths(self.path).history, "the history")
-        return float((h["time_s"].iloc[-1] - h["time_s"].iloc[0]) / (h["step"].iloc[-1] - h["step"].iloc[0]))
+        dt = history_timestep(h)
+        if dt is None:
+            raise RunFolderError(f"{RunPaths(self.path).history}: fewer than two rows, no time step to read")
+        return dt
 
     @cached_property
     def _run_info(self) -> dict:

@@ -131,7 +131,8 @@ def test_beam_peaks_softens_and_balances_forces(beam):
     assert np.all(np.diff(b) >= 0)
     # supports = load + weight on the loaded rising branch (quasi-static equilibrium), but for the specimen's
     # inertia and the local damping's net force, which the summary measures (the tiny beam's specimen packed
-    # on one rank: 3.9 % imbalance, 4.2 % of it damping, 1.3 % inertia; the one packed on 2 ranks: under 3 %)
+    # on one rank by the default relaxation rules: 3.9 % imbalance, 4.2 % of it damping, 1.3 % inertia; by the
+    # converged rules, as now: 3.0 %)
     assert summ["force_balance_error"] < 0.06
     explained = summ["force_balance_damping_share"] + summ["force_balance_inertia_share"]
     assert summ["force_balance_error"] <= explained + 0.01

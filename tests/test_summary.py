@@ -203,7 +203,7 @@ def test_an_interrupted_run_reports_its_time_step_from_the_history():
     written at: the median of d(time) / d(step) over the history, rows that repeat a step skipped."""
     import pandas as pd
 
-    from cdem.postproc.report_common import history_timestep
+    from cdem.postproc.run_folder import history_timestep
 
     steps = np.array([0, 70, 140, 140, 210, 280])
     df = pd.DataFrame({"step": steps, "time_s": steps * 2.5e-7})

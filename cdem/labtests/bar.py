@@ -38,7 +38,7 @@ class BarLoading(Loading):
         if case.reinforcement.stirrups is not None:
             raise ValueError("reinforcement.stirrups: not used by bar_tension")
 
-    def travel(self, case: Case) -> float:
+    def travel(self, case: Case, height: float | None = None) -> float:
         return self.max_strain * case.specimen.length / 2.0
 
 
@@ -67,7 +67,16 @@ def plan_bar_tension(case, spec, case_file, case_hash, data_file, chunk, restart
     )
     deck = render("lammps", "load_bar.lmp.j2", ctx)
     return LoadingPlan(
-        deck, dt, chunk, len(spec.bonds), table, L.test, steel_types=steel_groups(spec), contact_table=model["contacts"]
+        deck,
+        dt,
+        chunk,
+        len(spec.bonds),
+        table,
+        L.test,
+        speed=L.velocity,
+        travel=L.travel(case),
+        steel_types=steel_groups(spec),
+        contact_table=model["contacts"],
     )
 
 

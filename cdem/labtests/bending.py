@@ -82,7 +82,7 @@ class BendingLoading(Loading):
                 f"deflection), got {self.ductility_stop:g} for a beam without steel"
             )
 
-    def travel(self, case: Case) -> float:
+    def travel(self, case: Case, height: float | None = None) -> float:
         return self.max_displacement
 
 
@@ -299,6 +299,8 @@ def plan_bending(
         len(spec.bonds),
         table,
         L.test,
+        speed=L.velocity,
+        travel=L.travel(case),
         rollers=[{k: r[k] for k in ("name", "role", "x", "z", "radius", "seating_shift")} for r in rollers],
         weight=weight,
         hold_time=hold_time,

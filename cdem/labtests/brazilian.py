@@ -33,7 +33,7 @@ class BrazilianLoading(Loading):
 
     test: Literal["brazilian_splitting"]
 
-    def travel(self, case: Case) -> float:
+    def travel(self, case: Case, height: float | None = None) -> float:
         return self.max_strain * case.specimen.diameter / 2.0
 
 
@@ -69,6 +69,8 @@ def plan_brazilian(case, spec, case_file, case_hash, data_file, chunk, restart_f
         len(spec.bonds),
         table,
         L.test,
+        speed=L.velocity,
+        travel=L.travel(case),
         height=case.specimen.height,
         contact_table=model["contacts"],
         has_energy_budget=True,

@@ -84,8 +84,8 @@ class TriaxialLoading(Loading):
         "time the platens take at platen_velocity to strain the specimen by p / E",
     )
 
-    def travel(self, case: Case) -> float:
-        return self.max_strain * case.specimen.height / 2.0
+    def travel(self, case: Case, height: float | None = None) -> float:
+        return self.max_strain * (case.specimen.height if height is None else height) / 2.0
 
     def ramp_time(self, case: Case) -> float:
         """s of the pressure's rise."""
@@ -128,6 +128,8 @@ def plan_triaxial(case, spec, case_file, case_hash, data_file, chunk, restart_fi
         len(spec.bonds),
         table,
         L.test,
+        speed=L.velocity,
+        travel=L.travel(case, g["height"]),
         height=g["height"],
         contact_table=model["contacts"],
         has_energy_budget=True,
@@ -177,8 +179,7 @@ class TriaxialMeasure(Measure):
         self.origin = {"platen_strain": 0.0, "radius": None}  # the state at the end of the hold
 
     def max_steps(self) -> int:
-        L = self.case.loading
-        t = self.ramp + L.max_strain * self.plan.height / 2.0 / L.platen_velocity
+        t = self.ramp + self.plan.travel / self.plan.speed
         return int(np.ceil(t / self.plan.timestep)) + (HOLD_MAX_CHUNKS + 2) * self.plan.chunk
 
     def min_peak(self) -> float:
@@ -257,7 +258,7 @@ class TriaxialMeasure(Measure):
                 self.origin = {"platen_strain": row["platen_strain"], "radius": row["wall_radius_m"]}
         now, end = self.target(row["time_s"]), self.target(row["time_s"] + dt_chunk)
         rise = (end - now) / dt_chunk
-        v_max = self.case.loading.platen_velocity
+        v_max = self.plan.speed
         v_wall = WALL_SPEED_FACTOR * v_max
         radius = row["wall_radius_m"]
         area = 2.0 * math.pi * radius * self.plan.height * (1.0 - row["platen_strain"])

@@ -63,8 +63,8 @@ class CompressionLoading(Loading):
 
     test: Literal["uniaxial_compression"] = "uniaxial_compression"
 
-    def travel(self, case: Case) -> float:
-        return self.max_strain * case.specimen.height / 2.0
+    def travel(self, case: Case, height: float | None = None) -> float:
+        return self.max_strain * (case.specimen.height if height is None else height) / 2.0
 
 
 class TensionLoading(Loading):
@@ -81,8 +81,8 @@ class TensionLoading(Loading):
                 f"loading.grip_depth: must be below 0.4 x specimen.height ({0.4 * h:g} m), got {self.grip_depth}"
             )
 
-    def travel(self, case: Case) -> float:
-        return self.max_strain * case.specimen.height / 2.0
+    def travel(self, case: Case, height: float | None = None) -> float:
+        return self.max_strain * (case.specimen.height if height is None else height) / 2.0
 
 
 def cylinder_gauges(case: Case, spec: Specimen) -> dict:
@@ -151,6 +151,8 @@ def plan_compression(case, spec, case_file, case_hash, data_file, chunk, restart
         len(spec.bonds),
         table,
         L.test,
+        speed=L.velocity,
+        travel=L.travel(case, height),
         height=height,
         contact_table=model["contacts"],
         has_energy_budget=True,
@@ -178,7 +180,16 @@ def plan_tension(case, spec, case_file, case_hash, data_file, chunk, restart_fil
     )
     deck = render("lammps", "load_tension.lmp.j2", ctx)
     return LoadingPlan(
-        deck, dt, chunk, len(spec.bonds), table, L.test, height=g["height"], contact_table=model["contacts"]
+        deck,
+        dt,
+        chunk,
+        len(spec.bonds),
+        table,
+        L.test,
+        speed=L.velocity,
+        travel=L.travel(case, g["height"]),
+        height=g["height"],
+        contact_table=model["contacts"],
     )
 
 

@@ -155,12 +155,12 @@ class UniaxialMeasure(Measure):
         self.servo = None
         if L.control == "stress_rate":
             self.servo = StressRateServo(
-                L.stress_rate, L.platen_velocity, plan.height, case.material.young_modulus, floor=self.min_peak()
+                L.stress_rate, plan.speed, plan.height, case.material.young_modulus, floor=self.min_peak()
             )
             self.columns = self.columns + ["platen_speed_m_s"]
         self.adaptive = None
         if L.adaptive_rate is not None:
-            self.adaptive = AdaptiveRate(L.platen_velocity, L.adaptive_rate, L.quasi_static_ke_ratio)
+            self.adaptive = AdaptiveRate(plan.speed, L.adaptive_rate, L.quasi_static_ke_ratio)
             self.columns = self.columns + ["platen_speed_m_s"]
         self.first_row = False  # True from start() until the first row's control
 
@@ -239,7 +239,7 @@ class UniaxialMeasure(Measure):
         """Steps to loading.max_strain at the platen speed; under stress-rate control plus 1.5 x the time
         the servo needs to reach material.compressive_strength."""
         L = self.case.loading
-        t = L.max_strain * self.plan.height / 2.0 / L.platen_velocity
+        t = self.plan.travel / self.plan.speed
         if L.control == "stress_rate":
             t += 1.5 * self.case.material.compressive_strength / L.stress_rate
         return self.steps_for(t)
@@ -251,7 +251,7 @@ class UniaxialMeasure(Measure):
         L = self.case.loading
         if L.control == "stress_rate" or L.adaptive_rate is not None:  # the platens' speed changes: the engine's time
             return lmp.step_time()
-        return lmp.scalar("platen_disp") / self.case.loading.platen_velocity
+        return lmp.scalar("platen_disp") / self.plan.speed
 
     def work_force(self, row: dict) -> float:
         return row["top_force_N"] + row["bottom_force_N"]
@@ -263,8 +263,7 @@ class TensionMeasure(UniaxialMeasure):
     scalars = {k: v for k, v in UniaxialMeasure.scalars.items() if k != "love_stress_Pa"}
 
     def max_steps(self) -> int:
-        L = self.case.loading
-        return self.steps_for(L.max_strain * self.plan.height / 2.0 / L.grip_velocity)
+        return self.steps_for(self.plan.travel / self.plan.speed)
 
     def expected_peak(self) -> float:
         return self.case.material.tensile_strength
@@ -290,8 +289,7 @@ class BrazilianMeasure(Measure):
     scale = 1e6
 
     def max_steps(self) -> int:
-        L = self.case.loading
-        return self.steps_for(L.max_strain * self.case.specimen.diameter / 2.0 / L.platen_velocity)
+        return self.steps_for(self.plan.travel / self.plan.speed)
 
     def expected_peak(self) -> float:
         return self.case.material.tensile_strength
@@ -342,7 +340,7 @@ class BendingMeasure(Measure):
         self.adaptive = None
         if getattr(L, "adaptive_rate", None) is not None:
             self.adaptive = AdaptiveRate(
-                L.roller_velocity,
+                plan.speed,
                 L.adaptive_rate,
                 L.quasi_static_ke_ratio,
                 hold_time=plan.hold_time,
@@ -352,13 +350,8 @@ class BendingMeasure(Measure):
             self.columns = self.columns[:at] + ["roller_speed_m_s"] + self.columns[at:]
 
     def max_steps(self) -> int:
-        L = self.case.loading
-        return int(
-            np.ceil(
-                (self.plan.hold_time + 0.5 * self.plan.ramp_time + L.max_displacement / L.roller_velocity)
-                / self.plan.timestep
-            )
-        )
+        p = self.plan
+        return int(np.ceil((p.hold_time + 0.5 * p.ramp_time + p.travel / p.speed) / p.timestep))
 
     def expected_peak(self) -> float:
         return estimated_bending_peak(self.case)
@@ -482,7 +475,7 @@ class NotchedMeasure(BendingMeasure):
         L = case.loading
         self.servo = None
         if L.control == "cmod":
-            self.servo = CmodServo(L.cmod_rate, L.roller_velocity, plan.hold_time, plan.ramp_time)
+            self.servo = CmodServo(L.cmod_rate, plan.speed, plan.hold_time, plan.ramp_time)
             at = self.columns.index("jack_disp_m") + 1
             self.columns = self.columns[:at] + ["roller_speed_m_s"] + self.columns[at:]
 
@@ -533,7 +526,7 @@ class NotchedMeasure(BendingMeasure):
         if self.servo is None:
             return super().max_steps()
         opening = L.cmod_limit if L.cmod_limit is not None else L.max_displacement
-        t = self.plan.hold_time + self.plan.ramp_time + L.max_displacement / L.roller_velocity + opening / L.cmod_rate
+        t = self.plan.hold_time + self.plan.ramp_time + self.plan.travel / self.plan.speed + opening / L.cmod_rate
         return self.steps_for(t)
 
     def expected_peak(self) -> float:
@@ -571,8 +564,7 @@ class BarTensionMeasure(Measure):
     scale = 1e6
 
     def max_steps(self) -> int:
-        L = self.case.loading
-        return self.steps_for(L.max_strain * self.case.specimen.length / 2.0 / L.grip_velocity)
+        return self.steps_for(self.plan.travel / self.plan.speed)
 
     def expected_peak(self) -> float:
         return self.case.steel.yield_strength
