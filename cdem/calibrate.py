@@ -47,7 +47,8 @@ import tomli_w
 from cdem import __version__
 from cdem.calibration_files import calibrated_case, calibration_report, micro_parameters
 from cdem.errors import CdemError
-from cdem.generator.case_file import resolved_case_data, set_dotted
+from cdem.generator.case_file import resolved_case_data
+from cdem.generator.case_validation import set_dotted
 from cdem.generator.record_model import (
     MAX_WEIGHT,
     SHAPE_TARGETS,

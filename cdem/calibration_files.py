@@ -9,7 +9,7 @@ from typing import Any
 
 import tomli_w
 
-from cdem.generator.case_file import set_dotted
+from cdem.generator.case_validation import set_dotted
 
 
 def micro_parameters(data: dict[str, Any]) -> dict[str, Any]:

@@ -17,7 +17,8 @@ from cdem.bounded import read_json
 from cdem.calibration_files import calibration_report
 from cdem.calibration_record import virtual_compression_data
 from cdem.errors import CdemError
-from cdem.generator.case_file import resolved_case_data, set_dotted
+from cdem.generator.case_file import resolved_case_data
+from cdem.generator.case_validation import set_dotted
 from cdem.generator.record_model import read_record
 from cdem.io import write_json, write_text
 from cdem.labtests import LAB_TESTS, parse_case

@@ -35,7 +35,8 @@ from cdem.cli_args import MAX_RUNS, outside_strings, split_list
 from cdem.errors import CdemError
 from cdem.executors import LOCAL, executor
 from cdem.generator.case import specimen_hash
-from cdem.generator.case_file import resolved_case_data, set_dotted
+from cdem.generator.case_file import resolved_case_data
+from cdem.generator.case_validation import set_dotted
 from cdem.io import write_json, write_text
 
 # summary keys tabulated per test (when present)

@@ -18,7 +18,7 @@ from pydantic import (
 )
 
 from cdem.generator.case_checks import check_case
-from cdem.generator.case_validation import loading_section, validate_case_model
+from cdem.generator.case_validation import loading_section, set_dotted, validate_case_model
 from cdem.generator.loading_section import Loading, Roller
 from cdem.generator.sections import (
     Bonds,
@@ -86,11 +86,7 @@ class Case(Section, Generic[LoadingT]):
         exclude one another (history_every beside history_interval) stay unset."""
         data = self.model_dump(mode="python", exclude_unset=True)
         for dotted, value in changes.items():
-            node = data
-            keys = dotted.split(".")
-            for key in keys[:-1]:
-                node = node.setdefault(key, {})
-            node[keys[-1]] = value
+            set_dotted(data, dotted, value)
         path = str(self._source) if self._source else "<case>"
         section = loading_section(data, path, {self.loading.test: type(self.loading)})
         changed = validate_case_model(Case[section], data, path)  # type: ignore[valid-type]

@@ -8,7 +8,7 @@ import tomllib
 from pathlib import Path
 from typing import Any, Optional
 
-from cdem.errors import CaseError, CdemError
+from cdem.errors import CaseError
 from cdem.generator.case import Case
 from cdem.generator.case_validation import loading_section, validate_case_model
 from cdem.generator.loading_section import Loading
@@ -109,14 +109,3 @@ def read_case(path: str | Path, *, sections: Optional[dict[str, type[Loading]]])
     case = parse_case(resolved_case_data(path), str(path), sections=sections)
     case.set_source(Path(path))
     return case
-
-
-def set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
-    """Set ``dotted`` (``section.key``) in a case's raw TOML mapping, creating tables on the way."""
-    node = data
-    keys = dotted.split(".")
-    for key in keys[:-1]:
-        node = node.setdefault(key, {})
-        if not isinstance(node, dict):
-            raise CdemError(f"{dotted}: {key} is not a table of the case")
-    node[keys[-1]] = value

@@ -14,7 +14,7 @@ from typing import Any, Optional, TypeVar
 
 from pydantic import BaseModel, ValidationError
 
-from cdem.errors import CaseError
+from cdem.errors import CaseError, CdemError
 from cdem.generator.loading_section import DEFAULT_TEST, FolderLoading, Loading
 from cdem.generator.units import range_hint
 
@@ -155,3 +155,14 @@ def validate_case_model(model: type[CaseT], data: Any, path: str) -> CaseT:
             if (key, msg) not in problems:  # each problem once
                 problems.append((key, msg))
         raise CaseError(path, problems) from None
+
+
+def set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
+    """Set ``dotted`` (``section.key``) in a case's raw TOML mapping, creating tables on the way."""
+    node = data
+    keys = dotted.split(".")
+    for key in keys[:-1]:
+        node = node.setdefault(key, {})
+        if not isinstance(node, dict):
+            raise CdemError(f"{dotted}: {key} is not a table of the case")
+    node[keys[-1]] = value
